@@ -1,0 +1,307 @@
+//! Command-line interface: raw arguments become validated plans here, and errors become
+//! the exit codes of DESIGN §4 (0 success, 1 a failed check, 2 bad usage or input).
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+use clap::{Args, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use crate::core::reduction::EmdPoints;
+use crate::sim::batch::{merge, run_plan, BatchOptions, BatchOutcome, Progress, Shard};
+use crate::sim::claims;
+use crate::sim::experiment::{Experiment, Plan};
+use crate::sim::figures::write_figures;
+use crate::sim::report::write_atomic;
+
+/// Exit status of a command.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Exit {
+    Success = 0,
+    /// Stopped by Ctrl-C or SIGTERM before finishing (the Unix convention 128 + SIGINT).
+    Interrupted = 130,
+}
+
+/// A failure with its exit code and a message naming the file, line or flag.
+#[derive(Debug)]
+pub struct Failure {
+    pub code: u8,
+    pub message: String,
+}
+
+impl Failure {
+    pub fn input(message: impl Into<String>) -> Self {
+        Failure {
+            code: 2,
+            message: message.into(),
+        }
+    }
+}
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "tomteach",
+    version,
+    about = "A terminal teaching console for preference-based reward learning in human–autonomy teams",
+    long_about = None
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run the paper's simulation study headless: fig2a, fig2b, fig2c, gap, all, or merge.
+    Sim(SimArgs),
+}
+
+fn parse_emd_points(s: &str) -> Result<EmdPoints, String> {
+    if s == "full" {
+        return Ok(EmdPoints::Full);
+    }
+    match s.parse::<usize>() {
+        Ok(0) => Err("must be at least 1, or 'full'".into()),
+        Ok(n) => Ok(EmdPoints::Reduced(n)),
+        Err(_) => Err(format!("'{s}' is neither a number of points nor 'full'")),
+    }
+}
+
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Examples:\n  tomteach sim fig2a --out results/fig2a\n  tomteach sim gap --trials 20 --out results/gap\n  tomteach sim fig2a --shard 1/4 --out shard1   (… then: tomteach sim merge shard1 shard2 shard3 shard4 --out fig2a)"
+)]
+pub struct SimArgs {
+    /// fig2a | fig2b | fig2c | gap | all | merge
+    pub experiment: String,
+    /// With `merge`: the shard directories to combine.
+    pub dirs: Vec<PathBuf>,
+    /// Trials per configuration [default: 50].
+    #[arg(long)]
+    pub trials: Option<u64>,
+    /// Dimensions, comma-separated [default: the experiment's].
+    #[arg(long, value_delimiter = ',', value_name = "D,..")]
+    pub dims: Option<Vec<usize>>,
+    /// Particles, one for all dimensions or one per dimension [default: the experiment's].
+    #[arg(long, value_delimiter = ',', value_name = "N,..")]
+    pub particles: Option<Vec<usize>>,
+    /// Rounds per trial [default: 40].
+    #[arg(long, value_name = "T")]
+    pub rounds: Option<usize>,
+    /// Statement budgets per turn [default: 1; fig2b: 0,1,2,4,6].
+    #[arg(long, value_delimiter = ',', value_name = "U,..")]
+    pub budgets: Option<Vec<usize>>,
+    /// Seed of every generator [default: 0].
+    #[arg(long, value_name = "S")]
+    pub seed: Option<u64>,
+    /// Points per belief for the reported EMD, or 'full' [default: 500].
+    #[arg(long, value_name = "N|full", value_parser = parse_emd_points)]
+    pub emd_points: Option<EmdPoints>,
+    /// Worker threads [default: all cores]; results do not depend on it.
+    #[arg(long, value_name = "J")]
+    pub jobs: Option<usize>,
+    /// Run only the K-th of N deterministic slices of the trials (merge them afterwards).
+    #[arg(long, value_name = "K/N", value_parser = Shard::parse)]
+    pub shard: Option<Shard>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Output directory.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+}
+
+impl SimArgs {
+    fn plan(&self, experiment: Experiment) -> Result<Plan, Failure> {
+        let mut s = experiment.defaults();
+        if let Some(t) = self.trials {
+            s.trials = t;
+        }
+        if let Some(d) = &self.dims {
+            s.dims = d.clone();
+            if self.particles.is_none() {
+                // Keep the paper's particle density, N = 250·d.
+                s.particles = d.iter().map(|d| 250 * d).collect();
+            }
+        }
+        if let Some(n) = &self.particles {
+            s.particles = n.clone();
+        }
+        if let Some(t) = self.rounds {
+            s.rounds = t;
+        }
+        if let Some(u) = &self.budgets {
+            s.budgets = u.clone();
+        }
+        if let Some(seed) = self.seed {
+            s.seed = seed;
+        }
+        if let Some(e) = self.emd_points {
+            s.emd_points = e;
+        }
+        Plan::new(experiment, s).map_err(|e| Failure::input(e.to_string()))
+    }
+}
+
+/// A progress bar with ETA on stderr, drawn only when stderr is a terminal.
+struct Bar(ProgressBar);
+
+impl Bar {
+    fn new(quiet: bool, label: &str) -> Self {
+        let target = if quiet || !std::io::stderr().is_terminal() {
+            ProgressDrawTarget::hidden()
+        } else {
+            ProgressDrawTarget::stderr()
+        };
+        let bar = ProgressBar::with_draw_target(Some(0), target);
+        bar.set_style(
+            ProgressStyle::with_template(
+                "{msg:>6} [{bar:32}] {pos}/{len} runs  {elapsed_precise} elapsed, ETA {eta}",
+            )
+            .expect("valid template")
+            .progress_chars("=> "),
+        );
+        bar.set_message(label.to_string());
+        Bar(bar)
+    }
+}
+
+impl Progress for Bar {
+    fn start(&self, total: usize, already_done: usize) {
+        self.0.set_length(total as u64);
+        self.0.set_position(already_done as u64);
+        self.0.reset_eta();
+    }
+    fn run_done(&self) {
+        self.0.inc(1);
+    }
+    fn finish(&self) {
+        self.0.finish_and_clear();
+    }
+}
+
+/// Ctrl-C and SIGTERM set this flag; running trials finish and the outputs stay valid.
+fn interrupt_flag() -> Arc<AtomicBool> {
+    let flag = Arc::new(AtomicBool::new(false));
+    for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        // Registration fails only for forbidden signals, which these are not.
+        let _ = signal_hook::flag::register(signal, Arc::clone(&flag));
+    }
+    flag
+}
+
+fn default_jobs() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+pub fn run_sim(args: &SimArgs) -> Result<Exit, Failure> {
+    if args.experiment == "merge" {
+        return run_merge(args);
+    }
+    if !args.dirs.is_empty() {
+        return Err(Failure::input(format!(
+            "unexpected argument '{}': only `sim merge` takes directories",
+            args.dirs[0].display()
+        )));
+    }
+    let experiments: Vec<Experiment> = if args.experiment == "all" {
+        Experiment::ALL.to_vec()
+    } else {
+        vec![args.experiment.parse().map_err(Failure::input)?]
+    };
+    if let Some(0) = args.jobs {
+        return Err(Failure::input("--jobs: must be at least 1"));
+    }
+    // Validate every plan before running any.
+    let plans: Vec<Plan> = experiments
+        .iter()
+        .map(|&e| args.plan(e))
+        .collect::<Result<_, _>>()?;
+    let interrupt = interrupt_flag();
+    let jobs = args.jobs.unwrap_or_else(default_jobs);
+    for plan in &plans {
+        let dir = if plans.len() > 1 {
+            args.out.join(plan.experiment.name())
+        } else {
+            args.out.clone()
+        };
+        let bar = Bar::new(args.quiet, plan.experiment.name());
+        let options = BatchOptions {
+            jobs,
+            shard: args.shard,
+            interrupt: Arc::clone(&interrupt),
+            progress: &bar,
+        };
+        let outcome = run_plan(plan, &dir, &options).map_err(|e| Failure::input(e.to_string()))?;
+        if outcome.interrupted {
+            eprintln!(
+                "tomteach: interrupted; {} of {} runs are in {} (run the same command again to resume)",
+                outcome.runs_done,
+                outcome.runs_total,
+                dir.display()
+            );
+            return Ok(Exit::Interrupted);
+        }
+        if args.shard.is_none() {
+            finish_report(plan, &outcome, &dir)?;
+        }
+        if !args.quiet {
+            eprintln!(
+                "tomteach: {} — {} runs written to {}",
+                plan.experiment,
+                outcome.runs_done,
+                dir.display()
+            );
+        }
+    }
+    Ok(Exit::Success)
+}
+
+/// Figures and `claims.md` for a complete plan.
+fn finish_report(plan: &Plan, outcome: &BatchOutcome, dir: &Path) -> Result<(), Failure> {
+    let gains = claims::first_round_gains(&outcome.rows);
+    let points: Vec<_> = gains.iter().map(|g| g.4).collect();
+    let gap = (plan.experiment == Experiment::Gap).then_some(points.as_slice());
+    write_figures(plan.experiment, &outcome.summary, gap, dir)
+        .map_err(|e| Failure::input(e.to_string()))?;
+    let checked = claims::check(plan.experiment, &outcome.rows, &outcome.summary);
+    let s = &plan.settings;
+    let header = format!(
+        "Settings: {} trials, d = {:?}, N = {:?}, T = {}, u = {:?}, seed {}, EMD points {:?}. \
+         Figures: `{}.png`, `{}.svg`; data: `rounds.csv`, `summary.csv`.",
+        s.trials,
+        s.dims,
+        s.particles,
+        s.rounds,
+        s.budgets,
+        s.seed,
+        s.emd_points,
+        plan.experiment,
+        plan.experiment
+    );
+    let md = claims::markdown(plan.experiment, &header, &checked);
+    write_atomic(&dir.join("claims.md"), md.as_bytes()).map_err(|e| Failure::input(e.to_string()))
+}
+
+fn run_merge(args: &SimArgs) -> Result<Exit, Failure> {
+    if args.dirs.is_empty() {
+        return Err(Failure::input(
+            "sim merge: give the shard directories to combine",
+        ));
+    }
+    let (plan, outcome) =
+        merge(&args.dirs, &args.out).map_err(|e| Failure::input(e.to_string()))?;
+    if outcome.complete() {
+        finish_report(&plan, &outcome, &args.out)?;
+    } else {
+        eprintln!(
+            "tomteach: merged {} of {} runs into {}; the rest are missing from the shards given",
+            outcome.runs_done,
+            outcome.runs_total,
+            args.out.display()
+        );
+    }
+    Ok(Exit::Success)
+}

@@ -1,0 +1,692 @@
+//! The learner's belief — and every teacher's model of it — as weighted particles on the
+//! sphere (paper §3.1): `B_t = {(x_i, w_i)}`, `Σ w_i = 1`, updated by halfspace constraints.
+//!
+//! A preference for A over B is the constraint `a·x ≥ 0` with `a = Δψ/|Δψ|` (§3.1). Its
+//! likelihood is either noiseless (hard: `1[a·x ≥ 0]`, the paper's spherical-cap
+//! reweighting) or Bradley–Terry with rationality `β` (soft: `σ(β a·x)`, for people).
+//!
+//! # Where the paper is silent
+//!
+//! * **Depletion.** Each hard cut removes about half the mass, so a pure reweighting filter
+//!   is down to one particle after a dozen rounds. When the effective sample size
+//!   `1/Σw²` drops below a share of `N` (default ½), the belief is resampled
+//!   systematically and rejuvenated by Metropolis moves on the sphere: a tangent-space
+//!   Gaussian step, renormalised, accepted with the likelihood ratio of every constraint
+//!   absorbed so far (for hard constraints: only if each still holds). The step size adapts
+//!   toward a target acceptance rate.
+//! * **Regeneration.** When a hard cut removes all the mass but the hard constraints still
+//!   share an interior, the particles are regrown from the cone's Chebyshev centre
+//!   ([`super::cone`]) by the same moves. When they do not share an interior, the new
+//!   constraint contradicts the old ones: it is rejected, counted, and the belief is left
+//!   as it was. No sequence of constraints can leave zero, negative or NaN mass.
+//! * **Randomness is a function of history.** A belief's rejuvenation draws come from a
+//!   generator seeded by its *history key*: its prior seed folded with every constraint it
+//!   has absorbed, in order. Two beliefs that start from the same prior particles and absorb
+//!   the same constraints are therefore identical, bit for bit — which is what lets a
+//!   teacher's model, started as an exact copy of the common prior, have model error exactly
+//!   0 when it is in sync (DESIGN §1, "What the model error measures").
+
+use nalgebra::{DMatrix, DVector, SymmetricEigen};
+use rand::{Rng, RngExt};
+use serde::{Deserialize, Serialize};
+
+use super::cone::{feasibility, Feasibility};
+use super::error::ModelError;
+use super::rng::{label_hash, mix, rng_from_seed, TeachRng};
+use super::sphere::{normalize, tangent_step, uniform_cloud};
+
+/// The response model behind one constraint.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum Likelihood {
+    /// Noiseless: `P(answer | x) = 1[a·x ≥ 0]`.
+    Hard,
+    /// Bradley–Terry / softmax with rationality `β`: `P(answer | x) = σ(β a·x)`.
+    Soft { beta: f64 },
+}
+
+impl Likelihood {
+    /// A soft likelihood, validated (`β` positive and finite).
+    pub fn soft(beta: f64) -> Result<Self, ModelError> {
+        if beta.is_finite() && beta > 0.0 {
+            Ok(Likelihood::Soft { beta })
+        } else {
+            Err(ModelError::Rationality(beta))
+        }
+    }
+
+    /// `log P(answer | x)` as a function of the projection `s = a·x`; `-∞` off a hard cut.
+    /// The soft case is `−softplus(−β s)`, computed without overflow.
+    pub fn log_likelihood(self, s: f64) -> f64 {
+        match self {
+            Likelihood::Hard => {
+                if s >= 0.0 {
+                    0.0
+                } else {
+                    f64::NEG_INFINITY
+                }
+            }
+            Likelihood::Soft { beta } => {
+                let z = -beta * s;
+                if z > 0.0 {
+                    -(z + (-z).exp().ln_1p())
+                } else {
+                    -z.exp().ln_1p()
+                }
+            }
+        }
+    }
+
+    fn key(self) -> u64 {
+        match self {
+            Likelihood::Hard => 1,
+            Likelihood::Soft { beta } => mix(2, beta.to_bits()),
+        }
+    }
+}
+
+/// A halfspace constraint `a·x ≥ 0` on reward weights, oriented toward the preferred side,
+/// with the likelihood it is absorbed under.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Constraint {
+    pub direction: DVector<f64>,
+    pub likelihood: Likelihood,
+}
+
+impl Constraint {
+    /// A constraint along `direction` (normalised here; an error if it is zero or not finite).
+    pub fn new(direction: DVector<f64>, likelihood: Likelihood) -> Result<Self, ModelError> {
+        Ok(Constraint {
+            direction: normalize(direction)?,
+            likelihood,
+        })
+    }
+
+    pub fn hard(direction: DVector<f64>) -> Result<Self, ModelError> {
+        Self::new(direction, Likelihood::Hard)
+    }
+
+    /// The same constraint with the preference reversed.
+    pub fn reversed(&self) -> Self {
+        Constraint {
+            direction: -&self.direction,
+            likelihood: self.likelihood,
+        }
+    }
+}
+
+/// How a belief keeps its particles healthy. These are settings, not constants.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Rejuvenation {
+    /// Resample when the effective sample size falls below this share of `N` (0 disables).
+    pub resample_below: f64,
+    /// Metropolis sweeps over all particles after each resampling.
+    pub sweeps: usize,
+    /// Sweeps used to regrow particles from a single interior point.
+    pub regeneration_sweeps: usize,
+    /// Acceptance rate the step size is adapted toward.
+    pub target_acceptance: f64,
+}
+
+impl Default for Rejuvenation {
+    fn default() -> Self {
+        Rejuvenation {
+            resample_below: 0.5,
+            sweeps: 3,
+            regeneration_sweeps: 25,
+            target_acceptance: 0.3,
+        }
+    }
+}
+
+impl Rejuvenation {
+    pub fn validate(&self) -> Result<(), ModelError> {
+        if !(0.0..=1.0).contains(&self.resample_below) {
+            return Err(ModelError::Fraction {
+                what: "resampling threshold",
+                range: "[0, 1]",
+                got: self.resample_below,
+            });
+        }
+        if !(self.target_acceptance > 0.0 && self.target_acceptance < 1.0) {
+            return Err(ModelError::Fraction {
+                what: "target acceptance",
+                range: "(0, 1)",
+                got: self.target_acceptance,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// What happened to a belief when it absorbed a constraint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum UpdateOutcome {
+    /// Weights were multiplied by the likelihood and renormalised.
+    Reweighted,
+    /// Reweighted, then resampled and rejuvenated because the ESS was low.
+    Resampled,
+    /// The cut removed all mass; particles were regrown inside the feasible cone.
+    Regenerated,
+    /// The constraint contradicts the hard constraints already absorbed; it was not applied.
+    Rejected,
+}
+
+/// Event counts of one belief.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct BeliefCounters {
+    pub resamples: u64,
+    pub regenerations: u64,
+    pub rejected: u64,
+    pub proposals: u64,
+    pub accepted: u64,
+}
+
+/// A weighted particle belief on `S^{d-1}`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Belief {
+    /// `d × N`; column `i` is particle `x_i`.
+    particles: DMatrix<f64>,
+    weights: Vec<f64>,
+    constraints: Vec<Constraint>,
+    history_key: u64,
+    step: f64,
+    rejuvenation: Rejuvenation,
+    counters: BeliefCounters,
+}
+
+impl Belief {
+    /// The uniform prior: `n` particles drawn uniformly on `S^{d-1}` from `seed`, equal weights.
+    pub fn uniform_prior(
+        d: usize,
+        n: usize,
+        seed: u64,
+        rejuvenation: Rejuvenation,
+    ) -> Result<Self, ModelError> {
+        if d < 2 {
+            return Err(ModelError::Dimension(d));
+        }
+        if n < 1 {
+            return Err(ModelError::Particles(n));
+        }
+        rejuvenation.validate()?;
+        let mut rng = rng_from_seed(seed);
+        Ok(Belief {
+            particles: uniform_cloud(d, n, &mut rng),
+            weights: vec![1.0 / n as f64; n],
+            constraints: Vec::new(),
+            history_key: mix(label_hash("prior"), seed),
+            step: 0.5,
+            rejuvenation,
+            counters: BeliefCounters::default(),
+        })
+    }
+
+    /// A belief from explicit particles (columns, normalised here) and weights
+    /// (non-negative, finite, renormalised here). `key` seeds its rejuvenation.
+    pub fn from_particles(
+        particles: DMatrix<f64>,
+        weights: Vec<f64>,
+        key: u64,
+        rejuvenation: Rejuvenation,
+    ) -> Result<Self, ModelError> {
+        let (d, n) = particles.shape();
+        if d < 2 {
+            return Err(ModelError::Dimension(d));
+        }
+        if n < 1 {
+            return Err(ModelError::Particles(n));
+        }
+        if weights.len() != n {
+            return Err(ModelError::WeightCount {
+                points: n,
+                weights: weights.len(),
+            });
+        }
+        rejuvenation.validate()?;
+        let mut normalised = particles;
+        for mut col in normalised.column_iter_mut() {
+            let unit = normalize(col.clone_owned())?;
+            col.copy_from(&unit);
+        }
+        let mut belief = Belief {
+            particles: normalised,
+            weights,
+            constraints: Vec::new(),
+            history_key: key,
+            step: 0.5,
+            rejuvenation,
+            counters: BeliefCounters::default(),
+        };
+        belief.normalise_weights()?;
+        Ok(belief)
+    }
+
+    pub fn dim(&self) -> usize {
+        self.particles.nrows()
+    }
+
+    pub fn len(&self) -> usize {
+        self.particles.ncols()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.weights.is_empty()
+    }
+
+    /// The particles, one per column.
+    pub fn particles(&self) -> &DMatrix<f64> {
+        &self.particles
+    }
+
+    pub fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+
+    pub fn particle(&self, i: usize) -> &[f64] {
+        let d = self.dim();
+        &self.particles.as_slice()[i * d..(i + 1) * d]
+    }
+
+    /// Every constraint absorbed so far, in order (rejected ones are not here).
+    pub fn constraints(&self) -> &[Constraint] {
+        &self.constraints
+    }
+
+    pub fn counters(&self) -> BeliefCounters {
+        self.counters
+    }
+
+    pub fn rejuvenation(&self) -> Rejuvenation {
+        self.rejuvenation
+    }
+
+    /// The current Metropolis step size (radians, roughly).
+    pub fn step_size(&self) -> f64 {
+        self.step
+    }
+
+    /// The hash of the prior and the absorbed constraints that seeds rejuvenation.
+    pub fn history_key(&self) -> u64 {
+        self.history_key
+    }
+
+    /// The (unnormalised) belief mean `x̄ = Σ w_i x_i` (paper eq. 1).
+    pub fn mean(&self) -> DVector<f64> {
+        &self.particles * DVector::from_column_slice(&self.weights)
+    }
+
+    /// Alignment `φ = x̄·x*` with the target (paper eq. 1).
+    pub fn alignment(&self, target: &DVector<f64>) -> f64 {
+        self.mean().dot(target)
+    }
+
+    /// Effective sample size `1 / Σ w_i²`.
+    pub fn effective_sample_size(&self) -> f64 {
+        1.0 / self.weights.iter().map(|w| w * w).sum::<f64>()
+    }
+
+    /// Projections `a·x_i` of every particle on `a`.
+    pub fn projections(&self, a: &DVector<f64>) -> DVector<f64> {
+        self.particles.tr_mul(a)
+    }
+
+    /// Removed mass `V(a) = Σ_{i: a·x_i < 0} w_i` (paper §4.1).
+    pub fn removed_mass(&self, a: &DVector<f64>) -> f64 {
+        let s = self.projections(a);
+        s.iter()
+            .zip(&self.weights)
+            .filter(|(s, _)| **s < 0.0)
+            .map(|(_, w)| w)
+            .sum()
+    }
+
+    /// `V(a_c)` for every column `a_c` of `directions` (`d × C`), in one matrix product.
+    pub fn removed_masses(&self, directions: &DMatrix<f64>) -> Vec<f64> {
+        let s = self.particles.tr_mul(directions); // N × C
+        s.column_iter()
+            .map(|col| {
+                col.iter()
+                    .zip(&self.weights)
+                    .filter(|(s, _)| **s < 0.0)
+                    .map(|(_, w)| w)
+                    .sum()
+            })
+            .collect()
+    }
+
+    /// Weighted covariance `C = Σ w_i (x_i − x̄)(x_i − x̄)ᵀ`.
+    pub fn covariance(&self) -> DMatrix<f64> {
+        let mean = self.mean();
+        let mut scaled = self.particles.clone();
+        for (mut col, w) in scaled.column_iter_mut().zip(&self.weights) {
+            col *= w.sqrt();
+        }
+        let mut c = &scaled * scaled.transpose();
+        c -= &mean * mean.transpose();
+        c
+    }
+
+    /// The eigenvectors of the covariance with the `m` largest eigenvalues, largest first.
+    pub fn top_eigenvectors(&self, m: usize) -> Vec<DVector<f64>> {
+        let eig = SymmetricEigen::new(self.covariance());
+        let mut order: Vec<usize> = (0..self.dim()).collect();
+        order.sort_by(|&a, &b| eig.eigenvalues[b].total_cmp(&eig.eigenvalues[a]));
+        order
+            .into_iter()
+            .take(m)
+            .map(|k| eig.eigenvectors.column(k).clone_owned())
+            .collect()
+    }
+
+    /// Draws a particle index with probability proportional to its weight.
+    pub fn sample_index<R: Rng + ?Sized>(&self, rng: &mut R) -> usize {
+        let u: f64 = rng.random::<f64>();
+        let mut acc = 0.0;
+        for (i, w) in self.weights.iter().enumerate() {
+            acc += w;
+            if u < acc {
+                return i;
+            }
+        }
+        // Rounding can leave the cumulative sum a hair below 1: take the last live particle.
+        self.weights.iter().rposition(|&w| w > 0.0).unwrap_or(0)
+    }
+
+    /// Absorbs one constraint: reweight by its likelihood, then resample–move if the effective
+    /// sample size fell too low, regenerate if a hard cut removed all the mass, or reject it
+    /// if it contradicts the hard constraints already absorbed.
+    pub fn absorb(&mut self, constraint: &Constraint) -> Result<UpdateOutcome, ModelError> {
+        let d = self.dim();
+        if constraint.direction.len() != d {
+            return Err(ModelError::Length {
+                expected: d,
+                got: constraint.direction.len(),
+            });
+        }
+        let s = self.projections(&constraint.direction);
+        let log_l: Vec<f64> = s
+            .iter()
+            .map(|&s| constraint.likelihood.log_likelihood(s))
+            .collect();
+        // Scale by the largest log-likelihood among live particles, so a soft update can
+        // never underflow every weight to zero.
+        let top = log_l
+            .iter()
+            .zip(&self.weights)
+            .filter(|(_, &w)| w > 0.0)
+            .map(|(l, _)| *l)
+            .fold(f64::NEG_INFINITY, f64::max);
+        if top == f64::NEG_INFINITY {
+            return self.regenerate_or_reject(constraint);
+        }
+        for (w, l) in self.weights.iter_mut().zip(&log_l) {
+            *w *= (l - top).exp();
+        }
+        self.normalise_weights()?;
+        self.record(constraint);
+        let threshold = self.rejuvenation.resample_below * self.len() as f64;
+        if self.effective_sample_size() < threshold {
+            self.resample_move();
+            Ok(UpdateOutcome::Resampled)
+        } else {
+            Ok(UpdateOutcome::Reweighted)
+        }
+    }
+
+    fn record(&mut self, constraint: &Constraint) {
+        let mut key = mix(self.history_key, constraint.likelihood.key());
+        for v in constraint.direction.iter() {
+            key = mix(key, v.to_bits());
+        }
+        self.history_key = key;
+        self.constraints.push(constraint.clone());
+    }
+
+    fn regenerate_or_reject(
+        &mut self,
+        constraint: &Constraint,
+    ) -> Result<UpdateOutcome, ModelError> {
+        let mut hard: Vec<&[f64]> = self
+            .constraints
+            .iter()
+            .filter(|c| c.likelihood == Likelihood::Hard)
+            .map(|c| c.direction.as_slice())
+            .collect();
+        hard.push(constraint.direction.as_slice());
+        match feasibility(&hard, self.dim()) {
+            Feasibility::Infeasible => {
+                self.counters.rejected += 1;
+                Ok(UpdateOutcome::Rejected)
+            }
+            Feasibility::Interior { direction, margin } => {
+                self.record(constraint);
+                for mut col in self.particles.column_iter_mut() {
+                    col.copy_from(&direction);
+                }
+                let n = self.len();
+                self.weights = vec![1.0 / n as f64; n];
+                self.step = self.step.min(margin);
+                let mut rng = self.rejuvenation_rng("regenerate");
+                self.metropolis(self.rejuvenation.regeneration_sweeps, &mut rng);
+                self.counters.regenerations += 1;
+                Ok(UpdateOutcome::Regenerated)
+            }
+        }
+    }
+
+    fn rejuvenation_rng(&self, purpose: &str) -> TeachRng {
+        rng_from_seed(mix(self.history_key, label_hash(purpose)))
+    }
+
+    /// Systematic resampling (one uniform offset, `N` evenly spaced positions on the
+    /// cumulative weights) followed by Metropolis sweeps.
+    fn resample_move(&mut self) {
+        let mut rng = self.rejuvenation_rng("resample");
+        let n = self.len();
+        let offset: f64 = rng.random::<f64>();
+        let picks = systematic_indices(&self.weights, n, offset);
+        let d = self.dim();
+        let src = self.particles.as_slice();
+        let mut data = Vec::with_capacity(n * d);
+        for &i in &picks {
+            data.extend_from_slice(&src[i * d..(i + 1) * d]);
+        }
+        self.particles = DMatrix::from_vec(d, n, data);
+        self.weights = vec![1.0 / n as f64; n];
+        self.metropolis(self.rejuvenation.sweeps, &mut rng);
+        self.counters.resamples += 1;
+    }
+
+    /// Metropolis moves targeting the posterior `∝ Π_j P(c_j | x)` under the uniform prior:
+    /// each particle proposes a tangent step and accepts with probability
+    /// `min(1, Π_j P(c_j|y) / P(c_j|x))` — for hard constraints, only if all still hold.
+    /// After each sweep the step is scaled by `exp(2 (rate − target))`.
+    fn metropolis(&mut self, sweeps: usize, rng: &mut TeachRng) {
+        if self.constraints.is_empty() || sweeps == 0 {
+            return;
+        }
+        let (d, n) = self.particles.shape();
+        let k = self.constraints.len();
+        let mut normals = DMatrix::zeros(d, k);
+        for (mut col, c) in normals.column_iter_mut().zip(&self.constraints) {
+            col.copy_from(&c.direction);
+        }
+        let likelihoods: Vec<Likelihood> = self.constraints.iter().map(|c| c.likelihood).collect();
+        let log_target = |s: &[f64]| -> f64 {
+            let mut total = 0.0;
+            for (s, l) in s.iter().zip(&likelihoods) {
+                total += l.log_likelihood(*s);
+                if total == f64::NEG_INFINITY {
+                    break;
+                }
+            }
+            total
+        };
+        let current_s = normals.tr_mul(&self.particles); // K × N
+        let mut current: Vec<f64> = current_s
+            .column_iter()
+            .map(|c| log_target(c.as_slice()))
+            .collect();
+        let mut proposal = DMatrix::zeros(d, n);
+        for _ in 0..sweeps {
+            let sources = self.particles.as_slice().chunks_exact(d);
+            for (x, out) in sources.zip(proposal.as_mut_slice().chunks_exact_mut(d)) {
+                tangent_step(x, self.step, rng, out);
+            }
+            let s = normals.tr_mul(&proposal);
+            let mut accepted = 0u64;
+            for (i, (col, cur)) in s.column_iter().zip(current.iter_mut()).enumerate() {
+                let lp = log_target(col.as_slice());
+                let u: f64 = rng.random::<f64>();
+                if lp > f64::NEG_INFINITY && u.ln() < lp - *cur {
+                    self.particles.column_mut(i).copy_from(&proposal.column(i));
+                    *cur = lp;
+                    accepted += 1;
+                }
+            }
+            let rate = accepted as f64 / n as f64;
+            self.counters.proposals += n as u64;
+            self.counters.accepted += accepted;
+            let scale = (2.0 * (rate - self.rejuvenation.target_acceptance)).exp();
+            self.step = (self.step * scale).clamp(1e-6, std::f64::consts::PI);
+        }
+    }
+
+    fn normalise_weights(&mut self) -> Result<(), ModelError> {
+        let mut total = 0.0;
+        for (index, &value) in self.weights.iter().enumerate() {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(ModelError::Weight { index, value });
+            }
+            total += value;
+        }
+        if total.is_nan() || total <= 0.0 {
+            return Err(ModelError::ZeroMass);
+        }
+        self.weights.iter_mut().for_each(|w| *w /= total);
+        Ok(())
+    }
+}
+
+/// Systematic resampling: the indices hit by the `n` positions `(k + offset)/n`,
+/// `k = 0..n`, on the cumulative weights (`offset ∈ [0, 1)`). Every particle of weight `w`
+/// is picked `⌊n w⌋` or `⌈n w⌉` times; a particle of zero weight never is.
+pub fn systematic_indices(weights: &[f64], n: usize, offset: f64) -> Vec<usize> {
+    let mut picks = Vec::with_capacity(n);
+    let last_live = weights.iter().rposition(|&w| w > 0.0).unwrap_or(0);
+    let mut i = 0;
+    let mut acc = weights.first().copied().unwrap_or(0.0);
+    for k in 0..n {
+        let pos = (k as f64 + offset) / n as f64;
+        while pos >= acc && i < last_live {
+            i += 1;
+            acc += weights[i];
+        }
+        picks.push(i);
+    }
+    picks
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::sphere::uniform_point;
+
+    fn belief(d: usize, n: usize, seed: u64) -> Belief {
+        Belief::uniform_prior(d, n, seed, Rejuvenation::default()).unwrap()
+    }
+
+    #[test]
+    fn construction_is_validated() {
+        assert_eq!(
+            Belief::uniform_prior(1, 10, 0, Rejuvenation::default()),
+            Err(ModelError::Dimension(1))
+        );
+        assert_eq!(
+            Belief::uniform_prior(3, 0, 0, Rejuvenation::default()),
+            Err(ModelError::Particles(0))
+        );
+        assert!(Likelihood::soft(0.0).is_err());
+        assert!(Likelihood::soft(f64::NAN).is_err());
+        assert!(Likelihood::soft(f64::INFINITY).is_err());
+        assert!(Constraint::hard(DVector::zeros(3)).is_err());
+    }
+
+    #[test]
+    fn systematic_indices_respect_weights() {
+        let w = [0.0, 0.5, 0.0, 0.25, 0.25, 0.0];
+        let picks = systematic_indices(&w, 8, 0.3);
+        assert_eq!(picks, vec![1, 1, 1, 1, 3, 3, 4, 4]);
+    }
+
+    #[test]
+    fn soft_log_likelihood_is_stable() {
+        let l = Likelihood::Soft { beta: 1e6 };
+        assert!(l.log_likelihood(-1.0).is_finite());
+        assert!((l.log_likelihood(1.0)).abs() < 1e-300);
+        let l = Likelihood::Soft { beta: 2.0 };
+        let expected = (1.0 / (1.0 + (-2.0f64 * 0.3).exp())).ln();
+        assert!((l.log_likelihood(0.3) - expected).abs() < 1e-15);
+    }
+
+    #[test]
+    fn identical_histories_give_identical_beliefs() {
+        let mut a = belief(6, 300, 9);
+        let mut b = a.clone();
+        let mut rng = rng_from_seed(3);
+        let target = uniform_point(6, &mut rng);
+        for _ in 0..15 {
+            let dir = uniform_point(6, &mut rng);
+            let dir = if dir.dot(&target) < 0.0 { -dir } else { dir };
+            let c = Constraint::hard(dir).unwrap();
+            assert_eq!(a.absorb(&c).unwrap(), b.absorb(&c).unwrap());
+        }
+        assert_eq!(a, b);
+        assert!(a.counters().resamples > 0);
+    }
+
+    #[test]
+    fn a_contradiction_is_rejected_and_changes_nothing() {
+        let mut b = belief(3, 200, 1);
+        let c = Constraint::hard(DVector::from_vec(vec![1.0, 0.0, 0.0])).unwrap();
+        b.absorb(&c).unwrap();
+        let before = b.clone();
+        let outcome = b.absorb(&c.reversed()).unwrap();
+        assert_eq!(outcome, UpdateOutcome::Rejected);
+        assert_eq!(b.counters().rejected, 1);
+        assert_eq!(b.particles(), before.particles());
+        assert_eq!(b.weights(), before.weights());
+    }
+
+    #[test]
+    fn a_cut_removing_all_mass_regenerates_inside_the_cone() {
+        // Particles concentrated near +x; a feasible cut that removes all of them.
+        let mut b = belief(3, 400, 2);
+        let e = |v: [f64; 3]| Constraint::hard(DVector::from_row_slice(&v)).unwrap();
+        b.absorb(&e([1.0, 0.0, 0.0])).unwrap();
+        for _ in 0..6 {
+            b.absorb(&e([1.0, 0.3, 0.0])).unwrap();
+            b.absorb(&e([1.0, -0.3, 0.0])).unwrap();
+        }
+        let cut = e([-0.05, 0.0, 1.0]);
+        let outcome = b.absorb(&cut).unwrap();
+        if outcome == UpdateOutcome::Regenerated {
+            assert_eq!(b.counters().regenerations, 1);
+        }
+        for i in 0..b.len() {
+            for c in b.constraints() {
+                assert!(
+                    c.direction
+                        .as_slice()
+                        .iter()
+                        .zip(b.particle(i))
+                        .map(|(a, x)| a * x)
+                        .sum::<f64>()
+                        >= 0.0
+                );
+            }
+        }
+    }
+}

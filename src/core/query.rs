@@ -1,0 +1,222 @@
+//! Query construction (paper §4.1): propose halfspace directions, score them by removed
+//! mass, pick one.
+//!
+//! For a constraint `a`, the removed mass is `V(a) = Σ_{i: a·x_i<0} w_i` and one pure
+//! reweighting step changes the alignment by exactly (eq. 2)
+//!
+//! ```text
+//!   Δφ = V(a)/(1 − V(a)) · Q(a),   Q(a) = φ − μ⁻(a),   μ⁻(a) = (1/V) Σ_{a·x_i<0} w_i x_i·x*.
+//! ```
+//!
+//! * **EVR** (learner-guided, eq. 3) cannot see `x*`, so it hedges over both answers:
+//!   `argmax_a min(V(a), V(−a))` over directions built from its own belief — random
+//!   directions, the top-`M` covariance eigenvectors, and bisectors `x_i − x_j` of particle
+//!   pairs. The answer then orients it.
+//! * **Teacher-guided** (eq. 4) knows `x*`, so the answer is known and it maximises `V(a)`
+//!   directly, scored on its *model* of the learner, over counterfactual directions
+//!   `a_k = (x* − cf_k)/|x* − cf_k|`, `cf_k ~ model` (Lee et al.), floored with the model's
+//!   top-`M` eigenvectors oriented so that `x*` is retained (Appendix D).
+
+use nalgebra::{DMatrix, DVector};
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+use super::belief::Belief;
+use super::error::ModelError;
+use super::sphere::{normalize, uniform_point};
+
+/// Candidate-set sizes. Settings, not constants.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct QuerySettings {
+    /// EVR: uniformly random directions.
+    pub random_directions: usize,
+    /// EVR: bisectors of random particle pairs.
+    pub particle_pairs: usize,
+    /// Both: top-`M` covariance eigenvectors (capped at `d`).
+    pub eigenvectors: usize,
+    /// Teacher: counterfactual directions toward `x*`.
+    pub counterfactuals: usize,
+}
+
+impl Default for QuerySettings {
+    fn default() -> Self {
+        QuerySettings {
+            random_directions: 32,
+            particle_pairs: 32,
+            eigenvectors: 8,
+            counterfactuals: 64,
+        }
+    }
+}
+
+/// Where a candidate direction came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Origin {
+    Random,
+    ParticlePair,
+    Eigenvector,
+    Counterfactual,
+    /// Written by a person.
+    Composed,
+}
+
+/// A candidate direction with its score on the belief it was scored against.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ScoredQuery {
+    pub direction: DVector<f64>,
+    /// `V(a)` on the scoring belief.
+    pub removed_mass: f64,
+    /// The selection score: `min(V(a), V(−a))` for EVR, `V(a)` for a teacher.
+    pub score: f64,
+    pub origin: Origin,
+}
+
+/// Stacks directions as the columns of a `d × C` matrix.
+pub fn stack(d: usize, directions: &[DVector<f64>]) -> DMatrix<f64> {
+    let mut m = DMatrix::zeros(d, directions.len());
+    for (mut col, a) in m.column_iter_mut().zip(directions) {
+        col.copy_from(a);
+    }
+    m
+}
+
+/// For each column `a`, the mass strictly below and strictly above the cut:
+/// `(V(a), V(−a))`.
+pub fn cut_masses(belief: &Belief, directions: &DMatrix<f64>) -> Vec<(f64, f64)> {
+    let s = belief.particles().tr_mul(directions);
+    s.column_iter()
+        .map(|col| {
+            let (mut below, mut above) = (0.0, 0.0);
+            for (s, w) in col.iter().zip(belief.weights()) {
+                if *s < 0.0 {
+                    below += w;
+                } else if *s > 0.0 {
+                    above += w;
+                }
+            }
+            (below, above)
+        })
+        .collect()
+}
+
+/// The EVR candidate set, computed from the belief alone.
+pub fn evr_candidates<R: Rng + ?Sized>(
+    belief: &Belief,
+    settings: &QuerySettings,
+    rng: &mut R,
+) -> Vec<(DVector<f64>, Origin)> {
+    let d = belief.dim();
+    let mut out = Vec::new();
+    for _ in 0..settings.random_directions {
+        out.push((uniform_point(d, rng), Origin::Random));
+    }
+    for v in belief.top_eigenvectors(settings.eigenvectors.min(d)) {
+        out.push((v, Origin::Eigenvector));
+    }
+    for _ in 0..settings.particle_pairs {
+        let i = belief.sample_index(rng);
+        let j = belief.sample_index(rng);
+        let diff = DVector::from_column_slice(belief.particle(i))
+            - DVector::from_column_slice(belief.particle(j));
+        if let Ok(a) = normalize(diff) {
+            out.push((a, Origin::ParticlePair));
+        }
+    }
+    out
+}
+
+/// EVR selection (eq. 3): the candidate maximising `min(V(a), V(−a))` on the learner's
+/// belief. The returned direction is unoriented: the answer orients it.
+pub fn select_evr<R: Rng + ?Sized>(
+    belief: &Belief,
+    settings: &QuerySettings,
+    rng: &mut R,
+) -> Result<ScoredQuery, ModelError> {
+    let candidates = evr_candidates(belief, settings, rng);
+    let d = belief.dim();
+    let dirs: Vec<DVector<f64>> = candidates.iter().map(|(a, _)| a.clone()).collect();
+    let masses = cut_masses(belief, &stack(d, &dirs));
+    candidates
+        .into_iter()
+        .zip(masses)
+        .map(|((direction, origin), (below, above))| ScoredQuery {
+            direction,
+            removed_mass: below,
+            score: below.min(above),
+            origin,
+        })
+        .max_by(|a, b| a.score.total_cmp(&b.score))
+        .ok_or(ModelError::Setting {
+            what: "evr candidates",
+            min: 1,
+            got: 0,
+        })
+}
+
+/// The teacher-guided candidate set from a teacher's model and its target `x*`:
+/// counterfactuals toward `x*` plus the model's eigenvector floor, each oriented so that
+/// `a·x* ≥ 0`.
+pub fn teacher_candidates<R: Rng + ?Sized>(
+    model: &Belief,
+    target: &DVector<f64>,
+    settings: &QuerySettings,
+    rng: &mut R,
+) -> Vec<(DVector<f64>, Origin)> {
+    let d = model.dim();
+    let mut out = Vec::new();
+    for _ in 0..settings.counterfactuals {
+        let cf = DVector::from_column_slice(model.particle(model.sample_index(rng)));
+        if let Ok(a) = normalize(target - cf) {
+            out.push((a, Origin::Counterfactual));
+        }
+    }
+    for v in model.top_eigenvectors(settings.eigenvectors.min(d)) {
+        let v = if v.dot(target) < 0.0 { -v } else { v };
+        out.push((v, Origin::Eigenvector));
+    }
+    out
+}
+
+/// Scores teacher candidates by `V(a)` on the model; the slate a teacher chooses from,
+/// best first.
+pub fn teacher_slate<R: Rng + ?Sized>(
+    model: &Belief,
+    target: &DVector<f64>,
+    settings: &QuerySettings,
+    rng: &mut R,
+) -> Vec<ScoredQuery> {
+    let candidates = teacher_candidates(model, target, settings, rng);
+    let dirs: Vec<DVector<f64>> = candidates.iter().map(|(a, _)| a.clone()).collect();
+    let masses = model.removed_masses(&stack(model.dim(), &dirs));
+    let mut slate: Vec<ScoredQuery> = candidates
+        .into_iter()
+        .zip(masses)
+        .map(|((direction, origin), v)| ScoredQuery {
+            direction,
+            removed_mass: v,
+            score: v,
+            origin,
+        })
+        .collect();
+    // Stable sort: ties keep candidate order, so selection is deterministic.
+    slate.sort_by(|a, b| b.score.total_cmp(&a.score));
+    slate
+}
+
+/// Teacher-guided selection (eq. 4): `argmax_a V(a)` on the teacher's model.
+pub fn select_teacher<R: Rng + ?Sized>(
+    model: &Belief,
+    target: &DVector<f64>,
+    settings: &QuerySettings,
+    rng: &mut R,
+) -> Result<ScoredQuery, ModelError> {
+    teacher_slate(model, target, settings, rng)
+        .into_iter()
+        .next()
+        .ok_or(ModelError::Setting {
+            what: "teacher candidates",
+            min: 1,
+            got: 0,
+        })
+}

@@ -1,0 +1,99 @@
+//! Reducing a belief to a few representative points for the Earth Mover's Distance.
+//!
+//! Exact transport between two 5000-particle beliefs is a 25-million-arc problem; the
+//! reported metric and ToM-2 scoring instead compare `n`-point reductions (defaults 500 and
+//! 200). A reduction is systematic resampling with a *shared* offset: both beliefs of a
+//! comparison use the same `u ∈ [0,1)`, so two identical beliefs reduce to identical point
+//! sets and their distance is exactly 0. Each reduced point carries weight `1/n` (repeats
+//! are kept, not merged), so a comparison of two reductions is an assignment problem.
+
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+use super::belief::{systematic_indices, Belief};
+use super::error::ModelError;
+use super::transport::{CostMatrix, TransportSolver};
+
+/// How many points per belief the EMD uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EmdPoints {
+    /// Systematic reduction to `n` equal-weight points.
+    Reduced(usize),
+    /// Transport between the full weighted beliefs (slow: `N × N` arcs).
+    Full,
+}
+
+impl EmdPoints {
+    pub fn validate(self) -> Result<Self, ModelError> {
+        match self {
+            EmdPoints::Reduced(0) => Err(ModelError::Setting {
+                what: "emd points",
+                min: 1,
+                got: 0,
+            }),
+            other => Ok(other),
+        }
+    }
+}
+
+/// A weighted point set standing in for a belief.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reduced {
+    /// `d × n`, one point per column.
+    pub points: DMatrix<f64>,
+    pub weights: Vec<f64>,
+}
+
+/// Reduces `belief` as `points` says, with systematic offset `offset ∈ [0, 1)`.
+pub fn reduce(belief: &Belief, points: EmdPoints, offset: f64) -> Reduced {
+    match points {
+        EmdPoints::Full => {
+            let live: Vec<usize> = (0..belief.len())
+                .filter(|&i| belief.weights()[i] > 0.0)
+                .collect();
+            Reduced {
+                points: belief.particles().select_columns(&live),
+                weights: live.iter().map(|&i| belief.weights()[i]).collect(),
+            }
+        }
+        EmdPoints::Reduced(n) => {
+            let picks = systematic_indices(belief.weights(), n, offset);
+            Reduced {
+                points: belief.particles().select_columns(&picks),
+                weights: vec![1.0 / n as f64; n],
+            }
+        }
+    }
+}
+
+/// The teacher-model error `D(model ‖ learner)`: EMD with geodesic ground cost between the
+/// two beliefs, reduced with the shared `offset`.
+pub fn model_error(
+    model: &Belief,
+    learner: &Belief,
+    points: EmdPoints,
+    offset: f64,
+    solver: &mut TransportSolver,
+) -> Result<f64, ModelError> {
+    let a = reduce(model, points, offset);
+    let b = reduce(learner, points, offset);
+    let cost = CostMatrix::geodesic(&a.points, &b.points);
+    Ok(solver.emd(&cost, &a.weights, &b.weights)?)
+}
+
+/// The EMD's sampling floor at this belief: the distance between two independent
+/// reductions of the learner's own belief (offsets `offset` and `offset + ½`). A model error
+/// at or below it is indistinguishable from sampling noise.
+pub fn sampling_floor(
+    learner: &Belief,
+    points: EmdPoints,
+    offset: f64,
+    solver: &mut TransportSolver,
+) -> Result<f64, ModelError> {
+    let other = (offset + 0.5).fract();
+    let a = reduce(learner, points, offset);
+    let b = reduce(learner, points, other);
+    let cost = CostMatrix::geodesic(&a.points, &b.points);
+    Ok(solver.emd(&cost, &a.weights, &b.weights)?)
+}

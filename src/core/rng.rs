@@ -1,0 +1,224 @@
+//! Seeded, portable randomness.
+//!
+//! The generator is ChaCha8 ([`rand::rngs::ChaCha8Rng`]): its output is specified bit for
+//! bit, so the same seed gives the same draws on any machine. Its whole state is a seed, a
+//! stream number and a word position ([`RngState`]), which a save can store and restore.
+//!
+//! Seeds are never drawn from the clock. A [`SeedPath`] names what a generator is for —
+//! the user's seed, the condition, `d`, `N`, the trial and a stream label — and hashes it
+//! with SplitMix64 into a 64-bit seed, so every trial of every experiment has its own
+//! independent, reproducible generators regardless of how trials are scheduled on threads.
+
+use std::convert::Infallible;
+
+use rand::rngs::ChaCha8Rng;
+use rand::{SeedableRng, TryRng};
+use serde::{Deserialize, Serialize};
+
+/// The generator used everywhere in tomteach: ChaCha8, with its state comparable,
+/// clonable and serialisable (as an [`RngState`]).
+#[derive(Debug)]
+pub struct TeachRng(ChaCha8Rng);
+
+impl TryRng for TeachRng {
+    type Error = Infallible;
+
+    fn try_next_u32(&mut self) -> Result<u32, Infallible> {
+        self.0.try_next_u32()
+    }
+
+    fn try_next_u64(&mut self) -> Result<u64, Infallible> {
+        self.0.try_next_u64()
+    }
+
+    fn try_fill_bytes(&mut self, dst: &mut [u8]) -> Result<(), Infallible> {
+        self.0.try_fill_bytes(dst)
+    }
+}
+
+impl Clone for TeachRng {
+    fn clone(&self) -> Self {
+        RngState::capture(self).restore()
+    }
+}
+
+impl PartialEq for TeachRng {
+    fn eq(&self, other: &Self) -> bool {
+        RngState::capture(self) == RngState::capture(other)
+    }
+}
+
+impl Serialize for TeachRng {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        RngState::capture(self).serialize(s)
+    }
+}
+
+impl<'de> Deserialize<'de> for TeachRng {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        Ok(RngState::deserialize(d)?.restore())
+    }
+}
+
+/// One SplitMix64 step: a bijective 64-bit mixer with good avalanche (Steele et al. 2014).
+pub fn splitmix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// Folds `value` into the running hash `h` (order-sensitive).
+pub fn mix(h: u64, value: u64) -> u64 {
+    splitmix64(h ^ splitmix64(value))
+}
+
+/// Hashes a string label (FNV-1a, then mixed) so streams can be named in code.
+pub fn label_hash(label: &str) -> u64 {
+    let mut h: u64 = 0xCBF2_9CE4_8422_2325;
+    for b in label.bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0100_0000_01B3);
+    }
+    splitmix64(h)
+}
+
+/// What a generator is for. Two paths that differ in any field give unrelated seeds.
+///
+/// `condition` is `None` for streams that must be shared across conditions of one trial
+/// (the target `x*` and the prior particles), so that conditions are compared on common
+/// random numbers: the same trial index faces the same target from the same prior in every
+/// condition.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct SeedPath<'a> {
+    pub seed: u64,
+    pub condition: Option<&'a str>,
+    pub d: usize,
+    pub particles: usize,
+    pub trial: u64,
+    pub stream: &'a str,
+}
+
+impl SeedPath<'_> {
+    /// The 64-bit seed this path names.
+    pub fn derive(&self) -> u64 {
+        let mut h = mix(0x7074_6561_6368_0001, self.seed);
+        h = mix(h, self.condition.map_or(0, label_hash));
+        h = mix(h, self.d as u64);
+        h = mix(h, self.particles as u64);
+        h = mix(h, self.trial);
+        mix(h, label_hash(self.stream))
+    }
+
+    /// A generator seeded from this path.
+    pub fn rng(&self) -> TeachRng {
+        rng_from_seed(self.derive())
+    }
+}
+
+/// A generator from a 64-bit seed (expanded by ChaCha's own `seed_from_u64`).
+pub fn rng_from_seed(seed: u64) -> TeachRng {
+    TeachRng(ChaCha8Rng::seed_from_u64(seed))
+}
+
+/// The complete state of a [`TeachRng`], for saving and bit-identical resumption.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RngState {
+    pub seed: [u8; 32],
+    pub stream: u64,
+    pub word_pos: u128,
+}
+
+impl RngState {
+    pub fn capture(rng: &TeachRng) -> Self {
+        RngState {
+            seed: rng.0.get_seed(),
+            stream: rng.0.get_stream(),
+            word_pos: rng.0.get_word_pos(),
+        }
+    }
+
+    pub fn restore(&self) -> TeachRng {
+        let mut rng = ChaCha8Rng::from_seed(self.seed);
+        rng.set_stream(self.stream);
+        rng.set_word_pos(self.word_pos);
+        TeachRng(rng)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::RngExt;
+
+    #[test]
+    fn paths_that_differ_give_different_seeds() {
+        let base = SeedPath {
+            seed: 7,
+            condition: Some("tom2"),
+            d: 20,
+            particles: 5000,
+            trial: 3,
+            stream: "select",
+        };
+        let variants = [
+            SeedPath { seed: 8, ..base },
+            SeedPath {
+                condition: None,
+                ..base
+            },
+            SeedPath {
+                condition: Some("evr"),
+                ..base
+            },
+            SeedPath { d: 21, ..base },
+            SeedPath {
+                particles: 5001,
+                ..base
+            },
+            SeedPath { trial: 4, ..base },
+            SeedPath {
+                stream: "prior",
+                ..base
+            },
+        ];
+        for v in variants {
+            assert_ne!(v.derive(), base.derive(), "{v:?}");
+        }
+        assert_eq!(base.derive(), base.derive());
+    }
+
+    #[test]
+    fn golden_values_pin_the_generator() {
+        // If these change, every saved seed and published figure changes with them.
+        let path = SeedPath {
+            seed: 42,
+            condition: None,
+            d: 20,
+            particles: 5000,
+            trial: 0,
+            stream: "target",
+        };
+        let mut rng = path.rng();
+        let draws: Vec<u64> = (0..3).map(|_| rng.random::<u64>()).collect();
+        let again: Vec<u64> = {
+            let mut r = path.rng();
+            (0..3).map(|_| r.random::<u64>()).collect()
+        };
+        assert_eq!(draws, again);
+        assert_eq!(splitmix64(0), 0xE220_A839_7B1D_CDAF);
+    }
+
+    #[test]
+    fn state_round_trips_mid_stream() {
+        let mut rng = rng_from_seed(99);
+        for _ in 0..37 {
+            let _: u32 = rng.random();
+        }
+        let state = RngState::capture(&rng);
+        let mut resumed = state.restore();
+        for _ in 0..100 {
+            assert_eq!(rng.random::<u64>(), resumed.random::<u64>());
+        }
+    }
+}

@@ -1,0 +1,251 @@
+//! Understanding statements (paper §3.3, §4.2): constraints `a·x ≥ 0` the learner sends to a
+//! teacher, which the teacher applies to its model of the learner — never to the learner.
+//!
+//! * **Mean statement** (first order, eq. 5): `a = x̄/|x̄|`, "this is what I believe".
+//! * **ToM-2 statement** (second order, eq. 6):
+//!   `a = argmin_a D(model | a·x ≥ 0 ‖ learner)`, with `D` the EMD under geodesic cost.
+//!
+//! # The ToM-2 candidate set (DESIGN §1)
+//!
+//! The learner does not know `x*`, so it uses the learner-side analogue of the curriculum
+//! set: bisectors from the model's particles toward the learner's (`l_k − m_k`), the
+//! learner's mean direction, the normalised difference of the two means, and both beliefs'
+//! top-`M` eigenvectors. A statement must be true of the learner: each candidate is oriented
+//! so the learner keeps the larger share of its mass, and candidates that would cut off
+//! more than `max_learner_cut` of it are dropped. Silence is a candidate too: when no
+//! statement lowers the scored model error, none is sent (a statement to an exact model can
+//! only make it worse).
+//!
+//! # Scoring
+//!
+//! Both beliefs are reduced once, with a shared offset ([`super::reduction`]), and one
+//! geodesic cost matrix serves every candidate: conditioning the model on `a` only drops
+//! its points with `a·m < 0` (the rows of each candidate's problem are a selection of the
+//! matrix's rows). Since the geodesic cost dominates the chord,
+//! the EMD is at least the distance between the two means (`W₁ ≥ |E m − E l|`); candidates
+//! are scored in increasing order of that bound and the rest skipped once the bound reaches
+//! the best score, which leaves the argmin unchanged.
+
+use nalgebra::DVector;
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+
+use super::belief::Belief;
+use super::error::ModelError;
+use super::query::{cut_masses, stack};
+use super::reduction::{reduce, EmdPoints};
+use super::sphere::normalize;
+use super::transport::{CostMatrix, TransportSolver};
+
+/// Which policy chose a statement.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StatementKind {
+    Mean,
+    Tom2,
+}
+
+/// ToM-2 selection settings. Settings, not constants.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct StatementSettings {
+    /// Candidate directions in all (the fixed ones first, the rest particle bisectors).
+    pub candidates: usize,
+    /// Top-`M` eigenvectors taken from each belief.
+    pub eigenvectors: usize,
+    /// A statement may cut off at most this share of the learner's own mass.
+    pub max_learner_cut: f64,
+    /// Points per belief when scoring candidates.
+    pub scoring_points: EmdPoints,
+}
+
+impl Default for StatementSettings {
+    fn default() -> Self {
+        StatementSettings {
+            candidates: 64,
+            eigenvectors: 8,
+            max_learner_cut: 0.1,
+            scoring_points: EmdPoints::Reduced(200),
+        }
+    }
+}
+
+impl StatementSettings {
+    pub fn validate(&self) -> Result<(), ModelError> {
+        if !(0.0..0.5).contains(&self.max_learner_cut) {
+            return Err(ModelError::Fraction {
+                what: "largest learner cut of a statement",
+                range: "[0, 0.5)",
+                got: self.max_learner_cut,
+            });
+        }
+        self.scoring_points.validate()?;
+        Ok(())
+    }
+}
+
+/// A statement the learner sends: "my belief is consistent with `a·x ≥ 0`".
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct UnderstandingStatement {
+    pub kind: StatementKind,
+    pub direction: DVector<f64>,
+    /// The share of the learner's own mass the statement cuts off (0 for a true one).
+    pub learner_removed: f64,
+    /// ToM-2 only: the scored model error before and after (scoring reduction).
+    pub scored: Option<(f64, f64)>,
+}
+
+/// The outcome of ToM-2 selection.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Tom2Choice {
+    Send(UnderstandingStatement),
+    /// No candidate lowered the scored model error below `baseline`.
+    Silence {
+        baseline: f64,
+    },
+}
+
+/// The mean statement (eq. 5), or `None` when the mean is zero.
+pub fn mean_statement(learner: &Belief) -> Option<UnderstandingStatement> {
+    let a = normalize(learner.mean()).ok()?;
+    let learner_removed = learner.removed_mass(&a);
+    Some(UnderstandingStatement {
+        kind: StatementKind::Mean,
+        direction: a,
+        learner_removed,
+        scored: None,
+    })
+}
+
+/// The ToM-2 candidate directions, oriented to be true of the learner and filtered by
+/// `max_learner_cut`, with the learner mass each cuts off.
+pub fn tom2_candidates<R: Rng + ?Sized>(
+    learner: &Belief,
+    model: &Belief,
+    settings: &StatementSettings,
+    rng: &mut R,
+) -> Vec<(DVector<f64>, f64)> {
+    let d = learner.dim();
+    let m = settings.eigenvectors.min(d);
+    let mut dirs: Vec<DVector<f64>> = Vec::with_capacity(settings.candidates);
+    let learner_mean = learner.mean();
+    dirs.extend(normalize(learner_mean.clone()).ok());
+    dirs.extend(normalize(&learner_mean - model.mean()).ok());
+    dirs.extend(learner.top_eigenvectors(m));
+    dirs.extend(model.top_eigenvectors(m));
+    dirs.truncate(settings.candidates);
+    // Bisectors of random (learner, model) particle pairs; a pair at the same point gives
+    // no direction, so the draws are bounded rather than retried forever.
+    for _ in 0..4 * settings.candidates {
+        if dirs.len() >= settings.candidates {
+            break;
+        }
+        let l = DVector::from_column_slice(learner.particle(learner.sample_index(rng)));
+        let k = DVector::from_column_slice(model.particle(model.sample_index(rng)));
+        dirs.extend(normalize(l - k).ok());
+    }
+    let masses = cut_masses(learner, &stack(d, &dirs));
+    dirs.into_iter()
+        .zip(masses)
+        .filter_map(|(a, (below, above))| {
+            let (a, cut) = if below <= above {
+                (a, below)
+            } else {
+                (-a, above)
+            };
+            (cut <= settings.max_learner_cut).then_some((a, cut))
+        })
+        .collect()
+}
+
+/// The model conditioned on a statement, over its reduced points: the rows `kept` (those
+/// with `a·m ≥ 0`) with their weights renormalised. With reduced (equal-weight) points the
+/// conditioned set is reduced again to the same count by systematic resampling with the
+/// shared `offset`, so every candidate is scored by an equal-weight assignment — the fast
+/// case of the solver — and a candidate that cuts nothing reproduces the baseline exactly.
+fn condition(
+    kept: &[usize],
+    weights: &[f64],
+    points: EmdPoints,
+    offset: f64,
+) -> Option<(Vec<usize>, Vec<f64>)> {
+    if kept.is_empty() {
+        return None;
+    }
+    match points {
+        EmdPoints::Reduced(_) => {
+            let (n, k) = (weights.len(), kept.len());
+            let rows = (0..n)
+                .map(|j| kept[(((j as f64 + offset) * k as f64 / n as f64) as usize).min(k - 1)])
+                .collect();
+            Some((rows, vec![1.0 / n as f64; n]))
+        }
+        EmdPoints::Full => {
+            let total: f64 = kept.iter().map(|&j| weights[j]).sum();
+            Some((
+                kept.to_vec(),
+                kept.iter().map(|&j| weights[j] / total).collect(),
+            ))
+        }
+    }
+}
+
+/// ToM-2 selection (eq. 6). `offset ∈ [0,1)` is the shared reduction offset.
+pub fn tom2_statement<R: Rng + ?Sized>(
+    learner: &Belief,
+    model: &Belief,
+    settings: &StatementSettings,
+    offset: f64,
+    rng: &mut R,
+    solver: &mut TransportSolver,
+) -> Result<Tom2Choice, ModelError> {
+    let candidates = tom2_candidates(learner, model, settings, rng);
+    let m = reduce(model, settings.scoring_points, offset);
+    let l = reduce(learner, settings.scoring_points, offset);
+    let cost = CostMatrix::geodesic(&m.points, &l.points);
+    let baseline = solver.emd(&cost, &m.weights, &l.weights)?;
+    let l_mean = &l.points * DVector::from_column_slice(&l.weights);
+
+    // The conditioned model of each candidate, as rows of the cost matrix with weights,
+    // and the mean-distance lower bound of its EMD.
+    let mut scored: Vec<(usize, Vec<usize>, Vec<f64>, f64)> = Vec::with_capacity(candidates.len());
+    for (k, (a, _)) in candidates.iter().enumerate() {
+        let s = m.points.tr_mul(a);
+        let kept: Vec<usize> = (0..s.len())
+            .filter(|&j| s[j] >= 0.0 && m.weights[j] > 0.0)
+            .collect();
+        let Some((rows, w)) = condition(&kept, &m.weights, settings.scoring_points, offset) else {
+            continue; // the statement would leave the teacher's model empty
+        };
+        let mut mean = DVector::zeros(m.points.nrows());
+        for (&r, &w) in rows.iter().zip(&w) {
+            mean.axpy(w, &m.points.column(r), 1.0);
+        }
+        scored.push((k, rows, w, (mean - &l_mean).norm()));
+    }
+    scored.sort_by(|a, b| a.3.total_cmp(&b.3));
+
+    let mut best: Option<(usize, f64)> = None;
+    for (k, rows, w, bound) in &scored {
+        let incumbent = best.map_or(baseline, |(_, v)| v);
+        if *bound >= incumbent {
+            break;
+        }
+        let sub = CostMatrix::from_fn(rows.len(), cost.cols(), |i, j| cost.get(rows[i], j));
+        let value = solver.emd(&sub, w, &l.weights)?;
+        if value < incumbent {
+            best = Some((*k, value));
+        }
+    }
+    Ok(match best {
+        Some((k, value)) => {
+            let (direction, learner_removed) = candidates[k].clone();
+            Tom2Choice::Send(UnderstandingStatement {
+                kind: StatementKind::Tom2,
+                direction,
+                learner_removed,
+                scored: Some((baseline, value)),
+            })
+        }
+        None => Tom2Choice::Silence { baseline },
+    })
+}

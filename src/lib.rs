@@ -1,0 +1,17 @@
+//! tomteach: a terminal teaching console for preference-based reward learning in
+//! human–autonomy teams, after Mirenzi & Admoni, "Synchronizing Beliefs with Second-Order
+//! Theory-of-Mind in Human-Autonomy Teams".
+//!
+//! Layers, each importing only those below it:
+//!
+//! - [`core`]: the numerical model — points on the sphere, particle beliefs, queries,
+//!   understanding statements, exact EMD, seeded randomness. No I/O, no UI.
+//! - [`sim`]: conditions, teachers and the step-able multi-teacher session used by the
+//!   batch runner and the console alike. No UI.
+//!
+//! The terminal UI (ratatui, crossterm) lives above these and is never named by them; a test
+//! (`tests/layering.rs`) enforces that.
+
+pub mod cli;
+pub mod core;
+pub mod sim;

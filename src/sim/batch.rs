@@ -1,0 +1,383 @@
+//! Running a plan into an output directory: in parallel, resumable, shardable.
+//!
+//! Layout of `DIR`:
+//!
+//! * `plan.json` — the experiment, its settings and the shard; a rerun into the same
+//!   directory must match it.
+//! * `runs/<key>.csv` — one file per completed run, written atomically as each finishes.
+//!   A rerun skips runs whose file exists, so an interrupted sweep resumes where it stopped.
+//! * `rounds.csv`, `summary.csv`, `manifest.json` — assembled from the run files in the
+//!   plan's canonical order, so the output does not depend on `--jobs` or on scheduling.
+//!
+//! Interruption (Ctrl-C or SIGTERM) stops new runs from starting, lets the running ones
+//! finish, and still assembles valid CSVs of every completed run.
+
+use std::collections::BTreeMap;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::experiment::{Experiment, Plan, PlanSettings, RoundRow, Run};
+use super::report::{
+    read_rows, rows_csv, summarise, summary_csv, write_atomic, Manifest, Protocol, ReportError,
+    SummaryRow,
+};
+use super::session::SessionError;
+
+/// A deterministic slice of a plan: runs whose index `i` has `i mod count = index − 1`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// From 1.
+    pub index: usize,
+    pub count: usize,
+}
+
+impl Shard {
+    pub fn parse(s: &str) -> Result<Self, String> {
+        let (k, n) = s
+            .split_once('/')
+            .ok_or_else(|| format!("'{s}' is not of the form K/N (e.g. 2/8)"))?;
+        let index: usize = k
+            .trim()
+            .parse()
+            .map_err(|_| format!("'{k}' is not a shard number"))?;
+        let count: usize = n
+            .trim()
+            .parse()
+            .map_err(|_| format!("'{n}' is not a shard count"))?;
+        if count == 0 || index == 0 || index > count {
+            return Err(format!("shard {index}/{count}: need 1 ≤ K ≤ N"));
+        }
+        Ok(Shard { index, count })
+    }
+
+    fn contains(&self, i: usize) -> bool {
+        i % self.count == self.index - 1
+    }
+}
+
+impl std::fmt::Display for Shard {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.index, self.count)
+    }
+}
+
+/// What `plan.json` records.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanRecord {
+    pub experiment: Experiment,
+    pub settings: PlanSettings,
+    pub shard: Option<Shard>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum BatchError {
+    #[error(transparent)]
+    Report(#[from] ReportError),
+    #[error("{dir}: holds a different run ({found}); choose another --out or remove it")]
+    Mismatch { dir: PathBuf, found: String },
+    #[error("run {run}: {source}")]
+    Session { run: String, source: SessionError },
+    #[error("merge: {0}")]
+    Merge(String),
+}
+
+/// Observes progress (the CLI draws a bar; tests pass [`Quiet`]).
+pub trait Progress: Sync {
+    fn start(&self, _total: usize, _already_done: usize) {}
+    fn run_done(&self) {}
+    fn finish(&self) {}
+}
+
+/// No progress output.
+pub struct Quiet;
+impl Progress for Quiet {}
+
+pub struct BatchOptions<'a> {
+    pub jobs: usize,
+    pub shard: Option<Shard>,
+    pub interrupt: Arc<AtomicBool>,
+    pub progress: &'a dyn Progress,
+}
+
+/// How a batch ended.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BatchOutcome {
+    pub runs_total: usize,
+    pub runs_done: usize,
+    pub interrupted: bool,
+    pub rows: Vec<RoundRow>,
+    pub summary: Vec<SummaryRow>,
+}
+
+impl BatchOutcome {
+    pub fn complete(&self) -> bool {
+        self.runs_done == self.runs_total
+    }
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ReportError + '_ {
+    move |e| ReportError::io(path, e)
+}
+
+/// Creates `dir` (and `dir/runs`) and checks that it can be written.
+pub fn prepare_dir(dir: &Path) -> Result<(), ReportError> {
+    let runs = dir.join("runs");
+    fs::create_dir_all(&runs).map_err(io(dir))?;
+    let probe = dir.join(".write-test");
+    fs::write(&probe, b"").map_err(io(dir))?;
+    fs::remove_file(&probe).map_err(io(dir))?;
+    Ok(())
+}
+
+fn check_plan_record(dir: &Path, record: &PlanRecord) -> Result<(), BatchError> {
+    let path = dir.join("plan.json");
+    match fs::read(&path) {
+        Ok(bytes) => {
+            let found: PlanRecord = serde_json::from_slice(&bytes)
+                .map_err(|e| ReportError::format(&path, format!("not a tomteach plan: {e}")))?;
+            if &found != record {
+                return Err(BatchError::Mismatch {
+                    dir: dir.to_path_buf(),
+                    found: describe(&found),
+                });
+            }
+            Ok(())
+        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            let json = serde_json::to_vec_pretty(record).expect("plan records serialise");
+            write_atomic(&path, &json)?;
+            Ok(())
+        }
+        Err(e) => Err(ReportError::io(&path, e).into()),
+    }
+}
+
+fn describe(r: &PlanRecord) -> String {
+    let shard = r.shard.map_or(String::new(), |s| format!(", shard {s}"));
+    format!(
+        "{} with {} trials, d {:?}, N {:?}, T {}, u {:?}, seed {}{shard}",
+        r.experiment,
+        r.settings.trials,
+        r.settings.dims,
+        r.settings.particles,
+        r.settings.rounds,
+        r.settings.budgets,
+        r.settings.seed
+    )
+}
+
+fn run_path(dir: &Path, run: &Run) -> PathBuf {
+    dir.join("runs").join(format!("{}.csv", run.key()))
+}
+
+/// Runs `plan` (or its shard) into `dir`, resuming whatever is already there.
+pub fn run_plan(
+    plan: &Plan,
+    dir: &Path,
+    options: &BatchOptions,
+) -> Result<BatchOutcome, BatchError> {
+    let started = Instant::now();
+    prepare_dir(dir)?;
+    let record = PlanRecord {
+        experiment: plan.experiment,
+        settings: plan.settings.clone(),
+        shard: options.shard,
+    };
+    check_plan_record(dir, &record)?;
+    let mine: Vec<Run> = plan
+        .runs
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| options.shard.is_none_or(|s| s.contains(*i)))
+        .map(|(_, r)| *r)
+        .collect();
+    let todo: Vec<Run> = mine
+        .iter()
+        .filter(|r| !run_path(dir, r).exists())
+        .copied()
+        .collect();
+    options.progress.start(mine.len(), mine.len() - todo.len());
+
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(options.jobs.max(1))
+        .build()
+        .map_err(|e| {
+            BatchError::Merge(format!("cannot start {} worker threads: {e}", options.jobs))
+        })?;
+    let failure: Mutex<Option<BatchError>> = Mutex::new(None);
+    pool.install(|| {
+        todo.par_iter().for_each(|run| {
+            if options.interrupt.load(Ordering::Relaxed)
+                || failure.lock().is_ok_and(|f| f.is_some())
+            {
+                return;
+            }
+            let result = plan
+                .play(run)
+                .map_err(|source| BatchError::Session {
+                    run: run.key(),
+                    source,
+                })
+                .and_then(|rows| Ok(write_atomic(&run_path(dir, run), &rows_csv(&rows)?)?));
+            match result {
+                Ok(()) => options.progress.run_done(),
+                Err(e) => {
+                    if let Ok(mut f) = failure.lock() {
+                        f.get_or_insert(e);
+                    }
+                }
+            }
+        })
+    });
+    options.progress.finish();
+    if let Some(e) = failure.into_inner().ok().flatten() {
+        return Err(e);
+    }
+    let outcome = assemble(dir, &mine)?;
+    let interrupted = options.interrupt.load(Ordering::Relaxed) && !outcome.complete();
+    let manifest = manifest(
+        plan.experiment,
+        &plan.settings,
+        options.shard,
+        &outcome,
+        started.elapsed().as_secs_f64(),
+        options.jobs,
+    );
+    write_manifest(dir, &manifest)?;
+    Ok(BatchOutcome {
+        interrupted,
+        ..outcome
+    })
+}
+
+/// Reads the run files of `runs` that exist and writes `rounds.csv` and `summary.csv`.
+fn assemble(dir: &Path, runs: &[Run]) -> Result<BatchOutcome, BatchError> {
+    let mut rows = Vec::new();
+    let mut done = 0;
+    for run in runs {
+        let path = run_path(dir, run);
+        if path.exists() {
+            rows.extend(read_rows(&path)?);
+            done += 1;
+        }
+    }
+    let summary = summarise(&rows);
+    write_atomic(&dir.join("rounds.csv"), &rows_csv(&rows)?)?;
+    write_atomic(&dir.join("summary.csv"), &summary_csv(&summary)?)?;
+    Ok(BatchOutcome {
+        runs_total: runs.len(),
+        runs_done: done,
+        interrupted: false,
+        rows,
+        summary,
+    })
+}
+
+fn manifest(
+    experiment: Experiment,
+    settings: &PlanSettings,
+    shard: Option<Shard>,
+    outcome: &BatchOutcome,
+    wall_time_s: f64,
+    threads: usize,
+) -> Manifest {
+    Manifest {
+        tool: "tomteach".into(),
+        version: env!("CARGO_PKG_VERSION").into(),
+        experiment,
+        settings: settings.clone(),
+        shard: shard.map(|s| s.to_string()),
+        runs_total: outcome.runs_total,
+        runs_done: outcome.runs_done,
+        complete: outcome.complete(),
+        wall_time_s,
+        threads,
+        protocol: Protocol {
+            seats: 4,
+            turns_per_seat: 2,
+            statement_scoring_points: "200".into(),
+            model_emd: "EMD between the model of the seat that taught the round and the learner, after the round".into(),
+            seeds: "every generator seeded from (seed, condition, d, N, trial, stream); target and prior shared across conditions".into(),
+        },
+    }
+}
+
+fn write_manifest(dir: &Path, manifest: &Manifest) -> Result<(), ReportError> {
+    let json = serde_json::to_vec_pretty(manifest).expect("manifests serialise");
+    write_atomic(&dir.join("manifest.json"), &json)
+}
+
+/// Combines shard directories into `out`, which then holds exactly what one unsharded run
+/// of the same plan would have written (but for the wall time).
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(Plan, BatchOutcome), BatchError> {
+    let started = Instant::now();
+    let mut record: Option<PlanRecord> = None;
+    let mut sources: BTreeMap<String, PathBuf> = BTreeMap::new();
+    let mut wall = 0.0;
+    for dir in dirs {
+        let path = dir.join("plan.json");
+        let bytes = fs::read(&path).map_err(io(&path))?;
+        let found: PlanRecord = serde_json::from_slice(&bytes)
+            .map_err(|e| ReportError::format(&path, format!("not a tomteach plan: {e}")))?;
+        let unsharded = PlanRecord {
+            shard: None,
+            ..found
+        };
+        match &record {
+            None => record = Some(unsharded),
+            Some(r) if *r != unsharded => {
+                return Err(BatchError::Merge(format!(
+                    "{} holds {}, which differs from {}",
+                    dir.display(),
+                    describe(&unsharded),
+                    describe(r)
+                )))
+            }
+            Some(_) => {}
+        }
+        if let Ok(m) = fs::read(dir.join("manifest.json")) {
+            if let Ok(m) = serde_json::from_slice::<Manifest>(&m) {
+                wall += m.wall_time_s;
+            }
+        }
+        let runs = dir.join("runs");
+        for entry in fs::read_dir(&runs).map_err(io(&runs))?.flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            if name.ends_with(".csv") {
+                sources.entry(name).or_insert(entry.path());
+            }
+        }
+    }
+    let record = record.ok_or_else(|| BatchError::Merge("no directories given".into()))?;
+    let plan = Plan::new(record.experiment, record.settings.clone())
+        .map_err(|e| BatchError::Merge(e.to_string()))?;
+    prepare_dir(out)?;
+    check_plan_record(out, &record)?;
+    for run in &plan.runs {
+        let name = format!("{}.csv", run.key());
+        if let Some(src) = sources.get(&name) {
+            let target = run_path(out, run);
+            if src != &target {
+                let bytes = fs::read(src).map_err(io(src))?;
+                write_atomic(&target, &bytes)?;
+            }
+        }
+    }
+    let outcome = assemble(out, &plan.runs)?;
+    let manifest = manifest(
+        plan.experiment,
+        &plan.settings,
+        None,
+        &outcome,
+        wall + started.elapsed().as_secs_f64(),
+        0,
+    );
+    write_manifest(out, &manifest)?;
+    Ok((plan, outcome))
+}

@@ -1,0 +1,343 @@
+//! The paper's simulation study (§6) and the sweep it leaves for later, as plans of
+//! independent runs.
+//!
+//! A *run* is one trial of one configuration (condition, `d`, `N`, budget `u`): a whole
+//! simulated session of `T` rounds. Runs share nothing, and every generator of a run is
+//! seeded from (seed, condition, d, N, trial, stream), so a plan gives the same numbers
+//! however its runs are scheduled — on one thread, many, or many machines.
+//!
+//! | experiment | configurations (defaults) |
+//! |---|---|
+//! | `fig2a` | the five conditions at d = 20, N = 5000, u = 1 |
+//! | `fig2b` | ToM-2 with u ∈ {0, 1, 2, 4, 6} (u = 0 is uninformed) plus Ideal, d = 20 |
+//! | `fig2c` | EVR and Ideal at (d, N) = (20, 5000) and (40, 10000) |
+//! | `gap`   | EVR and Ideal over d ∈ {10, 20, 40, 80} with N = 250·d (the paper's density) |
+
+use std::fmt;
+use std::str::FromStr;
+
+use serde::{Deserialize, Serialize};
+
+use crate::core::reduction::EmdPoints;
+
+use super::condition::Condition;
+use super::session::{MetricScope, Session, SessionConfig, SessionError};
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Experiment {
+    Fig2a,
+    Fig2b,
+    Fig2c,
+    Gap,
+}
+
+impl Experiment {
+    pub const ALL: [Experiment; 4] = [
+        Experiment::Fig2a,
+        Experiment::Fig2b,
+        Experiment::Fig2c,
+        Experiment::Gap,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Experiment::Fig2a => "fig2a",
+            Experiment::Fig2b => "fig2b",
+            Experiment::Fig2c => "fig2c",
+            Experiment::Gap => "gap",
+        }
+    }
+
+    /// The paper's settings for this experiment.
+    pub fn defaults(self) -> PlanSettings {
+        let base = PlanSettings {
+            trials: 50,
+            dims: vec![20],
+            particles: vec![5000],
+            rounds: 40,
+            budgets: vec![1],
+            seed: 0,
+            emd_points: EmdPoints::Reduced(500),
+        };
+        match self {
+            Experiment::Fig2a => base,
+            Experiment::Fig2b => PlanSettings {
+                budgets: vec![0, 1, 2, 4, 6],
+                ..base
+            },
+            Experiment::Fig2c => PlanSettings {
+                dims: vec![20, 40],
+                particles: vec![5000, 10000],
+                ..base
+            },
+            Experiment::Gap => PlanSettings {
+                dims: vec![10, 20, 40, 80],
+                particles: vec![2500, 5000, 10000, 20000],
+                ..base
+            },
+        }
+    }
+}
+
+impl fmt::Display for Experiment {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Experiment {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Experiment::ALL
+            .into_iter()
+            .find(|e| e.name() == s)
+            .ok_or_else(|| {
+                format!("unknown experiment '{s}' (expected fig2a, fig2b, fig2c, gap or all)")
+            })
+    }
+}
+
+/// The settings a researcher can change. `particles` pairs with `dims` element by element
+/// (one value applies to every `d`).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PlanSettings {
+    pub trials: u64,
+    pub dims: Vec<usize>,
+    pub particles: Vec<usize>,
+    pub rounds: usize,
+    pub budgets: Vec<usize>,
+    pub seed: u64,
+    pub emd_points: EmdPoints,
+}
+
+/// One trial of one configuration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct Run {
+    pub experiment: Experiment,
+    pub condition: Condition,
+    pub d: usize,
+    pub particles: usize,
+    pub budget: usize,
+    pub trial: u64,
+}
+
+impl Run {
+    /// A file-name-safe key, unique within a plan.
+    pub fn key(&self) -> String {
+        format!(
+            "{}-{}-d{}-n{}-u{}-t{}",
+            self.experiment, self.condition, self.d, self.particles, self.budget, self.trial
+        )
+    }
+}
+
+/// A validated experiment: its settings and its runs in canonical order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Plan {
+    pub experiment: Experiment,
+    pub settings: PlanSettings,
+    pub runs: Vec<Run>,
+}
+
+/// A problem with an experiment's settings, naming the flag.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{flag}: {message}")]
+pub struct PlanError {
+    pub flag: &'static str,
+    pub message: String,
+}
+
+fn bad(flag: &'static str, message: impl Into<String>) -> PlanError {
+    PlanError {
+        flag,
+        message: message.into(),
+    }
+}
+
+impl Plan {
+    pub fn new(experiment: Experiment, settings: PlanSettings) -> Result<Self, PlanError> {
+        if settings.trials == 0 {
+            return Err(bad("--trials", "must be at least 1"));
+        }
+        if settings.rounds == 0 {
+            return Err(bad("--rounds", "must be at least 1"));
+        }
+        if settings.dims.is_empty() {
+            return Err(bad("--dims", "needs at least one dimension"));
+        }
+        if let Some(d) = settings.dims.iter().find(|&&d| d < 2) {
+            return Err(bad(
+                "--dims",
+                format!("every d must be at least 2 (got {d})"),
+            ));
+        }
+        if let Some(n) = settings.particles.iter().find(|&&n| n == 0) {
+            return Err(bad(
+                "--particles",
+                format!("every N must be at least 1 (got {n})"),
+            ));
+        }
+        let pairs: Vec<(usize, usize)> = match settings.particles.len() {
+            1 => settings
+                .dims
+                .iter()
+                .map(|&d| (d, settings.particles[0]))
+                .collect(),
+            n if n == settings.dims.len() => settings
+                .dims
+                .iter()
+                .copied()
+                .zip(settings.particles.iter().copied())
+                .collect(),
+            n => {
+                return Err(bad(
+                    "--particles",
+                    format!(
+                        "give one N, or one per dimension ({} for --dims), not {n}",
+                        settings.dims.len()
+                    ),
+                ))
+            }
+        };
+        if settings.budgets.is_empty() {
+            return Err(bad("--budgets", "needs at least one budget"));
+        }
+        if let Some(u) = settings
+            .budgets
+            .iter()
+            .find(|&&u| u > super::session::MAX_BUDGET)
+        {
+            return Err(bad(
+                "--budgets",
+                format!(
+                    "a budget is at most {} (got {u})",
+                    super::session::MAX_BUDGET
+                ),
+            ));
+        }
+        if let EmdPoints::Reduced(0) = settings.emd_points {
+            return Err(bad("--emd-points", "must be at least 1, or 'full'"));
+        }
+        // Configurations: (condition, budget) per experiment, over every (d, N).
+        let configs: Vec<(Condition, usize)> = match experiment {
+            Experiment::Fig2a => Condition::ALL
+                .into_iter()
+                .map(|c| {
+                    (
+                        c,
+                        if c.statements().is_some() {
+                            settings.budgets[0]
+                        } else {
+                            0
+                        },
+                    )
+                })
+                .collect(),
+            Experiment::Fig2b => settings
+                .budgets
+                .iter()
+                .map(|&u| (Condition::Tom2, u))
+                .chain([(Condition::Ideal, 0)])
+                .collect(),
+            Experiment::Fig2c | Experiment::Gap => vec![(Condition::Evr, 0), (Condition::Ideal, 0)],
+        };
+        let mut runs = Vec::new();
+        for &(d, particles) in &pairs {
+            for &(condition, budget) in &configs {
+                for trial in 0..settings.trials {
+                    runs.push(Run {
+                        experiment,
+                        condition,
+                        d,
+                        particles,
+                        budget,
+                        trial,
+                    });
+                }
+            }
+        }
+        Ok(Plan {
+            experiment,
+            settings,
+            runs,
+        })
+    }
+
+    /// The session a run plays: the paper's protocol with this plan's settings, measuring
+    /// only the model of the seat that just taught.
+    pub fn session_config(&self, run: &Run) -> SessionConfig {
+        SessionConfig {
+            d: run.d,
+            particles: run.particles,
+            rounds: self.settings.rounds,
+            budget: run.budget,
+            seed: self.settings.seed,
+            trial: run.trial,
+            emd_points: self.settings.emd_points,
+            metric_scope: MetricScope::ActiveSeat,
+            ..SessionConfig::paper(run.condition)
+        }
+    }
+
+    /// Plays one run to the end and returns its rows, round 0 first.
+    pub fn play(&self, run: &Run) -> Result<Vec<RoundRow>, SessionError> {
+        let mut session = Session::new(self.session_config(run))?;
+        session.run_simulated()?;
+        Ok(session
+            .metrics()
+            .iter()
+            .map(|m| {
+                let seat = m.seat.or((m.round == 0).then_some(0));
+                RoundRow {
+                    experiment: run.experiment,
+                    condition: run.condition,
+                    d: run.d,
+                    particles: run.particles,
+                    budget: run.budget,
+                    trial: run.trial,
+                    round: m.round,
+                    seat: m.seat.map(|s| s + 1),
+                    alignment: m.alignment,
+                    model_emd: seat.and_then(|s| m.model_emd.get(s).copied().flatten()),
+                    floor: m.floor,
+                    removed_mass: m.removed_mass,
+                    statements_sent: m.statements_sent,
+                    statements_withheld: m.statements_withheld,
+                    resamples: m.resamples,
+                    regenerations: m.regenerations,
+                    rejected: m.rejected,
+                }
+            })
+            .collect())
+    }
+}
+
+/// One row of `rounds.csv` (DESIGN §4): one round of one run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RoundRow {
+    pub experiment: Experiment,
+    pub condition: Condition,
+    pub d: usize,
+    pub particles: usize,
+    pub budget: usize,
+    pub trial: u64,
+    /// 0 is the prior.
+    pub round: usize,
+    /// The seat that taught this round, from 1 (empty for round 0).
+    pub seat: Option<usize>,
+    pub alignment: f64,
+    /// EMD between that seat's model and the learner after the round (empty for EVR).
+    pub model_emd: Option<f64>,
+    /// The EMD's sampling floor at the learner's belief.
+    pub floor: f64,
+    /// `V(a)` on the learner of the applied constraint.
+    pub removed_mass: Option<f64>,
+    pub statements_sent: usize,
+    pub statements_withheld: usize,
+    /// Cumulative counts of the learner's belief.
+    pub resamples: u64,
+    pub regenerations: u64,
+    pub rejected: u64,
+}

@@ -1,0 +1,423 @@
+//! Figures like the paper's Fig. 2, as PNG and SVG, drawn with plotters.
+//!
+//! Text is rendered from the DejaVu Sans font compiled into the binary (the `dejavu`
+//! crate), so no system fonts are needed. Colours are the Okabe–Ito palette, which stays
+//! distinguishable under the common colour-vision deficiencies; curves also differ in line
+//! style where colour alone would carry the meaning.
+
+use std::path::Path;
+use std::sync::Once;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::FontStyle;
+
+use super::condition::Condition;
+use super::experiment::Experiment;
+use super::report::{ReportError, SummaryRow};
+
+/// Okabe & Ito (2008), colour-blind-safe.
+pub const PALETTE: [RGBColor; 7] = [
+    RGBColor(0, 114, 178),   // blue
+    RGBColor(213, 94, 0),    // vermillion
+    RGBColor(0, 158, 115),   // bluish green
+    RGBColor(204, 121, 167), // reddish purple
+    RGBColor(230, 159, 0),   // orange
+    RGBColor(86, 180, 233),  // sky blue
+    RGBColor(0, 0, 0),       // black
+];
+
+fn register_fonts() {
+    static ONCE: Once = Once::new();
+    ONCE.call_once(|| {
+        // The embedded font is valid; if registration failed, text drawing would report it.
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Bold, dejavu::sans::bold());
+    });
+}
+
+/// A curve: mean ± std against rounds (or any x).
+#[derive(Debug, Clone)]
+pub struct Curve {
+    pub label: String,
+    pub color: RGBColor,
+    pub dashed: bool,
+    /// (x, mean, std)
+    pub points: Vec<(f64, f64, f64)>,
+}
+
+fn condition_color(c: Condition) -> RGBColor {
+    match c {
+        Condition::Evr => PALETTE[6],
+        Condition::Ideal => PALETTE[0],
+        Condition::Uninformed => PALETTE[1],
+        Condition::Mean => PALETTE[4],
+        Condition::Tom2 => PALETTE[2],
+    }
+}
+
+fn condition_label(c: Condition) -> &'static str {
+    match c {
+        Condition::Evr => "EVR (learner-guided)",
+        Condition::Ideal => "Ideal",
+        Condition::Uninformed => "Uninformed",
+        Condition::Mean => "Mean-informed",
+        Condition::Tom2 => "ToM-2-informed",
+    }
+}
+
+type Panel<'a, DB> = DrawingArea<DB, Shift>;
+
+fn draw_panel<DB: DrawingBackend>(
+    area: &Panel<DB>,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    curves: &[Curve],
+    floor: Option<&Curve>,
+) -> Result<(), String> {
+    let all = curves.iter().chain(floor).flat_map(|c| c.points.iter());
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for &(x, m, s) in all {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(m - s);
+        y1 = y1.max(m + s);
+    }
+    if x0 > x1 {
+        (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
+    }
+    let pad = ((y1 - y0) * 0.05).max(1e-3);
+    let (y0, y1) = (y0.min(0.0) - pad, y1 + pad);
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 22).into_font())
+        .margin(12)
+        .x_label_area_size(42)
+        .y_label_area_size(62)
+        .build_cartesian_2d(x0..x1.max(x0 + 1.0), y0..y1)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .x_label_formatter(&|x| {
+            if (x - x.round()).abs() < 1e-9 {
+                format!("{x:.0}")
+            } else {
+                format!("{x:.2}")
+            }
+        })
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 17))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    for c in curves {
+        let band: Vec<(f64, f64)> = c
+            .points
+            .iter()
+            .map(|&(x, m, s)| (x, m + s))
+            .chain(c.points.iter().rev().map(|&(x, m, s)| (x, m - s)))
+            .collect();
+        chart
+            .draw_series(std::iter::once(Polygon::new(
+                band,
+                c.color.mix(0.15).filled(),
+            )))
+            .map_err(|e| e.to_string())?;
+    }
+    for c in curves.iter().chain(floor) {
+        let style = ShapeStyle::from(&c.color).stroke_width(if c.dashed { 2 } else { 3 });
+        let pts = c.points.iter().map(|&(x, m, _)| (x, m));
+        let legend_style = style;
+        let anno = if c.dashed {
+            chart
+                .draw_series(DashedLineSeries::new(pts, 8, 5, style))
+                .map_err(|e| e.to_string())?
+        } else {
+            chart
+                .draw_series(LineSeries::new(pts, style))
+                .map_err(|e| e.to_string())?
+        };
+        anno.label(c.label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], legend_style));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .label_font(("sans-serif", 15))
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(180, 180, 180))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+/// Draws into a PNG and an SVG of the same picture.
+fn render(dir: &Path, stem: &str, size: (u32, u32), figure: &Figure) -> Result<(), ReportError> {
+    register_fonts();
+    let png = dir.join(format!("{stem}.png"));
+    {
+        let root = BitMapBackend::new(&png, size).into_drawing_area();
+        root.fill(&WHITE)
+            .map_err(|e| ReportError::format(&png, e.to_string()))?;
+        figure
+            .draw(&root)
+            .map_err(|e| ReportError::format(&png, e))?;
+        root.present()
+            .map_err(|e| ReportError::format(&png, e.to_string()))?;
+    }
+    let svg = dir.join(format!("{stem}.svg"));
+    {
+        let root = SVGBackend::new(&svg, size).into_drawing_area();
+        root.fill(&WHITE)
+            .map_err(|e| ReportError::format(&svg, e.to_string()))?;
+        figure
+            .draw(&root)
+            .map_err(|e| ReportError::format(&svg, e))?;
+        root.present()
+            .map_err(|e| ReportError::format(&svg, e.to_string()))?;
+    }
+    Ok(())
+}
+
+/// A figure's content, independent of the backend.
+struct Figure {
+    panels: Vec<PanelSpec>,
+}
+
+struct PanelSpec {
+    title: String,
+    x_label: String,
+    y_label: String,
+    curves: Vec<Curve>,
+    floor: Option<Curve>,
+}
+
+impl Figure {
+    fn draw<DB: DrawingBackend>(&self, root: &Panel<DB>) -> Result<(), String> {
+        let areas = root.split_evenly((self.panels.len(), 1));
+        for (area, p) in areas.iter().zip(&self.panels) {
+            draw_panel(
+                area,
+                &p.title,
+                &p.x_label,
+                &p.y_label,
+                &p.curves,
+                p.floor.as_ref(),
+            )?;
+        }
+        Ok(())
+    }
+}
+
+fn curve(rows: &[&SummaryRow], label: String, color: RGBColor, dashed: bool, emd: bool) -> Curve {
+    Curve {
+        label,
+        color,
+        dashed,
+        points: rows
+            .iter()
+            .filter_map(|r| {
+                if emd {
+                    Some((
+                        r.round as f64,
+                        r.model_emd_mean?,
+                        r.model_emd_std.unwrap_or(0.0),
+                    ))
+                } else {
+                    Some((r.round as f64, r.alignment_mean, r.alignment_std))
+                }
+            })
+            .collect(),
+    }
+}
+
+fn floor_curve(rows: &[&SummaryRow]) -> Option<Curve> {
+    let mut by_round: std::collections::BTreeMap<usize, (f64, usize)> = Default::default();
+    for r in rows.iter().filter(|r| r.model_emd_mean.is_some()) {
+        let e = by_round.entry(r.round).or_insert((0.0, 0));
+        e.0 += r.floor_mean;
+        e.1 += 1;
+    }
+    (!by_round.is_empty()).then(|| Curve {
+        label: "EMD sampling floor".into(),
+        color: RGBColor(120, 120, 120),
+        dashed: true,
+        points: by_round
+            .into_iter()
+            .map(|(round, (sum, n))| (round as f64, sum / n as f64, 0.0))
+            .collect(),
+    })
+}
+
+/// Groups summary rows into series (condition, d, budget) in order of appearance.
+fn series_of(summary: &[SummaryRow]) -> Vec<Vec<&SummaryRow>> {
+    let mut keys: Vec<(Condition, usize, usize)> = Vec::new();
+    for r in summary {
+        let k = (r.condition, r.d, r.budget);
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    keys.into_iter()
+        .map(|k| {
+            summary
+                .iter()
+                .filter(|r| (r.condition, r.d, r.budget) == k)
+                .collect()
+        })
+        .collect()
+}
+
+fn budget_label(r: &SummaryRow) -> String {
+    match (r.condition, r.budget) {
+        (Condition::Ideal, _) => "Ideal".into(),
+        (_, 0) => "u = 0 (uninformed)".into(),
+        (_, u) => format!("ToM-2, u = {u}"),
+    }
+}
+
+/// Writes the experiment's figures into `dir`; returns the file stems written.
+pub fn write_figures(
+    experiment: Experiment,
+    summary: &[SummaryRow],
+    gap: Option<&[GapPoint]>,
+    dir: &Path,
+) -> Result<Vec<String>, ReportError> {
+    let series = series_of(summary);
+    let trials = summary.iter().map(|r| r.n).max().unwrap_or(0);
+    let (figure, stem) = match experiment {
+        Experiment::Fig2a | Experiment::Fig2b => {
+            let d = summary.first().map_or(0, |r| r.d);
+            let label = |rows: &[&SummaryRow]| match experiment {
+                Experiment::Fig2a => condition_label(rows[0].condition).to_string(),
+                _ => budget_label(rows[0]),
+            };
+            let color = |i: usize, rows: &[&SummaryRow]| match experiment {
+                Experiment::Fig2a => condition_color(rows[0].condition),
+                _ => PALETTE[i % PALETTE.len()],
+            };
+            let align: Vec<Curve> = series
+                .iter()
+                .enumerate()
+                .map(|(i, rows)| curve(rows, label(rows), color(i, rows), false, false))
+                .collect();
+            let emd: Vec<Curve> = series
+                .iter()
+                .enumerate()
+                .map(|(i, rows)| curve(rows, label(rows), color(i, rows), false, true))
+                .filter(|c| !c.points.is_empty())
+                .collect();
+            let all: Vec<&SummaryRow> = summary.iter().collect();
+            let what = match experiment {
+                Experiment::Fig2a => "Alternating teachers",
+                _ => "ToM-2 statement budget",
+            };
+            (
+                Figure {
+                    panels: vec![
+                        PanelSpec {
+                            title: format!(
+                                "{what} (d = {d}): learner alignment, ±1 std over {trials} trials"
+                            ),
+                            x_label: "round".into(),
+                            y_label: "alignment  x̄·x*".into(),
+                            curves: align,
+                            floor: None,
+                        },
+                        PanelSpec {
+                            title: "Teacher-model error (EMD, geodesic cost)".into(),
+                            x_label: "round".into(),
+                            y_label: "EMD(model, learner)  [rad]".into(),
+                            curves: emd,
+                            floor: floor_curve(&all),
+                        },
+                    ],
+                },
+                experiment.name(),
+            )
+        }
+        Experiment::Fig2c | Experiment::Gap => {
+            let dims: Vec<usize> = {
+                let mut v: Vec<usize> = summary.iter().map(|r| r.d).collect();
+                v.dedup();
+                v
+            };
+            let align: Vec<Curve> = series
+                .iter()
+                .map(|rows| {
+                    let r = rows[0];
+                    let i = dims.iter().position(|&d| d == r.d).unwrap_or(0);
+                    let color = PALETTE
+                        [(2 * i + usize::from(r.condition == Condition::Ideal)) % PALETTE.len()];
+                    curve(
+                        rows,
+                        format!("{}, d = {}", condition_label(r.condition), r.d),
+                        color,
+                        r.condition == Condition::Evr,
+                        false,
+                    )
+                })
+                .collect();
+            let mut panels = vec![PanelSpec {
+                title: format!("Dimensionality scaling: alignment, ±1 std over {trials} trials"),
+                x_label: "round".into(),
+                y_label: "alignment  x̄·x*".into(),
+                curves: align,
+                floor: None,
+            }];
+            if let Some(points) = gap {
+                panels.push(gap_panel(points));
+            }
+            (Figure { panels }, experiment.name())
+        }
+    };
+    let height = 450 * figure.panels.len() as u32;
+    render(dir, stem, (1000, height), &figure)?;
+    Ok(vec![stem.to_string()])
+}
+
+/// The first-round gain of Ideal over EVR at one `d` (for the gap figure).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GapPoint {
+    pub d: usize,
+    pub ratio: f64,
+}
+
+fn gap_panel(points: &[GapPoint]) -> PanelSpec {
+    // Log–log: plot log10 values so the √d reference is a straight line of slope ½.
+    let log = |v: f64| v.log10();
+    let measured = Curve {
+        label: "Ideal / EVR first-round gain".into(),
+        color: PALETTE[0],
+        dashed: false,
+        points: points
+            .iter()
+            .map(|p| (log(p.d as f64), log(p.ratio), 0.0))
+            .collect(),
+    };
+    let reference = points.first().map(|p0| Curve {
+        label: "√d reference (slope ½)".into(),
+        color: PALETTE[1],
+        dashed: true,
+        points: points
+            .iter()
+            .map(|p| {
+                let r = p0.ratio * (p.d as f64 / p0.d as f64).sqrt();
+                (log(p.d as f64), log(r), 0.0)
+            })
+            .collect(),
+    });
+    PanelSpec {
+        title: "Teacher advantage against dimension (log–log)".into(),
+        x_label: "log10 d".into(),
+        y_label: "log10 gain ratio".into(),
+        curves: vec![measured],
+        floor: reference,
+    }
+}

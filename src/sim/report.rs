@@ -1,0 +1,253 @@
+//! Tidy outputs of an experiment: `rounds.csv` (long format, one row per run × round),
+//! `summary.csv` (mean, std and n per configuration × round) and `manifest.json`.
+//!
+//! Floats are written in their shortest round-tripping form, so a CSV read back gives the
+//! same bits: merging shards re-reads run files and writes exactly what one run would have.
+
+use std::collections::BTreeMap;
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::condition::Condition;
+use super::experiment::{Experiment, PlanSettings, RoundRow};
+
+/// An output problem, naming the file.
+#[derive(Debug, thiserror::Error)]
+pub enum ReportError {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path}: {message}")]
+    Format { path: PathBuf, message: String },
+}
+
+impl ReportError {
+    pub fn io(path: &Path, source: std::io::Error) -> Self {
+        ReportError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+
+    pub fn format(path: &Path, message: impl Into<String>) -> Self {
+        ReportError::Format {
+            path: path.to_path_buf(),
+            message: message.into(),
+        }
+    }
+}
+
+/// Writes `bytes` to `path` atomically: a temporary file beside it, flushed to disk, then
+/// renamed over the target, so a crash leaves either the old file or the new one.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
+    let tmp = path.with_extension(format!(
+        "{}.tmp",
+        path.extension().and_then(|e| e.to_str()).unwrap_or("")
+    ));
+    let result = (|| {
+        let mut file = fs::File::create(&tmp)?;
+        file.write_all(bytes)?;
+        file.sync_all()?;
+        fs::rename(&tmp, path)
+    })();
+    result.map_err(|e| {
+        let _ = fs::remove_file(&tmp);
+        ReportError::io(path, e)
+    })
+}
+
+/// Rows as CSV text with a header.
+pub fn rows_csv(rows: &[RoundRow]) -> Result<Vec<u8>, ReportError> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    if rows.is_empty() {
+        w.write_record(ROUND_COLUMNS)
+            .map_err(|e| ReportError::format(Path::new("rounds.csv"), e.to_string()))?;
+    }
+    for row in rows {
+        w.serialize(row)
+            .map_err(|e| ReportError::format(Path::new("rounds.csv"), e.to_string()))?;
+    }
+    w.into_inner()
+        .map_err(|e| ReportError::format(Path::new("rounds.csv"), e.to_string()))
+}
+
+/// The columns of `rounds.csv`, in order.
+pub const ROUND_COLUMNS: [&str; 17] = [
+    "experiment",
+    "condition",
+    "d",
+    "particles",
+    "budget",
+    "trial",
+    "round",
+    "seat",
+    "alignment",
+    "model_emd",
+    "floor",
+    "removed_mass",
+    "statements_sent",
+    "statements_withheld",
+    "resamples",
+    "regenerations",
+    "rejected",
+];
+
+/// Reads rows written by [`rows_csv`].
+pub fn read_rows(path: &Path) -> Result<Vec<RoundRow>, ReportError> {
+    let mut reader =
+        csv::Reader::from_path(path).map_err(|e| ReportError::format(path, e.to_string()))?;
+    let headers = reader
+        .headers()
+        .map_err(|e| ReportError::format(path, e.to_string()))?
+        .clone();
+    if headers.iter().ne(ROUND_COLUMNS) {
+        return Err(ReportError::format(
+            path,
+            "not a tomteach rounds file (unexpected columns)",
+        ));
+    }
+    reader
+        .deserialize()
+        .enumerate()
+        .map(|(i, r)| r.map_err(|e| ReportError::format(path, format!("row {}: {e}", i + 2))))
+        .collect()
+}
+
+/// Mean, sample standard deviation and count.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Stat {
+    pub mean: f64,
+    pub std: f64,
+    pub n: usize,
+}
+
+impl Stat {
+    pub fn of(values: &[f64]) -> Option<Stat> {
+        let n = values.len();
+        if n == 0 {
+            return None;
+        }
+        let mean = values.iter().sum::<f64>() / n as f64;
+        let var = if n > 1 {
+            values.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / (n - 1) as f64
+        } else {
+            0.0
+        };
+        Some(Stat {
+            mean,
+            std: var.sqrt(),
+            n,
+        })
+    }
+}
+
+/// One configuration of a plan: what a curve in a figure is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+pub struct Series {
+    pub experiment: Experiment,
+    pub condition: Condition,
+    pub d: usize,
+    pub particles: usize,
+    pub budget: usize,
+}
+
+/// Per-round statistics of one series.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SummaryRow {
+    pub experiment: Experiment,
+    pub condition: Condition,
+    pub d: usize,
+    pub particles: usize,
+    pub budget: usize,
+    pub round: usize,
+    pub n: usize,
+    pub alignment_mean: f64,
+    pub alignment_std: f64,
+    pub model_emd_mean: Option<f64>,
+    pub model_emd_std: Option<f64>,
+    pub floor_mean: f64,
+    pub floor_std: f64,
+}
+
+/// Groups rows by series and round (in canonical order) and summarises each group.
+pub fn summarise(rows: &[RoundRow]) -> Vec<SummaryRow> {
+    let mut groups: BTreeMap<(Series, usize), Vec<&RoundRow>> = BTreeMap::new();
+    for r in rows {
+        let series = Series {
+            experiment: r.experiment,
+            condition: r.condition,
+            d: r.d,
+            particles: r.particles,
+            budget: r.budget,
+        };
+        groups.entry((series, r.round)).or_default().push(r);
+    }
+    groups
+        .into_iter()
+        .map(|((s, round), rs)| {
+            let alignment: Vec<f64> = rs.iter().map(|r| r.alignment).collect();
+            let emd: Vec<f64> = rs.iter().filter_map(|r| r.model_emd).collect();
+            let floor: Vec<f64> = rs.iter().map(|r| r.floor).collect();
+            let a = Stat::of(&alignment).expect("a group has rows");
+            let f = Stat::of(&floor).expect("a group has rows");
+            let e = Stat::of(&emd);
+            SummaryRow {
+                experiment: s.experiment,
+                condition: s.condition,
+                d: s.d,
+                particles: s.particles,
+                budget: s.budget,
+                round,
+                n: rs.len(),
+                alignment_mean: a.mean,
+                alignment_std: a.std,
+                model_emd_mean: e.map(|e| e.mean),
+                model_emd_std: e.map(|e| e.std),
+                floor_mean: f.mean,
+                floor_std: f.std,
+            }
+        })
+        .collect()
+}
+
+pub fn summary_csv(summary: &[SummaryRow]) -> Result<Vec<u8>, ReportError> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for row in summary {
+        w.serialize(row)
+            .map_err(|e| ReportError::format(Path::new("summary.csv"), e.to_string()))?;
+    }
+    w.into_inner()
+        .map_err(|e| ReportError::format(Path::new("summary.csv"), e.to_string()))
+}
+
+/// `manifest.json`: every setting, the seed, the version, and how the run went.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Manifest {
+    pub tool: String,
+    pub version: String,
+    pub experiment: Experiment,
+    pub settings: PlanSettings,
+    /// `K/N` when this directory holds one shard.
+    pub shard: Option<String>,
+    pub runs_total: usize,
+    pub runs_done: usize,
+    pub complete: bool,
+    pub wall_time_s: f64,
+    pub threads: usize,
+    /// The protocol's fixed settings, for the record.
+    pub protocol: Protocol,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Protocol {
+    pub seats: usize,
+    pub turns_per_seat: usize,
+    pub statement_scoring_points: String,
+    pub model_emd: String,
+    pub seeds: String,
+}

@@ -1,0 +1,840 @@
+//! The step-able multi-teacher session (paper §6, DESIGN §2).
+//!
+//! # Protocol
+//!
+//! One query per round, `T` rounds. Seats take turns round robin, `K` consecutive rounds
+//! each: round `r` (from 1) belongs to seat `⌊(r−1)/K⌋ mod S`, and a turn starts when
+//! `(r−1) mod K = 0`. At the start of each turn, in the `mean` and `tom2` conditions, the
+//! learner sends that seat `u` understanding statements, which update only that seat's
+//! model. Then the round's query is made:
+//!
+//! * `evr`: the learner selects a balanced cut from its own belief and the seat answers it;
+//! * teacher conditions: the seat's model yields a slate of candidates scored by removed
+//!   mass; a simulated seat takes the best, a person picks one (or composes their own) and
+//!   says which side they prefer. The answer, not the target, orients the constraint.
+//!
+//! The oriented constraint updates the learner and, in teacher conditions, the issuing
+//! seat's model (its model is built only from what it taught and was told, so it goes
+//! stale while others teach). In `ideal` every model is replaced by an exact copy of the
+//! learner after every round. Each round ends with its metrics: alignment `x̄·x*`, every
+//! seat's model error `EMD(model ‖ learner)` and the EMD's sampling floor.
+//!
+//! # Driving it
+//!
+//! [`Session::pending`] says what the session needs next; [`Session::submit`] gives it and
+//! returns the events that followed. A simulated seat is answered with
+//! [`Response::Simulated`]; any seat can be switched between human and simulated at any
+//! time ([`Session::set_seat_kind`]).
+//!
+//! # Reproducibility
+//!
+//! Every generator is seeded from a [`SeedPath`] of (seed, condition, d, N, trial, stream).
+//! The target and the prior particles leave the condition out, so the conditions of one
+//! trial are compared on common random numbers. Nothing depends on the clock or on threads.
+
+use nalgebra::DVector;
+use rand::RngExt;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::core::belief::{Belief, Constraint, Likelihood, Rejuvenation, UpdateOutcome};
+use crate::core::error::ModelError;
+use crate::core::query::{select_evr, teacher_slate, Origin, QuerySettings, ScoredQuery};
+use crate::core::reduction::{model_error, sampling_floor, EmdPoints};
+use crate::core::rng::{SeedPath, TeachRng};
+use crate::core::sphere::uniform_point;
+use crate::core::statement::{
+    mean_statement, tom2_statement, StatementKind, StatementSettings, Tom2Choice,
+    UnderstandingStatement,
+};
+use crate::core::transport::TransportSolver;
+
+use super::condition::Condition;
+
+/// Whether a person or the simulated policy plays a seat.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SeatKind {
+    Human,
+    Simulated,
+}
+
+/// One teacher's seat as configured.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SeatSpec {
+    pub name: String,
+    pub kind: SeatKind,
+    /// Rationality `β` of this seat's answers as the learner models them; `None` is
+    /// noiseless (hard constraints, as the paper's simulated teachers).
+    pub rationality: Option<f64>,
+}
+
+impl SeatSpec {
+    pub fn simulated(name: impl Into<String>) -> Self {
+        SeatSpec {
+            name: name.into(),
+            kind: SeatKind::Simulated,
+            rationality: None,
+        }
+    }
+
+    pub fn human(name: impl Into<String>, rationality: Option<f64>) -> Self {
+        SeatSpec {
+            name: name.into(),
+            kind: SeatKind::Human,
+            rationality,
+        }
+    }
+
+    fn likelihood(&self) -> Result<Likelihood, ModelError> {
+        self.rationality
+            .map_or(Ok(Likelihood::Hard), Likelihood::soft)
+    }
+}
+
+/// Everything that defines a session. [`SessionConfig::validate`] checks it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SessionConfig {
+    pub condition: Condition,
+    pub d: usize,
+    pub particles: usize,
+    /// `T`, the number of rounds (one query each).
+    pub rounds: usize,
+    /// `K`, consecutive rounds per seat's turn.
+    pub turns_per_seat: usize,
+    /// `u`, statements at the start of each turn (mean and tom2 only).
+    pub budget: usize,
+    pub seats: Vec<SeatSpec>,
+    pub seed: u64,
+    pub trial: u64,
+    /// The target `x*`; drawn uniformly from the seed when `None`.
+    pub target: Option<Vec<f64>>,
+    /// Points per belief for the reported model error.
+    pub emd_points: EmdPoints,
+    pub query: QuerySettings,
+    pub statement: StatementSettings,
+    pub rejuvenation: Rejuvenation,
+    /// Whose model error each round measures.
+    pub metric_scope: MetricScope,
+}
+
+/// Whose model error a round measures. Each is one exact EMD, so the batch runner measures
+/// only the seat that just taught, while the console charts every seat.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MetricScope {
+    AllSeats,
+    /// The seat whose round it was (round 0: the first seat).
+    ActiveSeat,
+}
+
+/// Limits on the protocol's integers (beyond them a setting is surely a typo).
+pub const MAX_SEATS: usize = 64;
+pub const MAX_BUDGET: usize = 64;
+pub const MAX_TURNS_PER_SEAT: usize = 10_000;
+
+impl SessionConfig {
+    /// The paper's protocol: four simulated teachers, two turns each, one statement per
+    /// turn, 40 rounds (the paper does not state `T`), d = 20, N = 5000.
+    pub fn paper(condition: Condition) -> Self {
+        SessionConfig {
+            condition,
+            d: 20,
+            particles: 5000,
+            rounds: 40,
+            turns_per_seat: 2,
+            budget: 1,
+            seats: (1..=4)
+                .map(|i| SeatSpec::simulated(format!("T{i}")))
+                .collect(),
+            seed: 0,
+            trial: 0,
+            target: None,
+            emd_points: EmdPoints::Reduced(500),
+            query: QuerySettings::default(),
+            statement: StatementSettings::default(),
+            rejuvenation: Rejuvenation::default(),
+            metric_scope: MetricScope::AllSeats,
+        }
+    }
+
+    /// Checks every setting; the first problem found is the error.
+    pub fn validate(&self) -> Result<(), SessionError> {
+        if self.d < 2 {
+            return Err(ModelError::Dimension(self.d).into());
+        }
+        if self.particles < 1 {
+            return Err(ModelError::Particles(self.particles).into());
+        }
+        let range = |what: &'static str, got: usize, min: usize, max: usize| {
+            if got < min || got > max {
+                Err(SessionError::Range {
+                    what,
+                    min,
+                    max,
+                    got,
+                })
+            } else {
+                Ok(())
+            }
+        };
+        range("rounds", self.rounds, 1, usize::MAX)?;
+        range("turns per seat", self.turns_per_seat, 1, MAX_TURNS_PER_SEAT)?;
+        range("statement budget", self.budget, 0, MAX_BUDGET)?;
+        range("seats", self.seats.len(), 1, MAX_SEATS)?;
+        for (i, seat) in self.seats.iter().enumerate() {
+            if seat.name.trim().is_empty() {
+                return Err(SessionError::SeatName(i + 1));
+            }
+            seat.likelihood()?;
+        }
+        if let Some(target) = &self.target {
+            if target.len() != self.d {
+                return Err(ModelError::Length {
+                    expected: self.d,
+                    got: target.len(),
+                }
+                .into());
+            }
+        }
+        self.emd_points.validate()?;
+        self.statement.validate()?;
+        self.rejuvenation.validate()?;
+        Ok(())
+    }
+
+    fn path<'a>(&self, condition: Option<&'a str>, stream: &'a str) -> SeedPath<'a> {
+        SeedPath {
+            seed: self.seed,
+            condition,
+            d: self.d,
+            particles: self.particles,
+            trial: self.trial,
+            stream,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SessionError {
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    #[error("{what} must be between {min} and {max} (got {got})")]
+    Range {
+        what: &'static str,
+        min: usize,
+        max: usize,
+        got: usize,
+    },
+    #[error("seat {0} has an empty name")]
+    SeatName(usize),
+    #[error("no seat {0} (seats are numbered from 1)")]
+    NoSeat(usize),
+    #[error("the session is finished")]
+    Finished,
+    #[error("this round needs {needed}, not {got}")]
+    WrongResponse {
+        needed: &'static str,
+        got: &'static str,
+    },
+}
+
+/// A person's (or the simulated policy's) answer to "do you prefer A or B?", where the
+/// query direction is `ψ(A) − ψ(B)`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Preference {
+    A,
+    B,
+    /// No constraint; logged.
+    CantTell,
+}
+
+/// What the session needs next.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Pending {
+    /// `evr`: the learner asks `seat` about `query` (direction = A − B).
+    Answer {
+        seat: usize,
+        query: ScoredQuery,
+    },
+    /// Teacher conditions: `seat` picks from `slate` (best first) or composes a query.
+    Teach {
+        seat: usize,
+        slate: Vec<ScoredQuery>,
+    },
+    Finished,
+}
+
+/// The input for the pending step.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Response {
+    /// Let the seat's simulated policy answer (noiselessly, from `x*`).
+    Simulated,
+    /// A person's answer to the learner's query.
+    Answer {
+        preference: Preference,
+        response_ms: Option<u64>,
+    },
+    /// A person's teaching query: a direction (A − B; from the slate or composed) and which
+    /// side they prefer.
+    Teach {
+        direction: DVector<f64>,
+        origin: Origin,
+        preference: Preference,
+        response_ms: Option<u64>,
+    },
+}
+
+impl Response {
+    fn name(&self) -> &'static str {
+        match self {
+            Response::Simulated => "a simulated answer",
+            Response::Answer { .. } => "an answer",
+            Response::Teach { .. } => "a teaching query",
+        }
+    }
+}
+
+/// Which belief a constraint was applied to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "to", content = "seat")]
+pub enum Recipient {
+    Learner,
+    Model(usize),
+}
+
+/// Per-round measurements.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RoundMetrics {
+    /// 0 is the prior, before any query.
+    pub round: usize,
+    /// The seat whose round it was (`None` for round 0).
+    pub seat: Option<usize>,
+    /// `x̄·x*` of the learner.
+    pub alignment: f64,
+    /// `EMD(model ‖ learner)` per seat, in seat order; `None` where there is no model or
+    /// the [`MetricScope`] leaves it unmeasured.
+    pub model_emd: Vec<Option<f64>>,
+    /// The EMD between two independent reductions of the learner's belief.
+    pub floor: f64,
+    /// `V(a)` on the learner of this round's applied constraint (`None` if none applied).
+    pub removed_mass: Option<f64>,
+    pub resamples: u64,
+    pub regenerations: u64,
+    pub rejected: u64,
+    /// Statements sent at the start of this round, and budget left unused by silence.
+    pub statements_sent: usize,
+    pub statements_withheld: usize,
+}
+
+/// What happened, in order.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "event")]
+pub enum Event {
+    TurnStarted {
+        round: usize,
+        seat: usize,
+    },
+    /// An understanding statement applied to `seat`'s model, with its model error (reported
+    /// settings) before and after.
+    StatementSent {
+        round: usize,
+        seat: usize,
+        statement: UnderstandingStatement,
+        outcome: UpdateOutcome,
+        model_emd_before: f64,
+        model_emd_after: f64,
+    },
+    /// ToM-2 chose silence: no candidate lowered the scored error below `baseline`.
+    StatementWithheld {
+        round: usize,
+        seat: usize,
+        baseline: f64,
+    },
+    QueryPosed {
+        round: usize,
+        seat: usize,
+        /// The learner's EVR query, or the best of the teacher's slate.
+        query: ScoredQuery,
+        slate_len: usize,
+    },
+    Answered {
+        round: usize,
+        seat: usize,
+        kind: SeatKind,
+        preference: Preference,
+        origin: Origin,
+        /// The constraint as oriented by the answer (`None` for can't-tell).
+        direction: Option<DVector<f64>>,
+        agrees_with_target: Option<bool>,
+        response_ms: Option<u64>,
+    },
+    ConstraintApplied {
+        round: usize,
+        recipient: Recipient,
+        outcome: UpdateOutcome,
+    },
+    RoundCompleted(RoundMetrics),
+    Finished {
+        rounds: usize,
+    },
+}
+
+/// A teacher's seat: its settings and its model of the learner.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Seat {
+    pub spec: SeatSpec,
+    /// The teacher's model of the learner (teacher conditions only).
+    pub model: Option<Belief>,
+    rng: TeachRng,
+}
+
+/// A running session.
+#[derive(Debug, Clone)]
+pub struct Session {
+    config: SessionConfig,
+    target: DVector<f64>,
+    learner: Belief,
+    seats: Vec<Seat>,
+    /// The round being played (1-based); `rounds + 1` once finished.
+    round: usize,
+    pending: Pending,
+    learner_rng: TeachRng,
+    statement_rng: TeachRng,
+    metric_rng: TeachRng,
+    solver: TransportSolver,
+    metrics: Vec<RoundMetrics>,
+    history: Vec<Event>,
+    /// Statements of the current round so far: (sent, withheld).
+    round_statements: (usize, usize),
+}
+
+impl Session {
+    /// Starts a session: draws the target and the common prior, copies the prior into every
+    /// teacher's model, measures round 0 and prepares round 1.
+    pub fn new(config: SessionConfig) -> Result<Self, SessionError> {
+        config.validate()?;
+        let cond = Some(config.condition.name());
+        let target = match &config.target {
+            Some(t) => crate::core::sphere::normalize(DVector::from_column_slice(t))?,
+            None => uniform_point(config.d, &mut config.path(None, "target").rng()),
+        };
+        let prior_seed = config.path(None, "prior").derive();
+        let learner =
+            Belief::uniform_prior(config.d, config.particles, prior_seed, config.rejuvenation)?;
+        let seats = config
+            .seats
+            .iter()
+            .enumerate()
+            .map(|(i, spec)| {
+                let stream = format!("seat-{i}");
+                Seat {
+                    spec: spec.clone(),
+                    model: config.condition.teacher_guided().then(|| learner.clone()),
+                    rng: config.path(cond, &stream).rng(),
+                }
+            })
+            .collect();
+        let mut session = Session {
+            learner_rng: config.path(cond, "learner").rng(),
+            statement_rng: config.path(cond, "statement").rng(),
+            metric_rng: config.path(cond, "metric").rng(),
+            config,
+            target,
+            learner,
+            seats,
+            round: 1,
+            pending: Pending::Finished,
+            solver: TransportSolver::new(),
+            metrics: Vec::new(),
+            history: Vec::new(),
+            round_statements: (0, 0),
+        };
+        let initial = session.measure(0, None, None)?;
+        session.metrics.push(initial.clone());
+        session.history.push(Event::RoundCompleted(initial));
+        let mut events = Vec::new();
+        session.begin_round(&mut events)?;
+        session.history.extend(events);
+        Ok(session)
+    }
+
+    pub fn config(&self) -> &SessionConfig {
+        &self.config
+    }
+
+    pub fn target(&self) -> &DVector<f64> {
+        &self.target
+    }
+
+    pub fn learner(&self) -> &Belief {
+        &self.learner
+    }
+
+    pub fn seats(&self) -> &[Seat] {
+        &self.seats
+    }
+
+    /// The round being played, from 1; `rounds + 1` once finished.
+    pub fn round(&self) -> usize {
+        self.round
+    }
+
+    pub fn is_finished(&self) -> bool {
+        self.pending == Pending::Finished
+    }
+
+    /// What the session needs next.
+    pub fn pending(&self) -> &Pending {
+        &self.pending
+    }
+
+    /// The seat whose round it is (`None` once finished).
+    pub fn current_seat(&self) -> Option<usize> {
+        match self.pending {
+            Pending::Answer { seat, .. } | Pending::Teach { seat, .. } => Some(seat),
+            Pending::Finished => None,
+        }
+    }
+
+    /// Whether the pending step belongs to a simulated seat.
+    pub fn awaits_simulated(&self) -> bool {
+        self.current_seat()
+            .is_some_and(|s| self.seats[s].spec.kind == SeatKind::Simulated)
+    }
+
+    /// Metrics of every completed round, round 0 (the prior) first.
+    pub fn metrics(&self) -> &[RoundMetrics] {
+        &self.metrics
+    }
+
+    /// Every event so far, in order.
+    pub fn history(&self) -> &[Event] {
+        &self.history
+    }
+
+    /// The seat that plays round `round` (1-based).
+    pub fn seat_of_round(&self, round: usize) -> usize {
+        ((round - 1) / self.config.turns_per_seat) % self.seats.len()
+    }
+
+    /// Switches a seat (numbered from 0) between human and simulated play.
+    pub fn set_seat_kind(&mut self, seat: usize, kind: SeatKind) -> Result<(), SessionError> {
+        let s = self
+            .seats
+            .get_mut(seat)
+            .ok_or(SessionError::NoSeat(seat + 1))?;
+        s.spec.kind = kind;
+        Ok(())
+    }
+
+    /// Plays simulated seats until a human seat is up or the session ends.
+    pub fn run_simulated(&mut self) -> Result<Vec<Event>, SessionError> {
+        let mut events = Vec::new();
+        while self.awaits_simulated() {
+            events.extend(self.submit(Response::Simulated)?);
+        }
+        Ok(events)
+    }
+
+    /// Gives the pending step its response; returns the events that followed, up to and
+    /// including the preparation of the next round.
+    pub fn submit(&mut self, response: Response) -> Result<Vec<Event>, SessionError> {
+        let round = self.round;
+        let (seat, constraint_dir, preference, origin, response_ms) =
+            match (&self.pending, response) {
+                (Pending::Finished, _) => return Err(SessionError::Finished),
+                (Pending::Answer { seat, query }, Response::Simulated) => {
+                    let a = query.direction.clone();
+                    let pref = if a.dot(&self.target) >= 0.0 {
+                        Preference::A
+                    } else {
+                        Preference::B
+                    };
+                    (*seat, Some(a), pref, query.origin, None)
+                }
+                (
+                    Pending::Answer { seat, query },
+                    Response::Answer {
+                        preference,
+                        response_ms,
+                    },
+                ) => (
+                    *seat,
+                    Some(query.direction.clone()),
+                    preference,
+                    query.origin,
+                    response_ms,
+                ),
+                (Pending::Teach { seat, slate }, Response::Simulated) => {
+                    let best = slate.first().ok_or(ModelError::Setting {
+                        what: "teacher candidates",
+                        min: 1,
+                        got: 0,
+                    })?;
+                    (
+                        *seat,
+                        Some(best.direction.clone()),
+                        Preference::A,
+                        best.origin,
+                        None,
+                    )
+                }
+                (
+                    Pending::Teach { seat, .. },
+                    Response::Teach {
+                        direction,
+                        origin,
+                        preference,
+                        response_ms,
+                    },
+                ) => {
+                    if direction.len() != self.config.d {
+                        return Err(ModelError::Length {
+                            expected: self.config.d,
+                            got: direction.len(),
+                        }
+                        .into());
+                    }
+                    let unit = crate::core::sphere::normalize(direction)?;
+                    (*seat, Some(unit), preference, origin, response_ms)
+                }
+                (Pending::Answer { .. }, other) => {
+                    return Err(SessionError::WrongResponse {
+                        needed: "an answer",
+                        got: other.name(),
+                    })
+                }
+                (Pending::Teach { .. }, other) => {
+                    return Err(SessionError::WrongResponse {
+                        needed: "a teaching query",
+                        got: other.name(),
+                    })
+                }
+            };
+        let kind = self.seats[seat].spec.kind;
+        let likelihood = self.seats[seat].spec.likelihood()?;
+        let oriented = match preference {
+            Preference::A => constraint_dir,
+            Preference::B => constraint_dir.map(|a| -a),
+            Preference::CantTell => None,
+        };
+        let mut events = vec![Event::Answered {
+            round,
+            seat,
+            kind,
+            preference,
+            origin,
+            direction: oriented.clone(),
+            agrees_with_target: oriented.as_ref().map(|a| a.dot(&self.target) >= 0.0),
+            response_ms,
+        }];
+        let mut removed = None;
+        if let Some(a) = oriented {
+            let constraint = Constraint::new(a, likelihood)?;
+            removed = Some(self.learner.removed_mass(&constraint.direction));
+            let outcome = self.learner.absorb(&constraint)?;
+            events.push(Event::ConstraintApplied {
+                round,
+                recipient: Recipient::Learner,
+                outcome,
+            });
+            if self.config.condition.teacher_guided() && self.config.condition != Condition::Ideal {
+                if let Some(model) = self.seats[seat].model.as_mut() {
+                    let outcome = model.absorb(&constraint)?;
+                    events.push(Event::ConstraintApplied {
+                        round,
+                        recipient: Recipient::Model(seat),
+                        outcome,
+                    });
+                }
+            }
+        }
+        if self.config.condition == Condition::Ideal {
+            self.sync_models();
+        }
+        let metrics = self.measure(round, Some(seat), removed)?;
+        self.metrics.push(metrics.clone());
+        events.push(Event::RoundCompleted(metrics));
+        self.round += 1;
+        self.begin_round(&mut events)?;
+        self.history.extend(events.iter().cloned());
+        Ok(events)
+    }
+
+    fn sync_models(&mut self) {
+        for seat in &mut self.seats {
+            seat.model = Some(self.learner.clone());
+        }
+    }
+
+    /// Prepares the current round: statements at a turn's start, then the query or slate.
+    fn begin_round(&mut self, events: &mut Vec<Event>) -> Result<(), SessionError> {
+        self.round_statements = (0, 0);
+        if self.round > self.config.rounds {
+            self.pending = Pending::Finished;
+            events.push(Event::Finished {
+                rounds: self.config.rounds,
+            });
+            return Ok(());
+        }
+        let round = self.round;
+        let seat = self.seat_of_round(round);
+        if (round - 1) % self.config.turns_per_seat == 0 {
+            events.push(Event::TurnStarted { round, seat });
+            if self.config.condition == Condition::Ideal {
+                self.sync_models();
+            }
+            if let Some(kind) = self.config.condition.statements() {
+                for _ in 0..self.config.budget {
+                    self.send_statement(kind, round, seat, events)?;
+                }
+            }
+        }
+        self.pending = if self.config.condition.teacher_guided() {
+            let Seat {
+                model: Some(model),
+                rng,
+                ..
+            } = &mut self.seats[seat]
+            else {
+                unreachable!("teacher conditions give every seat a model");
+            };
+            let slate = teacher_slate(model, &self.target, &self.config.query, rng);
+            if let Some(best) = slate.first() {
+                events.push(Event::QueryPosed {
+                    round,
+                    seat,
+                    query: best.clone(),
+                    slate_len: slate.len(),
+                });
+            }
+            Pending::Teach { seat, slate }
+        } else {
+            let query = select_evr(&self.learner, &self.config.query, &mut self.learner_rng)?;
+            events.push(Event::QueryPosed {
+                round,
+                seat,
+                query: query.clone(),
+                slate_len: 1,
+            });
+            Pending::Answer { seat, query }
+        };
+        Ok(())
+    }
+
+    fn send_statement(
+        &mut self,
+        kind: StatementKind,
+        round: usize,
+        seat: usize,
+        events: &mut Vec<Event>,
+    ) -> Result<(), SessionError> {
+        let offset: f64 = self.statement_rng.random::<f64>();
+        let model = self.seats[seat]
+            .model
+            .as_ref()
+            .expect("statement conditions give every seat a model");
+        let statement = match kind {
+            StatementKind::Mean => mean_statement(&self.learner),
+            StatementKind::Tom2 => match tom2_statement(
+                &self.learner,
+                model,
+                &self.config.statement,
+                offset,
+                &mut self.statement_rng,
+                &mut self.solver,
+            )? {
+                Tom2Choice::Send(s) => Some(s),
+                Tom2Choice::Silence { baseline } => {
+                    self.round_statements.1 += 1;
+                    events.push(Event::StatementWithheld {
+                        round,
+                        seat,
+                        baseline,
+                    });
+                    return Ok(());
+                }
+            },
+        };
+        let Some(statement) = statement else {
+            self.round_statements.1 += 1;
+            return Ok(());
+        };
+        let metric_offset: f64 = self.metric_rng.random::<f64>();
+        let before = self.model_error_of(seat, metric_offset)?;
+        let constraint = Constraint::hard(statement.direction.clone())?;
+        let outcome = self.seats[seat]
+            .model
+            .as_mut()
+            .expect("statement conditions give every seat a model")
+            .absorb(&constraint)?;
+        let after = self.model_error_of(seat, metric_offset)?;
+        self.round_statements.0 += 1;
+        events.push(Event::StatementSent {
+            round,
+            seat,
+            statement,
+            outcome,
+            model_emd_before: before,
+            model_emd_after: after,
+        });
+        Ok(())
+    }
+
+    fn model_error_of(&mut self, seat: usize, offset: f64) -> Result<f64, SessionError> {
+        let model = self.seats[seat]
+            .model
+            .as_ref()
+            .expect("only seats with a model are measured");
+        Ok(model_error(
+            model,
+            &self.learner,
+            self.config.emd_points,
+            offset,
+            &mut self.solver,
+        )?)
+    }
+
+    fn measure(
+        &mut self,
+        round: usize,
+        seat: Option<usize>,
+        removed_mass: Option<f64>,
+    ) -> Result<RoundMetrics, SessionError> {
+        let offset: f64 = self.metric_rng.random::<f64>();
+        let mut model_emd = Vec::with_capacity(self.seats.len());
+        for s in 0..self.seats.len() {
+            let measured = match self.config.metric_scope {
+                MetricScope::AllSeats => true,
+                // Round 0 has no active seat: measure the first teacher's (a copy of the prior).
+                MetricScope::ActiveSeat => seat.unwrap_or(0) == s,
+            };
+            model_emd.push(match self.seats[s].model {
+                Some(_) if measured => Some(self.model_error_of(s, offset)?),
+                _ => None,
+            });
+        }
+        let floor = sampling_floor(
+            &self.learner,
+            self.config.emd_points,
+            offset,
+            &mut self.solver,
+        )?;
+        let counters = self.learner.counters();
+        Ok(RoundMetrics {
+            round,
+            seat,
+            alignment: self.learner.alignment(&self.target),
+            model_emd,
+            floor,
+            removed_mass,
+            resamples: counters.resamples,
+            regenerations: counters.regenerations,
+            rejected: counters.rejected,
+            statements_sent: self.round_statements.0,
+            statements_withheld: self.round_statements.1,
+        })
+    }
+}

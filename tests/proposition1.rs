@@ -1,0 +1,135 @@
+//! Proposition 1 (target-awareness separation), checked numerically in the first,
+//! isotropic round. Slow in debug builds: run with `cargo test --release -- --ignored`.
+//!
+//! * A belief-only direction is independent of `x*`, so `E|a·x*| = sqrt(2/(πd))(1+o(1))`.
+//! * A counterfactual direction `(x* − cf)/|x* − cf|` with `cf` from the isotropic prior has
+//!   `a·x* = sqrt((1 − cf·x*)/2) → 1/√2`.
+//! * Hence the teacher/EVR first-round gain ratio grows like `√d`.
+
+use nalgebra::DVector;
+use tomteach::core::belief::{Belief, Constraint, Rejuvenation};
+use tomteach::core::query::{
+    select_evr, select_teacher, teacher_candidates, Origin, QuerySettings,
+};
+use tomteach::core::rng::{SeedPath, TeachRng};
+use tomteach::core::sphere::uniform_point;
+
+const PURE: Rejuvenation = Rejuvenation {
+    resample_below: 0.0,
+    sweeps: 0,
+    regeneration_sweeps: 25,
+    target_acceptance: 0.3,
+};
+
+fn rng(d: usize, n: usize, trial: u64, stream: &str) -> TeachRng {
+    SeedPath {
+        seed: 2024,
+        condition: None,
+        d,
+        particles: n,
+        trial,
+        stream,
+    }
+    .rng()
+}
+
+fn prior(d: usize, n: usize, trial: u64) -> Belief {
+    let seed = SeedPath {
+        seed: 2024,
+        condition: None,
+        d,
+        particles: n,
+        trial,
+        stream: "prior",
+    }
+    .derive();
+    Belief::uniform_prior(d, n, seed, PURE).unwrap()
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+fn gain(belief: &Belief, target: &DVector<f64>, a: &DVector<f64>) -> f64 {
+    let a = if a.dot(target) < 0.0 { -a } else { a.clone() };
+    let mut after = belief.clone();
+    after.absorb(&Constraint::hard(a).unwrap()).unwrap();
+    after.alignment(target) - belief.alignment(target)
+}
+
+#[test]
+#[ignore = "statistical; run in release with --ignored"]
+fn evr_directions_are_blind_to_the_target() {
+    let (d, n, trials) = (20, 2000, 400);
+    let settings = QuerySettings::default();
+    let dots: Vec<f64> = (0..trials)
+        .map(|t| {
+            let b = prior(d, n, t);
+            let target = uniform_point(d, &mut rng(d, n, t, "target"));
+            let q = select_evr(&b, &settings, &mut rng(d, n, t, "select")).unwrap();
+            q.direction.dot(&target).abs()
+        })
+        .collect();
+    let expected = (2.0 / (std::f64::consts::PI * d as f64)).sqrt();
+    let got = mean(&dots);
+    assert!(
+        (got / expected - 1.0).abs() < 0.10,
+        "E|a·x*| = {got:.4}, sqrt(2/(πd)) = {expected:.4}"
+    );
+}
+
+#[test]
+#[ignore = "statistical; run in release with --ignored"]
+fn counterfactual_directions_aim_at_the_target() {
+    let settings = QuerySettings::default();
+    for (d, n) in [(10, 1000), (20, 2000), (40, 4000)] {
+        let mut dots = Vec::new();
+        for t in 0..40 {
+            let b = prior(d, n, t);
+            let target = uniform_point(d, &mut rng(d, n, t, "target"));
+            for (a, origin) in
+                teacher_candidates(&b, &target, &settings, &mut rng(d, n, t, "select"))
+            {
+                if origin == Origin::Counterfactual {
+                    dots.push(a.dot(&target));
+                }
+            }
+        }
+        let got = mean(&dots);
+        let expected = std::f64::consts::FRAC_1_SQRT_2;
+        assert!(
+            (got / expected - 1.0).abs() < 0.05,
+            "d = {d}: mean a·x* = {got:.4}, 1/√2 = {expected:.4}"
+        );
+    }
+}
+
+#[test]
+#[ignore = "statistical; run in release with --ignored"]
+fn the_teacher_advantage_grows_with_dimension() {
+    let settings = QuerySettings::default();
+    let mut ratios = Vec::new();
+    for (d, n) in [(10, 1000), (20, 2000), (40, 4000)] {
+        let (mut teacher, mut evr) = (Vec::new(), Vec::new());
+        for t in 0..300 {
+            let b = prior(d, n, t);
+            let target = uniform_point(d, &mut rng(d, n, t, "target"));
+            let e = select_evr(&b, &settings, &mut rng(d, n, t, "evr")).unwrap();
+            let q = select_teacher(&b, &target, &settings, &mut rng(d, n, t, "teacher")).unwrap();
+            evr.push(gain(&b, &target, &e.direction));
+            teacher.push(gain(&b, &target, &q.direction));
+        }
+        let ratio = mean(&teacher) / mean(&evr);
+        eprintln!(
+            "d = {d}: teacher gain {:.4}, EVR gain {:.4}, ratio {ratio:.2} (√d = {:.2})",
+            mean(&teacher),
+            mean(&evr),
+            (d as f64).sqrt()
+        );
+        ratios.push(ratio);
+    }
+    assert!(
+        ratios[0] < ratios[1] && ratios[1] < ratios[2],
+        "ratios over d = 10, 20, 40: {ratios:?}"
+    );
+}

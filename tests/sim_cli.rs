@@ -1,0 +1,229 @@
+//! End-to-end runs of `tomteach sim` on tiny configurations: the files, their schema,
+//! independence from --jobs, shards and merge, resume, and refusals of bad input.
+
+use std::fs;
+use std::path::Path;
+
+use assert_cmd::Command;
+use predicates::str::contains;
+
+const TINY: [&str; 10] = [
+    "--trials",
+    "2",
+    "--dims",
+    "4",
+    "--particles",
+    "150",
+    "--rounds",
+    "6",
+    "--emd-points",
+    "40",
+];
+
+fn tomteach() -> Command {
+    Command::cargo_bin("tomteach").expect("the binary is built")
+}
+
+fn sim(experiment: &str, out: &Path, extra: &[&str]) -> assert_cmd::assert::Assert {
+    tomteach()
+        .arg("sim")
+        .arg(experiment)
+        .args(TINY)
+        .args(extra)
+        .arg("--quiet")
+        .arg("--out")
+        .arg(out)
+        .assert()
+}
+
+fn read(path: &Path) -> String {
+    fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+#[test]
+fn fig2a_writes_every_output_with_the_documented_schema() {
+    let dir = tempfile::tempdir().unwrap();
+    sim("fig2a", dir.path(), &["--jobs", "2"]).success();
+    let rounds = read(&dir.path().join("rounds.csv"));
+    let mut lines = rounds.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "experiment,condition,d,particles,budget,trial,round,seat,alignment,model_emd,floor,\
+         removed_mass,statements_sent,statements_withheld,resamples,regenerations,rejected"
+    );
+    // 5 conditions × 2 trials × (6 rounds + round 0).
+    assert_eq!(lines.clone().count(), 5 * 2 * 7);
+    for line in lines {
+        let f: Vec<&str> = line.split(',').collect();
+        assert_eq!(f.len(), 17, "{line}");
+        let (condition, round) = (f[1], f[6]);
+        if condition == "evr" {
+            assert_eq!(f[9], "", "EVR has no model error: {line}");
+        } else {
+            let emd: f64 = f[9].parse().unwrap();
+            if condition == "ideal" {
+                assert_eq!(emd, 0.0, "{line}");
+            }
+        }
+        if round == "0" {
+            assert_eq!(f[7], "", "round 0 has no seat: {line}");
+        }
+    }
+    let summary = read(&dir.path().join("summary.csv"));
+    assert!(summary.starts_with(
+        "experiment,condition,d,particles,budget,round,n,alignment_mean,alignment_std,\
+         model_emd_mean,model_emd_std,floor_mean,floor_std"
+    ));
+    assert_eq!(summary.lines().count(), 1 + 5 * 7);
+    let manifest: serde_json::Value =
+        serde_json::from_str(&read(&dir.path().join("manifest.json"))).unwrap();
+    assert_eq!(manifest["experiment"], "fig2a");
+    assert_eq!(manifest["complete"], true);
+    assert_eq!(manifest["runs_done"], 10);
+    assert_eq!(manifest["settings"]["seed"], 0);
+    for figure in ["fig2a.png", "fig2a.svg"] {
+        let len = fs::metadata(dir.path().join(figure)).unwrap().len();
+        assert!(len > 10_000, "{figure} is only {len} bytes");
+    }
+    let claims = read(&dir.path().join("claims.md"));
+    assert!(claims.contains("P1") && claims.contains("P3") && claims.contains("Order"));
+    assert!(claims.contains("PASS") || claims.contains("FAIL"));
+}
+
+#[test]
+fn results_do_not_depend_on_the_number_of_jobs() {
+    let (one, two) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    sim("fig2b", one.path(), &["--jobs", "1", "--budgets", "0,2"]).success();
+    sim("fig2b", two.path(), &["--jobs", "2", "--budgets", "0,2"]).success();
+    for file in ["rounds.csv", "summary.csv"] {
+        assert_eq!(
+            read(&one.path().join(file)),
+            read(&two.path().join(file)),
+            "{file}"
+        );
+    }
+}
+
+#[test]
+fn shards_merge_into_exactly_the_single_run() {
+    let root = tempfile::tempdir().unwrap();
+    let single = root.path().join("single");
+    sim("fig2c", &single, &[]).success();
+    let shards: Vec<_> = (1..=3)
+        .map(|k| root.path().join(format!("shard{k}")))
+        .collect();
+    for (k, dir) in shards.iter().enumerate() {
+        sim("fig2c", dir, &["--shard", &format!("{}/3", k + 1)]).success();
+    }
+    let merged = root.path().join("merged");
+    tomteach()
+        .args(["sim", "merge"])
+        .args(&shards)
+        .arg("--out")
+        .arg(&merged)
+        .assert()
+        .success();
+    for file in ["rounds.csv", "summary.csv", "claims.md"] {
+        assert_eq!(read(&single.join(file)), read(&merged.join(file)), "{file}");
+    }
+    assert!(merged.join("fig2c.png").exists());
+}
+
+#[test]
+fn a_rerun_resumes_missing_trials_and_refuses_other_settings() {
+    let dir = tempfile::tempdir().unwrap();
+    sim("fig2c", dir.path(), &[]).success();
+    let before = read(&dir.path().join("rounds.csv"));
+    // Lose some runs, as an interrupted sweep would.
+    let runs = dir.path().join("runs");
+    let mut files: Vec<_> = fs::read_dir(&runs)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .collect();
+    files.sort();
+    for f in files.iter().take(3) {
+        fs::remove_file(f).unwrap();
+    }
+    sim("fig2c", dir.path(), &[]).success();
+    assert_eq!(read(&dir.path().join("rounds.csv")), before);
+    // Different settings into the same directory are refused, and nothing is touched.
+    tomteach()
+        .args([
+            "sim",
+            "fig2c",
+            "--trials",
+            "3",
+            "--dims",
+            "4",
+            "--particles",
+            "150",
+            "--rounds",
+            "6",
+            "--quiet",
+            "--out",
+        ])
+        .arg(dir.path())
+        .assert()
+        .code(2)
+        .stderr(contains("holds a different run"));
+    assert_eq!(read(&dir.path().join("rounds.csv")), before);
+}
+
+#[test]
+fn bad_input_names_the_flag_and_exits_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let cases: [(&[&str], &str); 7] = [
+        (
+            &["sim", "fig2a", "--dims", "1"],
+            "--dims: every d must be at least 2 (got 1)",
+        ),
+        (
+            &["sim", "fig2a", "--particles", "0"],
+            "--particles: every N must be at least 1 (got 0)",
+        ),
+        (&["sim", "fig9"], "unknown experiment 'fig9'"),
+        (&["sim", "fig2b", "--budgets", "0,-1"], "--budgets"),
+        (
+            &["sim", "fig2a", "--trials", "0"],
+            "--trials: must be at least 1",
+        ),
+        (&["sim", "fig2a", "--emd-points", "many"], "--emd-points"),
+        (&["sim", "fig2a", "--shard", "4/3"], "--shard"),
+    ];
+    for (args, message) in cases {
+        tomteach()
+            .args(args)
+            .arg("--out")
+            .arg(&out)
+            .assert()
+            .code(2)
+            .stderr(contains(message));
+        assert!(!out.exists(), "{args:?} left output behind");
+    }
+    // An output path that cannot be a directory.
+    let file = dir.path().join("a-file");
+    fs::write(&file, "x").unwrap();
+    tomteach()
+        .args(["sim", "fig2a", "--quiet", "--out"])
+        .arg(file.join("sub"))
+        .assert()
+        .code(2)
+        .stderr(contains("a-file"));
+}
+
+#[test]
+fn help_lists_the_subcommands() {
+    tomteach()
+        .arg("--help")
+        .assert()
+        .success()
+        .stdout(contains("sim"));
+    tomteach()
+        .args(["sim", "--help"])
+        .assert()
+        .success()
+        .stdout(contains("--emd-points"));
+    tomteach().arg("--bogus").assert().code(2);
+}

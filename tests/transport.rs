@@ -1,0 +1,604 @@
+//! Tests of the exact EMD solver in `tomteach::core::transport`.
+
+use std::f64::consts::PI;
+
+use approx::assert_abs_diff_eq;
+use nalgebra::DMatrix;
+use proptest::prelude::*;
+use rand::rngs::ChaCha8Rng;
+use rand::{RngExt, SeedableRng};
+use rand_distr::{Exp1, StandardNormal};
+use tomteach::core::transport::{emd, CostMatrix, Side, TransportError, TransportSolver};
+
+fn rng(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed)
+}
+
+/// `n` random unit vectors in R^d, as the columns of a d×n matrix.
+fn sphere_points(rng: &mut ChaCha8Rng, d: usize, n: usize) -> DMatrix<f64> {
+    let mut points = DMatrix::from_fn(d, n, |_, _| rng.sample::<f64, _>(StandardNormal));
+    for mut column in points.column_iter_mut() {
+        let norm = column.norm();
+        column /= norm;
+    }
+    points
+}
+
+/// Random weights summing to 1 (a flat Dirichlet draw: normalised exponentials).
+fn dirichlet(rng: &mut ChaCha8Rng, n: usize) -> Vec<f64> {
+    let raw: Vec<f64> = (0..n).map(|_| rng.sample::<f64, _>(Exp1)).collect();
+    let total: f64 = raw.iter().sum();
+    raw.iter().map(|w| w / total).collect()
+}
+
+fn uniform(n: usize) -> Vec<f64> {
+    vec![1.0 / n as f64; n]
+}
+
+/// Reference angle between two unit vectors, stable everywhere.
+fn angle(x: &[f64], y: &[f64]) -> f64 {
+    let minus: f64 = x.iter().zip(y).map(|(a, b)| (a - b) * (a - b)).sum();
+    let plus: f64 = x.iter().zip(y).map(|(a, b)| (a + b) * (a + b)).sum();
+    2.0 * minus.sqrt().atan2(plus.sqrt())
+}
+
+fn circle_point(theta: f64) -> [f64; 2] {
+    [theta.cos(), theta.sin()]
+}
+
+fn circle_points(angles: &[f64]) -> DMatrix<f64> {
+    DMatrix::from_fn(2, angles.len(), |r, c| circle_point(angles[c])[r])
+}
+
+/// Optimal assignment cost of a square cost matrix, by the independent `lsap` crate.
+fn lsap_cost(cost: &CostMatrix) -> f64 {
+    let (n, m) = (cost.rows(), cost.cols());
+    let flat = cost.as_slice().to_vec();
+    let (rows, cols) = lsap::solve(n, m, &flat, false).expect("lsap solves a square problem");
+    rows.iter().zip(&cols).map(|(&i, &j)| cost.get(i, j)).sum()
+}
+
+/// Minimum over all permutations of Σ c_{i,π(i)} (n ≤ 7).
+fn brute_force_assignment(cost: &CostMatrix) -> f64 {
+    fn recurse(cost: &CostMatrix, row: usize, used: &mut [bool], partial: f64, best: &mut f64) {
+        let n = cost.rows();
+        if row == n {
+            *best = best.min(partial);
+            return;
+        }
+        for j in 0..n {
+            if !used[j] {
+                used[j] = true;
+                recurse(cost, row + 1, used, partial + cost.get(row, j), best);
+                used[j] = false;
+            }
+        }
+    }
+    let mut best = f64::INFINITY;
+    recurse(cost, 0, &mut vec![false; cost.rows()], 0.0, &mut best);
+    best
+}
+
+/// Columns of `points` repeated `counts[k]` times each.
+fn replicate(points: &DMatrix<f64>, counts: &[usize]) -> DMatrix<f64> {
+    let index: Vec<usize> = counts
+        .iter()
+        .enumerate()
+        .flat_map(|(k, &c)| std::iter::repeat_n(k, c))
+        .collect();
+    DMatrix::from_fn(points.nrows(), index.len(), |r, c| points[(r, index[c])])
+}
+
+/// `parts` non-negative integers (at least `min` each) summing to `total`.
+fn random_counts(rng: &mut ChaCha8Rng, parts: usize, total: usize, min: usize) -> Vec<usize> {
+    let mut counts = vec![min; parts];
+    for _ in 0..total - min * parts {
+        counts[rng.random_range(0..parts)] += 1;
+    }
+    counts
+}
+
+// 1. A set against itself is exactly 0.
+
+#[test]
+fn self_distance_is_exactly_zero() {
+    let mut r = rng(1);
+    let base = sphere_points(&mut r, 20, 40);
+    // Repeated points: every point appears one to three times.
+    let counts: Vec<usize> = (0..40).map(|k| 1 + k % 3).collect();
+    let points = replicate(&base, &counts);
+    let n = points.ncols();
+    let cost = CostMatrix::geodesic(&points, &points);
+    for i in 0..n {
+        assert_eq!(cost.get(i, i), 0.0);
+    }
+    let mut solver = TransportSolver::new();
+    assert_eq!(solver.emd(&cost, &uniform(n), &uniform(n)), Ok(0.0));
+    let w = dirichlet(&mut r, n);
+    assert_eq!(solver.emd(&cost, &w, &w), Ok(0.0));
+    assert_eq!(emd(&cost, &w, &w), Ok(0.0));
+    // Weights with zeros, in a solver reused from the previous solves.
+    let mut w = dirichlet(&mut r, n);
+    for k in (0..n).step_by(4) {
+        w[k] = 0.0;
+    }
+    assert_eq!(solver.emd(&cost, &w, &w), Ok(0.0));
+}
+
+#[test]
+fn reduced_identical_beliefs_give_exactly_zero() {
+    // Two beliefs reduced to the same n points of weight 1/n, repeated points included.
+    let mut r = rng(2);
+    let base = sphere_points(&mut r, 20, 120);
+    let counts = random_counts(&mut r, 120, 200, 0);
+    let points = replicate(&base, &counts);
+    let cost = CostMatrix::geodesic(&points, &points);
+    assert_eq!(emd(&cost, &uniform(200), &uniform(200)), Ok(0.0));
+}
+
+// 2. Two point masses.
+
+#[test]
+fn point_masses_give_the_geodesic_angle() {
+    for theta in [1.234, 1e-7, 2e-3, PI / 2.0, PI - 1e-7, PI - 3e-3, 3.0] {
+        let a = circle_points(&[0.3]);
+        let b = circle_points(&[0.3 + theta]);
+        let cost = CostMatrix::geodesic(&a, &b);
+        let value = emd(&cost, &[1.0], &[1.0]).expect("solves");
+        assert_abs_diff_eq!(value, theta, epsilon = 1e-12);
+    }
+    let mut r = rng(3);
+    for _ in 0..20 {
+        let a = sphere_points(&mut r, 20, 1);
+        let b = sphere_points(&mut r, 20, 1);
+        let cost = CostMatrix::geodesic(&a, &b);
+        let expected = angle(a.as_slice(), b.as_slice());
+        assert_abs_diff_eq!(
+            emd(&cost, &[1.0], &[1.0]).unwrap(),
+            expected,
+            epsilon = 1e-12
+        );
+    }
+}
+
+#[test]
+fn point_mass_against_a_set_is_the_mean_cost() {
+    let mut r = rng(4);
+    let a = sphere_points(&mut r, 5, 1);
+    let b = sphere_points(&mut r, 5, 9);
+    let wb = dirichlet(&mut r, 9);
+    let cost = CostMatrix::geodesic(&a, &b);
+    let expected: f64 = (0..9).map(|j| wb[j] * cost.get(0, j)).sum();
+    assert_abs_diff_eq!(emd(&cost, &[1.0], &wb).unwrap(), expected, epsilon = 1e-12);
+    let back = emd(&cost.transpose(), &wb, &[1.0]).unwrap();
+    assert_abs_diff_eq!(back, expected, epsilon = 1e-12);
+}
+
+#[test]
+fn geodesic_costs_match_the_reference_angle() {
+    let mut r = rng(5);
+    let a = sphere_points(&mut r, 20, 60);
+    let mut b = sphere_points(&mut r, 20, 70);
+    // Make some columns near-identical, identical and antipodal to columns of `a`.
+    for k in 0..10 {
+        let mut col = a.column(k).clone_owned();
+        col[0] += 1e-9 * (k as f64 - 5.0);
+        col.normalize_mut();
+        b.set_column(k, &col);
+    }
+    b.set_column(10, &a.column(10));
+    b.set_column(11, &(-a.column(11)));
+    let cost = CostMatrix::geodesic(&a, &b);
+    assert_eq!((cost.rows(), cost.cols()), (60, 70));
+    for i in 0..60 {
+        for j in 0..70 {
+            let expected = angle(a.column(i).as_slice(), b.column(j).as_slice());
+            assert_abs_diff_eq!(cost.get(i, j), expected, epsilon = 1e-12);
+        }
+    }
+    assert_eq!(cost.get(10, 10), 0.0);
+    assert_abs_diff_eq!(cost.get(11, 11), PI, epsilon = 1e-15);
+}
+
+// 3. Symmetry.
+
+#[test]
+fn emd_is_symmetric() {
+    let mut r = rng(6);
+    for (n, m) in [(15, 15), (20, 35), (40, 25)] {
+        let a = sphere_points(&mut r, 8, n);
+        let b = sphere_points(&mut r, 8, m);
+        let (wa, wb) = (dirichlet(&mut r, n), dirichlet(&mut r, m));
+        let cost = CostMatrix::geodesic(&a, &b);
+        let ab = emd(&cost, &wa, &wb).unwrap();
+        let ba = emd(&cost.transpose(), &wb, &wa).unwrap();
+        assert_abs_diff_eq!(ab, ba, epsilon = 1e-12);
+        let reverse = CostMatrix::geodesic(&b, &a);
+        assert_abs_diff_eq!(ab, emd(&reverse, &wb, &wa).unwrap(), epsilon = 1e-12);
+    }
+}
+
+// 4. Triangle inequality.
+
+fn weighted_set(max_points: usize) -> impl Strategy<Value = (DMatrix<f64>, Vec<f64>)> {
+    prop::collection::vec(
+        (prop::array::uniform3(-1.0..1.0_f64), 0.0..1.0_f64),
+        1..=max_points,
+    )
+    .prop_filter_map("points away from the origin, some mass", |items| {
+        let norms: Vec<f64> = items
+            .iter()
+            .map(|(p, _)| p.iter().map(|x| x * x).sum::<f64>().sqrt())
+            .collect();
+        let total: f64 = items.iter().map(|(_, w)| w).sum();
+        if norms.iter().any(|&n| n < 1e-3) || total < 1e-3 {
+            return None;
+        }
+        let points = DMatrix::from_fn(3, items.len(), |r, c| items[c].0[r] / norms[c]);
+        let weights = items.iter().map(|(_, w)| w / total).collect();
+        Some((points, weights))
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(96))]
+
+    #[test]
+    fn triangle_inequality(
+        (a, wa) in weighted_set(7),
+        (b, wb) in weighted_set(7),
+        (c, wc) in weighted_set(7),
+    ) {
+        let ab = emd(&CostMatrix::geodesic(&a, &b), &wa, &wb).unwrap();
+        let bc = emd(&CostMatrix::geodesic(&b, &c), &wb, &wc).unwrap();
+        let ac = emd(&CostMatrix::geodesic(&a, &c), &wa, &wc).unwrap();
+        prop_assert!(ac <= ab + bc + 1e-9, "{ac} > {ab} + {bc}");
+        prop_assert!(ab >= 0.0 && bc >= 0.0 && ac >= 0.0);
+    }
+}
+
+// 5. Brute force over permutations.
+
+#[test]
+fn equal_weights_match_brute_force_permutations() {
+    let mut r = rng(7);
+    for n in 1..=7 {
+        for _ in 0..6 {
+            let a = sphere_points(&mut r, 4, n);
+            let b = sphere_points(&mut r, 4, n);
+            let cost = CostMatrix::geodesic(&a, &b);
+            let expected = brute_force_assignment(&cost) / n as f64;
+            assert_abs_diff_eq!(
+                emd(&cost, &uniform(n), &uniform(n)).unwrap(),
+                expected,
+                epsilon = 1e-12
+            );
+        }
+    }
+    // Costs with many ties (integers), where the assignment heuristics take equal-cost steps.
+    for n in 2..=7 {
+        let cost = CostMatrix::from_fn(n, n, |i, j| ((i * 7 + j * 3) % 4) as f64);
+        let expected = brute_force_assignment(&cost) / n as f64;
+        assert_abs_diff_eq!(
+            emd(&cost, &uniform(n), &uniform(n)).unwrap(),
+            expected,
+            epsilon = 1e-12
+        );
+    }
+}
+
+// 6. Against the independent lsap assignment solver.
+
+#[test]
+fn equal_weights_match_lsap_n200_d20() {
+    let mut r = rng(8);
+    for _ in 0..2 {
+        let a = sphere_points(&mut r, 20, 200);
+        let b = sphere_points(&mut r, 20, 200);
+        let cost = CostMatrix::geodesic(&a, &b);
+        let expected = lsap_cost(&cost) / 200.0;
+        let value = emd(&cost, &uniform(200), &uniform(200)).unwrap();
+        assert_abs_diff_eq!(value, expected, epsilon = 1e-9);
+    }
+}
+
+// 7. A hand-computed weighted case.
+
+#[test]
+fn hand_computed_circle_case() {
+    // Sources on the unit circle: 0.7 at 0°, 0.3 at 90°. Targets: 0.2 at 0°, 0.5 at 45°,
+    // 0.3 at 120°. All points lie within an arc shorter than π, so the geodesic cost is the
+    // difference of angles and the problem is one-dimensional: EMD = ∫ |F_a − F_b| dθ with
+    // F_a − F_b = 0.5 on [0°, 45°), 0 on [45°, 90°) and 0.3 on [90°, 120°), i.e.
+    // 0.5·π/4 + 0.3·π/6 = 7π/40. The optimal plan: 0° → 0° carries 0.2 (cost 0),
+    // 0° → 45° carries 0.5 (0.5·π/4) and 90° → 120° carries 0.3 (0.3·π/6).
+    let deg = PI / 180.0;
+    let a = circle_points(&[0.0, 90.0 * deg]);
+    let b = circle_points(&[0.0, 45.0 * deg, 120.0 * deg]);
+    let cost = CostMatrix::geodesic(&a, &b);
+    let value = emd(&cost, &[0.7, 0.3], &[0.2, 0.5, 0.3]).unwrap();
+    assert_abs_diff_eq!(value, 7.0 * PI / 40.0, epsilon = 1e-12);
+    // The same with an explicit cost matrix in degrees.
+    let angles_a = [0.0_f64, 90.0];
+    let angles_b = [0.0, 45.0, 120.0];
+    let degrees = CostMatrix::from_fn(2, 3, |i, j| (angles_a[i] - angles_b[j]).abs());
+    let value = emd(&degrees, &[0.7, 0.3], &[0.2, 0.5, 0.3]).unwrap();
+    assert_abs_diff_eq!(value, 31.5, epsilon = 1e-9);
+}
+
+// 8. Unequal counts and weights against an expanded assignment problem.
+
+#[test]
+fn unequal_counts_match_expanded_assignment() {
+    // Weights that are multiples of 1/L: replicating every point k times turns the weighted
+    // problem into an L×L assignment problem with the same optimum (times L).
+    let mut r = rng(9);
+    let total = 120;
+    for (n, m, d) in [(30, 50, 20), (6, 4, 3), (17, 23, 5)] {
+        let a = sphere_points(&mut r, d, n);
+        let b = sphere_points(&mut r, d, m);
+        let ca = random_counts(&mut r, n, total, 1);
+        let cb = random_counts(&mut r, m, total, 0);
+        let wa: Vec<f64> = ca.iter().map(|&k| k as f64 / total as f64).collect();
+        let wb: Vec<f64> = cb.iter().map(|&k| k as f64 / total as f64).collect();
+        let value = emd(&CostMatrix::geodesic(&a, &b), &wa, &wb).unwrap();
+        let expanded = CostMatrix::geodesic(&replicate(&a, &ca), &replicate(&b, &cb));
+        let expected = lsap_cost(&expanded) / total as f64;
+        assert_abs_diff_eq!(value, expected, epsilon = 1e-9);
+    }
+}
+
+#[test]
+fn uniform_sides_of_different_sizes_match_expanded_assignment() {
+    // n points of weight 1/n against m of weight 1/m: replicate by m/g and n/g.
+    let mut r = rng(10);
+    for (n, m) in [(3, 5), (12, 20), (40, 25)] {
+        let a = sphere_points(&mut r, 6, n);
+        let b = sphere_points(&mut r, 6, m);
+        let value = emd(&CostMatrix::geodesic(&a, &b), &uniform(n), &uniform(m)).unwrap();
+        let g = (1..=n.min(m))
+            .rev()
+            .find(|g| n % g == 0 && m % g == 0)
+            .unwrap();
+        let expanded = CostMatrix::geodesic(
+            &replicate(&a, &vec![m / g; n]),
+            &replicate(&b, &vec![n / g; m]),
+        );
+        let expected = lsap_cost(&expanded) / (n * m / g) as f64;
+        assert_abs_diff_eq!(value, expected, epsilon = 1e-9);
+    }
+}
+
+// 9. Errors.
+
+#[test]
+fn invalid_inputs_give_specific_errors() {
+    let cost = CostMatrix::from_fn(2, 3, |i, j| (i + j) as f64);
+    let wb = [0.2, 0.3, 0.5];
+    assert_eq!(
+        emd(&cost, &[1.0], &wb),
+        Err(TransportError::WeightCount {
+            side: Side::Source,
+            expected: 2,
+            found: 1
+        })
+    );
+    assert_eq!(
+        emd(&cost, &[0.5, 0.5], &[0.5, 0.5]),
+        Err(TransportError::WeightCount {
+            side: Side::Target,
+            expected: 3,
+            found: 2
+        })
+    );
+    assert_eq!(
+        emd(&cost, &[0.5, 0.5], &[0.6, -0.1, 0.5]),
+        Err(TransportError::NegativeWeight {
+            side: Side::Target,
+            index: 1,
+            value: -0.1
+        })
+    );
+    assert!(matches!(
+        emd(&cost, &[f64::NAN, 1.0], &wb),
+        Err(TransportError::NonFiniteWeight { side: Side::Source, index: 0, value }) if value.is_nan()
+    ));
+    assert!(matches!(
+        emd(&cost, &[0.5, 0.5], &[0.2, f64::INFINITY, 0.5]),
+        Err(TransportError::NonFiniteWeight {
+            side: Side::Target,
+            index: 1,
+            ..
+        })
+    ));
+    assert_eq!(
+        emd(&cost, &[0.0, 0.0], &wb),
+        Err(TransportError::ZeroMass { side: Side::Source })
+    );
+    assert_eq!(
+        emd(&cost, &[0.5, 0.5], &[0.0; 3]),
+        Err(TransportError::ZeroMass { side: Side::Target })
+    );
+    assert!(matches!(
+        emd(&cost, &[0.5, 0.6], &wb),
+        Err(TransportError::MassMismatch { .. })
+    ));
+    assert!(matches!(
+        emd(&cost, &[f64::MAX, f64::MAX], &wb),
+        Err(TransportError::MassOverflow { side: Side::Source })
+    ));
+    let nan_cost = CostMatrix::from_fn(2, 3, |i, j| if (i, j) == (1, 2) { f64::NAN } else { 1.0 });
+    assert!(matches!(
+        emd(&nan_cost, &[0.5, 0.5], &wb),
+        Err(TransportError::InvalidCost { row: 1, col: 2, .. })
+    ));
+    let inf_cost = CostMatrix::from_fn(2, 3, |i, _| if i == 0 { f64::INFINITY } else { 1.0 });
+    assert!(matches!(
+        emd(&inf_cost, &[0.5, 0.5], &wb),
+        Err(TransportError::InvalidCost { row: 0, col: 0, .. })
+    ));
+    let negative_cost = CostMatrix::from_fn(2, 3, |_, j| j as f64 - 1.0);
+    assert!(matches!(
+        emd(&negative_cost, &[0.5, 0.5], &wb),
+        Err(TransportError::InvalidCost { row: 0, col: 0, value }) if value == -1.0
+    ));
+}
+
+#[test]
+fn error_messages_name_the_side_and_index() {
+    let cost = CostMatrix::from_fn(2, 3, |i, j| (i + j) as f64);
+    let message = emd(&cost, &[0.5, 0.5], &[0.6, -0.1, 0.5])
+        .unwrap_err()
+        .to_string();
+    assert_eq!(message, "target weight at index 1 is negative (-0.1)");
+    let message = emd(&cost, &[1.0], &[0.2, 0.3, 0.5])
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        message,
+        "source weights have 1 entries but the cost matrix has 2 rows"
+    );
+    let message = TransportError::NotConverged { limit: 7 }.to_string();
+    assert_eq!(
+        message,
+        "transport solver did not converge within its limit of 7 iterations"
+    );
+}
+
+#[test]
+fn totals_within_tolerance_are_renormalised() {
+    let cost = CostMatrix::from_fn(2, 2, |i, j| if i == j { 0.0 } else { 1.0 });
+    let value = emd(&cost, &[0.5, 0.5 + 1e-12], &[0.25, 0.75]).unwrap();
+    assert_abs_diff_eq!(value, 0.25, epsilon = 1e-11);
+    // Both sides with the same total other than 1: the distance of the normalised weights.
+    let value = emd(&cost, &[1.0, 1.0], &[0.5, 1.5]).unwrap();
+    assert_abs_diff_eq!(value, 0.25, epsilon = 1e-12);
+    let value = emd(&cost, &[1e-300, 1e-300], &[5e-301, 1.5e-300]).unwrap();
+    assert_abs_diff_eq!(value, 0.25, epsilon = 1e-12);
+}
+
+#[test]
+fn iteration_limit_gives_not_converged_never_a_value() {
+    let mut r = rng(11);
+    // General path (unequal weights and counts).
+    let a = sphere_points(&mut r, 10, 30);
+    let b = sphere_points(&mut r, 10, 50);
+    let cost = CostMatrix::geodesic(&a, &b);
+    let (wa, wb) = (dirichlet(&mut r, 30), dirichlet(&mut r, 50));
+    let mut solver = TransportSolver::new().with_iteration_limit(1);
+    assert_eq!(
+        solver.emd(&cost, &wa, &wb),
+        Err(TransportError::NotConverged { limit: 1 })
+    );
+    // Assignment path (equal weights).
+    let square = CostMatrix::geodesic(&a, &sphere_points(&mut r, 10, 30));
+    assert_eq!(
+        solver.emd(&square, &uniform(30), &uniform(30)),
+        Err(TransportError::NotConverged { limit: 1 })
+    );
+    // A failed solve leaves the solver usable, and a generous limit converges.
+    let mut solver = solver.with_iteration_limit(100_000);
+    assert_abs_diff_eq!(
+        solver.emd(&cost, &wa, &wb).unwrap(),
+        emd(&cost, &wa, &wb).unwrap(),
+        epsilon = 1e-12
+    );
+}
+
+// 10. Zero weights are the same as deleted points.
+
+#[test]
+fn zero_weights_equal_deleted_points() {
+    let mut r = rng(12);
+    let (n, m) = (40, 45);
+    let a = sphere_points(&mut r, 12, n);
+    let b = sphere_points(&mut r, 12, m);
+    let cost = CostMatrix::geodesic(&a, &b);
+    let mut wa = dirichlet(&mut r, n);
+    let mut wb = dirichlet(&mut r, m);
+    for k in [0, 3, 4, 17, 39] {
+        wa[k] = 0.0;
+    }
+    for k in [1, 2, 29, 44] {
+        wb[k] = 0.0;
+    }
+    for w in [&mut wa, &mut wb] {
+        let total: f64 = w.iter().sum();
+        w.iter_mut().for_each(|x| *x /= total);
+    }
+    let keep_a: Vec<usize> = (0..n).filter(|&k| wa[k] > 0.0).collect();
+    let keep_b: Vec<usize> = (0..m).filter(|&k| wb[k] > 0.0).collect();
+    let reduced = CostMatrix::from_fn(keep_a.len(), keep_b.len(), |i, j| {
+        cost.get(keep_a[i], keep_b[j])
+    });
+    let ra: Vec<f64> = keep_a.iter().map(|&k| wa[k]).collect();
+    let rb: Vec<f64> = keep_b.iter().map(|&k| wb[k]).collect();
+    let full = emd(&cost, &wa, &wb).unwrap();
+    assert_abs_diff_eq!(full, emd(&reduced, &ra, &rb).unwrap(), epsilon = 1e-12);
+
+    // Equal weights on the remaining points take the assignment path in both forms.
+    let k = keep_a.len();
+    let ua: Vec<f64> = wa
+        .iter()
+        .map(|&w| if w > 0.0 { 1.0 / k as f64 } else { 0.0 })
+        .collect();
+    let ub: Vec<f64> = (0..m)
+        .map(|j| if j < k { 1.0 / k as f64 } else { 0.0 })
+        .collect();
+    let square = CostMatrix::from_fn(k, k, |i, j| cost.get(keep_a[i], j));
+    let full = emd(&cost, &ua, &ub).unwrap();
+    let direct = emd(&square, &uniform(k), &uniform(k)).unwrap();
+    assert_abs_diff_eq!(full, direct, epsilon = 1e-12);
+}
+
+// 11. Repeated solves (the solver does not warm-start; it reuses its workspace).
+
+#[test]
+fn repeated_solves_match_fresh_solves() {
+    // The ToM-2 pattern: one cost matrix, target weights fixed and equal, source weights with
+    // 20–60% of the entries zeroed and the rest renormalised.
+    let mut r = rng(13);
+    let n = 200;
+    let model = sphere_points(&mut r, 20, n);
+    let learner = sphere_points(&mut r, 20, n);
+    let cost = CostMatrix::geodesic(&model, &learner);
+    let target = uniform(n);
+    let mut solver = TransportSolver::new();
+    for round in 0..64 {
+        let zero_share = 0.2 + 0.4 * (round as f64 / 63.0);
+        let mut wa = if round % 8 == 7 {
+            dirichlet(&mut r, n)
+        } else {
+            uniform(n)
+        };
+        for w in wa.iter_mut() {
+            if r.random::<f64>() < zero_share {
+                *w = 0.0;
+            }
+        }
+        let total: f64 = wa.iter().sum();
+        wa.iter_mut().for_each(|w| *w /= total);
+        let reused = solver.emd(&cost, &wa, &target).unwrap();
+        let fresh = emd(&cost, &wa, &target).unwrap();
+        assert_abs_diff_eq!(reused, fresh, epsilon = 1e-12);
+        // The same problem transposed is the same distance.
+        let back = emd(&cost.transpose(), &target, &wa).unwrap();
+        assert_abs_diff_eq!(back, fresh, epsilon = 1e-12);
+    }
+}
+
+#[test]
+fn solver_switches_cost_matrices_safely() {
+    let mut r = rng(14);
+    let mut solver = TransportSolver::new();
+    for _ in 0..5 {
+        let (n, m) = (r.random_range(5..40), r.random_range(5..40));
+        let cost = CostMatrix::geodesic(&sphere_points(&mut r, 6, n), &sphere_points(&mut r, 6, m));
+        let (wa, wb) = (dirichlet(&mut r, n), dirichlet(&mut r, m));
+        let clone = cost.clone();
+        let first = solver.emd(&cost, &wa, &wb).unwrap();
+        let again = solver.emd(&clone, &wa, &wb).unwrap();
+        assert_abs_diff_eq!(first, emd(&cost, &wa, &wb).unwrap(), epsilon = 1e-12);
+        assert_abs_diff_eq!(again, first, epsilon = 1e-12);
+    }
+}
