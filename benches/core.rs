@@ -15,12 +15,19 @@ use tomteach::core::rng::rng_from_seed;
 use tomteach::core::sphere::uniform_point;
 use tomteach::core::statement::{mean_statement, tom2_statement, StatementSettings};
 use tomteach::core::transport::TransportSolver;
-use tomteach::sim::{Condition, Response, Session, SessionConfig};
+use tomteach::sim::{Condition, MetricScope, Response, Session, SessionConfig};
 
-fn session_at(condition: Condition, d: usize, n: usize, rounds_played: usize) -> Session {
+fn session_at(
+    condition: Condition,
+    d: usize,
+    n: usize,
+    rounds_played: usize,
+    scope: MetricScope,
+) -> Session {
     let config = SessionConfig {
         d,
         particles: n,
+        metric_scope: scope,
         ..SessionConfig::paper(condition)
     };
     let mut s = Session::new(config).expect("valid settings");
@@ -42,7 +49,7 @@ fn bench_dimension(c: &mut Criterion, d: usize, n: usize) {
         .warm_up_time(Duration::from_millis(500))
         .measurement_time(Duration::from_secs(3));
 
-    let tom2 = session_at(Condition::Tom2, d, n, 10);
+    let tom2 = session_at(Condition::Tom2, d, n, 10, MetricScope::AllSeats);
     let learner: Belief = tom2.learner().clone();
     let model: Belief = tom2.seats()[1].model.clone().expect("teacher model");
     let target = tom2.target().clone();
@@ -95,7 +102,7 @@ fn bench_dimension(c: &mut Criterion, d: usize, n: usize) {
         b.iter(|| black_box(select_teacher(&model, &target, &query, &mut rng)))
     });
     group.bench_function("statement_mean", |b| {
-        b.iter(|| black_box(mean_statement(&learner)))
+        b.iter(|| black_box(mean_statement(&learner, statements.max_learner_cut)))
     });
     let mut solver = TransportSolver::new();
     group.bench_function("statement_tom2", |b| {
@@ -123,15 +130,23 @@ fn bench_dimension(c: &mut Criterion, d: usize, n: usize) {
             })
         });
     }
-    for condition in Condition::ALL {
-        let s = session_at(condition, d, n, 10);
-        group.bench_function(format!("round_{condition}"), |b| {
-            b.iter_batched(
-                || s.clone(),
-                |mut s| black_box(s.submit(Response::Simulated)),
-                BatchSize::LargeInput,
-            )
-        });
+    // Round 11 starts a turn, so it includes the turn's statements. "all_seats" measures
+    // every seat's model error (the console); "active_seat" only the teaching seat's (the
+    // batch experiments).
+    for (scope, label) in [
+        (MetricScope::ActiveSeat, "active_seat"),
+        (MetricScope::AllSeats, "all_seats"),
+    ] {
+        for condition in Condition::ALL {
+            let s = session_at(condition, d, n, 10, scope);
+            group.bench_function(format!("round_{condition}_{label}"), |b| {
+                b.iter_batched(
+                    || s.clone(),
+                    |mut s| black_box(s.submit(Response::Simulated)),
+                    BatchSize::LargeInput,
+                )
+            });
+        }
     }
     group.finish();
 }

@@ -342,17 +342,35 @@ impl Belief {
             .sum()
     }
 
-    /// `V(a_c)` for every column `a_c` of `directions` (`d × C`), in one matrix product.
+    /// Projections `a_c·x_i` of every particle on every column of `directions` (`d × C`),
+    /// as a `C × N` matrix (column `i` holds particle `i`'s projections): one matrix
+    /// product, `directionsᵀ X`, through the blocked GEMM kernel.
+    pub fn projections_many(&self, directions: &DMatrix<f64>) -> DMatrix<f64> {
+        directions.transpose() * &self.particles
+    }
+
+    /// For each column `a` of `directions`, the mass strictly below and strictly above the
+    /// cut: `(V(a), V(−a))`.
+    pub fn cut_masses(&self, directions: &DMatrix<f64>) -> Vec<(f64, f64)> {
+        let s = self.projections_many(directions);
+        let mut masses = vec![(0.0, 0.0); directions.ncols()];
+        for (col, &w) in s.column_iter().zip(&self.weights) {
+            for (m, &p) in masses.iter_mut().zip(col.iter()) {
+                if p < 0.0 {
+                    m.0 += w;
+                } else if p > 0.0 {
+                    m.1 += w;
+                }
+            }
+        }
+        masses
+    }
+
+    /// `V(a_c)` for every column `a_c` of `directions` (`d × C`).
     pub fn removed_masses(&self, directions: &DMatrix<f64>) -> Vec<f64> {
-        let s = self.particles.tr_mul(directions); // N × C
-        s.column_iter()
-            .map(|col| {
-                col.iter()
-                    .zip(&self.weights)
-                    .filter(|(s, _)| **s < 0.0)
-                    .map(|(_, w)| w)
-                    .sum()
-            })
+        self.cut_masses(directions)
+            .into_iter()
+            .map(|(below, _)| below)
             .collect()
     }
 
@@ -524,7 +542,8 @@ impl Belief {
             }
             total
         };
-        let current_s = normals.tr_mul(&self.particles); // K × N
+        let normals = normals.transpose(); // K × d, so projections are one GEMM
+        let current_s = &normals * &self.particles; // K × N
         let mut current: Vec<f64> = current_s
             .column_iter()
             .map(|c| log_target(c.as_slice()))
@@ -535,7 +554,7 @@ impl Belief {
             for (x, out) in sources.zip(proposal.as_mut_slice().chunks_exact_mut(d)) {
                 tangent_step(x, self.step, rng, out);
             }
-            let s = normals.tr_mul(&proposal);
+            let s = &normals * &proposal;
             let mut accepted = 0u64;
             for (i, (col, cur)) in s.column_iter().zip(current.iter_mut()).enumerate() {
                 let lp = log_target(col.as_slice());

@@ -81,25 +81,6 @@ pub fn stack(d: usize, directions: &[DVector<f64>]) -> DMatrix<f64> {
     m
 }
 
-/// For each column `a`, the mass strictly below and strictly above the cut:
-/// `(V(a), V(−a))`.
-pub fn cut_masses(belief: &Belief, directions: &DMatrix<f64>) -> Vec<(f64, f64)> {
-    let s = belief.particles().tr_mul(directions);
-    s.column_iter()
-        .map(|col| {
-            let (mut below, mut above) = (0.0, 0.0);
-            for (s, w) in col.iter().zip(belief.weights()) {
-                if *s < 0.0 {
-                    below += w;
-                } else if *s > 0.0 {
-                    above += w;
-                }
-            }
-            (below, above)
-        })
-        .collect()
-}
-
 /// The EVR candidate set, computed from the belief alone.
 pub fn evr_candidates<R: Rng + ?Sized>(
     belief: &Belief,
@@ -136,7 +117,7 @@ pub fn select_evr<R: Rng + ?Sized>(
     let candidates = evr_candidates(belief, settings, rng);
     let d = belief.dim();
     let dirs: Vec<DVector<f64>> = candidates.iter().map(|(a, _)| a.clone()).collect();
-    let masses = cut_masses(belief, &stack(d, &dirs));
+    let masses = belief.cut_masses(&stack(d, &dirs));
     candidates
         .into_iter()
         .zip(masses)

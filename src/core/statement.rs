@@ -26,13 +26,13 @@
 //! are scored in increasing order of that bound and the rest skipped once the bound reaches
 //! the best score, which leaves the argmin unchanged.
 
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 use super::belief::Belief;
 use super::error::ModelError;
-use super::query::{cut_masses, stack};
+use super::query::stack;
 use super::reduction::{reduce, EmdPoints};
 use super::sphere::normalize;
 use super::transport::{CostMatrix, TransportSolver};
@@ -104,11 +104,15 @@ pub enum Tom2Choice {
     },
 }
 
-/// The mean statement (eq. 5), or `None` when the mean is zero.
-pub fn mean_statement(learner: &Belief) -> Option<UnderstandingStatement> {
+/// The mean statement (eq. 5), or `None` when the learner could not say it truthfully:
+/// when its mean is zero, or when the halfspace through its mean would cut off more than
+/// `max_learner_cut` of its own mass (early on, while the belief is still diffuse, "my belief
+/// is consistent with `x̄·x ≥ 0`" is false of about half of it). Statements of either order
+/// must be true of the learner.
+pub fn mean_statement(learner: &Belief, max_learner_cut: f64) -> Option<UnderstandingStatement> {
     let a = normalize(learner.mean()).ok()?;
     let learner_removed = learner.removed_mass(&a);
-    Some(UnderstandingStatement {
+    (learner_removed <= max_learner_cut).then_some(UnderstandingStatement {
         kind: StatementKind::Mean,
         direction: a,
         learner_removed,
@@ -117,33 +121,45 @@ pub fn mean_statement(learner: &Belief) -> Option<UnderstandingStatement> {
 }
 
 /// The ToM-2 candidate directions, oriented to be true of the learner and filtered by
-/// `max_learner_cut`, with the learner mass each cuts off.
+/// `max_learner_cut`, with the learner mass each cuts off. `reduced_learner` is the learner's
+/// scoring reduction (columns), used to place tilted statements.
 pub fn tom2_candidates<R: Rng + ?Sized>(
     learner: &Belief,
+    reduced_learner: &DMatrix<f64>,
     model: &Belief,
     settings: &StatementSettings,
     rng: &mut R,
 ) -> Vec<(DVector<f64>, f64)> {
     let d = learner.dim();
     let m = settings.eigenvectors.min(d);
-    let mut dirs: Vec<DVector<f64>> = Vec::with_capacity(settings.candidates);
     let learner_mean = learner.mean();
-    dirs.extend(normalize(learner_mean.clone()).ok());
-    dirs.extend(normalize(&learner_mean - model.mean()).ok());
-    dirs.extend(learner.top_eigenvectors(m));
-    dirs.extend(model.top_eigenvectors(m));
-    dirs.truncate(settings.candidates);
-    // Bisectors of random (learner, model) particle pairs; a pair at the same point gives
-    // no direction, so the draws are bounded rather than retried forever.
-    for _ in 0..4 * settings.candidates {
-        if dirs.len() >= settings.candidates {
-            break;
-        }
+    let mut dirs: Vec<DVector<f64>> = Vec::with_capacity(settings.candidates);
+    let Ok(centre) = normalize(learner_mean.clone()) else {
+        return Vec::new(); // a learner with zero mean has nothing to say
+    };
+    dirs.push(centre.clone());
+    let mean_difference = normalize(&learner_mean - model.mean()).ok();
+    dirs.extend(mean_difference.clone());
+    // Directions along which the model may hold mass the learner does not: the difference
+    // of the means, both beliefs' principal axes, then bisectors of random (learner, model)
+    // particle pairs (a pair at one point gives none, so the draws are bounded).
+    let mut axes: Vec<DVector<f64>> = mean_difference.into_iter().collect();
+    axes.extend(model.top_eigenvectors(m));
+    axes.extend(learner.top_eigenvectors(m));
+    let mut draws = 0;
+    while dirs.len() + 2 * axes.len() < settings.candidates && draws < 4 * settings.candidates {
+        draws += 1;
         let l = DVector::from_column_slice(learner.particle(learner.sample_index(rng)));
         let k = DVector::from_column_slice(model.particle(model.sample_index(rng)));
-        dirs.extend(normalize(l - k).ok());
+        axes.extend(normalize(l - k).ok());
     }
-    let masses = cut_masses(learner, &stack(d, &dirs));
+    for u in &axes {
+        for sign in [1.0, -1.0] {
+            dirs.extend(tilted(&centre, &(u * sign), reduced_learner));
+        }
+    }
+    dirs.truncate(settings.candidates);
+    let masses = learner.cut_masses(&stack(d, &dirs));
     dirs.into_iter()
         .zip(masses)
         .filter_map(|(a, (below, above))| {
@@ -155,6 +171,32 @@ pub fn tom2_candidates<R: Rng + ?Sized>(
             (cut <= settings.max_learner_cut).then_some((a, cut))
         })
         .collect()
+}
+
+/// The statement that cuts furthest along `−u` while keeping every point of the learner's
+/// reduction: the halfspace `a·x ≥ 0` with `a = cos α û + sin α c`, where `c` is the learner's
+/// mean direction and `û` the part of `u` orthogonal to it, and `α` the smallest tilt toward
+/// `c` that keeps all points. A point with `p = c·x > 0`, `q = û·x` is kept when
+/// `tan α ≥ −q/p`. Its boundary is tangent to the learner's belief on the `−u` side, so it
+/// removes the teacher model's mass beyond the learner's extent there (a statement through
+/// `u` alone would stop at the origin's great circle). `None` if `u` is parallel to `c` or a
+/// point lies behind the mean's hemisphere.
+fn tilted(
+    centre: &DVector<f64>,
+    u: &DVector<f64>,
+    reduced_learner: &DMatrix<f64>,
+) -> Option<DVector<f64>> {
+    let across = normalize(u - centre * u.dot(centre)).ok()?;
+    let mut tan_alpha = f64::NEG_INFINITY;
+    for x in reduced_learner.column_iter() {
+        let p = x.dot(centre);
+        if p <= 0.0 {
+            return None;
+        }
+        tan_alpha = tan_alpha.max(-x.dot(&across) / p);
+    }
+    let alpha = tan_alpha.atan();
+    normalize(across * alpha.cos() + centre * alpha.sin()).ok()
 }
 
 /// The model conditioned on a statement, over its reduced points: the rows `kept` (those
@@ -198,9 +240,9 @@ pub fn tom2_statement<R: Rng + ?Sized>(
     rng: &mut R,
     solver: &mut TransportSolver,
 ) -> Result<Tom2Choice, ModelError> {
-    let candidates = tom2_candidates(learner, model, settings, rng);
     let m = reduce(model, settings.scoring_points, offset);
     let l = reduce(learner, settings.scoring_points, offset);
+    let candidates = tom2_candidates(learner, &l.points, model, settings, rng);
     let cost = CostMatrix::geodesic(&m.points, &l.points);
     let baseline = solver.emd(&cost, &m.weights, &l.weights)?;
     let l_mean = &l.points * DVector::from_column_slice(&l.weights);

@@ -336,8 +336,8 @@ pub enum Event {
         round: usize,
         seat: usize,
     },
-    /// An understanding statement applied to `seat`'s model, with its model error (reported
-    /// settings) before and after.
+    /// An understanding statement applied to `seat`'s model, with its model error before and
+    /// after (at the statement scoring resolution).
     StatementSent {
         round: usize,
         seat: usize,
@@ -346,11 +346,12 @@ pub enum Event {
         model_emd_before: f64,
         model_emd_after: f64,
     },
-    /// ToM-2 chose silence: no candidate lowered the scored error below `baseline`.
+    /// No statement was sent: ToM-2 found none lowering the scored model error below
+    /// `baseline`, or the mean statement would not have been true of the learner (`None`).
     StatementWithheld {
         round: usize,
         seat: usize,
-        baseline: f64,
+        baseline: Option<f64>,
     },
     QueryPosed {
         round: usize,
@@ -736,8 +737,11 @@ impl Session {
             .model
             .as_ref()
             .expect("statement conditions give every seat a model");
-        let statement = match kind {
-            StatementKind::Mean => mean_statement(&self.learner),
+        let (statement, baseline) = match kind {
+            StatementKind::Mean => (
+                mean_statement(&self.learner, self.config.statement.max_learner_cut),
+                None,
+            ),
             StatementKind::Tom2 => match tom2_statement(
                 &self.learner,
                 model,
@@ -746,31 +750,30 @@ impl Session {
                 &mut self.statement_rng,
                 &mut self.solver,
             )? {
-                Tom2Choice::Send(s) => Some(s),
-                Tom2Choice::Silence { baseline } => {
-                    self.round_statements.1 += 1;
-                    events.push(Event::StatementWithheld {
-                        round,
-                        seat,
-                        baseline,
-                    });
-                    return Ok(());
-                }
+                Tom2Choice::Send(s) => (Some(s), None),
+                Tom2Choice::Silence { baseline } => (None, Some(baseline)),
             },
         };
         let Some(statement) = statement else {
             self.round_statements.1 += 1;
+            events.push(Event::StatementWithheld {
+                round,
+                seat,
+                baseline,
+            });
             return Ok(());
         };
-        let metric_offset: f64 = self.metric_rng.random::<f64>();
-        let before = self.model_error_of(seat, metric_offset)?;
+        // The statement's effect is measured at the scoring resolution, with the offset the
+        // selection used (for ToM-2, `before` is the baseline it scored against).
+        let points = self.config.statement.scoring_points;
+        let before = self.model_error_of(seat, points, offset)?;
         let constraint = Constraint::hard(statement.direction.clone())?;
         let outcome = self.seats[seat]
             .model
             .as_mut()
             .expect("statement conditions give every seat a model")
             .absorb(&constraint)?;
-        let after = self.model_error_of(seat, metric_offset)?;
+        let after = self.model_error_of(seat, points, offset)?;
         self.round_statements.0 += 1;
         events.push(Event::StatementSent {
             round,
@@ -783,7 +786,12 @@ impl Session {
         Ok(())
     }
 
-    fn model_error_of(&mut self, seat: usize, offset: f64) -> Result<f64, SessionError> {
+    fn model_error_of(
+        &mut self,
+        seat: usize,
+        points: EmdPoints,
+        offset: f64,
+    ) -> Result<f64, SessionError> {
         let model = self.seats[seat]
             .model
             .as_ref()
@@ -791,7 +799,7 @@ impl Session {
         Ok(model_error(
             model,
             &self.learner,
-            self.config.emd_points,
+            points,
             offset,
             &mut self.solver,
         )?)
@@ -812,7 +820,9 @@ impl Session {
                 MetricScope::ActiveSeat => seat.unwrap_or(0) == s,
             };
             model_emd.push(match self.seats[s].model {
-                Some(_) if measured => Some(self.model_error_of(s, offset)?),
+                Some(_) if measured => {
+                    Some(self.model_error_of(s, self.config.emd_points, offset)?)
+                }
                 _ => None,
             });
         }
