@@ -1,0 +1,105 @@
+//! The simulation study's qualitative results on a small configuration (d = 12, N = 1200,
+//! 8 trials, 20 rounds, fixed seed), with margins several standard errors wide (the
+//! standard errors of these means are about 0.005 for model error and 0.02 for early
+//! alignment at these settings). Slow in debug builds: `cargo test --release -- --ignored`.
+
+use tomteach::core::reduction::EmdPoints;
+use tomteach::sim::condition::Condition;
+use tomteach::sim::experiment::{Experiment, Plan, PlanSettings, RoundRow};
+
+fn settings(budgets: Vec<usize>) -> PlanSettings {
+    PlanSettings {
+        trials: 8,
+        dims: vec![12],
+        particles: vec![1200],
+        rounds: 20,
+        budgets,
+        seed: 3,
+        emd_points: EmdPoints::Reduced(150),
+    }
+}
+
+fn rows(experiment: Experiment, budgets: Vec<usize>) -> Vec<RoundRow> {
+    let plan = Plan::new(experiment, settings(budgets)).unwrap();
+    plan.runs
+        .iter()
+        .flat_map(|r| plan.play(r).unwrap())
+        .collect()
+}
+
+/// Mean over trials and the rounds in `range` of a per-row value.
+fn mean(
+    rows: &[RoundRow],
+    keep: impl Fn(&RoundRow) -> bool,
+    value: impl Fn(&RoundRow) -> Option<f64>,
+) -> f64 {
+    let v: Vec<f64> = rows.iter().filter(|r| keep(r)).filter_map(value).collect();
+    assert!(!v.is_empty());
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+#[test]
+#[ignore = "statistical; run in release with --ignored"]
+fn fig2a_teachers_lead_early_and_tom2_repairs_models() {
+    let rows = rows(Experiment::Fig2a, vec![1]);
+    let early = |c: Condition| {
+        mean(
+            &rows,
+            |r| r.condition == c && (1..=6).contains(&r.round),
+            |r| Some(r.alignment),
+        )
+    };
+    let overall = |c: Condition| {
+        mean(
+            &rows,
+            |r| r.condition == c && r.round >= 1,
+            |r| Some(r.alignment),
+        )
+    };
+    let error = |c: Condition| mean(&rows, |r| r.condition == c && r.round >= 1, |r| r.model_emd);
+    let evr = early(Condition::Evr);
+    for c in [
+        Condition::Ideal,
+        Condition::Uninformed,
+        Condition::Mean,
+        Condition::Tom2,
+    ] {
+        assert!(
+            early(c) > evr + 0.05,
+            "{c}: early alignment {:.4} vs EVR {evr:.4}",
+            early(c)
+        );
+        if c != Condition::Ideal {
+            assert!(
+                overall(Condition::Ideal) >= overall(c),
+                "Ideal {:.4} below {c} {:.4}",
+                overall(Condition::Ideal),
+                overall(c)
+            );
+        }
+    }
+    let (tom2, uninformed) = (error(Condition::Tom2), error(Condition::Uninformed));
+    assert!(
+        tom2 < uninformed - 0.02,
+        "ToM-2 model error {tom2:.4} vs uninformed {uninformed:.4}"
+    );
+    assert_eq!(error(Condition::Ideal), 0.0);
+}
+
+#[test]
+#[ignore = "statistical; run in release with --ignored"]
+fn fig2b_model_error_decreases_with_the_budget() {
+    let rows = rows(Experiment::Fig2b, vec![0, 1, 4]);
+    let error = |u: usize| {
+        mean(
+            &rows,
+            |r| r.condition == Condition::Tom2 && r.budget == u && r.round >= 1,
+            |r| r.model_emd,
+        )
+    };
+    let (e0, e1, e4) = (error(0), error(1), error(4));
+    assert!(
+        e0 > e1 + 0.02 && e1 > e4 + 0.02,
+        "model error by budget: u=0 {e0:.4}, u=1 {e1:.4}, u=4 {e4:.4}"
+    );
+}
