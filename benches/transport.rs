@@ -1,5 +1,6 @@
 //! Benchmarks of the exact EMD solver: geodesic cost matrices, equal-weight (assignment)
-//! and unequal-weight solves, and the ToM-2 pattern of 64 solves on one matrix.
+//! and unequal-weight solves, the ToM-2 pattern of 64 solves on one matrix, and the
+//! equal-weight solves of seeded sessions.
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -9,7 +10,9 @@ use nalgebra::DMatrix;
 use rand::rngs::ChaCha8Rng;
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Exp1, StandardNormal};
+use tomteach::core::reduction::{reduce, EmdPoints};
 use tomteach::core::transport::{emd, CostMatrix, TransportSolver};
+use tomteach::sim::{Condition, MetricScope, Response, Session, SessionConfig};
 
 const DIM: usize = 20;
 
@@ -122,5 +125,67 @@ fn tom2(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, geodesic, solves, tom2);
+/// Reduced beliefs from seeded sessions (d = 20, N = 5000, 500 points): the model of the
+/// second seat against the learner (`*-model`) and two reductions of one learner belief
+/// (`*-floor`), at a few rounds of the ToM-2 and uninformed conditions.
+fn session_problems() -> Vec<(String, DMatrix<f64>, DMatrix<f64>)> {
+    let mut out = Vec::new();
+    for (condition, rounds) in [
+        (Condition::Tom2, 10),
+        (Condition::Tom2, 30),
+        (Condition::Uninformed, 20),
+    ] {
+        let config = SessionConfig {
+            metric_scope: MetricScope::ActiveSeat,
+            ..SessionConfig::paper(condition)
+        };
+        let mut session = Session::new(config).expect("valid settings");
+        for _ in 0..rounds {
+            session
+                .submit(Response::Simulated)
+                .expect("simulated round");
+        }
+        let learner = session.learner();
+        let model = session.seats()[1].model.as_ref().expect("teacher model");
+        let points = EmdPoints::Reduced(500);
+        out.push((
+            format!("{condition}-r{rounds}-model"),
+            reduce(model, points, 0.3).points,
+            reduce(learner, points, 0.3).points,
+        ));
+        out.push((
+            format!("{condition}-r{rounds}-floor"),
+            reduce(learner, points, 0.3).points,
+            reduce(learner, points, 0.8).points,
+        ));
+    }
+    out
+}
+
+/// Equal-weight solves of reduced beliefs from real sessions; the cost matrix and the solve
+/// are measured separately.
+fn sessions(c: &mut Criterion) {
+    let mut cost_group = c.benchmark_group("session_cost");
+    let mut problems = Vec::new();
+    for (name, a, b) in session_problems() {
+        cost_group.bench_function(&name, |bench| {
+            bench.iter(|| CostMatrix::geodesic(black_box(&a), black_box(&b)))
+        });
+        let weights = (uniform(a.ncols()), uniform(b.ncols()));
+        problems.push((name, CostMatrix::geodesic(&a, &b), weights));
+    }
+    cost_group.finish();
+    let mut solve_group = c.benchmark_group("session_solve");
+    solve_group
+        .sample_size(30)
+        .measurement_time(Duration::from_secs(5));
+    for (name, cost, (wa, wb)) in &problems {
+        solve_group.bench_function(name, |bench| {
+            bench.iter(|| emd(black_box(cost), wa, wb).expect("converges"))
+        });
+    }
+    solve_group.finish();
+}
+
+criterion_group!(benches, geodesic, solves, tom2, sessions);
 criterion_main!(benches);

@@ -302,6 +302,41 @@ fn equal_weights_match_lsap_n200_d20() {
     }
 }
 
+#[test]
+fn clustered_repeated_points_match_lsap() {
+    // Like reduced beliefs: clustered points, repeated, both sides drawn from overlapping
+    // pools (many zero-cost pairs and ties).
+    let mut r = rng(15);
+    let centre = sphere_points(&mut r, 20, 1);
+    let mut pool = DMatrix::from_fn(20, 90, |k, _| {
+        centre[k] + 0.3 * r.sample::<f64, _>(StandardNormal) / 20f64.sqrt()
+    });
+    for mut column in pool.column_iter_mut() {
+        let norm = column.norm();
+        column /= norm;
+    }
+    let n = 180;
+    let a = replicate(
+        &pool.columns(0, 60).clone_owned(),
+        &random_counts(&mut r, 60, n, 1),
+    );
+    let b = replicate(
+        &pool.columns(30, 60).clone_owned(),
+        &random_counts(&mut r, 60, n, 1),
+    );
+    let mut solver = TransportSolver::new();
+    for (x, y) in [(&a, &b), (&b, &a), (&a, &a)] {
+        let cost = CostMatrix::geodesic(x, y);
+        let expected = lsap_cost(&cost) / n as f64;
+        let value = solver.emd(&cost, &uniform(n), &uniform(n)).unwrap();
+        assert_abs_diff_eq!(value, expected, epsilon = 1e-12);
+    }
+    assert_eq!(
+        solver.emd(&CostMatrix::geodesic(&a, &a), &uniform(n), &uniform(n)),
+        Ok(0.0)
+    );
+}
+
 // 7. A hand-computed weighted case.
 
 #[test]

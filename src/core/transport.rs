@@ -61,11 +61,28 @@
 //! `0.0`: the EMD of a point set with itself is exactly zero.
 //!
 //! **Equal weights.** When both sides have the same number `n` of (positive) weights and all
-//! weights are equal, the supplies are all 1 and the problem is an assignment problem: the
-//! transportation polytope is `1/n` times the Birkhoff polytope, whose vertices are
-//! permutation matrices, so the EMD is `1/n` times the cost of an optimal assignment. The
-//! algorithm above is then exactly Jonker–Volgenant's, whose row reduction settles almost all
-//! rows before the (few) shortest-path searches. The reported model error has this form.
+//! weights are equal, the problem is an assignment problem: the transportation polytope is
+//! `1/n` times the Birkhoff polytope, whose vertices are permutation matrices, so the EMD is
+//! `1/n` times the cost of an optimal assignment. The reported model error has this form, and
+//! it has its own solver, Jonker–Volgenant's algorithm (the same primal–dual method, with
+//! unit supplies and one assigned row per column instead of flow lists):
+//!
+//! 1. Column reduction `v_j = min_i c_ij`, each column assigned to its cheapest row if that
+//!    row is still free, and *reduction transfer* (for a row that is the cheapest of exactly
+//!    one column `j`, `v_j` is lowered by the row's second-smallest reduced cost).
+//! 2. Two passes of augmenting row reduction (as above, with ties resolved by taking the
+//!    second-best column and evicting its row), at most [`REDUCTION_STEPS_PER_ROW`]`·n` steps.
+//! 3. For each row still free, Dijkstra over dense arrays: the distances of all columns are
+//!    relaxed from a scanned row in one branch-free, vectorised pass (settled columns are
+//!    masked by a potential of `−∞` rather than skipped), the nearest column is settled and
+//!    its row scanned next, until the nearest column is free (preferred among ties). The
+//!    settled columns' potentials are shifted and the alternating path flipped;
+//!    predecessors are not tracked during the search but recovered for the path's columns
+//!    from the scanned rows (the first one whose relaxation gave exactly the column's
+//!    distance).
+//!
+//! The value is `Σ_j c_{σ(j) j} / n` over the assignment, so it is again exactly `0.0` when
+//! the assignment uses only zero-cost pairs (identical inputs, repeated points included).
 //!
 //! **Integer supplies.** A side whose positive weights are all equal (to 1e-12 relative) is
 //! treated as exactly uniform. Both uniform with `p` and `q` points: `S = lcm(p, q)` and the
@@ -86,13 +103,16 @@
 //! With `n` sources and `m` targets, the initialisation costs `O(n·m)` plus `O(m)` per
 //! row-reduction step (at most [`REDUCTION_STEPS_PER_ROW`]`·n` of them), and each shortest-path
 //! search costs `O(k·m)`, where `k` is the number of sources it reaches. Equal weights need few
-//! searches (a handful for 500 random points); unequal weights need about `n + m`
+//! searches (a handful for 500 random points; 20–180 on reduced beliefs from real sessions,
+//! which are clustered, reaching 50–170 rows each); each reached row costs one vectorised pass
+//! over the `m` columns plus a search for the minimum. Unequal weights need about `n + m`
 //! augmentations, and as the plan fills up the searches get longer (tens of sources each),
 //! so the work grows roughly like `(n + m)·k·m`. The number of augmentations is not
 //! polynomially bounded in theory; the iteration limit guards against that. Memory is
 //! `O(n + m)` besides the cost matrix (plus a compacted copy of it when some weights are
-//! zero). Building a geodesic cost matrix costs one `n×d` by `d×m` matrix product and one arc
-//! cosine per entry.
+//! zero). Building a geodesic cost matrix costs one `n×d` by `d×m` matrix product and one
+//! (vectorised) arc cosine per entry, plus an `O(d)` recomputation for the pairs within about
+//! 5e-3 rad of 0 or π.
 
 use std::collections::VecDeque;
 use std::f64::consts::{FRAC_PI_2, PI};
@@ -140,9 +160,9 @@ impl CostMatrix {
     /// `c_ij` = angle between `a_i` and `b_j` in radians, in `[0, π]`.
     ///
     /// The dot products come from one matrix product; the angle is their arc cosine, except
-    /// within about 5e-3 rad of 0 or π, where it is recomputed as
-    /// `2·atan2(|x − y|, |x + y|)`, which is accurate there and exactly `0.0` for
-    /// bitwise-identical columns. A column containing NaN gives NaN costs, which
+    /// within about 5e-3 rad of 0 or π, where it is recomputed from the chord as
+    /// `2·asin(|x − y|/2)` or `π − 2·asin(|x + y|/2)`, which is accurate there and exactly
+    /// `0.0` for bitwise-identical columns. A column containing NaN gives NaN costs, which
     /// [`TransportSolver::emd`] rejects.
     ///
     /// # Panics
@@ -164,17 +184,29 @@ impl CostMatrix {
         let mut dots_row = vec![0.0; m];
         for (i, row) in data.chunks_exact_mut(m.max(1)).enumerate() {
             dots_row.copy_from_slice(row);
-            // First every entry as if |dot| ≤ 1/2 (a branch-free loop the compiler vectorises;
-            // that is most entries for spread-out points), then the others.
-            for (theta, &g) in row.iter_mut().zip(&dots_row) {
-                *theta = acos_central(g);
+            // Branch-free loops the compiler vectorises: for spread-out points most entries
+            // have |dot| ≤ 1/2, so the central formula is computed everywhere and the few
+            // others patched; for clustered points (real beliefs) most entries are outer and
+            // one formula covering both is cheaper.
+            let outer = dots_row.iter().filter(|g| g.abs() > 0.5).count();
+            if outer <= m / 8 {
+                for (theta, &g) in row.iter_mut().zip(&dots_row) {
+                    *theta = acos_central(g);
+                }
+                for (theta, &g) in row.iter_mut().zip(&dots_row) {
+                    if g.abs() > 0.5 {
+                        *theta = acos_outer(g);
+                    }
+                }
+            } else {
+                for (theta, &g) in row.iter_mut().zip(&dots_row) {
+                    *theta = acos(g);
+                }
             }
             let x = &a_flat[i * d..(i + 1) * d];
             for (j, (theta, &g)) in row.iter_mut().zip(&dots_row).enumerate() {
                 if g.abs() > NEAR_COS {
                     *theta = stable_angle(x, &b_flat[j * d..(j + 1) * d]);
-                } else if g.abs() > 0.5 {
-                    *theta = acos_outer(g);
                 }
             }
         }
@@ -281,15 +313,39 @@ fn acos_outer(x: f64) -> f64 {
     }
 }
 
-/// Angle between unit vectors `x` and `y` as `2·atan2(|x − y|, |x + y|)`: accurate near 0
-/// and π, and exactly 0 for identical vectors.
+/// `acos(x)` for `|x| ≤ 1`: [`acos_central`] or [`acos_outer`] as appropriate, with one
+/// branch-free evaluation of [`asin_small`] (the same formulas, so the same accuracy).
+fn acos(x: f64) -> f64 {
+    let outer = x.abs() > 0.5;
+    let s = if outer {
+        ((1.0 - x.abs()) * 0.5).sqrt()
+    } else {
+        x
+    };
+    let r = asin_small(s);
+    let half_angle = 2.0 * r;
+    let outer_angle = if x < 0.0 { PI - half_angle } else { half_angle };
+    if outer {
+        outer_angle
+    } else {
+        FRAC_PI_2 - r
+    }
+}
+
+/// Angle between unit vectors `x` and `y` near 0 or π: `2·asin(|x − y|/2)` or
+/// `π − 2·asin(|x + y|/2)` (the chord is accurate there, unlike the dot product), and
+/// exactly 0 for identical vectors.
 fn stable_angle(x: &[f64], y: &[f64]) -> f64 {
     let (mut minus, mut plus) = (0.0_f64, 0.0_f64);
     for (p, q) in x.iter().zip(y) {
         minus += (p - q) * (p - q);
         plus += (p + q) * (p + q);
     }
-    2.0 * minus.sqrt().atan2(plus.sqrt())
+    if minus <= plus {
+        2.0 * asin_small(0.5 * minus.sqrt())
+    } else {
+        PI - 2.0 * asin_small(0.5 * plus.sqrt())
+    }
 }
 
 /// Which side of the transport problem a weight belongs to.
@@ -378,6 +434,7 @@ pub struct TransportSolver {
     /// Cost sub-matrix of the positive-weight rows and columns, when some weights are zero.
     compact: Vec<f64>,
     network: Network,
+    assignment: Assignment,
 }
 
 impl TransportSolver {
@@ -434,6 +491,10 @@ impl TransportSolver {
 
         let source_uniform = is_uniform(&rows, wa);
         let target_uniform = is_uniform(&cols, wb);
+        let limit = self.iteration_limit.unwrap_or(1000 * (n + m) + 100_000);
+        if source_uniform && target_uniform && n == m {
+            return self.assignment.solve(c, n, limit);
+        }
         let total = integer_total(source_uniform.then_some(n), target_uniform.then_some(m));
         let net = &mut self.network;
         net.reset(n, m);
@@ -448,7 +509,6 @@ impl TransportSolver {
             scale_weights(&cols, wb, target_total, total, &mut net.demand);
         }
 
-        let limit = self.iteration_limit.unwrap_or(1000 * (n + m) + 100_000);
         let mut steps = 0;
         net.init(c);
         net.reduce_rows(c, &mut steps, limit)?;
@@ -561,6 +621,283 @@ fn scale_weights(active: &[usize], w: &[f64], sum: f64, total: u64, out: &mut [i
             }
         }
     }
+}
+
+/// Workspace of the assignment solver (equal weights, `n` sources and `n` targets).
+#[derive(Debug, Default, Clone)]
+struct Assignment {
+    /// Column potentials `v_j` (row potentials are implied by the assignment).
+    v: Vec<f64>,
+    /// Column assigned to each row, or [`NONE`].
+    col_of: Vec<usize>,
+    /// Row assigned to each column, or [`NONE`].
+    row_of: Vec<usize>,
+    /// Unassigned rows.
+    free: Vec<usize>,
+    /// Shortest-path search: tentative distance of each unsettled column, `+∞` once settled.
+    dist: Vec<f64>,
+    /// `v_j` of each unsettled column, `−∞` once settled (so relaxing it gives `+∞`).
+    open_v: Vec<f64>,
+    /// Unassigned columns.
+    free_cols: Vec<usize>,
+    /// Rows scanned by the current search, in order.
+    scans: Vec<Scan>,
+}
+
+impl Assignment {
+    /// Optimal assignment of the `n×n` cost matrix `c`, as `1/n` times its cost.
+    fn solve(&mut self, c: &[f64], n: usize, limit: usize) -> Result<f64, TransportError> {
+        self.v.clear();
+        self.v.resize(n, f64::INFINITY);
+        self.col_of.clear();
+        self.col_of.resize(n, NONE);
+        self.row_of.clear();
+        self.row_of.resize(n, NONE);
+        self.dist.resize(n, 0.0);
+        self.open_v.resize(n, 0.0);
+        let mut steps = 0;
+        self.reduce_columns(c, n);
+        self.reduce_rows(c, n, &mut steps, limit)?;
+        self.free.clear();
+        self.free.extend((0..n).filter(|&i| self.col_of[i] == NONE));
+        self.free_cols.clear();
+        self.free_cols
+            .extend((0..n).filter(|&j| self.row_of[j] == NONE));
+        for k in 0..self.free.len() {
+            steps += 1;
+            if steps > limit {
+                return Err(TransportError::NotConverged { limit });
+            }
+            let f = self.free[k];
+            let (end, dist) = self.shortest_path(c, n, f);
+            self.augment(c, n, f, (end, dist));
+            // Shift the settled columns' potentials: reduced costs stay non-negative and the
+            // path becomes tight.
+            for scan in &self.scans[1..] {
+                self.v[scan.col] += scan.dist - dist;
+            }
+            self.free_cols.retain(|&j| j != end);
+        }
+        let total: f64 = (0..n).map(|j| c[self.row_of[j] * n + j]).sum();
+        Ok(total / n as f64)
+    }
+
+    /// Column reduction `v_j = min_i c_ij`, each column assigned to its cheapest row if that
+    /// row is still free, then reduction transfer from the rows assigned once.
+    fn reduce_columns(&mut self, c: &[f64], n: usize) {
+        // `free` holds the cheapest row of each column for now.
+        let argmin = &mut self.free;
+        argmin.clear();
+        argmin.resize(n, 0);
+        for (i, row) in c.chunks_exact(n).enumerate() {
+            for ((vj, am), &cij) in self.v.iter_mut().zip(argmin.iter_mut()).zip(row) {
+                if cij < *vj {
+                    *vj = cij;
+                    *am = i;
+                }
+            }
+        }
+        // `dist` counts the columns each row is the cheapest for.
+        let count = &mut self.dist;
+        count.fill(0.0);
+        for j in (0..n).rev() {
+            let i = argmin[j];
+            count[i] += 1.0;
+            if self.col_of[i] == NONE {
+                self.col_of[i] = j;
+                self.row_of[j] = i;
+            }
+        }
+        for i in 0..n {
+            let j1 = self.col_of[i];
+            if count[i] == 1.0 && n > 1 {
+                let row = &c[i * n..(i + 1) * n];
+                let mut min = f64::INFINITY;
+                for (j, (&cij, &vj)) in row.iter().zip(&self.v).enumerate() {
+                    if j != j1 {
+                        min = min.min(cij - vj);
+                    }
+                }
+                self.v[j1] -= min;
+            }
+        }
+    }
+
+    /// Jonker–Volgenant's augmenting row reduction, two passes over the free rows.
+    fn reduce_rows(
+        &mut self,
+        c: &[f64],
+        n: usize,
+        steps: &mut usize,
+        limit: usize,
+    ) -> Result<(), TransportError> {
+        if n < 2 {
+            return Ok(());
+        }
+        self.free.clear();
+        self.free.extend((0..n).filter(|&i| self.col_of[i] == NONE));
+        let mut budget = REDUCTION_STEPS_PER_ROW * n;
+        for _ in 0..2 {
+            let (mut k, previous) = (0, self.free.len());
+            let mut kept = 0;
+            while k < previous {
+                if budget == 0 {
+                    return Ok(());
+                }
+                budget -= 1;
+                *steps += 1;
+                if *steps > limit {
+                    return Err(TransportError::NotConverged { limit });
+                }
+                let i = self.free[k];
+                k += 1;
+                let row = &c[i * n..(i + 1) * n];
+                let (mut u1, mut j1, mut u2, mut j2) = (f64::INFINITY, 0, f64::INFINITY, 0);
+                for (j, (&cij, &vj)) in row.iter().zip(&self.v).enumerate() {
+                    let h = cij - vj;
+                    if h < u2 {
+                        if h < u1 {
+                            (u2, j2, u1, j1) = (u1, j1, h, j);
+                        } else {
+                            (u2, j2) = (h, j);
+                        }
+                    }
+                }
+                let mut i0 = self.row_of[j1];
+                if u1 < u2 {
+                    self.v[j1] -= u2 - u1;
+                } else if i0 != NONE {
+                    j1 = j2;
+                    i0 = self.row_of[j2];
+                }
+                self.col_of[i] = j1;
+                self.row_of[j1] = i;
+                if i0 != NONE {
+                    self.col_of[i0] = NONE;
+                    if u1 < u2 {
+                        k -= 1;
+                        self.free[k] = i0;
+                    } else {
+                        self.free[kept] = i0;
+                        kept += 1;
+                    }
+                }
+            }
+            self.free.truncate(kept);
+        }
+        Ok(())
+    }
+
+    /// Dijkstra from the free row `f` over reduced costs, dense over the columns: settles
+    /// one column at a time (scanning the row assigned to it) until the nearest column is
+    /// free, preferring a free column among ties. Returns that column and its distance; the
+    /// rows scanned are left in `scans`.
+    fn shortest_path(&mut self, c: &[f64], n: usize, f: usize) -> (usize, f64) {
+        self.dist.fill(f64::INFINITY);
+        self.open_v.copy_from_slice(&self.v);
+        self.scans.clear();
+        let mut scan = Scan {
+            row: f,
+            offset: 0.0,
+            col: NONE,
+            dist: 0.0,
+        };
+        loop {
+            let best = relax(
+                &c[scan.row * n..(scan.row + 1) * n],
+                &self.open_v,
+                &mut self.dist,
+                scan.offset,
+            );
+            self.scans.push(scan);
+            // Free columns are never settled, so they are all in the search.
+            let dist = &self.dist;
+            if let Some(&end) = self.free_cols.iter().find(|&&j| dist[j] <= best) {
+                return (end, dist[end]);
+            }
+            let col = self
+                .dist
+                .iter()
+                .position(|&d| d == best)
+                .expect("the minimum is attained");
+            self.dist[col] = f64::INFINITY;
+            self.open_v[col] = f64::NEG_INFINITY;
+            let row = self.row_of[col];
+            scan = Scan {
+                row,
+                offset: best - (c[row * n + col] - self.v[col]),
+                col,
+                dist: best,
+            };
+        }
+    }
+
+    /// Flips the alternating path from the free row `f` to the free column `col` at distance
+    /// `dist` found by the last search (before the potentials are shifted). The predecessor of a column at distance `d` is the first scanned row whose
+    /// relaxation gave exactly `d` (the same floating-point expression as in [`relax`], and
+    /// only rows scanned before the column was settled qualify).
+    fn augment(&mut self, c: &[f64], n: usize, f: usize, (mut col, mut dist): (usize, f64)) {
+        let mut before = self.scans.len();
+        loop {
+            let v = self.v[col];
+            let k = self.scans[..before]
+                .iter()
+                .position(|s| c[s.row * n + col] - v + s.offset == dist)
+                .expect("the column was reached from a scanned row");
+            let scan = self.scans[k];
+            self.row_of[col] = scan.row;
+            self.col_of[scan.row] = col;
+            if k == 0 {
+                debug_assert_eq!(scan.row, f);
+                break;
+            }
+            (col, dist, before) = (scan.col, scan.dist, k);
+        }
+    }
+}
+
+/// One row scanned by a shortest-path search: reached through the settled column `col` at
+/// distance `dist` (`NONE` and 0 for the free row the search starts from), its reduced costs
+/// shifted by `offset`.
+#[derive(Debug, Clone, Copy)]
+struct Scan {
+    row: usize,
+    offset: f64,
+    col: usize,
+    dist: f64,
+}
+
+/// Lanes of the hand-unrolled loop in [`relax`], so that it vectorises.
+const LANES: usize = 4;
+
+/// Relaxes the arcs out of one row during a shortest-path search: for every column,
+/// `dist_j = min(dist_j, c_j − open_v_j + offset)`, and returns the smallest distance.
+/// Branch-free, in lanes, so that it vectorises; predecessors are not recorded here but
+/// recovered for the one path that is used (see [`Assignment::augment`]). Not inlined: inlined
+/// into the search, the loop was no longer vectorised (2× the instructions).
+#[inline(never)]
+fn relax(costs: &[f64], open_v: &[f64], dist: &mut [f64], offset: f64) -> f64 {
+    let mut best = [f64::INFINITY; LANES];
+    let split = costs.len() / LANES * LANES;
+    let chunks = costs[..split]
+        .chunks_exact(LANES)
+        .zip(open_v[..split].chunks_exact(LANES))
+        .zip(dist[..split].chunks_exact_mut(LANES));
+    for ((c4, v4), d4) in chunks {
+        for l in 0..LANES {
+            let h = c4[l] - v4[l] + offset;
+            let d = if h < d4[l] { h } else { d4[l] };
+            d4[l] = d;
+            best[l] = if d < best[l] { d } else { best[l] };
+        }
+    }
+    // The same for the last few columns.
+    for j in split..costs.len() {
+        let d = dist[j].min(costs[j] - open_v[j] + offset);
+        dist[j] = d;
+        best[0] = best[0].min(d);
+    }
+    best.into_iter().fold(f64::INFINITY, f64::min)
 }
 
 /// The residual network of one (compacted) transportation problem: `n` sources, `m` targets,
@@ -918,6 +1255,33 @@ mod tests {
                 x.acos()
             );
         }
+    }
+
+    #[test]
+    fn fused_arc_cosine_matches_the_standard_library() {
+        for k in 0..=20_000 {
+            let x = -1.0 + k as f64 / 10_000.0;
+            let ours = acos(x);
+            assert!(
+                (ours - x.acos()).abs() <= 1e-15,
+                "acos({x}): {ours} vs {}",
+                x.acos()
+            );
+        }
+    }
+
+    #[test]
+    fn stable_angle_is_accurate_near_both_ends() {
+        for theta in [0.0, 1e-12, 1e-7, 1e-4, 4e-3, PI - 4e-3, PI - 1e-7, PI] {
+            let x = [1.0, 0.0, 0.0];
+            let y = [theta.cos(), theta.sin(), 0.0];
+            assert!(
+                (stable_angle(&x, &y) - theta).abs() <= 1e-15,
+                "angle {theta}"
+            );
+        }
+        let x = [0.6, -0.8];
+        assert_eq!(stable_angle(&x, &x), 0.0);
     }
 
     #[test]
