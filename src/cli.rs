@@ -15,6 +15,7 @@ use crate::sim::claims;
 use crate::sim::experiment::{Experiment, Plan};
 use crate::sim::figures::write_figures;
 use crate::sim::report::write_atomic;
+use crate::tui::args::{parse_emd_points, SessionArgs};
 
 /// Exit status of a command.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -45,28 +46,22 @@ impl Failure {
     name = "tomteach",
     version,
     about = "A terminal teaching console for preference-based reward learning in human–autonomy teams",
-    long_about = None
+    long_about = None,
+    args_conflicts_with_subcommands = true,
+    after_help = "With no subcommand, opens the teaching console (keys: ? for help, q to quit).\nExamples:\n  tomteach\n  tomteach --seats human:Ana,human:Ben,sim,sim --condition tom2 --theme high-contrast\n  tomteach --scenario abstract --dims 20 --particles 5000 --condition evr"
 )]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
+    /// Console session flags (used when no subcommand is given).
+    #[command(flatten)]
+    pub session: SessionArgs,
 }
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Run the paper's simulation study headless: fig2a, fig2b, fig2c, gap, all, or merge.
     Sim(SimArgs),
-}
-
-fn parse_emd_points(s: &str) -> Result<EmdPoints, String> {
-    if s == "full" {
-        return Ok(EmdPoints::Full);
-    }
-    match s.parse::<usize>() {
-        Ok(0) => Err("must be at least 1, or 'full'".into()),
-        Ok(n) => Ok(EmdPoints::Reduced(n)),
-        Err(_) => Err(format!("'{s}' is neither a number of points nor 'full'")),
-    }
 }
 
 #[derive(Debug, Args)]
@@ -304,4 +299,18 @@ fn run_merge(args: &SimArgs) -> Result<Exit, Failure> {
         );
     }
     Ok(Exit::Success)
+}
+
+/// Opens the console with the session flags.
+pub fn run_console(args: &SessionArgs) -> Result<Exit, Failure> {
+    let setup = args.resolve().map_err(Failure::input)?;
+    match crate::tui::run(setup) {
+        Ok(crate::tui::Ending::Quit) => Ok(Exit::Success),
+        Ok(crate::tui::Ending::Signal) => Ok(Exit::Interrupted),
+        Err(crate::tui::ConsoleError::Input(m)) => Err(Failure::input(m)),
+        Err(crate::tui::ConsoleError::Io(e)) => Err(Failure {
+            code: 1,
+            message: format!("terminal: {e} (the console needs an interactive terminal)"),
+        }),
+    }
 }

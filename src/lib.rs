@@ -9,9 +9,12 @@
 //! - [`sim`]: conditions, teachers and the step-able multi-teacher session used by the
 //!   batch runner and the console alike. No UI.
 //!
-//! The terminal UI (ratatui, crossterm) lives above these and is never named by them; a test
+//! - [`tui`]: the interactive teaching console (ratatui, crossterm).
+//!
+//! The terminal UI lives above these and is never named by them; a test
 //! (`tests/layering.rs`) enforces that.
 
 pub mod cli;
 pub mod core;
 pub mod sim;
+pub mod tui;

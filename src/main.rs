@@ -3,7 +3,7 @@
 use std::process::ExitCode;
 
 use clap::Parser;
-use tomteach::cli::{run_sim, Cli, Command};
+use tomteach::cli::{run_console, run_sim, Cli, Command};
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -14,14 +14,7 @@ fn main() -> ExitCode {
         }
     };
     let result = match &cli.command {
-        None => {
-            println!(
-                "tomteach {}: the teaching console is not built yet.\n\
-                 The headless study runs today: `tomteach sim fig2a --out results` (see --help).",
-                env!("CARGO_PKG_VERSION")
-            );
-            return ExitCode::SUCCESS;
-        }
+        None => run_console(&cli.session),
         Some(Command::Sim(args)) => run_sim(args),
     };
     match result {

@@ -8,6 +8,7 @@ pub mod condition;
 pub mod experiment;
 pub mod figures;
 pub mod report;
+pub mod scenario;
 pub mod session;
 
 pub use condition::Condition;

@@ -1,0 +1,320 @@
+//! Scenarios: what the features of a session mean to a person (domain data, no UI).
+//!
+//! A scenario names the `d` features whose differences the queries show, describes them,
+//! and may fix the teachers' target weights and the session's defaults. Two are built in —
+//! `table` (a human-sized table-setting task, d = 7) and `abstract` (the paper's abstract
+//! features `f1…fd`, d = 20 by default, random target) — and any other comes from a TOML
+//! file:
+//!
+//! ```toml
+//! name = "Kitchen"
+//! description = "Tidy a kitchen counter"
+//! task = "You like a clear counter with the kettle near the sink."   # optional
+//!
+//! [[feature]]
+//! name = "kettle near sink"
+//! description = "The kettle stands within reach of the tap"
+//! target = 0.7            # give a target for every feature or for none (random target)
+//!
+//! [defaults]              # every field optional
+//! condition = "tom2"
+//! particles = 1500
+//! rounds = 24
+//! budget = 1
+//! turns_per_seat = 2
+//! ```
+
+use std::fmt;
+use std::path::Path;
+
+use serde::Deserialize;
+
+use super::condition::Condition;
+
+/// One named feature of a scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Feature {
+    pub name: String,
+    pub description: String,
+}
+
+/// Session defaults a scenario may set; flags override them.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioDefaults {
+    pub condition: Option<Condition>,
+    pub particles: Option<usize>,
+    pub rounds: Option<usize>,
+    pub budget: Option<usize>,
+    pub turns_per_seat: Option<usize>,
+}
+
+/// A validated scenario.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scenario {
+    pub name: String,
+    pub description: String,
+    /// The task card a teacher is given (what they want the learner to learn).
+    pub task: String,
+    pub features: Vec<Feature>,
+    /// Target weights in feature order (not necessarily unit length); `None` draws one.
+    pub target: Option<Vec<f64>>,
+    pub defaults: ScenarioDefaults,
+}
+
+/// A scenario that could not be loaded; the message names the file and, where known, the line.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ScenarioError(pub String);
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for ScenarioError {}
+
+/// The names of the built-in scenarios.
+pub const BUILT_IN: [&str; 2] = ["table", "abstract"];
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScenarioFile {
+    name: String,
+    #[serde(default)]
+    description: String,
+    #[serde(default)]
+    task: Option<String>,
+    #[serde(rename = "feature")]
+    features: Vec<FeatureFile>,
+    #[serde(default)]
+    defaults: ScenarioDefaults,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FeatureFile {
+    name: String,
+    #[serde(default)]
+    description: String,
+    target: Option<f64>,
+}
+
+impl Scenario {
+    /// The table-setting scenario: seven features a person can judge at a glance, with the
+    /// target a teacher is given on the task card.
+    pub fn table() -> Self {
+        let f = |name: &str, description: &str, w: f64| {
+            (
+                Feature {
+                    name: name.into(),
+                    description: description.into(),
+                },
+                w,
+            )
+        };
+        let rows = [
+            f(
+                "plate centred",
+                "The plate sits centred on the place mat",
+                0.60,
+            ),
+            f("fork left", "The fork lies to the left of the plate", 0.45),
+            f(
+                "knife right",
+                "The knife lies to the right of the plate",
+                0.35,
+            ),
+            f("mug above plate", "The mug stands above the plate", 0.30),
+            f("napkin folded", "The napkin is folded, not crumpled", 0.20),
+            f(
+                "glass left",
+                "The glass stands to the left of the plate",
+                -0.30,
+            ),
+            f(
+                "clutter",
+                "Extra things on the mat (phone, keys, wrappers)",
+                -0.50,
+            ),
+        ];
+        let task = "Set the table the classic way: plate centred above all, fork left and \
+                    knife right, the mug above the plate, a folded napkin is a small plus. \
+                    No clutter, and the glass does not belong on the left."
+            .to_string();
+        Scenario {
+            name: "table".into(),
+            description: "Table setting: teach a robot how you like a place set".into(),
+            task,
+            features: rows.iter().map(|(f, _)| f.clone()).collect(),
+            target: Some(rows.iter().map(|(_, w)| *w).collect()),
+            defaults: ScenarioDefaults {
+                condition: Some(Condition::Tom2),
+                particles: Some(1500),
+                rounds: Some(24),
+                budget: Some(1),
+                turns_per_seat: Some(2),
+            },
+        }
+    }
+
+    /// The paper's abstract scenario: features `f1…fd` and a uniformly drawn target.
+    pub fn abstract_features(d: usize) -> Self {
+        Scenario {
+            name: "abstract".into(),
+            description: format!("The paper's abstract scenario: {d} unnamed features"),
+            task: "Your target weights are drawn at random; the bars show them.".into(),
+            features: (1..=d)
+                .map(|i| Feature {
+                    name: format!("f{i}"),
+                    description: format!("Abstract feature {i}"),
+                })
+                .collect(),
+            target: None,
+            defaults: ScenarioDefaults::default(),
+        }
+    }
+
+    /// A built-in scenario by name (`abstract` takes `d`, default 20).
+    pub fn built_in(name: &str, d: Option<usize>) -> Option<Self> {
+        match name {
+            "table" => Some(Scenario::table()),
+            "abstract" => Some(Scenario::abstract_features(d.unwrap_or(20))),
+            _ => None,
+        }
+    }
+
+    pub fn dim(&self) -> usize {
+        self.features.len()
+    }
+
+    /// Reads a scenario file; errors name the file and, for syntax and type errors, the line.
+    pub fn from_file(path: &Path) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            ScenarioError(format!("cannot read scenario file {}: {e}", path.display()))
+        })?;
+        Scenario::from_toml(&text, &path.display().to_string())
+    }
+
+    /// Parses scenario TOML; `origin` names the source in messages.
+    pub fn from_toml(text: &str, origin: &str) -> Result<Self, ScenarioError> {
+        let file: ScenarioFile = toml::from_str(text).map_err(|e| {
+            let line = e
+                .span()
+                .map(|s| format!(", line {}", line_of(text, s.start)))
+                .unwrap_or_default();
+            ScenarioError(format!(
+                "scenario file {origin}{line}: {}",
+                e.message().trim_end()
+            ))
+        })?;
+        let bad = |what: String| ScenarioError(format!("scenario file {origin}: {what}"));
+        if file.name.trim().is_empty() {
+            return Err(bad("`name` is empty".into()));
+        }
+        if file.features.len() < 2 {
+            return Err(bad(format!(
+                "needs at least 2 [[feature]] entries (found {})",
+                file.features.len()
+            )));
+        }
+        for (i, f) in file.features.iter().enumerate() {
+            if f.name.trim().is_empty() {
+                return Err(bad(format!("feature {} has an empty name", i + 1)));
+            }
+            if let Some(t) = f.target {
+                if !t.is_finite() {
+                    return Err(bad(format!("feature '{}': target is not finite", f.name)));
+                }
+            }
+        }
+        let given = file.features.iter().filter(|f| f.target.is_some()).count();
+        let target = if given == 0 {
+            None
+        } else if given == file.features.len() {
+            let t: Vec<f64> = file.features.iter().filter_map(|f| f.target).collect();
+            if t.iter().all(|w| *w == 0.0) {
+                return Err(bad("the target weights are all zero".into()));
+            }
+            Some(t)
+        } else {
+            let missing = file
+                .features
+                .iter()
+                .find(|f| f.target.is_none())
+                .map(|f| f.name.clone())
+                .unwrap_or_default();
+            return Err(bad(format!(
+                "feature '{missing}' has no target: give a target for every feature or for none"
+            )));
+        };
+        let task = file.task.unwrap_or_else(|| {
+            if target.is_some() {
+                "Teach the learner the target weights shown on your card.".into()
+            } else {
+                "Your target weights are drawn at random; the bars show them.".into()
+            }
+        });
+        Ok(Scenario {
+            name: file.name,
+            description: file.description,
+            task,
+            features: file
+                .features
+                .into_iter()
+                .map(|f| Feature {
+                    name: f.name,
+                    description: f.description,
+                })
+                .collect(),
+            target,
+            defaults: file.defaults,
+        })
+    }
+}
+
+/// The 1-based line of a byte offset.
+pub fn line_of(text: &str, offset: usize) -> usize {
+    text[..offset.min(text.len())].matches('\n').count() + 1
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn built_ins_have_named_features_and_a_target() {
+        let t = Scenario::table();
+        assert_eq!(t.dim(), 7);
+        assert_eq!(t.target.as_ref().map(Vec::len), Some(7));
+        let a = Scenario::built_in("abstract", Some(5)).unwrap();
+        assert_eq!(a.features[4].name, "f5");
+        assert!(a.target.is_none());
+    }
+
+    #[test]
+    fn a_file_parses_with_defaults() {
+        let s = Scenario::from_toml(
+            "name = \"k\"\n[[feature]]\nname = \"a\"\ntarget = 1.0\n[[feature]]\nname = \"b\"\ntarget = -0.5\n[defaults]\nrounds = 8\ncondition = \"evr\"\n",
+            "k.toml",
+        )
+        .unwrap();
+        assert_eq!(s.target, Some(vec![1.0, -0.5]));
+        assert_eq!(s.defaults.rounds, Some(8));
+        assert_eq!(s.defaults.condition, Some(Condition::Evr));
+    }
+
+    #[test]
+    fn malformed_files_name_the_file_and_line() {
+        let e = Scenario::from_toml("name = \"k\"\n[[feature]]\nname = 3\n", "k.toml").unwrap_err();
+        assert!(e.0.starts_with("scenario file k.toml, line 3:"), "{e}");
+        let e = Scenario::from_toml(
+            "name = \"k\"\n[[feature]]\nname = \"a\"\ntarget = 1\n[[feature]]\nname = \"b\"\n",
+            "k.toml",
+        )
+        .unwrap_err();
+        assert!(e.0.contains("feature 'b' has no target"), "{e}");
+        let e = Scenario::from_toml("name = \"k\"\ncolour = 1\n", "k.toml").unwrap_err();
+        assert!(e.0.contains("line 2"), "{e}");
+    }
+}

@@ -1,0 +1,680 @@
+//! The application state machine: state only, no drawing and no I/O.
+//!
+//! [`App::handle`] takes one [`Msg`] (a key, a tick of elapsed time, a worker reply) and
+//! updates the state; commands for the session thread collect in an outbox that the main
+//! loop (or a test, or the headless player) drains with [`App::take_commands`]. Time enters
+//! only through `Msg::Tick`, so a scripted run is exactly repeatable.
+
+use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyEventKind, KeyModifiers};
+
+use super::keymap::{seat_digit, Action, KeyMap};
+use super::setup::SetupForm;
+use super::theme::{self, Theme};
+use super::worker::{Command, Reply, SessionView};
+use crate::core::query::Origin;
+use crate::sim::scenario::Scenario;
+use crate::sim::session::{Event, Pending, Preference, Response, SeatKind, SessionConfig};
+
+/// Who sees what: in study mode a seat sees only its own turns and the statements
+/// addressed to it; in demo mode everything is shown.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mode {
+    Study,
+    Demo,
+}
+
+impl Mode {
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::Study => "study",
+            Mode::Demo => "demo",
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum Screen {
+    Session,
+    /// "Pass the keyboard to …": shown when a human seat's turn starts.
+    Handoff {
+        seat: usize,
+    },
+    Setup(SetupForm),
+}
+
+/// The tabs of the main pane.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Tab {
+    Turn,
+    Inbox,
+    Task,
+}
+
+impl Tab {
+    pub const ALL: [Tab; 3] = [Tab::Turn, Tab::Inbox, Tab::Task];
+
+    pub fn title(self) -> &'static str {
+        match self {
+            Tab::Turn => "Turn",
+            Tab::Inbox => "Inbox",
+            Tab::Task => "Task",
+        }
+    }
+}
+
+/// Input to the state machine.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Msg {
+    Key(KeyEvent),
+    /// Milliseconds of wall time since the last tick.
+    Tick(u64),
+    Worker(Reply),
+}
+
+/// An understanding statement (or a silence) in the inbox.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InboxItem {
+    pub round: usize,
+    pub seat: usize,
+    /// `None` for a withheld statement (silence).
+    pub direction: Option<Vec<f64>>,
+    pub emd_before: f64,
+    pub emd_after: f64,
+}
+
+/// A person's own query being edited.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Compose {
+    /// Feature differences A − B, each in [−1, 1].
+    pub values: Vec<f64>,
+    pub feature: usize,
+    /// `V(a)` of the composed direction on the seat's model, once the worker has scored it.
+    pub predicted: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FlashKind {
+    Info,
+    Warning,
+    Error,
+}
+
+/// A one-line message in the status area (the last answer, an error).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Flash {
+    pub text: String,
+    pub kind: FlashKind,
+}
+
+/// Pace steps for simulated seats, in milliseconds per round.
+pub const PACES: [u64; 7] = [0, 100, 250, 500, 1000, 2000, 4000];
+
+/// Everything the console shows; see the module docs.
+#[derive(Debug, Clone)]
+pub struct App {
+    pub scenario: Scenario,
+    /// The configuration the session started from (the setup screen edits a copy).
+    pub config: SessionConfig,
+    pub theme: Theme,
+    /// Index into [`theme::BUILT_IN`] when a built-in theme is shown.
+    pub theme_index: Option<usize>,
+    pub no_color: bool,
+    pub keymap: KeyMap,
+    pub mode: Mode,
+    pub screen: Screen,
+    pub help: bool,
+    pub tab: Tab,
+    pub view: SessionView,
+    pub inbox: Vec<InboxItem>,
+    pub slate_index: usize,
+    pub compose: Option<Compose>,
+    pub paused: bool,
+    /// Index into [`PACES`].
+    pub pace: usize,
+    pub flash: Option<Flash>,
+    /// Commands sent and not yet answered.
+    pub busy: usize,
+    /// Milliseconds the worker has been busy (the spinner shows after a short while).
+    pub busy_ms: u64,
+    pub spinner: usize,
+    pub quit: bool,
+    sim_wait_ms: u64,
+    /// Milliseconds the current human step has been shown (its response time).
+    turn_ms: u64,
+    /// The last round whose turn start was handled (hand-off shown or skipped).
+    turn_seen: usize,
+    outbox: Vec<Command>,
+}
+
+/// Start-up choices beside the session itself.
+#[derive(Debug, Clone)]
+pub struct AppOptions {
+    pub theme: Theme,
+    pub theme_index: Option<usize>,
+    pub no_color: bool,
+    pub keymap: KeyMap,
+    pub mode: Mode,
+    /// Index into [`PACES`].
+    pub pace: usize,
+    pub paused: bool,
+}
+
+impl Default for AppOptions {
+    fn default() -> Self {
+        AppOptions {
+            theme: Theme::built_in("default").expect("built in"),
+            theme_index: Some(0),
+            no_color: false,
+            keymap: KeyMap::default(),
+            mode: Mode::Demo,
+            pace: 3,
+            paused: false,
+        }
+    }
+}
+
+impl App {
+    pub fn new(
+        scenario: Scenario,
+        config: SessionConfig,
+        view: SessionView,
+        options: AppOptions,
+    ) -> Self {
+        let theme = if options.no_color {
+            options.theme.without_colour()
+        } else {
+            options.theme
+        };
+        let mut app = App {
+            scenario,
+            config,
+            theme,
+            theme_index: options.theme_index,
+            no_color: options.no_color,
+            keymap: options.keymap,
+            mode: options.mode,
+            screen: Screen::Session,
+            help: false,
+            tab: Tab::Turn,
+            view,
+            inbox: Vec::new(),
+            slate_index: 0,
+            compose: None,
+            paused: options.paused,
+            pace: options.pace.min(PACES.len() - 1),
+            flash: None,
+            busy: 0,
+            busy_ms: 0,
+            spinner: 0,
+            quit: false,
+            sim_wait_ms: 0,
+            turn_ms: 0,
+            turn_seen: 0,
+            outbox: Vec::new(),
+        };
+        app.check_turn_start();
+        app
+    }
+
+    /// Commands for the worker since the last call.
+    pub fn take_commands(&mut self) -> Vec<Command> {
+        std::mem::take(&mut self.outbox)
+    }
+
+    pub fn pace_ms(&self) -> u64 {
+        PACES[self.pace]
+    }
+
+    /// The seat whose step is pending, if it is a person's.
+    pub fn human_seat(&self) -> Option<usize> {
+        self.view
+            .current_seat()
+            .filter(|&s| self.view.seats[s].kind == SeatKind::Human)
+    }
+
+    /// The seat whose view is shown: in study mode the human seat playing (or the last one
+    /// to play); `None` means everything (demo mode).
+    pub fn viewer(&self) -> Option<usize> {
+        match self.mode {
+            Mode::Demo => None,
+            Mode::Study => self.human_seat().or_else(|| {
+                self.view
+                    .seats
+                    .iter()
+                    .position(|s| s.kind == SeatKind::Human)
+            }),
+        }
+    }
+
+    /// The update function.
+    pub fn handle(&mut self, msg: Msg) {
+        match msg {
+            Msg::Key(key) => {
+                if key.kind == KeyEventKind::Press {
+                    self.on_key(key);
+                }
+            }
+            Msg::Tick(ms) => self.on_tick(ms),
+            Msg::Worker(reply) => self.on_reply(reply),
+        }
+    }
+
+    fn send(&mut self, command: Command) {
+        self.busy += 1;
+        self.outbox.push(command);
+    }
+
+    fn on_key(&mut self, key: KeyEvent) {
+        if let Screen::Setup(form) = &mut self.screen {
+            if key.code == KeyCode::Char('c') && key.modifiers.contains(KeyModifiers::CONTROL) {
+                self.quit = true;
+                return;
+            }
+            match form.on_key(key, &self.keymap) {
+                super::setup::SetupOutcome::Stay => {}
+                super::setup::SetupOutcome::Cancel => self.screen = Screen::Session,
+                super::setup::SetupOutcome::Start => {
+                    let form = form.clone();
+                    self.start_from(&form);
+                }
+            }
+            return;
+        }
+        let Some(action) = self.keymap.action(&key) else {
+            if let Some(seat) = seat_digit(&key) {
+                self.toggle_seat(seat);
+            }
+            return;
+        };
+        if self.help {
+            match action {
+                Action::Quit => self.quit = true,
+                Action::Help | Action::Back | Action::Confirm => self.help = false,
+                Action::Theme => self.next_theme(),
+                _ => {}
+            }
+            return;
+        }
+        match action {
+            Action::Quit => self.quit = true,
+            Action::Help => self.help = true,
+            Action::Theme => self.next_theme(),
+            Action::Mode => self.toggle_mode(),
+            Action::Pause => self.toggle_pause(),
+            Action::Step => self.step(),
+            Action::Faster => self.pace = self.pace.saturating_sub(1),
+            Action::Slower => self.pace = (self.pace + 1).min(PACES.len() - 1),
+            Action::FillIn => {
+                if let Some(s) = self.view.current_seat() {
+                    self.toggle_seat(s);
+                }
+            }
+            Action::NextTab => {
+                let i = Tab::ALL.iter().position(|t| *t == self.tab).unwrap_or(0);
+                self.tab = Tab::ALL[(i + 1) % Tab::ALL.len()];
+            }
+            Action::Setup => self.screen = Screen::Setup(SetupForm::from_app(self)),
+            _ => self.on_turn_key(action),
+        }
+    }
+
+    /// Keys that act on the hand-off screen or on a person's pending step.
+    fn on_turn_key(&mut self, action: Action) {
+        if let Screen::Handoff { .. } = self.screen {
+            if action == Action::Confirm {
+                self.screen = Screen::Session;
+                self.turn_ms = 0;
+            }
+            return;
+        }
+        let Some(seat) = self.human_seat() else {
+            return;
+        };
+        if self.busy > 0 {
+            if matches!(action, Action::PreferA | Action::PreferB | Action::CantTell) {
+                self.flash(
+                    FlashKind::Warning,
+                    "still computing — try again in a moment",
+                );
+            }
+            return;
+        }
+        let preference = match action {
+            Action::PreferA => Some(Preference::A),
+            Action::PreferB => Some(Preference::B),
+            Action::CantTell => Some(Preference::CantTell),
+            _ => None,
+        };
+        match (&self.view.pending, preference) {
+            (Pending::Answer { .. }, Some(p)) => {
+                let response_ms = Some(self.turn_ms);
+                self.send(Command::Submit(Response::Answer {
+                    preference: p,
+                    response_ms,
+                }));
+            }
+            (Pending::Teach { slate, .. }, Some(p)) => {
+                let (direction, origin) = match &self.compose {
+                    Some(c) => {
+                        if c.values.iter().all(|v| v.abs() < 1e-9) {
+                            self.flash(
+                                FlashKind::Warning,
+                                "a composed query needs at least one non-zero difference",
+                            );
+                            return;
+                        }
+                        (c.values.clone(), Origin::Composed)
+                    }
+                    None => match slate.get(self.slate_index) {
+                        Some(q) => (q.direction.iter().copied().collect(), q.origin),
+                        None => return,
+                    },
+                };
+                self.send(Command::Submit(Response::Teach {
+                    direction: nalgebra::DVector::from_vec(direction),
+                    origin,
+                    preference: p,
+                    response_ms: Some(self.turn_ms),
+                }));
+            }
+            (Pending::Teach { slate, .. }, None) => {
+                let len = slate.len();
+                match (&mut self.compose, action) {
+                    (None, Action::Up) => self.slate_index = self.slate_index.saturating_sub(1),
+                    (None, Action::Down) => {
+                        self.slate_index = (self.slate_index + 1).min(len.saturating_sub(1));
+                    }
+                    (None, Action::Compose) => {
+                        let values = slate
+                            .get(self.slate_index)
+                            .map(|q| {
+                                q.direction
+                                    .iter()
+                                    .map(|v| (v * 10.0).round() / 10.0)
+                                    .collect()
+                            })
+                            .unwrap_or_else(|| vec![0.0; self.view.d]);
+                        self.compose = Some(Compose {
+                            values,
+                            feature: 0,
+                            predicted: None,
+                        });
+                        self.score_compose(seat);
+                    }
+                    (Some(c), Action::Up) => c.feature = c.feature.saturating_sub(1),
+                    (Some(c), Action::Down) => c.feature = (c.feature + 1).min(c.values.len() - 1),
+                    (Some(c), Action::Increase | Action::Decrease) => {
+                        let step = if action == Action::Increase {
+                            0.1
+                        } else {
+                            -0.1
+                        };
+                        let v = &mut c.values[c.feature];
+                        *v = ((*v + step) * 10.0).round() / 10.0;
+                        *v = v.clamp(-1.0, 1.0);
+                        c.predicted = None;
+                        self.score_compose(seat);
+                    }
+                    (Some(_), Action::Back) => self.compose = None,
+                    _ => {}
+                }
+            }
+            _ => {}
+        }
+    }
+
+    fn score_compose(&mut self, seat: usize) {
+        if let Some(c) = &self.compose {
+            if c.values.iter().any(|v| v.abs() > 1e-9) {
+                let direction = c.values.clone();
+                self.send(Command::Score { seat, direction });
+            }
+        }
+    }
+
+    fn flash(&mut self, kind: FlashKind, text: impl Into<String>) {
+        self.flash = Some(Flash {
+            text: text.into(),
+            kind,
+        });
+    }
+
+    /// Switches seat `seat` (from 0) between human and simulated ("fill in for me").
+    pub fn toggle_seat(&mut self, seat: usize) {
+        let Some(s) = self.view.seats.get_mut(seat) else {
+            return;
+        };
+        s.kind = match s.kind {
+            SeatKind::Human => SeatKind::Simulated,
+            SeatKind::Simulated => SeatKind::Human,
+        };
+        let (kind, name) = (s.kind, s.name.clone());
+        self.send(Command::SetSeatKind(seat, kind));
+        let what = match kind {
+            SeatKind::Human => "played by a person",
+            SeatKind::Simulated => "simulated",
+        };
+        self.flash(FlashKind::Info, format!("{name} is now {what}"));
+        if kind == SeatKind::Simulated && self.view.current_seat() == Some(seat) {
+            self.compose = None;
+            if matches!(self.screen, Screen::Handoff { .. }) {
+                self.screen = Screen::Session;
+            }
+        }
+        self.sim_wait_ms = 0;
+    }
+
+    pub fn toggle_pause(&mut self) {
+        self.paused = !self.paused;
+    }
+
+    /// One simulated step, if a simulated seat is up and nothing is computing.
+    pub fn step(&mut self) {
+        if self.view.awaits_simulated() && self.busy == 0 {
+            self.send(Command::Submit(Response::Simulated));
+            self.sim_wait_ms = 0;
+        }
+    }
+
+    pub fn toggle_mode(&mut self) {
+        self.mode = match self.mode {
+            Mode::Study => Mode::Demo,
+            Mode::Demo => Mode::Study,
+        };
+        self.flash(FlashKind::Info, format!("{} mode", self.mode.name()));
+    }
+
+    /// Cycles through the built-in themes (a theme file given at start-up is left for the
+    /// first built-in).
+    pub fn next_theme(&mut self) {
+        let next = self
+            .theme_index
+            .map_or(0, |i| (i + 1) % theme::BUILT_IN.len());
+        let name = theme::BUILT_IN[next];
+        let t = Theme::built_in(name).expect("built in");
+        self.theme = if self.no_color { t.without_colour() } else { t };
+        self.theme_index = Some(next);
+        self.flash(FlashKind::Info, format!("theme: {name}"));
+    }
+
+    fn on_tick(&mut self, ms: u64) {
+        if self.busy > 0 {
+            self.busy_ms += ms;
+            self.spinner = self.spinner.wrapping_add(1);
+        } else {
+            self.busy_ms = 0;
+        }
+        if self.human_seat().is_some() && self.screen == Screen::Session {
+            self.turn_ms += ms;
+        }
+        let can_step = !self.paused
+            && self.busy == 0
+            && self.view.awaits_simulated()
+            && matches!(self.screen, Screen::Session | Screen::Handoff { .. });
+        if can_step {
+            self.sim_wait_ms += ms;
+            if self.sim_wait_ms >= self.pace_ms() {
+                self.step();
+            }
+        } else if self.busy == 0 {
+            self.sim_wait_ms = 0;
+        }
+    }
+
+    fn on_reply(&mut self, reply: Reply) {
+        self.busy = self.busy.saturating_sub(1);
+        match reply {
+            Reply::Update { events, view } => {
+                let round_changed = view.round != self.view.round;
+                self.absorb_events(&events, &view);
+                self.view = *view;
+                if round_changed {
+                    self.slate_index = 0;
+                    self.compose = None;
+                    self.turn_ms = 0;
+                }
+                self.check_turn_start();
+            }
+            Reply::Score {
+                direction,
+                removed_mass,
+                ..
+            } => {
+                if let Some(c) = &mut self.compose {
+                    if c.values == direction {
+                        c.predicted = removed_mass;
+                    }
+                }
+            }
+            Reply::Error { message, view } => {
+                self.view = *view;
+                self.flash(FlashKind::Error, message);
+            }
+        }
+    }
+
+    fn absorb_events(&mut self, events: &[Event], view: &SessionView) {
+        for event in events {
+            match event {
+                Event::StatementSent {
+                    round,
+                    seat,
+                    statement,
+                    model_emd_before,
+                    model_emd_after,
+                    ..
+                } => self.inbox.push(InboxItem {
+                    round: *round,
+                    seat: *seat,
+                    direction: Some(statement.direction.iter().copied().collect()),
+                    emd_before: *model_emd_before,
+                    emd_after: *model_emd_after,
+                }),
+                Event::StatementWithheld {
+                    round,
+                    seat,
+                    baseline,
+                } => self.inbox.push(InboxItem {
+                    round: *round,
+                    seat: *seat,
+                    direction: None,
+                    emd_before: *baseline,
+                    emd_after: *baseline,
+                }),
+                Event::Answered {
+                    round,
+                    seat,
+                    kind: SeatKind::Human,
+                    preference,
+                    agrees_with_target,
+                    ..
+                } => {
+                    let name = &view.seats[*seat].name;
+                    let removed = events.iter().find_map(|e| match e {
+                        Event::RoundCompleted(m) if m.round == *round => m.removed_mass,
+                        _ => None,
+                    });
+                    let answer = match preference {
+                        Preference::A => "A",
+                        Preference::B => "B",
+                        Preference::CantTell => "can't tell",
+                    };
+                    let mut text = format!("round {round}: {name} answered {answer}");
+                    let mut kind = FlashKind::Info;
+                    if *preference == Preference::CantTell {
+                        text.push_str(" — no constraint, logged");
+                    }
+                    if let Some(v) = removed {
+                        if v > 0.5 {
+                            kind = FlashKind::Warning;
+                            text.push_str(&format!(
+                                " — contradicts most of what was taught so far ({:.0}% of the learner's belief); accepted",
+                                v * 100.0
+                            ));
+                        }
+                    }
+                    if agrees_with_target == &Some(false) {
+                        kind = FlashKind::Warning;
+                        text.push_str(" — against the target (recorded)");
+                    }
+                    self.flash(kind, text);
+                }
+                Event::Finished { rounds } => {
+                    self.flash(
+                        FlashKind::Info,
+                        format!("session finished after {rounds} rounds"),
+                    );
+                }
+                _ => {}
+            }
+        }
+    }
+
+    /// At a turn's start for a person's seat, show the hand-off screen once.
+    fn check_turn_start(&mut self) {
+        let round = self.view.round;
+        if round <= self.turn_seen || self.view.finished() {
+            return;
+        }
+        let k = self.view.turns_per_seat.max(1);
+        if (round - 1) % k != 0 {
+            return;
+        }
+        self.turn_seen = round;
+        if let Some(seat) = self.human_seat() {
+            if !matches!(self.screen, Screen::Setup(_)) {
+                self.screen = Screen::Handoff { seat };
+                self.tab = Tab::Turn;
+            }
+        }
+    }
+
+    /// Replaces the session with the setup form's configuration.
+    fn start_from(&mut self, form: &SetupForm) {
+        match form.config(&self.config) {
+            Ok((scenario, config)) => {
+                self.scenario = scenario;
+                self.config = config.clone();
+                self.inbox.clear();
+                self.compose = None;
+                self.slate_index = 0;
+                self.turn_seen = 0;
+                self.screen = Screen::Session;
+                self.send(Command::Restart(Box::new(config)));
+            }
+            Err(e) => {
+                self.flash(FlashKind::Error, e);
+            }
+        }
+    }
+
+    /// Statements in the inbox the current viewer may see, newest first.
+    pub fn visible_inbox(&self) -> Vec<&InboxItem> {
+        let viewer = self.viewer();
+        self.inbox
+            .iter()
+            .rev()
+            .filter(|i| viewer.is_none_or(|v| v == i.seat))
+            .collect()
+    }
+}

@@ -1,0 +1,364 @@
+//! The session flags shared by the console and the headless player (DESIGN §4), and their
+//! resolution into a validated session (flag > scenario default > built-in default).
+
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+
+use super::app::{AppOptions, Mode};
+use super::keymap::KeyMap;
+use super::theme::{self, Theme};
+use crate::core::reduction::EmdPoints;
+use crate::sim::condition::Condition;
+use crate::sim::scenario::{self, Scenario};
+use crate::sim::session::{MetricScope, SeatKind, SeatSpec, SessionConfig};
+
+/// The rationality `β` a person's answers get by default (see the README: with unit
+/// feature differences, a person who clearly prefers one side — `a·x* ≈ 0.3` — is then
+/// believed ~95%, a near tie ~60%, so an honest slip dents the belief instead of cutting it).
+pub const DEFAULT_HUMAN_BETA: f64 = 10.0;
+
+/// `--seats` entries.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SeatArg {
+    pub kind: SeatKind,
+    pub name: Option<String>,
+}
+
+/// `--rationality`: a finite `β`, or noiseless.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Rationality {
+    Beta(f64),
+    Noiseless,
+}
+
+pub fn parse_emd_points(s: &str) -> Result<EmdPoints, String> {
+    if s == "full" {
+        return Ok(EmdPoints::Full);
+    }
+    match s.parse::<usize>() {
+        Ok(0) => Err("must be at least 1, or 'full'".into()),
+        Ok(n) => Ok(EmdPoints::Reduced(n)),
+        Err(_) => Err(format!("'{s}' is neither a number of points nor 'full'")),
+    }
+}
+
+pub fn parse_seats(s: &str) -> Result<Vec<SeatArg>, String> {
+    s.split(',')
+        .map(|entry| {
+            let entry = entry.trim();
+            let (kind, name) = match entry.split_once(':') {
+                Some((k, n)) => (k, Some(n.trim())),
+                None => (entry, None),
+            };
+            let kind = match kind {
+                "human" | "h" => SeatKind::Human,
+                "sim" | "s" | "simulated" => SeatKind::Simulated,
+                other => {
+                    return Err(format!(
+                        "seat '{other}' is neither 'human[:Name]' nor 'sim[:Name]'"
+                    ))
+                }
+            };
+            if name.is_some_and(str::is_empty) {
+                return Err(format!("seat '{entry}' has an empty name"));
+            }
+            Ok(SeatArg {
+                kind,
+                name: name.map(String::from),
+            })
+        })
+        .collect()
+}
+
+pub fn parse_rationality(s: &str) -> Result<Rationality, String> {
+    if s == "inf" || s == "noiseless" {
+        return Ok(Rationality::Noiseless);
+    }
+    match s.parse::<f64>() {
+        Ok(b) if b.is_finite() && b > 0.0 => Ok(Rationality::Beta(b)),
+        _ => Err(format!("'{s}' is neither a positive number nor 'inf'")),
+    }
+}
+
+fn parse_condition(s: &str) -> Result<Condition, String> {
+    s.parse()
+}
+
+fn parse_mode(s: &str) -> Result<Mode, String> {
+    match s {
+        "study" => Ok(Mode::Study),
+        "demo" => Ok(Mode::Demo),
+        _ => Err(format!("'{s}' is neither 'study' nor 'demo'")),
+    }
+}
+
+/// Session flags (used when no subcommand is given).
+#[derive(Debug, Clone, Default, Args)]
+pub struct SessionArgs {
+    /// Seats, e.g. `human:Ana,sim,sim,sim` [default: human,sim,sim,sim].
+    #[arg(long, value_name = "SPEC", value_parser = parse_seats)]
+    pub seats: Option<Vec<SeatArg>>,
+    /// evr | ideal | uninformed | mean | tom2 [default: the scenario's, else tom2].
+    #[arg(long, value_name = "COND", value_parser = parse_condition)]
+    pub condition: Option<Condition>,
+    /// A built-in scenario (table, abstract) or a scenario TOML file [default: table].
+    #[arg(long, value_name = "NAME|FILE")]
+    pub scenario: Option<String>,
+    /// Dimensions (features); alone, it picks the abstract scenario with features f1…fD.
+    #[arg(long, value_name = "D")]
+    pub dims: Option<usize>,
+    /// Particles per belief [default: the scenario's, else 250·d].
+    #[arg(long, value_name = "N")]
+    pub particles: Option<usize>,
+    /// Rounds, one query each [default: the scenario's, else 24].
+    #[arg(long, value_name = "T")]
+    pub rounds: Option<usize>,
+    /// Statements per turn [default: 1].
+    #[arg(long, value_name = "U")]
+    pub budget: Option<usize>,
+    /// Consecutive rounds per seat's turn [default: 2].
+    #[arg(long, value_name = "K")]
+    pub turns_per_seat: Option<usize>,
+    /// Seed of every generator [default: 0].
+    #[arg(long, value_name = "S")]
+    pub seed: Option<u64>,
+    /// Points per belief for the reported EMD, or 'full' [default: 200].
+    #[arg(long, value_name = "N|full", value_parser = parse_emd_points)]
+    pub emd_points: Option<EmdPoints>,
+    /// Rationality β of human seats, or 'inf' for noiseless [default: 10].
+    #[arg(long, value_name = "β|inf", value_parser = parse_rationality)]
+    pub rationality: Option<Rationality>,
+    /// A theme in themes/ (default, high-contrast, monochrome, colour-blind) or a theme file.
+    #[arg(long, value_name = "NAME|FILE")]
+    pub theme: Option<String>,
+    /// study (a seat sees only its own turns and statements) or demo (everything).
+    #[arg(long, value_name = "MODE", value_parser = parse_mode)]
+    pub mode: Option<Mode>,
+    /// A keys file rebinding actions (`prefer-a = ["y"]`).
+    #[arg(long, value_name = "FILE")]
+    pub keys: Option<PathBuf>,
+}
+
+/// A validated console session: the scenario, the session's configuration, the options.
+#[derive(Debug, Clone)]
+pub struct ConsoleSetup {
+    pub scenario: Scenario,
+    pub config: SessionConfig,
+    pub options: AppOptions,
+}
+
+/// The seats' specs with default names: a lone person is "You", several are P1, P2, …;
+/// simulated seats are T1, T2, … by position, as in the paper.
+pub fn seat_specs(seats: &[SeatArg], beta: Option<f64>) -> Vec<SeatSpec> {
+    let humans = seats.iter().filter(|s| s.kind == SeatKind::Human).count();
+    let mut h = 0;
+    seats
+        .iter()
+        .enumerate()
+        .map(|(i, s)| match s.kind {
+            SeatKind::Human => {
+                h += 1;
+                let name = s.name.clone().unwrap_or_else(|| {
+                    if humans == 1 {
+                        "You".into()
+                    } else {
+                        format!("P{h}")
+                    }
+                });
+                SeatSpec::human(name, beta)
+            }
+            SeatKind::Simulated => {
+                SeatSpec::simulated(s.name.clone().unwrap_or_else(|| format!("T{}", i + 1)))
+            }
+        })
+        .collect()
+}
+
+/// The console's session for a scenario: the paper's protocol with the scenario's defaults.
+pub fn scenario_config(scenario: &Scenario, condition: Option<Condition>) -> SessionConfig {
+    let d = scenario.dim();
+    let def = &scenario.defaults;
+    let mut c = SessionConfig::paper(condition.or(def.condition).unwrap_or(Condition::Tom2));
+    c.d = d;
+    c.particles = def.particles.unwrap_or(250 * d);
+    c.rounds = def.rounds.unwrap_or(24);
+    c.budget = def.budget.unwrap_or(1);
+    c.turns_per_seat = def.turns_per_seat.unwrap_or(2);
+    c.target = scenario.target.clone();
+    c.emd_points = EmdPoints::Reduced(200);
+    c.metric_scope = MetricScope::AllSeats;
+    c
+}
+
+/// A built-in scenario name or a scenario file.
+pub fn load_scenario(name: &str, dims: Option<usize>) -> Result<Scenario, String> {
+    if let Some(s) = Scenario::built_in(name, dims) {
+        return Ok(s);
+    }
+    let path = Path::new(name);
+    if !path.exists() && !name.contains(['/', '.']) {
+        return Err(format!(
+            "--scenario: unknown scenario '{name}' (built in: {}; or give a .toml file)",
+            scenario::BUILT_IN.join(", ")
+        ));
+    }
+    Scenario::from_file(path).map_err(|e| e.to_string())
+}
+
+impl SessionArgs {
+    /// Resolves the flags; the message of an error names the flag or file.
+    pub fn resolve(&self) -> Result<ConsoleSetup, String> {
+        let scenario = match (&self.scenario, self.dims) {
+            (Some(name), _) => load_scenario(name, self.dims)?,
+            (None, Some(d)) => Scenario::abstract_features(d),
+            (None, None) => Scenario::table(),
+        };
+        if let Some(d) = self.dims {
+            if d < 2 {
+                return Err(format!("--dims: must be at least 2 (got {d})"));
+            }
+            if d != scenario.dim() {
+                return Err(format!(
+                    "--dims {d}: the scenario '{}' has {} features",
+                    scenario.name,
+                    scenario.dim()
+                ));
+            }
+        }
+        let mut c = scenario_config(&scenario, self.condition);
+        let beta = match self.rationality {
+            None => Some(DEFAULT_HUMAN_BETA),
+            Some(Rationality::Beta(b)) => Some(b),
+            Some(Rationality::Noiseless) => None,
+        };
+        let seats = self
+            .seats
+            .clone()
+            .unwrap_or_else(|| parse_seats("human,sim,sim,sim").expect("default seats parse"));
+        c.seats = seat_specs(&seats, beta);
+        let flag = |name: &str, e: String| format!("--{name}: {e}");
+        if let Some(n) = self.particles {
+            c.particles = n;
+        }
+        if let Some(t) = self.rounds {
+            c.rounds = t;
+        }
+        if let Some(u) = self.budget {
+            c.budget = u;
+        }
+        if let Some(k) = self.turns_per_seat {
+            c.turns_per_seat = k;
+        }
+        if let Some(s) = self.seed {
+            c.seed = s;
+        }
+        if let Some(e) = self.emd_points {
+            c.emd_points = e;
+        }
+        // Name the flag behind the first invalid setting.
+        if let Err(e) = c.validate() {
+            let name = match &e {
+                crate::sim::SessionError::Range { what, .. } => match *what {
+                    "rounds" => "rounds",
+                    "turns per seat" => "turns-per-seat",
+                    "statement budget" => "budget",
+                    _ => "seats",
+                },
+                crate::sim::SessionError::SeatName(_) => "seats",
+                crate::sim::SessionError::Model(crate::core::error::ModelError::Particles(_)) => {
+                    "particles"
+                }
+                crate::sim::SessionError::Model(crate::core::error::ModelError::Dimension(_)) => {
+                    "dims"
+                }
+                _ => "settings",
+            };
+            return Err(flag(name, e.to_string()));
+        }
+        let no_color = theme::no_color_requested();
+        let (theme, theme_index) = match &self.theme {
+            None => (Theme::built_in("default").expect("built in"), Some(0)),
+            Some(t) => (
+                Theme::resolve(t).map_err(|e| flag("theme", e.to_string()))?,
+                theme::BUILT_IN.iter().position(|b| b == t),
+            ),
+        };
+        let keymap = match &self.keys {
+            None => KeyMap::default(),
+            Some(path) => {
+                let text = std::fs::read_to_string(path).map_err(|e| {
+                    format!("--keys: cannot read keys file {}: {e}", path.display())
+                })?;
+                KeyMap::from_toml(&text, &path.display().to_string())?
+            }
+        };
+        Ok(ConsoleSetup {
+            scenario,
+            config: c,
+            options: AppOptions {
+                theme,
+                theme_index,
+                no_color,
+                keymap,
+                mode: self.mode.unwrap_or(Mode::Demo),
+                ..AppOptions::default()
+            },
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_is_one_person_and_three_simulated_seats_on_the_table() {
+        let s = SessionArgs::default().resolve().unwrap();
+        assert_eq!(s.scenario.name, "table");
+        assert_eq!(s.config.condition, Condition::Tom2);
+        let kinds: Vec<_> = s.config.seats.iter().map(|s| s.kind).collect();
+        assert_eq!(
+            kinds,
+            [
+                SeatKind::Human,
+                SeatKind::Simulated,
+                SeatKind::Simulated,
+                SeatKind::Simulated
+            ]
+        );
+        assert_eq!(s.config.seats[0].rationality, Some(DEFAULT_HUMAN_BETA));
+        assert_eq!(s.config.seats[1].rationality, None);
+        assert_eq!(s.config.seats[0].name, "You");
+        assert_eq!(s.config.seats[2].name, "T3");
+    }
+
+    #[test]
+    fn seat_specs_parse() {
+        let s = parse_seats("human:Ana,sim,human,sim:Robo").unwrap();
+        let specs = seat_specs(&s, None);
+        let names: Vec<_> = specs.iter().map(|s| s.name.as_str()).collect();
+        assert_eq!(names, ["Ana", "T2", "P2", "Robo"]);
+        assert!(parse_seats("human,robot").unwrap_err().contains("'robot'"));
+    }
+
+    #[test]
+    fn dims_alone_picks_the_abstract_scenario_and_a_mismatch_is_named() {
+        let a = SessionArgs {
+            dims: Some(5),
+            ..SessionArgs::default()
+        };
+        assert_eq!(a.resolve().unwrap().config.d, 5);
+        let b = SessionArgs {
+            dims: Some(5),
+            scenario: Some("table".into()),
+            ..SessionArgs::default()
+        };
+        assert!(b.resolve().unwrap_err().starts_with("--dims 5"));
+        let c = SessionArgs {
+            rounds: Some(0),
+            ..SessionArgs::default()
+        };
+        assert!(c.resolve().unwrap_err().starts_with("--rounds"));
+    }
+}

@@ -1,0 +1,337 @@
+//! Key bindings: keys become [`Action`]s here and nowhere else, so bindings are
+//! configurable and the help screen lists exactly what is bound.
+//!
+//! Key names (also the vocabulary of scripts): a single character (`a`, `?`, `+`), or
+//! `Enter`, `Esc`, `Tab`, `BackTab`, `Backspace`, `Space`, `Up`, `Down`, `Left`, `Right`,
+//! `Home`, `End`, `PageUp`, `PageDown`, `F1`…`F12`, optionally prefixed `ctrl-` or `alt-`.
+
+use std::collections::BTreeMap;
+
+use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+use serde::Deserialize;
+
+/// Something a person can ask the console to do.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Action {
+    Quit,
+    Help,
+    PreferA,
+    PreferB,
+    CantTell,
+    Up,
+    Down,
+    Increase,
+    Decrease,
+    Compose,
+    Confirm,
+    Back,
+    Pause,
+    Step,
+    Faster,
+    Slower,
+    FillIn,
+    NextTab,
+    Theme,
+    Mode,
+    Setup,
+}
+
+impl Action {
+    pub const ALL: [Action; 21] = [
+        Action::PreferA,
+        Action::PreferB,
+        Action::CantTell,
+        Action::Up,
+        Action::Down,
+        Action::Compose,
+        Action::Increase,
+        Action::Decrease,
+        Action::Confirm,
+        Action::Back,
+        Action::Pause,
+        Action::Step,
+        Action::Faster,
+        Action::Slower,
+        Action::FillIn,
+        Action::NextTab,
+        Action::Theme,
+        Action::Mode,
+        Action::Setup,
+        Action::Help,
+        Action::Quit,
+    ];
+
+    /// What the action does, for the help screen.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Action::Quit => "quit (the terminal is restored)",
+            Action::Help => "show or hide this help",
+            Action::PreferA => "answer: I prefer A",
+            Action::PreferB => "answer: I prefer B",
+            Action::CantTell => "answer: can't tell (no constraint, logged)",
+            Action::Up => "previous candidate / feature",
+            Action::Down => "next candidate / feature",
+            Action::Increase => "composing: raise the feature difference",
+            Action::Decrease => "composing: lower the feature difference",
+            Action::Compose => "compose your own query (from the selected one)",
+            Action::Confirm => "continue (hand-off, setup)",
+            Action::Back => "cancel composing / close help",
+            Action::Pause => "pause or resume simulated seats",
+            Action::Step => "single step a simulated seat (while paused)",
+            Action::Faster => "simulated seats play faster",
+            Action::Slower => "simulated seats play slower",
+            Action::FillIn => "fill in for me: current seat human <-> simulated",
+            Action::NextTab => "next tab (turn / inbox / task)",
+            Action::Theme => "next theme",
+            Action::Mode => "switch study / demo mode",
+            Action::Setup => "setup screen (start a new session)",
+        }
+    }
+}
+
+/// Seats are switched with the digits `1`…`9` (seat n between human and simulated); that is
+/// not rebindable.
+pub fn seat_digit(key: &KeyEvent) -> Option<usize> {
+    match key.code {
+        KeyCode::Char(c @ '1'..='9')
+            if key.modifiers.difference(KeyModifiers::SHIFT).is_empty() =>
+        {
+            Some(c as usize - '1' as usize)
+        }
+        _ => None,
+    }
+}
+
+/// A key with its modifiers (shift is folded into the character).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct Key {
+    pub code: KeyCode,
+    pub ctrl: bool,
+    pub alt: bool,
+}
+
+impl Key {
+    pub fn from_event(e: &KeyEvent) -> Self {
+        Key {
+            code: e.code,
+            ctrl: e.modifiers.contains(KeyModifiers::CONTROL),
+            alt: e.modifiers.contains(KeyModifiers::ALT),
+        }
+    }
+
+    /// Parses a key name (see the module docs).
+    pub fn parse(name: &str) -> Result<Self, String> {
+        let mut rest = name;
+        let (mut ctrl, mut alt) = (false, false);
+        loop {
+            if let Some(r) = rest
+                .strip_prefix("ctrl-")
+                .or_else(|| rest.strip_prefix("C-"))
+            {
+                ctrl = true;
+                rest = r;
+            } else if let Some(r) = rest
+                .strip_prefix("alt-")
+                .or_else(|| rest.strip_prefix("M-"))
+            {
+                alt = true;
+                rest = r;
+            } else {
+                break;
+            }
+        }
+        let mut chars = rest.chars();
+        let code = match (chars.next(), chars.next()) {
+            (Some(c), None) => KeyCode::Char(c),
+            _ => match rest.to_ascii_lowercase().as_str() {
+                "enter" | "return" => KeyCode::Enter,
+                "esc" | "escape" => KeyCode::Esc,
+                "tab" => KeyCode::Tab,
+                "backtab" => KeyCode::BackTab,
+                "backspace" => KeyCode::Backspace,
+                "space" => KeyCode::Char(' '),
+                "up" => KeyCode::Up,
+                "down" => KeyCode::Down,
+                "left" => KeyCode::Left,
+                "right" => KeyCode::Right,
+                "home" => KeyCode::Home,
+                "end" => KeyCode::End,
+                "pageup" => KeyCode::PageUp,
+                "pagedown" => KeyCode::PageDown,
+                "delete" | "del" => KeyCode::Delete,
+                f if f.starts_with('f')
+                    && f[1..].parse::<u8>().is_ok_and(|n| (1..=12).contains(&n)) =>
+                {
+                    KeyCode::F(f[1..].parse().expect("checked"))
+                }
+                _ => return Err(format!("unknown key '{name}'")),
+            },
+        };
+        Ok(Key { code, ctrl, alt })
+    }
+
+    /// The event this key names (for scripts and tests).
+    pub fn event(self) -> KeyEvent {
+        let mut m = KeyModifiers::NONE;
+        if self.ctrl {
+            m |= KeyModifiers::CONTROL;
+        }
+        if self.alt {
+            m |= KeyModifiers::ALT;
+        }
+        KeyEvent::new(self.code, m)
+    }
+
+    pub fn name(self) -> String {
+        let base = match self.code {
+            KeyCode::Char(' ') => "Space".to_string(),
+            KeyCode::Char(c) => c.to_string(),
+            KeyCode::Enter => "Enter".into(),
+            KeyCode::Esc => "Esc".into(),
+            KeyCode::Tab => "Tab".into(),
+            KeyCode::BackTab => "BackTab".into(),
+            KeyCode::Backspace => "Backspace".into(),
+            KeyCode::Up => "Up".into(),
+            KeyCode::Down => "Down".into(),
+            KeyCode::Left => "Left".into(),
+            KeyCode::Right => "Right".into(),
+            KeyCode::Home => "Home".into(),
+            KeyCode::End => "End".into(),
+            KeyCode::PageUp => "PageUp".into(),
+            KeyCode::PageDown => "PageDown".into(),
+            KeyCode::Delete => "Delete".into(),
+            KeyCode::F(n) => format!("F{n}"),
+            other => format!("{other:?}"),
+        };
+        match (self.ctrl, self.alt) {
+            (true, true) => format!("ctrl-alt-{base}"),
+            (true, false) => format!("ctrl-{base}"),
+            (false, true) => format!("alt-{base}"),
+            (false, false) => base,
+        }
+    }
+}
+
+/// Keys → actions.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct KeyMap {
+    bindings: BTreeMap<Action, Vec<Key>>,
+}
+
+impl Default for KeyMap {
+    fn default() -> Self {
+        let defaults: [(Action, &[&str]); 21] = [
+            (Action::Quit, &["q", "ctrl-c"]),
+            (Action::Help, &["?", "F1"]),
+            (Action::PreferA, &["a"]),
+            (Action::PreferB, &["b"]),
+            (Action::CantTell, &["c"]),
+            (Action::Up, &["Up", "k"]),
+            (Action::Down, &["Down", "j"]),
+            (Action::Increase, &["Right", "l"]),
+            (Action::Decrease, &["Left", "h"]),
+            (Action::Compose, &["e"]),
+            (Action::Confirm, &["Enter"]),
+            (Action::Back, &["Esc"]),
+            (Action::Pause, &["p", "Space"]),
+            (Action::Step, &["s", "."]),
+            (Action::Faster, &["+", "="]),
+            (Action::Slower, &["-"]),
+            (Action::FillIn, &["f"]),
+            (Action::NextTab, &["Tab"]),
+            (Action::Theme, &["t"]),
+            (Action::Mode, &["m"]),
+            (Action::Setup, &["S"]),
+        ];
+        KeyMap {
+            bindings: defaults
+                .into_iter()
+                .map(|(a, ks)| {
+                    (
+                        a,
+                        ks.iter()
+                            .map(|k| Key::parse(k).expect("default keys parse"))
+                            .collect(),
+                    )
+                })
+                .collect(),
+        }
+    }
+}
+
+impl KeyMap {
+    /// The action bound to a key event, if any.
+    pub fn action(&self, e: &KeyEvent) -> Option<Action> {
+        let key = Key::from_event(e);
+        self.bindings
+            .iter()
+            .find(|(_, keys)| keys.contains(&key))
+            .map(|(a, _)| *a)
+    }
+
+    pub fn keys(&self, action: Action) -> &[Key] {
+        self.bindings.get(&action).map_or(&[], Vec::as_slice)
+    }
+
+    /// The first key of an action, for hints.
+    pub fn hint(&self, action: Action) -> String {
+        self.keys(action).first().map_or("—".into(), |k| k.name())
+    }
+
+    /// Applies a keys file: `action = ["key", …]` per line, replacing that action's keys.
+    /// `origin` names the file in errors, with the line.
+    pub fn from_toml(text: &str, origin: &str) -> Result<Self, String> {
+        let table: BTreeMap<Action, Vec<String>> = toml::from_str(text).map_err(|e| {
+            let line = e
+                .span()
+                .map(|s| format!(", line {}", crate::sim::scenario::line_of(text, s.start)))
+                .unwrap_or_default();
+            format!("keys file {origin}{line}: {}", e.message().trim_end())
+        })?;
+        let mut map = KeyMap::default();
+        for (action, names) in table {
+            let keys = names
+                .iter()
+                .map(|n| Key::parse(n).map_err(|e| format!("keys file {origin}: {e}")))
+                .collect::<Result<Vec<_>, _>>()?;
+            map.bindings.insert(action, keys);
+        }
+        Ok(map)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip() {
+        for n in ["a", "Enter", "ctrl-c", "F1", "Space", "?", "Up"] {
+            assert_eq!(Key::parse(n).unwrap().name(), n);
+        }
+        assert!(Key::parse("Hyper").is_err());
+    }
+
+    #[test]
+    fn every_action_has_a_default_key() {
+        let m = KeyMap::default();
+        for a in Action::ALL {
+            assert!(!m.keys(a).is_empty(), "{a:?}");
+        }
+        let q = Key::parse("q").unwrap().event();
+        assert_eq!(m.action(&q), Some(Action::Quit));
+    }
+
+    #[test]
+    fn a_keys_file_rebinds() {
+        let m = KeyMap::from_toml("prefer-a = [\"1\", \"y\"]\n", "k.toml").unwrap();
+        assert_eq!(
+            m.action(&Key::parse("y").unwrap().event()),
+            Some(Action::PreferA)
+        );
+        assert_eq!(m.action(&Key::parse("a").unwrap().event()), None);
+        let e = KeyMap::from_toml("\nprefer-z = [\"1\"]\n", "k.toml").unwrap_err();
+        assert!(e.contains("k.toml, line 2"), "{e}");
+    }
+}

@@ -1,0 +1,161 @@
+//! Learner alignment over rounds, and each teacher model's error (EMD) over rounds with the
+//! current seat drawn in braille and bold, the others dotted.
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::{Constraint, Rect};
+use ratatui::symbols::Marker;
+use ratatui::text::Line;
+use ratatui::widgets::{Axis, Chart, Dataset, GraphType, Paragraph, Widget};
+
+use super::block;
+use crate::tui::app::App;
+
+pub struct AlignmentChart<'a>(pub &'a App);
+pub struct EmdChart<'a>(pub &'a App);
+
+fn x_axis<'a>(app: &App) -> Axis<'a> {
+    let n = app.view.rounds as f64;
+    Axis::default()
+        .bounds([0.0, n])
+        .labels(vec![
+            Line::from("0"),
+            Line::from(format!("{}", app.view.rounds)),
+        ])
+        .style(app.theme.chart.axis)
+}
+
+impl Widget for AlignmentChart<'_> {
+    fn render(self, area: Rect, buf: &mut Buffer) {
+        let app = self.0;
+        let t = &app.theme;
+        let data: Vec<(f64, f64)> = app
+            .view
+            .metrics
+            .iter()
+            .map(|m| (m.round as f64, m.alignment))
+            .collect();
+        let last = data.last().map_or(0.0, |p| p.1);
+        let title = format!(" Learner alignment x̄·x*  {last:+.3} ");
+        if area.height < 5 {
+            Paragraph::new(title)
+                .block(block(t, "", false))
+                .render(area, buf);
+            return;
+        }
+        let chart = Chart::new(vec![Dataset::default()
+            .marker(Marker::Braille)
+            .graph_type(GraphType::Line)
+            .style(t.chart.alignment)
+            .data(&data)])
+        .block(block(t, title, false))
+        .x_axis(x_axis(app))
+        .y_axis(
+            Axis::default()
+                .bounds([-1.0, 1.0])
+                .labels(vec![Line::from("-1"), Line::from("0"), Line::from("1")])
+                .style(t.chart.axis),
+        )
+        .hidden_legend_constraints((Constraint::Length(0), Constraint::Length(0)));
+        chart.render(area, buf);
+    }
+}
+
+impl Widget for EmdChart<'_> {
+    fn render(self, area: Rect, buf: &mut Buffer) {
+        let app = self.0;
+        let t = &app.theme;
+        let v = &app.view;
+        let viewer = app.viewer();
+        let current = v.current_seat();
+        let series: Vec<(usize, Vec<(f64, f64)>)> = (0..v.seats.len())
+            .filter(|s| viewer.is_none_or(|w| w == *s))
+            .map(|s| {
+                let pts = v
+                    .metrics
+                    .iter()
+                    .filter_map(|m| {
+                        m.model_emd
+                            .get(s)
+                            .copied()
+                            .flatten()
+                            .map(|e| (m.round as f64, e))
+                    })
+                    .collect();
+                (s, pts)
+            })
+            .collect();
+        let floor: Vec<(f64, f64)> = v
+            .metrics
+            .iter()
+            .map(|m| (m.round as f64, m.floor))
+            .collect();
+        if series.iter().all(|(_, p)| p.is_empty()) {
+            let note = format!(
+                "No teacher models in '{}': the learner picks the queries.",
+                v.condition
+            );
+            Paragraph::new(note)
+                .style(t.base.dim)
+                .wrap(ratatui::widgets::Wrap { trim: true })
+                .block(block(t, " Teacher-model error (EMD) ", false))
+                .render(area, buf);
+            return;
+        }
+        let max = series
+            .iter()
+            .flat_map(|(_, p)| p.iter().map(|q| q.1))
+            .chain(floor.iter().map(|q| q.1))
+            .fold(0.0_f64, f64::max)
+            .max(0.05);
+        let cur = current
+            .and_then(|s| {
+                let e = v.metrics.last()?.model_emd.get(s).copied().flatten()?;
+                Some(format!("  {} {e:.3}", v.seats[s].name))
+            })
+            .unwrap_or_default();
+        let title = format!(" Teacher-model error (EMD){cur} ");
+        if area.height < 5 {
+            Paragraph::new(title)
+                .block(block(t, "", false))
+                .render(area, buf);
+            return;
+        }
+        let mut sets = vec![Dataset::default()
+            .marker(Marker::Dot)
+            .graph_type(GraphType::Scatter)
+            .style(t.chart.floor)
+            .data(&floor)];
+        // The current seat last, so it draws on top.
+        let mut order: Vec<&(usize, Vec<(f64, f64)>)> = series.iter().collect();
+        order.sort_by_key(|(s, _)| current == Some(*s));
+        for (s, pts) in order {
+            let is_current = current == Some(*s);
+            sets.push(
+                Dataset::default()
+                    .marker(if is_current {
+                        Marker::Braille
+                    } else {
+                        Marker::Dot
+                    })
+                    .graph_type(GraphType::Line)
+                    .style(if is_current {
+                        t.seat(*s).patch(t.chart.current)
+                    } else {
+                        t.seat(*s)
+                    })
+                    .data(pts),
+            );
+        }
+        Chart::new(sets)
+            .block(block(t, title, false))
+            .x_axis(x_axis(app))
+            .y_axis(
+                Axis::default()
+                    .bounds([0.0, max])
+                    .labels(vec![Line::from("0"), Line::from(format!("{max:.2}"))])
+                    .style(t.chart.axis),
+            )
+            .hidden_legend_constraints((Constraint::Length(0), Constraint::Length(0)))
+            .render(area, buf);
+    }
+}

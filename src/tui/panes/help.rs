@@ -1,0 +1,50 @@
+//! Help: every binding in the key map (in two columns when the screen is short).
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Clear, Paragraph, Widget};
+
+use super::block;
+use crate::tui::app::App;
+use crate::tui::keymap::Action;
+
+pub struct Help<'a>(pub &'a App);
+
+impl Widget for Help<'_> {
+    fn render(self, area: Rect, buf: &mut Buffer) {
+        let app = self.0;
+        let t = &app.theme.help;
+        let mut rows: Vec<Line> = Action::ALL
+            .iter()
+            .map(|a| {
+                let keys: Vec<String> = app.keymap.keys(*a).iter().map(|k| k.name()).collect();
+                Line::from(vec![
+                    Span::styled(format!("{:<12}", keys.join(" ")), t.key),
+                    Span::styled(a.describe().to_string(), t.text),
+                ])
+            })
+            .collect();
+        rows.push(Line::from(vec![
+            Span::styled(format!("{:<12}", "1 … 9"), t.key),
+            Span::styled("switch seat n between person and simulated", t.text),
+        ]));
+        Clear.render(area, buf);
+        let b = block(&app.theme, " Help — keys (Esc closes) ", true);
+        let inner = b.inner(area);
+        b.render(area, buf);
+        if rows.len() <= inner.height as usize || inner.width < 100 {
+            let [body] = Layout::horizontal([Constraint::Fill(1)]).areas(inner);
+            if rows.len() <= inner.height as usize {
+                Paragraph::new(rows).render(body, buf);
+                return;
+            }
+        }
+        let half = rows.len().div_ceil(2);
+        let right = rows.split_off(half);
+        let [l, r] = Layout::horizontal([Constraint::Percentage(50), Constraint::Percentage(50)])
+            .areas(inner);
+        Paragraph::new(rows).render(l, buf);
+        Paragraph::new(right).render(r, buf);
+    }
+}

@@ -1,0 +1,113 @@
+//! Understanding statements received: each is a feature-difference pair the learner
+//! already prefers ("I already prefer A over B"), with the change it made in the
+//! receiving seat's model error.
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Paragraph, Widget, Wrap};
+
+use super::bars::top_features;
+use super::block;
+use crate::tui::app::{App, InboxItem};
+
+pub struct InboxPane<'a> {
+    pub app: &'a App,
+    pub bordered: bool,
+}
+
+/// The lines of one inbox item.
+pub fn item_lines(app: &App, item: &InboxItem, fresh: bool) -> Vec<Line<'static>> {
+    let t = &app.theme.inbox;
+    let names: Vec<&str> = app
+        .scenario
+        .features
+        .iter()
+        .map(|f| f.name.as_str())
+        .collect();
+    let seat = app
+        .view
+        .seats
+        .get(item.seat)
+        .map_or("?".to_string(), |s| s.name.clone());
+    let head_style = if fresh { t.fresh } else { t.text };
+    let new = if fresh { "new · " } else { "" };
+    match &item.direction {
+        Some(dir) => {
+            let delta = item.emd_after - item.emd_before;
+            vec![
+                Line::from(Span::styled(
+                    format!(
+                        "{new}round {} → {seat}: \"I already prefer A over B\"",
+                        item.round
+                    ),
+                    head_style,
+                )),
+                Line::from(Span::styled(
+                    format!("  A−B: {}", top_features(&names, dir, 3)),
+                    t.text,
+                )),
+                Line::from(vec![
+                    Span::styled(
+                        format!(
+                            "  model error {:.3} → {:.3} ",
+                            item.emd_before, item.emd_after
+                        ),
+                        t.text,
+                    ),
+                    Span::styled(
+                        format!(
+                            "({delta:+.3}{})",
+                            if delta <= 0.0 { " better" } else { " worse" }
+                        ),
+                        if delta <= 0.0 { t.better } else { t.worse },
+                    ),
+                ]),
+            ]
+        }
+        None => vec![
+            Line::from(Span::styled(
+                format!("{new}round {} → {seat}: (no statement)", item.round),
+                head_style,
+            )),
+            Line::from(Span::styled(
+                format!(
+                    "  silence: no statement would lower the model error {:.3}",
+                    item.emd_before
+                ),
+                t.silence,
+            )),
+        ],
+    }
+}
+
+impl Widget for InboxPane<'_> {
+    fn render(self, area: Rect, buf: &mut Buffer) {
+        let app = self.app;
+        let items = app.visible_inbox();
+        let round = app.view.round;
+        let mut lines: Vec<Line> = Vec::new();
+        if items.is_empty() {
+            let why = if app.view.condition.statements().is_some() {
+                "No statements yet: they arrive at the start of a turn."
+            } else {
+                "This condition sends no understanding statements."
+            };
+            lines.push(Line::from(why).style(app.theme.base.dim));
+        }
+        for item in items {
+            lines.extend(item_lines(app, item, item.round == round));
+        }
+        let p = Paragraph::new(lines).wrap(Wrap { trim: false });
+        if self.bordered {
+            p.block(block(
+                &app.theme,
+                " Inbox: understanding statements ",
+                false,
+            ))
+            .render(area, buf);
+        } else {
+            p.render(area, buf);
+        }
+    }
+}

@@ -1,0 +1,62 @@
+//! The seats: who plays each (person or simulated), whose turn it is, each model's error.
+//! The swatch beside each name is the seat's line in the model-error chart.
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Paragraph, Widget};
+
+use super::{block, fit};
+use crate::sim::session::SeatKind;
+use crate::tui::app::App;
+
+pub struct Roster<'a>(pub &'a App);
+
+impl Widget for Roster<'_> {
+    fn render(self, area: Rect, buf: &mut Buffer) {
+        let app = self.0;
+        let t = &app.theme;
+        let v = &app.view;
+        let current = v.current_seat();
+        let last = v.metrics.last();
+        let viewer = app.viewer();
+        let inner_w = area.width.saturating_sub(2) as usize;
+        let lines: Vec<Line> = v
+            .seats
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                let is_current = current == Some(i);
+                let kind = match (s.kind, s.rationality) {
+                    (SeatKind::Human, Some(b)) => format!("person β{b}"),
+                    (SeatKind::Human, None) => "person".to_string(),
+                    (SeatKind::Simulated, _) => "simulated".to_string(),
+                };
+                let emd = match last.and_then(|m| m.model_emd.get(i).copied().flatten()) {
+                    Some(e) if viewer.is_none_or(|w| w == i) => format!("{e:.3}"),
+                    Some(_) => "·".into(),
+                    None => "—".into(),
+                };
+                let name_w = inner_w.saturating_sub(3 + 2 + 13 + 6).max(4);
+                let style = if is_current {
+                    t.roster.current
+                } else if s.kind == SeatKind::Human {
+                    t.roster.human
+                } else {
+                    t.roster.simulated
+                };
+                Line::from(vec![
+                    Span::styled(if is_current { "▶" } else { " " }, style),
+                    Span::styled(format!("{}", i + 1), style),
+                    Span::styled(" ■", t.seat(i)),
+                    Span::styled(format!(" {:<name_w$}", fit(&s.name, name_w)), style),
+                    Span::styled(format!(" {:<12}", fit(&kind, 12)), style),
+                    Span::styled(format!("{emd:>6}"), t.roster.emd),
+                ])
+            })
+            .collect();
+        Paragraph::new(lines)
+            .block(block(t, " Seats  (n: switch seat n) ", false))
+            .render(area, buf);
+    }
+}

@@ -1,0 +1,115 @@
+//! The two bottom lines: the last message, then the keys that work now and the pace.
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Paragraph, Widget};
+
+use crate::sim::session::Pending;
+use crate::tui::app::{App, FlashKind, Screen};
+use crate::tui::keymap::Action;
+
+pub struct StatusLine<'a>(pub &'a App);
+
+const SPINNER: [&str; 10] = ["⠋", "⠙", "⠹", "⠸", "⠼", "⠴", "⠦", "⠧", "⠇", "⠏"];
+
+impl Widget for StatusLine<'_> {
+    fn render(self, area: Rect, buf: &mut Buffer) {
+        let app = self.0;
+        let t = &app.theme.status;
+        let flash = match &app.flash {
+            Some(f) => Line::from(Span::styled(
+                format!(" {}", f.text),
+                match f.kind {
+                    FlashKind::Info => t.flash,
+                    FlashKind::Warning => t.busy,
+                    FlashKind::Error => t.error,
+                },
+            )),
+            None => Line::from(""),
+        };
+        let k = |a: Action| app.keymap.hint(a);
+        let mut hints: Vec<(String, &str)> = Vec::new();
+        if app.help {
+            hints.push((k(Action::Help), "close help"));
+        } else {
+            match &app.screen {
+                Screen::Setup(_) => {
+                    hints.extend([
+                        ("↑↓".into(), "field"),
+                        ("←→".into(), "change"),
+                        ("Enter".into(), "start"),
+                        ("Esc".into(), "back"),
+                    ]);
+                }
+                Screen::Handoff { .. } => hints.push((k(Action::Confirm), "start my turn")),
+                Screen::Session => match (&app.view.pending, app.human_seat()) {
+                    (Pending::Answer { .. }, Some(_)) => hints.extend([
+                        (k(Action::PreferA), "A"),
+                        (k(Action::PreferB), "B"),
+                        (k(Action::CantTell), "can't tell"),
+                    ]),
+                    (Pending::Teach { .. }, Some(_)) if app.compose.is_some() => hints.extend([
+                        ("↑↓".into(), "feature"),
+                        ("←→".into(), "±0.1"),
+                        (k(Action::PreferA), "prefer A"),
+                        (k(Action::PreferB), "prefer B"),
+                        (k(Action::Back), "cancel"),
+                    ]),
+                    (Pending::Teach { .. }, Some(_)) => hints.extend([
+                        ("↑↓".into(), "pick"),
+                        (k(Action::PreferA), "prefer A"),
+                        (k(Action::PreferB), "prefer B"),
+                        (k(Action::Compose), "compose"),
+                    ]),
+                    _ => hints.extend([
+                        (
+                            k(Action::Pause),
+                            if app.paused { "resume" } else { "pause" },
+                        ),
+                        (k(Action::Step), "step"),
+                        ("+/-".into(), "pace"),
+                    ]),
+                },
+            }
+            hints.extend([
+                (k(Action::FillIn), "fill in"),
+                (k(Action::NextTab), "tab"),
+                (k(Action::Help), "help"),
+                (k(Action::Quit), "quit"),
+            ]);
+        }
+        let mut spans = Vec::new();
+        for (key, what) in hints {
+            spans.push(Span::styled(format!(" {key}"), t.key));
+            spans.push(Span::styled(format!(" {what}"), t.text));
+        }
+        let mut right = Vec::new();
+        if app.busy > 0 {
+            right.push(Span::styled(
+                format!(" {} computing ", SPINNER[app.spinner % SPINNER.len()]),
+                t.busy,
+            ));
+        }
+        if app.paused {
+            right.push(Span::styled(" PAUSED ", t.paused));
+        }
+        right.push(Span::styled(
+            format!(" pace {:.2}s ", app.pace_ms() as f64 / 1000.0),
+            t.text,
+        ));
+        let right_w: usize = right.iter().map(|s| s.content.chars().count()).sum();
+        let [flash_area, keys_area] =
+            ratatui::layout::Layout::vertical([ratatui::layout::Constraint::Length(1); 2])
+                .areas(area);
+        Paragraph::new(flash).render(flash_area, buf);
+        let keys_w = (keys_area.width as usize).saturating_sub(right_w) as u16;
+        let [l, r] = ratatui::layout::Layout::horizontal([
+            ratatui::layout::Constraint::Length(keys_w),
+            ratatui::layout::Constraint::Min(0),
+        ])
+        .areas(keys_area);
+        Paragraph::new(Line::from(spans)).render(l, buf);
+        Paragraph::new(Line::from(right)).render(r, buf);
+    }
+}

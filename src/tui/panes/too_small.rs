@@ -1,0 +1,32 @@
+//! Shown instead of garbage when the terminal is below the minimum size.
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::Rect;
+use ratatui::text::Line;
+use ratatui::widgets::{Paragraph, Widget, Wrap};
+
+use crate::tui::app::App;
+use crate::tui::view::{MIN_HEIGHT, MIN_WIDTH};
+
+pub struct TooSmall<'a> {
+    pub app: &'a App,
+    pub area: Rect,
+}
+
+impl Widget for TooSmall<'_> {
+    fn render(self, area: Rect, buf: &mut Buffer) {
+        let t = &self.app.theme.help;
+        let text = vec![
+            Line::from("Terminal too small").style(t.heading),
+            Line::from(format!(
+                "{}×{}; tomteach needs at least {MIN_WIDTH}×{MIN_HEIGHT}.",
+                self.area.width, self.area.height
+            ))
+            .style(t.text),
+            Line::from("Enlarge the window, or press q to quit.").style(t.text),
+        ];
+        Paragraph::new(text)
+            .wrap(Wrap { trim: true })
+            .render(area, buf);
+    }
+}

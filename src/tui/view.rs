@@ -1,0 +1,83 @@
+//! Drawing: the layout of the screen, pane by pane. Reads the [`App`], never changes it.
+//!
+//! * at least 110×32: turn pane and inbox on the left; seats, alignment and model error on
+//!   the right;
+//! * at least 60×20 (so 80×24 over SSH): the turn pane is tabbed with the inbox and the
+//!   task card; seats and the two charts share the right column;
+//! * smaller: a "terminal too small" notice.
+
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::Frame;
+
+use super::app::{App, Screen};
+use super::panes::{
+    banner::Banner, charts::AlignmentChart, charts::EmdChart, handoff::Handoff, help::Help,
+    inbox::InboxPane, roster::Roster, setup::SetupPane, status::StatusLine, too_small::TooSmall,
+    turn::TurnPane,
+};
+
+pub const MIN_WIDTH: u16 = 60;
+pub const MIN_HEIGHT: u16 = 20;
+const WIDE_WIDTH: u16 = 110;
+const WIDE_HEIGHT: u16 = 32;
+
+/// Draws the whole screen.
+pub fn draw(frame: &mut Frame, app: &App) {
+    let area = frame.area();
+    if area.width < MIN_WIDTH || area.height < MIN_HEIGHT {
+        frame.render_widget(TooSmall { app, area }, area);
+        return;
+    }
+    let [top, body, bottom] = Layout::vertical([
+        Constraint::Length(1),
+        Constraint::Min(0),
+        Constraint::Length(2),
+    ])
+    .areas(area);
+    frame.render_widget(Banner(app), top);
+    frame.render_widget(StatusLine(app), bottom);
+    match &app.screen {
+        Screen::Setup(form) => frame.render_widget(SetupPane { app, form }, body),
+        Screen::Handoff { seat } => frame.render_widget(Handoff { app, seat: *seat }, body),
+        Screen::Session => draw_session(frame, app, body),
+    }
+    if app.help {
+        frame.render_widget(Help(app), body);
+    }
+}
+
+fn draw_session(frame: &mut Frame, app: &App, body: Rect) {
+    let wide = body.width >= WIDE_WIDTH && body.height + 3 >= WIDE_HEIGHT;
+    let left_share = if wide { 55 } else { 58 };
+    let [left, right] = Layout::horizontal([
+        Constraint::Percentage(left_share),
+        Constraint::Percentage(100 - left_share),
+    ])
+    .areas(body);
+    if wide {
+        let [turn, inbox] =
+            Layout::vertical([Constraint::Min(12), Constraint::Percentage(30)]).areas(left);
+        frame.render_widget(TurnPane { app, tabbed: true }, turn);
+        frame.render_widget(
+            InboxPane {
+                app,
+                bordered: true,
+            },
+            inbox,
+        );
+    } else {
+        frame.render_widget(TurnPane { app, tabbed: true }, left);
+    }
+    let roster_h = (app.view.seats.len() as u16 + 2)
+        .min(right.height / 3)
+        .max(3);
+    let [roster, align, emd] = Layout::vertical([
+        Constraint::Length(roster_h),
+        Constraint::Fill(1),
+        Constraint::Fill(1),
+    ])
+    .areas(right);
+    frame.render_widget(Roster(app), roster);
+    frame.render_widget(AlignmentChart(app), align);
+    frame.render_widget(EmdChart(app), emd);
+}
