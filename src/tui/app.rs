@@ -11,9 +11,12 @@ use super::keymap::{seat_digit, Action, KeyMap};
 use super::setup::SetupForm;
 use super::theme::{self, Theme};
 use super::worker::{Command, Reply, SessionView};
+use crate::core::belief::UpdateOutcome;
 use crate::core::query::Origin;
 use crate::sim::scenario::Scenario;
-use crate::sim::session::{Event, Pending, Preference, Response, SeatKind, SessionConfig};
+use crate::sim::session::{
+    Event, Pending, Preference, Recipient, Response, SeatKind, SessionConfig,
+};
 
 /// Who sees what: in study mode a seat sees only its own turns and the statements
 /// addressed to it; in demo mode everything is shown.
@@ -594,6 +597,14 @@ impl App {
                         Event::RoundCompleted(m) if m.round == *round => m.removed_mass,
                         _ => None,
                     });
+                    let learner_outcome = events.iter().find_map(|e| match e {
+                        Event::ConstraintApplied {
+                            round: r,
+                            recipient: Recipient::Learner,
+                            outcome,
+                        } if r == round => Some(*outcome),
+                        _ => None,
+                    });
                     let answer = match preference {
                         Preference::A => "A",
                         Preference::B => "B",
@@ -604,14 +615,30 @@ impl App {
                     if *preference == Preference::CantTell {
                         text.push_str(" — no constraint, logged");
                     }
-                    if let Some(v) = removed {
-                        if v > 0.5 {
+                    // A teaching query is meant to cut a lot; an answer that cuts nearly
+                    // everything (or contradicts the hard constraints) goes against what
+                    // was taught so far.
+                    match (learner_outcome, removed) {
+                        (Some(UpdateOutcome::Rejected), _) => {
+                            kind = FlashKind::Warning;
+                            text.push_str(
+                                " — contradicts what was taught so far; recorded, belief kept",
+                            );
+                        }
+                        (Some(UpdateOutcome::Regenerated), _) => {
+                            kind = FlashKind::Warning;
+                            text.push_str(
+                                " — contradicts everything taught so far; accepted, belief regrown",
+                            );
+                        }
+                        (_, Some(v)) if v >= 0.9 => {
                             kind = FlashKind::Warning;
                             text.push_str(&format!(
-                                " — contradicts most of what was taught so far ({:.0}% of the learner's belief); accepted",
+                                " — against {:.0}% of the learner's belief; accepted",
                                 v * 100.0
                             ));
                         }
+                        _ => {}
                     }
                     if agrees_with_target == &Some(false) {
                         kind = FlashKind::Warning;

@@ -43,7 +43,11 @@ pub fn parse_emd_points(s: &str) -> Result<EmdPoints, String> {
     }
 }
 
-pub fn parse_seats(s: &str) -> Result<Vec<SeatArg>, String> {
+/// A parsed `--seats` list.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SeatList(pub Vec<SeatArg>);
+
+pub fn parse_seats(s: &str) -> Result<SeatList, String> {
     s.split(',')
         .map(|entry| {
             let entry = entry.trim();
@@ -68,7 +72,8 @@ pub fn parse_seats(s: &str) -> Result<Vec<SeatArg>, String> {
                 name: name.map(String::from),
             })
         })
-        .collect()
+        .collect::<Result<Vec<_>, _>>()
+        .map(SeatList)
 }
 
 pub fn parse_rationality(s: &str) -> Result<Rationality, String> {
@@ -98,7 +103,7 @@ fn parse_mode(s: &str) -> Result<Mode, String> {
 pub struct SessionArgs {
     /// Seats, e.g. `human:Ana,sim,sim,sim` [default: human,sim,sim,sim].
     #[arg(long, value_name = "SPEC", value_parser = parse_seats)]
-    pub seats: Option<Vec<SeatArg>>,
+    pub seats: Option<SeatList>,
     /// evr | ideal | uninformed | mean | tom2 [default: the scenario's, else tom2].
     #[arg(long, value_name = "COND", value_parser = parse_condition)]
     pub condition: Option<Condition>,
@@ -236,7 +241,7 @@ impl SessionArgs {
             .seats
             .clone()
             .unwrap_or_else(|| parse_seats("human,sim,sim,sim").expect("default seats parse"));
-        c.seats = seat_specs(&seats, beta);
+        c.seats = seat_specs(&seats.0, beta);
         let flag = |name: &str, e: String| format!("--{name}: {e}");
         if let Some(n) = self.particles {
             c.particles = n;
@@ -336,7 +341,7 @@ mod tests {
     #[test]
     fn seat_specs_parse() {
         let s = parse_seats("human:Ana,sim,human,sim:Robo").unwrap();
-        let specs = seat_specs(&s, None);
+        let specs = seat_specs(&s.0, None);
         let names: Vec<_> = specs.iter().map(|s| s.name.as_str()).collect();
         assert_eq!(names, ["Ana", "T2", "P2", "Robo"]);
         assert!(parse_seats("human,robot").unwrap_err().contains("'robot'"));

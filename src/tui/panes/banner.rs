@@ -27,7 +27,7 @@ impl Widget for Banner<'_> {
                     SeatKind::Human => "person",
                     SeatKind::Simulated => "simulated",
                 };
-                format!(" {}'s turn ({kind}) ", seat.name)
+                format!(" turn: {} ({kind}) ", seat.name)
             }
             None => " session over ".to_string(),
         };

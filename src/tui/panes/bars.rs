@@ -19,7 +19,7 @@ pub struct Bars<'a> {
 }
 
 const VALUE_W: usize = 6;
-const WANT_W: usize = 11;
+const WANT_W: usize = 7;
 
 impl Bars<'_> {
     /// The header and rows for `width` × at most `rows` lines. When the rows do not fit,
@@ -34,7 +34,8 @@ impl Bars<'_> {
             .max()
             .unwrap_or(2)
             .clamp(2, 16);
-        let want = self.target.is_some() && width >= label_w + VALUE_W + WANT_W + 12;
+        // The target column only when the bars keep at least 8 cells a side.
+        let want = self.target.is_some() && width >= label_w + 3 + VALUE_W + WANT_W + 16;
         let fixed = label_w + 1 + 1 + 1 + VALUE_W + if want { WANT_W } else { 0 };
         let half = width.saturating_sub(fixed) / 2;
         if rows < 2 || half < 2 {
@@ -69,7 +70,7 @@ impl Bars<'_> {
             Span::styled(format!("{:>VALUE_W$}", "A−B"), t.value),
         ];
         if want {
-            header.push(Span::styled(format!("{:>WANT_W$}", "you want"), t.target));
+            header.push(Span::styled(format!("{:>WANT_W$}", "want"), t.target));
         }
         out.push(Line::from(header));
         for &i in &shown {

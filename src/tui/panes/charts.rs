@@ -113,7 +113,7 @@ impl Widget for EmdChart<'_> {
                 Some(format!("  {} {e:.3}", v.seats[s].name))
             })
             .unwrap_or_default();
-        let title = format!(" Teacher-model error (EMD){cur} ");
+        let title = format!(" Model error (EMD){cur} ");
         if area.height < 5 {
             Paragraph::new(title)
                 .block(block(t, "", false))

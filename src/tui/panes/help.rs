@@ -20,14 +20,14 @@ impl Widget for Help<'_> {
             .map(|a| {
                 let keys: Vec<String> = app.keymap.keys(*a).iter().map(|k| k.name()).collect();
                 Line::from(vec![
-                    Span::styled(format!("{:<12}", keys.join(" ")), t.key),
+                    Span::styled(format!("{:<11}", keys.join(" ")), t.key),
                     Span::styled(a.describe().to_string(), t.text),
                 ])
             })
             .collect();
         rows.push(Line::from(vec![
-            Span::styled(format!("{:<12}", "1 … 9"), t.key),
-            Span::styled("switch seat n between person and simulated", t.text),
+            Span::styled(format!("{:<11}", "1 … 9"), t.key),
+            Span::styled("seat n: person <-> sim", t.text),
         ]));
         Clear.render(area, buf);
         let b = block(&app.theme, " Help — keys (Esc closes) ", true);

@@ -169,7 +169,7 @@ fn turn_lines(app: &App, area: Rect) -> Vec<Line<'static>> {
             if human {
                 lines.push(
                     Line::from(format!(
-                        "Round {}: the learner asks {}: which do you prefer, A or B?",
+                        "Round {} · the learner asks {}: A or B?",
                         v.round, seat_view.name
                     ))
                     .style(t.base.title),
@@ -212,7 +212,7 @@ fn turn_lines(app: &App, area: Rect) -> Vec<Line<'static>> {
                     .map_or("…".to_string(), |p| format!("{:.0}%", p * 100.0));
                 lines.push(
                     Line::from(format!(
-                        "Predicted teaching value on your model: removes {value} if you prefer A"
+                        "Teaching value: removes {value} of your model if you prefer A"
                     ))
                     .style(t.query.origin),
                 );
@@ -232,7 +232,7 @@ fn turn_lines(app: &App, area: Rect) -> Vec<Line<'static>> {
             if human {
                 lines.push(
                     Line::from(format!(
-                        "Round {}: {}, pick a query to teach with and say which side you prefer",
+                        "Round {} · {}: pick a query, say which side you prefer",
                         v.round, seat_view.name
                     ))
                     .style(t.base.title),
@@ -269,7 +269,7 @@ fn turn_lines(app: &App, area: Rect) -> Vec<Line<'static>> {
 fn slate_line(app: &App, i: usize, q: &ScoredQuery, selected: bool, w: usize) -> Line<'static> {
     let t = &app.theme.query;
     let text = format!(
-        "{} #{:<2} removes {:>3.0}% of your model   {}",
+        "{}#{:<2} removes {:>3.0}% of your model · {}",
         if selected { "▸" } else { " " },
         i + 1,
         q.removed_mass * 100.0,

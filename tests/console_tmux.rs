@@ -1,0 +1,127 @@
+//! End to end: the real binary in tmux (a private socket, a fixed size): start, answer,
+//! see the round advance and the charts change, resize, quit, check the exit status and
+//! that the terminal was handed back. Skipped where tmux is not installed.
+
+use std::process::Command;
+use std::thread::sleep;
+use std::time::{Duration, Instant};
+
+struct Tmux {
+    socket: String,
+}
+
+impl Tmux {
+    fn run(&self, args: &[&str]) -> String {
+        let out = Command::new("tmux")
+            .arg("-L")
+            .arg(&self.socket)
+            .args(args)
+            .output()
+            .expect("running tmux");
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    }
+
+    fn screen(&self) -> String {
+        self.run(&["capture-pane", "-p", "-t", "t"])
+    }
+
+    /// Waits (bounded) until the screen satisfies `pred`; returns the screen.
+    fn wait_for(&self, what: &str, pred: impl Fn(&str) -> bool) -> String {
+        let deadline = Instant::now() + Duration::from_secs(60);
+        loop {
+            let s = self.screen();
+            if pred(&s) {
+                return s;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "timed out waiting for {what}:\n{s}"
+            );
+            sleep(Duration::from_millis(100));
+        }
+    }
+}
+
+impl Drop for Tmux {
+    fn drop(&mut self) {
+        self.run(&["kill-server"]);
+    }
+}
+
+#[test]
+fn the_console_plays_resizes_and_quits_cleanly_in_tmux() {
+    if Command::new("tmux").arg("-V").output().is_err() {
+        eprintln!("tmux not installed; skipped");
+        return;
+    }
+    let t = Tmux {
+        socket: format!("tomteach-e2e-{}", std::process::id()),
+    };
+    t.run(&[
+        "-f",
+        "/dev/null",
+        "new-session",
+        "-d",
+        "-s",
+        "t",
+        "-x",
+        "80",
+        "-y",
+        "24",
+        "-e",
+        "TERM=xterm-256color",
+    ]);
+    t.run(&["set-option", "-t", "t", "remain-on-exit", "on"]);
+    let cmd = format!(
+        "{} --seats human:Ana,sim,sim,sim --condition tom2 --particles 300 --rounds 8 --emd-points 50",
+        env!("CARGO_BIN_EXE_tomteach")
+    );
+    t.run(&["respawn-pane", "-k", "-t", "t", &cmd]);
+    let s = t.wait_for("the hand-off", |s| s.contains("Next teacher: Ana"));
+    assert!(s.contains("round 1/8"), "{s}");
+    t.run(&["send-keys", "-t", "t", "Enter"]);
+    let before = t.wait_for("the slate", |s| s.contains("pick a query"));
+    assert!(before.contains("Learner alignment"), "{before}");
+    t.run(&["send-keys", "-t", "t", "a"]);
+    let after = t.wait_for("round 2", |s| s.contains("round 2/8"));
+    assert!(after.contains("answered A"), "{after}");
+    assert_ne!(
+        chart_rows(&before),
+        chart_rows(&after),
+        "the charts change after an answer"
+    );
+    t.run(&["resize-window", "-t", "t", "-x", "120", "-y", "40"]);
+    t.wait_for("a wide redraw", |s| {
+        s.lines().count() >= 40 && s.contains("Inbox: understanding")
+    });
+    t.run(&["resize-window", "-t", "t", "-x", "50", "-y", "15"]);
+    t.wait_for("the too-small notice", |s| s.contains("Terminal too small"));
+    t.run(&["resize-window", "-t", "t", "-x", "80", "-y", "24"]);
+    t.wait_for("the normal layout", |s| s.contains("Learner alignment"));
+    t.run(&["send-keys", "-t", "t", "q"]);
+    let deadline = Instant::now() + Duration::from_secs(20);
+    loop {
+        let status = t.run(&[
+            "display",
+            "-p",
+            "-t",
+            "t",
+            "#{pane_dead} #{pane_dead_status}",
+        ]);
+        if status.trim() == "1 0" {
+            break;
+        }
+        assert!(Instant::now() < deadline, "did not exit cleanly: {status}");
+        sleep(Duration::from_millis(100));
+    }
+    // The alternate screen was left: the console's panes are gone from the pane.
+    let s = t.screen();
+    assert!(!s.contains("Learner alignment"), "{s}");
+}
+
+/// The right-hand column (seats and charts) of an 80-column screen.
+fn chart_rows(s: &str) -> Vec<String> {
+    s.lines()
+        .map(|l| l.chars().skip(46).collect::<String>())
+        .collect()
+}
