@@ -81,8 +81,10 @@ pub struct InboxItem {
     pub seat: usize,
     /// `None` for a withheld statement (silence).
     pub direction: Option<Vec<f64>>,
-    pub emd_before: f64,
-    pub emd_after: f64,
+    /// The seat's model error before and after; for a silence, the error no statement
+    /// could lower (`None` when the mean statement was withheld as untrue of the learner).
+    pub emd_before: Option<f64>,
+    pub emd_after: Option<f64>,
 }
 
 /// A person's own query being edited.
@@ -570,8 +572,8 @@ impl App {
                     round: *round,
                     seat: *seat,
                     direction: Some(statement.direction.iter().copied().collect()),
-                    emd_before: *model_emd_before,
-                    emd_after: *model_emd_after,
+                    emd_before: Some(*model_emd_before),
+                    emd_after: Some(*model_emd_after),
                 }),
                 Event::StatementWithheld {
                     round,

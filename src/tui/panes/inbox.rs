@@ -34,7 +34,11 @@ pub fn item_lines(app: &App, item: &InboxItem, fresh: bool) -> Vec<Line<'static>
     let new = if fresh { "new · " } else { "" };
     match &item.direction {
         Some(dir) => {
-            let delta = item.emd_after - item.emd_before;
+            let (before, after) = (
+                item.emd_before.unwrap_or(0.0),
+                item.emd_after.unwrap_or(0.0),
+            );
+            let delta = after - before;
             vec![
                 Line::from(Span::styled(
                     format!(
@@ -48,13 +52,7 @@ pub fn item_lines(app: &App, item: &InboxItem, fresh: bool) -> Vec<Line<'static>
                     t.text,
                 )),
                 Line::from(vec![
-                    Span::styled(
-                        format!(
-                            "  model error {:.3} → {:.3} ",
-                            item.emd_before, item.emd_after
-                        ),
-                        t.text,
-                    ),
+                    Span::styled(format!("  model error {before:.3} → {after:.3} "), t.text),
                     Span::styled(
                         format!(
                             "({delta:+.3}{})",
@@ -71,10 +69,14 @@ pub fn item_lines(app: &App, item: &InboxItem, fresh: bool) -> Vec<Line<'static>
                 head_style,
             )),
             Line::from(Span::styled(
-                format!(
-                    "  silence: no statement would lower the model error {:.3}",
-                    item.emd_before
-                ),
+                match item.emd_before {
+                    Some(e) => {
+                        format!("  silence: no statement would lower the model error {e:.3}")
+                    }
+                    None => {
+                        "  silence: the mean statement is not yet true of the learner".to_string()
+                    }
+                },
                 t.silence,
             )),
         ],

@@ -128,7 +128,10 @@ fn turn_lines(app: &App, area: Rect) -> Vec<Line<'static>> {
     // A fresh statement for this seat, at the top of its turn.
     if let Some(item) = app.inbox.last() {
         if item.seat == seat && item.round == v.round && app.viewer().is_none_or(|s| s == seat) {
-            let delta = item.emd_after - item.emd_before;
+            let delta = item
+                .emd_after
+                .zip(item.emd_before)
+                .map_or(0.0, |(a, b)| a - b);
             let text = match item.direction {
                 Some(_) => format!(
                     "✉ A statement arrived for {} (model error {delta:+.3}) — see {}",
