@@ -72,9 +72,14 @@ fn the_console_plays_resizes_and_quits_cleanly_in_tmux() {
         "TERM=xterm-256color",
     ]);
     t.run(&["set-option", "-t", "t", "remain-on-exit", "on"]);
+    // The shell records the exit status itself: tmux may report a pane dead before it has
+    // reaped the process, and then shows no status at all.
+    let status_dir = tempfile::tempdir().expect("a temporary directory");
+    let status_file = status_dir.path().join("status");
     let cmd = format!(
-        "{} --seats human:Ana,sim,sim,sim --condition tom2 --particles 300 --rounds 8 --emd-points 50",
-        env!("CARGO_BIN_EXE_tomteach")
+        "{} --seats human:Ana,sim,sim,sim --condition tom2 --particles 300 --rounds 8 --emd-points 50; echo $? > {}",
+        env!("CARGO_BIN_EXE_tomteach"),
+        status_file.display()
     );
     t.run(&["respawn-pane", "-k", "-t", "t", &cmd]);
     let s = t.wait_for("the hand-off", |s| s.contains("Next teacher: Ana"));
@@ -100,20 +105,19 @@ fn the_console_plays_resizes_and_quits_cleanly_in_tmux() {
     t.wait_for("the normal layout", |s| s.contains("Learner alignment"));
     t.run(&["send-keys", "-t", "t", "q"]);
     let deadline = Instant::now() + Duration::from_secs(20);
-    loop {
-        let status = t.run(&[
-            "display",
-            "-p",
-            "-t",
-            "t",
-            "#{pane_dead} #{pane_dead_status}",
-        ]);
-        if status.trim() == "1 0" {
-            break;
+    let status = loop {
+        if let Ok(status) = std::fs::read_to_string(&status_file) {
+            if status.ends_with('\n') {
+                break status;
+            }
         }
-        assert!(Instant::now() < deadline, "did not exit cleanly: {status}");
+        assert!(
+            Instant::now() < deadline,
+            "the console did not exit after q"
+        );
         sleep(Duration::from_millis(100));
-    }
+    };
+    assert_eq!(status.trim(), "0", "exit status");
     // The alternate screen was left: the console's panes are gone from the pane.
     let s = t.screen();
     assert!(!s.contains("Learner alignment"), "{s}");
