@@ -11,7 +11,7 @@
 //! | `fig2a` | the five conditions at d = 20, N = 5000, u = 1 |
 //! | `fig2b` | ToM-2 with u ∈ {0, 1, 2, 4, 6} (u = 0 is uninformed) plus Ideal, d = 20 |
 //! | `fig2c` | EVR and Ideal at (d, N) = (20, 5000) and (40, 10000) |
-//! | `gap`   | EVR and Ideal over d ∈ {10, 20, 40, 80} with N = 250·d (the paper's density) |
+//! | `gap`   | EVR and Ideal over d ∈ {10, 20, 40, 80} with N = 250·d (the paper's density), T = 20 |
 
 use std::fmt;
 use std::str::FromStr;
@@ -71,9 +71,12 @@ impl Experiment {
                 particles: vec![5000, 10000],
                 ..base
             },
+            // The proposition concerns the early, isotropic phase: 20 rounds cover it and
+            // keep the d = 80, N = 20000 runs affordable.
             Experiment::Gap => PlanSettings {
                 dims: vec![10, 20, 40, 80],
                 particles: vec![2500, 5000, 10000, 20000],
+                rounds: 20,
                 ..base
             },
         }

@@ -72,14 +72,9 @@ fn condition_label(c: Condition) -> &'static str {
 
 type Panel<'a, DB> = DrawingArea<DB, Shift>;
 
-fn draw_panel<DB: DrawingBackend>(
-    area: &Panel<DB>,
-    title: &str,
-    x_label: &str,
-    y_label: &str,
-    curves: &[Curve],
-    floor: Option<&Curve>,
-) -> Result<(), String> {
+fn draw_panel<DB: DrawingBackend>(area: &Panel<DB>, p: &PanelSpec) -> Result<(), String> {
+    let (title, x_label, y_label) = (p.title.as_str(), p.x_label.as_str(), p.y_label.as_str());
+    let (curves, floor) = (p.curves.as_slice(), p.floor.as_ref());
     let all = curves.iter().chain(floor).flat_map(|c| c.points.iter());
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for &(x, m, s) in all {
@@ -148,7 +143,7 @@ fn draw_panel<DB: DrawingBackend>(
     }
     chart
         .configure_series_labels()
-        .position(SeriesLabelPosition::LowerRight)
+        .position(p.legend.clone())
         .label_font(("sans-serif", 15))
         .background_style(WHITE.mix(0.85))
         .border_style(RGBColor(180, 180, 180))
@@ -191,6 +186,8 @@ struct Figure {
 }
 
 struct PanelSpec {
+    /// Where the legend goes: away from where the curves end.
+    legend: SeriesLabelPosition,
     title: String,
     x_label: String,
     y_label: String,
@@ -202,14 +199,7 @@ impl Figure {
     fn draw<DB: DrawingBackend>(&self, root: &Panel<DB>) -> Result<(), String> {
         let areas = root.split_evenly((self.panels.len(), 1));
         for (area, p) in areas.iter().zip(&self.panels) {
-            draw_panel(
-                area,
-                &p.title,
-                &p.x_label,
-                &p.y_label,
-                &p.curves,
-                p.floor.as_ref(),
-            )?;
+            draw_panel(area, p)?;
         }
         Ok(())
     }
@@ -322,6 +312,7 @@ pub fn write_figures(
                 Figure {
                     panels: vec![
                         PanelSpec {
+                            legend: SeriesLabelPosition::LowerRight,
                             title: format!(
                                 "{what} (d = {d}): learner alignment, ±1 std over {trials} trials"
                             ),
@@ -331,6 +322,7 @@ pub fn write_figures(
                             floor: None,
                         },
                         PanelSpec {
+                            legend: SeriesLabelPosition::MiddleRight,
                             title: "Teacher-model error (EMD, geodesic cost)".into(),
                             x_label: "round".into(),
                             y_label: "EMD(model, learner)  [rad]".into(),
@@ -365,6 +357,7 @@ pub fn write_figures(
                 })
                 .collect();
             let mut panels = vec![PanelSpec {
+                legend: SeriesLabelPosition::LowerRight,
                 title: format!("Dimensionality scaling: alignment, ±1 std over {trials} trials"),
                 x_label: "round".into(),
                 y_label: "alignment  x̄·x*".into(),
@@ -414,6 +407,7 @@ fn gap_panel(points: &[GapPoint]) -> PanelSpec {
             .collect(),
     });
     PanelSpec {
+        legend: SeriesLabelPosition::UpperLeft,
         title: "Teacher advantage against dimension (log–log)".into(),
         x_label: "log10 d".into(),
         y_label: "log10 gain ratio".into(),
