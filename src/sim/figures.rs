@@ -93,7 +93,7 @@ fn draw_panel<DB: DrawingBackend>(area: &Panel<DB>, p: &PanelSpec) -> Result<(),
         .margin(12)
         .x_label_area_size(42)
         .y_label_area_size(62)
-        .build_cartesian_2d(x0..x1.max(x0 + 1.0), y0..y1)
+        .build_cartesian_2d(x0..if x1 > x0 { x1 } else { x0 + 1.0 }, y0..y1)
         .map_err(|e| e.to_string())?;
     chart
         .configure_mesh()
@@ -138,8 +138,13 @@ fn draw_panel<DB: DrawingBackend>(area: &Panel<DB>, p: &PanelSpec) -> Result<(),
                 .draw_series(LineSeries::new(pts, style))
                 .map_err(|e| e.to_string())?
         };
-        anno.label(c.label.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], legend_style));
+        // Two segments, apart for a dashed curve and touching for a solid one.
+        let gap = if c.dashed { (8, 14) } else { (11, 11) };
+        anno.label(c.label.clone()).legend(move |(x, y)| {
+            EmptyElement::at((x, y))
+                + PathElement::new(vec![(0, 0), (gap.0, 0)], legend_style)
+                + PathElement::new(vec![(gap.1, 0), (22, 0)], legend_style)
+        });
     }
     chart
         .configure_series_labels()
@@ -345,8 +350,8 @@ pub fn write_figures(
                 .map(|rows| {
                     let r = rows[0];
                     let i = dims.iter().position(|&d| d == r.d).unwrap_or(0);
-                    let color = PALETTE
-                        [(2 * i + usize::from(r.condition == Condition::Ideal)) % PALETTE.len()];
+                    // Colour by d, line style by condition (EVR dashed, Ideal solid).
+                    let color = PALETTE[i % PALETTE.len()];
                     curve(
                         rows,
                         format!("{}, d = {}", condition_label(r.condition), r.d),
@@ -357,7 +362,7 @@ pub fn write_figures(
                 })
                 .collect();
             let mut panels = vec![PanelSpec {
-                legend: SeriesLabelPosition::LowerRight,
+                legend: SeriesLabelPosition::UpperLeft,
                 title: format!("Dimensionality scaling: alignment, ±1 std over {trials} trials"),
                 x_label: "round".into(),
                 y_label: "alignment  x̄·x*".into(),
