@@ -21,10 +21,12 @@
 //! Both beliefs are reduced once, with a shared offset ([`super::reduction`]), and one
 //! geodesic cost matrix serves every candidate: conditioning the model on `a` only drops
 //! its points with `a·m < 0` (the rows of each candidate's problem are a selection of the
-//! matrix's rows). Since the geodesic cost dominates the chord,
-//! the EMD is at least the distance between the two means (`W₁ ≥ |E m − E l|`); candidates
-//! are scored in increasing order of that bound and the rest skipped once the bound reaches
-//! the best score, which leaves the argmin unchanged.
+//! matrix's rows). Each candidate has two lower bounds on its EMD: the distance between the
+//! two means (the geodesic cost dominates the chord, and `W₁ ≥ |E m − E l|`), and the dual
+//! objective of the baseline solve's optimal potentials, which stay feasible for every
+//! candidate because dual feasibility does not involve the weights. Candidates are scored
+//! in increasing order of the larger bound and the rest skipped once it reaches the best
+//! score, which leaves the argmin unchanged.
 
 use nalgebra::{DMatrix, DVector};
 use rand::Rng;
@@ -199,6 +201,38 @@ fn tilted(
     normalize(across * alpha.cos() + centre * alpha.sin()).ok()
 }
 
+/// A lower bound on the EMD of every conditioned model, from the baseline solve's optimal
+/// column potentials `v` (see [`TransportSolver::column_potentials`]): with the c-transform
+/// `u_i = min_j (c_ij − v_j)` of each model point, a candidate's rows `r_k` with weights `w_k`
+/// have `EMD ≥ Σ_k w_k u_{r_k} + Σ_j b_j v_j` by weak duality.
+struct DualBound {
+    u: Vec<f64>,
+    target_term: f64,
+}
+
+impl DualBound {
+    fn from_potentials(cost: &CostMatrix, v: Option<&[f64]>, target: &[f64]) -> Option<Self> {
+        let v = v.filter(|v| v.len() == cost.cols() && v.iter().all(|x| x.is_finite()))?;
+        let u = (0..cost.rows())
+            .map(|i| {
+                (0..cost.cols())
+                    .map(|j| cost.get(i, j) - v[j])
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .collect();
+        let target_term = target.iter().zip(v).map(|(b, v)| b * v).sum();
+        Some(DualBound { u, target_term })
+    }
+
+    fn bound(&self, rows: &[usize], weights: &[f64]) -> f64 {
+        rows.iter()
+            .zip(weights)
+            .map(|(&r, w)| w * self.u[r])
+            .sum::<f64>()
+            + self.target_term
+    }
+}
+
 /// The model conditioned on a statement, over its reduced points: the rows `kept` (those
 /// with `a·m ≥ 0`) with their weights renormalised. With reduced (equal-weight) points the
 /// conditioned set is reduced again to the same count by systematic resampling with the
@@ -245,6 +279,7 @@ pub fn tom2_statement<R: Rng + ?Sized>(
     let candidates = tom2_candidates(learner, &l.points, model, settings, rng);
     let cost = CostMatrix::geodesic(&m.points, &l.points);
     let baseline = solver.emd(&cost, &m.weights, &l.weights)?;
+    let dual = DualBound::from_potentials(&cost, solver.column_potentials(), &l.weights);
     let l_mean = &l.points * DVector::from_column_slice(&l.weights);
 
     // The conditioned model of each candidate, as rows of the cost matrix with weights,
@@ -262,7 +297,11 @@ pub fn tom2_statement<R: Rng + ?Sized>(
         for (&r, &w) in rows.iter().zip(&w) {
             mean.axpy(w, &m.points.column(r), 1.0);
         }
-        scored.push((k, rows, w, (mean - &l_mean).norm()));
+        let bound = (mean - &l_mean).norm();
+        let bound = dual
+            .as_ref()
+            .map_or(bound, |d| bound.max(d.bound(&rows, &w)));
+        scored.push((k, rows, w, bound));
     }
     scored.sort_by(|a, b| a.3.total_cmp(&b.3));
 
@@ -290,4 +329,53 @@ pub fn tom2_statement<R: Rng + ?Sized>(
         }
         None => Tom2Choice::Silence { baseline },
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::belief::{Constraint, Rejuvenation};
+    use crate::core::rng::rng_from_seed;
+    use crate::core::sphere::uniform_point;
+    use rand::RngExt;
+
+    /// The dual bound never exceeds the exact EMD of a conditioned model, so pruning by it
+    /// cannot change the argmin.
+    #[test]
+    fn the_dual_bound_is_a_lower_bound() {
+        let mut rng = rng_from_seed(4);
+        let mut learner = Belief::uniform_prior(6, 400, 1, Rejuvenation::default()).unwrap();
+        let model = learner.clone();
+        let target = uniform_point(6, &mut rng);
+        for _ in 0..8 {
+            let a = uniform_point(6, &mut rng);
+            let a = if a.dot(&target) < 0.0 { -a } else { a };
+            learner.absorb(&Constraint::hard(a).unwrap()).unwrap();
+        }
+        let points = EmdPoints::Reduced(60);
+        let (m, l) = (reduce(&model, points, 0.4), reduce(&learner, points, 0.4));
+        let cost = CostMatrix::geodesic(&m.points, &l.points);
+        let mut solver = TransportSolver::new();
+        let baseline = solver.emd(&cost, &m.weights, &l.weights).unwrap();
+        let dual = DualBound::from_potentials(&cost, solver.column_potentials(), &l.weights)
+            .expect("an equal-weight solve leaves potentials");
+        let all: Vec<usize> = (0..60).collect();
+        assert!(
+            (dual.bound(&all, &m.weights) - baseline).abs() < 1e-9,
+            "tight at the baseline"
+        );
+        for _ in 0..30 {
+            let kept: Vec<usize> = (0..60).filter(|_| rng.random::<f64>() < 0.6).collect();
+            let Some((rows, w)) = condition(&kept, &m.weights, points, 0.4) else {
+                continue;
+            };
+            let sub = CostMatrix::from_fn(rows.len(), cost.cols(), |i, j| cost.get(rows[i], j));
+            let exact = solver.emd(&sub, &w, &l.weights).unwrap();
+            assert!(
+                dual.bound(&rows, &w) <= exact + 1e-12,
+                "{} > {exact}",
+                dual.bound(&rows, &w)
+            );
+        }
+    }
 }

@@ -435,9 +435,25 @@ pub struct TransportSolver {
     compact: Vec<f64>,
     network: Network,
     assignment: Assignment,
+    /// Whether the last solve was an assignment over every column of its cost matrix, so
+    /// that [`TransportSolver::column_potentials`] index that matrix's columns.
+    potentials_valid: bool,
 }
 
 impl TransportSolver {
+    /// The optimal column potentials `v_j` of the last solve, when it was an equal-weight
+    /// assignment over every column of its cost matrix (otherwise `None`).
+    ///
+    /// Dual feasibility does not involve the weights, so any `v` bounds the EMD of *any*
+    /// problem on rows of the same cost columns from below: with the c-transform
+    /// `u_i = min_j (c_ij − v_j)` the pair `(u, v)` is dual feasible, and weak duality gives
+    /// `EMD(a, b) ≥ Σ_i a_i u_i + Σ_j b_j v_j` for normalised `a`, `b`. ToM-2 scoring uses it
+    /// to skip candidates that cannot beat the best so far.
+    pub fn column_potentials(&self) -> Option<&[f64]> {
+        self.potentials_valid
+            .then_some(self.assignment.v.as_slice())
+    }
+
     /// A solver with the default iteration limit (`1000·(n + m) + 100 000` for a problem with
     /// `n` sources and `m` targets of positive weight, far above what real problems need).
     pub fn new() -> Self {
@@ -492,8 +508,11 @@ impl TransportSolver {
         let source_uniform = is_uniform(&rows, wa);
         let target_uniform = is_uniform(&cols, wb);
         let limit = self.iteration_limit.unwrap_or(1000 * (n + m) + 100_000);
+        self.potentials_valid = false;
         if source_uniform && target_uniform && n == m {
-            return self.assignment.solve(c, n, limit);
+            let value = self.assignment.solve(c, n, limit)?;
+            self.potentials_valid = m == cost.cols;
+            return Ok(value);
         }
         let total = integer_total(source_uniform.then_some(n), target_uniform.then_some(m));
         let net = &mut self.network;
