@@ -302,6 +302,11 @@ impl Belief {
         self.rejuvenation
     }
 
+    /// The current Metropolis step size (radians, roughly).
+    pub fn step_size(&self) -> f64 {
+        self.step
+    }
+
     /// The hash of the prior and the absorbed constraints that seeds rejuvenation.
     pub fn history_key(&self) -> u64 {
         self.history_key
