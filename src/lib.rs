@@ -8,7 +8,8 @@
 //!   understanding statements, exact EMD, seeded randomness. No I/O, no UI.
 //! - [`sim`]: conditions, teachers and the step-able multi-teacher session used by the
 //!   batch runner and the console alike. No UI.
-//!
+//! - [`persist`]: saves (versioned JSON, atomic, bit-identical resumption), the event log
+//!   and where they live. No UI.
 //! - [`tui`]: the interactive teaching console (ratatui, crossterm).
 //!
 //! The terminal UI lives above these and is never named by them; a test
@@ -16,5 +17,6 @@
 
 pub mod cli;
 pub mod core;
+pub mod persist;
 pub mod sim;
 pub mod tui;

@@ -1,5 +1,6 @@
-//! The dependency rule: the numerical core and the simulation never import the UI.
-//! Anything under `src/core` or `src/sim` that names ratatui or crossterm fails this test.
+//! The dependency rule: the numerical core, the simulation and persistence never import
+//! the UI. Anything under `src/core`, `src/sim` or `src/persist` that names ratatui,
+//! crossterm, the console or the player fails this test.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -19,10 +20,10 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
 }
 
 #[test]
-fn core_and_sim_never_name_the_ui_crates() {
+fn core_sim_and_persist_never_name_the_ui() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
     let mut files = Vec::new();
-    for layer in ["core", "sim"] {
+    for layer in ["core", "sim", "persist"] {
         rust_files(&root.join(layer), &mut files);
         files.push(root.join(format!("{layer}.rs")));
     }

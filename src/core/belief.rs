@@ -186,7 +186,8 @@ pub struct BeliefCounters {
 /// A weighted particle belief on `S^{d-1}`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Belief {
-    /// `d × N`; column `i` is particle `x_i`.
+    /// `d × N`; column `i` is particle `x_i` (serialised as a list of unit vectors).
+    #[serde(with = "columns")]
     particles: DMatrix<f64>,
     weights: Vec<f64>,
     constraints: Vec<Constraint>,
@@ -194,6 +195,42 @@ pub struct Belief {
     step: f64,
     rejuvenation: Rejuvenation,
     counters: BeliefCounters,
+}
+
+/// A `d × N` matrix as the list of its `N` columns, for the save format.
+mod columns {
+    use nalgebra::DMatrix;
+    use serde::de::Error;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(m: &DMatrix<f64>, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(
+            m.column_iter()
+                .map(|c| c.iter().copied().collect::<Vec<f64>>()),
+        )
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<DMatrix<f64>, D::Error> {
+        let cols: Vec<Vec<f64>> = Vec::deserialize(d)?;
+        let dim = cols.first().map_or(0, Vec::len);
+        if dim == 0 {
+            return Err(D::Error::custom(
+                "a belief needs particles of at least one number",
+            ));
+        }
+        if let Some(bad) = cols.iter().position(|c| c.len() != dim) {
+            return Err(D::Error::custom(format!(
+                "particle {} has {} numbers, not {dim}",
+                bad + 1,
+                cols[bad].len()
+            )));
+        }
+        Ok(DMatrix::from_iterator(
+            dim,
+            cols.len(),
+            cols.into_iter().flatten(),
+        ))
+    }
 }
 
 impl Belief {

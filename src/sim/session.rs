@@ -41,7 +41,7 @@ use crate::core::belief::{Belief, Constraint, Likelihood, Rejuvenation, UpdateOu
 use crate::core::error::ModelError;
 use crate::core::query::{select_evr, teacher_slate, Origin, QuerySettings, ScoredQuery};
 use crate::core::reduction::{model_error, sampling_floor, EmdPoints};
-use crate::core::rng::{SeedPath, TeachRng};
+use crate::core::rng::{RngState, SeedPath, TeachRng};
 use crate::core::sphere::uniform_point;
 use crate::core::statement::{
     mean_statement, tom2_statement, StatementKind, StatementSettings, Tom2Choice,
@@ -230,6 +230,9 @@ pub enum SessionError {
     SeatName(usize),
     #[error("no seat {0} (seats are numbered from 1)")]
     NoSeat(usize),
+    /// A restored state whose parts do not fit together.
+    #[error("{0}")]
+    Inconsistent(String),
     #[error("the session is finished")]
     Finished,
     #[error("this round needs {needed}, not {got}")]
@@ -251,7 +254,8 @@ pub enum Preference {
 }
 
 /// What the session needs next.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "step")]
 pub enum Pending {
     /// `evr`: the learner asks `seat` about `query` (direction = A − B).
     Answer {
@@ -391,6 +395,39 @@ pub struct Seat {
     rng: TeachRng,
 }
 
+/// One seat's part of a [`SessionState`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SeatState {
+    pub spec: SeatSpec,
+    pub model: Option<Belief>,
+    pub rng: RngState,
+}
+
+/// The generators of a session besides the seats' own, as their full states.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Generators {
+    pub learner: RngState,
+    pub statement: RngState,
+    pub metric: RngState,
+}
+
+/// Everything a [`Session`] is, for saving and bit-identical resumption:
+/// `Session::restore(s.snapshot())` continues exactly as `s` would.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SessionState {
+    pub config: SessionConfig,
+    pub target: Vec<f64>,
+    pub learner: Belief,
+    pub seats: Vec<SeatState>,
+    pub round: usize,
+    pub pending: Pending,
+    pub generators: Generators,
+    pub metrics: Vec<RoundMetrics>,
+    pub history: Vec<Event>,
+    /// Statements of the current round so far: (sent, withheld).
+    pub round_statements: (usize, usize),
+}
+
 /// A running session.
 #[derive(Debug, Clone)]
 pub struct Session {
@@ -459,6 +496,131 @@ impl Session {
         session.begin_round(&mut events)?;
         session.history.extend(events);
         Ok(session)
+    }
+
+    /// The complete state, for a save.
+    pub fn snapshot(&self) -> SessionState {
+        SessionState {
+            config: self.config.clone(),
+            target: self.target.iter().copied().collect(),
+            learner: self.learner.clone(),
+            seats: self
+                .seats
+                .iter()
+                .map(|s| SeatState {
+                    spec: s.spec.clone(),
+                    model: s.model.clone(),
+                    rng: RngState::capture(&s.rng),
+                })
+                .collect(),
+            round: self.round,
+            pending: self.pending.clone(),
+            generators: Generators {
+                learner: RngState::capture(&self.learner_rng),
+                statement: RngState::capture(&self.statement_rng),
+                metric: RngState::capture(&self.metric_rng),
+            },
+            metrics: self.metrics.clone(),
+            history: self.history.clone(),
+            round_statements: self.round_statements,
+        }
+    }
+
+    /// A session continuing exactly from `state`, after checking that its parts fit
+    /// together (the configuration, the seats, the beliefs' and the target's dimensions).
+    pub fn restore(state: SessionState) -> Result<Self, SessionError> {
+        let c = &state.config;
+        c.validate()?;
+        let bad = SessionError::Inconsistent;
+        let unit = |v: &[f64]| {
+            v.iter().all(|x| x.is_finite())
+                && (v.iter().map(|x| x * x).sum::<f64>() - 1.0).abs() < 1e-9
+        };
+        if state.target.len() != c.d || !unit(&state.target) {
+            return Err(bad(format!(
+                "the target is not a unit vector of {} numbers",
+                c.d
+            )));
+        }
+        let check = |what: &str, b: &Belief| -> Result<(), SessionError> {
+            let w = b.weights();
+            if b.dim() != c.d {
+                return Err(bad(format!(
+                    "{what} has {} dimensions, not {}",
+                    b.dim(),
+                    c.d
+                )));
+            }
+            if w.len() != b.len() || b.is_empty() {
+                return Err(bad(format!(
+                    "{what} has {} particles but {} weights",
+                    b.len(),
+                    w.len()
+                )));
+            }
+            if !w.iter().all(|x| x.is_finite() && *x >= 0.0) || w.iter().sum::<f64>() <= 0.0 {
+                return Err(bad(format!(
+                    "{what} has negative, non-finite or zero weights"
+                )));
+            }
+            if !(0..b.len()).all(|i| unit(b.particle(i))) {
+                return Err(bad(format!(
+                    "{what} has a particle that is not a unit vector"
+                )));
+            }
+            Ok(())
+        };
+        check("the learner", &state.learner)?;
+        if state.seats.len() != c.seats.len() {
+            return Err(bad(format!(
+                "{} seats are saved but the settings have {}",
+                state.seats.len(),
+                c.seats.len()
+            )));
+        }
+        for seat in &state.seats {
+            match &seat.model {
+                Some(m) => check(&format!("the model of seat '{}'", seat.spec.name), m)?,
+                None if c.condition.teacher_guided() => {
+                    return Err(bad(format!(
+                        "seat '{}' has no model of the learner",
+                        seat.spec.name
+                    )))
+                }
+                None => {}
+            }
+        }
+        if state.round < 1 || state.round > c.rounds + 1 {
+            return Err(bad(format!(
+                "round {} is outside 1..={}",
+                state.round,
+                c.rounds + 1
+            )));
+        }
+        let target = DVector::from_vec(state.target);
+        Ok(Session {
+            learner_rng: state.generators.learner.restore(),
+            statement_rng: state.generators.statement.restore(),
+            metric_rng: state.generators.metric.restore(),
+            target,
+            learner: state.learner,
+            seats: state
+                .seats
+                .into_iter()
+                .map(|s| Seat {
+                    spec: s.spec,
+                    model: s.model,
+                    rng: s.rng.restore(),
+                })
+                .collect(),
+            round: state.round,
+            pending: state.pending,
+            solver: TransportSolver::new(),
+            metrics: state.metrics,
+            history: state.history,
+            round_statements: state.round_statements,
+            config: state.config,
+        })
     }
 
     pub fn config(&self) -> &SessionConfig {

@@ -1,0 +1,13 @@
+//! Saves, the event log and where they live (DESIGN §4), above [`crate::sim`] and below
+//! the console: it never names a UI crate.
+//!
+//! * [`save`] — the versioned JSON save: the complete session state, written atomically
+//!   and refused with a clear message when it is damaged, foreign or too new;
+//! * [`log`] — the append-only JSON Lines event log beside each save;
+//! * [`paths`] — the default save directory, new save names and `--resume latest`;
+//! * [`store`] — a save and its log kept up to date as a session goes.
+
+pub mod log;
+pub mod paths;
+pub mod save;
+pub mod store;

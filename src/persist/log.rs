@@ -1,0 +1,60 @@
+//! The event log: append-only JSON Lines beside a save, one [`Event`] a line, each line
+//! written and synced to disk as it happens, so a power cut loses at most the event in flight.
+
+use std::fs::{File, OpenOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use crate::sim::session::Event;
+
+/// The log of a save: `session-1.json` logs to `session-1.events.jsonl`.
+pub fn log_path(save: &Path) -> PathBuf {
+    save.with_extension("events.jsonl")
+}
+
+/// An open event log.
+#[derive(Debug)]
+pub struct EventLog {
+    path: PathBuf,
+    file: File,
+}
+
+impl EventLog {
+    /// Opens (creating if needed) the log for appending.
+    pub fn open(path: &Path) -> std::io::Result<Self> {
+        let file = OpenOptions::new().create(true).append(true).open(path)?;
+        Ok(EventLog {
+            path: path.to_path_buf(),
+            file,
+        })
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Appends the events, each as one line, synced after each.
+    pub fn append(&mut self, events: &[Event]) -> std::io::Result<()> {
+        for event in events {
+            let mut line = serde_json::to_vec(event).map_err(std::io::Error::other)?;
+            line.push(b'\n');
+            self.file.write_all(&line)?;
+            self.file.sync_data()?;
+        }
+        Ok(())
+    }
+}
+
+/// Reads a log back: the events, or the 1-based line that is not an event.
+pub fn read(path: &Path) -> Result<Vec<Event>, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("{}: cannot read the event log: {e}", path.display()))?;
+    text.lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, l)| {
+            serde_json::from_str(l)
+                .map_err(|e| format!("{}:{}: not an event: {e}", path.display(), i + 1))
+        })
+        .collect()
+}

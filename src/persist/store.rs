@@ -1,0 +1,57 @@
+//! A save and its event log kept up to date as a session goes: after every step the new
+//! events are appended to the log and the save is rewritten atomically.
+
+use std::path::{Path, PathBuf};
+
+use super::log::{log_path, EventLog};
+use super::save::{self, SaveError};
+use crate::sim::scenario::Scenario;
+use crate::sim::session::{Event, Session};
+
+/// Where one session is saved.
+#[derive(Debug)]
+pub struct Store {
+    path: PathBuf,
+    scenario: Scenario,
+    log: EventLog,
+}
+
+impl Store {
+    /// Saves to `path` (its log beside it), for a session on `scenario`.
+    pub fn open(path: &Path, scenario: Scenario) -> Result<Self, SaveError> {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|source| SaveError::Write {
+                path: path.to_path_buf(),
+                source,
+            })?;
+        }
+        let log = EventLog::open(&log_path(path)).map_err(|source| SaveError::Write {
+            path: log_path(path),
+            source,
+        })?;
+        Ok(Store {
+            path: path.to_path_buf(),
+            scenario,
+            log,
+        })
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Logs `events` and rewrites the save.
+    pub fn record(&mut self, session: &Session, events: &[Event]) -> Result<(), SaveError> {
+        self.log.append(events).map_err(|source| SaveError::Write {
+            path: self.log.path().to_path_buf(),
+            source,
+        })?;
+        save::write(&self.path, session, &self.scenario)
+    }
+
+    /// Moves to a new save (a restarted session), on its scenario.
+    pub fn switch(&mut self, path: &Path, scenario: Scenario) -> Result<(), SaveError> {
+        *self = Store::open(path, scenario)?;
+        Ok(())
+    }
+}

@@ -1,0 +1,262 @@
+//! Saves: bit-identical resumption, exact float round trips, the committed sample saves of
+//! every format version, and the refusal of every kind of bad file with its exact message.
+
+use std::path::{Path, PathBuf};
+
+use tomteach::core::reduction::EmdPoints;
+use tomteach::persist::log::{self, EventLog};
+use tomteach::persist::save::{self, SaveFile};
+use tomteach::sim::scenario::Scenario;
+use tomteach::sim::session::{Preference, SeatSpec};
+use tomteach::sim::{Condition, Pending, Response, Session, SessionConfig};
+
+fn config(condition: Condition, rounds: usize) -> SessionConfig {
+    let mut c = SessionConfig {
+        d: 5,
+        particles: 200,
+        rounds,
+        emd_points: EmdPoints::Reduced(40),
+        seats: vec![
+            SeatSpec::human("Ana", Some(10.0)),
+            SeatSpec::simulated("T2"),
+            SeatSpec::simulated("T3"),
+        ],
+        seed: 11,
+        ..SessionConfig::paper(condition)
+    };
+    c.statement.scoring_points = EmdPoints::Reduced(40);
+    c
+}
+
+/// One step: simulated seats by their policy; the person answers B on odd rounds (so some
+/// answers go against the target) and teaches the second candidate of the slate.
+fn step(s: &mut Session) {
+    let response = if s.awaits_simulated() {
+        Response::Simulated
+    } else {
+        let preference = if s.round() % 2 == 1 {
+            Preference::B
+        } else {
+            Preference::A
+        };
+        match s.pending() {
+            Pending::Answer { .. } => Response::Answer {
+                preference,
+                response_ms: Some(700 + s.round() as u64),
+            },
+            Pending::Teach { slate, .. } => {
+                let q = &slate[1.min(slate.len() - 1)];
+                Response::Teach {
+                    direction: q.direction.clone(),
+                    origin: q.origin,
+                    preference,
+                    response_ms: Some(900),
+                }
+            }
+            Pending::Finished => unreachable!("not called once finished"),
+        }
+    };
+    s.submit(response).unwrap();
+}
+
+fn play_to(s: &mut Session, round: usize) {
+    while !s.is_finished() && s.round() < round {
+        step(s);
+    }
+}
+
+fn scenario(d: usize) -> Scenario {
+    Scenario::abstract_features(d)
+}
+
+#[test]
+fn playing_straight_and_through_a_save_give_identical_sessions() {
+    let dir = tempfile::tempdir().unwrap();
+    for condition in [
+        Condition::Tom2,
+        Condition::Evr,
+        Condition::Mean,
+        Condition::Ideal,
+    ] {
+        let t = 4;
+        let mut straight = Session::new(config(condition, 2 * t)).unwrap();
+        play_to(&mut straight, 2 * t + 1);
+        assert!(straight.is_finished());
+
+        let mut first = Session::new(config(condition, 2 * t)).unwrap();
+        play_to(&mut first, t + 1);
+        let path = dir.path().join(format!("{}.json", condition.name()));
+        save::write(&path, &first, &scenario(5)).unwrap();
+        drop(first);
+        let (_, mut resumed) = save::load(&path).unwrap();
+        play_to(&mut resumed, 2 * t + 1);
+
+        assert_eq!(resumed.history(), straight.history(), "{condition}");
+        assert_eq!(resumed.metrics(), straight.metrics(), "{condition}");
+        assert_eq!(resumed.snapshot(), straight.snapshot(), "{condition}");
+    }
+}
+
+#[test]
+fn floats_survive_the_json_exactly() {
+    let mut s = Session::new(config(Condition::Tom2, 6)).unwrap();
+    play_to(&mut s, 4);
+    let file = SaveFile::of(&s, &scenario(5));
+    let json = serde_json::to_string(&file).unwrap();
+    let back: SaveFile = serde_json::from_str(&json).unwrap();
+    assert_eq!(back, file);
+    let bits = |b: &tomteach::core::belief::Belief| -> Vec<u64> {
+        b.particles().iter().map(|x| x.to_bits()).collect()
+    };
+    assert_eq!(bits(&back.learner), bits(&file.learner));
+    // The DESIGN's layout: particles as a list of unit vectors.
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(v["format"], "tomteach-save");
+    assert_eq!(v["version"], 1);
+    assert_eq!(v["learner"]["particles"].as_array().unwrap().len(), 200);
+    assert_eq!(v["learner"]["particles"][0].as_array().unwrap().len(), 5);
+    assert_eq!(v["seats"][0]["name"], "Ana");
+    assert!(v["seats"][0]["model"]["weights"].is_array());
+}
+
+fn saves_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("saves")
+}
+
+#[test]
+fn every_committed_sample_save_loads_and_plays_on() {
+    let mut found = 0;
+    for entry in std::fs::read_dir(saves_dir()).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "json") {
+            continue;
+        }
+        found += 1;
+        let (file, mut session) =
+            save::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        assert!(file.version <= save::VERSION);
+        assert_eq!(file.metrics, session.metrics());
+        session.run_simulated().unwrap();
+        while !session.is_finished() {
+            step(&mut session);
+        }
+    }
+    assert!(found >= 1, "no sample saves in saves/");
+}
+
+fn refused(name: &str, bytes: &[u8]) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join(name);
+    std::fs::write(&path, bytes).unwrap();
+    let message = save::load(&path).unwrap_err().to_string();
+    assert_eq!(
+        std::fs::read(&path).unwrap(),
+        bytes,
+        "a refused file is left alone"
+    );
+    message.replace(&dir.path().display().to_string(), "DIR")
+}
+
+#[test]
+fn bad_files_are_refused_with_a_message_naming_the_file_and_the_problem() {
+    let s = Session::new(config(Condition::Tom2, 4)).unwrap();
+    let good = serde_json::to_string(&SaveFile::of(&s, &scenario(5))).unwrap();
+    let value: serde_json::Value = serde_json::from_str(&good).unwrap();
+
+    let truncated = &good.as_bytes()[..good.len() / 2];
+    let msg = refused("cut.json", truncated);
+    assert!(
+        msg.starts_with("DIR/cut.json: truncated save: the JSON ends early (line 1, column "),
+        "{msg}"
+    );
+
+    let corrupt = good.replacen("\"round\":", "\"round\":#", 1);
+    let msg = refused("bad.json", corrupt.as_bytes());
+    assert!(
+        msg.starts_with("DIR/bad.json: corrupted save: invalid JSON at line 1, column "),
+        "{msg}"
+    );
+
+    assert_eq!(
+        refused("empty.json", b""),
+        "DIR/empty.json: the file is empty, not a tomteach save"
+    );
+    assert_eq!(
+        refused("list.json", b"[1, 2, 3]"),
+        "DIR/list.json: not a tomteach save (not a JSON object)"
+    );
+    assert_eq!(
+        refused("other.json", br#"{"name": "something else"}"#),
+        "DIR/other.json: not a tomteach save (no \"format\": \"tomteach-save\" field)"
+    );
+    assert_eq!(
+        refused("theirs.json", br#"{"format": "other-app", "version": 1}"#),
+        "DIR/theirs.json: not a tomteach save (its format is \"other-app\", not \"tomteach-save\")"
+    );
+
+    let mut future = value.clone();
+    future["version"] = 7.into();
+    assert_eq!(
+        refused("future.json", future.to_string().as_bytes()),
+        "DIR/future.json: save format version 7 is newer than this tomteach reads (up to 1); use a newer tomteach"
+    );
+
+    let mut no_version = value.clone();
+    no_version["version"] = "one".into();
+    assert_eq!(
+        refused("version.json", no_version.to_string().as_bytes()),
+        "DIR/version.json: damaged save: \"version\" is not a positive integer"
+    );
+
+    let mut missing = value.clone();
+    missing.as_object_mut().unwrap().remove("learner");
+    let msg = refused("missing.json", missing.to_string().as_bytes());
+    assert!(
+        msg.starts_with("DIR/missing.json: damaged save: missing field `learner`"),
+        "{msg}"
+    );
+
+    let mut short = value.clone();
+    short["target"] = serde_json::json!([1.0, 0.0]);
+    assert_eq!(
+        refused("target.json", short.to_string().as_bytes()),
+        "DIR/target.json: damaged save: the target is not a unit vector of 5 numbers"
+    );
+
+    let mut weights = value.clone();
+    weights["learner"]["weights"] = serde_json::json!([1.0]);
+    assert_eq!(
+        refused("weights.json", weights.to_string().as_bytes()),
+        "DIR/weights.json: damaged save: the learner has 200 particles but 1 weights"
+    );
+
+    let mut particle = value;
+    particle["seats"][1]["model"]["particles"][3] = serde_json::json!([2.0, 0.0, 0.0, 0.0, 0.0]);
+    assert_eq!(
+        refused("particle.json", particle.to_string().as_bytes()),
+        "DIR/particle.json: damaged save: the model of seat 'T2' has a particle that is not a unit vector"
+    );
+
+    let missing = save::load(Path::new("/nonexistent/save.json")).unwrap_err();
+    assert!(
+        missing
+            .to_string()
+            .starts_with("/nonexistent/save.json: cannot read the save: "),
+        "{missing}"
+    );
+}
+
+#[test]
+fn the_event_log_appends_one_event_a_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = log::log_path(&dir.path().join("s.json"));
+    assert!(path.ends_with("s.events.jsonl"));
+    let mut s = Session::new(config(Condition::Evr, 4)).unwrap();
+    let mut log = EventLog::open(&path).unwrap();
+    log.append(s.history()).unwrap();
+    let n = s.history().len();
+    step(&mut s);
+    log.append(&s.history()[n..]).unwrap();
+    drop(log);
+    assert_eq!(log::read(&path).unwrap(), s.history());
+}
