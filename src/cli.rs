@@ -10,12 +10,16 @@ use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use crate::core::reduction::EmdPoints;
+use crate::persist::paths;
+use crate::persist::save;
+use crate::script::{parse, run};
 use crate::sim::batch::{merge, run_plan, BatchOptions, BatchOutcome, Progress, Shard};
 use crate::sim::claims;
 use crate::sim::experiment::{Experiment, Plan};
 use crate::sim::figures::write_figures;
 use crate::sim::report::write_atomic;
-use crate::tui::args::{parse_emd_points, SessionArgs};
+use crate::sim::session::Session;
+use crate::tui::args::{parse_emd_points, ConsoleSetup, SessionArgs};
 
 /// Exit status of a command.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -62,6 +66,20 @@ pub struct Cli {
 pub enum Command {
     /// Run the paper's simulation study headless: fig2a, fig2b, fig2c, gap, all, or merge.
     Sim(SimArgs),
+    /// Play a session headless from a script, through the console's own keys and screens.
+    Play(PlayArgs),
+}
+
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Exit status: 0 the script ran (to `quit` or its end), 1 an `expect` failed, 2 bad usage or a malformed script.\nExamples:\n  tomteach play tests/scripts/evr_human.script --seats human:Ana,sim --condition evr\n  tomteach play --seats sim,sim,sim,sim --rounds 12 demo.script"
+)]
+pub struct PlayArgs {
+    /// The script (see the README for the language).
+    pub script: PathBuf,
+    /// Session flags, as for the console.
+    #[command(flatten)]
+    pub session: SessionArgs,
 }
 
 #[derive(Debug, Args)]
@@ -301,10 +319,66 @@ fn run_merge(args: &SimArgs) -> Result<Exit, Failure> {
     Ok(Exit::Success)
 }
 
+/// The session the flags name: a new one, or `--resume PATH|latest` (whose scenario and
+/// settings come from the save); and its autosave, in `--save-dir` or, when
+/// `default_dir`, the platform data directory (the path of the save to write). A refused
+/// save exits 2 and is left alone.
+pub fn open_session(
+    args: &SessionArgs,
+    default_dir: bool,
+) -> Result<(ConsoleSetup, Option<Session>, Option<PathBuf>), Failure> {
+    let mut setup = args.resolve().map_err(Failure::input)?;
+    let dir = args
+        .save_dir
+        .clone()
+        .or_else(|| default_dir.then(paths::default_dir).flatten());
+    match &args.resume {
+        Some(which) => {
+            let path = if which == "latest" {
+                let dir = dir.clone().ok_or_else(|| {
+                    Failure::input("--resume latest: no save directory (give --save-dir)")
+                })?;
+                paths::latest(&dir).map_err(Failure::input)?
+            } else {
+                PathBuf::from(which)
+            };
+            let (file, session) =
+                save::load(&path).map_err(|e| Failure::input(format!("--resume: {e}")))?;
+            setup.scenario = file.scenario;
+            Ok((setup, Some(session), Some(path)))
+        }
+        None => Ok((setup, None, dir.map(|d| paths::new_save_path(&d)))),
+    }
+}
+
+/// Plays a script: the whole script is checked first (exit 2 at a malformed line), then
+/// run (exit 1 at a failed `expect`).
+pub fn run_play(args: &PlayArgs) -> Result<Exit, Failure> {
+    let text = std::fs::read_to_string(&args.script).map_err(|e| {
+        Failure::input(format!(
+            "cannot read the script {}: {e}",
+            args.script.display()
+        ))
+    })?;
+    let script = parse::parse(&args.script, &text).map_err(Failure::input)?;
+    let (setup, resumed, save) = open_session(&args.session, false)?;
+    let (mut app, mut worker) =
+        crate::tui::launch(setup, resumed, save.as_deref()).map_err(Failure::input)?;
+    let result = run::play(&script, &mut app, &mut worker);
+    if save.is_some() {
+        app.request_save(None);
+        crate::tui::settle(&mut app, &mut worker);
+    }
+    result.map(|()| Exit::Success).map_err(|e| Failure {
+        code: e.code(),
+        message: e.to_string(),
+    })
+}
+
 /// Opens the console with the session flags.
 pub fn run_console(args: &SessionArgs) -> Result<Exit, Failure> {
-    let setup = args.resolve().map_err(Failure::input)?;
-    match crate::tui::run(setup) {
+    let (setup, resumed, save) = open_session(args, true)?;
+    match crate::tui::run(setup, resumed, save.as_deref()) {
         Ok(crate::tui::Ending::Quit) => Ok(Exit::Success),
         Ok(crate::tui::Ending::Signal) => Ok(Exit::Interrupted),
         Err(crate::tui::ConsoleError::Input(m)) => Err(Failure::input(m)),

@@ -18,5 +18,6 @@
 pub mod cli;
 pub mod core;
 pub mod persist;
+pub mod script;
 pub mod sim;
 pub mod tui;

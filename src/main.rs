@@ -3,7 +3,7 @@
 use std::process::ExitCode;
 
 use clap::Parser;
-use tomteach::cli::{run_console, run_sim, Cli, Command};
+use tomteach::cli::{run_console, run_play, run_sim, Cli, Command};
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -16,6 +16,7 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         None => run_console(&cli.session),
         Some(Command::Sim(args)) => run_sim(args),
+        Some(Command::Play(args)) => run_play(args),
     };
     match result {
         Ok(exit) => ExitCode::from(exit as u8),

@@ -18,6 +18,7 @@ pub mod theme;
 pub mod view;
 pub mod worker;
 
+use std::path::Path;
 use std::time::{Duration, Instant};
 
 use ratatui::backend::Backend;
@@ -26,8 +27,9 @@ use ratatui::Terminal;
 
 use app::{App, Msg};
 use args::ConsoleSetup;
-use worker::{SessionView, Worker};
+use worker::{Held, SessionView, Worker};
 
+use crate::persist::store::Store;
 use crate::sim::session::Session;
 
 /// How the console ended.
@@ -45,12 +47,46 @@ pub enum ConsoleError {
     Io(std::io::Error),
 }
 
-/// Builds the app and its worker for a setup (no terminal involved).
+/// Builds the app and its worker for a setup (no terminal involved, no autosave).
 pub fn start(setup: ConsoleSetup) -> Result<(App, Worker), String> {
-    let session = Session::new(setup.config.clone()).map_err(|e| e.to_string())?;
+    launch(setup, None, None)
+}
+
+/// Builds the app and its worker: a new session from the setup, or `resumed` (whose
+/// scenario the setup then carries), autosaved to `save` if given. A new session's first
+/// events go to the log and its first save is written before anything is played.
+pub fn launch(
+    mut setup: ConsoleSetup,
+    resumed: Option<Session>,
+    save: Option<&Path>,
+) -> Result<(App, Worker), String> {
+    let mut store = save
+        .map(Store::open)
+        .transpose()
+        .map_err(|e| e.to_string())?;
+    let fresh = resumed.is_none();
+    let session = match resumed {
+        Some(s) => s,
+        None => Session::new(setup.config.clone()).map_err(|e| e.to_string())?,
+    };
+    if fresh {
+        if let Some(st) = store.as_mut() {
+            st.record(&session, &setup.scenario, session.history())
+                .map_err(|e| e.to_string())?;
+        }
+    }
+    setup.config = session.config().clone();
     let view = SessionView::of(&session);
-    let app = App::new(setup.scenario, setup.config, view, setup.options);
-    Ok((app, Worker::spawn(session)))
+    let mut app = App::new(setup.scenario.clone(), setup.config, view, setup.options);
+    if !fresh {
+        app.replay(session.history());
+    }
+    let held = Held {
+        session,
+        scenario: setup.scenario,
+        store,
+    };
+    Ok((app, Worker::spawn(held)))
 }
 
 /// Drains the app's commands into the worker and the worker's ready replies into the app.
@@ -78,15 +114,25 @@ pub fn settle(app: &mut App, worker: &mut Worker) {
     }
 }
 
-/// Opens the console on the real terminal.
-pub fn run(setup: ConsoleSetup) -> Result<Ending, ConsoleError> {
-    let (mut app, mut worker) = start(setup).map_err(ConsoleError::Input)?;
+/// Opens the console on the real terminal (see [`launch`]); on every way out — quit,
+/// SIGHUP, SIGTERM, a terminal error — the autosave is written once more.
+pub fn run(
+    setup: ConsoleSetup,
+    resumed: Option<Session>,
+    save: Option<&Path>,
+) -> Result<Ending, ConsoleError> {
     let hangup = terminal::hangup_flag();
     let mut guard = terminal::TerminalGuard::enter().map_err(ConsoleError::Io)?;
+    let (mut app, mut worker) = launch(setup, resumed, save).map_err(ConsoleError::Input)?;
+    let autosave = save.is_some();
     let result = run_loop(&mut guard.terminal, &mut app, &mut worker, || {
         terminal::raised(&hangup)
     });
     drop(guard);
+    if autosave {
+        app.request_save(None);
+        settle(&mut app, &mut worker);
+    }
     result.map_err(ConsoleError::Io)
 }
 

@@ -77,8 +77,9 @@ fn the_console_plays_resizes_and_quits_cleanly_in_tmux() {
     let status_dir = tempfile::tempdir().expect("a temporary directory");
     let status_file = status_dir.path().join("status");
     let cmd = format!(
-        "{} --seats human:Ana,sim,sim,sim --condition tom2 --particles 300 --rounds 8 --emd-points 50; echo $? > {}",
+        "{} --seats human:Ana,sim,sim,sim --condition tom2 --particles 300 --rounds 8 --emd-points 50 --save-dir {}; echo $? > {}",
         env!("CARGO_BIN_EXE_tomteach"),
+        status_dir.path().join("saves").display(),
         status_file.display()
     );
     t.run(&["respawn-pane", "-k", "-t", "t", &cmd]);

@@ -12,13 +12,12 @@ use crate::sim::session::{Event, Session};
 #[derive(Debug)]
 pub struct Store {
     path: PathBuf,
-    scenario: Scenario,
     log: EventLog,
 }
 
 impl Store {
-    /// Saves to `path` (its log beside it), for a session on `scenario`.
-    pub fn open(path: &Path, scenario: Scenario) -> Result<Self, SaveError> {
+    /// Saves to `path`, its log beside it.
+    pub fn open(path: &Path) -> Result<Self, SaveError> {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|source| SaveError::Write {
                 path: path.to_path_buf(),
@@ -31,7 +30,6 @@ impl Store {
         })?;
         Ok(Store {
             path: path.to_path_buf(),
-            scenario,
             log,
         })
     }
@@ -40,18 +38,23 @@ impl Store {
         &self.path
     }
 
-    /// Logs `events` and rewrites the save.
-    pub fn record(&mut self, session: &Session, events: &[Event]) -> Result<(), SaveError> {
+    /// Logs `events` and rewrites the save of `session`, played on `scenario`.
+    pub fn record(
+        &mut self,
+        session: &Session,
+        scenario: &Scenario,
+        events: &[Event],
+    ) -> Result<(), SaveError> {
         self.log.append(events).map_err(|source| SaveError::Write {
             path: self.log.path().to_path_buf(),
             source,
         })?;
-        save::write(&self.path, session, &self.scenario)
+        save::write(&self.path, session, scenario)
     }
 
-    /// Moves to a new save (a restarted session), on its scenario.
-    pub fn switch(&mut self, path: &Path, scenario: Scenario) -> Result<(), SaveError> {
-        *self = Store::open(path, scenario)?;
+    /// Moves to a new save (a restarted session).
+    pub fn switch(&mut self, path: &Path) -> Result<(), SaveError> {
+        *self = Store::open(path)?;
         Ok(())
     }
 }

@@ -221,6 +221,17 @@ impl App {
         app
     }
 
+    /// Asks the worker to save: to `path`, or (`None`) to the autosave.
+    pub fn request_save(&mut self, path: Option<std::path::PathBuf>) {
+        self.send(Command::Save(path));
+    }
+
+    /// Rebuilds the inbox (and the last notice) from the history of a resumed session.
+    pub fn replay(&mut self, history: &[Event]) {
+        let view = self.view.clone();
+        self.absorb_events(history, &view);
+    }
+
     /// Commands for the worker since the last call.
     pub fn take_commands(&mut self) -> Vec<Command> {
         std::mem::take(&mut self.outbox)
@@ -551,6 +562,10 @@ impl App {
                     }
                 }
             }
+            Reply::Saved(Ok(path)) => {
+                self.flash(FlashKind::Info, format!("saved to {}", path.display()));
+            }
+            Reply::Saved(Err(message)) => self.flash(FlashKind::Error, message),
             Reply::Error { message, view } => {
                 self.view = *view;
                 self.flash(FlashKind::Error, message);
@@ -689,7 +704,7 @@ impl App {
                 self.slate_index = 0;
                 self.turn_seen = 0;
                 self.screen = Screen::Session;
-                self.send(Command::Restart(Box::new(config)));
+                self.send(Command::Restart(Box::new((self.scenario.clone(), config))));
             }
             Err(e) => {
                 self.flash(FlashKind::Error, e);

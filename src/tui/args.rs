@@ -143,6 +143,12 @@ pub struct SessionArgs {
     /// A keys file rebinding actions (`prefer-a = ["y"]`).
     #[arg(long, value_name = "FILE")]
     pub keys: Option<PathBuf>,
+    /// Where saves go [default: the platform data directory, e.g. ~/.local/share/tomteach/saves].
+    #[arg(long, value_name = "DIR")]
+    pub save_dir: Option<PathBuf>,
+    /// Continue a saved session: a save file, or 'latest' in the save directory.
+    #[arg(long, value_name = "PATH|latest")]
+    pub resume: Option<String>,
 }
 
 /// A validated console session: the scenario, the session's configuration, the options.

@@ -4,13 +4,22 @@
 //!
 //! Tests and the headless player drive it synchronously: send, then
 //! [`Worker::wait_idle`] collects the replies of everything in flight.
+//!
+//! With a [`Store`], the worker autosaves: after every command that changed the session
+//! (an applied constraint, a can't-tell, a seat switched) it appends the new events to the
+//! event log and rewrites the save atomically.
 
+use std::path::PathBuf;
 use std::sync::mpsc::{channel, Receiver, Sender, TryRecvError};
 use std::thread::JoinHandle;
 
 use nalgebra::DVector;
 
+use crate::persist::paths::new_save_path;
+use crate::persist::save;
+use crate::persist::store::Store;
 use crate::sim::condition::Condition;
+use crate::sim::scenario::Scenario;
 use crate::sim::session::{
     Event, Pending, Response, RoundMetrics, SeatKind, Session, SessionConfig,
 };
@@ -24,8 +33,10 @@ pub enum Command {
     SetSeatKind(usize, SeatKind),
     /// The predicted teaching value `V(a)` of a composed direction on `seat`'s model.
     Score { seat: usize, direction: Vec<f64> },
-    /// Start over with a new configuration.
-    Restart(Box<SessionConfig>),
+    /// Start over with a new configuration on a scenario (autosaved to a new file).
+    Restart(Box<(Scenario, SessionConfig)>),
+    /// Save now: to the given file, or (`None`) to the autosave.
+    Save(Option<PathBuf>),
 }
 
 /// One seat as the UI sees it.
@@ -109,6 +120,8 @@ pub enum Reply {
         direction: Vec<f64>,
         removed_mass: Option<f64>,
     },
+    /// A save was written (`Ok` with its path) or failed.
+    Saved(Result<PathBuf, String>),
     /// The command failed; the session is unchanged.
     Error {
         message: String,
@@ -116,9 +129,34 @@ pub enum Reply {
     },
 }
 
-/// Runs one command against the session (the worker thread's body; also usable inline).
-pub fn execute(session: &mut Session, command: Command) -> Reply {
+/// What the worker thread owns: the session, its scenario and its autosave.
+pub struct Held {
+    pub session: Session,
+    pub scenario: Scenario,
+    pub store: Option<Store>,
+}
+
+/// Runs one command against the session and autosaves what changed (the worker thread's
+/// body; also usable inline).
+pub fn execute(held: &mut Held, command: Command) -> Reply {
+    let Held {
+        session,
+        scenario,
+        store,
+    } = held;
     let result = match command {
+        Command::Save(path) => {
+            return Reply::Saved(match (path, store.as_mut()) {
+                (Some(path), _) => save::write(&path, session, scenario)
+                    .map(|()| path)
+                    .map_err(|e| e.to_string()),
+                (None, Some(store)) => store
+                    .record(session, scenario, &[])
+                    .map(|()| store.path().to_path_buf())
+                    .map_err(|e| e.to_string()),
+                (None, None) => Err("autosave is off".into()),
+            });
+        }
         Command::Submit(r) => session.submit(r),
         Command::SetSeatKind(seat, kind) => session.set_seat_kind(seat, kind).map(|()| Vec::new()),
         Command::Score { seat, direction } => {
@@ -137,22 +175,42 @@ pub fn execute(session: &mut Session, command: Command) -> Reply {
                 removed_mass,
             };
         }
-        Command::Restart(config) => match Session::new(*config) {
-            Ok(s) => {
-                *session = s;
-                Ok(session.history().to_vec())
+        Command::Restart(restart) => {
+            let (new_scenario, config) = *restart;
+            match Session::new(config) {
+                Ok(s) => {
+                    *session = s;
+                    *scenario = new_scenario;
+                    if let Some(st) = store.as_mut() {
+                        let dir = st.path().parent().map(PathBuf::from).unwrap_or_default();
+                        if let Err(e) = st.switch(&new_save_path(&dir)) {
+                            *store = None;
+                            return Reply::Error {
+                                message: format!("autosave stopped: {e}"),
+                                view: Box::new(SessionView::of(session)),
+                            };
+                        }
+                    }
+                    Ok(session.history().to_vec())
+                }
+                Err(e) => Err(e),
             }
-            Err(e) => Err(e),
-        },
+        }
     };
-    match result {
-        Ok(events) => Reply::Update {
-            events,
-            view: Box::new(SessionView::of(session)),
+    let saved = match (&result, store.as_mut()) {
+        (Ok(events), Some(st)) => st.record(session, scenario, events),
+        _ => Ok(()),
+    };
+    let view = Box::new(SessionView::of(session));
+    match (result, saved) {
+        (Ok(_), Err(e)) => Reply::Error {
+            message: format!("autosave failed: {e}"),
+            view,
         },
-        Err(e) => Reply::Error {
+        (Ok(events), Ok(())) => Reply::Update { events, view },
+        (Err(e), _) => Reply::Error {
             message: e.to_string(),
-            view: Box::new(SessionView::of(session)),
+            view,
         },
     }
 }
@@ -166,15 +224,15 @@ pub struct Worker {
 }
 
 impl Worker {
-    /// Moves the session into a new thread.
-    pub fn spawn(mut session: Session) -> Self {
+    /// Moves the session (with its scenario and autosave) into a new thread.
+    pub fn spawn(mut held: Held) -> Self {
         let (ctx, crx) = channel::<Command>();
         let (rtx, rrx) = channel::<Reply>();
         let thread = std::thread::Builder::new()
             .name("tomteach-session".into())
             .spawn(move || {
                 for command in crx {
-                    if rtx.send(execute(&mut session, command)).is_err() {
+                    if rtx.send(execute(&mut held, command)).is_err() {
                         break;
                     }
                 }
