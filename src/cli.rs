@@ -12,6 +12,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use crate::core::reduction::EmdPoints;
 use crate::persist::paths;
 use crate::persist::save;
+use crate::persist::study;
 use crate::script::{parse, run};
 use crate::sim::batch::{merge, run_plan, BatchOptions, BatchOutcome, Progress, Shard};
 use crate::sim::claims;
@@ -68,6 +69,59 @@ pub enum Command {
     Sim(SimArgs),
     /// Play a session headless from a script, through the console's own keys and screens.
     Play(PlayArgs),
+    /// Summarise a save: settings, rounds, alignment and model EMDs recomputed from it.
+    Inspect(InspectArgs),
+    /// Write a save's events as CSV, one row per event (columns in the README).
+    Export(ExportArgs),
+}
+
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Example:\n  tomteach inspect ~/.local/share/tomteach/saves/session-1765670000.json --json"
+)]
+pub struct InspectArgs {
+    /// The save file.
+    pub save: PathBuf,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Points per belief for the recomputed EMD, or 'full' [default: the session's].
+    #[arg(long, value_name = "N|full", value_parser = parse_emd_points)]
+    pub emd_points: Option<EmdPoints>,
+}
+
+#[derive(Debug, Args)]
+#[command(after_help = "Example:\n  tomteach export session.json --csv session.csv")]
+pub struct ExportArgs {
+    /// The save file.
+    pub save: PathBuf,
+    /// The CSV file to write.
+    #[arg(long, value_name = "OUT")]
+    pub csv: PathBuf,
+}
+
+/// `tomteach inspect`.
+pub fn run_inspect(args: &InspectArgs) -> Result<Exit, Failure> {
+    let (file, session) = save::load(&args.save).map_err(|e| Failure::input(e.to_string()))?;
+    let summary =
+        study::summarize(&args.save, &file, &session, args.emd_points).map_err(Failure::input)?;
+    if args.json {
+        let json =
+            serde_json::to_string_pretty(&summary).map_err(|e| Failure::input(e.to_string()))?;
+        println!("{json}");
+    } else {
+        print!("{}", study::summary_text(&summary));
+    }
+    Ok(Exit::Success)
+}
+
+/// `tomteach export`.
+pub fn run_export(args: &ExportArgs) -> Result<Exit, Failure> {
+    let (file, _) = save::load(&args.save).map_err(|e| Failure::input(e.to_string()))?;
+    let csv = study::events_csv(&file).map_err(|e| Failure::input(e.to_string()))?;
+    save::write_atomic(&args.csv, &csv)
+        .map_err(|e| Failure::input(format!("--csv {}: {e}", args.csv.display())))?;
+    Ok(Exit::Success)
 }
 
 #[derive(Debug, Args)]

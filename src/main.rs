@@ -3,7 +3,7 @@
 use std::process::ExitCode;
 
 use clap::Parser;
-use tomteach::cli::{run_console, run_play, run_sim, Cli, Command};
+use tomteach::cli::{run_console, run_export, run_inspect, run_play, run_sim, Cli, Command};
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -17,6 +17,8 @@ fn main() -> ExitCode {
         None => run_console(&cli.session),
         Some(Command::Sim(args)) => run_sim(args),
         Some(Command::Play(args)) => run_play(args),
+        Some(Command::Inspect(args)) => run_inspect(args),
+        Some(Command::Export(args)) => run_export(args),
     };
     match result {
         Ok(exit) => ExitCode::from(exit as u8),

@@ -5,9 +5,11 @@
 //!   and refused with a clear message when it is damaged, foreign or too new;
 //! * [`log`] — the append-only JSON Lines event log beside each save;
 //! * [`paths`] — the default save directory, new save names and `--resume latest`;
-//! * [`store`] — a save and its log kept up to date as a session goes.
+//! * [`store`] — a save and its log kept up to date as a session goes;
+//! * [`study`] — `inspect` (a summary with recomputed metrics) and `export` (CSV of events).
 
 pub mod log;
 pub mod paths;
 pub mod save;
 pub mod store;
+pub mod study;

@@ -1,0 +1,311 @@
+//! Study data from a save: `tomteach inspect` (a short summary, the alignment and every
+//! seat's model EMD recomputed from the saved beliefs) and `tomteach export --csv` (one
+//! row per event, for pandas or R).
+//!
+//! # CSV columns
+//!
+//! `index` (the event's place in the history, from 0), `event` (`turn_started`,
+//! `statement_sent`, `statement_withheld`, `query_posed`, `answered`,
+//! `constraint_applied`, `round_completed`, `finished`), `round` (0 is the prior), `seat`
+//! (from 1), `player` (`human` or `simulated`, for answers), `source` (where a query came
+//! from: `random`, `particle_pair`, `eigenvector`, `counterfactual`, `composed`; for a
+//! statement, `mean` or `tom2`), `direction` (the oriented unit vector, numbers separated by
+//! spaces), `answer` (`a`, `b`, `cant_tell`), `agrees_with_target` (`true`/`false`),
+//! `response_ms`, `outcome` (`reweighted`, `resampled`, `regenerated`, `rejected`),
+//! `recipient` (`learner`, or `model` of the seat), `alignment` (the learner's `x̄·x*` after
+//! the event's round) and `model_emd_1` … `model_emd_S` (each seat's model error after the
+//! round). Empty cells mean "does not apply".
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use super::save::SaveFile;
+use crate::core::reduction::{model_error, EmdPoints};
+use crate::core::transport::TransportSolver;
+use crate::sim::session::{Event, Recipient, RoundMetrics, SeatKind, Session};
+
+/// The reduction offset of recomputed EMDs (fixed, so anyone recomputing gets the same).
+pub const RECOMPUTE_OFFSET: f64 = 0.5;
+
+/// One seat in a summary.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SeatSummary {
+    pub name: String,
+    pub kind: SeatKind,
+    /// The recomputed model error (`None` without a model).
+    pub model_emd: Option<f64>,
+    pub resamples: Option<u64>,
+    pub regenerations: Option<u64>,
+}
+
+/// What `tomteach inspect` prints.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    pub file: String,
+    pub version: u64,
+    pub scenario: String,
+    pub condition: String,
+    pub d: usize,
+    pub particles: usize,
+    pub rounds: usize,
+    pub rounds_played: usize,
+    pub finished: bool,
+    pub seed: u64,
+    pub emd_points: EmdPoints,
+    /// `x̄·x*`, recomputed from the saved learner belief and target.
+    pub alignment: f64,
+    /// Each seat's `EMD(model ‖ learner)`, recomputed, in seat order.
+    pub model_emd: Vec<Option<f64>>,
+    /// The last round's metrics as saved.
+    pub saved_alignment: Option<f64>,
+    pub saved_model_emd: Vec<Option<f64>>,
+    pub resamples: u64,
+    pub regenerations: u64,
+    pub rejected: u64,
+    pub seats: Vec<SeatSummary>,
+}
+
+/// Summarises a loaded save, recomputing the EMDs with `points` (the session's setting
+/// unless overridden).
+pub fn summarize(
+    path: &Path,
+    file: &SaveFile,
+    session: &Session,
+    points: Option<EmdPoints>,
+) -> Result<Summary, String> {
+    let points = points.unwrap_or(session.config().emd_points);
+    let mut solver = TransportSolver::new();
+    let mut seats = Vec::new();
+    for seat in session.seats() {
+        let model_emd = match &seat.model {
+            Some(m) => Some(
+                model_error(m, session.learner(), points, RECOMPUTE_OFFSET, &mut solver)
+                    .map_err(|e| format!("{}: {e}", path.display()))?,
+            ),
+            None => None,
+        };
+        seats.push(SeatSummary {
+            name: seat.spec.name.clone(),
+            kind: seat.spec.kind,
+            model_emd,
+            resamples: seat.model.as_ref().map(|m| m.counters().resamples),
+            regenerations: seat.model.as_ref().map(|m| m.counters().regenerations),
+        });
+    }
+    let c = session.config();
+    let last = session.metrics().last();
+    let counters = session.learner().counters();
+    Ok(Summary {
+        file: path.display().to_string(),
+        version: file.version,
+        scenario: file.scenario.name.clone(),
+        condition: c.condition.name().into(),
+        d: c.d,
+        particles: c.particles,
+        rounds: c.rounds,
+        rounds_played: session.round().saturating_sub(1).min(c.rounds),
+        finished: session.is_finished(),
+        seed: c.seed,
+        emd_points: points,
+        alignment: session.learner().alignment(session.target()),
+        model_emd: seats.iter().map(|s| s.model_emd).collect(),
+        saved_alignment: last.map(|m| m.alignment),
+        saved_model_emd: last.map_or_else(Vec::new, |m| m.model_emd.clone()),
+        resamples: counters.resamples,
+        regenerations: counters.regenerations,
+        rejected: counters.rejected,
+        seats,
+    })
+}
+
+fn emd_text(v: Option<f64>) -> String {
+    v.map_or_else(|| "—".into(), |x| format!("{x:.4}"))
+}
+
+/// The human-readable summary.
+pub fn summary_text(s: &Summary) -> String {
+    let mut out = format!(
+        "{}: tomteach save, format version {}\n\
+         scenario {} · {} · d = {} · N = {} · seed {}\n\
+         rounds played: {} of {}{}\n\
+         alignment x̄·x*: {:.4} (recomputed; saved {})\n\
+         learner: {} resamples, {} regenerations, {} rejected constraints\n\
+         model EMD per seat (recomputed with {} points):\n",
+        s.file,
+        s.version,
+        s.scenario,
+        s.condition,
+        s.d,
+        s.particles,
+        s.seed,
+        s.rounds_played,
+        s.rounds,
+        if s.finished { " (finished)" } else { "" },
+        s.alignment,
+        s.saved_alignment
+            .map_or_else(|| "—".into(), |a| format!("{a:.4}")),
+        s.resamples,
+        s.regenerations,
+        s.rejected,
+        match s.emd_points {
+            EmdPoints::Reduced(n) => n.to_string(),
+            EmdPoints::Full => "all".into(),
+        },
+    );
+    for (i, seat) in s.seats.iter().enumerate() {
+        let kind = match seat.kind {
+            SeatKind::Human => "person",
+            SeatKind::Simulated => "simulated",
+        };
+        out.push_str(&format!(
+            "  {} {:<12} {:<9} {}",
+            i + 1,
+            seat.name,
+            kind,
+            emd_text(seat.model_emd)
+        ));
+        if let (Some(r), Some(g)) = (seat.resamples, seat.regenerations) {
+            out.push_str(&format!("  ({r} resamples, {g} regenerations)"));
+        }
+        out.push('\n');
+    }
+    out
+}
+
+fn name<T: Serialize>(v: &T) -> String {
+    match serde_json::to_value(v) {
+        Ok(serde_json::Value::String(s)) => s,
+        _ => String::new(),
+    }
+}
+
+/// The CSV of every event in the save, columns as in the module docs.
+pub fn events_csv(file: &SaveFile) -> Result<Vec<u8>, csv::Error> {
+    let seats = file.seats.len();
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header: Vec<String> = [
+        "index",
+        "event",
+        "round",
+        "seat",
+        "player",
+        "source",
+        "direction",
+        "answer",
+        "agrees_with_target",
+        "response_ms",
+        "outcome",
+        "recipient",
+        "alignment",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    header.extend((1..=seats).map(|i| format!("model_emd_{i}")));
+    w.write_record(&header)?;
+    let metrics =
+        |round: usize| -> Option<&RoundMetrics> { file.metrics.iter().find(|m| m.round == round) };
+    let vector = |v: &[f64]| {
+        v.iter()
+            .map(|x| x.to_string())
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    for (index, event) in file.history.iter().enumerate() {
+        let mut row = vec![String::new(); header.len()];
+        row[0] = index.to_string();
+        row[1] = event_name(event);
+        let round = match event {
+            Event::TurnStarted { round, seat } => {
+                row[3] = (seat + 1).to_string();
+                Some(*round)
+            }
+            Event::StatementSent {
+                round,
+                seat,
+                statement,
+                outcome,
+                ..
+            } => {
+                row[3] = (seat + 1).to_string();
+                row[5] = name(&statement.kind);
+                row[6] = vector(statement.direction.as_slice());
+                row[10] = name(outcome);
+                row[11] = format!("model {}", seat + 1);
+                Some(*round)
+            }
+            Event::StatementWithheld { round, seat, .. } => {
+                row[3] = (seat + 1).to_string();
+                Some(*round)
+            }
+            Event::QueryPosed {
+                round, seat, query, ..
+            } => {
+                row[3] = (seat + 1).to_string();
+                row[5] = name(&query.origin);
+                row[6] = vector(query.direction.as_slice());
+                Some(*round)
+            }
+            Event::Answered {
+                round,
+                seat,
+                kind,
+                preference,
+                origin,
+                direction,
+                agrees_with_target,
+                response_ms,
+            } => {
+                row[3] = (seat + 1).to_string();
+                row[4] = name(kind);
+                row[5] = name(origin);
+                row[6] = direction
+                    .as_ref()
+                    .map_or_else(String::new, |d| vector(d.as_slice()));
+                row[7] = name(preference);
+                row[8] = agrees_with_target.map_or_else(String::new, |a| a.to_string());
+                row[9] = response_ms.map_or_else(String::new, |r| r.to_string());
+                Some(*round)
+            }
+            Event::ConstraintApplied {
+                round,
+                recipient,
+                outcome,
+            } => {
+                row[10] = name(outcome);
+                row[11] = match recipient {
+                    Recipient::Learner => "learner".into(),
+                    Recipient::Model(s) => {
+                        row[3] = (s + 1).to_string();
+                        format!("model {}", s + 1)
+                    }
+                };
+                Some(*round)
+            }
+            Event::RoundCompleted(m) => {
+                row[3] = m.seat.map_or_else(String::new, |s| (s + 1).to_string());
+                Some(m.round)
+            }
+            Event::Finished { .. } => None,
+        };
+        if let Some(r) = round {
+            row[2] = r.to_string();
+            if let Some(m) = metrics(r) {
+                row[12] = m.alignment.to_string();
+                for (i, e) in m.model_emd.iter().enumerate().take(seats) {
+                    row[13 + i] = e.map_or_else(String::new, |x| x.to_string());
+                }
+            }
+        }
+        w.write_record(&row)?;
+    }
+    w.into_inner().map_err(|e| e.into_error().into())
+}
+
+fn event_name(event: &Event) -> String {
+    match serde_json::to_value(event) {
+        Ok(v) => v["event"].as_str().unwrap_or_default().to_string(),
+        Err(_) => String::new(),
+    }
+}
