@@ -1,6 +1,7 @@
 //! End to end: the real binary in tmux (a private socket, a fixed size): start, answer,
 //! see the round advance and the charts change, resize, quit, check the exit status and
-//! that the terminal was handed back. Skipped where tmux is not installed.
+//! that the terminal was handed back; and a hang-up (SIGHUP) mid-session, after which the
+//! autosave resumes. Skipped where tmux is not installed.
 
 use std::process::Command;
 use std::thread::sleep;
@@ -122,6 +123,100 @@ fn the_console_plays_resizes_and_quits_cleanly_in_tmux() {
     // The alternate screen was left: the console's panes are gone from the pane.
     let s = t.screen();
     assert!(!s.contains("Learner alignment"), "{s}");
+}
+
+/// Waits (bounded) for the shell's record of the exit status.
+fn exit_status(file: &std::path::Path) -> String {
+    let deadline = Instant::now() + Duration::from_secs(20);
+    loop {
+        if let Ok(status) = std::fs::read_to_string(file) {
+            if status.ends_with('\n') {
+                return status.trim().to_string();
+            }
+        }
+        assert!(Instant::now() < deadline, "the console did not exit");
+        sleep(Duration::from_millis(100));
+    }
+}
+
+#[test]
+fn a_hang_up_autosaves_and_the_session_resumes() {
+    if Command::new("tmux").arg("-V").output().is_err() {
+        eprintln!("tmux not installed; skipped");
+        return;
+    }
+    let t = Tmux {
+        socket: format!("tomteach-hup-{}", std::process::id()),
+    };
+    t.run(&[
+        "-f",
+        "/dev/null",
+        "new-session",
+        "-d",
+        "-s",
+        "t",
+        "-x",
+        "100",
+        "-y",
+        "30",
+        "-e",
+        "TERM=xterm-256color",
+    ]);
+    t.run(&["set-option", "-t", "t", "remain-on-exit", "on"]);
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let saves = dir.path().join("saves");
+    let status_file = dir.path().join("status");
+    let cmd = format!(
+        "{} --seats human:Ana,sim,sim,sim --condition tom2 --particles 300 --rounds 8 --emd-points 50 --save-dir {}; echo $? > {}",
+        env!("CARGO_BIN_EXE_tomteach"),
+        saves.display(),
+        status_file.display()
+    );
+    t.run(&["respawn-pane", "-k", "-t", "t", &cmd]);
+    t.wait_for("the hand-off", |s| s.contains("Next teacher: Ana"));
+    t.run(&["send-keys", "-t", "t", "Enter"]);
+    t.wait_for("the slate", |s| s.contains("pick a query"));
+    t.run(&["send-keys", "-t", "t", "a"]);
+    t.wait_for("round 2", |s| s.contains("round 2/8"));
+    // The shell in the pane runs the console as its child: hang up on that process.
+    let shell = t.run(&["display-message", "-p", "-t", "t", "#{pane_pid}"]);
+    let shell = shell.trim();
+    let children = std::fs::read_to_string(format!("/proc/{shell}/task/{shell}/children"))
+        .expect("the pane's shell and its child");
+    let console = children
+        .split_whitespace()
+        .next()
+        .expect("the console process");
+    let killed = Command::new("kill")
+        .args(["-HUP", console])
+        .status()
+        .expect("running kill");
+    assert!(killed.success());
+    assert_eq!(exit_status(&status_file), "130", "exit status after SIGHUP");
+
+    let save = std::fs::read_dir(&saves)
+        .expect("the save directory")
+        .map(|e| e.expect("an entry").path())
+        .find(|p| p.extension().is_some_and(|e| e == "json"))
+        .expect("an autosave");
+    let script = dir.path().join("resume.script");
+    std::fs::write(
+        &script,
+        "expect-round 2\nexpect \"pick a query\"\nkey a\nexpect-round 3\n",
+    )
+    .expect("writing the script");
+    let out = Command::new(env!("CARGO_BIN_EXE_tomteach"))
+        .arg("play")
+        .arg(&script)
+        .arg("--resume")
+        .arg(&save)
+        .output()
+        .expect("running play");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 /// The right-hand column (seats and charts) of an 80-column screen.
