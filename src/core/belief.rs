@@ -89,6 +89,7 @@ impl Likelihood {
 /// with the likelihood it is absorbed under.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Constraint {
+    #[serde(with = "super::sphere::vector_list")]
     pub direction: DVector<f64>,
     pub likelihood: Likelihood,
 }

@@ -64,6 +64,7 @@ pub enum Origin {
 /// A candidate direction with its score on the belief it was scored against.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ScoredQuery {
+    #[serde(with = "super::sphere::vector_list")]
     pub direction: DVector<f64>,
     /// `V(a)` on the scoring belief.
     pub removed_mass: f64,

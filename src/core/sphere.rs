@@ -121,3 +121,37 @@ mod tests {
         assert!(large > 5.0 * small);
     }
 }
+
+/// Serde for a vector as a plain list of numbers (`#[serde(with = "vector_list")]`), the
+/// save format's "unit vectors".
+pub mod vector_list {
+    use nalgebra::DVector;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(v: &DVector<f64>, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(v.iter())
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<DVector<f64>, D::Error> {
+        Ok(DVector::from_vec(Vec::deserialize(d)?))
+    }
+
+    /// The same for an optional vector (`null` for none).
+    pub mod option {
+        use nalgebra::DVector;
+        use serde::{Deserialize, Deserializer, Serializer};
+
+        pub fn serialize<S: Serializer>(v: &Option<DVector<f64>>, s: S) -> Result<S::Ok, S::Error> {
+            match v {
+                Some(v) => s.collect_seq(v.iter()),
+                None => s.serialize_none(),
+            }
+        }
+
+        pub fn deserialize<'de, D: Deserializer<'de>>(
+            d: D,
+        ) -> Result<Option<DVector<f64>>, D::Error> {
+            Ok(Option::<Vec<f64>>::deserialize(d)?.map(DVector::from_vec))
+        }
+    }
+}

@@ -87,6 +87,7 @@ impl StatementSettings {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct UnderstandingStatement {
     pub kind: StatementKind,
+    #[serde(with = "super::sphere::vector_list")]
     pub direction: DVector<f64>,
     /// The share of the learner's own mass the statement cuts off (0 for a true one).
     pub learner_removed: f64,

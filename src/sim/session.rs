@@ -371,6 +371,7 @@ pub enum Event {
         preference: Preference,
         origin: Origin,
         /// The constraint as oriented by the answer (`None` for can't-tell).
+        #[serde(with = "crate::core::sphere::vector_list::option")]
         direction: Option<DVector<f64>>,
         agrees_with_target: Option<bool>,
         response_ms: Option<u64>,
