@@ -246,3 +246,11 @@ fn a_malformed_script_exits_2_before_anything_runs() {
     );
     assert!(!d.join("early.json").exists(), "nothing ran");
 }
+
+#[test]
+fn the_readme_shows_the_example_script_as_it_is() {
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
+    let example = std::fs::read_to_string(script("evr_human.script")).unwrap();
+    assert!(readme.contains(&format!("```\n{example}```")));
+}
