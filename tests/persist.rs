@@ -230,6 +230,27 @@ fn bad_files_are_refused_with_a_message_naming_the_file_and_the_problem() {
         "DIR/weights.json: damaged save: the learner has 200 particles but 1 weights"
     );
 
+    let mut pending = value.clone();
+    pending["pending"]["seat"] = 2.into();
+    assert_eq!(
+        refused("pending.json", pending.to_string().as_bytes()),
+        "DIR/pending.json: damaged save: the pending step does not fit the round"
+    );
+
+    let mut history = value.clone();
+    history["history"][1]["seat"] = 9.into();
+    assert_eq!(
+        refused("history.json", history.to_string().as_bytes()),
+        "DIR/history.json: damaged save: event 2 of the history names no seat"
+    );
+
+    let mut step = value.clone();
+    step["learner"]["step"] = (-1.0).into();
+    assert_eq!(
+        refused("step.json", step.to_string().as_bytes()),
+        "DIR/step.json: damaged save: the learner has an invalid step size"
+    );
+
     let mut particle = value;
     particle["seats"][1]["model"]["particles"][3] = serde_json::json!([2.0, 0.0, 0.0, 0.0, 0.0]);
     assert_eq!(

@@ -254,3 +254,24 @@ fn the_readme_shows_the_example_script_as_it_is() {
     let example = std::fs::read_to_string(script("evr_human.script")).unwrap();
     assert!(readme.contains(&format!("```\n{example}```")));
 }
+
+#[test]
+fn a_save_that_cannot_be_written_exits_2_with_its_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("s.script"), "key Enter\nsave no/such/dir/x.json\n").unwrap();
+    let out = play(
+        d,
+        &d.join("s.script"),
+        &["--seats", "sim,sim", "--rounds", "2"],
+    )
+    .code(2)
+    .get_output()
+    .stderr
+    .clone();
+    let err = String::from_utf8_lossy(&out);
+    assert!(
+        err.contains("s.script:2: no/such/dir/x.json: cannot write the save: "),
+        "{err}"
+    );
+}

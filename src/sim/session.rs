@@ -31,6 +31,8 @@
 //! Every generator is seeded from a [`SeedPath`] of (seed, condition, d, N, trial, stream).
 //! The target and the prior particles leave the condition out, so the conditions of one
 //! trial are compared on common random numbers. Nothing depends on the clock or on threads.
+//! [`Session::snapshot`] captures the complete state (every generator included) and
+//! [`Session::restore`] continues from it bit for bit; saves are built on the pair.
 
 use nalgebra::DVector;
 use rand::RngExt;
@@ -429,6 +431,23 @@ pub struct SessionState {
     pub round_statements: (usize, usize),
 }
 
+/// The seat an event names, if any.
+fn event_seat(e: &Event) -> Option<usize> {
+    match e {
+        Event::TurnStarted { seat, .. }
+        | Event::StatementSent { seat, .. }
+        | Event::StatementWithheld { seat, .. }
+        | Event::QueryPosed { seat, .. }
+        | Event::Answered { seat, .. }
+        | Event::ConstraintApplied {
+            recipient: Recipient::Model(seat),
+            ..
+        } => Some(*seat),
+        Event::RoundCompleted(m) => m.seat,
+        Event::ConstraintApplied { .. } | Event::Finished { .. } => None,
+    }
+}
+
 /// A running session.
 #[derive(Debug, Clone)]
 pub struct Session {
@@ -569,6 +588,21 @@ impl Session {
                     "{what} has a particle that is not a unit vector"
                 )));
             }
+            if b.constraints()
+                .iter()
+                .any(|k| !unit(k.direction.as_slice()))
+            {
+                return Err(bad(format!(
+                    "{what} has a constraint that is not a unit vector of {} numbers",
+                    c.d
+                )));
+            }
+            if !(b.step_size().is_finite() && b.step_size() > 0.0) {
+                return Err(bad(format!("{what} has an invalid step size")));
+            }
+            b.rejuvenation()
+                .validate()
+                .map_err(|e| bad(format!("{what}: {e}")))?;
             Ok(())
         };
         check("the learner", &state.learner)?;
@@ -597,6 +631,38 @@ impl Session {
                 state.round,
                 c.rounds + 1
             )));
+        }
+        let seats = state.seats.len();
+        let expected = if state.round > c.rounds {
+            None
+        } else {
+            Some(((state.round - 1) / c.turns_per_seat) % seats)
+        };
+        let queries: Vec<&ScoredQuery> = match &state.pending {
+            Pending::Answer { seat, query } if Some(*seat) == expected => vec![query],
+            Pending::Teach { seat, slate } if Some(*seat) == expected => slate.iter().collect(),
+            Pending::Finished if expected.is_none() => Vec::new(),
+            _ => return Err(bad("the pending step does not fit the round".into())),
+        };
+        if queries
+            .iter()
+            .any(|q| q.direction.len() != c.d || !q.direction.iter().all(|x| x.is_finite()))
+        {
+            return Err(bad(format!(
+                "a pending query is not a vector of {} numbers",
+                c.d
+            )));
+        }
+        let fits = |seat: Option<usize>| seat.is_none_or(|s| s < seats);
+        if let Some(i) = state.history.iter().position(|e| !fits(event_seat(e))) {
+            return Err(bad(format!("event {} of the history names no seat", i + 1)));
+        }
+        if state
+            .metrics
+            .iter()
+            .any(|m| m.model_emd.len() != seats || !fits(m.seat))
+        {
+            return Err(bad("the metrics do not fit the seats".into()));
         }
         let target = DVector::from_vec(state.target);
         Ok(Session {
