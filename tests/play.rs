@@ -275,3 +275,24 @@ fn a_save_that_cannot_be_written_exits_2_with_its_line() {
         "{err}"
     );
 }
+
+#[test]
+fn expect_save_checks_a_field_of_a_save() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(
+        d.join("s.script"),
+        "save s.json\nexpect-save s.json /round 1\nexpect-save s.json /round 3\n",
+    )
+    .unwrap();
+    let out = play(d, &d.join("s.script"), &["--seats", "human,sim"])
+        .code(1)
+        .get_output()
+        .stderr
+        .clone();
+    let err = String::from_utf8_lossy(&out);
+    assert!(
+        err.contains("s.script:3: expected /round = 3 in s.json, found 1"),
+        "{err}"
+    );
+}

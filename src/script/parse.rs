@@ -31,6 +31,13 @@ pub enum Directive {
     WaitRound(usize),
     /// `save FILE`: save the session.
     Save(PathBuf),
+    /// `expect-save FILE POINTER JSON`: the field of a save at a JSON pointer (`/round`,
+    /// `/seats/0/kind`) equals a JSON value (`6`, `"human"`, `true`).
+    ExpectSave {
+        file: PathBuf,
+        pointer: String,
+        value: serde_json::Value,
+    },
     /// `quit`: end the script here.
     Quit,
 }
@@ -160,6 +167,25 @@ fn directive(line: &str) -> Result<Directive, String> {
             need("a file name")?;
             Directive::Save(PathBuf::from(arg))
         }
+        "expect-save" => {
+            need("a file, a JSON pointer and a JSON value")?;
+            let mut parts = arg.splitn(3, char::is_whitespace);
+            let (file, pointer, value) = match (parts.next(), parts.next(), parts.next()) {
+                (Some(f), Some(p), Some(v)) if p.starts_with('/') => (f, p, v.trim()),
+                _ => {
+                    return Err(format!(
+                        "expect-save: expected FILE /POINTER VALUE, got '{arg}'"
+                    ))
+                }
+            };
+            let value = serde_json::from_str(value)
+                .map_err(|_| format!("expect-save: '{value}' is not a JSON value"))?;
+            Directive::ExpectSave {
+                file: PathBuf::from(file),
+                pointer: pointer.into(),
+                value,
+            }
+        }
         "quit" => {
             none()?;
             Directive::Quit
@@ -207,6 +233,24 @@ mod tests {
         assert_eq!(e, "t.script:2: unknown directive 'frobnicate'");
         let e = parse(Path::new("t.script"), "expect hello\n").unwrap_err();
         assert_eq!(e, "t.script:1: expected a double-quoted text, got hello");
+        let s = parse(
+            Path::new("t.script"),
+            "expect-save s.json /seats/0/kind \"human\"\n",
+        )
+        .unwrap();
+        assert_eq!(
+            s.lines[0].directive,
+            Directive::ExpectSave {
+                file: "s.json".into(),
+                pointer: "/seats/0/kind".into(),
+                value: "human".into()
+            }
+        );
+        let e = parse(Path::new("t.script"), "expect-save s.json round 6\n").unwrap_err();
+        assert_eq!(
+            e,
+            "t.script:1: expect-save: expected FILE /POINTER VALUE, got 's.json round 6'"
+        );
         let e = parse(Path::new("t.script"), "wait-turn now\n").unwrap_err();
         assert_eq!(e, "t.script:1: wait-turn takes no argument (got 'now')");
     }

@@ -173,6 +173,28 @@ pub fn play(script: &Script, app: &mut App, worker: &mut Worker) -> Result<(), P
                     return Err(PlayError::Input(format!("{at}: {}", f.text)));
                 }
             }
+            Directive::ExpectSave {
+                file,
+                pointer,
+                value,
+            } => {
+                let text = std::fs::read(file).map_err(|e| {
+                    PlayError::Input(format!("{at}: cannot read {}: {e}", file.display()))
+                })?;
+                let save: serde_json::Value = serde_json::from_slice(&text).map_err(|e| {
+                    PlayError::Input(format!("{at}: {} is not JSON: {e}", file.display()))
+                })?;
+                match save.pointer(pointer) {
+                    Some(found) if found == value => {}
+                    found => {
+                        return Err(PlayError::Failed(format!(
+                            "{at}: expected {pointer} = {value} in {}, found {}",
+                            file.display(),
+                            found.map_or_else(|| "nothing".into(), ToString::to_string)
+                        )))
+                    }
+                }
+            }
             Directive::Quit => return Ok(()),
         }
         if app.quit {
