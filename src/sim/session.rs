@@ -31,6 +31,8 @@
 //! Every generator is seeded from a [`SeedPath`] of (seed, condition, d, N, trial, stream).
 //! The target and the prior particles leave the condition out, so the conditions of one
 //! trial are compared on common random numbers. Nothing depends on the clock or on threads.
+//! [`Session::snapshot`] captures the complete state (every generator included) and
+//! [`Session::restore`] continues from it bit for bit; saves are built on the pair.
 
 use nalgebra::DVector;
 use rand::RngExt;
@@ -41,7 +43,7 @@ use crate::core::belief::{Belief, Constraint, Likelihood, Rejuvenation, UpdateOu
 use crate::core::error::ModelError;
 use crate::core::query::{select_evr, teacher_slate, Origin, QuerySettings, ScoredQuery};
 use crate::core::reduction::{model_error, sampling_floor, EmdPoints};
-use crate::core::rng::{SeedPath, TeachRng};
+use crate::core::rng::{RngState, SeedPath, TeachRng};
 use crate::core::sphere::uniform_point;
 use crate::core::statement::{
     mean_statement, tom2_statement, StatementKind, StatementSettings, Tom2Choice,
@@ -230,6 +232,9 @@ pub enum SessionError {
     SeatName(usize),
     #[error("no seat {0} (seats are numbered from 1)")]
     NoSeat(usize),
+    /// A restored state whose parts do not fit together.
+    #[error("{0}")]
+    Inconsistent(String),
     #[error("the session is finished")]
     Finished,
     #[error("this round needs {needed}, not {got}")]
@@ -251,7 +256,8 @@ pub enum Preference {
 }
 
 /// What the session needs next.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "step")]
 pub enum Pending {
     /// `evr`: the learner asks `seat` about `query` (direction = A − B).
     Answer {
@@ -367,6 +373,7 @@ pub enum Event {
         preference: Preference,
         origin: Origin,
         /// The constraint as oriented by the answer (`None` for can't-tell).
+        #[serde(with = "crate::core::sphere::vector_list::option")]
         direction: Option<DVector<f64>>,
         agrees_with_target: Option<bool>,
         response_ms: Option<u64>,
@@ -389,6 +396,56 @@ pub struct Seat {
     /// The teacher's model of the learner (teacher conditions only).
     pub model: Option<Belief>,
     rng: TeachRng,
+}
+
+/// One seat's part of a [`SessionState`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SeatState {
+    pub spec: SeatSpec,
+    pub model: Option<Belief>,
+    pub rng: RngState,
+}
+
+/// The generators of a session besides the seats' own, as their full states.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Generators {
+    pub learner: RngState,
+    pub statement: RngState,
+    pub metric: RngState,
+}
+
+/// Everything a [`Session`] is, for saving and bit-identical resumption:
+/// `Session::restore(s.snapshot())` continues exactly as `s` would.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SessionState {
+    pub config: SessionConfig,
+    pub target: Vec<f64>,
+    pub learner: Belief,
+    pub seats: Vec<SeatState>,
+    pub round: usize,
+    pub pending: Pending,
+    pub generators: Generators,
+    pub metrics: Vec<RoundMetrics>,
+    pub history: Vec<Event>,
+    /// Statements of the current round so far: (sent, withheld).
+    pub round_statements: (usize, usize),
+}
+
+/// The seat an event names, if any.
+fn event_seat(e: &Event) -> Option<usize> {
+    match e {
+        Event::TurnStarted { seat, .. }
+        | Event::StatementSent { seat, .. }
+        | Event::StatementWithheld { seat, .. }
+        | Event::QueryPosed { seat, .. }
+        | Event::Answered { seat, .. }
+        | Event::ConstraintApplied {
+            recipient: Recipient::Model(seat),
+            ..
+        } => Some(*seat),
+        Event::RoundCompleted(m) => m.seat,
+        Event::ConstraintApplied { .. } | Event::Finished { .. } => None,
+    }
 }
 
 /// A running session.
@@ -459,6 +516,178 @@ impl Session {
         session.begin_round(&mut events)?;
         session.history.extend(events);
         Ok(session)
+    }
+
+    /// The complete state, for a save.
+    pub fn snapshot(&self) -> SessionState {
+        SessionState {
+            config: self.config.clone(),
+            target: self.target.iter().copied().collect(),
+            learner: self.learner.clone(),
+            seats: self
+                .seats
+                .iter()
+                .map(|s| SeatState {
+                    spec: s.spec.clone(),
+                    model: s.model.clone(),
+                    rng: RngState::capture(&s.rng),
+                })
+                .collect(),
+            round: self.round,
+            pending: self.pending.clone(),
+            generators: Generators {
+                learner: RngState::capture(&self.learner_rng),
+                statement: RngState::capture(&self.statement_rng),
+                metric: RngState::capture(&self.metric_rng),
+            },
+            metrics: self.metrics.clone(),
+            history: self.history.clone(),
+            round_statements: self.round_statements,
+        }
+    }
+
+    /// A session continuing exactly from `state`, after checking that its parts fit
+    /// together (the configuration, the seats, the beliefs' and the target's dimensions).
+    pub fn restore(state: SessionState) -> Result<Self, SessionError> {
+        let c = &state.config;
+        c.validate()?;
+        let bad = SessionError::Inconsistent;
+        let unit = |v: &[f64]| {
+            v.iter().all(|x| x.is_finite())
+                && (v.iter().map(|x| x * x).sum::<f64>() - 1.0).abs() < 1e-9
+        };
+        if state.target.len() != c.d || !unit(&state.target) {
+            return Err(bad(format!(
+                "the target is not a unit vector of {} numbers",
+                c.d
+            )));
+        }
+        let check = |what: &str, b: &Belief| -> Result<(), SessionError> {
+            let w = b.weights();
+            if b.dim() != c.d {
+                return Err(bad(format!(
+                    "{what} has {} dimensions, not {}",
+                    b.dim(),
+                    c.d
+                )));
+            }
+            if w.len() != b.len() || b.is_empty() {
+                return Err(bad(format!(
+                    "{what} has {} particles but {} weights",
+                    b.len(),
+                    w.len()
+                )));
+            }
+            if !w.iter().all(|x| x.is_finite() && *x >= 0.0) || w.iter().sum::<f64>() <= 0.0 {
+                return Err(bad(format!(
+                    "{what} has negative, non-finite or zero weights"
+                )));
+            }
+            if !(0..b.len()).all(|i| unit(b.particle(i))) {
+                return Err(bad(format!(
+                    "{what} has a particle that is not a unit vector"
+                )));
+            }
+            if b.constraints()
+                .iter()
+                .any(|k| !unit(k.direction.as_slice()))
+            {
+                return Err(bad(format!(
+                    "{what} has a constraint that is not a unit vector of {} numbers",
+                    c.d
+                )));
+            }
+            if !(b.step_size().is_finite() && b.step_size() > 0.0) {
+                return Err(bad(format!("{what} has an invalid step size")));
+            }
+            b.rejuvenation()
+                .validate()
+                .map_err(|e| bad(format!("{what}: {e}")))?;
+            Ok(())
+        };
+        check("the learner", &state.learner)?;
+        if state.seats.len() != c.seats.len() {
+            return Err(bad(format!(
+                "{} seats are saved but the settings have {}",
+                state.seats.len(),
+                c.seats.len()
+            )));
+        }
+        for seat in &state.seats {
+            match &seat.model {
+                Some(m) => check(&format!("the model of seat '{}'", seat.spec.name), m)?,
+                None if c.condition.teacher_guided() => {
+                    return Err(bad(format!(
+                        "seat '{}' has no model of the learner",
+                        seat.spec.name
+                    )))
+                }
+                None => {}
+            }
+        }
+        if state.round < 1 || state.round > c.rounds + 1 {
+            return Err(bad(format!(
+                "round {} is outside 1..={}",
+                state.round,
+                c.rounds + 1
+            )));
+        }
+        let seats = state.seats.len();
+        let expected = if state.round > c.rounds {
+            None
+        } else {
+            Some(((state.round - 1) / c.turns_per_seat) % seats)
+        };
+        let queries: Vec<&ScoredQuery> = match &state.pending {
+            Pending::Answer { seat, query } if Some(*seat) == expected => vec![query],
+            Pending::Teach { seat, slate } if Some(*seat) == expected => slate.iter().collect(),
+            Pending::Finished if expected.is_none() => Vec::new(),
+            _ => return Err(bad("the pending step does not fit the round".into())),
+        };
+        if queries
+            .iter()
+            .any(|q| q.direction.len() != c.d || !q.direction.iter().all(|x| x.is_finite()))
+        {
+            return Err(bad(format!(
+                "a pending query is not a vector of {} numbers",
+                c.d
+            )));
+        }
+        let fits = |seat: Option<usize>| seat.is_none_or(|s| s < seats);
+        if let Some(i) = state.history.iter().position(|e| !fits(event_seat(e))) {
+            return Err(bad(format!("event {} of the history names no seat", i + 1)));
+        }
+        if state
+            .metrics
+            .iter()
+            .any(|m| m.model_emd.len() != seats || !fits(m.seat))
+        {
+            return Err(bad("the metrics do not fit the seats".into()));
+        }
+        let target = DVector::from_vec(state.target);
+        Ok(Session {
+            learner_rng: state.generators.learner.restore(),
+            statement_rng: state.generators.statement.restore(),
+            metric_rng: state.generators.metric.restore(),
+            target,
+            learner: state.learner,
+            seats: state
+                .seats
+                .into_iter()
+                .map(|s| Seat {
+                    spec: s.spec,
+                    model: s.model,
+                    rng: s.rng.restore(),
+                })
+                .collect(),
+            round: state.round,
+            pending: state.pending,
+            solver: TransportSolver::new(),
+            metrics: state.metrics,
+            history: state.history,
+            round_statements: state.round_statements,
+            config: state.config,
+        })
     }
 
     pub fn config(&self) -> &SessionConfig {
