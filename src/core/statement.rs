@@ -8,9 +8,13 @@
 //! # The ToM-2 candidate set (DESIGN §1)
 //!
 //! The learner does not know `x*`, so it uses the learner-side analogue of the curriculum
-//! set: bisectors from the model's particles toward the learner's (`l_k − m_k`), the
-//! learner's mean direction, the normalised difference of the two means, and both beliefs'
-//! top-`M` eigenvectors. A statement must be true of the learner: each candidate is oriented
+//! set, built from directions along which the model may hold mass the learner does not —
+//! the normalised difference of the two means, both beliefs' top-`M` eigenvectors, and
+//! bisectors `l_k − m_k` of random (learner, model) particle pairs. Each direction `±u`
+//! becomes a *tilted* statement: the halfspace tangent to the learner's reduction on the
+//! `−u` side ([`tilted`]), which cuts the model beyond the learner's extent instead of
+//! stopping at a great circle through the origin. The learner's mean direction and the raw
+//! mean difference complete the set. A statement must be true of the learner: each candidate is oriented
 //! so the learner keeps the larger share of its mass, and candidates that would cut off
 //! more than `max_learner_cut` of it are dropped. Silence is a candidate too: when no
 //! statement lowers the scored model error, none is sent (a statement to an exact model can
