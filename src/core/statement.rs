@@ -12,7 +12,7 @@
 //! the normalised difference of the two means, both beliefs' top-`M` eigenvectors, and
 //! bisectors `l_k − m_k` of random (learner, model) particle pairs. Each direction `±u`
 //! becomes a *tilted* statement: the halfspace tangent to the learner's reduction on the
-//! `−u` side ([`tilted`]), which cuts the model beyond the learner's extent instead of
+//! `−u` side (see `tilted`), which cuts the model beyond the learner's extent instead of
 //! stopping at a great circle through the origin. The learner's mean direction and the raw
 //! mean difference complete the set. A statement must be true of the learner: each candidate is oriented
 //! so the learner keeps the larger share of its mass, and candidates that would cut off
