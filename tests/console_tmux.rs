@@ -12,6 +12,35 @@ struct Tmux {
 }
 
 impl Tmux {
+    /// A detached session `t` of `w × h` on a private socket that keeps a pane after its
+    /// process exits; `None` where tmux is not installed.
+    fn start(label: &str, w: u16, h: u16) -> Option<Self> {
+        if Command::new("tmux").arg("-V").output().is_err() {
+            eprintln!("tmux not installed; skipped");
+            return None;
+        }
+        let t = Tmux {
+            socket: format!("tomteach-{label}-{}", std::process::id()),
+        };
+        let (w, h) = (w.to_string(), h.to_string());
+        t.run(&[
+            "-f",
+            "/dev/null",
+            "new-session",
+            "-d",
+            "-s",
+            "t",
+            "-x",
+            &w,
+            "-y",
+            &h,
+            "-e",
+            "TERM=xterm-256color",
+        ]);
+        t.run(&["set-option", "-t", "t", "remain-on-exit", "on"]);
+        Some(t)
+    }
+
     fn run(&self, args: &[&str]) -> String {
         let out = Command::new("tmux")
             .arg("-L")
@@ -51,28 +80,9 @@ impl Drop for Tmux {
 
 #[test]
 fn the_console_plays_resizes_and_quits_cleanly_in_tmux() {
-    if Command::new("tmux").arg("-V").output().is_err() {
-        eprintln!("tmux not installed; skipped");
+    let Some(t) = Tmux::start("e2e", 80, 24) else {
         return;
-    }
-    let t = Tmux {
-        socket: format!("tomteach-e2e-{}", std::process::id()),
     };
-    t.run(&[
-        "-f",
-        "/dev/null",
-        "new-session",
-        "-d",
-        "-s",
-        "t",
-        "-x",
-        "80",
-        "-y",
-        "24",
-        "-e",
-        "TERM=xterm-256color",
-    ]);
-    t.run(&["set-option", "-t", "t", "remain-on-exit", "on"]);
     // The shell records the exit status itself: tmux may report a pane dead before it has
     // reaped the process, and then shows no status at all.
     let status_dir = tempfile::tempdir().expect("a temporary directory");
@@ -141,28 +151,9 @@ fn exit_status(file: &std::path::Path) -> String {
 
 #[test]
 fn a_hang_up_autosaves_and_the_session_resumes() {
-    if Command::new("tmux").arg("-V").output().is_err() {
-        eprintln!("tmux not installed; skipped");
+    let Some(t) = Tmux::start("hup", 100, 30) else {
         return;
-    }
-    let t = Tmux {
-        socket: format!("tomteach-hup-{}", std::process::id()),
     };
-    t.run(&[
-        "-f",
-        "/dev/null",
-        "new-session",
-        "-d",
-        "-s",
-        "t",
-        "-x",
-        "100",
-        "-y",
-        "30",
-        "-e",
-        "TERM=xterm-256color",
-    ]);
-    t.run(&["set-option", "-t", "t", "remain-on-exit", "on"]);
     let dir = tempfile::tempdir().expect("a temporary directory");
     let saves = dir.path().join("saves");
     let status_file = dir.path().join("status");
