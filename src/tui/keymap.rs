@@ -62,6 +62,33 @@ impl Action {
         Action::Quit,
     ];
 
+    /// The action's name in keys files (`prefer-a`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Action::Quit => "quit",
+            Action::Help => "help",
+            Action::PreferA => "prefer-a",
+            Action::PreferB => "prefer-b",
+            Action::CantTell => "cant-tell",
+            Action::Up => "up",
+            Action::Down => "down",
+            Action::Increase => "increase",
+            Action::Decrease => "decrease",
+            Action::Compose => "compose",
+            Action::Confirm => "confirm",
+            Action::Back => "back",
+            Action::Pause => "pause",
+            Action::Step => "step",
+            Action::Faster => "faster",
+            Action::Slower => "slower",
+            Action::FillIn => "fill-in",
+            Action::NextTab => "next-tab",
+            Action::Theme => "theme",
+            Action::Mode => "mode",
+            Action::Setup => "setup",
+        }
+    }
+
     /// What the action does, for the help screen.
     pub fn describe(self) -> &'static str {
         match self {
@@ -280,22 +307,68 @@ impl KeyMap {
     }
 
     /// Applies a keys file: `action = ["key", …]` per line, replacing that action's keys.
-    /// `origin` names the file in errors, with the line.
+    /// `origin` names the file in errors, with the line. Refused: a key bound to two
+    /// actions (both named) and an action left without a key.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, String> {
-        let table: BTreeMap<Action, Vec<String>> = toml::from_str(text).map_err(|e| {
-            let line = e
-                .span()
-                .map(|s| format!(", line {}", crate::sim::scenario::line_of(text, s.start)))
-                .unwrap_or_default();
-            format!("keys file {origin}{line}: {}", e.message().trim_end())
-        })?;
+        let table: BTreeMap<Action, toml::Spanned<Vec<String>>> =
+            toml::from_str(text).map_err(|e| {
+                let line = e
+                    .span()
+                    .map(|s| format!(", line {}", crate::sim::scenario::line_of(text, s.start)))
+                    .unwrap_or_default();
+                format!("keys file {origin}{line}: {}", e.message().trim_end())
+            })?;
+        let line = |action: Action| {
+            table.get(&action).map_or(String::new(), |v| {
+                format!(
+                    ", line {}",
+                    crate::sim::scenario::line_of(text, v.span().start)
+                )
+            })
+        };
         let mut map = KeyMap::default();
-        for (action, names) in table {
+        for (action, names) in &table {
             let keys = names
+                .get_ref()
                 .iter()
-                .map(|n| Key::parse(n).map_err(|e| format!("keys file {origin}: {e}")))
+                .map(|n| {
+                    Key::parse(n).map_err(|e| format!("keys file {origin}{}: {e}", line(*action)))
+                })
                 .collect::<Result<Vec<_>, _>>()?;
-            map.bindings.insert(action, keys);
+            if keys.is_empty() {
+                return Err(format!(
+                    "keys file {origin}{}: {} has no key left (give it at least one)",
+                    line(*action),
+                    action.name()
+                ));
+            }
+            map.bindings.insert(*action, keys);
+        }
+        // Each key does one thing: report the first key two actions share, blaming the
+        // action the file rebound (the later line when it rebound both).
+        let written = |a: Action| table.get(&a).map(|v| v.span().start);
+        let mut owner: std::collections::HashMap<Key, Action> = std::collections::HashMap::new();
+        for (action, keys) in &map.bindings {
+            for key in keys {
+                if let Some(&other) = owner.get(key) {
+                    if other == *action {
+                        continue;
+                    }
+                    let blamed = if written(*action) >= written(other) {
+                        *action
+                    } else {
+                        other
+                    };
+                    return Err(format!(
+                        "keys file {origin}{}: key '{}' is bound to both {} and {} (a key can do one thing)",
+                        line(blamed),
+                        key.name(),
+                        other.name(),
+                        action.name()
+                    ));
+                }
+                owner.insert(*key, *action);
+            }
         }
         Ok(map)
     }
@@ -333,5 +406,35 @@ mod tests {
         assert_eq!(m.action(&Key::parse("a").unwrap().event()), None);
         let e = KeyMap::from_toml("\nprefer-z = [\"1\"]\n", "k.toml").unwrap_err();
         assert!(e.contains("k.toml, line 2"), "{e}");
+    }
+
+    #[test]
+    fn action_names_are_the_keys_file_names() {
+        for a in Action::ALL {
+            let text = format!("{} = [\"F12\"]\n", a.name());
+            let m = KeyMap::from_toml(&text, "k.toml").unwrap();
+            assert_eq!(m.keys(a), [Key::parse("F12").unwrap()], "{a:?}");
+        }
+    }
+
+    #[test]
+    fn a_key_bound_twice_or_an_action_left_without_keys_is_refused() {
+        let e = KeyMap::from_toml("prefer-a = [\"b\"]\n", "k.toml").unwrap_err();
+        assert_eq!(
+            e,
+            "keys file k.toml, line 1: key 'b' is bound to both prefer-a and prefer-b (a key can do one thing)"
+        );
+        // Moving both answers is fine; swapping them too.
+        KeyMap::from_toml("prefer-a = [\"b\"]\nprefer-b = [\"a\"]\n", "k.toml").unwrap();
+        let e = KeyMap::from_toml("quit = [\"x\"]\n\nhelp = [\"x\"]\n", "k.toml").unwrap_err();
+        assert_eq!(
+            e,
+            "keys file k.toml, line 3: key 'x' is bound to both quit and help (a key can do one thing)"
+        );
+        let e = KeyMap::from_toml("compose = []\n", "k.toml").unwrap_err();
+        assert_eq!(
+            e,
+            "keys file k.toml, line 1: compose has no key left (give it at least one)"
+        );
     }
 }
