@@ -9,9 +9,10 @@ use std::sync::Arc;
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use crate::core::reduction::EmdPoints;
+use crate::core::reduction::{emd_memory, EmdPoints};
 use crate::persist::paths;
 use crate::persist::save;
+use crate::persist::store::Store;
 use crate::persist::study;
 use crate::script::{parse, run};
 use crate::sim::batch::{merge, run_plan, BatchOptions, BatchOutcome, Progress, Shard};
@@ -19,8 +20,8 @@ use crate::sim::claims;
 use crate::sim::experiment::{Experiment, Plan};
 use crate::sim::figures::write_figures;
 use crate::sim::report::write_atomic;
-use crate::sim::session::Session;
-use crate::tui::args::{parse_emd_points, ConsoleSetup, SessionArgs};
+use crate::sim::session::{Session, SessionConfig};
+use crate::tui::args::{parse_emd_points, ConsoleSetup, SessionArgs, Whole};
 
 /// Exit status of a command.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -86,7 +87,7 @@ pub struct InspectArgs {
     #[arg(long)]
     pub json: bool,
     /// Points per belief for the recomputed EMD, or 'full' [default: the session's].
-    #[arg(long, value_name = "N|full", value_parser = parse_emd_points)]
+    #[arg(long, value_name = "N|full", allow_negative_numbers = true, value_parser = parse_emd_points)]
     pub emd_points: Option<EmdPoints>,
 }
 
@@ -103,6 +104,14 @@ pub struct ExportArgs {
 /// `tomteach inspect`.
 pub fn run_inspect(args: &InspectArgs) -> Result<Exit, Failure> {
     let (file, session) = save::load(&args.save).map_err(|e| Failure::input(e.to_string()))?;
+    let c = session.config();
+    let points = args.emd_points.unwrap_or(c.emd_points);
+    memory_check(
+        emd_memory(points, c.particles, c.d),
+        machine_memory(),
+        &memory_settings(&c.particles.to_string(), points),
+    )
+    .map_err(Failure::input)?;
     let summary =
         study::summarize(&args.save, &file, &session, args.emd_points).map_err(Failure::input)?;
     if args.json {
@@ -146,28 +155,28 @@ pub struct SimArgs {
     /// With `merge`: the shard directories to combine.
     pub dirs: Vec<PathBuf>,
     /// Trials per configuration [default: 50].
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = Whole::<u64>::new("≥ 1"))]
     pub trials: Option<u64>,
     /// Dimensions, comma-separated [default: the experiment's].
-    #[arg(long, value_delimiter = ',', value_name = "D,..")]
+    #[arg(long, value_delimiter = ',', value_name = "D,..", allow_negative_numbers = true, value_parser = Whole::<usize>::new("≥ 2"))]
     pub dims: Option<Vec<usize>>,
-    /// Particles, one for all dimensions or one per dimension [default: the experiment's].
-    #[arg(long, value_delimiter = ',', value_name = "N,..")]
+    /// Particles (each at least 10·d), one for all dimensions or one per dimension [default: the experiment's].
+    #[arg(long, value_delimiter = ',', value_name = "N,..", allow_negative_numbers = true, value_parser = Whole::<usize>::new("≥ 10·d"))]
     pub particles: Option<Vec<usize>>,
     /// Rounds per trial [default: 40].
-    #[arg(long, value_name = "T")]
+    #[arg(long, value_name = "T", allow_negative_numbers = true, value_parser = Whole::<usize>::new("≥ 1"))]
     pub rounds: Option<usize>,
     /// Statement budgets per turn [default: 1; fig2b: 0,1,2,4,6].
-    #[arg(long, value_delimiter = ',', value_name = "U,..")]
+    #[arg(long, value_delimiter = ',', value_name = "U,..", allow_negative_numbers = true, value_parser = Whole::<usize>::new("from 0 to 64"))]
     pub budgets: Option<Vec<usize>>,
     /// Seed of every generator [default: 0].
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true, value_parser = Whole::<u64>::new("≥ 0"))]
     pub seed: Option<u64>,
     /// Points per belief for the reported EMD, or 'full' [default: 500].
-    #[arg(long, value_name = "N|full", value_parser = parse_emd_points)]
+    #[arg(long, value_name = "N|full", allow_negative_numbers = true, value_parser = parse_emd_points)]
     pub emd_points: Option<EmdPoints>,
     /// Worker threads [default: all cores]; results do not depend on it.
-    #[arg(long, value_name = "J")]
+    #[arg(long, value_name = "J", allow_negative_numbers = true, value_parser = Whole::<usize>::new("≥ 1"))]
     pub jobs: Option<usize>,
     /// Run only the K-th of N deterministic slices of the trials (merge them afterwards).
     #[arg(long, value_name = "K/N", value_parser = Shard::parse)]
@@ -286,8 +295,11 @@ pub fn run_sim(args: &SimArgs) -> Result<Exit, Failure> {
         .iter()
         .map(|&e| args.plan(e))
         .collect::<Result<_, _>>()?;
-    let interrupt = interrupt_flag();
     let jobs = args.jobs.unwrap_or_else(default_jobs);
+    for plan in &plans {
+        check_plan_memory(plan, jobs)?;
+    }
+    let interrupt = interrupt_flag();
     for plan in &plans {
         let dir = if plans.len() > 1 {
             args.out.join(plan.experiment.name())
@@ -324,6 +336,28 @@ pub fn run_sim(args: &SimArgs) -> Result<Exit, Failure> {
         }
     }
     Ok(Exit::Success)
+}
+
+/// Refuses a plan whose largest run, times the runs going at once, needs more memory than
+/// the machine has.
+fn check_plan_memory(plan: &Plan, jobs: usize) -> Result<(), Failure> {
+    let Some(run) = plan
+        .runs
+        .iter()
+        .max_by_key(|r| plan.session_config(r).memory_estimate())
+    else {
+        return Ok(());
+    };
+    let at_once = jobs.clamp(1, plan.runs.len());
+    let need = plan
+        .session_config(run)
+        .memory_estimate()
+        .saturating_mul(at_once as u64);
+    let what = format!(
+        "{}, {at_once} runs at once (--jobs),",
+        memory_settings(&run.particles.to_string(), plan.settings.emd_points)
+    );
+    memory_check(need, machine_memory(), &what).map_err(Failure::input)
 }
 
 /// Figures and `claims.md` for a complete plan.
@@ -374,35 +408,141 @@ fn run_merge(args: &SimArgs) -> Result<Exit, Failure> {
 }
 
 /// The session the flags name: a new one, or `--resume PATH|latest` (whose scenario and
-/// settings come from the save); and its autosave, in `--save-dir` or, when
-/// `default_dir`, the platform data directory (the path of the save to write). A refused
-/// save exits 2 and is left alone.
+/// settings come from the save; the session flags it ignores are named in a warning); and
+/// its autosave, in `--save-dir` or, when `default_dir`, the platform data directory (the
+/// path of the save to write, claimed). A resumed save in the save directory is continued
+/// in place; one from elsewhere (a sample, a colleague's file) continues into a new save
+/// in the save directory and is never written. Settings whose memory need exceeds the
+/// machine's are refused before anything is allocated. A refused save exits 2 and is left
+/// alone.
 pub fn open_session(
     args: &SessionArgs,
     default_dir: bool,
 ) -> Result<(ConsoleSetup, Option<Session>, Option<PathBuf>), Failure> {
-    let mut setup = args.resolve().map_err(Failure::input)?;
     let dir = args
         .save_dir
         .clone()
         .or_else(|| default_dir.then(paths::default_dir).flatten());
-    match &args.resume {
-        Some(which) => {
-            let path = if which == "latest" {
-                let dir = dir.clone().ok_or_else(|| {
-                    Failure::input("--resume latest: no save directory (give --save-dir)")
-                })?;
-                paths::latest(&dir).map_err(Failure::input)?
-            } else {
-                PathBuf::from(which)
-            };
-            let (file, session) =
-                save::load(&path).map_err(|e| Failure::input(format!("--resume: {e}")))?;
-            setup.scenario = file.scenario;
-            Ok((setup, Some(session), Some(path)))
-        }
-        None => Ok((setup, None, dir.map(|d| paths::new_save_path(&d)))),
+    let Some(which) = &args.resume else {
+        let setup = args.resolve().map_err(Failure::input)?;
+        check_memory(&setup.config, "")?;
+        let save = dir.map(|d| paths::new_save_path(&d));
+        return Ok((setup, None, save));
+    };
+    let ignored = args.ignored_by_resume();
+    if !ignored.is_empty() {
+        eprintln!(
+            "tomteach: warning: --resume continues with the save's own settings; ignoring {}",
+            ignored.join(", ")
+        );
     }
+    let mut setup = args
+        .without_session_settings()
+        .resolve()
+        .map_err(Failure::input)?;
+    let path = if which == "latest" {
+        let dir = dir.clone().ok_or_else(|| {
+            Failure::input("--resume latest: no save directory (give --save-dir)")
+        })?;
+        paths::latest(&dir).map_err(Failure::input)?
+    } else {
+        PathBuf::from(which)
+    };
+    let (file, session) =
+        save::load(&path).map_err(|e| Failure::input(format!("--resume: {e}")))?;
+    check_memory(session.config(), " (the resumed session's settings)")?;
+    setup.scenario = file.scenario;
+    let save = match dir {
+        Some(d) if in_dir(&path, &d) => Some(path),
+        Some(d) => {
+            let new = paths::new_save_path(&d);
+            let copied = Store::open(&new)
+                .and_then(|mut st| st.record(&session, &setup.scenario, session.history()));
+            if let Err(e) = copied {
+                paths::release(&new);
+                return Err(Failure::input(format!("--save-dir: {e}")));
+            }
+            eprintln!(
+                "tomteach: {} is outside the save directory: the session continues in {} and the file read is left as it is",
+                path.display(),
+                new.display()
+            );
+            Some(new)
+        }
+        None => None,
+    };
+    Ok((setup, Some(session), save))
+}
+
+/// Whether `file` is directly in the directory `dir`.
+fn in_dir(file: &Path, dir: &Path) -> bool {
+    let parent = match file.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    match (parent.canonicalize(), dir.canonicalize()) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    }
+}
+
+/// The machine's memory, from `/proc/meminfo` (Linux; elsewhere unknown, and unchecked).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Memory {
+    pub total: u64,
+    pub available: u64,
+}
+
+/// Parses `/proc/meminfo` (`MemTotal`, and `MemAvailable` or, on old kernels, `MemFree`).
+pub fn parse_meminfo(text: &str) -> Option<Memory> {
+    let field = |name: &str| {
+        text.lines().find_map(|l| {
+            let rest = l.strip_prefix(name)?.strip_prefix(':')?;
+            let kb: u64 = rest.trim().trim_end_matches("kB").trim().parse().ok()?;
+            Some(kb.saturating_mul(1024))
+        })
+    };
+    let total = field("MemTotal")?;
+    let available = field("MemAvailable").or_else(|| field("MemFree"))?;
+    Some(Memory { total, available })
+}
+
+pub fn machine_memory() -> Option<Memory> {
+    parse_meminfo(&std::fs::read_to_string("/proc/meminfo").ok()?)
+}
+
+/// Refuses `need` bytes for `what` when the machine has less memory available.
+pub fn memory_check(need: u64, memory: Option<Memory>, what: &str) -> Result<(), String> {
+    let Some(m) = memory else {
+        return Ok(());
+    };
+    if need <= m.available {
+        return Ok(());
+    }
+    let gb = |b: u64| b as f64 / 1e9;
+    Err(format!(
+        "{what} asks for about {:.1} GB of memory, but this machine has {:.1} GB available (of {:.1} GB)",
+        gb(need),
+        gb(m.available),
+        gb(m.total)
+    ))
+}
+
+/// The settings behind a memory estimate, as flags.
+fn memory_settings(particles: &str, points: EmdPoints) -> String {
+    let points = match points {
+        EmdPoints::Full => "full".to_string(),
+        EmdPoints::Reduced(n) => n.to_string(),
+    };
+    format!("--particles {particles} with --emd-points {points}")
+}
+
+fn check_memory(config: &SessionConfig, whose: &str) -> Result<(), Failure> {
+    let what = format!(
+        "{}{whose}",
+        memory_settings(&config.particles.to_string(), config.emd_points)
+    );
+    memory_check(config.memory_estimate(), machine_memory(), &what).map_err(Failure::input)
 }
 
 /// Plays a script: the whole script is checked first (exit 2 at a malformed line), then
@@ -417,7 +557,10 @@ pub fn run_play(args: &PlayArgs) -> Result<Exit, Failure> {
     let script = parse::parse(&args.script, &text).map_err(Failure::input)?;
     let (setup, resumed, save) = open_session(&args.session, false)?;
     let (mut app, mut worker) =
-        crate::tui::launch(setup, resumed, save.as_deref()).map_err(Failure::input)?;
+        crate::tui::launch(setup, resumed, save.as_deref()).map_err(|e| {
+            save.as_deref().map(paths::release);
+            Failure::input(e)
+        })?;
     let result = run::play(&script, &mut app, &mut worker);
     if save.is_some() {
         app.request_save(None);
@@ -432,7 +575,12 @@ pub fn run_play(args: &PlayArgs) -> Result<Exit, Failure> {
 /// Opens the console with the session flags.
 pub fn run_console(args: &SessionArgs) -> Result<Exit, Failure> {
     let (setup, resumed, save) = open_session(args, true)?;
-    match crate::tui::run(setup, resumed, save.as_deref()) {
+    let ending = crate::tui::run(setup, resumed, save.as_deref());
+    if ending.is_err() {
+        // A console that never started leaves no empty save behind.
+        save.as_deref().map(paths::release);
+    }
+    match ending {
         Ok(crate::tui::Ending::Quit) => Ok(Exit::Success),
         Ok(crate::tui::Ending::Signal) => Ok(Exit::Interrupted),
         Err(crate::tui::ConsoleError::Input(m)) => Err(Failure::input(m)),
@@ -440,5 +588,46 @@ pub fn run_console(args: &SessionArgs) -> Result<Exit, Failure> {
             code: 1,
             message: format!("terminal: {e} (the console needs an interactive terminal)"),
         }),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn meminfo_parses_and_the_check_compares_with_the_available_memory() {
+        let text = "MemTotal:       24683536 kB\nMemFree:         1000000 kB\nMemAvailable:   23800520 kB\n";
+        let m = parse_meminfo(text).unwrap();
+        assert_eq!(m.total, 24_683_536 * 1024);
+        assert_eq!(m.available, 23_800_520 * 1024);
+        let old = parse_meminfo("MemTotal: 2048 kB\nMemFree: 1024 kB\n").unwrap();
+        assert_eq!(old.available, 1024 * 1024);
+        assert_eq!(parse_meminfo("nothing here"), None);
+        let twenty = emd_memory(EmdPoints::Full, 50_000, 20);
+        // 20 GB fits in 24.4 GB available.
+        assert_eq!(memory_check(twenty, Some(m), "x"), Ok(()));
+        let small = Memory {
+            total: 8_000_000_000,
+            available: 4_000_000_000,
+        };
+        assert_eq!(
+            memory_check(
+                twenty,
+                Some(small),
+                "--particles 50000 with --emd-points full"
+            ),
+            Err(
+                "--particles 50000 with --emd-points full asks for about 20.0 GB of memory, \
+                 but this machine has 4.0 GB available (of 8.0 GB)"
+                    .to_string()
+            )
+        );
+        assert_eq!(
+            memory_check(twenty, None, "x"),
+            Ok(()),
+            "no figure, no check"
+        );
+        assert_eq!(memory_check(1_000_000, Some(small), "x"), Ok(()));
     }
 }

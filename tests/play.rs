@@ -170,8 +170,8 @@ fn save_and_resume_through_the_cli_equal_a_straight_run() {
     ] {
         assert_eq!(straight[field], resumed[field], "{field}");
     }
-    // --resume autosaves back to the resumed file.
-    assert_eq!(json(&d.join("half.json"))["round"], 9);
+    // --resume never writes the file it read (without --save-dir, `play` autosaves nothing).
+    assert_eq!(json(&d.join("half.json"))["round"], 5);
 }
 
 #[test]

@@ -37,6 +37,20 @@ impl EmdPoints {
     }
 }
 
+/// About how many bytes one EMD between two `particles`-particle beliefs in `d` dimensions
+/// takes with `points`: the dense `n × n` cost matrix (8 bytes an entry, `n` = the points
+/// per belief, all particles for [`EmdPoints::Full`]) plus the two point sets and the
+/// solver's `O(n)` workspace. With `Full` and 50 000 particles that is about 20 GB.
+pub fn emd_memory(points: EmdPoints, particles: usize, d: usize) -> u64 {
+    let n = match points {
+        EmdPoints::Full => particles,
+        EmdPoints::Reduced(k) => k,
+    } as u64;
+    let matrix = n.saturating_mul(n).saturating_mul(8);
+    let points_and_workspace = n.saturating_mul(16 * d as u64 + 128);
+    matrix.saturating_add(points_and_workspace)
+}
+
 /// A weighted point set standing in for a belief.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Reduced {
@@ -96,4 +110,20 @@ pub fn sampling_floor(
     let b = reduce(learner, points, other);
     let cost = CostMatrix::geodesic(&a.points, &b.points);
     Ok(solver.emd(&cost, &a.weights, &b.weights)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_memory_estimate_is_the_cost_matrix_and_a_little() {
+        // The example: a full 50 000-particle EMD asks for a ~20 GB cost matrix.
+        let full = emd_memory(EmdPoints::Full, 50_000, 20);
+        assert!((20.0e9..20.1e9).contains(&(full as f64)), "{full}");
+        // A 200-point reduction is a few hundred kB whatever the particle count.
+        let reduced = emd_memory(EmdPoints::Reduced(200), 50_000, 20);
+        assert!(reduced < 1_000_000, "{reduced}");
+        assert_eq!(emd_memory(EmdPoints::Full, usize::MAX, 20), u64::MAX);
+    }
 }

@@ -204,6 +204,17 @@ impl Plan {
                 ))
             }
         };
+        if let Some(&(d, n)) = pairs
+            .iter()
+            .find(|&&(d, n)| n < SessionConfig::min_particles(d))
+        {
+            let e = SessionError::TooFewParticles {
+                d,
+                min: SessionConfig::min_particles(d),
+                got: n,
+            };
+            return Err(bad("--particles", e.to_string()));
+        }
         if settings.budgets.is_empty() {
             return Err(bad("--budgets", "needs at least one budget"));
         }

@@ -28,8 +28,10 @@ use std::fmt;
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
+use toml::Spanned;
 
 use super::condition::Condition;
+use super::session::{SessionConfig, MAX_BUDGET, MAX_TURNS_PER_SEAT};
 
 /// One named feature of a scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -88,13 +90,24 @@ struct ScenarioFile {
     #[serde(rename = "feature")]
     features: Vec<FeatureFile>,
     #[serde(default)]
-    defaults: ScenarioDefaults,
+    defaults: DefaultsFile,
+}
+
+/// `[defaults]` as written, with where each number stands (to blame its line).
+#[derive(Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DefaultsFile {
+    condition: Option<Condition>,
+    particles: Option<Spanned<usize>>,
+    rounds: Option<Spanned<usize>>,
+    budget: Option<Spanned<usize>>,
+    turns_per_seat: Option<Spanned<usize>>,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct FeatureFile {
-    name: String,
+    name: Spanned<String>,
     #[serde(default)]
     description: String,
     target: Option<f64>,
@@ -218,16 +231,36 @@ impl Scenario {
                 file.features.len()
             )));
         }
+        let at = |span: std::ops::Range<usize>, what: String| {
+            ScenarioError(format!(
+                "scenario file {origin}, line {}: {what}",
+                line_of(text, span.start)
+            ))
+        };
         for (i, f) in file.features.iter().enumerate() {
-            if f.name.trim().is_empty() {
+            let name = f.name.get_ref().trim();
+            if name.is_empty() {
                 return Err(bad(format!("feature {} has an empty name", i + 1)));
+            }
+            if let Some(first) = file.features[..i]
+                .iter()
+                .find(|g| g.name.get_ref().trim().eq_ignore_ascii_case(name))
+            {
+                return Err(at(
+                    f.name.span(),
+                    format!(
+                        "feature name '{name}' is used twice (first at line {}); feature names must differ",
+                        line_of(text, first.name.span().start)
+                    ),
+                ));
             }
             if let Some(t) = f.target {
                 if !t.is_finite() {
-                    return Err(bad(format!("feature '{}': target is not finite", f.name)));
+                    return Err(bad(format!("feature '{name}': target is not finite")));
                 }
             }
         }
+        let defaults = file.defaults.check(file.features.len(), &at)?;
         let given = file.features.iter().filter(|f| f.target.is_some()).count();
         let target = if given == 0 {
             None
@@ -242,7 +275,7 @@ impl Scenario {
                 .features
                 .iter()
                 .find(|f| f.target.is_none())
-                .map(|f| f.name.clone())
+                .map(|f| f.name.get_ref().clone())
                 .unwrap_or_default();
             return Err(bad(format!(
                 "feature '{missing}' has no target: give a target for every feature or for none"
@@ -263,12 +296,69 @@ impl Scenario {
                 .features
                 .into_iter()
                 .map(|f| Feature {
-                    name: f.name,
+                    name: f.name.into_inner(),
                     description: f.description,
                 })
                 .collect(),
             target,
-            defaults: file.defaults,
+            defaults,
+        })
+    }
+}
+
+impl DefaultsFile {
+    /// The defaults, if each would make a valid session with `d` features; an error names
+    /// the line of the first that would not (`at` turns a span and a message into it).
+    fn check(
+        self,
+        d: usize,
+        at: &dyn Fn(std::ops::Range<usize>, String) -> ScenarioError,
+    ) -> Result<ScenarioDefaults, ScenarioError> {
+        let min_particles = SessionConfig::min_particles(d);
+        // (key, value, min, max, the range in words)
+        type Check<'a> = (&'a str, &'a Option<Spanned<usize>>, usize, usize, String);
+        let checks: [Check; 4] = [
+            (
+                "particles",
+                &self.particles,
+                min_particles,
+                usize::MAX,
+                format!("at least 10·d = {min_particles} (d = {d} features)"),
+            ),
+            ("rounds", &self.rounds, 1, usize::MAX, "at least 1".into()),
+            (
+                "budget",
+                &self.budget,
+                0,
+                MAX_BUDGET,
+                format!("between 0 and {MAX_BUDGET}"),
+            ),
+            (
+                "turns_per_seat",
+                &self.turns_per_seat,
+                1,
+                MAX_TURNS_PER_SEAT,
+                format!("between 1 and {MAX_TURNS_PER_SEAT}"),
+            ),
+        ];
+        for (key, value, min, max, range) in checks {
+            if let Some(v) = value {
+                let got = *v.get_ref();
+                if got < min || got > max {
+                    return Err(at(
+                        v.span(),
+                        format!("[defaults] {key} must be {range} (got {got})"),
+                    ));
+                }
+            }
+        }
+        let plain = |v: Option<Spanned<usize>>| v.map(Spanned::into_inner);
+        Ok(ScenarioDefaults {
+            condition: self.condition,
+            particles: plain(self.particles),
+            rounds: plain(self.rounds),
+            budget: plain(self.budget),
+            turns_per_seat: plain(self.turns_per_seat),
         })
     }
 }
@@ -316,5 +406,37 @@ mod tests {
         assert!(e.0.contains("feature 'b' has no target"), "{e}");
         let e = Scenario::from_toml("name = \"k\"\ncolour = 1\n", "k.toml").unwrap_err();
         assert!(e.0.contains("line 2"), "{e}");
+    }
+
+    #[test]
+    fn bad_defaults_and_duplicate_features_name_their_line() {
+        let two = "name = \"k\"\n[[feature]]\nname = \"a\"\n[[feature]]\nname = \"b\"\n";
+        for (defaults, message) in [
+            (
+                "[defaults]\nrounds = 0\n",
+                "scenario file k.toml, line 7: [defaults] rounds must be at least 1 (got 0)",
+            ),
+            (
+                "[defaults]\ncondition = \"evr\"\nparticles = 19\n",
+                "scenario file k.toml, line 8: [defaults] particles must be at least 10·d = 20 (d = 2 features) (got 19)",
+            ),
+            (
+                "[defaults]\nbudget = 65\n",
+                "scenario file k.toml, line 7: [defaults] budget must be between 0 and 64 (got 65)",
+            ),
+            (
+                "[defaults]\nturns_per_seat = 0\n",
+                "scenario file k.toml, line 7: [defaults] turns_per_seat must be between 1 and 10000 (got 0)",
+            ),
+        ] {
+            let e = Scenario::from_toml(&format!("{two}{defaults}"), "k.toml").unwrap_err();
+            assert_eq!(e.0, message);
+        }
+        let e = Scenario::from_toml(&format!("{two}[[feature]]\nname = \" A \"\n"), "k.toml")
+            .unwrap_err();
+        assert_eq!(
+            e.0,
+            "scenario file k.toml, line 7: feature name 'A' is used twice (first at line 3); feature names must differ"
+        );
     }
 }

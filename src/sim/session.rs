@@ -42,7 +42,7 @@ use thiserror::Error;
 use crate::core::belief::{Belief, Constraint, Likelihood, Rejuvenation, UpdateOutcome};
 use crate::core::error::ModelError;
 use crate::core::query::{select_evr, teacher_slate, Origin, QuerySettings, ScoredQuery};
-use crate::core::reduction::{model_error, sampling_floor, EmdPoints};
+use crate::core::reduction::{emd_memory, model_error, sampling_floor, EmdPoints};
 use crate::core::rng::{RngState, SeedPath, TeachRng};
 use crate::core::sphere::uniform_point;
 use crate::core::statement::{
@@ -134,6 +134,45 @@ pub enum MetricScope {
 pub const MAX_SEATS: usize = 64;
 pub const MAX_BUDGET: usize = 64;
 pub const MAX_TURNS_PER_SEAT: usize = 10_000;
+/// A new session needs at least this many particles per dimension (`N ≥ 10·d`): with
+/// fewer, a belief has too few particles to tell candidate queries apart (each one seems
+/// to remove all of its mass). Saves with fewer still load.
+pub const MIN_PARTICLES_PER_DIM: usize = 10;
+
+/// The setting a validation error is about, so a front end can name its own flag or field.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Setting {
+    Dims,
+    Particles,
+    Rounds,
+    TurnsPerSeat,
+    Budget,
+    Seats,
+    Rationality,
+    Target,
+}
+
+impl Setting {
+    /// The setting's name in messages.
+    pub fn label(self) -> &'static str {
+        match self {
+            Setting::Dims => "dimension d",
+            Setting::Particles => "particles",
+            Setting::Rounds => "rounds",
+            Setting::TurnsPerSeat => "turns per seat",
+            Setting::Budget => "statement budget",
+            Setting::Seats => "seats",
+            Setting::Rationality => "rationality",
+            Setting::Target => "target",
+        }
+    }
+}
+
+impl std::fmt::Display for Setting {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.label())
+    }
+}
 
 impl SessionConfig {
     /// The paper's protocol: four simulated teachers, two turns each, one statement per
@@ -168,7 +207,7 @@ impl SessionConfig {
         if self.particles < 1 {
             return Err(ModelError::Particles(self.particles).into());
         }
-        let range = |what: &'static str, got: usize, min: usize, max: usize| {
+        let range = |what: Setting, got: usize, min: usize, max: usize| {
             if got < min || got > max {
                 Err(SessionError::Range {
                     what,
@@ -180,10 +219,15 @@ impl SessionConfig {
                 Ok(())
             }
         };
-        range("rounds", self.rounds, 1, usize::MAX)?;
-        range("turns per seat", self.turns_per_seat, 1, MAX_TURNS_PER_SEAT)?;
-        range("statement budget", self.budget, 0, MAX_BUDGET)?;
-        range("seats", self.seats.len(), 1, MAX_SEATS)?;
+        range(Setting::Rounds, self.rounds, 1, usize::MAX)?;
+        range(
+            Setting::TurnsPerSeat,
+            self.turns_per_seat,
+            1,
+            MAX_TURNS_PER_SEAT,
+        )?;
+        range(Setting::Budget, self.budget, 0, MAX_BUDGET)?;
+        range(Setting::Seats, self.seats.len(), 1, MAX_SEATS)?;
         for (i, seat) in self.seats.iter().enumerate() {
             if seat.name.trim().is_empty() {
                 return Err(SessionError::SeatName(i + 1));
@@ -205,6 +249,41 @@ impl SessionConfig {
         Ok(())
     }
 
+    /// The fewest particles a new session in `d` dimensions takes (`10·d`).
+    pub fn min_particles(d: usize) -> usize {
+        MIN_PARTICLES_PER_DIM.saturating_mul(d)
+    }
+
+    /// Checks a new session's settings: [`SessionConfig::validate`], and at least
+    /// [`SessionConfig::min_particles`] particles.
+    pub fn validate_new(&self) -> Result<(), SessionError> {
+        self.validate()?;
+        let min = Self::min_particles(self.d);
+        if self.particles < min {
+            return Err(SessionError::TooFewParticles {
+                d: self.d,
+                min,
+                got: self.particles,
+            });
+        }
+        Ok(())
+    }
+
+    /// About how many bytes a session with these settings holds at its peak: every belief
+    /// (the learner and one model per seat, `d + 1` numbers per particle) and the largest
+    /// EMD problem it solves (the reported metric or statement scoring; one at a time).
+    pub fn memory_estimate(&self) -> u64 {
+        let beliefs = (self.seats.len() as u64 + 1)
+            .saturating_mul(self.particles as u64)
+            .saturating_mul(8 * (self.d as u64 + 1));
+        let emd = emd_memory(self.emd_points, self.particles, self.d).max(emd_memory(
+            self.statement.scoring_points,
+            self.particles,
+            self.d,
+        ));
+        beliefs.saturating_add(emd)
+    }
+
     fn path<'a>(&self, condition: Option<&'a str>, stream: &'a str) -> SeedPath<'a> {
         SeedPath {
             seed: self.seed,
@@ -221,13 +300,15 @@ impl SessionConfig {
 pub enum SessionError {
     #[error(transparent)]
     Model(#[from] ModelError),
-    #[error("{what} must be between {min} and {max} (got {got})")]
+    #[error("{what} must be {} (got {got})", range_text(*.min, *.max))]
     Range {
-        what: &'static str,
+        what: Setting,
         min: usize,
         max: usize,
         got: usize,
     },
+    #[error("at least 10·d = {min} particles are needed for d = {d} (got {got})")]
+    TooFewParticles { d: usize, min: usize, got: usize },
     #[error("seat {0} has an empty name")]
     SeatName(usize),
     #[error("no seat {0} (seats are numbered from 1)")]
@@ -242,6 +323,35 @@ pub enum SessionError {
         needed: &'static str,
         got: &'static str,
     },
+}
+
+fn range_text(min: usize, max: usize) -> String {
+    if max == usize::MAX {
+        format!("at least {min}")
+    } else {
+        format!("between {min} and {max}")
+    }
+}
+
+impl SessionError {
+    /// The setting a configuration error is about (`None` for errors of play and for the
+    /// settings without a flag of their own).
+    pub fn setting(&self) -> Option<Setting> {
+        match self {
+            SessionError::Range { what, .. } => Some(*what),
+            SessionError::TooFewParticles { .. } => Some(Setting::Particles),
+            SessionError::SeatName(_) => Some(Setting::Seats),
+            SessionError::Model(e) => Some(match e {
+                ModelError::Dimension(_) => Setting::Dims,
+                ModelError::Particles(_) => Setting::Particles,
+                ModelError::Rationality(_) => Setting::Rationality,
+                ModelError::Length { .. } | ModelError::NotNormalisable => Setting::Target,
+                // The EMD, statement and rejuvenation settings have no flag of their own.
+                _ => return None,
+            }),
+            _ => None,
+        }
+    }
 }
 
 /// A person's (or the simulated policy's) answer to "do you prefer A or B?", where the

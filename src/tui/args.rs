@@ -3,6 +3,8 @@
 
 use std::path::{Path, PathBuf};
 
+use clap::builder::TypedValueParser;
+use clap::error::ErrorKind;
 use clap::Args;
 
 use super::app::{AppOptions, Mode};
@@ -11,7 +13,7 @@ use super::theme::{self, Theme};
 use crate::core::reduction::EmdPoints;
 use crate::sim::condition::Condition;
 use crate::sim::scenario::{self, Scenario};
-use crate::sim::session::{MetricScope, SeatKind, SeatSpec, SessionConfig};
+use crate::sim::session::{MetricScope, SeatKind, SeatSpec, SessionConfig, Setting};
 
 /// The rationality `β` a person's answers get by default (see the README: with unit
 /// feature differences, a person who clearly prefers one side — `a·x* ≈ 0.3` — is then
@@ -30,6 +32,47 @@ pub struct SeatArg {
 pub enum Rationality {
     Beta(f64),
     Noiseless,
+}
+
+/// A whole-number flag: anything that is not a whole number (`-3`, `many`, `1.5`) is
+/// refused with a message naming the flag and what it expects ("--rounds expects a whole
+/// number ≥ 1, got -3"). Numbers out of range pass on to the settings' own validation,
+/// whose messages name the flag too. Such flags also take negative values (so `-3` is a
+/// value, not an unknown flag).
+#[derive(Debug, Clone, Copy)]
+pub struct Whole<T> {
+    expects: &'static str,
+    _type: std::marker::PhantomData<fn() -> T>,
+}
+
+impl<T> Whole<T> {
+    /// `expects` completes "a whole number …" ("≥ 1", "from 0 to 64").
+    pub const fn new(expects: &'static str) -> Self {
+        Whole {
+            expects,
+            _type: std::marker::PhantomData,
+        }
+    }
+}
+
+impl<T: std::str::FromStr + Clone + Send + Sync + 'static> TypedValueParser for Whole<T> {
+    type Value = T;
+
+    fn parse_ref(
+        &self,
+        cmd: &clap::Command,
+        arg: Option<&clap::Arg>,
+        value: &std::ffi::OsStr,
+    ) -> Result<T, clap::Error> {
+        let text = value.to_string_lossy();
+        text.parse::<T>().map_err(|_| {
+            let flag = arg
+                .and_then(clap::Arg::get_long)
+                .map_or_else(|| "a flag".to_string(), |l| format!("--{l}"));
+            let message = format!("{flag} expects a whole number {}, got {text}", self.expects);
+            clap::Error::raw(ErrorKind::ValueValidation, format!("{message}\n")).with_cmd(cmd)
+        })
+    }
 }
 
 pub fn parse_emd_points(s: &str) -> Result<EmdPoints, String> {
@@ -111,28 +154,28 @@ pub struct SessionArgs {
     #[arg(long, value_name = "NAME|FILE")]
     pub scenario: Option<String>,
     /// Dimensions (features); alone, it picks the abstract scenario with features f1…fD.
-    #[arg(long, value_name = "D")]
+    #[arg(long, value_name = "D", allow_negative_numbers = true, value_parser = Whole::<usize>::new("≥ 2"))]
     pub dims: Option<usize>,
-    /// Particles per belief [default: the scenario's, else 250·d].
-    #[arg(long, value_name = "N")]
+    /// Particles per belief, at least 10·d [default: the scenario's, else 250·d].
+    #[arg(long, value_name = "N", allow_negative_numbers = true, value_parser = Whole::<usize>::new("≥ 10·d"))]
     pub particles: Option<usize>,
     /// Rounds, one query each [default: the scenario's, else 24].
-    #[arg(long, value_name = "T")]
+    #[arg(long, value_name = "T", allow_negative_numbers = true, value_parser = Whole::<usize>::new("≥ 1"))]
     pub rounds: Option<usize>,
     /// Statements per turn [default: 1].
-    #[arg(long, value_name = "U")]
+    #[arg(long, value_name = "U", allow_negative_numbers = true, value_parser = Whole::<usize>::new("from 0 to 64"))]
     pub budget: Option<usize>,
     /// Consecutive rounds per seat's turn [default: 2].
-    #[arg(long, value_name = "K")]
+    #[arg(long, value_name = "K", allow_negative_numbers = true, value_parser = Whole::<usize>::new("from 1 to 10000"))]
     pub turns_per_seat: Option<usize>,
     /// Seed of every generator [default: 0].
-    #[arg(long, value_name = "S")]
+    #[arg(long, value_name = "S", allow_negative_numbers = true, value_parser = Whole::<u64>::new("≥ 0"))]
     pub seed: Option<u64>,
     /// Points per belief for the reported EMD, or 'full' [default: 200].
-    #[arg(long, value_name = "N|full", value_parser = parse_emd_points)]
+    #[arg(long, value_name = "N|full", allow_negative_numbers = true, value_parser = parse_emd_points)]
     pub emd_points: Option<EmdPoints>,
     /// Rationality β of human seats, or 'inf' for noiseless [default: 10].
-    #[arg(long, value_name = "β|inf", value_parser = parse_rationality)]
+    #[arg(long, value_name = "β|inf", allow_negative_numbers = true, value_parser = parse_rationality)]
     pub rationality: Option<Rationality>,
     /// A theme in themes/ (default, high-contrast, monochrome, colour-blind) or a theme file.
     #[arg(long, value_name = "NAME|FILE")]
@@ -218,6 +261,39 @@ pub fn load_scenario(name: &str, dims: Option<usize>) -> Result<Scenario, String
 }
 
 impl SessionArgs {
+    /// The flags given that a resumed session ignores: its settings come from the save.
+    pub fn ignored_by_resume(&self) -> Vec<&'static str> {
+        [
+            ("--seats", self.seats.is_some()),
+            ("--condition", self.condition.is_some()),
+            ("--scenario", self.scenario.is_some()),
+            ("--dims", self.dims.is_some()),
+            ("--particles", self.particles.is_some()),
+            ("--rounds", self.rounds.is_some()),
+            ("--budget", self.budget.is_some()),
+            ("--turns-per-seat", self.turns_per_seat.is_some()),
+            ("--seed", self.seed.is_some()),
+            ("--emd-points", self.emd_points.is_some()),
+            ("--rationality", self.rationality.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(flag, given)| given.then_some(flag))
+        .collect()
+    }
+
+    /// These flags without those [`SessionArgs::ignored_by_resume`] lists (the theme, the
+    /// mode, the keys and the save directory still apply to a resumed session).
+    pub fn without_session_settings(&self) -> SessionArgs {
+        SessionArgs {
+            theme: self.theme.clone(),
+            mode: self.mode,
+            keys: self.keys.clone(),
+            save_dir: self.save_dir.clone(),
+            resume: self.resume.clone(),
+            ..SessionArgs::default()
+        }
+    }
+
     /// Resolves the flags; the message of an error names the flag or file.
     pub fn resolve(&self) -> Result<ConsoleSetup, String> {
         let scenario = match (&self.scenario, self.dims) {
@@ -268,22 +344,17 @@ impl SessionArgs {
             c.emd_points = e;
         }
         // Name the flag behind the first invalid setting.
-        if let Err(e) = c.validate() {
-            let name = match &e {
-                crate::sim::SessionError::Range { what, .. } => match *what {
-                    "rounds" => "rounds",
-                    "turns per seat" => "turns-per-seat",
-                    "statement budget" => "budget",
-                    _ => "seats",
-                },
-                crate::sim::SessionError::SeatName(_) => "seats",
-                crate::sim::SessionError::Model(crate::core::error::ModelError::Particles(_)) => {
-                    "particles"
-                }
-                crate::sim::SessionError::Model(crate::core::error::ModelError::Dimension(_)) => {
-                    "dims"
-                }
-                _ => "settings",
+        if let Err(e) = c.validate_new() {
+            let name = match e.setting() {
+                Some(Setting::Dims) => "dims",
+                Some(Setting::Particles) => "particles",
+                Some(Setting::Rounds) => "rounds",
+                Some(Setting::TurnsPerSeat) => "turns-per-seat",
+                Some(Setting::Budget) => "budget",
+                Some(Setting::Seats) => "seats",
+                Some(Setting::Rationality) => "rationality",
+                Some(Setting::Target) => "scenario",
+                None => "settings",
             };
             return Err(flag(name, e.to_string()));
         }
