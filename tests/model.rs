@@ -184,7 +184,7 @@ fn bad_settings_are_typed_errors() {
                 rounds: 0,
                 ..small(Condition::Tom2)
             },
-            "rounds must be between 1",
+            "rounds must be at least 1 (got 0)",
         ),
         (
             SessionConfig {
