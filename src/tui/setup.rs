@@ -158,7 +158,7 @@ impl SetupForm {
             })
             .collect();
         c.seats = seat_specs(&args, self.beta);
-        c.validate().map_err(|e| format!("setup: {e}"))?;
+        c.validate_new().map_err(|e| format!("setup: {e}"))?;
         Ok((scenario, c))
     }
 }
