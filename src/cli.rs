@@ -434,7 +434,17 @@ pub fn run_console(args: &SessionArgs) -> Result<Exit, Failure> {
     let (setup, resumed, save) = open_session(args, true)?;
     match crate::tui::run(setup, resumed, save.as_deref()) {
         Ok(crate::tui::Ending::Quit) => Ok(Exit::Success),
-        Ok(crate::tui::Ending::Signal) => Ok(Exit::Interrupted),
+        Ok(crate::tui::Ending::Signal | crate::tui::Ending::HungUp) => Ok(Exit::Interrupted),
+        Ok(crate::tui::Ending::Failed) => Err(Failure {
+            code: 1,
+            message: "the session stopped".into(),
+        }),
+        Err(crate::tui::ConsoleError::Failed(m)) => Err(Failure {
+            code: 1,
+            message: format!(
+                "the session stopped: {m}; the autosave holds the last completed step"
+            ),
+        }),
         Err(crate::tui::ConsoleError::Input(m)) => Err(Failure::input(m)),
         Err(crate::tui::ConsoleError::Io(e)) => Err(Failure {
             code: 1,

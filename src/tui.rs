@@ -5,8 +5,13 @@
 //! * [`worker`] — the thread that owns the session so the UI never blocks on computation;
 //! * [`theme`], [`keymap`], [`setup`], [`args`] (the session flags), [`terminal`].
 //!
-//! The main loop is generic over the backend: the real terminal here, a `TestBackend` in
-//! tests and the headless player.
+//! The main loop is generic over the backend and the input: the real terminal here, a
+//! `TestBackend` and scripted keys in tests.
+//!
+//! Ways out of [`run`]: `q` (exit 0, after a final save); a signal or a hang-up, handled by
+//! the [`terminal::Watchdog`] even when the main loop is stuck (final save, exit 130 within
+//! [`terminal::EXIT_WITHIN`]); a session that cannot go on (its thread panicked, a
+//! simulated seat cannot move), shown on screen until a key, then exit 1 with the message.
 
 pub mod app;
 pub mod args;
@@ -22,11 +27,12 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use ratatui::backend::Backend;
-use ratatui::crossterm::event::{self, Event as TermEvent};
+use ratatui::crossterm::event::Event as TermEvent;
 use ratatui::Terminal;
 
 use app::{App, Msg};
 use args::ConsoleSetup;
+use terminal::{Input, Polled, Watchdog, Why};
 use worker::{Held, SessionView, Worker};
 
 use crate::persist::store::Store;
@@ -38,13 +44,19 @@ pub enum Ending {
     Quit,
     /// SIGHUP, SIGTERM or SIGINT.
     Signal,
+    /// The terminal went away.
+    HungUp,
+    /// The session could not go on ([`App::failure`] says why).
+    Failed,
 }
 
-/// A console error: bad settings (exit 2) or a terminal failure.
+/// A console error: bad settings (exit 2), a terminal failure, or a session that could
+/// not go on (exit 1).
 #[derive(Debug)]
 pub enum ConsoleError {
     Input(String),
     Io(std::io::Error),
+    Failed(String),
 }
 
 /// Builds the app and its worker for a setup (no terminal involved, no autosave).
@@ -121,53 +133,86 @@ pub fn run(
     resumed: Option<Session>,
     save: Option<&Path>,
 ) -> Result<Ending, ConsoleError> {
-    let hangup = terminal::hangup_flag();
+    let watchdog = Watchdog::start().map_err(ConsoleError::Io)?;
+    let mut input = terminal::TtyInput::open().map_err(ConsoleError::Io)?;
     let mut guard = terminal::TerminalGuard::enter().map_err(ConsoleError::Io)?;
     let (mut app, mut worker) = launch(setup, resumed, save).map_err(ConsoleError::Input)?;
+    watchdog.watch(worker.stopper());
     let autosave = save.is_some();
-    let result = run_loop(&mut guard.terminal, &mut app, &mut worker, || {
-        terminal::raised(&hangup)
-    });
+    let result = run_loop(
+        &mut guard.terminal,
+        &mut app,
+        &mut worker,
+        &mut input,
+        || watchdog.begun(),
+    );
+    match &result {
+        Ok(Ending::Signal) => watchdog.park(Why::HungUp),
+        Ok(Ending::HungUp) => watchdog.park(Why::HungUp),
+        // A write or read that failed because the terminal went away.
+        Err(_) if watchdog.begun() || input.hung_up() => watchdog.park(Why::HungUp),
+        _ => {}
+    }
     drop(guard);
     if autosave {
         app.request_save(None);
         settle(&mut app, &mut worker);
     }
-    result.map_err(ConsoleError::Io)
+    if watchdog.begun() {
+        // A signal came while saving: the watchdog ends the process.
+        watchdog.park(Why::HungUp);
+    }
+    match result {
+        Ok(Ending::Failed) => Err(ConsoleError::Failed(
+            app.failure.clone().unwrap_or_default(),
+        )),
+        other => other.map_err(ConsoleError::Io),
+    }
 }
 
-/// The main loop: draw, wait briefly for a key, feed replies and time, repeat.
+/// The main loop: draw, wait briefly for input, feed replies and time, repeat. Ends on
+/// quit, on a failure once it was shown and a key pressed, when the input hangs up, or
+/// when `stopping` says so (then nothing more is drawn).
 pub fn run_loop<B: Backend>(
     terminal: &mut Terminal<B>,
     app: &mut App,
     worker: &mut Worker,
-    interrupted: impl Fn() -> bool,
+    input: &mut impl Input,
+    stopping: impl Fn() -> bool,
 ) -> std::io::Result<Ending>
 where
-    B::Error: Into<std::io::Error>,
+    B::Error: std::error::Error + Send + Sync + 'static,
 {
     let frame = Duration::from_millis(25);
     let mut last = Instant::now();
     loop {
-        terminal.draw(|f| view::draw(f, app)).map_err(Into::into)?;
-        if app.quit {
-            return Ok(Ending::Quit);
-        }
-        if interrupted() {
+        if stopping() {
             return Ok(Ending::Signal);
         }
-        if event::poll(frame)? {
-            // Take every key already queued before drawing again.
-            loop {
-                match event::read()? {
-                    TermEvent::Key(k) => app.handle(Msg::Key(k)),
-                    TermEvent::Resize(..) => terminal.autoresize().map_err(Into::into)?,
-                    _ => {}
-                }
-                if !event::poll(Duration::ZERO)? {
-                    break;
+        terminal
+            .draw(|f| view::draw(f, app))
+            .map_err(std::io::Error::other)?;
+        if app.quit {
+            return Ok(if app.failure.is_some() {
+                Ending::Failed
+            } else {
+                Ending::Quit
+            });
+        }
+        match input.wait(frame)? {
+            Polled::Events(events) => {
+                for e in events {
+                    match e {
+                        TermEvent::Key(k) => app.handle(Msg::Key(k)),
+                        TermEvent::Resize(..) => {
+                            terminal.autoresize().map_err(std::io::Error::other)?
+                        }
+                        _ => {}
+                    }
                 }
             }
+            Polled::Idle => {}
+            Polled::HungUp => return Ok(Ending::HungUp),
         }
         pump(app, worker);
         let ms = last.elapsed().as_millis() as u64;

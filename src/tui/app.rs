@@ -4,6 +4,14 @@
 //! updates the state; commands for the session thread collect in an outbox that the main
 //! loop (or a test, or the headless player) drains with [`App::take_commands`]. Time enters
 //! only through `Msg::Tick`, so a scripted run is exactly repeatable.
+//!
+//! Every key counts: a key for the turn pressed while the step it acts on is being
+//! computed (an answer or a seat switch in flight) is queued and applied, in order, once
+//! the worker has answered; keys left over when the turn they were typed for has ended (the
+//! next step is another seat's) are dropped with a note. Editing a composed query never
+//! waits: its predicted value follows when the worker has scored it.
+
+use std::collections::VecDeque;
 
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyEventKind, KeyModifiers};
 
@@ -114,6 +122,11 @@ pub struct Flash {
 /// Pace steps for simulated seats, in milliseconds per round.
 pub const PACES: [u64; 7] = [0, 100, 250, 500, 1000, 2000, 4000];
 
+/// How long a failure stays on screen if no key is pressed, in milliseconds.
+pub const FAILURE_LINGER_MS: u64 = 60_000;
+/// Keys within this many milliseconds of a failure were typed before it was shown.
+const FAILURE_KEY_GRACE_MS: u64 = 300;
+
 /// Everything the console shows; see the module docs.
 #[derive(Debug, Clone)]
 pub struct App {
@@ -143,6 +156,16 @@ pub struct App {
     pub busy_ms: u64,
     pub spinner: usize,
     pub quit: bool,
+    /// The session cannot go on (its thread stopped, or a simulated seat cannot move): the
+    /// message is shown and the console ends (exit 1) at a key or after
+    /// [`FAILURE_LINGER_MS`].
+    pub failure: Option<String>,
+    failure_ms: u64,
+    /// Commands in flight that move the pending step, oldest first: `true` for a
+    /// simulated seat's step.
+    stepping: VecDeque<bool>,
+    /// Turn keys typed while a step was in flight, with the seat whose step was pending.
+    typeahead: VecDeque<(Option<usize>, Action)>,
     sim_wait_ms: u64,
     /// Milliseconds the current human step has been shown (its response time).
     turn_ms: u64,
@@ -212,6 +235,10 @@ impl App {
             busy_ms: 0,
             spinner: 0,
             quit: false,
+            failure: None,
+            failure_ms: 0,
+            stepping: VecDeque::new(),
+            typeahead: VecDeque::new(),
             sim_wait_ms: 0,
             turn_ms: 0,
             turn_seen: 0,
@@ -273,14 +300,89 @@ impl App {
             Msg::Tick(ms) => self.on_tick(ms),
             Msg::Worker(reply) => self.on_reply(reply),
         }
+        self.apply_typeahead();
+    }
+
+    /// Turn keys still queued behind a step in flight.
+    pub fn typeahead(&self) -> usize {
+        self.typeahead.len()
     }
 
     fn send(&mut self, command: Command) {
+        if self.failure.is_some() {
+            return;
+        }
+        match &command {
+            Command::Score { .. } | Command::Save(_) => {}
+            Command::Submit(r) => self.stepping.push_back(*r == Response::Simulated),
+            Command::SetSeatKind(..) | Command::Restart(_) => self.stepping.push_back(false),
+        }
         self.busy += 1;
         self.outbox.push(command);
     }
 
+    /// A key for the turn: applied now, or queued while the step it acts on is computing.
+    fn turn_key(&mut self, action: Action) {
+        let pending = self.view.current_seat();
+        let person = pending.is_some_and(|s| self.view.seats[s].kind == SeatKind::Human);
+        if !self.stepping.is_empty() || !self.typeahead.is_empty() {
+            // A key during a simulated seat's step acts on nothing, as it would when idle.
+            if person {
+                self.typeahead.push_back((pending, action));
+            }
+            return;
+        }
+        self.on_turn_key(action);
+    }
+
+    /// Applies queued turn keys, in order, while no step is in flight.
+    fn apply_typeahead(&mut self) {
+        while self.stepping.is_empty()
+            && !self.help
+            && matches!(self.screen, Screen::Session | Screen::Handoff { .. })
+        {
+            let Some((seat, action)) = self.typeahead.pop_front() else {
+                return;
+            };
+            if seat != self.view.current_seat() || self.human_seat().is_none() {
+                let unused = self.typeahead.len() + 1;
+                self.typeahead.clear();
+                let note = format!(
+                    "{unused} key{} typed for the last turn not used",
+                    if unused == 1 { "" } else { "s" }
+                );
+                match &mut self.flash {
+                    Some(f) => f.text = format!("{} ({note})", f.text),
+                    None => self.flash(FlashKind::Info, note),
+                }
+                return;
+            }
+            self.on_turn_key(action);
+        }
+    }
+
+    /// The session cannot go on: say so, stop computing, and leave at the next key.
+    fn fail(&mut self, message: String) {
+        self.flash(
+            FlashKind::Error,
+            format!("{message} — press any key to leave"),
+        );
+        self.failure = Some(message);
+        self.failure_ms = 0;
+        self.busy = 0;
+        self.busy_ms = 0;
+        self.stepping.clear();
+        self.typeahead.clear();
+        self.outbox.clear();
+    }
+
     fn on_key(&mut self, key: KeyEvent) {
+        if self.failure.is_some() {
+            if self.failure_ms >= FAILURE_KEY_GRACE_MS {
+                self.quit = true;
+            }
+            return;
+        }
         if let Screen::Setup(form) = &mut self.screen {
             if key.code == KeyCode::Char('c') && key.modifiers.contains(KeyModifiers::CONTROL) {
                 self.quit = true;
@@ -330,7 +432,7 @@ impl App {
                 self.tab = Tab::ALL[(i + 1) % Tab::ALL.len()];
             }
             Action::Setup => self.screen = Screen::Setup(SetupForm::from_app(self)),
-            _ => self.on_turn_key(action),
+            _ => self.turn_key(action),
         }
     }
 
@@ -346,15 +448,6 @@ impl App {
         let Some(seat) = self.human_seat() else {
             return;
         };
-        if self.busy > 0 {
-            if matches!(action, Action::PreferA | Action::PreferB | Action::CantTell) {
-                self.flash(
-                    FlashKind::Warning,
-                    "still computing — try again in a moment",
-                );
-            }
-            return;
-        }
         let preference = match action {
             Action::PreferA => Some(Preference::A),
             Action::PreferB => Some(Preference::B),
@@ -514,6 +607,13 @@ impl App {
     }
 
     fn on_tick(&mut self, ms: u64) {
+        if self.failure.is_some() {
+            self.failure_ms += ms;
+            if self.failure_ms >= FAILURE_LINGER_MS {
+                self.quit = true;
+            }
+            return;
+        }
         if self.busy > 0 {
             self.busy_ms += ms;
             self.spinner = self.spinner.wrapping_add(1);
@@ -538,7 +638,16 @@ impl App {
     }
 
     fn on_reply(&mut self, reply: Reply) {
+        if self.failure.is_some() {
+            return;
+        }
         self.busy = self.busy.saturating_sub(1);
+        let simulated_step = match reply {
+            Reply::Update { .. } | Reply::Error { .. } => {
+                self.stepping.pop_front().unwrap_or(false)
+            }
+            _ => false,
+        };
         match reply {
             Reply::Update { events, view } => {
                 let round_changed = view.round != self.view.round;
@@ -567,9 +676,21 @@ impl App {
             }
             Reply::Saved(Err(message)) => self.flash(FlashKind::Error, message),
             Reply::Error { message, view } => {
+                // A simulated seat's step that failed left the session as it was; trying
+                // again would fail the same way.
+                let stuck = simulated_step
+                    && view.round == self.view.round
+                    && view.pending == self.view.pending;
                 self.view = *view;
-                self.flash(FlashKind::Error, message);
+                if stuck {
+                    self.fail(format!(
+                        "a simulated seat could not take its turn: {message}"
+                    ));
+                } else {
+                    self.flash(FlashKind::Error, message);
+                }
             }
+            Reply::Failed(message) => self.fail(message),
         }
     }
 
@@ -703,6 +824,7 @@ impl App {
                 self.compose = None;
                 self.slate_index = 0;
                 self.turn_seen = 0;
+                self.typeahead.clear();
                 self.screen = Screen::Session;
                 self.send(Command::Restart(Box::new((self.scenario.clone(), config))));
             }

@@ -1,12 +1,39 @@
-//! Owning the terminal: raw mode and the alternate screen on entry, restored on every way
-//! out — quit, error, panic (ratatui's hook) and SIGHUP/SIGTERM (a dropped SSH connection),
-//! which set a flag the main loop checks between frames.
+//! Owning the terminal, reading it safely, and leaving it on every way out.
+//!
+//! * [`TerminalGuard`]: raw mode and the alternate screen on entry, restored when dropped
+//!   (quit, error) and by ratatui's panic hook (a panic on the main thread). A panic on the
+//!   session thread leaves the terminal alone: the console reports it itself.
+//! * [`TtyInput`]: the main loop's input. crossterm 0.29 spins for ever on a tty that has
+//!   hung up — its event source retries `read` returning 0 (or `EIO`) without end, so
+//!   `event::poll` never returns, whatever its timeout (crossterm issue #793). So the tty
+//!   is polled here first (rustix `poll`, which reports `POLLHUP` at once on a hung-up
+//!   tty) and crossterm is asked for events only when the tty has bytes and has not hung
+//!   up. crossterm keeps doing what it does well — parsing escape sequences into keys — and
+//!   never waits on the tty itself. Reading and parsing the bytes here would close the
+//!   last, tiny window (the tty hanging up between our poll and crossterm's read) but
+//!   means keeping a parser of our own in step with every terminal; the [`Watchdog`]
+//!   covers that window instead.
+//! * [`Watchdog`]: ends the process on SIGHUP, SIGTERM or SIGINT (a signal thread,
+//!   `signal_hook::iterator::Signals`) or when the tty hangs up (a thread blocked in `poll`
+//!   on it, which costs nothing while it waits), whatever the main loop is doing — even
+//!   stuck inside crossterm. It asks the session thread to stop between commands and
+//!   write its final save, waits for that with a bound (the save on disk already holds the
+//!   last completed step, so a seat still computing loses nothing but that computation),
+//!   takes the store's write lock so no write is cut in half, restores what it can of the
+//!   terminal and calls `std::process::exit(130)`: within [`EXIT_WITHIN`] of the signal or
+//!   hang-up.
 
-use std::io;
+use std::io::{self, Write};
+use std::os::fd::{AsFd, BorrowedFd, OwnedFd};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
 
+use ratatui::crossterm::event::{self, Event};
 use ratatui::DefaultTerminal;
+use rustix::event::{PollFd, PollFlags, Timespec};
+
+use super::worker::{self, Stopper};
 
 /// The terminal in raw mode; restored when dropped.
 pub struct TerminalGuard {
@@ -18,6 +45,7 @@ impl TerminalGuard {
     /// not a terminal.
     pub fn enter() -> io::Result<Self> {
         let terminal = ratatui::try_init()?;
+        worker::quiet_session_panics();
         Ok(TerminalGuard { terminal })
     }
 }
@@ -29,20 +57,262 @@ impl Drop for TerminalGuard {
     }
 }
 
-/// Set by SIGHUP, SIGTERM or SIGINT.
-pub fn hangup_flag() -> Arc<AtomicBool> {
-    let flag = Arc::new(AtomicBool::new(false));
-    for signal in [
-        signal_hook::consts::SIGHUP,
-        signal_hook::consts::SIGTERM,
-        signal_hook::consts::SIGINT,
-    ] {
-        // Registration fails only for forbidden signals, which these are not.
-        let _ = signal_hook::flag::register(signal, Arc::clone(&flag));
-    }
-    flag
+/// What waiting for input brought.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Polled {
+    /// Every event that had arrived, in order.
+    Events(Vec<Event>),
+    /// Nothing within the timeout.
+    Idle,
+    /// The terminal has gone away (the tty hung up).
+    HungUp,
 }
 
-pub fn raised(flag: &AtomicBool) -> bool {
-    flag.load(Ordering::Relaxed)
+/// Where the main loop's input comes from: the terminal, or a test's script.
+pub trait Input {
+    /// Waits up to `timeout` for input.
+    fn wait(&mut self, timeout: Duration) -> io::Result<Polled>;
+}
+
+/// The tty crossterm reads from: stdin if it is a terminal, else `/dev/tty` (as crossterm
+/// chooses).
+enum Tty {
+    Stdin,
+    Opened(OwnedFd),
+}
+
+impl Tty {
+    fn open() -> io::Result<Self> {
+        if rustix::termios::isatty(rustix::stdio::stdin()) {
+            Ok(Tty::Stdin)
+        } else {
+            let file = std::fs::File::options()
+                .read(true)
+                .write(true)
+                .open("/dev/tty")?;
+            Ok(Tty::Opened(file.into()))
+        }
+    }
+
+    fn fd(&self) -> BorrowedFd<'_> {
+        match self {
+            Tty::Stdin => rustix::stdio::stdin(),
+            Tty::Opened(fd) => fd.as_fd(),
+        }
+    }
+}
+
+const GONE: PollFlags = PollFlags::HUP.union(PollFlags::ERR).union(PollFlags::NVAL);
+
+/// Polls `fds` for `events` (hang-ups are always reported); `None` waits for ever.
+fn poll_fds(fds: &[BorrowedFd<'_>], events: PollFlags, timeout: Option<Duration>) -> PollFlags {
+    let deadline = timeout.map(|t| Instant::now() + t);
+    loop {
+        let mut polls: Vec<PollFd<'_>> = fds
+            .iter()
+            .map(|fd| PollFd::from_borrowed_fd(*fd, events))
+            .collect();
+        let left = deadline.map(|d| d.saturating_duration_since(Instant::now()));
+        let spec = left.map(|l| Timespec {
+            tv_sec: l.as_secs() as _,
+            tv_nsec: l.subsec_nanos() as _,
+        });
+        match rustix::event::poll(&mut polls, spec.as_ref()) {
+            Ok(_) => {
+                return polls
+                    .iter()
+                    .fold(PollFlags::empty(), |acc, p| acc | p.revents())
+            }
+            Err(rustix::io::Errno::INTR) => continue,
+            // A poll that cannot be made: treat as gone, not as a busy loop.
+            Err(_) => return PollFlags::HUP,
+        }
+    }
+}
+
+/// The terminal's input, read through crossterm only when the tty has bytes for it.
+pub struct TtyInput {
+    tty: Tty,
+}
+
+impl TtyInput {
+    pub fn open() -> io::Result<Self> {
+        Ok(TtyInput { tty: Tty::open()? })
+    }
+
+    /// Whether the tty has hung up (never waits).
+    pub fn hung_up(&self) -> bool {
+        poll_fds(&[self.tty.fd()], PollFlags::empty(), Some(Duration::ZERO)).intersects(GONE)
+    }
+}
+
+impl Input for TtyInput {
+    fn wait(&mut self, timeout: Duration) -> io::Result<Polled> {
+        let ready = poll_fds(&[self.tty.fd()], PollFlags::IN, Some(timeout));
+        if ready.intersects(GONE) {
+            return Ok(Polled::HungUp);
+        }
+        // The tty is there: take every event crossterm has now, without letting it wait.
+        // This runs even when the tty has no bytes, so that crossterm's resize signal is
+        // taken as it comes: its poll is edge-triggered, and when the signal and the tty
+        // are reported together it returns the resize and forgets the tty, whose bytes then
+        // wait for the next key.
+        let mut events = Vec::new();
+        while events.len() < 1024 && event::poll(Duration::ZERO)? {
+            events.push(event::read()?);
+        }
+        if events.is_empty() {
+            if ready.contains(PollFlags::IN) {
+                // Bytes crossterm no longer sees (above): they come with the next key.
+                // Don't spin on them meanwhile.
+                std::thread::sleep(timeout);
+            }
+            return Ok(Polled::Idle);
+        }
+        Ok(Polled::Events(events))
+    }
+}
+
+/// From a signal or a hang-up to the end of the process, at most this long.
+pub const EXIT_WITHIN: Duration = Duration::from_millis(1500);
+/// How long the session thread has to write its final save.
+const SAVE_WAIT: Duration = Duration::from_millis(900);
+/// How long a save or log write under way may still take.
+const WRITE_WAIT: Duration = Duration::from_millis(1100);
+/// How long the main loop has to notice and stand still before the terminal is restored.
+const PARK_WAIT: Duration = Duration::from_millis(200);
+
+/// Why the console is ending from outside.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Why {
+    Signal(i32),
+    HungUp,
+}
+
+struct Shared {
+    begun: AtomicBool,
+    /// The main loop has stopped drawing.
+    parked: AtomicBool,
+    stopper: Mutex<Option<Stopper>>,
+}
+
+/// Ends the process on a signal or a hang-up (see the module docs).
+#[derive(Clone)]
+pub struct Watchdog {
+    shared: Arc<Shared>,
+}
+
+impl Watchdog {
+    /// Starts the signal thread and the hang-up thread.
+    pub fn start() -> io::Result<Self> {
+        let watchdog = Watchdog {
+            shared: Arc::new(Shared {
+                begun: AtomicBool::new(false),
+                parked: AtomicBool::new(false),
+                stopper: Mutex::new(None),
+            }),
+        };
+        let mut signals = signal_hook::iterator::Signals::new([
+            signal_hook::consts::SIGHUP,
+            signal_hook::consts::SIGTERM,
+            signal_hook::consts::SIGINT,
+        ])?;
+        let w = watchdog.clone();
+        std::thread::Builder::new()
+            .name("tomteach-signals".into())
+            .spawn(move || {
+                if let Some(signal) = signals.forever().next() {
+                    w.end(Why::Signal(signal));
+                }
+            })?;
+        let tty = Tty::open()?;
+        let w = watchdog.clone();
+        std::thread::Builder::new()
+            .name("tomteach-hangup".into())
+            .spawn(move || {
+                // stdout too: the screen may be on another tty than the keys.
+                let stdout = rustix::stdio::stdout();
+                let mut fds = vec![tty.fd()];
+                if rustix::termios::isatty(stdout) {
+                    fds.push(stdout);
+                }
+                // Hang-ups are reported with no events asked for: this waits for one only.
+                while !poll_fds(&fds, PollFlags::empty(), None).intersects(GONE) {}
+                w.end(Why::HungUp);
+            })?;
+        Ok(watchdog)
+    }
+
+    /// The session thread to stop and save when the end comes.
+    pub fn watch(&self, stopper: Stopper) {
+        *self
+            .shared
+            .stopper
+            .lock()
+            .unwrap_or_else(|e| e.into_inner()) = Some(stopper);
+    }
+
+    /// Whether the end has begun (the main loop then stops drawing).
+    pub fn begun(&self) -> bool {
+        self.shared.begun.load(Ordering::SeqCst)
+    }
+
+    /// Called by the main thread: it stands still (for ever) while the end runs; the end is
+    /// begun for `why` unless it already was.
+    pub fn park(&self, why: Why) -> ! {
+        self.shared.parked.store(true, Ordering::SeqCst);
+        self.end(why)
+    }
+
+    /// Ends the process (status 130) if no other thread is already doing so; else waits
+    /// for that.
+    fn end(&self, why: Why) -> ! {
+        if self.shared.begun.swap(true, Ordering::SeqCst) {
+            loop {
+                std::thread::park();
+            }
+        }
+        let start = Instant::now();
+        let stopper = self
+            .shared
+            .stopper
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clone();
+        let saved = stopper.and_then(|s| {
+            s.request();
+            s.wait_saved(start + SAVE_WAIT)
+        });
+        // Held until the process ends: no save or log write can start or be cut short.
+        let writes = worker::hold_store_writes(start + WRITE_WAIT);
+        while !self.shared.parked.load(Ordering::SeqCst) && start.elapsed() < PARK_WAIT {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        let note = match (why, &saved) {
+            (Why::HungUp, _) => None,
+            (Why::Signal(_), Some(Ok(path))) => Some(format!(
+                "tomteach: stopped by a signal; the session is saved in {}",
+                path.display()
+            )),
+            (Why::Signal(_), _) => Some(
+                "tomteach: stopped by a signal; the autosave holds the last completed step"
+                    .to_string(),
+            ),
+        };
+        // Restoring writes to the terminal, which may block on a stalled connection: do it
+        // on a thread of its own and wait only so long.
+        let (tx, rx) = std::sync::mpsc::channel();
+        let _ = std::thread::Builder::new()
+            .name("tomteach-restore".into())
+            .spawn(move || {
+                let _ = ratatui::try_restore();
+                if let Some(note) = note {
+                    let _ = writeln!(io::stderr(), "{note}");
+                }
+                let _ = tx.send(());
+            });
+        let _ = rx.recv_timeout(EXIT_WITHIN.saturating_sub(start.elapsed()));
+        std::mem::forget(writes);
+        std::process::exit(130)
+    }
 }

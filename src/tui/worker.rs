@@ -7,11 +7,23 @@
 //!
 //! With a [`Store`], the worker autosaves: after every command that changed the session
 //! (an applied constraint, a can't-tell, a seat switched) it appends the new events to the
-//! event log and rewrites the save atomically.
+//! event log and rewrites the save atomically. The save on disk therefore always holds the
+//! last completed step, even while the next one is being computed.
+//!
+//! Ending from outside: a [`Stopper`] (taken with [`Worker::stopper`]) asks the thread to
+//! stop between commands and write a final save; whoever asked waits for it with a bound
+//! ([`Stopper::wait_saved`]) and, before ending the process, takes [`hold_store_writes`]
+//! so that no save or log write is cut in half. A command that panics ends the thread
+//! with [`Reply::Failed`]; the session it was changing is not saved (it may be half
+//! changed), so the autosave of the last completed step stands.
 
+use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
-use std::sync::mpsc::{channel, Receiver, Sender, TryRecvError};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{channel, Receiver, RecvTimeoutError, Sender, TryRecvError};
+use std::sync::{Arc, Condvar, Mutex, MutexGuard, TryLockError};
 use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
 
 use nalgebra::DVector;
 
@@ -127,6 +139,116 @@ pub enum Reply {
         message: String,
         view: Box<SessionView>,
     },
+    /// The session thread stopped (a command panicked, or the thread is gone): nothing
+    /// more will be answered. The autosave holds the last completed step.
+    Failed(String),
+}
+
+/// The name of the thread that owns the session.
+pub const SESSION_THREAD: &str = "tomteach-session";
+
+/// Held by every save and log write, so that the process can end between writes.
+static STORE_WRITES: Mutex<()> = Mutex::new(());
+
+fn writing<T>(write: impl FnOnce() -> T) -> T {
+    let _guard = STORE_WRITES.lock().unwrap_or_else(|e| e.into_inner());
+    write()
+}
+
+/// Waits (until `deadline`) for any save or log write under way to finish and keeps new
+/// ones from starting while the guard lives; `None` if a write is still going at the
+/// deadline. Taken just before the process ends.
+pub fn hold_store_writes(deadline: Instant) -> Option<MutexGuard<'static, ()>> {
+    loop {
+        match STORE_WRITES.try_lock() {
+            Ok(guard) => return Some(guard),
+            Err(TryLockError::Poisoned(e)) => return Some(e.into_inner()),
+            Err(TryLockError::WouldBlock) if Instant::now() >= deadline => return None,
+            Err(TryLockError::WouldBlock) => std::thread::sleep(Duration::from_millis(5)),
+        }
+    }
+}
+
+/// How often an idle session thread looks for a stop request.
+const STOP_CHECK: Duration = Duration::from_millis(20);
+
+#[derive(Default)]
+struct StopState {
+    requested: AtomicBool,
+    /// The final save's outcome, once the thread has stopped.
+    saved: Mutex<Option<Result<PathBuf, String>>>,
+    done: Condvar,
+}
+
+impl StopState {
+    fn finish(&self, outcome: Result<PathBuf, String>) {
+        let mut saved = self.saved.lock().unwrap_or_else(|e| e.into_inner());
+        *saved = Some(outcome);
+        self.done.notify_all();
+    }
+}
+
+/// Asks a session thread to stop between commands and write its final save.
+#[derive(Clone)]
+pub struct Stopper(Arc<StopState>);
+
+impl Stopper {
+    /// The thread finishes the command it is running (if any), answers no more and writes
+    /// the final save.
+    pub fn request(&self) {
+        self.0.requested.store(true, Ordering::SeqCst);
+    }
+
+    /// Waits until `deadline` for the final save: its outcome, or `None` if the thread is
+    /// still computing (then the autosave of the last completed step stands).
+    pub fn wait_saved(&self, deadline: Instant) -> Option<Result<PathBuf, String>> {
+        let mut saved = self.0.saved.lock().unwrap_or_else(|e| e.into_inner());
+        loop {
+            if let Some(outcome) = saved.as_ref() {
+                return Some(outcome.clone());
+            }
+            let left = deadline.checked_duration_since(Instant::now())?;
+            saved = self
+                .0
+                .done
+                .wait_timeout(saved, left)
+                .unwrap_or_else(|e| e.into_inner())
+                .0;
+        }
+    }
+}
+
+/// The text of a panic's payload.
+fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = payload.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = payload.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "a panic".to_string()
+    }
+}
+
+std::thread_local! {
+    /// Where the session thread panicked, recorded by [`quiet_session_panics`]'s hook.
+    static PANIC_AT: std::cell::RefCell<Option<String>> = const { std::cell::RefCell::new(None) };
+}
+
+/// Replaces the panic hook so that a panic on the session thread prints nothing (the
+/// terminal is in raw mode on the alternate screen; the console reports the failure
+/// itself) and leaves the terminal alone; panics elsewhere go to the previous hook.
+pub fn quiet_session_panics() {
+    let previous = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if std::thread::current().name() == Some(SESSION_THREAD) {
+            let at = info
+                .location()
+                .map(|l| format!("{}:{}", l.file(), l.line()));
+            PANIC_AT.with(|p| *p.borrow_mut() = at);
+        } else {
+            previous(info);
+        }
+    }));
 }
 
 /// What the worker thread owns: the session, its scenario and its autosave.
@@ -146,15 +268,11 @@ pub fn execute(held: &mut Held, command: Command) -> Reply {
     } = held;
     let result = match command {
         Command::Save(path) => {
-            return Reply::Saved(match (path, store.as_mut()) {
-                (Some(path), _) => save::write(&path, session, scenario)
+            return Reply::Saved(match path {
+                Some(path) => writing(|| save::write(&path, session, scenario))
                     .map(|()| path)
                     .map_err(|e| e.to_string()),
-                (None, Some(store)) => store
-                    .record(session, scenario, &[])
-                    .map(|()| store.path().to_path_buf())
-                    .map_err(|e| e.to_string()),
-                (None, None) => Err("autosave is off".into()),
+                None => final_save(session, scenario, store.as_mut()),
             });
         }
         Command::Submit(r) => session.submit(r),
@@ -183,7 +301,7 @@ pub fn execute(held: &mut Held, command: Command) -> Reply {
                     *scenario = new_scenario;
                     if let Some(st) = store.as_mut() {
                         let dir = st.path().parent().map(PathBuf::from).unwrap_or_default();
-                        if let Err(e) = st.switch(&new_save_path(&dir)) {
+                        if let Err(e) = writing(|| st.switch(&new_save_path(&dir))) {
                             *store = None;
                             return Reply::Error {
                                 message: format!("autosave stopped: {e}"),
@@ -198,7 +316,7 @@ pub fn execute(held: &mut Held, command: Command) -> Reply {
         }
     };
     let saved = match (&result, store.as_mut()) {
-        (Ok(events), Some(st)) => st.record(session, scenario, events),
+        (Ok(events), Some(st)) => writing(|| st.record(session, scenario, events)),
         _ => Ok(()),
     };
     let view = Box::new(SessionView::of(session));
@@ -215,25 +333,84 @@ pub fn execute(held: &mut Held, command: Command) -> Reply {
     }
 }
 
+/// Rewrites the autosave with the session as it is.
+fn final_save(
+    session: &Session,
+    scenario: &Scenario,
+    store: Option<&mut Store>,
+) -> Result<PathBuf, String> {
+    match store {
+        Some(store) => writing(|| store.record(session, scenario, &[]))
+            .map(|()| store.path().to_path_buf())
+            .map_err(|e| e.to_string()),
+        None => Err("autosave is off".into()),
+    }
+}
+
 /// The handle the UI keeps on the worker thread.
 pub struct Worker {
     commands: Option<Sender<Command>>,
     replies: Receiver<Reply>,
     in_flight: usize,
+    /// The thread is gone and that was reported (as [`Reply::Failed`]).
+    gone: bool,
+    stop: Arc<StopState>,
     thread: Option<JoinHandle<()>>,
 }
 
 impl Worker {
     /// Moves the session (with its scenario and autosave) into a new thread.
-    pub fn spawn(mut held: Held) -> Self {
+    pub fn spawn(held: Held) -> Self {
+        Self::spawn_with(held, execute)
+    }
+
+    /// As [`Worker::spawn`], with `run` in place of [`execute`] for each command (a test
+    /// can make a command fail or panic this way).
+    pub fn spawn_with<F>(mut held: Held, mut run: F) -> Self
+    where
+        F: FnMut(&mut Held, Command) -> Reply + Send + 'static,
+    {
         let (ctx, crx) = channel::<Command>();
         let (rtx, rrx) = channel::<Reply>();
+        let stop = Arc::new(StopState::default());
+        let state = Arc::clone(&stop);
         let thread = std::thread::Builder::new()
-            .name("tomteach-session".into())
-            .spawn(move || {
-                for command in crx {
-                    if rtx.send(execute(&mut held, command)).is_err() {
-                        break;
+            .name(SESSION_THREAD.into())
+            .spawn(move || loop {
+                if state.requested.load(Ordering::SeqCst) {
+                    let Held {
+                        session,
+                        scenario,
+                        store,
+                    } = &mut held;
+                    state.finish(final_save(session, scenario, store.as_mut()));
+                    return;
+                }
+                let command = match crx.recv_timeout(STOP_CHECK) {
+                    Ok(c) => c,
+                    Err(RecvTimeoutError::Timeout) => continue,
+                    Err(RecvTimeoutError::Disconnected) => return,
+                };
+                if state.requested.load(Ordering::SeqCst) {
+                    continue;
+                }
+                match catch_unwind(AssertUnwindSafe(|| run(&mut held, command))) {
+                    Ok(reply) => {
+                        if rtx.send(reply).is_err() {
+                            return;
+                        }
+                    }
+                    Err(payload) => {
+                        let mut message = panic_text(payload.as_ref());
+                        if let Some(at) = PANIC_AT.with(|p| p.borrow_mut().take()) {
+                            message.push_str(&format!(" (at {at})"));
+                        }
+                        state.finish(Err(format!("the session thread panicked: {message}")));
+                        let _ = rtx.send(Reply::Failed(format!(
+                            "the session thread panicked: {message}"
+                        )));
+                        // The session may be half changed: it is dropped unsaved.
+                        return;
                     }
                 }
             })
@@ -242,15 +419,39 @@ impl Worker {
             commands: Some(ctx),
             replies: rrx,
             in_flight: 0,
+            gone: false,
+            stop,
             thread: Some(thread),
         }
     }
 
+    /// A handle that asks the thread to stop and save (see the module docs).
+    pub fn stopper(&self) -> Stopper {
+        Stopper(Arc::clone(&self.stop))
+    }
+
+    /// The reply for a thread that is gone, once.
+    fn gone_reply(&mut self) -> Option<Reply> {
+        if self.gone || self.in_flight == 0 {
+            self.in_flight = 0;
+            return None;
+        }
+        self.gone = true;
+        self.in_flight = 0;
+        Some(Reply::Failed(
+            "the session thread stopped without answering".into(),
+        ))
+    }
+
     pub fn send(&mut self, command: Command) {
+        if self.gone {
+            return;
+        }
         if let Some(tx) = &self.commands {
-            if tx.send(command).is_ok() {
-                self.in_flight += 1;
-            }
+            // A send to a thread that is gone counts as in flight: its answer is the
+            // failure reported by the next receive.
+            let _ = tx.send(command);
+            self.in_flight += 1;
         }
     }
 
@@ -262,11 +463,9 @@ impl Worker {
     /// A reply if one is ready (never blocks).
     pub fn try_recv(&mut self) -> Option<Reply> {
         match self.replies.try_recv() {
-            Ok(r) => {
-                self.in_flight -= 1;
-                Some(r)
-            }
-            Err(TryRecvError::Empty | TryRecvError::Disconnected) => None,
+            Ok(r) => Some(self.received(r)),
+            Err(TryRecvError::Empty) => None,
+            Err(TryRecvError::Disconnected) => self.gone_reply(),
         }
     }
 
@@ -275,16 +474,22 @@ impl Worker {
         let mut out = Vec::new();
         while self.in_flight > 0 {
             match self.replies.recv() {
-                Ok(r) => {
-                    self.in_flight -= 1;
-                    out.push(r);
-                }
-                Err(_) => {
-                    self.in_flight = 0;
-                }
+                Ok(r) => out.push(self.received(r)),
+                Err(_) => out.extend(self.gone_reply()),
             }
         }
         out
+    }
+
+    fn received(&mut self, reply: Reply) -> Reply {
+        if matches!(reply, Reply::Failed(_)) {
+            // Nothing after a failure is answered.
+            self.gone = true;
+            self.in_flight = 0;
+        } else {
+            self.in_flight = self.in_flight.saturating_sub(1);
+        }
+        reply
     }
 }
 

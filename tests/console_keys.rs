@@ -1,0 +1,317 @@
+//! Every key counts, and a session that cannot go on says so: the console's state machine
+//! and main loop driven headless (real key events, a `TestBackend`, scripted input), with
+//! a worker that can be made to fail.
+
+use std::collections::VecDeque;
+use std::time::{Duration, Instant};
+
+use ratatui::backend::TestBackend;
+use ratatui::crossterm::event::Event;
+use ratatui::Terminal;
+
+use tomteach::core::reduction::EmdPoints;
+use tomteach::persist::save;
+use tomteach::persist::store::Store;
+use tomteach::sim::session::{Event as SessionEvent, Pending, Response, Session};
+use tomteach::sim::Condition;
+use tomteach::tui::app::{App, Msg};
+use tomteach::tui::args::{parse_seats, ConsoleSetup, SessionArgs};
+use tomteach::tui::keymap::Key;
+use tomteach::tui::terminal::{Input, Polled};
+use tomteach::tui::worker::{execute, Command, Held, Reply, SessionView, Worker};
+use tomteach::tui::{run_loop, settle, Ending};
+
+fn setup(seats: &str) -> ConsoleSetup {
+    let args = SessionArgs {
+        seats: Some(parse_seats(seats).unwrap()),
+        condition: Some(Condition::Tom2),
+        particles: Some(300),
+        rounds: Some(8),
+        emd_points: Some(EmdPoints::Reduced(50)),
+        ..SessionArgs::default()
+    };
+    let mut setup = args.resolve().unwrap();
+    setup.config.statement.scoring_points = EmdPoints::Reduced(50);
+    setup
+}
+
+/// An app and a worker running `run` for each command, autosaved to `save` if given.
+fn console<F>(seats: &str, save: Option<&std::path::Path>, run: F) -> (App, Worker)
+where
+    F: FnMut(&mut Held, Command) -> Reply + Send + 'static,
+{
+    let setup = setup(seats);
+    let session = Session::new(setup.config.clone()).unwrap();
+    let mut store = save.map(|p| Store::open(p).unwrap());
+    if let Some(st) = store.as_mut() {
+        st.record(&session, &setup.scenario, session.history())
+            .unwrap();
+    }
+    let app = App::new(
+        setup.scenario.clone(),
+        setup.config.clone(),
+        SessionView::of(&session),
+        setup.options,
+    );
+    let held = Held {
+        session,
+        scenario: setup.scenario,
+        store,
+    };
+    (app, Worker::spawn_with(held, run))
+}
+
+fn press(app: &mut App, name: &str) {
+    app.handle(Msg::Key(Key::parse(name).unwrap().event()));
+}
+
+/// Sends the app's commands; returns how many.
+fn send(app: &mut App, worker: &mut Worker) -> usize {
+    let commands = app.take_commands();
+    let n = commands.len();
+    for c in commands {
+        worker.send(c);
+    }
+    n
+}
+
+/// Feeds every reply of the commands in flight to the app (not the commands that follow).
+fn answer(app: &mut App, worker: &mut Worker) {
+    for r in worker.wait_idle() {
+        app.handle(Msg::Worker(r));
+    }
+}
+
+#[test]
+fn keys_typed_while_an_answer_computes_are_applied_in_order() {
+    let (mut app, mut w) = console("human:Ana,sim,sim,sim", None, execute);
+    press(&mut app, "Enter");
+    press(&mut app, "a");
+    assert_eq!(send(&mut app, &mut w), 1, "the answer is sent");
+    // While round 1's answer computes: compose round 2's query, move the first feature
+    // three steps, answer.
+    for k in ["e", "Right", "Right", "Right", "a"] {
+        press(&mut app, k);
+    }
+    assert_eq!(app.typeahead(), 5, "the keys wait for the step");
+    assert!(app
+        .flash
+        .as_ref()
+        .is_none_or(|f| !f.text.contains("still computing")));
+    answer(&mut app, &mut w);
+    assert_eq!(app.view.round, 2);
+    assert_eq!(app.typeahead(), 0, "every key was applied");
+    let Pending::Teach { slate, .. } = &app.view.pending else {
+        panic!("round 2 is Ana's to teach: {:?}", app.view.pending);
+    };
+    let start = (slate[0].direction[0] * 10.0).round() / 10.0;
+    let c = app.compose.as_ref().expect("composing");
+    let expected = (((start + 0.3) * 10.0).round() / 10.0).clamp(-1.0, 1.0);
+    assert!((c.values[0] - expected).abs() < 1e-9, "{:?}", c.values);
+    settle(&mut app, &mut w);
+    assert_eq!(app.view.round, 3, "the queued answer landed");
+    assert!(app.compose.is_none());
+}
+
+#[test]
+fn a_burst_of_compose_keys_moves_the_feature_by_every_key() {
+    let (mut app, mut w) = console("human:Ana,sim,sim,sim", None, execute);
+    press(&mut app, "Enter");
+    press(&mut app, "e");
+    settle(&mut app, &mut w);
+    for _ in 0..20 {
+        press(&mut app, "Left");
+    }
+    // Eight Right arrive before any predicted value is back.
+    for _ in 0..8 {
+        press(&mut app, "Right");
+    }
+    let c = app.compose.as_ref().unwrap();
+    assert!((c.values[0] - -0.2).abs() < 1e-9, "{:?}", c.values);
+    press(&mut app, "Right");
+    press(&mut app, "a");
+    settle(&mut app, &mut w);
+    assert_eq!(app.view.round, 2, "the answer after the burst lands");
+}
+
+#[test]
+fn keys_left_when_the_turn_ends_are_dropped_with_a_note() {
+    let (mut app, mut w) = console("human:Ana,sim,sim,sim", None, execute);
+    press(&mut app, "Enter");
+    press(&mut app, "a");
+    settle(&mut app, &mut w);
+    assert_eq!(app.view.round, 2);
+    // Round 2 is Ana's last of her turn; a key typed behind its answer has no step left.
+    press(&mut app, "a");
+    press(&mut app, "Down");
+    assert_eq!(app.typeahead(), 1);
+    settle(&mut app, &mut w);
+    assert_eq!(app.view.round, 3);
+    assert!(app.human_seat().is_none(), "a simulated seat is up");
+    assert_eq!(app.typeahead(), 0);
+    let flash = app.flash.as_ref().unwrap();
+    assert!(
+        flash
+            .text
+            .contains("1 key typed for the last turn not used"),
+        "{}",
+        flash.text
+    );
+}
+
+/// Input from a script: each key once its delay (from the key before) has passed, idle
+/// frames meanwhile, then nothing; an error once the script has been over for `patience`
+/// (so a loop that never ends fails the test).
+struct Script {
+    steps: VecDeque<(Duration, &'static str)>,
+    since: Option<Instant>,
+    over: Option<Instant>,
+    patience: Duration,
+}
+
+impl Input for Script {
+    fn wait(&mut self, timeout: Duration) -> std::io::Result<Polled> {
+        match self.steps.front().copied() {
+            Some((delay, key)) => {
+                let since = *self.since.get_or_insert_with(Instant::now);
+                if since.elapsed() < delay {
+                    std::thread::sleep(timeout);
+                    return Ok(Polled::Idle);
+                }
+                self.steps.pop_front();
+                self.since = Some(Instant::now());
+                Ok(Polled::Events(vec![Event::Key(
+                    Key::parse(key).unwrap().event(),
+                )]))
+            }
+            None => {
+                let over = *self.over.get_or_insert_with(Instant::now);
+                if over.elapsed() > self.patience {
+                    return Err(std::io::Error::other("the script is over"));
+                }
+                std::thread::sleep(timeout);
+                Ok(Polled::Idle)
+            }
+        }
+    }
+}
+
+fn screen(t: &Terminal<TestBackend>) -> String {
+    let buf = t.backend().buffer();
+    let area = buf.area;
+    let mut out = String::new();
+    for y in 0..area.height {
+        for x in 0..area.width {
+            out.push_str(buf[(x, y)].symbol());
+        }
+        out.push('\n');
+    }
+    out
+}
+
+#[test]
+fn a_panicking_worker_is_reported_on_screen_and_ends_the_loop() {
+    let dir = tempfile::tempdir().unwrap();
+    let save_path = dir.path().join("session.json");
+    let (mut app, mut w) = console("human:Ana,sim,sim,sim", Some(&save_path), |held, c| {
+        if matches!(c, Command::Submit(_)) {
+            panic!("the solver exploded");
+        }
+        execute(held, c)
+    });
+    let mut terminal = Terminal::new(TestBackend::new(100, 30)).unwrap();
+    let mut input = Script {
+        steps: VecDeque::from([
+            (Duration::ZERO, "Enter"),
+            (Duration::ZERO, "a"),
+            // The failure is on screen by then; any key leaves.
+            (Duration::from_millis(1500), "x"),
+        ]),
+        since: None,
+        over: None,
+        patience: Duration::from_secs(10),
+    };
+    let ending = run_loop(&mut terminal, &mut app, &mut w, &mut input, || false).unwrap();
+    assert_eq!(ending, Ending::Failed);
+    let message = app.failure.clone().expect("the failure is kept");
+    assert!(message.contains("the solver exploded"), "{message}");
+    let seen = screen(&terminal);
+    assert!(seen.contains("The session stopped"), "{seen}");
+    assert!(seen.contains("the solver exploded"), "{seen}");
+    assert!(seen.contains("Press any key to leave"), "{seen}");
+    assert!(!seen.contains("still computing"), "{seen}");
+    assert_eq!(app.busy, 0, "nothing is left computing");
+    // The autosave holds the last completed step: round 1, Ana to teach.
+    let (_, session) = save::load(&save_path).unwrap();
+    assert_eq!(session.round(), 1);
+    assert!(matches!(session.pending(), Pending::Teach { seat: 0, .. }));
+}
+
+#[test]
+fn a_simulated_seat_that_cannot_move_stops_the_session() {
+    let (mut app, mut w) = console("sim,sim", None, |held, c| match c {
+        Command::Submit(Response::Simulated) => Reply::Error {
+            message: "the assignment did not converge".into(),
+            view: Box::new(SessionView::of(&held.session)),
+        },
+        c => execute(held, c),
+    });
+    app.handle(Msg::Tick(10_000));
+    settle(&mut app, &mut w);
+    let message = app.failure.clone().expect("a failure");
+    assert!(
+        message.contains("a simulated seat could not take its turn")
+            && message.contains("did not converge"),
+        "{message}"
+    );
+    // No retry: ticks send nothing more.
+    app.handle(Msg::Tick(10_000));
+    assert!(app.take_commands().is_empty());
+    // It stays on screen until a key (after a moment) or the linger time.
+    app.handle(Msg::Tick(1_000));
+    press(&mut app, "x");
+    assert!(app.quit);
+}
+
+#[test]
+fn a_stop_request_saves_between_commands_and_never_waits_for_a_computation() {
+    let dir = tempfile::tempdir().unwrap();
+    let save_path = dir.path().join("session.json");
+    // Idle: the final save comes at once.
+    let (_app, w) = console("human:Ana,sim", Some(&save_path), execute);
+    let stopper = w.stopper();
+    stopper.request();
+    let saved = stopper.wait_saved(Instant::now() + Duration::from_secs(5));
+    assert_eq!(saved, Some(Ok(save_path.clone())));
+
+    // Mid-computation: the wait ends at its bound, and the save on disk still holds the
+    // last completed step.
+    let save_path = dir.path().join("busy.json");
+    let (mut app, mut w) = console("human:Ana,sim", Some(&save_path), |held, c| {
+        if matches!(c, Command::Submit(_)) {
+            std::thread::sleep(Duration::from_secs(3));
+        }
+        execute(held, c)
+    });
+    press(&mut app, "Enter");
+    press(&mut app, "a");
+    assert_eq!(send(&mut app, &mut w), 1);
+    std::thread::sleep(Duration::from_millis(100));
+    let stopper = w.stopper();
+    stopper.request();
+    let asked = Instant::now();
+    assert_eq!(
+        stopper.wait_saved(Instant::now() + Duration::from_millis(300)),
+        None
+    );
+    assert!(asked.elapsed() < Duration::from_secs(1));
+    let (_, session) = save::load(&save_path).unwrap();
+    assert_eq!(session.round(), 1);
+    assert!(
+        !session
+            .history()
+            .iter()
+            .any(|e| matches!(e, SessionEvent::Answered { .. })),
+        "the computation in progress is not in the save"
+    );
+}
