@@ -147,6 +147,7 @@ pub fn run(
         || watchdog.begun(),
     );
     match &result {
+        // The watchdog has begun: it ends the process.
         Ok(Ending::Signal) => watchdog.park(Why::HungUp),
         Ok(Ending::HungUp) => watchdog.park(Why::HungUp),
         // A write or read that failed because the terminal went away.

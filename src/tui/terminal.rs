@@ -189,6 +189,15 @@ pub enum Why {
     HungUp,
 }
 
+fn signal_name(signal: i32) -> &'static str {
+    match signal {
+        signal_hook::consts::SIGHUP => "SIGHUP",
+        signal_hook::consts::SIGTERM => "SIGTERM",
+        signal_hook::consts::SIGINT => "SIGINT",
+        _ => "a signal",
+    }
+}
+
 struct Shared {
     begun: AtomicBool,
     /// The main loop has stopped drawing.
@@ -290,14 +299,15 @@ impl Watchdog {
         }
         let note = match (why, &saved) {
             (Why::HungUp, _) => None,
-            (Why::Signal(_), Some(Ok(path))) => Some(format!(
-                "tomteach: stopped by a signal; the session is saved in {}",
+            (Why::Signal(signal), Some(Ok(path))) => Some(format!(
+                "tomteach: stopped by {}; the session is saved in {}",
+                signal_name(signal),
                 path.display()
             )),
-            (Why::Signal(_), _) => Some(
-                "tomteach: stopped by a signal; the autosave holds the last completed step"
-                    .to_string(),
-            ),
+            (Why::Signal(signal), _) => Some(format!(
+                "tomteach: stopped by {}; the autosave holds the last completed step",
+                signal_name(signal)
+            )),
         };
         // Restoring writes to the terminal, which may block on a stalled connection: do it
         // on a thread of its own and wait only so long.
