@@ -83,7 +83,7 @@ pub fn launch(
     };
     if fresh {
         if let Some(st) = store.as_mut() {
-            st.record(&session, &setup.scenario, session.history())
+            worker::writing(|| st.record(&session, &setup.scenario, session.history()))
                 .map_err(|e| e.to_string())?;
         }
     }

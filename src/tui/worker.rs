@@ -150,7 +150,8 @@ pub const SESSION_THREAD: &str = "tomteach-session";
 /// Held by every save and log write, so that the process can end between writes.
 static STORE_WRITES: Mutex<()> = Mutex::new(());
 
-fn writing<T>(write: impl FnOnce() -> T) -> T {
+/// Runs a save or log write under the store-write lock (see [`hold_store_writes`]).
+pub(crate) fn writing<T>(write: impl FnOnce() -> T) -> T {
     let _guard = STORE_WRITES.lock().unwrap_or_else(|e| e.into_inner());
     write()
 }
