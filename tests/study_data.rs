@@ -129,3 +129,45 @@ fn inspect_and_export_refuse_a_bad_file() {
     }
     assert!(!dir.path().join("out.csv").exists());
 }
+
+/// Issue 8, item 5: `inspect` recomputes with the session's own reduction, so for a fresh
+/// save its values equal the saved ones exactly — also right after a statement changed a
+/// model at a turn's start (the saved error is then the one the console reported after it).
+#[test]
+fn inspect_of_a_fresh_save_equals_the_saved_values_exactly() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("s.script"), "wait-turn\nsave s.json\n").unwrap();
+    tomteach()
+        .current_dir(d)
+        .args(["play", "s.script", "--seats", "sim,sim,sim,human:Ana"])
+        .args(["--condition", "tom2", "--particles", "120", "--rounds", "8"])
+        .args(["--emd-points", "40"])
+        .assert()
+        .success();
+    let save: Value = serde_json::from_slice(&std::fs::read(d.join("s.json")).unwrap()).unwrap();
+    assert_eq!(save["round"], 7);
+    let sent: Vec<&Value> = save["history"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["event"] == "statement_sent" && e["round"] == 7)
+        .collect();
+    assert_eq!(sent.len(), 1, "Ana's turn opened with a statement");
+    assert!(sent[0]["reported_emd_after"].is_f64());
+    assert!(save["metrics"][6]["offset"].is_f64());
+    let out = tomteach()
+        .current_dir(d)
+        .args(["inspect", "--json", "s.json"])
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let s: Value = serde_json::from_slice(&out).unwrap();
+    assert_eq!(s["alignment"], s["saved_alignment"]);
+    assert_eq!(s["model_emd"], s["saved_model_emd"]);
+    assert_eq!(s["saved_model_emd"][3], sent[0]["reported_emd_after"]);
+    assert_eq!(s["emd_offset"], save["metrics"][6]["offset"]);
+    assert_eq!(s["emd_points"], save["settings"]["emd_points"]);
+}

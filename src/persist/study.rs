@@ -23,9 +23,10 @@ use serde::Serialize;
 use super::save::SaveFile;
 use crate::core::reduction::{model_error, EmdPoints};
 use crate::core::transport::TransportSolver;
-use crate::sim::session::{Event, Recipient, RoundMetrics, SeatKind, Session};
+use crate::sim::session::{fold_reported_emd, Event, Recipient, RoundMetrics, SeatKind, Session};
 
-/// The reduction offset of recomputed EMDs (fixed, so anyone recomputing gets the same).
+/// The reduction offset of recomputed EMDs for a save that does not record the offset of
+/// its last measurement (older saves).
 pub const RECOMPUTE_OFFSET: f64 = 0.5;
 
 /// One seat in a summary.
@@ -53,11 +54,15 @@ pub struct Summary {
     pub finished: bool,
     pub seed: u64,
     pub emd_points: EmdPoints,
+    /// The reduction offset of the recomputed EMDs: the session's own (that of its last
+    /// measurement) by default, so they equal the saved values exactly.
+    pub emd_offset: f64,
     /// `x̄·x*`, recomputed from the saved learner belief and target.
     pub alignment: f64,
     /// Each seat's `EMD(model ‖ learner)`, recomputed, in seat order.
     pub model_emd: Vec<Option<f64>>,
-    /// The last round's metrics as saved.
+    /// The metrics as saved: the last round's alignment, and each seat's model error as
+    /// the console last reported it (the last round's, or after a statement sent since).
     pub saved_alignment: Option<f64>,
     pub saved_model_emd: Vec<Option<f64>>,
     pub resamples: u64,
@@ -66,8 +71,8 @@ pub struct Summary {
     pub seats: Vec<SeatSummary>,
 }
 
-/// Summarises a loaded save, recomputing the EMDs with `points` (the session's setting
-/// unless overridden).
+/// Summarises a loaded save, recomputing the EMDs with the session's own reduction (the
+/// offset of its last measurement) and `points` (the session's setting unless overridden).
 pub fn summarize(
     path: &Path,
     file: &SaveFile,
@@ -75,12 +80,17 @@ pub fn summarize(
     points: Option<EmdPoints>,
 ) -> Result<Summary, String> {
     let points = points.unwrap_or(session.config().emd_points);
+    let offset = session
+        .metrics()
+        .last()
+        .and_then(|m| m.offset)
+        .unwrap_or(RECOMPUTE_OFFSET);
     let mut solver = TransportSolver::new();
     let mut seats = Vec::new();
     for seat in session.seats() {
         let model_emd = match &seat.model {
             Some(m) => Some(
-                model_error(m, session.learner(), points, RECOMPUTE_OFFSET, &mut solver)
+                model_error(m, session.learner(), points, offset, &mut solver)
                     .map_err(|e| format!("{}: {e}", path.display()))?,
             ),
             None => None,
@@ -96,6 +106,10 @@ pub fn summarize(
     let c = session.config();
     let last = session.metrics().last();
     let counters = session.learner().counters();
+    let mut saved_model_emd = Vec::new();
+    for event in session.history() {
+        fold_reported_emd(&mut saved_model_emd, event);
+    }
     Ok(Summary {
         file: path.display().to_string(),
         version: file.version,
@@ -108,10 +122,11 @@ pub fn summarize(
         finished: session.is_finished(),
         seed: c.seed,
         emd_points: points,
+        emd_offset: offset,
         alignment: session.learner().alignment(session.target()),
         model_emd: seats.iter().map(|s| s.model_emd).collect(),
         saved_alignment: last.map(|m| m.alignment),
-        saved_model_emd: last.map_or_else(Vec::new, |m| m.model_emd.clone()),
+        saved_model_emd,
         resamples: counters.resamples,
         regenerations: counters.regenerations,
         rejected: counters.rejected,
@@ -131,7 +146,7 @@ pub fn summary_text(s: &Summary) -> String {
          rounds played: {} of {}{}\n\
          alignment x̄·x*: {:.4} (recomputed; saved {})\n\
          learner: {} resamples, {} regenerations, {} rejected constraints\n\
-         model EMD per seat (recomputed with {} points):\n",
+         model EMD per seat (recomputed with {} points, offset {}; saved):\n",
         s.file,
         s.version,
         s.scenario,
@@ -152,6 +167,7 @@ pub fn summary_text(s: &Summary) -> String {
             EmdPoints::Reduced(n) => n.to_string(),
             EmdPoints::Full => "all".into(),
         },
+        s.emd_offset,
     );
     for (i, seat) in s.seats.iter().enumerate() {
         let kind = match seat.kind {
@@ -159,11 +175,12 @@ pub fn summary_text(s: &Summary) -> String {
             SeatKind::Simulated => "simulated",
         };
         out.push_str(&format!(
-            "  {} {:<12} {:<9} {}",
+            "  {} {:<12} {:<9} {}; saved {}",
             i + 1,
             seat.name,
             kind,
-            emd_text(seat.model_emd)
+            emd_text(seat.model_emd),
+            emd_text(s.saved_model_emd.get(i).copied().flatten())
         ));
         if let (Some(r), Some(g)) = (seat.resamples, seat.regenerations) {
             out.push_str(&format!("  ({r} resamples, {g} regenerations)"));

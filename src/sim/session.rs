@@ -118,6 +118,18 @@ pub struct SessionConfig {
     pub rejuvenation: Rejuvenation,
     /// Whose model error each round measures.
     pub metric_scope: MetricScope,
+    /// The rationality `β` of a person's answers, given to every seat that becomes a person
+    /// mid-session (`None`: noiseless). Saves without it get the default,
+    /// [`DEFAULT_HUMAN_RATIONALITY`].
+    #[serde(default = "default_human_rationality")]
+    pub human_rationality: Option<f64>,
+}
+
+/// The rationality `β` of a person's answers unless the settings say otherwise.
+pub const DEFAULT_HUMAN_RATIONALITY: f64 = 10.0;
+
+fn default_human_rationality() -> Option<f64> {
+    Some(DEFAULT_HUMAN_RATIONALITY)
 }
 
 /// Whose model error a round measures. Each is one exact EMD, so the batch runner measures
@@ -157,6 +169,7 @@ impl SessionConfig {
             statement: StatementSettings::default(),
             rejuvenation: Rejuvenation::default(),
             metric_scope: MetricScope::AllSeats,
+            human_rationality: default_human_rationality(),
         }
     }
 
@@ -189,6 +202,9 @@ impl SessionConfig {
                 return Err(SessionError::SeatName(i + 1));
             }
             seat.likelihood()?;
+        }
+        if let Some(b) = self.human_rationality {
+            Likelihood::soft(b)?;
         }
         if let Some(target) = &self.target {
             if target.len() != self.d {
@@ -332,6 +348,10 @@ pub struct RoundMetrics {
     /// Statements sent at the start of this round, and budget left unused by silence.
     pub statements_sent: usize,
     pub statements_withheld: usize,
+    /// The systematic-reduction offset this round's model errors and floor were measured
+    /// with, so they can be recomputed exactly from the beliefs (absent in older saves).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub offset: Option<f64>,
 }
 
 /// What happened, in order.
@@ -351,6 +371,13 @@ pub enum Event {
         outcome: UpdateOutcome,
         model_emd_before: f64,
         model_emd_after: f64,
+        /// The same change as the reported metric measures it (the session's EMD points and
+        /// the last round's offset), when every seat's model error is reported; the seat's
+        /// reported model error is `reported_emd_after` from then until the round ends.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        reported_emd_before: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        reported_emd_after: Option<f64>,
     },
     /// No statement was sent: ToM-2 found none lowering the scored model error below
     /// `baseline`, or the mean statement would not have been true of the learner (`None`).
@@ -429,6 +456,25 @@ pub struct SessionState {
     pub history: Vec<Event>,
     /// Statements of the current round so far: (sent, withheld).
     pub round_statements: (usize, usize),
+}
+
+/// Folds one event into each seat's reported model error as of now: a completed round sets
+/// every seat's to the round's metric, and a statement sent since replaces its seat's with
+/// the error after it (where the session measured that as the reported metric).
+pub fn fold_reported_emd(now: &mut Vec<Option<f64>>, event: &Event) {
+    match event {
+        Event::RoundCompleted(m) => now.clone_from(&m.model_emd),
+        Event::StatementSent {
+            seat,
+            reported_emd_after: Some(after),
+            ..
+        } => {
+            if let Some(e) = now.get_mut(*seat) {
+                *e = Some(*after);
+            }
+        }
+        _ => {}
+    }
 }
 
 /// The seat an event names, if any.
@@ -749,13 +795,22 @@ impl Session {
         ((round - 1) / self.config.turns_per_seat) % self.seats.len()
     }
 
-    /// Switches a seat (numbered from 0) between human and simulated play.
+    /// Switches a seat (numbered from 0) between human and simulated play. A seat made a
+    /// person gets the session's human rationality; a simulated seat is noiseless, as the
+    /// paper's.
     pub fn set_seat_kind(&mut self, seat: usize, kind: SeatKind) -> Result<(), SessionError> {
+        let beta = self.config.human_rationality;
         let s = self
             .seats
             .get_mut(seat)
             .ok_or(SessionError::NoSeat(seat + 1))?;
-        s.spec.kind = kind;
+        if s.spec.kind != kind {
+            s.spec.kind = kind;
+            s.spec.rationality = match kind {
+                SeatKind::Human => beta,
+                SeatKind::Simulated => None,
+            };
+        }
         Ok(())
     }
 
@@ -996,6 +1051,15 @@ impl Session {
         // selection used (for ToM-2, `before` is the baseline it scored against).
         let points = self.config.statement.scoring_points;
         let before = self.model_error_of(seat, points, offset)?;
+        // Where every seat's error is reported (the console), the change is also measured
+        // as the reported metric, so what a screen calls "model error" is one number.
+        let reported = match (self.config.metric_scope, self.metrics.last()) {
+            (MetricScope::AllSeats, Some(m)) => {
+                let (p, o) = (self.config.emd_points, m.offset.unwrap_or(0.5));
+                Some((p, o, self.model_error_of(seat, p, o)?))
+            }
+            _ => None,
+        };
         let constraint = Constraint::hard(statement.direction.clone())?;
         let outcome = self.seats[seat]
             .model
@@ -1003,6 +1067,13 @@ impl Session {
             .expect("statement conditions give every seat a model")
             .absorb(&constraint)?;
         let after = self.model_error_of(seat, points, offset)?;
+        let (reported_emd_before, reported_emd_after) = match reported {
+            Some((points, offset, before)) => (
+                Some(before),
+                Some(self.model_error_of(seat, points, offset)?),
+            ),
+            None => (None, None),
+        };
         self.round_statements.0 += 1;
         events.push(Event::StatementSent {
             round,
@@ -1011,6 +1082,8 @@ impl Session {
             outcome,
             model_emd_before: before,
             model_emd_after: after,
+            reported_emd_before,
+            reported_emd_after,
         });
         Ok(())
     }
@@ -1074,6 +1147,7 @@ impl Session {
             rejected: counters.rejected,
             statements_sent: self.round_statements.0,
             statements_withheld: self.round_statements.1,
+            offset: Some(offset),
         })
     }
 }

@@ -128,7 +128,7 @@ pub struct SessionArgs {
     /// Seed of every generator [default: 0].
     #[arg(long, value_name = "S")]
     pub seed: Option<u64>,
-    /// Points per belief for the reported EMD, or 'full' [default: 200].
+    /// Points per belief for the reported EMD, or 'full' [default: 500].
     #[arg(long, value_name = "N|full", value_parser = parse_emd_points)]
     pub emd_points: Option<EmdPoints>,
     /// Rationality β of human seats, or 'inf' for noiseless [default: 10].
@@ -197,7 +197,7 @@ pub fn scenario_config(scenario: &Scenario, condition: Option<Condition>) -> Ses
     c.budget = def.budget.unwrap_or(1);
     c.turns_per_seat = def.turns_per_seat.unwrap_or(2);
     c.target = scenario.target.clone();
-    c.emd_points = EmdPoints::Reduced(200);
+    c.emd_points = EmdPoints::Reduced(500);
     c.metric_scope = MetricScope::AllSeats;
     c
 }
@@ -248,6 +248,7 @@ impl SessionArgs {
             .clone()
             .unwrap_or_else(|| parse_seats("human,sim,sim,sim").expect("default seats parse"));
         c.seats = seat_specs(&seats.0, beta);
+        c.human_rationality = beta;
         let flag = |name: &str, e: String| format!("--{name}: {e}");
         if let Some(n) = self.particles {
             c.particles = n;

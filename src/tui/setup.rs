@@ -45,13 +45,7 @@ impl SetupForm {
                 scenarios.len() - 1
             }
         };
-        let beta = app
-            .config
-            .seats
-            .iter()
-            .find(|s| s.kind == SeatKind::Human)
-            .and_then(|s| s.rationality)
-            .or(Some(super::args::DEFAULT_HUMAN_BETA));
+        let beta = app.config.human_rationality;
         SetupForm {
             scenarios,
             scenario,
@@ -158,6 +152,7 @@ impl SetupForm {
             })
             .collect();
         c.seats = seat_specs(&args, self.beta);
+        c.human_rationality = self.beta;
         c.validate().map_err(|e| format!("setup: {e}"))?;
         Ok((scenario, c))
     }
