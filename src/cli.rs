@@ -429,10 +429,56 @@ pub fn run_play(args: &PlayArgs) -> Result<Exit, Failure> {
     })
 }
 
+/// What the console prints on exit (after the terminal is restored): where the session
+/// was saved and the exact command that resumes it.
+pub fn resume_note(save: &Path, save_dir: Option<&Path>) -> String {
+    fn quoted(p: &Path) -> String {
+        let s = p.display().to_string();
+        if !s.is_empty()
+            && s.chars()
+                .all(|c| c.is_ascii_alphanumeric() || "/._-+=:,@%".contains(c))
+        {
+            s
+        } else {
+            format!("'{}'", s.replace('\'', "'\\''"))
+        }
+    }
+    let mut command = format!("tomteach --resume {}", quoted(save));
+    if let Some(dir) = save_dir {
+        command.push_str(&format!(" --save-dir {}", quoted(dir)));
+    }
+    format!(
+        "tomteach: session saved to {}\nresume it with: {command}\n",
+        save.display()
+    )
+}
+
 /// Opens the console with the session flags.
 pub fn run_console(args: &SessionArgs) -> Result<Exit, Failure> {
     let (setup, resumed, save) = open_session(args, true)?;
-    match crate::tui::run(setup, resumed, save.as_deref()) {
+    let started = std::time::SystemTime::now();
+    let result = crate::tui::run(setup, resumed, save.as_deref());
+    // A new session from the setup screen saves to a new file in the same directory: the
+    // one written last, on exit, is this console's.
+    let written = save.as_ref().map(|path| {
+        path.parent()
+            .and_then(|dir| paths::latest(dir).ok())
+            .filter(|p| {
+                std::fs::metadata(p)
+                    .and_then(|m| m.modified())
+                    .is_ok_and(|t| t >= started)
+            })
+            .unwrap_or_else(|| path.clone())
+    });
+    if let (Some(path), Ok(_)) = (&written, &result) {
+        if path.exists() {
+            // The terminal may be gone (a hang-up): a failed write is not an error.
+            use std::io::Write;
+            let note = resume_note(path, args.save_dir.as_deref());
+            let _ = std::io::stdout().write_all(note.as_bytes());
+        }
+    }
+    match result {
         Ok(crate::tui::Ending::Quit) => Ok(Exit::Success),
         Ok(crate::tui::Ending::Signal) => Ok(Exit::Interrupted),
         Err(crate::tui::ConsoleError::Input(m)) => Err(Failure::input(m)),

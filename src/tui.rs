@@ -78,9 +78,7 @@ pub fn launch(
     setup.config = session.config().clone();
     let view = SessionView::of(&session);
     let mut app = App::new(setup.scenario.clone(), setup.config, view, setup.options);
-    if !fresh {
-        app.replay(session.history());
-    }
+    app.replay(session.history());
     let held = Held {
         session,
         scenario: setup.scenario,

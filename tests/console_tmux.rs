@@ -116,6 +116,8 @@ fn the_console_plays_resizes_and_quits_cleanly_in_tmux() {
     t.run(&["resize-window", "-t", "t", "-x", "80", "-y", "24"]);
     t.wait_for("the normal layout", |s| s.contains("Learner alignment"));
     t.run(&["send-keys", "-t", "t", "q"]);
+    t.wait_for("the quit question", |s| s.contains("Quit this session?"));
+    t.run(&["send-keys", "-t", "t", "y"]);
     let deadline = Instant::now() + Duration::from_secs(20);
     let status = loop {
         if let Ok(status) = std::fs::read_to_string(&status_file) {
@@ -133,6 +135,8 @@ fn the_console_plays_resizes_and_quits_cleanly_in_tmux() {
     // The alternate screen was left: the console's panes are gone from the pane.
     let s = t.screen();
     assert!(!s.contains("Learner alignment"), "{s}");
+    // On exit the console says where the session was saved and how to resume it.
+    assert!(s.contains("resume it with: tomteach --resume"), "{s}");
 }
 
 /// Waits (bounded) for the shell's record of the exit status.
@@ -193,7 +197,7 @@ fn a_hang_up_autosaves_and_the_session_resumes() {
     let script = dir.path().join("resume.script");
     std::fs::write(
         &script,
-        "expect-round 2\nexpect \"pick a query\"\nkey a\nexpect-round 3\n",
+        "expect-round 2\nexpect \"Next teacher: Ana\"\nkey Enter\nexpect \"pick a query\"\nkey a\nexpect-round 3\n",
     )
     .expect("writing the script");
     let out = Command::new(env!("CARGO_BIN_EXE_tomteach"))

@@ -122,6 +122,24 @@ fn a_person_picks_from_the_slate_and_composes_a_query() {
 }
 
 #[test]
+fn study_mode_keeps_two_people_apart() {
+    let dir = tempfile::tempdir().unwrap();
+    play(
+        dir.path(),
+        &script("study_two_people.script"),
+        &[
+            "--seats",
+            "human:Ana,human:Ben,sim,sim",
+            "--condition",
+            "tom2",
+            "--mode",
+            "study",
+        ],
+    )
+    .success();
+}
+
+#[test]
 fn a_seat_switched_to_simulated_plays_on() {
     let dir = tempfile::tempdir().unwrap();
     play(

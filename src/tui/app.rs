@@ -15,7 +15,8 @@ use crate::core::belief::UpdateOutcome;
 use crate::core::query::Origin;
 use crate::sim::scenario::Scenario;
 use crate::sim::session::{
-    Event, Pending, Preference, Recipient, Response, SeatKind, SessionConfig,
+    fold_reported_emd, Event, Pending, Preference, Recipient, Response, RoundMetrics, SeatKind,
+    SessionConfig,
 };
 
 /// Who sees what: in study mode a seat sees only its own turns and the statements
@@ -85,6 +86,11 @@ pub struct InboxItem {
     /// could lower (`None` when the mean statement was withheld as untrue of the learner).
     pub emd_before: Option<f64>,
     pub emd_after: Option<f64>,
+    /// The seat's model error before and after as the reported metric (the number the seat
+    /// pane and the chart show); for a silence, the model error it left unchanged. `None`
+    /// in a session that did not measure it (older saves).
+    pub reported_before: Option<f64>,
+    pub reported_after: Option<f64>,
 }
 
 /// A person's own query being edited.
@@ -104,11 +110,49 @@ pub enum FlashKind {
     Error,
 }
 
-/// A one-line message in the status area (the last answer, an error).
+/// A one-line message in the status area (the last answer, an error). It belongs to the
+/// turn it was raised in and is cleared when another turn is being played.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Flash {
     pub text: String,
     pub kind: FlashKind,
+    /// The seat whose private step it reports (a person's answer), shown only to that seat
+    /// in study mode; `None` for a message anyone may see.
+    pub seat: Option<usize>,
+    /// The turn it belongs to (`None` once the session is finished).
+    pub turn: Option<usize>,
+}
+
+/// What the person at the keyboard may see of the session, decided here and nowhere else:
+/// every pane draws seat-private data (queries, answers, statements, model errors) from a
+/// `Visible`, never from the session view itself. In study mode the viewer is the seat at
+/// the keyboard and sees only its own; in demo mode (or with no person seated) everything.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Visible {
+    /// The seat whose view this is; `None` shows every seat.
+    pub viewer: Option<usize>,
+    /// Per-round metrics with the model errors of seats the viewer may not see removed.
+    pub metrics: Vec<RoundMetrics>,
+    /// Each seat's model error as of now (the reported metric), `None` where hidden or
+    /// without a model.
+    pub model_emd: Vec<Option<f64>>,
+    /// The statements (and silences) the viewer may see, newest first.
+    pub inbox: Vec<InboxItem>,
+    pub flash: Option<Flash>,
+    /// Whether the pending step (the query or slate of the seat whose round it is) may be
+    /// shown.
+    pub step: bool,
+}
+
+impl Visible {
+    /// Whether the viewer may see seat `seat`'s queries, answers, statements and model error.
+    pub fn may_see(&self, seat: usize) -> bool {
+        may_see(self.viewer, seat)
+    }
+}
+
+fn may_see(viewer: Option<usize>, seat: usize) -> bool {
+    viewer.is_none_or(|v| v == seat)
 }
 
 /// Pace steps for simulated seats, in milliseconds per round.
@@ -143,11 +187,17 @@ pub struct App {
     pub busy_ms: u64,
     pub spinner: usize,
     pub quit: bool,
+    /// `q` was pressed mid-session: `y` quits, any other key goes back.
+    pub confirm_quit: bool,
+    /// The person who has the keyboard (who last confirmed a hand-off).
+    pub keyboard: Option<usize>,
+    /// Each seat's reported model error as of now (see [`fold_reported_emd`]).
+    pub model_emd_now: Vec<Option<f64>>,
+    /// A new session from the setup screen is on its way.
+    restarting: bool,
     sim_wait_ms: u64,
     /// Milliseconds the current human step has been shown (its response time).
     turn_ms: u64,
-    /// The last round whose turn start was handled (hand-off shown or skipped).
-    turn_seen: usize,
     outbox: Vec<Command>,
 }
 
@@ -190,6 +240,10 @@ impl App {
         } else {
             options.theme
         };
+        let model_emd_now = view
+            .metrics
+            .last()
+            .map_or_else(Vec::new, |m| m.model_emd.clone());
         let mut app = App {
             scenario,
             config,
@@ -212,13 +266,44 @@ impl App {
             busy_ms: 0,
             spinner: 0,
             quit: false,
+            confirm_quit: false,
+            keyboard: None,
+            model_emd_now,
+            restarting: false,
             sim_wait_ms: 0,
             turn_ms: 0,
-            turn_seen: 0,
             outbox: Vec::new(),
         };
-        app.check_turn_start();
+        app.open_handoff();
         app
+    }
+
+    /// A session opens with the hand-off card of the first person to play.
+    fn open_handoff(&mut self) {
+        self.screen = match self.human_seat().or_else(|| self.next_person()) {
+            Some(seat) => Screen::Handoff { seat },
+            None => Screen::Session,
+        };
+    }
+
+    /// The next person to play, from the seat whose round it is on in turn order.
+    pub fn next_person(&self) -> Option<usize> {
+        let n = self.view.seats.len();
+        let from = self.view.current_seat()?;
+        (0..n)
+            .map(|i| (from + i) % n)
+            .find(|&s| self.view.seats[s].kind == SeatKind::Human)
+    }
+
+    /// The first round of seat `seat`'s next turn, from the round being played.
+    pub fn next_round_of(&self, seat: usize) -> Option<usize> {
+        let (n, k) = (self.view.seats.len(), self.view.turns_per_seat.max(1));
+        (self.view.round..=self.view.rounds).find(|r| ((r - 1) / k) % n == seat)
+    }
+
+    /// The turn round `round` belongs to (`None` once finished).
+    fn turn_of(view: &SessionView) -> Option<usize> {
+        (!view.finished()).then(|| (view.round.max(1) - 1) / view.turns_per_seat.max(1))
     }
 
     /// Asks the worker to save: to `path`, or (`None`) to the autosave.
@@ -226,10 +311,13 @@ impl App {
         self.send(Command::Save(path));
     }
 
-    /// Rebuilds the inbox (and the last notice) from the history of a resumed session.
+    /// Rebuilds the inbox and the seats' model errors from a session's history (a resumed
+    /// session's, or a new one's first events); old messages are not shown again.
     pub fn replay(&mut self, history: &[Event]) {
         let view = self.view.clone();
+        self.model_emd_now.clear();
         self.absorb_events(history, &view);
+        self.flash = None;
     }
 
     /// Commands for the worker since the last call.
@@ -248,17 +336,51 @@ impl App {
             .filter(|&s| self.view.seats[s].kind == SeatKind::Human)
     }
 
-    /// The seat whose view is shown: in study mode the human seat playing (or the last one
-    /// to play); `None` means everything (demo mode).
+    /// The seat whose view is shown: in study mode the person at the keyboard (the one a
+    /// hand-off card is addressed to, the person playing, else the last one to play or the
+    /// next); `None` means everything (demo mode, or no person seated).
     pub fn viewer(&self) -> Option<usize> {
-        match self.mode {
-            Mode::Demo => None,
-            Mode::Study => self.human_seat().or_else(|| {
-                self.view
-                    .seats
-                    .iter()
-                    .position(|s| s.kind == SeatKind::Human)
-            }),
+        match (self.mode, &self.screen) {
+            (Mode::Demo, _) => None,
+            (Mode::Study, Screen::Handoff { seat }) => Some(*seat),
+            (Mode::Study, _) => self
+                .human_seat()
+                .or(self.keyboard)
+                .or_else(|| self.next_person()),
+        }
+    }
+
+    /// What the viewer may see (see [`Visible`]).
+    pub fn visible(&self) -> Visible {
+        let viewer = self.viewer();
+        let see = |s: usize| may_see(viewer, s);
+        let hide = |v: &[Option<f64>]| -> Vec<Option<f64>> {
+            v.iter()
+                .enumerate()
+                .map(|(s, e)| e.filter(|_| see(s)))
+                .collect()
+        };
+        Visible {
+            viewer,
+            metrics: self
+                .view
+                .metrics
+                .iter()
+                .map(|m| RoundMetrics {
+                    model_emd: hide(&m.model_emd),
+                    ..m.clone()
+                })
+                .collect(),
+            model_emd: hide(&self.model_emd_now),
+            inbox: self
+                .inbox
+                .iter()
+                .rev()
+                .filter(|i| see(i.seat))
+                .cloned()
+                .collect(),
+            flash: self.flash.clone().filter(|f| f.seat.is_none_or(&see)),
+            step: self.view.current_seat().is_some_and(see),
         }
     }
 
@@ -281,8 +403,17 @@ impl App {
     }
 
     fn on_key(&mut self, key: KeyEvent) {
+        let ctrl_c =
+            key.code == KeyCode::Char('c') && key.modifiers.contains(KeyModifiers::CONTROL);
+        if self.confirm_quit {
+            self.confirm_quit = false;
+            if matches!(key.code, KeyCode::Char('y' | 'Y')) || ctrl_c {
+                self.quit = true;
+            }
+            return;
+        }
         if let Screen::Setup(form) = &mut self.screen {
-            if key.code == KeyCode::Char('c') && key.modifiers.contains(KeyModifiers::CONTROL) {
+            if ctrl_c {
                 self.quit = true;
                 return;
             }
@@ -302,9 +433,13 @@ impl App {
             }
             return;
         };
+        if action == Action::Quit && ctrl_c {
+            self.quit = true;
+            return;
+        }
         if self.help {
             match action {
-                Action::Quit => self.quit = true,
+                Action::Quit => self.ask_quit(),
                 Action::Help | Action::Back | Action::Confirm => self.help = false,
                 Action::Theme => self.next_theme(),
                 _ => {}
@@ -312,7 +447,7 @@ impl App {
             return;
         }
         match action {
-            Action::Quit => self.quit = true,
+            Action::Quit => self.ask_quit(),
             Action::Help => self.help = true,
             Action::Theme => self.next_theme(),
             Action::Mode => self.toggle_mode(),
@@ -334,11 +469,21 @@ impl App {
         }
     }
 
+    /// `q`: quits at once when the session is over, else asks first.
+    fn ask_quit(&mut self) {
+        if self.view.finished() {
+            self.quit = true;
+        } else {
+            self.confirm_quit = true;
+        }
+    }
+
     /// Keys that act on the hand-off screen or on a person's pending step.
     fn on_turn_key(&mut self, action: Action) {
-        if let Screen::Handoff { .. } = self.screen {
+        if let Screen::Handoff { seat } = self.screen {
             if action == Action::Confirm {
                 self.screen = Screen::Session;
+                self.keyboard = Some(seat);
                 self.turn_ms = 0;
             }
             return;
@@ -449,9 +594,16 @@ impl App {
     }
 
     fn flash(&mut self, kind: FlashKind, text: impl Into<String>) {
+        self.flash_for(None, kind, text);
+    }
+
+    /// A message private to `seat` (in study mode only that seat sees it).
+    fn flash_for(&mut self, seat: Option<usize>, kind: FlashKind, text: impl Into<String>) {
         self.flash = Some(Flash {
             text: text.into(),
             kind,
+            seat,
+            turn: Self::turn_of(&self.view),
         });
     }
 
@@ -473,9 +625,17 @@ impl App {
         self.flash(FlashKind::Info, format!("{name} is now {what}"));
         if kind == SeatKind::Simulated && self.view.current_seat() == Some(seat) {
             self.compose = None;
-            if matches!(self.screen, Screen::Handoff { .. }) {
-                self.screen = Screen::Session;
+        }
+        if kind == SeatKind::Simulated && self.screen == (Screen::Handoff { seat }) {
+            // The card was for this seat: open the next person's, if any.
+            self.open_handoff();
+        }
+        if kind == SeatKind::Human {
+            // A seat made a person gets its hand-off card (now, if its round is up).
+            if self.keyboard == Some(seat) {
+                self.keyboard = None;
             }
+            self.check_turn_start();
         }
         self.sim_wait_ms = 0;
     }
@@ -542,8 +702,18 @@ impl App {
         match reply {
             Reply::Update { events, view } => {
                 let round_changed = view.round != self.view.round;
-                self.absorb_events(&events, &view);
+                let turn = Self::turn_of(&view);
+                if self.flash.as_ref().is_some_and(|f| f.turn != turn) {
+                    self.flash = None;
+                }
                 self.view = *view;
+                let view = self.view.clone();
+                self.absorb_events(&events, &view);
+                if std::mem::take(&mut self.restarting) {
+                    self.flash = None;
+                    self.open_handoff();
+                    return;
+                }
                 if round_changed {
                     self.slate_index = 0;
                     self.compose = None;
@@ -568,6 +738,9 @@ impl App {
             Reply::Saved(Err(message)) => self.flash(FlashKind::Error, message),
             Reply::Error { message, view } => {
                 self.view = *view;
+                if std::mem::take(&mut self.restarting) {
+                    self.open_handoff();
+                }
                 self.flash(FlashKind::Error, message);
             }
         }
@@ -575,6 +748,7 @@ impl App {
 
     fn absorb_events(&mut self, events: &[Event], view: &SessionView) {
         for event in events {
+            let now = |app: &App, seat: usize| app.model_emd_now.get(seat).copied().flatten();
             match event {
                 Event::StatementSent {
                     round,
@@ -582,6 +756,8 @@ impl App {
                     statement,
                     model_emd_before,
                     model_emd_after,
+                    reported_emd_before,
+                    reported_emd_after,
                     ..
                 } => self.inbox.push(InboxItem {
                     round: *round,
@@ -589,6 +765,8 @@ impl App {
                     direction: Some(statement.direction.iter().copied().collect()),
                     emd_before: Some(*model_emd_before),
                     emd_after: Some(*model_emd_after),
+                    reported_before: *reported_emd_before,
+                    reported_after: *reported_emd_after,
                 }),
                 Event::StatementWithheld {
                     round,
@@ -600,6 +778,8 @@ impl App {
                     direction: None,
                     emd_before: *baseline,
                     emd_after: *baseline,
+                    reported_before: now(self, *seat),
+                    reported_after: now(self, *seat),
                 }),
                 Event::Answered {
                     round,
@@ -661,7 +841,7 @@ impl App {
                         kind = FlashKind::Warning;
                         text.push_str(" — against the target (recorded)");
                     }
-                    self.flash(kind, text);
+                    self.flash_for(Some(*seat), kind, text);
                 }
                 Event::Finished { rounds } => {
                     self.flash(
@@ -671,24 +851,21 @@ impl App {
                 }
                 _ => {}
             }
+            fold_reported_emd(&mut self.model_emd_now, event);
         }
     }
 
-    /// At a turn's start for a person's seat, show the hand-off screen once.
+    /// When a person's round is up and someone else has the keyboard, hand it over: the
+    /// hand-off card shows when the person at the keyboard changes, not every turn.
     fn check_turn_start(&mut self) {
-        let round = self.view.round;
-        if round <= self.turn_seen || self.view.finished() {
+        if matches!(self.screen, Screen::Setup(_)) {
             return;
         }
-        let k = self.view.turns_per_seat.max(1);
-        if (round - 1) % k != 0 {
-            return;
-        }
-        self.turn_seen = round;
         if let Some(seat) = self.human_seat() {
-            if !matches!(self.screen, Screen::Setup(_)) {
+            if self.keyboard != Some(seat) && self.screen != (Screen::Handoff { seat }) {
                 self.screen = Screen::Handoff { seat };
                 self.tab = Tab::Turn;
+                self.help = false;
             }
         }
     }
@@ -699,11 +876,17 @@ impl App {
             Ok((scenario, config)) => {
                 self.scenario = scenario;
                 self.config = config.clone();
+                // The new session starts exactly as a fresh launch: its own first events
+                // fill the inbox, and it opens with its first person's hand-off card.
                 self.inbox.clear();
+                self.model_emd_now.clear();
                 self.compose = None;
                 self.slate_index = 0;
-                self.turn_seen = 0;
+                self.flash = None;
+                self.keyboard = None;
+                self.tab = Tab::Turn;
                 self.screen = Screen::Session;
+                self.restarting = true;
                 self.send(Command::Restart(Box::new((self.scenario.clone(), config))));
             }
             Err(e) => {
@@ -713,12 +896,7 @@ impl App {
     }
 
     /// Statements in the inbox the current viewer may see, newest first.
-    pub fn visible_inbox(&self) -> Vec<&InboxItem> {
-        let viewer = self.viewer();
-        self.inbox
-            .iter()
-            .rev()
-            .filter(|i| viewer.is_none_or(|v| v == i.seat))
-            .collect()
+    pub fn visible_inbox(&self) -> Vec<InboxItem> {
+        self.visible().inbox
     }
 }

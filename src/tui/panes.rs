@@ -41,3 +41,56 @@ pub fn fit(text: &str, width: usize) -> String {
         s
     }
 }
+
+/// `x` with a sign and `decimals` decimals, never `-0.000`: a value that rounds to zero
+/// prints as `+0.000`.
+pub fn signed(x: f64, decimals: usize) -> String {
+    let s = format!("{x:+.decimals$}");
+    if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') {
+        format!("+{}", &s[1..])
+    } else {
+        s
+    }
+}
+
+/// `text` broken into lines of at most `width` characters at spaces (a word longer than
+/// the width is cut with an ellipsis).
+pub fn wrap(text: &str, width: usize) -> Vec<String> {
+    let width = width.max(1);
+    let mut out = Vec::new();
+    let mut line = String::new();
+    for word in text.split(' ') {
+        let (lw, ww) = (line.chars().count(), word.chars().count());
+        if lw > 0 && lw + 1 + ww > width {
+            out.push(std::mem::take(&mut line));
+        }
+        if !line.is_empty() {
+            line.push(' ');
+        }
+        line.push_str(word);
+    }
+    if !line.is_empty() || out.is_empty() {
+        out.push(line);
+    }
+    out.into_iter().map(|l| fit(&l, width)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn no_negative_zero() {
+        assert_eq!(signed(-0.0004, 3), "+0.000");
+        assert_eq!(signed(-0.0, 3), "+0.000");
+        assert_eq!(signed(-0.007, 3), "-0.007");
+        assert_eq!(signed(0.5, 2), "+0.50");
+    }
+
+    #[test]
+    fn wraps_at_spaces() {
+        assert_eq!(wrap("ab cd ef", 5), vec!["ab cd", "ef"]);
+        assert_eq!(wrap("abcdefgh", 4), vec!["abc…"]);
+        assert_eq!(wrap("", 4), vec![""]);
+    }
+}

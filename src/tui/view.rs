@@ -1,4 +1,5 @@
-//! Drawing: the layout of the screen, pane by pane. Reads the [`App`], never changes it.
+//! Drawing: the layout of the screen, pane by pane. Reads the [`App`], never changes it;
+//! seat-private data reaches the panes only through the viewer's [`Visible`].
 //!
 //! * at least 110×32: turn pane and inbox on the left; seats, alignment and model error on
 //!   the right;
@@ -9,11 +10,11 @@
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::Frame;
 
-use super::app::{App, Screen};
+use super::app::{App, Screen, Visible};
 use super::panes::{
-    banner::Banner, charts::AlignmentChart, charts::EmdChart, handoff::Handoff, help::Help,
-    inbox::InboxPane, roster::Roster, setup::SetupPane, status::StatusLine, too_small::TooSmall,
-    turn::TurnPane,
+    banner::Banner, charts::AlignmentChart, charts::EmdChart, handoff::Handoff, help::ConfirmQuit,
+    help::Help, inbox::InboxPane, roster::Roster, setup::SetupPane, status::StatusLine,
+    too_small::TooSmall, turn::TurnPane,
 };
 
 pub const MIN_WIDTH: u16 = 60;
@@ -34,19 +35,30 @@ pub fn draw(frame: &mut Frame, app: &App) {
         Constraint::Length(2),
     ])
     .areas(area);
+    let vis = &app.visible();
     frame.render_widget(Banner(app), top);
-    frame.render_widget(StatusLine(app), bottom);
+    frame.render_widget(StatusLine { app, vis }, bottom);
     match &app.screen {
         Screen::Setup(form) => frame.render_widget(SetupPane { app, form }, body),
-        Screen::Handoff { seat } => frame.render_widget(Handoff { app, seat: *seat }, body),
-        Screen::Session => draw_session(frame, app, body),
+        Screen::Handoff { seat } => frame.render_widget(
+            Handoff {
+                app,
+                vis,
+                seat: *seat,
+            },
+            body,
+        ),
+        Screen::Session => draw_session(frame, app, vis, body),
     }
     if app.help {
         frame.render_widget(Help(app), body);
     }
+    if app.confirm_quit {
+        frame.render_widget(ConfirmQuit(app), body);
+    }
 }
 
-fn draw_session(frame: &mut Frame, app: &App, body: Rect) {
+fn draw_session(frame: &mut Frame, app: &App, vis: &Visible, body: Rect) {
     let wide = body.width >= WIDE_WIDTH && body.height + 3 >= WIDE_HEIGHT;
     let left_share = if wide { 55 } else { 58 };
     let [left, right] = Layout::horizontal([
@@ -57,16 +69,17 @@ fn draw_session(frame: &mut Frame, app: &App, body: Rect) {
     if wide {
         let [turn, inbox] =
             Layout::vertical([Constraint::Min(12), Constraint::Percentage(30)]).areas(left);
-        frame.render_widget(TurnPane { app, tabbed: true }, turn);
+        frame.render_widget(TurnPane { app, vis }, turn);
         frame.render_widget(
             InboxPane {
                 app,
+                vis,
                 bordered: true,
             },
             inbox,
         );
     } else {
-        frame.render_widget(TurnPane { app, tabbed: true }, left);
+        frame.render_widget(TurnPane { app, vis }, left);
     }
     let roster_h = (app.view.seats.len() as u16 + 2)
         .min(right.height / 3)
@@ -77,7 +90,7 @@ fn draw_session(frame: &mut Frame, app: &App, body: Rect) {
         Constraint::Fill(1),
     ])
     .areas(right);
-    frame.render_widget(Roster(app), roster);
+    frame.render_widget(Roster { app, vis }, roster);
     frame.render_widget(AlignmentChart(app), align);
-    frame.render_widget(EmdChart(app), emd);
+    frame.render_widget(EmdChart { app, vis }, emd);
 }

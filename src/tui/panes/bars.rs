@@ -8,8 +8,18 @@ use ratatui::text::{Line, Span};
 use super::fit;
 use crate::tui::theme::Theme;
 
+/// What the bars stand for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BarKind {
+    /// A query's feature differences `A − B`.
+    Difference,
+    /// The target weights: how much the teacher wants each feature.
+    Target,
+}
+
 /// What to draw.
 pub struct Bars<'a> {
+    pub kind: BarKind,
     pub names: Vec<&'a str>,
     pub values: &'a [f64],
     /// The seat's target weights, printed beside each row ("want").
@@ -19,7 +29,7 @@ pub struct Bars<'a> {
 }
 
 const VALUE_W: usize = 6;
-const WANT_W: usize = 7;
+const WANT_W: usize = 6;
 
 impl Bars<'_> {
     /// The header and rows for `width` × at most `rows` lines. When the rows do not fit,
@@ -34,8 +44,8 @@ impl Bars<'_> {
             .max()
             .unwrap_or(2)
             .clamp(2, 16);
-        // The target column only when the bars keep at least 8 cells a side.
-        let want = self.target.is_some() && width >= label_w + 3 + VALUE_W + WANT_W + 16;
+        // The target column whenever the bars keep at least 4 cells a side.
+        let want = self.target.is_some() && width >= label_w + 2 + VALUE_W + WANT_W + 8;
         let fixed = label_w + 1 + 1 + 1 + VALUE_W + if want { WANT_W } else { 0 };
         let half = width.saturating_sub(fixed) / 2;
         if rows < 2 || half < 2 {
@@ -62,12 +72,18 @@ impl Bars<'_> {
             .fold(0.0_f64, f64::max)
             .max(1e-12);
         let mut out = Vec::with_capacity(shown.len() + 2);
+        let (left, right, value) = match (self.kind, half >= 8) {
+            (BarKind::Difference, true) => ("◀ B more", "A more ▶", "A−B"),
+            (BarKind::Difference, false) => ("◀ B", "A ▶", "A−B"),
+            (BarKind::Target, true) => ("◀ less", "more ▶", "want"),
+            (BarKind::Target, false) => ("◀ −", "+ ▶", "want"),
+        };
         let mut header = vec![
             Span::raw(" ".repeat(label_w + 1)),
-            Span::styled(format!("{:>half$}", fit("◀ B more", half)), t.negative),
+            Span::styled(format!("{:>half$}", fit(left, half)), t.negative),
             Span::styled("┃", t.axis),
-            Span::styled(format!("{:<half$}", fit("A more ▶", half)), t.positive),
-            Span::styled(format!("{:>VALUE_W$}", "A−B"), t.value),
+            Span::styled(format!("{:<half$}", fit(right, half)), t.positive),
+            Span::styled(format!("{value:>VALUE_W$}"), t.value),
         ];
         if want {
             header.push(Span::styled(format!("{:>WANT_W$}", "want"), t.target));
@@ -103,12 +119,12 @@ impl Bars<'_> {
                 Span::styled(left, t.negative),
                 Span::styled("┃", t.axis),
                 Span::styled(right, t.positive),
-                Span::styled(format!("{v:>+VALUE_W$.2}"), t.value),
+                Span::styled(format!("{:>VALUE_W$}", super::signed(v, 2)), t.value),
             ];
             if want {
                 let w = self.target.map_or(0.0, |t| t[i]);
                 spans.push(Span::styled(
-                    format!("{:>WANT_W$}", format!("{w:+.2}")),
+                    format!("{:>WANT_W$}", super::signed(w, 2)),
                     t.target,
                 ));
             }
@@ -130,7 +146,13 @@ pub fn top_features(names: &[&str], values: &[f64], k: usize) -> String {
     idx.sort_by(|&a, &b| values[b].abs().total_cmp(&values[a].abs()));
     idx.truncate(k);
     idx.iter()
-        .map(|&i| format!("{:+.2} {}", values[i], names.get(i).copied().unwrap_or("?")))
+        .map(|&i| {
+            format!(
+                "{} {}",
+                super::signed(values[i], 2),
+                names.get(i).copied().unwrap_or("?")
+            )
+        })
         .collect::<Vec<_>>()
         .join(", ")
 }

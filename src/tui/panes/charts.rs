@@ -7,11 +7,15 @@ use ratatui::symbols::Marker;
 use ratatui::text::Line;
 use ratatui::widgets::{Axis, Chart, Dataset, GraphType, Paragraph, Widget};
 
-use super::block;
-use crate::tui::app::App;
+use super::{block, signed};
+use crate::tui::app::{App, Visible};
 
 pub struct AlignmentChart<'a>(pub &'a App);
-pub struct EmdChart<'a>(pub &'a App);
+/// Drawn from the viewer's [`Visible`]: only the seats the viewer may see.
+pub struct EmdChart<'a> {
+    pub app: &'a App,
+    pub vis: &'a Visible,
+}
 
 fn x_axis<'a>(app: &App) -> Axis<'a> {
     let n = app.view.rounds as f64;
@@ -35,7 +39,7 @@ impl Widget for AlignmentChart<'_> {
             .map(|m| (m.round as f64, m.alignment))
             .collect();
         let last = data.last().map_or(0.0, |p| p.1);
-        let title = format!(" Learner alignment x̄·x*  {last:+.3} ");
+        let title = format!(" Learner alignment x̄·x*  {} ", signed(last, 3));
         if area.height < 5 {
             Paragraph::new(title)
                 .block(block(t, "", false))
@@ -62,15 +66,14 @@ impl Widget for AlignmentChart<'_> {
 
 impl Widget for EmdChart<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let app = self.0;
+        let (app, vis) = (self.app, self.vis);
         let t = &app.theme;
         let v = &app.view;
-        let viewer = app.viewer();
         let current = v.current_seat();
         let series: Vec<(usize, Vec<(f64, f64)>)> = (0..v.seats.len())
-            .filter(|s| viewer.is_none_or(|w| w == *s))
+            .filter(|s| vis.may_see(*s))
             .map(|s| {
-                let pts = v
+                let pts = vis
                     .metrics
                     .iter()
                     .filter_map(|m| {
@@ -89,7 +92,7 @@ impl Widget for EmdChart<'_> {
             .iter()
             .map(|m| (m.round as f64, m.floor))
             .collect();
-        if series.iter().all(|(_, p)| p.is_empty()) {
+        if app.model_emd_now.iter().all(Option::is_none) {
             let note = format!(
                 "No teacher models in '{}': the learner picks the queries.",
                 v.condition
@@ -107,9 +110,12 @@ impl Widget for EmdChart<'_> {
             .chain(floor.iter().map(|q| q.1))
             .fold(0.0_f64, f64::max)
             .max(0.05);
-        let cur = current
+        // The viewer's own error (in demo mode, the seat whose round it is), as now.
+        let cur = vis
+            .viewer
+            .or(current)
             .and_then(|s| {
-                let e = v.metrics.last()?.model_emd.get(s).copied().flatten()?;
+                let e = vis.model_emd.get(s).copied().flatten()?;
                 Some(format!("  {} {e:.3}", v.seats[s].name))
             })
             .unwrap_or_default();

@@ -6,25 +6,29 @@ use ratatui::text::Line;
 use ratatui::widgets::{Clear, Paragraph, Widget, Wrap};
 
 use super::block;
-use crate::tui::app::App;
+use crate::tui::app::{App, Visible};
 use crate::tui::keymap::Action;
 
 pub struct Handoff<'a> {
     pub app: &'a App,
+    pub vis: &'a Visible,
     pub seat: usize,
 }
 
 impl Widget for Handoff<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let app = self.app;
+        let (app, vis) = (self.app, self.vis);
         let t = &app.theme;
         let v = &app.view;
         let name = v.seats.get(self.seat).map_or("?", |s| s.name.as_str());
-        let waiting = app
+        // Statements sent to this seat at the start of its current turn.
+        let turn_start = v.round - (v.round.max(1) - 1) % v.turns_per_seat.max(1);
+        let sent = vis
             .inbox
             .iter()
-            .filter(|i| i.seat == self.seat && i.round == v.round)
+            .filter(|i| i.seat == self.seat && i.round >= turn_start && i.direction.is_some())
             .count();
+        let up = v.current_seat() == Some(self.seat);
         let [_, mid, _] = Layout::horizontal([
             Constraint::Fill(1),
             Constraint::Max(72),
@@ -35,22 +39,47 @@ impl Widget for Handoff<'_> {
         let b = block(t, " Hand-off ", true);
         let inner = b.inner(mid);
         b.render(mid, buf);
+        let when = match (up, app.next_round_of(self.seat)) {
+            (true, _) | (false, None) => format!("Round {} of {}", v.round, v.rounds),
+            (false, Some(r)) => format!(
+                "Round {} of {}: simulated seats play until your turn at round {r}",
+                v.round, v.rounds
+            ),
+        };
+        let turn = if v.turns_per_seat == 1 {
+            "1 round a turn".to_string()
+        } else {
+            format!("{} rounds a turn", v.turns_per_seat)
+        };
+        let inbox = match (v.condition.statements().is_some(), up, sent) {
+            (false, _, _) | (true, false, _) => String::new(),
+            (true, true, 0) => "; the learner sent you no statement this turn".into(),
+            (true, true, 1) => "; 1 statement from the learner in your inbox".into(),
+            (true, true, n) => format!("; {n} statements from the learner in your inbox"),
+        };
         let mut lines = vec![
             Line::from(""),
-            Line::from(format!("Round {} of {}", v.round, v.rounds)).style(t.help.text),
+            Line::from(when).style(t.help.text),
             Line::from(format!("Next teacher: {name} (seat {})", self.seat + 1))
                 .style(t.help.heading),
             Line::from(""),
-            Line::from(format!(
-                "{} rounds in this turn; {} statement(s) waiting in your inbox.",
-                v.turns_per_seat, waiting
-            ))
-            .style(t.help.text),
+            Line::from(format!("{turn}{inbox}.")).style(t.help.text),
             Line::from(""),
+        ];
+        if app.mode == crate::tui::app::Mode::Study {
+            lines.push(
+                Line::from(
+                    "Study mode: you see only your own turns and the statements sent to you.",
+                )
+                .style(t.help.text),
+            );
+            lines.push(Line::from(""));
+        }
+        lines.extend([
             Line::from("Task card").style(t.help.heading),
             Line::from(app.scenario.task.clone()).style(t.help.text),
             Line::from(""),
-        ];
+        ]);
         lines.push(
             Line::from(format!(
                 "Press {} to start your turn.",

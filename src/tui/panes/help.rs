@@ -48,3 +48,40 @@ impl Widget for Help<'_> {
         Paragraph::new(right).render(r, buf);
     }
 }
+
+/// "Quit?": asked when `q` is pressed mid-session.
+pub struct ConfirmQuit<'a>(pub &'a App);
+
+impl Widget for ConfirmQuit<'_> {
+    fn render(self, area: Rect, buf: &mut Buffer) {
+        let app = self.0;
+        let t = &app.theme.help;
+        let w = area.width.min(60);
+        let h = area.height.min(7);
+        let popup = Rect {
+            x: area.x + (area.width - w) / 2,
+            y: area.y + (area.height - h) / 2,
+            width: w,
+            height: h,
+        };
+        Clear.render(popup, buf);
+        let b = block(&app.theme, " Quit? ", true);
+        let inner = b.inner(popup);
+        b.render(popup, buf);
+        let lines = vec![
+            Line::from("Quit this session?").style(t.heading),
+            Line::from("On exit the console prints where it was saved and how to resume it.")
+                .style(t.text),
+            Line::from(""),
+            Line::from(vec![
+                Span::styled("y", t.key),
+                Span::styled(" quit   ", t.text),
+                Span::styled("any other key", t.key),
+                Span::styled(" back to the session", t.text),
+            ]),
+        ];
+        Paragraph::new(lines)
+            .wrap(ratatui::widgets::Wrap { trim: true })
+            .render(inner, buf);
+    }
+}

@@ -8,11 +8,12 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Paragraph, Widget, Wrap};
 
 use super::bars::top_features;
-use super::block;
-use crate::tui::app::{App, InboxItem};
+use super::{block, signed};
+use crate::tui::app::{App, InboxItem, Visible};
 
 pub struct InboxPane<'a> {
     pub app: &'a App,
+    pub vis: &'a Visible,
     pub bordered: bool,
 }
 
@@ -34,10 +35,16 @@ pub fn item_lines(app: &App, item: &InboxItem, fresh: bool) -> Vec<Line<'static>
     let new = if fresh { "new · " } else { "" };
     match &item.direction {
         Some(dir) => {
-            let (before, after) = (
-                item.emd_before.unwrap_or(0.0),
-                item.emd_after.unwrap_or(0.0),
-            );
+            // The reported model error (the seat pane's number); a session that did not
+            // measure it shows the scoring estimate, labelled as such.
+            let (label, before, after) = match (item.reported_before, item.reported_after) {
+                (Some(b), Some(a)) => ("model error", b, a),
+                _ => (
+                    "scoring estimate of the model error",
+                    item.emd_before.unwrap_or(0.0),
+                    item.emd_after.unwrap_or(0.0),
+                ),
+            };
             let delta = after - before;
             vec![
                 Line::from(Span::styled(
@@ -52,10 +59,11 @@ pub fn item_lines(app: &App, item: &InboxItem, fresh: bool) -> Vec<Line<'static>
                     t.text,
                 )),
                 Line::from(vec![
-                    Span::styled(format!("  model error {before:.3} → {after:.3} "), t.text),
+                    Span::styled(format!("  {label} {before:.3} → {after:.3} "), t.text),
                     Span::styled(
                         format!(
-                            "({delta:+.3}{})",
+                            "({}{})",
+                            signed(delta, 3),
                             if delta <= 0.0 { " better" } else { " worse" }
                         ),
                         if delta <= 0.0 { t.better } else { t.worse },
@@ -69,11 +77,14 @@ pub fn item_lines(app: &App, item: &InboxItem, fresh: bool) -> Vec<Line<'static>
                 head_style,
             )),
             Line::from(Span::styled(
-                match item.emd_before {
-                    Some(e) => {
+                match (item.emd_before, item.reported_before) {
+                    (Some(_), Some(e)) => {
                         format!("  silence: no statement would lower the model error {e:.3}")
                     }
-                    None => {
+                    (Some(_), None) => {
+                        "  silence: no statement would lower the model error".to_string()
+                    }
+                    (None, _) => {
                         "  silence: the mean statement is not yet true of the learner".to_string()
                     }
                 },
@@ -85,8 +96,8 @@ pub fn item_lines(app: &App, item: &InboxItem, fresh: bool) -> Vec<Line<'static>
 
 impl Widget for InboxPane<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let app = self.app;
-        let items = app.visible_inbox();
+        let (app, vis) = (self.app, self.vis);
+        let items = &vis.inbox;
         let round = app.view.round;
         let mut lines: Vec<Line> = Vec::new();
         if items.is_empty() {

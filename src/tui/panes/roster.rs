@@ -8,18 +8,19 @@ use ratatui::widgets::{Paragraph, Widget};
 
 use super::{block, fit};
 use crate::sim::session::SeatKind;
-use crate::tui::app::App;
+use crate::tui::app::{App, Visible};
 
-pub struct Roster<'a>(pub &'a App);
+pub struct Roster<'a> {
+    pub app: &'a App,
+    pub vis: &'a Visible,
+}
 
 impl Widget for Roster<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let app = self.0;
+        let (app, vis) = (self.app, self.vis);
         let t = &app.theme;
         let v = &app.view;
         let current = v.current_seat();
-        let last = v.metrics.last();
-        let viewer = app.viewer();
         let inner_w = area.width.saturating_sub(2) as usize;
         let lines: Vec<Line> = v
             .seats
@@ -32,9 +33,10 @@ impl Widget for Roster<'_> {
                     (SeatKind::Human, None) => "person".to_string(),
                     (SeatKind::Simulated, _) => "simulated".to_string(),
                 };
-                let emd = match last.and_then(|m| m.model_emd.get(i).copied().flatten()) {
-                    Some(e) if viewer.is_none_or(|w| w == i) => format!("{e:.3}"),
-                    Some(_) => "·".into(),
+                let has_model = app.model_emd_now.get(i).copied().flatten().is_some();
+                let emd = match vis.model_emd.get(i).copied().flatten() {
+                    Some(e) => format!("{e:.3}"),
+                    None if has_model => "·".into(),
                     None => "—".into(),
                 };
                 let name_w = inner_w.saturating_sub(3 + 2 + 13 + 6).max(4);

@@ -6,18 +6,21 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Paragraph, Widget};
 
 use crate::sim::session::Pending;
-use crate::tui::app::{App, FlashKind, Screen};
+use crate::tui::app::{App, FlashKind, Screen, Visible};
 use crate::tui::keymap::Action;
 
-pub struct StatusLine<'a>(pub &'a App);
+pub struct StatusLine<'a> {
+    pub app: &'a App,
+    pub vis: &'a Visible,
+}
 
 const SPINNER: [&str; 10] = ["⠋", "⠙", "⠹", "⠸", "⠼", "⠴", "⠦", "⠧", "⠇", "⠏"];
 
 impl Widget for StatusLine<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let app = self.0;
+        let app = self.app;
         let t = &app.theme.status;
-        let flash = match &app.flash {
+        let flash = match &self.vis.flash {
             Some(f) => Line::from(Span::styled(
                 format!(" {}", f.text),
                 match f.kind {
@@ -30,7 +33,12 @@ impl Widget for StatusLine<'_> {
         };
         let k = |a: Action| app.keymap.hint(a);
         let mut hints: Vec<(String, &str)> = Vec::new();
-        if app.help {
+        // The keys of the moment come first; of the rest, as many as fit, help always.
+        let mut general: Vec<(String, &str)> = Vec::new();
+        if app.confirm_quit {
+            hints.push(("y".into(), "quit"));
+            hints.push(("any other key".into(), "back to the session"));
+        } else if app.help {
             hints.push((k(Action::Help), "close help"));
         } else {
             match &app.screen {
@@ -72,17 +80,12 @@ impl Widget for StatusLine<'_> {
                     ]),
                 },
             }
-            hints.extend([
-                (k(Action::FillIn), "fill in"),
-                (k(Action::NextTab), "tab"),
+            general.extend([
                 (k(Action::Help), "help"),
+                (k(Action::NextTab), "tab"),
                 (k(Action::Quit), "quit"),
+                (k(Action::FillIn), "fill in"),
             ]);
-        }
-        let mut spans = Vec::new();
-        for (key, what) in hints {
-            spans.push(Span::styled(format!(" {key}"), t.key));
-            spans.push(Span::styled(format!(" {what}"), t.text));
         }
         let mut right = Vec::new();
         if app.busy > 0 {
@@ -99,6 +102,26 @@ impl Widget for StatusLine<'_> {
             t.text,
         ));
         let right_w: usize = right.iter().map(|s| s.content.chars().count()).sum();
+        let hint_w = |(key, what): &(String, &str)| key.chars().count() + what.chars().count() + 2;
+        let room = (area.width as usize).saturating_sub(right_w);
+        let mut used: usize = hints.iter().map(hint_w).sum();
+        let mut keep = vec![false; general.len()];
+        for (i, h) in general.iter().enumerate() {
+            if used + hint_w(h) <= room {
+                used += hint_w(h);
+                keep[i] = true;
+            }
+        }
+        for (i, h) in general.into_iter().enumerate() {
+            if keep[i] {
+                hints.push(h);
+            }
+        }
+        let mut spans = Vec::new();
+        for (key, what) in hints {
+            spans.push(Span::styled(format!(" {key}"), t.key));
+            spans.push(Span::styled(format!(" {what}"), t.text));
+        }
         let [flash_area, keys_area] =
             ratatui::layout::Layout::vertical([ratatui::layout::Constraint::Length(1); 2])
                 .areas(area);

@@ -6,17 +6,25 @@ use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Paragraph, Widget, Wrap};
 
-use super::bars::Bars;
+use super::bars::{BarKind, Bars};
 use super::inbox::InboxPane;
-use super::{block, fit};
+use super::{block, fit, signed, wrap};
 use crate::core::query::{Origin, ScoredQuery};
 use crate::sim::session::{Pending, SeatKind};
-use crate::tui::app::{App, Tab};
+use crate::tui::app::{App, Tab, Visible};
 use crate::tui::keymap::Action;
 
 pub struct TurnPane<'a> {
     pub app: &'a App,
-    pub tabbed: bool,
+    pub vis: &'a Visible,
+}
+
+/// `text` wrapped to `w` as lines of one style.
+fn para(text: &str, w: usize, style: ratatui::style::Style) -> Vec<Line<'static>> {
+    wrap(text, w)
+        .into_iter()
+        .map(|l| Line::from(l).style(style))
+        .collect()
 }
 
 pub fn origin_name(o: Origin) -> &'static str {
@@ -39,7 +47,7 @@ fn names(app: &App) -> Vec<&str> {
 
 impl Widget for TurnPane<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let app = self.app;
+        let (app, vis) = (self.app, self.vis);
         let t = &app.theme;
         let mut title = vec![Span::raw(" ")];
         for (i, tab) in Tab::ALL.iter().enumerate() {
@@ -52,7 +60,7 @@ impl Widget for TurnPane<'_> {
                 t.base.dim
             };
             let label = if *tab == Tab::Inbox {
-                format!("{} ({})", tab.title(), app.visible_inbox().len())
+                format!("{} ({})", tab.title(), vis.inbox.len())
             } else {
                 tab.title().to_string()
             };
@@ -65,13 +73,14 @@ impl Widget for TurnPane<'_> {
         match app.tab {
             Tab::Inbox => InboxPane {
                 app,
+                vis,
                 bordered: false,
             }
             .render(inner, buf),
             Tab::Task => Paragraph::new(task_lines(app, inner))
                 .wrap(Wrap { trim: false })
                 .render(inner, buf),
-            Tab::Turn => Paragraph::new(turn_lines(app, inner)).render(inner, buf),
+            Tab::Turn => Paragraph::new(turn_lines(app, vis, inner)).render(inner, buf),
         }
     }
 }
@@ -79,28 +88,25 @@ impl Widget for TurnPane<'_> {
 /// The task card: what the teacher wants, in words and as weights.
 pub fn task_lines(app: &App, area: Rect) -> Vec<Line<'static>> {
     let t = &app.theme;
-    let mut lines = vec![
-        Line::from(app.scenario.description.clone()).style(t.base.title),
-        Line::from(app.scenario.task.clone()).style(t.base.text),
-        Line::from(""),
-        Line::from("Your target weights:").style(t.base.title),
-    ];
+    let w = area.width as usize;
+    let mut lines = para(&app.scenario.description, w, t.base.title);
+    lines.extend(para(&app.scenario.task, w, t.base.text));
+    lines.push(Line::from(""));
+    lines.push(Line::from("What you want, feature by feature:").style(t.base.title));
     let names = names(app);
     let bars = Bars {
         names: names.clone(),
         values: &app.view.target,
         target: None,
         cursor: None,
+        kind: BarKind::Target,
     };
-    lines.extend(bars.lines(
-        t,
-        area.width as usize,
-        (area.height as usize).saturating_sub(5),
-    ));
+    let room = (area.height as usize).saturating_sub(lines.len());
+    lines.extend(bars.lines(t, w, room));
     lines
 }
 
-fn turn_lines(app: &App, area: Rect) -> Vec<Line<'static>> {
+fn turn_lines(app: &App, vis: &Visible, area: Rect) -> Vec<Line<'static>> {
     let t = &app.theme;
     let v = &app.view;
     let w = area.width as usize;
@@ -111,48 +117,64 @@ fn turn_lines(app: &App, area: Rect) -> Vec<Line<'static>> {
         let last = v.metrics.last();
         lines.push(Line::from("The session is over.").style(t.base.title));
         if let Some(m) = last {
-            lines.push(Line::from(format!(
-                "Final learner alignment {:+.3} after {} rounds.",
-                m.alignment, m.round
-            )));
+            lines.extend(para(
+                &format!(
+                    "Final learner alignment {} after {} rounds.",
+                    signed(m.alignment, 3),
+                    m.round
+                ),
+                w,
+                t.base.text,
+            ));
         }
-        lines.push(Line::from(format!(
-            "Press {} for a new session or {} to quit.",
-            app.keymap.hint(Action::Setup),
-            app.keymap.hint(Action::Quit)
-        )));
+        lines.extend(para(
+            &format!(
+                "Press {} for a new session or {} to quit.",
+                app.keymap.hint(Action::Setup),
+                app.keymap.hint(Action::Quit)
+            ),
+            w,
+            t.base.text,
+        ));
         return lines;
     };
     let seat_view = &v.seats[seat];
     let human = seat_view.kind == SeatKind::Human;
     // A fresh statement for this seat, at the top of its turn.
-    if let Some(item) = app.inbox.last() {
-        if item.seat == seat && item.round == v.round && app.viewer().is_none_or(|s| s == seat) {
-            let delta = item
-                .emd_after
-                .zip(item.emd_before)
-                .map_or(0.0, |(a, b)| a - b);
-            let text = match item.direction {
-                Some(_) => format!(
-                    "✉ A statement arrived for {} (model error {delta:+.3}) — see {}",
+    if let Some(item) = vis.inbox.first() {
+        if item.seat == seat && item.round == v.round && vis.may_see(seat) {
+            let text = match (&item.direction, item.reported_before, item.reported_after) {
+                (Some(_), Some(b), Some(a)) => format!(
+                    "✉ A statement for {}: model error {b:.3} → {a:.3} ({} tab)",
                     seat_view.name,
                     Tab::Inbox.title()
                 ),
-                None => format!("✉ The learner stayed silent for {}", seat_view.name),
+                (Some(_), _, _) => format!(
+                    "✉ A statement arrived for {} ({} tab)",
+                    seat_view.name,
+                    Tab::Inbox.title()
+                ),
+                (None, _, _) => format!("✉ The learner stayed silent for {}", seat_view.name),
             };
-            lines.push(Line::from(fit(&text, w)).style(t.inbox.fresh));
+            lines.extend(para(&text, w, t.inbox.fresh));
         }
     }
     if !human {
-        if app.viewer().is_some() {
-            lines.push(Line::from(format!(
-                "{} (simulated) is teaching round {}.",
-                seat_view.name, v.round
-            )));
-            lines.push(
-                Line::from("Study mode: you see only your own turns. Wait for yours.")
-                    .style(t.base.dim),
-            );
+        if !vis.step {
+            lines.extend(para(
+                &format!(
+                    "{} (simulated) is teaching round {}.",
+                    seat_view.name, v.round
+                ),
+                w,
+                t.base.text,
+            ));
+            lines.extend(para(
+                "Study mode: you see only your own turns and the statements sent to you. \
+                 Wait for yours.",
+                w,
+                t.base.dim,
+            ));
             return lines;
         }
         let state = if app.busy > 0 {
@@ -162,84 +184,90 @@ fn turn_lines(app: &App, area: Rect) -> Vec<Line<'static>> {
         } else {
             "about to play"
         };
-        lines.push(Line::from(format!(
-            "{} (simulated) — {state}, round {}",
-            seat_view.name, v.round
-        )));
+        lines.extend(para(
+            &format!(
+                "{} (simulated) — {state}, round {}",
+                seat_view.name, v.round
+            ),
+            w,
+            t.base.text,
+        ));
     }
     match &v.pending {
         Pending::Answer { query, .. } => {
             if human {
-                lines.push(
-                    Line::from(format!(
+                lines.extend(para(
+                    &format!(
                         "Round {} · the learner asks {}: A or B?",
                         v.round, seat_view.name
-                    ))
-                    .style(t.base.title),
-                );
+                    ),
+                    w,
+                    t.base.title,
+                ));
             }
-            lines.push(
-                Line::from(format!(
-                    "A − B per feature. The learner is split {:.0}% / {:.0}% on it.",
+            lines.extend(para(
+                &format!(
+                    "The learner is split {:.0}% / {:.0}% on it.",
                     (1.0 - query.removed_mass) * 100.0,
                     query.removed_mass * 100.0
-                ))
-                .style(t.query.origin),
-            );
+                ),
+                w,
+                t.query.origin,
+            ));
             let values: Vec<f64> = query.direction.iter().copied().collect();
-            let room = h.saturating_sub(lines.len() + 1);
+            let room = h.saturating_sub(lines.len() + usize::from(human));
             lines.extend(
                 Bars {
                     names: names.clone(),
                     values: &values,
                     target: Some(&v.target),
                     cursor: None,
+                    kind: BarKind::Difference,
                 }
                 .lines(t, w, room),
             );
             if human {
-                lines.push(answer_hint(app, "A", "B"));
+                lines.extend(answer_hint(app, w, false));
             }
         }
         Pending::Teach { slate, .. } => {
             if let Some(c) = &app.compose {
-                lines.push(
-                    Line::from(format!(
-                        "{}: compose your own query (A − B)",
-                        seat_view.name
-                    ))
-                    .style(t.base.title),
-                );
+                lines.extend(para(
+                    &format!("{}: compose your own query (A − B)", seat_view.name),
+                    w,
+                    t.base.title,
+                ));
                 let value = c
                     .predicted
                     .map_or("…".to_string(), |p| format!("{:.0}%", p * 100.0));
-                lines.push(
-                    Line::from(format!(
-                        "Teaching value: removes {value} of your model if you prefer A"
-                    ))
-                    .style(t.query.origin),
-                );
-                let room = h.saturating_sub(lines.len() + 1);
+                lines.extend(para(
+                    &format!("If you prefer A, it removes {value} of your model."),
+                    w,
+                    t.query.origin,
+                ));
+                let room = h.saturating_sub(lines.len() + 2);
                 lines.extend(
                     Bars {
                         names: names.clone(),
                         values: &c.values,
                         target: Some(&v.target),
                         cursor: Some(c.feature),
+                        kind: BarKind::Difference,
                     }
                     .lines(t, w, room),
                 );
-                lines.push(answer_hint(app, "A", "B"));
+                lines.extend(answer_hint(app, w, true));
                 return lines;
             }
             if human {
-                lines.push(
-                    Line::from(format!(
+                lines.extend(para(
+                    &format!(
                         "Round {} · {}: pick a query, say which side you prefer",
                         v.round, seat_view.name
-                    ))
-                    .style(t.base.title),
-                );
+                    ),
+                    w,
+                    t.base.title,
+                ));
             }
             let list_rows = (h / 4).clamp(2, 6).min(slate.len());
             let sel = if human { app.slate_index } else { 0 };
@@ -249,19 +277,20 @@ fn turn_lines(app: &App, area: Rect) -> Vec<Line<'static>> {
             }
             if let Some(q) = slate.get(sel) {
                 let values: Vec<f64> = q.direction.iter().copied().collect();
-                let room = h.saturating_sub(lines.len() + 1);
+                let room = h.saturating_sub(lines.len() + usize::from(human));
                 lines.extend(
                     Bars {
                         names: names.clone(),
                         values: &values,
                         target: Some(&v.target),
                         cursor: None,
+                        kind: BarKind::Difference,
                     }
                     .lines(t, w, room),
                 );
             }
             if human {
-                lines.push(answer_hint(app, "A", "B"));
+                lines.extend(answer_hint(app, w, false));
             }
         }
         Pending::Finished => {}
@@ -271,25 +300,55 @@ fn turn_lines(app: &App, area: Rect) -> Vec<Line<'static>> {
 
 fn slate_line(app: &App, i: usize, q: &ScoredQuery, selected: bool, w: usize) -> Line<'static> {
     let t = &app.theme.query;
-    let text = format!(
-        "{}#{:<2} removes {:>3.0}% of your model · {}",
-        if selected { "▸" } else { " " },
-        i + 1,
-        q.removed_mass * 100.0,
-        origin_name(q.origin)
-    );
+    // The candidate's source is kept whole: "of your model" goes first when space is short.
+    let text = |of: &str| {
+        format!(
+            "{}#{:<2} removes {:>3.0}%{of} · {}",
+            if selected { "▸" } else { " " },
+            i + 1,
+            q.removed_mass * 100.0,
+            origin_name(q.origin)
+        )
+    };
+    let long = text(" of your model");
+    let text = if long.chars().count() <= w {
+        long
+    } else {
+        text("")
+    };
     Line::from(fit(&text, w)).style(if selected { t.selected } else { t.label })
 }
 
-fn answer_hint(app: &App, a: &str, b: &str) -> Line<'static> {
+/// The answer keys; in compose mode also how to move and leave (wrapped to `w`).
+fn answer_hint(app: &App, w: usize, compose: bool) -> Vec<Line<'static>> {
     let t = &app.theme.status;
     let k = |x: Action| app.keymap.hint(x);
-    Line::from(vec![
-        Span::styled(k(Action::PreferA), t.key),
-        Span::styled(format!(" prefer {a}   "), t.text),
-        Span::styled(k(Action::PreferB), t.key),
-        Span::styled(format!(" prefer {b}   "), t.text),
-        Span::styled(k(Action::CantTell), t.key),
-        Span::styled(" can't tell", t.text),
-    ])
+    let mut items = vec![
+        (k(Action::PreferA), "prefer A"),
+        (k(Action::PreferB), "prefer B"),
+    ];
+    if compose {
+        items.extend([
+            ("↑↓".to_string(), "feature"),
+            ("←→".to_string(), "±0.1"),
+            (k(Action::Back), "back to the slate"),
+        ]);
+    } else {
+        items.push((k(Action::CantTell), "can't tell"));
+    }
+    let mut out = Vec::new();
+    let mut spans: Vec<Span<'static>> = Vec::new();
+    let mut used = 0;
+    for (key, what) in items {
+        let len = key.chars().count() + what.chars().count() + 3;
+        if used > 0 && used + len > w {
+            out.push(Line::from(std::mem::take(&mut spans)));
+            used = 0;
+        }
+        spans.push(Span::styled(key, t.key));
+        spans.push(Span::styled(format!(" {what}  "), t.text));
+        used += len;
+    }
+    out.push(Line::from(spans));
+    out
 }
