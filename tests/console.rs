@@ -435,6 +435,18 @@ fn task_card_and_finished_screens() {
         "the target as a target:\n{s}"
     );
     snap("task", &app);
+    // A status message longer than the line takes two lines rather than being cut.
+    let text = "round 1: Ana answered B — against 95% of the learner's belief; accepted — against the target (recorded)";
+    app.flash = Some(tomteach::tui::app::Flash {
+        text: text.into(),
+        kind: tomteach::tui::app::FlashKind::Warning,
+        seat: Some(0),
+        turn: Some(0),
+    });
+    let s = screen(&app, 80, 24);
+    assert!(s.contains("against the target (recorded)"), "{s}");
+    assert!(s.contains("? help"), "{s}");
+    app.flash = None;
     key(&mut app, &mut w, "Tab");
     while !app.view.finished() {
         if app.human_seat().is_some() {
@@ -561,4 +573,21 @@ fn a_session_from_the_setup_screen_starts_like_a_fresh_launch() {
     key(&mut app, &mut w, "Tab");
     key(&mut fresh, &mut fw, "Tab");
     assert_eq!(screen(&app, 80, 24), screen(&fresh, 80, 24));
+}
+
+/// Issue 8, item 6: what the console prints on exit — the save and the exact command.
+#[test]
+fn the_exit_note_names_the_save_and_the_resume_command() {
+    use std::path::Path;
+    let note = tomteach::cli::resume_note(Path::new("/s/session-1.json"), None);
+    assert_eq!(
+        note,
+        "tomteach: session saved to /s/session-1.json\nresume it with: tomteach --resume /s/session-1.json\n"
+    );
+    let note =
+        tomteach::cli::resume_note(Path::new("/my saves/s.json"), Some(Path::new("/my saves")));
+    assert!(
+        note.ends_with("tomteach --resume '/my saves/s.json' --save-dir '/my saves'\n"),
+        "{note}"
+    );
 }

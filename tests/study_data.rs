@@ -171,3 +171,29 @@ fn inspect_of_a_fresh_save_equals_the_saved_values_exactly() {
     assert_eq!(s["emd_offset"], save["metrics"][6]["offset"]);
     assert_eq!(s["emd_points"], save["settings"]["emd_points"]);
 }
+
+/// Issue 8, item 5: the `--emd-points` defaults in `--help` are the README's (500 points
+/// for the reported metric), for the console and for `sim`.
+#[test]
+fn emd_points_defaults_agree_with_the_readme() {
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
+    assert!(readme.contains("500 points for the reported metric"));
+    for args in [vec!["--help"], vec!["sim", "--help"]] {
+        let out = tomteach()
+            .args(&args)
+            .assert()
+            .success()
+            .get_output()
+            .stdout
+            .clone();
+        let help = String::from_utf8(out).unwrap();
+        let line = help
+            .lines()
+            .skip_while(|l| !l.contains("--emd-points"))
+            .take(3)
+            .collect::<Vec<_>>()
+            .join(" ");
+        assert!(line.contains("[default: 500]"), "{args:?}: {line}");
+    }
+}

@@ -29,13 +29,18 @@ pub fn draw(frame: &mut Frame, app: &App) {
         frame.render_widget(TooSmall { app, area }, area);
         return;
     }
+    let vis = &app.visible();
+    // A status message too long for one line takes two rather than being cut.
+    let long = vis
+        .flash
+        .as_ref()
+        .is_some_and(|f| f.text.chars().count() + 1 > area.width as usize);
     let [top, body, bottom] = Layout::vertical([
         Constraint::Length(1),
         Constraint::Min(0),
-        Constraint::Length(2),
+        Constraint::Length(if long { 3 } else { 2 }),
     ])
     .areas(area);
-    let vis = &app.visible();
     frame.render_widget(Banner(app), top);
     frame.render_widget(StatusLine { app, vis }, bottom);
     match &app.screen {

@@ -122,10 +122,14 @@ impl Widget for StatusLine<'_> {
             spans.push(Span::styled(format!(" {key}"), t.key));
             spans.push(Span::styled(format!(" {what}"), t.text));
         }
-        let [flash_area, keys_area] =
-            ratatui::layout::Layout::vertical([ratatui::layout::Constraint::Length(1); 2])
-                .areas(area);
-        Paragraph::new(flash).render(flash_area, buf);
+        let [flash_area, keys_area] = ratatui::layout::Layout::vertical([
+            ratatui::layout::Constraint::Min(1),
+            ratatui::layout::Constraint::Length(1),
+        ])
+        .areas(area);
+        Paragraph::new(flash)
+            .wrap(ratatui::widgets::Wrap { trim: false })
+            .render(flash_area, buf);
         let keys_w = (keys_area.width as usize).saturating_sub(right_w) as u16;
         let [l, r] = ratatui::layout::Layout::horizontal([
             ratatui::layout::Constraint::Length(keys_w),
