@@ -146,7 +146,7 @@ pub fn summary_text(s: &Summary) -> String {
          rounds played: {} of {}{}\n\
          alignment x̄·x*: {:.4} (recomputed; saved {})\n\
          learner: {} resamples, {} regenerations, {} rejected constraints\n\
-         model EMD per seat (recomputed with {} points, offset {}; saved):\n",
+         model EMD per seat (recomputed with {} points, reduction offset {:.4}; saved):\n",
         s.file,
         s.version,
         s.scenario,

@@ -55,7 +55,7 @@ pub fn item_lines(app: &App, item: &InboxItem, fresh: bool) -> Vec<Line<'static>
                     head_style,
                 )),
                 Line::from(Span::styled(
-                    format!("  A−B: {}", top_features(&names, dir, 3)),
+                    format!("  largest A−B: {}", top_features(&names, dir, 3)),
                     t.text,
                 )),
                 Line::from(vec![
