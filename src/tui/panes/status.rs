@@ -80,12 +80,17 @@ impl Widget for StatusLine<'_> {
                     ]),
                 },
             }
-            general.extend([
-                (k(Action::Help), "help"),
-                (k(Action::NextTab), "tab"),
-                (k(Action::Quit), "quit"),
-                (k(Action::FillIn), "fill in"),
-            ]);
+            // The setup form takes every other key itself.
+            if matches!(app.screen, Screen::Setup(_)) {
+                general.push(("ctrl-c".into(), "quit"));
+            } else {
+                general.extend([
+                    (k(Action::Help), "help"),
+                    (k(Action::NextTab), "tab"),
+                    (k(Action::Quit), "quit"),
+                    (k(Action::FillIn), "fill in"),
+                ]);
+            }
         }
         let mut right = Vec::new();
         if app.busy > 0 {
