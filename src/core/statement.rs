@@ -207,7 +207,7 @@ fn tilted(
 }
 
 /// A lower bound on the EMD of every conditioned model, from the baseline solve's optimal
-/// column potentials `v` (see [`TransportSolver::column_potentials`]): with the c-transform
+/// column potentials `v` (returned by [`TransportSolver::solve`]): with the c-transform
 /// `u_i = min_j (c_ij − v_j)` of each model point, a candidate's rows `r_k` with weights `w_k`
 /// have `EMD ≥ Σ_k w_k u_{r_k} + Σ_j b_j v_j` by weak duality.
 struct DualBound {
@@ -283,8 +283,9 @@ pub fn tom2_statement<R: Rng + ?Sized>(
     let l = reduce(learner, settings.scoring_points, offset);
     let candidates = tom2_candidates(learner, &l.points, model, settings, rng);
     let cost = CostMatrix::geodesic(&m.points, &l.points);
-    let baseline = solver.emd(&cost, &m.weights, &l.weights)?;
-    let dual = DualBound::from_potentials(&cost, solver.column_potentials(), &l.weights);
+    let solution = solver.solve(&cost, &m.weights, &l.weights)?;
+    let baseline = solution.value;
+    let dual = DualBound::from_potentials(&cost, solution.column_potentials.as_deref(), &l.weights);
     let l_mean = &l.points * DVector::from_column_slice(&l.weights);
 
     // The conditioned model of each candidate, as rows of the cost matrix with weights,
@@ -361,9 +362,11 @@ mod tests {
         let (m, l) = (reduce(&model, points, 0.4), reduce(&learner, points, 0.4));
         let cost = CostMatrix::geodesic(&m.points, &l.points);
         let mut solver = TransportSolver::new();
-        let baseline = solver.emd(&cost, &m.weights, &l.weights).unwrap();
-        let dual = DualBound::from_potentials(&cost, solver.column_potentials(), &l.weights)
-            .expect("an equal-weight solve leaves potentials");
+        let solution = solver.solve(&cost, &m.weights, &l.weights).unwrap();
+        let baseline = solution.value;
+        let dual =
+            DualBound::from_potentials(&cost, solution.column_potentials.as_deref(), &l.weights)
+                .expect("an equal-weight solve leaves potentials");
         let all: Vec<usize> = (0..60).collect();
         assert!(
             (dual.bound(&all, &m.weights) - baseline).abs() < 1e-9,

@@ -1,0 +1,320 @@
+//! The assignment solver for equal weights: Jonker–Volgenant's algorithm.
+//!
+//! When both sides have the same number `n` of (positive) weights and all weights are equal,
+//! the problem is an assignment problem: the transportation polytope is `1/n` times the
+//! Birkhoff polytope, whose vertices are permutation matrices, so the EMD is `1/n` times the
+//! cost of an optimal assignment. The reported model error has this form, and it has its own
+//! solver, Jonker–Volgenant's algorithm (the same primal–dual method as the network solver,
+//! with unit supplies and one assigned row per column instead of flow lists):
+//!
+//! 1. Column reduction `v_j = min_i c_ij`, each column assigned to its cheapest row if that
+//!    row is still free, and *reduction transfer* (for a row that is the cheapest of exactly
+//!    one column `j`, `v_j` is lowered by the row's second-smallest reduced cost).
+//! 2. Two passes of augmenting row reduction (as in the network solver, with ties resolved by
+//!    taking the second-best column and evicting its row), at most
+//!    [`REDUCTION_STEPS_PER_ROW`]`·n` steps.
+//! 3. For each row still free, Dijkstra over dense arrays: the distances of all columns are
+//!    relaxed from a scanned row in one branch-free, vectorised pass (settled columns are
+//!    masked by a potential of `−∞` rather than skipped), the nearest column is settled and
+//!    its row scanned next, until the nearest column is free (preferred among ties). The
+//!    settled columns' potentials are shifted and the alternating path flipped;
+//!    predecessors are not tracked during the search but recovered for the path's columns
+//!    from the scanned rows (the first one whose relaxation gave exactly the column's
+//!    distance).
+//!
+//! The value is `Σ_j c_{σ(j) j} / n` over the assignment, so it is exactly `0.0` when the
+//! assignment uses only zero-cost pairs (identical inputs, repeated points included). The
+//! column potentials `v` it ends with are optimal duals (with `u_i = min_j (c_ij − v_j)`).
+//!
+//! # Complexity
+//!
+//! The initialisation costs `O(n²)` plus `O(n)` per row-reduction step, and each
+//! shortest-path search costs `O(k·n)`, where `k` is the number of rows it reaches. Equal
+//! weights need few searches (a handful for 500 random points; 20–180 on reduced beliefs from
+//! real sessions, which are clustered, reaching 50–170 rows each); each reached row costs one
+//! vectorised pass over the `n` columns plus a search for the minimum.
+
+use super::{TransportError, NONE, REDUCTION_STEPS_PER_ROW};
+
+/// Workspace of the assignment solver (equal weights, `n` sources and `n` targets).
+#[derive(Debug, Default, Clone)]
+pub(super) struct Assignment {
+    /// Column potentials `v_j` (row potentials are implied by the assignment).
+    v: Vec<f64>,
+    /// Column assigned to each row, or [`NONE`].
+    col_of: Vec<usize>,
+    /// Row assigned to each column, or [`NONE`].
+    row_of: Vec<usize>,
+    /// Unassigned rows.
+    free: Vec<usize>,
+    /// Shortest-path search: tentative distance of each unsettled column, `+∞` once settled.
+    dist: Vec<f64>,
+    /// `v_j` of each unsettled column, `−∞` once settled (so relaxing it gives `+∞`).
+    open_v: Vec<f64>,
+    /// Unassigned columns.
+    free_cols: Vec<usize>,
+    /// Rows scanned by the current search, in order.
+    scans: Vec<Scan>,
+}
+
+impl Assignment {
+    /// Optimal assignment of the `n×n` cost matrix `c`: `1/n` times its cost, and the optimal
+    /// column potentials `v_j`.
+    pub(super) fn solve(
+        &mut self,
+        c: &[f64],
+        n: usize,
+        limit: usize,
+    ) -> Result<(f64, &[f64]), TransportError> {
+        self.v.clear();
+        self.v.resize(n, f64::INFINITY);
+        self.col_of.clear();
+        self.col_of.resize(n, NONE);
+        self.row_of.clear();
+        self.row_of.resize(n, NONE);
+        self.dist.resize(n, 0.0);
+        self.open_v.resize(n, 0.0);
+        let mut steps = 0;
+        self.reduce_columns(c, n);
+        self.reduce_rows(c, n, &mut steps, limit)?;
+        self.free.clear();
+        self.free.extend((0..n).filter(|&i| self.col_of[i] == NONE));
+        self.free_cols.clear();
+        self.free_cols
+            .extend((0..n).filter(|&j| self.row_of[j] == NONE));
+        for k in 0..self.free.len() {
+            steps += 1;
+            if steps > limit {
+                return Err(TransportError::NotConverged { limit });
+            }
+            let f = self.free[k];
+            let (end, dist) = self.shortest_path(c, n, f);
+            self.augment(c, n, f, (end, dist));
+            // Shift the settled columns' potentials: reduced costs stay non-negative and the
+            // path becomes tight.
+            for scan in &self.scans[1..] {
+                self.v[scan.col] += scan.dist - dist;
+            }
+            self.free_cols.retain(|&j| j != end);
+        }
+        let total: f64 = (0..n).map(|j| c[self.row_of[j] * n + j]).sum();
+        Ok((total / n as f64, &self.v))
+    }
+
+    /// Column reduction `v_j = min_i c_ij`, each column assigned to its cheapest row if that
+    /// row is still free, then reduction transfer from the rows assigned once.
+    fn reduce_columns(&mut self, c: &[f64], n: usize) {
+        // `free` holds the cheapest row of each column for now.
+        let argmin = &mut self.free;
+        argmin.clear();
+        argmin.resize(n, 0);
+        for (i, row) in c.chunks_exact(n).enumerate() {
+            for ((vj, am), &cij) in self.v.iter_mut().zip(argmin.iter_mut()).zip(row) {
+                if cij < *vj {
+                    *vj = cij;
+                    *am = i;
+                }
+            }
+        }
+        // `dist` counts the columns each row is the cheapest for.
+        let count = &mut self.dist;
+        count.fill(0.0);
+        for j in (0..n).rev() {
+            let i = argmin[j];
+            count[i] += 1.0;
+            if self.col_of[i] == NONE {
+                self.col_of[i] = j;
+                self.row_of[j] = i;
+            }
+        }
+        for i in 0..n {
+            let j1 = self.col_of[i];
+            if count[i] == 1.0 && n > 1 {
+                let row = &c[i * n..(i + 1) * n];
+                let mut min = f64::INFINITY;
+                for (j, (&cij, &vj)) in row.iter().zip(&self.v).enumerate() {
+                    if j != j1 {
+                        min = min.min(cij - vj);
+                    }
+                }
+                self.v[j1] -= min;
+            }
+        }
+    }
+
+    /// Jonker–Volgenant's augmenting row reduction, two passes over the free rows.
+    fn reduce_rows(
+        &mut self,
+        c: &[f64],
+        n: usize,
+        steps: &mut usize,
+        limit: usize,
+    ) -> Result<(), TransportError> {
+        if n < 2 {
+            return Ok(());
+        }
+        self.free.clear();
+        self.free.extend((0..n).filter(|&i| self.col_of[i] == NONE));
+        let mut budget = REDUCTION_STEPS_PER_ROW * n;
+        for _ in 0..2 {
+            let (mut k, previous) = (0, self.free.len());
+            let mut kept = 0;
+            while k < previous {
+                if budget == 0 {
+                    return Ok(());
+                }
+                budget -= 1;
+                *steps += 1;
+                if *steps > limit {
+                    return Err(TransportError::NotConverged { limit });
+                }
+                let i = self.free[k];
+                k += 1;
+                let row = &c[i * n..(i + 1) * n];
+                let (mut u1, mut j1, mut u2, mut j2) = (f64::INFINITY, 0, f64::INFINITY, 0);
+                for (j, (&cij, &vj)) in row.iter().zip(&self.v).enumerate() {
+                    let h = cij - vj;
+                    if h < u2 {
+                        if h < u1 {
+                            (u2, j2, u1, j1) = (u1, j1, h, j);
+                        } else {
+                            (u2, j2) = (h, j);
+                        }
+                    }
+                }
+                let mut i0 = self.row_of[j1];
+                if u1 < u2 {
+                    self.v[j1] -= u2 - u1;
+                } else if i0 != NONE {
+                    j1 = j2;
+                    i0 = self.row_of[j2];
+                }
+                self.col_of[i] = j1;
+                self.row_of[j1] = i;
+                if i0 != NONE {
+                    self.col_of[i0] = NONE;
+                    if u1 < u2 {
+                        k -= 1;
+                        self.free[k] = i0;
+                    } else {
+                        self.free[kept] = i0;
+                        kept += 1;
+                    }
+                }
+            }
+            self.free.truncate(kept);
+        }
+        Ok(())
+    }
+
+    /// Dijkstra from the free row `f` over reduced costs, dense over the columns: settles
+    /// one column at a time (scanning the row assigned to it) until the nearest column is
+    /// free, preferring a free column among ties. Returns that column and its distance; the
+    /// rows scanned are left in `scans`.
+    fn shortest_path(&mut self, c: &[f64], n: usize, f: usize) -> (usize, f64) {
+        self.dist.fill(f64::INFINITY);
+        self.open_v.copy_from_slice(&self.v);
+        self.scans.clear();
+        let mut scan = Scan {
+            row: f,
+            offset: 0.0,
+            col: NONE,
+            dist: 0.0,
+        };
+        loop {
+            let best = relax(
+                &c[scan.row * n..(scan.row + 1) * n],
+                &self.open_v,
+                &mut self.dist,
+                scan.offset,
+            );
+            self.scans.push(scan);
+            // Free columns are never settled, so they are all in the search.
+            let dist = &self.dist;
+            if let Some(&end) = self.free_cols.iter().find(|&&j| dist[j] <= best) {
+                return (end, dist[end]);
+            }
+            let col = self
+                .dist
+                .iter()
+                .position(|&d| d == best)
+                .expect("the minimum is attained");
+            self.dist[col] = f64::INFINITY;
+            self.open_v[col] = f64::NEG_INFINITY;
+            let row = self.row_of[col];
+            scan = Scan {
+                row,
+                offset: best - (c[row * n + col] - self.v[col]),
+                col,
+                dist: best,
+            };
+        }
+    }
+
+    /// Flips the alternating path from the free row `f` to the free column `col` at distance
+    /// `dist` found by the last search (before the potentials are shifted). The predecessor of a column at distance `d` is the first scanned row whose
+    /// relaxation gave exactly `d` (the same floating-point expression as in [`relax`], and
+    /// only rows scanned before the column was settled qualify).
+    fn augment(&mut self, c: &[f64], n: usize, f: usize, (mut col, mut dist): (usize, f64)) {
+        let mut before = self.scans.len();
+        loop {
+            let v = self.v[col];
+            let k = self.scans[..before]
+                .iter()
+                .position(|s| c[s.row * n + col] - v + s.offset == dist)
+                .expect("the column was reached from a scanned row");
+            let scan = self.scans[k];
+            self.row_of[col] = scan.row;
+            self.col_of[scan.row] = col;
+            if k == 0 {
+                debug_assert_eq!(scan.row, f);
+                break;
+            }
+            (col, dist, before) = (scan.col, scan.dist, k);
+        }
+    }
+}
+
+/// One row scanned by a shortest-path search: reached through the settled column `col` at
+/// distance `dist` (`NONE` and 0 for the free row the search starts from), its reduced costs
+/// shifted by `offset`.
+#[derive(Debug, Clone, Copy)]
+struct Scan {
+    row: usize,
+    offset: f64,
+    col: usize,
+    dist: f64,
+}
+
+/// Lanes of the hand-unrolled loop in [`relax`], so that it vectorises.
+const LANES: usize = 4;
+
+/// Relaxes the arcs out of one row during a shortest-path search: for every column,
+/// `dist_j = min(dist_j, c_j − open_v_j + offset)`, and returns the smallest distance.
+/// Branch-free, in lanes, so that it vectorises; predecessors are not recorded here but
+/// recovered for the one path that is used (see [`Assignment::augment`]). Not inlined: inlined
+/// into the search, the loop was no longer vectorised (2× the instructions).
+#[inline(never)]
+fn relax(costs: &[f64], open_v: &[f64], dist: &mut [f64], offset: f64) -> f64 {
+    let mut best = [f64::INFINITY; LANES];
+    let split = costs.len() / LANES * LANES;
+    let chunks = costs[..split]
+        .chunks_exact(LANES)
+        .zip(open_v[..split].chunks_exact(LANES))
+        .zip(dist[..split].chunks_exact_mut(LANES));
+    for ((c4, v4), d4) in chunks {
+        for l in 0..LANES {
+            let h = c4[l] - v4[l] + offset;
+            let d = if h < d4[l] { h } else { d4[l] };
+            d4[l] = d;
+            best[l] = if d < best[l] { d } else { best[l] };
+        }
+    }
+    // The same for the last few columns.
+    for j in split..costs.len() {
+        let d = dist[j].min(costs[j] - open_v[j] + offset);
+        dist[j] = d;
+        best[0] = best[0].min(d);
+    }
+    best.into_iter().fold(f64::INFINITY, f64::min)
+}
