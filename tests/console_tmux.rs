@@ -367,7 +367,7 @@ fn killing_the_tmux_session_mid_turn_ends_the_console_and_keeps_the_turn() {
     resume_plays(
         dir.path(),
         &save,
-        "expect-round 2\nexpect \"pick a query\"\nkey a\nexpect-round 3\n",
+        "expect-round 2\nexpect \"Next teacher: Ana\"\nkey Enter\nexpect \"pick a query\"\nkey a\nexpect-round 3\n",
     );
 }
 
@@ -480,6 +480,8 @@ fn a_burst_of_keys_in_one_write_counts_every_key() {
     assert!(s.contains("answered A"), "{s}");
     let console = console_pid(&t);
     t.run(&["send-keys", "-t", "t", "q"]);
+    t.wait_for("the quit question", |s| s.contains("Quit this session?"));
+    t.run(&["send-keys", "-t", "t", "y"]);
     exit_status(&status_file);
     assert!(!running(console));
 }
