@@ -8,17 +8,24 @@
 //! # The ToM-2 candidate set (DESIGN §1)
 //!
 //! The learner does not know `x*`, so it uses the learner-side analogue of the curriculum
-//! set, built from directions along which the model may hold mass the learner does not —
-//! the normalised difference of the two means, both beliefs' top-`M` eigenvectors, and
-//! bisectors `l_k − m_k` of random (learner, model) particle pairs. Each direction `±u`
-//! becomes a *tilted* statement: the halfspace tangent to the learner's reduction on the
-//! `−u` side (see `tilted`), which cuts the model beyond the learner's extent instead of
-//! stopping at a great circle through the origin. The learner's mean direction and the raw
-//! mean difference complete the set. A statement must be true of the learner: each candidate is oriented
-//! so the learner keeps the larger share of its mass, and candidates that would cut off
-//! more than `max_learner_cut` of it are dropped. Silence is a candidate too: when no
-//! statement lowers the scored model error, none is sent (a statement to an exact model can
-//! only make it worse).
+//! set, built from *axes* along which the model may hold mass the learner does not — the
+//! normalised difference of the two means, both beliefs' top-`M` eigenvectors, and
+//! bisectors `l_k − m_k` of random (learner, model) particle pairs — plus the learner's mean
+//! direction and the raw mean difference. [`CandidateSet`] says what each axis `u` becomes:
+//!
+//! * **tilted** (the default): for each of `±u`, the halfspace through the origin whose
+//!   normal is `u`'s part orthogonal to the learner's mean direction, rotated toward that
+//!   mean until its boundary great circle touches the outermost point of the learner's
+//!   reduction (see `tilted`). It keeps every point of the learner's reduction and cuts as
+//!   much of the model as it can on the `−u` side.
+//! * **raw**: the axis itself, `a = ±u` (DESIGN §1's eigenvector and bisector directions).
+//! * **both**: the tilted pair and the raw axis.
+//!
+//! A statement must be true of the learner: each candidate is oriented so the learner keeps
+//! the larger share of its mass, and candidates that would cut off more than
+//! `max_learner_cut` of it are dropped. Silence is a candidate too: when no statement
+//! lowers the scored model error, none is sent (a statement to an exact model can only
+//! make it worse).
 //!
 //! # Scoring
 //!
@@ -51,6 +58,49 @@ pub enum StatementKind {
     Tom2,
 }
 
+/// What the ToM-2 candidate set makes of each axis (see the module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CandidateSet {
+    /// Halfspaces rotated toward the learner's mean until they touch its points.
+    #[default]
+    Tilted,
+    /// The axes themselves.
+    Raw,
+    /// Both of the above.
+    Both,
+}
+
+impl CandidateSet {
+    pub const ALL: [CandidateSet; 3] =
+        [CandidateSet::Tilted, CandidateSet::Raw, CandidateSet::Both];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            CandidateSet::Tilted => "tilted",
+            CandidateSet::Raw => "raw",
+            CandidateSet::Both => "both",
+        }
+    }
+}
+
+impl std::fmt::Display for CandidateSet {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for CandidateSet {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        CandidateSet::ALL
+            .into_iter()
+            .find(|c| c.name() == s)
+            .ok_or_else(|| format!("unknown candidate set '{s}' (expected tilted, raw or both)"))
+    }
+}
+
 /// ToM-2 selection settings. Settings, not constants.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct StatementSettings {
@@ -62,6 +112,9 @@ pub struct StatementSettings {
     pub max_learner_cut: f64,
     /// Points per belief when scoring candidates.
     pub scoring_points: EmdPoints,
+    /// What each candidate axis becomes (saves written before this setting load as tilted).
+    #[serde(default)]
+    pub candidate_set: CandidateSet,
 }
 
 impl Default for StatementSettings {
@@ -71,6 +124,7 @@ impl Default for StatementSettings {
             eigenvectors: 8,
             max_learner_cut: 0.1,
             scoring_points: EmdPoints::Reduced(200),
+            candidate_set: CandidateSet::Tilted,
         }
     }
 }
@@ -153,16 +207,28 @@ pub fn tom2_candidates<R: Rng + ?Sized>(
     let mut axes: Vec<DVector<f64>> = mean_difference.into_iter().collect();
     axes.extend(model.top_eigenvectors(m));
     axes.extend(learner.top_eigenvectors(m));
+    let per_axis = match settings.candidate_set {
+        CandidateSet::Tilted => 2,
+        CandidateSet::Raw => 1,
+        CandidateSet::Both => 3,
+    };
     let mut draws = 0;
-    while dirs.len() + 2 * axes.len() < settings.candidates && draws < 4 * settings.candidates {
+    while dirs.len() + per_axis * axes.len() < settings.candidates
+        && draws < 4 * settings.candidates
+    {
         draws += 1;
         let l = DVector::from_column_slice(learner.particle(learner.sample_index(rng)));
         let k = DVector::from_column_slice(model.particle(model.sample_index(rng)));
         axes.extend(normalize(l - k).ok());
     }
     for u in &axes {
-        for sign in [1.0, -1.0] {
-            dirs.extend(tilted(&centre, &(u * sign), reduced_learner));
+        if settings.candidate_set != CandidateSet::Raw {
+            for sign in [1.0, -1.0] {
+                dirs.extend(tilted(&centre, &(u * sign), reduced_learner));
+            }
+        }
+        if settings.candidate_set != CandidateSet::Tilted {
+            dirs.push(u.clone()); // oriented below
         }
     }
     dirs.truncate(settings.candidates);
@@ -181,13 +247,13 @@ pub fn tom2_candidates<R: Rng + ?Sized>(
 }
 
 /// The statement that cuts furthest along `−u` while keeping every point of the learner's
-/// reduction: the halfspace `a·x ≥ 0` with `a = cos α û + sin α c`, where `c` is the learner's
-/// mean direction and `û` the part of `u` orthogonal to it, and `α` the smallest tilt toward
-/// `c` that keeps all points. A point with `p = c·x > 0`, `q = û·x` is kept when
-/// `tan α ≥ −q/p`. Its boundary is tangent to the learner's belief on the `−u` side, so it
-/// removes the teacher model's mass beyond the learner's extent there (a statement through
-/// `u` alone would stop at the origin's great circle). `None` if `u` is parallel to `c` or a
-/// point lies behind the mean's hemisphere.
+/// reduction: the halfspace `a·x ≥ 0` through the origin with `a = cos α û + sin α c`, where
+/// `c` is the learner's mean direction, `û` the part of `u` orthogonal to it, and `α` the
+/// smallest tilt toward `c` that keeps all points. A point with `p = c·x > 0`, `q = û·x` is
+/// kept when `tan α ≥ −q/p`, so the boundary great circle passes through the learner's
+/// outermost point on the `−u` side. (Untilted, `û·x ≥ 0` would pass through `c` and cut
+/// the learner in half.) `None` if `u` is parallel to `c` or a point lies behind the mean's
+/// hemisphere.
 fn tilted(
     centre: &DVector<f64>,
     u: &DVector<f64>,
@@ -340,9 +406,338 @@ pub fn tom2_statement<R: Rng + ?Sized>(
 mod tests {
     use super::*;
     use crate::core::belief::{Constraint, Rejuvenation};
+    use crate::core::reduction::model_error;
     use crate::core::rng::rng_from_seed;
     use crate::core::sphere::uniform_point;
     use rand::RngExt;
+
+    /// A learner that absorbed `k` constraints toward a random target, and a stale model of
+    /// it that absorbed only every third one (the learner's prior, copied).
+    fn stale_pair(d: usize, n: usize, k: usize, seed: u64) -> (Belief, Belief) {
+        let mut rng = rng_from_seed(1000 + seed);
+        let mut learner = Belief::uniform_prior(d, n, seed, Rejuvenation::default()).unwrap();
+        let mut model = learner.clone();
+        let target = uniform_point(d, &mut rng);
+        for i in 0..k {
+            let a = uniform_point(d, &mut rng);
+            let a = if a.dot(&target) < 0.0 { -a } else { a };
+            let c = Constraint::hard(a).unwrap();
+            learner.absorb(&c).unwrap();
+            if i % 3 == 0 {
+                model.absorb(&c).unwrap();
+            }
+        }
+        (learner, model)
+    }
+
+    fn settings(points: usize, set: CandidateSet) -> StatementSettings {
+        StatementSettings {
+            scoring_points: EmdPoints::Reduced(points),
+            candidate_set: set,
+            ..StatementSettings::default()
+        }
+    }
+
+    /// A candidate and its exact conditioned EMD.
+    type Scored = (DVector<f64>, Option<f64>);
+
+    /// Every candidate's exact conditioned EMD, with no pruning: the baseline and the
+    /// values, in candidate order (`None` for a candidate that would empty the model).
+    fn brute_force(
+        learner: &Belief,
+        model: &Belief,
+        settings: &StatementSettings,
+        offset: f64,
+        rng: &mut crate::core::rng::TeachRng,
+    ) -> (f64, Vec<Scored>) {
+        let m = reduce(model, settings.scoring_points, offset);
+        let l = reduce(learner, settings.scoring_points, offset);
+        let candidates = tom2_candidates(learner, &l.points, model, settings, rng);
+        let mut solver = TransportSolver::new();
+        let cost = CostMatrix::geodesic(&m.points, &l.points);
+        let baseline = solver.emd(&cost, &m.weights, &l.weights).unwrap();
+        let values = candidates
+            .into_iter()
+            .map(|(a, _)| {
+                let kept: Vec<usize> = (0..m.points.ncols())
+                    .filter(|&j| m.points.column(j).dot(&a) >= 0.0 && m.weights[j] > 0.0)
+                    .collect();
+                let value = condition(&kept, &m.weights, settings.scoring_points, offset).map(
+                    |(rows, w)| {
+                        let sub = CostMatrix::geodesic(&m.points.select_columns(&rows), &l.points);
+                        solver.emd(&sub, &w, &l.weights).unwrap()
+                    },
+                );
+                (a, value)
+            })
+            .collect();
+        (baseline, values)
+    }
+
+    /// Pruning by the two lower bounds returns exactly the minimum of scoring every
+    /// candidate, or silence exactly when no candidate beats the baseline.
+    #[test]
+    fn pruned_selection_is_the_brute_force_argmin() {
+        let (mut sent, mut silent) = (0, 0);
+        for case in 0..120u64 {
+            let d = [3, 5, 8][case as usize % 3];
+            let set = CandidateSet::ALL[(case as usize / 3) % 3];
+            let (learner, model) = stale_pair(d, 240, 4 + (case as usize % 7), case);
+            let settings = settings(40, set);
+            let offset = (case as f64 * 0.377).fract();
+            let mut rng = rng_from_seed(case);
+            let (baseline, values) =
+                brute_force(&learner, &model, &settings, offset, &mut rng.clone());
+            let best = values
+                .iter()
+                .filter_map(|(_, v)| *v)
+                .fold(f64::INFINITY, f64::min);
+            let choice = tom2_statement(
+                &learner,
+                &model,
+                &settings,
+                offset,
+                &mut rng,
+                &mut TransportSolver::new(),
+            )
+            .unwrap();
+            match choice {
+                Tom2Choice::Send(s) => {
+                    sent += 1;
+                    let (before, after) = s.scored.unwrap();
+                    assert_eq!(before, baseline, "case {case}");
+                    assert!(
+                        after < baseline,
+                        "case {case}: sent a statement that does not help"
+                    );
+                    assert!(
+                        (after - best).abs() < 1e-12,
+                        "case {case}: {after} vs brute force {best}"
+                    );
+                    // The direction sent is the one whose exact value is that minimum.
+                    let own = values
+                        .iter()
+                        .find(|(a, _)| *a == s.direction)
+                        .and_then(|(_, v)| *v);
+                    assert!(
+                        own.is_some_and(|v| (v - best).abs() < 1e-12),
+                        "case {case}: {own:?} vs {best}"
+                    );
+                }
+                Tom2Choice::Silence { baseline: b } => {
+                    silent += 1;
+                    assert_eq!(b, baseline);
+                    assert!(
+                        best >= baseline,
+                        "case {case}: silent though {best} < {baseline}"
+                    );
+                }
+            }
+        }
+        assert!(
+            sent >= 24,
+            "only {sent} of 36 cases sent a statement ({silent} silent)"
+        );
+    }
+
+    /// A statement to a model that equals the learner can only make it worse: silence.
+    #[test]
+    fn an_exact_model_gets_silence() {
+        for (seed, set) in [
+            (1, CandidateSet::Tilted),
+            (2, CandidateSet::Raw),
+            (3, CandidateSet::Both),
+        ] {
+            let (learner, _) = stale_pair(6, 300, 9, seed);
+            let model = learner.clone();
+            let choice = tom2_statement(
+                &learner,
+                &model,
+                &settings(60, set),
+                0.3,
+                &mut rng_from_seed(seed),
+                &mut TransportSolver::new(),
+            )
+            .unwrap();
+            assert_eq!(choice, Tom2Choice::Silence { baseline: 0.0 }, "{set}");
+        }
+    }
+
+    /// Every candidate is oriented to be true of the learner: it cuts off at most
+    /// `max_learner_cut` of the learner's mass (reported exactly), and less than it keeps.
+    #[test]
+    fn every_candidate_is_true_of_the_learner() {
+        for case in 0..12u64 {
+            let (learner, model) = stale_pair(5, 300, 3 + case as usize, case);
+            for set in CandidateSet::ALL {
+                let mut s = settings(50, set);
+                s.max_learner_cut = [0.0, 0.05, 0.1, 0.3][case as usize % 4];
+                let l = reduce(&learner, s.scoring_points, 0.5);
+                let candidates =
+                    tom2_candidates(&learner, &l.points, &model, &s, &mut rng_from_seed(case));
+                assert!(!candidates.is_empty(), "case {case} {set}: no candidates");
+                assert!(candidates.len() <= s.candidates);
+                for (a, cut) in &candidates {
+                    assert!((a.norm() - 1.0).abs() < 1e-12);
+                    assert_eq!(*cut, learner.removed_mass(a), "case {case} {set}");
+                    assert!(*cut <= s.max_learner_cut, "case {case} {set}: cuts {cut}");
+                    assert!(*cut <= learner.removed_mass(&-a.clone()));
+                }
+            }
+        }
+    }
+
+    /// A tilted statement keeps every point of the learner's reduction and touches it: the
+    /// tightest point lies on its boundary.
+    #[test]
+    fn a_tilted_statement_keeps_and_touches_the_learners_points() {
+        let mut rng = rng_from_seed(77);
+        let mut checked = 0;
+        for case in 0..10u64 {
+            let (learner, _) = stale_pair(6, 300, 6 + case as usize, case);
+            let l = reduce(&learner, EmdPoints::Reduced(80), 0.25);
+            let centre = normalize(learner.mean()).unwrap();
+            for _ in 0..20 {
+                let u = uniform_point(6, &mut rng);
+                let Some(a) = tilted(&centre, &u, &l.points) else {
+                    continue;
+                };
+                checked += 1;
+                assert!((a.norm() - 1.0).abs() < 1e-12);
+                let lowest = l
+                    .points
+                    .column_iter()
+                    .map(|x| x.dot(&a))
+                    .fold(f64::INFINITY, f64::min);
+                assert!(
+                    lowest >= -1e-12,
+                    "a point of the reduction is cut: {lowest}"
+                );
+                assert!(lowest < 1e-9, "not rotated until it touches: {lowest}");
+                // It leans away from the −u side: a lies in the plane of û and the centre.
+                let across = normalize(&u - &centre * u.dot(&centre)).unwrap();
+                let residual = &a - &across * a.dot(&across) - &centre * a.dot(&centre);
+                assert!(residual.norm() < 1e-12);
+                assert!(a.dot(&across) > 0.0);
+            }
+        }
+        assert!(checked >= 150, "only {checked} tilted statements");
+    }
+
+    /// The mean statement is `x̄/|x̄|`, reports the learner mass it cuts, and is withheld
+    /// when that exceeds the limit (a diffuse belief).
+    #[test]
+    fn the_mean_statement_is_the_mean_direction_when_true() {
+        let prior = Belief::uniform_prior(5, 400, 3, Rejuvenation::default()).unwrap();
+        let cut = prior.removed_mass(&normalize(prior.mean()).unwrap());
+        assert!(cut > 0.3, "a uniform prior is diffuse ({cut})");
+        assert_eq!(mean_statement(&prior, 0.1), None);
+        let s = mean_statement(&prior, 0.49).expect("true within 49%");
+        assert_eq!(s.direction, normalize(prior.mean()).unwrap());
+        assert_eq!(s.learner_removed, cut);
+        assert_eq!((s.kind, s.scored), (StatementKind::Mean, None));
+        let (learner, _) = stale_pair(5, 400, 14, 5);
+        let s = mean_statement(&learner, 0.1).expect("a concentrated belief can say it");
+        assert!(s.learner_removed <= 0.1);
+        assert_eq!(s.learner_removed, learner.removed_mass(&s.direction));
+    }
+
+    /// Points of a spherical cap around `axis` (d = 3) of angular radius `radius`, on a
+    /// deterministic golden-angle spiral.
+    fn cap(axis: [f64; 3], radius: f64, n: usize) -> Vec<DVector<f64>> {
+        let z = DVector::from_row_slice(&axis).normalize();
+        let helper = if z[0].abs() < 0.9 {
+            DVector::from_row_slice(&[1.0, 0.0, 0.0])
+        } else {
+            DVector::from_row_slice(&[0.0, 1.0, 0.0])
+        };
+        let e1 = (&helper - &z * helper.dot(&z)).normalize();
+        let e2 = z.cross(&e1);
+        (0..n)
+            .map(|k| {
+                let theta = radius * ((k as f64 + 0.5) / n as f64).sqrt();
+                let phi = k as f64 * 2.399_963_229_728_653;
+                (&z * theta.cos() + (&e1 * phi.cos() + &e2 * phi.sin()) * theta.sin()).normalize()
+            })
+            .collect()
+    }
+
+    /// The paper's Fig. 3 (d = 3): a learner concentrated near `x*`, a stale model holding
+    /// the same points plus a lobe away from them. The mean statement removes almost none of
+    /// the model's mass; the ToM-2 statement cuts the stale lobe and lowers the model error
+    /// by at least 0.3 rad more than the mean statement does.
+    #[test]
+    fn fig3_tom2_cuts_the_stale_lobe_the_mean_statement_misses() {
+        let pure = Rejuvenation {
+            resample_below: 0.0,
+            ..Rejuvenation::default()
+        };
+        let x_star = [0.0, 0.0, 1.0];
+        let near = cap(x_star, 0.25, 150);
+        let lobe_axis = [1.0f64.sin(), 0.0, 1.0f64.cos()]; // 1 rad from x*, toward +e1
+        let lobe = cap(lobe_axis, 0.2, 150);
+        let cols = |v: &[DVector<f64>]| DMatrix::from_columns(v);
+        let learner = Belief::from_particles(cols(&near), vec![1.0; 150], 1, pure).unwrap();
+        let all: Vec<DVector<f64>> = near.iter().chain(&lobe).cloned().collect();
+        let model = Belief::from_particles(cols(&all), vec![1.0; 300], 2, pure).unwrap();
+
+        let error = |m: &Belief| {
+            model_error(
+                m,
+                &learner,
+                EmdPoints::Reduced(150),
+                0.5,
+                &mut TransportSolver::new(),
+            )
+            .unwrap()
+        };
+        let before = error(&model);
+        let after = |a: &DVector<f64>| {
+            let mut m = model.clone();
+            m.absorb(&Constraint::hard(a.clone()).unwrap()).unwrap();
+            error(&m)
+        };
+        let lobe_cut = |a: &DVector<f64>| lobe.iter().filter(|x| x.dot(a) < 0.0).count();
+
+        let mean = mean_statement(&learner, 0.1).expect("the learner is concentrated");
+        let tom2 = match tom2_statement(
+            &learner,
+            &model,
+            &settings(100, CandidateSet::Tilted),
+            0.5,
+            &mut rng_from_seed(3),
+            &mut TransportSolver::new(),
+        )
+        .unwrap()
+        {
+            Tom2Choice::Send(s) => s,
+            other => panic!("ToM-2 stayed silent: {other:?}"),
+        };
+        let (gain_mean, gain_tom2) = (
+            before - after(&mean.direction),
+            before - after(&tom2.direction),
+        );
+        assert!(before > 0.4, "the stale lobe costs {before:.3} rad");
+        assert!(
+            model.removed_mass(&mean.direction) < 0.01,
+            "the mean statement cuts the model"
+        );
+        assert!(gain_mean.abs() < 0.01, "mean statement gain {gain_mean:.4}");
+        assert!(
+            lobe_cut(&tom2.direction) >= 145,
+            "ToM-2 cuts {} of 150 lobe points",
+            lobe_cut(&tom2.direction)
+        );
+        assert!(
+            tom2.learner_removed <= 0.02,
+            "ToM-2 cuts {:.3} of the learner",
+            tom2.learner_removed
+        );
+        assert!(
+            gain_tom2 > gain_mean + 0.3,
+            "ToM-2 lowers the model error by {gain_tom2:.3}, the mean statement by {gain_mean:.3}"
+        );
+    }
 
     /// The dual bound never exceeds the exact EMD of a conditioned model, so pruning by it
     /// cannot change the argmin.
