@@ -10,6 +10,7 @@ pub mod figures;
 pub mod report;
 pub mod scenario;
 pub mod session;
+pub mod stats;
 
 pub use condition::Condition;
 pub use session::{Event, MetricScope, Pending, Response, Session, SessionConfig, SessionError};

@@ -86,8 +86,36 @@ fn fig2a_writes_every_output_with_the_documented_schema() {
         assert!(len > 10_000, "{figure} is only {len} bytes");
     }
     let claims = read(&dir.path().join("claims.md"));
-    assert!(claims.contains("P1") && claims.contains("P3") && claims.contains("Order"));
-    assert!(claims.contains("PASS") || claims.contains("FAIL"));
+    check_claims(&claims, &["P1", "Order", "ToM-2 vs Mean", "P3"]);
+}
+
+/// Every claim is a `## VERDICT — claim` heading with one of the four verdicts, the named
+/// claims are there in order, every averaged comparison carries its 95% interval, and with
+/// two trials some comparison cannot be decided and says how many trials it would take.
+fn check_claims(claims: &str, names: &[&str]) {
+    let headings: Vec<&str> = claims.lines().filter(|l| l.starts_with("## ")).collect();
+    assert_eq!(headings.len(), names.len(), "{claims}");
+    for (h, name) in headings.iter().zip(names) {
+        let rest = ["PASS", "FAIL", "INCONCLUSIVE", "NOT APPLICABLE"]
+            .iter()
+            .find_map(|v| h.strip_prefix(&format!("## {v} — ")))
+            .unwrap_or_else(|| panic!("not a verdict heading: {h}"));
+        assert!(rest.starts_with(name), "{h} is not the {name} claim");
+    }
+    let comparisons: Vec<&str> = claims.lines().filter(|l| l.contains(" → ")).collect();
+    assert!(comparisons.len() >= 5, "{claims}");
+    for l in &comparisons {
+        assert!(l.contains("95% CI ["), "no interval: {l}");
+        if l.ends_with("INCONCLUSIVE") || l.contains("→ INCONCLUSIVE;") {
+            assert!(l.contains("a decision would take"), "{l}");
+        }
+    }
+    assert!(
+        comparisons
+            .iter()
+            .any(|l| l.contains("→ INCONCLUSIVE; a decision would take about")),
+        "two trials decided everything:\n{claims}"
+    );
 }
 
 #[test]

@@ -1,18 +1,29 @@
-//! `claims.md`: the paper's predictions checked on a run's own numbers.
+//! `claims.md`: the paper's predictions checked on a run's own numbers, with their noise.
 //!
-//! * **P1** (fig2a): every teacher-guided condition has higher mean alignment than EVR —
-//!   checked round by round; PASS only if it holds at every round.
-//! * **P2** (fig2c, gap): the Ideal − EVR alignment gap at matched rounds is larger at the
-//!   higher dimension — PASS if the gap averaged over rounds is larger, with the rounds
-//!   where it holds listed.
-//! * **P3** (fig2a): the alignment ordering of the drifting teacher conditions (uninformed,
-//!   mean, tom2) is the reverse of their model-error ordering; (fig2b) the model error
-//!   decreases in the budget `u`.
+//! Trials are paired: within a trial every condition faces the same target from the same
+//! prior particles (common random numbers), so each comparison is made trial by trial. A
+//! claim reports the mean of the per-trial differences, oriented so that the claim says it
+//! is positive, with its Student-t 95% confidence interval over trials (`n − 1` degrees of
+//! freedom; [`super::stats`]). The verdict is **PASS** when the interval lies on the claimed
+//! side of 0, **FAIL** when it lies on the other, and **INCONCLUSIVE** otherwise, with the
+//! number of trials a decision would take at the observed spread. A claim that does not
+//! apply to the run's settings is **NOT APPLICABLE**, with the reason.
+//!
+//! * **P1** (fig2a): every teacher-guided condition has higher alignment than EVR at every
+//!   round — per-round verdicts, with the rounds where each holds.
 //! * **Order** (fig2a): Ideal > ToM-2 > Mean > Uninformed in alignment averaged over rounds.
+//! * **ToM-2 vs Mean** (fig2a): ToM-2's model error averaged over rounds is lower than
+//!   Mean's, and its alignment averaged over rounds higher.
+//! * **P3** (fig2a): among the drifting teacher conditions (uninformed, mean, tom2), the
+//!   one with the lower model error has the higher alignment, for each pair; (fig2b) the
+//!   model error decreases in the budget `u`.
+//! * **P2** (fig2c, gap): the Ideal − EVR alignment gap averaged over rounds is larger at
+//!   the higher dimension. Different dimensions are different trials, so the two gaps are
+//!   compared as independent samples (Welch). It does not apply when every round is in the
+//!   early phase `t < d` of the smaller dimension, where Proposition 1 predicts the *ratio*
+//!   of the gains to grow, not their difference.
 //! * **Gap slope** (gap): the log–log slope of the first-round Ideal/EVR gain ratio against
-//!   `d`, which Proposition 1 predicts to be ½ — reported with the measured ratios.
-//!
-//! A FAIL is reported as such, with the figures behind it.
+//!   `d` is positive (Proposition 1 predicts ½), with intervals by the delta method.
 
 use std::collections::BTreeMap;
 use std::fmt::Write;
@@ -21,52 +32,184 @@ use super::condition::Condition;
 use super::experiment::{Experiment, RoundRow};
 use super::figures::GapPoint;
 use super::report::SummaryRow;
+use super::stats::{t95, Interval, Verdict};
 
 /// One checked claim.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Claim {
     pub name: String,
-    pub pass: bool,
+    pub verdict: Verdict,
     pub detail: String,
 }
 
-type Curve = BTreeMap<usize, f64>;
+fn label(c: Condition) -> &'static str {
+    match c {
+        Condition::Evr => "EVR",
+        Condition::Ideal => "Ideal",
+        Condition::Uninformed => "Uninformed",
+        Condition::Mean => "Mean",
+        Condition::Tom2 => "ToM-2",
+    }
+}
 
-fn alignment_curve(
-    summary: &[SummaryRow],
-    cond: Condition,
-    d: Option<usize>,
-    budget: Option<usize>,
-) -> Curve {
-    summary
-        .iter()
-        .filter(|r| {
-            r.condition == cond
-                && d.is_none_or(|d| r.d == d)
-                && budget.is_none_or(|u| r.budget == u)
+/// Which quantity of a round a comparison uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Quantity {
+    Alignment,
+    ModelError,
+}
+
+/// One series' rows: trial → round → row.
+type Trials<'a> = BTreeMap<u64, BTreeMap<usize, &'a RoundRow>>;
+
+/// The rows of a run, indexed by series.
+struct Data<'a> {
+    series: BTreeMap<(Condition, usize, usize), Trials<'a>>,
+}
+
+impl<'a> Data<'a> {
+    fn new(rows: &'a [RoundRow]) -> Self {
+        let mut series: BTreeMap<(Condition, usize, usize), Trials<'a>> = BTreeMap::new();
+        for r in rows {
+            series
+                .entry((r.condition, r.d, r.budget))
+                .or_default()
+                .entry(r.trial)
+                .or_default()
+                .insert(r.round, r);
+        }
+        Data { series }
+    }
+
+    /// The first series of `cond` (at `d` and budget `u` when given).
+    fn get(&self, cond: Condition, d: Option<usize>, u: Option<usize>) -> Option<&Trials<'a>> {
+        self.series
+            .iter()
+            .find(|((c, dd, uu), _)| {
+                *c == cond && d.is_none_or(|d| d == *dd) && u.is_none_or(|u| u == *uu)
+            })
+            .map(|(_, t)| t)
+    }
+
+    fn dims(&self) -> Vec<usize> {
+        let mut d: Vec<usize> = self.series.keys().map(|k| k.1).collect();
+        d.sort_unstable();
+        d.dedup();
+        d
+    }
+}
+
+fn value(r: &RoundRow, q: Quantity) -> Option<f64> {
+    match q {
+        Quantity::Alignment => Some(r.alignment),
+        Quantity::ModelError => r.model_emd,
+    }
+}
+
+/// Per trial: the quantity averaged over rounds ≥ 1.
+fn averaged(t: &Trials, q: Quantity) -> BTreeMap<u64, f64> {
+    t.iter()
+        .filter_map(|(trial, rounds)| {
+            let v: Vec<f64> = rounds
+                .iter()
+                .filter(|(r, _)| **r >= 1)
+                .filter_map(|(_, row)| value(row, q))
+                .collect();
+            (!v.is_empty()).then(|| (*trial, v.iter().sum::<f64>() / v.len() as f64))
         })
-        .map(|r| (r.round, r.alignment_mean))
         .collect()
 }
 
-fn emd_curve(summary: &[SummaryRow], cond: Condition, budget: Option<usize>) -> Curve {
-    summary
-        .iter()
-        .filter(|r| r.condition == cond && budget.is_none_or(|u| r.budget == u))
-        .filter_map(|r| Some((r.round, r.model_emd_mean?)))
+/// Per trial: the quantity at `round`.
+fn at_round(t: &Trials, q: Quantity, round: usize) -> BTreeMap<u64, f64> {
+    t.iter()
+        .filter_map(|(trial, rounds)| Some((*trial, value(rounds.get(&round)?, q)?)))
         .collect()
 }
 
-/// Mean over rounds ≥ 1.
-fn average(c: &Curve) -> f64 {
-    let v: Vec<f64> = c
-        .iter()
-        .filter(|(r, _)| **r >= 1)
-        .map(|(_, v)| *v)
-        .collect();
-    v.iter().sum::<f64>() / v.len().max(1) as f64
+/// `a − b` for the trials both have.
+fn paired(a: &BTreeMap<u64, f64>, b: &BTreeMap<u64, f64>) -> Vec<f64> {
+    a.iter().filter_map(|(t, x)| Some(x - b.get(t)?)).collect()
 }
 
+fn rounds_of(t: &Trials) -> Vec<usize> {
+    let mut r: Vec<usize> = t.values().flat_map(|m| m.keys().copied()).collect();
+    r.sort_unstable();
+    r.dedup();
+    r.retain(|&r| r >= 1);
+    r
+}
+
+/// One line of a comparison: its interval, verdict and, when undecided, the trials a
+/// decision would take.
+fn line(what: &str, i: &Interval) -> String {
+    let v = i.verdict();
+    let mut s = format!("- {what}: {} → {}", i.describe(), v.label());
+    if v == Verdict::Inconclusive {
+        s.push_str(&format!("; {}", needed(std::iter::once(i))));
+    }
+    s
+}
+
+/// "a decision would take about K trials at the observed spread" for the undecided ones.
+fn needed<'i>(intervals: impl Iterator<Item = &'i Interval>) -> String {
+    let mut worst: Option<usize> = Some(0);
+    for i in intervals.filter(|i| i.verdict() == Verdict::Inconclusive) {
+        worst = match (worst, i.trials_needed()) {
+            (Some(w), Some(k)) => Some(w.max(k)),
+            _ => None,
+        };
+    }
+    match worst {
+        Some(k) => format!("a decision would take about {k} trials at the observed spread"),
+        None => "the trials a decision would take cannot be estimated (one trial, or no difference at all)".into(),
+    }
+}
+
+fn not_applicable(name: &str, reason: impl Into<String>) -> Claim {
+    Claim {
+        name: name.into(),
+        verdict: Verdict::NotApplicable,
+        detail: format!("- {}\n", reason.into()),
+    }
+}
+
+/// Per-round verdicts of `a − b`: the rounds where each verdict holds.
+fn per_round(a: &Trials, b: &Trials, q: Quantity, what: &str, detail: &mut String) -> Verdict {
+    let rounds = rounds_of(a);
+    let mut by: BTreeMap<Verdict, Vec<usize>> = BTreeMap::new();
+    let mut undecided = Vec::new();
+    for &r in &rounds {
+        let Some(i) = Interval::paired(&paired(&at_round(a, q, r), &at_round(b, q, r))) else {
+            continue;
+        };
+        by.entry(i.verdict()).or_default().push(r);
+        if i.verdict() == Verdict::Inconclusive {
+            undecided.push(i);
+        }
+    }
+    let count = |v: Verdict| by.get(&v).map_or(0, Vec::len);
+    let list = |v: Verdict| by.get(&v).map_or("none".into(), |r| ranges(r));
+    let total: usize = by.values().map(Vec::len).sum();
+    let mut s = format!(
+        "- {what}: PASS at {}/{total} rounds ({}), FAIL at {} ({}), INCONCLUSIVE at {} ({})",
+        count(Verdict::Pass),
+        list(Verdict::Pass),
+        count(Verdict::Fail),
+        list(Verdict::Fail),
+        count(Verdict::Inconclusive),
+        list(Verdict::Inconclusive),
+    );
+    if !undecided.is_empty() {
+        s.push_str(&format!("; for every round, {}", needed(undecided.iter())));
+    }
+    let _ = writeln!(detail, "{s}");
+    if total == 0 {
+        Verdict::NotApplicable
+    } else {
+        Verdict::all(by.keys().copied())
+    }
+}
 /// Compresses a sorted list of rounds into ranges: `1–5, 8, 10–12`.
 fn ranges(rounds: &[usize]) -> String {
     let mut out: Vec<String> = Vec::new();
@@ -90,239 +233,392 @@ fn ranges(rounds: &[usize]) -> String {
     }
 }
 
-fn p1(summary: &[SummaryRow]) -> Claim {
-    let evr = alignment_curve(summary, Condition::Evr, None, None);
-    let mut pass = true;
+const P1: &str = "P1: every teacher-guided condition above EVR at every round";
+const ORDER: &str = "Order: Ideal > ToM-2 > Mean > Uninformed (alignment averaged over rounds)";
+const VERSUS: &str =
+    "ToM-2 vs Mean: lower model error and higher alignment (each averaged over rounds)";
+const TRACKING: &str = "P3: alignment ordering tracks model-error ordering";
+const BUDGET: &str = "P3: model error decreasing in the statement budget u";
+const P2: &str = "P2: the teacher–EVR gap widens with d at matched rounds";
+const SLOPE: &str = "Gap: first-round teacher/EVR gain ratio grows with d (slope ½ predicted)";
+
+fn p1(data: &Data) -> Claim {
+    let Some(evr) = data.get(Condition::Evr, None, None) else {
+        return not_applicable(P1, "the run has no EVR condition");
+    };
     let mut detail = String::new();
+    let mut verdicts = Vec::new();
     for cond in [
         Condition::Ideal,
         Condition::Uninformed,
         Condition::Mean,
         Condition::Tom2,
     ] {
-        let c = alignment_curve(summary, cond, None, None);
-        let rounds: Vec<usize> = c.keys().copied().filter(|&r| r >= 1).collect();
-        let holds: Vec<usize> = rounds
-            .iter()
-            .copied()
-            .filter(|r| evr.get(r).is_some_and(|e| c[r] > *e))
-            .collect();
-        pass &= holds.len() == rounds.len() && !rounds.is_empty();
-        let _ = writeln!(
-            detail,
-            "- {cond} > EVR at {}/{} rounds (rounds {}); mean alignment {:.4} vs {:.4}",
-            holds.len(),
-            rounds.len(),
-            ranges(&holds),
-            average(&c),
-            average(&evr)
-        );
-    }
-    Claim {
-        name: "P1: every teacher-guided condition above EVR at every round".into(),
-        pass,
-        detail,
-    }
-}
-
-fn order(summary: &[SummaryRow]) -> Claim {
-    let conds = [
-        Condition::Ideal,
-        Condition::Tom2,
-        Condition::Mean,
-        Condition::Uninformed,
-    ];
-    let means: Vec<f64> = conds
-        .iter()
-        .map(|&c| average(&alignment_curve(summary, c, None, None)))
-        .collect();
-    let pass = means.windows(2).all(|w| w[0] > w[1]);
-    let mut detail = String::new();
-    for (c, m) in conds.iter().zip(&means) {
-        let _ = writeln!(detail, "- {c}: mean alignment over rounds {m:.4}");
-    }
-    // Round-by-round, for the record.
-    let curves: Vec<Curve> = conds
-        .iter()
-        .map(|&c| alignment_curve(summary, c, None, None))
-        .collect();
-    let rounds: Vec<usize> = curves[0].keys().copied().filter(|&r| r >= 1).collect();
-    let holds: Vec<usize> = rounds
-        .iter()
-        .copied()
-        .filter(|r| {
-            let v: Option<Vec<f64>> = curves.iter().map(|c| c.get(r).copied()).collect();
-            v.is_some_and(|v| v.windows(2).all(|w| w[0] > w[1]))
-        })
-        .collect();
-    let _ = writeln!(
-        detail,
-        "- the full order holds at {}/{} rounds ({})",
-        holds.len(),
-        rounds.len(),
-        ranges(&holds)
-    );
-    Claim {
-        name: "Order: Ideal > ToM-2 > Mean > Uninformed (alignment averaged over rounds)".into(),
-        pass,
-        detail,
-    }
-}
-
-fn p3_tracking(summary: &[SummaryRow]) -> Claim {
-    let conds = [Condition::Uninformed, Condition::Mean, Condition::Tom2];
-    let mut rows: Vec<(Condition, f64, f64)> = conds
-        .iter()
-        .map(|&c| {
-            (
-                c,
-                average(&alignment_curve(summary, c, None, None)),
-                average(&emd_curve(summary, c, None)),
-            )
-        })
-        .collect();
-    let by_alignment: Vec<Condition> = {
-        rows.sort_by(|a, b| b.1.total_cmp(&a.1));
-        rows.iter().map(|r| r.0).collect()
-    };
-    let by_error: Vec<Condition> = {
-        let mut r = rows.clone();
-        r.sort_by(|a, b| a.2.total_cmp(&b.2));
-        r.iter().map(|r| r.0).collect()
-    };
-    let pass = by_alignment == by_error;
-    let mut detail = String::new();
-    for (c, a, e) in &rows {
-        let _ = writeln!(
-            detail,
-            "- {c}: mean alignment {a:.4}, mean model EMD {e:.4}"
-        );
-    }
-    let names = |v: &[Condition]| v.iter().map(|c| c.name()).collect::<Vec<_>>().join(" > ");
-    let _ = writeln!(
-        detail,
-        "- highest alignment first: {}",
-        names(&by_alignment)
-    );
-    let _ = writeln!(detail, "- lowest model error first: {}", names(&by_error));
-    Claim {
-        name: "P3: alignment ordering tracks model-error ordering".into(),
-        pass,
-        detail,
-    }
-}
-
-fn p3_budget(summary: &[SummaryRow]) -> Claim {
-    let mut budgets: Vec<usize> = summary
-        .iter()
-        .filter(|r| r.condition == Condition::Tom2)
-        .map(|r| r.budget)
-        .collect();
-    budgets.sort_unstable();
-    budgets.dedup();
-    let errors: Vec<f64> = budgets
-        .iter()
-        .map(|&u| average(&emd_curve(summary, Condition::Tom2, Some(u))))
-        .collect();
-    let pass = budgets.len() >= 2 && errors.windows(2).all(|w| w[1] < w[0]);
-    let mut detail = String::new();
-    for (u, e) in budgets.iter().zip(&errors) {
-        let a = average(&alignment_curve(summary, Condition::Tom2, None, Some(*u)));
-        let _ = writeln!(
-            detail,
-            "- u = {u}: mean model EMD {e:.4}, mean alignment {a:.4}"
-        );
-    }
-    Claim {
-        name: "P3: model error decreasing in the statement budget u".into(),
-        pass,
-        detail,
-    }
-}
-
-fn p2(summary: &[SummaryRow]) -> Claim {
-    let mut dims: Vec<usize> = summary.iter().map(|r| r.d).collect();
-    dims.sort_unstable();
-    dims.dedup();
-    let gap = |d: usize| -> Curve {
-        let ideal = alignment_curve(summary, Condition::Ideal, Some(d), None);
-        let evr = alignment_curve(summary, Condition::Evr, Some(d), None);
-        ideal
-            .iter()
-            .filter(|(r, _)| **r >= 1)
-            .filter_map(|(r, v)| Some((*r, v - evr.get(r)?)))
-            .collect()
-    };
-    let mut pass = dims.len() >= 2;
-    let mut detail = String::new();
-    for w in dims.windows(2) {
-        let (lo, hi) = (gap(w[0]), gap(w[1]));
-        let holds: Vec<usize> = lo
-            .iter()
-            .filter(|(r, g)| hi.get(r).is_some_and(|h| h > g))
-            .map(|(r, _)| *r)
-            .collect();
-        let (ml, mh) = (average(&lo), average(&hi));
-        pass &= mh > ml;
-        let _ = writeln!(
-            detail,
-            "- mean Ideal − EVR gap {ml:.4} at d = {} vs {mh:.4} at d = {}; larger at d = {} in {}/{} rounds ({})",
-            w[0],
-            w[1],
-            w[1],
-            holds.len(),
-            lo.len(),
-            ranges(&holds)
-        );
-    }
-    Claim {
-        name: "P2: the teacher–EVR gap widens with d at matched rounds".into(),
-        pass,
-        detail,
-    }
-}
-
-/// First-round gains per `d`: mean over trials of `φ₁ − φ₀` for Ideal and EVR, and their ratio.
-pub fn first_round_gains(rows: &[RoundRow]) -> Vec<(usize, usize, f64, f64, GapPoint)> {
-    let mut gains: BTreeMap<(usize, usize, Condition), Vec<f64>> = BTreeMap::new();
-    let mut start: BTreeMap<(usize, Condition, u64), f64> = BTreeMap::new();
-    for r in rows.iter().filter(|r| r.round == 0) {
-        start.insert((r.d, r.condition, r.trial), r.alignment);
-    }
-    for r in rows.iter().filter(|r| r.round == 1) {
-        if let Some(a0) = start.get(&(r.d, r.condition, r.trial)) {
-            gains
-                .entry((r.d, r.particles, r.condition))
-                .or_default()
-                .push(r.alignment - a0);
+        let Some(c) = data.get(cond, None, None) else {
+            continue;
+        };
+        let what = format!("{} − EVR alignment", label(cond));
+        verdicts.push(per_round(c, evr, Quantity::Alignment, &what, &mut detail));
+        if let Some(i) = Interval::paired(&paired(
+            &averaged(c, Quantity::Alignment),
+            &averaged(evr, Quantity::Alignment),
+        )) {
+            let _ = writeln!(detail, "  (averaged over rounds: {})", i.describe());
         }
     }
-    let mean = |v: &Vec<f64>| v.iter().sum::<f64>() / v.len() as f64;
-    let mut out = Vec::new();
-    let keys: Vec<(usize, usize)> = {
-        let mut k: Vec<(usize, usize)> = gains.keys().map(|(d, n, _)| (*d, *n)).collect();
-        k.dedup();
-        k
-    };
-    for (d, n) in keys {
-        let (Some(ideal), Some(evr)) = (
-            gains.get(&(d, n, Condition::Ideal)),
-            gains.get(&(d, n, Condition::Evr)),
+    Claim {
+        name: P1.into(),
+        verdict: Verdict::all(verdicts),
+        detail,
+    }
+}
+
+/// Comparisons `a − b` of a quantity averaged over rounds, each claimed positive.
+fn averaged_claim(
+    name: &str,
+    data: &Data,
+    parts: &[(Condition, Condition, Quantity, &str)],
+) -> Claim {
+    let mut detail = String::new();
+    let mut verdicts = Vec::new();
+    for &(a, b, q, what) in parts {
+        let (Some(ta), Some(tb)) = (data.get(a, None, None), data.get(b, None, None)) else {
+            return not_applicable(
+                name,
+                format!("the run lacks the {} or {} condition", label(a), label(b)),
+            );
+        };
+        let Some(i) = Interval::paired(&paired(&averaged(ta, q), &averaged(tb, q))) else {
+            return not_applicable(name, format!("no paired trials for {what}"));
+        };
+        let _ = writeln!(detail, "{}", line(what, &i));
+        verdicts.push(i.verdict());
+    }
+    Claim {
+        name: name.into(),
+        verdict: Verdict::all(verdicts),
+        detail,
+    }
+}
+
+fn order(data: &Data) -> Claim {
+    let q = Quantity::Alignment;
+    averaged_claim(
+        ORDER,
+        data,
+        &[
+            (
+                Condition::Ideal,
+                Condition::Tom2,
+                q,
+                "Ideal − ToM-2 alignment",
+            ),
+            (
+                Condition::Tom2,
+                Condition::Mean,
+                q,
+                "ToM-2 − Mean alignment",
+            ),
+            (
+                Condition::Mean,
+                Condition::Uninformed,
+                q,
+                "Mean − Uninformed alignment",
+            ),
+        ],
+    )
+}
+
+fn versus(data: &Data) -> Claim {
+    averaged_claim(
+        VERSUS,
+        data,
+        &[
+            (
+                Condition::Mean,
+                Condition::Tom2,
+                Quantity::ModelError,
+                "Mean − ToM-2 model error",
+            ),
+            (
+                Condition::Tom2,
+                Condition::Mean,
+                Quantity::Alignment,
+                "ToM-2 − Mean alignment",
+            ),
+        ],
+    )
+}
+
+fn p3_tracking(data: &Data) -> Claim {
+    let conds = [Condition::Uninformed, Condition::Mean, Condition::Tom2];
+    let mut detail = String::new();
+    let mut verdicts = Vec::new();
+    for (k, &a) in conds.iter().enumerate() {
+        for &b in &conds[k + 1..] {
+            let (Some(ta), Some(tb)) = (data.get(a, None, None), data.get(b, None, None)) else {
+                return not_applicable(TRACKING, "the run lacks a drifting teacher condition");
+            };
+            let err = Interval::paired(&paired(
+                &averaged(ta, Quantity::ModelError),
+                &averaged(tb, Quantity::ModelError),
+            ));
+            let Some(err) = err else {
+                return not_applicable(TRACKING, "no paired model errors");
+            };
+            let _ = writeln!(
+                detail,
+                "{}",
+                line(&format!("{} − {} model error", label(a), label(b)), &err)
+            );
+            // The condition with the lower model error must have the higher alignment.
+            let (lower, higher) = match err.verdict() {
+                Verdict::Fail => (ta, tb),
+                Verdict::Pass => (tb, ta),
+                _ => {
+                    let _ = writeln!(
+                        detail,
+                        "  which of {} and {} has the lower model error is undecided, so the pair is INCONCLUSIVE",
+                        label(a),
+                        label(b)
+                    );
+                    verdicts.push(Verdict::Inconclusive);
+                    continue;
+                }
+            };
+            let names = if std::ptr::eq(lower, ta) {
+                (a, b)
+            } else {
+                (b, a)
+            };
+            if let Some(i) = Interval::paired(&paired(
+                &averaged(lower, Quantity::Alignment),
+                &averaged(higher, Quantity::Alignment),
+            )) {
+                let _ = writeln!(
+                    detail,
+                    "  {}",
+                    line(
+                        &format!(
+                            "{} − {} alignment (lower error, so claimed higher)",
+                            label(names.0),
+                            label(names.1)
+                        ),
+                        &i
+                    )
+                    .trim_start_matches("- ")
+                );
+                verdicts.push(i.verdict());
+            }
+        }
+    }
+    Claim {
+        name: TRACKING.into(),
+        verdict: Verdict::all(verdicts),
+        detail,
+    }
+}
+
+fn p3_budget(data: &Data) -> Claim {
+    let mut budgets: Vec<usize> = data
+        .series
+        .keys()
+        .filter(|k| k.0 == Condition::Tom2)
+        .map(|k| k.2)
+        .collect();
+    budgets.dedup();
+    if budgets.len() < 2 {
+        return not_applicable(BUDGET, "needs at least two statement budgets");
+    }
+    let mut detail = String::new();
+    let mut verdicts = Vec::new();
+    for w in budgets.windows(2) {
+        let (Some(lo), Some(hi)) = (
+            data.get(Condition::Tom2, None, Some(w[0])),
+            data.get(Condition::Tom2, None, Some(w[1])),
         ) else {
             continue;
         };
-        let (gi, ge) = (mean(ideal), mean(evr));
-        out.push((d, n, gi, ge, GapPoint { d, ratio: gi / ge }));
+        let Some(i) = Interval::paired(&paired(
+            &averaged(lo, Quantity::ModelError),
+            &averaged(hi, Quantity::ModelError),
+        )) else {
+            continue;
+        };
+        let _ = writeln!(
+            detail,
+            "{}",
+            line(
+                &format!("model error at u = {} − at u = {}", w[0], w[1]),
+                &i
+            )
+        );
+        verdicts.push(i.verdict());
+    }
+    Claim {
+        name: BUDGET.into(),
+        verdict: Verdict::all(verdicts),
+        detail,
+    }
+}
+
+/// Per trial at `d`: the Ideal − EVR alignment gap (averaged over rounds, or at `round`).
+fn gaps(data: &Data, d: usize, round: Option<usize>) -> Vec<f64> {
+    let (Some(ideal), Some(evr)) = (
+        data.get(Condition::Ideal, Some(d), None),
+        data.get(Condition::Evr, Some(d), None),
+    ) else {
+        return Vec::new();
+    };
+    let q = Quantity::Alignment;
+    match round {
+        None => paired(&averaged(ideal, q), &averaged(evr, q)),
+        Some(r) => paired(&at_round(ideal, q, r), &at_round(evr, q, r)),
+    }
+}
+
+fn p2(data: &Data, rounds: usize) -> Claim {
+    let dims = data.dims();
+    if dims.len() < 2 {
+        return not_applicable(P2, "needs at least two dimensions");
+    }
+    if rounds < dims[0] {
+        return not_applicable(
+            P2,
+            format!(
+                "T = {rounds} rounds are all in the early phase t < d = {} of the smallest dimension, \
+                 where Proposition 1 predicts the ratio of the gains to grow with d, not their \
+                 difference (see the gap-slope claim)",
+                dims[0]
+            ),
+        );
+    }
+    let mut detail = String::new();
+    let mut verdicts = Vec::new();
+    for w in dims.windows(2) {
+        let Some(i) = Interval::welch(&gaps(data, w[1], None), &gaps(data, w[0], None)) else {
+            continue;
+        };
+        let _ = writeln!(
+            detail,
+            "{}",
+            line(
+                &format!(
+                    "Ideal − EVR gap at d = {} minus at d = {} (Welch, averaged over rounds)",
+                    w[1], w[0]
+                ),
+                &i
+            )
+        );
+        verdicts.push(i.verdict());
+        let mut by: BTreeMap<Verdict, Vec<usize>> = BTreeMap::new();
+        for r in 1..=rounds {
+            if let Some(i) = Interval::welch(&gaps(data, w[1], Some(r)), &gaps(data, w[0], Some(r)))
+            {
+                by.entry(i.verdict()).or_default().push(r);
+            }
+        }
+        let list = |v: Verdict| by.get(&v).map_or("none".into(), |r| ranges(r));
+        let _ = writeln!(
+            detail,
+            "  by round: PASS at {}, FAIL at {}, INCONCLUSIVE at {}",
+            list(Verdict::Pass),
+            list(Verdict::Fail),
+            list(Verdict::Inconclusive)
+        );
+    }
+    Claim {
+        name: P2.into(),
+        verdict: Verdict::all(verdicts),
+        detail,
+    }
+}
+
+/// First-round gains per `(d, N)`: the mean over trials of `φ₁ − φ₀` for Ideal and EVR,
+/// and their ratio with its 95% interval. Ideal and EVR of one trial share the target and
+/// the prior, so the interval is the delta method's on `log ratio` with the paired
+/// covariance, `t_{0.975, n−1}` wide.
+pub fn first_round_gains(rows: &[RoundRow]) -> Vec<(usize, usize, f64, f64, GapPoint)> {
+    let mut start: BTreeMap<(usize, usize, Condition, u64), f64> = BTreeMap::new();
+    for r in rows.iter().filter(|r| r.round == 0) {
+        start.insert((r.d, r.particles, r.condition, r.trial), r.alignment);
+    }
+    // (d, N) → trial → (Ideal gain, EVR gain).
+    type Gains = BTreeMap<u64, (Option<f64>, Option<f64>)>;
+    let mut gains: BTreeMap<(usize, usize), Gains> = BTreeMap::new();
+    for r in rows.iter().filter(|r| r.round == 1) {
+        let Some(a0) = start.get(&(r.d, r.particles, r.condition, r.trial)) else {
+            continue;
+        };
+        let e = gains
+            .entry((r.d, r.particles))
+            .or_default()
+            .entry(r.trial)
+            .or_default();
+        match r.condition {
+            Condition::Ideal => e.0 = Some(r.alignment - a0),
+            Condition::Evr => e.1 = Some(r.alignment - a0),
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    for ((d, n), trials) in gains {
+        let pairs: Vec<(f64, f64)> = trials
+            .values()
+            .filter_map(|(i, e)| Some(((*i)?, (*e)?)))
+            .collect();
+        if pairs.is_empty() {
+            continue;
+        }
+        let k = pairs.len() as f64;
+        let gi = pairs.iter().map(|p| p.0).sum::<f64>() / k;
+        let ge = pairs.iter().map(|p| p.1).sum::<f64>() / k;
+        let ratio = gi / ge;
+        // Var(log(ḡi/ḡe)) ≈ (s_i²/ḡi² + s_e²/ḡe² − 2 s_ie/(ḡi ḡe)) / n.
+        let (mut lo, mut hi, mut log_se) = (f64::NAN, f64::NAN, f64::NAN);
+        if pairs.len() > 1 && gi > 0.0 && ge > 0.0 {
+            let cov = |f: &dyn Fn(&(f64, f64)) -> f64| pairs.iter().map(f).sum::<f64>() / (k - 1.0);
+            let vi = cov(&|p| (p.0 - gi) * (p.0 - gi));
+            let ve = cov(&|p| (p.1 - ge) * (p.1 - ge));
+            let cie = cov(&|p| (p.0 - gi) * (p.1 - ge));
+            let var = (vi / (gi * gi) + ve / (ge * ge) - 2.0 * cie / (gi * ge)).max(0.0) / k;
+            log_se = var.sqrt();
+            let half = t95(k - 1.0) * log_se;
+            lo = ratio * (-half).exp();
+            hi = ratio * half.exp();
+        }
+        out.push((
+            d,
+            n,
+            gi,
+            ge,
+            GapPoint {
+                d,
+                ratio,
+                lo,
+                hi,
+                log_se,
+                trials: pairs.len(),
+            },
+        ));
     }
     out
 }
 
 /// Least-squares slope of `log ratio` against `log d`.
 pub fn log_log_slope(points: &[GapPoint]) -> Option<f64> {
-    let valid: Vec<(f64, f64)> = points
+    slope_interval(points).map(|s| s.0)
+}
+
+/// The slope of `log ratio` against `log d` and its 95% interval: the ratios at different
+/// `d` are independent, so `Var(slope) = Σ (x_k − x̄)² Var(y_k) / Sxx²`, with
+/// `t_{0.975, n−1}` for the smallest trial count `n`. `(slope, lo, hi)`; the bounds are
+/// infinite when a ratio has no interval.
+pub fn slope_interval(points: &[GapPoint]) -> Option<(f64, f64, f64)> {
+    let valid: Vec<(f64, f64, f64, usize)> = points
         .iter()
         .filter(|p| p.ratio > 0.0 && p.ratio.is_finite())
-        .map(|p| ((p.d as f64).ln(), p.ratio.ln()))
+        .map(|p| ((p.d as f64).ln(), p.ratio.ln(), p.log_se, p.trials))
         .collect();
     if valid.len() < 2 {
         return None;
@@ -332,57 +628,325 @@ pub fn log_log_slope(points: &[GapPoint]) -> Option<f64> {
     let my = valid.iter().map(|p| p.1).sum::<f64>() / n;
     let sxy: f64 = valid.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
     let sxx: f64 = valid.iter().map(|p| (p.0 - mx) * (p.0 - mx)).sum();
-    Some(sxy / sxx)
+    if sxx == 0.0 {
+        return None;
+    }
+    let slope = sxy / sxx;
+    let var: f64 = valid
+        .iter()
+        .map(|p| (p.0 - mx).powi(2) * p.2 * p.2)
+        .sum::<f64>()
+        / (sxx * sxx);
+    let trials = valid.iter().map(|p| p.3).min().unwrap_or(0);
+    if !var.is_finite() || trials < 2 {
+        return Some((slope, f64::NEG_INFINITY, f64::INFINITY));
+    }
+    let half = t95(trials as f64 - 1.0) * var.sqrt();
+    Some((slope, slope - half, slope + half))
 }
 
 fn gap_slope(rows: &[RoundRow]) -> Claim {
     let gains = first_round_gains(rows);
     let points: Vec<GapPoint> = gains.iter().map(|g| g.4).collect();
-    let slope = log_log_slope(&points);
+    let Some((slope, lo, hi)) = slope_interval(&points) else {
+        return not_applicable(SLOPE, "needs first-round gains at two dimensions or more");
+    };
     let mut detail = String::new();
     for (d, n, gi, ge, p) in &gains {
         let _ = writeln!(
             detail,
-            "- d = {d} (N = {n}): first-round gain Ideal {gi:.4}, EVR {ge:.4}, ratio {:.3} (√d = {:.3})",
+            "- d = {d} (N = {n}): first-round gain Ideal {gi:.4}, EVR {ge:.4}, ratio {:.3} (95% CI [{:.3}, {:.3}], n = {}; √d = {:.3})",
             p.ratio,
+            p.lo,
+            p.hi,
+            p.trials,
             (*d as f64).sqrt()
         );
     }
-    let increasing = points.windows(2).all(|w| w[1].ratio > w[0].ratio);
+    let verdict = if lo > 0.0 {
+        Verdict::Pass
+    } else if hi < 0.0 {
+        Verdict::Fail
+    } else {
+        Verdict::Inconclusive
+    };
+    let fmt = |x: f64| {
+        if x.is_finite() {
+            format!("{x:.3}")
+        } else if x > 0.0 {
+            "+∞".into()
+        } else {
+            "−∞".into()
+        }
+    };
     let _ = writeln!(
         detail,
-        "- log–log slope of the ratio against d: {} (Proposition 1: 0.5); ratio increasing in d: {}",
-        slope.map_or("n/a".into(), |s| format!("{s:.3}")),
-        if increasing { "yes" } else { "no" }
+        "- log–log slope of the ratio against d: {slope:+.3} (95% CI [{}, {}]) → {}; Proposition 1 predicts 0.5, which the interval {}",
+        fmt(lo),
+        fmt(hi),
+        verdict.label(),
+        if lo <= 0.5 && 0.5 <= hi { "contains" } else { "excludes" }
     );
+    if verdict == Verdict::Inconclusive {
+        let _ = writeln!(
+            detail,
+            "- undecided: more trials narrow the interval as 1/√n"
+        );
+    }
     Claim {
-        name: "Gap: first-round teacher/EVR gain ratio grows with d (slope ½ predicted)".into(),
-        pass: increasing && slope.is_some_and(|s| s > 0.0),
+        name: SLOPE.into(),
+        verdict,
         detail,
     }
 }
 
-/// The claims that apply to `experiment`.
+/// The claims that apply to `experiment`. `rounds` is the run's `T`.
 pub fn check(experiment: Experiment, rows: &[RoundRow], summary: &[SummaryRow]) -> Vec<Claim> {
+    let data = Data::new(rows);
+    let rounds = summary.iter().map(|r| r.round).max().unwrap_or(0);
     match experiment {
-        Experiment::Fig2a => vec![p1(summary), order(summary), p3_tracking(summary)],
-        Experiment::Fig2b => vec![p3_budget(summary)],
-        Experiment::Fig2c => vec![p2(summary)],
-        Experiment::Gap => vec![p2(summary), gap_slope(rows)],
+        Experiment::Fig2a => vec![p1(&data), order(&data), versus(&data), p3_tracking(&data)],
+        Experiment::Fig2b => vec![p3_budget(&data)],
+        Experiment::Fig2c => vec![p2(&data, rounds)],
+        Experiment::Gap => vec![p2(&data, rounds), gap_slope(rows)],
     }
 }
 
 /// Renders claims as Markdown.
 pub fn markdown(experiment: Experiment, header: &str, claims: &[Claim]) -> String {
-    let mut s = format!("# Claims checked on this run: {experiment}\n\n{header}\n\n");
+    let mut s = format!(
+        "# Claims checked on this run: {experiment}\n\n{header}\n\n\
+         Each comparison is a mean per-trial difference, oriented so that the claim says it is \
+         positive (trials are paired: every condition of a trial faces the same target from the \
+         same prior), with its Student-t 95% confidence interval over trials. PASS: the \
+         interval lies above 0; FAIL: below 0; INCONCLUSIVE: it contains 0, with the trials a \
+         decision would take at the observed spread. A claim made of several comparisons \
+         passes when all pass and fails when any fails.\n\n"
+    );
     for c in claims {
-        let _ = writeln!(
-            s,
-            "## {} — {}\n\n{}",
-            if c.pass { "PASS" } else { "FAIL" },
-            c.name,
-            c.detail
-        );
+        let _ = writeln!(s, "## {} — {}\n\n{}", c.verdict.label(), c.name, c.detail);
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Rows of a fig2a-like run: `value(condition, trial, round)` is the alignment and
+    /// `error(...)` the model error.
+    fn rows(
+        conds: &[Condition],
+        trials: u64,
+        rounds: usize,
+        value: impl Fn(Condition, u64, usize) -> f64,
+        error: impl Fn(Condition, u64, usize) -> f64,
+    ) -> Vec<RoundRow> {
+        let mut out = Vec::new();
+        for &condition in conds {
+            for trial in 0..trials {
+                for round in 0..=rounds {
+                    out.push(RoundRow {
+                        experiment: Experiment::Fig2a,
+                        condition,
+                        d: 20,
+                        particles: 100,
+                        budget: 1,
+                        trial,
+                        round,
+                        seat: None,
+                        alignment: value(condition, trial, round),
+                        model_emd: (condition != Condition::Evr)
+                            .then(|| error(condition, trial, round)),
+                        floor: 0.0,
+                        removed_mass: None,
+                        statements_sent: 0,
+                        statements_withheld: 0,
+                        resamples: 0,
+                        regenerations: 0,
+                        rejected: 0,
+                    });
+                }
+            }
+        }
+        out
+    }
+
+    fn rank(c: Condition) -> f64 {
+        match c {
+            Condition::Evr => 0.0,
+            Condition::Uninformed => 1.0,
+            Condition::Mean => 2.0,
+            Condition::Tom2 => 3.0,
+            Condition::Ideal => 4.0,
+        }
+    }
+
+    /// A deterministic "noise" in [−1, 1] per (trial, round, condition).
+    fn noise(c: Condition, t: u64, r: usize) -> f64 {
+        let h = crate::core::rng::mix(crate::core::rng::mix(t, r as u64), rank(c) as u64);
+        (h >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+
+    fn verdicts(rows: &[RoundRow]) -> Vec<(String, Verdict)> {
+        check(
+            Experiment::Fig2a,
+            rows,
+            &super::super::report::summarise(rows),
+        )
+        .into_iter()
+        .map(|c| (c.name, c.verdict))
+        .collect()
+    }
+
+    #[test]
+    fn a_clear_effect_passes_every_claim() {
+        // Ordered conditions, a small trial-level noise shared by the conditions of a trial
+        // and a smaller independent one.
+        let rows = rows(
+            &Condition::ALL,
+            10,
+            8,
+            |c, t, r| 0.1 * rank(c) + 0.05 * noise(Condition::Evr, t, r) + 0.01 * noise(c, t, r),
+            |c, t, r| 1.0 - 0.1 * rank(c) + 0.01 * noise(c, t, r),
+        );
+        for (name, v) in verdicts(&rows) {
+            assert_eq!(v, Verdict::Pass, "{name}");
+        }
+    }
+
+    #[test]
+    fn a_clear_reversal_fails() {
+        let rows = rows(
+            &Condition::ALL,
+            10,
+            8,
+            |c, t, r| 1.0 - 0.1 * rank(c) + 0.01 * noise(c, t, r),
+            |c, t, r| 0.1 * rank(c) + 0.01 * noise(c, t, r) + 0.3,
+        );
+        let v = verdicts(&rows);
+        assert_eq!(v[0].1, Verdict::Fail, "{v:?}"); // P1
+        assert_eq!(v[1].1, Verdict::Fail, "{v:?}"); // order
+        assert_eq!(v[2].1, Verdict::Fail, "{v:?}"); // ToM-2 vs Mean
+                                                    // Higher error with lower alignment still tracks: P3 passes on reversed data.
+        assert_eq!(v[3].1, Verdict::Pass, "{v:?}");
+    }
+
+    #[test]
+    fn pure_noise_is_inconclusive_and_says_how_many_trials() {
+        let rows = rows(
+            &Condition::ALL,
+            6,
+            8,
+            |c, t, r| 0.5 + 0.2 * noise(c, t, r),
+            |c, t, r| 0.8 + 0.2 * noise(c, t, r),
+        );
+        let claims = check(
+            Experiment::Fig2a,
+            &rows,
+            &super::super::report::summarise(&rows),
+        );
+        for c in &claims {
+            assert_ne!(c.verdict, Verdict::Pass, "{}: {}", c.name, c.detail);
+        }
+        let versus = claims.iter().find(|c| c.name == VERSUS).unwrap();
+        assert_eq!(versus.verdict, Verdict::Inconclusive, "{}", versus.detail);
+        assert!(versus.detail.contains("95% CI ["), "{}", versus.detail);
+        assert!(
+            versus.detail.contains("a decision would take about"),
+            "{}",
+            versus.detail
+        );
+        let md = markdown(Experiment::Fig2a, "h", &claims);
+        assert!(md.contains("## INCONCLUSIVE — ToM-2 vs Mean"), "{md}");
+    }
+
+    #[test]
+    fn per_round_claims_list_the_rounds_of_each_verdict() {
+        // Teachers lead EVR clearly from round 3 on, and not at all before.
+        let rows = rows(
+            &Condition::ALL,
+            12,
+            6,
+            |c, t, r| {
+                let lead = if c == Condition::Evr || r < 3 {
+                    0.0
+                } else {
+                    0.2
+                };
+                lead + 0.05 * noise(c, t, r)
+            },
+            |c, t, r| 0.5 + 0.05 * noise(c, t, r),
+        );
+        let claims = check(
+            Experiment::Fig2a,
+            &rows,
+            &super::super::report::summarise(&rows),
+        );
+        let p1 = &claims[0];
+        assert_eq!(p1.verdict, Verdict::Inconclusive, "{}", p1.detail);
+        assert!(
+            p1.detail.contains("PASS at 4/6 rounds (3–6)"),
+            "{}",
+            p1.detail
+        );
+        assert!(
+            p1.detail.contains("INCONCLUSIVE at 2 (1–2)"),
+            "{}",
+            p1.detail
+        );
+    }
+
+    #[test]
+    fn p2_does_not_apply_to_an_early_phase_sweep() {
+        let mut rows = Vec::new();
+        for d in [10, 20] {
+            for condition in [Condition::Evr, Condition::Ideal] {
+                for trial in 0..3 {
+                    for round in 0..=2 {
+                        rows.push(RoundRow {
+                            experiment: Experiment::Gap,
+                            condition,
+                            d,
+                            particles: 10 * d,
+                            budget: 0,
+                            trial,
+                            round,
+                            seat: None,
+                            alignment: round as f64
+                                * if condition == Condition::Ideal {
+                                    0.1
+                                } else {
+                                    0.01
+                                }
+                                + 0.001 * trial as f64,
+                            model_emd: None,
+                            floor: 0.0,
+                            removed_mass: None,
+                            statements_sent: 0,
+                            statements_withheld: 0,
+                            resamples: 0,
+                            regenerations: 0,
+                            rejected: 0,
+                        });
+                    }
+                }
+            }
+        }
+        let summary = super::super::report::summarise(&rows);
+        let claims = check(Experiment::Gap, &rows, &summary);
+        assert_eq!(
+            claims[0].verdict,
+            Verdict::NotApplicable,
+            "{}",
+            claims[0].detail
+        );
+        assert!(
+            claims[0].detail.contains("early phase"),
+            "{}",
+            claims[0].detail
+        );
+        let md = markdown(Experiment::Gap, "h", &claims);
+        assert!(md.contains("## NOT APPLICABLE — P2"), "{md}");
+    }
 }

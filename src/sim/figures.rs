@@ -385,6 +385,13 @@ pub fn write_figures(
 pub struct GapPoint {
     pub d: usize,
     pub ratio: f64,
+    /// The ratio's 95% interval (`NaN` when it cannot be estimated); see
+    /// [`super::claims::first_round_gains`].
+    pub lo: f64,
+    pub hi: f64,
+    /// The standard error of `ln ratio` (delta method).
+    pub log_se: f64,
+    pub trials: usize,
 }
 
 fn gap_panel(points: &[GapPoint]) -> PanelSpec {
