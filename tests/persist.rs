@@ -135,7 +135,26 @@ fn every_committed_sample_save_loads_and_plays_on() {
         let (file, mut session) =
             save::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
         assert!(file.version <= save::VERSION);
-        assert_eq!(file.metrics, session.metrics());
+        // The saved metrics are the session's own: a fresh session with the saved settings,
+        // played by its simulated seats up to the saved round, recomputes them bit for bit
+        // (every sample is saved where a person's turn begins).
+        let mut fresh = Session::new(file.settings.clone()).unwrap();
+        fresh.run_simulated().unwrap();
+        assert_eq!(fresh.round(), file.round, "{}", path.display());
+        assert!(!file.metrics.is_empty(), "{}", path.display());
+        assert_eq!(
+            fresh.metrics(),
+            file.metrics.as_slice(),
+            "{}",
+            path.display()
+        );
+        assert_eq!(
+            fresh.history(),
+            file.history.as_slice(),
+            "{}",
+            path.display()
+        );
+        assert_eq!(session.metrics(), file.metrics.as_slice());
         session.run_simulated().unwrap();
         while !session.is_finished() {
             step(&mut session);

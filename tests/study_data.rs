@@ -4,6 +4,11 @@ use std::path::{Path, PathBuf};
 
 use assert_cmd::Command;
 use serde_json::Value;
+use tomteach::core::belief::Belief;
+use tomteach::core::reduction::{reduce, EmdPoints};
+use tomteach::core::transport::{CostMatrix, TransportSolver};
+use tomteach::persist::save;
+use tomteach::sim::Event;
 
 fn sample() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("saves/v1-tom2-table.json")
@@ -33,6 +38,13 @@ fn inspect_recomputes_the_metrics_from_the_saved_beliefs() {
     let emd = s["model_emd"].as_array().unwrap();
     assert_eq!(emd.len(), 4);
     assert!(emd.iter().all(|e| e.as_f64().is_some_and(|x| x > 0.0)));
+    let numbers = |v: &Value| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|e| e.as_f64().unwrap())
+            .collect()
+    };
     let full = tomteach()
         .args(["inspect", "--json", "--emd-points", "full"])
         .arg(sample())
@@ -43,6 +55,59 @@ fn inspect_recomputes_the_metrics_from_the_saved_beliefs() {
         .clone();
     let f: Value = serde_json::from_slice(&full).unwrap();
     assert_eq!(f["emd_points"], "full");
+
+    // The recomputed EMD (40-point reductions at offset 0.5) against the full-belief EMD:
+    // the EMD is a metric, so the two differ by at most the distances of each reduction
+    // from its full belief, W(m₄₀, m) + W(l₄₀, l), computed here from the saved particles.
+    let (file, _) = save::load(&sample()).unwrap();
+    let (reduced, exact) = (numbers(&s["model_emd"]), numbers(&f["model_emd"]));
+    let mut solver = TransportSolver::new();
+    let mut to_full = |b: &Belief| {
+        let (r, all) = (
+            reduce(b, EmdPoints::Reduced(40), 0.5),
+            reduce(b, EmdPoints::Full, 0.5),
+        );
+        let cost = CostMatrix::geodesic(&r.points, &all.points);
+        solver.emd(&cost, &r.weights, &all.weights).unwrap()
+    };
+    let learner_gap = to_full(&file.learner);
+    for (k, seat) in file.seats.iter().enumerate() {
+        let bound = to_full(seat.model.as_ref().unwrap()) + learner_gap;
+        assert!(
+            (reduced[k] - exact[k]).abs() <= bound + 1e-12,
+            "seat {}: reduced {} vs full {}, bound {bound}",
+            k + 1,
+            reduced[k],
+            exact[k]
+        );
+    }
+    // The saved per-round values (40-point reductions at the offsets the session drew)
+    // against the full-belief EMD, within the sampling floor saved with them — for the
+    // seats whose model has not changed since that round. A statement sent at the start of
+    // the next turn changes the receiving seat's model after the last saved metric.
+    let last = file.metrics.last().unwrap();
+    let changed: Vec<usize> = file
+        .history
+        .iter()
+        .filter_map(|e| match e {
+            Event::StatementSent { round, seat, .. } if *round > last.round => Some(*seat),
+            _ => None,
+        })
+        .collect();
+    assert!(changed.len() < 4, "every seat changed: {changed:?}");
+    let saved = numbers(&s["saved_model_emd"]);
+    assert!(last.floor > 0.0);
+    for k in (0..4).filter(|k| !changed.contains(k)) {
+        assert_eq!(Some(saved[k]), last.model_emd[k]);
+        assert!(
+            (saved[k] - exact[k]).abs() <= last.floor,
+            "seat {}: saved {} vs full {} (floor {})",
+            k + 1,
+            saved[k],
+            exact[k],
+            last.floor
+        );
+    }
     let text = tomteach()
         .arg("inspect")
         .arg(sample())

@@ -719,31 +719,46 @@ mod tests {
 
     #[test]
     fn a_cut_removing_all_mass_regenerates_inside_the_cone() {
-        // Particles concentrated near +x; a feasible cut that removes all of them.
-        let mut b = belief(3, 400, 2);
+        // Every particle within 0.3 rad of +x, after a constraint x ≥ 0 was absorbed; then
+        // a feasible cut −x + 0.2 z ≥ 0 that every particle violates.
+        let mut rng = rng_from_seed(5);
+        let cols: Vec<DVector<f64>> = (0..300)
+            .map(|_| {
+                let u = uniform_point(3, &mut rng);
+                let x = DVector::from_row_slice(&[1.0, 0.0, 0.0]) + u * 0.25;
+                x.normalize()
+            })
+            .collect();
+        let mut b = Belief::from_particles(
+            DMatrix::from_columns(&cols),
+            vec![1.0; 300],
+            7,
+            Rejuvenation::default(),
+        )
+        .unwrap();
         let e = |v: [f64; 3]| Constraint::hard(DVector::from_row_slice(&v)).unwrap();
-        b.absorb(&e([1.0, 0.0, 0.0])).unwrap();
-        for _ in 0..6 {
-            b.absorb(&e([1.0, 0.3, 0.0])).unwrap();
-            b.absorb(&e([1.0, -0.3, 0.0])).unwrap();
-        }
-        let cut = e([-0.05, 0.0, 1.0]);
-        let outcome = b.absorb(&cut).unwrap();
-        if outcome == UpdateOutcome::Regenerated {
-            assert_eq!(b.counters().regenerations, 1);
-        }
+        let first = e([1.0, 0.0, 0.0]);
+        assert_eq!(b.absorb(&first).unwrap(), UpdateOutcome::Reweighted);
+        let cut = e([-1.0, 0.0, 0.2]);
+        assert!(
+            b.projections(&cut.direction).iter().all(|&s| s < 0.0),
+            "the cut removes every particle"
+        );
+        assert_eq!(b.absorb(&cut).unwrap(), UpdateOutcome::Regenerated);
+        assert_eq!(b.counters().regenerations, 1);
+        assert_eq!(b.constraints().len(), 2, "the cut is recorded");
+        assert!(b.weights().iter().all(|&w| w == 1.0 / 300.0));
+        // Every regrown particle lies strictly inside the cone of both constraints, and the
+        // particles spread out (they are not all the Chebyshev centre).
         for i in 0..b.len() {
+            let x = DVector::from_column_slice(b.particle(i));
             for c in b.constraints() {
-                assert!(
-                    c.direction
-                        .as_slice()
-                        .iter()
-                        .zip(b.particle(i))
-                        .map(|(a, x)| a * x)
-                        .sum::<f64>()
-                        >= 0.0
-                );
+                assert!(c.direction.dot(&x) > 0.0, "particle {i} outside the cone");
             }
         }
+        let spread = (0..b.len())
+            .map(|i| (DVector::from_column_slice(b.particle(i)) - b.mean()).norm())
+            .fold(0.0, f64::max);
+        assert!(spread > 0.05, "regrown particles did not move: {spread}");
     }
 }

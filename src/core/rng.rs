@@ -190,23 +190,56 @@ mod tests {
 
     #[test]
     fn golden_values_pin_the_generator() {
-        // If these change, every saved seed and published figure changes with them.
-        let path = SeedPath {
-            seed: 42,
-            condition: None,
+        // Recorded constants: if any of these changes, every saved seed and published figure
+        // changes with it. The paths are those of fig2a's trial 0 at the paper's settings.
+        let path = |condition, stream| SeedPath {
+            seed: 0,
+            condition,
             d: 20,
             particles: 5000,
             trial: 0,
-            stream: "target",
+            stream,
         };
-        let mut rng = path.rng();
+        let seeds = [
+            path(None, "target").derive(),
+            path(None, "prior").derive(),
+            path(Some("tom2"), "statement").derive(),
+            SeedPath {
+                seed: 42,
+                trial: 7,
+                ..path(Some("evr"), "learner")
+            }
+            .derive(),
+        ];
+        assert_eq!(
+            seeds,
+            [
+                0xda90_3987_7a55_0904,
+                0x7453_5171_560d_36a7,
+                0xb355_a953_6722_d37c,
+                0x1495_5153_0845_8ae6
+            ]
+        );
+        let mut rng = path(None, "target").rng();
         let draws: Vec<u64> = (0..3).map(|_| rng.random::<u64>()).collect();
-        let again: Vec<u64> = {
-            let mut r = path.rng();
-            (0..3).map(|_| r.random::<u64>()).collect()
-        };
-        assert_eq!(draws, again);
+        assert_eq!(
+            draws,
+            [
+                0x6824_2d37_2adc_fee3,
+                0xc376_b42f_d17a_2047,
+                0x28ae_bd4d_e699_608b
+            ]
+        );
+        assert_eq!(rng.random::<f64>(), 0.18411329301888002);
+        assert_eq!(rng_from_seed(0).random::<u64>(), 0xb585_f767_a79a_3b6c);
+        // The target x* of that trial (drawn through the normal sampler).
+        let target = crate::core::sphere::uniform_point(20, &mut path(None, "target").rng());
+        assert_eq!(
+            (target[0], target[19]),
+            (-0.03376205877972348, 0.01777321051384089)
+        );
         assert_eq!(splitmix64(0), 0xE220_A839_7B1D_CDAF);
+        assert_eq!(label_hash(""), splitmix64(0xCBF2_9CE4_8422_2325));
     }
 
     #[test]
