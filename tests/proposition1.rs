@@ -4,7 +4,8 @@
 //! * A belief-only direction is independent of `x*`, so `E|a·x*| = sqrt(2/(πd))(1+o(1))`.
 //! * A counterfactual direction `(x* − cf)/|x* − cf|` with `cf` from the isotropic prior has
 //!   `a·x* = sqrt((1 − cf·x*)/2) → 1/√2`.
-//! * Hence the teacher/EVR first-round gain ratio grows like `√d`.
+//! * Hence the teacher/EVR first-round gain ratio grows like `√d`: its log–log slope
+//!   against `d` is ½.
 
 use nalgebra::DVector;
 use tomteach::core::belief::{Belief, Constraint, Rejuvenation};
@@ -131,5 +132,19 @@ fn the_teacher_advantage_grows_with_dimension() {
     assert!(
         ratios[0] < ratios[1] && ratios[1] < ratios[2],
         "ratios over d = 10, 20, 40: {ratios:?}"
+    );
+    // The ratio grows like √d: the least-squares slope of ln ratio against ln d is ½ in
+    // theory (measured here: about 0.44). Monotonicity alone passes a teacher whose
+    // advantage does not scale.
+    let x: Vec<f64> = [10.0f64, 20.0, 40.0].iter().map(|d| d.ln()).collect();
+    let y: Vec<f64> = ratios.iter().map(|r| r.ln()).collect();
+    let (mx, my) = (mean(&x), mean(&y));
+    let sxy: f64 = x.iter().zip(&y).map(|(x, y)| (x - mx) * (y - my)).sum();
+    let sxx: f64 = x.iter().map(|x| (x - mx) * (x - mx)).sum();
+    let slope = sxy / sxx;
+    eprintln!("log–log slope {slope:.3}");
+    assert!(
+        (0.35..=0.65).contains(&slope),
+        "log–log slope of the gain ratio against d is {slope:.3}, not ½ (ratios {ratios:?})"
     );
 }

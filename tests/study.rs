@@ -1,15 +1,19 @@
 //! The simulation study's qualitative results on a small configuration (d = 12, N = 1200,
-//! 8 trials, 20 rounds, fixed seed), with margins several standard errors wide (the
-//! standard errors of these means are about 0.005 for model error and 0.02 for early
-//! alignment at these settings). Slow in debug builds: `cargo test --release -- --ignored`.
+//! 20 rounds, fixed seed; 24 trials for fig2a, 8 for fig2b), with margins several standard
+//! errors wide (the standard errors of these means are about 0.005 for model error and
+//! 0.02 for early alignment at these settings). ToM-2 against Mean is checked trial by
+//! trial: the conditions of a trial share the target and the prior, so their per-trial
+//! differences are paired. Slow in debug builds: `cargo test --release -- --ignored`
+//! (about 10 s in release on two cores).
 
 use tomteach::core::reduction::EmdPoints;
 use tomteach::sim::condition::Condition;
 use tomteach::sim::experiment::{Experiment, Plan, PlanSettings, RoundRow};
+use tomteach::sim::stats::Interval;
 
-fn settings(budgets: Vec<usize>) -> PlanSettings {
+fn settings(trials: u64, budgets: Vec<usize>) -> PlanSettings {
     PlanSettings {
-        trials: 8,
+        trials,
         dims: vec![12],
         particles: vec![1200],
         rounds: 20,
@@ -19,8 +23,8 @@ fn settings(budgets: Vec<usize>) -> PlanSettings {
     }
 }
 
-fn rows(experiment: Experiment, budgets: Vec<usize>) -> Vec<RoundRow> {
-    let plan = Plan::new(experiment, settings(budgets)).unwrap();
+fn rows(experiment: Experiment, trials: u64, budgets: Vec<usize>) -> Vec<RoundRow> {
+    let plan = Plan::new(experiment, settings(trials, budgets)).unwrap();
     plan.runs
         .iter()
         .flat_map(|r| plan.play(r).unwrap())
@@ -41,7 +45,7 @@ fn mean(
 #[test]
 #[ignore = "statistical; run in release with --ignored"]
 fn fig2a_teachers_lead_early_and_tom2_repairs_models() {
-    let rows = rows(Experiment::Fig2a, vec![1]);
+    let rows = rows(Experiment::Fig2a, 24, vec![1]);
     let early = |c: Condition| {
         mean(
             &rows,
@@ -84,12 +88,52 @@ fn fig2a_teachers_lead_early_and_tom2_repairs_models() {
         "ToM-2 model error {tom2:.4} vs uninformed {uninformed:.4}"
     );
     assert_eq!(error(Condition::Ideal), 0.0);
+
+    // ToM-2 against Mean, trial by trial: a ToM-2 policy that sent the mean statement
+    // would have differences centred on 0. Measured at these settings (seeds 3, 4, 5):
+    // model error +0.046…+0.059 at 10–20 standard errors, alignment +0.028…+0.032 at
+    // 4.7–5.3 standard errors.
+    let per_trial = |c: Condition, value: &dyn Fn(&RoundRow) -> Option<f64>| -> Vec<f64> {
+        (0..24)
+            .map(|t| {
+                mean(
+                    &rows,
+                    |r| r.condition == c && r.trial == t && r.round >= 1,
+                    value,
+                )
+            })
+            .collect()
+    };
+    let diff = |a: Vec<f64>, b: Vec<f64>| -> Interval {
+        Interval::paired(&a.iter().zip(&b).map(|(a, b)| a - b).collect::<Vec<_>>()).unwrap()
+    };
+    let error_gain = diff(
+        per_trial(Condition::Mean, &|r| r.model_emd),
+        per_trial(Condition::Tom2, &|r| r.model_emd),
+    );
+    let alignment_gain = diff(
+        per_trial(Condition::Tom2, &|r| Some(r.alignment)),
+        per_trial(Condition::Mean, &|r| Some(r.alignment)),
+    );
+    eprintln!(
+        "Mean − ToM-2 model error {}, ToM-2 − Mean alignment {}",
+        error_gain.describe(),
+        alignment_gain.describe()
+    );
+    for (what, i) in [("model error", error_gain), ("alignment", alignment_gain)] {
+        assert!(
+            i.mean > 3.0 * i.se,
+            "ToM-2 vs Mean {what}: {} is not 3 standard errors ({:.4}) from 0",
+            i.describe(),
+            i.se
+        );
+    }
 }
 
 #[test]
 #[ignore = "statistical; run in release with --ignored"]
 fn fig2b_model_error_decreases_with_the_budget() {
-    let rows = rows(Experiment::Fig2b, vec![0, 1, 4]);
+    let rows = rows(Experiment::Fig2b, 8, vec![0, 1, 4]);
     let error = |u: usize| {
         mean(
             &rows,

@@ -637,3 +637,176 @@ fn solver_switches_cost_matrices_safely() {
         assert_abs_diff_eq!(again, first, epsilon = 1e-12);
     }
 }
+
+// 12. Irrational (Dirichlet) weights against independent exact methods.
+
+/// The transportation LP `min Σ c_ij x_ij` s.t. `Σ_j x_ij = a_i`, `Σ_i x_ij = b_j`,
+/// `x ≥ 0`, solved by a dense two-phase simplex with Bland's rule (which cannot cycle).
+/// The last column constraint is implied by the others and dropped.
+fn transport_lp(cost: &CostMatrix, a: &[f64], b: &[f64]) -> f64 {
+    let (n, m) = (a.len(), b.len());
+    let vars = n * m;
+    let rows = n + m - 1;
+    let width = vars + rows + 1; // x, artificials, right-hand side
+    let mut t = vec![vec![0.0; width]; rows];
+    for i in 0..n {
+        for j in 0..m {
+            t[i][i * m + j] = 1.0;
+            if j < m - 1 {
+                t[n + j][i * m + j] = 1.0;
+            }
+        }
+    }
+    for (r, row) in t.iter_mut().enumerate() {
+        row[vars + r] = 1.0;
+        row[width - 1] = if r < n { a[r] } else { b[r - n] };
+    }
+    let mut basis: Vec<usize> = (vars..vars + rows).collect();
+    let pivot = |t: &mut Vec<Vec<f64>>, basis: &mut Vec<usize>, r: usize, c: usize| {
+        let p = t[r][c];
+        for v in t[r].iter_mut() {
+            *v /= p;
+        }
+        for k in 0..t.len() {
+            if k != r && t[k][c] != 0.0 {
+                let f = t[k][c];
+                for col in 0..t[k].len() {
+                    t[k][col] -= f * t[r][col];
+                }
+            }
+        }
+        basis[r] = c;
+    };
+    // Minimises Σ costs[basis] over the allowed columns.
+    let run = |t: &mut Vec<Vec<f64>>, basis: &mut Vec<usize>, costs: &[f64], allowed: usize| {
+        for _ in 0..100_000 {
+            let reduced = |c: usize, t: &Vec<Vec<f64>>, basis: &Vec<usize>| {
+                costs[c] - (0..t.len()).map(|r| costs[basis[r]] * t[r][c]).sum::<f64>()
+            };
+            let Some(enter) =
+                (0..allowed).find(|&c| !basis.contains(&c) && reduced(c, t, basis) < -1e-12)
+            else {
+                return;
+            };
+            let mut leave: Option<(f64, usize, usize)> = None;
+            for r in 0..t.len() {
+                if t[r][enter] > 1e-12 {
+                    let ratio = t[r][width - 1] / t[r][enter];
+                    let better = match leave {
+                        None => true,
+                        Some((best, _, idx)) => {
+                            ratio < best - 1e-15 || (ratio <= best + 1e-15 && basis[r] < idx)
+                        }
+                    };
+                    if better {
+                        leave = Some((ratio, r, basis[r]));
+                    }
+                }
+            }
+            let (_, r, _) = leave.expect("the transportation LP is bounded");
+            pivot(t, basis, r, enter);
+        }
+        panic!("simplex did not terminate");
+    };
+    // Phase 1: drive the artificials out.
+    let mut phase1 = vec![0.0; vars + rows];
+    phase1[vars..].iter_mut().for_each(|c| *c = 1.0);
+    run(&mut t, &mut basis, &phase1, vars + rows);
+    let infeasibility: f64 = (0..rows)
+        .filter(|&r| basis[r] >= vars)
+        .map(|r| t[r][width - 1])
+        .sum();
+    assert!(infeasibility < 1e-12, "phase 1 left {infeasibility}");
+    for r in 0..rows {
+        if basis[r] >= vars {
+            let c = (0..vars)
+                .find(|&c| t[r][c].abs() > 1e-9 && !basis.contains(&c))
+                .expect("the constraints are independent");
+            pivot(&mut t, &mut basis, r, c);
+        }
+    }
+    // Phase 2 over the transport variables.
+    let mut costs = vec![0.0; vars + rows];
+    for i in 0..n {
+        for j in 0..m {
+            costs[i * m + j] = cost.get(i, j);
+        }
+    }
+    run(&mut t, &mut basis, &costs, vars);
+    (0..rows).map(|r| costs[basis[r]] * t[r][width - 1]).sum()
+}
+
+#[test]
+fn dirichlet_weights_match_a_linear_program() {
+    let mut r = rng(120);
+    for case in 0..40 {
+        let d = [3, 20][case % 2];
+        let (n, m) = (2 + case % 6, 2 + (case * 5) % 7);
+        let (x, y) = (sphere_points(&mut r, d, n), sphere_points(&mut r, d, m));
+        let (wa, wb) = (dirichlet(&mut r, n), dirichlet(&mut r, m));
+        let cost = CostMatrix::geodesic(&x, &y);
+        let lp = transport_lp(&cost, &wa, &wb);
+        let got = emd(&cost, &wa, &wb).unwrap();
+        assert!(
+            (got - lp).abs() < 1e-9,
+            "case {case} ({n}×{m}, d = {d}): solver {got}, LP {lp}"
+        );
+    }
+}
+
+/// The exact EMD on the circle with geodesic cost (Rabin, Delon & Gousseau 2011): with
+/// `D(θ) = F(θ) − G(θ)` the difference of the two CDFs from angle 0,
+/// `W = min_α ∫ |D(θ) − α| dθ`, attained at a weighted median of `D`.
+fn circle_emd(ta: &[f64], wa: &[f64], tb: &[f64], wb: &[f64]) -> f64 {
+    let mut events: Vec<(f64, f64)> = ta.iter().zip(wa).map(|(t, w)| (*t, *w)).collect();
+    events.extend(tb.iter().zip(wb).map(|(t, w)| (*t, -*w)));
+    events.sort_by(|p, q| p.0.total_cmp(&q.0));
+    // Pieces (length, D) between consecutive angles, wrapping round from the last to 2π.
+    let mut pieces = Vec::new();
+    let mut level = 0.0;
+    for k in 0..events.len() {
+        level += events[k].1;
+        let next = if k + 1 < events.len() {
+            events[k + 1].0
+        } else {
+            events[0].0 + 2.0 * PI
+        };
+        pieces.push((next - events[k].0, level));
+    }
+    let mut sorted = pieces.clone();
+    sorted.sort_by(|p, q| p.1.total_cmp(&q.1));
+    let total: f64 = sorted.iter().map(|p| p.0).sum();
+    let mut acc = 0.0;
+    let mut alpha = sorted[0].1;
+    for p in &sorted {
+        acc += p.0;
+        alpha = p.1;
+        if acc >= total / 2.0 {
+            break;
+        }
+    }
+    pieces
+        .iter()
+        .map(|(len, dd)| len * (dd - alpha).abs())
+        .sum()
+}
+
+#[test]
+fn dirichlet_weights_on_the_circle_match_the_closed_form() {
+    let mut r = rng(121);
+    for case in 0..20 {
+        let (n, m) = (10 + 3 * case, 40 - case);
+        let ta: Vec<f64> = (0..n).map(|_| r.random::<f64>() * 2.0 * PI).collect();
+        let tb: Vec<f64> = (0..m)
+            .map(|_| (r.random::<f64>() * 1.5 + case as f64 * 0.1) % (2.0 * PI))
+            .collect();
+        let (wa, wb) = (dirichlet(&mut r, n), dirichlet(&mut r, m));
+        let cost = CostMatrix::geodesic(&circle_points(&ta), &circle_points(&tb));
+        let exact = circle_emd(&ta, &wa, &tb, &wb);
+        let got = emd(&cost, &wa, &wb).unwrap();
+        assert!(
+            (got - exact).abs() < 1e-9,
+            "case {case} ({n}×{m}): solver {got}, closed form {exact}"
+        );
+    }
+}

@@ -202,3 +202,97 @@ pub fn select_teacher<R: Rng + ?Sized>(
             got: 0,
         })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::belief::{Constraint, Rejuvenation};
+    use crate::core::rng::rng_from_seed;
+
+    /// A prior, and beliefs that absorbed `k` constraints toward a random target.
+    fn beliefs(d: usize, seed: u64) -> Vec<Belief> {
+        let mut rng = rng_from_seed(500 + seed);
+        let target = uniform_point(d, &mut rng);
+        let mut b = Belief::uniform_prior(d, 600, seed, Rejuvenation::default()).unwrap();
+        let mut out = vec![b.clone()];
+        for k in 1..=12 {
+            let a = uniform_point(d, &mut rng);
+            let a = if a.dot(&target) < 0.0 { -a } else { a };
+            b.absorb(&Constraint::hard(a).unwrap()).unwrap();
+            if k % 4 == 0 {
+                out.push(b.clone());
+            }
+        }
+        out
+    }
+
+    fn balanced(b: &Belief, a: &DVector<f64>) -> f64 {
+        b.removed_mass(a).min(b.removed_mass(&-a.clone()))
+    }
+
+    /// EVR's query maximises `min(V(a), V(−a))` over its own candidate set.
+    #[test]
+    fn evr_picks_the_most_balanced_candidate() {
+        let settings = QuerySettings::default();
+        for seed in 0..6 {
+            for b in beliefs([3, 8, 20][seed as usize % 3], seed) {
+                let rng = rng_from_seed(seed);
+                let candidates = evr_candidates(&b, &settings, &mut rng.clone());
+                let best = candidates
+                    .iter()
+                    .map(|(a, _)| balanced(&b, a))
+                    .fold(f64::NEG_INFINITY, f64::max);
+                let q = select_evr(&b, &settings, &mut rng.clone()).unwrap();
+                assert!(candidates.iter().any(|(a, _)| *a == q.direction));
+                assert!((q.score - best).abs() < 1e-12, "{} vs {best}", q.score);
+                assert!((q.score - balanced(&b, &q.direction)).abs() < 1e-12);
+                assert!((q.removed_mass - b.removed_mass(&q.direction)).abs() < 1e-12);
+            }
+        }
+    }
+
+    /// On a belief that has absorbed constraints, EVR's query splits it far more evenly
+    /// than random directions do.
+    #[test]
+    fn evr_beats_random_directions_on_the_balanced_cut_score() {
+        let settings = QuerySettings::default();
+        for seed in 0..4 {
+            let b = beliefs(10, seed).pop().unwrap();
+            let mut rng = rng_from_seed(90 + seed);
+            let q = select_evr(&b, &settings, &mut rng).unwrap();
+            let mut random: Vec<f64> = (0..200)
+                .map(|_| balanced(&b, &uniform_point(10, &mut rng)))
+                .collect();
+            random.sort_by(f64::total_cmp);
+            let (median, p95) = (random[100], random[190]);
+            assert!(q.score > 0.4, "EVR's cut is unbalanced: {}", q.score);
+            assert!(
+                q.score >= p95 && q.score > median + 0.2,
+                "EVR {} vs random median {median}, 95th percentile {p95}",
+                q.score
+            );
+        }
+    }
+
+    /// The teacher's query maximises `V(a)` on its model over its candidate set, and every
+    /// candidate keeps `x*`.
+    #[test]
+    fn the_teacher_picks_the_largest_removal_keeping_the_target() {
+        let settings = QuerySettings::default();
+        for seed in 0..4 {
+            let mut rng = rng_from_seed(70 + seed);
+            let target = uniform_point(8, &mut rng);
+            for b in beliefs(8, seed) {
+                let candidates = teacher_candidates(&b, &target, &settings, &mut rng.clone());
+                assert!(candidates.iter().all(|(a, _)| a.dot(&target) >= 0.0));
+                let best = candidates
+                    .iter()
+                    .map(|(a, _)| b.removed_mass(a))
+                    .fold(f64::NEG_INFINITY, f64::max);
+                let q = select_teacher(&b, &target, &settings, &mut rng.clone()).unwrap();
+                assert!((q.score - best).abs() < 1e-12);
+                assert!(q.direction.dot(&target) >= 0.0);
+            }
+        }
+    }
+}
