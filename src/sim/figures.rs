@@ -72,6 +72,30 @@ fn condition_label(c: Condition) -> &'static str {
 
 type Panel<'a, DB> = DrawingArea<DB, Shift>;
 
+/// Ticks at whole rounds: every 1, 2, 5, 10, 20, … rounds, at most about ten of them.
+fn integer_ticks(x0: i32, x1: i32) -> Vec<i32> {
+    let span = (x1 - x0).max(1);
+    let step = [1, 2, 5, 10, 20, 50, 100, 200, 500, 1000]
+        .into_iter()
+        .find(|s| span / s <= 10)
+        .unwrap_or(span);
+    (x0..=x1).filter(|t| t % step == 0).collect()
+}
+
+/// Log-axis ticks: the values of `preferred` inside `[lo, hi]`, or the ends if none are.
+fn log_ticks(lo: f64, hi: f64, preferred: &[f64]) -> Vec<f64> {
+    let inside: Vec<f64> = preferred
+        .iter()
+        .copied()
+        .filter(|v| *v >= lo * 0.999 && *v <= hi * 1.001)
+        .collect();
+    if inside.len() >= 2 {
+        inside
+    } else {
+        vec![lo, hi]
+    }
+}
+
 fn draw_panel<DB: DrawingBackend>(area: &Panel<DB>, p: &PanelSpec) -> Result<(), String> {
     let (title, x_label, y_label) = (p.title.as_str(), p.x_label.as_str(), p.y_label.as_str());
     let (curves, floor) = (p.curves.as_slice(), p.floor.as_ref());
@@ -88,35 +112,37 @@ fn draw_panel<DB: DrawingBackend>(area: &Panel<DB>, p: &PanelSpec) -> Result<(),
     }
     let pad = ((y1 - y0) * 0.05).max(1e-3);
     let (y0, y1) = (y0.min(0.0) - pad, y1 + pad);
+    // Rounds are whole numbers: an integer axis has integer ticks only.
+    let (x0, x1) = (x0.floor() as i32, x1.ceil() as i32);
+    let x1 = if x1 > x0 { x1 } else { x0 + 1 };
     let mut chart = ChartBuilder::on(area)
         .caption(title, ("sans-serif", 22).into_font())
         .margin(12)
         .x_label_area_size(42)
         .y_label_area_size(62)
-        .build_cartesian_2d(x0..if x1 > x0 { x1 } else { x0 + 1.0 }, y0..y1)
+        .build_cartesian_2d((x0..x1).with_key_points(integer_ticks(x0, x1)), y0..y1)
         .map_err(|e| e.to_string())?;
     chart
         .configure_mesh()
         .x_desc(x_label)
         .y_desc(y_label)
-        .x_label_formatter(&|x| {
-            if (x - x.round()).abs() < 1e-9 {
-                format!("{x:.0}")
-            } else {
-                format!("{x:.2}")
-            }
-        })
+        .x_label_formatter(&|x| format!("{x}"))
         .label_style(("sans-serif", 15))
         .axis_desc_style(("sans-serif", 17))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(|e| e.to_string())?;
     for c in curves {
-        let band: Vec<(f64, f64)> = c
+        let band: Vec<(i32, f64)> = c
             .points
             .iter()
-            .map(|&(x, m, s)| (x, m + s))
-            .chain(c.points.iter().rev().map(|&(x, m, s)| (x, m - s)))
+            .map(|&(x, m, s)| (x.round() as i32, m + s))
+            .chain(
+                c.points
+                    .iter()
+                    .rev()
+                    .map(|&(x, m, s)| (x.round() as i32, m - s)),
+            )
             .collect();
         chart
             .draw_series(std::iter::once(Polygon::new(
@@ -127,7 +153,7 @@ fn draw_panel<DB: DrawingBackend>(area: &Panel<DB>, p: &PanelSpec) -> Result<(),
     }
     for c in curves.iter().chain(floor) {
         let style = ShapeStyle::from(&c.color).stroke_width(if c.dashed { 2 } else { 3 });
-        let pts = c.points.iter().map(|&(x, m, _)| (x, m));
+        let pts = c.points.iter().map(|&(x, m, _)| (x.round() as i32, m));
         let legend_style = style;
         let anno = if c.dashed {
             chart
@@ -198,13 +224,18 @@ struct PanelSpec {
     y_label: String,
     curves: Vec<Curve>,
     floor: Option<Curve>,
+    /// A log–log panel of the gain ratio against `d` instead of curves.
+    gap: Option<Vec<GapPoint>>,
 }
 
 impl Figure {
     fn draw<DB: DrawingBackend>(&self, root: &Panel<DB>) -> Result<(), String> {
         let areas = root.split_evenly((self.panels.len(), 1));
         for (area, p) in areas.iter().zip(&self.panels) {
-            draw_panel(area, p)?;
+            match &p.gap {
+                Some(points) => draw_gap_panel(area, p, points)?,
+                None => draw_panel(area, p)?,
+            }
         }
         Ok(())
     }
@@ -325,6 +356,7 @@ pub fn write_figures(
                             y_label: "alignment  x̄·x*".into(),
                             curves: align,
                             floor: None,
+                            gap: None,
                         },
                         PanelSpec {
                             legend: SeriesLabelPosition::MiddleRight,
@@ -333,6 +365,7 @@ pub fn write_figures(
                             y_label: "EMD(model, learner)  [rad]".into(),
                             curves: emd,
                             floor: floor_curve(&all),
+                            gap: None,
                         },
                     ],
                 },
@@ -368,6 +401,7 @@ pub fn write_figures(
                 y_label: "alignment  x̄·x*".into(),
                 curves: align,
                 floor: None,
+                gap: None,
             }];
             if let Some(points) = gap {
                 panels.push(gap_panel(points));
@@ -395,35 +429,148 @@ pub struct GapPoint {
 }
 
 fn gap_panel(points: &[GapPoint]) -> PanelSpec {
-    // Log–log: plot log10 values so the √d reference is a straight line of slope ½.
-    let log = |v: f64| v.log10();
-    let measured = Curve {
-        label: "Ideal / EVR first-round gain".into(),
-        color: PALETTE[0],
-        dashed: false,
-        points: points
-            .iter()
-            .map(|p| (log(p.d as f64), log(p.ratio), 0.0))
-            .collect(),
-    };
-    let reference = points.first().map(|p0| Curve {
-        label: "√d reference (slope ½)".into(),
-        color: PALETTE[1],
-        dashed: true,
-        points: points
-            .iter()
-            .map(|p| {
-                let r = p0.ratio * (p.d as f64 / p0.d as f64).sqrt();
-                (log(p.d as f64), log(r), 0.0)
-            })
-            .collect(),
-    });
     PanelSpec {
         legend: SeriesLabelPosition::UpperLeft,
-        title: "Teacher advantage against dimension (log–log)".into(),
-        x_label: "log10 d".into(),
-        y_label: "log10 gain ratio".into(),
-        curves: vec![measured],
-        floor: reference,
+        title: "Teacher advantage against dimension (log–log), 95% CI".into(),
+        x_label: "feature dimension d (log scale)".into(),
+        y_label: "Ideal / EVR first-round gain (log scale)".into(),
+        curves: Vec::new(),
+        floor: None,
+        gap: Some(points.to_vec()),
     }
+}
+
+/// The gain ratio against `d` on log axes labelled in `d` and in the ratio, with the 95%
+/// intervals of `claims.md` as error bars and a √d reference through the first point.
+fn draw_gap_panel<DB: DrawingBackend>(
+    area: &Panel<DB>,
+    p: &PanelSpec,
+    points: &[GapPoint],
+) -> Result<(), String> {
+    let points: Vec<GapPoint> = points
+        .iter()
+        .copied()
+        .filter(|q| q.ratio.is_finite() && q.ratio > 0.0)
+        .collect();
+    let reference: Vec<(f64, f64)> = points.first().map_or(Vec::new(), |p0| {
+        points
+            .iter()
+            .map(|q| (q.d as f64, p0.ratio * (q.d as f64 / p0.d as f64).sqrt()))
+            .collect()
+    });
+    let interval =
+        |q: &GapPoint| (q.lo.is_finite() && q.hi.is_finite() && q.lo > 0.0).then_some((q.lo, q.hi));
+    let xs = points.iter().map(|q| q.d as f64);
+    let (mut x0, mut x1) = (f64::MAX, f64::MIN);
+    for x in xs {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+    }
+    let ys = points
+        .iter()
+        .flat_map(|q| {
+            let (lo, hi) = interval(q).unwrap_or((q.ratio, q.ratio));
+            [lo, hi, q.ratio]
+        })
+        .chain(reference.iter().map(|r| r.1));
+    let (mut y0, mut y1) = (f64::MAX, f64::MIN);
+    for y in ys {
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    if x0 >= x1 {
+        (x0, x1) = (x0.min(10.0) * 0.9, x0.max(10.0) * 1.1);
+    }
+    if y0 >= y1 || !y0.is_finite() {
+        (y0, y1) = (1.0, 10.0);
+    }
+    let (x0, x1) = (x0 / 1.15, x1 * 1.15);
+    let (y0, y1) = (y0 / 1.2, y1 * 1.2);
+    let dims: Vec<f64> = {
+        let mut v = vec![10.0, 20.0, 40.0, 80.0, 160.0];
+        v.extend(points.iter().map(|q| q.d as f64));
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        v
+    };
+    let ratios = [
+        0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 15.0, 20.0, 30.0, 50.0, 100.0,
+    ];
+    let mut chart = ChartBuilder::on(area)
+        .caption(p.title.as_str(), ("sans-serif", 22).into_font())
+        .margin(12)
+        .x_label_area_size(42)
+        .y_label_area_size(62)
+        .build_cartesian_2d(
+            (x0..x1)
+                .log_scale()
+                .with_key_points(log_ticks(x0, x1, &dims)),
+            (y0..y1)
+                .log_scale()
+                .with_key_points(log_ticks(y0, y1, &ratios)),
+        )
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc(p.x_label.as_str())
+        .y_desc(p.y_label.as_str())
+        .x_label_formatter(&|x| format!("{x:.0}"))
+        .y_label_formatter(&|y| format!("{y}"))
+        .label_style(("sans-serif", 15))
+        .axis_desc_style(("sans-serif", 17))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let measured = ShapeStyle::from(&PALETTE[0]).stroke_width(3);
+    chart
+        .draw_series(LineSeries::new(
+            points.iter().map(|q| (q.d as f64, q.ratio)),
+            measured,
+        ))
+        .map_err(|e| e.to_string())?
+        .label("Ideal / EVR first-round gain, 95% CI")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], measured));
+    // Error bars: the interval with caps a few per cent of d wide.
+    let bar = PALETTE[0].stroke_width(2);
+    for q in &points {
+        let Some((lo, hi)) = interval(q) else {
+            continue;
+        };
+        let d = q.d as f64;
+        for path in [
+            vec![(d, lo), (d, hi)],
+            vec![(d / 1.04, lo), (d * 1.04, lo)],
+            vec![(d / 1.04, hi), (d * 1.04, hi)],
+        ] {
+            chart
+                .draw_series(std::iter::once(PathElement::new(path, bar)))
+                .map_err(|e| e.to_string())?;
+        }
+    }
+    chart
+        .draw_series(
+            points
+                .iter()
+                .map(|q| Circle::new((q.d as f64, q.ratio), 4, PALETTE[0].filled())),
+        )
+        .map_err(|e| e.to_string())?;
+    let dashed = ShapeStyle::from(&PALETTE[1]).stroke_width(2);
+    chart
+        .draw_series(DashedLineSeries::new(reference, 8, 5, dashed))
+        .map_err(|e| e.to_string())?
+        .label("√d reference (slope ½)")
+        .legend(move |(x, y)| {
+            EmptyElement::at((x, y))
+                + PathElement::new(vec![(0, 0), (8, 0)], dashed)
+                + PathElement::new(vec![(14, 0), (22, 0)], dashed)
+        });
+    chart
+        .configure_series_labels()
+        .position(p.legend.clone())
+        .label_font(("sans-serif", 15))
+        .background_style(WHITE.mix(0.85))
+        .border_style(RGBColor(180, 180, 180))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    Ok(())
 }
