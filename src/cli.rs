@@ -10,6 +10,7 @@ use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use crate::core::reduction::EmdPoints;
+use crate::core::statement::CandidateSet;
 use crate::persist::paths;
 use crate::persist::save;
 use crate::persist::study;
@@ -166,6 +167,9 @@ pub struct SimArgs {
     /// Points per belief for the reported EMD, or 'full' [default: 500].
     #[arg(long, value_name = "N|full", value_parser = parse_emd_points)]
     pub emd_points: Option<EmdPoints>,
+    /// The ToM-2 candidate set: tilted, raw or both [default: tilted].
+    #[arg(long, value_name = "SET")]
+    pub tom2_candidates: Option<CandidateSet>,
     /// Worker threads [default: all cores]; results do not depend on it.
     #[arg(long, value_name = "J")]
     pub jobs: Option<usize>,
@@ -207,6 +211,9 @@ impl SimArgs {
         }
         if let Some(e) = self.emd_points {
             s.emd_points = e;
+        }
+        if let Some(c) = self.tom2_candidates {
+            s.tom2_candidates = c;
         }
         Plan::new(experiment, s).map_err(|e| Failure::input(e.to_string()))
     }

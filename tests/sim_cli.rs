@@ -202,7 +202,7 @@ fn a_rerun_resumes_missing_trials_and_refuses_other_settings() {
 fn bad_input_names_the_flag_and_exits_2() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out");
-    let cases: [(&[&str], &str); 7] = [
+    let cases: [(&[&str], &str); 8] = [
         (
             &["sim", "fig2a", "--dims", "1"],
             "--dims: every d must be at least 2 (got 1)",
@@ -219,6 +219,10 @@ fn bad_input_names_the_flag_and_exits_2() {
         ),
         (&["sim", "fig2a", "--emd-points", "many"], "--emd-points"),
         (&["sim", "fig2a", "--shard", "4/3"], "--shard"),
+        (
+            &["sim", "fig2a", "--tom2-candidates", "round"],
+            "--tom2-candidates",
+        ),
     ];
     for (args, message) in cases {
         tomteach()
@@ -254,4 +258,39 @@ fn help_lists_the_subcommands() {
         .success()
         .stdout(contains("--emd-points"));
     tomteach().arg("--bogus").assert().code(2);
+}
+
+#[test]
+fn the_tom2_candidate_set_changes_only_the_tom2_runs() {
+    let root = tempfile::tempdir().unwrap();
+    let (tilted, raw) = (root.path().join("tilted"), root.path().join("raw"));
+    sim("fig2a", &tilted, &[]).success();
+    sim("fig2a", &raw, &["--tom2-candidates", "raw"]).success();
+    let rows = |dir: &Path, condition: &str| -> Vec<String> {
+        read(&dir.join("rounds.csv"))
+            .lines()
+            .filter(|l| l.split(',').nth(1) == Some(condition))
+            .map(String::from)
+            .collect()
+    };
+    for condition in ["evr", "ideal", "uninformed", "mean"] {
+        assert_eq!(
+            rows(&tilted, condition),
+            rows(&raw, condition),
+            "{condition}"
+        );
+    }
+    assert_ne!(rows(&tilted, "tom2"), rows(&raw, "tom2"));
+    let manifest: serde_json::Value =
+        serde_json::from_str(&read(&raw.join("manifest.json"))).unwrap();
+    assert_eq!(manifest["settings"]["tom2_candidates"], "raw");
+    // The same directory with the other set is a different run.
+    tomteach()
+        .args(["sim", "fig2a"])
+        .args(TINY)
+        .args(["--quiet", "--out"])
+        .arg(&raw)
+        .assert()
+        .code(2)
+        .stderr(contains("ToM-2 candidates raw"));
 }

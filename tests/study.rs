@@ -20,6 +20,7 @@ fn settings(trials: u64, budgets: Vec<usize>) -> PlanSettings {
         budgets,
         seed: 3,
         emd_points: EmdPoints::Reduced(150),
+        tom2_candidates: Default::default(),
     }
 }
 

@@ -161,14 +161,15 @@ fn check_plan_record(dir: &Path, record: &PlanRecord) -> Result<(), BatchError> 
 fn describe(r: &PlanRecord) -> String {
     let shard = r.shard.map_or(String::new(), |s| format!(", shard {s}"));
     format!(
-        "{} with {} trials, d {:?}, N {:?}, T {}, u {:?}, seed {}{shard}",
+        "{} with {} trials, d {:?}, N {:?}, T {}, u {:?}, seed {}, ToM-2 candidates {}{shard}",
         r.experiment,
         r.settings.trials,
         r.settings.dims,
         r.settings.particles,
         r.settings.rounds,
         r.settings.budgets,
-        r.settings.seed
+        r.settings.seed,
+        r.settings.tom2_candidates
     )
 }
 

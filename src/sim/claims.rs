@@ -10,7 +10,8 @@
 //! apply to the run's settings is **NOT APPLICABLE**, with the reason.
 //!
 //! * **P1** (fig2a): every teacher-guided condition has higher alignment than EVR at every
-//!   round — per-round verdicts, with the rounds where each holds.
+//!   round — per-round verdicts, with the rounds where each holds; the claim itself is
+//!   judged on simultaneous (Bonferroni) intervals over the rounds.
 //! * **Order** (fig2a): Ideal > ToM-2 > Mean > Uninformed in alignment averaged over rounds.
 //! * **ToM-2 vs Mean** (fig2a): ToM-2's model error averaged over rounds is lower than
 //!   Mean's, and its alignment averaged over rounds higher.
@@ -174,42 +175,64 @@ fn not_applicable(name: &str, reason: impl Into<String>) -> Claim {
     }
 }
 
-/// Per-round verdicts of `a − b`: the rounds where each verdict holds.
+/// Per-round verdicts of `a − b`: the rounds where each verdict of the 95% interval
+/// holds. The claim "at every round" is judged on simultaneous intervals (Bonferroni over
+/// the `R` rounds, each at `1 − 0.05/R`), so that one of 40 rounds landing on the wrong side
+/// by chance does not decide it: it FAILs only where a round is below 0 with 95%
+/// confidence for the rounds jointly.
 fn per_round(a: &Trials, b: &Trials, q: Quantity, what: &str, detail: &mut String) -> Verdict {
     let rounds = rounds_of(a);
+    let joint = 1.0 - 0.05 / rounds.len().max(1) as f64;
     let mut by: BTreeMap<Verdict, Vec<usize>> = BTreeMap::new();
+    let mut overall: BTreeMap<Verdict, Vec<usize>> = BTreeMap::new();
     let mut undecided = Vec::new();
     for &r in &rounds {
-        let Some(i) = Interval::paired(&paired(&at_round(a, q, r), &at_round(b, q, r))) else {
+        let diffs = paired(&at_round(a, q, r), &at_round(b, q, r));
+        let (Some(i), Some(j)) = (Interval::paired(&diffs), Interval::paired_at(&diffs, joint))
+        else {
             continue;
         };
         by.entry(i.verdict()).or_default().push(r);
-        if i.verdict() == Verdict::Inconclusive {
-            undecided.push(i);
+        overall.entry(j.verdict()).or_default().push(r);
+        if j.verdict() == Verdict::Inconclusive {
+            undecided.push(j);
         }
     }
-    let count = |v: Verdict| by.get(&v).map_or(0, Vec::len);
-    let list = |v: Verdict| by.get(&v).map_or("none".into(), |r| ranges(r));
+    let count = |m: &BTreeMap<Verdict, Vec<usize>>, v: Verdict| m.get(&v).map_or(0, Vec::len);
+    let list = |m: &BTreeMap<Verdict, Vec<usize>>, v: Verdict| {
+        m.get(&v).map_or("none".into(), |r| ranges(r))
+    };
     let total: usize = by.values().map(Vec::len).sum();
-    let mut s = format!(
+    let _ = writeln!(
+        detail,
         "- {what}: PASS at {}/{total} rounds ({}), FAIL at {} ({}), INCONCLUSIVE at {} ({})",
-        count(Verdict::Pass),
-        list(Verdict::Pass),
-        count(Verdict::Fail),
-        list(Verdict::Fail),
-        count(Verdict::Inconclusive),
-        list(Verdict::Inconclusive),
+        count(&by, Verdict::Pass),
+        list(&by, Verdict::Pass),
+        count(&by, Verdict::Fail),
+        list(&by, Verdict::Fail),
+        count(&by, Verdict::Inconclusive),
+        list(&by, Verdict::Inconclusive),
+    );
+    let mut s = format!(
+        "  jointly over the {total} rounds (Bonferroni, family-wise 95%): PASS at {}, FAIL at {}",
+        list(&overall, Verdict::Pass),
+        list(&overall, Verdict::Fail),
     );
     if !undecided.is_empty() {
-        s.push_str(&format!("; for every round, {}", needed(undecided.iter())));
+        s.push_str(&format!(
+            "; undecided at {}, where {}",
+            list(&overall, Verdict::Inconclusive),
+            needed(undecided.iter())
+        ));
     }
     let _ = writeln!(detail, "{s}");
     if total == 0 {
         Verdict::NotApplicable
     } else {
-        Verdict::all(by.keys().copied())
+        Verdict::all(overall.keys().copied())
     }
 }
+
 /// Compresses a sorted list of rounds into ranges: `1–5, 8, 10–12`.
 fn ranges(rounds: &[usize]) -> String {
     let mut out: Vec<String> = Vec::new();

@@ -19,6 +19,7 @@ use std::str::FromStr;
 use serde::{Deserialize, Serialize};
 
 use crate::core::reduction::EmdPoints;
+use crate::core::statement::CandidateSet;
 
 use super::condition::Condition;
 use super::session::{MetricScope, Session, SessionConfig, SessionError};
@@ -59,6 +60,7 @@ impl Experiment {
             budgets: vec![1],
             seed: 0,
             emd_points: EmdPoints::Reduced(500),
+            tom2_candidates: CandidateSet::default(),
         };
         match self {
             Experiment::Fig2a => base,
@@ -113,6 +115,10 @@ pub struct PlanSettings {
     pub budgets: Vec<usize>,
     pub seed: u64,
     pub emd_points: EmdPoints,
+    /// The ToM-2 candidate set (`plan.json` files written before this setting read as
+    /// the default, tilted).
+    #[serde(default)]
+    pub tom2_candidates: CandidateSet,
 }
 
 /// One trial of one configuration.
@@ -271,7 +277,7 @@ impl Plan {
     /// The session a run plays: the paper's protocol with this plan's settings, measuring
     /// only the model of the seat that just taught.
     pub fn session_config(&self, run: &Run) -> SessionConfig {
-        SessionConfig {
+        let mut config = SessionConfig {
             d: run.d,
             particles: run.particles,
             rounds: self.settings.rounds,
@@ -281,7 +287,9 @@ impl Plan {
             emd_points: self.settings.emd_points,
             metric_scope: MetricScope::ActiveSeat,
             ..SessionConfig::paper(run.condition)
-        }
+        };
+        config.statement.candidate_set = self.settings.tom2_candidates;
+        config
     }
 
     /// Plays one run to the end and returns its rows, round 0 first.

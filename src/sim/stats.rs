@@ -182,6 +182,8 @@ pub struct Interval {
     /// The standard error `se` would have with `k` values per group is `spread / √k`.
     spread: f64,
     welch: bool,
+    /// The confidence level (0.95 unless simultaneous).
+    level: f64,
 }
 
 fn mean_var(v: &[f64]) -> (f64, f64) {
@@ -199,6 +201,12 @@ impl Interval {
     /// The interval of the mean of paired differences (one per trial), `n − 1` degrees of
     /// freedom. `None` without values.
     pub fn paired(diffs: &[f64]) -> Option<Interval> {
+        Interval::paired_at(diffs, 0.95)
+    }
+
+    /// As [`Interval::paired`] at confidence `level` (e.g. `1 − 0.05/R` for one of `R`
+    /// simultaneous intervals, Bonferroni).
+    pub fn paired_at(diffs: &[f64], level: f64) -> Option<Interval> {
         if diffs.is_empty() {
             return None;
         }
@@ -206,7 +214,12 @@ impl Interval {
         let (mean, var) = mean_var(diffs);
         let se = (var / n as f64).sqrt();
         let df = (n - 1) as f64;
-        let half = if n > 1 { t95(df) * se } else { f64::INFINITY };
+        let q = 1.0 - (1.0 - level) / 2.0;
+        let half = if n > 1 {
+            t_quantile(q, df) * se
+        } else {
+            f64::INFINITY
+        };
         let half = if half.is_nan() { f64::INFINITY } else { half };
         Some(Interval {
             n,
@@ -217,6 +230,7 @@ impl Interval {
             hi: mean + half,
             spread: var.sqrt(),
             welch: false,
+            level,
         })
     }
 
@@ -253,6 +267,7 @@ impl Interval {
             hi: mean + half,
             spread: (va + vb).sqrt(),
             welch: true,
+            level: 0.95,
         })
     }
 
@@ -283,7 +298,8 @@ impl Interval {
             } else {
                 k as f64 - 1.0
             };
-            t95(df) * self.spread / (k as f64).sqrt() < self.mean.abs()
+            t_quantile(1.0 - (1.0 - self.level) / 2.0, df) * self.spread / (k as f64).sqrt()
+                < self.mean.abs()
         };
         // The half-width shrinks monotonically in k: double, then bisect.
         let mut hi = 2;
