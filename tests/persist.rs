@@ -7,8 +7,8 @@ use tomteach::core::reduction::EmdPoints;
 use tomteach::persist::log::{self, EventLog};
 use tomteach::persist::save::{self, SaveFile};
 use tomteach::sim::scenario::Scenario;
-use tomteach::sim::session::{Preference, SeatSpec};
-use tomteach::sim::{Condition, Pending, Response, Session, SessionConfig};
+use tomteach::sim::session::{Preference, RoundMetrics, SeatSpec};
+use tomteach::sim::{Condition, Event, Pending, Response, Session, SessionConfig};
 
 fn config(condition: Condition, rounds: usize) -> SessionConfig {
     let mut c = SessionConfig {
@@ -142,14 +142,43 @@ fn every_committed_sample_save_loads_and_plays_on() {
         fresh.run_simulated().unwrap();
         assert_eq!(fresh.round(), file.round, "{}", path.display());
         assert!(!file.metrics.is_empty(), "{}", path.display());
+        // A sample written before the metrics recorded their reduction offset (and statements
+        // their reported model error) has neither: the replay is compared without them.
+        let old = file.metrics.iter().all(|m| m.offset.is_none());
+        let plain = |m: &RoundMetrics| RoundMetrics {
+            offset: if old { None } else { m.offset },
+            ..m.clone()
+        };
+        let recomputed: Vec<RoundMetrics> = fresh.metrics().iter().map(plain).collect();
+        assert_eq!(recomputed, file.metrics, "{}", path.display());
+        let replayed: Vec<Event> = fresh
+            .history()
+            .iter()
+            .map(|e| match e {
+                Event::RoundCompleted(m) => Event::RoundCompleted(plain(m)),
+                Event::StatementSent {
+                    round,
+                    seat,
+                    statement,
+                    outcome,
+                    model_emd_before,
+                    model_emd_after,
+                    ..
+                } if old => Event::StatementSent {
+                    round: *round,
+                    seat: *seat,
+                    statement: statement.clone(),
+                    outcome: *outcome,
+                    model_emd_before: *model_emd_before,
+                    model_emd_after: *model_emd_after,
+                    reported_emd_before: None,
+                    reported_emd_after: None,
+                },
+                e => e.clone(),
+            })
+            .collect();
         assert_eq!(
-            fresh.metrics(),
-            file.metrics.as_slice(),
-            "{}",
-            path.display()
-        );
-        assert_eq!(
-            fresh.history(),
+            replayed.as_slice(),
             file.history.as_slice(),
             "{}",
             path.display()
