@@ -129,7 +129,7 @@ pub fn run_inspect(args: &InspectArgs) -> Result<Exit, Failure> {
 pub fn run_export(args: &ExportArgs) -> Result<Exit, Failure> {
     let (file, _) = save::load(&args.save).map_err(|e| Failure::input(e.to_string()))?;
     let csv = study::events_csv(&file).map_err(|e| Failure::input(e.to_string()))?;
-    save::write_atomic(&args.csv, &csv)
+    crate::atomic::write_atomic(&args.csv, &csv)
         .map_err(|e| Failure::input(format!("--csv {}: {e}", args.csv.display())))?;
     Ok(Exit::Success)
 }

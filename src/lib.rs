@@ -4,6 +4,7 @@
 //!
 //! Layers, each importing only those below it:
 //!
+//! - [`atomic`]: atomic, durable file writes, used by every layer that writes files.
 //! - [`core`]: the numerical model — points on the sphere, particle beliefs, queries,
 //!   understanding statements, exact EMD, seeded randomness. No I/O, no UI.
 //! - [`sim`]: conditions, teachers and the step-able multi-teacher session used by the
@@ -15,6 +16,7 @@
 //! The terminal UI lives above these and is never named by them; a test
 //! (`tests/layering.rs`) enforces that.
 
+pub mod atomic;
 pub mod cli;
 pub mod core;
 pub mod persist;

@@ -16,7 +16,6 @@
 //! (the `float_roundtrip` feature), so a resumed session continues bit for bit.
 
 use std::fs;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -232,34 +231,6 @@ pub fn load(path: &Path) -> Result<(SaveFile, Session), SaveError> {
     Ok((file, session))
 }
 
-/// Writes `bytes` to `path` atomically: a temporary file beside it, fsync, rename, fsync of
-/// the directory. A crash mid-write leaves the previous file intact.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let name = path
-        .file_name()
-        .map_or_else(|| "save".into(), |n| n.to_string_lossy().into_owned());
-    let tmp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
-    let result = (|| {
-        let mut file = fs::File::create(&tmp)?;
-        file.write_all(bytes)?;
-        file.sync_all()?;
-        fs::rename(&tmp, path)?;
-        // Make the rename itself durable (not possible on every platform; best effort).
-        if let Ok(d) = fs::File::open(&dir) {
-            let _ = d.sync_all();
-        }
-        Ok(())
-    })();
-    if result.is_err() {
-        let _ = fs::remove_file(&tmp);
-    }
-    result
-}
-
 /// Saves a session atomically.
 pub fn write(path: &Path, session: &Session, scenario: &Scenario) -> Result<(), SaveError> {
     let json =
@@ -267,7 +238,7 @@ pub fn write(path: &Path, session: &Session, scenario: &Scenario) -> Result<(), 
             path: path.to_path_buf(),
             source: std::io::Error::other(e),
         })?;
-    write_atomic(path, &json).map_err(|source| SaveError::Write {
+    crate::atomic::write_atomic(path, &json).map_err(|source| SaveError::Write {
         path: path.to_path_buf(),
         source,
     })

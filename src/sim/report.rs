@@ -5,8 +5,6 @@
 //! same bits: merging shards re-reads run files and writes exactly what one run would have.
 
 use std::collections::BTreeMap;
-use std::fs;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -42,23 +40,9 @@ impl ReportError {
     }
 }
 
-/// Writes `bytes` to `path` atomically: a temporary file beside it, flushed to disk, then
-/// renamed over the target, so a crash leaves either the old file or the new one.
+/// Writes `bytes` to `path` atomically and durably (see [`crate::atomic::write_atomic`]).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
-    let tmp = path.with_extension(format!(
-        "{}.tmp",
-        path.extension().and_then(|e| e.to_str()).unwrap_or("")
-    ));
-    let result = (|| {
-        let mut file = fs::File::create(&tmp)?;
-        file.write_all(bytes)?;
-        file.sync_all()?;
-        fs::rename(&tmp, path)
-    })();
-    result.map_err(|e| {
-        let _ = fs::remove_file(&tmp);
-        ReportError::io(path, e)
-    })
+    crate::atomic::write_atomic(path, bytes).map_err(|e| ReportError::io(path, e))
 }
 
 /// Rows as CSV text with a header.
