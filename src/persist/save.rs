@@ -26,8 +26,8 @@ use crate::core::belief::Belief;
 use crate::core::rng::RngState;
 use crate::sim::scenario::Scenario;
 use crate::sim::session::{
-    Event, Generators, Pending, RoundMetrics, SeatKind, SeatSpec, SeatState, Session,
-    SessionConfig, SessionState,
+    Event, Generators, Pending, RoundMetrics, RoundStatements, SeatKind, SeatSpec, SeatState,
+    Session, SessionConfig, SessionState,
 };
 
 /// The value of the `format` field.
@@ -60,7 +60,7 @@ pub struct SaveFile {
     pub round: usize,
     pub pending: Pending,
     pub generators: Generators,
-    pub round_statements: (usize, usize),
+    pub round_statements: RoundStatements,
     pub history: Vec<Event>,
     pub metrics: Vec<RoundMetrics>,
 }

@@ -1,0 +1,330 @@
+//! The settings of a session, their limits and their validation.
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::core::belief::{Likelihood, Rejuvenation};
+use crate::core::error::ModelError;
+use crate::core::query::QuerySettings;
+use crate::core::reduction::{emd_memory, EmdPoints};
+use crate::core::rng::SeedPath;
+use crate::core::statement::StatementSettings;
+
+use crate::sim::condition::Condition;
+
+/// Whether a person or the simulated policy plays a seat.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SeatKind {
+    Human,
+    Simulated,
+}
+
+/// One teacher's seat as configured.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SeatSpec {
+    pub name: String,
+    pub kind: SeatKind,
+    /// Rationality `β` of this seat's answers as the learner models them; `None` is
+    /// noiseless (hard constraints, as the paper's simulated teachers).
+    pub rationality: Option<f64>,
+}
+
+impl SeatSpec {
+    pub fn simulated(name: impl Into<String>) -> Self {
+        SeatSpec {
+            name: name.into(),
+            kind: SeatKind::Simulated,
+            rationality: None,
+        }
+    }
+
+    pub fn human(name: impl Into<String>, rationality: Option<f64>) -> Self {
+        SeatSpec {
+            name: name.into(),
+            kind: SeatKind::Human,
+            rationality,
+        }
+    }
+
+    pub(super) fn likelihood(&self) -> Result<Likelihood, ModelError> {
+        self.rationality
+            .map_or(Ok(Likelihood::Hard), Likelihood::soft)
+    }
+}
+
+/// Everything that defines a session. [`SessionConfig::validate`] checks it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SessionConfig {
+    pub condition: Condition,
+    pub d: usize,
+    pub particles: usize,
+    /// `T`, the number of rounds (one query each).
+    pub rounds: usize,
+    /// `K`, consecutive rounds per seat's turn.
+    pub turns_per_seat: usize,
+    /// `u`, statements at the start of each turn (mean and tom2 only).
+    pub budget: usize,
+    pub seats: Vec<SeatSpec>,
+    pub seed: u64,
+    pub trial: u64,
+    /// The target `x*`; drawn uniformly from the seed when `None`.
+    pub target: Option<Vec<f64>>,
+    /// Points per belief for the reported model error.
+    pub emd_points: EmdPoints,
+    pub query: QuerySettings,
+    pub statement: StatementSettings,
+    pub rejuvenation: Rejuvenation,
+    /// Whose model error each round measures.
+    pub metric_scope: MetricScope,
+    /// The rationality `β` of a person's answers, given to every seat that becomes a person
+    /// mid-session (`None`: noiseless). Saves without it get the default,
+    /// [`DEFAULT_HUMAN_RATIONALITY`].
+    #[serde(default = "default_human_rationality")]
+    pub human_rationality: Option<f64>,
+}
+
+/// The rationality `β` of a person's answers unless the settings say otherwise.
+pub const DEFAULT_HUMAN_RATIONALITY: f64 = 10.0;
+
+fn default_human_rationality() -> Option<f64> {
+    Some(DEFAULT_HUMAN_RATIONALITY)
+}
+
+/// Whose model error a round measures. Each is one exact EMD, so the batch runner measures
+/// only the seat that just taught, while the console charts every seat.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MetricScope {
+    AllSeats,
+    /// The seat whose round it was (round 0: the first seat).
+    ActiveSeat,
+}
+
+/// Limits on the protocol's integers (beyond them a setting is surely a typo).
+pub const MAX_SEATS: usize = 64;
+pub const MAX_BUDGET: usize = 64;
+pub const MAX_TURNS_PER_SEAT: usize = 10_000;
+/// A new session needs at least this many particles per dimension (`N ≥ 10·d`): with
+/// fewer, a belief has too few particles to tell candidate queries apart (each one seems
+/// to remove all of its mass). Saves with fewer still load.
+pub const MIN_PARTICLES_PER_DIM: usize = 10;
+
+/// The setting a validation error is about, so a front end can name its own flag or field.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Setting {
+    Dims,
+    Particles,
+    Rounds,
+    TurnsPerSeat,
+    Budget,
+    Seats,
+    Rationality,
+    Target,
+}
+
+impl Setting {
+    /// The setting's name in messages.
+    pub fn label(self) -> &'static str {
+        match self {
+            Setting::Dims => "dimension d",
+            Setting::Particles => "particles",
+            Setting::Rounds => "rounds",
+            Setting::TurnsPerSeat => "turns per seat",
+            Setting::Budget => "statement budget",
+            Setting::Seats => "seats",
+            Setting::Rationality => "rationality",
+            Setting::Target => "target",
+        }
+    }
+}
+
+impl std::fmt::Display for Setting {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.label())
+    }
+}
+
+impl SessionConfig {
+    /// The paper's protocol: four simulated teachers, two turns each, one statement per
+    /// turn, 40 rounds (the paper does not state `T`), d = 20, N = 5000.
+    pub fn paper(condition: Condition) -> Self {
+        SessionConfig {
+            condition,
+            d: 20,
+            particles: 5000,
+            rounds: 40,
+            turns_per_seat: 2,
+            budget: 1,
+            seats: (1..=4)
+                .map(|i| SeatSpec::simulated(format!("T{i}")))
+                .collect(),
+            seed: 0,
+            trial: 0,
+            target: None,
+            emd_points: EmdPoints::Reduced(500),
+            query: QuerySettings::default(),
+            statement: StatementSettings::default(),
+            rejuvenation: Rejuvenation::default(),
+            metric_scope: MetricScope::AllSeats,
+            human_rationality: default_human_rationality(),
+        }
+    }
+
+    /// Checks every setting; the first problem found is the error.
+    pub fn validate(&self) -> Result<(), SessionError> {
+        if self.d < 2 {
+            return Err(ModelError::Dimension(self.d).into());
+        }
+        if self.particles < 1 {
+            return Err(ModelError::Particles(self.particles).into());
+        }
+        let range = |what: Setting, got: usize, min: usize, max: usize| {
+            if got < min || got > max {
+                Err(SessionError::Range {
+                    what,
+                    min,
+                    max,
+                    got,
+                })
+            } else {
+                Ok(())
+            }
+        };
+        range(Setting::Rounds, self.rounds, 1, usize::MAX)?;
+        range(
+            Setting::TurnsPerSeat,
+            self.turns_per_seat,
+            1,
+            MAX_TURNS_PER_SEAT,
+        )?;
+        range(Setting::Budget, self.budget, 0, MAX_BUDGET)?;
+        range(Setting::Seats, self.seats.len(), 1, MAX_SEATS)?;
+        for (i, seat) in self.seats.iter().enumerate() {
+            if seat.name.trim().is_empty() {
+                return Err(SessionError::SeatName(i + 1));
+            }
+            seat.likelihood()?;
+        }
+        if let Some(b) = self.human_rationality {
+            Likelihood::soft(b)?;
+        }
+        if let Some(target) = &self.target {
+            if target.len() != self.d {
+                return Err(ModelError::Length {
+                    expected: self.d,
+                    got: target.len(),
+                }
+                .into());
+            }
+        }
+        self.emd_points.validate()?;
+        self.statement.validate()?;
+        self.rejuvenation.validate()?;
+        Ok(())
+    }
+
+    /// The fewest particles a new session in `d` dimensions takes (`10·d`).
+    pub fn min_particles(d: usize) -> usize {
+        MIN_PARTICLES_PER_DIM.saturating_mul(d)
+    }
+
+    /// Checks a new session's settings: [`SessionConfig::validate`], and at least
+    /// [`SessionConfig::min_particles`] particles.
+    pub fn validate_new(&self) -> Result<(), SessionError> {
+        self.validate()?;
+        let min = Self::min_particles(self.d);
+        if self.particles < min {
+            return Err(SessionError::TooFewParticles {
+                d: self.d,
+                min,
+                got: self.particles,
+            });
+        }
+        Ok(())
+    }
+
+    /// About how many bytes a session with these settings holds at its peak: every belief
+    /// (the learner and one model per seat, `d + 1` numbers per particle) and the largest
+    /// EMD problem it solves (the reported metric or statement scoring; one at a time).
+    pub fn memory_estimate(&self) -> u64 {
+        let beliefs = (self.seats.len() as u64 + 1)
+            .saturating_mul(self.particles as u64)
+            .saturating_mul(8 * (self.d as u64 + 1));
+        let emd = emd_memory(self.emd_points, self.particles, self.d).max(emd_memory(
+            self.statement.scoring_points,
+            self.particles,
+            self.d,
+        ));
+        beliefs.saturating_add(emd)
+    }
+
+    pub(super) fn path<'a>(&self, condition: Option<&'a str>, stream: &'a str) -> SeedPath<'a> {
+        SeedPath {
+            seed: self.seed,
+            condition,
+            d: self.d,
+            particles: self.particles,
+            trial: self.trial,
+            stream,
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SessionError {
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    #[error("{what} must be {} (got {got})", range_text(*.min, *.max))]
+    Range {
+        what: Setting,
+        min: usize,
+        max: usize,
+        got: usize,
+    },
+    #[error("at least 10·d = {min} particles are needed for d = {d} (got {got})")]
+    TooFewParticles { d: usize, min: usize, got: usize },
+    #[error("seat {0} has an empty name")]
+    SeatName(usize),
+    #[error("no seat {0} (seats are numbered from 1)")]
+    NoSeat(usize),
+    /// A restored state whose parts do not fit together.
+    #[error("{0}")]
+    Inconsistent(String),
+    #[error("the session is finished")]
+    Finished,
+    #[error("this round needs {needed}, not {got}")]
+    WrongResponse {
+        needed: &'static str,
+        got: &'static str,
+    },
+}
+
+fn range_text(min: usize, max: usize) -> String {
+    if max == usize::MAX {
+        format!("at least {min}")
+    } else {
+        format!("between {min} and {max}")
+    }
+}
+
+impl SessionError {
+    /// The setting a configuration error is about (`None` for errors of play and for the
+    /// settings without a flag of their own).
+    pub fn setting(&self) -> Option<Setting> {
+        match self {
+            SessionError::Range { what, .. } => Some(*what),
+            SessionError::TooFewParticles { .. } => Some(Setting::Particles),
+            SessionError::SeatName(_) => Some(Setting::Seats),
+            SessionError::Model(e) => Some(match e {
+                ModelError::Dimension(_) => Setting::Dims,
+                ModelError::Particles(_) => Setting::Particles,
+                ModelError::Rationality(_) => Setting::Rationality,
+                ModelError::Length { .. } | ModelError::NotNormalisable => Setting::Target,
+                // The EMD, statement and rejuvenation settings have no flag of their own.
+                _ => return None,
+            }),
+            _ => None,
+        }
+    }
+}

@@ -1,0 +1,203 @@
+//! What a session asks for, what it is given, and what it reports: the pending step, the
+//! responses, the events and the per-round metrics.
+
+use nalgebra::DVector;
+use serde::{Deserialize, Serialize};
+
+use crate::core::belief::UpdateOutcome;
+use crate::core::query::{Origin, ScoredQuery};
+use crate::core::statement::UnderstandingStatement;
+
+use super::config::SeatKind;
+
+/// A person's (or the simulated policy's) answer to "do you prefer A or B?", where the
+/// query direction is `ψ(A) − ψ(B)`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Preference {
+    A,
+    B,
+    /// No constraint; logged.
+    CantTell,
+}
+
+/// What the session needs next.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "step")]
+pub enum Pending {
+    /// `evr`: the learner asks `seat` about `query` (direction = A − B).
+    Answer {
+        seat: usize,
+        query: ScoredQuery,
+    },
+    /// Teacher conditions: `seat` picks from `slate` (best first) or composes a query.
+    Teach {
+        seat: usize,
+        slate: Vec<ScoredQuery>,
+    },
+    Finished,
+}
+
+/// The input for the pending step.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Response {
+    /// Let the seat's simulated policy answer (noiselessly, from `x*`).
+    Simulated,
+    /// A person's answer to the learner's query.
+    Answer {
+        preference: Preference,
+        response_ms: Option<u64>,
+    },
+    /// A person's teaching query: a direction (A − B; from the slate or composed) and which
+    /// side they prefer.
+    Teach {
+        direction: DVector<f64>,
+        origin: Origin,
+        preference: Preference,
+        response_ms: Option<u64>,
+    },
+}
+
+impl Response {
+    pub(super) fn name(&self) -> &'static str {
+        match self {
+            Response::Simulated => "a simulated answer",
+            Response::Answer { .. } => "an answer",
+            Response::Teach { .. } => "a teaching query",
+        }
+    }
+}
+
+/// Which belief a constraint was applied to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "to", content = "seat")]
+pub enum Recipient {
+    Learner,
+    Model(usize),
+}
+
+/// Per-round measurements.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RoundMetrics {
+    /// 0 is the prior, before any query.
+    pub round: usize,
+    /// The seat whose round it was (`None` for round 0).
+    pub seat: Option<usize>,
+    /// `x̄·x*` of the learner.
+    pub alignment: f64,
+    /// `EMD(model ‖ learner)` per seat, in seat order; `None` where there is no model or
+    /// the [`MetricScope`] leaves it unmeasured.
+    pub model_emd: Vec<Option<f64>>,
+    /// The EMD between two independent reductions of the learner's belief.
+    pub floor: f64,
+    /// `V(a)` on the learner of this round's applied constraint (`None` if none applied).
+    pub removed_mass: Option<f64>,
+    pub resamples: u64,
+    pub regenerations: u64,
+    pub rejected: u64,
+    /// Statements sent at the start of this round, and budget left unused by silence.
+    pub statements_sent: usize,
+    pub statements_withheld: usize,
+    /// The systematic-reduction offset this round's model errors and floor were measured
+    /// with, so they can be recomputed exactly from the beliefs (absent in older saves).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub offset: Option<f64>,
+}
+
+/// What happened, in order.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "event")]
+pub enum Event {
+    TurnStarted {
+        round: usize,
+        seat: usize,
+    },
+    /// An understanding statement applied to `seat`'s model, with its model error before and
+    /// after (at the statement scoring resolution).
+    StatementSent {
+        round: usize,
+        seat: usize,
+        statement: UnderstandingStatement,
+        outcome: UpdateOutcome,
+        model_emd_before: f64,
+        model_emd_after: f64,
+        /// The same change as the reported metric measures it (the session's EMD points and
+        /// the last round's offset), when every seat's model error is reported; the seat's
+        /// reported model error is `reported_emd_after` from then until the round ends.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        reported_emd_before: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        reported_emd_after: Option<f64>,
+    },
+    /// No statement was sent: ToM-2 found none lowering the scored model error below
+    /// `baseline`, or the mean statement would not have been true of the learner (`None`).
+    StatementWithheld {
+        round: usize,
+        seat: usize,
+        baseline: Option<f64>,
+    },
+    QueryPosed {
+        round: usize,
+        seat: usize,
+        /// The learner's EVR query, or the best of the teacher's slate.
+        query: ScoredQuery,
+        slate_len: usize,
+    },
+    Answered {
+        round: usize,
+        seat: usize,
+        kind: SeatKind,
+        preference: Preference,
+        origin: Origin,
+        /// The constraint as oriented by the answer (`None` for can't-tell).
+        #[serde(with = "crate::core::sphere::vector_list::option")]
+        direction: Option<DVector<f64>>,
+        agrees_with_target: Option<bool>,
+        response_ms: Option<u64>,
+    },
+    ConstraintApplied {
+        round: usize,
+        recipient: Recipient,
+        outcome: UpdateOutcome,
+    },
+    RoundCompleted(RoundMetrics),
+    Finished {
+        rounds: usize,
+    },
+}
+
+/// Folds one event into each seat's reported model error as of now: a completed round sets
+/// every seat's to the round's metric, and a statement sent since replaces its seat's with
+/// the error after it (where the session measured that as the reported metric).
+pub fn fold_reported_emd(now: &mut Vec<Option<f64>>, event: &Event) {
+    match event {
+        Event::RoundCompleted(m) => now.clone_from(&m.model_emd),
+        Event::StatementSent {
+            seat,
+            reported_emd_after: Some(after),
+            ..
+        } => {
+            if let Some(e) = now.get_mut(*seat) {
+                *e = Some(*after);
+            }
+        }
+        _ => {}
+    }
+}
+
+/// The seat an event names, if any.
+pub(super) fn event_seat(e: &Event) -> Option<usize> {
+    match e {
+        Event::TurnStarted { seat, .. }
+        | Event::StatementSent { seat, .. }
+        | Event::StatementWithheld { seat, .. }
+        | Event::QueryPosed { seat, .. }
+        | Event::Answered { seat, .. }
+        | Event::ConstraintApplied {
+            recipient: Recipient::Model(seat),
+            ..
+        } => Some(*seat),
+        Event::RoundCompleted(m) => m.seat,
+        Event::ConstraintApplied { .. } | Event::Finished { .. } => None,
+    }
+}

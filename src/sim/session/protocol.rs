@@ -1,0 +1,544 @@
+//! The protocol: starting a session, preparing each round (statements at a turn's start,
+//! then the query or slate), taking the response and measuring the round.
+
+use nalgebra::DVector;
+use rand::RngExt;
+
+use crate::core::belief::{Belief, Constraint};
+use crate::core::error::ModelError;
+use crate::core::query::{select_evr, teacher_slate, Origin, ScoredQuery};
+use crate::core::reduction::{model_error, sampling_floor, EmdPoints};
+use crate::core::sphere::uniform_point;
+use crate::core::statement::{mean_statement, tom2_statement, StatementKind, Tom2Choice};
+use crate::core::transport::TransportSolver;
+
+use crate::sim::condition::Condition;
+
+use super::config::{MetricScope, SeatKind, SessionConfig, SessionError};
+use super::event::{Event, Pending, Preference, Recipient, Response, RoundMetrics};
+use super::state::RoundStatements;
+use super::{Seat, Session};
+
+impl Session {
+    /// Starts a session: draws the target and the common prior, copies the prior into every
+    /// teacher's model, measures round 0 and prepares round 1.
+    pub fn new(config: SessionConfig) -> Result<Self, SessionError> {
+        config.validate()?;
+        let cond = Some(config.condition.name());
+        let target = match &config.target {
+            Some(t) => crate::core::sphere::normalize(DVector::from_column_slice(t))?,
+            None => uniform_point(config.d, &mut config.path(None, "target").rng()),
+        };
+        let prior_seed = config.path(None, "prior").derive();
+        let learner =
+            Belief::uniform_prior(config.d, config.particles, prior_seed, config.rejuvenation)?;
+        let seats = config
+            .seats
+            .iter()
+            .enumerate()
+            .map(|(i, spec)| {
+                let stream = format!("seat-{i}");
+                Seat {
+                    spec: spec.clone(),
+                    model: config.condition.teacher_guided().then(|| learner.clone()),
+                    rng: config.path(cond, &stream).rng(),
+                }
+            })
+            .collect();
+        let mut session = Session {
+            learner_rng: config.path(cond, "learner").rng(),
+            statement_rng: config.path(cond, "statement").rng(),
+            metric_rng: config.path(cond, "metric").rng(),
+            config,
+            target,
+            learner,
+            seats,
+            round: 1,
+            pending: Pending::Finished,
+            solver: TransportSolver::new(),
+            metrics: Vec::new(),
+            history: Vec::new(),
+            round_statements: RoundStatements::default(),
+        };
+        let initial = session.measure(0, None, None)?;
+        session.metrics.push(initial.clone());
+        session.history.push(Event::RoundCompleted(initial));
+        let mut events = Vec::new();
+        session.begin_round(&mut events)?;
+        session.history.extend(events);
+        Ok(session)
+    }
+
+    pub fn config(&self) -> &SessionConfig {
+        &self.config
+    }
+
+    pub fn target(&self) -> &DVector<f64> {
+        &self.target
+    }
+
+    pub fn learner(&self) -> &Belief {
+        &self.learner
+    }
+
+    pub fn seats(&self) -> &[Seat] {
+        &self.seats
+    }
+
+    /// The round being played, from 1; `rounds + 1` once finished.
+    pub fn round(&self) -> usize {
+        self.round
+    }
+
+    pub fn is_finished(&self) -> bool {
+        self.pending == Pending::Finished
+    }
+
+    /// What the session needs next.
+    pub fn pending(&self) -> &Pending {
+        &self.pending
+    }
+
+    /// The seat whose round it is (`None` once finished).
+    pub fn current_seat(&self) -> Option<usize> {
+        match self.pending {
+            Pending::Answer { seat, .. } | Pending::Teach { seat, .. } => Some(seat),
+            Pending::Finished => None,
+        }
+    }
+
+    /// Whether the pending step belongs to a simulated seat.
+    pub fn awaits_simulated(&self) -> bool {
+        self.current_seat()
+            .is_some_and(|s| self.seats[s].spec.kind == SeatKind::Simulated)
+    }
+
+    /// Metrics of every completed round, round 0 (the prior) first.
+    pub fn metrics(&self) -> &[RoundMetrics] {
+        &self.metrics
+    }
+
+    /// Every event so far, in order.
+    pub fn history(&self) -> &[Event] {
+        &self.history
+    }
+
+    /// The seat that plays round `round` (1-based).
+    pub fn seat_of_round(&self, round: usize) -> usize {
+        ((round - 1) / self.config.turns_per_seat) % self.seats.len()
+    }
+
+    /// Switches a seat (numbered from 0) between human and simulated play. A seat made a
+    /// person gets the session's human rationality; a simulated seat is noiseless, as the
+    /// paper's.
+    pub fn set_seat_kind(&mut self, seat: usize, kind: SeatKind) -> Result<(), SessionError> {
+        let beta = self.config.human_rationality;
+        let s = self
+            .seats
+            .get_mut(seat)
+            .ok_or(SessionError::NoSeat(seat + 1))?;
+        if s.spec.kind != kind {
+            s.spec.kind = kind;
+            s.spec.rationality = match kind {
+                SeatKind::Human => beta,
+                SeatKind::Simulated => None,
+            };
+        }
+        Ok(())
+    }
+
+    /// Plays simulated seats until a human seat is up or the session ends.
+    pub fn run_simulated(&mut self) -> Result<Vec<Event>, SessionError> {
+        let mut events = Vec::new();
+        while self.awaits_simulated() {
+            events.extend(self.submit(Response::Simulated)?);
+        }
+        Ok(events)
+    }
+
+    /// Gives the pending step its response; returns the events that followed, up to and
+    /// including the preparation of the next round.
+    pub fn submit(&mut self, response: Response) -> Result<Vec<Event>, SessionError> {
+        let round = self.round;
+        let answer = self.answer_of(response)?;
+        let seat = answer.seat;
+        let mut events = Vec::new();
+        let removed = self.apply_answer(round, answer, &mut events)?;
+        if self.config.condition == Condition::Ideal {
+            self.sync_models();
+        }
+        let metrics = self.measure(round, Some(seat), removed)?;
+        self.metrics.push(metrics.clone());
+        events.push(Event::RoundCompleted(metrics));
+        self.round += 1;
+        self.begin_round(&mut events)?;
+        self.history.extend(events.iter().cloned());
+        Ok(events)
+    }
+
+    /// The answer a response gives to the pending step; an error, and nothing changed, if
+    /// the response does not fit it.
+    fn answer_of(&self, response: Response) -> Result<Answer, SessionError> {
+        match (&self.pending, response) {
+            (Pending::Finished, _) => Err(SessionError::Finished),
+            (Pending::Answer { seat, query }, Response::Simulated) => {
+                Ok(simulated_answer(*seat, query, &self.target))
+            }
+            (
+                Pending::Answer { seat, query },
+                Response::Answer {
+                    preference,
+                    response_ms,
+                },
+            ) => Ok(Answer {
+                seat: *seat,
+                direction: query.direction.clone(),
+                preference,
+                origin: query.origin,
+                response_ms,
+            }),
+            (Pending::Teach { seat, slate }, Response::Simulated) => {
+                simulated_teaching(*seat, slate)
+            }
+            (
+                Pending::Teach { seat, .. },
+                Response::Teach {
+                    direction,
+                    origin,
+                    preference,
+                    response_ms,
+                },
+            ) => Ok(Answer {
+                seat: *seat,
+                direction: composed_direction(direction, self.config.d)?,
+                preference,
+                origin,
+                response_ms,
+            }),
+            (Pending::Answer { .. }, other) => Err(SessionError::WrongResponse {
+                needed: "an answer",
+                got: other.name(),
+            }),
+            (Pending::Teach { .. }, other) => Err(SessionError::WrongResponse {
+                needed: "a teaching query",
+                got: other.name(),
+            }),
+        }
+    }
+
+    /// Records the answer and applies the constraint it orients to the learner and, in the
+    /// teacher conditions but `ideal`, to the answering seat's model. Returns the removed
+    /// mass `V(a)` on the learner (`None` for can't-tell).
+    fn apply_answer(
+        &mut self,
+        round: usize,
+        answer: Answer,
+        events: &mut Vec<Event>,
+    ) -> Result<Option<f64>, SessionError> {
+        let seat = answer.seat;
+        let kind = self.seats[seat].spec.kind;
+        let likelihood = self.seats[seat].spec.likelihood()?;
+        let oriented = answer.oriented();
+        events.push(Event::Answered {
+            round,
+            seat,
+            kind,
+            preference: answer.preference,
+            origin: answer.origin,
+            direction: oriented.clone(),
+            agrees_with_target: oriented.as_ref().map(|a| a.dot(&self.target) >= 0.0),
+            response_ms: answer.response_ms,
+        });
+        let Some(a) = oriented else {
+            return Ok(None);
+        };
+        let constraint = Constraint::new(a, likelihood)?;
+        let removed = self.learner.removed_mass(&constraint.direction);
+        let outcome = self.learner.absorb(&constraint)?;
+        events.push(Event::ConstraintApplied {
+            round,
+            recipient: Recipient::Learner,
+            outcome,
+        });
+        if self.config.condition.teacher_guided() && self.config.condition != Condition::Ideal {
+            if let Some(model) = self.seats[seat].model.as_mut() {
+                let outcome = model.absorb(&constraint)?;
+                events.push(Event::ConstraintApplied {
+                    round,
+                    recipient: Recipient::Model(seat),
+                    outcome,
+                });
+            }
+        }
+        Ok(Some(removed))
+    }
+
+    fn sync_models(&mut self) {
+        for seat in &mut self.seats {
+            seat.model = Some(self.learner.clone());
+        }
+    }
+
+    /// Prepares the current round: statements at a turn's start, then the query or slate.
+    fn begin_round(&mut self, events: &mut Vec<Event>) -> Result<(), SessionError> {
+        self.round_statements = RoundStatements::default();
+        if self.round > self.config.rounds {
+            self.pending = Pending::Finished;
+            events.push(Event::Finished {
+                rounds: self.config.rounds,
+            });
+            return Ok(());
+        }
+        let round = self.round;
+        let seat = self.seat_of_round(round);
+        if (round - 1) % self.config.turns_per_seat == 0 {
+            events.push(Event::TurnStarted { round, seat });
+            if self.config.condition == Condition::Ideal {
+                self.sync_models();
+            }
+            if let Some(kind) = self.config.condition.statements() {
+                for _ in 0..self.config.budget {
+                    self.send_statement(kind, round, seat, events)?;
+                }
+            }
+        }
+        self.pending = if self.config.condition.teacher_guided() {
+            let Seat {
+                model: Some(model),
+                rng,
+                ..
+            } = &mut self.seats[seat]
+            else {
+                unreachable!("teacher conditions give every seat a model");
+            };
+            let slate = teacher_slate(model, &self.target, &self.config.query, rng);
+            if let Some(best) = slate.first() {
+                events.push(Event::QueryPosed {
+                    round,
+                    seat,
+                    query: best.clone(),
+                    slate_len: slate.len(),
+                });
+            }
+            Pending::Teach { seat, slate }
+        } else {
+            let query = select_evr(&self.learner, &self.config.query, &mut self.learner_rng)?;
+            events.push(Event::QueryPosed {
+                round,
+                seat,
+                query: query.clone(),
+                slate_len: 1,
+            });
+            Pending::Answer { seat, query }
+        };
+        Ok(())
+    }
+
+    fn send_statement(
+        &mut self,
+        kind: StatementKind,
+        round: usize,
+        seat: usize,
+        events: &mut Vec<Event>,
+    ) -> Result<(), SessionError> {
+        let offset: f64 = self.statement_rng.random::<f64>();
+        let model = self.seats[seat]
+            .model
+            .as_ref()
+            .expect("statement conditions give every seat a model");
+        let (statement, baseline) = match kind {
+            StatementKind::Mean => (
+                mean_statement(&self.learner, self.config.statement.max_learner_cut),
+                None,
+            ),
+            StatementKind::Tom2 => match tom2_statement(
+                &self.learner,
+                model,
+                &self.config.statement,
+                offset,
+                &mut self.statement_rng,
+                &mut self.solver,
+            )? {
+                Tom2Choice::Send(s) => (Some(s), None),
+                Tom2Choice::Silence { baseline } => (None, Some(baseline)),
+            },
+        };
+        let Some(statement) = statement else {
+            self.round_statements.withheld += 1;
+            events.push(Event::StatementWithheld {
+                round,
+                seat,
+                baseline,
+            });
+            return Ok(());
+        };
+        // The statement's effect is measured at the scoring resolution, with the offset the
+        // selection used (for ToM-2, `before` is the baseline it scored against).
+        let points = self.config.statement.scoring_points;
+        let before = self.model_error_of(seat, points, offset)?;
+        // Where every seat's error is reported (the console), the change is also measured
+        // as the reported metric, so what a screen calls "model error" is one number.
+        let reported = match (self.config.metric_scope, self.metrics.last()) {
+            (MetricScope::AllSeats, Some(m)) => {
+                let (p, o) = (self.config.emd_points, m.offset.unwrap_or(0.5));
+                Some((p, o, self.model_error_of(seat, p, o)?))
+            }
+            _ => None,
+        };
+        let constraint = Constraint::hard(statement.direction.clone())?;
+        let outcome = self.seats[seat]
+            .model
+            .as_mut()
+            .expect("statement conditions give every seat a model")
+            .absorb(&constraint)?;
+        let after = self.model_error_of(seat, points, offset)?;
+        let (reported_emd_before, reported_emd_after) = match reported {
+            Some((points, offset, before)) => (
+                Some(before),
+                Some(self.model_error_of(seat, points, offset)?),
+            ),
+            None => (None, None),
+        };
+        self.round_statements.sent += 1;
+        events.push(Event::StatementSent {
+            round,
+            seat,
+            statement,
+            outcome,
+            model_emd_before: before,
+            model_emd_after: after,
+            reported_emd_before,
+            reported_emd_after,
+        });
+        Ok(())
+    }
+
+    fn model_error_of(
+        &mut self,
+        seat: usize,
+        points: EmdPoints,
+        offset: f64,
+    ) -> Result<f64, SessionError> {
+        let model = self.seats[seat]
+            .model
+            .as_ref()
+            .expect("only seats with a model are measured");
+        Ok(model_error(
+            model,
+            &self.learner,
+            points,
+            offset,
+            &mut self.solver,
+        )?)
+    }
+
+    fn measure(
+        &mut self,
+        round: usize,
+        seat: Option<usize>,
+        removed_mass: Option<f64>,
+    ) -> Result<RoundMetrics, SessionError> {
+        let offset: f64 = self.metric_rng.random::<f64>();
+        let mut model_emd = Vec::with_capacity(self.seats.len());
+        for s in 0..self.seats.len() {
+            let measured = match self.config.metric_scope {
+                MetricScope::AllSeats => true,
+                // Round 0 has no active seat: measure the first teacher's (a copy of the prior).
+                MetricScope::ActiveSeat => seat.unwrap_or(0) == s,
+            };
+            model_emd.push(match self.seats[s].model {
+                Some(_) if measured => {
+                    Some(self.model_error_of(s, self.config.emd_points, offset)?)
+                }
+                _ => None,
+            });
+        }
+        let floor = sampling_floor(
+            &self.learner,
+            self.config.emd_points,
+            offset,
+            &mut self.solver,
+        )?;
+        let counters = self.learner.counters();
+        Ok(RoundMetrics {
+            round,
+            seat,
+            alignment: self.learner.alignment(&self.target),
+            model_emd,
+            floor,
+            removed_mass,
+            resamples: counters.resamples,
+            regenerations: counters.regenerations,
+            rejected: counters.rejected,
+            statements_sent: self.round_statements.sent,
+            statements_withheld: self.round_statements.withheld,
+            offset: Some(offset),
+        })
+    }
+}
+
+/// A seat's answer to the pending step: the query's direction (A − B), the side preferred,
+/// where the query came from and how long the person took.
+struct Answer {
+    seat: usize,
+    direction: DVector<f64>,
+    preference: Preference,
+    origin: Origin,
+    response_ms: Option<u64>,
+}
+
+impl Answer {
+    /// The constraint's direction as the answer orients it (`None` for can't-tell).
+    fn oriented(&self) -> Option<DVector<f64>> {
+        match self.preference {
+            Preference::A => Some(self.direction.clone()),
+            Preference::B => Some(-&self.direction),
+            Preference::CantTell => None,
+        }
+    }
+}
+
+/// The simulated policy's answer to the learner's query: noiseless, from the target.
+fn simulated_answer(seat: usize, query: &ScoredQuery, target: &DVector<f64>) -> Answer {
+    let preference = if query.direction.dot(target) >= 0.0 {
+        Preference::A
+    } else {
+        Preference::B
+    };
+    Answer {
+        seat,
+        direction: query.direction.clone(),
+        preference,
+        origin: query.origin,
+        response_ms: None,
+    }
+}
+
+/// The simulated teacher's query: the best of the slate, oriented towards the target (side
+/// A, as the slate is).
+fn simulated_teaching(seat: usize, slate: &[ScoredQuery]) -> Result<Answer, SessionError> {
+    let best = slate.first().ok_or(ModelError::Setting {
+        what: "teacher candidates",
+        min: 1,
+        got: 0,
+    })?;
+    Ok(Answer {
+        seat,
+        direction: best.direction.clone(),
+        preference: Preference::A,
+        origin: best.origin,
+        response_ms: None,
+    })
+}
+
+/// A person's teaching direction as a unit vector of `d` numbers.
+fn composed_direction(direction: DVector<f64>, d: usize) -> Result<DVector<f64>, SessionError> {
+    if direction.len() != d {
+        return Err(ModelError::Length {
+            expected: d,
+            got: direction.len(),
+        }
+        .into());
+    }
+    Ok(crate::core::sphere::normalize(direction)?)
+}
