@@ -31,7 +31,15 @@ use serde::{Deserialize, Serialize};
 use toml::Spanned;
 
 use super::condition::Condition;
-use super::session::{SessionConfig, MAX_BUDGET, MAX_TURNS_PER_SEAT};
+use super::session::{MetricScope, SessionConfig, MAX_BUDGET, MAX_TURNS_PER_SEAT};
+use crate::core::reduction::EmdPoints;
+
+/// Particles per dimension of a session on a scenario that does not set them (`N = 250·d`).
+pub const DEFAULT_PARTICLES_PER_DIM: usize = 250;
+/// Rounds of a session on a scenario that does not set them.
+pub const DEFAULT_ROUNDS: usize = 24;
+/// Points per belief of the model error reported in a session on a scenario.
+pub const DEFAULT_EMD_POINTS: usize = 500;
 
 /// One named feature of a scenario.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -199,6 +207,27 @@ impl Scenario {
 
     pub fn dim(&self) -> usize {
         self.features.len()
+    }
+
+    /// A session on this scenario: the paper's protocol (see [`SessionConfig::paper`]) in
+    /// the scenario's `d` dimensions, towards its target if it has one, with its defaults,
+    /// else [`DEFAULT_PARTICLES_PER_DIM`]·d particles, [`DEFAULT_ROUNDS`] rounds, one
+    /// statement and two rounds a turn; every seat's model error is reported, measured on
+    /// [`DEFAULT_EMD_POINTS`] points. The condition given wins over the scenario's
+    /// (default: `tom2`).
+    pub fn session_config(&self, condition: Option<Condition>) -> SessionConfig {
+        let d = self.dim();
+        let def = &self.defaults;
+        let mut c = SessionConfig::paper(condition.or(def.condition).unwrap_or(Condition::Tom2));
+        c.d = d;
+        c.particles = def.particles.unwrap_or(DEFAULT_PARTICLES_PER_DIM * d);
+        c.rounds = def.rounds.unwrap_or(DEFAULT_ROUNDS);
+        c.budget = def.budget.unwrap_or(1);
+        c.turns_per_seat = def.turns_per_seat.unwrap_or(2);
+        c.target = self.target.clone();
+        c.emd_points = EmdPoints::Reduced(DEFAULT_EMD_POINTS);
+        c.metric_scope = MetricScope::AllSeats;
+        c
     }
 
     /// Reads a scenario file; errors name the file and, for syntax and type errors, the line.

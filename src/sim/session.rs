@@ -37,13 +37,15 @@
 //! # Where things are
 //!
 //! `config` holds the settings and their validation, `event` what the session asks for,
-//! is given and reports, `state` the snapshot and the checked restore, and `protocol` the
-//! rounds themselves. Everything public is re-exported here.
+//! is given and reports, `state` the snapshot and the checked restore, `protocol` the
+//! rounds themselves, `turns` the round robin and `view` the plain copy a front end draws. Everything public is re-exported here.
 
 mod config;
 mod event;
 mod protocol;
 mod state;
+mod turns;
+mod view;
 
 use nalgebra::DVector;
 
@@ -57,6 +59,8 @@ pub use config::{
 };
 pub use event::{fold_reported_emd, Event, Pending, Preference, Recipient, Response, RoundMetrics};
 pub use state::{Generators, RoundStatements, SeatState, SessionState};
+pub use turns::TurnOrder;
+pub use view::{SeatView, SessionView};
 
 /// A teacher's seat: its settings and its model of the learner.
 #[derive(Debug, Clone, PartialEq)]

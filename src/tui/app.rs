@@ -315,22 +315,21 @@ impl App {
 
     /// The next person to play, from the seat whose round it is on in turn order.
     pub fn next_person(&self) -> Option<usize> {
-        let n = self.view.seats.len();
         let from = self.view.current_seat()?;
-        (0..n)
-            .map(|i| (from + i) % n)
+        self.view
+            .turn_order()
+            .seats_from(from)
             .find(|&s| self.view.seats[s].kind == SeatKind::Human)
     }
 
     /// The first round of seat `seat`'s next turn, from the round being played.
     pub fn next_round_of(&self, seat: usize) -> Option<usize> {
-        let (n, k) = (self.view.seats.len(), self.view.turns_per_seat.max(1));
-        (self.view.round..=self.view.rounds).find(|r| ((r - 1) / k) % n == seat)
+        self.view.turn_order().next_round_of(seat, self.view.round)
     }
 
     /// The turn round `round` belongs to (`None` once finished).
     fn turn_of(view: &SessionView) -> Option<usize> {
-        (!view.finished()).then(|| (view.round.max(1) - 1) / view.turns_per_seat.max(1))
+        (!view.finished()).then(|| view.turn_order().turn_of(view.round))
     }
 
     /// Asks the worker to save: to `path`, or (`None`) to the autosave.

@@ -13,12 +13,12 @@ use super::theme::{self, Theme};
 use crate::core::reduction::EmdPoints;
 use crate::sim::condition::Condition;
 use crate::sim::scenario::{self, Scenario};
-use crate::sim::session::{MetricScope, SeatKind, SeatSpec, SessionConfig, Setting};
+use crate::sim::session::{SeatKind, SeatSpec, SessionConfig, Setting, DEFAULT_HUMAN_RATIONALITY};
 
 /// The rationality `β` a person's answers get by default (see the README: with unit
 /// feature differences, a person who clearly prefers one side — `a·x* ≈ 0.3` — is then
 /// believed ~95%, a near tie ~60%, so an honest slip dents the belief instead of cutting it).
-pub const DEFAULT_HUMAN_BETA: f64 = 10.0;
+pub const DEFAULT_HUMAN_BETA: f64 = DEFAULT_HUMAN_RATIONALITY;
 
 /// `--seats` entries.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -229,22 +229,6 @@ pub fn seat_specs(seats: &[SeatArg], beta: Option<f64>) -> Vec<SeatSpec> {
         .collect()
 }
 
-/// The console's session for a scenario: the paper's protocol with the scenario's defaults.
-pub fn scenario_config(scenario: &Scenario, condition: Option<Condition>) -> SessionConfig {
-    let d = scenario.dim();
-    let def = &scenario.defaults;
-    let mut c = SessionConfig::paper(condition.or(def.condition).unwrap_or(Condition::Tom2));
-    c.d = d;
-    c.particles = def.particles.unwrap_or(250 * d);
-    c.rounds = def.rounds.unwrap_or(24);
-    c.budget = def.budget.unwrap_or(1);
-    c.turns_per_seat = def.turns_per_seat.unwrap_or(2);
-    c.target = scenario.target.clone();
-    c.emd_points = EmdPoints::Reduced(500);
-    c.metric_scope = MetricScope::AllSeats;
-    c
-}
-
 /// A built-in scenario name or a scenario file.
 pub fn load_scenario(name: &str, dims: Option<usize>) -> Result<Scenario, String> {
     if let Some(s) = Scenario::built_in(name, dims) {
@@ -313,7 +297,7 @@ impl SessionArgs {
                 ));
             }
         }
-        let mut c = scenario_config(&scenario, self.condition);
+        let mut c = scenario.session_config(self.condition);
         let beta = match self.rationality {
             None => Some(DEFAULT_HUMAN_BETA),
             Some(Rationality::Beta(b)) => Some(b),

@@ -4,7 +4,7 @@
 use ratatui::crossterm::event::{KeyCode, KeyEvent};
 
 use super::app::App;
-use super::args::{scenario_config, seat_specs, SeatArg};
+use super::args::{seat_specs, SeatArg};
 use super::keymap::{Action, KeyMap};
 use crate::sim::condition::Condition;
 use crate::sim::scenario::{self, Scenario};
@@ -135,7 +135,7 @@ impl SetupForm {
     /// The scenario and configuration the form describes (seed and EMD settings kept).
     pub fn config(&self, base: &SessionConfig) -> Result<(Scenario, SessionConfig), String> {
         let scenario = self.scenarios[self.scenario].clone();
-        let mut c = scenario_config(&scenario, Some(self.condition));
+        let mut c = scenario.session_config(Some(self.condition));
         if scenario.dim() == base.d {
             c.particles = base.particles;
         }

@@ -30,11 +30,9 @@ use nalgebra::DVector;
 use crate::persist::paths::new_save_path;
 use crate::persist::save;
 use crate::persist::store::Store;
-use crate::sim::condition::Condition;
 use crate::sim::scenario::Scenario;
-use crate::sim::session::{
-    Event, Pending, Response, RoundMetrics, SeatKind, Session, SessionConfig,
-};
+use crate::sim::session::{Event, Response, SeatKind, Session, SessionConfig};
+pub use crate::sim::session::{SeatView, SessionView};
 
 /// What the UI asks of the session.
 #[derive(Debug, Clone, PartialEq)]
@@ -49,75 +47,6 @@ pub enum Command {
     Restart(Box<(Scenario, SessionConfig)>),
     /// Save now: to the given file, or (`None`) to the autosave.
     Save(Option<PathBuf>),
-}
-
-/// One seat as the UI sees it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SeatView {
-    pub name: String,
-    pub kind: SeatKind,
-    pub rationality: Option<f64>,
-}
-
-/// What the UI needs to draw the session (a copy; the session stays in the worker).
-#[derive(Debug, Clone, PartialEq)]
-pub struct SessionView {
-    pub condition: Condition,
-    pub d: usize,
-    pub particles: usize,
-    pub rounds: usize,
-    pub turns_per_seat: usize,
-    pub budget: usize,
-    /// The round being played, from 1; `rounds + 1` once finished.
-    pub round: usize,
-    pub pending: Pending,
-    pub seats: Vec<SeatView>,
-    pub metrics: Vec<RoundMetrics>,
-    /// The unit target `x*`.
-    pub target: Vec<f64>,
-}
-
-impl SessionView {
-    pub fn of(session: &Session) -> Self {
-        let c = session.config();
-        SessionView {
-            condition: c.condition,
-            d: c.d,
-            particles: c.particles,
-            rounds: c.rounds,
-            turns_per_seat: c.turns_per_seat,
-            budget: c.budget,
-            round: session.round(),
-            pending: session.pending().clone(),
-            seats: session
-                .seats()
-                .iter()
-                .map(|s| SeatView {
-                    name: s.spec.name.clone(),
-                    kind: s.spec.kind,
-                    rationality: s.spec.rationality,
-                })
-                .collect(),
-            metrics: session.metrics().to_vec(),
-            target: session.target().iter().copied().collect(),
-        }
-    }
-
-    pub fn current_seat(&self) -> Option<usize> {
-        match self.pending {
-            Pending::Answer { seat, .. } | Pending::Teach { seat, .. } => Some(seat),
-            Pending::Finished => None,
-        }
-    }
-
-    pub fn finished(&self) -> bool {
-        self.pending == Pending::Finished
-    }
-
-    pub fn awaits_simulated(&self) -> bool {
-        self.current_seat()
-            .is_some_and(|s| self.seats[s].kind == SeatKind::Simulated)
-    }
 }
 
 /// The answer to one command.

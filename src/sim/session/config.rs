@@ -12,6 +12,8 @@ use crate::core::statement::StatementSettings;
 
 use crate::sim::condition::Condition;
 
+use super::turns::TurnOrder;
+
 /// Whether a person or the simulated policy plays a seat.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -257,6 +259,15 @@ impl SessionConfig {
             self.d,
         ));
         beliefs.saturating_add(emd)
+    }
+
+    /// The round robin these settings play.
+    pub fn turn_order(&self) -> TurnOrder {
+        TurnOrder {
+            seats: self.seats.len(),
+            rounds_per_turn: self.turns_per_seat,
+            rounds: self.rounds,
+        }
     }
 
     pub(super) fn path<'a>(&self, condition: Option<&'a str>, stream: &'a str) -> SeedPath<'a> {

@@ -38,6 +38,26 @@ pub enum Pending {
     Finished,
 }
 
+impl Pending {
+    /// The seat whose step this is (`None` once finished).
+    pub fn seat(&self) -> Option<usize> {
+        match self {
+            Pending::Answer { seat, .. } | Pending::Teach { seat, .. } => Some(*seat),
+            Pending::Finished => None,
+        }
+    }
+
+    pub fn is_finished(&self) -> bool {
+        *self == Pending::Finished
+    }
+
+    /// Whether this step belongs to a simulated seat, given every seat's kind in seat order.
+    pub fn awaits_simulated(&self, kinds: impl IntoIterator<Item = SeatKind>) -> bool {
+        self.seat()
+            .is_some_and(|s| kinds.into_iter().nth(s) == Some(SeatKind::Simulated))
+    }
+}
+
 /// The input for the pending step.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Response {

@@ -91,7 +91,7 @@ impl Session {
     }
 
     pub fn is_finished(&self) -> bool {
-        self.pending == Pending::Finished
+        self.pending.is_finished()
     }
 
     /// What the session needs next.
@@ -101,16 +101,13 @@ impl Session {
 
     /// The seat whose round it is (`None` once finished).
     pub fn current_seat(&self) -> Option<usize> {
-        match self.pending {
-            Pending::Answer { seat, .. } | Pending::Teach { seat, .. } => Some(seat),
-            Pending::Finished => None,
-        }
+        self.pending.seat()
     }
 
     /// Whether the pending step belongs to a simulated seat.
     pub fn awaits_simulated(&self) -> bool {
-        self.current_seat()
-            .is_some_and(|s| self.seats[s].spec.kind == SeatKind::Simulated)
+        self.pending
+            .awaits_simulated(self.seats.iter().map(|s| s.spec.kind))
     }
 
     /// Metrics of every completed round, round 0 (the prior) first.
@@ -125,7 +122,7 @@ impl Session {
 
     /// The seat that plays round `round` (1-based).
     pub fn seat_of_round(&self, round: usize) -> usize {
-        ((round - 1) / self.config.turns_per_seat) % self.seats.len()
+        self.config.turn_order().seat_of(round)
     }
 
     /// Switches a seat (numbered from 0) between human and simulated play. A seat made a
@@ -291,7 +288,7 @@ impl Session {
         }
         let round = self.round;
         let seat = self.seat_of_round(round);
-        if (round - 1) % self.config.turns_per_seat == 0 {
+        if self.config.turn_order().starts_turn(round) {
             events.push(Event::TurnStarted { round, seat });
             if self.config.condition == Condition::Ideal {
                 self.sync_models();

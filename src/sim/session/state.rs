@@ -186,7 +186,7 @@ impl Session {
         let expected = if state.round > c.rounds {
             None
         } else {
-            Some(((state.round - 1) / c.turns_per_seat) % seats)
+            Some(c.turn_order().seat_of(state.round))
         };
         let queries: Vec<&ScoredQuery> = match &state.pending {
             Pending::Answer { seat, query } if Some(*seat) == expected => vec![query],

@@ -22,7 +22,7 @@ impl Widget for Handoff<'_> {
         let v = &app.view;
         let name = v.seats.get(self.seat).map_or("?", |s| s.name.as_str());
         // Statements sent to this seat at the start of its current turn.
-        let turn_start = v.round - (v.round.max(1) - 1) % v.turns_per_seat.max(1);
+        let turn_start = v.turn_order().turn_start(v.round);
         let sent = vis
             .inbox
             .iter()
