@@ -33,7 +33,7 @@ use ratatui::Terminal;
 use app::{App, Msg};
 use args::ConsoleSetup;
 use terminal::{Input, Polled, Watchdog, Why};
-use worker::{Held, SessionView, Worker};
+use worker::{LiveSession, SessionView, Worker};
 
 use crate::persist::store::Store;
 use crate::sim::session::Session;
@@ -91,12 +91,12 @@ pub fn launch(
     let view = SessionView::of(&session);
     let mut app = App::new(setup.scenario.clone(), setup.config, view, setup.options);
     app.replay(session.history());
-    let held = Held {
+    let live = LiveSession {
         session,
         scenario: setup.scenario,
         store,
     };
-    Ok((app, Worker::spawn(held)))
+    Ok((app, Worker::spawn(live)))
 }
 
 /// Drains the app's commands into the worker and the worker's ready replies into the app.

@@ -18,7 +18,7 @@ use tomteach::tui::app::{App, Msg};
 use tomteach::tui::args::{parse_seats, ConsoleSetup, SessionArgs};
 use tomteach::tui::keymap::Key;
 use tomteach::tui::terminal::{Input, Polled};
-use tomteach::tui::worker::{execute, Command, Held, Reply, SessionView, Worker};
+use tomteach::tui::worker::{execute, Command, LiveSession, Reply, SessionView, Worker};
 use tomteach::tui::{run_loop, settle, Ending};
 
 fn setup(seats: &str) -> ConsoleSetup {
@@ -38,7 +38,7 @@ fn setup(seats: &str) -> ConsoleSetup {
 /// An app and a worker running `run` for each command, autosaved to `save` if given.
 fn console<F>(seats: &str, save: Option<&std::path::Path>, run: F) -> (App, Worker)
 where
-    F: FnMut(&mut Held, Command) -> Reply + Send + 'static,
+    F: FnMut(&mut LiveSession, Command) -> Reply + Send + 'static,
 {
     let setup = setup(seats);
     let session = Session::new(setup.config.clone()).unwrap();
@@ -53,7 +53,7 @@ where
         SessionView::of(&session),
         setup.options,
     );
-    let held = Held {
+    let held = LiveSession {
         session,
         scenario: setup.scenario,
         store,

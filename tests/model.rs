@@ -107,7 +107,7 @@ fn ideal_model_error_is_exactly_zero_every_round() {
 #[test]
 fn uninformed_models_drift_after_the_first_hand_off() {
     let s = played(small(Condition::Uninformed));
-    let k = s.config().turns_per_seat;
+    let k = s.config().rounds_per_turn;
     let mut errors = Vec::new();
     let mut floors = Vec::new();
     for m in s.metrics().iter().skip(k + 1) {
@@ -188,7 +188,7 @@ fn bad_settings_are_typed_errors() {
         ),
         (
             SessionConfig {
-                turns_per_seat: 0,
+                rounds_per_turn: 0,
                 ..small(Condition::Tom2)
             },
             "turns per seat must be between 1 and 10000 (got 0)",

@@ -243,7 +243,7 @@ impl DualBound {
 /// conditioned set is reduced again to the same count by systematic resampling with the
 /// shared `offset`, so every candidate is scored by an equal-weight assignment — the fast
 /// case of the solver — and a candidate that cuts nothing reproduces the baseline exactly.
-fn condition(
+fn conditioned_points(
     kept: &[usize],
     weights: &[f64],
     points: EmdPoints,
@@ -296,7 +296,9 @@ pub fn tom2_statement<R: Rng + ?Sized>(
         let kept: Vec<usize> = (0..s.len())
             .filter(|&j| s[j] >= 0.0 && m.weights[j] > 0.0)
             .collect();
-        let Some((rows, w)) = condition(&kept, &m.weights, settings.scoring_points, offset) else {
+        let Some((rows, w)) =
+            conditioned_points(&kept, &m.weights, settings.scoring_points, offset)
+        else {
             continue; // the statement would leave the teacher's model empty
         };
         let mut mean = DVector::zeros(m.points.nrows());
@@ -374,7 +376,7 @@ mod tests {
         );
         for _ in 0..30 {
             let kept: Vec<usize> = (0..60).filter(|_| rng.random::<f64>() < 0.6).collect();
-            let Some((rows, w)) = condition(&kept, &m.weights, points, 0.4) else {
+            let Some((rows, w)) = conditioned_points(&kept, &m.weights, points, 0.4) else {
                 continue;
             };
             let sub = CostMatrix::from_fn(rows.len(), cost.cols(), |i, j| cost.get(rows[i], j));

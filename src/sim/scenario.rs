@@ -31,7 +31,7 @@ use serde::{Deserialize, Serialize};
 use toml::Spanned;
 
 use super::condition::Condition;
-use super::session::{MetricScope, SessionConfig, MAX_BUDGET, MAX_TURNS_PER_SEAT};
+use super::session::{MetricScope, SessionConfig, MAX_BUDGET, MAX_ROUNDS_PER_TURN};
 use crate::core::reduction::EmdPoints;
 
 /// Particles per dimension of a session on a scenario that does not set them (`N = 250·d`).
@@ -56,7 +56,9 @@ pub struct ScenarioDefaults {
     pub particles: Option<usize>,
     pub rounds: Option<usize>,
     pub budget: Option<usize>,
-    pub turns_per_seat: Option<usize>,
+    /// `K`, consecutive rounds per turn (the file's `turns_per_seat`).
+    #[serde(rename = "turns_per_seat")]
+    pub rounds_per_turn: Option<usize>,
 }
 
 /// A validated scenario.
@@ -174,7 +176,7 @@ impl Scenario {
                 particles: Some(1500),
                 rounds: Some(24),
                 budget: Some(1),
-                turns_per_seat: Some(2),
+                rounds_per_turn: Some(2),
             },
         }
     }
@@ -223,7 +225,7 @@ impl Scenario {
         c.particles = def.particles.unwrap_or(DEFAULT_PARTICLES_PER_DIM * d);
         c.rounds = def.rounds.unwrap_or(DEFAULT_ROUNDS);
         c.budget = def.budget.unwrap_or(1);
-        c.turns_per_seat = def.turns_per_seat.unwrap_or(2);
+        c.rounds_per_turn = def.rounds_per_turn.unwrap_or(2);
         c.target = self.target.clone();
         c.emd_points = EmdPoints::Reduced(DEFAULT_EMD_POINTS);
         c.metric_scope = MetricScope::AllSeats;
@@ -366,8 +368,8 @@ impl DefaultsFile {
                 "turns_per_seat",
                 &self.turns_per_seat,
                 1,
-                MAX_TURNS_PER_SEAT,
-                format!("between 1 and {MAX_TURNS_PER_SEAT}"),
+                MAX_ROUNDS_PER_TURN,
+                format!("between 1 and {MAX_ROUNDS_PER_TURN}"),
             ),
         ];
         for (key, value, min, max, range) in checks {
@@ -387,7 +389,7 @@ impl DefaultsFile {
             particles: plain(self.particles),
             rounds: plain(self.rounds),
             budget: plain(self.budget),
-            turns_per_seat: plain(self.turns_per_seat),
+            rounds_per_turn: plain(self.turns_per_seat),
         })
     }
 }

@@ -55,7 +55,7 @@ use crate::core::transport::TransportSolver;
 
 pub use config::{
     MetricScope, SeatKind, SeatSpec, SessionConfig, SessionError, Setting,
-    DEFAULT_HUMAN_RATIONALITY, MAX_BUDGET, MAX_SEATS, MAX_TURNS_PER_SEAT, MIN_PARTICLES_PER_DIM,
+    DEFAULT_HUMAN_RATIONALITY, MAX_BUDGET, MAX_ROUNDS_PER_TURN, MAX_SEATS, MIN_PARTICLES_PER_DIM,
 };
 pub use event::{fold_reported_emd, Event, Pending, Preference, Recipient, Response, RoundMetrics};
 pub use state::{Generators, RoundStatements, SeatState, SessionState};

@@ -320,7 +320,7 @@ impl SessionArgs {
             c.budget = u;
         }
         if let Some(k) = self.turns_per_seat {
-            c.turns_per_seat = k;
+            c.rounds_per_turn = k;
         }
         if let Some(s) = self.seed {
             c.seed = s;
@@ -334,7 +334,7 @@ impl SessionArgs {
                 Some(Setting::Dims) => "dims",
                 Some(Setting::Particles) => "particles",
                 Some(Setting::Rounds) => "rounds",
-                Some(Setting::TurnsPerSeat) => "turns-per-seat",
+                Some(Setting::RoundsPerTurn) => "turns-per-seat",
                 Some(Setting::Budget) => "budget",
                 Some(Setting::Seats) => "seats",
                 Some(Setting::Rationality) => "rationality",

@@ -181,8 +181,9 @@ pub fn quiet_session_panics() {
     }));
 }
 
-/// What the worker thread owns: the session, its scenario and its autosave.
-pub struct Held {
+/// The live session, as the worker thread owns it: the session, the scenario it is played
+/// on and its autosave.
+pub struct LiveSession {
     pub session: Session,
     pub scenario: Scenario,
     pub store: Option<Store>,
@@ -190,12 +191,12 @@ pub struct Held {
 
 /// Runs one command against the session and autosaves what changed (the worker thread's
 /// body; also usable inline).
-pub fn execute(held: &mut Held, command: Command) -> Reply {
-    let Held {
+pub fn execute(live: &mut LiveSession, command: Command) -> Reply {
+    let LiveSession {
         session,
         scenario,
         store,
-    } = held;
+    } = live;
     let result = match command {
         Command::Save(path) => {
             return Reply::Saved(match path {
@@ -290,15 +291,15 @@ pub struct Worker {
 
 impl Worker {
     /// Moves the session (with its scenario and autosave) into a new thread.
-    pub fn spawn(held: Held) -> Self {
-        Self::spawn_with(held, execute)
+    pub fn spawn(live: LiveSession) -> Self {
+        Self::spawn_with(live, execute)
     }
 
     /// As [`Worker::spawn`], with `run` in place of [`execute`] for each command (a test
     /// can make a command fail or panic this way).
-    pub fn spawn_with<F>(mut held: Held, mut run: F) -> Self
+    pub fn spawn_with<F>(mut live: LiveSession, mut run: F) -> Self
     where
-        F: FnMut(&mut Held, Command) -> Reply + Send + 'static,
+        F: FnMut(&mut LiveSession, Command) -> Reply + Send + 'static,
     {
         let (ctx, crx) = channel::<Command>();
         let (rtx, rrx) = channel::<Reply>();
@@ -308,11 +309,11 @@ impl Worker {
             .name(SESSION_THREAD.into())
             .spawn(move || loop {
                 if state.requested.load(Ordering::SeqCst) {
-                    let Held {
+                    let LiveSession {
                         session,
                         scenario,
                         store,
-                    } = &mut held;
+                    } = &mut live;
                     state.finish(final_save(session, scenario, store.as_mut()));
                     return;
                 }
@@ -324,7 +325,7 @@ impl Worker {
                 if state.requested.load(Ordering::SeqCst) {
                     continue;
                 }
-                match catch_unwind(AssertUnwindSafe(|| run(&mut held, command))) {
+                match catch_unwind(AssertUnwindSafe(|| run(&mut live, command))) {
                     Ok(reply) => {
                         if rtx.send(reply).is_err() {
                             return;

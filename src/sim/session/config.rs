@@ -63,8 +63,10 @@ pub struct SessionConfig {
     pub particles: usize,
     /// `T`, the number of rounds (one query each).
     pub rounds: usize,
-    /// `K`, consecutive rounds per seat's turn.
-    pub turns_per_seat: usize,
+    /// `K`, consecutive rounds per seat's turn (saved as `turns_per_seat`, the name of the
+    /// console's flag).
+    #[serde(rename = "turns_per_seat")]
+    pub rounds_per_turn: usize,
     /// `u`, statements at the start of each turn (mean and tom2 only).
     pub budget: usize,
     pub seats: Vec<SeatSpec>,
@@ -106,7 +108,7 @@ pub enum MetricScope {
 /// Limits on the protocol's integers (beyond them a setting is surely a typo).
 pub const MAX_SEATS: usize = 64;
 pub const MAX_BUDGET: usize = 64;
-pub const MAX_TURNS_PER_SEAT: usize = 10_000;
+pub const MAX_ROUNDS_PER_TURN: usize = 10_000;
 /// A new session needs at least this many particles per dimension (`N ≥ 10·d`): with
 /// fewer, a belief has too few particles to tell candidate queries apart (each one seems
 /// to remove all of its mass). Saves with fewer still load.
@@ -118,7 +120,7 @@ pub enum Setting {
     Dims,
     Particles,
     Rounds,
-    TurnsPerSeat,
+    RoundsPerTurn,
     Budget,
     Seats,
     Rationality,
@@ -132,7 +134,7 @@ impl Setting {
             Setting::Dims => "dimension d",
             Setting::Particles => "particles",
             Setting::Rounds => "rounds",
-            Setting::TurnsPerSeat => "turns per seat",
+            Setting::RoundsPerTurn => "turns per seat",
             Setting::Budget => "statement budget",
             Setting::Seats => "seats",
             Setting::Rationality => "rationality",
@@ -156,7 +158,7 @@ impl SessionConfig {
             d: 20,
             particles: 5000,
             rounds: 40,
-            turns_per_seat: 2,
+            rounds_per_turn: 2,
             budget: 1,
             seats: (1..=4)
                 .map(|i| SeatSpec::simulated(format!("T{i}")))
@@ -195,10 +197,10 @@ impl SessionConfig {
         };
         range(Setting::Rounds, self.rounds, 1, usize::MAX)?;
         range(
-            Setting::TurnsPerSeat,
-            self.turns_per_seat,
+            Setting::RoundsPerTurn,
+            self.rounds_per_turn,
             1,
-            MAX_TURNS_PER_SEAT,
+            MAX_ROUNDS_PER_TURN,
         )?;
         range(Setting::Budget, self.budget, 0, MAX_BUDGET)?;
         range(Setting::Seats, self.seats.len(), 1, MAX_SEATS)?;
@@ -265,7 +267,7 @@ impl SessionConfig {
     pub fn turn_order(&self) -> TurnOrder {
         TurnOrder {
             seats: self.seats.len(),
-            rounds_per_turn: self.turns_per_seat,
+            rounds_per_turn: self.rounds_per_turn,
             rounds: self.rounds,
         }
     }

@@ -25,7 +25,8 @@ pub struct SessionView {
     pub d: usize,
     pub particles: usize,
     pub rounds: usize,
-    pub turns_per_seat: usize,
+    /// `K`, consecutive rounds per turn.
+    pub rounds_per_turn: usize,
     pub budget: usize,
     /// The round being played, from 1; `rounds + 1` once finished.
     pub round: usize,
@@ -44,7 +45,7 @@ impl SessionView {
             d: c.d,
             particles: c.particles,
             rounds: c.rounds,
-            turns_per_seat: c.turns_per_seat,
+            rounds_per_turn: c.rounds_per_turn,
             budget: c.budget,
             round: session.round(),
             pending: session.pending().clone(),
@@ -81,7 +82,7 @@ impl SessionView {
     pub fn turn_order(&self) -> TurnOrder {
         TurnOrder {
             seats: self.seats.len(),
-            rounds_per_turn: self.turns_per_seat,
+            rounds_per_turn: self.rounds_per_turn,
             rounds: self.rounds,
         }
     }

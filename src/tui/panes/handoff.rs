@@ -46,10 +46,10 @@ impl Widget for Handoff<'_> {
                 v.round, v.rounds
             ),
         };
-        let turn = if v.turns_per_seat == 1 {
+        let turn = if v.rounds_per_turn == 1 {
             "1 round a turn".to_string()
         } else {
-            format!("{} rounds a turn", v.turns_per_seat)
+            format!("{} rounds a turn", v.rounds_per_turn)
         };
         let inbox = match (v.condition.statements().is_some(), up, sent) {
             (false, _, _) | (true, false, _) => String::new(),
