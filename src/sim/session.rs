@@ -36,9 +36,11 @@
 //!
 //! # Where things are
 //!
-//! `config` holds the settings and their validation, `event` what the session asks for,
-//! is given and reports, `state` the snapshot and the checked restore, `protocol` the
-//! rounds themselves, `turns` the round robin and `view` the plain copy a front end draws. Everything public is re-exported here.
+//! `config` holds the settings and their validation; `event` what the session asks for,
+//! is given and reports (with the round's statement counts); `protocol` the [`Session`]
+//! and its rounds; `state` the snapshot and the checked restore; `turns` the round robin;
+//! `view` the plain copy a front end draws. Everything public is re-exported here, and no
+//! part imports this front.
 
 mod config;
 mod event;
@@ -47,46 +49,15 @@ mod state;
 mod turns;
 mod view;
 
-use nalgebra::DVector;
-
-use crate::core::belief::Belief;
-use crate::core::rng::TeachRng;
-use crate::core::transport::TransportSolver;
-
 pub use config::{
     MetricScope, SeatKind, SeatSpec, SessionConfig, SessionError, Setting,
     DEFAULT_HUMAN_RATIONALITY, MAX_BUDGET, MAX_ROUNDS_PER_TURN, MAX_SEATS, MIN_PARTICLES_PER_DIM,
 };
-pub use event::{fold_reported_emd, Event, Pending, Preference, Recipient, Response, RoundMetrics};
-pub use state::{Generators, RoundStatements, SeatState, SessionState};
+pub use event::{
+    fold_reported_emd, Event, Pending, Preference, Recipient, Response, RoundMetrics,
+    RoundStatements,
+};
+pub use protocol::{Seat, Session};
+pub use state::{Generators, SeatState, SessionState};
 pub use turns::TurnOrder;
 pub use view::{SeatView, SessionView};
-
-/// A teacher's seat: its settings and its model of the learner.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Seat {
-    pub spec: SeatSpec,
-    /// The teacher's model of the learner (teacher conditions only).
-    pub model: Option<Belief>,
-    rng: TeachRng,
-}
-
-/// A running session.
-#[derive(Debug, Clone)]
-pub struct Session {
-    config: SessionConfig,
-    target: DVector<f64>,
-    learner: Belief,
-    seats: Vec<Seat>,
-    /// The round being played (1-based); `rounds + 1` once finished.
-    round: usize,
-    pending: Pending,
-    learner_rng: TeachRng,
-    statement_rng: TeachRng,
-    metric_rng: TeachRng,
-    solver: TransportSolver,
-    metrics: Vec<RoundMetrics>,
-    history: Vec<Event>,
-    /// Statements of the current round so far.
-    round_statements: RoundStatements,
-}

@@ -12,13 +12,20 @@ use ratatui::Frame;
 
 use super::app::{App, Screen, Visible};
 use super::panes::{
-    banner::Banner, charts::AlignmentChart, charts::EmdChart, handoff::Handoff, help::ConfirmQuit,
-    help::Help, inbox::InboxPane, roster::Roster, setup::SetupPane, status::StatusLine,
-    too_small::TooSmall, turn::TurnPane,
+    banner::Banner,
+    charts::AlignmentChart,
+    charts::EmdChart,
+    handoff::Handoff,
+    help::ConfirmQuit,
+    help::Help,
+    inbox::InboxPane,
+    roster::Roster,
+    setup::SetupPane,
+    status::StatusLine,
+    too_small::{TooSmall, MIN_HEIGHT, MIN_WIDTH},
+    turn::TurnPane,
 };
 
-pub const MIN_WIDTH: u16 = 60;
-pub const MIN_HEIGHT: u16 = 20;
 const WIDE_WIDTH: u16 = 110;
 const WIDE_HEIGHT: u16 = 32;
 

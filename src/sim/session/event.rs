@@ -124,6 +124,27 @@ pub struct RoundMetrics {
     pub offset: Option<f64>,
 }
 
+/// The statements of the round being prepared so far: sent, and withheld by silence. Saved
+/// as the pair `[sent, withheld]`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(from = "(usize, usize)", into = "(usize, usize)")]
+pub struct RoundStatements {
+    pub sent: usize,
+    pub withheld: usize,
+}
+
+impl From<(usize, usize)> for RoundStatements {
+    fn from((sent, withheld): (usize, usize)) -> Self {
+        RoundStatements { sent, withheld }
+    }
+}
+
+impl From<RoundStatements> for (usize, usize) {
+    fn from(r: RoundStatements) -> Self {
+        (r.sent, r.withheld)
+    }
+}
+
 /// What happened, in order.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", tag = "event")]

@@ -1,5 +1,6 @@
-//! The protocol: starting a session, preparing each round (statements at a turn's start,
-//! then the query or slate), taking the response and measuring the round.
+//! The running [`Session`] and its protocol: starting it, preparing each round (statements
+//! at a turn's start, then the query or slate), taking the response and measuring the
+//! round.
 
 use nalgebra::DVector;
 use rand::RngExt;
@@ -8,16 +9,46 @@ use crate::core::belief::{Belief, Constraint};
 use crate::core::error::ModelError;
 use crate::core::query::{select_evr, teacher_slate, Origin, ScoredQuery};
 use crate::core::reduction::{model_error, sampling_floor, EmdPoints};
+use crate::core::rng::TeachRng;
 use crate::core::sphere::uniform_point;
 use crate::core::statement::{mean_statement, tom2_statement, StatementKind, Tom2Choice};
 use crate::core::transport::TransportSolver;
 
 use crate::sim::condition::Condition;
 
-use super::config::{MetricScope, SeatKind, SessionConfig, SessionError};
-use super::event::{Event, Pending, Preference, Recipient, Response, RoundMetrics};
-use super::state::RoundStatements;
-use super::{Seat, Session};
+use super::config::{MetricScope, SeatKind, SeatSpec, SessionConfig, SessionError};
+use super::event::{
+    Event, Pending, Preference, Recipient, Response, RoundMetrics, RoundStatements,
+};
+
+/// A teacher's seat: its settings and its model of the learner.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Seat {
+    pub spec: SeatSpec,
+    /// The teacher's model of the learner (teacher conditions only).
+    pub model: Option<Belief>,
+    pub(super) rng: TeachRng,
+}
+
+/// A running session.
+#[derive(Debug, Clone)]
+pub struct Session {
+    pub(super) config: SessionConfig,
+    pub(super) target: DVector<f64>,
+    pub(super) learner: Belief,
+    pub(super) seats: Vec<Seat>,
+    /// The round being played (1-based); `rounds + 1` once finished.
+    pub(super) round: usize,
+    pub(super) pending: Pending,
+    pub(super) learner_rng: TeachRng,
+    pub(super) statement_rng: TeachRng,
+    pub(super) metric_rng: TeachRng,
+    pub(super) solver: TransportSolver,
+    pub(super) metrics: Vec<RoundMetrics>,
+    pub(super) history: Vec<Event>,
+    /// Statements of the current round so far.
+    pub(super) round_statements: RoundStatements,
+}
 
 impl Session {
     /// Starts a session: draws the target and the common prior, copies the prior into every

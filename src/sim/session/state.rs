@@ -10,8 +10,8 @@ use crate::core::rng::RngState;
 use crate::core::transport::TransportSolver;
 
 use super::config::{SeatSpec, SessionConfig, SessionError};
-use super::event::{event_seat, Event, Pending, RoundMetrics};
-use super::{Seat, Session};
+use super::event::{event_seat, Event, Pending, RoundMetrics, RoundStatements};
+use super::protocol::{Seat, Session};
 
 /// One seat's part of a [`SessionState`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -44,27 +44,6 @@ pub struct SessionState {
     pub history: Vec<Event>,
     /// Statements of the current round so far.
     pub round_statements: RoundStatements,
-}
-
-/// The statements of the round being prepared so far: sent, and withheld by silence. Saved
-/// as the pair `[sent, withheld]`.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(from = "(usize, usize)", into = "(usize, usize)")]
-pub struct RoundStatements {
-    pub sent: usize,
-    pub withheld: usize,
-}
-
-impl From<(usize, usize)> for RoundStatements {
-    fn from((sent, withheld): (usize, usize)) -> Self {
-        RoundStatements { sent, withheld }
-    }
-}
-
-impl From<RoundStatements> for (usize, usize) {
-    fn from(r: RoundStatements) -> Self {
-        (r.sent, r.withheld)
-    }
 }
 
 impl Session {

@@ -7,8 +7,8 @@ use crate::sim::condition::Condition;
 
 use super::config::SeatKind;
 use super::event::{Pending, RoundMetrics};
+use super::protocol::Session;
 use super::turns::TurnOrder;
-use super::Session;
 
 /// One seat as a front end sees it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -6,7 +6,10 @@ use ratatui::text::Line;
 use ratatui::widgets::{Paragraph, Widget, Wrap};
 
 use crate::tui::app::App;
-use crate::tui::view::{MIN_HEIGHT, MIN_WIDTH};
+
+/// The smallest terminal the console draws in (80×24 over SSH fits).
+pub const MIN_WIDTH: u16 = 60;
+pub const MIN_HEIGHT: u16 = 20;
 
 pub struct TooSmall<'a> {
     pub app: &'a App,
