@@ -16,6 +16,7 @@
 pub mod app;
 pub mod args;
 pub mod keymap;
+pub mod options;
 pub mod panes;
 pub mod setup;
 pub mod terminal;

@@ -16,6 +16,7 @@ use std::collections::VecDeque;
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyEventKind, KeyModifiers};
 
 use super::keymap::{seat_digit, Action, KeyMap};
+pub use super::options::{AppOptions, Mode, PACES};
 use super::setup::SetupForm;
 use super::theme::{self, Theme};
 use super::worker::{Command, Reply, SessionView};
@@ -26,23 +27,6 @@ use crate::sim::session::{
     fold_reported_emd, Event, Pending, Preference, Recipient, Response, RoundMetrics, SeatKind,
     SessionConfig,
 };
-
-/// Who sees what: in study mode a seat sees only its own turns and the statements
-/// addressed to it; in demo mode everything is shown.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Mode {
-    Study,
-    Demo,
-}
-
-impl Mode {
-    pub fn name(self) -> &'static str {
-        match self {
-            Mode::Study => "study",
-            Mode::Demo => "demo",
-        }
-    }
-}
 
 #[derive(Debug, Clone, PartialEq)]
 pub enum Screen {
@@ -163,9 +147,6 @@ fn may_see(viewer: Option<usize>, seat: usize) -> bool {
     viewer.is_none_or(|v| v == seat)
 }
 
-/// Pace steps for simulated seats, in milliseconds per round.
-pub const PACES: [u64; 7] = [0, 100, 250, 500, 1000, 2000, 4000];
-
 /// How long a failure stays on screen if no key is pressed, in milliseconds.
 pub const FAILURE_LINGER_MS: u64 = 60_000;
 /// Keys within this many milliseconds of a failure were typed before it was shown.
@@ -222,33 +203,6 @@ pub struct App {
     /// Milliseconds the current human step has been shown (its response time).
     turn_ms: u64,
     outbox: Vec<Command>,
-}
-
-/// Start-up choices beside the session itself.
-#[derive(Debug, Clone)]
-pub struct AppOptions {
-    pub theme: Theme,
-    pub theme_index: Option<usize>,
-    pub no_color: bool,
-    pub keymap: KeyMap,
-    pub mode: Mode,
-    /// Index into [`PACES`].
-    pub pace: usize,
-    pub paused: bool,
-}
-
-impl Default for AppOptions {
-    fn default() -> Self {
-        AppOptions {
-            theme: Theme::built_in("default").expect("built in"),
-            theme_index: Some(0),
-            no_color: false,
-            keymap: KeyMap::default(),
-            mode: Mode::Demo,
-            pace: 3,
-            paused: false,
-        }
-    }
 }
 
 impl App {
@@ -565,7 +519,10 @@ impl App {
                 let i = Tab::ALL.iter().position(|t| *t == self.tab).unwrap_or(0);
                 self.tab = Tab::ALL[(i + 1) % Tab::ALL.len()];
             }
-            Action::Setup => self.screen = Screen::Setup(SetupForm::from_app(self)),
+            Action::Setup => {
+                self.screen =
+                    Screen::Setup(SetupForm::new(&self.scenario, &self.config, &self.view))
+            }
             _ => self.turn_key(action),
         }
     }

@@ -7,8 +7,8 @@ use clap::builder::TypedValueParser;
 use clap::error::ErrorKind;
 use clap::Args;
 
-use super::app::{AppOptions, Mode};
 use super::keymap::KeyMap;
+use super::options::{AppOptions, Mode};
 use super::theme::{self, Theme};
 use crate::core::reduction::EmdPoints;
 use crate::sim::condition::Condition;

@@ -3,12 +3,11 @@
 
 use ratatui::crossterm::event::{KeyCode, KeyEvent};
 
-use super::app::App;
 use super::args::{seat_specs, SeatArg};
 use super::keymap::{Action, KeyMap};
 use crate::sim::condition::Condition;
 use crate::sim::scenario::{self, Scenario};
-use crate::sim::session::{SeatKind, SessionConfig};
+use crate::sim::session::{SeatKind, SessionConfig, SessionView};
 
 pub const MAX_SETUP_SEATS: usize = 8;
 
@@ -33,31 +32,32 @@ pub enum SetupOutcome {
 }
 
 impl SetupForm {
-    pub fn from_app(app: &App) -> Self {
+    /// The form for starting over from the running session: its scenario (offered beside
+    /// the built-in ones), its condition and seats, and the human rationality it gives a
+    /// person.
+    pub fn new(running: &Scenario, config: &SessionConfig, view: &SessionView) -> Self {
         let mut scenarios: Vec<Scenario> = scenario::BUILT_IN
             .iter()
             .filter_map(|n| Scenario::built_in(n, None))
             .collect();
-        let scenario = match scenarios.iter().position(|s| s.name == app.scenario.name) {
-            Some(i) if scenarios[i].dim() == app.scenario.dim() => i,
+        let scenario = match scenarios.iter().position(|s| s.name == running.name) {
+            Some(i) if scenarios[i].dim() == running.dim() => i,
             _ => {
-                scenarios.push(app.scenario.clone());
+                scenarios.push(running.clone());
                 scenarios.len() - 1
             }
         };
-        let beta = app.config.human_rationality;
         SetupForm {
             scenarios,
             scenario,
-            condition: app.view.condition,
-            seats: app
-                .view
+            condition: view.condition,
+            seats: view
                 .seats
                 .iter()
                 .map(|s| (s.kind, s.name.clone()))
                 .collect(),
             row: 0,
-            beta,
+            beta: config.human_rationality,
         }
     }
 

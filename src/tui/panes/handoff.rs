@@ -66,7 +66,7 @@ impl Widget for Handoff<'_> {
             Line::from(format!("{turn}{inbox}.")).style(t.help.text),
             Line::from(""),
         ];
-        if app.mode == crate::tui::app::Mode::Study {
+        if app.mode == crate::tui::options::Mode::Study {
             lines.push(
                 Line::from(
                     "Study mode: you see only your own turns and the statements sent to you.",
