@@ -34,7 +34,14 @@
 //! real sessions, which are clustered, reaching 50–170 rows each); each reached row costs one
 //! vectorised pass over the `n` columns plus a search for the minimum.
 
-use super::{TransportError, NONE, REDUCTION_STEPS_PER_ROW};
+use super::error::TransportError;
+
+/// Row-reduction steps per source before the solver falls back to shortest paths (the
+/// reduction is a heuristic; in floating point it can take tiny steps). Measured best at 4.
+pub(super) const REDUCTION_STEPS_PER_ROW: usize = 4;
+
+/// No row or column.
+pub(super) const NONE: usize = usize::MAX;
 
 /// Workspace of the assignment solver (equal weights, `n` sources and `n` targets).
 #[derive(Debug, Default, Clone)]

@@ -40,7 +40,8 @@
 
 use std::collections::VecDeque;
 
-use super::{TransportError, NONE, REDUCTION_STEPS_PER_ROW};
+use super::assignment::{NONE, REDUCTION_STEPS_PER_ROW};
+use super::error::TransportError;
 
 /// The residual network of one (compacted) transportation problem: `n` sources, `m` targets,
 /// costs `c[i*m + j]`, potentials, the remaining supplies and demands, and the flow.
