@@ -10,6 +10,13 @@
 //! the worker has answered; keys left over when the turn they were typed for has ended (the
 //! next step is another seat's) are dropped with a note. Editing a composed query never
 //! waits: its predicted value follows when the worker has scored it.
+//!
+//! `app/replies.rs` takes the worker's replies (the events become inbox items and status
+//! messages); `app/shown.rs` holds the shown data besides the session view (inbox items,
+//! the composed query, the status message, [`Visible`]).
+
+mod replies;
+mod shown;
 
 use std::collections::VecDeque;
 
@@ -20,13 +27,13 @@ pub use super::options::{AppOptions, Mode, PACES};
 use super::setup::SetupForm;
 use super::theme::{self, Theme};
 use super::worker::{Command, Reply, SessionView};
-use crate::core::belief::UpdateOutcome;
 use crate::core::query::Origin;
 use crate::sim::scenario::Scenario;
 use crate::sim::session::{
-    fold_reported_emd, Event, Pending, Preference, Recipient, Response, RoundMetrics, SeatKind,
-    SessionConfig,
+    Event, Pending, Preference, Response, RoundMetrics, SeatKind, SessionConfig,
 };
+use shown::may_see;
+pub use shown::{Compose, Flash, FlashKind, InboxItem, Visible};
 
 #[derive(Debug, Clone, PartialEq)]
 pub enum Screen {
@@ -65,86 +72,6 @@ pub enum Msg {
     /// Milliseconds of wall time since the last tick.
     Tick(u64),
     Worker(Reply),
-}
-
-/// An understanding statement (or a silence) in the inbox.
-#[derive(Debug, Clone, PartialEq)]
-pub struct InboxItem {
-    pub round: usize,
-    pub seat: usize,
-    /// `None` for a withheld statement (silence).
-    pub direction: Option<Vec<f64>>,
-    /// The seat's model error before and after; for a silence, the error no statement
-    /// could lower (`None` when the mean statement was withheld as untrue of the learner).
-    pub emd_before: Option<f64>,
-    pub emd_after: Option<f64>,
-    /// The seat's model error before and after as the reported metric (the number the seat
-    /// pane and the chart show); for a silence, the model error it left unchanged. `None`
-    /// in a session that did not measure it (older saves).
-    pub reported_before: Option<f64>,
-    pub reported_after: Option<f64>,
-}
-
-/// A person's own query being edited.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Compose {
-    /// Feature differences A − B, each in [−1, 1].
-    pub values: Vec<f64>,
-    pub feature: usize,
-    /// `V(a)` of the composed direction on the seat's model, once the worker has scored it.
-    pub predicted: Option<f64>,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum FlashKind {
-    Info,
-    Warning,
-    Error,
-}
-
-/// A one-line message in the status area (the last answer, an error). It belongs to the
-/// turn it was raised in and is cleared when another turn is being played.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Flash {
-    pub text: String,
-    pub kind: FlashKind,
-    /// The seat whose private step it reports (a person's answer), shown only to that seat
-    /// in study mode; `None` for a message anyone may see.
-    pub seat: Option<usize>,
-    /// The turn it belongs to (`None` once the session is finished).
-    pub turn: Option<usize>,
-}
-
-/// What the person at the keyboard may see of the session, decided here and nowhere else:
-/// every pane draws seat-private data (queries, answers, statements, model errors) from a
-/// `Visible`, never from the session view itself. In study mode the viewer is the seat at
-/// the keyboard and sees only its own; in demo mode (or with no person seated) everything.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Visible {
-    /// The seat whose view this is; `None` shows every seat.
-    pub viewer: Option<usize>,
-    /// Per-round metrics with the model errors of seats the viewer may not see removed.
-    pub metrics: Vec<RoundMetrics>,
-    /// Each seat's model error as of now (the reported metric), `None` where hidden or
-    /// without a model.
-    pub model_emd: Vec<Option<f64>>,
-    /// The statements (and silences) the viewer may see, newest first.
-    pub inbox: Vec<InboxItem>,
-    pub flash: Option<Flash>,
-    /// Whether the pending step (the query or slate of the seat whose round it is) may be
-    /// shown.
-    pub step: bool,
-}
-
-impl Visible {
-    /// Whether the viewer may see seat `seat`'s queries, answers, statements and model error.
-    pub fn may_see(&self, seat: usize) -> bool {
-        may_see(self.viewer, seat)
-    }
-}
-
-fn may_see(viewer: Option<usize>, seat: usize) -> bool {
-    viewer.is_none_or(|v| v == seat)
 }
 
 /// How long a failure stays on screen if no key is pressed, in milliseconds.
@@ -750,185 +677,6 @@ impl App {
             }
         } else if self.busy == 0 {
             self.sim_wait_ms = 0;
-        }
-    }
-
-    fn on_reply(&mut self, reply: Reply) {
-        if self.failure.is_some() {
-            return;
-        }
-        self.busy = self.busy.saturating_sub(1);
-        let simulated_step = match reply {
-            Reply::Update { .. } | Reply::Error { .. } => {
-                self.stepping.pop_front().unwrap_or(false)
-            }
-            _ => false,
-        };
-        match reply {
-            Reply::Update { events, view } => {
-                let round_changed = view.round != self.view.round;
-                let turn = Self::turn_of(&view);
-                if self.flash.as_ref().is_some_and(|f| f.turn != turn) {
-                    self.flash = None;
-                }
-                self.view = *view;
-                let view = self.view.clone();
-                self.absorb_events(&events, &view);
-                if std::mem::take(&mut self.restarting) {
-                    self.flash = None;
-                    self.open_handoff();
-                    return;
-                }
-                if round_changed {
-                    self.slate_index = 0;
-                    self.compose = None;
-                    self.turn_ms = 0;
-                }
-                self.check_turn_start();
-            }
-            Reply::Score {
-                direction,
-                removed_mass,
-                ..
-            } => {
-                if let Some(c) = &mut self.compose {
-                    if c.values == direction {
-                        c.predicted = removed_mass;
-                    }
-                }
-            }
-            Reply::Saved(Ok(path)) => {
-                self.flash(FlashKind::Info, format!("saved to {}", path.display()));
-            }
-            Reply::Saved(Err(message)) => self.flash(FlashKind::Error, message),
-            Reply::Error { message, view } => {
-                // A simulated seat's step that failed left the session as it was; trying
-                // again would fail the same way.
-                let stuck = simulated_step
-                    && view.round == self.view.round
-                    && view.pending == self.view.pending;
-                self.view = *view;
-                if std::mem::take(&mut self.restarting) {
-                    self.open_handoff();
-                }
-                if stuck {
-                    self.fail(format!(
-                        "a simulated seat could not take its turn: {message}"
-                    ));
-                } else {
-                    self.flash(FlashKind::Error, message);
-                }
-            }
-            Reply::Failed(message) => self.fail(message),
-        }
-    }
-
-    fn absorb_events(&mut self, events: &[Event], view: &SessionView) {
-        for event in events {
-            let now = |app: &App, seat: usize| app.model_emd_now.get(seat).copied().flatten();
-            match event {
-                Event::StatementSent {
-                    round,
-                    seat,
-                    statement,
-                    model_emd_before,
-                    model_emd_after,
-                    reported_emd_before,
-                    reported_emd_after,
-                    ..
-                } => self.inbox.push(InboxItem {
-                    round: *round,
-                    seat: *seat,
-                    direction: Some(statement.direction.iter().copied().collect()),
-                    emd_before: Some(*model_emd_before),
-                    emd_after: Some(*model_emd_after),
-                    reported_before: *reported_emd_before,
-                    reported_after: *reported_emd_after,
-                }),
-                Event::StatementWithheld {
-                    round,
-                    seat,
-                    baseline,
-                } => self.inbox.push(InboxItem {
-                    round: *round,
-                    seat: *seat,
-                    direction: None,
-                    emd_before: *baseline,
-                    emd_after: *baseline,
-                    reported_before: now(self, *seat),
-                    reported_after: now(self, *seat),
-                }),
-                Event::Answered {
-                    round,
-                    seat,
-                    kind: SeatKind::Human,
-                    preference,
-                    agrees_with_target,
-                    ..
-                } => {
-                    let name = &view.seats[*seat].name;
-                    let removed = events.iter().find_map(|e| match e {
-                        Event::RoundCompleted(m) if m.round == *round => m.removed_mass,
-                        _ => None,
-                    });
-                    let learner_outcome = events.iter().find_map(|e| match e {
-                        Event::ConstraintApplied {
-                            round: r,
-                            recipient: Recipient::Learner,
-                            outcome,
-                        } if r == round => Some(*outcome),
-                        _ => None,
-                    });
-                    let answer = match preference {
-                        Preference::A => "A",
-                        Preference::B => "B",
-                        Preference::CantTell => "can't tell",
-                    };
-                    let mut text = format!("round {round}: {name} answered {answer}");
-                    let mut kind = FlashKind::Info;
-                    if *preference == Preference::CantTell {
-                        text.push_str(" — no constraint, logged");
-                    }
-                    // A teaching query is meant to cut a lot; an answer that cuts nearly
-                    // everything (or contradicts the hard constraints) goes against what
-                    // was taught so far.
-                    match (learner_outcome, removed) {
-                        (Some(UpdateOutcome::Rejected), _) => {
-                            kind = FlashKind::Warning;
-                            text.push_str(
-                                " — contradicts what was taught so far; recorded, belief kept",
-                            );
-                        }
-                        (Some(UpdateOutcome::Regenerated), _) => {
-                            kind = FlashKind::Warning;
-                            text.push_str(
-                                " — contradicts everything taught so far; accepted, belief regrown",
-                            );
-                        }
-                        (_, Some(v)) if v >= 0.9 => {
-                            kind = FlashKind::Warning;
-                            text.push_str(&format!(
-                                " — against {:.0}% of the learner's belief; accepted",
-                                v * 100.0
-                            ));
-                        }
-                        _ => {}
-                    }
-                    if agrees_with_target == &Some(false) {
-                        kind = FlashKind::Warning;
-                        text.push_str(" — against the target (recorded)");
-                    }
-                    self.flash_for(Some(*seat), kind, text);
-                }
-                Event::Finished { rounds } => {
-                    self.flash(
-                        FlashKind::Info,
-                        format!("session finished after {rounds} rounds"),
-                    );
-                }
-                _ => {}
-            }
-            fold_reported_emd(&mut self.model_emd_now, event);
         }
     }
 
