@@ -23,11 +23,10 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::core::belief::Belief;
-use crate::core::rng::RngState;
 use crate::sim::scenario::Scenario;
 use crate::sim::session::{
-    Event, Generators, Pending, RoundMetrics, RoundStatements, SeatKind, SeatSpec, SeatState,
-    Session, SessionConfig, SessionState,
+    Event, Generators, Pending, RoundMetrics, RoundStatements, SeatState, Session, SessionConfig,
+    SessionState,
 };
 
 /// The value of the `format` field.
@@ -35,16 +34,8 @@ pub const FORMAT: &str = "tomteach-save";
 /// The format version this program writes; it reads every version up to this one.
 pub const VERSION: u64 = 1;
 
-/// One seat as saved.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SeatRecord {
-    pub name: String,
-    pub kind: SeatKind,
-    pub rationality: Option<f64>,
-    /// The teacher's model of the learner (teacher conditions only).
-    pub model: Option<Belief>,
-    pub rng: RngState,
-}
+/// One seat as saved: the session state's own seat part.
+pub type SeatRecord = SeatState;
 
 /// A save file's contents.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -77,17 +68,7 @@ impl SaveFile {
             scenario: scenario.clone(),
             target: s.target,
             learner: s.learner,
-            seats: s
-                .seats
-                .into_iter()
-                .map(|seat| SeatRecord {
-                    name: seat.spec.name,
-                    kind: seat.spec.kind,
-                    rationality: seat.spec.rationality,
-                    model: seat.model,
-                    rng: seat.rng,
-                })
-                .collect(),
+            seats: s.seats,
             round: s.round,
             pending: s.pending,
             generators: s.generators,
@@ -103,19 +84,7 @@ impl SaveFile {
             config: self.settings,
             target: self.target,
             learner: self.learner,
-            seats: self
-                .seats
-                .into_iter()
-                .map(|s| SeatState {
-                    spec: SeatSpec {
-                        name: s.name,
-                        kind: s.kind,
-                        rationality: s.rationality,
-                    },
-                    model: s.model,
-                    rng: s.rng,
-                })
-                .collect(),
+            seats: self.seats,
             round: self.round,
             pending: self.pending,
             generators: self.generators,

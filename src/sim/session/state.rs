@@ -13,9 +13,11 @@ use super::config::{SeatSpec, SessionConfig, SessionError};
 use super::event::{event_seat, Event, Pending, RoundMetrics, RoundStatements};
 use super::protocol::{Seat, Session};
 
-/// One seat's part of a [`SessionState`].
+/// One seat's part of a [`SessionState`], as a save holds it: the seat's settings (`name`,
+/// `kind`, `rationality`), its model and its generator.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SeatState {
+    #[serde(flatten)]
     pub spec: SeatSpec,
     pub model: Option<Belief>,
     pub rng: RngState,

@@ -5,18 +5,13 @@ use serde::{Deserialize, Serialize};
 
 use crate::sim::condition::Condition;
 
-use super::config::SeatKind;
+use super::config::SeatSpec;
 use super::event::{Pending, RoundMetrics};
 use super::protocol::Session;
 use super::turns::TurnOrder;
 
-/// One seat as a front end sees it.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SeatView {
-    pub name: String,
-    pub kind: SeatKind,
-    pub rationality: Option<f64>,
-}
+/// One seat as a front end sees it: its settings.
+pub type SeatView = SeatSpec;
 
 /// What a front end needs to draw the session (a copy; the session stays where it runs).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -49,15 +44,7 @@ impl SessionView {
             budget: c.budget,
             round: session.round(),
             pending: session.pending().clone(),
-            seats: session
-                .seats()
-                .iter()
-                .map(|s| SeatView {
-                    name: s.spec.name.clone(),
-                    kind: s.spec.kind,
-                    rationality: s.spec.rationality,
-                })
-                .collect(),
+            seats: session.seats().iter().map(|s| s.spec.clone()).collect(),
             metrics: session.metrics().to_vec(),
             target: session.target().iter().copied().collect(),
         }
