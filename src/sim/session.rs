@@ -60,4 +60,4 @@ pub use event::{
 pub use protocol::{Seat, Session};
 pub use state::{Generators, SeatState, SessionState};
 pub use turns::TurnOrder;
-pub use view::{SeatView, SessionView};
+pub use view::{SeatView, SessionView, Viewer};

@@ -29,10 +29,7 @@ use super::theme::{self, Theme};
 use super::worker::{Command, Reply, SessionView};
 use crate::core::query::Origin;
 use crate::sim::scenario::Scenario;
-use crate::sim::session::{
-    Event, Pending, Preference, Response, RoundMetrics, SeatKind, SessionConfig,
-};
-use shown::may_see;
+use crate::sim::session::{Event, Pending, Preference, Response, SeatKind, SessionConfig, Viewer};
 pub use shown::{Compose, Flash, FlashKind, InboxItem, Visible};
 
 #[derive(Debug, Clone, PartialEq)]
@@ -260,25 +257,12 @@ impl App {
     /// What the viewer may see (see [`Visible`]).
     pub fn visible(&self) -> Visible {
         let viewer = self.viewer();
-        let see = |s: usize| may_see(viewer, s);
-        let hide = |v: &[Option<f64>]| -> Vec<Option<f64>> {
-            v.iter()
-                .enumerate()
-                .map(|(s, e)| e.filter(|_| see(s)))
-                .collect()
-        };
+        let who = Viewer::of(viewer);
+        let see = |s: usize| who.may_see(s);
         Visible {
             viewer,
-            metrics: self
-                .view
-                .metrics
-                .iter()
-                .map(|m| RoundMetrics {
-                    model_emd: hide(&m.model_emd),
-                    ..m.clone()
-                })
-                .collect(),
-            model_emd: hide(&self.model_emd_now),
+            metrics: self.view.metrics_for(who),
+            model_emd: who.model_errors(&self.model_emd_now),
             inbox: self
                 .inbox
                 .iter()
@@ -287,7 +271,7 @@ impl App {
                 .cloned()
                 .collect(),
             flash: self.flash.clone().filter(|f| f.seat.is_none_or(&see)),
-            step: self.view.current_seat().is_some_and(see),
+            step: self.view.step_visible_to(who),
         }
     }
 

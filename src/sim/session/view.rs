@@ -10,6 +10,46 @@ use super::event::{Pending, RoundMetrics};
 use super::protocol::Session;
 use super::turns::TurnOrder;
 
+/// Who is looking at a session: everything is shown to the experimenter (and in demo
+/// mode); in study mode a seat sees only its own queries, answers, statements and model
+/// error. The one place that decides study-mode privacy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "viewer", content = "seat")]
+pub enum Viewer {
+    Everyone,
+    Seat(usize),
+}
+
+impl Viewer {
+    /// A seat's view, or (`None`) everyone's.
+    pub fn of(seat: Option<usize>) -> Self {
+        seat.map_or(Viewer::Everyone, Viewer::Seat)
+    }
+
+    /// The seat looking (`None` for everyone).
+    pub fn seat(self) -> Option<usize> {
+        match self {
+            Viewer::Everyone => None,
+            Viewer::Seat(s) => Some(s),
+        }
+    }
+
+    /// Whether this viewer may see seat `seat`'s queries, answers, statements and model
+    /// error.
+    pub fn may_see(self, seat: usize) -> bool {
+        self.seat().is_none_or(|v| v == seat)
+    }
+
+    /// Per-seat model errors with those this viewer may not see removed.
+    pub fn model_errors(self, model_emd: &[Option<f64>]) -> Vec<Option<f64>> {
+        model_emd
+            .iter()
+            .enumerate()
+            .map(|(s, e)| e.filter(|_| self.may_see(s)))
+            .collect()
+    }
+}
+
 /// One seat as a front end sees it: its settings.
 pub type SeatView = SeatSpec;
 
@@ -63,6 +103,23 @@ impl SessionView {
     pub fn awaits_simulated(&self) -> bool {
         self.pending
             .awaits_simulated(self.seats.iter().map(|s| s.kind))
+    }
+
+    /// The metrics of every completed round as `viewer` may see them.
+    pub fn metrics_for(&self, viewer: Viewer) -> Vec<RoundMetrics> {
+        self.metrics
+            .iter()
+            .map(|m| RoundMetrics {
+                model_emd: viewer.model_errors(&m.model_emd),
+                ..m.clone()
+            })
+            .collect()
+    }
+
+    /// Whether `viewer` may see the pending step (the query or slate of the seat whose
+    /// round it is).
+    pub fn step_visible_to(&self, viewer: Viewer) -> bool {
+        self.current_seat().is_some_and(|s| viewer.may_see(s))
     }
 
     /// The session's round robin.

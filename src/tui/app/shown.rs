@@ -1,7 +1,7 @@
 //! What the console shows beside the session view: inbox items, the query being composed,
 //! the status message, and what the person at the keyboard may see.
 
-use crate::sim::session::RoundMetrics;
+use crate::sim::session::{RoundMetrics, Viewer};
 
 /// An understanding statement (or a silence) in the inbox.
 #[derive(Debug, Clone, PartialEq)]
@@ -51,10 +51,11 @@ pub struct Flash {
     pub turn: Option<usize>,
 }
 
-/// What the person at the keyboard may see of the session, decided here and nowhere else:
-/// every pane draws seat-private data (queries, answers, statements, model errors) from a
-/// `Visible`, never from the session view itself. In study mode the viewer is the seat at
-/// the keyboard and sees only its own; in demo mode (or with no person seated) everything.
+/// What the person at the keyboard may see of the session, by the session's own rule
+/// ([`Viewer`]): every pane draws seat-private data (queries, answers, statements, model
+/// errors) from a `Visible`, never from the session view itself. In study mode the viewer
+/// is the seat at the keyboard and sees only its own; in demo mode (or with no person
+/// seated) everything.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Visible {
     /// The seat whose view this is; `None` shows every seat.
@@ -75,10 +76,6 @@ pub struct Visible {
 impl Visible {
     /// Whether the viewer may see seat `seat`'s queries, answers, statements and model error.
     pub fn may_see(&self, seat: usize) -> bool {
-        may_see(self.viewer, seat)
+        Viewer::of(self.viewer).may_see(seat)
     }
-}
-
-pub(super) fn may_see(viewer: Option<usize>, seat: usize) -> bool {
-    viewer.is_none_or(|v| v == seat)
 }
