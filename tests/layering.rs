@@ -1,6 +1,10 @@
 //! The dependency rule: the numerical core, the simulation and persistence never import
 //! the UI. Anything under `src/core`, `src/sim` or `src/persist` that names ratatui,
 //! crossterm, the console or the player fails this test.
+//!
+//! And no source file imports one that imports it back, directly or through others (`use`
+//! items and inline `crate::`/`super::` paths outside test modules; `mod` declarations are
+//! not imports).
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -45,4 +49,223 @@ fn core_sim_and_persist_never_name_the_ui() {
         "UI names in the model layers:\n{}",
         offenders.join("\n")
     );
+}
+
+/// A source file's module path (`src/tui/app.rs` is `tui::app`; `lib.rs` and `main.rs` the
+/// crate root).
+fn module_of(root: &Path, file: &Path) -> Vec<String> {
+    let rel = file.strip_prefix(root).unwrap().with_extension("");
+    let parts: Vec<String> = rel
+        .components()
+        .map(|c| c.as_os_str().to_string_lossy().into_owned())
+        .collect();
+    if parts == ["lib"] || parts == ["main"] {
+        Vec::new()
+    } else {
+        parts
+    }
+}
+
+/// The paths of a `use` tree (`a::{b, c::{d, self}}` gives `a::b`, `a::c::d`, `a::c`).
+fn expand_use(tree: &str) -> Vec<Vec<String>> {
+    let tree = tree.trim();
+    let Some(open) = tree.find('{') else {
+        let path = tree.split(" as ").next().unwrap_or("");
+        return vec![path
+            .split("::")
+            .map(|s| s.trim().to_string())
+            .filter(|s| !s.is_empty())
+            .collect()];
+    };
+    let prefix: Vec<String> = tree[..open]
+        .split("::")
+        .map(|s| s.trim().to_string())
+        .filter(|s| !s.is_empty())
+        .collect();
+    let close = tree.rfind('}').filter(|&c| c > open).unwrap_or(tree.len());
+    let inner = &tree[open + 1..close];
+    let (mut items, mut depth, mut current) = (Vec::new(), 0, String::new());
+    for ch in inner.chars() {
+        match ch {
+            ',' if depth == 0 => items.push(std::mem::take(&mut current)),
+            '{' => (depth += 1, current.push(ch)).1,
+            '}' => (depth -= 1, current.push(ch)).1,
+            _ => current.push(ch),
+        }
+    }
+    items.push(current);
+    let mut out = Vec::new();
+    for item in items.iter().filter(|i| !i.trim().is_empty()) {
+        for sub in expand_use(item) {
+            let mut p = prefix.clone();
+            p.extend(sub.into_iter().filter(|s| s != "self"));
+            out.push(p);
+        }
+    }
+    out
+}
+
+/// `(start, end, name)` of each inline `mod name { … }` block.
+fn inline_modules(text: &str) -> Vec<(usize, usize, String)> {
+    let bytes = text.as_bytes();
+    let mut out = Vec::new();
+    let mut at = 0;
+    while let Some(i) = text[at..].find("mod ").map(|i| i + at) {
+        at = i + 4;
+        let rest = &text[at..];
+        let name: String = rest
+            .chars()
+            .take_while(|c| c.is_alphanumeric() || *c == '_')
+            .collect();
+        let after = rest[name.len()..].trim_start();
+        if name.is_empty()
+            || !after.starts_with('{')
+            || (i > 0 && bytes[i - 1].is_ascii_alphanumeric())
+        {
+            continue;
+        }
+        let start = at + name.len() + (rest[name.len()..].len() - after.len()) + 1;
+        let (mut depth, mut end) = (1, start);
+        for (k, ch) in text[start..].char_indices() {
+            match ch {
+                '{' => depth += 1,
+                '}' => depth -= 1,
+                _ => {}
+            }
+            if depth == 0 {
+                end = start + k;
+                break;
+            }
+        }
+        out.push((start, end, name));
+    }
+    out
+}
+
+#[test]
+fn no_source_file_imports_one_that_imports_it_back() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = Vec::new();
+    rust_files(&root, &mut files);
+    files.sort();
+    let modules: Vec<Vec<String>> = files.iter().map(|f| module_of(&root, f)).collect();
+    let file_of = |path: &[String]| -> Option<usize> {
+        (1..=path.len())
+            .rev()
+            .find_map(|n| modules.iter().position(|m| m.as_slice() == &path[..n]))
+    };
+    let mut imports = vec![std::collections::BTreeSet::new(); files.len()];
+    for (i, file) in files.iter().enumerate() {
+        if modules[i].is_empty() {
+            continue;
+        }
+        let text = fs::read_to_string(file).unwrap();
+        let text = text.split("#[cfg(test)]").next().unwrap_or("");
+        let text: String = text
+            .lines()
+            .map(|l| l.split("//").next().unwrap_or(""))
+            .collect::<Vec<_>>()
+            .join("\n");
+        let blocks = inline_modules(&text);
+        let scope = |pos: usize| -> Vec<String> {
+            let mut m = modules[i].clone();
+            m.extend(
+                blocks
+                    .iter()
+                    .filter(|(a, b, _)| *a <= pos && pos < *b)
+                    .map(|(_, _, n)| n.clone()),
+            );
+            m
+        };
+        let absolute = |me: Vec<String>, path: Vec<String>| -> Option<Vec<String>> {
+            let first = path.first()?.as_str();
+            let (mut base, mut rest) = match first {
+                "crate" => (Vec::new(), path[1..].to_vec()),
+                "self" => (me, path[1..].to_vec()),
+                "super" => (me, path),
+                _ => {
+                    let mut child = me.clone();
+                    child.push(first.to_string());
+                    modules.contains(&child).then_some((me, path))?
+                }
+            };
+            while rest.first().is_some_and(|s| s == "super") {
+                base.pop();
+                rest.remove(0);
+            }
+            base.extend(rest);
+            Some(base)
+        };
+        let mut found = |me: Vec<String>, path: Vec<String>| {
+            if let Some(j) = absolute(me, path).and_then(|p| file_of(&p)) {
+                if j != i {
+                    imports[i].insert(j);
+                }
+            }
+        };
+        let mut at = 0;
+        while let Some(k) = text[at..].find("use ").map(|k| k + at) {
+            at = k + 4;
+            // Only a `use` item: the first word of its line, after any `pub(…)`.
+            let line = &text[text[..k].rfind('\n').map_or(0, |n| n + 1)..k];
+            let line = line.trim_start();
+            if !(line.is_empty() || line.starts_with("pub") && line.ends_with(' ')) {
+                continue;
+            }
+            let Some(end) = text[at..].find(';') else {
+                break;
+            };
+            for path in expand_use(&text[at..at + end]) {
+                found(scope(k), path);
+            }
+        }
+        for word in ["crate::", "super::"] {
+            let mut at = 0;
+            while let Some(k) = text[at..].find(word).map(|k| k + at) {
+                at = k + word.len();
+                if text[..k]
+                    .chars()
+                    .last()
+                    .is_some_and(|c| c.is_alphanumeric() || c == '_' || c == ':')
+                {
+                    continue;
+                }
+                let path: Vec<String> = text[k..]
+                    .split(|c: char| !(c.is_alphanumeric() || c == '_' || c == ':'))
+                    .next()
+                    .unwrap_or("")
+                    .split("::")
+                    .filter(|s| !s.is_empty())
+                    .map(String::from)
+                    .collect();
+                found(scope(k), path);
+            }
+        }
+    }
+    // A file is in a cycle if it can reach itself.
+    let mut cycles = Vec::new();
+    for start in 0..files.len() {
+        let mut seen = vec![false; files.len()];
+        let mut stack: Vec<usize> = imports[start].iter().copied().collect();
+        while let Some(f) = stack.pop() {
+            if f == start {
+                cycles.push(
+                    files[start]
+                        .strip_prefix(&root)
+                        .unwrap()
+                        .display()
+                        .to_string(),
+                );
+                break;
+            }
+            if !std::mem::replace(&mut seen[f], true) {
+                stack.extend(imports[f].iter().copied());
+            }
+        }
+    }
+    assert!(
+        imports.iter().map(|s| s.len()).sum::<usize>() > 100,
+        "the imports were not found"
+    );
+    assert!(cycles.is_empty(), "files in an import cycle: {cycles:?}");
 }

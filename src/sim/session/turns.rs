@@ -45,3 +45,26 @@ impl TurnOrder {
         (0..n).map(move |i| (from + i) % n)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::TurnOrder;
+
+    #[test]
+    fn rounds_go_round_robin_k_at_a_time() {
+        let order = TurnOrder {
+            seats: 3,
+            rounds_per_turn: 2,
+            rounds: 9,
+        };
+        let seats: Vec<usize> = (1..=9).map(|r| order.seat_of(r)).collect();
+        assert_eq!(seats, [0, 0, 1, 1, 2, 2, 0, 0, 1]);
+        let starts: Vec<usize> = (1..=9).filter(|&r| order.starts_turn(r)).collect();
+        assert_eq!(starts, [1, 3, 5, 7, 9]);
+        assert_eq!(order.turn_start(4), 3);
+        assert_eq!(order.turn_of(4), 1);
+        assert_eq!(order.next_round_of(0, 2), Some(2));
+        assert_eq!(order.next_round_of(2, 7), None);
+        assert_eq!(order.seats_from(2).collect::<Vec<_>>(), [2, 0, 1]);
+    }
+}
