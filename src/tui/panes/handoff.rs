@@ -22,7 +22,7 @@ impl Widget for Handoff<'_> {
         let v = &app.view;
         let name = v.seats.get(self.seat).map_or("?", |s| s.name.as_str());
         // Statements sent to this seat at the start of its current turn.
-        let turn_start = v.round - (v.round.max(1) - 1) % v.turns_per_seat.max(1);
+        let turn_start = v.turn_order().turn_start(v.round);
         let sent = vis
             .inbox
             .iter()
@@ -46,10 +46,10 @@ impl Widget for Handoff<'_> {
                 v.round, v.rounds
             ),
         };
-        let turn = if v.turns_per_seat == 1 {
+        let turn = if v.rounds_per_turn == 1 {
             "1 round a turn".to_string()
         } else {
-            format!("{} rounds a turn", v.turns_per_seat)
+            format!("{} rounds a turn", v.rounds_per_turn)
         };
         let inbox = match (v.condition.statements().is_some(), up, sent) {
             (false, _, _) | (true, false, _) => String::new(),
@@ -66,7 +66,7 @@ impl Widget for Handoff<'_> {
             Line::from(format!("{turn}{inbox}.")).style(t.help.text),
             Line::from(""),
         ];
-        if app.mode == crate::tui::app::Mode::Study {
+        if app.mode == crate::tui::options::Mode::Study {
             lines.push(
                 Line::from(
                     "Study mode: you see only your own turns and the statements sent to you.",

@@ -1,0 +1,133 @@
+//! What a front end draws a session from: a plain copy of the settings, the round, the
+//! pending step, the seats and the metrics, with the session's rules on it.
+
+use serde::{Deserialize, Serialize};
+
+use crate::sim::condition::Condition;
+
+use super::config::SeatSpec;
+use super::event::{Pending, RoundMetrics};
+use super::protocol::Session;
+use super::turns::TurnOrder;
+
+/// Who is looking at a session: everything is shown to the experimenter (and in demo
+/// mode); in study mode a seat sees only its own queries, answers, statements and model
+/// error. The one place that decides study-mode privacy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "viewer", content = "seat")]
+pub enum Viewer {
+    Everyone,
+    Seat(usize),
+}
+
+impl Viewer {
+    /// A seat's view, or (`None`) everyone's.
+    pub fn of(seat: Option<usize>) -> Self {
+        seat.map_or(Viewer::Everyone, Viewer::Seat)
+    }
+
+    /// The seat looking (`None` for everyone).
+    pub fn seat(self) -> Option<usize> {
+        match self {
+            Viewer::Everyone => None,
+            Viewer::Seat(s) => Some(s),
+        }
+    }
+
+    /// Whether this viewer may see seat `seat`'s queries, answers, statements and model
+    /// error.
+    pub fn may_see(self, seat: usize) -> bool {
+        self.seat().is_none_or(|v| v == seat)
+    }
+
+    /// Per-seat model errors with those this viewer may not see removed.
+    pub fn model_errors(self, model_emd: &[Option<f64>]) -> Vec<Option<f64>> {
+        model_emd
+            .iter()
+            .enumerate()
+            .map(|(s, e)| e.filter(|_| self.may_see(s)))
+            .collect()
+    }
+}
+
+/// One seat as a front end sees it: its settings.
+pub type SeatView = SeatSpec;
+
+/// What a front end needs to draw the session (a copy; the session stays where it runs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SessionView {
+    pub condition: Condition,
+    pub d: usize,
+    pub particles: usize,
+    pub rounds: usize,
+    /// `K`, consecutive rounds per turn.
+    pub rounds_per_turn: usize,
+    pub budget: usize,
+    /// The round being played, from 1; `rounds + 1` once finished.
+    pub round: usize,
+    pub pending: Pending,
+    pub seats: Vec<SeatView>,
+    pub metrics: Vec<RoundMetrics>,
+    /// The unit target `x*`.
+    pub target: Vec<f64>,
+}
+
+impl SessionView {
+    pub fn of(session: &Session) -> Self {
+        let c = session.config();
+        SessionView {
+            condition: c.condition,
+            d: c.d,
+            particles: c.particles,
+            rounds: c.rounds,
+            rounds_per_turn: c.rounds_per_turn,
+            budget: c.budget,
+            round: session.round(),
+            pending: session.pending().clone(),
+            seats: session.seats().iter().map(|s| s.spec.clone()).collect(),
+            metrics: session.metrics().to_vec(),
+            target: session.target().iter().copied().collect(),
+        }
+    }
+
+    /// The seat whose round it is (`None` once finished).
+    pub fn current_seat(&self) -> Option<usize> {
+        self.pending.seat()
+    }
+
+    pub fn finished(&self) -> bool {
+        self.pending.is_finished()
+    }
+
+    /// Whether the pending step belongs to a simulated seat.
+    pub fn awaits_simulated(&self) -> bool {
+        self.pending
+            .awaits_simulated(self.seats.iter().map(|s| s.kind))
+    }
+
+    /// The metrics of every completed round as `viewer` may see them.
+    pub fn metrics_for(&self, viewer: Viewer) -> Vec<RoundMetrics> {
+        self.metrics
+            .iter()
+            .map(|m| RoundMetrics {
+                model_emd: viewer.model_errors(&m.model_emd),
+                ..m.clone()
+            })
+            .collect()
+    }
+
+    /// Whether `viewer` may see the pending step (the query or slate of the seat whose
+    /// round it is).
+    pub fn step_visible_to(&self, viewer: Viewer) -> bool {
+        self.current_seat().is_some_and(|s| viewer.may_see(s))
+    }
+
+    /// The session's round robin.
+    pub fn turn_order(&self) -> TurnOrder {
+        TurnOrder {
+            seats: self.seats.len(),
+            rounds_per_turn: self.rounds_per_turn,
+            rounds: self.rounds,
+        }
+    }
+}
