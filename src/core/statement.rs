@@ -465,12 +465,11 @@ mod tests {
                 let kept: Vec<usize> = (0..m.points.ncols())
                     .filter(|&j| m.points.column(j).dot(&a) >= 0.0 && m.weights[j] > 0.0)
                     .collect();
-                let value = condition(&kept, &m.weights, settings.scoring_points, offset).map(
-                    |(rows, w)| {
+                let value = conditioned_points(&kept, &m.weights, settings.scoring_points, offset)
+                    .map(|(rows, w)| {
                         let sub = CostMatrix::geodesic(&m.points.select_columns(&rows), &l.points);
                         solver.emd(&sub, &w, &l.weights).unwrap()
-                    },
-                );
+                    });
                 (a, value)
             })
             .collect();
