@@ -369,7 +369,7 @@ fn check_plan_memory(plan: &Plan, jobs: usize) -> Result<(), Failure> {
 
 /// Figures and `claims.md` for a complete plan.
 fn finish_report(plan: &Plan, outcome: &BatchOutcome, dir: &Path) -> Result<(), Failure> {
-    let gains = claims::first_round_gains(&outcome.rows);
+    let gains = crate::sim::gain::first_round_gains(&outcome.rows);
     let points: Vec<_> = gains.iter().map(|g| g.4).collect();
     let gap = (plan.experiment == Experiment::Gap).then_some(points.as_slice());
     write_figures(plan.experiment, &outcome.summary, gap, dir)

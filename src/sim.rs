@@ -9,6 +9,7 @@ pub mod claims;
 pub mod condition;
 pub mod experiment;
 pub mod figures;
+pub mod gain;
 pub mod report;
 pub mod scenario;
 pub mod session;

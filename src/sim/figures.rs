@@ -14,6 +14,7 @@ use plotters::style::FontStyle;
 
 use super::condition::Condition;
 use super::experiment::Experiment;
+use super::gain::GapPoint;
 use super::report::{ReportError, SummaryRow};
 
 /// Okabe & Ito (2008), colour-blind-safe.
@@ -412,20 +413,6 @@ pub fn write_figures(
     let height = 450 * figure.panels.len() as u32;
     render(dir, stem, (1000, height), &figure)?;
     Ok(vec![stem.to_string()])
-}
-
-/// The first-round gain of Ideal over EVR at one `d` (for the gap figure).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct GapPoint {
-    pub d: usize,
-    pub ratio: f64,
-    /// The ratio's 95% interval (`NaN` when it cannot be estimated); see
-    /// [`super::claims::first_round_gains`].
-    pub lo: f64,
-    pub hi: f64,
-    /// The standard error of `ln ratio` (delta method).
-    pub log_se: f64,
-    pub trials: usize,
 }
 
 fn gap_panel(points: &[GapPoint]) -> PanelSpec {

@@ -1,0 +1,136 @@
+//! Proposition 1's first-round gain: how much one Ideal (teacher-guided) query raises the
+//! learner's alignment `φ₁ − φ₀`, against one EVR query, at each dimension `d`; their
+//! ratio (predicted to grow like `√d`) with its 95% interval, and the log–log slope of the
+//! ratio against `d` (predicted ½) with its interval. The gap figure draws these numbers
+//! and `claims.md` judges them, so both come from here.
+
+use std::collections::BTreeMap;
+
+use super::condition::Condition;
+use super::experiment::RoundRow;
+use super::stats::t95;
+
+/// The first-round gain of Ideal over EVR at one `d` (for the gap figure).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GapPoint {
+    pub d: usize,
+    pub ratio: f64,
+    /// The ratio's 95% interval (`NaN` when it cannot be estimated); see
+    /// [`first_round_gains`].
+    pub lo: f64,
+    pub hi: f64,
+    /// The standard error of `ln ratio` (delta method).
+    pub log_se: f64,
+    pub trials: usize,
+}
+
+/// First-round gains per `(d, N)`: the mean over trials of `φ₁ − φ₀` for Ideal and EVR,
+/// and their ratio with its 95% interval. Ideal and EVR of one trial share the target and
+/// the prior, so the interval is the delta method's on `log ratio` with the paired
+/// covariance, `t_{0.975, n−1}` wide.
+pub fn first_round_gains(rows: &[RoundRow]) -> Vec<(usize, usize, f64, f64, GapPoint)> {
+    let mut start: BTreeMap<(usize, usize, Condition, u64), f64> = BTreeMap::new();
+    for r in rows.iter().filter(|r| r.round == 0) {
+        start.insert((r.d, r.particles, r.condition, r.trial), r.alignment);
+    }
+    // (d, N) → trial → (Ideal gain, EVR gain).
+    type Gains = BTreeMap<u64, (Option<f64>, Option<f64>)>;
+    let mut gains: BTreeMap<(usize, usize), Gains> = BTreeMap::new();
+    for r in rows.iter().filter(|r| r.round == 1) {
+        let Some(a0) = start.get(&(r.d, r.particles, r.condition, r.trial)) else {
+            continue;
+        };
+        let e = gains
+            .entry((r.d, r.particles))
+            .or_default()
+            .entry(r.trial)
+            .or_default();
+        match r.condition {
+            Condition::Ideal => e.0 = Some(r.alignment - a0),
+            Condition::Evr => e.1 = Some(r.alignment - a0),
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    for ((d, n), trials) in gains {
+        let pairs: Vec<(f64, f64)> = trials
+            .values()
+            .filter_map(|(i, e)| Some(((*i)?, (*e)?)))
+            .collect();
+        if pairs.is_empty() {
+            continue;
+        }
+        let k = pairs.len() as f64;
+        let gi = pairs.iter().map(|p| p.0).sum::<f64>() / k;
+        let ge = pairs.iter().map(|p| p.1).sum::<f64>() / k;
+        let ratio = gi / ge;
+        // Var(log(ḡi/ḡe)) ≈ (s_i²/ḡi² + s_e²/ḡe² − 2 s_ie/(ḡi ḡe)) / n.
+        let (mut lo, mut hi, mut log_se) = (f64::NAN, f64::NAN, f64::NAN);
+        if pairs.len() > 1 && gi > 0.0 && ge > 0.0 {
+            let cov = |f: &dyn Fn(&(f64, f64)) -> f64| pairs.iter().map(f).sum::<f64>() / (k - 1.0);
+            let vi = cov(&|p| (p.0 - gi) * (p.0 - gi));
+            let ve = cov(&|p| (p.1 - ge) * (p.1 - ge));
+            let cie = cov(&|p| (p.0 - gi) * (p.1 - ge));
+            let var = (vi / (gi * gi) + ve / (ge * ge) - 2.0 * cie / (gi * ge)).max(0.0) / k;
+            log_se = var.sqrt();
+            let half = t95(k - 1.0) * log_se;
+            lo = ratio * (-half).exp();
+            hi = ratio * half.exp();
+        }
+        out.push((
+            d,
+            n,
+            gi,
+            ge,
+            GapPoint {
+                d,
+                ratio,
+                lo,
+                hi,
+                log_se,
+                trials: pairs.len(),
+            },
+        ));
+    }
+    out
+}
+
+/// Least-squares slope of `log ratio` against `log d`.
+pub fn log_log_slope(points: &[GapPoint]) -> Option<f64> {
+    slope_interval(points).map(|s| s.0)
+}
+
+/// The slope of `log ratio` against `log d` and its 95% interval: the ratios at different
+/// `d` are independent, so `Var(slope) = Σ (x_k − x̄)² Var(y_k) / Sxx²`, with
+/// `t_{0.975, n−1}` for the smallest trial count `n`. `(slope, lo, hi)`; the bounds are
+/// infinite when a ratio has no interval.
+pub fn slope_interval(points: &[GapPoint]) -> Option<(f64, f64, f64)> {
+    let valid: Vec<(f64, f64, f64, usize)> = points
+        .iter()
+        .filter(|p| p.ratio > 0.0 && p.ratio.is_finite())
+        .map(|p| ((p.d as f64).ln(), p.ratio.ln(), p.log_se, p.trials))
+        .collect();
+    if valid.len() < 2 {
+        return None;
+    }
+    let n = valid.len() as f64;
+    let mx = valid.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = valid.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxy: f64 = valid.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = valid.iter().map(|p| (p.0 - mx) * (p.0 - mx)).sum();
+    if sxx == 0.0 {
+        return None;
+    }
+    let slope = sxy / sxx;
+    let var: f64 = valid
+        .iter()
+        .map(|p| (p.0 - mx).powi(2) * p.2 * p.2)
+        .sum::<f64>()
+        / (sxx * sxx);
+    let trials = valid.iter().map(|p| p.3).min().unwrap_or(0);
+    if !var.is_finite() || trials < 2 {
+        return Some((slope, f64::NEG_INFINITY, f64::INFINITY));
+    }
+    let half = t95(trials as f64 - 1.0) * var.sqrt();
+    Some((slope, slope - half, slope + half))
+}
