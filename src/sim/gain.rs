@@ -134,3 +134,71 @@ pub fn slope_interval(points: &[GapPoint]) -> Option<(f64, f64, f64)> {
     let half = t95(trials as f64 - 1.0) * var.sqrt();
     Some((slope, slope - half, slope + half))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::experiment::Experiment;
+
+    /// Rows at round 0 and 1 where Ideal's first-round gain is `√d` times EVR's, with a
+    /// per-trial wobble shared by both (paired trials).
+    fn rows(dims: &[usize], trials: u64) -> Vec<RoundRow> {
+        let mut out = Vec::new();
+        for &d in dims {
+            for trial in 0..trials {
+                let evr_gain = 0.02 * (1.0 + 0.1 * trial as f64);
+                for (condition, gain) in [
+                    (Condition::Evr, evr_gain),
+                    (Condition::Ideal, evr_gain * (d as f64).sqrt()),
+                ] {
+                    for (round, alignment) in [(0, 0.05), (1, 0.05 + gain)] {
+                        out.push(RoundRow {
+                            experiment: Experiment::Gap,
+                            condition,
+                            d,
+                            particles: 250 * d,
+                            budget: 1,
+                            trial,
+                            round,
+                            seat: None,
+                            alignment,
+                            model_emd: None,
+                            floor: 0.0,
+                            removed_mass: None,
+                            statements_sent: 0,
+                            statements_withheld: 0,
+                            resamples: 0,
+                            regenerations: 0,
+                            rejected: 0,
+                        });
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn the_ratio_is_the_mean_gains_ratio_and_the_slope_one_half() {
+        let points: Vec<GapPoint> = first_round_gains(&rows(&[10, 20, 40, 80], 6))
+            .into_iter()
+            .map(|g| g.4)
+            .collect();
+        assert_eq!(points.len(), 4);
+        for p in &points {
+            let want = (p.d as f64).sqrt();
+            assert!((p.ratio - want).abs() < 1e-9, "d = {}: {}", p.d, p.ratio);
+            // The two gains move together trial by trial, so the ratio is exact and its
+            // interval collapses onto it.
+            assert!(p.lo <= p.ratio && p.ratio <= p.hi, "{p:?}");
+            assert!(p.hi - p.lo < 1e-6, "{p:?}");
+            assert_eq!(p.trials, 6);
+        }
+        let (slope, lo, hi) = slope_interval(&points).expect("four dimensions");
+        assert!((slope - 0.5).abs() < 1e-9, "{slope}");
+        assert!(lo <= slope && slope <= hi);
+        assert_eq!(log_log_slope(&points), Some(slope));
+        // One dimension has no slope.
+        assert!(slope_interval(&points[..1]).is_none());
+    }
+}
