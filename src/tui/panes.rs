@@ -3,6 +3,7 @@
 pub mod banner;
 pub mod bars;
 pub mod charts;
+pub mod dialog;
 pub mod handoff;
 pub mod help;
 pub mod inbox;

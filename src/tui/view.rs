@@ -15,8 +15,8 @@ use super::panes::{
     banner::Banner,
     charts::AlignmentChart,
     charts::EmdChart,
+    dialog::{ConfirmQuit, Stopped},
     handoff::Handoff,
-    help::ConfirmQuit,
     help::Help,
     inbox::InboxPane,
     roster::Roster,
@@ -69,36 +69,8 @@ pub fn draw(frame: &mut Frame, app: &App) {
         frame.render_widget(ConfirmQuit(app), body);
     }
     if let Some(message) = &app.failure {
-        draw_failure(frame, app, message, body);
+        frame.render_widget(Stopped { app, message }, body);
     }
-}
-
-/// The session cannot go on: the message over the body, and how to leave.
-fn draw_failure(frame: &mut Frame, app: &App, message: &str, body: Rect) {
-    use ratatui::widgets::{Block, Borders, Clear, Paragraph, Wrap};
-    let w = body.width.saturating_sub(4).min(76);
-    let h = body.height.min(9);
-    let area = Rect {
-        x: body.x + (body.width - w) / 2,
-        y: body.y + (body.height - h) / 2,
-        width: w,
-        height: h,
-    };
-    let text = format!(
-        "{message}\n\nEverything up to the last completed step is in the autosave.\nPress any key to leave (the console exits with status 1)."
-    );
-    frame.render_widget(Clear, area);
-    frame.render_widget(
-        Paragraph::new(text)
-            .style(app.theme.status.error)
-            .wrap(Wrap { trim: true })
-            .block(
-                Block::default()
-                    .borders(Borders::ALL)
-                    .title(" The session stopped "),
-            ),
-        area,
-    );
 }
 
 fn draw_session(frame: &mut Frame, app: &App, vis: &Visible, body: Rect) {
