@@ -363,3 +363,36 @@ pub struct RoundRow {
     pub regenerations: u64,
     pub rejected: u64,
 }
+
+#[cfg(test)]
+impl RoundRow {
+    /// A row with only what a test of the study's arithmetic sets; every count is 0, and
+    /// the seat, model error and removed mass are empty.
+    pub(crate) fn bare(
+        experiment: Experiment,
+        condition: Condition,
+        (d, particles): (usize, usize),
+        (trial, round): (u64, usize),
+        alignment: f64,
+    ) -> Self {
+        RoundRow {
+            experiment,
+            condition,
+            d,
+            particles,
+            budget: 1,
+            trial,
+            round,
+            seat: None,
+            alignment,
+            model_emd: None,
+            floor: 0.0,
+            removed_mass: None,
+            statements_sent: 0,
+            statements_withheld: 0,
+            resamples: 0,
+            regenerations: 0,
+            rejected: 0,
+        }
+    }
+}

@@ -152,25 +152,13 @@ mod tests {
                     (Condition::Ideal, evr_gain * (d as f64).sqrt()),
                 ] {
                     for (round, alignment) in [(0, 0.05), (1, 0.05 + gain)] {
-                        out.push(RoundRow {
-                            experiment: Experiment::Gap,
+                        out.push(RoundRow::bare(
+                            Experiment::Gap,
                             condition,
-                            d,
-                            particles: 250 * d,
-                            budget: 1,
-                            trial,
-                            round,
-                            seat: None,
+                            (d, 250 * d),
+                            (trial, round),
                             alignment,
-                            model_emd: None,
-                            floor: 0.0,
-                            removed_mass: None,
-                            statements_sent: 0,
-                            statements_withheld: 0,
-                            resamples: 0,
-                            regenerations: 0,
-                            rejected: 0,
-                        });
+                        ));
                     }
                 }
             }

@@ -16,24 +16,15 @@ fn rows(
         for trial in 0..trials {
             for round in 0..=rounds {
                 out.push(RoundRow {
-                    experiment: Experiment::Fig2a,
-                    condition,
-                    d: 20,
-                    particles: 100,
-                    budget: 1,
-                    trial,
-                    round,
-                    seat: None,
-                    alignment: value(condition, trial, round),
                     model_emd: (condition != Condition::Evr)
                         .then(|| error(condition, trial, round)),
-                    floor: 0.0,
-                    removed_mass: None,
-                    statements_sent: 0,
-                    statements_withheld: 0,
-                    resamples: 0,
-                    regenerations: 0,
-                    rejected: 0,
+                    ..RoundRow::bare(
+                        Experiment::Fig2a,
+                        condition,
+                        (20, 100),
+                        (trial, round),
+                        value(condition, trial, round),
+                    )
                 });
             }
         }
@@ -173,30 +164,22 @@ fn p2_does_not_apply_to_an_early_phase_sweep() {
         for condition in [Condition::Evr, Condition::Ideal] {
             for trial in 0..3 {
                 for round in 0..=2 {
+                    let alignment = round as f64
+                        * if condition == Condition::Ideal {
+                            0.1
+                        } else {
+                            0.01
+                        }
+                        + 0.001 * trial as f64;
                     rows.push(RoundRow {
-                        experiment: Experiment::Gap,
-                        condition,
-                        d,
-                        particles: 10 * d,
                         budget: 0,
-                        trial,
-                        round,
-                        seat: None,
-                        alignment: round as f64
-                            * if condition == Condition::Ideal {
-                                0.1
-                            } else {
-                                0.01
-                            }
-                            + 0.001 * trial as f64,
-                        model_emd: None,
-                        floor: 0.0,
-                        removed_mass: None,
-                        statements_sent: 0,
-                        statements_withheld: 0,
-                        resamples: 0,
-                        regenerations: 0,
-                        rejected: 0,
+                        ..RoundRow::bare(
+                            Experiment::Gap,
+                            condition,
+                            (d, 10 * d),
+                            (trial, round),
+                            alignment,
+                        )
                     });
                 }
             }
