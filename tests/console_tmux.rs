@@ -323,23 +323,50 @@ fn under_shell(args: &str, saves: &std::path::Path, status: &std::path::Path) ->
     )
 }
 
+/// A console started in the pane under [`under_shell`], autosaving into a temporary
+/// directory that also receives its exit status.
+struct Console {
+    dir: tempfile::TempDir,
+    saves: std::path::PathBuf,
+    status_file: std::path::PathBuf,
+}
+
+impl Tmux {
+    /// Starts the console with `args` in the pane.
+    fn launch(&self, args: &str) -> Console {
+        let dir = tempfile::tempdir().expect("a temporary directory");
+        let saves = dir.path().join("saves");
+        let status_file = dir.path().join("status");
+        let cmd = under_shell(args, &saves, &status_file);
+        self.run(&["respawn-pane", "-k", "-t", "t", &cmd]);
+        Console {
+            dir,
+            saves,
+            status_file,
+        }
+    }
+
+    /// Confirms Ana's hand-off card and waits for her slate.
+    fn start_anas_turn(&self) {
+        self.wait_for("the hand-off", |s| s.contains("Next teacher: Ana"));
+        self.run(&["send-keys", "-t", "t", "Enter"]);
+        self.wait_for("the slate", |s| s.contains("pick a query"));
+    }
+}
+
 #[test]
 fn killing_the_tmux_session_mid_turn_ends_the_console_and_keeps_the_turn() {
     let Some(t) = Tmux::start("kill", 100, 30) else {
         return;
     };
-    let dir = tempfile::tempdir().expect("a temporary directory");
-    let saves = dir.path().join("saves");
-    let status_file = dir.path().join("status");
-    let cmd = under_shell(
+    let Console {
+        dir,
+        saves,
+        status_file,
+    } = t.launch(
         "--seats human:Ana,sim,sim,sim --condition tom2 --particles 300 --rounds 8 --emd-points 50",
-        &saves,
-        &status_file,
     );
-    t.run(&["respawn-pane", "-k", "-t", "t", &cmd]);
-    t.wait_for("the hand-off", |s| s.contains("Next teacher: Ana"));
-    t.run(&["send-keys", "-t", "t", "Enter"]);
-    t.wait_for("the slate", |s| s.contains("pick a query"));
+    t.start_anas_turn();
     t.run(&["send-keys", "-t", "t", "a"]);
     t.wait_for("round 2", |s| {
         s.contains("round 2/8") && s.contains("answered A")
@@ -376,16 +403,14 @@ fn sigterm_while_a_seat_computes_ends_the_console_within_two_seconds() {
     let Some(t) = Tmux::start("term", 100, 30) else {
         return;
     };
-    let dir = tempfile::tempdir().expect("a temporary directory");
-    let saves = dir.path().join("saves");
-    let status_file = dir.path().join("status");
     // d = 20, N = 5000: a simulated round takes a second or more in a debug build.
-    let cmd = under_shell(
+    let Console {
+        dir,
+        saves,
+        status_file,
+    } = t.launch(
         "--scenario abstract --dims 20 --particles 5000 --seats sim,sim,sim,sim --rounds 40",
-        &saves,
-        &status_file,
     );
-    t.run(&["respawn-pane", "-k", "-t", "t", &cmd]);
     t.wait_for("round 2", |s| s.contains("round 2/40"));
     let console = console_pid(&t);
     // Wait until the session thread is computing (running, not waiting for a command).
@@ -437,18 +462,15 @@ fn a_burst_of_keys_in_one_write_counts_every_key() {
     let Some(t) = Tmux::start("burst", 100, 30) else {
         return;
     };
-    let dir = tempfile::tempdir().expect("a temporary directory");
-    let saves = dir.path().join("saves");
-    let status_file = dir.path().join("status");
-    let cmd = under_shell(
+    // The directory lives as long as the test: the console autosaves into it.
+    let Console {
+        dir: _dir,
+        status_file,
+        ..
+    } = t.launch(
         "--seats human:Ana,sim,sim,sim --condition tom2 --particles 300 --rounds 8 --emd-points 50",
-        &saves,
-        &status_file,
     );
-    t.run(&["respawn-pane", "-k", "-t", "t", &cmd]);
-    t.wait_for("the hand-off", |s| s.contains("Next teacher: Ana"));
-    t.run(&["send-keys", "-t", "t", "Enter"]);
-    t.wait_for("the slate", |s| s.contains("pick a query"));
+    t.start_anas_turn();
     // Compose; twenty Left in one write take the first feature to −1.0 whatever it was.
     t.run(&["send-keys", "-t", "t", "e"]);
     t.wait_for("composing", |s| s.contains("cancel"));
