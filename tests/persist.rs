@@ -7,7 +7,7 @@ use tomteach::core::reduction::EmdPoints;
 use tomteach::persist::log::{self, EventLog};
 use tomteach::persist::save::{self, SaveFile};
 use tomteach::sim::scenario::Scenario;
-use tomteach::sim::session::{Preference, RoundMetrics, SeatSpec};
+use tomteach::sim::session::{Preference, RoundMetrics, SeatSpec, DEFAULT_HUMAN_RATIONALITY};
 use tomteach::sim::{Condition, Event, Pending, Response, Session, SessionConfig};
 
 fn config(condition: Condition, rounds: usize) -> SessionConfig {
@@ -108,7 +108,7 @@ fn floats_survive_the_json_exactly() {
     let bits = |b: &tomteach::core::belief::Belief| -> Vec<u64> {
         b.particles().iter().map(|x| x.to_bits()).collect()
     };
-    assert_eq!(bits(&back.learner), bits(&file.learner));
+    assert_eq!(bits(&back.state.learner), bits(&file.state.learner));
     // The DESIGN's layout: particles as a list of unit vectors.
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
     assert_eq!(v["format"], "tomteach-save");
@@ -117,6 +117,58 @@ fn floats_survive_the_json_exactly() {
     assert_eq!(v["learner"]["particles"][0].as_array().unwrap().len(), 5);
     assert_eq!(v["seats"][0]["name"], "Ana");
     assert!(v["seats"][0]["model"]["weights"].is_array());
+}
+
+#[test]
+fn a_save_round_trips_byte_identically() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("s.json");
+    let mut s = Session::new(config(Condition::Tom2, 8)).unwrap();
+    play_to(&mut s, 4);
+    let bytes = serde_json::to_vec(&SaveFile::of(&s, &scenario(5))).unwrap();
+    save::write(&path, &s, &scenario(5)).unwrap();
+    assert_eq!(std::fs::read(&path).unwrap(), bytes);
+    let (file, resumed) = save::load(&path).unwrap();
+    assert_eq!(serde_json::to_vec(&file).unwrap(), bytes);
+    assert_eq!(
+        serde_json::to_vec(&SaveFile::of(&resumed, &file.scenario)).unwrap(),
+        bytes
+    );
+    // The generators' word positions are plain JSON numbers, read back through the
+    // flattened state.
+    let v: serde_json::Value = serde_json::from_slice(&bytes).unwrap();
+    assert!(v["generators"]["statement"]["word_pos"].as_u64().unwrap() > 0);
+    assert!(v["seats"][0]["rng"]["word_pos"].is_u64());
+}
+
+#[test]
+fn a_save_is_the_session_state_beside_a_header_so_no_field_is_left_out() {
+    let mut s = Session::new(config(Condition::Mean, 6)).unwrap();
+    play_to(&mut s, 3);
+    let state = serde_json::to_string(&s.snapshot()).unwrap();
+    let sc = serde_json::to_string(&scenario(5)).unwrap();
+    let expected = format!(
+        "{{\"format\":\"tomteach-save\",\"version\":1,\"saved_by\":\"{}\",\"scenario\":{sc},{}",
+        env!("CARGO_PKG_VERSION"),
+        &state[1..]
+    );
+    assert_eq!(
+        serde_json::to_string(&SaveFile::of(&s, &scenario(5))).unwrap(),
+        expected
+    );
+}
+
+#[test]
+fn rewriting_the_sample_save_keeps_every_field_and_adds_only_the_newer_defaults() {
+    let path = saves_dir().join("v1-tom2-table.json");
+    let mut original: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    let (file, _) = save::load(&path).unwrap();
+    let rewritten: serde_json::Value = serde_json::to_value(&file).unwrap();
+    // The settings added to format version 1 after the sample was written, at their defaults.
+    original["settings"]["statement"]["candidate_set"] = "tilted".into();
+    original["settings"]["human_rationality"] = DEFAULT_HUMAN_RATIONALITY.into();
+    assert_eq!(rewritten, original);
 }
 
 fn saves_dir() -> PathBuf {
@@ -138,19 +190,19 @@ fn every_committed_sample_save_loads_and_plays_on() {
         // The saved metrics are the session's own: a fresh session with the saved settings,
         // played by its simulated seats up to the saved round, recomputes them bit for bit
         // (every sample is saved where a person's turn begins).
-        let mut fresh = Session::new(file.settings.clone()).unwrap();
+        let mut fresh = Session::new(file.state.settings.clone()).unwrap();
         fresh.run_simulated().unwrap();
-        assert_eq!(fresh.round(), file.round, "{}", path.display());
-        assert!(!file.metrics.is_empty(), "{}", path.display());
+        assert_eq!(fresh.round(), file.state.round, "{}", path.display());
+        assert!(!file.state.metrics.is_empty(), "{}", path.display());
         // A sample written before the metrics recorded their reduction offset (and statements
         // their reported model error) has neither: the replay is compared without them.
-        let old = file.metrics.iter().all(|m| m.offset.is_none());
+        let old = file.state.metrics.iter().all(|m| m.offset.is_none());
         let plain = |m: &RoundMetrics| RoundMetrics {
             offset: if old { None } else { m.offset },
             ..m.clone()
         };
         let recomputed: Vec<RoundMetrics> = fresh.metrics().iter().map(plain).collect();
-        assert_eq!(recomputed, file.metrics, "{}", path.display());
+        assert_eq!(recomputed, file.state.metrics, "{}", path.display());
         let replayed: Vec<Event> = fresh
             .history()
             .iter()
@@ -179,11 +231,11 @@ fn every_committed_sample_save_loads_and_plays_on() {
             .collect();
         assert_eq!(
             replayed.as_slice(),
-            file.history.as_slice(),
+            file.state.history.as_slice(),
             "{}",
             path.display()
         );
-        assert_eq!(session.metrics(), file.metrics.as_slice());
+        assert_eq!(session.metrics(), file.state.metrics.as_slice());
         session.run_simulated().unwrap();
         while !session.is_finished() {
             step(&mut session);

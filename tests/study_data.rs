@@ -70,8 +70,8 @@ fn inspect_recomputes_the_metrics_from_the_saved_beliefs() {
         let cost = CostMatrix::geodesic(&r.points, &all.points);
         solver.emd(&cost, &r.weights, &all.weights).unwrap()
     };
-    let learner_gap = to_full(&file.learner);
-    for (k, seat) in file.seats.iter().enumerate() {
+    let learner_gap = to_full(&file.state.learner);
+    for (k, seat) in file.state.seats.iter().enumerate() {
         let bound = to_full(seat.model.as_ref().unwrap()) + learner_gap;
         assert!(
             (reduced[k] - exact[k]).abs() <= bound + 1e-12,
@@ -85,8 +85,9 @@ fn inspect_recomputes_the_metrics_from_the_saved_beliefs() {
     // against the full-belief EMD, within the sampling floor saved with them — for the
     // seats whose model has not changed since that round. A statement sent at the start of
     // the next turn changes the receiving seat's model after the last saved metric.
-    let last = file.metrics.last().unwrap();
+    let last = file.state.metrics.last().unwrap();
     let changed: Vec<usize> = file
+        .state
         .history
         .iter()
         .filter_map(|e| match e {

@@ -126,7 +126,54 @@ pub fn rng_from_seed(seed: u64) -> TeachRng {
 pub struct RngState {
     pub seed: [u8; 32],
     pub stream: u64,
+    /// The number of 32-bit words drawn (ChaCha's block counter times 16 plus the index
+    /// within the block), a JSON number.
+    #[serde(with = "word_pos")]
     pub word_pos: u128,
+}
+
+/// Serde for [`RngState::word_pos`] as a 64-bit number. ChaCha8 counts words in a `u128`,
+/// but a position of `2^64` words takes `2^64` draws (centuries at any speed), so every
+/// real position fits in a `u64`. Writing it as one keeps the JSON number as it was and
+/// lets a state be read from serde's buffered content (`#[serde(flatten)]`, internally
+/// tagged enums), which cannot hold a `u128`. A position beyond `u64::MAX` is refused on
+/// writing, and one that is not a whole number below `2^64` on reading, each with a message
+/// saying so.
+mod word_pos {
+    use serde::de::Unexpected;
+    use serde::ser::Error as _;
+    use serde::{Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(pos: &u128, s: S) -> Result<S::Ok, S::Error> {
+        let pos = u64::try_from(*pos).map_err(|_| {
+            S::Error::custom(format!(
+                "the generator's word position {pos} is beyond 2^64 and cannot be saved"
+            ))
+        })?;
+        s.serialize_u64(pos)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<u128, D::Error> {
+        struct Visitor;
+        impl serde::de::Visitor<'_> for Visitor {
+            type Value = u128;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a generator word position, a whole number below 2^64")
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<u128, E> {
+                Ok(u128::from(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<u128, E> {
+                u64::try_from(v)
+                    .map(u128::from)
+                    .map_err(|_| E::invalid_value(Unexpected::Signed(v), &self))
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<u128, E> {
+                Err(E::invalid_value(Unexpected::Float(v), &self))
+            }
+        }
+        d.deserialize_u64(Visitor)
+    }
 }
 
 impl RngState {
@@ -252,6 +299,55 @@ mod tests {
         let mut resumed = state.restore();
         for _ in 0..100 {
             assert_eq!(rng.random::<u64>(), resumed.random::<u64>());
+        }
+    }
+
+    #[test]
+    fn the_word_position_is_a_json_number_that_survives_buffered_content() {
+        let mut rng = rng_from_seed(5);
+        for _ in 0..19 {
+            let _: u32 = rng.random();
+        }
+        let state = RngState::capture(&rng);
+        let json = serde_json::to_string(&state).unwrap();
+        assert!(json.ends_with(",\"stream\":0,\"word_pos\":19}"), "{json}");
+        // A flattened struct is read through serde's buffered content, which has no u128.
+        #[derive(Debug, PartialEq, Serialize, Deserialize)]
+        struct Outer {
+            name: String,
+            #[serde(flatten)]
+            state: RngState,
+        }
+        let outer = Outer {
+            name: "x".into(),
+            state,
+        };
+        let json = serde_json::to_string(&outer).unwrap();
+        assert_eq!(serde_json::from_str::<Outer>(&json).unwrap(), outer);
+        let big = RngState {
+            word_pos: u128::from(u64::MAX) + 1,
+            ..state
+        };
+        let err = serde_json::to_string(&big).unwrap_err().to_string();
+        assert_eq!(
+            err,
+            "the generator's word position 18446744073709551616 is beyond 2^64 and cannot be saved"
+        );
+        let edge = RngState {
+            word_pos: u128::from(u64::MAX),
+            ..state
+        };
+        let json = serde_json::to_string(&edge).unwrap();
+        assert_eq!(serde_json::from_str::<RngState>(&json).unwrap(), edge);
+        for bad in ["18446744073709551616", "-1", "2.5"] {
+            let json = json.replace("18446744073709551615", bad);
+            let err = serde_json::from_str::<RngState>(&json)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                err.contains("expected a generator word position, a whole number below 2^64"),
+                "{bad}: {err}"
+            );
         }
     }
 }

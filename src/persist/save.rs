@@ -2,8 +2,9 @@
 //! bit-identically.
 //!
 //! The top level is `format` (`"tomteach-save"`), `version` (this reader writes and reads
-//! [`VERSION`]), `saved_by` (the program version), `settings` (the session configuration),
-//! `scenario` (feature names and the task card), `target` (a unit vector), `learner`
+//! [`VERSION`]), `saved_by` (the program version), `scenario` (feature names and the task
+//! card), then the session's state: `settings` (the session configuration), `target` (a
+//! unit vector), `learner`
 //! (`particles`, a list of unit vectors, and `weights`, with the belief's absorbed
 //! constraints, history key, step size and counters), `seats` (in seat order: `name`,
 //! `kind`, `rationality`, `model` in teacher conditions, and the seat's generator state),
@@ -11,6 +12,9 @@
 //! statements' and metrics' generator states), `round_statements`, `history` (every event:
 //! the oriented constraints with issuer, query or statement, answer, agreement with the
 //! target and response time) and `metrics` (per round: `alignment`, `model_emd`, …).
+//!
+//! Readers take the fields by name, in any order (saves written before the scenario moved
+//! ahead of the settings read as before).
 //!
 //! Floats are written by serde_json in their shortest round-trip form and read back exactly
 //! (the `float_roundtrip` feature), so a resumed session continues bit for bit.
@@ -21,75 +25,36 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::core::belief::Belief;
 use crate::sim::scenario::Scenario;
-use crate::sim::session::{
-    Event, Generators, Pending, RoundMetrics, RoundStatements, SeatState, Session, SessionConfig,
-    SessionState,
-};
+use crate::sim::session::{Session, SessionState};
 
 /// The value of the `format` field.
 pub const FORMAT: &str = "tomteach-save";
 /// The format version this program writes; it reads every version up to this one.
 pub const VERSION: u64 = 1;
 
-/// One seat as saved: the session state's own seat part.
-pub type SeatRecord = SeatState;
-
-/// A save file's contents.
+/// A save file's contents: a header (the format, its version, the program that wrote it and
+/// the scenario played) beside the session's state, whose fields are the file's own
+/// (flattened), so the save holds everything a [`SessionState`] holds, by construction.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SaveFile {
     pub format: String,
     pub version: u64,
     pub saved_by: String,
-    pub settings: SessionConfig,
     pub scenario: Scenario,
-    pub target: Vec<f64>,
-    pub learner: Belief,
-    pub seats: Vec<SeatRecord>,
-    pub round: usize,
-    pub pending: Pending,
-    pub generators: Generators,
-    pub round_statements: RoundStatements,
-    pub history: Vec<Event>,
-    pub metrics: Vec<RoundMetrics>,
+    #[serde(flatten)]
+    pub state: SessionState,
 }
 
 impl SaveFile {
     /// The save of a session played on `scenario`.
     pub fn of(session: &Session, scenario: &Scenario) -> Self {
-        let s = session.snapshot();
         SaveFile {
             format: FORMAT.into(),
             version: VERSION,
             saved_by: env!("CARGO_PKG_VERSION").into(),
-            settings: s.config,
             scenario: scenario.clone(),
-            target: s.target,
-            learner: s.learner,
-            seats: s.seats,
-            round: s.round,
-            pending: s.pending,
-            generators: s.generators,
-            round_statements: s.round_statements,
-            history: s.history,
-            metrics: s.metrics,
-        }
-    }
-
-    /// The session state it holds.
-    pub fn state(self) -> SessionState {
-        SessionState {
-            config: self.settings,
-            target: self.target,
-            learner: self.learner,
-            seats: self.seats,
-            round: self.round,
-            pending: self.pending,
-            generators: self.generators,
-            metrics: self.metrics,
-            history: self.history,
-            round_statements: self.round_statements,
+            state: session.snapshot(),
         }
     }
 }
@@ -189,14 +154,14 @@ pub fn load(path: &Path) -> Result<(SaveFile, Session), SaveError> {
         Some(_) => {}
     }
     let file: SaveFile = serde_json::from_slice(&bytes).map_err(|e| damaged(e.to_string()))?;
-    if file.scenario.features.len() != file.settings.d {
+    if file.scenario.features.len() != file.state.settings.d {
         return Err(damaged(format!(
             "the scenario has {} features but the settings have d = {}",
             file.scenario.features.len(),
-            file.settings.d
+            file.state.settings.d
         )));
     }
-    let session = Session::restore(file.clone().state()).map_err(|e| damaged(e.to_string()))?;
+    let session = Session::restore(file.state.clone()).map_err(|e| damaged(e.to_string()))?;
     Ok((file, session))
 }
 

@@ -199,7 +199,7 @@ fn name<T: Serialize>(v: &T) -> String {
 
 /// The CSV of every event in the save, columns as in the module docs.
 pub fn events_csv(file: &SaveFile) -> Result<Vec<u8>, csv::Error> {
-    let seats = file.seats.len();
+    let seats = file.state.seats.len();
     let mut w = csv::Writer::from_writer(Vec::new());
     let mut header: Vec<String> = [
         "index",
@@ -221,15 +221,16 @@ pub fn events_csv(file: &SaveFile) -> Result<Vec<u8>, csv::Error> {
     .collect();
     header.extend((1..=seats).map(|i| format!("model_emd_{i}")));
     w.write_record(&header)?;
-    let metrics =
-        |round: usize| -> Option<&RoundMetrics> { file.metrics.iter().find(|m| m.round == round) };
+    let metrics = |round: usize| -> Option<&RoundMetrics> {
+        file.state.metrics.iter().find(|m| m.round == round)
+    };
     let vector = |v: &[f64]| {
         v.iter()
             .map(|x| x.to_string())
             .collect::<Vec<_>>()
             .join(" ")
     };
-    for (index, event) in file.history.iter().enumerate() {
+    for (index, event) in file.state.history.iter().enumerate() {
         let mut row = vec![String::new(); header.len()];
         row[0] = index.to_string();
         row[1] = event_name(event);

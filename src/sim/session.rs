@@ -58,6 +58,6 @@ pub use event::{
     RoundStatements,
 };
 pub use protocol::{Seat, Session};
-pub use state::{Generators, SeatState, SessionState};
+pub use state::{Generators, SessionState};
 pub use turns::TurnOrder;
 pub use view::{SeatView, SessionView, Viewer};

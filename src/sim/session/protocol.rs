@@ -4,6 +4,7 @@
 
 use nalgebra::DVector;
 use rand::RngExt;
+use serde::{Deserialize, Serialize};
 
 use crate::core::belief::{Belief, Constraint};
 use crate::core::error::ModelError;
@@ -21,9 +22,12 @@ use super::event::{
     Event, Pending, Preference, Recipient, Response, RoundMetrics, RoundStatements,
 };
 
-/// A teacher's seat: its settings and its model of the learner.
-#[derive(Debug, Clone, PartialEq)]
+/// A teacher's seat: its settings and its model of the learner. A save holds it as it is:
+/// the settings' fields (`name`, `kind`, `rationality`), `model` and the generator's state
+/// (`rng`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Seat {
+    #[serde(flatten)]
     pub spec: SeatSpec,
     /// The teacher's model of the learner (teacher conditions only).
     pub model: Option<Belief>,

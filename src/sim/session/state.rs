@@ -9,19 +9,9 @@ use crate::core::query::ScoredQuery;
 use crate::core::rng::RngState;
 use crate::core::transport::TransportSolver;
 
-use super::config::{SeatSpec, SessionConfig, SessionError};
+use super::config::{SessionConfig, SessionError};
 use super::event::{event_seat, Event, Pending, RoundMetrics, RoundStatements};
 use super::protocol::{Seat, Session};
-
-/// One seat's part of a [`SessionState`], as a save holds it: the seat's settings (`name`,
-/// `kind`, `rationality`), its model and its generator.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SeatState {
-    #[serde(flatten)]
-    pub spec: SeatSpec,
-    pub model: Option<Belief>,
-    pub rng: RngState,
-}
 
 /// The generators of a session besides the seats' own, as their full states.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -32,38 +22,33 @@ pub struct Generators {
 }
 
 /// Everything a [`Session`] is, for saving and bit-identical resumption:
-/// `Session::restore(s.snapshot())` continues exactly as `s` would.
+/// `Session::restore(s.snapshot())` continues exactly as `s` would. A save is this state
+/// with a header beside it (`persist::save::SaveFile` flattens it), so the fields here, in
+/// this order, are the save's own.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SessionState {
-    pub config: SessionConfig,
+    pub settings: SessionConfig,
     pub target: Vec<f64>,
     pub learner: Belief,
-    pub seats: Vec<SeatState>,
+    /// The seats in seat order, each with its model and generator.
+    pub seats: Vec<Seat>,
     pub round: usize,
     pub pending: Pending,
     pub generators: Generators,
-    pub metrics: Vec<RoundMetrics>,
-    pub history: Vec<Event>,
     /// Statements of the current round so far.
     pub round_statements: RoundStatements,
+    pub history: Vec<Event>,
+    pub metrics: Vec<RoundMetrics>,
 }
 
 impl Session {
     /// The complete state, for a save.
     pub fn snapshot(&self) -> SessionState {
         SessionState {
-            config: self.config.clone(),
+            settings: self.config.clone(),
             target: self.target.iter().copied().collect(),
             learner: self.learner.clone(),
-            seats: self
-                .seats
-                .iter()
-                .map(|s| SeatState {
-                    spec: s.spec.clone(),
-                    model: s.model.clone(),
-                    rng: RngState::capture(&s.rng),
-                })
-                .collect(),
+            seats: self.seats.clone(),
             round: self.round,
             pending: self.pending.clone(),
             generators: Generators {
@@ -71,16 +56,16 @@ impl Session {
                 statement: RngState::capture(&self.statement_rng),
                 metric: RngState::capture(&self.metric_rng),
             },
-            metrics: self.metrics.clone(),
-            history: self.history.clone(),
             round_statements: self.round_statements,
+            history: self.history.clone(),
+            metrics: self.metrics.clone(),
         }
     }
 
     /// A session continuing exactly from `state`, after checking that its parts fit
     /// together (the configuration, the seats, the beliefs' and the target's dimensions).
     pub fn restore(state: SessionState) -> Result<Self, SessionError> {
-        let c = &state.config;
+        let c = &state.settings;
         c.validate()?;
         let bad = SessionError::Inconsistent;
         let unit = |v: &[f64]| {
@@ -202,22 +187,14 @@ impl Session {
             metric_rng: state.generators.metric.restore(),
             target,
             learner: state.learner,
-            seats: state
-                .seats
-                .into_iter()
-                .map(|s| Seat {
-                    spec: s.spec,
-                    model: s.model,
-                    rng: s.rng.restore(),
-                })
-                .collect(),
+            seats: state.seats,
             round: state.round,
             pending: state.pending,
             solver: TransportSolver::new(),
             metrics: state.metrics,
             history: state.history,
             round_statements: state.round_statements,
-            config: state.config,
+            config: state.settings,
         })
     }
 }
