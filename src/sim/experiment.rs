@@ -22,7 +22,7 @@ use crate::core::reduction::EmdPoints;
 use crate::core::statement::CandidateSet;
 
 use super::condition::Condition;
-use super::session::{MetricScope, Session, SessionConfig, SessionError};
+use super::session::{MetricScope, RoundMetrics, Session, SessionConfig, SessionError};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -310,33 +310,14 @@ impl Plan {
         Ok(session
             .metrics()
             .iter()
-            .map(|m| {
-                let seat = m.seat.or((m.round == 0).then_some(0));
-                RoundRow {
-                    experiment: run.experiment,
-                    condition: run.condition,
-                    d: run.d,
-                    particles: run.particles,
-                    budget: run.budget,
-                    trial: run.trial,
-                    round: m.round,
-                    seat: m.seat.map(|s| s + 1),
-                    alignment: m.alignment,
-                    model_emd: seat.and_then(|s| m.model_emd.get(s).copied().flatten()),
-                    floor: m.floor,
-                    removed_mass: m.removed_mass,
-                    statements_sent: m.statements_sent,
-                    statements_withheld: m.statements_withheld,
-                    resamples: m.resamples,
-                    regenerations: m.regenerations,
-                    rejected: m.rejected,
-                }
-            })
+            .map(|m| RoundRow::new(run, m))
             .collect())
     }
 }
 
-/// One row of `rounds.csv` (DESIGN §4): one round of one run.
+/// One row of `rounds.csv` (DESIGN §4): one round of one run. Its fields, in order, are the
+/// file's columns ([`ROUND_COLUMNS`](super::report::ROUND_COLUMNS)); it is made from a run
+/// and the session's [`RoundMetrics`] by [`RoundRow::new`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RoundRow {
     pub experiment: Experiment,
@@ -364,10 +345,62 @@ pub struct RoundRow {
     pub rejected: u64,
 }
 
-#[cfg(test)]
 impl RoundRow {
+    /// The row of one round of `run`: the run's columns, then the round's metrics as
+    /// `rounds.csv` reports them — the seat counted from 1, and the model error of the seat
+    /// that taught (of seat 1 at round 0, before anyone has). The only constructor: it
+    /// names every field of [`Run`] and [`RoundMetrics`], so a metric added to the session
+    /// does not compile until the row takes it or says here why not.
+    pub fn new(run: &Run, metrics: &RoundMetrics) -> Self {
+        let Run {
+            experiment,
+            condition,
+            d,
+            particles,
+            budget,
+            trial,
+        } = *run;
+        let RoundMetrics {
+            round,
+            seat,
+            alignment,
+            ref model_emd,
+            floor,
+            removed_mass,
+            resamples,
+            regenerations,
+            rejected,
+            statements_sent,
+            statements_withheld,
+            // The reduction offset lets a save's EMDs be recomputed from its beliefs; a
+            // study keeps no beliefs, so its rows leave it out.
+            offset: _,
+        } = *metrics;
+        let measured = seat.or((round == 0).then_some(0));
+        RoundRow {
+            experiment,
+            condition,
+            d,
+            particles,
+            budget,
+            trial,
+            round,
+            seat: seat.map(|s| s + 1),
+            alignment,
+            model_emd: measured.and_then(|s| model_emd.get(s).copied().flatten()),
+            floor,
+            removed_mass,
+            statements_sent,
+            statements_withheld,
+            resamples,
+            regenerations,
+            rejected,
+        }
+    }
+
     /// A row with only what a test of the study's arithmetic sets; every count is 0, and
     /// the seat, model error and removed mass are empty.
+    #[cfg(test)]
     pub(crate) fn bare(
         experiment: Experiment,
         condition: Condition,
@@ -375,24 +408,91 @@ impl RoundRow {
         (trial, round): (u64, usize),
         alignment: f64,
     ) -> Self {
-        RoundRow {
+        let run = Run {
             experiment,
             condition,
             d,
             particles,
             budget: 1,
             trial,
+        };
+        let metrics = RoundMetrics {
             round,
             seat: None,
             alignment,
-            model_emd: None,
+            model_emd: Vec::new(),
             floor: 0.0,
             removed_mass: None,
-            statements_sent: 0,
-            statements_withheld: 0,
             resamples: 0,
             regenerations: 0,
             rejected: 0,
-        }
+            statements_sent: 0,
+            statements_withheld: 0,
+            offset: None,
+        };
+        RoundRow::new(&run, &metrics)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_row_counts_seats_from_1_and_reports_the_model_of_the_seat_that_taught() {
+        let run = Run {
+            experiment: Experiment::Fig2a,
+            condition: Condition::Tom2,
+            d: 20,
+            particles: 5000,
+            budget: 2,
+            trial: 7,
+        };
+        let metrics = RoundMetrics {
+            round: 5,
+            seat: Some(2),
+            alignment: 0.5,
+            model_emd: vec![Some(0.1), None, Some(0.3)],
+            floor: 0.01,
+            removed_mass: Some(0.4),
+            resamples: 3,
+            regenerations: 1,
+            rejected: 2,
+            statements_sent: 1,
+            statements_withheld: 1,
+            offset: Some(0.25),
+        };
+        let row = RoundRow::new(&run, &metrics);
+        assert_eq!(
+            (
+                row.experiment,
+                row.condition,
+                row.d,
+                row.particles,
+                row.budget,
+                row.trial
+            ),
+            (Experiment::Fig2a, Condition::Tom2, 20, 5000, 2, 7)
+        );
+        assert_eq!(
+            (row.round, row.seat, row.model_emd),
+            (5, Some(3), Some(0.3))
+        );
+        assert_eq!(
+            (row.alignment, row.floor, row.removed_mass),
+            (0.5, 0.01, Some(0.4))
+        );
+        assert_eq!(
+            (row.statements_sent, row.statements_withheld),
+            (metrics.statements_sent, metrics.statements_withheld)
+        );
+        assert_eq!((row.resamples, row.regenerations, row.rejected), (3, 1, 2));
+        let prior = RoundMetrics {
+            round: 0,
+            seat: None,
+            ..metrics
+        };
+        let row = RoundRow::new(&run, &prior);
+        assert_eq!((row.seat, row.model_emd), (None, Some(0.1)));
     }
 }

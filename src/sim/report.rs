@@ -235,3 +235,20 @@ pub struct Protocol {
     pub model_emd: String,
     pub seeds: String,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_rows_columns_are_the_round_columns_with_or_without_rows() {
+        let header = format!("{}\n", ROUND_COLUMNS.join(","));
+        let row = RoundRow::bare(Experiment::Gap, Condition::Evr, (10, 2500), (3, 0), 0.25);
+        let text = String::from_utf8(rows_csv(&[row]).unwrap()).unwrap();
+        assert_eq!(
+            text,
+            format!("{header}gap,evr,10,2500,1,3,0,,0.25,,0.0,,0,0,0,0,0\n")
+        );
+        assert_eq!(String::from_utf8(rows_csv(&[]).unwrap()).unwrap(), header);
+    }
+}
