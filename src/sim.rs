@@ -1,8 +1,13 @@
 //! The multi-teacher protocol of the paper's §6 on top of [`crate::core`]: conditions,
 //! seats, and the step-able [`session::Session`] that the batch runner and the console
-//! both drive, and the headless study. No UI here; the only files written are the study's
-//! outputs: CSVs and manifests ([`batch`], [`report`]) through [`crate::atomic`], and the
-//! figures ([`figures`], drawn by plotters into their files).
+//! both drive, and the headless study.
+//!
+//! No UI here, and the session, the conditions and the study's arithmetic ([`experiment`],
+//! [`stats`], [`gain`], [`claims`]) do no I/O. Files are touched only by [`batch`] and
+//! [`report`], which write a study directory (`plan.json`, a CSV per run, `rounds.csv`,
+//! `summary.csv`, `manifest.json`) atomically through [`crate::atomic`] and read it back to
+//! resume and merge; by [`figures`], which draws its PNGs and SVGs with plotters; and by
+//! [`scenario`], which reads scenario TOML files.
 
 pub mod batch;
 pub mod claims;

@@ -312,3 +312,23 @@ fn no_source_file_imports_one_that_imports_it_back() {
     );
     assert!(cycles.is_empty(), "files in an import cycle: {cycles:?}");
 }
+
+/// No source file, its test module included, is over 800 lines: in `src/`, `tests/` and
+/// `benches/`.
+#[test]
+fn no_source_file_is_over_800_lines() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut files = Vec::new();
+    for dir in ["src", "tests", "benches"] {
+        rust_files(&root.join(dir), &mut files);
+    }
+    assert!(files.len() > 50, "the source files were not found");
+    let long: Vec<String> = files
+        .iter()
+        .filter_map(|f| {
+            let lines = fs::read_to_string(f).ok()?.lines().count();
+            (lines > 800).then(|| format!("{} ({lines})", f.strip_prefix(root).unwrap().display()))
+        })
+        .collect();
+    assert!(long.is_empty(), "files over 800 lines: {long:?}");
+}

@@ -22,9 +22,8 @@ pub struct Generators {
 }
 
 /// Everything a [`Session`] is, for saving and bit-identical resumption:
-/// `Session::restore(s.snapshot())` continues exactly as `s` would. A save is this state
-/// with a header beside it (`persist::save::SaveFile` flattens it), so the fields here, in
-/// this order, are the save's own.
+/// `Session::restore(s.snapshot())` continues exactly as `s` would. A save file is this
+/// state, flattened, beside a header, so these fields, in this order, are the file's own.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SessionState {
     pub settings: SessionConfig,
