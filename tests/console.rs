@@ -272,7 +272,7 @@ fn study_mode_hides_other_seats() {
 /// The screens of the moment at both sizes, on every tab (and with help open).
 fn all_screens(app: &mut App, w: &mut Worker) -> Vec<String> {
     let mut out = Vec::new();
-    for _ in 0..3 {
+    for _ in 0..Tab::ALL.len() {
         out.push(screen(app, 80, 24));
         out.push(screen(app, 120, 40));
         if app.screen == Screen::Session {
@@ -447,7 +447,9 @@ fn task_card_and_finished_screens() {
     assert!(s.contains("against the target (recorded)"), "{s}");
     assert!(s.contains("? help"), "{s}");
     app.flash = None;
-    key(&mut app, &mut w, "Tab");
+    while app.tab != Tab::Turn {
+        key(&mut app, &mut w, "Tab");
+    }
     while !app.view.finished() {
         if app.human_seat().is_some() {
             key(&mut app, &mut w, "a");

@@ -39,11 +39,12 @@
 //! `config` holds the settings and their validation; `event` what the session asks for,
 //! is given and reports (with the round's statement counts); `protocol` the [`Session`]
 //! and its rounds; `state` the snapshot and the checked restore; `turns` the round robin;
-//! `view` the plain copy a front end draws. Everything public is re-exported here, and no
+//! `view` the plain copy a front end draws, `map` the beliefs a belief map draws. Everything public is re-exported here, and no
 //! part imports this front.
 
 mod config;
 mod event;
+mod map;
 mod protocol;
 mod state;
 mod turns;
@@ -57,6 +58,7 @@ pub use event::{
     fold_reported_emd, Event, Pending, Preference, Recipient, Response, RoundMetrics,
     RoundStatements,
 };
+pub use map::{BeliefMap, Boundary, Cloud, MAP_POINTS};
 pub use protocol::{Seat, Session};
 pub use state::{Generators, SeatState, SessionState};
 pub use turns::TurnOrder;

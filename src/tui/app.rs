@@ -23,7 +23,7 @@ use std::collections::VecDeque;
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyEventKind, KeyModifiers};
 
 use super::keymap::{seat_digit, Action, KeyMap};
-pub use super::options::{AppOptions, Mode, PACES};
+pub use super::options::{AppOptions, MapPlane, MapSettings, Mode, MAP_TURN, PACES};
 use super::setup::SetupForm;
 use super::theme::{self, Theme};
 use super::worker::{Command, Reply, SessionView};
@@ -48,16 +48,18 @@ pub enum Tab {
     Turn,
     Inbox,
     Task,
+    Map,
 }
 
 impl Tab {
-    pub const ALL: [Tab; 3] = [Tab::Turn, Tab::Inbox, Tab::Task];
+    pub const ALL: [Tab; 4] = [Tab::Turn, Tab::Inbox, Tab::Task, Tab::Map];
 
     pub fn title(self) -> &'static str {
         match self {
             Tab::Turn => "Turn",
             Tab::Inbox => "Inbox",
             Tab::Task => "Task",
+            Tab::Map => "Map",
         }
     }
 }
@@ -99,6 +101,10 @@ pub struct App {
     /// Index into [`PACES`].
     pub pace: usize,
     pub flash: Option<Flash>,
+    /// The belief map's plane and sphere rotation.
+    pub map: MapSettings,
+    /// The projector layout (see [`AppOptions::big`]).
+    pub big: bool,
     /// Commands sent and not yet answered.
     pub busy: usize,
     /// Milliseconds the worker has been busy (the spinner shows after a short while).
@@ -145,6 +151,7 @@ impl App {
             .metrics
             .last()
             .map_or_else(Vec::new, |m| m.model_emd.clone());
+        let (d, facing) = (view.d, view.target.clone());
         let mut app = App {
             scenario,
             config,
@@ -163,6 +170,8 @@ impl App {
             paused: options.paused,
             pace: options.pace.min(PACES.len() - 1),
             flash: None,
+            map: MapSettings::for_dim(d, (options.mode == Mode::Demo).then_some(&facing[..])),
+            big: options.big,
             busy: 0,
             busy_ms: 0,
             spinner: 0,
@@ -430,6 +439,11 @@ impl App {
                 let i = Tab::ALL.iter().position(|t| *t == self.tab).unwrap_or(0);
                 self.tab = Tab::ALL[(i + 1) % Tab::ALL.len()];
             }
+            Action::MapView => self.map.plane = self.map.plane.next(self.view.d),
+            Action::TurnLeft => self.map.sphere = self.map.sphere.turned(-MAP_TURN, 0.0),
+            Action::TurnRight => self.map.sphere = self.map.sphere.turned(MAP_TURN, 0.0),
+            Action::TiltUp => self.map.sphere = self.map.sphere.turned(0.0, MAP_TURN),
+            Action::TiltDown => self.map.sphere = self.map.sphere.turned(0.0, -MAP_TURN),
             Action::Setup => {
                 self.screen =
                     Screen::Setup(SetupForm::new(&self.scenario, &self.config, &self.view))
@@ -684,6 +698,7 @@ impl App {
         match form.config(&self.config) {
             Ok((scenario, config)) => {
                 self.scenario = scenario;
+                self.map = MapSettings::for_dim(config.d, None);
                 self.config = config.clone();
                 // The new session starts exactly as a fresh launch: its own first events
                 // fill the inbox, and it opens with its first person's hand-off card.

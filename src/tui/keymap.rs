@@ -35,10 +35,17 @@ pub enum Action {
     Theme,
     Mode,
     Setup,
+    MapView,
+    TurnLeft,
+    TurnRight,
+    TiltUp,
+    TiltDown,
+    NextCondition,
+    NewSeed,
 }
 
 impl Action {
-    pub const ALL: [Action; 21] = [
+    pub const ALL: [Action; 28] = [
         Action::PreferA,
         Action::PreferB,
         Action::CantTell,
@@ -58,6 +65,13 @@ impl Action {
         Action::Theme,
         Action::Mode,
         Action::Setup,
+        Action::MapView,
+        Action::TurnLeft,
+        Action::TurnRight,
+        Action::TiltUp,
+        Action::TiltDown,
+        Action::NextCondition,
+        Action::NewSeed,
         Action::Help,
         Action::Quit,
     ];
@@ -86,6 +100,13 @@ impl Action {
             Action::Theme => "theme",
             Action::Mode => "mode",
             Action::Setup => "setup",
+            Action::MapView => "map-view",
+            Action::TurnLeft => "turn-left",
+            Action::TurnRight => "turn-right",
+            Action::TiltUp => "tilt-up",
+            Action::TiltDown => "tilt-down",
+            Action::NextCondition => "next-condition",
+            Action::NewSeed => "new-seed",
         }
     }
 
@@ -109,10 +130,17 @@ impl Action {
             Action::Faster => "simulated seats faster",
             Action::Slower => "simulated seats slower",
             Action::FillIn => "fill in: person <-> sim",
-            Action::NextTab => "tab: turn / inbox / task",
+            Action::NextTab => "tab: turn / inbox / task / map",
             Action::Theme => "next theme",
             Action::Mode => "study / demo mode",
             Action::Setup => "setup: new session",
+            Action::MapView => "map: x*-mean / PCA / sphere",
+            Action::TurnLeft => "map sphere: turn left",
+            Action::TurnRight => "map sphere: turn right",
+            Action::TiltUp => "map sphere: tilt up",
+            Action::TiltDown => "map sphere: tilt down",
+            Action::NextCondition => "demo: next condition",
+            Action::NewSeed => "demo: restart, new seed",
         }
     }
 }
@@ -248,7 +276,7 @@ pub struct KeyMap {
 
 impl Default for KeyMap {
     fn default() -> Self {
-        let defaults: [(Action, &[&str]); 21] = [
+        let defaults: [(Action, &[&str]); 28] = [
             (Action::Quit, &["q", "ctrl-c"]),
             (Action::Help, &["?", "F1"]),
             (Action::PreferA, &["a"]),
@@ -270,6 +298,13 @@ impl Default for KeyMap {
             (Action::Theme, &["t"]),
             (Action::Mode, &["m"]),
             (Action::Setup, &["S"]),
+            (Action::MapView, &["v"]),
+            (Action::TurnLeft, &["["]),
+            (Action::TurnRight, &["]"]),
+            (Action::TiltUp, &["{"]),
+            (Action::TiltDown, &["}"]),
+            (Action::NextCondition, &["C"]),
+            (Action::NewSeed, &["R"]),
         ];
         KeyMap {
             bindings: defaults

@@ -7,6 +7,7 @@ pub mod dialog;
 pub mod handoff;
 pub mod help;
 pub mod inbox;
+pub mod map;
 pub mod roster;
 pub mod setup;
 pub mod status;

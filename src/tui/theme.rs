@@ -145,6 +145,9 @@ theme! {
     status: StatusTheme { key, text, busy, paused, flash, error }
     /// The help overlay and the hand-off and too-small screens.
     help: HelpTheme { key, text, heading }
+    /// The belief map: the learner's points, the model's excess mass, the marks and the
+    /// traces (each also has its own glyph, so the map reads without colour).
+    map: MapTheme { learner, model, target, learner_mean, model_mean, query, statement, outline }
 }
 
 /// The names of the themes shipped in `themes/` (built into the binary).
@@ -237,6 +240,16 @@ impl Default for Theme {
                 key: fg(Color::Cyan).add_modifier(Modifier::BOLD),
                 text: Style::new(),
                 heading: bold.add_modifier(Modifier::UNDERLINED),
+            },
+            map: MapTheme {
+                learner: fg(Color::Cyan),
+                model: fg(Color::Red),
+                target: fg(Color::Yellow).add_modifier(Modifier::BOLD),
+                learner_mean: fg(Color::Cyan).add_modifier(Modifier::BOLD),
+                model_mean: fg(Color::Red).add_modifier(Modifier::BOLD),
+                query: fg(Color::Green),
+                statement: fg(Color::Magenta).add_modifier(Modifier::BOLD),
+                outline: fg(Color::DarkGray),
             },
         }
     }

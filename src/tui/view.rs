@@ -2,15 +2,15 @@
 //! seat-private data reaches the panes only through the viewer's [`Visible`].
 //!
 //! * at least 110×32: turn pane and inbox on the left; seats, alignment and model error on
-//!   the right;
+//!   the right, and in demo mode the belief map above the charts;
 //! * at least 60×20 (so 80×24 over SSH): the turn pane is tabbed with the inbox and the
-//!   task card; seats and the two charts share the right column;
+//!   task card and the belief map; seats and the two charts share the right column;
 //! * smaller: a "terminal too small" notice.
 
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::Frame;
 
-use super::app::{App, Screen, Visible};
+use super::app::{App, Mode, Screen, Visible};
 use super::panes::{
     banner::Banner,
     charts::AlignmentChart,
@@ -19,6 +19,7 @@ use super::panes::{
     handoff::Handoff,
     help::Help,
     inbox::InboxPane,
+    map::MapPane,
     roster::Roster,
     setup::SetupPane,
     status::StatusLine,
@@ -99,13 +100,29 @@ fn draw_session(frame: &mut Frame, app: &App, vis: &Visible, body: Rect) {
     let roster_h = (app.view.seats.len() as u16 + 2)
         .min(right.height / 3)
         .max(3);
-    let [roster, align, emd] = Layout::vertical([
+    let map_h = if wide && app.mode == Mode::Demo {
+        right.height.saturating_sub(roster_h) / 2
+    } else {
+        0
+    };
+    let [roster, map, align, emd] = Layout::vertical([
         Constraint::Length(roster_h),
+        Constraint::Length(map_h),
         Constraint::Fill(1),
         Constraint::Fill(1),
     ])
     .areas(right);
     frame.render_widget(Roster { app, vis }, roster);
+    if map_h > 0 {
+        frame.render_widget(
+            MapPane {
+                app,
+                vis,
+                bordered: true,
+            },
+            map,
+        );
+    }
     frame.render_widget(AlignmentChart(app), align);
     frame.render_widget(EmdChart { app, vis }, emd);
 }

@@ -7,6 +7,7 @@ use crate::sim::condition::Condition;
 
 use super::config::SeatSpec;
 use super::event::{Pending, RoundMetrics};
+use super::map::BeliefMap;
 use super::protocol::Session;
 use super::turns::TurnOrder;
 
@@ -40,6 +41,32 @@ impl Viewer {
         self.seat().is_none_or(|v| v == seat)
     }
 
+    /// Whether this viewer may see the learner's belief and `x*` (a seat in study mode sees
+    /// only its own model of the learner).
+    pub fn sees_learner(self) -> bool {
+        self.seat().is_none()
+    }
+
+    /// The belief map as this viewer may see it: everything, or a seat's own model, its
+    /// own query and the statements sent to it, without the learner's belief and `x*`.
+    pub fn belief_map(self, map: &BeliefMap) -> BeliefMap {
+        if self.sees_learner() {
+            return map.clone();
+        }
+        let hide = |s: usize| !self.may_see(s);
+        BeliefMap {
+            learner: None,
+            models: (map.models.iter().enumerate())
+                .map(|(s, m)| m.clone().filter(|_| !hide(s)))
+                .collect(),
+            target: None,
+            query: map.query.clone().filter(|q| !hide(q.seat)),
+            statements: (map.statements.iter().enumerate())
+                .map(|(s, b)| b.clone().filter(|_| !hide(s)))
+                .collect(),
+        }
+    }
+
     /// Per-seat model errors with those this viewer may not see removed.
     pub fn model_errors(self, model_emd: &[Option<f64>]) -> Vec<Option<f64>> {
         model_emd
@@ -70,6 +97,10 @@ pub struct SessionView {
     pub metrics: Vec<RoundMetrics>,
     /// The unit target `x*`.
     pub target: Vec<f64>,
+    /// What a belief map draws (see [`BeliefMap`]); read it through
+    /// [`SessionView::map_for`].
+    #[serde(default)]
+    pub map: BeliefMap,
 }
 
 impl SessionView {
@@ -87,6 +118,7 @@ impl SessionView {
             seats: session.seats().iter().map(|s| s.spec.clone()).collect(),
             metrics: session.metrics().to_vec(),
             target: session.target().iter().copied().collect(),
+            map: BeliefMap::of(session),
         }
     }
 
@@ -114,6 +146,11 @@ impl SessionView {
                 ..m.clone()
             })
             .collect()
+    }
+
+    /// The belief map as `viewer` may see it.
+    pub fn map_for(&self, viewer: Viewer) -> BeliefMap {
+        viewer.belief_map(&self.map)
     }
 
     /// Whether `viewer` may see the pending step (the query or slate of the seat whose

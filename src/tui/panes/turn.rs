@@ -8,6 +8,7 @@ use ratatui::widgets::{Paragraph, Widget, Wrap};
 
 use super::bars::{BarKind, Bars};
 use super::inbox::InboxPane;
+use super::map::MapPane;
 use super::{block, fit, signed, wrap};
 use crate::core::query::{Origin, ScoredQuery};
 use crate::sim::session::{Pending, SeatKind};
@@ -80,6 +81,12 @@ impl Widget for TurnPane<'_> {
             Tab::Task => Paragraph::new(task_lines(app, inner))
                 .wrap(Wrap { trim: false })
                 .render(inner, buf),
+            Tab::Map => MapPane {
+                app,
+                vis,
+                bordered: false,
+            }
+            .render(inner, buf),
             Tab::Turn => Paragraph::new(turn_lines(app, vis, inner)).render(inner, buf),
         }
     }
