@@ -67,7 +67,8 @@ pub struct Cli {
 
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Run the paper's simulation study headless: fig2a, fig2b, fig2c, gap, all, or merge.
+    /// Run the paper's simulation study headless: fig2a, fig2b, fig2c, gap, all, or merge;
+    /// fig3 draws the paper's Fig. 3 from a real d = 3 run.
     Sim(SimArgs),
     /// Play a session headless from a script, through the console's own keys and screens.
     Play(PlayArgs),
@@ -148,10 +149,10 @@ pub struct PlayArgs {
 
 #[derive(Debug, Args)]
 #[command(
-    after_help = "Examples:\n  tomteach sim fig2a --out results/fig2a\n  tomteach sim gap --trials 20 --out results/gap\n  tomteach sim fig2a --shard 1/4 --out shard1   (… then: tomteach sim merge shard1 shard2 shard3 shard4 --out fig2a)"
+    after_help = "Examples:\n  tomteach sim fig2a --out results/fig2a\n  tomteach sim gap --trials 20 --out results/gap\n  tomteach sim fig3 --seed 0 --out results/fig3\n  tomteach sim fig2a --shard 1/4 --out shard1   (… then: tomteach sim merge shard1 shard2 shard3 shard4 --out fig2a)"
 )]
 pub struct SimArgs {
-    /// fig2a | fig2b | fig2c | gap | all | merge
+    /// fig2a | fig2b | fig2c | gap | all | merge | fig3
     pub experiment: String,
     /// With `merge`: the shard directories to combine.
     pub dirs: Vec<PathBuf>,
@@ -283,6 +284,9 @@ pub fn run_sim(args: &SimArgs) -> Result<Exit, Failure> {
     if args.experiment == "merge" {
         return run_merge(args);
     }
+    if args.experiment == "fig3" {
+        return run_fig3(args);
+    }
     if !args.dirs.is_empty() {
         return Err(Failure::input(format!(
             "unexpected argument '{}': only `sim merge` takes directories",
@@ -341,6 +345,51 @@ pub fn run_sim(args: &SimArgs) -> Result<Exit, Failure> {
                 dir.display()
             );
         }
+    }
+    Ok(Exit::Success)
+}
+
+/// `tomteach sim fig3`: one d = 3 ToM-2 run, drawn at its turn where the mean and ToM-2
+/// statements differ most (`--seed`, `--particles N`, `--rounds`, `--emd-points`).
+fn run_fig3(args: &SimArgs) -> Result<Exit, Failure> {
+    let unused = [
+        ("--trials", args.trials.is_some()),
+        ("--dims", args.dims.is_some()),
+        ("--budgets", args.budgets.is_some()),
+        ("--tom2-candidates", args.tom2_candidates.is_some()),
+        ("--jobs", args.jobs.is_some()),
+        ("--shard", args.shard.is_some()),
+        ("directories", !args.dirs.is_empty()),
+    ];
+    if let Some((flag, _)) = unused.iter().find(|(_, given)| *given) {
+        return Err(Failure::input(format!(
+            "{flag}: `sim fig3` is one d = 3 run and does not take it"
+        )));
+    }
+    let mut settings = crate::sim::fig3::Fig3Settings::default();
+    match args.particles.as_deref() {
+        None => {}
+        Some(&[n]) if n >= SessionConfig::min_particles(3) => settings.particles = n,
+        Some(&[n]) => {
+            return Err(Failure::input(format!(
+                "--particles: at least 10·d = 30 particles are needed for d = 3 (got {n})"
+            )))
+        }
+        Some(_) => return Err(Failure::input("--particles: `sim fig3` takes one number")),
+    }
+    settings.rounds = args.rounds.unwrap_or(settings.rounds);
+    settings.seed = args.seed.unwrap_or(settings.seed);
+    settings.emd_points = args.emd_points.unwrap_or(settings.emd_points);
+    let scene =
+        crate::sim::fig3::write(&args.out, &settings).map_err(|e| Failure::input(e.to_string()))?;
+    if !args.quiet {
+        for line in crate::sim::fig3::caption(&scene) {
+            eprintln!("tomteach: {line}");
+        }
+        eprintln!(
+            "tomteach: fig3.png and fig3.svg written to {}",
+            args.out.display()
+        );
     }
     Ok(Exit::Success)
 }

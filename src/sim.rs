@@ -2,12 +2,13 @@
 //! seats, and the step-able [`session::Session`] that the batch runner and the console
 //! both drive, and the headless study. No UI here; the only files written are the study's
 //! outputs: CSVs and manifests ([`batch`], [`report`]) through [`crate::atomic`], and the
-//! figures ([`figures`], drawn by plotters into their files).
+//! figures ([`figures`] and [`fig3`], drawn by plotters into their files).
 
 pub mod batch;
 pub mod claims;
 pub mod condition;
 pub mod experiment;
+pub mod fig3;
 pub mod figures;
 pub mod gain;
 pub mod projection;
