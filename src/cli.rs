@@ -24,6 +24,8 @@ use crate::sim::report::write_atomic;
 use crate::sim::session::{Session, SessionConfig};
 use crate::tui::args::{parse_emd_points, ConsoleSetup, SessionArgs, Whole};
 
+pub mod demo;
+
 /// Exit status of a command.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Exit {
@@ -76,6 +78,9 @@ pub enum Command {
     Inspect(InspectArgs),
     /// Write a save's events as CSV, one row per event (columns in the README).
     Export(ExportArgs),
+    /// The console for a class: every seat simulated, playing on launch, with the belief
+    /// map and a narration line; `--compare A,B` plays two conditions side by side.
+    Demo(demo::DemoArgs),
 }
 
 #[derive(Debug, Args)]

@@ -3,6 +3,7 @@
 use std::process::ExitCode;
 
 use clap::Parser;
+use tomteach::cli::demo::run_demo;
 use tomteach::cli::{run_console, run_export, run_inspect, run_play, run_sim, Cli, Command};
 
 fn main() -> ExitCode {
@@ -19,6 +20,7 @@ fn main() -> ExitCode {
         Some(Command::Play(args)) => run_play(args),
         Some(Command::Inspect(args)) => run_inspect(args),
         Some(Command::Export(args)) => run_export(args),
+        Some(Command::Demo(args)) => run_demo(args),
     };
     match result {
         Ok(exit) => ExitCode::from(exit as u8),

@@ -15,7 +15,9 @@
 
 pub mod app;
 pub mod args;
+pub mod compare;
 pub mod keymap;
+pub mod narrate;
 pub mod options;
 pub mod panes;
 pub mod setup;

@@ -15,6 +15,7 @@
 //! messages); `app/shown.rs` holds the shown data besides the session view (inbox items,
 //! the composed query, the status message, [`Visible`]).
 
+mod demo;
 mod replies;
 mod shown;
 
@@ -105,6 +106,10 @@ pub struct App {
     pub map: MapSettings,
     /// The projector layout (see [`AppOptions::big`]).
     pub big: bool,
+    /// `tomteach demo` (see [`AppOptions::demo`]).
+    pub demo: bool,
+    /// Demo mode's "what just happened" line: the last step in words.
+    pub narration: Option<String>,
     /// Commands sent and not yet answered.
     pub busy: usize,
     /// Milliseconds the worker has been busy (the spinner shows after a short while).
@@ -172,6 +177,8 @@ impl App {
             flash: None,
             map: MapSettings::for_dim(d, (options.mode == Mode::Demo).then_some(&facing[..])),
             big: options.big,
+            demo: options.demo,
+            narration: None,
             busy: 0,
             busy_ms: 0,
             spinner: 0,
@@ -444,6 +451,7 @@ impl App {
             Action::TurnRight => self.map.sphere = self.map.sphere.turned(MAP_TURN, 0.0),
             Action::TiltUp => self.map.sphere = self.map.sphere.turned(0.0, MAP_TURN),
             Action::TiltDown => self.map.sphere = self.map.sphere.turned(0.0, -MAP_TURN),
+            Action::NextCondition | Action::NewSeed if self.demo => self.demo_key(action),
             Action::Setup => {
                 self.screen =
                     Screen::Setup(SetupForm::new(&self.scenario, &self.config, &self.view))
@@ -696,28 +704,31 @@ impl App {
     /// Replaces the session with the setup form's configuration.
     fn start_from(&mut self, form: &SetupForm) {
         match form.config(&self.config) {
-            Ok((scenario, config)) => {
-                self.scenario = scenario;
-                self.map = MapSettings::for_dim(config.d, None);
-                self.config = config.clone();
-                // The new session starts exactly as a fresh launch: its own first events
-                // fill the inbox, and it opens with its first person's hand-off card.
-                self.inbox.clear();
-                self.model_emd_now.clear();
-                self.compose = None;
-                self.slate_index = 0;
-                self.typeahead.clear();
-                self.flash = None;
-                self.keyboard = None;
-                self.tab = Tab::Turn;
-                self.screen = Screen::Session;
-                self.restarting = true;
-                self.send(Command::Restart(Box::new((self.scenario.clone(), config))));
-            }
+            Ok((scenario, config)) => self.restart(scenario, config),
             Err(e) => {
                 self.flash(FlashKind::Error, e);
             }
         }
+    }
+
+    /// Replaces the session with a new one on `scenario` with `config`.
+    fn restart(&mut self, scenario: Scenario, config: SessionConfig) {
+        self.scenario = scenario;
+        self.config = config.clone();
+        // The new session starts exactly as a fresh launch: its own first events fill the
+        // inbox, and it opens with its first person's hand-off card.
+        self.inbox.clear();
+        self.model_emd_now.clear();
+        self.compose = None;
+        self.slate_index = 0;
+        self.typeahead.clear();
+        self.flash = None;
+        self.keyboard = None;
+        self.tab = Tab::Turn;
+        self.screen = Screen::Session;
+        self.restarting = true;
+        self.narration = None;
+        self.send(Command::Restart(Box::new((self.scenario.clone(), config))));
     }
 
     /// Statements in the inbox the current viewer may see, newest first.

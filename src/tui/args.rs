@@ -129,7 +129,8 @@ pub fn parse_rationality(s: &str) -> Result<Rationality, String> {
     }
 }
 
-fn parse_condition(s: &str) -> Result<Condition, String> {
+/// A condition's name (`evr`, `ideal`, `uninformed`, `mean`, `tom2`).
+pub fn parse_condition(s: &str) -> Result<Condition, String> {
     s.parse()
 }
 

@@ -37,6 +37,9 @@ pub struct AppOptions {
     pub paused: bool,
     /// The projector layout: bigger markers, fewer and bigger labels.
     pub big: bool,
+    /// `tomteach demo`: every seat simulated, a narration line, keys for the condition and
+    /// a new seed.
+    pub demo: bool,
 }
 
 impl Default for AppOptions {
@@ -50,6 +53,7 @@ impl Default for AppOptions {
             pace: 3,
             paused: false,
             big: false,
+            demo: false,
         }
     }
 }

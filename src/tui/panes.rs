@@ -3,11 +3,13 @@
 pub mod banner;
 pub mod bars;
 pub mod charts;
+pub mod compare;
 pub mod dialog;
 pub mod handoff;
 pub mod help;
 pub mod inbox;
 pub mod map;
+pub mod narration;
 pub mod roster;
 pub mod setup;
 pub mod status;

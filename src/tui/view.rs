@@ -6,6 +6,9 @@
 //! * at least 60×20 (so 80×24 over SSH): the turn pane is tabbed with the inbox and the
 //!   task card and the belief map; seats and the two charts share the right column;
 //! * smaller: a "terminal too small" notice.
+//!
+//! `tomteach demo` adds the "what just happened" line above the body; with `--big` the
+//! body is the belief map and the two charts only.
 
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::Frame;
@@ -20,6 +23,7 @@ use super::panes::{
     help::Help,
     inbox::InboxPane,
     map::MapPane,
+    narration::Narration,
     roster::Roster,
     setup::SetupPane,
     status::StatusLine,
@@ -61,6 +65,16 @@ pub fn draw(frame: &mut Frame, app: &App) {
             },
             body,
         ),
+        Screen::Session if app.demo => {
+            let [said, rest] =
+                Layout::vertical([Constraint::Length(2), Constraint::Min(0)]).areas(body);
+            frame.render_widget(Narration(app), said);
+            if app.big {
+                draw_big(frame, app, vis, rest);
+            } else {
+                draw_session(frame, app, vis, rest);
+            }
+        }
         Screen::Session => draw_session(frame, app, vis, body),
     }
     if app.help {
@@ -119,10 +133,30 @@ fn draw_session(frame: &mut Frame, app: &App, vis: &Visible, body: Rect) {
                 app,
                 vis,
                 bordered: true,
+                tag: None,
             },
             map,
         );
     }
+    frame.render_widget(AlignmentChart(app), align);
+    frame.render_widget(EmdChart { app, vis }, emd);
+}
+
+/// The projector layout (`tomteach demo --big`): the belief map large on the left, the two
+/// charts on the right; the turn pane, the inbox and the seats are left out.
+fn draw_big(frame: &mut Frame, app: &App, vis: &Visible, body: Rect) {
+    let [map, right] =
+        Layout::horizontal([Constraint::Percentage(60), Constraint::Percentage(40)]).areas(body);
+    frame.render_widget(
+        MapPane {
+            app,
+            vis,
+            bordered: true,
+            tag: None,
+        },
+        map,
+    );
+    let [align, emd] = Layout::vertical([Constraint::Fill(1), Constraint::Fill(1)]).areas(right);
     frame.render_widget(AlignmentChart(app), align);
     frame.render_widget(EmdChart { app, vis }, emd);
 }

@@ -1,9 +1,10 @@
 //! The worker's replies: the new view, the events that followed (inbox items, status
 //! messages, the seats' model errors as of now), scores, saves and failures.
 
-use super::{App, FlashKind, InboxItem};
+use super::{App, FlashKind, InboxItem, MapSettings, Mode};
 use crate::core::belief::UpdateOutcome;
 use crate::sim::session::{fold_reported_emd, Event, Preference, Recipient, SeatKind};
+use crate::tui::narrate::narrate;
 use crate::tui::worker::{Reply, SessionView};
 
 impl App {
@@ -28,8 +29,13 @@ impl App {
                 self.view = *view;
                 let view = self.view.clone();
                 self.absorb_events(&events, &view);
+                if let Some(n) = narrate(&events, &view, &self.feature_names()) {
+                    self.narration = Some(n);
+                }
                 if std::mem::take(&mut self.restarting) {
                     self.flash = None;
+                    let facing = (self.mode == Mode::Demo).then_some(&view.target[..]);
+                    self.map = MapSettings::for_dim(view.d, facing);
                     self.open_handoff();
                     return;
                 }

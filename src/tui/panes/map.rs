@@ -29,6 +29,8 @@ pub struct MapPane<'a> {
     pub vis: &'a Visible,
     /// Draw a frame with the title (a tab draws its own).
     pub bordered: bool,
+    /// Added to the title (the condition, side by side).
+    pub tag: Option<&'a str>,
 }
 
 /// How points reach the screen.
@@ -179,7 +181,10 @@ impl Widget for MapPane<'_> {
         let name = found
             .as_ref()
             .map_or("no beliefs to show", |f| f.1.as_str());
-        let title = format!("Belief map · {name}");
+        let title = match self.tag {
+            Some(tag) => format!("Belief map · {tag} · {name}"),
+            None => format!("Belief map · {name}"),
+        };
         let (inner, top) = if self.bordered {
             let b = block(t, format!(" {title} "), false);
             let inner = b.inner(area);
@@ -245,7 +250,8 @@ fn legend(
         items.push(("x* target".into(), t.target));
     }
     if map.learner.is_some() {
-        items.push(("L⣿ learner".into(), t.learner_mean));
+        let glyph = if app.big { "█" } else { "⣿" };
+        items.push((format!("L{glyph} learner"), t.learner_mean));
     }
     if seat
         .and_then(|s| map.models.get(s))
@@ -253,10 +259,11 @@ fn legend(
     {
         items.push((format!("M▒ {model_name}"), t.model_mean));
     }
-    if let Some(q) = &map.query {
+    // The projector layout keeps only the marks.
+    if let Some(q) = map.query.as_ref().filter(|_| !app.big) {
         items.push((format!("· query r{}", q.round), t.query));
     }
-    if let Some(b) = statement_of(map, seat) {
+    if let Some(b) = statement_of(map, seat).filter(|_| !app.big) {
         items.push((format!("+ statement r{}", b.round), t.statement));
     }
     let mut lines: Vec<Vec<Span<'static>>> = vec![Vec::new()];

@@ -85,6 +85,7 @@ impl Widget for TurnPane<'_> {
                 app,
                 vis,
                 bordered: false,
+                tag: None,
             }
             .render(inner, buf),
             Tab::Turn => Paragraph::new(turn_lines(app, vis, inner)).render(inner, buf),

@@ -1,0 +1,95 @@
+//! The "what just happened" line of demo mode: one step's events in plain words — who
+//! taught, what the learner's statement said, and how much each model error changed.
+
+use crate::sim::session::{Event, Preference, RoundMetrics, SessionView};
+
+/// The feature of `direction` with the largest difference, as "name +0.42".
+fn strongest(direction: &[f64], names: &[String]) -> String {
+    let Some((i, v)) = direction
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+    else {
+        return String::new();
+    };
+    let name = names
+        .get(i)
+        .map_or_else(|| format!("f{}", i + 1), Clone::clone);
+    format!("{name} {v:+.2}")
+}
+
+/// The metrics of round `round` and of the round before it.
+fn around(view: &SessionView, round: usize) -> Option<(&RoundMetrics, &RoundMetrics)> {
+    let now = view.metrics.iter().position(|m| m.round == round)?;
+    Some((view.metrics.get(now.checked_sub(1)?)?, &view.metrics[now]))
+}
+
+/// One step's events in words (`None` when nothing worth saying happened). `names` are the
+/// scenario's feature names.
+pub fn narrate(events: &[Event], view: &SessionView, names: &[String]) -> Option<String> {
+    let seat = |s: usize| {
+        view.seats
+            .get(s)
+            .map_or("?".to_string(), |x| x.name.clone())
+    };
+    let mut parts: Vec<String> = Vec::new();
+    for e in events {
+        match e {
+            Event::Answered {
+                round,
+                seat: s,
+                preference,
+                direction,
+                ..
+            } => {
+                let what = match (preference, direction) {
+                    (Preference::CantTell, _) | (_, None) => "could not tell".to_string(),
+                    (_, Some(a)) => {
+                        let a: Vec<f64> = a.iter().copied().collect();
+                        format!("taught: prefers {}", strongest(&a, names))
+                    }
+                };
+                let mut text = format!("round {round}: {} {what}", seat(*s));
+                if let Some((before, after)) = around(view, *round) {
+                    text.push_str(&format!(
+                        "; alignment {:+.2} → {:+.2}",
+                        before.alignment, after.alignment
+                    ));
+                    if let (Some(Some(b)), Some(Some(a))) =
+                        (before.model_emd.get(*s), after.model_emd.get(*s))
+                    {
+                        text.push_str(&format!(", {}'s model error {b:.2} → {a:.2}", seat(*s)));
+                    }
+                }
+                parts.push(text);
+            }
+            Event::StatementSent {
+                seat: s,
+                statement,
+                model_emd_before,
+                model_emd_after,
+                reported_emd_before,
+                reported_emd_after,
+                ..
+            } => {
+                let (b, a) = match (reported_emd_before, reported_emd_after) {
+                    (Some(b), Some(a)) => (*b, *a),
+                    _ => (*model_emd_before, *model_emd_after),
+                };
+                let a_dir: Vec<f64> = statement.direction.iter().copied().collect();
+                parts.push(format!(
+                    "the learner told {} it prefers {}: {}'s model error {b:.2} → {a:.2}",
+                    seat(*s),
+                    strongest(&a_dir, names),
+                    seat(*s)
+                ));
+            }
+            Event::StatementWithheld { seat: s, .. } => {
+                parts.push(format!("the learner stayed silent for {}", seat(*s)));
+            }
+            Event::Finished { rounds } => parts.push(format!("finished after {rounds} rounds")),
+            _ => {}
+        }
+    }
+    (!parts.is_empty()).then(|| parts.join(". "))
+}
