@@ -1,4 +1,4 @@
-//! Console speed: frame render time (80×24, 200×60) and key-to-redraw latency while a
+//! Console speed: frame render time (80×24, 200×60, the belief map's tab) and key-to-redraw latency while a
 //! simulated seat computes at d = 20, N = 5000 (the target is a redraw within 16 ms).
 
 use std::time::{Duration, Instant};
@@ -9,7 +9,7 @@ use ratatui::Terminal;
 
 use tomteach::sim::session::Response;
 use tomteach::sim::Condition;
-use tomteach::tui::app::{App, Msg};
+use tomteach::tui::app::{App, Msg, Tab};
 use tomteach::tui::args::{parse_seats, SessionArgs};
 use tomteach::tui::keymap::Key;
 use tomteach::tui::worker::{Command, Worker};
@@ -42,6 +42,15 @@ fn render(c: &mut Criterion) {
             })
         });
     }
+    // The belief map alone: its tab at 80×24 (projection, binning and the canvas).
+    let mut map_app = app.clone();
+    map_app.tab = Tab::Map;
+    let mut t = Terminal::new(TestBackend::new(80, 24)).unwrap();
+    group.bench_function("map_tab_80x24", |b| {
+        b.iter(|| {
+            t.draw(|f| view::draw(f, &map_app)).unwrap();
+        })
+    });
     group.finish();
 }
 

@@ -28,20 +28,16 @@ pub fn launch_pair(setups: [ConsoleSetup; 2], saves: [Option<&Path>; 2]) -> Resu
     Ok(([app_a, app_b], [worker_a, worker_b]))
 }
 
-/// Time for each session: a session more than a round ahead of the other waits.
+/// Time for each session: a session ahead of the other by a round waits for it (unless the
+/// other is finished).
 pub fn tick(apps: &mut [App; 2], ms: u64) {
     let rounds = [apps[0].view.round, apps[1].view.round];
     for (i, app) in apps.iter_mut().enumerate() {
-        let other = 1 - i;
-        if rounds[i] <= rounds[other] || apps_finished(rounds[other], app) {
+        let other = rounds[1 - i];
+        if rounds[i] <= other || other > app.view.rounds {
             app.handle(Msg::Tick(ms));
         }
     }
-}
-
-/// Whether the other session (at round `other`) is finished, so this one need not wait.
-fn apps_finished(other: usize, app: &App) -> bool {
-    other > app.view.rounds
 }
 
 /// Opens both sessions on the real terminal until `q` (then `y`), a signal or a hang-up.
