@@ -219,3 +219,32 @@ fn compare_runs_two_conditions_on_the_same_seed_target_and_prior() {
 fn a_args_twice() -> DemoArgs {
     args(Some(vec![Condition::Mean, Condition::Mean]), false, None)
 }
+
+/// Bad demo flags exit 2 with a message naming the flag, before the terminal is touched.
+#[test]
+fn bad_demo_flags_are_refused() {
+    for (flags, message) in [
+        (
+            vec!["--compare", "mean"],
+            "--compare: two conditions, e.g. mean,tom2 (got 1)",
+        ),
+        (
+            vec!["--compare", "mean,mean"],
+            "--compare: two different conditions",
+        ),
+        (vec!["--compare", "mean,nope"], "--compare"),
+        (
+            vec!["--resume", "latest"],
+            "--resume: a demo starts a fresh session",
+        ),
+        (vec!["--mode", "study"], "--mode: a demo shows everything"),
+    ] {
+        assert_cmd::Command::cargo_bin("tomteach")
+            .unwrap()
+            .arg("demo")
+            .args(&flags)
+            .assert()
+            .code(2)
+            .stderr(predicates::str::contains(message));
+    }
+}
