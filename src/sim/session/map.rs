@@ -112,3 +112,50 @@ impl BeliefMap {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::reduction::EmdPoints;
+    use crate::sim::session::{Response, SessionConfig};
+    use crate::sim::Condition;
+
+    #[test]
+    fn the_map_holds_the_latest_query_and_each_seats_latest_statement() {
+        let mut config = SessionConfig {
+            d: 3,
+            particles: 90,
+            rounds: 8,
+            emd_points: EmdPoints::Reduced(30),
+            ..SessionConfig::paper(Condition::Tom2)
+        };
+        config.statement.scoring_points = EmdPoints::Reduced(30);
+        let mut session = Session::new(config).unwrap();
+        for _ in 0..6 {
+            session.submit(Response::Simulated).unwrap();
+        }
+        let map = BeliefMap::of(&session);
+        let learner = map.learner.as_ref().unwrap();
+        assert_eq!(learner.points.len(), 90);
+        assert_eq!(learner.mean, session.learner().mean().as_slice());
+        assert_eq!(map.models.len(), 4);
+        let last_answer = session.history().iter().rev().find_map(|e| match e {
+            Event::Answered {
+                round,
+                direction: Some(a),
+                ..
+            } => Some((*round, a.as_slice().to_vec())),
+            _ => None,
+        });
+        let q = map.query.as_ref().unwrap();
+        assert_eq!(Some((q.round, q.direction.clone())), last_answer);
+        for (seat, b) in map.statements.iter().enumerate() {
+            let latest = session.history().iter().rev().find_map(|e| match e {
+                Event::StatementSent { round, seat: s, .. } if *s == seat => Some(*round),
+                _ => None,
+            });
+            assert_eq!(b.as_ref().map(|b| b.round), latest, "seat {seat}");
+        }
+        assert_eq!(map.target.as_deref(), Some(session.target().as_slice()));
+    }
+}
