@@ -212,6 +212,15 @@ fn compare_runs_two_conditions_on_the_same_seed_target_and_prior() {
     );
     assert!(a.round() >= 5 && b.round() >= 5);
 
+    // Keys go to both: q asks once for both, y quits both.
+    for (app, worker) in apps.iter_mut().zip(workers.iter_mut()) {
+        key(app, worker, "q");
+    }
+    let s = screen_of(120, 40, |f| {
+        f.render_widget(Compare([&apps[0], &apps[1]]), f.area())
+    });
+    assert!(s.contains("Quit this session?"), "{s}");
+
     let same = compare_setups(&a_args_twice(), &[Condition::Mean, Condition::Mean]);
     assert!(same.is_err_and(|e| e.message.contains("two different conditions")));
 }

@@ -9,6 +9,8 @@ use ratatui::symbols::Marker;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Axis, Chart, Dataset, GraphType, Paragraph, Widget, Wrap};
 
+use super::dialog::{ConfirmQuit, Stopped};
+use super::help::Help;
 use super::map::MapPane;
 use super::{block, fit};
 use crate::tui::app::App;
@@ -188,5 +190,17 @@ impl Widget for Compare<'_> {
             Span::styled(fit(&hints, w.saturating_sub(paused.len())), t.status.text),
         ]))
         .render(keys, buf);
+        // Keys go to both sessions, so the first one's overlays stand for both.
+        if apps[0].help {
+            Help(apps[0]).render(area, buf);
+        }
+        if apps[0].confirm_quit {
+            ConfirmQuit(apps[0]).render(area, buf);
+        }
+        for app in apps {
+            if let Some(message) = &app.failure {
+                Stopped { app, message }.render(area, buf);
+            }
+        }
     }
 }
