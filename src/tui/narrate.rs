@@ -2,6 +2,7 @@
 //! taught, what the learner's statement said, and how much each model error changed.
 
 use crate::sim::session::{Event, Preference, RoundMetrics, SessionView};
+use crate::sim::Condition;
 
 /// The feature of `direction` with the largest difference, as "name +0.42".
 fn strongest(direction: &[f64], names: &[String]) -> String {
@@ -42,11 +43,17 @@ pub fn narrate(events: &[Event], view: &SessionView, names: &[String]) -> Option
                 direction,
                 ..
             } => {
+                // In EVR the learner asks; in the teacher conditions the teacher picks.
+                let verb = if view.condition == Condition::Evr {
+                    "answered the learner's query"
+                } else {
+                    "taught"
+                };
                 let what = match (preference, direction) {
                     (Preference::CantTell, _) | (_, None) => "could not tell".to_string(),
                     (_, Some(a)) => {
                         let a: Vec<f64> = a.iter().copied().collect();
-                        format!("taught: prefers {}", strongest(&a, names))
+                        format!("{verb}: prefers {}", strongest(&a, names))
                     }
                 };
                 let mut text = format!("round {round}: {} {what}", seat(*s));
@@ -92,4 +99,48 @@ pub fn narrate(events: &[Event], view: &SessionView, names: &[String]) -> Option
         }
     }
     (!parts.is_empty()).then(|| parts.join(". "))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::reduction::EmdPoints;
+    use crate::sim::session::{Response, Session, SessionConfig};
+
+    fn step(condition: Condition, steps: usize) -> String {
+        let mut config = SessionConfig {
+            d: 3,
+            particles: 60,
+            rounds: 6,
+            emd_points: EmdPoints::Reduced(30),
+            ..SessionConfig::paper(condition)
+        };
+        config.statement.scoring_points = EmdPoints::Reduced(30);
+        let mut session = Session::new(config).unwrap();
+        let mut events = Vec::new();
+        for _ in 0..steps {
+            events = session.submit(Response::Simulated).unwrap();
+        }
+        let names = ["a".to_string(), "b".into(), "c".into()];
+        narrate(&events, &SessionView::of(&session), &names).unwrap()
+    }
+
+    #[test]
+    fn a_step_in_words() {
+        let evr = step(Condition::Evr, 1);
+        assert!(
+            evr.starts_with("round 1: T1 answered the learner's query: prefers "),
+            "{evr}"
+        );
+        assert!(evr.contains("alignment "), "{evr}");
+        // Round 2 ends T1's turn: T2's turn starts with the learner's statement.
+        let mean = step(Condition::Mean, 2);
+        assert!(mean.starts_with("round 2: T1 taught: prefers "), "{mean}");
+        assert!(mean.contains("T1's model error"), "{mean}");
+        assert!(
+            mean.contains("the learner told T2 it prefers ")
+                || mean.contains("the learner stayed silent for T2"),
+            "{mean}"
+        );
+    }
 }
