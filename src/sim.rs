@@ -6,15 +6,17 @@
 //! [`stats`], [`gain`], [`claims`]) do no I/O. Files are touched only by [`batch`] and
 //! [`report`], which write a study directory (`plan.json`, a CSV per run, `rounds.csv`,
 //! `summary.csv`, `manifest.json`) atomically through [`crate::atomic`] and read it back to
-//! resume and merge; by [`figures`], which draws its PNGs and SVGs with plotters; and by
+//! resume and merge; by [`figures`] and [`fig3`], which draw their PNGs and SVGs with plotters; and by
 //! [`scenario`], which reads scenario TOML files.
 
 pub mod batch;
 pub mod claims;
 pub mod condition;
 pub mod experiment;
+pub mod fig3;
 pub mod figures;
 pub mod gain;
+pub mod projection;
 pub mod report;
 pub mod scenario;
 pub mod session;

@@ -15,6 +15,7 @@
 //! messages); `app/shown.rs` holds the shown data besides the session view (inbox items,
 //! the composed query, the status message, [`Visible`]).
 
+mod demo;
 mod replies;
 mod shown;
 
@@ -23,7 +24,7 @@ use std::collections::VecDeque;
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyEventKind, KeyModifiers};
 
 use super::keymap::{seat_digit, Action, KeyMap};
-pub use super::options::{AppOptions, Mode, PACES};
+pub use super::options::{AppOptions, MapPlane, MapSettings, Mode, MAP_TURN, PACES};
 use super::setup::SetupForm;
 use super::theme::{self, Theme};
 use super::worker::{Command, Reply, SessionView};
@@ -48,16 +49,18 @@ pub enum Tab {
     Turn,
     Inbox,
     Task,
+    Map,
 }
 
 impl Tab {
-    pub const ALL: [Tab; 3] = [Tab::Turn, Tab::Inbox, Tab::Task];
+    pub const ALL: [Tab; 4] = [Tab::Turn, Tab::Inbox, Tab::Task, Tab::Map];
 
     pub fn title(self) -> &'static str {
         match self {
             Tab::Turn => "Turn",
             Tab::Inbox => "Inbox",
             Tab::Task => "Task",
+            Tab::Map => "Map",
         }
     }
 }
@@ -99,6 +102,14 @@ pub struct App {
     /// Index into [`PACES`].
     pub pace: usize,
     pub flash: Option<Flash>,
+    /// The belief map's plane and sphere rotation.
+    pub map: MapSettings,
+    /// The projector layout (see [`AppOptions::big`]).
+    pub big: bool,
+    /// `tomteach demo` (see [`AppOptions::demo`]).
+    pub demo: bool,
+    /// Demo mode's "what just happened" line: the last step in words.
+    pub narration: Option<String>,
     /// Commands sent and not yet answered.
     pub busy: usize,
     /// Milliseconds the worker has been busy (the spinner shows after a short while).
@@ -145,6 +156,7 @@ impl App {
             .metrics
             .last()
             .map_or_else(Vec::new, |m| m.model_emd.clone());
+        let (d, facing) = (view.d, view.target.clone());
         let mut app = App {
             scenario,
             config,
@@ -163,6 +175,10 @@ impl App {
             paused: options.paused,
             pace: options.pace.min(PACES.len() - 1),
             flash: None,
+            map: MapSettings::for_dim(d, (options.mode == Mode::Demo).then_some(&facing[..])),
+            big: options.big,
+            demo: options.demo,
+            narration: None,
             busy: 0,
             busy_ms: 0,
             spinner: 0,
@@ -430,6 +446,12 @@ impl App {
                 let i = Tab::ALL.iter().position(|t| *t == self.tab).unwrap_or(0);
                 self.tab = Tab::ALL[(i + 1) % Tab::ALL.len()];
             }
+            Action::MapView => self.map.plane = self.map.plane.next(self.view.d),
+            Action::TurnLeft => self.map.sphere = self.map.sphere.turned(-MAP_TURN, 0.0),
+            Action::TurnRight => self.map.sphere = self.map.sphere.turned(MAP_TURN, 0.0),
+            Action::TiltUp => self.map.sphere = self.map.sphere.turned(0.0, MAP_TURN),
+            Action::TiltDown => self.map.sphere = self.map.sphere.turned(0.0, -MAP_TURN),
+            Action::NextCondition | Action::NewSeed if self.demo => self.demo_key(action),
             Action::Setup => {
                 self.screen =
                     Screen::Setup(SetupForm::new(&self.scenario, &self.config, &self.view))
@@ -682,27 +704,31 @@ impl App {
     /// Replaces the session with the setup form's configuration.
     fn start_from(&mut self, form: &SetupForm) {
         match form.config(&self.config) {
-            Ok((scenario, config)) => {
-                self.scenario = scenario;
-                self.config = config.clone();
-                // The new session starts exactly as a fresh launch: its own first events
-                // fill the inbox, and it opens with its first person's hand-off card.
-                self.inbox.clear();
-                self.model_emd_now.clear();
-                self.compose = None;
-                self.slate_index = 0;
-                self.typeahead.clear();
-                self.flash = None;
-                self.keyboard = None;
-                self.tab = Tab::Turn;
-                self.screen = Screen::Session;
-                self.restarting = true;
-                self.send(Command::Restart(Box::new((self.scenario.clone(), config))));
-            }
+            Ok((scenario, config)) => self.restart(scenario, config),
             Err(e) => {
                 self.flash(FlashKind::Error, e);
             }
         }
+    }
+
+    /// Replaces the session with a new one on `scenario` with `config`.
+    fn restart(&mut self, scenario: Scenario, config: SessionConfig) {
+        self.scenario = scenario;
+        self.config = config.clone();
+        // The new session starts exactly as a fresh launch: its own first events fill the
+        // inbox, and it opens with its first person's hand-off card.
+        self.inbox.clear();
+        self.model_emd_now.clear();
+        self.compose = None;
+        self.slate_index = 0;
+        self.typeahead.clear();
+        self.flash = None;
+        self.keyboard = None;
+        self.tab = Tab::Turn;
+        self.screen = Screen::Session;
+        self.restarting = true;
+        self.narration = None;
+        self.send(Command::Restart(Box::new((self.scenario.clone(), config))));
     }
 
     /// Statements in the inbox the current viewer may see, newest first.

@@ -2,15 +2,18 @@
 //! seat-private data reaches the panes only through the viewer's [`Visible`].
 //!
 //! * at least 110×32: turn pane and inbox on the left; seats, alignment and model error on
-//!   the right;
+//!   the right, and in demo mode the belief map above the charts;
 //! * at least 60×20 (so 80×24 over SSH): the turn pane is tabbed with the inbox and the
-//!   task card; seats and the two charts share the right column;
+//!   task card and the belief map; seats and the two charts share the right column;
 //! * smaller: a "terminal too small" notice.
+//!
+//! `tomteach demo` adds the "what just happened" line above the body; with `--big` the
+//! body is the belief map and the two charts only.
 
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::Frame;
 
-use super::app::{App, Screen, Visible};
+use super::app::{App, Mode, Screen, Visible};
 use super::panes::{
     banner::Banner,
     charts::AlignmentChart,
@@ -19,6 +22,8 @@ use super::panes::{
     handoff::Handoff,
     help::Help,
     inbox::InboxPane,
+    map::MapPane,
+    narration::Narration,
     roster::Roster,
     setup::SetupPane,
     status::StatusLine,
@@ -60,6 +65,16 @@ pub fn draw(frame: &mut Frame, app: &App) {
             },
             body,
         ),
+        Screen::Session if app.demo => {
+            let [said, rest] =
+                Layout::vertical([Constraint::Length(2), Constraint::Min(0)]).areas(body);
+            frame.render_widget(Narration(app), said);
+            if app.big {
+                draw_big(frame, app, vis, rest);
+            } else {
+                draw_session(frame, app, vis, rest);
+            }
+        }
         Screen::Session => draw_session(frame, app, vis, body),
     }
     if app.help {
@@ -99,13 +114,49 @@ fn draw_session(frame: &mut Frame, app: &App, vis: &Visible, body: Rect) {
     let roster_h = (app.view.seats.len() as u16 + 2)
         .min(right.height / 3)
         .max(3);
-    let [roster, align, emd] = Layout::vertical([
+    let map_h = if wide && app.mode == Mode::Demo {
+        right.height.saturating_sub(roster_h) / 2
+    } else {
+        0
+    };
+    let [roster, map, align, emd] = Layout::vertical([
         Constraint::Length(roster_h),
+        Constraint::Length(map_h),
         Constraint::Fill(1),
         Constraint::Fill(1),
     ])
     .areas(right);
     frame.render_widget(Roster { app, vis }, roster);
+    if map_h > 0 {
+        frame.render_widget(
+            MapPane {
+                app,
+                vis,
+                bordered: true,
+                tag: None,
+            },
+            map,
+        );
+    }
+    frame.render_widget(AlignmentChart(app), align);
+    frame.render_widget(EmdChart { app, vis }, emd);
+}
+
+/// The projector layout (`tomteach demo --big`): the belief map large on the left, the two
+/// charts on the right; the turn pane, the inbox and the seats are left out.
+fn draw_big(frame: &mut Frame, app: &App, vis: &Visible, body: Rect) {
+    let [map, right] =
+        Layout::horizontal([Constraint::Percentage(60), Constraint::Percentage(40)]).areas(body);
+    frame.render_widget(
+        MapPane {
+            app,
+            vis,
+            bordered: true,
+            tag: None,
+        },
+        map,
+    );
+    let [align, emd] = Layout::vertical([Constraint::Fill(1), Constraint::Fill(1)]).areas(right);
     frame.render_widget(AlignmentChart(app), align);
     frame.render_widget(EmdChart { app, vis }, emd);
 }
