@@ -6,11 +6,13 @@
 //! This layer does no I/O and knows nothing of sessions, files or terminals. Every random
 //! function takes its generator explicitly.
 
+pub mod acquisition;
 pub mod belief;
 pub mod cone;
 pub mod error;
 pub mod query;
 pub mod reduction;
+pub mod response;
 pub mod rng;
 pub mod sphere;
 pub mod statement;

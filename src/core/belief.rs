@@ -32,6 +32,7 @@ use serde::{Deserialize, Serialize};
 
 use super::cone::{feasibility, Feasibility};
 use super::error::ModelError;
+use super::response::{log_sigmoid, log_tie};
 use super::rng::{label_hash, mix, rng_from_seed, TeachRng};
 use super::sphere::{normalize, tangent_step, uniform_cloud};
 
@@ -43,6 +44,11 @@ pub enum Likelihood {
     Hard,
     /// Bradley–Terry / softmax with rationality `β`: `P(answer | x) = σ(β a·x)`.
     Soft { beta: f64 },
+    /// A preference under Bradley–Terry with a tie band `τ` ([`super::response`]):
+    /// `P(answer | x) = σ(β (a·x − τ))`.
+    Banded { beta: f64, tie: f64 },
+    /// "About equal" under the same model (symmetric in `a`).
+    Tie { beta: f64, tie: f64 },
 }
 
 impl Likelihood {
@@ -74,6 +80,8 @@ impl Likelihood {
                     -z.exp().ln_1p()
                 }
             }
+            Likelihood::Banded { beta, tie } => log_sigmoid(beta * (s - tie)),
+            Likelihood::Tie { beta, tie } => log_tie(beta, tie, s),
         }
     }
 
@@ -81,6 +89,8 @@ impl Likelihood {
         match self {
             Likelihood::Hard => 1,
             Likelihood::Soft { beta } => mix(2, beta.to_bits()),
+            Likelihood::Banded { beta, tie } => mix(mix(3, beta.to_bits()), tie.to_bits()),
+            Likelihood::Tie { beta, tie } => mix(mix(4, beta.to_bits()), tie.to_bits()),
         }
     }
 }

@@ -50,6 +50,11 @@ fn label(c: Condition) -> &'static str {
         Condition::Uninformed => "Uninformed",
         Condition::Mean => "Mean",
         Condition::Tom2 => "ToM-2",
+        Condition::InfoGain => "info gain",
+        Condition::VolumeRemoval => "volume removal",
+        Condition::Thompson => "Thompson",
+        Condition::Disagreement => "disagreement",
+        Condition::Random => "random",
     }
 }
 

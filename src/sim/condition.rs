@@ -1,10 +1,13 @@
-//! The five experimental conditions of the paper's §6.
+//! The five experimental conditions of the paper's §6, and the other belief-only
+//! acquisition rules ([`crate::core::acquisition`]) as learner-guided conditions beside
+//! EVR.
 
 use std::fmt;
 use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
+use crate::core::acquisition::AcquisitionRule;
 use crate::core::statement::StatementKind;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -22,6 +25,18 @@ pub enum Condition {
     Mean,
     /// As uninformed, plus `u` ToM-2 statements (eq. 6) at the start of each turn.
     Tom2,
+    /// Learner-guided by information gain.
+    #[serde(rename = "info-gain")]
+    InfoGain,
+    /// Learner-guided by expected volume removal.
+    #[serde(rename = "volume-removal")]
+    VolumeRemoval,
+    /// Learner-guided by Thompson sampling (a query splitting two belief samples).
+    Thompson,
+    /// Learner-guided by query-by-committee disagreement.
+    Disagreement,
+    /// Learner-guided by uniformly random queries.
+    Random,
 }
 
 impl Condition {
@@ -33,19 +48,56 @@ impl Condition {
         Condition::Tom2,
     ];
 
+    /// Every condition: the paper's five, then the other learner-guided rules.
+    pub const EVERY: [Condition; 10] = [
+        Condition::Evr,
+        Condition::Ideal,
+        Condition::Uninformed,
+        Condition::Mean,
+        Condition::Tom2,
+        Condition::InfoGain,
+        Condition::VolumeRemoval,
+        Condition::Thompson,
+        Condition::Disagreement,
+        Condition::Random,
+    ];
+
     pub fn name(self) -> &'static str {
         match self {
-            Condition::Evr => "evr",
             Condition::Ideal => "ideal",
             Condition::Uninformed => "uninformed",
             Condition::Mean => "mean",
             Condition::Tom2 => "tom2",
+            c => c.rule().map_or("", AcquisitionRule::name),
         }
+    }
+
+    /// The acquisition rule of a learner-guided condition (`None` when teachers choose).
+    pub fn rule(self) -> Option<AcquisitionRule> {
+        Some(match self {
+            Condition::Evr => AcquisitionRule::Evr,
+            Condition::InfoGain => AcquisitionRule::InfoGain,
+            Condition::VolumeRemoval => AcquisitionRule::VolumeRemoval,
+            Condition::Thompson => AcquisitionRule::Thompson,
+            Condition::Disagreement => AcquisitionRule::Disagreement,
+            Condition::Random => AcquisitionRule::Random,
+            Condition::Ideal | Condition::Uninformed | Condition::Mean | Condition::Tom2 => {
+                return None
+            }
+        })
+    }
+
+    /// The learner-guided condition of a rule.
+    pub fn of_rule(rule: AcquisitionRule) -> Condition {
+        Condition::EVERY
+            .into_iter()
+            .find(|c| c.rule() == Some(rule))
+            .expect("every rule is a condition")
     }
 
     /// Whether teachers choose the queries (and so keep a model of the learner).
     pub fn teacher_guided(self) -> bool {
-        self != Condition::Evr
+        self.rule().is_none()
     }
 
     /// The statement policy of this condition, if it sends statements.
@@ -68,13 +120,40 @@ impl FromStr for Condition {
     type Err = String;
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Condition::ALL
+        Condition::EVERY
             .into_iter()
             .find(|c| c.name() == s)
             .ok_or_else(|| {
+                let names: Vec<&str> = Condition::EVERY.iter().map(|c| c.name()).collect();
                 format!(
-                    "unknown condition '{s}' (expected one of: evr, ideal, uninformed, mean, tom2)"
+                    "unknown condition '{s}' (expected one of: {})",
+                    names.join(", ")
                 )
             })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_parse_and_serialise_alike_and_rules_are_learner_guided() {
+        for c in Condition::EVERY {
+            assert_eq!(c.name().parse::<Condition>(), Ok(c));
+            assert_eq!(
+                serde_json::to_string(&c).unwrap(),
+                format!("\"{}\"", c.name())
+            );
+            if let Some(rule) = c.rule() {
+                assert!(!c.teacher_guided());
+                assert_eq!(Condition::of_rule(rule), c);
+                assert_eq!(rule.name(), c.name());
+            }
+        }
+        assert!(Condition::ALL
+            .iter()
+            .filter(|c| !c.teacher_guided())
+            .eq([&Condition::Evr]));
     }
 }

@@ -58,6 +58,12 @@ fn condition_color(c: Condition) -> RGBColor {
         Condition::Uninformed => PALETTE[1],
         Condition::Mean => PALETTE[4],
         Condition::Tom2 => PALETTE[2],
+        // The other rules are drawn only beside EVR and Ideal (the gap figure).
+        Condition::InfoGain => PALETTE[1],
+        Condition::VolumeRemoval => PALETTE[2],
+        Condition::Thompson => PALETTE[3],
+        Condition::Disagreement => PALETTE[4],
+        Condition::Random => PALETTE[5],
     }
 }
 
@@ -68,6 +74,11 @@ fn condition_label(c: Condition) -> &'static str {
         Condition::Uninformed => "Uninformed",
         Condition::Mean => "Mean-informed",
         Condition::Tom2 => "ToM-2-informed",
+        Condition::InfoGain => "Information gain",
+        Condition::VolumeRemoval => "Volume removal",
+        Condition::Thompson => "Thompson sampling",
+        Condition::Disagreement => "Disagreement",
+        Condition::Random => "Random queries",
     }
 }
 

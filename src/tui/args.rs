@@ -147,7 +147,7 @@ pub struct SessionArgs {
     /// Seats, e.g. `human:Ana,sim,sim,sim` [default: human,sim,sim,sim].
     #[arg(long, value_name = "SPEC", value_parser = parse_seats)]
     pub seats: Option<SeatList>,
-    /// evr | ideal | uninformed | mean | tom2 [default: the scenario's, else tom2].
+    /// evr | ideal | uninformed | mean | tom2, or a learner-guided rule: info-gain | volume-removal | thompson | disagreement | random [default: the scenario's, else tom2].
     #[arg(long, value_name = "COND", value_parser = parse_condition)]
     pub condition: Option<Condition>,
     /// A built-in scenario (table, abstract) or a scenario TOML file [default: table].

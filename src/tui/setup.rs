@@ -109,7 +109,7 @@ impl SetupForm {
         match self.row {
             0 => self.scenario = cycle(self.scenario, self.scenarios.len()),
             1 => {
-                let all = Condition::ALL;
+                let all = Condition::EVERY;
                 let i = all.iter().position(|c| *c == self.condition).unwrap_or(0);
                 self.condition = all[cycle(i, all.len())];
             }

@@ -34,7 +34,12 @@ fn rows(
 
 fn rank(c: Condition) -> f64 {
     match c {
-        Condition::Evr => 0.0,
+        Condition::Evr
+        | Condition::InfoGain
+        | Condition::VolumeRemoval
+        | Condition::Thompson
+        | Condition::Disagreement
+        | Condition::Random => 0.0,
         Condition::Uninformed => 1.0,
         Condition::Mean => 2.0,
         Condition::Tom2 => 3.0,

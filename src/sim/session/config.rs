@@ -7,6 +7,7 @@ use crate::core::belief::{Likelihood, Rejuvenation};
 use crate::core::error::ModelError;
 use crate::core::query::QuerySettings;
 use crate::core::reduction::{emd_memory, EmdPoints};
+use crate::core::response::ResponseModel;
 use crate::core::rng::SeedPath;
 use crate::core::statement::StatementSettings;
 
@@ -261,6 +262,15 @@ impl SessionConfig {
             self.d,
         ));
         beliefs.saturating_add(emd)
+    }
+
+    /// How the learner models a seat's answers (the response model its acquisition rule
+    /// hedges over): a seat's rationality, no tie band.
+    pub fn response_of(&self, seat: &SeatSpec) -> ResponseModel {
+        ResponseModel {
+            rationality: seat.rationality,
+            tie: 0.0,
+        }
     }
 
     /// The round robin these settings play.

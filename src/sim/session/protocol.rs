@@ -5,9 +5,10 @@
 use nalgebra::DVector;
 use rand::RngExt;
 
+use crate::core::acquisition::select;
 use crate::core::belief::{Belief, Constraint};
 use crate::core::error::ModelError;
-use crate::core::query::{select_evr, teacher_slate, Origin, ScoredQuery};
+use crate::core::query::{teacher_slate, Origin, ScoredQuery};
 use crate::core::reduction::{model_error, sampling_floor, EmdPoints};
 use crate::core::rng::TeachRng;
 use crate::core::sphere::uniform_point;
@@ -330,7 +331,23 @@ impl Session {
                 }
             }
         }
-        self.pending = if self.config.condition.teacher_guided() {
+        self.pending = if let Some(rule) = self.config.condition.rule() {
+            let response = self.config.response_of(&self.seats[seat].spec);
+            let query = select(
+                rule,
+                &self.learner,
+                &response,
+                &self.config.query,
+                &mut self.learner_rng,
+            )?;
+            events.push(Event::QueryPosed {
+                round,
+                seat,
+                query: query.clone(),
+                slate_len: 1,
+            });
+            Pending::Answer { seat, query }
+        } else {
             let Seat {
                 model: Some(model),
                 rng,
@@ -349,15 +366,6 @@ impl Session {
                 });
             }
             Pending::Teach { seat, slate }
-        } else {
-            let query = select_evr(&self.learner, &self.config.query, &mut self.learner_rng)?;
-            events.push(Event::QueryPosed {
-                round,
-                seat,
-                query: query.clone(),
-                slate_len: 1,
-            });
-            Pending::Answer { seat, query }
         };
         Ok(())
     }
