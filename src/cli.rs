@@ -9,6 +9,7 @@ use std::sync::Arc;
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
+use crate::core::acquisition::AcquisitionRule;
 use crate::core::reduction::{emd_memory, EmdPoints};
 use crate::core::statement::CandidateSet;
 use crate::persist::paths;
@@ -179,6 +180,10 @@ pub struct SimArgs {
     /// The ToM-2 candidate set: tilted, raw or both [default: tilted].
     #[arg(long, value_name = "SET")]
     pub tom2_candidates: Option<CandidateSet>,
+    /// gap: the belief-only rules to put against Ideal, comma-separated: evr, info-gain,
+    /// volume-removal, thompson, disagreement, random [default: evr].
+    #[arg(long, value_delimiter = ',', value_name = "RULE,..")]
+    pub rules: Option<Vec<AcquisitionRule>>,
     /// Worker threads [default: all cores]; results do not depend on it.
     #[arg(long, value_name = "J", allow_negative_numbers = true, value_parser = Whole::<usize>::new("≥ 1"))]
     pub jobs: Option<usize>,
@@ -223,6 +228,12 @@ impl SimArgs {
         }
         if let Some(c) = self.tom2_candidates {
             s.tom2_candidates = c;
+        }
+        // `all` gives the rules to its gap experiment; another experiment refuses them.
+        if let Some(r) = &self.rules {
+            if experiment == Experiment::Gap || self.experiment != "all" {
+                s.rules = r.clone();
+            }
         }
         Plan::new(experiment, s).map_err(|e| Failure::input(e.to_string()))
     }
@@ -369,9 +380,8 @@ fn check_plan_memory(plan: &Plan, jobs: usize) -> Result<(), Failure> {
 
 /// Figures and `claims.md` for a complete plan.
 fn finish_report(plan: &Plan, outcome: &BatchOutcome, dir: &Path) -> Result<(), Failure> {
-    let gains = crate::sim::gain::first_round_gains(&outcome.rows);
-    let points: Vec<_> = gains.iter().map(|g| g.4).collect();
-    let gap = (plan.experiment == Experiment::Gap).then_some(points.as_slice());
+    let series = crate::sim::gain::gap_points_by_rule(&outcome.rows);
+    let gap = (plan.experiment == Experiment::Gap).then_some(series.as_slice());
     write_figures(plan.experiment, &outcome.summary, gap, dir)
         .map_err(|e| Failure::input(e.to_string()))?;
     let checked = claims::check(plan.experiment, &outcome.rows, &outcome.summary);

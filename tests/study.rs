@@ -21,6 +21,7 @@ fn settings(trials: u64, budgets: Vec<usize>) -> PlanSettings {
         seed: 3,
         emd_points: EmdPoints::Reduced(150),
         tom2_candidates: Default::default(),
+        ..Experiment::Fig2a.defaults()
     }
 }
 

@@ -24,14 +24,15 @@
 //!   early phase `t < d` of the smaller dimension, where Proposition 1 predicts the *ratio*
 //!   of the gains to grow, not their difference.
 //! * **Gap slope** (gap): the log–log slope of the first-round Ideal/EVR gain ratio against
-//!   `d` is positive (Proposition 1 predicts ½), with intervals by the delta method.
+//!   `d` is positive (Proposition 1 predicts ½), with intervals by the delta method; one
+//!   such claim for every other belief-only rule the run holds (Remark 1).
 
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
 use super::condition::Condition;
 use super::experiment::{Experiment, RoundRow};
-use super::gain::{first_round_gains, slope_interval, GapPoint};
+use super::gain::{first_round_gains_against, rules_in, slope_interval, GapPoint};
 use super::report::SummaryRow;
 use super::stats::{Interval, Verdict};
 
@@ -562,17 +563,24 @@ fn p2(data: &Data, rounds: usize) -> Claim {
     }
 }
 
-fn gap_slope(rows: &[RoundRow]) -> Claim {
-    let gains = first_round_gains(rows);
+fn gap_slope(rows: &[RoundRow], rule: Condition) -> Claim {
+    let name = match rule {
+        Condition::Evr => SLOPE.to_string(),
+        c => format!(
+            "Gap ({c}): first-round teacher/rule gain ratio grows with d (slope ½ predicted)"
+        ),
+    };
+    let gains = first_round_gains_against(rows, rule);
     let points: Vec<GapPoint> = gains.iter().map(|g| g.4).collect();
     let Some((slope, lo, hi)) = slope_interval(&points) else {
-        return not_applicable(SLOPE, "needs first-round gains at two dimensions or more");
+        return not_applicable(&name, "needs first-round gains at two dimensions or more");
     };
     let mut detail = String::new();
     for (d, n, gi, ge, p) in &gains {
         let _ = writeln!(
             detail,
-            "- d = {d} (N = {n}): first-round gain Ideal {gi:.4}, EVR {ge:.4}, ratio {:.3} (95% CI [{:.3}, {:.3}], n = {}; √d = {:.3})",
+            "- d = {d} (N = {n}): first-round gain Ideal {gi:.4}, {} {ge:.4}, ratio {:.3} (95% CI [{:.3}, {:.3}], n = {}; √d = {:.3})",
+            label(rule),
             p.ratio,
             p.lo,
             p.hi,
@@ -611,7 +619,7 @@ fn gap_slope(rows: &[RoundRow]) -> Claim {
         );
     }
     Claim {
-        name: SLOPE.into(),
+        name,
         verdict,
         detail,
     }
@@ -625,7 +633,11 @@ pub fn check(experiment: Experiment, rows: &[RoundRow], summary: &[SummaryRow]) 
         Experiment::Fig2a => vec![p1(&data), order(&data), versus(&data), p3_tracking(&data)],
         Experiment::Fig2b => vec![p3_budget(&data)],
         Experiment::Fig2c => vec![p2(&data, rounds)],
-        Experiment::Gap => vec![p2(&data, rounds), gap_slope(rows)],
+        Experiment::Gap => {
+            let rules = rules_in(rows);
+            let slopes = rules.into_iter().map(|c| gap_slope(rows, c));
+            std::iter::once(p2(&data, rounds)).chain(slopes).collect()
+        }
     }
 }
 

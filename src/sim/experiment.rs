@@ -11,13 +11,14 @@
 //! | `fig2a` | the five conditions at d = 20, N = 5000, u = 1 |
 //! | `fig2b` | ToM-2 with u ∈ {0, 1, 2, 4, 6} (u = 0 is uninformed) plus Ideal, d = 20 |
 //! | `fig2c` | EVR and Ideal at (d, N) = (20, 5000) and (40, 10000) |
-//! | `gap`   | EVR and Ideal over d ∈ {10, 20, 40, 80} with N = 250·d (the paper's density), T = 20 |
+//! | `gap`   | EVR and Ideal over d ∈ {10, 20, 40, 80} with N = 250·d (the paper's density), T = 20; `rules` puts other belief-only rules in EVR's place |
 
 use std::fmt;
 use std::str::FromStr;
 
 use serde::{Deserialize, Serialize};
 
+use crate::core::acquisition::AcquisitionRule;
 use crate::core::reduction::EmdPoints;
 use crate::core::statement::CandidateSet;
 
@@ -61,6 +62,7 @@ impl Experiment {
             seed: 0,
             emd_points: EmdPoints::Reduced(500),
             tom2_candidates: CandidateSet::default(),
+            rules: evr_only(),
         };
         match self {
             Experiment::Fig2a => base,
@@ -119,6 +121,18 @@ pub struct PlanSettings {
     /// the default, tilted).
     #[serde(default)]
     pub tom2_candidates: CandidateSet,
+    /// The belief-only rules `gap` runs beside Ideal (written only when not EVR alone, so
+    /// older `plan.json` files read, and are written, as before).
+    #[serde(default = "evr_only", skip_serializing_if = "is_evr_only")]
+    pub rules: Vec<AcquisitionRule>,
+}
+
+fn evr_only() -> Vec<AcquisitionRule> {
+    vec![AcquisitionRule::Evr]
+}
+
+fn is_evr_only(rules: &Vec<AcquisitionRule>) -> bool {
+    *rules == evr_only()
 }
 
 /// One trial of one configuration.
@@ -237,6 +251,20 @@ impl Plan {
                 ),
             ));
         }
+        if settings.rules.is_empty() {
+            return Err(bad("--rules", "needs at least one rule"));
+        }
+        if let Some(r) = settings
+            .rules
+            .iter()
+            .enumerate()
+            .find_map(|(i, r)| settings.rules[..i].contains(r).then_some(r))
+        {
+            return Err(bad("--rules", format!("'{r}' is given twice")));
+        }
+        if experiment != Experiment::Gap && !is_evr_only(&settings.rules) {
+            return Err(bad("--rules", "only the gap experiment takes rules"));
+        }
         if let EmdPoints::Reduced(0) = settings.emd_points {
             return Err(bad("--emd-points", "must be at least 1, or 'full'"));
         }
@@ -261,7 +289,13 @@ impl Plan {
                 .map(|&u| (Condition::Tom2, u))
                 .chain([(Condition::Ideal, 0)])
                 .collect(),
-            Experiment::Fig2c | Experiment::Gap => vec![(Condition::Evr, 0), (Condition::Ideal, 0)],
+            Experiment::Fig2c => vec![(Condition::Evr, 0), (Condition::Ideal, 0)],
+            Experiment::Gap => settings
+                .rules
+                .iter()
+                .map(|&r| (Condition::of_rule(r), 0))
+                .chain([(Condition::Ideal, 0)])
+                .collect(),
         };
         let mut runs = Vec::new();
         for &(d, particles) in &pairs {

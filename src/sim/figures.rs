@@ -8,6 +8,7 @@
 use std::path::Path;
 use std::sync::Once;
 
+use plotters::coord::combinators::WithKeyPoints;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
@@ -237,7 +238,8 @@ struct PanelSpec {
     curves: Vec<Curve>,
     floor: Option<Curve>,
     /// A log–log panel of the gain ratio against `d` instead of curves.
-    gap: Option<Vec<GapPoint>>,
+    /// The gap panel's series: each rule's gain ratio against `d`.
+    gap: Option<Vec<(Condition, Vec<GapPoint>)>>,
 }
 
 impl Figure {
@@ -324,7 +326,7 @@ fn budget_label(r: &SummaryRow) -> String {
 pub fn write_figures(
     experiment: Experiment,
     summary: &[SummaryRow],
-    gap: Option<&[GapPoint]>,
+    gap: Option<&[(Condition, Vec<GapPoint>)]>,
     dir: &Path,
 ) -> Result<Vec<String>, ReportError> {
     let series = series_of(summary);
@@ -390,18 +392,32 @@ pub fn write_figures(
                 v.dedup();
                 v
             };
+            // With several rules, one curve per condition at the largest d, coloured by
+            // rule as in the gap panel; otherwise colour by d, line style by condition
+            // (learner-guided dashed, Ideal solid).
+            let mut rules: Vec<Condition> = summary
+                .iter()
+                .map(|r| r.condition)
+                .filter(|c| !c.teacher_guided())
+                .collect();
+            rules.dedup();
+            let largest = dims.iter().copied().max().unwrap_or(0);
             let align: Vec<Curve> = series
                 .iter()
+                .filter(|rows| rules.len() < 2 || rows[0].d == largest)
                 .map(|rows| {
                     let r = rows[0];
                     let i = dims.iter().position(|&d| d == r.d).unwrap_or(0);
-                    // Colour by d, line style by condition (EVR dashed, Ideal solid).
-                    let color = PALETTE[i % PALETTE.len()];
+                    let color = match (rules.len(), r.condition.teacher_guided()) {
+                        (0 | 1, _) => PALETTE[i % PALETTE.len()],
+                        (_, true) => PALETTE[1],
+                        (_, false) => gap_color(r.condition),
+                    };
                     curve(
                         rows,
                         format!("{}, d = {}", condition_label(r.condition), r.d),
                         color,
-                        r.condition == Condition::Evr,
+                        !r.condition.teacher_guided(),
                         false,
                     )
                 })
@@ -426,32 +442,63 @@ pub fn write_figures(
     Ok(vec![stem.to_string()])
 }
 
-fn gap_panel(points: &[GapPoint]) -> PanelSpec {
+fn gap_panel(series: &[(Condition, Vec<GapPoint>)]) -> PanelSpec {
+    let y_label = match series {
+        [(c, _)] => format!("Ideal / {} first-round gain (log scale)", gap_name(*c)),
+        _ => "Ideal / rule first-round gain (log scale)".into(),
+    };
     PanelSpec {
         legend: SeriesLabelPosition::UpperLeft,
         title: "Teacher advantage against dimension (log–log), 95% CI".into(),
         x_label: "feature dimension d (log scale)".into(),
-        y_label: "Ideal / EVR first-round gain (log scale)".into(),
+        y_label,
         curves: Vec::new(),
         floor: None,
-        gap: Some(points.to_vec()),
+        gap: Some(series.to_vec()),
     }
 }
 
-/// The gain ratio against `d` on log axes labelled in `d` and in the ratio, with the 95%
-/// intervals of `claims.md` as error bars and a √d reference through the first point.
+/// A rule's name in the gap panel.
+fn gap_name(c: Condition) -> &'static str {
+    match c {
+        Condition::Evr => "EVR",
+        c => condition_label(c),
+    }
+}
+
+/// A rule's colour in the gap panel (EVR blue; the √d reference is vermillion).
+fn gap_color(c: Condition) -> RGBColor {
+    let k = Condition::EVERY
+        .into_iter()
+        .filter(|c| !c.teacher_guided())
+        .position(|r| r == c)
+        .unwrap_or(0);
+    PALETTE[[0, 2, 3, 4, 5, 6][k % 6]]
+}
+
+/// Each rule's gain ratio against `d` on log axes labelled in `d` and in the ratio, with
+/// the 95% intervals of `claims.md` as error bars and a √d reference through the first
+/// rule's first point.
 fn draw_gap_panel<DB: DrawingBackend>(
     area: &Panel<DB>,
     p: &PanelSpec,
-    points: &[GapPoint],
+    series: &[(Condition, Vec<GapPoint>)],
 ) -> Result<(), String> {
-    let points: Vec<GapPoint> = points
+    let series: Vec<(Condition, Vec<GapPoint>)> = series
         .iter()
-        .copied()
-        .filter(|q| q.ratio.is_finite() && q.ratio > 0.0)
+        .map(|(c, points)| {
+            let valid = points
+                .iter()
+                .copied()
+                .filter(|q| q.ratio.is_finite() && q.ratio > 0.0)
+                .collect();
+            (*c, valid)
+        })
         .collect();
-    let reference: Vec<(f64, f64)> = points.first().map_or(Vec::new(), |p0| {
-        points
+    let first: &[GapPoint] = series.first().map_or(&[], |s| s.1.as_slice());
+    let points: Vec<GapPoint> = series.iter().flat_map(|s| s.1.iter().copied()).collect();
+    let reference: Vec<(f64, f64)> = first.first().map_or(Vec::new(), |p0| {
+        first
             .iter()
             .map(|q| (q.d as f64, p0.ratio * (q.d as f64 / p0.d as f64).sqrt()))
             .collect()
@@ -519,39 +566,16 @@ fn draw_gap_panel<DB: DrawingBackend>(
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(|e| e.to_string())?;
-    let measured = ShapeStyle::from(&PALETTE[0]).stroke_width(3);
-    chart
-        .draw_series(LineSeries::new(
-            points.iter().map(|q| (q.d as f64, q.ratio)),
-            measured,
-        ))
-        .map_err(|e| e.to_string())?
-        .label("Ideal / EVR first-round gain, 95% CI")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], measured));
-    // Error bars: the interval with caps a few per cent of d wide.
-    let bar = PALETTE[0].stroke_width(2);
-    for q in &points {
-        let Some((lo, hi)) = interval(q) else {
-            continue;
+    // Several rules at one d are set slightly apart so their error bars stay readable.
+    let k = series.len() as f64;
+    for (i, (c, points)) in series.iter().enumerate() {
+        let dodge = if k > 1.0 {
+            1.03f64.powf(i as f64 - (k - 1.0) / 2.0)
+        } else {
+            1.0
         };
-        let d = q.d as f64;
-        for path in [
-            vec![(d, lo), (d, hi)],
-            vec![(d / 1.04, lo), (d * 1.04, lo)],
-            vec![(d / 1.04, hi), (d * 1.04, hi)],
-        ] {
-            chart
-                .draw_series(std::iter::once(PathElement::new(path, bar)))
-                .map_err(|e| e.to_string())?;
-        }
+        draw_gap_series(&mut chart, *c, points, dodge)?;
     }
-    chart
-        .draw_series(
-            points
-                .iter()
-                .map(|q| Circle::new((q.d as f64, q.ratio), 4, PALETTE[0].filled())),
-        )
-        .map_err(|e| e.to_string())?;
     let dashed = ShapeStyle::from(&PALETTE[1]).stroke_width(2);
     chart
         .draw_series(DashedLineSeries::new(reference, 8, 5, dashed))
@@ -569,6 +593,54 @@ fn draw_gap_panel<DB: DrawingBackend>(
         .background_style(WHITE.mix(0.85))
         .border_style(RGBColor(180, 180, 180))
         .draw()
+        .map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+type LogLog = Cartesian2d<WithKeyPoints<LogCoord<f64>>, WithKeyPoints<LogCoord<f64>>>;
+
+/// One rule's ratios: a line through the points, circles, and the intervals as error bars
+/// with caps a few per cent of `d` wide.
+fn draw_gap_series<DB: DrawingBackend>(
+    chart: &mut ChartContext<DB, LogLog>,
+    c: Condition,
+    points: &[GapPoint],
+    dodge: f64,
+) -> Result<(), String> {
+    let color = gap_color(c);
+    let x = |q: &GapPoint| q.d as f64 * dodge;
+    let measured = ShapeStyle::from(&color).stroke_width(3);
+    chart
+        .draw_series(LineSeries::new(
+            points.iter().map(|q| (x(q), q.ratio)),
+            measured,
+        ))
+        .map_err(|e| e.to_string())?
+        .label(format!("Ideal / {} first-round gain, 95% CI", gap_name(c)))
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], measured));
+    let bar = color.stroke_width(2);
+    for q in points {
+        if !(q.lo.is_finite() && q.hi.is_finite() && q.lo > 0.0) {
+            continue;
+        }
+        let (d, lo, hi) = (x(q), q.lo, q.hi);
+        let cap = if dodge == 1.0 { 1.04 } else { 1.012 };
+        for path in [
+            vec![(d, lo), (d, hi)],
+            vec![(d / cap, lo), (d * cap, lo)],
+            vec![(d / cap, hi), (d * cap, hi)],
+        ] {
+            chart
+                .draw_series(std::iter::once(PathElement::new(path, bar)))
+                .map_err(|e| e.to_string())?;
+        }
+    }
+    chart
+        .draw_series(
+            points
+                .iter()
+                .map(|q| Circle::new((x(q), q.ratio), 4, color.filled())),
+        )
         .map_err(|e| e.to_string())?;
     Ok(())
 }

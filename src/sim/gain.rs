@@ -2,7 +2,9 @@
 //! learner's alignment `φ₁ − φ₀`, against one EVR query, at each dimension `d`; their
 //! ratio (predicted to grow like `√d`) with its 95% interval, and the log–log slope of the
 //! ratio against `d` (predicted ½) with its interval. The gap figure draws these numbers
-//! and `claims.md` judges them, so both come from here.
+//! and `claims.md` judges them, so both come from here. Every belief-only rule
+//! ([`crate::core::acquisition`]) a run holds is measured against Ideal the same way
+//! ([`first_round_gains_against`]).
 
 use std::collections::BTreeMap;
 
@@ -29,11 +31,42 @@ pub struct GapPoint {
 /// the prior, so the interval is the delta method's on `log ratio` with the paired
 /// covariance, `t_{0.975, n−1}` wide.
 pub fn first_round_gains(rows: &[RoundRow]) -> Vec<(usize, usize, f64, f64, GapPoint)> {
+    first_round_gains_against(rows, Condition::Evr)
+}
+
+/// The learner-guided conditions (acquisition rules) the rows hold, in
+/// [`Condition::EVERY`] order.
+pub fn rules_in(rows: &[RoundRow]) -> Vec<Condition> {
+    Condition::EVERY
+        .into_iter()
+        .filter(|c| c.rule().is_some() && rows.iter().any(|r| r.condition == *c))
+        .collect()
+}
+
+/// The gap points of every rule the rows hold ([`rules_in`]), each against Ideal.
+pub fn gap_points_by_rule(rows: &[RoundRow]) -> Vec<(Condition, Vec<GapPoint>)> {
+    rules_in(rows)
+        .into_iter()
+        .map(|c| {
+            let points = first_round_gains_against(rows, c)
+                .iter()
+                .map(|g| g.4)
+                .collect();
+            (c, points)
+        })
+        .collect()
+}
+
+/// As [`first_round_gains`], with the learner-guided condition `rule` in EVR's place.
+pub fn first_round_gains_against(
+    rows: &[RoundRow],
+    rule: Condition,
+) -> Vec<(usize, usize, f64, f64, GapPoint)> {
     let mut start: BTreeMap<(usize, usize, Condition, u64), f64> = BTreeMap::new();
     for r in rows.iter().filter(|r| r.round == 0) {
         start.insert((r.d, r.particles, r.condition, r.trial), r.alignment);
     }
-    // (d, N) → trial → (Ideal gain, EVR gain).
+    // (d, N) → trial → (Ideal gain, the rule's gain).
     type Gains = BTreeMap<u64, (Option<f64>, Option<f64>)>;
     let mut gains: BTreeMap<(usize, usize), Gains> = BTreeMap::new();
     for r in rows.iter().filter(|r| r.round == 1) {
@@ -45,10 +78,10 @@ pub fn first_round_gains(rows: &[RoundRow]) -> Vec<(usize, usize, f64, f64, GapP
             .or_default()
             .entry(r.trial)
             .or_default();
-        match r.condition {
-            Condition::Ideal => e.0 = Some(r.alignment - a0),
-            Condition::Evr => e.1 = Some(r.alignment - a0),
-            _ => {}
+        if r.condition == Condition::Ideal {
+            e.0 = Some(r.alignment - a0);
+        } else if r.condition == rule {
+            e.1 = Some(r.alignment - a0);
         }
     }
     let mut out = Vec::new();
@@ -188,5 +221,36 @@ mod tests {
         assert_eq!(log_log_slope(&points), Some(slope));
         // One dimension has no slope.
         assert!(slope_interval(&points[..1]).is_none());
+    }
+
+    /// Each rule is measured against Ideal on its own: a rule with twice EVR's gain has
+    /// half the ratio, and the same slope.
+    #[test]
+    fn every_rule_has_its_own_ratio_against_ideal() {
+        let mut all = rows(&[10, 20, 40], 4);
+        let extra: Vec<RoundRow> = all
+            .iter()
+            .filter(|r| r.condition == Condition::Evr)
+            .map(|r| RoundRow {
+                condition: Condition::InfoGain,
+                alignment: 0.05 + 2.0 * (r.alignment - 0.05),
+                ..r.clone()
+            })
+            .collect();
+        all.extend(extra);
+        assert_eq!(rules_in(&all), vec![Condition::Evr, Condition::InfoGain]);
+        let series = gap_points_by_rule(&all);
+        assert_eq!(series.len(), 2);
+        for (evr, info) in series[0].1.iter().zip(&series[1].1) {
+            assert!(
+                (evr.ratio - 2.0 * info.ratio).abs() < 1e-9,
+                "{evr:?} {info:?}"
+            );
+        }
+        let (a, b) = (
+            log_log_slope(&series[0].1).unwrap(),
+            log_log_slope(&series[1].1).unwrap(),
+        );
+        assert!((a - 0.5).abs() < 1e-9 && (b - 0.5).abs() < 1e-9, "{a} {b}");
     }
 }
