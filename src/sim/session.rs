@@ -50,7 +50,7 @@ mod turns;
 mod view;
 
 pub use config::{
-    MetricScope, SeatKind, SeatSpec, SessionConfig, SessionError, Setting,
+    MetricScope, SeatKind, SeatSpec, SessionConfig, SessionError, Setting, SimulatedTeacher,
     DEFAULT_HUMAN_RATIONALITY, MAX_BUDGET, MAX_ROUNDS_PER_TURN, MAX_SEATS, MIN_PARTICLES_PER_DIM,
 };
 pub use event::{

@@ -87,6 +87,68 @@ pub struct SessionConfig {
     /// [`DEFAULT_HUMAN_RATIONALITY`].
     #[serde(default = "default_human_rationality")]
     pub human_rationality: Option<f64>,
+    /// How simulated seats answer; noiseless (the paper's) unless set, and then not
+    /// written, so saves read and write as before.
+    #[serde(default, skip_serializing_if = "SimulatedTeacher::is_noiseless")]
+    pub teacher: SimulatedTeacher,
+}
+
+/// A simulated teacher that makes mistakes: it answers by the response model
+/// ([`crate::core::response`]) with rationality `β` (`None`: noiseless) and tie band `τ`
+/// ("about equal" when `|a·x*|` is inside it, for a rational teacher), after skipping the
+/// query (no answer, as a person's can't-tell) with probability `skip`. The learner and the
+/// teacher's model absorb its answers with the same model's likelihoods
+/// ([`SessionConfig::likelihood`]), so a mistake dents a belief and never collapses it.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct SimulatedTeacher {
+    pub rationality: Option<f64>,
+    #[serde(default)]
+    pub tie: f64,
+    #[serde(default)]
+    pub skip: f64,
+}
+
+impl SimulatedTeacher {
+    pub fn is_noiseless(&self) -> bool {
+        *self == SimulatedTeacher::default()
+    }
+
+    pub fn response(&self) -> ResponseModel {
+        ResponseModel {
+            rationality: self.rationality,
+            tie: self.tie,
+        }
+    }
+
+    /// The first problem with these settings, as (setting, message).
+    pub fn check(&self) -> Result<(), (&'static str, String)> {
+        if let Some(b) = self.rationality {
+            Likelihood::soft(b).map_err(|e| ("rationality", e.to_string()))?;
+        }
+        if !(self.tie.is_finite() && (0.0..1.0).contains(&self.tie)) {
+            return Err((
+                "tie",
+                format!("a tie band is from 0 to below 1 (got {})", self.tie),
+            ));
+        }
+        if !(self.skip.is_finite() && (0.0..1.0).contains(&self.skip)) {
+            return Err((
+                "skip",
+                format!(
+                    "a skip probability is from 0 to below 1 (got {})",
+                    self.skip
+                ),
+            ));
+        }
+        if self.tie > 0.0 && self.rationality.is_none() {
+            return Err((
+                "tie",
+                "a tie band needs a finite rationality: a noiseless \"about equal\" confines                  the belief to a slab |a·x| < τ, which no halfspace cut can hold"
+                    .into(),
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// The rationality `β` of a person's answers unless the settings say otherwise.
@@ -173,6 +235,7 @@ impl SessionConfig {
             rejuvenation: Rejuvenation::default(),
             metric_scope: MetricScope::AllSeats,
             human_rationality: default_human_rationality(),
+            teacher: SimulatedTeacher::default(),
         }
     }
 
@@ -214,6 +277,9 @@ impl SessionConfig {
         if let Some(b) = self.human_rationality {
             Likelihood::soft(b)?;
         }
+        self.teacher
+            .check()
+            .map_err(|(what, message)| SessionError::Teacher { what, message })?;
         if let Some(target) = &self.target {
             if target.len() != self.d {
                 return Err(ModelError::Length {
@@ -265,12 +331,43 @@ impl SessionConfig {
     }
 
     /// How the learner models a seat's answers (the response model its acquisition rule
-    /// hedges over): a seat's rationality, no tie band.
+    /// hedges over): a person's rationality without a tie band, or the simulated teacher's
+    /// model.
     pub fn response_of(&self, seat: &SeatSpec) -> ResponseModel {
-        ResponseModel {
-            rationality: seat.rationality,
-            tie: 0.0,
+        match seat.kind {
+            SeatKind::Simulated if !self.teacher.is_noiseless() => self.teacher.response(),
+            _ => ResponseModel {
+                rationality: seat.rationality,
+                tie: 0.0,
+            },
         }
+    }
+
+    /// The likelihood a seat's answer is absorbed with: the constraint is oriented by the
+    /// answer (for "about equal", either way), and its likelihood is the response
+    /// model's `P(answer | x)`: a hard cut for a noiseless teacher, `σ(β a·x)`
+    /// without a band, `σ(β(a·x − τ))` and the tie's with one.
+    pub fn likelihood(&self, seat: &SeatSpec, tie: bool) -> Result<Likelihood, SessionError> {
+        let response = self.response_of(seat);
+        Ok(match (response.rationality, response.tie > 0.0, tie) {
+            (None, false, false) => Likelihood::Hard,
+            (Some(beta), false, false) => Likelihood::soft(beta)?,
+            (Some(beta), true, false) => Likelihood::Banded {
+                beta: Likelihood::soft(beta).map(|_| beta)?,
+                tie: response.tie,
+            },
+            (Some(beta), true, true) => Likelihood::Tie {
+                beta: Likelihood::soft(beta).map(|_| beta)?,
+                tie: response.tie,
+            },
+            _ => {
+                return Err(SessionError::Teacher {
+                    what: "tie",
+                    message: "an \"about equal\" answer needs a finite rationality and a tie band"
+                        .into(),
+                })
+            }
+        })
     }
 
     /// The round robin these settings play.
@@ -307,6 +404,8 @@ pub enum SessionError {
     },
     #[error("at least 10·d = {min} particles are needed for d = {d} (got {got})")]
     TooFewParticles { d: usize, min: usize, got: usize },
+    #[error("simulated teacher's {what}: {message}")]
+    Teacher { what: &'static str, message: String },
     #[error("seat {0} has an empty name")]
     SeatName(usize),
     #[error("no seat {0} (seats are numbered from 1)")]

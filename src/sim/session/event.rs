@@ -17,8 +17,11 @@ use super::config::SeatKind;
 pub enum Preference {
     A,
     B,
-    /// No constraint; logged.
+    /// No constraint; logged. A simulated teacher that skips answers this.
     CantTell,
+    /// "About equal": a simulated teacher with a tie band
+    /// ([`super::config::SimulatedTeacher`]); absorbed with the tie's likelihood.
+    AboutEqual,
 }
 
 /// What the session needs next.

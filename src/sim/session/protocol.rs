@@ -188,8 +188,12 @@ impl Session {
     /// Gives the pending step its response; returns the events that followed, up to and
     /// including the preparation of the next round.
     pub fn submit(&mut self, response: Response) -> Result<Vec<Event>, SessionError> {
+        let response_is_simulated = matches!(response, Response::Simulated);
         let round = self.round;
-        let answer = self.answer_of(response)?;
+        let mut answer = self.answer_of(response)?;
+        if response_is_simulated {
+            self.noisy(&mut answer);
+        }
         let seat = answer.seat;
         let mut events = Vec::new();
         let removed = self.apply_answer(round, answer, &mut events)?;
@@ -255,6 +259,32 @@ impl Session {
         }
     }
 
+    /// A noisy simulated teacher's answer ([`super::config::SimulatedTeacher`]), drawn
+    /// from its seat's generator: it skips with probability `skip`, else answers by the
+    /// response model at `s = a·x*`. A noiseless teacher draws nothing.
+    fn noisy(&mut self, answer: &mut Answer) {
+        let teacher = self.config.teacher;
+        if teacher.is_noiseless() || self.seats[answer.seat].spec.kind != SeatKind::Simulated {
+            return;
+        }
+        let rng = &mut self.seats[answer.seat].rng;
+        if teacher.skip > 0.0 && rng.random::<f64>() < teacher.skip {
+            answer.preference = Preference::CantTell;
+            return;
+        }
+        let p = teacher
+            .response()
+            .probabilities(answer.direction.dot(&self.target));
+        let u: f64 = rng.random::<f64>();
+        answer.preference = if u < p[0] {
+            Preference::A
+        } else if u < p[0] + p[1] {
+            Preference::B
+        } else {
+            Preference::AboutEqual
+        };
+    }
+
     /// Records the answer and applies the constraint it orients to the learner and, in the
     /// teacher conditions but `ideal`, to the answering seat's model. Returns the removed
     /// mass `V(a)` on the learner (`None` for can't-tell).
@@ -266,8 +296,16 @@ impl Session {
     ) -> Result<Option<f64>, SessionError> {
         let seat = answer.seat;
         let kind = self.seats[seat].spec.kind;
-        let likelihood = self.seats[seat].spec.likelihood()?;
+        let tie = answer.preference == Preference::AboutEqual;
         let oriented = answer.oriented();
+        let agrees = oriented.as_ref().map(|a| {
+            let s = a.dot(&self.target);
+            if tie {
+                s.abs() < self.config.teacher.tie
+            } else {
+                s >= 0.0
+            }
+        });
         events.push(Event::Answered {
             round,
             seat,
@@ -275,12 +313,13 @@ impl Session {
             preference: answer.preference,
             origin: answer.origin,
             direction: oriented.clone(),
-            agrees_with_target: oriented.as_ref().map(|a| a.dot(&self.target) >= 0.0),
+            agrees_with_target: agrees,
             response_ms: answer.response_ms,
         });
         let Some(a) = oriented else {
             return Ok(None);
         };
+        let likelihood = self.config.likelihood(&self.seats[seat].spec, tie)?;
         let constraint = Constraint::new(a, likelihood)?;
         let removed = self.learner.removed_mass(&constraint.direction);
         let outcome = self.learner.absorb(&constraint)?;
@@ -524,10 +563,11 @@ struct Answer {
 }
 
 impl Answer {
-    /// The constraint's direction as the answer orients it (`None` for can't-tell).
+    /// The constraint's direction as the answer orients it (`None` for can't-tell; the
+    /// query's own for "about equal", which has no side).
     fn oriented(&self) -> Option<DVector<f64>> {
         match self.preference {
-            Preference::A => Some(self.direction.clone()),
+            Preference::A | Preference::AboutEqual => Some(self.direction.clone()),
             Preference::B => Some(-&self.direction),
             Preference::CantTell => None,
         }

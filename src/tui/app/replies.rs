@@ -137,6 +137,7 @@ impl App {
                         Preference::A => "A",
                         Preference::B => "B",
                         Preference::CantTell => "can't tell",
+                        Preference::AboutEqual => "about equal",
                     };
                     let mut text = format!("round {round}: {name} answered {answer}");
                     let mut kind = FlashKind::Info;
