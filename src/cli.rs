@@ -152,7 +152,7 @@ pub struct PlayArgs {
     after_help = "Examples:\n  tomteach sim fig2a --out results/fig2a\n  tomteach sim gap --trials 20 --out results/gap\n  tomteach sim fig2a --shard 1/4 --out shard1   (… then: tomteach sim merge shard1 shard2 shard3 shard4 --out fig2a)"
 )]
 pub struct SimArgs {
-    /// fig2a | fig2b | fig2c | gap | all | merge
+    /// fig2a | fig2b | fig2c | gap | noise | all | merge
     pub experiment: String,
     /// With `merge`: the shard directories to combine.
     pub dirs: Vec<PathBuf>,
@@ -184,6 +184,29 @@ pub struct SimArgs {
     /// volume-removal, thompson, disagreement, random [default: evr].
     #[arg(long, value_delimiter = ',', value_name = "RULE,..")]
     pub rules: Option<Vec<AcquisitionRule>>,
+    /// The simulated teachers' rationality β, or 'inf' (noiseless); a list sweeps (noise)
+    /// [default: inf; noise: inf,20,10,5,2,1]. A person's β is the console's --rationality.
+    #[arg(long, value_delimiter = ',', value_name = "β|inf,..", value_parser = parse_teacher_beta)]
+    pub teacher_rationality: Option<Vec<Option<f64>>>,
+    /// The simulated teachers' tie band τ from 0 to below 1: they answer "about equal" when
+    /// |a·x*| is inside it (needs a finite β: a sweep leaves out inf with a band); a list
+    /// sweeps (noise) [default: 0].
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "τ,..",
+        allow_negative_numbers = true
+    )]
+    pub teacher_tie: Option<Vec<f64>>,
+    /// The probability from 0 to below 1 that a simulated teacher skips a query; a list
+    /// sweeps (noise) [default: 0].
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "P,..",
+        allow_negative_numbers = true
+    )]
+    pub teacher_skip: Option<Vec<f64>>,
     /// Worker threads [default: all cores]; results do not depend on it.
     #[arg(long, value_name = "J", allow_negative_numbers = true, value_parser = Whole::<usize>::new("≥ 1"))]
     pub jobs: Option<usize>,
@@ -229,6 +252,15 @@ impl SimArgs {
         if let Some(c) = self.tom2_candidates {
             s.tom2_candidates = c;
         }
+        if let Some(b) = &self.teacher_rationality {
+            s.teacher_rationality = b.clone();
+        }
+        if let Some(t) = &self.teacher_tie {
+            s.teacher_tie = t.clone();
+        }
+        if let Some(p) = &self.teacher_skip {
+            s.teacher_skip = p.clone();
+        }
         // `all` gives the rules to its gap experiment; another experiment refuses them.
         if let Some(r) = &self.rules {
             if experiment == Experiment::Gap || self.experiment != "all" {
@@ -236,6 +268,17 @@ impl SimArgs {
             }
         }
         Plan::new(experiment, s).map_err(|e| Failure::input(e.to_string()))
+    }
+}
+
+/// A simulated teacher's `β`: a positive number, or `inf` for the noiseless teacher.
+fn parse_teacher_beta(s: &str) -> Result<Option<f64>, String> {
+    if s == "inf" {
+        return Ok(None);
+    }
+    match s.parse::<f64>() {
+        Ok(b) if b.is_finite() && b > 0.0 => Ok(Some(b)),
+        _ => Err(format!("'{s}' is neither a positive number nor 'inf'")),
     }
 }
 
@@ -384,7 +427,10 @@ fn finish_report(plan: &Plan, outcome: &BatchOutcome, dir: &Path) -> Result<(), 
     let gap = (plan.experiment == Experiment::Gap).then_some(series.as_slice());
     write_figures(plan.experiment, &outcome.summary, gap, dir)
         .map_err(|e| Failure::input(e.to_string()))?;
-    let checked = claims::check(plan.experiment, &outcome.rows, &outcome.summary);
+    let checked = match plan.experiment {
+        Experiment::Noise => crate::sim::noise::check(&outcome.rows),
+        e => claims::check(e, &outcome.rows, &outcome.summary),
+    };
     let s = &plan.settings;
     let header = format!(
         "Settings: {} trials, d = {:?}, N = {:?}, T = {}, u = {:?}, seed {}, EMD points {:?}. \
@@ -399,6 +445,22 @@ fn finish_report(plan: &Plan, outcome: &BatchOutcome, dir: &Path) -> Result<(), 
         plan.experiment,
         plan.experiment
     );
+    let header = if plan.names_teachers() {
+        let teachers: Vec<String> = s
+            .teachers()
+            .iter()
+            .map(|t| {
+                crate::sim::noise::teacher_label(&[
+                    t.rationality.unwrap_or(f64::INFINITY),
+                    t.tie,
+                    t.skip,
+                ])
+            })
+            .collect();
+        format!("{header} Simulated teachers: {}.", teachers.join("; "))
+    } else {
+        header
+    };
     let md = claims::markdown(plan.experiment, &header, &checked);
     write_atomic(&dir.join("claims.md"), md.as_bytes()).map_err(|e| Failure::input(e.to_string()))
 }

@@ -10,6 +10,7 @@ pub mod condition;
 pub mod experiment;
 pub mod figures;
 pub mod gain;
+pub mod noise;
 pub mod report;
 pub mod scenario;
 pub mod session;

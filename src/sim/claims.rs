@@ -149,7 +149,7 @@ fn rounds_of(t: &Trials) -> Vec<usize> {
 
 /// One line of a comparison: its interval, verdict and, when undecided, the trials a
 /// decision would take.
-fn line(what: &str, i: &Interval) -> String {
+pub(crate) fn line(what: &str, i: &Interval) -> String {
     let v = i.verdict();
     let mut s = format!("- {what}: {} → {}", i.describe(), v.label());
     if v == Verdict::Inconclusive {
@@ -633,6 +633,8 @@ pub fn check(experiment: Experiment, rows: &[RoundRow], summary: &[SummaryRow]) 
         Experiment::Fig2a => vec![p1(&data), order(&data), versus(&data), p3_tracking(&data)],
         Experiment::Fig2b => vec![p3_budget(&data)],
         Experiment::Fig2c => vec![p2(&data, rounds)],
+        // The noise sweep's claims are `sim::noise`'s.
+        Experiment::Noise => Vec::new(),
         Experiment::Gap => {
             let rules = rules_in(rows);
             let slopes = rules.into_iter().map(|c| gap_slope(rows, c));

@@ -12,6 +12,12 @@
 //! | `fig2b` | ToM-2 with u ∈ {0, 1, 2, 4, 6} (u = 0 is uninformed) plus Ideal, d = 20 |
 //! | `fig2c` | EVR and Ideal at (d, N) = (20, 5000) and (40, 10000) |
 //! | `gap`   | EVR and Ideal over d ∈ {10, 20, 40, 80} with N = 250·d (the paper's density), T = 20; `rules` puts other belief-only rules in EVR's place |
+//! | `noise` | the five conditions with simulated teachers of rationality β ∈ {∞, 20, 10, 5, 2, 1} (× tie bands × skip probabilities), d = 10, N = 2500, T = 20 |
+//!
+//! A plan's teachers are every combination of its `teacher_rationality`, `teacher_tie` and
+//! `teacher_skip` lists ([`SimulatedTeacher`]); only `noise` sweeps them, the others take
+//! one teacher for every run. Each teacher's runs share the seeds, targets and priors of
+//! the others, so the noise levels are compared trial by trial.
 
 use std::fmt;
 use std::str::FromStr;
@@ -23,7 +29,7 @@ use crate::core::reduction::EmdPoints;
 use crate::core::statement::CandidateSet;
 
 use super::condition::Condition;
-use super::session::{MetricScope, Session, SessionConfig, SessionError};
+use super::session::{MetricScope, Session, SessionConfig, SessionError, SimulatedTeacher};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -32,14 +38,25 @@ pub enum Experiment {
     Fig2b,
     Fig2c,
     Gap,
+    Noise,
 }
 
 impl Experiment {
+    /// The experiments `sim all` runs: the paper's figures and the gap sweep.
     pub const ALL: [Experiment; 4] = [
         Experiment::Fig2a,
         Experiment::Fig2b,
         Experiment::Fig2c,
         Experiment::Gap,
+    ];
+
+    /// Every experiment: [`Experiment::ALL`] and the noise sweep.
+    pub const EVERY: [Experiment; 5] = [
+        Experiment::Fig2a,
+        Experiment::Fig2b,
+        Experiment::Fig2c,
+        Experiment::Gap,
+        Experiment::Noise,
     ];
 
     pub fn name(self) -> &'static str {
@@ -48,6 +65,7 @@ impl Experiment {
             Experiment::Fig2b => "fig2b",
             Experiment::Fig2c => "fig2c",
             Experiment::Gap => "gap",
+            Experiment::Noise => "noise",
         }
     }
 
@@ -63,6 +81,9 @@ impl Experiment {
             emd_points: EmdPoints::Reduced(500),
             tom2_candidates: CandidateSet::default(),
             rules: evr_only(),
+            teacher_rationality: noiseless(),
+            teacher_tie: zero(),
+            teacher_skip: zero(),
         };
         match self {
             Experiment::Fig2a => base,
@@ -83,6 +104,20 @@ impl Experiment {
                 rounds: 20,
                 ..base
             },
+            Experiment::Noise => PlanSettings {
+                dims: vec![10],
+                particles: vec![2500],
+                rounds: 20,
+                teacher_rationality: vec![
+                    None,
+                    Some(20.0),
+                    Some(10.0),
+                    Some(5.0),
+                    Some(2.0),
+                    Some(1.0),
+                ],
+                ..base
+            },
         }
     }
 }
@@ -97,18 +132,20 @@ impl FromStr for Experiment {
     type Err = String;
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
-        Experiment::ALL
+        Experiment::EVERY
             .into_iter()
             .find(|e| e.name() == s)
             .ok_or_else(|| {
-                format!("unknown experiment '{s}' (expected fig2a, fig2b, fig2c, gap or all)")
+                format!(
+                    "unknown experiment '{s}' (expected fig2a, fig2b, fig2c, gap, noise or all)"
+                )
             })
     }
 }
 
 /// The settings a researcher can change. `particles` pairs with `dims` element by element
 /// (one value applies to every `d`).
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlanSettings {
     pub trials: u64,
     pub dims: Vec<usize>,
@@ -125,6 +162,54 @@ pub struct PlanSettings {
     /// older `plan.json` files read, and are written, as before).
     #[serde(default = "evr_only", skip_serializing_if = "is_evr_only")]
     pub rules: Vec<AcquisitionRule>,
+    /// The simulated teachers' rationalities `β` (`None`: noiseless), tie bands and skip
+    /// probabilities; the plan's teachers are every combination (written only when not
+    /// the paper's noiseless teacher alone).
+    #[serde(default = "noiseless", skip_serializing_if = "is_noiseless")]
+    pub teacher_rationality: Vec<Option<f64>>,
+    #[serde(default = "zero", skip_serializing_if = "is_zero")]
+    pub teacher_tie: Vec<f64>,
+    #[serde(default = "zero", skip_serializing_if = "is_zero")]
+    pub teacher_skip: Vec<f64>,
+}
+
+impl PlanSettings {
+    /// Every combination of the teacher lists, rationality slowest; the noiseless teacher
+    /// (`β = ∞`) takes no tie band, so its combinations with a band are left out.
+    pub fn teachers(&self) -> Vec<SimulatedTeacher> {
+        let mut out = Vec::new();
+        for &rationality in &self.teacher_rationality {
+            for &tie in &self.teacher_tie {
+                if rationality.is_none() && tie != 0.0 {
+                    continue;
+                }
+                for &skip in &self.teacher_skip {
+                    out.push(SimulatedTeacher {
+                        rationality,
+                        tie,
+                        skip,
+                    });
+                }
+            }
+        }
+        out
+    }
+}
+
+fn noiseless() -> Vec<Option<f64>> {
+    vec![None]
+}
+
+fn is_noiseless(v: &Vec<Option<f64>>) -> bool {
+    *v == noiseless()
+}
+
+fn zero() -> Vec<f64> {
+    vec![0.0]
+}
+
+fn is_zero(v: &Vec<f64>) -> bool {
+    *v == zero()
 }
 
 fn evr_only() -> Vec<AcquisitionRule> {
@@ -144,13 +229,20 @@ pub struct Run {
     pub particles: usize,
     pub budget: usize,
     pub trial: u64,
+    /// The run's simulated teacher: its place in [`PlanSettings::teachers`].
+    #[serde(default)]
+    pub teacher: usize,
 }
 
 impl Run {
     /// A file-name-safe key, unique within a plan.
     pub fn key(&self) -> String {
+        let teacher = match self.teacher {
+            0 => String::new(),
+            k => format!("-k{k}"),
+        };
         format!(
-            "{}-{}-d{}-n{}-u{}-t{}",
+            "{}-{}-d{}-n{}-u{}{teacher}-t{}",
             self.experiment, self.condition, self.d, self.particles, self.budget, self.trial
         )
     }
@@ -265,12 +357,45 @@ impl Plan {
         if experiment != Experiment::Gap && !is_evr_only(&settings.rules) {
             return Err(bad("--rules", "only the gap experiment takes rules"));
         }
+        for (flag, len) in [
+            ("--teacher-rationality", settings.teacher_rationality.len()),
+            ("--teacher-tie", settings.teacher_tie.len()),
+            ("--teacher-skip", settings.teacher_skip.len()),
+        ] {
+            if len == 0 {
+                return Err(bad(flag, "needs at least one value"));
+            }
+            if len > 1 && experiment != Experiment::Noise {
+                return Err(bad(
+                    flag,
+                    "only the noise experiment sweeps teachers; give one value",
+                ));
+            }
+        }
+        if settings.teachers().is_empty() {
+            let e = SimulatedTeacher {
+                tie: settings.teacher_tie[0],
+                ..SimulatedTeacher::default()
+            };
+            let message = e.check().err().map(|e| e.1).unwrap_or_default();
+            return Err(bad("--teacher-tie", message));
+        }
+        for t in settings.teachers() {
+            t.check().map_err(|(what, message)| {
+                let flag = match what {
+                    "rationality" => "--teacher-rationality",
+                    "skip" => "--teacher-skip",
+                    _ => "--teacher-tie",
+                };
+                bad(flag, message)
+            })?;
+        }
         if let EmdPoints::Reduced(0) = settings.emd_points {
             return Err(bad("--emd-points", "must be at least 1, or 'full'"));
         }
         // Configurations: (condition, budget) per experiment, over every (d, N).
         let configs: Vec<(Condition, usize)> = match experiment {
-            Experiment::Fig2a => Condition::ALL
+            Experiment::Fig2a | Experiment::Noise => Condition::ALL
                 .into_iter()
                 .map(|c| {
                     (
@@ -299,16 +424,19 @@ impl Plan {
         };
         let mut runs = Vec::new();
         for &(d, particles) in &pairs {
-            for &(condition, budget) in &configs {
-                for trial in 0..settings.trials {
-                    runs.push(Run {
-                        experiment,
-                        condition,
-                        d,
-                        particles,
-                        budget,
-                        trial,
-                    });
+            for teacher in 0..settings.teachers().len() {
+                for &(condition, budget) in &configs {
+                    for trial in 0..settings.trials {
+                        runs.push(Run {
+                            experiment,
+                            condition,
+                            d,
+                            particles,
+                            budget,
+                            trial,
+                            teacher,
+                        });
+                    }
                 }
             }
         }
@@ -334,13 +462,31 @@ impl Plan {
             ..SessionConfig::paper(run.condition)
         };
         config.statement.candidate_set = self.settings.tom2_candidates;
+        config.teacher = self.teacher_of(run);
         config
+    }
+
+    fn teacher_of(&self, run: &Run) -> SimulatedTeacher {
+        self.settings
+            .teachers()
+            .get(run.teacher)
+            .copied()
+            .unwrap_or_default()
+    }
+
+    /// Whether `rounds.csv` names each row's teacher: in the noise experiment, and
+    /// wherever the teacher is not the paper's noiseless one.
+    pub fn names_teachers(&self) -> bool {
+        self.experiment == Experiment::Noise
+            || self.settings.teachers() != [SimulatedTeacher::default()]
     }
 
     /// Plays one run to the end and returns its rows, round 0 first.
     pub fn play(&self, run: &Run) -> Result<Vec<RoundRow>, SessionError> {
         let mut session = Session::new(self.session_config(run))?;
         session.run_simulated()?;
+        let teacher = self.teacher_of(run);
+        let named = |v: f64| self.names_teachers().then_some(v);
         Ok(session
             .metrics()
             .iter()
@@ -364,6 +510,9 @@ impl Plan {
                     resamples: m.resamples,
                     regenerations: m.regenerations,
                     rejected: m.rejected,
+                    teacher_rationality: named(teacher.rationality.unwrap_or(f64::INFINITY)),
+                    teacher_tie: named(teacher.tie),
+                    teacher_skip: named(teacher.skip),
                 }
             })
             .collect())
@@ -396,6 +545,14 @@ pub struct RoundRow {
     pub resamples: u64,
     pub regenerations: u64,
     pub rejected: u64,
+    /// The simulated teacher's `β` (`inf`: noiseless), tie band and skip probability;
+    /// columns only where [`Plan::names_teachers`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub teacher_rationality: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub teacher_tie: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub teacher_skip: Option<f64>,
 }
 
 #[cfg(test)]
@@ -427,6 +584,9 @@ impl RoundRow {
             resamples: 0,
             regenerations: 0,
             rejected: 0,
+            teacher_rationality: None,
+            teacher_tie: None,
+            teacher_skip: None,
         }
     }
 }

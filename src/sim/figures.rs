@@ -16,6 +16,7 @@ use plotters::style::FontStyle;
 use super::condition::Condition;
 use super::experiment::Experiment;
 use super::gain::GapPoint;
+use super::noise::{in_order, teacher_label, Teacher};
 use super::report::{ReportError, SummaryRow};
 
 /// Okabe & Ito (2008), colour-blind-safe.
@@ -131,6 +132,8 @@ fn draw_panel<DB: DrawingBackend>(area: &Panel<DB>, p: &PanelSpec) -> Result<(),
     let mut chart = ChartBuilder::on(area)
         .caption(title, ("sans-serif", 22).into_font())
         .margin(12)
+        // Room for the last named tick to be centred on its position.
+        .margin_right(if p.x_names.is_empty() { 12 } else { 70 })
         .x_label_area_size(42)
         .y_label_area_size(62)
         .build_cartesian_2d((x0..x1).with_key_points(integer_ticks(x0, x1)), y0..y1)
@@ -139,7 +142,12 @@ fn draw_panel<DB: DrawingBackend>(area: &Panel<DB>, p: &PanelSpec) -> Result<(),
         .configure_mesh()
         .x_desc(x_label)
         .y_desc(y_label)
-        .x_label_formatter(&|x| format!("{x}"))
+        .x_label_formatter(&|x| {
+            usize::try_from(*x)
+                .ok()
+                .and_then(|i| p.x_names.get(i).cloned())
+                .unwrap_or_else(|| format!("{x}"))
+        })
         .label_style(("sans-serif", 15))
         .axis_desc_style(("sans-serif", 17))
         .light_line_style(RGBColor(235, 235, 235))
@@ -237,9 +245,11 @@ struct PanelSpec {
     y_label: String,
     curves: Vec<Curve>,
     floor: Option<Curve>,
-    /// A log–log panel of the gain ratio against `d` instead of curves.
-    /// The gap panel's series: each rule's gain ratio against `d`.
+    /// A log–log panel of the gain ratio against `d` instead of curves: each rule's
+    /// series.
     gap: Option<Vec<(Condition, Vec<GapPoint>)>>,
+    /// Names of the whole-number x positions (empty: the numbers themselves).
+    x_names: Vec<String>,
 }
 
 impl Figure {
@@ -371,6 +381,7 @@ pub fn write_figures(
                             curves: align,
                             floor: None,
                             gap: None,
+                            x_names: Vec::new(),
                         },
                         PanelSpec {
                             legend: SeriesLabelPosition::MiddleRight,
@@ -380,6 +391,7 @@ pub fn write_figures(
                             curves: emd,
                             floor: floor_curve(&all),
                             gap: None,
+                            x_names: Vec::new(),
                         },
                     ],
                 },
@@ -430,16 +442,87 @@ pub fn write_figures(
                 curves: align,
                 floor: None,
                 gap: None,
+                x_names: Vec::new(),
             }];
             if let Some(points) = gap {
                 panels.push(gap_panel(points));
             }
             (Figure { panels }, experiment.name())
         }
+        Experiment::Noise => (noise_figure(summary, trials), experiment.name()),
     };
     let height = 450 * figure.panels.len() as u32;
     render(dir, stem, (1000, height), &figure)?;
     Ok(vec![stem.to_string()])
+}
+
+/// The noise sweep: each condition's final-round alignment and model error against the
+/// teacher, most rational on the left, ±1 std over trials.
+fn noise_figure(summary: &[SummaryRow], trials: usize) -> Figure {
+    let teacher = |r: &SummaryRow| -> Option<Teacher> {
+        Some([r.teacher_rationality?, r.teacher_tie?, r.teacher_skip?])
+    };
+    let teachers = in_order(summary.iter().filter_map(teacher));
+    let last = summary.iter().map(|r| r.round).max().unwrap_or(0);
+    let finals: Vec<&SummaryRow> = summary.iter().filter(|r| r.round == last).collect();
+    let mut conditions: Vec<Condition> = finals.iter().map(|r| r.condition).collect();
+    conditions.dedup();
+    let curves = |emd: bool| -> Vec<Curve> {
+        conditions
+            .iter()
+            .map(|&c| Curve {
+                label: condition_label(c).into(),
+                color: condition_color(c),
+                dashed: !c.teacher_guided(),
+                points: finals
+                    .iter()
+                    .filter(|r| r.condition == c)
+                    .filter_map(|r| {
+                        let k = teachers.iter().position(|t| Some(*t) == teacher(r))?;
+                        let (m, s) = if emd {
+                            (r.model_emd_mean?, r.model_emd_std.unwrap_or(0.0))
+                        } else {
+                            (r.alignment_mean, r.alignment_std)
+                        };
+                        Some((k as f64, m, s))
+                    })
+                    .collect(),
+            })
+            .map(|mut c| {
+                c.points.sort_by(|a, b| a.0.total_cmp(&b.0));
+                c
+            })
+            .filter(|c| !c.points.is_empty())
+            .collect()
+    };
+    let names: Vec<String> = teachers.iter().map(teacher_label).collect();
+    let d = summary.first().map_or(0, |r| r.d);
+    Figure {
+        panels: vec![
+            PanelSpec {
+                legend: SeriesLabelPosition::LowerLeft,
+                title: format!(
+                    "Noisy teachers (d = {d}): alignment after round {last}, ±1 std over {trials} trials"
+                ),
+                x_label: "simulated teacher (noisier to the right)".into(),
+                y_label: "alignment  x̄·x*".into(),
+                curves: curves(false),
+                floor: None,
+                gap: None,
+                x_names: names.clone(),
+            },
+            PanelSpec {
+                legend: SeriesLabelPosition::UpperLeft,
+                title: format!("Teacher-model error after round {last}"),
+                x_label: "simulated teacher (noisier to the right)".into(),
+                y_label: "EMD(model, learner)  [rad]".into(),
+                curves: curves(true),
+                floor: None,
+                gap: None,
+                x_names: names,
+            },
+        ],
+    }
 }
 
 fn gap_panel(series: &[(Condition, Vec<GapPoint>)]) -> PanelSpec {
@@ -455,6 +538,7 @@ fn gap_panel(series: &[(Condition, Vec<GapPoint>)]) -> PanelSpec {
         curves: Vec::new(),
         floor: None,
         gap: Some(series.to_vec()),
+        x_names: Vec::new(),
     }
 }
 

@@ -81,6 +81,9 @@ pub const ROUND_COLUMNS: [&str; 17] = [
     "rejected",
 ];
 
+/// The columns a plan that names its teachers adds ([`super::experiment::Plan::names_teachers`]).
+pub const TEACHER_COLUMNS: [&str; 3] = ["teacher_rationality", "teacher_tie", "teacher_skip"];
+
 /// Reads rows written by [`rows_csv`].
 pub fn read_rows(path: &Path) -> Result<Vec<RoundRow>, ReportError> {
     let mut reader =
@@ -89,7 +92,8 @@ pub fn read_rows(path: &Path) -> Result<Vec<RoundRow>, ReportError> {
         .headers()
         .map_err(|e| ReportError::format(path, e.to_string()))?
         .clone();
-    if headers.iter().ne(ROUND_COLUMNS) {
+    let with_teachers = ROUND_COLUMNS.iter().chain(&TEACHER_COLUMNS);
+    if headers.iter().ne(ROUND_COLUMNS) && headers.iter().ne(with_teachers.copied()) {
         return Err(ReportError::format(
             path,
             "not a tomteach rounds file (unexpected columns)",
@@ -138,6 +142,9 @@ pub struct Series {
     pub d: usize,
     pub particles: usize,
     pub budget: usize,
+    /// The teacher's `(β, τ, skip)` as bits (ordered as the numbers are, all being ≥ 0),
+    /// where the rows name it.
+    pub teacher: Option<[u64; 3]>,
 }
 
 /// Per-round statistics of one series.
@@ -156,6 +163,22 @@ pub struct SummaryRow {
     pub model_emd_std: Option<f64>,
     pub floor_mean: f64,
     pub floor_std: f64,
+    /// The series' teacher, where the rows name it (as in `rounds.csv`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub teacher_rationality: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub teacher_tie: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub teacher_skip: Option<f64>,
+}
+
+/// A row's teacher as series bits.
+pub fn teacher_key(r: &RoundRow) -> Option<[u64; 3]> {
+    Some([
+        r.teacher_rationality?.to_bits(),
+        r.teacher_tie?.to_bits(),
+        r.teacher_skip?.to_bits(),
+    ])
 }
 
 /// Groups rows by series and round (in canonical order) and summarises each group.
@@ -168,6 +191,7 @@ pub fn summarise(rows: &[RoundRow]) -> Vec<SummaryRow> {
             d: r.d,
             particles: r.particles,
             budget: r.budget,
+            teacher: teacher_key(r),
         };
         groups.entry((series, r.round)).or_default().push(r);
     }
@@ -194,6 +218,9 @@ pub fn summarise(rows: &[RoundRow]) -> Vec<SummaryRow> {
                 model_emd_std: e.map(|e| e.std),
                 floor_mean: f.mean,
                 floor_std: f.std,
+                teacher_rationality: s.teacher.map(|t| f64::from_bits(t[0])),
+                teacher_tie: s.teacher.map(|t| f64::from_bits(t[1])),
+                teacher_skip: s.teacher.map(|t| f64::from_bits(t[2])),
             }
         })
         .collect()
