@@ -11,7 +11,9 @@
 //!   rational, and of those the one with the narrowest tie band and fewest skips) minus
 //!   the alignment with each noisier one; judged on the noisiest (the last in the sweep's
 //!   order: lowest `β`, widest band, most skips).
-//! * **P1 under noise**: every teacher-guided condition above EVR at every teacher.
+//! * **P1 under noise**: every teacher-guided condition above EVR at every teacher, each
+//!   comparison on its own 95% interval (not simultaneous ones: with many teachers and
+//!   conditions, one INCONCLUSIVE or FAIL line by chance is to be expected).
 
 use std::collections::BTreeMap;
 use std::fmt::Write;
