@@ -16,6 +16,7 @@ pub mod experiment;
 pub mod fig3;
 pub mod figures;
 pub mod gain;
+pub mod noise;
 pub mod projection;
 pub mod report;
 pub mod scenario;

@@ -8,6 +8,7 @@
 use std::path::Path;
 use std::sync::Once;
 
+use plotters::coord::combinators::WithKeyPoints;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
@@ -15,6 +16,7 @@ use plotters::style::FontStyle;
 use super::condition::Condition;
 use super::experiment::Experiment;
 use super::gain::GapPoint;
+use super::noise::{in_order, teacher_label, Teacher};
 use super::report::{ReportError, SummaryRow};
 
 /// Okabe & Ito (2008), colour-blind-safe.
@@ -58,6 +60,12 @@ fn condition_color(c: Condition) -> RGBColor {
         Condition::Uninformed => PALETTE[1],
         Condition::Mean => PALETTE[4],
         Condition::Tom2 => PALETTE[2],
+        // The other rules are drawn only beside EVR and Ideal (the gap figure).
+        Condition::InfoGain => PALETTE[1],
+        Condition::VolumeRemoval => PALETTE[2],
+        Condition::Thompson => PALETTE[3],
+        Condition::Disagreement => PALETTE[4],
+        Condition::Random => PALETTE[5],
     }
 }
 
@@ -68,6 +76,11 @@ fn condition_label(c: Condition) -> &'static str {
         Condition::Uninformed => "Uninformed",
         Condition::Mean => "Mean-informed",
         Condition::Tom2 => "ToM-2-informed",
+        Condition::InfoGain => "Information gain",
+        Condition::VolumeRemoval => "Volume removal",
+        Condition::Thompson => "Thompson sampling",
+        Condition::Disagreement => "Disagreement",
+        Condition::Random => "Random queries",
     }
 }
 
@@ -119,6 +132,8 @@ fn draw_panel<DB: DrawingBackend>(area: &Panel<DB>, p: &PanelSpec) -> Result<(),
     let mut chart = ChartBuilder::on(area)
         .caption(title, ("sans-serif", 22).into_font())
         .margin(12)
+        // Room for the last named tick to be centred on its position.
+        .margin_right(if p.x_names.is_empty() { 12 } else { 70 })
         .x_label_area_size(42)
         .y_label_area_size(62)
         .build_cartesian_2d((x0..x1).with_key_points(integer_ticks(x0, x1)), y0..y1)
@@ -127,7 +142,12 @@ fn draw_panel<DB: DrawingBackend>(area: &Panel<DB>, p: &PanelSpec) -> Result<(),
         .configure_mesh()
         .x_desc(x_label)
         .y_desc(y_label)
-        .x_label_formatter(&|x| format!("{x}"))
+        .x_label_formatter(&|x| {
+            usize::try_from(*x)
+                .ok()
+                .and_then(|i| p.x_names.get(i).cloned())
+                .unwrap_or_else(|| format!("{x}"))
+        })
         .label_style(("sans-serif", 15))
         .axis_desc_style(("sans-serif", 17))
         .light_line_style(RGBColor(235, 235, 235))
@@ -225,8 +245,11 @@ struct PanelSpec {
     y_label: String,
     curves: Vec<Curve>,
     floor: Option<Curve>,
-    /// A log–log panel of the gain ratio against `d` instead of curves.
-    gap: Option<Vec<GapPoint>>,
+    /// A log–log panel of the gain ratio against `d` instead of curves: each rule's
+    /// series.
+    gap: Option<Vec<(Condition, Vec<GapPoint>)>>,
+    /// Names of the whole-number x positions (empty: the numbers themselves).
+    x_names: Vec<String>,
 }
 
 impl Figure {
@@ -313,7 +336,7 @@ fn budget_label(r: &SummaryRow) -> String {
 pub fn write_figures(
     experiment: Experiment,
     summary: &[SummaryRow],
-    gap: Option<&[GapPoint]>,
+    gap: Option<&[(Condition, Vec<GapPoint>)]>,
     dir: &Path,
 ) -> Result<Vec<String>, ReportError> {
     let series = series_of(summary);
@@ -358,6 +381,7 @@ pub fn write_figures(
                             curves: align,
                             floor: None,
                             gap: None,
+                            x_names: Vec::new(),
                         },
                         PanelSpec {
                             legend: SeriesLabelPosition::MiddleRight,
@@ -367,6 +391,7 @@ pub fn write_figures(
                             curves: emd,
                             floor: floor_curve(&all),
                             gap: None,
+                            x_names: Vec::new(),
                         },
                     ],
                 },
@@ -379,18 +404,32 @@ pub fn write_figures(
                 v.dedup();
                 v
             };
+            // With several rules, one curve per condition at the largest d, coloured by
+            // rule as in the gap panel; otherwise colour by d, line style by condition
+            // (learner-guided dashed, Ideal solid).
+            let mut rules: Vec<Condition> = summary
+                .iter()
+                .map(|r| r.condition)
+                .filter(|c| !c.teacher_guided())
+                .collect();
+            rules.dedup();
+            let largest = dims.iter().copied().max().unwrap_or(0);
             let align: Vec<Curve> = series
                 .iter()
+                .filter(|rows| rules.len() < 2 || rows[0].d == largest)
                 .map(|rows| {
                     let r = rows[0];
                     let i = dims.iter().position(|&d| d == r.d).unwrap_or(0);
-                    // Colour by d, line style by condition (EVR dashed, Ideal solid).
-                    let color = PALETTE[i % PALETTE.len()];
+                    let color = match (rules.len(), r.condition.teacher_guided()) {
+                        (0 | 1, _) => PALETTE[i % PALETTE.len()],
+                        (_, true) => PALETTE[1],
+                        (_, false) => gap_color(r.condition),
+                    };
                     curve(
                         rows,
                         format!("{}, d = {}", condition_label(r.condition), r.d),
                         color,
-                        r.condition == Condition::Evr,
+                        !r.condition.teacher_guided(),
                         false,
                     )
                 })
@@ -403,44 +442,147 @@ pub fn write_figures(
                 curves: align,
                 floor: None,
                 gap: None,
+                x_names: Vec::new(),
             }];
             if let Some(points) = gap {
                 panels.push(gap_panel(points));
             }
             (Figure { panels }, experiment.name())
         }
+        Experiment::Noise => (noise_figure(summary, trials), experiment.name()),
     };
     let height = 450 * figure.panels.len() as u32;
     render(dir, stem, (1000, height), &figure)?;
     Ok(vec![stem.to_string()])
 }
 
-fn gap_panel(points: &[GapPoint]) -> PanelSpec {
+/// The noise sweep: each condition's final-round alignment and model error against the
+/// teacher, most rational on the left, ±1 std over trials.
+fn noise_figure(summary: &[SummaryRow], trials: usize) -> Figure {
+    let teacher = |r: &SummaryRow| -> Option<Teacher> {
+        Some([r.teacher_rationality?, r.teacher_tie?, r.teacher_skip?])
+    };
+    let teachers = in_order(summary.iter().filter_map(teacher));
+    let last = summary.iter().map(|r| r.round).max().unwrap_or(0);
+    let finals: Vec<&SummaryRow> = summary.iter().filter(|r| r.round == last).collect();
+    let mut conditions: Vec<Condition> = finals.iter().map(|r| r.condition).collect();
+    conditions.dedup();
+    let curves = |emd: bool| -> Vec<Curve> {
+        conditions
+            .iter()
+            .map(|&c| Curve {
+                label: condition_label(c).into(),
+                color: condition_color(c),
+                dashed: !c.teacher_guided(),
+                points: finals
+                    .iter()
+                    .filter(|r| r.condition == c)
+                    .filter_map(|r| {
+                        let k = teachers.iter().position(|t| Some(*t) == teacher(r))?;
+                        let (m, s) = if emd {
+                            (r.model_emd_mean?, r.model_emd_std.unwrap_or(0.0))
+                        } else {
+                            (r.alignment_mean, r.alignment_std)
+                        };
+                        Some((k as f64, m, s))
+                    })
+                    .collect(),
+            })
+            .map(|mut c| {
+                c.points.sort_by(|a, b| a.0.total_cmp(&b.0));
+                c
+            })
+            .filter(|c| !c.points.is_empty())
+            .collect()
+    };
+    let names: Vec<String> = teachers.iter().map(teacher_label).collect();
+    let d = summary.first().map_or(0, |r| r.d);
+    Figure {
+        panels: vec![
+            PanelSpec {
+                legend: SeriesLabelPosition::LowerLeft,
+                title: format!(
+                    "Noisy teachers (d = {d}): alignment after round {last}, ±1 std over {trials} trials"
+                ),
+                x_label: "simulated teacher (noisier to the right)".into(),
+                y_label: "alignment  x̄·x*".into(),
+                curves: curves(false),
+                floor: None,
+                gap: None,
+                x_names: names.clone(),
+            },
+            PanelSpec {
+                legend: SeriesLabelPosition::UpperLeft,
+                title: format!("Teacher-model error after round {last}"),
+                x_label: "simulated teacher (noisier to the right)".into(),
+                y_label: "EMD(model, learner)  [rad]".into(),
+                curves: curves(true),
+                floor: None,
+                gap: None,
+                x_names: names,
+            },
+        ],
+    }
+}
+
+fn gap_panel(series: &[(Condition, Vec<GapPoint>)]) -> PanelSpec {
+    let y_label = match series {
+        [(c, _)] => format!("Ideal / {} first-round gain (log scale)", gap_name(*c)),
+        _ => "Ideal / rule first-round gain (log scale)".into(),
+    };
     PanelSpec {
         legend: SeriesLabelPosition::UpperLeft,
         title: "Teacher advantage against dimension (log–log), 95% CI".into(),
         x_label: "feature dimension d (log scale)".into(),
-        y_label: "Ideal / EVR first-round gain (log scale)".into(),
+        y_label,
         curves: Vec::new(),
         floor: None,
-        gap: Some(points.to_vec()),
+        gap: Some(series.to_vec()),
+        x_names: Vec::new(),
     }
 }
 
-/// The gain ratio against `d` on log axes labelled in `d` and in the ratio, with the 95%
-/// intervals of `claims.md` as error bars and a √d reference through the first point.
+/// A rule's name in the gap panel.
+fn gap_name(c: Condition) -> &'static str {
+    match c {
+        Condition::Evr => "EVR",
+        c => condition_label(c),
+    }
+}
+
+/// A rule's colour in the gap panel (EVR blue; the √d reference is vermillion).
+fn gap_color(c: Condition) -> RGBColor {
+    let k = Condition::EVERY
+        .into_iter()
+        .filter(|c| !c.teacher_guided())
+        .position(|r| r == c)
+        .unwrap_or(0);
+    PALETTE[[0, 2, 3, 4, 5, 6][k % 6]]
+}
+
+/// Each rule's gain ratio against `d` on log axes labelled in `d` and in the ratio, with
+/// the 95% intervals of `claims.md` as error bars and a √d reference through the first
+/// rule's first point.
 fn draw_gap_panel<DB: DrawingBackend>(
     area: &Panel<DB>,
     p: &PanelSpec,
-    points: &[GapPoint],
+    series: &[(Condition, Vec<GapPoint>)],
 ) -> Result<(), String> {
-    let points: Vec<GapPoint> = points
+    let series: Vec<(Condition, Vec<GapPoint>)> = series
         .iter()
-        .copied()
-        .filter(|q| q.ratio.is_finite() && q.ratio > 0.0)
+        .map(|(c, points)| {
+            let valid = points
+                .iter()
+                .copied()
+                .filter(|q| q.ratio.is_finite() && q.ratio > 0.0)
+                .collect();
+            (*c, valid)
+        })
         .collect();
-    let reference: Vec<(f64, f64)> = points.first().map_or(Vec::new(), |p0| {
-        points
+    let first: &[GapPoint] = series.first().map_or(&[], |s| s.1.as_slice());
+    let points: Vec<GapPoint> = series.iter().flat_map(|s| s.1.iter().copied()).collect();
+    let reference: Vec<(f64, f64)> = first.first().map_or(Vec::new(), |p0| {
+        first
             .iter()
             .map(|q| (q.d as f64, p0.ratio * (q.d as f64 / p0.d as f64).sqrt()))
             .collect()
@@ -508,39 +650,16 @@ fn draw_gap_panel<DB: DrawingBackend>(
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(|e| e.to_string())?;
-    let measured = ShapeStyle::from(&PALETTE[0]).stroke_width(3);
-    chart
-        .draw_series(LineSeries::new(
-            points.iter().map(|q| (q.d as f64, q.ratio)),
-            measured,
-        ))
-        .map_err(|e| e.to_string())?
-        .label("Ideal / EVR first-round gain, 95% CI")
-        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], measured));
-    // Error bars: the interval with caps a few per cent of d wide.
-    let bar = PALETTE[0].stroke_width(2);
-    for q in &points {
-        let Some((lo, hi)) = interval(q) else {
-            continue;
+    // Several rules at one d are set slightly apart so their error bars stay readable.
+    let k = series.len() as f64;
+    for (i, (c, points)) in series.iter().enumerate() {
+        let dodge = if k > 1.0 {
+            1.03f64.powf(i as f64 - (k - 1.0) / 2.0)
+        } else {
+            1.0
         };
-        let d = q.d as f64;
-        for path in [
-            vec![(d, lo), (d, hi)],
-            vec![(d / 1.04, lo), (d * 1.04, lo)],
-            vec![(d / 1.04, hi), (d * 1.04, hi)],
-        ] {
-            chart
-                .draw_series(std::iter::once(PathElement::new(path, bar)))
-                .map_err(|e| e.to_string())?;
-        }
+        draw_gap_series(&mut chart, *c, points, dodge)?;
     }
-    chart
-        .draw_series(
-            points
-                .iter()
-                .map(|q| Circle::new((q.d as f64, q.ratio), 4, PALETTE[0].filled())),
-        )
-        .map_err(|e| e.to_string())?;
     let dashed = ShapeStyle::from(&PALETTE[1]).stroke_width(2);
     chart
         .draw_series(DashedLineSeries::new(reference, 8, 5, dashed))
@@ -558,6 +677,54 @@ fn draw_gap_panel<DB: DrawingBackend>(
         .background_style(WHITE.mix(0.85))
         .border_style(RGBColor(180, 180, 180))
         .draw()
+        .map_err(|e| e.to_string())?;
+    Ok(())
+}
+
+type LogLog = Cartesian2d<WithKeyPoints<LogCoord<f64>>, WithKeyPoints<LogCoord<f64>>>;
+
+/// One rule's ratios: a line through the points, circles, and the intervals as error bars
+/// with caps a few per cent of `d` wide.
+fn draw_gap_series<DB: DrawingBackend>(
+    chart: &mut ChartContext<DB, LogLog>,
+    c: Condition,
+    points: &[GapPoint],
+    dodge: f64,
+) -> Result<(), String> {
+    let color = gap_color(c);
+    let x = |q: &GapPoint| q.d as f64 * dodge;
+    let measured = ShapeStyle::from(&color).stroke_width(3);
+    chart
+        .draw_series(LineSeries::new(
+            points.iter().map(|q| (x(q), q.ratio)),
+            measured,
+        ))
+        .map_err(|e| e.to_string())?
+        .label(format!("Ideal / {} first-round gain, 95% CI", gap_name(c)))
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], measured));
+    let bar = color.stroke_width(2);
+    for q in points {
+        if !(q.lo.is_finite() && q.hi.is_finite() && q.lo > 0.0) {
+            continue;
+        }
+        let (d, lo, hi) = (x(q), q.lo, q.hi);
+        let cap = if dodge == 1.0 { 1.04 } else { 1.012 };
+        for path in [
+            vec![(d, lo), (d, hi)],
+            vec![(d / cap, lo), (d * cap, lo)],
+            vec![(d / cap, hi), (d * cap, hi)],
+        ] {
+            chart
+                .draw_series(std::iter::once(PathElement::new(path, bar)))
+                .map_err(|e| e.to_string())?;
+        }
+    }
+    chart
+        .draw_series(
+            points
+                .iter()
+                .map(|q| Circle::new((x(q), q.ratio), 4, color.filled())),
+        )
         .map_err(|e| e.to_string())?;
     Ok(())
 }
