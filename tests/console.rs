@@ -126,10 +126,22 @@ fn a_human_turn_in_evr() {
     key(&mut app, &mut w, "b");
     assert_eq!(app.view.round, 2);
     assert_eq!(app.view.metrics.len(), 2);
-    assert!(app.flash.as_ref().unwrap().text.contains("Ana answered B"));
+    assert!(app
+        .shown
+        .flash
+        .as_ref()
+        .unwrap()
+        .text
+        .contains("Ana answered B"));
     key(&mut app, &mut w, "c");
     assert_eq!(app.view.round, 3, "can't tell still ends the round");
-    assert!(app.flash.as_ref().unwrap().text.contains("no constraint"));
+    assert!(app
+        .shown
+        .flash
+        .as_ref()
+        .unwrap()
+        .text
+        .contains("no constraint"));
 }
 
 #[test]
@@ -139,16 +151,16 @@ fn statements_arrive_at_the_start_of_a_turn() {
     assert_eq!(app.human_seat(), Some(1));
     assert_eq!(app.screen, Screen::Handoff { seat: 1 });
     assert!(
-        app.inbox.iter().any(|i| i.seat == 1),
+        app.shown.inbox.iter().any(|i| i.seat == 1),
         "the learner addresses the seat whose turn starts"
     );
     key(&mut app, &mut w, "Enter");
     // Issue 8, item 5: one model error: the inbox's "after" is the seat pane's number.
-    let item = app.inbox.iter().rev().find(|i| i.seat == 1).unwrap();
+    let item = app.shown.inbox.iter().rev().find(|i| i.seat == 1).unwrap();
     let after = item
         .reported_after
         .expect("measured as the reported metric");
-    assert_eq!(app.model_emd_now[1], Some(after));
+    assert_eq!(app.shown.model_emd_now[1], Some(after));
     let s = screen(&app, 120, 40);
     assert!(s.contains(&format!("→ {after:.3}")), "{s}");
     assert!(
@@ -306,7 +318,13 @@ fn study_mode_keeps_each_teachers_turns_private() {
     assert_eq!(app.screen, Screen::Handoff { seat: 0 });
     key(&mut app, &mut w, "Enter");
     key(&mut app, &mut w, "b");
-    assert!(app.flash.as_ref().unwrap().text.contains("Ana answered B"));
+    assert!(app
+        .shown
+        .flash
+        .as_ref()
+        .unwrap()
+        .text
+        .contains("Ana answered B"));
     // Round 2: Ana composes her own query; its bar rows are hers alone.
     key(&mut app, &mut w, "e");
     key(&mut app, &mut w, "Down");
@@ -331,7 +349,7 @@ fn study_mode_keeps_each_teachers_turns_private() {
                 .metrics
                 .iter()
                 .map(|m| m.model_emd[1])
-                .chain([app.model_emd_now[1]]),
+                .chain([app.shown.model_emd_now[1]]),
         ));
         for s in [0, 2, 3] {
             others.extend(emd_texts(
@@ -339,7 +357,7 @@ fn study_mode_keeps_each_teachers_turns_private() {
                     .metrics
                     .iter()
                     .map(|m| m.model_emd[s])
-                    .chain([app.model_emd_now[s]]),
+                    .chain([app.shown.model_emd_now[s]]),
             ));
         }
     };
@@ -381,7 +399,7 @@ fn study_mode_keeps_each_teachers_turns_private() {
     record(&app, &mut ben_emd, &mut others_emd);
 
     assert!(
-        app.inbox.iter().any(|i| i.seat == 0 && i.round == 9),
+        app.shown.inbox.iter().any(|i| i.seat == 0 && i.round == 9),
         "Ana received statements"
     );
     let mut forbidden: Vec<String> = vec!["Ana answered".into(), "→ Ana".into()];
@@ -437,7 +455,7 @@ fn task_card_and_finished_screens() {
     snap("task", &app);
     // A status message longer than the line takes two lines rather than being cut.
     let text = "round 1: Ana answered B — against 95% of the learner's belief; accepted — against the target (recorded)";
-    app.flash = Some(tomteach::tui::app::Flash {
+    app.shown.flash = Some(tomteach::tui::app::Flash {
         text: text.into(),
         kind: tomteach::tui::app::FlashKind::Warning,
         seat: Some(0),
@@ -446,7 +464,7 @@ fn task_card_and_finished_screens() {
     let s = screen(&app, 80, 24);
     assert!(s.contains("against the target (recorded)"), "{s}");
     assert!(s.contains("? help"), "{s}");
-    app.flash = None;
+    app.shown.flash = None;
     key(&mut app, &mut w, "Tab");
     while !app.view.finished() {
         if app.human_seat().is_some() {
@@ -476,6 +494,7 @@ fn the_hand_off_card_comes_when_the_person_changes() {
     key(&mut app, &mut w, "a");
     key(&mut app, &mut w, "b");
     assert!(app
+        .shown
         .flash
         .as_ref()
         .unwrap()
@@ -485,9 +504,9 @@ fn the_hand_off_card_comes_when_the_person_changes() {
     assert_eq!(app.view.round, 9);
     assert_eq!(app.screen, Screen::Session, "the same person: no card");
     assert!(
-        app.flash.is_none(),
+        app.shown.flash.is_none(),
         "round 2 message is gone by round 9: {:?}",
-        app.flash
+        app.shown.flash
     );
     assert!(!screen(&app, 80, 24).contains("answered"));
     // Seat 3 becomes a person: it gets its card at its turn, with the session's β.
@@ -551,6 +570,7 @@ fn a_session_from_the_setup_screen_starts_like_a_fresh_launch() {
         }
     }
     assert!(app
+        .shown
         .flash
         .as_ref()
         .unwrap()
@@ -567,7 +587,7 @@ fn a_session_from_the_setup_screen_starts_like_a_fresh_launch() {
     };
     let (mut fresh, mut fw) = start(fresh).unwrap();
     assert_eq!(restarted, screen(&fresh, 80, 24));
-    assert_eq!(app.inbox, fresh.inbox);
+    assert_eq!(app.shown.inbox, fresh.shown.inbox);
     key(&mut app, &mut w, "Enter");
     key(&mut fresh, &mut fw, "Enter");
     key(&mut app, &mut w, "Tab");

@@ -95,6 +95,7 @@ fn keys_typed_while_an_answer_computes_are_applied_in_order() {
     }
     assert_eq!(app.typeahead(), 5, "the keys wait for the step");
     assert!(app
+        .shown
         .flash
         .as_ref()
         .is_none_or(|f| !f.text.contains("still computing")));
@@ -149,7 +150,7 @@ fn keys_left_when_the_turn_ends_are_dropped_with_a_note() {
     assert_eq!(app.view.round, 3);
     assert!(app.human_seat().is_none(), "a simulated seat is up");
     assert_eq!(app.typeahead(), 0);
-    let flash = app.flash.as_ref().unwrap();
+    let flash = app.shown.flash.as_ref().unwrap();
     assert!(
         flash
             .text

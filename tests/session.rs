@@ -179,3 +179,52 @@ fn contradictory_answers_never_break_the_belief() {
     assert!(w.iter().all(|w| w.is_finite() && *w >= 0.0));
     assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-9);
 }
+
+/// The seat view is the session's rule: in study mode a seat sees its own statements, model
+/// error and answers and no other seat's; the experimenter sees everything; the view crosses
+/// a JSON boundary unchanged.
+#[test]
+fn a_seats_view_shows_only_its_own_statements_errors_and_answers() {
+    use tomteach::sim::session::{SessionView, Shown, Viewer, Visible};
+    let mut c = config(Condition::Tom2);
+    c.seats = vec![SeatSpec::human("Ana", None), SeatSpec::human("Ben", None)];
+    c.rounds_per_turn = 1;
+    let mut s = Session::new(c).unwrap();
+    let mut shown = Shown::default();
+    shown.absorb(s.history(), &SessionView::of(&s));
+    for _ in 0..4 {
+        let Pending::Teach { slate, .. } = s.pending().clone() else {
+            panic!("a teacher condition asks for a teaching query");
+        };
+        let events = s
+            .submit(Response::Teach {
+                direction: slate[0].direction.clone(),
+                origin: slate[0].origin,
+                preference: Preference::A,
+                response_ms: Some(900),
+            })
+            .unwrap();
+        shown.absorb(&events, &SessionView::of(&s));
+    }
+    let view = SessionView::of(&s);
+    assert!(shown.inbox.iter().any(|i| i.seat == 0) && shown.inbox.iter().any(|i| i.seat == 1));
+    let everyone = shown.visible(&view, Viewer::Everyone);
+    assert_eq!(everyone.inbox.len(), shown.inbox.len());
+    for seat in 0..2 {
+        let v = shown.visible(&view, Viewer::Seat(seat));
+        assert!(v.inbox.iter().all(|i| i.seat == seat));
+        assert!(!v.inbox.is_empty());
+        assert_eq!(v.model_emd[1 - seat], None);
+        assert!(v.metrics.iter().all(|m| m.model_emd[1 - seat].is_none()));
+        assert!(v
+            .flash
+            .as_ref()
+            .is_none_or(|f| f.seat.is_none_or(|s| s == seat)));
+        assert_eq!(v.step, view.current_seat() == Some(seat));
+        let json = serde_json::to_string(&v).unwrap();
+        assert_eq!(serde_json::from_str::<Visible>(&json).unwrap(), v);
+    }
+    // The last answer was Ben's (round 4): his message, which Ana does not see.
+    assert_eq!(everyone.flash.as_ref().and_then(|f| f.seat), Some(1));
+    assert!(shown.visible(&view, Viewer::Seat(0)).flash.is_none());
+}

@@ -169,7 +169,12 @@ pub fn play(script: &Script, app: &mut App, worker: &mut Worker) -> Result<(), P
             Directive::Save(path) => {
                 app.request_save(Some(path.clone()));
                 settle(app, worker);
-                if let Some(f) = app.flash.as_ref().filter(|f| f.kind == FlashKind::Error) {
+                if let Some(f) = app
+                    .shown
+                    .flash
+                    .as_ref()
+                    .filter(|f| f.kind == FlashKind::Error)
+                {
                     return Err(PlayError::Input(format!("{at}: {}", f.text)));
                 }
             }

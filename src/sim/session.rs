@@ -39,12 +39,14 @@
 //! `config` holds the settings and their validation; `event` what the session asks for,
 //! is given and reports (with the round's statement counts); `protocol` the [`Session`]
 //! and its rounds; `state` the snapshot and the checked restore; `turns` the round robin;
-//! `view` the plain copy a front end draws. Everything public is re-exported here, and no
+//! `view` the plain copy a front end draws; `shown` what a viewer may see of it (the inbox,
+//! the models' errors as of now, the last message), plain data for every pane. Everything public is re-exported here, and no
 //! part imports this front.
 
 mod config;
 mod event;
 mod protocol;
+mod shown;
 mod state;
 mod turns;
 mod view;
@@ -58,6 +60,7 @@ pub use event::{
     RoundStatements,
 };
 pub use protocol::{Seat, Session};
+pub use shown::{Flash, FlashKind, InboxItem, Shown, Visible};
 pub use state::{Generators, SeatState, SessionState};
 pub use turns::TurnOrder;
 pub use view::{SeatView, SessionView, Viewer};

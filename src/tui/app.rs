@@ -12,8 +12,8 @@
 //! waits: its predicted value follows when the worker has scored it.
 //!
 //! `app/replies.rs` takes the worker's replies (the events become inbox items and status
-//! messages); `app/shown.rs` holds the shown data besides the session view (inbox items,
-//! the composed query, the status message, [`Visible`]).
+//! messages, through `sim`'s [`Shown`]); `app/shown.rs` holds the composed query. What the
+//! person at the keyboard may see is `sim`'s [`Visible`] for the console's viewer.
 
 mod replies;
 mod shown;
@@ -30,7 +30,8 @@ use super::worker::{Command, Reply, SessionView};
 use crate::core::query::Origin;
 use crate::sim::scenario::Scenario;
 use crate::sim::session::{Event, Pending, Preference, Response, SeatKind, SessionConfig, Viewer};
-pub use shown::{Compose, Flash, FlashKind, InboxItem, Visible};
+pub use crate::sim::session::{Flash, FlashKind, InboxItem, Shown, Visible};
+pub use shown::Compose;
 
 #[derive(Debug, Clone, PartialEq)]
 pub enum Screen {
@@ -92,13 +93,14 @@ pub struct App {
     pub help: bool,
     pub tab: Tab,
     pub view: SessionView,
-    pub inbox: Vec<InboxItem>,
+    /// What the session's events have shown: the inbox, the models' errors as of now, the
+    /// status message.
+    pub shown: Shown,
     pub slate_index: usize,
     pub compose: Option<Compose>,
     pub paused: bool,
     /// Index into [`PACES`].
     pub pace: usize,
-    pub flash: Option<Flash>,
     /// Commands sent and not yet answered.
     pub busy: usize,
     /// Milliseconds the worker has been busy (the spinner shows after a short while).
@@ -119,8 +121,6 @@ pub struct App {
     pub confirm_quit: bool,
     /// The person who has the keyboard (who last confirmed a hand-off).
     pub keyboard: Option<usize>,
-    /// Each seat's reported model error as of now (see [`fold_reported_emd`]).
-    pub model_emd_now: Vec<Option<f64>>,
     /// A new session from the setup screen is on its way.
     restarting: bool,
     sim_wait_ms: u64,
@@ -141,10 +141,13 @@ impl App {
         } else {
             options.theme
         };
-        let model_emd_now = view
-            .metrics
-            .last()
-            .map_or_else(Vec::new, |m| m.model_emd.clone());
+        let shown = Shown {
+            model_emd_now: view
+                .metrics
+                .last()
+                .map_or_else(Vec::new, |m| m.model_emd.clone()),
+            ..Shown::default()
+        };
         let mut app = App {
             scenario,
             config,
@@ -157,12 +160,11 @@ impl App {
             help: false,
             tab: Tab::Turn,
             view,
-            inbox: Vec::new(),
+            shown,
             slate_index: 0,
             compose: None,
             paused: options.paused,
             pace: options.pace.min(PACES.len() - 1),
-            flash: None,
             busy: 0,
             busy_ms: 0,
             spinner: 0,
@@ -173,7 +175,6 @@ impl App {
             typeahead: VecDeque::new(),
             confirm_quit: false,
             keyboard: None,
-            model_emd_now,
             restarting: false,
             sim_wait_ms: 0,
             turn_ms: 0,
@@ -205,11 +206,6 @@ impl App {
         self.view.turn_order().next_round_of(seat, self.view.round)
     }
 
-    /// The turn round `round` belongs to (`None` once finished).
-    fn turn_of(view: &SessionView) -> Option<usize> {
-        (!view.finished()).then(|| view.turn_order().turn_of(view.round))
-    }
-
     /// Asks the worker to save: to `path`, or (`None`) to the autosave.
     pub fn request_save(&mut self, path: Option<std::path::PathBuf>) {
         self.send(Command::Save(path));
@@ -218,10 +214,9 @@ impl App {
     /// Rebuilds the inbox and the seats' model errors from a session's history (a resumed
     /// session's, or a new one's first events); old messages are not shown again.
     pub fn replay(&mut self, history: &[Event]) {
-        let view = self.view.clone();
-        self.model_emd_now.clear();
-        self.absorb_events(history, &view);
-        self.flash = None;
+        self.shown.model_emd_now.clear();
+        self.shown.absorb(history, &self.view);
+        self.shown.flash = None;
     }
 
     /// Commands for the worker since the last call.
@@ -256,23 +251,7 @@ impl App {
 
     /// What the viewer may see (see [`Visible`]).
     pub fn visible(&self) -> Visible {
-        let viewer = self.viewer();
-        let who = Viewer::of(viewer);
-        let see = |s: usize| who.may_see(s);
-        Visible {
-            viewer,
-            metrics: self.view.metrics_for(who),
-            model_emd: who.model_errors(&self.model_emd_now),
-            inbox: self
-                .inbox
-                .iter()
-                .rev()
-                .filter(|i| see(i.seat))
-                .cloned()
-                .collect(),
-            flash: self.flash.clone().filter(|f| f.seat.is_none_or(&see)),
-            step: self.view.step_visible_to(who),
-        }
+        self.shown.visible(&self.view, Viewer::of(self.viewer()))
     }
 
     /// The update function.
@@ -337,7 +316,7 @@ impl App {
                     "{unused} key{} typed for the last turn not used",
                     if unused == 1 { "" } else { "s" }
                 );
-                match &mut self.flash {
+                match &mut self.shown.flash {
                     Some(f) => f.text = format!("{} ({note})", f.text),
                     None => self.flash(FlashKind::Info, note),
                 }
@@ -559,12 +538,7 @@ impl App {
 
     /// A message private to `seat` (in study mode only that seat sees it).
     fn flash_for(&mut self, seat: Option<usize>, kind: FlashKind, text: impl Into<String>) {
-        self.flash = Some(Flash {
-            text: text.into(),
-            kind,
-            seat,
-            turn: Self::turn_of(&self.view),
-        });
+        self.shown.flash = Some(Flash::new(&self.view, seat, kind, text.into()));
     }
 
     /// Switches seat `seat` (from 0) between human and simulated ("fill in for me").
@@ -687,12 +661,12 @@ impl App {
                 self.config = config.clone();
                 // The new session starts exactly as a fresh launch: its own first events
                 // fill the inbox, and it opens with its first person's hand-off card.
-                self.inbox.clear();
-                self.model_emd_now.clear();
+                self.shown.inbox.clear();
+                self.shown.model_emd_now.clear();
                 self.compose = None;
                 self.slate_index = 0;
                 self.typeahead.clear();
-                self.flash = None;
+                self.shown.flash = None;
                 self.keyboard = None;
                 self.tab = Tab::Turn;
                 self.screen = Screen::Session;

@@ -122,6 +122,11 @@ impl SessionView {
         self.current_seat().is_some_and(|s| viewer.may_see(s))
     }
 
+    /// The turn being played, from 0 (`None` once finished).
+    pub fn turn(&self) -> Option<usize> {
+        (!self.finished()).then(|| self.turn_order().turn_of(self.round))
+    }
+
     /// The session's round robin.
     pub fn turn_order(&self) -> TurnOrder {
         TurnOrder {

@@ -92,7 +92,7 @@ impl Widget for EmdChart<'_> {
             .iter()
             .map(|m| (m.round as f64, m.floor))
             .collect();
-        if app.model_emd_now.iter().all(Option::is_none) {
+        if app.shown.model_emd_now.iter().all(Option::is_none) {
             let note = format!(
                 "No teacher models in '{}': the learner picks the queries.",
                 v.condition

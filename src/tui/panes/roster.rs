@@ -33,7 +33,7 @@ impl Widget for Roster<'_> {
                     (SeatKind::Human, None) => "person".to_string(),
                     (SeatKind::Simulated, _) => "simulated".to_string(),
                 };
-                let has_model = app.model_emd_now.get(i).copied().flatten().is_some();
+                let has_model = app.shown.model_emd_now.get(i).copied().flatten().is_some();
                 let emd = match vis.model_emd.get(i).copied().flatten() {
                     Some(e) => format!("{e:.3}"),
                     None if has_model => "·".into(),
