@@ -53,7 +53,7 @@ fn step(s: &mut Session) {
                     response_ms: Some(900),
                 }
             }
-            Pending::Finished => unreachable!("not called once finished"),
+            Pending::Finished | Pending::Hidden { .. } => unreachable!("not called once finished"),
         }
     };
     s.submit(response).unwrap();

@@ -35,6 +35,13 @@ pub enum Pending {
         seat: usize,
         slate: Vec<ScoredQuery>,
     },
+    /// Another seat's step as shown to a viewer who may not see it ([`SessionView::seen_by`]
+    /// in study mode): whose it is, not what it asks. A session itself never waits on it.
+    ///
+    /// [`SessionView::seen_by`]: super::SessionView::seen_by
+    Hidden {
+        seat: usize,
+    },
     Finished,
 }
 
@@ -42,7 +49,9 @@ impl Pending {
     /// The seat whose step this is (`None` once finished).
     pub fn seat(&self) -> Option<usize> {
         match self {
-            Pending::Answer { seat, .. } | Pending::Teach { seat, .. } => Some(*seat),
+            Pending::Answer { seat, .. }
+            | Pending::Teach { seat, .. }
+            | Pending::Hidden { seat } => Some(*seat),
             Pending::Finished => None,
         }
     }

@@ -209,6 +209,10 @@ impl Session {
     fn answer_of(&self, response: Response) -> Result<Answer, SessionError> {
         match (&self.pending, response) {
             (Pending::Finished, _) => Err(SessionError::Finished),
+            (Pending::Hidden { .. }, other) => Err(SessionError::WrongResponse {
+                needed: "nothing a viewer can see",
+                got: other.name(),
+            }),
             (Pending::Answer { seat, query }, Response::Simulated) => {
                 Ok(simulated_answer(*seat, query, &self.target))
             }

@@ -116,6 +116,21 @@ impl SessionView {
             .collect()
     }
 
+    /// The view as `viewer` may see it: the metrics without the model errors it may not
+    /// see, and another seat's pending step reduced to whose it is ([`Pending::Hidden`]).
+    /// What a terminal attached to one seat receives, and nothing more.
+    pub fn seen_by(&self, viewer: Viewer) -> SessionView {
+        let pending = match self.pending.seat() {
+            Some(seat) if !viewer.may_see(seat) => Pending::Hidden { seat },
+            _ => self.pending.clone(),
+        };
+        SessionView {
+            metrics: self.metrics_for(viewer),
+            pending,
+            ..self.clone()
+        }
+    }
+
     /// Whether `viewer` may see the pending step (the query or slate of the seat whose
     /// round it is).
     pub fn step_visible_to(&self, viewer: Viewer) -> bool {

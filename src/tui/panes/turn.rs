@@ -293,6 +293,19 @@ fn turn_lines(app: &App, vis: &Visible, area: Rect) -> Vec<Line<'static>> {
                 lines.extend(answer_hint(app, w, false));
             }
         }
+        Pending::Hidden { .. } => {
+            lines.extend(para(
+                &format!("{} is teaching round {}.", seat_view.name, v.round),
+                w,
+                t.base.text,
+            ));
+            lines.extend(para(
+                "Study mode: you see only your own turns and the statements sent to you. \
+                 Wait for yours.",
+                w,
+                t.base.dim,
+            ));
+        }
         Pending::Finished => {}
     }
     lines
