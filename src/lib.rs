@@ -11,6 +11,8 @@
 //!   batch runner and the console alike. No UI.
 //! - [`persist`]: saves (versioned JSON, atomic, bit-identical resumption), the event log
 //!   and where they live. No UI.
+//! - [`live`]: several terminals on one session — the protocol, its framing, the socket
+//!   and who may attach. No UI.
 //! - [`tui`]: the interactive teaching console (ratatui, crossterm).
 //!
 //! The terminal UI lives above these and is never named by them; a test
@@ -19,6 +21,7 @@
 pub mod atomic;
 pub mod cli;
 pub mod core;
+pub mod live;
 pub mod persist;
 pub mod script;
 pub mod sim;

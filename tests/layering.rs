@@ -1,7 +1,8 @@
-//! The dependency rule: `core → sim → persist → tui → script → cli`. A layer names only
+//! The dependency rule: `core → sim → persist → live → tui → script → cli`. A layer names only
 //! the layers before it: the numerical core never imports the simulation, the simulation
 //! never imports persistence, and nothing below the console imports `tui` or `script`;
-//! the core, the simulation and persistence never name a UI crate (ratatui, crossterm).
+//! the core, the simulation, persistence and the live layer never name a UI crate
+//! (ratatui, crossterm).
 //!
 //! And no source file imports one that imports it back, directly or through others (`use`
 //! items and inline `crate::`/`super::` paths outside test modules; `mod` declarations are
@@ -25,7 +26,7 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
 }
 
 /// The layers in dependency order.
-const LAYERS: [&str; 6] = ["core", "sim", "persist", "tui", "script", "cli"];
+const LAYERS: [&str; 7] = ["core", "sim", "persist", "live", "tui", "script", "cli"];
 
 /// The names a file of `layer` must not use: every later layer's module path, and the UI
 /// crates below the console.
@@ -35,7 +36,7 @@ fn forbidden(layer: &str) -> Vec<String> {
         .iter()
         .flat_map(|l| [format!("crate::{l}"), format!("tomteach::{l}")])
         .collect();
-    if at < 3 {
+    if at < 4 {
         names.extend(["ratatui".to_string(), "crossterm".to_string()]);
     }
     names
@@ -61,9 +62,13 @@ fn the_rule_catches_each_kind_of_breach() {
     assert_eq!(offences("persist", "use crate::script::parse;").len(), 1);
     assert_eq!(offences("sim", "use ratatui::Frame;").len(), 1);
     assert_eq!(offences("tui", "use crate::script::run;").len(), 1);
+    assert_eq!(offences("persist", "use crate::live::socket;").len(), 1);
+    assert_eq!(offences("live", "use crate::tui::App;").len(), 1);
+    assert_eq!(offences("live", "use ratatui::Frame;").len(), 1);
     // Earlier layers are allowed.
     assert!(offences("sim", "use crate::core::belief::Belief;").is_empty());
     assert!(offences("persist", "use crate::sim::Session;").is_empty());
+    assert!(offences("live", "use crate::persist::store;").is_empty());
     assert!(offences("tui", "use ratatui::Frame; use crate::persist::save;").is_empty());
 }
 

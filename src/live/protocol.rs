@@ -1,0 +1,240 @@
+//! The messages between a host and the terminals attached to it, version [`VERSION`].
+//!
+//! Each message is one JSON object on one line (newline-delimited JSON), tagged by its
+//! `"type"`. A client opens with [`ToHost::Hello`], stating the protocol version and what it
+//! wants (the list of seats, or a seat); the host answers [`ToClient::Welcome`] (then the
+//! seat's [`SeatScreen`] whenever it changes), [`ToClient::Roster`], or
+//! [`ToClient::Refused`] and closes. A client sends actions, never state: the host checks
+//! each against the seat's pending step. Anything the host cannot read gets
+//! [`ToClient::Error`] and that client alone is disconnected.
+
+use serde::{Deserialize, Serialize};
+
+use crate::sim::session::{Preference, SeatKind, SessionView, Visible};
+
+/// The protocol version a hello must state.
+pub const VERSION: u32 = 1;
+
+/// The longest frame (one message, without its newline) either side accepts: 1 MiB.
+pub const MAX_FRAME: usize = 1 << 20;
+
+/// From a client to the host.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum ToHost {
+    /// The first message: the client's protocol version and what it wants.
+    Hello { version: u32, want: Want },
+    /// An action for the seat this client holds.
+    Act { action: Action },
+    /// The client is leaving; its seat is freed.
+    Bye,
+}
+
+/// What a client asks for in its hello.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Want {
+    /// The session's seats and who holds them (`tomteach join --list`).
+    List,
+    /// A person seat, by name or by number from 1; `take_over` replaces a terminal that
+    /// holds it.
+    Seat { seat: String, take_over: bool },
+}
+
+/// A participant's input for their seat's pending step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "action", rename_all = "snake_case")]
+pub enum Action {
+    /// The hand-off card was read: the seat's step is shown from now (its response time
+    /// starts).
+    Ready,
+    /// `evr`: the answer to the learner's query.
+    Answer {
+        preference: Preference,
+        response_ms: Option<u64>,
+    },
+    /// Teacher conditions: slate entry `index` (from 0), with the side preferred.
+    Pick {
+        index: usize,
+        preference: Preference,
+        response_ms: Option<u64>,
+    },
+    /// Teacher conditions: a composed query (A − B), with the side preferred.
+    Compose {
+        direction: Vec<f64>,
+        preference: Preference,
+        response_ms: Option<u64>,
+    },
+    /// The removed mass `V(a)` of a query being composed, on the seat's own model.
+    Score { direction: Vec<f64> },
+}
+
+/// From the host to a client.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum ToClient {
+    /// The seat is this client's.
+    Welcome {
+        version: u32,
+        session: String,
+        seat: usize,
+    },
+    /// The seats of the session and who holds them (the answer to [`Want::List`]).
+    Roster {
+        session: String,
+        seats: Vec<SeatStatus>,
+    },
+    /// The seat's view, sent on attaching and after every change.
+    Screen { screen: Box<SeatScreen> },
+    /// The removed mass of a composed query (the answer to [`Action::Score`]).
+    Score {
+        direction: Vec<f64>,
+        removed_mass: Option<f64>,
+    },
+    /// An action or a hello that was refused, with why. After a refused hello the host
+    /// closes the connection; after a refused action the seat stays attached.
+    Refused { reason: String },
+    /// The client sent something the host cannot read; the connection is closed.
+    Error { message: String },
+    /// The session ended (and was saved); the connection is closed.
+    Ended { message: String },
+}
+
+/// A seat as `join --list` and the experimenter's overview show it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SeatStatus {
+    pub name: String,
+    pub kind: SeatKind,
+    /// The terminal attached to it, if any.
+    pub attached: Option<Attachment>,
+}
+
+/// Who holds a seat, and since when.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Attachment {
+    pub uid: u32,
+    pub pid: Option<u32>,
+    /// Unix time in milliseconds.
+    pub since_ms: u64,
+}
+
+/// What one seat's terminal is sent: the session as that seat may see it
+/// ([`SessionView::seen_by`]) and what the session's events have shown it ([`Visible`]),
+/// both computed by `sim` for that seat's viewer, and whether its hand-off card is up.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SeatScreen {
+    pub view: SessionView,
+    pub visible: Visible,
+    /// "Next teacher: NAME": the seat's turn has come and the card is not yet confirmed.
+    pub handoff: bool,
+}
+
+/// The seat `wanted` names among `seats`: a name (exact, then ignoring case) or a number
+/// from 1. Only person seats may be joined.
+pub fn resolve_seat(seats: &[SeatStatus], wanted: &str) -> Result<usize, String> {
+    let found = seats
+        .iter()
+        .position(|s| s.name == wanted)
+        .or_else(|| {
+            seats
+                .iter()
+                .position(|s| s.name.eq_ignore_ascii_case(wanted))
+        })
+        .or_else(|| {
+            wanted
+                .parse::<usize>()
+                .ok()
+                .filter(|n| (1..=seats.len()).contains(n))
+                .map(|n| n - 1)
+        });
+    let names = || {
+        seats
+            .iter()
+            .filter(|s| s.kind == SeatKind::Human)
+            .map(|s| s.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    match found {
+        None => Err(format!(
+            "no seat \"{wanted}\" in this session (person seats: {})",
+            names()
+        )),
+        Some(i) if seats[i].kind != SeatKind::Human => Err(format!(
+            "seat \"{}\" is simulated; person seats: {}",
+            seats[i].name,
+            names()
+        )),
+        Some(i) => Ok(i),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn seats() -> Vec<SeatStatus> {
+        [
+            ("Ana", SeatKind::Human),
+            ("Ben", SeatKind::Human),
+            ("T3", SeatKind::Simulated),
+        ]
+        .into_iter()
+        .map(|(n, k)| SeatStatus {
+            name: n.into(),
+            kind: k,
+            attached: None,
+        })
+        .collect()
+    }
+
+    #[test]
+    fn a_seat_is_named_or_numbered_and_must_be_a_persons() {
+        assert_eq!(resolve_seat(&seats(), "Ben"), Ok(1));
+        assert_eq!(resolve_seat(&seats(), "ana"), Ok(0));
+        assert_eq!(resolve_seat(&seats(), "2"), Ok(1));
+        let e = resolve_seat(&seats(), "T3").unwrap_err();
+        assert!(e.contains("simulated") && e.contains("Ana, Ben"), "{e}");
+        assert!(resolve_seat(&seats(), "4").is_err());
+        assert!(resolve_seat(&seats(), "Cy")
+            .unwrap_err()
+            .contains("no seat"));
+    }
+
+    #[test]
+    fn messages_read_as_documented() {
+        let hello: ToHost = serde_json::from_str(
+            r#"{"type":"hello","version":1,"want":{"kind":"seat","seat":"Ana","take_over":false}}"#,
+        )
+        .unwrap();
+        assert_eq!(
+            hello,
+            ToHost::Hello {
+                version: 1,
+                want: Want::Seat {
+                    seat: "Ana".into(),
+                    take_over: false
+                }
+            }
+        );
+        let act: ToHost = serde_json::from_str(
+            r#"{"type":"act","action":{"action":"pick","index":2,"preference":"b","response_ms":1200}}"#,
+        )
+        .unwrap();
+        assert_eq!(
+            act,
+            ToHost::Act {
+                action: Action::Pick {
+                    index: 2,
+                    preference: Preference::B,
+                    response_ms: Some(1200)
+                }
+            }
+        );
+        let refused = serde_json::to_string(&ToClient::Refused {
+            reason: "not your turn".into(),
+        })
+        .unwrap();
+        assert_eq!(refused, r#"{"type":"refused","reason":"not your turn"}"#);
+    }
+}

@@ -1,0 +1,256 @@
+//! Where a host listens: `NAME.sock` in the runtime directory (`directories`' runtime dir,
+//! else a private `/tmp/tomteach-UID/`), the directory 0700 and the socket 0600 — or, with
+//! `--group`, 0770/0660 and that group, in `/tmp/tomteach-UID/` (the runtime dir is private
+//! to its user). No TCP. A socket left by a host that died is detected (nobody answers it)
+//! and replaced; a live one of the same name is refused.
+
+use std::fs;
+use std::io;
+use std::os::unix::fs::{MetadataExt, PermissionsExt};
+use std::os::unix::net::{UnixListener, UnixStream};
+use std::path::{Path, PathBuf};
+
+use thiserror::Error;
+
+use super::access::Access;
+
+#[derive(Debug, Error)]
+pub enum SocketError {
+    #[error(
+        "session name \"{0}\": use 1 to 64 letters, digits, '.', '_' or '-', not starting with '.'"
+    )]
+    Name(String),
+    #[error("{}: {what}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        what: &'static str,
+        source: io::Error,
+    },
+    #[error("{}: belongs to uid {owner}, not to this user (uid {me}); refusing to use it", path.display())]
+    NotOurs { path: PathBuf, owner: u32, me: u32 },
+    #[error("a host is already running at {} (choose another --name, or join it)", path.display())]
+    Live { path: PathBuf },
+}
+
+fn io_err<'a>(path: &'a Path, what: &'static str) -> impl FnOnce(io::Error) -> SocketError + 'a {
+    move |source| SocketError::Io {
+        path: path.to_path_buf(),
+        what,
+        source,
+    }
+}
+
+/// The directory this user's sockets go in: `$XDG_RUNTIME_DIR/tomteach` where the platform
+/// has a runtime directory and no group must reach it, else `/tmp/tomteach-UID`.
+pub fn default_dir(group: bool) -> PathBuf {
+    let runtime = directories::ProjectDirs::from("", "", "tomteach")
+        .and_then(|p| p.runtime_dir().map(Path::to_path_buf));
+    match runtime {
+        Some(dir) if !group => dir,
+        _ => private_tmp_dir(rustix::process::geteuid().as_raw()),
+    }
+}
+
+/// `/tmp/tomteach-UID`.
+pub fn private_tmp_dir(uid: u32) -> PathBuf {
+    std::env::temp_dir().join(format!("tomteach-{uid}"))
+}
+
+/// Every directory `join` looks in: this user's own, then the other users' `/tmp`
+/// directories it can read (hosts started with `--group`).
+pub fn search_dirs() -> Vec<PathBuf> {
+    let mut dirs = vec![default_dir(false)];
+    if let Ok(entries) = fs::read_dir(std::env::temp_dir()) {
+        let mut tmp: Vec<PathBuf> = entries
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| {
+                p.file_name()
+                    .and_then(|n| n.to_str())
+                    .is_some_and(|n| n.starts_with("tomteach-"))
+            })
+            .collect();
+        tmp.sort();
+        dirs.extend(tmp);
+    }
+    dirs.dedup();
+    dirs
+}
+
+/// Checks a session name (it becomes a file name).
+pub fn check_name(name: &str) -> Result<(), SocketError> {
+    let ok = (1..=64).contains(&name.len())
+        && !name.starts_with('.')
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-'));
+    if ok {
+        Ok(())
+    } else {
+        Err(SocketError::Name(name.to_string()))
+    }
+}
+
+/// `DIR/NAME.sock`.
+pub fn socket_path(dir: &Path, name: &str) -> Result<PathBuf, SocketError> {
+    check_name(name)?;
+    Ok(dir.join(format!("{name}.sock")))
+}
+
+/// The session sockets in `dir`, by name.
+pub fn sockets_in(dir: &Path) -> Vec<(String, PathBuf)> {
+    let mut out: Vec<(String, PathBuf)> = fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| {
+            let path = e.path();
+            let name = path
+                .file_name()?
+                .to_str()?
+                .strip_suffix(".sock")?
+                .to_string();
+            Some((name, path))
+        })
+        .collect();
+    out.sort();
+    out
+}
+
+/// Creates `dir` (and its parents) if needed and gives it the access's mode and group. A
+/// directory that belongs to another user is refused (someone may have made it first).
+fn prepare_dir(dir: &Path, access: &Access) -> Result<(), SocketError> {
+    fs::create_dir_all(dir).map_err(io_err(dir, "cannot create the socket directory"))?;
+    let meta = fs::metadata(dir).map_err(io_err(dir, "cannot read the socket directory"))?;
+    if meta.uid() != access.owner {
+        return Err(SocketError::NotOurs {
+            path: dir.to_path_buf(),
+            owner: meta.uid(),
+            me: access.owner,
+        });
+    }
+    fs::set_permissions(dir, fs::Permissions::from_mode(access.dir_mode()))
+        .map_err(io_err(dir, "cannot set the socket directory's mode"))?;
+    if let Some(g) = access.group {
+        std::os::unix::fs::chown(dir, None, Some(g))
+            .map_err(io_err(dir, "cannot give the socket directory to the group"))?;
+    }
+    Ok(())
+}
+
+/// A bound socket; its file is removed when it is dropped.
+#[derive(Debug)]
+pub struct Listening {
+    pub listener: UnixListener,
+    pub path: PathBuf,
+    /// The socket file's inode, so a later host's socket of the same name is never removed.
+    ino: u64,
+}
+
+impl Listening {
+    /// Binds `path` with `access`'s modes: its directory is prepared first, a stale socket
+    /// there is replaced and a live one refused.
+    pub fn bind(path: &Path, access: &Access) -> Result<Self, SocketError> {
+        let dir = path.parent().unwrap_or(Path::new("."));
+        prepare_dir(dir, access)?;
+        if fs::symlink_metadata(path).is_ok() {
+            if UnixStream::connect(path).is_ok() {
+                return Err(SocketError::Live {
+                    path: path.to_path_buf(),
+                });
+            }
+            fs::remove_file(path).map_err(io_err(path, "cannot remove the stale socket"))?;
+        }
+        let listener = UnixListener::bind(path).map_err(io_err(path, "cannot listen"))?;
+        fs::set_permissions(path, fs::Permissions::from_mode(access.socket_mode()))
+            .map_err(io_err(path, "cannot set the socket's mode"))?;
+        if let Some(g) = access.group {
+            std::os::unix::fs::chown(path, None, Some(g))
+                .map_err(io_err(path, "cannot give the socket to the group"))?;
+        }
+        let ino = fs::metadata(path)
+            .map_err(io_err(path, "cannot read the socket"))?
+            .ino();
+        Ok(Listening {
+            listener,
+            path: path.to_path_buf(),
+            ino,
+        })
+    }
+}
+
+impl Drop for Listening {
+    fn drop(&mut self) {
+        if fs::metadata(&self.path).is_ok_and(|m| m.ino() == self.ino) {
+            let _ = fs::remove_file(&self.path);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::live::access::peer_of;
+
+    #[test]
+    fn names_become_file_names_only_when_plain() {
+        for ok in ["pilot-3", "a", "Study_2.b"] {
+            assert!(check_name(ok).is_ok(), "{ok}");
+        }
+        for bad in ["", ".hidden", "a/b", "../x", "sp ace", &"x".repeat(65)] {
+            assert!(check_name(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn the_socket_is_private_stale_ones_are_replaced_and_live_ones_refused() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path().join("run");
+        let path = socket_path(&dir, "pilot").unwrap();
+        let access = Access::owner_only();
+        let first = Listening::bind(&path, &access).unwrap();
+        let mode = |p: &Path| fs::metadata(p).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode(&dir), 0o700);
+        assert_eq!(mode(&path), 0o600);
+        assert!(matches!(
+            Listening::bind(&path, &access),
+            Err(SocketError::Live { .. })
+        ));
+        // The peer's credentials are this process's own.
+        let client = UnixStream::connect(&path).unwrap();
+        let (server, _) = first.listener.accept().unwrap();
+        let peer = peer_of(&server).unwrap();
+        assert!(access.admits(&peer));
+        assert_eq!(peer.pid, Some(std::process::id()));
+        drop((client, server));
+        // A host that died leaves its socket behind: nobody answers, so it is replaced.
+        let stale = UnixListener::bind(dir.join("stale.sock")).unwrap();
+        drop(stale);
+        assert!(dir.join("stale.sock").exists());
+        let again = Listening::bind(&dir.join("stale.sock"), &access).unwrap();
+        assert_eq!(sockets_in(&dir).len(), 2);
+        drop(again);
+        drop(first);
+        assert!(sockets_in(&dir).is_empty(), "a host removes its socket");
+    }
+
+    #[test]
+    fn with_a_group_the_modes_open_to_it() {
+        let tmp = tempfile::tempdir().unwrap();
+        let gid = fs::metadata(tmp.path()).unwrap().gid();
+        let access = Access {
+            group: Some(gid),
+            ..Access::owner_only()
+        };
+        let path = tmp.path().join("g").join("s.sock");
+        let l = Listening::bind(&path, &access).unwrap();
+        let meta = |p: &Path| fs::metadata(p).unwrap();
+        assert_eq!(
+            meta(path.parent().unwrap()).permissions().mode() & 0o777,
+            0o770
+        );
+        assert_eq!(meta(&path).permissions().mode() & 0o777, 0o660);
+        assert_eq!(meta(&path).gid(), gid);
+        drop(l);
+    }
+}
