@@ -22,7 +22,7 @@ pub mod setup;
 pub mod terminal;
 pub mod theme;
 pub mod view;
-pub mod worker;
+pub use crate::live::worker;
 
 use std::path::Path;
 use std::time::{Duration, Instant};

@@ -1,0 +1,220 @@
+//! One terminal's connection, as the host holds it: a reader thread that turns its bytes
+//! into messages (or the reason it was dropped), and a writer thread fed by a bounded
+//! queue, so a client that stops reading never blocks the host or the others. And the
+//! client's end: [`Connection`].
+
+use std::io::{self, Write};
+use std::net::Shutdown;
+use std::os::unix::net::UnixStream;
+use std::path::Path;
+use std::sync::mpsc::{sync_channel, Sender, SyncSender, TrySendError};
+use std::time::{Duration, Instant};
+
+use super::access::Peer;
+use super::frame::{encode, Decoder, FrameError};
+use super::protocol::{ToClient, ToHost};
+
+/// Messages a client may fall behind by before it is disconnected.
+pub const QUEUE: usize = 64;
+/// How long a client may leave half a message unfinished.
+pub const PARTIAL_LIMIT: Duration = Duration::from_secs(10);
+/// How long one write to a client may take.
+const WRITE_LIMIT: Duration = Duration::from_secs(5);
+/// How often a reader looks at an unfinished message.
+const READ_TICK: Duration = Duration::from_millis(200);
+
+pub type ClientId = u64;
+
+/// What a connection's reader reports to the host.
+#[derive(Debug)]
+pub enum Incoming {
+    /// A peer that passed the credential rule.
+    Connected(ClientId, Link, Peer),
+    /// A peer that did not (it was told and disconnected).
+    Denied(Peer),
+    Message(ClientId, ToHost),
+    /// The client hung up between messages.
+    Closed(ClientId),
+    /// The client sent something unreadable (or stalled mid-message): why.
+    Broken(ClientId, String),
+}
+
+/// The host's end of one client.
+#[derive(Debug)]
+pub struct Link {
+    stream: UnixStream,
+    out: Option<SyncSender<Vec<u8>>>,
+}
+
+/// Why a message could not be queued.
+#[derive(Debug, PartialEq, Eq)]
+pub enum SendError {
+    /// The queue is full: the client stopped reading.
+    Behind,
+    Gone,
+}
+
+impl Link {
+    /// Starts the writer and reader threads of an accepted stream and hands the link to
+    /// the host (before the reader can report anything of it).
+    pub fn open(
+        id: ClientId,
+        stream: UnixStream,
+        peer: Peer,
+        to_host: Sender<Incoming>,
+    ) -> io::Result<()> {
+        let reader = stream.try_clone()?;
+        let mut writer = stream.try_clone()?;
+        reader.set_read_timeout(Some(READ_TICK))?;
+        writer.set_write_timeout(Some(WRITE_LIMIT))?;
+        let (out, queue) = sync_channel::<Vec<u8>>(QUEUE);
+        std::thread::Builder::new()
+            .name(format!("tomteach-client-{id}-out"))
+            .spawn(move || {
+                for bytes in queue {
+                    if writer.write_all(&bytes).is_err() {
+                        break;
+                    }
+                }
+                let _ = writer.shutdown(Shutdown::Write);
+            })?;
+        let link = Link {
+            stream,
+            out: Some(out),
+        };
+        if to_host.send(Incoming::Connected(id, link, peer)).is_err() {
+            return Ok(());
+        }
+        std::thread::Builder::new()
+            .name(format!("tomteach-client-{id}-in"))
+            .spawn(move || read_loop(id, reader, &to_host))?;
+        Ok(())
+    }
+
+    /// Tells a peer it was refused and hangs up, without threads.
+    pub fn refuse(mut stream: UnixStream, message: &ToClient) {
+        let _ = stream.set_write_timeout(Some(WRITE_LIMIT));
+        let _ = stream.write_all(&encode(message));
+        let _ = stream.shutdown(Shutdown::Both);
+    }
+
+    /// Queues a message without waiting.
+    pub fn send(&self, message: &ToClient) -> Result<(), SendError> {
+        let out = self.out.as_ref().ok_or(SendError::Gone)?;
+        match out.try_send(encode(message)) {
+            Ok(()) => Ok(()),
+            Err(TrySendError::Full(_)) => Err(SendError::Behind),
+            Err(TrySendError::Disconnected(_)) => Err(SendError::Gone),
+        }
+    }
+
+    /// Sends what is queued (and `last`, if there is room), then closes.
+    pub fn close(mut self, last: Option<&ToClient>) {
+        if let Some(m) = last {
+            let _ = self.send(m);
+        }
+        self.out = None;
+        let _ = self.stream.shutdown(Shutdown::Read);
+    }
+
+    /// Closes at once, dropping what is queued (a client too far behind).
+    pub fn cut(self) {
+        let _ = self.stream.shutdown(Shutdown::Both);
+    }
+}
+
+fn read_loop(id: ClientId, mut stream: UnixStream, to_host: &Sender<Incoming>) {
+    let mut decoder = Decoder::new();
+    let mut partial_since: Option<Instant> = None;
+    loop {
+        let report = match decoder.read::<ToHost>(&mut stream) {
+            Ok(Some(m)) => {
+                partial_since = None;
+                Incoming::Message(id, m)
+            }
+            Ok(None) => Incoming::Closed(id),
+            Err(FrameError::Io(e))
+                if matches!(
+                    e.kind(),
+                    io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut
+                ) =>
+            {
+                if !decoder.partial() {
+                    partial_since = None;
+                    continue;
+                }
+                let since = *partial_since.get_or_insert_with(Instant::now);
+                if since.elapsed() < PARTIAL_LIMIT {
+                    continue;
+                }
+                Incoming::Broken(id, "half a message, then silence".into())
+            }
+            Err(FrameError::Io(_)) => Incoming::Closed(id),
+            Err(e) => Incoming::Broken(id, e.to_string()),
+        };
+        let last = !matches!(report, Incoming::Message(..));
+        if to_host.send(report).is_err() || last {
+            return;
+        }
+    }
+}
+
+/// A terminal's connection to a host.
+#[derive(Debug)]
+pub struct Connection {
+    stream: UnixStream,
+    decoder: Decoder,
+}
+
+/// What waiting for the host brought.
+#[derive(Debug, PartialEq)]
+pub enum Received {
+    Message(ToClient),
+    /// Nothing within the wait.
+    Nothing,
+    /// The host closed the connection.
+    Closed,
+}
+
+impl Connection {
+    pub fn connect(path: &Path) -> io::Result<Self> {
+        Ok(Connection {
+            stream: UnixStream::connect(path)?,
+            decoder: Decoder::new(),
+        })
+    }
+
+    pub fn send(&mut self, message: &ToHost) -> io::Result<()> {
+        self.stream.write_all(&encode(message))
+    }
+
+    /// The raw stream (for tests that send bytes no client would).
+    pub fn stream(&mut self) -> &mut UnixStream {
+        &mut self.stream
+    }
+
+    /// The next message, waiting at most `wait`.
+    pub fn recv(&mut self, wait: Duration) -> Result<Received, FrameError> {
+        if let Some(m) = self.decoder.message()? {
+            return Ok(Received::Message(m));
+        }
+        self.stream
+            .set_read_timeout(Some(wait.max(Duration::from_millis(1))))?;
+        match self.decoder.read(&mut self.stream) {
+            Ok(Some(m)) => Ok(Received::Message(m)),
+            Ok(None) => Ok(Received::Closed),
+            Err(FrameError::Io(e))
+                if matches!(
+                    e.kind(),
+                    io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut
+                ) =>
+            {
+                Ok(Received::Nothing)
+            }
+            Err(FrameError::Io(e)) if e.kind() == io::ErrorKind::ConnectionReset => {
+                Ok(Received::Closed)
+            }
+            Err(e) => Err(e),
+        }
+    }
+}

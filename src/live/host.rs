@@ -1,0 +1,725 @@
+//! The host: it owns the session (through the [`Worker`], which autosaves) and every
+//! connection to it. Clients send actions, never state; the host checks each against the
+//! seat's pending step, refuses anything out of turn, and sends every attached seat its
+//! own view ([`SeatScreen`], computed by `sim` for that seat) whenever it changes. In
+//! study mode nothing of another seat's queries, answers, statements or model error is
+//! ever sent to a seat's terminal.
+//!
+//! [`Host::pump`] does one round of work (accepted connections, messages, the worker's
+//! replies, a simulated seat's step) and is called in a loop by whoever shows the
+//! experimenter's overview, or by a test.
+
+use std::collections::{HashMap, VecDeque};
+use std::os::unix::net::UnixListener;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{channel, Receiver, Sender};
+use std::sync::Arc;
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use nalgebra::DVector;
+
+use super::access::{peer_of, Access, Peer};
+use super::conn::{ClientId, Incoming, Link, SendError};
+use super::protocol::{
+    resolve_seat, Action, Attachment, SeatScreen, SeatStatus, ToClient, ToHost, Want, VERSION,
+};
+use super::record::{HostLog, Record};
+use super::socket::Listening;
+use super::worker::{Command, Reply, Worker};
+use crate::core::query::Origin;
+use crate::sim::session::{
+    Event, Pending, Response, SeatKind, SessionView, Shown, Viewer, Visible,
+};
+
+/// How a host runs.
+#[derive(Debug, Clone)]
+pub struct HostOptions {
+    /// The session's name (its socket is `NAME.sock`).
+    pub name: String,
+    /// `--clients demo`: every terminal sees everything (a classroom); else study mode.
+    pub demo: bool,
+    pub access: Access,
+    /// Milliseconds between a simulated seat's steps.
+    pub pace_ms: u64,
+    /// Where attaches, detaches and refusals are recorded (JSON Lines), if anywhere.
+    pub log: Option<PathBuf>,
+}
+
+struct Client {
+    link: Link,
+    peer: Peer,
+    /// The seat it holds, once its hello was accepted.
+    seat: Option<usize>,
+    /// The last screen sent, so only changes are sent.
+    last: Option<SeatScreen>,
+}
+
+/// Who holds a seat.
+#[derive(Debug, Clone, Copy)]
+struct Holder {
+    client: ClientId,
+    since_ms: u64,
+}
+
+/// What a host is doing, for the experimenter's overview.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Overview {
+    pub view: SessionView,
+    pub visible: Visible,
+    pub seats: Vec<SeatStatus>,
+    /// "waiting for Ana — not connected", when a person's step waits.
+    pub waiting: Option<String>,
+    pub paused: bool,
+}
+
+pub struct Host {
+    options: HostOptions,
+    listening: Option<Listening>,
+    stop_accepting: Arc<AtomicBool>,
+    worker: Worker,
+    view: SessionView,
+    shown: Shown,
+    holders: Vec<Option<Holder>>,
+    /// Whether each seat has confirmed its hand-off card for its current turn.
+    ready: Vec<bool>,
+    clients: HashMap<ClientId, Client>,
+    incoming: Receiver<Incoming>,
+    /// Who sent each command in flight (`None` for the host's own), oldest first.
+    sent_by: VecDeque<Option<ClientId>>,
+    paused: bool,
+    sim_wait: Instant,
+    log: HostLog,
+    ended: bool,
+}
+
+fn now_ms() -> u64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_millis() as u64)
+}
+
+/// Accepts connections until told to stop: each peer is checked against the credential
+/// rule; one that passes gets its threads and is handed to the host.
+fn spawn_acceptor(
+    listener: UnixListener,
+    access: Access,
+    stop: Arc<AtomicBool>,
+    to_host: Sender<Incoming>,
+) -> std::io::Result<()> {
+    listener.set_nonblocking(true)?;
+    std::thread::Builder::new()
+        .name("tomteach-accept".into())
+        .spawn(move || {
+            let mut next: ClientId = 0;
+            while !stop.load(Ordering::SeqCst) {
+                let stream = match listener.accept() {
+                    Ok((stream, _)) => stream,
+                    Err(_) => {
+                        std::thread::sleep(Duration::from_millis(10));
+                        continue;
+                    }
+                };
+                let _ = stream.set_nonblocking(false);
+                let Ok(peer) = peer_of(&stream) else {
+                    continue;
+                };
+                next += 1;
+                if !access.admits(&peer) {
+                    Link::refuse(
+                        stream,
+                        &ToClient::Refused {
+                            reason: "this user may not join this session".into(),
+                        },
+                    );
+                    let _ = to_host.send(Incoming::Denied(peer));
+                    continue;
+                }
+                let _ = Link::open(next, stream, peer, to_host.clone());
+            }
+        })?;
+    Ok(())
+}
+
+impl Host {
+    /// Starts hosting the session `worker` owns (whose current view and history are
+    /// `view` and `history`) on `listening`.
+    pub fn start(
+        options: HostOptions,
+        listening: Listening,
+        worker: Worker,
+        view: SessionView,
+        history: &[Event],
+    ) -> std::io::Result<Self> {
+        let mut shown = Shown::default();
+        shown.absorb(history, &view);
+        shown.flash = None;
+        let (to_host, incoming) = channel();
+        let stop_accepting = Arc::new(AtomicBool::new(false));
+        spawn_acceptor(
+            listening.listener.try_clone()?,
+            options.access,
+            Arc::clone(&stop_accepting),
+            to_host,
+        )?;
+        let seats = view.seats.len();
+        let log = HostLog::open(options.log.as_deref());
+        let mut host = Host {
+            options,
+            listening: Some(listening),
+            stop_accepting,
+            worker,
+            view,
+            shown,
+            holders: vec![None; seats],
+            ready: vec![false; seats],
+            clients: HashMap::new(),
+            incoming,
+            sent_by: VecDeque::new(),
+            paused: false,
+            sim_wait: Instant::now(),
+            log,
+            ended: false,
+        };
+        host.record(Record::Hosting {
+            name: host.options.name.clone(),
+        });
+        Ok(host)
+    }
+
+    pub fn view(&self) -> &SessionView {
+        &self.view
+    }
+
+    pub fn ended(&self) -> bool {
+        self.ended
+    }
+
+    pub fn busy(&self) -> bool {
+        self.worker.in_flight() > 0
+    }
+
+    fn record(&mut self, record: Record) {
+        self.log.write(now_ms(), &record);
+    }
+
+    /// The seats as `join --list` shows them.
+    pub fn roster(&self) -> Vec<SeatStatus> {
+        self.view
+            .seats
+            .iter()
+            .zip(&self.holders)
+            .map(|(s, h)| SeatStatus {
+                name: s.name.clone(),
+                kind: s.kind,
+                attached: h.and_then(|h| {
+                    let peer = &self.clients.get(&h.client)?.peer;
+                    Some(Attachment {
+                        uid: peer.uid,
+                        pid: peer.pid,
+                        since_ms: h.since_ms,
+                    })
+                }),
+            })
+            .collect()
+    }
+
+    /// Everything, for the experimenter.
+    pub fn overview(&self) -> Overview {
+        let waiting = self
+            .view
+            .current_seat()
+            .filter(|&s| self.view.seats[s].kind == SeatKind::Human)
+            .map(|s| {
+                let name = &self.view.seats[s].name;
+                match self.holders[s] {
+                    None => format!("waiting for {name} — not connected"),
+                    Some(_) if !self.ready[s] => format!("waiting for {name} — hand-off card"),
+                    Some(_) => format!("waiting for {name}"),
+                }
+            });
+        Overview {
+            view: self.view.clone(),
+            visible: self.shown.visible(&self.view, Viewer::Everyone),
+            seats: self.roster(),
+            waiting,
+            paused: self.paused,
+        }
+    }
+
+    /// What seat `seat`'s terminal is shown.
+    pub fn screen_for(&self, seat: usize) -> SeatScreen {
+        let viewer = if self.options.demo {
+            Viewer::Everyone
+        } else {
+            Viewer::Seat(seat)
+        };
+        SeatScreen {
+            view: self.view.seen_by(viewer),
+            visible: self.shown.visible(&self.view, viewer),
+            handoff: self.view.current_seat() == Some(seat)
+                && self.view.seats[seat].kind == SeatKind::Human
+                && !self.ready[seat],
+        }
+    }
+
+    /// One round of work, waiting at most `wait` for a message: the messages that came,
+    /// the worker's replies, a simulated seat's step, and the screens that changed.
+    /// Returns whether the host is still running.
+    pub fn pump(&mut self, wait: Duration) -> bool {
+        if self.ended {
+            return false;
+        }
+        let mut changed = false;
+        let mut next = self.incoming.recv_timeout(wait).ok();
+        while let Some(m) = next {
+            changed |= self.on_incoming(m);
+            next = self.incoming.try_recv().ok();
+        }
+        while let Some(reply) = self.worker.try_recv() {
+            changed |= self.on_reply(reply);
+            if self.ended {
+                return false;
+            }
+        }
+        self.step_simulated();
+        if changed {
+            self.send_screens();
+        }
+        !self.ended
+    }
+
+    /// A simulated seat's step, at the pace, when nothing is computing.
+    fn step_simulated(&mut self) {
+        if self.paused || self.worker.in_flight() > 0 || !self.view.awaits_simulated() {
+            self.sim_wait = Instant::now();
+            return;
+        }
+        if self.sim_wait.elapsed() >= Duration::from_millis(self.options.pace_ms) {
+            self.command(None, Command::Submit(Response::Simulated));
+        }
+    }
+
+    fn command(&mut self, from: Option<ClientId>, command: Command) {
+        self.sent_by.push_back(from);
+        self.worker.send(command);
+    }
+
+    fn on_reply(&mut self, reply: Reply) -> bool {
+        let from = self.sent_by.pop_front().flatten();
+        match reply {
+            Reply::Update { events, view } => {
+                for e in &events {
+                    if let Event::TurnStarted { seat, .. } = e {
+                        if let Some(r) = self.ready.get_mut(*seat) {
+                            *r = false;
+                        }
+                    }
+                }
+                self.view = *view;
+                self.shown.absorb(&events, &self.view);
+                self.sim_wait = Instant::now();
+                true
+            }
+            Reply::Error { message, view } => {
+                self.view = *view;
+                if let Some(id) = from {
+                    self.send_to(id, &ToClient::Refused { reason: message });
+                }
+                true
+            }
+            Reply::Score {
+                direction,
+                removed_mass,
+                ..
+            } => {
+                if let Some(id) = from {
+                    self.send_to(
+                        id,
+                        &ToClient::Score {
+                            direction,
+                            removed_mass,
+                        },
+                    );
+                }
+                false
+            }
+            Reply::Saved(_) => false,
+            Reply::Failed(message) => {
+                self.end(&format!("the session stopped: {message}"));
+                false
+            }
+        }
+    }
+
+    fn on_incoming(&mut self, incoming: Incoming) -> bool {
+        match incoming {
+            Incoming::Connected(id, link, peer) => {
+                self.clients.insert(
+                    id,
+                    Client {
+                        link,
+                        peer,
+                        seat: None,
+                        last: None,
+                    },
+                );
+                false
+            }
+            Incoming::Denied(peer) => {
+                self.record(Record::Refused {
+                    seat: None,
+                    uid: peer.uid,
+                    why: "credentials".into(),
+                });
+                false
+            }
+            Incoming::Message(id, message) => self.on_message(id, message),
+            Incoming::Closed(id) => self.drop_client(id, "hung up", None),
+            Incoming::Broken(id, why) => {
+                let reply = ToClient::Error {
+                    message: why.clone(),
+                };
+                self.drop_client(id, &why, Some(reply))
+            }
+        }
+    }
+
+    /// Removes a client, freeing its seat. Returns whether a seat was freed.
+    fn drop_client(&mut self, id: ClientId, why: &str, last: Option<ToClient>) -> bool {
+        let Some(client) = self.clients.remove(&id) else {
+            return false;
+        };
+        let seat = client.seat;
+        if matches!(last, Some(ToClient::Error { .. })) || why.contains("behind") {
+            self.record(Record::Dropped {
+                seat,
+                uid: client.peer.uid,
+                why: why.to_string(),
+            });
+        }
+        if why.contains("behind") {
+            client.link.cut();
+        } else {
+            client.link.close(last.as_ref());
+        }
+        match seat {
+            Some(s) if self.holders[s].is_some_and(|h| h.client == id) => {
+                self.holders[s] = None;
+                self.record(Record::Detached {
+                    seat: s,
+                    why: why.to_string(),
+                });
+                true
+            }
+            _ => false,
+        }
+    }
+
+    fn send_to(&mut self, id: ClientId, message: &ToClient) {
+        let result = match self.clients.get(&id) {
+            Some(c) => c.link.send(message),
+            None => return,
+        };
+        match result {
+            Ok(()) => {}
+            Err(SendError::Behind) => {
+                self.drop_client(id, "fell too far behind", None);
+            }
+            Err(SendError::Gone) => {
+                self.drop_client(id, "hung up", None);
+            }
+        }
+    }
+
+    /// Sends every attached seat its screen, if it changed.
+    fn send_screens(&mut self) {
+        let attached: Vec<(ClientId, usize)> = self
+            .clients
+            .iter()
+            .filter_map(|(id, c)| c.seat.map(|s| (*id, s)))
+            .collect();
+        for (id, seat) in attached {
+            let screen = self.screen_for(seat);
+            let Some(c) = self.clients.get_mut(&id) else {
+                continue;
+            };
+            if c.last.as_ref() == Some(&screen) {
+                continue;
+            }
+            c.last = Some(screen.clone());
+            self.send_to(
+                id,
+                &ToClient::Screen {
+                    screen: Box::new(screen),
+                },
+            );
+        }
+    }
+
+    fn on_message(&mut self, id: ClientId, message: ToHost) -> bool {
+        let Some(client) = self.clients.get(&id) else {
+            return false;
+        };
+        let seat = client.seat;
+        let uid = client.peer.uid;
+        match (message, seat) {
+            (ToHost::Hello { version, want }, None) => {
+                if version != VERSION {
+                    let why = format!("protocol version {version}; this host speaks {VERSION}");
+                    return self.drop_client(
+                        id,
+                        &why.clone(),
+                        Some(ToClient::Error { message: why }),
+                    );
+                }
+                self.hello(id, want)
+            }
+            (ToHost::Hello { .. }, Some(_)) => {
+                let why = "a second hello".to_string();
+                self.drop_client(id, &why.clone(), Some(ToClient::Error { message: why }))
+            }
+            (ToHost::Act { .. }, None) => {
+                let why = "an action before a hello".to_string();
+                self.drop_client(id, &why.clone(), Some(ToClient::Error { message: why }))
+            }
+            (ToHost::Act { action }, Some(s)) => match self.act(id, s, action) {
+                Ok(changed) => changed,
+                Err(reason) => {
+                    self.record(Record::Refused {
+                        seat: Some(s),
+                        uid,
+                        why: reason.clone(),
+                    });
+                    self.send_to(id, &ToClient::Refused { reason });
+                    false
+                }
+            },
+            (ToHost::Bye, _) => self.drop_client(id, "left", None),
+        }
+    }
+
+    fn hello(&mut self, id: ClientId, want: Want) -> bool {
+        let roster = self.roster();
+        let (wanted, take_over) = match want {
+            Want::List => {
+                let message = ToClient::Roster {
+                    session: self.options.name.clone(),
+                    seats: roster,
+                };
+                self.drop_client(id, "listed", Some(message));
+                return false;
+            }
+            Want::Seat { seat, take_over } => (seat, take_over),
+        };
+        let uid = self.clients[&id].peer.uid;
+        let refuse = |host: &mut Host, reason: String| {
+            host.record(Record::Refused {
+                seat: None,
+                uid,
+                why: reason.clone(),
+            });
+            host.drop_client(id, "refused", Some(ToClient::Refused { reason }));
+            false
+        };
+        let seat = match resolve_seat(&roster, &wanted) {
+            Ok(s) => s,
+            Err(reason) => return refuse(self, reason),
+        };
+        if let Some(holder) = self.holders[seat] {
+            if !take_over {
+                let who = roster[seat].attached.clone();
+                let reason = match who {
+                    Some(a) => format!(
+                        "seat {} is held by uid {}{} since {} (join with --take-over to replace it)",
+                        roster[seat].name,
+                        a.uid,
+                        a.pid.map_or(String::new(), |p| format!(", pid {p}")),
+                        clock(a.since_ms)
+                    ),
+                    None => format!("seat {} is held", roster[seat].name),
+                };
+                return refuse(self, reason);
+            }
+            let old = holder.client;
+            self.holders[seat] = None;
+            let peer = self.clients[&id].peer.clone();
+            self.record(Record::TakenOver {
+                seat,
+                uid: peer.uid,
+                pid: peer.pid,
+            });
+            self.drop_client(
+                old,
+                "taken over",
+                Some(ToClient::Ended {
+                    message: format!(
+                        "another terminal took over seat {}",
+                        self.view.seats[seat].name
+                    ),
+                }),
+            );
+        }
+        self.holders[seat] = Some(Holder {
+            client: id,
+            since_ms: now_ms(),
+        });
+        let peer = self.clients[&id].peer.clone();
+        self.record(Record::Attached {
+            seat,
+            uid: peer.uid,
+            pid: peer.pid,
+        });
+        if let Some(c) = self.clients.get_mut(&id) {
+            c.seat = Some(seat);
+        }
+        self.send_to(
+            id,
+            &ToClient::Welcome {
+                version: VERSION,
+                session: self.options.name.clone(),
+                seat,
+            },
+        );
+        true
+    }
+
+    /// A participant's action for seat `seat`, checked against its pending step.
+    fn act(&mut self, id: ClientId, seat: usize, action: Action) -> Result<bool, String> {
+        let name = self.view.seats[seat].name.clone();
+        if self.view.current_seat() != Some(seat) {
+            return Err(match self.view.current_seat() {
+                Some(s) => format!(
+                    "not {name}'s turn: round {} is {}'s",
+                    self.view.round, self.view.seats[s].name
+                ),
+                None => "the session is over".into(),
+            });
+        }
+        if self.view.seats[seat].kind != SeatKind::Human {
+            return Err(format!("{name} is being played by a simulated teacher"));
+        }
+        if self.worker.in_flight() > 0 {
+            return Err("the last step is still being computed; try again".into());
+        }
+        if let Action::Ready = action {
+            self.ready[seat] = true;
+            return Ok(true);
+        }
+        if !self.ready[seat] {
+            return Err("the hand-off card is not yet confirmed".into());
+        }
+        let response = match (action, &self.view.pending) {
+            (Action::Score { direction }, Pending::Teach { .. }) => {
+                self.command(Some(id), Command::Score { seat, direction });
+                return Ok(false);
+            }
+            (
+                Action::Answer {
+                    preference,
+                    response_ms,
+                },
+                Pending::Answer { .. },
+            ) => Response::Answer {
+                preference,
+                response_ms,
+            },
+            (
+                Action::Pick {
+                    index,
+                    preference,
+                    response_ms,
+                },
+                Pending::Teach { slate, .. },
+            ) => {
+                let q = slate.get(index).ok_or_else(|| {
+                    format!("the slate has {} entries, not {}", slate.len(), index + 1)
+                })?;
+                Response::Teach {
+                    direction: q.direction.clone(),
+                    origin: q.origin,
+                    preference,
+                    response_ms,
+                }
+            }
+            (
+                Action::Compose {
+                    direction,
+                    preference,
+                    response_ms,
+                },
+                Pending::Teach { .. },
+            ) => Response::Teach {
+                direction: DVector::from_vec(direction),
+                origin: Origin::Composed,
+                preference,
+                response_ms,
+            },
+            (_, Pending::Answer { .. }) => return Err("the learner asks for an answer".into()),
+            (_, _) => return Err("this round asks for a teaching query".into()),
+        };
+        self.command(Some(id), Command::Submit(response));
+        Ok(false)
+    }
+
+    /// The experimenter fills seat `seat` with a simulated teacher, or takes it back.
+    pub fn set_seat_kind(&mut self, seat: usize, kind: SeatKind) {
+        if seat < self.view.seats.len() {
+            self.command(None, Command::SetSeatKind(seat, kind));
+            self.record(Record::SeatKind {
+                seat,
+                simulated: kind == SeatKind::Simulated,
+            });
+        }
+    }
+
+    pub fn toggle_pause(&mut self) {
+        self.paused = !self.paused;
+    }
+
+    /// Ends the session: stops the worker with a final save, tells every client, closes.
+    /// Returns the final save's outcome (`None` if it did not finish in time).
+    pub fn end(&mut self, why: &str) -> Option<Result<PathBuf, String>> {
+        if self.ended {
+            return None;
+        }
+        self.ended = true;
+        let stopper = self.worker.stopper();
+        stopper.request();
+        let saved = stopper.wait_saved(Instant::now() + Duration::from_secs(10));
+        let message = match &saved {
+            Some(Ok(_)) => "the session ended and was saved; the experimenter can resume it",
+            _ => "the session ended; the experimenter can resume it from its last autosave",
+        };
+        self.record(Record::Ended {
+            why: why.to_string(),
+        });
+        let ids: Vec<ClientId> = self.clients.keys().copied().collect();
+        for id in ids {
+            let ended = ToClient::Ended {
+                message: message.to_string(),
+            };
+            self.drop_client(id, "the session ended", Some(ended));
+        }
+        self.stop_accepting.store(true, Ordering::SeqCst);
+        self.listening = None;
+        saved
+    }
+}
+
+impl Drop for Host {
+    fn drop(&mut self) {
+        self.stop_accepting.store(true, Ordering::SeqCst);
+    }
+}
+
+/// `HH:MM:SS` UTC of a Unix time in milliseconds.
+fn clock(ms: u64) -> String {
+    let s = ms / 1000;
+    format!(
+        "{:02}:{:02}:{:02} UTC",
+        (s / 3600) % 24,
+        (s / 60) % 60,
+        s % 60
+    )
+}

@@ -1,0 +1,87 @@
+//! The host's record of who was attached when: attaches, detaches, take-overs, refusals
+//! and the end, one JSON object a line (`at_ms` is Unix time in milliseconds), beside the
+//! save's event log (`session-1.json` → `session-1.host.jsonl`). Part of a study's record.
+
+use std::fs::{File, OpenOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+/// One line of the host's record.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "event", rename_all = "snake_case")]
+pub enum Record {
+    Hosting {
+        name: String,
+    },
+    Attached {
+        seat: usize,
+        uid: u32,
+        pid: Option<u32>,
+    },
+    Detached {
+        seat: usize,
+        why: String,
+    },
+    TakenOver {
+        seat: usize,
+        uid: u32,
+        pid: Option<u32>,
+    },
+    /// A hello or an action that was refused.
+    Refused {
+        seat: Option<usize>,
+        uid: u32,
+        why: String,
+    },
+    /// A client disconnected for what it sent (or for falling behind).
+    Dropped {
+        seat: Option<usize>,
+        uid: u32,
+        why: String,
+    },
+    SeatKind {
+        seat: usize,
+        simulated: bool,
+    },
+    Ended {
+        why: String,
+    },
+}
+
+#[derive(Serialize)]
+struct Line<'a> {
+    at_ms: u64,
+    #[serde(flatten)]
+    record: &'a Record,
+}
+
+/// The host's record beside a save: `session-1.json` records to `session-1.host.jsonl`.
+pub fn record_path(save: &Path) -> PathBuf {
+    save.with_extension("host.jsonl")
+}
+
+/// An open record (or none, when the session is not saved); each line is synced.
+#[derive(Debug, Default)]
+pub struct HostLog {
+    file: Option<File>,
+}
+
+impl HostLog {
+    pub fn open(path: Option<&Path>) -> Self {
+        HostLog {
+            file: path.and_then(|p| OpenOptions::new().create(true).append(true).open(p).ok()),
+        }
+    }
+
+    pub fn write(&mut self, at_ms: u64, record: &Record) {
+        if let Some(f) = &mut self.file {
+            let mut line = serde_json::to_vec(&Line { at_ms, record }).expect("plain data");
+            line.push(b'\n');
+            if f.write_all(&line).and_then(|()| f.sync_data()).is_err() {
+                self.file = None;
+            }
+        }
+    }
+}

@@ -1,0 +1,401 @@
+//! A host on a temporary socket and its clients in this process: a whole two-person
+//! session, privacy over every message, refusals, garbage, a dropped and rejoined seat,
+//! take-over, and the host's end.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use tomteach::core::reduction::EmdPoints;
+use tomteach::live::access::Access;
+use tomteach::live::conn::{Connection, Received};
+use tomteach::live::host::{Host, HostOptions};
+use tomteach::live::protocol::{Action, SeatScreen, ToClient, ToHost, Want, VERSION};
+use tomteach::live::socket::Listening;
+use tomteach::live::worker::{LiveSession, Worker};
+use tomteach::sim::session::{Pending, Preference, SessionView};
+use tomteach::sim::{Condition, Session};
+use tomteach::tui::args::{parse_seats, SessionArgs};
+
+const WAIT: Duration = Duration::from_secs(60);
+
+struct Running {
+    stop: Arc<AtomicBool>,
+    thread: Option<JoinHandle<()>>,
+    socket: PathBuf,
+}
+
+impl Running {
+    fn end(mut self) {
+        self.stop.store(true, Ordering::SeqCst);
+        self.thread.take().unwrap().join().unwrap();
+    }
+}
+
+fn host(dir: &Path, seats: &str, condition: Condition, rounds: usize) -> Running {
+    let args = SessionArgs {
+        seats: Some(parse_seats(seats).unwrap()),
+        condition: Some(condition),
+        particles: Some(300),
+        rounds: Some(rounds),
+        turns_per_seat: Some(1),
+        emd_points: Some(EmdPoints::Reduced(50)),
+        ..SessionArgs::default()
+    };
+    let mut setup = args.resolve().unwrap();
+    setup.config.statement.scoring_points = EmdPoints::Reduced(50);
+    let socket = dir.join("run").join("pilot.sock");
+    let listening = Listening::bind(&socket, &Access::owner_only()).unwrap();
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = Arc::clone(&stop);
+    let log = dir.join("host.jsonl");
+    let thread = std::thread::spawn(move || {
+        let session = Session::new(setup.config).unwrap();
+        let view = SessionView::of(&session);
+        let history = session.history().to_vec();
+        let worker = Worker::spawn(LiveSession {
+            session,
+            scenario: setup.scenario,
+            store: None,
+        });
+        let options = HostOptions {
+            name: "pilot".into(),
+            demo: false,
+            access: Access::owner_only(),
+            pace_ms: 0,
+            log: Some(log),
+        };
+        let mut host = Host::start(options, listening, worker, view, &history).unwrap();
+        while host.pump(Duration::from_millis(5)) {
+            if flag.load(Ordering::SeqCst) {
+                host.end("test over");
+            }
+        }
+    });
+    Running {
+        stop,
+        thread: Some(thread),
+        socket,
+    }
+}
+
+/// One participant's terminal, recording every message it was sent.
+struct Seat {
+    conn: Connection,
+    seat: usize,
+    received: Vec<ToClient>,
+    closed: bool,
+}
+
+impl Seat {
+    fn join(socket: &Path, name: &str, take_over: bool) -> Seat {
+        let mut conn = Connection::connect(socket).unwrap();
+        conn.send(&ToHost::Hello {
+            version: VERSION,
+            want: Want::Seat {
+                seat: name.into(),
+                take_over,
+            },
+        })
+        .unwrap();
+        let mut s = Seat {
+            conn,
+            seat: usize::MAX,
+            received: Vec::new(),
+            closed: false,
+        };
+        s.read(Duration::from_secs(10));
+        if let Some(ToClient::Welcome { seat, .. }) = s.received.first() {
+            s.seat = *seat;
+        }
+        s
+    }
+
+    /// Reads what has arrived, waiting at most `wait` for the first message.
+    fn read(&mut self, wait: Duration) {
+        let mut wait = wait;
+        while !self.closed {
+            match self.conn.recv(wait).unwrap() {
+                Received::Message(m) => self.received.push(m),
+                Received::Nothing => return,
+                Received::Closed => self.closed = true,
+            }
+            wait = Duration::from_millis(1);
+        }
+    }
+
+    fn screen(&self) -> Option<&SeatScreen> {
+        self.received.iter().rev().find_map(|m| match m {
+            ToClient::Screen { screen } => Some(screen.as_ref()),
+            _ => None,
+        })
+    }
+
+    fn act(&mut self, action: Action) {
+        self.conn.send(&ToHost::Act { action }).unwrap();
+    }
+
+    /// Plays this seat's step if its screen asks for one; whether it did.
+    fn play(&mut self) -> bool {
+        let Some(screen) = self.screen().cloned() else {
+            return false;
+        };
+        if screen.view.current_seat() != Some(self.seat) {
+            return false;
+        }
+        if screen.handoff {
+            self.act(Action::Ready);
+            return true;
+        }
+        let action = match &screen.view.pending {
+            Pending::Answer { .. } => Action::Answer {
+                preference: Preference::A,
+                response_ms: Some(800),
+            },
+            Pending::Teach { .. } => Action::Pick {
+                index: 0,
+                preference: Preference::B,
+                response_ms: Some(1200),
+            },
+            _ => return false,
+        };
+        self.act(action);
+        true
+    }
+}
+
+/// Everything `seat` received, checked against study-mode privacy: no other seat's
+/// statements, model errors, answers or pending step.
+fn assert_private(seat: &Seat, names: &[&str]) {
+    let me = seat.seat;
+    for m in &seat.received {
+        let json = serde_json::to_string(m).unwrap();
+        for (other, name) in names.iter().enumerate().filter(|(s, _)| *s != me) {
+            assert!(
+                !json.contains(&format!("{name} answered")),
+                "seat {me} was sent {name}'s answer: {json}"
+            );
+            if let ToClient::Screen { screen } = m {
+                let v = &screen.visible;
+                assert!(v.inbox.iter().all(|i| i.seat == me), "{json}");
+                assert_eq!(v.model_emd.get(other).copied().flatten(), None, "{json}");
+                assert!(
+                    v.metrics
+                        .iter()
+                        .chain(&screen.view.metrics)
+                        .all(|r| r.model_emd[other].is_none()),
+                    "{json}"
+                );
+                assert!(v
+                    .flash
+                    .as_ref()
+                    .is_none_or(|f| f.seat.is_none_or(|s| s == me)));
+                if screen.view.current_seat() == Some(other) {
+                    assert_eq!(
+                        screen.view.pending,
+                        Pending::Hidden { seat: other },
+                        "{json}"
+                    );
+                    assert!(!v.step);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn a_two_person_session_is_played_to_the_end_and_no_seat_sees_the_other() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = host(tmp.path(), "human:Ana,human:Ben,sim", Condition::Tom2, 6);
+    let mut ana = Seat::join(&run.socket, "Ana", false);
+    let mut ben = Seat::join(&run.socket, "Ben", false);
+    assert!(matches!(ana.received[0], ToClient::Welcome { seat: 0, .. }));
+    assert!(
+        matches!(
+            ben.received.first(),
+            Some(ToClient::Welcome { seat: 1, .. })
+        ),
+        "{:?} closed {}",
+        ben.received,
+        ben.closed
+    );
+    let start = Instant::now();
+    while !(ana.screen().is_some_and(|s| s.view.finished())
+        && ben.screen().is_some_and(|s| s.view.finished()))
+    {
+        assert!(start.elapsed() < WAIT, "the session did not finish");
+        let before = (ana.received.len(), ben.received.len());
+        if ana.play() || ben.play() {
+            // Wait for the host's answer to the action.
+            while (ana.received.len(), ben.received.len()) == before {
+                ana.read(Duration::from_millis(20));
+                ben.read(Duration::from_millis(20));
+                assert!(start.elapsed() < WAIT);
+            }
+        }
+        ana.read(Duration::from_millis(20));
+        ben.read(Duration::from_millis(20));
+    }
+    let refused = |s: &Seat| {
+        s.received
+            .iter()
+            .any(|m| matches!(m, ToClient::Refused { .. }))
+    };
+    assert!(!refused(&ana) && !refused(&ben), "{:?}", ana.received);
+    // Both taught: each saw its own answers' messages and statements.
+    for s in [&ana, &ben] {
+        let json = serde_json::to_string(&s.received).unwrap();
+        let name = ["Ana", "Ben"][s.seat];
+        assert!(json.contains(&format!("{name} answered")), "{json}");
+        let last = s.screen().unwrap();
+        assert!(!last.visible.inbox.is_empty(), "tom2 sends statements");
+    }
+    assert_private(&ana, &["Ana", "Ben", "T3"]);
+    assert_private(&ben, &["Ana", "Ben", "T3"]);
+    run.end();
+    ana.read(Duration::from_secs(5));
+    assert!(ana.closed);
+    assert!(
+        matches!(ana.received.last(), Some(ToClient::Ended { message }) if message.contains("ended")),
+        "{:?}",
+        ana.received.last()
+    );
+    let log = std::fs::read_to_string(tmp.path().join("host.jsonl")).unwrap();
+    assert!(
+        log.contains("\"event\":\"attached\"") && log.contains("\"event\":\"ended\""),
+        "{log}"
+    );
+}
+
+#[test]
+fn out_of_turn_actions_garbage_and_a_second_terminal_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = host(tmp.path(), "human:Ana,human:Ben", Condition::Tom2, 4);
+    let mut ana = Seat::join(&run.socket, "Ana", false);
+    let mut ben = Seat::join(&run.socket, "Ben", false);
+    // Round 1 is Ana's: Ben may not act.
+    ben.act(Action::Ready);
+    ben.read(Duration::from_secs(10));
+    assert!(
+        ben.received
+            .iter()
+            .any(|m| matches!(m, ToClient::Refused { reason } if reason.contains("Ana's"))),
+        "{:?}",
+        ben.received
+    );
+    assert!(!ben.closed, "a refused action keeps the seat");
+    // Ana may not answer before confirming her card.
+    ana.act(Action::Pick {
+        index: 0,
+        preference: Preference::A,
+        response_ms: None,
+    });
+    ana.read(Duration::from_secs(10));
+    assert!(ana
+        .received
+        .iter()
+        .any(|m| matches!(m, ToClient::Refused { .. })));
+    // A second terminal for Ana is told who holds the seat.
+    let second = Seat::join(&run.socket, "Ana", false);
+    match &second.received[..] {
+        [ToClient::Refused { reason }] => {
+            assert!(
+                reason.contains("held by uid") && reason.contains("--take-over"),
+                "{reason}"
+            )
+        }
+        other => panic!("{other:?}"),
+    }
+    // Garbage, an oversized frame and a wrong version each get an error and a hang-up;
+    // the others are untouched.
+    for bytes in [
+        b"\xff\xfe\x00garbage\n".to_vec(),
+        vec![b'x'; (1 << 20) + 10],
+        format!(
+            "{{\"type\":\"hello\",\"version\":{},\"want\":{{\"kind\":\"list\"}}}}\n",
+            VERSION + 1
+        )
+        .into_bytes(),
+    ] {
+        let mut c = Connection::connect(&run.socket).unwrap();
+        let _ = c.stream().write_all(&bytes);
+        let mut got = Vec::new();
+        loop {
+            match c.recv(Duration::from_secs(10)) {
+                Ok(Received::Message(m)) => got.push(m),
+                Ok(Received::Closed) | Err(_) => break,
+                Ok(Received::Nothing) => panic!("no answer to garbage"),
+            }
+        }
+        assert!(matches!(got[..], [ToClient::Error { .. }]), "{got:?}");
+    }
+    // Take-over replaces Ana's terminal; the old one is told.
+    let mut taker = Seat::join(&run.socket, "1", true);
+    assert!(matches!(
+        taker.received[0],
+        ToClient::Welcome { seat: 0, .. }
+    ));
+    ana.read(Duration::from_secs(10));
+    assert!(ana.closed);
+    assert!(
+        matches!(ana.received.last(), Some(ToClient::Ended { message }) if message.contains("took over"))
+    );
+    // The new terminal carries on where the seat was.
+    assert!(taker.play());
+    taker.read(Duration::from_secs(10));
+    assert!(taker.screen().is_some_and(|s| !s.handoff));
+    ben.read(Duration::from_millis(50));
+    assert!(!ben.closed);
+    run.end();
+}
+
+#[test]
+fn a_seat_dropped_mid_turn_waits_and_rejoins_where_it_was() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = host(tmp.path(), "human:Ana,human:Ben", Condition::Tom2, 4);
+    let mut ana = Seat::join(&run.socket, "Ana", false);
+    ana.act(Action::Ready);
+    ana.read(Duration::from_secs(10));
+    let before = ana.screen().unwrap().clone();
+    assert!(!before.handoff);
+    drop(ana);
+    // The list shows the seat free again.
+    let mut c = Connection::connect(&run.socket).unwrap();
+    c.send(&ToHost::Hello {
+        version: VERSION,
+        want: Want::List,
+    })
+    .unwrap();
+    let mut roster = None;
+    let deadline = Instant::now() + WAIT;
+    while roster.is_none() {
+        assert!(Instant::now() < deadline);
+        if let Received::Message(ToClient::Roster { seats, .. }) =
+            c.recv(Duration::from_secs(1)).unwrap()
+        {
+            if seats[0].attached.is_none() {
+                roster = Some(seats);
+            } else {
+                c = Connection::connect(&run.socket).unwrap();
+                c.send(&ToHost::Hello {
+                    version: VERSION,
+                    want: Want::List,
+                })
+                .unwrap();
+            }
+        }
+    }
+    let mut again = Seat::join(&run.socket, "Ana", false);
+    assert_eq!(
+        again.screen(),
+        Some(&before),
+        "the screen is restored exactly"
+    );
+    assert!(again.play());
+    again.read(Duration::from_secs(30));
+    assert!(again.screen().unwrap().view.round > before.view.round);
+    run.end();
+}
