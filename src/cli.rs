@@ -24,6 +24,9 @@ use crate::sim::report::write_atomic;
 use crate::sim::session::{Session, SessionConfig};
 use crate::tui::args::{parse_emd_points, ConsoleSetup, SessionArgs, Whole};
 
+mod live;
+pub use live::{run_host, run_join, HostArgs, JoinArgs};
+
 /// Exit status of a command.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Exit {
@@ -75,6 +78,10 @@ pub enum Command {
     Inspect(InspectArgs),
     /// Write a save's events as CSV, one row per event (columns in the README).
     Export(ExportArgs),
+    /// Run a session for several terminals: participants attach with `tomteach join`.
+    Host(HostArgs),
+    /// Attach this terminal to a person seat of a running host.
+    Join(JoinArgs),
 }
 
 #[derive(Debug, Args)]

@@ -3,7 +3,9 @@
 use std::process::ExitCode;
 
 use clap::Parser;
-use tomteach::cli::{run_console, run_export, run_inspect, run_play, run_sim, Cli, Command};
+use tomteach::cli::{
+    run_console, run_export, run_host, run_inspect, run_join, run_play, run_sim, Cli, Command,
+};
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -19,6 +21,8 @@ fn main() -> ExitCode {
         Some(Command::Play(args)) => run_play(args),
         Some(Command::Inspect(args)) => run_inspect(args),
         Some(Command::Export(args)) => run_export(args),
+        Some(Command::Host(args)) => run_host(args),
+        Some(Command::Join(args)) => run_join(args),
     };
     match result {
         Ok(exit) => ExitCode::from(exit as u8),

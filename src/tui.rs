@@ -15,6 +15,8 @@
 
 pub mod app;
 pub mod args;
+pub mod hosting;
+pub mod join;
 pub mod keymap;
 pub mod options;
 pub mod panes;

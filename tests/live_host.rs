@@ -16,7 +16,7 @@ use tomteach::live::host::{Host, HostOptions};
 use tomteach::live::protocol::{Action, SeatScreen, ToClient, ToHost, Want, VERSION};
 use tomteach::live::socket::Listening;
 use tomteach::live::worker::{LiveSession, Worker};
-use tomteach::sim::session::{Pending, Preference, SessionView};
+use tomteach::sim::session::{Pending, Preference, SessionView, Shown};
 use tomteach::sim::{Condition, Session};
 use tomteach::tui::args::{parse_seats, SessionArgs};
 
@@ -55,7 +55,9 @@ fn host(dir: &Path, seats: &str, condition: Condition, rounds: usize) -> Running
     let thread = std::thread::spawn(move || {
         let session = Session::new(setup.config).unwrap();
         let view = SessionView::of(&session);
-        let history = session.history().to_vec();
+        let mut shown = Shown::default();
+        shown.absorb(session.history(), &view);
+        let scenario = setup.scenario.clone();
         let worker = Worker::spawn(LiveSession {
             session,
             scenario: setup.scenario,
@@ -68,7 +70,7 @@ fn host(dir: &Path, seats: &str, condition: Condition, rounds: usize) -> Running
             pace_ms: 0,
             log: Some(log),
         };
-        let mut host = Host::start(options, listening, worker, view, &history).unwrap();
+        let mut host = Host::start(options, listening, worker, scenario, view, shown).unwrap();
         while host.pump(Duration::from_millis(5)) {
             if flag.load(Ordering::SeqCst) {
                 host.end("test over");

@@ -28,6 +28,7 @@ use super::record::{HostLog, Record};
 use super::socket::Listening;
 use super::worker::{Command, Reply, Worker};
 use crate::core::query::Origin;
+use crate::sim::scenario::Scenario;
 use crate::sim::session::{
     Event, Pending, Response, SeatKind, SessionView, Shown, Viewer, Visible,
 };
@@ -75,6 +76,7 @@ pub struct Overview {
 
 pub struct Host {
     options: HostOptions,
+    scenario: Scenario,
     listening: Option<Listening>,
     stop_accepting: Arc<AtomicBool>,
     worker: Worker,
@@ -142,17 +144,16 @@ fn spawn_acceptor(
 }
 
 impl Host {
-    /// Starts hosting the session `worker` owns (whose current view and history are
-    /// `view` and `history`) on `listening`.
+    /// Starts hosting the session `worker` owns on `listening`; `view` is the session as it
+    /// stands and `shown` what its history has shown ([`Shown::absorb`]).
     pub fn start(
         options: HostOptions,
         listening: Listening,
         worker: Worker,
+        scenario: Scenario,
         view: SessionView,
-        history: &[Event],
+        mut shown: Shown,
     ) -> std::io::Result<Self> {
-        let mut shown = Shown::default();
-        shown.absorb(history, &view);
         shown.flash = None;
         let (to_host, incoming) = channel();
         let stop_accepting = Arc::new(AtomicBool::new(false));
@@ -166,6 +167,7 @@ impl Host {
         let log = HostLog::open(options.log.as_deref());
         let mut host = Host {
             options,
+            scenario,
             listening: Some(listening),
             stop_accepting,
             worker,
@@ -189,6 +191,15 @@ impl Host {
 
     pub fn view(&self) -> &SessionView {
         &self.view
+    }
+
+    /// What the session's events have shown (everything; the overview's).
+    pub fn shown(&self) -> &Shown {
+        &self.shown
+    }
+
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
     }
 
     pub fn ended(&self) -> bool {
@@ -579,6 +590,7 @@ impl Host {
                 version: VERSION,
                 session: self.options.name.clone(),
                 seat,
+                scenario: Box::new(self.scenario.clone()),
             },
         );
         true
@@ -714,7 +726,7 @@ impl Drop for Host {
 }
 
 /// `HH:MM:SS` UTC of a Unix time in milliseconds.
-fn clock(ms: u64) -> String {
+pub fn clock(ms: u64) -> String {
     let s = ms / 1000;
     format!(
         "{:02}:{:02}:{:02} UTC",

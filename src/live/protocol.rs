@@ -10,6 +10,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::sim::scenario::Scenario;
 use crate::sim::session::{Preference, SeatKind, SessionView, Visible};
 
 /// The protocol version a hello must state.
@@ -78,6 +79,8 @@ pub enum ToClient {
         version: u32,
         session: String,
         seat: usize,
+        /// The task and its features, to draw the seat's screen with.
+        scenario: Box<Scenario>,
     },
     /// The seats of the session and who holds them (the answer to [`Want::List`]).
     Roster {

@@ -121,6 +121,9 @@ pub struct App {
     pub confirm_quit: bool,
     /// The person who has the keyboard (who last confirmed a hand-off).
     pub keyboard: Option<usize>,
+    /// The seat this terminal is attached to (`tomteach join` in study mode): the viewer,
+    /// whatever the session is doing.
+    pub attached: Option<usize>,
     /// A new session from the setup screen is on its way.
     restarting: bool,
     sim_wait_ms: u64,
@@ -175,6 +178,7 @@ impl App {
             typeahead: VecDeque::new(),
             confirm_quit: false,
             keyboard: None,
+            attached: None,
             restarting: false,
             sim_wait_ms: 0,
             turn_ms: 0,
@@ -239,6 +243,9 @@ impl App {
     /// hand-off card is addressed to, the person playing, else the last one to play or the
     /// next); `None` means everything (demo mode, or no person seated).
     pub fn viewer(&self) -> Option<usize> {
+        if self.attached.is_some() {
+            return self.attached;
+        }
         match (self.mode, &self.screen) {
             (Mode::Demo, _) => None,
             (Mode::Study, Screen::Handoff { seat }) => Some(*seat),

@@ -31,7 +31,12 @@ const WIDE_HEIGHT: u16 = 32;
 
 /// Draws the whole screen.
 pub fn draw(frame: &mut Frame, app: &App) {
-    let area = frame.area();
+    draw_in(frame, app, frame.area());
+}
+
+/// The console's screen in `area` of the frame (the host's overview draws it below its
+/// seat lines).
+pub fn draw_in(frame: &mut Frame, app: &App, area: ratatui::layout::Rect) {
     if area.width < MIN_WIDTH || area.height < MIN_HEIGHT {
         frame.render_widget(TooSmall { app, area }, area);
         return;

@@ -1,0 +1,230 @@
+//! `tomteach host` and `tomteach join`: a session with every teacher at their own
+//! terminal (see `live` and `tui::hosting`).
+
+use std::path::PathBuf;
+
+use clap::{Args, ValueEnum};
+
+use super::{open_session, Exit, Failure};
+use crate::live::access::{lookup_group, Access};
+use crate::live::protocol::ToClient;
+use crate::live::socket::{default_dir, search_dirs, socket_path, sockets_in};
+use crate::tui::args::SessionArgs;
+use crate::tui::hosting::{run_host as host_terminal, run_join as join_terminal, HostPlan};
+use crate::tui::join::{list, JoinError, Joined};
+use crate::tui::{ConsoleError, Ending};
+
+/// What join clients see.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum Clients {
+    /// Each seat sees only its own turns, statements and model error.
+    Study,
+    /// Every client sees everything (a classroom).
+    Demo,
+}
+
+#[derive(Debug, Args)]
+#[command(
+    after_help = "Example:\n  tomteach host --name pilot-3 --seats human:Ana,human:Ben,sim,sim --condition tom2 --scenario table\nParticipants then run `tomteach join pilot-3 --seat Ana` (over `ssh -t`)."
+)]
+pub struct HostArgs {
+    /// The session's name; participants join it by this name.
+    #[arg(long, default_value = "tomteach")]
+    pub name: String,
+    /// The socket to listen on [default: NAME.sock in the runtime directory].
+    #[arg(long, value_name = "PATH")]
+    pub socket: Option<PathBuf>,
+    /// Let the members of this group join (their own logins): modes 0770/0660.
+    #[arg(long, value_name = "GROUP")]
+    pub group: Option<String>,
+    /// What join clients see.
+    #[arg(long, value_enum, default_value = "study")]
+    pub clients: Clients,
+    #[command(flatten)]
+    pub session: SessionArgs,
+}
+
+#[derive(Debug, Args)]
+#[command(after_help = "Examples:\n  tomteach join pilot-3 --seat Ana\n  tomteach join --list")]
+pub struct JoinArgs {
+    /// The session to join (may be left out while one session runs).
+    pub name: Option<String>,
+    /// The seat: a name or a number from 1.
+    #[arg(long, value_name = "NAME|N")]
+    pub seat: Option<String>,
+    /// The host's socket [default: found by NAME].
+    #[arg(long, value_name = "PATH")]
+    pub socket: Option<PathBuf>,
+    /// Replace a terminal that holds the seat.
+    #[arg(long)]
+    pub take_over: bool,
+    /// List the sessions on this machine, their seats and who is attached.
+    #[arg(long)]
+    pub list: bool,
+}
+
+/// `tomteach host`.
+pub fn run_host(args: &HostArgs) -> Result<Exit, Failure> {
+    let group = args
+        .group
+        .as_deref()
+        .map(lookup_group)
+        .transpose()
+        .map_err(Failure::input)?;
+    let access = Access {
+        group,
+        ..Access::owner_only()
+    };
+    let socket = match &args.socket {
+        Some(p) => p.clone(),
+        None => socket_path(&default_dir(group.is_some()), &args.name)
+            .map_err(|e| Failure::input(format!("--name: {e}")))?,
+    };
+    let (setup, resumed, save) = open_session(&args.session, true)?;
+    let plan = HostPlan {
+        name: args.name.clone(),
+        socket,
+        access,
+        demo: args.clients == Clients::Demo,
+    };
+    match host_terminal(setup, resumed, save.as_deref(), plan) {
+        Ok(Ending::Quit) => {
+            if let Some(path) = &save {
+                println!(
+                    "The session is saved in {}. Resume it with: tomteach host --name {} --resume latest",
+                    path.display(),
+                    args.name
+                );
+            }
+            Ok(Exit::Success)
+        }
+        Ok(Ending::Signal | Ending::HungUp) => Ok(Exit::Interrupted),
+        Ok(Ending::Failed) => Err(Failure {
+            code: 1,
+            message: "the session stopped".into(),
+        }),
+        Err(ConsoleError::Input(m)) => Err(Failure::input(m)),
+        Err(ConsoleError::Io(e)) => Err(Failure {
+            code: 1,
+            message: format!("terminal: {e}"),
+        }),
+        Err(ConsoleError::Failed(m)) => Err(Failure {
+            code: 1,
+            message: m,
+        }),
+    }
+}
+
+/// The running sessions: (name, socket).
+fn sessions() -> Vec<(String, PathBuf)> {
+    let mut out: Vec<(String, PathBuf)> =
+        search_dirs().iter().flat_map(|d| sockets_in(d)).collect();
+    out.retain(|(_, p)| std::os::unix::net::UnixStream::connect(p).is_ok());
+    out
+}
+
+/// The socket `args` names.
+fn find(args: &JoinArgs) -> Result<PathBuf, Failure> {
+    if let Some(p) = &args.socket {
+        return Ok(p.clone());
+    }
+    let running = sessions();
+    match &args.name {
+        Some(name) => running
+            .into_iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, p)| p)
+            .ok_or_else(|| {
+                Failure::input(format!(
+                    "no session \"{name}\" is running on this machine (tomteach join --list)"
+                ))
+            }),
+        None => match &running[..] {
+            [(_, p)] => Ok(p.clone()),
+            [] => Err(Failure::input("no session is running on this machine")),
+            many => Err(Failure::input(format!(
+                "several sessions are running ({}): name one",
+                many.iter()
+                    .map(|(n, _)| n.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ))),
+        },
+    }
+}
+
+/// `tomteach join`.
+pub fn run_join(args: &JoinArgs) -> Result<Exit, Failure> {
+    if args.list {
+        for (name, path) in sessions() {
+            println!("{name}  ({})", path.display());
+            if let Ok(ToClient::Roster { seats, .. }) = list(&path) {
+                for (i, s) in seats.iter().enumerate() {
+                    let who = match (&s.attached, s.kind) {
+                        (_, crate::sim::session::SeatKind::Simulated) => "simulated".to_string(),
+                        (None, _) => "free".to_string(),
+                        (Some(a), _) => format!(
+                            "attached (uid {}) since {}",
+                            a.uid,
+                            crate::live::host::clock(a.since_ms)
+                        ),
+                    };
+                    println!("  {} {}: {who}", i + 1, s.name);
+                }
+            }
+        }
+        return Ok(Exit::Success);
+    }
+    let path = find(args)?;
+    let seat = match &args.seat {
+        Some(s) => s.clone(),
+        None => {
+            let free: Vec<String> = match list(&path) {
+                Ok(ToClient::Roster { seats, .. }) => seats
+                    .into_iter()
+                    .filter(|s| {
+                        s.kind == crate::sim::session::SeatKind::Human && s.attached.is_none()
+                    })
+                    .map(|s| s.name)
+                    .collect(),
+                _ => Vec::new(),
+            };
+            match &free[..] {
+                [one] => one.clone(),
+                [] => return Err(Failure::input("no free person seat in this session")),
+                many => {
+                    return Err(Failure::input(format!(
+                        "choose a seat with --seat: free person seats are {}",
+                        many.join(", ")
+                    )))
+                }
+            }
+        }
+    };
+    let options = SessionArgs::default()
+        .resolve()
+        .map_err(Failure::input)?
+        .options;
+    let joined = Joined::attach(&path, &seat, args.take_over, options).map_err(|e| match e {
+        JoinError::Refused(r) => Failure::input(format!("--seat {seat}: {r}")),
+        JoinError::Io(m) => Failure {
+            code: 1,
+            message: m,
+        },
+    })?;
+    match join_terminal(joined) {
+        Ok(message) => {
+            println!("tomteach: {message}");
+            Ok(Exit::Success)
+        }
+        Err(ConsoleError::Input(m)) => Err(Failure::input(m)),
+        Err(ConsoleError::Io(e)) => Err(Failure {
+            code: 1,
+            message: format!("terminal: {e}"),
+        }),
+        Err(ConsoleError::Failed(m)) => Err(Failure {
+            code: 1,
+            message: m,
+        }),
+    }
+}

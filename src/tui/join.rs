@@ -1,0 +1,275 @@
+//! `tomteach join`: this terminal attached to one person seat of a running host. The seat's
+//! view arrives from the host ([`SeatScreen`]) and is drawn by the console's own panes; the
+//! console's keys become actions for the host ([`Action`]), never state. The experimenter's
+//! controls (seat switches, pause, mode, a new session) are the host's alone.
+
+use std::path::Path;
+use std::time::Duration;
+
+use ratatui::crossterm::event::KeyEvent;
+
+use super::app::{App, AppOptions, Mode, Msg, Screen};
+use super::keymap::{seat_digit, Action as Key};
+use crate::core::query::Origin;
+use crate::live::conn::{Connection, Received};
+use crate::live::frame::FrameError;
+use crate::live::protocol::{Action, SeatScreen, ToClient, ToHost, Want, VERSION};
+use crate::live::worker::{Command, Reply};
+use crate::sim::session::{Flash, FlashKind, Response, SessionConfig, Shown};
+
+/// A terminal attached to a seat.
+pub struct Joined {
+    conn: Connection,
+    pub seat: usize,
+    pub session: String,
+    pub app: App,
+    /// Set when the host ended the connection: what it said.
+    pub ended: Option<String>,
+}
+
+/// Why joining failed.
+#[derive(Debug)]
+pub enum JoinError {
+    /// The host refused (the seat is taken, no such seat, this user may not join).
+    Refused(String),
+    Io(String),
+}
+
+impl std::fmt::Display for JoinError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            JoinError::Refused(r) => write!(f, "refused: {r}"),
+            JoinError::Io(e) => f.write_str(e),
+        }
+    }
+}
+
+fn io(path: &Path) -> impl Fn(std::io::Error) -> JoinError + '_ {
+    move |e| JoinError::Io(format!("{}: cannot reach the host: {e}", path.display()))
+}
+
+fn frame(e: FrameError) -> JoinError {
+    JoinError::Io(format!("the host sent something unreadable: {e}"))
+}
+
+/// Waits for the host's next message (up to 30 s while attaching).
+fn next(conn: &mut Connection) -> Result<ToClient, JoinError> {
+    match conn.recv(Duration::from_secs(30)).map_err(frame)? {
+        Received::Message(m) => Ok(m),
+        Received::Nothing => Err(JoinError::Io("the host did not answer".into())),
+        Received::Closed => Err(JoinError::Io("the host closed the connection".into())),
+    }
+}
+
+/// The seats of the host at `path` (`join --list`).
+pub fn list(path: &Path) -> Result<ToClient, JoinError> {
+    let mut conn = Connection::connect(path).map_err(io(path))?;
+    conn.send(&ToHost::Hello {
+        version: VERSION,
+        want: Want::List,
+    })
+    .map_err(io(path))?;
+    next(&mut conn)
+}
+
+impl Joined {
+    /// Attaches to seat `seat` (a name or a number from 1) of the host at `path`.
+    pub fn attach(
+        path: &Path,
+        seat: &str,
+        take_over: bool,
+        options: AppOptions,
+    ) -> Result<Self, JoinError> {
+        let mut conn = Connection::connect(path).map_err(io(path))?;
+        conn.send(&ToHost::Hello {
+            version: VERSION,
+            want: Want::Seat {
+                seat: seat.to_string(),
+                take_over,
+            },
+        })
+        .map_err(io(path))?;
+        let (seat, session, scenario) = match next(&mut conn)? {
+            ToClient::Welcome {
+                seat,
+                session,
+                scenario,
+                ..
+            } => (seat, session, scenario),
+            ToClient::Refused { reason } | ToClient::Error { message: reason } => {
+                return Err(JoinError::Refused(reason))
+            }
+            other => return Err(JoinError::Io(format!("unexpected first message {other:?}"))),
+        };
+        let ToClient::Screen { screen } = next(&mut conn)? else {
+            return Err(JoinError::Io("the host sent no screen".into()));
+        };
+        let v = &screen.view;
+        let config = SessionConfig {
+            d: v.d,
+            particles: v.particles,
+            rounds: v.rounds,
+            rounds_per_turn: v.rounds_per_turn,
+            budget: v.budget,
+            seats: v.seats.clone(),
+            ..SessionConfig::paper(v.condition)
+        };
+        let demo = screen.visible.viewer.is_none();
+        let mut app = App::new(*scenario, config, screen.view.clone(), options);
+        app.attached = (!demo).then_some(seat);
+        app.mode = if demo { Mode::Demo } else { Mode::Study };
+        let mut joined = Joined {
+            conn,
+            seat,
+            session,
+            app,
+            ended: None,
+        };
+        joined.show(*screen);
+        Ok(joined)
+    }
+
+    /// Puts a screen from the host on this terminal.
+    fn show(&mut self, screen: SeatScreen) {
+        let app = &mut self.app;
+        app.handle(Msg::Worker(Reply::Update {
+            events: Vec::new(),
+            view: Box::new(screen.view),
+        }));
+        let mut inbox = screen.visible.inbox;
+        inbox.reverse();
+        app.shown = Shown {
+            inbox,
+            model_emd_now: screen.visible.model_emd,
+            flash: screen.visible.flash.or(app.shown.flash.take()),
+        };
+        if screen.handoff {
+            app.screen = Screen::Handoff { seat: self.seat };
+        } else if matches!(app.screen, Screen::Handoff { .. }) {
+            app.screen = Screen::Session;
+        }
+        if !screen.handoff && app.view.current_seat() == Some(self.seat) {
+            app.keyboard = Some(self.seat);
+        }
+    }
+
+    /// Takes what the host sent in the last `wait`.
+    pub fn receive(&mut self, wait: Duration) -> Result<(), JoinError> {
+        let mut wait = wait;
+        while self.ended.is_none() {
+            let message = match self.conn.recv(wait).map_err(frame)? {
+                Received::Message(m) => m,
+                Received::Nothing => return Ok(()),
+                Received::Closed => {
+                    self.ended = Some("the host closed the connection".into());
+                    return Ok(());
+                }
+            };
+            wait = Duration::from_millis(1);
+            match message {
+                ToClient::Screen { screen } => self.show(*screen),
+                ToClient::Score {
+                    direction,
+                    removed_mass,
+                } => self.app.handle(Msg::Worker(Reply::Score {
+                    seat: self.seat,
+                    direction,
+                    removed_mass,
+                })),
+                ToClient::Refused { reason } => {
+                    let view = Box::new(self.app.view.clone());
+                    self.app.handle(Msg::Worker(Reply::Error {
+                        message: reason,
+                        view,
+                    }));
+                }
+                ToClient::Ended { message } | ToClient::Error { message } => {
+                    self.ended = Some(message)
+                }
+                ToClient::Welcome { .. } | ToClient::Roster { .. } => {}
+            }
+        }
+        Ok(())
+    }
+
+    /// A key: the experimenter's controls are refused here; the rest go to the console's
+    /// state machine, whose commands become actions for the host.
+    pub fn key(&mut self, key: KeyEvent) -> Result<(), JoinError> {
+        let action = self.app.keymap.action(&key);
+        let experimenter = matches!(
+            action,
+            Some(Key::Setup | Key::FillIn | Key::Pause | Key::Step | Key::Mode)
+        ) || (action.is_none() && seat_digit(&key).is_some());
+        if experimenter && !self.app.confirm_quit && !self.app.help {
+            self.app.shown.flash = Some(Flash::new(
+                &self.app.view,
+                None,
+                FlashKind::Warning,
+                "only the experimenter can do that".into(),
+            ));
+            return Ok(());
+        }
+        let handoff = matches!(self.app.screen, Screen::Handoff { .. });
+        self.app.handle(Msg::Key(key));
+        if handoff && self.app.screen == Screen::Session {
+            self.send(Action::Ready)?;
+        }
+        self.flush()
+    }
+
+    /// Time passing (the response time of the step on screen).
+    pub fn tick(&mut self, ms: u64) {
+        self.app.handle(Msg::Tick(ms));
+    }
+
+    /// Sends the actions for the console's commands.
+    fn flush(&mut self) -> Result<(), JoinError> {
+        for command in self.app.take_commands() {
+            let action = match command {
+                Command::Submit(Response::Answer {
+                    preference,
+                    response_ms,
+                }) => Action::Answer {
+                    preference,
+                    response_ms,
+                },
+                Command::Submit(Response::Teach {
+                    direction,
+                    origin: Origin::Composed,
+                    preference,
+                    response_ms,
+                }) => Action::Compose {
+                    direction: direction.iter().copied().collect(),
+                    preference,
+                    response_ms,
+                },
+                Command::Submit(Response::Teach {
+                    preference,
+                    response_ms,
+                    ..
+                }) => Action::Pick {
+                    index: self.app.slate_index,
+                    preference,
+                    response_ms,
+                },
+                Command::Score { direction, .. } => Action::Score { direction },
+                // The console's own (a save, a seat switch, a new session, a simulated
+                // step) have no action: the host does those.
+                _ => continue,
+            };
+            self.send(action)?;
+        }
+        Ok(())
+    }
+
+    fn send(&mut self, action: Action) -> Result<(), JoinError> {
+        self.conn
+            .send(&ToHost::Act { action })
+            .map_err(|e| JoinError::Io(format!("the host is gone: {e}")))
+    }
+
+    /// Leaves the seat.
+    pub fn leave(mut self) {
+        let _ = self.conn.send(&ToHost::Bye);
+    }
+}
