@@ -36,6 +36,17 @@ impl Running {
 }
 
 fn host(dir: &Path, seats: &str, condition: Condition, rounds: usize) -> Running {
+    host_saved(dir, seats, condition, rounds, None)
+}
+
+/// A host whose session is autosaved to `save` (resumed from it if it exists).
+fn host_saved(
+    dir: &Path,
+    seats: &str,
+    condition: Condition,
+    rounds: usize,
+    save: Option<PathBuf>,
+) -> Running {
     let args = SessionArgs {
         seats: Some(parse_seats(seats).unwrap()),
         condition: Some(condition),
@@ -53,7 +64,20 @@ fn host(dir: &Path, seats: &str, condition: Condition, rounds: usize) -> Running
     let flag = Arc::clone(&stop);
     let log = dir.join("host.jsonl");
     let thread = std::thread::spawn(move || {
-        let session = Session::new(setup.config).unwrap();
+        let resumed = save
+            .as_deref()
+            .filter(|p| p.exists())
+            .map(|p| tomteach::persist::save::load(p).unwrap().1);
+        let fresh = resumed.is_none();
+        let session = resumed.unwrap_or_else(|| Session::new(setup.config).unwrap());
+        let store = save.as_deref().map(|p| {
+            let mut st = tomteach::persist::store::Store::open(p).unwrap();
+            if fresh {
+                st.record(&session, &setup.scenario, session.history())
+                    .unwrap();
+            }
+            st
+        });
         let view = SessionView::of(&session);
         let mut shown = Shown::default();
         shown.absorb(session.history(), &view);
@@ -61,7 +85,7 @@ fn host(dir: &Path, seats: &str, condition: Condition, rounds: usize) -> Running
         let worker = Worker::spawn(LiveSession {
             session,
             scenario: setup.scenario,
-            store: None,
+            store,
         });
         let options = HostOptions {
             name: "pilot".into(),
@@ -399,5 +423,123 @@ fn a_seat_dropped_mid_turn_waits_and_rejoins_where_it_was() {
     assert!(again.play());
     again.read(Duration::from_secs(30));
     assert!(again.screen().unwrap().view.round > before.view.round);
+    run.end();
+}
+
+fn draw(app: &tomteach::tui::app::App) -> String {
+    use ratatui::backend::TestBackend;
+    use ratatui::Terminal;
+    let mut t = Terminal::new(TestBackend::new(80, 24)).unwrap();
+    t.draw(|f| tomteach::tui::view::draw(f, app)).unwrap();
+    let buf = t.backend().buffer();
+    let mut out = String::new();
+    for y in 0..buf.area.height {
+        for x in 0..buf.area.width {
+            out.push_str(buf[(x, y)].symbol());
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// Waits until `joined`'s screen satisfies `done`.
+fn wait_for(joined: &mut Joined, done: impl Fn(&str) -> bool) -> String {
+    let start = Instant::now();
+    loop {
+        joined.receive(Duration::from_millis(20)).unwrap();
+        let s = draw(&joined.app);
+        if done(&s) {
+            return s;
+        }
+        assert!(start.elapsed() < WAIT, "never came:\n{s}");
+    }
+}
+
+use tomteach::tui::join::Joined;
+
+#[test]
+fn join_clients_draw_their_seat_with_the_consoles_panes() {
+    use tomteach::tui::app::AppOptions;
+    use tomteach::tui::keymap::Key;
+    let tmp = tempfile::tempdir().unwrap();
+    let run = host(tmp.path(), "human:Ana,human:Ben", Condition::Tom2, 4);
+    let mut ana = Joined::attach(&run.socket, "Ana", false, AppOptions::default()).unwrap();
+    let mut ben = Joined::attach(&run.socket, "Ben", false, AppOptions::default()).unwrap();
+    let key = |j: &mut Joined, k: &str| j.key(Key::parse(k).unwrap().event()).unwrap();
+    let s = wait_for(&mut ana, |s| s.contains("Next teacher: Ana"));
+    assert!(s.contains("study mode"), "{s}");
+    let s = wait_for(&mut ben, |s| s.contains("Ana is teaching round 1"));
+    assert!(!s.contains("pick a query"), "{s}");
+    key(&mut ana, "Enter");
+    wait_for(&mut ana, |s| s.contains("pick a query"));
+    // The experimenter's controls are not a participant's.
+    key(&mut ben, "f");
+    wait_for(&mut ben, |s| s.contains("only the experimenter"));
+    key(&mut ana, "b");
+    let s = wait_for(&mut ana, |s| s.contains("Ana answered B"));
+    assert!(s.contains("round 2") || s.contains("Round 2"), "{s}");
+    let s = wait_for(&mut ben, |s| s.contains("round 2"));
+    assert!(
+        !s.contains("Ana answered"),
+        "Ben never sees Ana's answer:\n{s}"
+    );
+    run.end();
+    let start = Instant::now();
+    while ana.ended.is_none() {
+        ana.receive(Duration::from_millis(20)).unwrap();
+        assert!(start.elapsed() < WAIT);
+    }
+    assert!(
+        ana.ended.as_deref().unwrap().contains("ended"),
+        "{:?}",
+        ana.ended
+    );
+}
+
+#[test]
+fn a_host_that_ends_saves_and_its_resumption_takes_the_seats_back() {
+    let tmp = tempfile::tempdir().unwrap();
+    let save = tmp.path().join("session-1.json");
+    let run = host_saved(
+        tmp.path(),
+        "human:Ana,human:Ben",
+        Condition::Tom2,
+        4,
+        Some(save.clone()),
+    );
+    let mut ana = Seat::join(&run.socket, "Ana", false);
+    assert!(ana.play(), "the hand-off");
+    ana.read(Duration::from_secs(10));
+    assert!(ana.play(), "round 1");
+    let start = Instant::now();
+    while ana.screen().unwrap().view.round < 2 {
+        ana.read(Duration::from_millis(50));
+        assert!(start.elapsed() < WAIT);
+    }
+    let before = ana.screen().unwrap().clone();
+    run.end();
+    ana.read(Duration::from_secs(10));
+    assert!(ana.closed);
+    assert!(
+        matches!(ana.received.last(), Some(ToClient::Ended { message }) if message.contains("saved"))
+    );
+    // Resumed: the same round, and Ana's screen as it was (her card confirmed again).
+    let run = host_saved(
+        tmp.path(),
+        "human:Ana,human:Ben",
+        Condition::Tom2,
+        4,
+        Some(save),
+    );
+    let mut again = Seat::join(&run.socket, "Ana", false);
+    let screen = again.screen().unwrap().clone();
+    assert_eq!(screen.view, before.view);
+    assert_eq!(screen.visible.inbox, before.visible.inbox);
+    // Round 2 is Ben's: he joins the resumed session and plays on.
+    assert_eq!(screen.view.pending, Pending::Hidden { seat: 1 });
+    let mut ben = Seat::join(&run.socket, "Ben", false);
+    assert!(ben.play());
+    ben.read(Duration::from_secs(10));
+    assert!(ben.screen().is_some_and(|s| !s.handoff));
     run.end();
 }
