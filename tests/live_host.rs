@@ -531,7 +531,7 @@ fn a_host_that_ends_saves_and_its_resumption_takes_the_seats_back() {
         4,
         Some(save),
     );
-    let mut again = Seat::join(&run.socket, "Ana", false);
+    let again = Seat::join(&run.socket, "Ana", false);
     let screen = again.screen().unwrap().clone();
     assert_eq!(screen.view, before.view);
     assert_eq!(screen.visible.inbox, before.visible.inbox);
