@@ -148,6 +148,12 @@ pub fn run_export(args: &ExportArgs) -> Result<Exit, Failure> {
 pub struct PlayArgs {
     /// The script (see the README for the language).
     pub script: PathBuf,
+    /// Play as a participant of this running host (`tomteach host --name NAME`).
+    #[arg(long, value_name = "NAME")]
+    pub join: Option<String>,
+    /// With --join: the seat to play (a name or a number from 1).
+    #[arg(long, value_name = "NAME|N", requires = "join")]
+    pub seat: Option<String>,
     /// Session flags, as for the console.
     #[command(flatten)]
     pub session: SessionArgs,
@@ -569,6 +575,9 @@ pub fn run_play(args: &PlayArgs) -> Result<Exit, Failure> {
         ))
     })?;
     let script = parse::parse(&args.script, &text).map_err(Failure::input)?;
+    if let Some(name) = &args.join {
+        return live::play_joined(name, args.seat.as_deref(), &script);
+    }
     let (setup, resumed, save) = open_session(&args.session, false)?;
     let (mut app, mut worker) =
         crate::tui::launch(setup, resumed, save.as_deref()).map_err(|e| {

@@ -3,7 +3,9 @@
 //! each frame drawn into an in-memory terminal, with no real terminal involved.
 //!
 //! * [`parse`] — the script language; the whole script is checked before anything runs;
-//! * [`run`] — playing a parsed script.
+//! * [`run`] — playing a parsed script;
+//! * [`join`] — playing one as a participant against a running host (`play --join`).
 
+pub mod join;
 pub mod parse;
 pub mod run;

@@ -228,3 +228,38 @@ pub fn run_join(args: &JoinArgs) -> Result<Exit, Failure> {
         }),
     }
 }
+
+/// `tomteach play --join NAME --seat S SCRIPT`.
+pub fn play_joined(
+    name: &str,
+    seat: Option<&str>,
+    script: &crate::script::parse::Script,
+) -> Result<Exit, Failure> {
+    let Some(seat) = seat else {
+        return Err(Failure::input("--join needs --seat NAME|N"));
+    };
+    let path = find(&JoinArgs {
+        name: Some(name.to_string()),
+        seat: None,
+        socket: None,
+        take_over: false,
+        list: false,
+    })?;
+    let options = SessionArgs::default()
+        .resolve()
+        .map_err(Failure::input)?
+        .options;
+    let mut joined = Joined::attach(&path, seat, false, options).map_err(|e| match e {
+        JoinError::Refused(r) => Failure::input(format!("--seat {seat}: {r}")),
+        JoinError::Io(m) => Failure {
+            code: 1,
+            message: m,
+        },
+    })?;
+    let result = crate::script::join::play_joined(script, &mut joined);
+    joined.leave();
+    result.map(|()| Exit::Success).map_err(|e| Failure {
+        code: e.code(),
+        message: e.to_string(),
+    })
+}

@@ -38,7 +38,7 @@ impl fmt::Display for PlayError {
     }
 }
 
-fn terminal(w: u16, h: u16) -> Terminal<TestBackend> {
+pub(super) fn terminal(w: u16, h: u16) -> Terminal<TestBackend> {
     match Terminal::new(TestBackend::new(w, h)) {
         Ok(t) => t,
         Err(e) => match e {},
@@ -182,24 +182,7 @@ pub fn play(script: &Script, app: &mut App, worker: &mut Worker) -> Result<(), P
                 file,
                 pointer,
                 value,
-            } => {
-                let text = std::fs::read(file).map_err(|e| {
-                    PlayError::Input(format!("{at}: cannot read {}: {e}", file.display()))
-                })?;
-                let save: serde_json::Value = serde_json::from_slice(&text).map_err(|e| {
-                    PlayError::Input(format!("{at}: {} is not JSON: {e}", file.display()))
-                })?;
-                match save.pointer(pointer) {
-                    Some(found) if found == value => {}
-                    found => {
-                        return Err(PlayError::Failed(format!(
-                            "{at}: expected {pointer} = {value} in {}, found {}",
-                            file.display(),
-                            found.map_or_else(|| "nothing".into(), ToString::to_string)
-                        )))
-                    }
-                }
-            }
+            } => expect_save(&at, file, pointer, value)?,
             Directive::Quit => return Ok(()),
         }
         if app.quit {
@@ -207,4 +190,25 @@ pub fn play(script: &Script, app: &mut App, worker: &mut Worker) -> Result<(), P
         }
     }
     Ok(())
+}
+
+/// `expect-save FILE POINTER JSON`: the field of a save at a JSON pointer equals a value.
+pub(super) fn expect_save(
+    at: &str,
+    file: &std::path::Path,
+    pointer: &str,
+    value: &serde_json::Value,
+) -> Result<(), PlayError> {
+    let text = std::fs::read(file)
+        .map_err(|e| PlayError::Input(format!("{at}: cannot read {}: {e}", file.display())))?;
+    let save: serde_json::Value = serde_json::from_slice(&text)
+        .map_err(|e| PlayError::Input(format!("{at}: {} is not JSON: {e}", file.display())))?;
+    match save.pointer(pointer) {
+        Some(found) if found == value => Ok(()),
+        found => Err(PlayError::Failed(format!(
+            "{at}: expected {pointer} = {value} in {}, found {}",
+            file.display(),
+            found.map_or_else(|| "nothing".into(), ToString::to_string)
+        ))),
+    }
 }

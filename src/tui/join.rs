@@ -25,6 +25,8 @@ pub struct Joined {
     pub app: App,
     /// Set when the host ended the connection: what it said.
     pub ended: Option<String>,
+    /// Actions sent whose answer (a screen, a score, a refusal) has not yet come.
+    awaiting: usize,
 }
 
 /// Why joining failed.
@@ -124,6 +126,7 @@ impl Joined {
             session,
             app,
             ended: None,
+            awaiting: 0,
         };
         joined.show(*screen);
         Ok(joined)
@@ -166,6 +169,12 @@ impl Joined {
                 }
             };
             wait = Duration::from_millis(1);
+            if matches!(
+                message,
+                ToClient::Screen { .. } | ToClient::Score { .. } | ToClient::Refused { .. }
+            ) {
+                self.awaiting = self.awaiting.saturating_sub(1);
+            }
             match message {
                 ToClient::Screen { screen } => self.show(*screen),
                 ToClient::Score {
@@ -263,9 +272,20 @@ impl Joined {
     }
 
     fn send(&mut self, action: Action) -> Result<(), JoinError> {
+        self.awaiting += 1;
         self.conn
             .send(&ToHost::Act { action })
             .map_err(|e| JoinError::Io(format!("the host is gone: {e}")))
+    }
+
+    /// Takes what the host sends until it has answered every action sent, it ends, or
+    /// `limit` passes.
+    pub fn settle(&mut self, limit: Duration) -> Result<(), JoinError> {
+        let start = std::time::Instant::now();
+        while self.awaiting > 0 && self.ended.is_none() && start.elapsed() < limit {
+            self.receive(Duration::from_millis(20))?;
+        }
+        Ok(())
     }
 
     /// Leaves the seat.

@@ -1,0 +1,182 @@
+//! End to end in tmux with three terminals — the host, Ana and Ben — running the real
+//! binary: Ana answers and the overview advances, Ben's terminal never shows Ana's answer,
+//! Ana's terminal is killed mid-turn and she rejoins where she was, the session finishes,
+//! every participant is told it ended, and the save resumes under a new host. Skipped
+//! where tmux is not installed, except under CI (the `CI` variable set).
+
+use std::process::Command;
+use std::thread::sleep;
+use std::time::{Duration, Instant};
+
+struct Tmux {
+    socket: String,
+}
+
+impl Tmux {
+    fn start() -> Option<Self> {
+        if Command::new("tmux").arg("-V").output().is_err() {
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "tmux is not installed under CI"
+            );
+            eprintln!("tmux not installed; skipped");
+            return None;
+        }
+        Some(Tmux {
+            socket: format!("tomteach-live-{}", std::process::id()),
+        })
+    }
+
+    fn run(&self, args: &[&str]) -> String {
+        let out = Command::new("tmux")
+            .arg("-L")
+            .arg(&self.socket)
+            .args(args)
+            .output()
+            .expect("running tmux");
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    }
+
+    /// A terminal `name` of `w × h` running `cmd` (kept after it exits).
+    fn open(&self, name: &str, w: u16, h: u16, cmd: &str) {
+        let (w, h) = (w.to_string(), h.to_string());
+        self.run(&[
+            "-f",
+            "/dev/null",
+            "new-session",
+            "-d",
+            "-s",
+            name,
+            "-x",
+            &w,
+            "-y",
+            &h,
+            "-e",
+            "TERM=xterm-256color",
+        ]);
+        self.run(&["set-option", "-t", name, "remain-on-exit", "on"]);
+        self.run(&["respawn-pane", "-k", "-t", name, cmd]);
+    }
+
+    fn keys(&self, name: &str, keys: &str) {
+        self.run(&["send-keys", "-t", name, keys]);
+    }
+
+    /// The pane with its history (what was printed before the screen scrolled).
+    fn screen(&self, name: &str) -> String {
+        self.run(&["capture-pane", "-p", "-S", "-200", "-t", name])
+    }
+
+    fn wait_for(&self, name: &str, what: &str, pred: impl Fn(&str) -> bool) -> String {
+        let deadline = Instant::now() + Duration::from_secs(60);
+        loop {
+            let s = self.screen(name);
+            if pred(&s) {
+                return s;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "{name}: timed out waiting for {what}:\n{s}"
+            );
+            sleep(Duration::from_millis(100));
+        }
+    }
+}
+
+impl Drop for Tmux {
+    fn drop(&mut self) {
+        self.run(&["kill-server"]);
+    }
+}
+
+#[test]
+fn three_terminals_play_a_pilot_and_its_save_resumes() {
+    let Some(t) = Tmux::start() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    std::fs::create_dir(&run).unwrap();
+    let saves = dir.path().join("saves");
+    let bin = format!(
+        "env XDG_RUNTIME_DIR={} {}",
+        run.display(),
+        env!("CARGO_BIN_EXE_tomteach")
+    );
+    let host = format!(
+        "{bin} host --name e2e --seats human:Ana,human:Ben --condition tom2 --rounds 4 --turns-per-seat 1 --particles 300 --emd-points 50 --save-dir {}; echo host exit $?",
+        saves.display()
+    );
+    t.open("host", 120, 40, &host);
+    t.wait_for("host", "the overview", |s| {
+        s.contains("waiting for Ana — not connected")
+    });
+    let socket = run.join("tomteach").join("e2e.sock");
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = |p: &std::path::Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode(socket.parent().unwrap()), 0o700);
+        assert_eq!(mode(&socket), 0o600);
+    }
+    let join = |seat: &str| format!("{bin} join e2e --seat {seat}; echo join exit $?");
+    t.open("ana", 80, 24, &join("Ana"));
+    t.open("ben", 80, 24, &join("Ben"));
+    t.wait_for("ana", "her hand-off", |s| s.contains("Next teacher: Ana"));
+    t.wait_for("ben", "Ana's turn", |s| {
+        s.contains("Ana is teaching round 1")
+    });
+    t.keys("ana", "Enter");
+    t.wait_for("ana", "the slate", |s| s.contains("pick a query"));
+    t.keys("ana", "a");
+    t.wait_for("ana", "her answer", |s| s.contains("Ana answered A"));
+    t.wait_for("host", "round 2", |s| {
+        s.contains("round 2/4") && s.contains("Ana answered A")
+    });
+    let ben = t.wait_for("ben", "his hand-off", |s| s.contains("Next teacher: Ben"));
+    assert!(!ben.contains("Ana answered"), "{ben}");
+    t.keys("ben", "Enter");
+    t.wait_for("ben", "his slate", |s| s.contains("pick a query"));
+    t.keys("ben", "b");
+    t.wait_for("ana", "her second turn", |s| {
+        s.contains("Next teacher: Ana")
+    });
+    t.keys("ana", "Enter");
+    let mid = t.wait_for("ana", "the slate of round 3", |s| {
+        s.contains("pick a query")
+    });
+    assert!(!mid.contains("Ben answered"), "{mid}");
+    // Ana's terminal goes away mid-turn (a dropped SSH connection).
+    t.run(&["kill-session", "-t", "ana"]);
+    t.wait_for("host", "Ana gone", |s| {
+        s.contains("waiting for Ana — not connected")
+    });
+    t.open("ana2", 80, 24, &join("Ana"));
+    t.wait_for("ana2", "her turn restored", |s| {
+        s.contains("Round 3") && s.contains("pick a query")
+    });
+    t.keys("ana2", "a");
+    t.wait_for("ben", "his last turn", |s| s.contains("Next teacher: Ben"));
+    t.keys("ben", "Enter");
+    t.wait_for("ben", "his slate", |s| s.contains("pick a query"));
+    t.keys("ben", "a");
+    t.wait_for("host", "the end", |s| s.contains("finished"));
+    t.keys("host", "q");
+    t.wait_for("host", "the host's exit", |s| s.contains("host exit 0"));
+    for seat in ["ana2", "ben"] {
+        t.wait_for(seat, "the end notice", |s| {
+            s.contains("the session ended and was saved") && s.contains("join exit 0")
+        });
+    }
+    assert!(!socket.exists(), "the host removes its socket");
+    // The save resumes under a new host.
+    let resume = format!(
+        "{bin} host --name e2e --resume latest --save-dir {}; echo host exit $?",
+        saves.display()
+    );
+    t.open("again", 120, 40, &resume);
+    t.wait_for("again", "the resumed session", |s| {
+        s.contains("host e2e") && s.contains("finished")
+    });
+    t.keys("again", "q");
+    t.wait_for("again", "its exit", |s| s.contains("host exit 0"));
+}
