@@ -24,8 +24,7 @@ use crate::sim::report::write_atomic;
 use crate::sim::session::{Session, SessionConfig};
 use crate::tui::args::{parse_emd_points, ConsoleSetup, SessionArgs, Whole};
 
-mod live;
-pub use live::{run_host, run_join, HostArgs, JoinArgs};
+pub mod live;
 
 /// Exit status of a command.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -79,9 +78,9 @@ pub enum Command {
     /// Write a save's events as CSV, one row per event (columns in the README).
     Export(ExportArgs),
     /// Run a session for several terminals: participants attach with `tomteach join`.
-    Host(HostArgs),
+    Host(live::HostArgs),
     /// Attach this terminal to a person seat of a running host.
-    Join(JoinArgs),
+    Join(live::JoinArgs),
 }
 
 #[derive(Debug, Args)]
@@ -575,9 +574,6 @@ pub fn run_play(args: &PlayArgs) -> Result<Exit, Failure> {
         ))
     })?;
     let script = parse::parse(&args.script, &text).map_err(Failure::input)?;
-    if let Some(name) = &args.join {
-        return live::play_joined(name, args.seat.as_deref(), &script);
-    }
     let (setup, resumed, save) = open_session(&args.session, false)?;
     let (mut app, mut worker) =
         crate::tui::launch(setup, resumed, save.as_deref()).map_err(|e| {

@@ -3,9 +3,8 @@
 use std::process::ExitCode;
 
 use clap::Parser;
-use tomteach::cli::{
-    run_console, run_export, run_host, run_inspect, run_join, run_play, run_sim, Cli, Command,
-};
+use tomteach::cli::live::{run_host, run_join, run_play_joined};
+use tomteach::cli::{run_console, run_export, run_inspect, run_play, run_sim, Cli, Command};
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
@@ -18,6 +17,7 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         None => run_console(&cli.session),
         Some(Command::Sim(args)) => run_sim(args),
+        Some(Command::Play(args)) if args.join.is_some() => run_play_joined(args),
         Some(Command::Play(args)) => run_play(args),
         Some(Command::Inspect(args)) => run_inspect(args),
         Some(Command::Export(args)) => run_export(args),

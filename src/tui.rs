@@ -33,10 +33,10 @@ use ratatui::backend::Backend;
 use ratatui::crossterm::event::Event as TermEvent;
 use ratatui::Terminal;
 
+use crate::live::worker::{LiveSession, SessionView, Worker};
 use app::{App, Msg};
 use args::ConsoleSetup;
 use terminal::{Input, Polled, Watchdog, Why};
-use worker::{LiveSession, SessionView, Worker};
 
 use crate::persist::store::Store;
 use crate::sim::session::Session;

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
 
-use super::{open_session, Exit, Failure};
+use super::{open_session, Exit, Failure, PlayArgs};
 use crate::live::access::{lookup_group, Access};
 use crate::live::protocol::ToClient;
 use crate::live::socket::{default_dir, search_dirs, socket_path, sockets_in};
@@ -229,17 +229,20 @@ pub fn run_join(args: &JoinArgs) -> Result<Exit, Failure> {
     }
 }
 
-/// `tomteach play --join NAME --seat S SCRIPT`.
-pub fn play_joined(
-    name: &str,
-    seat: Option<&str>,
-    script: &crate::script::parse::Script,
-) -> Result<Exit, Failure> {
-    let Some(seat) = seat else {
+/// `tomteach play --join NAME --seat S SCRIPT`: the script played as a participant.
+pub fn run_play_joined(args: &PlayArgs) -> Result<Exit, Failure> {
+    let (Some(name), Some(seat)) = (&args.join, &args.seat) else {
         return Err(Failure::input("--join needs --seat NAME|N"));
     };
+    let text = std::fs::read_to_string(&args.script).map_err(|e| {
+        Failure::input(format!(
+            "cannot read the script {}: {e}",
+            args.script.display()
+        ))
+    })?;
+    let script = crate::script::parse::parse(&args.script, &text).map_err(Failure::input)?;
     let path = find(&JoinArgs {
-        name: Some(name.to_string()),
+        name: Some(name.clone()),
         seat: None,
         socket: None,
         take_over: false,
@@ -256,7 +259,7 @@ pub fn play_joined(
             message: m,
         },
     })?;
-    let result = crate::script::join::play_joined(script, &mut joined);
+    let result = crate::script::join::play_joined(&script, &mut joined);
     joined.leave();
     result.map(|()| Exit::Success).map_err(|e| Failure {
         code: e.code(),

@@ -8,8 +8,8 @@ use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use ratatui::Terminal;
 
 use super::parse::{Directive, Script, DEFAULT_SIZE};
+use crate::live::worker::Worker;
 use crate::tui::app::{App, FlashKind, Msg};
-use crate::tui::worker::Worker;
 use crate::tui::{settle, view};
 
 /// Why a script stopped early.

@@ -33,7 +33,7 @@ use ratatui::crossterm::event::{self, Event};
 use ratatui::DefaultTerminal;
 use rustix::event::{PollFd, PollFlags, Timespec};
 
-use super::worker::{self, Stopper};
+use crate::live::worker::{self, Stopper};
 
 /// The terminal in raw mode; restored when dropped.
 pub struct TerminalGuard {

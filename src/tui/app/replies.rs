@@ -2,7 +2,7 @@
 //! session has shown, [`crate::sim::session::Shown`]), scores, saves and failures.
 
 use super::{App, FlashKind};
-use crate::tui::worker::Reply;
+use crate::live::worker::Reply;
 
 impl App {
     pub(super) fn on_reply(&mut self, reply: Reply) {
