@@ -37,7 +37,8 @@ impl Tmux {
         String::from_utf8_lossy(&out.stdout).into_owned()
     }
 
-    /// A terminal `name` of `w × h` running `cmd` (kept after it exits).
+    /// A terminal `name` of `w × h` running `cmd`. The commands end with a `sleep`, so that
+    /// what they print last is read by tmux before the pane's process is gone.
     fn open(&self, name: &str, w: u16, h: u16, cmd: &str) {
         let (w, h) = (w.to_string(), h.to_string());
         self.run(&[
@@ -104,7 +105,7 @@ fn three_terminals_play_a_pilot_and_its_save_resumes() {
         env!("CARGO_BIN_EXE_tomteach")
     );
     let host = format!(
-        "{bin} host --name e2e --seats human:Ana,human:Ben --condition tom2 --rounds 4 --turns-per-seat 1 --particles 300 --emd-points 50 --save-dir {}; echo host exit $?",
+        "{bin} host --name e2e --seats human:Ana,human:Ben --condition tom2 --rounds 4 --turns-per-seat 1 --particles 300 --emd-points 50 --save-dir {}; echo host exit $?; sleep 120",
         saves.display()
     );
     t.open("host", 120, 40, &host);
@@ -118,7 +119,7 @@ fn three_terminals_play_a_pilot_and_its_save_resumes() {
         assert_eq!(mode(socket.parent().unwrap()), 0o700);
         assert_eq!(mode(&socket), 0o600);
     }
-    let join = |seat: &str| format!("{bin} join e2e --seat {seat}; echo join exit $?");
+    let join = |seat: &str| format!("{bin} join e2e --seat {seat}; echo join exit $?; sleep 120");
     t.open("ana", 80, 24, &join("Ana"));
     t.open("ben", 80, 24, &join("Ben"));
     t.wait_for("ana", "her hand-off", |s| s.contains("Next teacher: Ana"));
@@ -170,7 +171,7 @@ fn three_terminals_play_a_pilot_and_its_save_resumes() {
     assert!(!socket.exists(), "the host removes its socket");
     // The save resumes under a new host.
     let resume = format!(
-        "{bin} host --name e2e --resume latest --save-dir {}; echo host exit $?",
+        "{bin} host --name e2e --resume latest --save-dir {}; echo host exit $?; sleep 120",
         saves.display()
     );
     t.open("again", 120, 40, &resume);
