@@ -36,7 +36,7 @@ impl Running {
 }
 
 fn host(dir: &Path, seats: &str, condition: Condition, rounds: usize) -> Running {
-    host_saved(dir, seats, condition, rounds, None)
+    host_saved(dir, seats, condition, rounds, 1, None)
 }
 
 /// A host whose session is autosaved to `save` (resumed from it if it exists).
@@ -45,6 +45,7 @@ fn host_saved(
     seats: &str,
     condition: Condition,
     rounds: usize,
+    rounds_per_turn: usize,
     save: Option<PathBuf>,
 ) -> Running {
     let args = SessionArgs {
@@ -52,7 +53,7 @@ fn host_saved(
         condition: Some(condition),
         particles: Some(300),
         rounds: Some(rounds),
-        turns_per_seat: Some(1),
+        turns_per_seat: Some(rounds_per_turn),
         emd_points: Some(EmdPoints::Reduced(50)),
         ..SessionArgs::default()
     };
@@ -505,6 +506,7 @@ fn a_host_that_ends_saves_and_its_resumption_takes_the_seats_back() {
         "human:Ana,human:Ben",
         Condition::Tom2,
         4,
+        1,
         Some(save.clone()),
     );
     let mut ana = Seat::join(&run.socket, "Ana", false);
@@ -529,6 +531,7 @@ fn a_host_that_ends_saves_and_its_resumption_takes_the_seats_back() {
         "human:Ana,human:Ben",
         Condition::Tom2,
         4,
+        1,
         Some(save),
     );
     let again = Seat::join(&run.socket, "Ana", false);
@@ -566,5 +569,70 @@ fn a_script_plays_a_seat_against_a_running_host() {
         2
     );
     joined.leave();
+    run.end();
+}
+
+#[test]
+fn a_client_that_stops_reading_is_cut_off_and_slows_nobody() {
+    let tmp = tempfile::tempdir().unwrap();
+    let rounds = 400;
+    let run = host_saved(
+        tmp.path(),
+        "human:Ana,human:Ben",
+        Condition::Evr,
+        rounds,
+        rounds,
+        None,
+    );
+    let mut ana = Seat::join(&run.socket, "Ana", false);
+    // Ben attaches and never reads again.
+    let mut ben = Connection::connect(&run.socket).unwrap();
+    ben.send(&ToHost::Hello {
+        version: VERSION,
+        want: Want::Seat {
+            seat: "Ben".into(),
+            take_over: false,
+        },
+    })
+    .unwrap();
+    let start = Instant::now();
+    let log = tmp.path().join("host.jsonl");
+    let cut = || {
+        std::fs::read_to_string(&log)
+            .unwrap_or_default()
+            .contains("fell too far behind")
+    };
+    while !cut() {
+        assert!(
+            start.elapsed() < WAIT * 2,
+            "the stalled client was never cut off"
+        );
+        let before = ana.received.len();
+        if ana.play() {
+            while ana.received.len() == before {
+                ana.read(Duration::from_millis(20));
+                assert!(start.elapsed() < WAIT * 2);
+            }
+        }
+        ana.read(Duration::from_millis(1));
+        assert!(
+            !ana.screen().unwrap().view.finished(),
+            "Ben's queue never filled in {rounds} rounds"
+        );
+    }
+    // Ana plays on; Ben's seat is free again.
+    let round = ana.screen().unwrap().view.round;
+    assert!(ana.play());
+    while ana.screen().unwrap().view.round == round {
+        ana.read(Duration::from_millis(20));
+        assert!(start.elapsed() < WAIT * 2);
+    }
+    assert!(!ana.closed);
+    let again = Seat::join(&run.socket, "Ben", false);
+    assert!(
+        matches!(again.received[0], ToClient::Welcome { seat: 1, .. }),
+        "{:?}",
+        again.received
+    );
     run.end();
 }
