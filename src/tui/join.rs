@@ -164,7 +164,10 @@ impl Joined {
                 Received::Message(m) => m,
                 Received::Nothing => return Ok(()),
                 Received::Closed => {
-                    self.ended = Some("the host closed the connection".into());
+                    self.ended = Some(
+                        "the host closed the connection (if the session ended, the experimenter can resume it and you can join again)"
+                            .into(),
+                    );
                     return Ok(());
                 }
             };
