@@ -26,6 +26,7 @@ use crate::sim::session::{Session, SessionConfig};
 use crate::tui::args::{parse_emd_points, ConsoleSetup, SessionArgs, Whole};
 
 pub mod demo;
+pub mod live;
 
 /// Exit status of a command.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -82,6 +83,10 @@ pub enum Command {
     /// The console for a class: every seat simulated, playing on launch, with the belief
     /// map and a narration line; `--compare A,B` plays two conditions side by side.
     Demo(demo::DemoArgs),
+    /// Run a session for several terminals: participants attach with `tomteach join`.
+    Host(live::HostArgs),
+    /// Attach this terminal to a person seat of a running host.
+    Join(live::JoinArgs),
 }
 
 #[derive(Debug, Args)]
@@ -148,6 +153,12 @@ pub fn run_export(args: &ExportArgs) -> Result<Exit, Failure> {
 pub struct PlayArgs {
     /// The script (see the README for the language).
     pub script: PathBuf,
+    /// Play as a participant of this running host (`tomteach host --name NAME`).
+    #[arg(long, value_name = "NAME")]
+    pub join: Option<String>,
+    /// With --join: the seat to play (a name or a number from 1).
+    #[arg(long, value_name = "NAME|N", requires = "join")]
+    pub seat: Option<String>,
     /// Session flags, as for the console.
     #[command(flatten)]
     pub session: SessionArgs,

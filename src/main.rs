@@ -4,6 +4,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use tomteach::cli::demo::run_demo;
+use tomteach::cli::live::{run_host, run_join, run_play_joined};
 use tomteach::cli::{run_console, run_export, run_inspect, run_play, run_sim, Cli, Command};
 
 fn main() -> ExitCode {
@@ -17,10 +18,13 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         None => run_console(&cli.session),
         Some(Command::Sim(args)) => run_sim(args),
+        Some(Command::Play(args)) if args.join.is_some() => run_play_joined(args),
         Some(Command::Play(args)) => run_play(args),
         Some(Command::Inspect(args)) => run_inspect(args),
         Some(Command::Export(args)) => run_export(args),
         Some(Command::Demo(args)) => run_demo(args),
+        Some(Command::Host(args)) => run_host(args),
+        Some(Command::Join(args)) => run_join(args),
     };
     match result {
         Ok(exit) => ExitCode::from(exit as u8),

@@ -16,6 +16,8 @@
 pub mod app;
 pub mod args;
 pub mod compare;
+pub mod hosting;
+pub mod join;
 pub mod keymap;
 pub mod narrate;
 pub mod options;
@@ -24,7 +26,7 @@ pub mod setup;
 pub mod terminal;
 pub mod theme;
 pub mod view;
-pub mod worker;
+pub use crate::live::worker;
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -33,10 +35,10 @@ use ratatui::backend::Backend;
 use ratatui::crossterm::event::Event as TermEvent;
 use ratatui::Terminal;
 
+use crate::live::worker::{LiveSession, SessionView, Worker};
 use app::{App, Msg};
 use args::ConsoleSetup;
 use terminal::{Input, Polled, Watchdog, Why};
-use worker::{LiveSession, SessionView, Worker};
 
 use crate::persist::store::Store;
 use crate::sim::session::Session;

@@ -12,8 +12,8 @@
 //! waits: its predicted value follows when the worker has scored it.
 //!
 //! `app/replies.rs` takes the worker's replies (the events become inbox items and status
-//! messages); `app/shown.rs` holds the shown data besides the session view (inbox items,
-//! the composed query, the status message, [`Visible`]).
+//! messages, through `sim`'s [`Shown`]); `app/shown.rs` holds the composed query. What the
+//! person at the keyboard may see is `sim`'s [`Visible`] for the console's viewer.
 
 mod demo;
 mod replies;
@@ -27,11 +27,12 @@ use super::keymap::{seat_digit, Action, KeyMap};
 pub use super::options::{AppOptions, MapPlane, MapSettings, Mode, MAP_TURN, PACES};
 use super::setup::SetupForm;
 use super::theme::{self, Theme};
-use super::worker::{Command, Reply, SessionView};
 use crate::core::query::Origin;
+use crate::live::worker::{Command, Reply, SessionView};
 use crate::sim::scenario::Scenario;
 use crate::sim::session::{Event, Pending, Preference, Response, SeatKind, SessionConfig, Viewer};
-pub use shown::{Compose, Flash, FlashKind, InboxItem, Visible};
+pub use crate::sim::session::{Flash, FlashKind, InboxItem, Shown, Visible};
+pub use shown::Compose;
 
 #[derive(Debug, Clone, PartialEq)]
 pub enum Screen {
@@ -95,13 +96,14 @@ pub struct App {
     pub help: bool,
     pub tab: Tab,
     pub view: SessionView,
-    pub inbox: Vec<InboxItem>,
+    /// What the session's events have shown: the inbox, the models' errors as of now, the
+    /// status message.
+    pub shown: Shown,
     pub slate_index: usize,
     pub compose: Option<Compose>,
     pub paused: bool,
     /// Index into [`PACES`].
     pub pace: usize,
-    pub flash: Option<Flash>,
     /// The belief map's plane and sphere rotation.
     pub map: MapSettings,
     /// The projector layout (see [`AppOptions::big`]).
@@ -130,8 +132,9 @@ pub struct App {
     pub confirm_quit: bool,
     /// The person who has the keyboard (who last confirmed a hand-off).
     pub keyboard: Option<usize>,
-    /// Each seat's reported model error as of now (see [`fold_reported_emd`]).
-    pub model_emd_now: Vec<Option<f64>>,
+    /// The seat this terminal is attached to (`tomteach join` in study mode): the viewer,
+    /// whatever the session is doing.
+    pub attached: Option<usize>,
     /// A new session from the setup screen is on its way.
     restarting: bool,
     sim_wait_ms: u64,
@@ -152,10 +155,13 @@ impl App {
         } else {
             options.theme
         };
-        let model_emd_now = view
-            .metrics
-            .last()
-            .map_or_else(Vec::new, |m| m.model_emd.clone());
+        let shown = Shown {
+            model_emd_now: view
+                .metrics
+                .last()
+                .map_or_else(Vec::new, |m| m.model_emd.clone()),
+            ..Shown::default()
+        };
         let (d, facing) = (view.d, view.target.clone());
         let mut app = App {
             scenario,
@@ -169,12 +175,11 @@ impl App {
             help: false,
             tab: Tab::Turn,
             view,
-            inbox: Vec::new(),
+            shown,
             slate_index: 0,
             compose: None,
             paused: options.paused,
             pace: options.pace.min(PACES.len() - 1),
-            flash: None,
             map: MapSettings::for_dim(d, (options.mode == Mode::Demo).then_some(&facing[..])),
             big: options.big,
             demo: options.demo,
@@ -189,7 +194,7 @@ impl App {
             typeahead: VecDeque::new(),
             confirm_quit: false,
             keyboard: None,
-            model_emd_now,
+            attached: None,
             restarting: false,
             sim_wait_ms: 0,
             turn_ms: 0,
@@ -221,11 +226,6 @@ impl App {
         self.view.turn_order().next_round_of(seat, self.view.round)
     }
 
-    /// The turn round `round` belongs to (`None` once finished).
-    fn turn_of(view: &SessionView) -> Option<usize> {
-        (!view.finished()).then(|| view.turn_order().turn_of(view.round))
-    }
-
     /// Asks the worker to save: to `path`, or (`None`) to the autosave.
     pub fn request_save(&mut self, path: Option<std::path::PathBuf>) {
         self.send(Command::Save(path));
@@ -234,10 +234,9 @@ impl App {
     /// Rebuilds the inbox and the seats' model errors from a session's history (a resumed
     /// session's, or a new one's first events); old messages are not shown again.
     pub fn replay(&mut self, history: &[Event]) {
-        let view = self.view.clone();
-        self.model_emd_now.clear();
-        self.absorb_events(history, &view);
-        self.flash = None;
+        self.shown.model_emd_now.clear();
+        self.shown.absorb(history, &self.view);
+        self.shown.flash = None;
     }
 
     /// Commands for the worker since the last call.
@@ -260,6 +259,9 @@ impl App {
     /// hand-off card is addressed to, the person playing, else the last one to play or the
     /// next); `None` means everything (demo mode, or no person seated).
     pub fn viewer(&self) -> Option<usize> {
+        if self.attached.is_some() {
+            return self.attached;
+        }
         match (self.mode, &self.screen) {
             (Mode::Demo, _) => None,
             (Mode::Study, Screen::Handoff { seat }) => Some(*seat),
@@ -272,23 +274,7 @@ impl App {
 
     /// What the viewer may see (see [`Visible`]).
     pub fn visible(&self) -> Visible {
-        let viewer = self.viewer();
-        let who = Viewer::of(viewer);
-        let see = |s: usize| who.may_see(s);
-        Visible {
-            viewer,
-            metrics: self.view.metrics_for(who),
-            model_emd: who.model_errors(&self.model_emd_now),
-            inbox: self
-                .inbox
-                .iter()
-                .rev()
-                .filter(|i| see(i.seat))
-                .cloned()
-                .collect(),
-            flash: self.flash.clone().filter(|f| f.seat.is_none_or(&see)),
-            step: self.view.step_visible_to(who),
-        }
+        self.shown.visible(&self.view, Viewer::of(self.viewer()))
     }
 
     /// The update function.
@@ -353,7 +339,7 @@ impl App {
                     "{unused} key{} typed for the last turn not used",
                     if unused == 1 { "" } else { "s" }
                 );
-                match &mut self.flash {
+                match &mut self.shown.flash {
                     Some(f) => f.text = format!("{} ({note})", f.text),
                     None => self.flash(FlashKind::Info, note),
                 }
@@ -581,12 +567,7 @@ impl App {
 
     /// A message private to `seat` (in study mode only that seat sees it).
     fn flash_for(&mut self, seat: Option<usize>, kind: FlashKind, text: impl Into<String>) {
-        self.flash = Some(Flash {
-            text: text.into(),
-            kind,
-            seat,
-            turn: Self::turn_of(&self.view),
-        });
+        self.shown.flash = Some(Flash::new(&self.view, seat, kind, text.into()));
     }
 
     /// Switches seat `seat` (from 0) between human and simulated ("fill in for me").
@@ -717,12 +698,12 @@ impl App {
         self.config = config.clone();
         // The new session starts exactly as a fresh launch: its own first events fill the
         // inbox, and it opens with its first person's hand-off card.
-        self.inbox.clear();
-        self.model_emd_now.clear();
+        self.shown.inbox.clear();
+        self.shown.model_emd_now.clear();
         self.compose = None;
         self.slate_index = 0;
         self.typeahead.clear();
-        self.flash = None;
+        self.shown.flash = None;
         self.keyboard = None;
         self.tab = Tab::Turn;
         self.screen = Screen::Session;

@@ -153,10 +153,30 @@ impl SessionView {
         viewer.belief_map(&self.map)
     }
 
+    /// The view as `viewer` may see it: the metrics without the model errors it may not
+    /// see, and another seat's pending step reduced to whose it is ([`Pending::Hidden`]).
+    /// What a terminal attached to one seat receives, and nothing more.
+    pub fn seen_by(&self, viewer: Viewer) -> SessionView {
+        let pending = match self.pending.seat() {
+            Some(seat) if !viewer.may_see(seat) => Pending::Hidden { seat },
+            _ => self.pending.clone(),
+        };
+        SessionView {
+            metrics: self.metrics_for(viewer),
+            pending,
+            ..self.clone()
+        }
+    }
+
     /// Whether `viewer` may see the pending step (the query or slate of the seat whose
     /// round it is).
     pub fn step_visible_to(&self, viewer: Viewer) -> bool {
         self.current_seat().is_some_and(|s| viewer.may_see(s))
+    }
+
+    /// The turn being played, from 0 (`None` once finished).
+    pub fn turn(&self) -> Option<usize> {
+        (!self.finished()).then(|| self.turn_order().turn_of(self.round))
     }
 
     /// The session's round robin.
