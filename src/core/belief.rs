@@ -391,17 +391,22 @@ impl Belief {
     /// cut: `(V(a), V(−a))`.
     pub fn cut_masses(&self, directions: &DMatrix<f64>) -> Vec<(f64, f64)> {
         let s = self.projections_many(directions);
-        let mut masses = vec![(0.0, 0.0); directions.ncols()];
+        let count = directions.ncols();
+        let (mut below, mut above) = (vec![0.0; count], vec![0.0; count]);
+        // Branch-free sums (they vectorise; the signs are random, so branches mispredict):
+        // adding `+0.0` leaves a sum of non-negative weights unchanged, so these are the
+        // sums of the weights on each side, term for term. Particles of zero weight add
+        // nothing and are skipped.
         for (col, &w) in s.column_iter().zip(&self.weights) {
-            for (m, &p) in masses.iter_mut().zip(col.iter()) {
-                if p < 0.0 {
-                    m.0 += w;
-                } else if p > 0.0 {
-                    m.1 += w;
-                }
+            if w == 0.0 {
+                continue;
+            }
+            for ((lo, hi), &p) in below.iter_mut().zip(&mut above).zip(col.iter()) {
+                *lo += if p < 0.0 { w } else { 0.0 };
+                *hi += if p > 0.0 { w } else { 0.0 };
             }
         }
-        masses
+        below.into_iter().zip(above).collect()
     }
 
     /// `V(a_c)` for every column `a_c` of `directions` (`d × C`).

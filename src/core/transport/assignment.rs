@@ -241,11 +241,7 @@ impl Assignment {
             if let Some(&end) = self.free_cols.iter().find(|&&j| dist[j] <= best) {
                 return (end, dist[end]);
             }
-            let col = self
-                .dist
-                .iter()
-                .position(|&d| d == best)
-                .expect("the minimum is attained");
+            let col = first_equal(&self.dist, best).expect("the minimum is attained");
             self.dist[col] = f64::INFINITY;
             self.open_v[col] = f64::NEG_INFINITY;
             let row = self.row_of[col];
@@ -293,6 +289,24 @@ struct Scan {
     dist: f64,
 }
 
+/// Columns compared at once by [`first_equal`].
+const BLOCK: usize = 16;
+
+/// The first `j` with `x_j = value`: the same as `x.iter().position(|&d| d == value)`, but
+/// blocks of [`BLOCK`] entries are tested with one branch-free (vectorised) comparison each,
+/// and only the block that holds a match is searched entry by entry.
+fn first_equal(x: &[f64], value: f64) -> Option<usize> {
+    let split = x.len() / BLOCK * BLOCK;
+    let block = x[..split]
+        .chunks_exact(BLOCK)
+        .position(|b| b.iter().fold(false, |any, &d| any | (d == value)))
+        .map_or(split, |k| k * BLOCK);
+    x[block..]
+        .iter()
+        .position(|&d| d == value)
+        .map(|j| block + j)
+}
+
 /// Lanes of the hand-unrolled loop in [`relax`], so that it vectorises.
 const LANES: usize = 4;
 
@@ -324,4 +338,23 @@ fn relax(costs: &[f64], open_v: &[f64], dist: &mut [f64], offset: f64) -> f64 {
         best[0] = best[0].min(d);
     }
     best.into_iter().fold(f64::INFINITY, f64::min)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn first_equal_is_the_first_position_of_the_value() {
+        for len in [0, 1, 15, 16, 17, 40, 501] {
+            let x: Vec<f64> = (0..len).map(|j| ((j * 7) % 5) as f64).collect();
+            for value in [0.0, 1.0, 4.0, 9.0, f64::INFINITY] {
+                assert_eq!(
+                    first_equal(&x, value),
+                    x.iter().position(|&d| d == value),
+                    "len {len}, value {value}"
+                );
+            }
+        }
+    }
 }
