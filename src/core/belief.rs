@@ -26,6 +26,7 @@
 //!   teacher's model, started as an exact copy of the common prior, have model error exactly
 //!   0 when it is in sync (DESIGN §1, "What the model error measures").
 
+use multiversion::multiversion;
 use nalgebra::{DMatrix, DVector, SymmetricEigen};
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
@@ -393,19 +394,7 @@ impl Belief {
         let s = self.projections_many(directions);
         let count = directions.ncols();
         let (mut below, mut above) = (vec![0.0; count], vec![0.0; count]);
-        // Branch-free sums (they vectorise; the signs are random, so branches mispredict):
-        // adding `+0.0` leaves a sum of non-negative weights unchanged, so these are the
-        // sums of the weights on each side, term for term. Particles of zero weight add
-        // nothing and are skipped.
-        for (col, &w) in s.column_iter().zip(&self.weights) {
-            if w == 0.0 {
-                continue;
-            }
-            for ((lo, hi), &p) in below.iter_mut().zip(&mut above).zip(col.iter()) {
-                *lo += if p < 0.0 { w } else { 0.0 };
-                *hi += if p > 0.0 { w } else { 0.0 };
-            }
-        }
+        side_masses(s.as_slice(), count, &self.weights, &mut below, &mut above);
         below.into_iter().zip(above).collect()
     }
 
@@ -649,6 +638,29 @@ pub fn systematic_indices(weights: &[f64], n: usize, offset: f64) -> Vec<usize> 
         picks.push(i);
     }
     picks
+}
+
+/// Adds each particle's weight `w_i` to `below[c]` where its projection `s_ci` on direction
+/// `c` is negative and to `above[c]` where it is positive; `s` is the `C × N` projection
+/// matrix in column-major order (column `i` = particle `i`). Branch-free sums (they
+/// vectorise; the signs are random, so branches would mispredict): adding `+0.0` leaves a sum
+/// of non-negative weights unchanged, so these are the sums of the weights on each side, term
+/// for term. Particles of zero weight add nothing and are skipped. Compiled for several
+/// instruction sets (AVX2 where the processor has it, chosen at run time).
+#[multiversion(targets("x86_64+avx2", "x86_64+avx"))]
+fn side_masses(s: &[f64], count: usize, weights: &[f64], below: &mut [f64], above: &mut [f64]) {
+    if count == 0 {
+        return;
+    }
+    for (col, &w) in s.chunks_exact(count).zip(weights) {
+        if w == 0.0 {
+            continue;
+        }
+        for ((lo, hi), &p) in below.iter_mut().zip(above.iter_mut()).zip(col) {
+            *lo += if p < 0.0 { w } else { 0.0 };
+            *hi += if p > 0.0 { w } else { 0.0 };
+        }
+    }
 }
 
 #[cfg(test)]

@@ -34,6 +34,8 @@
 //! real sessions, which are clustered, reaching 50–170 rows each); each reached row costs one
 //! vectorised pass over the `n` columns plus a search for the minimum.
 
+use multiversion::multiversion;
+
 use super::error::TransportError;
 
 /// Row-reduction steps per source before the solver falls back to shortest paths (the
@@ -115,14 +117,7 @@ impl Assignment {
         let argmin = &mut self.free;
         argmin.clear();
         argmin.resize(n, 0);
-        for (i, row) in c.chunks_exact(n).enumerate() {
-            for ((vj, am), &cij) in self.v.iter_mut().zip(argmin.iter_mut()).zip(row) {
-                if cij < *vj {
-                    *vj = cij;
-                    *am = i;
-                }
-            }
-        }
+        column_minima(c, n, &mut self.v, argmin);
         // `dist` counts the columns each row is the cheapest for.
         let count = &mut self.dist;
         count.fill(0.0);
@@ -178,17 +173,7 @@ impl Assignment {
                 let i = self.free[k];
                 k += 1;
                 let row = &c[i * n..(i + 1) * n];
-                let (mut u1, mut j1, mut u2, mut j2) = (f64::INFINITY, 0, f64::INFINITY, 0);
-                for (j, (&cij, &vj)) in row.iter().zip(&self.v).enumerate() {
-                    let h = cij - vj;
-                    if h < u2 {
-                        if h < u1 {
-                            (u2, j2, u1, j1) = (u1, j1, h, j);
-                        } else {
-                            (u2, j2) = (h, j);
-                        }
-                    }
-                }
+                let (u1, mut j1, u2, j2) = two_smallest(row, &self.v);
                 let mut i0 = self.row_of[j1];
                 if u1 < u2 {
                     self.v[j1] -= u2 - u1;
@@ -294,7 +279,9 @@ const BLOCK: usize = 16;
 
 /// The first `j` with `x_j = value`: the same as `x.iter().position(|&d| d == value)`, but
 /// blocks of [`BLOCK`] entries are tested with one branch-free (vectorised) comparison each,
-/// and only the block that holds a match is searched entry by entry.
+/// and only the block that holds a match is searched entry by entry (with AVX2 where the
+/// processor has it, as in [`relax`]).
+#[multiversion(targets("x86_64+avx2", "x86_64+avx"))]
 fn first_equal(x: &[f64], value: f64) -> Option<usize> {
     let split = x.len() / BLOCK * BLOCK;
     let block = x[..split]
@@ -307,6 +294,87 @@ fn first_equal(x: &[f64], value: f64) -> Option<usize> {
         .map(|j| block + j)
 }
 
+/// `v_j = min_i c_ij` and `argmin_j` = the first row attaining it, over the `n` columns of
+/// the row-major `c` (`v` starts at `+∞`): branch-free, so that it vectorises (with AVX2
+/// where the processor has it).
+#[multiversion(targets("x86_64+avx2", "x86_64+avx"))]
+fn column_minima(c: &[f64], n: usize, v: &mut [f64], argmin: &mut [usize]) {
+    for (i, row) in c.chunks_exact(n).enumerate() {
+        for ((vj, am), &cij) in v.iter_mut().zip(argmin.iter_mut()).zip(row) {
+            let below = cij < *vj;
+            *vj = if below { cij } else { *vj };
+            *am = if below { i } else { *am };
+        }
+    }
+}
+
+/// The smallest and second-smallest reduced costs `h_j = c_j − v_j` of one row with their
+/// columns, `(u1, j1, u2, j2)`: `j1` is the first column where the minimum `u1` is attained,
+/// and `(u2, j2)` the same for the row without `j1` (so `u2 = u1` when the minimum is
+/// attained twice). The row needs at least two columns.
+///
+/// Each of [`LANES`] lanes keeps these four for its own columns (`j ≡ l mod LANES`, and lane
+/// 0 the last few), updated branch-free so that the loop vectorises; the row's answer is
+/// then read off the lanes: `(u1, j1)` is the least lane minimum (the first column among
+/// equal values), and `(u2, j2)` the least of that lane's second and the other lanes'
+/// minima. This is the same `(u1, j1, u2, j2)` as one pass keeping the two smallest in
+/// column order (the reference in the tests).
+#[multiversion(targets("x86_64+avx2", "x86_64+avx"))]
+fn two_smallest(row: &[f64], v: &[f64]) -> (f64, usize, f64, usize) {
+    debug_assert!(row.len() >= 2 && row.len() == v.len());
+    let mut u1 = [f64::INFINITY; LANES];
+    let mut u2 = [f64::INFINITY; LANES];
+    let mut j1 = [0_usize; LANES];
+    let mut j2 = [0_usize; LANES];
+    let mut step = |l: usize, j: usize, h: f64| {
+        let (below1, below2) = (h < u1[l], h < u2[l]);
+        u2[l] = if below1 {
+            u1[l]
+        } else if below2 {
+            h
+        } else {
+            u2[l]
+        };
+        j2[l] = if below1 {
+            j1[l]
+        } else if below2 {
+            j
+        } else {
+            j2[l]
+        };
+        u1[l] = if below1 { h } else { u1[l] };
+        j1[l] = if below1 { j } else { j1[l] };
+    };
+    let split = row.len() / LANES * LANES;
+    for (k, (c4, v4)) in row[..split]
+        .chunks_exact(LANES)
+        .zip(v[..split].chunks_exact(LANES))
+        .enumerate()
+    {
+        for l in 0..LANES {
+            step(l, k * LANES + l, c4[l] - v4[l]);
+        }
+    }
+    for j in split..row.len() {
+        step(0, j, row[j] - v[j]);
+    }
+    // `(a, i)` before `(b, k)`: the smaller value, or the first column among equal ones.
+    let before = |a: f64, i: usize, b: f64, k: usize| a < b || (a == b && i < k);
+    let mut best = 0;
+    for l in 1..LANES {
+        if before(u1[l], j1[l], u1[best], j1[best]) {
+            best = l;
+        }
+    }
+    let (mut second, mut second_col) = (u2[best], j2[best]);
+    for l in (0..LANES).filter(|&l| l != best) {
+        if before(u1[l], j1[l], second, second_col) {
+            (second, second_col) = (u1[l], j1[l]);
+        }
+    }
+    (u1[best], j1[best], second, second_col)
+}
+
 /// Lanes of the hand-unrolled loop in [`relax`], so that it vectorises.
 const LANES: usize = 4;
 
@@ -314,7 +382,10 @@ const LANES: usize = 4;
 /// `dist_j = min(dist_j, c_j − open_v_j + offset)`, and returns the smallest distance.
 /// Branch-free, in lanes, so that it vectorises; predecessors are not recorded here but
 /// recovered for the one path that is used (see [`Assignment::augment`]). Not inlined: inlined
-/// into the search, the loop was no longer vectorised (2× the instructions).
+/// into the search, the loop was no longer vectorised (2× the instructions). Compiled for
+/// several instruction sets (AVX2 where the processor has it, chosen at run time; the same
+/// operations, so the same bits).
+#[multiversion(targets("x86_64+avx2", "x86_64+avx"))]
 #[inline(never)]
 fn relax(costs: &[f64], open_v: &[f64], dist: &mut [f64], offset: f64) -> f64 {
     let mut best = [f64::INFINITY; LANES];
@@ -343,6 +414,43 @@ fn relax(costs: &[f64], open_v: &[f64], dist: &mut [f64], offset: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The two smallest reduced costs in one pass in column order.
+    fn two_smallest_in_order(row: &[f64], v: &[f64]) -> (f64, usize, f64, usize) {
+        let (mut u1, mut j1, mut u2, mut j2) = (f64::INFINITY, 0, f64::INFINITY, 0);
+        for (j, (&cij, &vj)) in row.iter().zip(v).enumerate() {
+            let h = cij - vj;
+            if h < u2 {
+                if h < u1 {
+                    (u2, j2, u1, j1) = (u1, j1, h, j);
+                } else {
+                    (u2, j2) = (h, j);
+                }
+            }
+        }
+        (u1, j1, u2, j2)
+    }
+
+    #[test]
+    fn the_lanes_find_the_two_smallest_of_one_pass_in_order() {
+        // Few distinct values, so that ties within and across lanes are common.
+        let mut state = 12345_u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 33) % 6
+        };
+        for len in [2, 3, 4, 5, 7, 8, 9, 31, 64, 501] {
+            for _ in 0..200 {
+                let row: Vec<f64> = (0..len).map(|_| next() as f64).collect();
+                let v: Vec<f64> = (0..len).map(|_| next() as f64 * 0.5).collect();
+                let lanes = two_smallest(&row, &v);
+                let reference = two_smallest_in_order(&row, &v);
+                assert_eq!(lanes, reference, "{row:?} − {v:?}");
+            }
+        }
+    }
 
     #[test]
     fn first_equal_is_the_first_position_of_the_value() {

@@ -16,6 +16,7 @@
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
+use multiversion::multiversion;
 use nalgebra::DMatrix;
 
 /// Dot products beyond this in absolute value (angles within about 5e-3 rad of 0 or π) are
@@ -63,36 +64,7 @@ impl CostMatrix {
         // (bᵀ a) is m×n column-major, i.e. the n×m matrix of dot products in row-major order.
         let dots = b.transpose() * a;
         let mut data: Vec<f64> = dots.data.into();
-        let (a_flat, b_flat) = (a.as_slice(), b.as_slice());
-        let mut dots_row = vec![0.0; m];
-        for (i, row) in data.chunks_exact_mut(m.max(1)).enumerate() {
-            dots_row.copy_from_slice(row);
-            // Branch-free loops the compiler vectorises: for spread-out points most entries
-            // have |dot| ≤ 1/2, so the central formula is computed everywhere and the few
-            // others patched; for clustered points (real beliefs) most entries are outer and
-            // one formula covering both is cheaper.
-            let outer = dots_row.iter().filter(|g| g.abs() > 0.5).count();
-            if outer <= m / 8 {
-                for (theta, &g) in row.iter_mut().zip(&dots_row) {
-                    *theta = acos_central(g);
-                }
-                for (theta, &g) in row.iter_mut().zip(&dots_row) {
-                    if g.abs() > 0.5 {
-                        *theta = acos_outer(g);
-                    }
-                }
-            } else {
-                for (theta, &g) in row.iter_mut().zip(&dots_row) {
-                    *theta = acos(g);
-                }
-            }
-            let x = &a_flat[i * d..(i + 1) * d];
-            for (j, (theta, &g)) in row.iter_mut().zip(&dots_row).enumerate() {
-                if g.abs() > NEAR_COS {
-                    *theta = stable_angle(x, &b_flat[j * d..(j + 1) * d]);
-                }
-            }
-        }
+        angles(&mut data, m, d, a.as_slice(), b.as_slice());
         Self::from_vec(n, m, data)
     }
 
@@ -166,9 +138,50 @@ impl CostMatrix {
     }
 }
 
+/// Turns the row-major `n × m` dot products in `data` into angles, in place (see
+/// [`CostMatrix::geodesic`]); `a_flat` and `b_flat` hold the points, `d` coordinates each.
+/// Compiled for several instruction sets (AVX2 where the processor has it, chosen at run
+/// time): the operations are the same IEEE ones in the same order, so the same bits, only
+/// more of them at once.
+#[multiversion(targets("x86_64+avx2", "x86_64+avx"))]
+fn angles(data: &mut [f64], m: usize, d: usize, a_flat: &[f64], b_flat: &[f64]) {
+    let mut dots_row = vec![0.0; m];
+    for (i, row) in data.chunks_exact_mut(m.max(1)).enumerate() {
+        dots_row.copy_from_slice(row);
+        // Branch-free loops the compiler vectorises: for spread-out points most entries
+        // have |dot| ≤ 1/2, so the central formula is computed everywhere and the few
+        // others patched; for clustered points (real beliefs) most entries are outer and
+        // one formula covering both is cheaper.
+        let outer = dots_row.iter().filter(|g| g.abs() > 0.5).count();
+        if outer <= m / 8 {
+            for (theta, &g) in row.iter_mut().zip(&dots_row) {
+                *theta = acos_central(g);
+            }
+            for (theta, &g) in row.iter_mut().zip(&dots_row) {
+                if g.abs() > 0.5 {
+                    *theta = acos_outer(g);
+                }
+            }
+        } else {
+            for (theta, &g) in row.iter_mut().zip(&dots_row) {
+                *theta = acos(g);
+            }
+        }
+        let x = &a_flat[i * d..(i + 1) * d];
+        for (j, (theta, &g)) in row.iter_mut().zip(&dots_row).enumerate() {
+            if g > NEAR_COS {
+                *theta = stable_angle_near_zero(x, &b_flat[j * d..(j + 1) * d]);
+            } else if g < -NEAR_COS {
+                *theta = stable_angle_near_pi(x, &b_flat[j * d..(j + 1) * d]);
+            }
+        }
+    }
+}
+
 /// `asin(s) = s + s·R(s²)` for `0 ≤ s ≤ 1/2`, with fdlibm's rational approximation `R`
 /// (error below 1 ulp there). The constants are written as fdlibm publishes them.
 #[allow(clippy::excessive_precision)]
+#[inline]
 fn asin_small(s: f64) -> f64 {
     const P0: f64 = 1.666_666_666_666_666_574_15e-1;
     const P1: f64 = -3.255_658_186_224_009_154_05e-1;
@@ -187,11 +200,13 @@ fn asin_small(s: f64) -> f64 {
 }
 
 /// `acos(x) = π/2 − asin(x)` for `|x| ≤ 1/2` (inaccurate outside).
+#[inline]
 fn acos_central(x: f64) -> f64 {
     FRAC_PI_2 - asin_small(x)
 }
 
 /// `acos(x) = 2·asin(√((1 − |x|)/2))` for `1/2 < |x| ≤ 1`, reflected for negative `x`.
+#[inline]
 fn acos_outer(x: f64) -> f64 {
     let half_angle = 2.0 * asin_small(((1.0 - x.abs()) * 0.5).sqrt());
     if x < 0.0 {
@@ -203,6 +218,7 @@ fn acos_outer(x: f64) -> f64 {
 
 /// `acos(x)` for `|x| ≤ 1`: [`acos_central`] or [`acos_outer`] as appropriate, with one
 /// branch-free evaluation of [`asin_small`] (the same formulas, so the same accuracy).
+#[inline]
 fn acos(x: f64) -> f64 {
     let outer = x.abs() > 0.5;
     let s = if outer {
@@ -223,6 +239,7 @@ fn acos(x: f64) -> f64 {
 /// Angle between unit vectors `x` and `y` near 0 or π: `2·asin(|x − y|/2)` or
 /// `π − 2·asin(|x + y|/2)` (the chord is accurate there, unlike the dot product), and
 /// exactly 0 for identical vectors.
+#[cfg(test)]
 fn stable_angle(x: &[f64], y: &[f64]) -> f64 {
     let (mut minus, mut plus) = (0.0_f64, 0.0_f64);
     for (p, q) in x.iter().zip(y) {
@@ -234,6 +251,30 @@ fn stable_angle(x: &[f64], y: &[f64]) -> f64 {
     } else {
         PI - 2.0 * asin_small(0.5 * plus.sqrt())
     }
+}
+
+/// [`stable_angle`] for a pair whose dot product exceeds [`NEAR_COS`]: there
+/// `|x − y|² ≈ 2 − 2·x·y < 3e-5` and `|x + y|² ≈ 2 + 2·x·y > 3.9`, so the comparison
+/// always takes the chord `|x − y|`, and only that sum is formed (the same operations in the
+/// same order, so the same bits).
+#[inline]
+fn stable_angle_near_zero(x: &[f64], y: &[f64]) -> f64 {
+    let minus = x
+        .iter()
+        .zip(y)
+        .fold(0.0_f64, |s, (p, q)| s + (p - q) * (p - q));
+    2.0 * asin_small(0.5 * minus.sqrt())
+}
+
+/// [`stable_angle`] for a pair whose dot product is below `−`[`NEAR_COS`] (near π): only
+/// the chord `|x + y|` is formed.
+#[inline]
+fn stable_angle_near_pi(x: &[f64], y: &[f64]) -> f64 {
+    let plus = x
+        .iter()
+        .zip(y)
+        .fold(0.0_f64, |s, (p, q)| s + (p + q) * (p + q));
+    PI - 2.0 * asin_small(0.5 * plus.sqrt())
 }
 
 #[cfg(test)]
@@ -282,5 +323,23 @@ mod tests {
         }
         let x = [0.6, -0.8];
         assert_eq!(stable_angle(&x, &x), 0.0);
+    }
+
+    #[test]
+    fn the_one_sided_stable_angles_are_the_stable_angle_bit_for_bit() {
+        let x = [0.6, -0.8, 0.0];
+        for theta in [0.0_f64, 1e-12, 1e-7, 1e-4, 4e-3] {
+            let (c, s) = (theta.cos(), theta.sin());
+            let near = [0.6 * c + 0.8 * s, -0.8 * c + 0.6 * s, 0.0];
+            assert_eq!(
+                stable_angle_near_zero(&x, &near).to_bits(),
+                stable_angle(&x, &near).to_bits()
+            );
+            let opposite = near.map(|v: f64| -v);
+            assert_eq!(
+                stable_angle_near_pi(&x, &opposite).to_bits(),
+                stable_angle(&x, &opposite).to_bits()
+            );
+        }
     }
 }
