@@ -5,7 +5,8 @@ use std::process::ExitCode;
 use clap::Parser;
 use tomteach::cli::demo::run_demo;
 use tomteach::cli::live::{run_host, run_join, run_play_joined};
-use tomteach::cli::{run_console, run_export, run_inspect, run_play, run_sim, Cli, Command};
+use tomteach::cli::sim::run_sim;
+use tomteach::cli::{run_console, run_export, run_inspect, run_play, Cli, Command};
 
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
