@@ -3,11 +3,13 @@
 //! queue, so a client that stops reading never blocks the host or the others. And the
 //! client's end: [`Connection`].
 
+use std::collections::HashMap;
 use std::io::{self, Write};
 use std::net::Shutdown;
 use std::os::unix::net::UnixStream;
 use std::path::Path;
 use std::sync::mpsc::{sync_channel, Sender, SyncSender, TrySendError};
+use std::sync::{Arc, Mutex, TryLockError};
 use std::time::{Duration, Instant};
 
 use super::access::Peer;
@@ -39,11 +41,89 @@ pub enum Incoming {
     Broken(ClientId, String),
 }
 
+/// Every client's writing end, so that a process ended from outside (a signal, a
+/// hang-up), whose host loop can no longer run, still tells each client why it goes.
+#[derive(Debug, Clone, Default)]
+pub struct Farewell(Arc<Mutex<HashMap<ClientId, Writer>>>);
+
+impl Farewell {
+    fn writers(&self) -> std::sync::MutexGuard<'_, HashMap<ClientId, Writer>> {
+        self.0.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    pub fn add(&self, id: ClientId, writer: Writer) {
+        self.writers().insert(id, writer);
+    }
+
+    pub fn remove(&self, id: ClientId) {
+        self.writers().remove(&id);
+    }
+
+    /// Tells every client `message` and hangs up on it, returning by `deadline` whatever
+    /// the clients do (one thread each, so a client that stopped reading delays no other).
+    /// Returns how many were told.
+    pub fn say(&self, message: &ToClient, deadline: Instant) -> usize {
+        let writers: Vec<Writer> = self.writers().drain().map(|(_, w)| w).collect();
+        let (tx, rx) = std::sync::mpsc::channel();
+        let mut asked = 0;
+        for w in writers {
+            let (tx, message) = (tx.clone(), message.clone());
+            let spawned = std::thread::Builder::new()
+                .name("tomteach-farewell".into())
+                .spawn(move || {
+                    let _ = tx.send(w.last_word(&message, deadline));
+                });
+            asked += usize::from(spawned.is_ok());
+        }
+        let mut told = 0;
+        for _ in 0..asked {
+            let left = deadline.saturating_duration_since(Instant::now());
+            match rx.recv_timeout(left) {
+                Ok(written) => told += usize::from(written),
+                Err(_) => break,
+            }
+        }
+        told
+    }
+}
+
 /// The host's end of one client.
 #[derive(Debug)]
 pub struct Link {
     stream: UnixStream,
     out: Option<SyncSender<Vec<u8>>>,
+    writer: Writer,
+}
+
+/// The writing end of a client's stream, shared by its writer thread (which holds it for
+/// one whole message at a time, so messages are never interleaved) and the host's last
+/// word when the process is ending ([`Writer::last_word`]).
+#[derive(Debug, Clone)]
+pub struct Writer(Arc<Mutex<UnixStream>>);
+
+impl Writer {
+    /// Writes `message` and hangs up, giving up at `deadline`: waiting for a message
+    /// under way to finish, or for a client that stopped reading, never goes past it.
+    /// Returns whether the message was written whole.
+    pub fn last_word(&self, message: &ToClient, deadline: Instant) -> bool {
+        let stream = loop {
+            match self.0.try_lock() {
+                Ok(s) => break s,
+                Err(TryLockError::Poisoned(e)) => break e.into_inner(),
+                Err(TryLockError::WouldBlock) if Instant::now() < deadline => {
+                    std::thread::sleep(Duration::from_millis(2));
+                }
+                Err(TryLockError::WouldBlock) => return false,
+            }
+        };
+        let left = deadline.saturating_duration_since(Instant::now());
+        if left.is_zero() || stream.set_write_timeout(Some(left)).is_err() {
+            return false;
+        }
+        let written = (&*stream).write_all(&encode(message)).is_ok();
+        let _ = stream.shutdown(Shutdown::Both);
+        written
+    }
 }
 
 /// Why a message could not be queued.
@@ -64,23 +144,30 @@ impl Link {
         to_host: Sender<Incoming>,
     ) -> io::Result<()> {
         let reader = stream.try_clone()?;
-        let mut writer = stream.try_clone()?;
+        let write_end = stream.try_clone()?;
         reader.set_read_timeout(Some(READ_TICK))?;
-        writer.set_write_timeout(Some(WRITE_LIMIT))?;
+        write_end.set_write_timeout(Some(WRITE_LIMIT))?;
+        let writer = Writer(Arc::new(Mutex::new(write_end)));
         let (out, queue) = sync_channel::<Vec<u8>>(QUEUE);
+        let w = writer.clone();
         std::thread::Builder::new()
             .name(format!("tomteach-client-{id}-out"))
             .spawn(move || {
                 for bytes in queue {
-                    if writer.write_all(&bytes).is_err() {
+                    let stream = w.0.lock().unwrap_or_else(|e| e.into_inner());
+                    if (&*stream).write_all(&bytes).is_err() {
                         break;
                     }
                 }
-                let _ = writer.shutdown(Shutdown::Write);
+                let _ =
+                    w.0.lock()
+                        .unwrap_or_else(|e| e.into_inner())
+                        .shutdown(Shutdown::Write);
             })?;
         let link = Link {
             stream,
             out: Some(out),
+            writer,
         };
         if to_host.send(Incoming::Connected(id, link, peer)).is_err() {
             return Ok(());
@@ -96,6 +183,11 @@ impl Link {
         let _ = stream.set_write_timeout(Some(WRITE_LIMIT));
         let _ = stream.write_all(&encode(message));
         let _ = stream.shutdown(Shutdown::Both);
+    }
+
+    /// The writing end, for the host's last word.
+    pub fn writer(&self) -> Writer {
+        self.writer.clone()
     }
 
     /// Queues a message without waiting.

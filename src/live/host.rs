@@ -20,7 +20,7 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use nalgebra::DVector;
 
 use super::access::{peer_of, Access, Peer};
-use super::conn::{ClientId, Incoming, Link, SendError};
+use super::conn::{ClientId, Farewell, Incoming, Link, SendError};
 use super::protocol::{
     resolve_seat, Action, Attachment, SeatScreen, SeatStatus, ToClient, ToHost, Want, VERSION,
 };
@@ -93,6 +93,16 @@ pub struct Host {
     sim_wait: Instant,
     log: HostLog,
     ended: bool,
+    farewell: Farewell,
+}
+
+/// What every client is told when the session ends, by whatever means.
+pub fn ended_message(saved: bool) -> &'static str {
+    if saved {
+        "the session ended and was saved; the experimenter can resume it"
+    } else {
+        "the session ended; the experimenter can resume it from its last autosave"
+    }
 }
 
 fn now_ms() -> u64 {
@@ -182,6 +192,7 @@ impl Host {
             sim_wait: Instant::now(),
             log,
             ended: false,
+            farewell: Farewell::default(),
         };
         host.record(Record::Hosting {
             name: host.options.name.clone(),
@@ -366,6 +377,7 @@ impl Host {
     fn on_incoming(&mut self, incoming: Incoming) -> bool {
         match incoming {
             Incoming::Connected(id, link, peer) => {
+                self.farewell.add(id, link.writer());
                 self.clients.insert(
                     id,
                     Client {
@@ -401,6 +413,7 @@ impl Host {
         let Some(client) = self.clients.remove(&id) else {
             return false;
         };
+        self.farewell.remove(id);
         let seat = client.seat;
         if matches!(last, Some(ToClient::Error { .. })) || why.contains("behind") {
             self.record(Record::Dropped {
@@ -674,6 +687,11 @@ impl Host {
         Ok(false)
     }
 
+    /// Every client's writing end, for a last word when the process ends from outside.
+    pub fn farewell(&self) -> Farewell {
+        self.farewell.clone()
+    }
+
     /// The experimenter fills seat `seat` with a simulated teacher, or takes it back.
     pub fn set_seat_kind(&mut self, seat: usize, kind: SeatKind) {
         if seat < self.view.seats.len() {
@@ -699,10 +717,7 @@ impl Host {
         let stopper = self.worker.stopper();
         stopper.request();
         let saved = stopper.wait_saved(Instant::now() + Duration::from_secs(10));
-        let message = match &saved {
-            Some(Ok(_)) => "the session ended and was saved; the experimenter can resume it",
-            _ => "the session ended; the experimenter can resume it from its last autosave",
-        };
+        let message = ended_message(matches!(saved, Some(Ok(_))));
         self.record(Record::Ended {
             why: why.to_string(),
         });

@@ -5,7 +5,8 @@
 //!
 //! Overview keys: `1`–`9` fill a seat with a simulated teacher or take it back, `p`
 //! pauses the simulated seats, `q` ends the session (saved; clients are told). A signal
-//! or a hang-up ends it as the console's do (the watchdog saves and ends the process).
+//! or a hang-up ends it as the console's do (the watchdog saves and ends the process),
+//! and every client is told first, as on `q`.
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -24,7 +25,8 @@ use super::keymap::{seat_digit, Action};
 use super::terminal::{Input, Polled, TerminalGuard, TtyInput, Watchdog, Why};
 use super::{launch, view, ConsoleError, Ending};
 use crate::live::access::Access;
-use crate::live::host::{Host, HostOptions, Overview};
+use crate::live::host::{ended_message, Host, HostOptions, Overview};
+use crate::live::protocol::ToClient;
 use crate::live::record::record_path;
 use crate::live::socket::Listening;
 use crate::sim::session::{SeatKind, Session};
@@ -111,6 +113,13 @@ pub fn run_host(
     let scenario = app.scenario.clone();
     let mut host =
         Host::start(options, listening, worker, scenario, view, shown).map_err(ConsoleError::Io)?;
+    let farewell = host.farewell();
+    watchdog.last_word(Box::new(move |saved, deadline| {
+        let message = ToClient::Ended {
+            message: ended_message(saved).to_string(),
+        };
+        farewell.say(&message, deadline);
+    }));
     let result = host_loop(
         &mut guard.terminal,
         &mut app,

@@ -19,6 +19,7 @@
 //!   stuck inside crossterm. It asks the session thread to stop between commands and
 //!   write its final save, waits for that with a bound (the save on disk already holds the
 //!   last completed step, so a seat still computing loses nothing but that computation),
+//!   tells whoever must be told (a host's clients: [`Watchdog::last_word`], bounded),
 //!   takes the store's write lock so no write is cut in half, restores what it can of the
 //!   terminal and calls `std::process::exit(130)`: within [`EXIT_WITHIN`] of the signal or
 //!   hang-up.
@@ -177,6 +178,8 @@ impl Input for TtyInput {
 pub const EXIT_WITHIN: Duration = Duration::from_millis(1500);
 /// How long the session thread has to write its final save.
 const SAVE_WAIT: Duration = Duration::from_millis(900);
+/// By when the last word (a host telling its clients) must be done.
+pub const LAST_WORD_WAIT: Duration = Duration::from_millis(1100);
 /// How long a save or log write under way may still take.
 const WRITE_WAIT: Duration = Duration::from_millis(1100);
 /// How long the main loop has to notice and stand still before the terminal is restored.
@@ -198,8 +201,13 @@ fn signal_name(signal: i32) -> &'static str {
     }
 }
 
+/// What the watchdog does once the final save is written (or given up on): told whether
+/// it was, and by when to be done.
+pub type LastWord = Box<dyn FnOnce(bool, Instant) + Send>;
+
 struct Shared {
     begun: AtomicBool,
+    last_word: Mutex<Option<LastWord>>,
     /// The main loop has stopped drawing.
     parked: AtomicBool,
     stopper: Mutex<Option<Stopper>>,
@@ -217,6 +225,7 @@ impl Watchdog {
         let watchdog = Watchdog {
             shared: Arc::new(Shared {
                 begun: AtomicBool::new(false),
+                last_word: Mutex::new(None),
                 parked: AtomicBool::new(false),
                 stopper: Mutex::new(None),
             }),
@@ -261,6 +270,16 @@ impl Watchdog {
             .unwrap_or_else(|e| e.into_inner()) = Some(stopper);
     }
 
+    /// What to do after the final save, before the process ends (a host tells its
+    /// clients); it is given until [`LAST_WORD_WAIT`] after the signal or hang-up.
+    pub fn last_word(&self, word: LastWord) {
+        *self
+            .shared
+            .last_word
+            .lock()
+            .unwrap_or_else(|e| e.into_inner()) = Some(word);
+    }
+
     /// Whether the end has begun (the main loop then stops drawing).
     pub fn begun(&self) -> bool {
         self.shared.begun.load(Ordering::SeqCst)
@@ -292,6 +311,15 @@ impl Watchdog {
             s.request();
             s.wait_saved(start + SAVE_WAIT)
         });
+        let word = self
+            .shared
+            .last_word
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .take();
+        if let Some(word) = word {
+            word(matches!(saved, Some(Ok(_))), start + LAST_WORD_WAIT);
+        }
         // Held until the process ends: no save or log write can start or be cut short.
         let writes = worker::hold_store_writes(start + WRITE_WAIT);
         while !self.shared.parked.load(Ordering::SeqCst) && start.elapsed() < PARK_WAIT {

@@ -1,0 +1,187 @@
+//! A host ended from outside — SIGTERM, or its terminal gone (tmux's session killed, which
+//! hangs the tty up and sends SIGHUP) — still tells every attached client that the session
+//! ended and was saved, exits, and leaves a save that loads. The host is the real binary in
+//! tmux (a socket of its own); the client is this process. Skipped where tmux is not
+//! installed, except under CI (the `CI` variable set).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::thread::sleep;
+use std::time::{Duration, Instant};
+
+use tomteach::live::conn::{Connection, Received};
+use tomteach::live::protocol::{ToClient, ToHost, Want, VERSION};
+
+const WAIT: Duration = Duration::from_secs(60);
+
+struct Tmux {
+    socket: String,
+}
+
+impl Tmux {
+    fn start(tag: &str) -> Option<Self> {
+        if Command::new("tmux").arg("-V").output().is_err() {
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "tmux is not installed under CI"
+            );
+            eprintln!("tmux not installed; skipped");
+            return None;
+        }
+        Some(Tmux {
+            socket: format!("tomteach-signals-{tag}-{}", std::process::id()),
+        })
+    }
+
+    fn run(&self, args: &[&str]) -> String {
+        let out = Command::new("tmux")
+            .arg("-L")
+            .arg(&self.socket)
+            .args(args)
+            .output()
+            .expect("running tmux");
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    }
+
+    /// The pid of the process in session `name`'s pane.
+    fn pid(&self, name: &str) -> i32 {
+        self.run(&["display-message", "-p", "-t", name, "#{pane_pid}"])
+            .trim()
+            .parse()
+            .expect("a pane pid")
+    }
+}
+
+impl Drop for Tmux {
+    fn drop(&mut self) {
+        self.run(&["kill-server"]);
+    }
+}
+
+fn alive(pid: i32) -> bool {
+    Command::new("kill")
+        .args(["-0", &pid.to_string()])
+        .stderr(std::process::Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success())
+}
+
+/// Waits (at most [`WAIT`]) for `pred`.
+fn wait_until(what: &str, pred: impl Fn() -> bool) {
+    let deadline = Instant::now() + WAIT;
+    while !pred() {
+        assert!(Instant::now() < deadline, "timed out waiting for {what}");
+        sleep(Duration::from_millis(50));
+    }
+}
+
+/// A host in tmux session `host` (its process is the pane's: `exec`), with Ana attached
+/// from this process; returns the host's pid, Ana's connection and the save directory.
+fn host_with_ana(t: &Tmux, dir: &Path) -> (i32, Connection, PathBuf) {
+    let run = dir.join("run");
+    std::fs::create_dir(&run).unwrap();
+    let saves = dir.join("saves");
+    let cmd = format!(
+        "exec env XDG_RUNTIME_DIR={} {} host --name sig --seats human:Ana,human:Ben --condition tom2 --rounds 4 --particles 300 --emd-points 50 --save-dir {}",
+        run.display(),
+        env!("CARGO_BIN_EXE_tomteach"),
+        saves.display()
+    );
+    t.run(&[
+        "-f",
+        "/dev/null",
+        "new-session",
+        "-d",
+        "-s",
+        "host",
+        "-x",
+        "120",
+        "-y",
+        "40",
+        "-e",
+        "TERM=xterm-256color",
+        &cmd,
+    ]);
+    let pid = t.pid("host");
+    let socket = run.join("tomteach").join("sig.sock");
+    wait_until("the host's socket", || socket.exists());
+    let mut conn = Connection::connect(&socket).unwrap();
+    conn.send(&ToHost::Hello {
+        version: VERSION,
+        want: Want::Seat {
+            seat: "Ana".into(),
+            take_over: false,
+        },
+    })
+    .unwrap();
+    let welcome = next(&mut conn);
+    assert!(
+        matches!(welcome, Some(ToClient::Welcome { seat: 0, .. })),
+        "{welcome:?}"
+    );
+    (pid, conn, saves)
+}
+
+/// The next message from the host (`None` once it has hung up).
+fn next(conn: &mut Connection) -> Option<ToClient> {
+    let deadline = Instant::now() + WAIT;
+    loop {
+        match conn.recv(Duration::from_millis(200)).unwrap() {
+            Received::Message(m) => return Some(m),
+            Received::Closed => return None,
+            Received::Nothing => assert!(Instant::now() < deadline, "the host said nothing"),
+        }
+    }
+}
+
+/// Reads until the host hangs up; returns the last `Ended` message it sent.
+fn last_word(conn: &mut Connection) -> Option<String> {
+    let mut ended = None;
+    while let Some(m) = next(conn) {
+        if let ToClient::Ended { message } = m {
+            ended = Some(message);
+        }
+    }
+    ended
+}
+
+fn assert_told_exited_and_saved(pid: i32, conn: &mut Connection, saves: &Path) {
+    assert_eq!(
+        last_word(conn).as_deref(),
+        Some("the session ended and was saved; the experimenter can resume it")
+    );
+    wait_until("the host's exit", || !alive(pid));
+    let save = std::fs::read_dir(saves)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|e| e == "json"))
+        .expect("a save");
+    let (_, session) = tomteach::persist::save::load(&save).unwrap();
+    assert_eq!(session.config().seats.len(), 2);
+}
+
+#[test]
+fn sigterm_tells_every_client_the_session_was_saved() {
+    let Some(t) = Tmux::start("term") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (pid, mut ana, saves) = host_with_ana(&t, dir.path());
+    let killed = Command::new("kill")
+        .args(["-TERM", &pid.to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    assert_told_exited_and_saved(pid, &mut ana, &saves);
+}
+
+#[test]
+fn a_killed_terminal_tells_every_client_the_session_was_saved() {
+    let Some(t) = Tmux::start("hup") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (pid, mut ana, saves) = host_with_ana(&t, dir.path());
+    t.run(&["kill-session", "-t", "host"]);
+    assert_told_exited_and_saved(pid, &mut ana, &saves);
+}
