@@ -636,3 +636,59 @@ fn a_client_that_stops_reading_is_cut_off_and_slows_nobody() {
     );
     run.end();
 }
+
+/// `w × h` of `widget`, as text.
+fn render(widget: impl ratatui::widgets::Widget, w: u16, h: u16) -> String {
+    let area = ratatui::layout::Rect::new(0, 0, w, h);
+    let mut buf = ratatui::buffer::Buffer::empty(area);
+    widget.render(area, &mut buf);
+    let mut out = String::new();
+    for y in 0..h {
+        for x in 0..w {
+            out.push_str(buf[(x, y)].symbol());
+        }
+        out.push('\n');
+    }
+    out
+}
+
+#[test]
+fn a_participant_is_shown_only_a_participants_keys() {
+    use tomteach::tui::app::AppOptions;
+    use tomteach::tui::panes::help::Help;
+    let tmp = tempfile::tempdir().unwrap();
+    let run = host(tmp.path(), "human:Ana,human:Ben", Condition::Tom2, 4);
+    let mut ben = Joined::attach(&run.socket, "Ben", false, AppOptions::default()).unwrap();
+    let s = wait_for(&mut ben, |s| s.contains("Ana is teaching round 1"));
+    let bar = s.lines().last().unwrap().trim_end().to_string();
+    insta::assert_snapshot!("participant_key_bar_80", bar);
+    for experimenter in ["pause", "fill in", "pace", "step"] {
+        assert!(!bar.contains(experimenter), "{bar}");
+    }
+    let help = render(Help(&ben.app), 80, 24);
+    insta::assert_snapshot!("participant_help_80x24", help);
+    for experimenter in [
+        "pause",
+        "fill in",
+        "1 … 9",
+        "study / demo",
+        "setup:",
+        "faster",
+    ] {
+        assert!(!help.contains(experimenter), "{help}");
+    }
+    // The same session's help at the console lists them all.
+    ben.app.participant = false;
+    let console = render(Help(&ben.app), 80, 24);
+    for experimenter in [
+        "pause",
+        "fill in",
+        "1 … 9",
+        "study / demo",
+        "setup:",
+        "faster",
+    ] {
+        assert!(console.contains(experimenter), "{console}");
+    }
+    run.end();
+}

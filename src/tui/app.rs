@@ -135,6 +135,9 @@ pub struct App {
     /// The seat this terminal is attached to (`tomteach join` in study mode): the viewer,
     /// whatever the session is doing.
     pub attached: Option<usize>,
+    /// A participant's terminal (`tomteach join`): only the keys a participant may use
+    /// ([`Action::for_participant`](super::keymap::Action::for_participant)) are shown.
+    pub participant: bool,
     /// A new session from the setup screen is on its way.
     restarting: bool,
     sim_wait_ms: u64,
@@ -195,6 +198,7 @@ impl App {
             confirm_quit: false,
             keyboard: None,
             attached: None,
+            participant: false,
             restarting: false,
             sim_wait_ms: 0,
             turn_ms: 0,

@@ -1,7 +1,8 @@
 //! `tomteach join`: this terminal attached to one person seat of a running host. The seat's
 //! view arrives from the host ([`SeatScreen`]) and is drawn by the console's own panes; the
 //! console's keys become actions for the host ([`Action`]), never state. The experimenter's
-//! controls (seat switches, pause, mode, a new session) are the host's alone.
+//! controls (seat switches, pause, pace, mode, a new session) are the host's alone, and
+//! neither the key bar nor the help shows them here.
 
 use std::path::Path;
 use std::time::Duration;
@@ -9,7 +10,7 @@ use std::time::Duration;
 use ratatui::crossterm::event::KeyEvent;
 
 use super::app::{App, AppOptions, Mode, Msg, Screen};
-use super::keymap::{seat_digit, Action as Key};
+use super::keymap::seat_digit;
 use crate::core::query::Origin;
 use crate::live::conn::{Connection, Received};
 use crate::live::frame::FrameError;
@@ -119,6 +120,7 @@ impl Joined {
         let demo = screen.visible.viewer.is_none();
         let mut app = App::new(*scenario, config, screen.view.clone(), options);
         app.attached = (!demo).then_some(seat);
+        app.participant = true;
         app.mode = if demo { Mode::Demo } else { Mode::Study };
         let mut joined = Joined {
             conn,
@@ -208,10 +210,8 @@ impl Joined {
     /// state machine, whose commands become actions for the host.
     pub fn key(&mut self, key: KeyEvent) -> Result<(), JoinError> {
         let action = self.app.keymap.action(&key);
-        let experimenter = matches!(
-            action,
-            Some(Key::Setup | Key::FillIn | Key::Pause | Key::Step | Key::Mode)
-        ) || (action.is_none() && seat_digit(&key).is_some());
+        let experimenter = action.is_some_and(|a| !a.for_participant())
+            || (action.is_none() && seat_digit(&key).is_some());
         if experimenter && !self.app.confirm_quit && !self.app.help {
             self.app.shown.flash = Some(Flash::new(
                 &self.app.view,

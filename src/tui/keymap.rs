@@ -76,6 +76,23 @@ impl Action {
         Action::Quit,
     ];
 
+    /// Whether a participant at a `tomteach join` terminal may use it: the controls of the
+    /// session itself (pace, pause, seats, mode, a new session) are the experimenter's.
+    pub fn for_participant(self) -> bool {
+        !matches!(
+            self,
+            Action::Pause
+                | Action::Step
+                | Action::Faster
+                | Action::Slower
+                | Action::FillIn
+                | Action::Mode
+                | Action::Setup
+                | Action::NextCondition
+                | Action::NewSeed
+        )
+    }
+
     /// The action's name in keys files (`prefer-a`).
     pub fn name(self) -> &'static str {
         match self {

@@ -1,4 +1,5 @@
-//! Help: every binding in the key map (in two columns when the screen is short).
+//! Help: every binding in the key map (in two columns when the screen is short); on a
+//! participant's terminal, only the participant's.
 
 use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Layout, Rect};
@@ -17,6 +18,7 @@ impl Widget for Help<'_> {
         let t = &app.theme.help;
         let mut rows: Vec<Line> = Action::ALL
             .iter()
+            .filter(|a| !app.participant || a.for_participant())
             .map(|a| {
                 let keys: Vec<String> = app.keymap.keys(*a).iter().map(|k| k.name()).collect();
                 Line::from(vec![
@@ -25,10 +27,12 @@ impl Widget for Help<'_> {
                 ])
             })
             .collect();
-        rows.push(Line::from(vec![
-            Span::styled(format!("{:<11}", "1 … 9"), t.key),
-            Span::styled("seat n: person <-> sim", t.text),
-        ]));
+        if !app.participant {
+            rows.push(Line::from(vec![
+                Span::styled(format!("{:<11}", "1 … 9"), t.key),
+                Span::styled("seat n: person <-> sim", t.text),
+            ]));
+        }
         Clear.render(area, buf);
         let b = block(&app.theme, " Help — keys (Esc closes) ", true);
         let inner = b.inner(area);

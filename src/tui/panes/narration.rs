@@ -16,6 +16,9 @@ impl Widget for Narration<'_> {
         let t = &app.theme;
         let k = |a: Action| app.keymap.hint(a);
         let said = app.narration.clone().unwrap_or_else(|| {
+            if app.participant {
+                return "the session plays on; the experimenter runs it".into();
+            }
             format!(
                 "the demo plays on its own: {} pauses, {} steps, {} changes the condition, {} restarts with a new seed",
                 k(Action::Pause),

@@ -70,6 +70,7 @@ impl Widget for StatusLine<'_> {
                         (k(Action::PreferB), "prefer B"),
                         (k(Action::Compose), "compose"),
                     ]),
+                    _ if app.participant => {}
                     _ => hints.extend([
                         (
                             k(Action::Pause),
@@ -88,8 +89,10 @@ impl Widget for StatusLine<'_> {
                     (k(Action::Help), "help"),
                     (k(Action::NextTab), "tab"),
                     (k(Action::Quit), "quit"),
-                    (k(Action::FillIn), "fill in"),
                 ]);
+                if !app.participant {
+                    general.push((k(Action::FillIn), "fill in"));
+                }
             }
         }
         let mut right = Vec::new();
@@ -102,10 +105,12 @@ impl Widget for StatusLine<'_> {
         if app.paused {
             right.push(Span::styled(" PAUSED ", t.paused));
         }
-        right.push(Span::styled(
-            format!(" pace {:.2}s ", app.pace_ms() as f64 / 1000.0),
-            t.text,
-        ));
+        if !app.participant {
+            right.push(Span::styled(
+                format!(" pace {:.2}s ", app.pace_ms() as f64 / 1000.0),
+                t.text,
+            ));
+        }
         let right_w: usize = right.iter().map(|s| s.content.chars().count()).sum();
         let hint_w = |(key, what): &(String, &str)| key.chars().count() + what.chars().count() + 2;
         let room = (area.width as usize).saturating_sub(right_w);
