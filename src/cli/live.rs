@@ -1,6 +1,7 @@
 //! `tomteach host` and `tomteach join`: a session with every teacher at their own
 //! terminal (see `live` and `tui::hosting`).
 
+use std::io::IsTerminal;
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
@@ -10,8 +11,10 @@ use crate::live::access::{lookup_group, Access};
 use crate::live::protocol::ToClient;
 use crate::live::socket::{default_dir, search_dirs, socket_path, sockets_in};
 use crate::tui::args::SessionArgs;
-use crate::tui::hosting::{run_host as host_terminal, run_join as join_terminal, HostPlan};
-use crate::tui::join::{list, JoinError, Joined};
+use crate::tui::hosting::{
+    run_host as host_terminal, run_join as join_terminal, run_picker as pick_terminal, HostPlan,
+};
+use crate::tui::join::{list, JoinError, Joined, SeatPicker};
 use crate::tui::{ConsoleError, Ending};
 
 /// What join clients see.
@@ -176,35 +179,39 @@ pub fn run_join(args: &JoinArgs) -> Result<Exit, Failure> {
         return Ok(Exit::Success);
     }
     let path = find(args)?;
-    let seat = match &args.seat {
-        Some(s) => s.clone(),
-        None => {
-            let free: Vec<String> = match list(&path) {
-                Ok(ToClient::Roster { seats, .. }) => seats
-                    .into_iter()
-                    .filter(|s| {
-                        s.kind == crate::sim::session::SeatKind::Human && s.attached.is_none()
-                    })
-                    .map(|s| s.name)
-                    .collect(),
-                _ => Vec::new(),
-            };
-            match &free[..] {
-                [one] => one.clone(),
-                [] => return Err(Failure::input("no free person seat in this session")),
-                many => {
-                    return Err(Failure::input(format!(
-                        "choose a seat with --seat: free person seats are {}",
-                        many.join(", ")
-                    )))
-                }
-            }
-        }
-    };
     let options = SessionArgs::default()
         .resolve()
         .map_err(Failure::input)?
         .options;
+    let seat = match &args.seat {
+        Some(s) => s.clone(),
+        None => {
+            let picker = match list(&path) {
+                Ok(ToClient::Roster { session, seats }) => SeatPicker::new(&session, &seats),
+                _ => SeatPicker::new("", &[]),
+            };
+            match &picker.free[..] {
+                [(_, one)] => one.clone(),
+                [] => return Err(Failure::input("no free person seat in this session")),
+                many if !std::io::stdin().is_terminal() => {
+                    return Err(Failure::input(format!(
+                        "choose a seat with --seat: free person seats are {}",
+                        many.iter()
+                            .map(|(_, n)| n.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )))
+                }
+                _ => match pick_terminal(picker, &options).map_err(console_failure)? {
+                    Some(seat) => seat,
+                    None => {
+                        println!("tomteach: you left without taking a seat");
+                        return Ok(Exit::Success);
+                    }
+                },
+            }
+        }
+    };
     let joined = Joined::attach(&path, &seat, args.take_over, options).map_err(|e| match e {
         JoinError::Refused(r) => Failure::input(format!("--seat {seat}: {r}")),
         JoinError::Io(m) => Failure {
@@ -212,20 +219,22 @@ pub fn run_join(args: &JoinArgs) -> Result<Exit, Failure> {
             message: m,
         },
     })?;
-    match join_terminal(joined) {
-        Ok(message) => {
-            println!("tomteach: {message}");
-            Ok(Exit::Success)
-        }
-        Err(ConsoleError::Input(m)) => Err(Failure::input(m)),
-        Err(ConsoleError::Io(e)) => Err(Failure {
+    let message = join_terminal(joined).map_err(console_failure)?;
+    println!("tomteach: {message}");
+    Ok(Exit::Success)
+}
+
+fn console_failure(e: ConsoleError) -> Failure {
+    match e {
+        ConsoleError::Input(m) => Failure::input(m),
+        ConsoleError::Io(e) => Failure {
             code: 1,
             message: format!("terminal: {e}"),
-        }),
-        Err(ConsoleError::Failed(m)) => Err(Failure {
+        },
+        ConsoleError::Failed(m) => Failure {
             code: 1,
             message: m,
-        }),
+        },
     }
 }
 

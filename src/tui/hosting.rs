@@ -20,8 +20,9 @@ use ratatui::{Frame, Terminal};
 
 use super::app::{App, Mode, Msg, Screen};
 use super::args::ConsoleSetup;
-use super::join::Joined;
+use super::join::{Joined, Picked, SeatPicker};
 use super::keymap::{seat_digit, Action};
+use super::options::AppOptions;
 use super::terminal::{Input, Polled, TerminalGuard, TtyInput, Watchdog, Why};
 use super::{launch, view, ConsoleError, Ending};
 use crate::live::access::Access;
@@ -207,6 +208,40 @@ where
         }
         if !host.pump(Duration::from_millis(5)) {
             return Ok(Ending::Failed);
+        }
+    }
+}
+
+/// Lets the participant choose among several free seats on this terminal: the seat's
+/// name, or `None` if they left without one.
+pub fn run_picker(
+    mut picker: SeatPicker,
+    options: &AppOptions,
+) -> Result<Option<String>, ConsoleError> {
+    let mut input = TtyInput::open().map_err(ConsoleError::Io)?;
+    let mut guard = TerminalGuard::enter().map_err(ConsoleError::Io)?;
+    loop {
+        guard
+            .terminal
+            .draw(|f| picker.draw(f, &options.theme))
+            .map_err(|e| ConsoleError::Io(std::io::Error::other(e)))?;
+        match input
+            .wait(Duration::from_millis(100))
+            .map_err(ConsoleError::Io)?
+        {
+            Polled::Events(events) => {
+                for e in events {
+                    if let TermEvent::Key(k) = e {
+                        match picker.key(&options.keymap, &k) {
+                            Picked::Choosing => {}
+                            Picked::Seat(name) => return Ok(Some(name)),
+                            Picked::Left => return Ok(None),
+                        }
+                    }
+                }
+            }
+            Polled::Idle => {}
+            Polled::HungUp => return Ok(None),
         }
     }
 }

@@ -8,15 +8,21 @@ use std::path::Path;
 use std::time::Duration;
 
 use ratatui::crossterm::event::KeyEvent;
+use ratatui::layout::{Constraint, Layout};
+use ratatui::text::Line;
+use ratatui::widgets::Paragraph;
+use ratatui::Frame;
 
 use super::app::{App, AppOptions, Mode, Msg, Screen};
-use super::keymap::seat_digit;
+use super::keymap::{seat_digit, Action as Key, KeyMap};
+use super::panes::block;
+use super::theme::Theme;
 use crate::core::query::Origin;
 use crate::live::conn::{Connection, Received};
 use crate::live::frame::FrameError;
-use crate::live::protocol::{Action, SeatScreen, ToClient, ToHost, Want, VERSION};
+use crate::live::protocol::{Action, SeatScreen, SeatStatus, ToClient, ToHost, Want, VERSION};
 use crate::live::worker::{Command, Reply};
-use crate::sim::session::{Flash, FlashKind, Response, SessionConfig, Shown};
+use crate::sim::session::{Flash, FlashKind, Response, SeatKind, SessionConfig, Shown};
 
 /// A terminal attached to a seat.
 pub struct Joined {
@@ -294,5 +300,106 @@ impl Joined {
     /// Leaves the seat.
     pub fn leave(mut self) {
         let _ = self.conn.send(&ToHost::Bye);
+    }
+}
+
+/// `join` without `--seat` while several person seats are free: the participant picks
+/// one (↑↓ or its number, then Enter; `q` or Esc leaves without one).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SeatPicker {
+    pub session: String,
+    /// The free person seats: (index in the session, name).
+    pub free: Vec<(usize, String)>,
+    /// Which of `free` is highlighted.
+    pub selected: usize,
+}
+
+/// What a key did to the picker.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Picked {
+    /// Still choosing.
+    Choosing,
+    /// This seat (its name, for `Joined::attach`).
+    Seat(String),
+    /// Left without a seat.
+    Left,
+}
+
+impl SeatPicker {
+    /// The free person seats of `roster`.
+    pub fn new(session: &str, roster: &[SeatStatus]) -> Self {
+        SeatPicker {
+            session: session.to_string(),
+            free: roster
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| s.kind == SeatKind::Human && s.attached.is_none())
+                .map(|(i, s)| (i, s.name.clone()))
+                .collect(),
+            selected: 0,
+        }
+    }
+
+    /// A key: ↑↓ move, a seat's number (from 1, as in `--seat N`) selects that seat,
+    /// Enter takes the one selected, `q`/ctrl-c/Esc leave.
+    pub fn key(&mut self, keymap: &KeyMap, key: &KeyEvent) -> Picked {
+        if let Some(seat) = seat_digit(key) {
+            if let Some(at) = self.free.iter().position(|(i, _)| *i == seat) {
+                self.selected = at;
+            }
+            return Picked::Choosing;
+        }
+        let last = self.free.len().saturating_sub(1);
+        match keymap.action(key) {
+            Some(Key::Up) => self.selected = self.selected.saturating_sub(1),
+            Some(Key::Down) => self.selected = (self.selected + 1).min(last),
+            Some(Key::Confirm) => {
+                if let Some((_, name)) = self.free.get(self.selected) {
+                    return Picked::Seat(name.clone());
+                }
+            }
+            Some(Key::Quit | Key::Back) => return Picked::Left,
+            _ => {}
+        }
+        Picked::Choosing
+    }
+
+    /// The list of free seats, the selected one highlighted, and the keys.
+    pub fn draw(&self, frame: &mut Frame, theme: &Theme) {
+        let rows = self.free.len() as u16 + 2;
+        let [_, list, keys, _] = Layout::vertical([
+            Constraint::Fill(1),
+            Constraint::Length(rows),
+            Constraint::Length(1),
+            Constraint::Fill(1),
+        ])
+        .areas(frame.area());
+        let [_, list, _] = Layout::horizontal([
+            Constraint::Fill(1),
+            Constraint::Length(48),
+            Constraint::Fill(1),
+        ])
+        .areas(list);
+        let lines: Vec<Line> = self
+            .free
+            .iter()
+            .enumerate()
+            .map(|(at, (i, name))| {
+                let (mark, style) = if at == self.selected {
+                    ("›", theme.query.selected)
+                } else {
+                    (" ", theme.base.text)
+                };
+                Line::from(format!("{mark} {} {name} ", i + 1)).style(style)
+            })
+            .collect();
+        let title = format!(" {}: choose your seat ", self.session);
+        frame.render_widget(Paragraph::new(lines).block(block(theme, title, true)), list);
+        frame.render_widget(
+            Paragraph::new(" ↑↓ or a number: choose   Enter: take the seat   q: leave")
+                .style(theme.base.text)
+                .centered(),
+            keys,
+        );
     }
 }
