@@ -1,16 +1,22 @@
-//! A host ended from outside — SIGTERM, or its terminal gone (tmux's session killed, which
-//! hangs the tty up and sends SIGHUP) — still tells every attached client that the session
-//! ended and was saved, exits, and leaves a save that loads. The host is the real binary in
-//! tmux (a socket of its own); the client is this process. Skipped where tmux is not
-//! installed, except under CI (the `CI` variable set).
+//! The real host binary in tmux (a tmux socket of its own), prodded from this process.
+//!
+//! * Ended from outside — SIGTERM, or its terminal gone (tmux's session killed, which hangs
+//!   the tty up and sends SIGHUP) — it still tells every attached client that the session
+//!   ended and was saved, exits, and leaves a save that loads.
+//! * Garbage on its socket (random bytes, an oversized frame, a wrong version, half a
+//!   message then silence) gets each sender an error and a hang-up, is in the host's
+//!   record, and leaves the host and an attached client as they were.
+//!
+//! Skipped where tmux is not installed, except under CI (the `CI` variable set).
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::thread::sleep;
 use std::time::{Duration, Instant};
 
 use tomteach::live::conn::{Connection, Received};
-use tomteach::live::protocol::{ToClient, ToHost, Want, VERSION};
+use tomteach::live::protocol::{Action, ToClient, ToHost, Want, VERSION};
 
 const WAIT: Duration = Duration::from_secs(60);
 
@@ -183,5 +189,105 @@ fn a_killed_terminal_tells_every_client_the_session_was_saved() {
     let dir = tempfile::tempdir().unwrap();
     let (pid, mut ana, saves) = host_with_ana(&t, dir.path());
     t.run(&["kill-session", "-t", "host"]);
+    assert_told_exited_and_saved(pid, &mut ana, &saves);
+}
+
+/// What the host said to a connection before hanging up on it.
+fn all_said(conn: &mut Connection) -> Vec<ToClient> {
+    let mut said = Vec::new();
+    while let Some(m) = next(conn) {
+        said.push(m);
+    }
+    said
+}
+
+#[test]
+fn garbage_on_a_live_hosts_socket_harms_neither_the_host_nor_a_client() {
+    let Some(t) = Tmux::start("garbage") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (pid, mut ana, saves) = host_with_ana(&t, dir.path());
+    let socket = dir.path().join("run").join("tomteach").join("sig.sock");
+    // xorshift64 from a fixed seed: the same bytes every run.
+    let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+    let random: Vec<u8> = (0..4096)
+        .map(|_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 24) as u8
+        })
+        .chain([b'\n'])
+        .collect();
+    let mut wrong_version = Connection::connect(&socket).unwrap();
+    wrong_version
+        .send(&ToHost::Hello {
+            version: VERSION + 1,
+            want: Want::List,
+        })
+        .unwrap();
+    let mut sent = vec![("protocol version", wrong_version)];
+    for (why, bytes) in [
+        ("not a message", random),
+        ("longer than", vec![b'x'; (1 << 20) + 10]),
+        ("half a message, then silence", b"{\"type\":\"hel".to_vec()),
+    ] {
+        let mut c = Connection::connect(&socket).unwrap();
+        // The host may hang up before all of an oversized frame is written.
+        let _ = c.stream().write_all(&bytes);
+        sent.push((why, c));
+    }
+    for (why, mut c) in sent {
+        let said = all_said(&mut c);
+        assert!(
+            matches!(&said[..], [ToClient::Error { message }] if message.contains(why)),
+            "{why}: {said:?}"
+        );
+    }
+    // The host is there, and Ana's terminal plays on.
+    assert!(alive(pid));
+    ana.send(&ToHost::Act {
+        action: Action::Ready,
+    })
+    .unwrap();
+    loop {
+        match next(&mut ana) {
+            Some(ToClient::Screen { screen }) if !screen.handoff => break,
+            Some(_) => {}
+            None => panic!("the host hung up on Ana"),
+        }
+    }
+    // Each refusal is in the host's record.
+    let record = std::fs::read_dir(&saves)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.to_string_lossy().ends_with(".host.jsonl"))
+        .expect("the host's record");
+    let dropped: Vec<String> = std::fs::read_to_string(&record)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .filter(|v| v["event"] == "dropped")
+        .map(|v| v["why"].as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(dropped.len(), 4, "{dropped:?}");
+    for why in [
+        "protocol version",
+        "not a message",
+        "longer than",
+        "half a message, then silence",
+    ] {
+        assert!(
+            dropped.iter().any(|d| d.contains(why)),
+            "{why}: {dropped:?}"
+        );
+    }
+    // And it still ends as it should.
+    let killed = Command::new("kill")
+        .args(["-TERM", &pid.to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
     assert_told_exited_and_saved(pid, &mut ana, &saves);
 }
