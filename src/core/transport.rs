@@ -68,10 +68,14 @@ mod assignment;
 mod cost;
 mod error;
 mod network;
+mod simplex;
 mod supplies;
 
 pub use cost::CostMatrix;
 pub use error::{Side, TransportError};
+pub use simplex::SimplexProgress;
+
+use nalgebra::DMatrix;
 
 use assignment::Assignment;
 use network::Network;
@@ -210,6 +214,76 @@ impl TransportSolver {
 /// Convenience: one-off solve with a fresh [`TransportSolver`].
 pub fn emd(cost: &CostMatrix, wa: &[f64], wb: &[f64]) -> Result<f64, TransportError> {
     TransportSolver::new().emd(cost, wa, wb)
+}
+
+/// The exact EMD between the weighted unit vectors `a` (`d × n`, one point per column, weights
+/// `wa`) and `b` (`d × m`, weights `wb`) under the geodesic cost, by the network simplex with
+/// costs computed on the fly (`transport/simplex.rs`): no `n × m` cost matrix, so it scales to
+/// full beliefs of thousands of particles. The weights are checked as [`TransportSolver::emd`]
+/// checks them; the value is optimal to within 1e-12 and agrees with
+/// `emd(&CostMatrix::geodesic(a, b), wa, wb)` to about that. `progress` is called every
+/// thousand pivots. Exceeding `1000·(n + m) + 100 000` pivots is
+/// [`TransportError::NotConverged`].
+///
+/// # Panics
+///
+/// If `a` and `b` have different numbers of rows (points of different dimensions).
+pub fn emd_geodesic(
+    a: &DMatrix<f64>,
+    wa: &[f64],
+    b: &DMatrix<f64>,
+    wb: &[f64],
+    progress: &mut dyn FnMut(SimplexProgress),
+) -> Result<f64, TransportError> {
+    assert_eq!(
+        a.nrows(),
+        b.nrows(),
+        "geodesic cost between points of different dimensions ({} and {})",
+        a.nrows(),
+        b.nrows()
+    );
+    let source_total = validate_weights(Side::Source, wa, a.ncols())?;
+    let target_total = validate_weights(Side::Target, wb, b.ncols())?;
+    if (source_total - target_total).abs() > MASS_TOLERANCE * source_total.max(target_total) {
+        return Err(TransportError::MassMismatch {
+            source_total,
+            target_total,
+        });
+    }
+    let d = a.nrows();
+    let invalid =
+        |p: &DMatrix<f64>| (0..p.ncols()).find(|&k| p.column(k).iter().any(|x| !x.is_finite()));
+    if let Some(row) = invalid(a) {
+        return Err(TransportError::InvalidCost {
+            row,
+            col: 0,
+            value: f64::NAN,
+        });
+    }
+    if let Some(col) = invalid(b) {
+        return Err(TransportError::InvalidCost {
+            row: 0,
+            col,
+            value: f64::NAN,
+        });
+    }
+    let rows: Vec<usize> = (0..a.ncols()).filter(|&i| wa[i] > 0.0).collect();
+    let cols: Vec<usize> = (0..b.ncols()).filter(|&j| wb[j] > 0.0).collect();
+    let flat = |p: &DMatrix<f64>, keep: &[usize]| -> Vec<f64> {
+        keep.iter()
+            .flat_map(|&k| p.column(k).iter().copied().collect::<Vec<_>>())
+            .collect()
+    };
+    let (pa, pb) = (flat(a, &rows), flat(b, &cols));
+    let source_uniform = is_uniform(&rows, wa);
+    let target_uniform = is_uniform(&cols, wb);
+    let (n, m) = (rows.len(), cols.len());
+    let total = integer_total(source_uniform.then_some(n), target_uniform.then_some(m));
+    let (mut supply, mut demand) = (vec![0; n], vec![0; m]);
+    integer_supplies(&rows, wa, source_total, source_uniform, total, &mut supply);
+    integer_supplies(&cols, wb, target_total, target_uniform, total, &mut demand);
+    let limit = 1000 * (n + m) + 100_000;
+    simplex::Simplex::new(d, &pa, &supply, &pb, &demand, total).solve(limit, progress)
 }
 
 /// Checks length and entries of one side's weights and returns their total.

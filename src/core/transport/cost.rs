@@ -178,6 +178,23 @@ fn angles(data: &mut [f64], m: usize, d: usize, a_flat: &[f64], b_flat: &[f64]) 
     }
 }
 
+/// The geodesic cost of one pair, computed on the fly: the angle between the unit vectors
+/// `x` and `y` by the same formulas as [`CostMatrix::geodesic`] (the arc cosine of the dot
+/// product, or the chord within about 5e-3 rad of 0 or π), so exactly `0.0` for identical
+/// vectors and within about 1e-15 of the matrix entry otherwise (the dot product may be
+/// summed in another order).
+#[inline]
+pub(super) fn angle(x: &[f64], y: &[f64]) -> f64 {
+    let g = x.iter().zip(y).fold(0.0_f64, |s, (p, q)| s + p * q);
+    if g > NEAR_COS {
+        stable_angle_near_zero(x, y)
+    } else if g < -NEAR_COS {
+        stable_angle_near_pi(x, y)
+    } else {
+        acos(g)
+    }
+}
+
 /// `asin(s) = s + s·R(s²)` for `0 ≤ s ≤ 1/2`, with fdlibm's rational approximation `R`
 /// (error below 1 ulp there). The constants are written as fdlibm publishes them.
 #[allow(clippy::excessive_precision)]
