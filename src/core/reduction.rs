@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 
 use super::belief::{systematic_indices, Belief};
 use super::error::ModelError;
-use super::transport::{CostMatrix, TransportSolver};
+use super::transport::{emd_geodesic, CostMatrix, SimplexProgress, TransportSolver};
 
 /// How many points per belief the EMD uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -82,7 +82,8 @@ pub fn reduce(belief: &Belief, points: EmdPoints, offset: f64) -> Reduced {
 }
 
 /// The teacher-model error `D(model ‖ learner)`: EMD with geodesic ground cost between the
-/// two beliefs, reduced with the shared `offset`.
+/// two beliefs, reduced with the shared `offset`. With [`EmdPoints::Full`] it is
+/// [`full_model_error`] (no progress reports).
 pub fn model_error(
     model: &Belief,
     learner: &Belief,
@@ -90,10 +91,29 @@ pub fn model_error(
     offset: f64,
     solver: &mut TransportSolver,
 ) -> Result<f64, ModelError> {
+    if points == EmdPoints::Full {
+        return full_model_error(model, learner, &mut |_| {});
+    }
     let a = reduce(model, points, offset);
     let b = reduce(learner, points, offset);
     let cost = CostMatrix::geodesic(&a.points, &b.points);
     Ok(solver.emd(&cost, &a.weights, &b.weights)?)
+}
+
+/// `D(model ‖ learner)` between the full weighted beliefs (their positive-weight particles):
+/// the exact EMD by the network simplex with geodesic costs computed on the fly
+/// ([`emd_geodesic`]), so no `N × N` cost matrix is built; `progress` is called every
+/// thousand pivots.
+pub fn full_model_error(
+    model: &Belief,
+    learner: &Belief,
+    progress: &mut dyn FnMut(SimplexProgress),
+) -> Result<f64, ModelError> {
+    let a = reduce(model, EmdPoints::Full, 0.0);
+    let b = reduce(learner, EmdPoints::Full, 0.0);
+    Ok(emd_geodesic(
+        &a.points, &a.weights, &b.points, &b.weights, progress,
+    )?)
 }
 
 /// The EMD's sampling floor at this belief: the distance between two independent

@@ -50,6 +50,29 @@ const ARTIFICIAL_COST: f64 = 4.0;
 /// unit of mass, in radians).
 pub(super) const TOLERANCE: f64 = 1e-12;
 
+/// Relative and absolute slack of the chord bound in the pricing, far above the rounding of
+/// `2 − 2·x·y` (≈ 1e-15), so no arc that could enter is skipped.
+const CHORD_MARGIN: f64 = 1e-9;
+
+/// `x·y` with four independent sums (it vectorises); only used for the pricing bound.
+#[inline]
+fn dot(x: &[f64], y: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (xc, yc) = (x.chunks_exact(4), y.chunks_exact(4));
+    let tail: f64 = xc
+        .remainder()
+        .iter()
+        .zip(yc.remainder())
+        .map(|(p, q)| p * q)
+        .sum();
+    for (p, q) in xc.zip(yc) {
+        for k in 0..4 {
+            acc[k] += p[k] * q[k];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
+}
+
 /// Pivots between two recomputations of the potentials from the tree.
 const REFRESH: usize = 1000;
 
@@ -233,6 +256,12 @@ impl<'a> Simplex<'a> {
             let pi_t = &self.pi[n + j0..n + j0 + len];
             let points = self.b[j0 * d..(j0 + len) * d].chunks_exact(d);
             for (k, (y, &pj)) in points.zip(pi_t).enumerate() {
+                // r < min needs c_ij < t; the chord bounds the angle below (|x − y| ≤ θ),
+                // so the angle is only computed where |x − y|² = 2 − 2·x·y allows it.
+                let t = pj - pi_i + min;
+                if t <= 0.0 || 2.0 - 2.0 * dot(x, y) > t * t * (1.0 + CHORD_MARGIN) + CHORD_MARGIN {
+                    continue;
+                }
                 let r = angle(x, y) + pi_i - pj;
                 if r < min {
                     min = r;
