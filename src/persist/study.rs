@@ -21,7 +21,13 @@ use std::path::Path;
 use serde::Serialize;
 
 use super::save::SaveFile;
-use crate::core::reduction::{model_error, EmdPoints};
+use std::io::IsTerminal;
+use std::time::Instant;
+
+use indicatif::{ProgressBar, ProgressDrawTarget};
+
+use crate::core::belief::Belief;
+use crate::core::reduction::{full_model_error, model_error, EmdPoints};
 use crate::core::transport::TransportSolver;
 use crate::sim::session::{fold_reported_emd, Event, Recipient, RoundMetrics, SeatKind, Session};
 
@@ -71,6 +77,49 @@ pub struct Summary {
     pub seats: Vec<SeatSummary>,
 }
 
+/// Seconds per `n·m·(n + m)` of a full-belief EMD, measured on a 2-core machine (17 s for
+/// 2,670 × 5,000 particles): the estimate shown before a solve.
+const FULL_EMD_SECONDS: f64 = 1.7e-10;
+
+/// The full-belief EMD of one seat, with progress on stderr when it is expected to take over
+/// a second: a spinner with the pivots, the mass still unplaced and the estimate when stderr
+/// is a terminal, a line before and after otherwise.
+fn full_with_progress(
+    seat: &str,
+    model: &Belief,
+    learner: &Belief,
+) -> Result<f64, crate::core::error::ModelError> {
+    let live = |b: &Belief| b.weights().iter().filter(|&&w| w > 0.0).count() as f64;
+    let (n, m) = (live(model), live(learner));
+    let estimate = FULL_EMD_SECONDS * n * m * (n + m);
+    if estimate <= 1.0 {
+        return full_model_error(model, learner, &mut |_| {});
+    }
+    let what = format!("{seat}: exact EMD of {n} × {m} particles, about {estimate:.0} s estimated");
+    let start = Instant::now();
+    let result = if std::io::stderr().is_terminal() {
+        let bar = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
+        bar.set_message(what);
+        let message = bar.message();
+        let value = full_model_error(model, learner, &mut |p| {
+            bar.set_message(format!(
+                "{message} · {} pivots, {:.1}% of the mass unplaced, {:.0} s",
+                p.pivots,
+                100.0 * p.artificial,
+                start.elapsed().as_secs_f64()
+            ));
+            bar.tick();
+        });
+        bar.finish_and_clear();
+        value
+    } else {
+        eprintln!("{what}");
+        full_model_error(model, learner, &mut |_| {})
+    };
+    eprintln!("{seat}: done in {:.1} s", start.elapsed().as_secs_f64());
+    result
+}
+
 /// Summarises a loaded save, recomputing the EMDs with the session's own reduction (the
 /// offset of its last measurement) and `points` (the session's setting unless overridden).
 pub fn summarize(
@@ -90,8 +139,12 @@ pub fn summarize(
     for seat in session.seats() {
         let model_emd = match &seat.model {
             Some(m) => Some(
-                model_error(m, session.learner(), points, offset, &mut solver)
-                    .map_err(|e| format!("{}: {e}", path.display()))?,
+                if points == EmdPoints::Full {
+                    full_with_progress(&seat.spec.name, m, session.learner())
+                } else {
+                    model_error(m, session.learner(), points, offset, &mut solver)
+                }
+                .map_err(|e| format!("{}: {e}", path.display()))?,
             ),
             None => None,
         };
