@@ -77,9 +77,9 @@ pub struct Summary {
     pub seats: Vec<SeatSummary>,
 }
 
-/// Seconds per `n·m·(n + m)` of a full-belief EMD, measured on a 2-core machine (17 s for
-/// 2,670 × 5,000 particles): the estimate shown before a solve.
-const FULL_EMD_SECONDS: f64 = 1.7e-10;
+/// Seconds per `n·m·(n + m)` of a full-belief EMD, measured on a 2-core machine (21 s for
+/// 5,000 × 5,000 particles at d = 20): the estimate shown before a solve.
+const FULL_EMD_SECONDS: f64 = 8.4e-11;
 
 /// The full-belief EMD of one seat, with progress on stderr when it is expected to take over
 /// a second: a spinner with the pivots, the mass still unplaced and the estimate when stderr
