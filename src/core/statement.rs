@@ -37,7 +37,12 @@
 //! objective of the baseline solve's optimal potentials, which stay feasible for every
 //! candidate because dual feasibility does not involve the weights. Candidates are scored
 //! in increasing order of the larger bound and the rest skipped once it reaches the best
-//! score, which leaves the argmin unchanged.
+//! score, which leaves the argmin unchanged. Before a candidate is solved, two exact tests
+//! may skip it too, neither changing the order nor the outcome: its conditioned model is one
+//! already solved (same rows and weights, so the same value, which did not beat the best),
+//! or the dual bound refined on its own rows ([`DualBound::refined`]: the column potentials
+//! raised where dropped model points held them down, then the row potentials) reaches the
+//! best score plus a rounding margin.
 
 use nalgebra::{DMatrix, DVector};
 use rand::Rng;
@@ -48,7 +53,7 @@ use super::error::ModelError;
 use super::query::stack;
 use super::reduction::{reduce, EmdPoints};
 use super::sphere::normalize;
-use super::transport::{CostMatrix, TransportSolver};
+use super::transport::{CostMatrix, DualBound, TransportSolver};
 
 /// Which policy chose a statement.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -272,38 +277,6 @@ fn tilted(
     normalize(across * alpha.cos() + centre * alpha.sin()).ok()
 }
 
-/// A lower bound on the EMD of every conditioned model, from the baseline solve's optimal
-/// column potentials `v` (returned by [`TransportSolver::solve`]): with the c-transform
-/// `u_i = min_j (c_ij − v_j)` of each model point, a candidate's rows `r_k` with weights `w_k`
-/// have `EMD ≥ Σ_k w_k u_{r_k} + Σ_j b_j v_j` by weak duality.
-struct DualBound {
-    u: Vec<f64>,
-    target_term: f64,
-}
-
-impl DualBound {
-    fn from_potentials(cost: &CostMatrix, v: Option<&[f64]>, target: &[f64]) -> Option<Self> {
-        let v = v.filter(|v| v.len() == cost.cols() && v.iter().all(|x| x.is_finite()))?;
-        let u = (0..cost.rows())
-            .map(|i| {
-                (0..cost.cols())
-                    .map(|j| cost.get(i, j) - v[j])
-                    .fold(f64::INFINITY, f64::min)
-            })
-            .collect();
-        let target_term = target.iter().zip(v).map(|(b, v)| b * v).sum();
-        Some(DualBound { u, target_term })
-    }
-
-    fn bound(&self, rows: &[usize], weights: &[f64]) -> f64 {
-        rows.iter()
-            .zip(weights)
-            .map(|(&r, w)| w * self.u[r])
-            .sum::<f64>()
-            + self.target_term
-    }
-}
-
 /// The model conditioned on a statement, over its reduced points: the rows `kept` (those
 /// with `a·m ≥ 0`) with their weights renormalised. With reduced (equal-weight) points the
 /// conditioned set is reduced again to the same count by systematic resampling with the
@@ -335,6 +308,9 @@ fn conditioned_points(
         }
     }
 }
+
+/// Rounds of [`DualBound::refined`] spent on a candidate before solving it.
+const REFINEMENT_ROUNDS: usize = 2;
 
 /// ToM-2 selection (eq. 6). `offset ∈ [0,1)` is the shared reduction offset.
 pub fn tom2_statement<R: Rng + ?Sized>(
@@ -380,13 +356,25 @@ pub fn tom2_statement<R: Rng + ?Sized>(
     scored.sort_by(|a, b| a.3.total_cmp(&b.3));
 
     let mut best: Option<(usize, f64)> = None;
+    let mut solved: Vec<(&[usize], &[f64])> = Vec::new();
     for (k, rows, w, bound) in &scored {
         let incumbent = best.map_or(baseline, |(_, v)| v);
         if *bound >= incumbent {
             break;
         }
-        let sub = CostMatrix::from_fn(rows.len(), cost.cols(), |i, j| cost.get(rows[i], j));
-        let value = solver.emd(&sub, w, &l.weights)?;
+        // Skipped without changing the outcome: a candidate whose conditioned model is one
+        // already solved (its value did not go below the incumbent then, nor can it now), and
+        // one whose refined dual bound shows it cannot go below the incumbent.
+        if solved.contains(&(rows.as_slice(), w.as_slice())) {
+            continue;
+        }
+        if dual.as_ref().is_some_and(|d| {
+            d.refined(&cost, rows, w, REFINEMENT_ROUNDS) >= incumbent + DualBound::MARGIN
+        }) {
+            continue;
+        }
+        solved.push((rows, w));
+        let value = solver.emd(&cost.select_rows(rows), w, &l.weights)?;
         if value < incumbent {
             best = Some((*k, value));
         }

@@ -41,6 +41,8 @@
 //! zero-cost arcs gives exactly `0.0`: the EMD of a point set with itself is exactly zero.
 //!
 //! - `transport/cost.rs`: the ground cost, [`CostMatrix`] (geodesic angles on the sphere).
+//! - `transport/dual.rs`: lower bounds on the EMD of problems over rows of one cost matrix,
+//!   from dual feasible potentials ([`DualBound`]).
 //! - `transport/supplies.rs`: the weights as integer supplies with equal totals on both
 //!   sides, so that flows are exact integers.
 //! - `transport/network.rs`: general weights, by successive shortest paths (the
@@ -66,11 +68,13 @@
 
 mod assignment;
 mod cost;
+mod dual;
 mod error;
 mod network;
 mod supplies;
 
 pub use cost::CostMatrix;
+pub use dual::DualBound;
 pub use error::{Side, TransportError};
 
 use assignment::Assignment;

@@ -127,6 +127,21 @@ impl CostMatrix {
         &self.data
     }
 
+    /// The matrix of the rows `rows` (in that order, repeats allowed): row `k` of the result
+    /// is row `rows[k]` of this one, bit for bit.
+    ///
+    /// # Panics
+    ///
+    /// If a row index is out of range.
+    pub fn select_rows(&self, rows: &[usize]) -> Self {
+        let mut data = Vec::with_capacity(rows.len() * self.cols);
+        for &r in rows {
+            assert!(r < self.rows, "cost row {r} out of range");
+            data.extend_from_slice(&self.data[r * self.cols..(r + 1) * self.cols]);
+        }
+        Self::from_vec(rows.len(), self.cols, data)
+    }
+
     /// The transposed matrix (targets become sources), e.g. for `emd(B, A)`.
     pub fn transpose(&self) -> Self {
         Self::from_fn(self.cols, self.rows, |i, j| self.data[j * self.cols + i])

@@ -1,0 +1,193 @@
+//! Lower bounds on the EMD of problems over rows of one cost matrix, from dual feasible
+//! potentials.
+//!
+//! Dual feasibility `u_i + v_j ≤ c_ij` does not involve the weights, so one pair `(u, v)`
+//! bounds every problem whose sources are rows of the matrix: for normalised source weights
+//! `a` and target weights `b`, weak duality gives
+//!
+//! ```text
+//!   EMD(a, b) ≥ Σ_i a_i u_i + Σ_j b_j v_j.
+//! ```
+//!
+//! [`DualBound::from_potentials`] starts from column potentials `v` (an optimal solve's, from
+//! [`Solution::column_potentials`](super::Solution::column_potentials)) and their c-transform
+//! `u_i = min_j (c_ij − v_j)`, which makes the pair feasible. [`DualBound::bound`] is that
+//! pair's objective for given rows and weights.
+//!
+//! [`DualBound::refined`] tightens it for one problem: only the rows `S` with positive weight
+//! constrain `v`, so `v` can be raised to `v'_j = min_{i∈S} (c_ij − u_i) ≥ v_j`, and then `u`
+//! to `u'_i = min_j (c_ij − v'_j) ≥ u_i` on `S`. Each step keeps the pair feasible and
+//! cannot lower the objective (block coordinate ascent of the dual), so every round is a lower
+//! bound at least as tight as the one before.
+//!
+//! # Rounding
+//!
+//! The computed potentials are feasible up to the rounding of one subtraction (about
+//! `2⁻⁵² · max c`), so a computed bound may exceed the exact optimum by about that much plus
+//! the rounding of its sums: callers that prune by it compare with a margin of
+//! [`DualBound::MARGIN`], far above either.
+//!
+//! # Complexity
+//!
+//! Building: `O(n·m)`. [`DualBound::bound`]: `O(rows)`. [`DualBound::refined`] with `k`
+//! distinct rows and `r` rounds: `O(r·k·m)`, a small fraction of a solve's `O(n·m)` start.
+
+use super::CostMatrix;
+
+/// Dual feasible potentials of a cost matrix and the target weights they are scored with.
+#[derive(Debug, Clone)]
+pub struct DualBound {
+    /// `u_i = min_j (c_ij − v_j)`, one per row.
+    u: Vec<f64>,
+    /// The column potentials.
+    v: Vec<f64>,
+    /// The target weights `b`.
+    target: Vec<f64>,
+    /// `Σ_j b_j v_j`.
+    target_term: f64,
+}
+
+impl DualBound {
+    /// How far a computed bound may be trusted to exceed the exact optimum by rounding; a
+    /// problem may be skipped as unable to beat `x` only when its bound is at least
+    /// `x + MARGIN`.
+    pub const MARGIN: f64 = 1e-9;
+
+    /// The bound from column potentials `v` and target weights `b` (normalised), or `None`
+    /// when `v` is missing, of the wrong length or not finite.
+    pub fn from_potentials(cost: &CostMatrix, v: Option<&[f64]>, target: &[f64]) -> Option<Self> {
+        let v = v.filter(|v| v.len() == cost.cols() && v.iter().all(|x| x.is_finite()))?;
+        let u = (0..cost.rows())
+            .map(|i| {
+                (0..cost.cols())
+                    .map(|j| cost.get(i, j) - v[j])
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .collect();
+        let target_term = target.iter().zip(v).map(|(b, v)| b * v).sum();
+        Some(DualBound {
+            u,
+            v: v.to_vec(),
+            target: target.to_vec(),
+            target_term,
+        })
+    }
+
+    /// `Σ_k w_k u_{r_k} + Σ_j b_j v_j` for sources at rows `r_k` with weights `w_k`.
+    pub fn bound(&self, rows: &[usize], weights: &[f64]) -> f64 {
+        rows.iter()
+            .zip(weights)
+            .map(|(&r, w)| w * self.u[r])
+            .sum::<f64>()
+            + self.target_term
+    }
+
+    /// The bound after `rounds` rounds of raising `v` on the problem's rows, then `u` (see the
+    /// module doc); the largest objective seen, and never below [`Self::bound`]. Rows may
+    /// repeat (their weights add up).
+    pub fn refined(
+        &self,
+        cost: &CostMatrix,
+        rows: &[usize],
+        weights: &[f64],
+        rounds: usize,
+    ) -> f64 {
+        let (n, m) = (cost.rows(), cost.cols());
+        let mut mass = vec![0.0; n];
+        for (&r, &w) in rows.iter().zip(weights) {
+            mass[r] += w;
+        }
+        let support: Vec<usize> = (0..n).filter(|&i| mass[i] > 0.0).collect();
+        let mut u: Vec<f64> = support.iter().map(|&i| self.u[i]).collect();
+        let mut v = self.v.clone();
+        let data = cost.as_slice();
+        let row = |i: usize| &data[i * m..(i + 1) * m];
+        let objective = |u: &[f64], v: &[f64]| {
+            support
+                .iter()
+                .zip(u)
+                .map(|(&i, u)| mass[i] * u)
+                .sum::<f64>()
+                + self.target.iter().zip(v).map(|(b, v)| b * v).sum::<f64>()
+        };
+        let mut best = self.bound(rows, weights);
+        for _ in 0..rounds {
+            v.fill(f64::INFINITY);
+            for (&i, &ui) in support.iter().zip(&u) {
+                for (vj, c) in v.iter_mut().zip(row(i)) {
+                    *vj = vj.min(c - ui);
+                }
+            }
+            best = best.max(objective(&u, &v));
+            for (&i, ui) in support.iter().zip(u.iter_mut()) {
+                *ui = row(i)
+                    .iter()
+                    .zip(&v)
+                    .map(|(c, vj)| c - vj)
+                    .fold(f64::INFINITY, f64::min);
+            }
+            best = best.max(objective(&u, &v));
+        }
+        best
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::rng::rng_from_seed;
+    use crate::core::sphere::uniform_point;
+    use crate::core::transport::TransportSolver;
+    use nalgebra::DMatrix;
+    use rand::RngExt;
+
+    /// On random sub-selections (with repeats) of the rows of a geodesic matrix, the refined
+    /// bound lies between the plain bound and the exact EMD, and does not fall with rounds.
+    #[test]
+    fn the_refined_bound_is_a_tighter_lower_bound() {
+        let mut rng = rng_from_seed(8);
+        let mut tighter = 0;
+        for case in 0..20 {
+            let (d, n) = (3 + case % 4, 30 + case);
+            let cols = |rng: &mut _| {
+                DMatrix::from_columns(&(0..n).map(|_| uniform_point(d, rng)).collect::<Vec<_>>())
+            };
+            let (a, b) = (cols(&mut rng), cols(&mut rng));
+            let cost = CostMatrix::geodesic(&a, &b);
+            let w = vec![1.0 / n as f64; n];
+            let mut solver = TransportSolver::new();
+            let solution = solver.solve(&cost, &w, &w).unwrap();
+            let dual = DualBound::from_potentials(&cost, solution.column_potentials.as_deref(), &w)
+                .unwrap();
+            let kept: Vec<usize> = (0..n).filter(|_| rng.random::<f64>() < 0.5).collect();
+            if kept.is_empty() {
+                continue;
+            }
+            let rows: Vec<usize> = (0..n).map(|j| kept[j * kept.len() / n]).collect();
+            let exact = solver.emd(&cost.select_rows(&rows), &w, &w).unwrap();
+            let plain = dual.bound(&rows, &w);
+            let mut last = plain;
+            for rounds in 1..4 {
+                let refined = dual.refined(&cost, &rows, &w, rounds);
+                assert!(refined >= last, "case {case}: {refined} < {last}");
+                assert!(refined <= exact + 1e-12, "case {case}: {refined} > {exact}");
+                last = refined;
+            }
+            tighter += usize::from(last > plain + 1e-9);
+        }
+        assert!(tighter >= 15, "refinement tightened only {tighter} of 20");
+    }
+
+    /// Selected rows are the matrix's rows bit for bit, in the order asked, repeats included.
+    #[test]
+    fn selected_rows_are_copies() {
+        let cost = CostMatrix::from_fn(4, 3, |i, j| (i * 3 + j) as f64 * 0.1);
+        let sub = cost.select_rows(&[2, 0, 2]);
+        assert_eq!((sub.rows(), sub.cols()), (3, 3));
+        for (k, &r) in [2, 0, 2].iter().enumerate() {
+            for j in 0..3 {
+                assert_eq!(sub.get(k, j).to_bits(), cost.get(r, j).to_bits());
+            }
+        }
+    }
+}

@@ -1,0 +1,111 @@
+//! ToM-2 scoring (eq. 6) against the straightforward path: every candidate conditioned and
+//! solved on its rows of the shared cost matrix, no bounds, no skips. The selection must give
+//! the same statement and the same numbers, bit for bit.
+
+use nalgebra::DVector;
+use tomteach::core::belief::{Belief, Constraint, Rejuvenation};
+use tomteach::core::reduction::{reduce, EmdPoints};
+use tomteach::core::rng::rng_from_seed;
+use tomteach::core::sphere::uniform_point;
+use tomteach::core::statement::{
+    tom2_candidates, tom2_statement, CandidateSet, StatementKind, StatementSettings, Tom2Choice,
+    UnderstandingStatement,
+};
+use tomteach::core::transport::{CostMatrix, TransportSolver};
+
+/// A learner that absorbed `k` constraints toward a random target, and a stale model of it
+/// that absorbed only every third one.
+fn stale_pair(d: usize, n: usize, k: usize, seed: u64) -> (Belief, Belief) {
+    let mut rng = rng_from_seed(7000 + seed);
+    let mut learner = Belief::uniform_prior(d, n, seed, Rejuvenation::default()).unwrap();
+    let mut model = learner.clone();
+    let target = uniform_point(d, &mut rng);
+    for i in 0..k {
+        let a = uniform_point(d, &mut rng);
+        let a = if a.dot(&target) < 0.0 { -a } else { a };
+        let c = Constraint::hard(a).unwrap();
+        learner.absorb(&c).unwrap();
+        if i % 3 == 0 {
+            model.absorb(&c).unwrap();
+        }
+    }
+    (learner, model)
+}
+
+/// The model's reduced points kept by `a·m ≥ 0`, resampled systematically with `offset` back
+/// to `n` equal-weight rows (the statement module's conditioning, written out again).
+fn conditioned_rows(points: &nalgebra::DMatrix<f64>, a: &DVector<f64>, offset: f64) -> Vec<usize> {
+    let n = points.ncols();
+    let kept: Vec<usize> = (0..n).filter(|&j| points.column(j).dot(a) >= 0.0).collect();
+    let k = kept.len();
+    (0..n)
+        .filter(|_| k > 0)
+        .map(|j| kept[(((j as f64 + offset) * k as f64 / n as f64) as usize).min(k - 1)])
+        .collect()
+}
+
+/// The value sent is bit for bit the least of every candidate's value, the direction the
+/// first candidate with that value (candidates with equal bounds keep their order), and
+/// silence comes exactly when no candidate beats the baseline.
+#[test]
+fn the_pruned_selection_is_the_straightforward_one_bit_for_bit() {
+    let mut sent = 0;
+    for case in 0..90u64 {
+        let c = case as usize;
+        let d = [3, 6, 12][c % 3];
+        let (learner, model) = stale_pair(d, 300, 3 + c % 11, case);
+        let settings = StatementSettings {
+            scoring_points: EmdPoints::Reduced([30, 60, 100][(c / 3) % 3]),
+            candidate_set: CandidateSet::ALL[(c / 9) % 3],
+            ..StatementSettings::default()
+        };
+        let offset = (case as f64 * 0.613).fract();
+        let mut rng = rng_from_seed(case);
+        let m = reduce(&model, settings.scoring_points, offset);
+        let l = reduce(&learner, settings.scoring_points, offset);
+        let candidates = tom2_candidates(&learner, &l.points, &model, &settings, &mut rng.clone());
+        let cost = CostMatrix::geodesic(&m.points, &l.points);
+        let mut solver = TransportSolver::new();
+        let baseline = solver.emd(&cost, &m.weights, &l.weights).unwrap();
+        let values: Vec<Option<f64>> = candidates
+            .iter()
+            .map(|(a, _)| {
+                let rows = conditioned_rows(&m.points, a, offset);
+                let w = vec![1.0 / rows.len().max(1) as f64; rows.len()];
+                (!rows.is_empty()).then(|| {
+                    solver
+                        .emd(&cost.select_rows(&rows), &w, &l.weights)
+                        .unwrap()
+                })
+            })
+            .collect();
+        let best = values
+            .iter()
+            .flatten()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        let choice = tom2_statement(
+            &learner,
+            &model,
+            &settings,
+            offset,
+            &mut rng,
+            &mut TransportSolver::new(),
+        )
+        .unwrap();
+        if best < baseline {
+            sent += 1;
+            let first = values.iter().position(|v| *v == Some(best)).unwrap();
+            let expected = UnderstandingStatement {
+                kind: StatementKind::Tom2,
+                direction: candidates[first].0.clone(),
+                learner_removed: candidates[first].1,
+                scored: Some((baseline, best)),
+            };
+            assert_eq!(choice, Tom2Choice::Send(expected), "case {case}");
+        } else {
+            assert_eq!(choice, Tom2Choice::Silence { baseline }, "case {case}");
+        }
+    }
+    assert!(sent >= 30, "only {sent} of 90 cases sent a statement");
+}
