@@ -2,7 +2,9 @@
 //! solved on its rows of the shared cost matrix, no bounds, no skips. The selection must give
 //! the same statement and the same numbers, bit for bit.
 
+use nalgebra::DMatrix;
 use nalgebra::DVector;
+use rand::RngExt;
 use tomteach::core::belief::{Belief, Constraint, Rejuvenation};
 use tomteach::core::reduction::{reduce, EmdPoints};
 use tomteach::core::rng::rng_from_seed;
@@ -11,7 +13,7 @@ use tomteach::core::statement::{
     tom2_candidates, tom2_statement, CandidateSet, StatementKind, StatementSettings, Tom2Choice,
     UnderstandingStatement,
 };
-use tomteach::core::transport::{CostMatrix, TransportSolver};
+use tomteach::core::transport::{CostMatrix, DualBound, TransportSolver};
 
 /// A learner that absorbed `k` constraints toward a random target, and a stale model of it
 /// that absorbed only every third one.
@@ -34,7 +36,7 @@ fn stale_pair(d: usize, n: usize, k: usize, seed: u64) -> (Belief, Belief) {
 
 /// The model's reduced points kept by `a·m ≥ 0`, resampled systematically with `offset` back
 /// to `n` equal-weight rows (the statement module's conditioning, written out again).
-fn conditioned_rows(points: &nalgebra::DMatrix<f64>, a: &DVector<f64>, offset: f64) -> Vec<usize> {
+fn conditioned_rows(points: &DMatrix<f64>, a: &DVector<f64>, offset: f64) -> Vec<usize> {
     let n = points.ncols();
     let kept: Vec<usize> = (0..n).filter(|&j| points.column(j).dot(a) >= 0.0).collect();
     let k = kept.len();
@@ -108,4 +110,41 @@ fn the_pruned_selection_is_the_straightforward_one_bit_for_bit() {
         }
     }
     assert!(sent >= 30, "only {sent} of 90 cases sent a statement");
+}
+
+/// On random sub-selections (with repeats) of the rows of a geodesic matrix, the refined
+/// bound lies between the plain bound and the exact EMD, and does not fall with rounds.
+#[test]
+fn the_refined_bound_is_a_tighter_lower_bound() {
+    let mut rng = rng_from_seed(8);
+    let mut tighter = 0;
+    for case in 0..20 {
+        let (d, n) = (3 + case % 4, 30 + case);
+        let cols = |rng: &mut _| {
+            DMatrix::from_columns(&(0..n).map(|_| uniform_point(d, rng)).collect::<Vec<_>>())
+        };
+        let (a, b) = (cols(&mut rng), cols(&mut rng));
+        let cost = CostMatrix::geodesic(&a, &b);
+        let w = vec![1.0 / n as f64; n];
+        let mut solver = TransportSolver::new();
+        let solution = solver.solve(&cost, &w, &w).unwrap();
+        let dual =
+            DualBound::from_potentials(&cost, solution.column_potentials.as_deref(), &w).unwrap();
+        let kept: Vec<usize> = (0..n).filter(|_| rng.random::<f64>() < 0.5).collect();
+        if kept.is_empty() {
+            continue;
+        }
+        let rows: Vec<usize> = (0..n).map(|j| kept[j * kept.len() / n]).collect();
+        let exact = solver.emd(&cost.select_rows(&rows), &w, &w).unwrap();
+        let plain = dual.bound(&rows, &w);
+        let mut last = plain;
+        for rounds in 1..4 {
+            let refined = dual.refined(&cost, &rows, &w, rounds);
+            assert!(refined >= last, "case {case}: {refined} < {last}");
+            assert!(refined <= exact + 1e-12, "case {case}: {refined} > {exact}");
+            last = refined;
+        }
+        tighter += usize::from(last > plain + 1e-9);
+    }
+    assert!(tighter >= 15, "refinement tightened only {tighter} of 20");
 }

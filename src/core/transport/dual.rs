@@ -32,7 +32,7 @@
 //! Building: `O(n·m)`. [`DualBound::bound`]: `O(rows)`. [`DualBound::refined`] with `k`
 //! distinct rows and `r` rounds: `O(r·k·m)`, a small fraction of a solve's `O(n·m)` start.
 
-use super::CostMatrix;
+use super::cost::CostMatrix;
 
 /// Dual feasible potentials of a cost matrix and the target weights they are scored with.
 #[derive(Debug, Clone)]
@@ -135,48 +135,6 @@ impl DualBound {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::core::rng::rng_from_seed;
-    use crate::core::sphere::uniform_point;
-    use crate::core::transport::TransportSolver;
-    use nalgebra::DMatrix;
-    use rand::RngExt;
-
-    /// On random sub-selections (with repeats) of the rows of a geodesic matrix, the refined
-    /// bound lies between the plain bound and the exact EMD, and does not fall with rounds.
-    #[test]
-    fn the_refined_bound_is_a_tighter_lower_bound() {
-        let mut rng = rng_from_seed(8);
-        let mut tighter = 0;
-        for case in 0..20 {
-            let (d, n) = (3 + case % 4, 30 + case);
-            let cols = |rng: &mut _| {
-                DMatrix::from_columns(&(0..n).map(|_| uniform_point(d, rng)).collect::<Vec<_>>())
-            };
-            let (a, b) = (cols(&mut rng), cols(&mut rng));
-            let cost = CostMatrix::geodesic(&a, &b);
-            let w = vec![1.0 / n as f64; n];
-            let mut solver = TransportSolver::new();
-            let solution = solver.solve(&cost, &w, &w).unwrap();
-            let dual = DualBound::from_potentials(&cost, solution.column_potentials.as_deref(), &w)
-                .unwrap();
-            let kept: Vec<usize> = (0..n).filter(|_| rng.random::<f64>() < 0.5).collect();
-            if kept.is_empty() {
-                continue;
-            }
-            let rows: Vec<usize> = (0..n).map(|j| kept[j * kept.len() / n]).collect();
-            let exact = solver.emd(&cost.select_rows(&rows), &w, &w).unwrap();
-            let plain = dual.bound(&rows, &w);
-            let mut last = plain;
-            for rounds in 1..4 {
-                let refined = dual.refined(&cost, &rows, &w, rounds);
-                assert!(refined >= last, "case {case}: {refined} < {last}");
-                assert!(refined <= exact + 1e-12, "case {case}: {refined} > {exact}");
-                last = refined;
-            }
-            tighter += usize::from(last > plain + 1e-9);
-        }
-        assert!(tighter >= 15, "refinement tightened only {tighter} of 20");
-    }
 
     /// Selected rows are the matrix's rows bit for bit, in the order asked, repeats included.
     #[test]
