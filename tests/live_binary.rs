@@ -18,51 +18,10 @@ use std::time::{Duration, Instant};
 use tomteach::live::conn::{Connection, Received};
 use tomteach::live::protocol::{Action, ToClient, ToHost, Want, VERSION};
 
+mod tmux;
+use tmux::Tmux;
+
 const WAIT: Duration = Duration::from_secs(60);
-
-struct Tmux {
-    socket: String,
-}
-
-impl Tmux {
-    fn start(tag: &str) -> Option<Self> {
-        if Command::new("tmux").arg("-V").output().is_err() {
-            assert!(
-                std::env::var_os("CI").is_none(),
-                "tmux is not installed under CI"
-            );
-            eprintln!("tmux not installed; skipped");
-            return None;
-        }
-        Some(Tmux {
-            socket: format!("tomteach-signals-{tag}-{}", std::process::id()),
-        })
-    }
-
-    fn run(&self, args: &[&str]) -> String {
-        let out = Command::new("tmux")
-            .arg("-L")
-            .arg(&self.socket)
-            .args(args)
-            .output()
-            .expect("running tmux");
-        String::from_utf8_lossy(&out.stdout).into_owned()
-    }
-
-    /// The pid of the process in session `name`'s pane.
-    fn pid(&self, name: &str) -> i32 {
-        self.run(&["display-message", "-p", "-t", name, "#{pane_pid}"])
-            .trim()
-            .parse()
-            .expect("a pane pid")
-    }
-}
-
-impl Drop for Tmux {
-    fn drop(&mut self) {
-        self.run(&["kill-server"]);
-    }
-}
 
 fn alive(pid: i32) -> bool {
     Command::new("kill")
@@ -93,21 +52,7 @@ fn host_with_ana(t: &Tmux, dir: &Path) -> (i32, Connection, PathBuf) {
         env!("CARGO_BIN_EXE_tomteach"),
         saves.display()
     );
-    t.run(&[
-        "-f",
-        "/dev/null",
-        "new-session",
-        "-d",
-        "-s",
-        "host",
-        "-x",
-        "120",
-        "-y",
-        "40",
-        "-e",
-        "TERM=xterm-256color",
-        &cmd,
-    ]);
+    t.new_session("host", 120, 40, Some(&cmd));
     let pid = t.pid("host");
     let socket = run.join("tomteach").join("sig.sock");
     wait_until("the host's socket", || socket.exists());
@@ -168,7 +113,7 @@ fn assert_told_exited_and_saved(pid: i32, conn: &mut Connection, saves: &Path) {
 
 #[test]
 fn sigterm_tells_every_client_the_session_was_saved() {
-    let Some(t) = Tmux::start("term") else {
+    let Some(t) = Tmux::start("signals-term") else {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
@@ -183,7 +128,7 @@ fn sigterm_tells_every_client_the_session_was_saved() {
 
 #[test]
 fn a_killed_terminal_tells_every_client_the_session_was_saved() {
-    let Some(t) = Tmux::start("hup") else {
+    let Some(t) = Tmux::start("signals-hup") else {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
@@ -203,7 +148,7 @@ fn all_said(conn: &mut Connection) -> Vec<ToClient> {
 
 #[test]
 fn garbage_on_a_live_hosts_socket_harms_neither_the_host_nor_a_client() {
-    let Some(t) = Tmux::start("garbage") else {
+    let Some(t) = Tmux::start("signals-garbage") else {
         return;
     };
     let dir = tempfile::tempdir().unwrap();

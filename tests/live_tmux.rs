@@ -4,95 +4,12 @@
 //! every participant is told it ended, and the save resumes under a new host. Skipped
 //! where tmux is not installed, except under CI (the `CI` variable set).
 
-use std::process::Command;
-use std::thread::sleep;
-use std::time::{Duration, Instant};
-
-struct Tmux {
-    socket: String,
-}
-
-impl Tmux {
-    fn start() -> Option<Self> {
-        if Command::new("tmux").arg("-V").output().is_err() {
-            assert!(
-                std::env::var_os("CI").is_none(),
-                "tmux is not installed under CI"
-            );
-            eprintln!("tmux not installed; skipped");
-            return None;
-        }
-        Some(Tmux {
-            socket: format!("tomteach-live-{}", std::process::id()),
-        })
-    }
-
-    fn run(&self, args: &[&str]) -> String {
-        let out = Command::new("tmux")
-            .arg("-L")
-            .arg(&self.socket)
-            .args(args)
-            .output()
-            .expect("running tmux");
-        String::from_utf8_lossy(&out.stdout).into_owned()
-    }
-
-    /// A terminal `name` of `w × h` running `cmd`. The commands end with a `sleep`, so that
-    /// what they print last is read by tmux before the pane's process is gone.
-    fn open(&self, name: &str, w: u16, h: u16, cmd: &str) {
-        let (w, h) = (w.to_string(), h.to_string());
-        self.run(&[
-            "-f",
-            "/dev/null",
-            "new-session",
-            "-d",
-            "-s",
-            name,
-            "-x",
-            &w,
-            "-y",
-            &h,
-            "-e",
-            "TERM=xterm-256color",
-        ]);
-        self.run(&["set-option", "-t", name, "remain-on-exit", "on"]);
-        self.run(&["respawn-pane", "-k", "-t", name, cmd]);
-    }
-
-    fn keys(&self, name: &str, keys: &str) {
-        self.run(&["send-keys", "-t", name, keys]);
-    }
-
-    /// The pane with its history (what was printed before the screen scrolled).
-    fn screen(&self, name: &str) -> String {
-        self.run(&["capture-pane", "-p", "-S", "-200", "-t", name])
-    }
-
-    fn wait_for(&self, name: &str, what: &str, pred: impl Fn(&str) -> bool) -> String {
-        let deadline = Instant::now() + Duration::from_secs(60);
-        loop {
-            let s = self.screen(name);
-            if pred(&s) {
-                return s;
-            }
-            assert!(
-                Instant::now() < deadline,
-                "{name}: timed out waiting for {what}:\n{s}"
-            );
-            sleep(Duration::from_millis(100));
-        }
-    }
-}
-
-impl Drop for Tmux {
-    fn drop(&mut self) {
-        self.run(&["kill-server"]);
-    }
-}
+mod tmux;
+use tmux::Tmux;
 
 #[test]
 fn three_terminals_play_a_pilot_and_its_save_resumes() {
-    let Some(t) = Tmux::start() else {
+    let Some(t) = Tmux::start("live") else {
         return;
     };
     let dir = tempfile::tempdir().unwrap();

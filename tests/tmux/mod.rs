@@ -1,0 +1,109 @@
+//! A tmux server of the test's own (`tmux -L`), for the end-to-end tests that run the real
+//! binary in terminals (`tests/live_tmux.rs`, `tests/live_binary.rs`). The server is
+//! killed when the value is dropped. Each test file uses what it needs of it.
+#![allow(dead_code)]
+
+use std::process::Command;
+use std::thread::sleep;
+use std::time::{Duration, Instant};
+
+pub struct Tmux {
+    socket: String,
+}
+
+impl Tmux {
+    /// A private server named after `label` and this process; `None` where tmux is not
+    /// installed, which fails the test under CI (the `CI` variable set).
+    pub fn start(label: &str) -> Option<Self> {
+        if Command::new("tmux").arg("-V").output().is_err() {
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "tmux is not installed under CI"
+            );
+            eprintln!("tmux not installed; skipped");
+            return None;
+        }
+        Some(Tmux {
+            socket: format!("tomteach-{label}-{}", std::process::id()),
+        })
+    }
+
+    pub fn run(&self, args: &[&str]) -> String {
+        let out = Command::new("tmux")
+            .arg("-L")
+            .arg(&self.socket)
+            .args(args)
+            .output()
+            .expect("running tmux");
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    }
+
+    /// A terminal `name` of `w × h` running `cmd`, its pane kept after the process exits.
+    /// The commands end with a `sleep`, so that what they print last is read by tmux
+    /// before the pane's process is gone.
+    pub fn open(&self, name: &str, w: u16, h: u16, cmd: &str) {
+        self.new_session(name, w, h, None);
+        self.run(&["set-option", "-t", name, "remain-on-exit", "on"]);
+        self.run(&["respawn-pane", "-k", "-t", name, cmd]);
+    }
+
+    /// A detached session `name` of `w × h` running `cmd` (a shell without one).
+    pub fn new_session(&self, name: &str, w: u16, h: u16, cmd: Option<&str>) {
+        let (w, h) = (w.to_string(), h.to_string());
+        let mut args = vec![
+            "-f",
+            "/dev/null",
+            "new-session",
+            "-d",
+            "-s",
+            name,
+            "-x",
+            &w,
+            "-y",
+            &h,
+            "-e",
+            "TERM=xterm-256color",
+        ];
+        args.extend(cmd);
+        self.run(&args);
+    }
+
+    pub fn keys(&self, name: &str, keys: &str) {
+        self.run(&["send-keys", "-t", name, keys]);
+    }
+
+    /// The pane with its history (what was printed before the screen scrolled).
+    pub fn screen(&self, name: &str) -> String {
+        self.run(&["capture-pane", "-p", "-S", "-200", "-t", name])
+    }
+
+    /// Waits (up to a minute) until `name`'s screen satisfies `pred`; returns the screen.
+    pub fn wait_for(&self, name: &str, what: &str, pred: impl Fn(&str) -> bool) -> String {
+        let deadline = Instant::now() + Duration::from_secs(60);
+        loop {
+            let s = self.screen(name);
+            if pred(&s) {
+                return s;
+            }
+            assert!(
+                Instant::now() < deadline,
+                "{name}: timed out waiting for {what}:\n{s}"
+            );
+            sleep(Duration::from_millis(100));
+        }
+    }
+
+    /// The pid of the process in session `name`'s pane.
+    pub fn pid(&self, name: &str) -> i32 {
+        self.run(&["display-message", "-p", "-t", name, "#{pane_pid}"])
+            .trim()
+            .parse()
+            .expect("a pane pid")
+    }
+}
+
+impl Drop for Tmux {
+    fn drop(&mut self) {
+        self.run(&["kill-server"]);
+    }
+}
