@@ -203,17 +203,21 @@ pub fn select_teacher<R: Rng + ?Sized>(
         })
 }
 
+/// Beliefs for the tests of query selection, here and in `acquisition`.
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::core::belief::{Constraint, Rejuvenation};
-    use crate::core::rng::rng_from_seed;
+pub(crate) mod fixtures {
+    use nalgebra::DVector;
 
-    /// A prior, and beliefs that absorbed `k` constraints toward a random target.
-    fn beliefs(d: usize, seed: u64) -> Vec<Belief> {
-        let mut rng = rng_from_seed(500 + seed);
+    use crate::core::belief::{Belief, Constraint, Rejuvenation};
+    use crate::core::rng::rng_from_seed;
+    use crate::core::sphere::uniform_point;
+
+    /// A prior of `particles` particles, then the beliefs after 4, 8 and 12 hard
+    /// constraints toward a random target, drawn from the generator `stream + seed`.
+    pub(crate) fn taught(d: usize, seed: u64, particles: usize, stream: u64) -> Vec<Belief> {
+        let mut rng = rng_from_seed(stream + seed);
         let target = uniform_point(d, &mut rng);
-        let mut b = Belief::uniform_prior(d, 600, seed, Rejuvenation::default()).unwrap();
+        let mut b = Belief::uniform_prior(d, particles, seed, Rejuvenation::default()).unwrap();
         let mut out = vec![b.clone()];
         for k in 1..=12 {
             let a = uniform_point(d, &mut rng);
@@ -226,8 +230,20 @@ mod tests {
         out
     }
 
-    fn balanced(b: &Belief, a: &DVector<f64>) -> f64 {
+    /// `min(V(a), V(−a))`: the mass the worse answer to `a` removes.
+    pub(crate) fn balanced(b: &Belief, a: &DVector<f64>) -> f64 {
         b.removed_mass(a).min(b.removed_mass(&-a.clone()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fixtures::{balanced, taught};
+    use super::*;
+    use crate::core::rng::rng_from_seed;
+
+    fn beliefs(d: usize, seed: u64) -> Vec<Belief> {
+        taught(d, seed, 600, 500)
     }
 
     /// EVR's query maximises `min(V(a), V(−a))` over its own candidate set.

@@ -1,26 +1,10 @@
 use super::*;
-use crate::core::belief::{Constraint, Rejuvenation};
+use crate::core::query::fixtures::{balanced, taught};
 use crate::core::rng::rng_from_seed;
 
 /// A prior, and beliefs that absorbed 4, 8 and 12 hard constraints toward a random target.
 fn beliefs(d: usize, seed: u64) -> Vec<Belief> {
-    let mut rng = rng_from_seed(800 + seed);
-    let target = uniform_point(d, &mut rng);
-    let mut b = Belief::uniform_prior(d, 500, seed, Rejuvenation::default()).unwrap();
-    let mut out = vec![b.clone()];
-    for k in 1..=12 {
-        let a = uniform_point(d, &mut rng);
-        let a = if a.dot(&target) < 0.0 { -a } else { a };
-        b.absorb(&Constraint::hard(a).unwrap()).unwrap();
-        if k % 4 == 0 {
-            out.push(b.clone());
-        }
-    }
-    out
-}
-
-fn balanced(b: &Belief, a: &DVector<f64>) -> f64 {
-    b.removed_mass(a).min(b.removed_mass(&-a.clone()))
+    taught(d, seed, 500, 800)
 }
 
 /// Remark 1: under the noiseless oracle, information gain and volume removal pick from
