@@ -11,7 +11,7 @@ use rand::rngs::ChaCha8Rng;
 use rand::{RngExt, SeedableRng};
 use rand_distr::{Exp1, StandardNormal};
 use tomteach::core::reduction::{reduce, EmdPoints};
-use tomteach::core::transport::{emd, CostMatrix, TransportSolver};
+use tomteach::core::transport::{emd, emd_geodesic, CostMatrix, TransportSolver};
 use tomteach::sim::{Condition, MetricScope, Response, Session, SessionConfig};
 
 const DIM: usize = 20;
@@ -187,5 +187,31 @@ fn sessions(c: &mut Criterion) {
     solve_group.finish();
 }
 
-criterion_group!(benches, geodesic, solves, tom2, sessions);
+/// The exact EMD between two full beliefs of a seeded session at the paper's settings
+/// (ToM-2, d = 20, N = 5000, all 40 rounds played): the first seat's model against the
+/// learner, every positive-weight particle of each (about 5000 × 3500), by the network
+/// simplex with geodesic costs (`emd_geodesic`, what `inspect --emd-points full` runs).
+fn full_belief(c: &mut Criterion) {
+    let mut session = Session::new(SessionConfig::paper(Condition::Tom2)).expect("valid settings");
+    while !session.is_finished() {
+        session
+            .submit(Response::Simulated)
+            .expect("simulated round");
+    }
+    let model = session.seats()[0].model.as_ref().expect("teacher model");
+    let a = reduce(model, EmdPoints::Full, 0.0);
+    let b = reduce(session.learner(), EmdPoints::Full, 0.0);
+    let name = format!("d20_{}x{}", a.weights.len(), b.weights.len());
+    let mut group = c.benchmark_group("full_belief_emd");
+    group.sample_size(10);
+    group.bench_function(&name, |bench| {
+        bench.iter(|| {
+            emd_geodesic(&a.points, &a.weights, &b.points, &b.weights, &mut |_| {})
+                .expect("converges")
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, geodesic, solves, tom2, sessions, full_belief);
 criterion_main!(benches);

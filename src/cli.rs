@@ -406,30 +406,22 @@ mod tests {
         let old = parse_meminfo("MemTotal: 2048 kB\nMemFree: 1024 kB\n").unwrap();
         assert_eq!(old.available, 1024 * 1024);
         assert_eq!(parse_meminfo("nothing here"), None);
-        let twenty = emd_memory(EmdPoints::Full, 50_000, 20);
-        // 20 GB fits in 24.4 GB available.
-        assert_eq!(memory_check(twenty, Some(m), "x"), Ok(()));
+        let ten = emd_memory(EmdPoints::Full, 50_000, 20);
+        // 10 GB fits in 24.4 GB available.
+        assert_eq!(memory_check(ten, Some(m), "x"), Ok(()));
         let small = Memory {
             total: 8_000_000_000,
             available: 4_000_000_000,
         };
         assert_eq!(
-            memory_check(
-                twenty,
-                Some(small),
-                "--particles 50000 with --emd-points full"
-            ),
+            memory_check(ten, Some(small), "--particles 50000 with --emd-points full"),
             Err(
-                "--particles 50000 with --emd-points full asks for about 20.0 GB of memory, \
+                "--particles 50000 with --emd-points full asks for about 10.1 GB of memory, \
                  but this machine has 4.0 GB available (of 8.0 GB)"
                     .to_string()
             )
         );
-        assert_eq!(
-            memory_check(twenty, None, "x"),
-            Ok(()),
-            "no figure, no check"
-        );
+        assert_eq!(memory_check(ten, None, "x"), Ok(()), "no figure, no check");
         assert_eq!(memory_check(1_000_000, Some(small), "x"), Ok(()));
     }
 }

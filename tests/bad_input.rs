@@ -177,7 +177,7 @@ fn settings_beyond_the_machines_memory_are_refused_up_front() {
         ))
         .unwrap()
     };
-    // 500 000 particles: a 2 TB cost matrix (at 50 000, 20 GB, which some machines have).
+    // 500 000 particles: 1 TB of f32 costs (at 50 000, 10 GB, which some machines have).
     for args in [
         vec!["--emd-points", "full", "--particles", "500000"],
         vec![
@@ -193,7 +193,7 @@ fn settings_beyond_the_machines_memory_are_refused_up_front() {
             .args(&args)
             .assert()
             .code(2)
-            .stderr(expected("2000.3", ""));
+            .stderr(expected("1000.4", ""));
     }
     let out = dir.path().join("out");
     tomteach()
@@ -202,7 +202,7 @@ fn settings_beyond_the_machines_memory_are_refused_up_front() {
         .arg(&out)
         .assert()
         .code(2)
-        .stderr(expected("4000.4", ", 2 runs at once \\(--jobs\\),"));
+        .stderr(expected("2000.6", ", 2 runs at once \\(--jobs\\),"));
     assert!(!out.exists());
 }
 

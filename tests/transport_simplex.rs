@@ -27,6 +27,60 @@ fn clustered(seed: u64, d: usize, n: usize, spread: f64) -> DMatrix<f64> {
     p
 }
 
+/// Points at angle `angle` from `e_1` in the plane of `e_1, e_2`, moved by about `spread`
+/// along the other coordinates only: between two such sets every cost is the difference of
+/// the angles plus `O(spread²)`, and the `O(spread²)` part is not of the form `u_i + v_j`.
+fn off_the_plane(seed: u64, d: usize, n: usize, angle: f64, spread: f64) -> DMatrix<f64> {
+    let mut r = rng(seed);
+    let noise = sphere_points(&mut r, d, n);
+    let mut p = DMatrix::from_fn(d, n, |row, c| match row {
+        0 => angle.cos(),
+        1 => angle.sin(),
+        _ => spread * noise[(row, c)],
+    });
+    for mut col in p.column_iter_mut() {
+        let norm = col.norm();
+        col /= norm;
+    }
+    p
+}
+
+/// Costs that differ by less than their `f32` rounding (2 rad ± 1e-8; the rounding is
+/// 1.2e-7 there): the simplex prices with `f32` costs, and its exact phase must still reach
+/// the exact optimum, which the dense solver and `lsap` (on `f64` costs) find.
+#[test]
+fn costs_tied_in_f32_still_give_the_exact_optimum() {
+    let d = 20;
+    for (seed, n, m) in [(17, 80, 120), (18, 150, 150)] {
+        let a = off_the_plane(seed, d, n, 0.0, 1e-4);
+        let b = off_the_plane(seed + 100, d, m, 2.0, 1e-4);
+        let cost = CostMatrix::geodesic(&a, &b);
+        let mut r = rng(seed + 200);
+        let (wa, wb) = (dirichlet(&mut r, n), dirichlet(&mut r, m));
+        let dense = emd(&cost, &wa, &wb).unwrap();
+        let ours = simplex(&a, &wa, &b, &wb);
+        assert!(
+            (ours - dense).abs() < 1e-12,
+            "seed {seed}: {ours} vs {dense}"
+        );
+        if n == m {
+            let flat = cost.as_slice().to_vec();
+            let (rows, cols) = lsap::solve(n, n, &flat, false).unwrap();
+            let reference: f64 = rows
+                .iter()
+                .zip(&cols)
+                .map(|(&i, &j)| cost.get(i, j))
+                .sum::<f64>()
+                / n as f64;
+            let ours = simplex(&a, &uniform(n), &b, &uniform(n));
+            assert!((ours - reference).abs() < 1e-12, "{ours} vs {reference}");
+            // The optimum is not any plan: the identity assignment is worse by far more.
+            let identity: f64 = (0..n).map(|i| cost.get(i, i)).sum::<f64>() / n as f64;
+            assert!(identity - reference > 1e-10, "{identity} vs {reference}");
+        }
+    }
+}
+
 #[test]
 fn agrees_with_the_dense_network_solver_on_weighted_problems() {
     for (seed, d, n, m) in [(1, 3, 5, 7), (2, 4, 30, 20), (3, 20, 120, 90), (4, 8, 1, 9)] {

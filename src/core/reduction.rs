@@ -12,7 +12,9 @@ use serde::{Deserialize, Serialize};
 
 use super::belief::{systematic_indices, Belief};
 use super::error::ModelError;
-use super::transport::{emd_geodesic, CostMatrix, SimplexProgress, TransportSolver};
+use super::transport::{
+    emd_geodesic, emd_geodesic_memory, CostMatrix, SimplexProgress, TransportSolver,
+};
 
 /// How many points per belief the EMD uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -37,11 +39,32 @@ impl EmdPoints {
     }
 }
 
-/// About how many bytes one EMD between two `particles`-particle beliefs in `d` dimensions
-/// takes with `points`: the dense `n × n` cost matrix (8 bytes an entry, `n` = the points
-/// per belief, all particles for [`EmdPoints::Full`]) plus the two point sets and the
-/// solver's `O(n)` workspace. With `Full` and 50 000 particles that is about 20 GB.
+/// About how many bytes one model error between two `particles`-particle beliefs in `d`
+/// dimensions takes with `points`:
+///
+/// - [`EmdPoints::Reduced`]`(n)`: the two reductions and the dense `n × n` cost matrix
+///   (8 bytes an entry) with the solver's `O(n)` workspace ([`dense_emd_memory`]);
+/// - [`EmdPoints::Full`]: the two beliefs' positive-weight particles (at most all of them)
+///   and what the network simplex allocates for them ([`emd_geodesic_memory`]: `f32` costs,
+///   4 bytes an entry, and `O(N·d)` besides). With 50 000 particles that is about 10 GB.
+///
+/// The sampling floor of a full belief takes nothing ([`sampling_floor`]).
 pub fn emd_memory(points: EmdPoints, particles: usize, d: usize) -> u64 {
+    match points {
+        EmdPoints::Reduced(_) => dense_emd_memory(points, particles, d),
+        EmdPoints::Full => {
+            let n = particles as u64;
+            let reductions = n.saturating_mul(16 * (d as u64 + 1));
+            emd_geodesic_memory(particles, particles, d).saturating_add(reductions)
+        }
+    }
+}
+
+/// About how many bytes one EMD by a dense cost matrix takes with `points`, as
+/// [`CostMatrix::geodesic`] and [`TransportSolver`] allocate it: the `n × n` matrix (8 bytes
+/// an entry, `n` the points per belief, all particles for [`EmdPoints::Full`]) plus the two
+/// point sets and the solver's `O(n)` workspace (ToM-2 scoring's path for any `points`).
+pub fn dense_emd_memory(points: EmdPoints, particles: usize, d: usize) -> u64 {
     let n = match points {
         EmdPoints::Full => particles,
         EmdPoints::Reduced(k) => k,
@@ -119,12 +142,19 @@ pub fn full_model_error(
 /// The EMD's sampling floor at this belief: the distance between two independent
 /// reductions of the learner's own belief (offsets `offset` and `offset + ½`). A model error
 /// at or below it is indistinguishable from sampling noise.
+///
+/// With [`EmdPoints::Full`] there is no sampling: both "reductions" are the belief itself,
+/// and the EMD of a distribution with itself is exactly `0` (it is a metric; the solvers
+/// return exactly `0.0` there too, from a plan on zero-cost arcs), so no solve is made.
 pub fn sampling_floor(
     learner: &Belief,
     points: EmdPoints,
     offset: f64,
     solver: &mut TransportSolver,
 ) -> Result<f64, ModelError> {
+    if points == EmdPoints::Full {
+        return Ok(0.0);
+    }
     let other = (offset + 0.5).fract();
     let a = reduce(learner, points, offset);
     let b = reduce(learner, points, other);
@@ -138,12 +168,38 @@ mod tests {
 
     #[test]
     fn the_memory_estimate_is_the_cost_matrix_and_a_little() {
-        // The example: a full 50 000-particle EMD asks for a ~20 GB cost matrix.
+        // A full 50 000-particle EMD asks for ~10 GB of f32 costs (the network simplex);
+        // the dense f64 cost matrix of the same problem would be ~20 GB.
         let full = emd_memory(EmdPoints::Full, 50_000, 20);
-        assert!((20.0e9..20.1e9).contains(&(full as f64)), "{full}");
+        assert!((10.0e9..10.1e9).contains(&(full as f64)), "{full}");
+        let dense = dense_emd_memory(EmdPoints::Full, 50_000, 20);
+        assert!((20.0e9..20.1e9).contains(&(dense as f64)), "{dense}");
         // A 200-point reduction is a few hundred kB whatever the particle count.
         let reduced = emd_memory(EmdPoints::Reduced(200), 50_000, 20);
         assert!(reduced < 1_000_000, "{reduced}");
         assert_eq!(emd_memory(EmdPoints::Full, usize::MAX, 20), u64::MAX);
+        assert_eq!(
+            emd_memory(EmdPoints::Reduced(200), 5000, 20),
+            dense_emd_memory(EmdPoints::Reduced(200), 5000, 20)
+        );
+    }
+
+    #[test]
+    fn the_floor_of_a_full_belief_is_zero_without_a_solve() {
+        use crate::core::belief::{Belief, Rejuvenation};
+        let belief = Belief::uniform_prior(4, 200, 3, Rejuvenation::default()).unwrap();
+        let mut solver = TransportSolver::new();
+        assert_eq!(
+            sampling_floor(&belief, EmdPoints::Full, 0.3, &mut solver).unwrap(),
+            0.0
+        );
+        // It is what the solvers give for the belief against itself.
+        let full = reduce(&belief, EmdPoints::Full, 0.0);
+        let cost = CostMatrix::geodesic(&full.points, &full.points);
+        assert_eq!(
+            solver.emd(&cost, &full.weights, &full.weights).unwrap(),
+            0.0
+        );
+        assert!(sampling_floor(&belief, EmdPoints::Reduced(50), 0.3, &mut solver).unwrap() > 0.0);
     }
 }

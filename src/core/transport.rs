@@ -71,6 +71,7 @@ mod cost;
 mod dual;
 mod error;
 mod network;
+mod pricing;
 mod simplex;
 mod supplies;
 
@@ -288,6 +289,17 @@ pub fn emd_geodesic(
     integer_supplies(&cols, wb, target_total, target_uniform, total, &mut demand);
     let limit = 1000 * (n + m) + 100_000;
     simplex::Simplex::new(d, &pa, &supply, &pb, &demand, total).solve(limit, progress)
+}
+
+/// About how many bytes [`emd_geodesic`] allocates for `n` sources and `m` targets (of
+/// positive weight) in `d` dimensions: the `f32` costs its pricing reads (`4·n·m`, 100 MB
+/// for 5000 × 5000; see `transport/simplex.rs`) and the block of `f64` costs they are built
+/// from, a copy of the points, and the tree: `O((n + m)·d)` besides the costs.
+pub fn emd_geodesic_memory(n: usize, m: usize, d: usize) -> u64 {
+    let nodes = (n as u64).saturating_add(m as u64).saturating_add(1);
+    // The points (8·d a node), supplies and indices (16), the tree's nine arrays and stack.
+    let per_node = 8 * d as u64 + 16 + 8 * 9;
+    pricing::f32_costs_memory(n, m, d).saturating_add(nodes.saturating_mul(per_node))
 }
 
 /// Checks length and entries of one side's weights and returns their total.

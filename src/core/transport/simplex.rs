@@ -1,11 +1,13 @@
-//! The network simplex for the full weighted beliefs, with costs computed on the fly.
+//! The network simplex for the full weighted beliefs.
 //!
 //! Exact transport between two beliefs of thousands of weighted particles: the primal network
 //! simplex of Bonneel et al. (2011, the algorithm POT's `ot.emd` wraps, after LEMON's
 //! `NetworkSimplex`) with *block pivoting*, on the complete bipartite network of the `n`
-//! sources and `m` targets, without a cost matrix: the geodesic cost `c_ij` (the angle
-//! between the unit vectors `a_i` and `b_j`, `cost::angle`) is recomputed whenever an arc
-//! is priced, so memory is `O((n + m)·d)` instead of the `8·n·m` bytes of a dense matrix.
+//! sources and `m` targets, under the geodesic cost `c_ij` (the angle between the unit
+//! vectors `a_i` and `b_j`, `cost::angle`). Pricing reads an `f32` copy of the costs
+//! (`transport/pricing.rs`, `4·n·m` bytes: 100 MB for 5000 × 5000); the potentials, the
+//! flows and everything the result is made of are exact (`f64` costs computed on the fly,
+//! integer flows).
 //!
 //! # Method
 //!
@@ -23,23 +25,36 @@
 //!   leaving arc is the last blocking one in Cunningham's orientation (which keeps the tree
 //!   strongly feasible and prevents cycling), the tree is re-hung and the potentials of the
 //!   cut-off subtree shifted by `∓r_ij`.
-//! - The potentials are recomputed from the tree every [`REFRESH`] pivots and before the
-//!   final check, so rounding does not accumulate. When a full pass over all `n·m` arcs finds
-//!   no `r_ij < −ε` (ε = [`TOLERANCE`]), the plan is optimal to within `ε` per unit of mass:
-//!   for any feasible plan `f*`, `Σ f*c = Σ f*r + Σ_j b_j π_j − Σ_i a_i π_i ≥ −ε + Σ f c`.
-//!   A plan still using an artificial arc then, or a pivot count over the limit, is
-//!   [`TransportError::NotConverged`], never a value.
+//! - Two phases. First every cost, in the tree's potentials as in the pricing, is the `f32`
+//!   one `c32_ij`: the simplex runs to the optimum of the problem with the rounded costs
+//!   (`|c32_ij − c_ij| < 1.2e-7`). Then the *exact phase*: the potentials are recomputed
+//!   from the tree with the exact costs, and the simplex goes on from that tree with the
+//!   exact reduced costs; an arc is priced exactly (its angle computed) only when its `f32`
+//!   reduced cost is below the best so far plus `pricing::SCREEN`, a bound on
+//!   `|c32_ij − c_ij|`, so no arc that could enter is passed over. The rounded optimum is a
+//!   near-optimal start: the exact phase makes few pivots (none when no two plans differ by
+//!   less than the rounding).
+//! - The potentials are recomputed from the tree every [`REFRESH`] pivots and before each
+//!   final check, so rounding does not accumulate. The solve ends when a full pass of the
+//!   exact phase over all `n·m` arcs finds no `r_ij < −ε` (ε = [`TOLERANCE`]); the plan is
+//!   then optimal to within `ε` per unit of mass *for the exact costs*: for any feasible plan
+//!   `f*`, `Σ f*c = Σ f*r + Σ_j b_j π_j − Σ_i a_i π_i ≥ −ε + Σ f c`. The `f32` costs only
+//!   choose the pivots, never the answer. A plan still using an artificial arc then, or a
+//!   pivot count over the limit, is [`TransportError::NotConverged`], never a value.
 //!
-//! The value is `Σ f_ij c_ij / S` over the tree arcs, from the integer flows and the costs.
+//! The value is `Σ f_ij c_ij / S` over the tree arcs, from the integer flows and the exact
+//! costs.
 //!
 //! # Complexity
 //!
-//! Each pivot prices at least one block (`√(n·m)` angles, `O(d)` each), walks the cycle
-//! (the tree depth) and re-hangs a subtree (its size). The number of pivots is not
-//! polynomially bounded in theory; in practice it is a small multiple of `n + m`.
+//! Building the `f32` costs is one matrix product and `n·m` arc cosines. Each pivot prices
+//! at least one block (`√(n·m)` loads), walks the cycle (the tree depth) and re-hangs a
+//! subtree (its size). The number of pivots is not polynomially bounded in theory; in
+//! practice it is a small multiple of `n + m` (about 15 for two 5000-particle beliefs).
 
 use super::cost::angle;
 use super::error::TransportError;
+use super::pricing::{f32_costs, run_below, SCREEN};
 
 const NONE: usize = usize::MAX;
 
@@ -49,29 +64,6 @@ const ARTIFICIAL_COST: f64 = 4.0;
 /// Reduced costs above `−TOLERANCE` do not enter: the value is optimal to within this (per
 /// unit of mass, in radians).
 pub(super) const TOLERANCE: f64 = 1e-12;
-
-/// Relative and absolute slack of the chord bound in the pricing, far above the rounding of
-/// `2 − 2·x·y` (≈ 1e-15), so no arc that could enter is skipped.
-const CHORD_MARGIN: f64 = 1e-9;
-
-/// `x·y` with four independent sums (it vectorises); only used for the pricing bound.
-#[inline]
-fn dot(x: &[f64], y: &[f64]) -> f64 {
-    let mut acc = [0.0; 4];
-    let (xc, yc) = (x.chunks_exact(4), y.chunks_exact(4));
-    let tail: f64 = xc
-        .remainder()
-        .iter()
-        .zip(yc.remainder())
-        .map(|(p, q)| p * q)
-        .sum();
-    for (p, q) in xc.zip(yc) {
-        for k in 0..4 {
-            acc[k] += p[k] * q[k];
-        }
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
-}
 
 /// Pivots between two recomputations of the potentials from the tree.
 const REFRESH: usize = 1000;
@@ -94,6 +86,12 @@ pub(super) struct Simplex<'a> {
     d: usize,
     a: &'a [f64],
     b: &'a [f64],
+    /// The costs rounded to `f32`, row-major (`pricing`).
+    c32: Vec<f32>,
+    /// Whether the exact phase has begun (costs on the fly; until then the `f32` ones).
+    exact: bool,
+    /// Pivots made in the exact phase.
+    repairs: usize,
     total: u64,
     root: usize,
     parent: Vec<usize>,
@@ -135,6 +133,9 @@ impl<'a> Simplex<'a> {
             d,
             a,
             b,
+            c32: f32_costs(d, a, b),
+            exact: false,
+            repairs: 0,
             total,
             root,
             parent: vec![root; nodes],
@@ -189,11 +190,18 @@ impl<'a> Simplex<'a> {
                     self.refresh();
                     match self.entering() {
                         Some(e) => e,
+                        None if !self.exact => {
+                            // Optimal for the `f32` costs: from here on, the exact ones.
+                            self.exact = true;
+                            self.refresh();
+                            continue;
+                        }
                         None => break,
                     }
                 }
             };
             pivots += 1;
+            self.repairs += usize::from(self.exact);
             if pivots > limit {
                 return Err(TransportError::NotConverged { limit });
             }
@@ -229,7 +237,9 @@ impl<'a> Simplex<'a> {
     /// Cost of arc `e`, computed from the points.
     fn cost(&self, e: usize) -> f64 {
         let nm = self.n * self.m;
-        if e < nm {
+        if e < nm && !self.exact {
+            self.c32[e] as f64
+        } else if e < nm {
             let (i, j, d) = (e / self.m, e % self.m, self.d);
             angle(&self.a[i * d..(i + 1) * d], &self.b[j * d..(j + 1) * d])
         } else if e - nm < self.n {
@@ -240,7 +250,10 @@ impl<'a> Simplex<'a> {
     }
 
     /// Block search for the entering arc: the most negative reduced cost of the first block
-    /// (from where the last search stopped) that has one below `−TOLERANCE`.
+    /// (from where the last search stopped) that has one below `−TOLERANCE`. Before the exact
+    /// phase the reduced costs are those of the `f32` costs; in it they are exact, computed
+    /// only for the arcs whose `f32` reduced cost is below the best so far plus [`SCREEN`]
+    /// (no other arc can beat it, see `pricing`).
     fn entering(&mut self) -> Option<usize> {
         let (n, m, d) = (self.n, self.m, self.d);
         let total = n * m;
@@ -251,21 +264,23 @@ impl<'a> Simplex<'a> {
         while scanned < total {
             let (i, j0) = (e / m, e % m);
             let len = (m - j0).min(left_in_block).min(total - scanned);
-            let x = &self.a[i * d..(i + 1) * d];
             let pi_i = self.pi[i];
-            let pi_t = &self.pi[n + j0..n + j0 + len];
-            let points = self.b[j0 * d..(j0 + len) * d].chunks_exact(d);
-            for (k, (y, &pj)) in points.zip(pi_t).enumerate() {
-                // r < min needs c_ij < t; the chord bounds the angle below (|x − y| ≤ θ),
-                // so the angle is only computed where |x − y|² = 2 − 2·x·y allows it.
-                let t = pj - pi_i + min;
-                if t <= 0.0 || 2.0 - 2.0 * dot(x, y) > t * t * (1.0 + CHORD_MARGIN) + CHORD_MARGIN {
-                    continue;
+            let pj = &self.pi[n + j0..n + j0 + len];
+            let c = &self.c32[e..e + len];
+            if !self.exact {
+                if let Some((r, k)) = run_below(c, pj, pi_i, min) {
+                    (min, best) = (r, e + k);
                 }
-                let r = angle(x, y) + pi_i - pj;
-                if r < min {
-                    min = r;
-                    best = e + k;
+            } else if run_below(c, pj, pi_i, min + SCREEN).is_some() {
+                let x = &self.a[i * d..(i + 1) * d];
+                for (k, (&c, &p)) in c.iter().zip(pj).enumerate() {
+                    if (c as f64 + pi_i) - p < min + SCREEN {
+                        let j = j0 + k;
+                        let r = angle(x, &self.b[j * d..(j + 1) * d]) + pi_i - p;
+                        if r < min {
+                            (min, best) = (r, e + k);
+                        }
+                    }
                 }
             }
             scanned += len;
@@ -417,5 +432,60 @@ impl<'a> Simplex<'a> {
             self.prev_sibling[first] = u;
         }
         self.first_child[parent] = u;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::rng::splitmix64;
+    use crate::core::transport::{emd, CostMatrix};
+    use nalgebra::DMatrix;
+
+    fn noise(k: u64) -> f64 {
+        (splitmix64(k) >> 11) as f64 / (1_u64 << 53) as f64 - 0.5
+    }
+
+    /// `count` unit vectors within about `spread` of `centre`, moved off it only along the
+    /// coordinates from the third on, one after the other.
+    fn near(centre: &[f64], spread: f64, count: usize, seed: u64) -> Vec<f64> {
+        let d = centre.len();
+        (0..count)
+            .flat_map(|i| {
+                let mut p: Vec<f64> = (0..d)
+                    .map(|k| {
+                        let moved = if k >= 2 { spread } else { 0.0 };
+                        centre[k] + moved * noise(seed << 32 | (i * d + k) as u64)
+                    })
+                    .collect();
+                let norm = p.iter().map(|x| x * x).sum::<f64>().sqrt();
+                p.iter_mut().for_each(|x| *x /= norm);
+                p
+            })
+            .collect()
+    }
+
+    #[test]
+    fn costs_tied_below_the_f32_rounding_are_repaired_to_the_exact_optimum() {
+        // Sources near e1, targets near a point 2 rad away, both moved by about 1e-4 out of
+        // the plane of the two: every cost is 2 + O(1e-8), below the f32 rounding (2.4e-7
+        // at 2), so the rounded costs tie every plan, while the exact ones differ at second
+        // order, `x·y` of the moves (not as `u_i + v_j`, which would tie every plan too).
+        let (d, n, m) = (4, 30, 40);
+        let a = near(&[1.0, 0.0, 0.0, 0.0], 1e-4, n, 1);
+        let b = near(&[2.0_f64.cos(), 2.0_f64.sin(), 0.0, 0.0], 1e-4, m, 2);
+        // Uniform weights: S = lcm(30, 40) = 120.
+        let mut simplex = Simplex::new(d, &a, &[4; 30], &b, &[3; 40], 120);
+        let value = simplex.solve(1_000_000, &mut |_| {}).unwrap();
+        let rounded: std::collections::BTreeSet<u32> =
+            simplex.c32.iter().map(|c| c.to_bits()).collect();
+        assert!(rounded.len() <= 2, "{} distinct f32 costs", rounded.len());
+        let cost = CostMatrix::geodesic(
+            &DMatrix::from_column_slice(d, n, &a),
+            &DMatrix::from_column_slice(d, m, &b),
+        );
+        let dense = emd(&cost, &[1.0 / n as f64; 30], &[1.0 / m as f64; 40]).unwrap();
+        assert!((value - dense).abs() < 1e-13, "{value} vs {dense}");
+        assert!(simplex.repairs > 0, "the f32 optimum was already exact");
     }
 }

@@ -6,7 +6,7 @@ use thiserror::Error;
 use crate::core::belief::{Likelihood, Rejuvenation};
 use crate::core::error::ModelError;
 use crate::core::query::QuerySettings;
-use crate::core::reduction::{emd_memory, EmdPoints};
+use crate::core::reduction::{dense_emd_memory, emd_memory, EmdPoints};
 use crate::core::response::ResponseModel;
 use crate::core::rng::SeedPath;
 use crate::core::statement::StatementSettings;
@@ -322,7 +322,7 @@ impl SessionConfig {
         let beliefs = (self.seats.len() as u64 + 1)
             .saturating_mul(self.particles as u64)
             .saturating_mul(8 * (self.d as u64 + 1));
-        let emd = emd_memory(self.emd_points, self.particles, self.d).max(emd_memory(
+        let emd = emd_memory(self.emd_points, self.particles, self.d).max(dense_emd_memory(
             self.statement.scoring_points,
             self.particles,
             self.d,
