@@ -5,6 +5,7 @@ use std::fs;
 use std::path::Path;
 
 use assert_cmd::Command;
+use predicates::prelude::PredicateBooleanExt;
 use predicates::str::contains;
 
 const TINY: [&str; 10] = [
@@ -293,4 +294,31 @@ fn the_tom2_candidate_set_changes_only_the_tom2_runs() {
         .assert()
         .code(2)
         .stderr(contains("ToM-2 candidates raw"));
+}
+
+/// `--emd-points full` at the paper's size: before any run, the time its exact EMDs will
+/// take (the shard here holds none of the five runs, so nothing is solved); not with
+/// `--quiet`, and not when each EMD is expected to take under a second.
+#[test]
+fn a_full_emd_plan_states_its_estimate_before_it_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |extra: &[&str], out: &str| {
+        tomteach()
+            .args(["sim", "fig2a", "--trials", "1", "--emd-points", "full"])
+            .args(["--jobs", "2", "--shard", "7/7"])
+            .args(extra)
+            .arg("--out")
+            .arg(dir.path().join(out))
+            .assert()
+            .success()
+    };
+    run(&[], "paper")
+        .stderr(contains(
+            "fig2a: --emd-points full: each exact EMD of up to 5000 × 5000 particles takes about ",
+        ))
+        .stderr(contains(" a run (40 rounds + 1), about "))
+        .stderr(contains(" for the plan's 5 runs, 2 at once"));
+    run(&["--quiet"], "quiet").stderr("");
+    run(&["--particles", "400", "--dims", "4"], "small")
+        .stderr(contains("--emd-points full").not());
 }

@@ -237,6 +237,11 @@ pub fn run_sim(args: &SimArgs) -> Result<Exit, Failure> {
     let jobs = args.jobs.unwrap_or_else(default_jobs);
     for plan in &plans {
         check_plan_memory(plan, jobs)?;
+        if !args.quiet {
+            if let Some(line) = full_emd_estimate(plan, jobs) {
+                eprintln!("tomteach: {line}");
+            }
+        }
     }
     let interrupt = interrupt_flag();
     for plan in &plans {
@@ -320,6 +325,43 @@ fn run_fig3(args: &SimArgs) -> Result<Exit, Failure> {
         );
     }
     Ok(Exit::Success)
+}
+
+/// With `--emd-points full`, what the exact EMDs of a plan will take when one is expected to
+/// take over a second: every round of a run measures one model against the learner, whole
+/// (the floor of a full belief is 0 without a solve), so a run solves `rounds + 1` of them.
+/// The runs' bar (on a terminal) then shows the progress and its ETA.
+fn full_emd_estimate(plan: &Plan, jobs: usize) -> Option<String> {
+    if plan.settings.emd_points != EmdPoints::Full {
+        return None;
+    }
+    let particles = plan.runs.iter().map(|r| r.particles).max()?;
+    let each = crate::core::reduction::full_emd_seconds(particles, particles);
+    if each <= 1.0 {
+        return None;
+    }
+    let per_run = each * (plan.settings.rounds + 1) as f64;
+    let at_once = jobs.clamp(1, plan.runs.len());
+    let total = per_run * plan.runs.len() as f64 / at_once as f64;
+    Some(format!(
+        "{}: --emd-points full: each exact EMD of up to {particles} × {particles} particles takes about {each:.0} s, {} a run ({} rounds + 1), about {} for the plan's {} runs, {at_once} at once",
+        plan.experiment,
+        duration(per_run),
+        plan.settings.rounds,
+        duration(total),
+        plan.runs.len()
+    ))
+}
+
+/// Seconds as `42 s`, `7 min` or `3.5 h`.
+fn duration(seconds: f64) -> String {
+    if seconds < 120.0 {
+        format!("{seconds:.0} s")
+    } else if seconds < 7200.0 {
+        format!("{:.0} min", seconds / 60.0)
+    } else {
+        format!("{:.1} h", seconds / 3600.0)
+    }
 }
 
 /// Refuses a plan whose largest run, times the runs going at once, needs more memory than

@@ -74,6 +74,19 @@ pub fn dense_emd_memory(points: EmdPoints, particles: usize, d: usize) -> u64 {
     matrix.saturating_add(points_and_workspace)
 }
 
+/// Seconds per `n·m·(n + m)` of a full-belief EMD ([`full_model_error`]), measured on a
+/// 2-core machine: 3.4 s for 5,000 × 3,522 particles at d = 20.
+const FULL_EMD_SECONDS: f64 = 2.3e-11;
+
+/// About how many seconds [`full_model_error`] takes between beliefs of `n` and `m`
+/// positive-weight particles (in the paper's d = 20; for the estimates shown before a
+/// solve). The pivots grow with `n + m` and each prices `√(n·m)` arcs and re-hangs a
+/// subtree, so `n·m·(n + m)` over-counts large problems a little: the estimate errs long.
+pub fn full_emd_seconds(n: usize, m: usize) -> f64 {
+    let (n, m) = (n as f64, m as f64);
+    FULL_EMD_SECONDS * n * m * (n + m)
+}
+
 /// A weighted point set standing in for a belief.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Reduced {

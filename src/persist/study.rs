@@ -27,7 +27,7 @@ use std::time::Instant;
 use indicatif::{ProgressBar, ProgressDrawTarget};
 
 use crate::core::belief::Belief;
-use crate::core::reduction::{full_model_error, model_error, EmdPoints};
+use crate::core::reduction::{full_emd_seconds, full_model_error, model_error, EmdPoints};
 use crate::core::transport::TransportSolver;
 use crate::sim::session::{fold_reported_emd, Event, Recipient, RoundMetrics, SeatKind, Session};
 
@@ -77,10 +77,6 @@ pub struct Summary {
     pub seats: Vec<SeatSummary>,
 }
 
-/// Seconds per `n·m·(n + m)` of a full-belief EMD, measured on a 2-core machine (21 s for
-/// 5,000 × 5,000 particles at d = 20): the estimate shown before a solve.
-const FULL_EMD_SECONDS: f64 = 8.4e-11;
-
 /// The full-belief EMD of one seat, with progress on stderr when it is expected to take over
 /// a second: a spinner with the pivots, the mass still unplaced and the estimate when stderr
 /// is a terminal, a line before and after otherwise.
@@ -89,9 +85,9 @@ fn full_with_progress(
     model: &Belief,
     learner: &Belief,
 ) -> Result<f64, crate::core::error::ModelError> {
-    let live = |b: &Belief| b.weights().iter().filter(|&&w| w > 0.0).count() as f64;
+    let live = |b: &Belief| b.weights().iter().filter(|&&w| w > 0.0).count();
     let (n, m) = (live(model), live(learner));
-    let estimate = FULL_EMD_SECONDS * n * m * (n + m);
+    let estimate = full_emd_seconds(n, m);
     if estimate <= 1.0 {
         return full_model_error(model, learner, &mut |_| {});
     }
