@@ -24,7 +24,10 @@
 //!   `−`[`TOLERANCE`] enters. The flow is pushed around the cycle it closes in the tree; the
 //!   leaving arc is the last blocking one in Cunningham's orientation (which keeps the tree
 //!   strongly feasible and prevents cycling), the tree is re-hung and the potentials of the
-//!   cut-off subtree shifted by `∓r_ij`.
+//!   cut-off subtree shifted by `∓r_ij` — or, when that subtree is the larger part, those
+//!   of the rest by `±r_ij` (only differences of potentials enter a reduced cost). The
+//!   tree keeps each node's subtree size, which finds the cycle's join (an ancestor's
+//!   subtree is larger) and which side is smaller.
 //! - Two phases. First every cost, in the tree's potentials as in the pricing, is the `f32`
 //!   one `c32_ij`: the simplex runs to the optimum of the problem with the rounded costs
 //!   (`|c32_ij − c_ij| < 1.2e-7`). Then the *exact phase*: the potentials are recomputed
@@ -49,8 +52,9 @@
 //!
 //! Building the `f32` costs is one matrix product and `n·m` arc cosines. Each pivot prices
 //! at least one block (`√(n·m)` loads), walks the cycle (the tree depth) and re-hangs a
-//! subtree (its size). The number of pivots is not polynomially bounded in theory; in
-//! practice it is a small multiple of `n + m` (about 15 for two 5000-particle beliefs).
+//! subtree, shifting the potentials of the smaller of its two sides. The number of pivots
+//! is not polynomially bounded in theory; in practice it is a small multiple of `n + m`
+//! (about 15 for two 5000-particle beliefs).
 
 use super::cost::angle;
 use super::error::TransportError;
@@ -102,7 +106,10 @@ pub(super) struct Simplex<'a> {
     up: Vec<bool>,
     /// Flow on the tree arc of each node.
     flow: Vec<i64>,
-    depth: Vec<usize>,
+    /// Nodes in the subtree of each node (itself included).
+    size: Vec<usize>,
+    /// The path re-hung by a pivot (a buffer).
+    path: Vec<usize>,
     pi: Vec<f64>,
     first_child: Vec<usize>,
     next_sibling: Vec<usize>,
@@ -142,7 +149,8 @@ impl<'a> Simplex<'a> {
             pred: (0..nodes).map(|u| n * m + u).collect(),
             up: (0..nodes).map(|u| u < n).collect(),
             flow: supply.iter().chain(demand).copied().chain([0]).collect(),
-            depth: vec![1; nodes],
+            size: vec![1; nodes],
+            path: Vec::new(),
             pi: (0..nodes)
                 .map(|u| {
                     if u < n || u == root {
@@ -161,7 +169,7 @@ impl<'a> Simplex<'a> {
             artificial_mass: 2 * total as i64,
         };
         s.parent[root] = NONE;
-        s.depth[root] = 0;
+        s.size[root] = nodes;
         for u in 0..root {
             s.attach(u, root);
         }
@@ -309,13 +317,12 @@ impl<'a> Simplex<'a> {
             self.refresh();
             return Ok(());
         }
+        // The join: a node's ancestors have larger subtrees, so the smaller side is not it.
         let (mut x, mut y) = (s, t);
         while x != y {
-            let (dx, dy) = (self.depth[x], self.depth[y]);
-            if dx >= dy {
+            if self.size[x] < self.size[y] {
                 x = self.parent[x];
-            }
-            if dy >= dx {
+            } else {
                 y = self.parent[y];
             }
         }
@@ -362,11 +369,41 @@ impl<'a> Simplex<'a> {
         let (u_in, v_in) = if source_side { (s, t) } else { (t, s) };
         let r = self.cost(e) + self.pi[s] - self.pi[t];
         let shift = if u_in == s { -r } else { r };
-        // Reverse the path u_in … out: each node takes the arc (and flow) of its old child.
-        let (mut arc, mut flow, mut up, mut parent) = (e, delta, u_in == s, v_in);
+        // Subtree sizes: the cut-off subtree (of `out`, `moved` nodes) leaves the path from
+        // `out`'s parent to the join and joins the one from `v_in` to the join.
+        let moved = self.size[out];
+        let mut u = self.parent[out];
+        while u != join {
+            self.size[u] -= moved;
+            u = self.parent[u];
+        }
+        let mut u = v_in;
+        while u != join {
+            self.size[u] += moved;
+            u = self.parent[u];
+        }
+        // Along the reversed path w_0 = u_in … w_k = out each node loses the subtree of the
+        // one before it and gains that of the one after it (its new child).
+        self.path.clear();
         let mut w = u_in;
         loop {
-            let old_parent = self.parent[w];
+            self.path.push(w);
+            if w == out {
+                break;
+            }
+            w = self.parent[w];
+        }
+        let mut below = 0;
+        for k in (1..self.path.len()).rev() {
+            let (w, before) = (self.path[k], self.path[k - 1]);
+            below += self.size[w] - self.size[before];
+            self.size[w] = below;
+        }
+        self.size[u_in] = moved;
+        // Reverse the path u_in … out: each node takes the arc (and flow) of its old child.
+        let (mut arc, mut flow, mut up, mut parent) = (e, delta, u_in == s, v_in);
+        for k in 0..self.path.len() {
+            let w = self.path[k];
             let (old_arc, old_flow, old_up) = (self.pred[w], self.flow[w], self.up[w]);
             self.detach(w);
             self.parent[w] = parent;
@@ -374,20 +411,23 @@ impl<'a> Simplex<'a> {
             self.flow[w] = flow;
             self.up[w] = up;
             self.attach(w, parent);
-            if w == out {
-                break;
-            }
             (arc, flow, up, parent) = (old_arc, old_flow, !old_up, w);
-            w = old_parent;
         }
-        // Depths and potentials of the re-hung subtree.
-        self.stack.push(u_in);
+        // Potentials: only differences matter, so shift the smaller side, the re-hung
+        // subtree by `shift` or the rest of the tree by `−shift`.
+        let (start, skip, shift) = if 2 * moved <= self.size[self.root] {
+            (u_in, NONE, shift)
+        } else {
+            (self.root, u_in, -shift)
+        };
+        self.stack.push(start);
         while let Some(u) = self.stack.pop() {
-            self.depth[u] = self.depth[self.parent[u]] + 1;
             self.pi[u] += shift;
             let mut c = self.first_child[u];
             while c != NONE {
-                self.stack.push(c);
+                if c != skip {
+                    self.stack.push(c);
+                }
                 c = self.next_sibling[c];
             }
         }
