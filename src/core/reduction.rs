@@ -75,7 +75,7 @@ pub fn dense_emd_memory(points: EmdPoints, particles: usize, d: usize) -> u64 {
 }
 
 /// Seconds per `n·m·(n + m)` of a full-belief EMD ([`full_model_error`]), measured on a
-/// 2-core machine: 3.4 s for 5,000 × 3,522 particles at d = 20.
+/// shared 2-core machine: 2.1–3.4 s for 5,000 × 3,522 particles at d = 20 (the upper end).
 const FULL_EMD_SECONDS: f64 = 2.3e-11;
 
 /// About how many seconds [`full_model_error`] takes between beliefs of `n` and `m`
