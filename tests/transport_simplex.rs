@@ -1,7 +1,8 @@
-//! Tests of the network simplex with on-the-fly geodesic costs
-//! (`tomteach::core::transport::emd_geodesic`, used for the full-belief EMD): its values
-//! against the dense network solver and the independent `lsap` assignment solver, on small
-//! and medium problems, clustered and spread-out points, uniform and skewed weights.
+//! Tests of the network simplex for whole beliefs (`tomteach::core::transport::emd_geodesic`,
+//! used for the full-belief EMD: `f32` pricing, then an exact phase): its values against the
+//! dense network solver and the independent `lsap` assignment solver, on small and medium
+//! problems, clustered and spread-out points, uniform and skewed weights, and costs tied
+//! below their `f32` rounding.
 
 mod sampling;
 

@@ -137,9 +137,9 @@ pub fn model_error(
 }
 
 /// `D(model ‖ learner)` between the full weighted beliefs (their positive-weight particles):
-/// the exact EMD by the network simplex with geodesic costs computed on the fly
-/// ([`emd_geodesic`]), so no `N × N` cost matrix is built; `progress` is called every
-/// thousand pivots.
+/// the exact EMD by the network simplex ([`emd_geodesic`]: pivots chosen from `f32` costs,
+/// an `N × N` matrix of 4 bytes an entry, then an exact phase on `f64` costs, so no `f64`
+/// matrix is built); `progress` is called every thousand pivots.
 pub fn full_model_error(
     model: &Belief,
     learner: &Belief,

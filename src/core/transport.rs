@@ -222,9 +222,11 @@ pub fn emd(cost: &CostMatrix, wa: &[f64], wb: &[f64]) -> Result<f64, TransportEr
 }
 
 /// The exact EMD between the weighted unit vectors `a` (`d × n`, one point per column, weights
-/// `wa`) and `b` (`d × m`, weights `wb`) under the geodesic cost, by the network simplex with
-/// costs computed on the fly (`transport/simplex.rs`): no `n × m` cost matrix, so it scales to
-/// full beliefs of thousands of particles. The weights are checked as [`TransportSolver::emd`]
+/// `wa`) and `b` (`d × m`, weights `wb`) under the geodesic cost, by the network simplex of
+/// `transport/simplex.rs`: it chooses its pivots from the costs rounded to `f32` (an `n × m`
+/// matrix of 4 bytes an entry, [`emd_geodesic_memory`]), then finishes on exact `f64` costs
+/// computed on the fly, so it scales to full beliefs of thousands of particles and stays
+/// exact. The weights are checked as [`TransportSolver::emd`]
 /// checks them; the value is optimal to within 1e-12 and agrees with
 /// `emd(&CostMatrix::geodesic(a, b), wa, wb)` to about that. `progress` is called every
 /// thousand pivots. Exceeding `1000·(n + m) + 100 000` pivots is
