@@ -71,6 +71,7 @@ mod cost;
 mod dual;
 mod error;
 mod network;
+mod pricing;
 mod simplex;
 mod supplies;
 
@@ -221,9 +222,11 @@ pub fn emd(cost: &CostMatrix, wa: &[f64], wb: &[f64]) -> Result<f64, TransportEr
 }
 
 /// The exact EMD between the weighted unit vectors `a` (`d × n`, one point per column, weights
-/// `wa`) and `b` (`d × m`, weights `wb`) under the geodesic cost, by the network simplex with
-/// costs computed on the fly (`transport/simplex.rs`): no `n × m` cost matrix, so it scales to
-/// full beliefs of thousands of particles. The weights are checked as [`TransportSolver::emd`]
+/// `wa`) and `b` (`d × m`, weights `wb`) under the geodesic cost, by the network simplex of
+/// `transport/simplex.rs`: it chooses its pivots from the costs rounded to `f32` (an `n × m`
+/// matrix of 4 bytes an entry, [`emd_geodesic_memory`]), then finishes on exact `f64` costs
+/// computed on the fly, so it scales to full beliefs of thousands of particles and stays
+/// exact. The weights are checked as [`TransportSolver::emd`]
 /// checks them; the value is optimal to within 1e-12 and agrees with
 /// `emd(&CostMatrix::geodesic(a, b), wa, wb)` to about that. `progress` is called every
 /// thousand pivots. Exceeding `1000·(n + m) + 100 000` pivots is
@@ -288,6 +291,17 @@ pub fn emd_geodesic(
     integer_supplies(&cols, wb, target_total, target_uniform, total, &mut demand);
     let limit = 1000 * (n + m) + 100_000;
     simplex::Simplex::new(d, &pa, &supply, &pb, &demand, total).solve(limit, progress)
+}
+
+/// About how many bytes [`emd_geodesic`] allocates for `n` sources and `m` targets (of
+/// positive weight) in `d` dimensions: the `f32` costs its pricing reads (`4·n·m`, 100 MB
+/// for 5000 × 5000; see `transport/simplex.rs`) and the block of `f64` costs they are built
+/// from, a copy of the points, and the tree: `O((n + m)·d)` besides the costs.
+pub fn emd_geodesic_memory(n: usize, m: usize, d: usize) -> u64 {
+    let nodes = (n as u64).saturating_add(m as u64).saturating_add(1);
+    // The points (8·d a node), supplies and indices (16), the tree's nine arrays and stack.
+    let per_node = 8 * d as u64 + 16 + 8 * 9;
+    pricing::f32_costs_memory(n, m, d).saturating_add(nodes.saturating_mul(per_node))
 }
 
 /// Checks length and entries of one side's weights and returns their total.
