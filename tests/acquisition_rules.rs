@@ -5,7 +5,7 @@
 
 use nalgebra::DVector;
 use tomteach::core::acquisition::{select, AcquisitionRule};
-use tomteach::core::belief::{Belief, Constraint, Rejuvenation};
+use tomteach::core::belief::{Belief, Constraint, Proposals, Rejuvenation};
 use tomteach::core::query::{select_teacher, QuerySettings};
 use tomteach::core::response::ResponseModel;
 use tomteach::core::rng::{SeedPath, TeachRng};
@@ -16,6 +16,7 @@ const PURE: Rejuvenation = Rejuvenation {
     sweeps: 0,
     regeneration_sweeps: 25,
     target_acceptance: 0.3,
+    proposals: Proposals::Blocked,
 };
 
 fn path(d: usize, n: usize, trial: u64, stream: &str) -> SeedPath<'_> {

@@ -314,6 +314,9 @@ fn emd_texts(values: impl IntoIterator<Item = Option<f64>>) -> Vec<String> {
 fn study_mode_keeps_each_teachers_turns_private() {
     let mut setup = console_setup("human:Ana,human:Ben,sim,sim", Condition::Tom2, 12);
     setup.options.mode = Mode::Study;
+    // A seed on which no number Ben may see (the learner's alignment, say) happens to print
+    // like another seat's model error, so any match below is a leak.
+    setup.config.seed = 1;
     let (mut app, mut w) = start(setup).unwrap();
     assert_eq!(app.screen, Screen::Handoff { seat: 0 });
     key(&mut app, &mut w, "Enter");

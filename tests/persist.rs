@@ -168,7 +168,23 @@ fn rewriting_the_sample_save_keeps_every_field_and_adds_only_the_newer_defaults(
     // The settings added to format version 1 after the sample was written, at their defaults.
     original["settings"]["statement"]["candidate_set"] = "tilted".into();
     original["settings"]["human_rationality"] = DEFAULT_HUMAN_RATIONALITY.into();
+    // Every rejuvenation setting (the session's and each belief's) names the proposals the
+    // sample was played with.
+    mark_sequential_proposals(&mut original);
     assert_eq!(rewritten, original);
+}
+
+fn mark_sequential_proposals(value: &mut serde_json::Value) {
+    match value {
+        serde_json::Value::Object(map) => {
+            if let Some(serde_json::Value::Object(r)) = map.get_mut("rejuvenation") {
+                r.insert("proposals".into(), "sequential".into());
+            }
+            map.values_mut().for_each(mark_sequential_proposals);
+        }
+        serde_json::Value::Array(items) => items.iter_mut().for_each(mark_sequential_proposals),
+        _ => {}
+    }
 }
 
 fn saves_dir() -> PathBuf {

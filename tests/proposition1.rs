@@ -8,7 +8,7 @@
 //!   against `d` is ½.
 
 use nalgebra::DVector;
-use tomteach::core::belief::{Belief, Constraint, Rejuvenation};
+use tomteach::core::belief::{Belief, Constraint, Proposals, Rejuvenation};
 use tomteach::core::query::{
     select_evr, select_teacher, teacher_candidates, Origin, QuerySettings,
 };
@@ -20,6 +20,7 @@ const PURE: Rejuvenation = Rejuvenation {
     sweeps: 0,
     regeneration_sweeps: 25,
     target_acceptance: 0.3,
+    proposals: Proposals::Blocked,
 };
 
 fn rng(d: usize, n: usize, trial: u64, stream: &str) -> TeachRng {

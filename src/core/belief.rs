@@ -33,9 +33,11 @@ use serde::{Deserialize, Serialize};
 
 use super::cone::{feasibility, Feasibility};
 use super::error::ModelError;
+use super::metropolis::{sequential_sweeps, sweep, LogTarget, Moves};
+pub use super::rejuvenation::{Proposals, Rejuvenation};
 use super::response::{log_sigmoid, log_tie};
 use super::rng::{label_hash, mix, rng_from_seed, TeachRng};
-use super::sphere::{normalize, tangent_step, uniform_cloud};
+use super::sphere::{normalize, uniform_cloud};
 
 /// The response model behind one constraint.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -124,50 +126,6 @@ impl Constraint {
             direction: -&self.direction,
             likelihood: self.likelihood,
         }
-    }
-}
-
-/// How a belief keeps its particles healthy. These are settings, not constants.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Rejuvenation {
-    /// Resample when the effective sample size falls below this share of `N` (0 disables).
-    pub resample_below: f64,
-    /// Metropolis sweeps over all particles after each resampling.
-    pub sweeps: usize,
-    /// Sweeps used to regrow particles from a single interior point.
-    pub regeneration_sweeps: usize,
-    /// Acceptance rate the step size is adapted toward.
-    pub target_acceptance: f64,
-}
-
-impl Default for Rejuvenation {
-    fn default() -> Self {
-        Rejuvenation {
-            resample_below: 0.5,
-            sweeps: 3,
-            regeneration_sweeps: 25,
-            target_acceptance: 0.3,
-        }
-    }
-}
-
-impl Rejuvenation {
-    pub fn validate(&self) -> Result<(), ModelError> {
-        if !(0.0..=1.0).contains(&self.resample_below) {
-            return Err(ModelError::Fraction {
-                what: "resampling threshold",
-                range: "[0, 1]",
-                got: self.resample_below,
-            });
-        }
-        if !(self.target_acceptance > 0.0 && self.target_acceptance < 1.0) {
-            return Err(ModelError::Fraction {
-                what: "target acceptance",
-                range: "(0, 1)",
-                got: self.target_acceptance,
-            });
-        }
-        Ok(())
     }
 }
 
@@ -529,7 +487,12 @@ impl Belief {
                 self.weights = vec![1.0 / n as f64; n];
                 self.step = self.step.min(margin);
                 let mut rng = self.rejuvenation_rng("regenerate");
-                self.metropolis(self.rejuvenation.regeneration_sweeps, &mut rng);
+                // Every particle is the centre: one log target for all.
+                let target = self.log_target();
+                let centre = DMatrix::from_column_slice(self.dim(), 1, direction.as_slice());
+                let mut current = vec![target.of_columns(&centre)[0]; n];
+                let sweeps = self.rejuvenation.regeneration_sweeps;
+                self.metropolis(&target, &mut current, sweeps, &mut rng);
                 self.counters.regenerations += 1;
                 Ok(UpdateOutcome::Regenerated)
             }
@@ -541,7 +504,9 @@ impl Belief {
     }
 
     /// Systematic resampling (one uniform offset, `N` evenly spaced positions on the
-    /// cumulative weights) followed by Metropolis sweeps.
+    /// cumulative weights) followed by Metropolis sweeps. Resampling leaves copies of the
+    /// same particle side by side, so the log target is computed once per distinct particle
+    /// and copied.
     fn resample_move(&mut self) {
         let mut rng = self.rejuvenation_rng("resample");
         let n = self.len();
@@ -549,70 +514,85 @@ impl Belief {
         let picks = systematic_indices(&self.weights, n, offset);
         let d = self.dim();
         let src = self.particles.as_slice();
-        let mut data = Vec::with_capacity(n * d);
-        for &i in &picks {
-            data.extend_from_slice(&src[i * d..(i + 1) * d]);
-        }
-        self.particles = DMatrix::from_vec(d, n, data);
+        let mut distinct = picks.clone();
+        distinct.dedup();
+        let sources = gather_columns(src, d, &distinct);
+        self.particles = gather_columns(src, d, &picks);
         self.weights = vec![1.0 / n as f64; n];
-        self.metropolis(self.rejuvenation.sweeps, &mut rng);
+        let target = self.log_target();
+        let distinct_log = target.of_columns(&sources);
+        // `picks` is non-decreasing, so its runs line up with `distinct`.
+        let mut current = Vec::with_capacity(n);
+        let mut at = 0;
+        for (j, &i) in picks.iter().enumerate() {
+            if j > 0 && i != picks[j - 1] {
+                at += 1;
+            }
+            current.push(distinct_log[at]);
+        }
+        self.metropolis(&target, &mut current, self.rejuvenation.sweeps, &mut rng);
         self.counters.resamples += 1;
+    }
+
+    /// The posterior's log density `log Π_j P(c_j | x)` over the constraints absorbed so far
+    /// ([`super::metropolis`]).
+    fn log_target(&self) -> LogTarget<impl Fn(usize, f64) -> f64> {
+        let likelihoods: Vec<Likelihood> = self.constraints.iter().map(|c| c.likelihood).collect();
+        let hard: Vec<bool> = likelihoods.iter().map(|l| *l == Likelihood::Hard).collect();
+        let direction = |k: usize| self.constraints[k].direction.as_slice();
+        LogTarget::new(self.dim(), direction, &hard, move |k, s| {
+            likelihoods[k].log_likelihood(s)
+        })
     }
 
     /// Metropolis moves targeting the posterior `∝ Π_j P(c_j | x)` under the uniform prior:
     /// each particle proposes a tangent step and accepts with probability
-    /// `min(1, Π_j P(c_j|y) / P(c_j|x))` — for hard constraints, only if all still hold.
-    /// After each sweep the step is scaled by `exp(2 (rate − target))`.
-    fn metropolis(&mut self, sweeps: usize, rng: &mut TeachRng) {
+    /// `min(1, Π_j P(c_j|y) / P(c_j|x))` — for hard constraints, only if all still hold
+    /// ([`super::metropolis`]). `current[i]` is the log target of particle `i`. After each
+    /// sweep the step is scaled by `exp(2 (rate − target))`.
+    fn metropolis<F: Fn(usize, f64) -> f64 + Sync>(
+        &mut self,
+        target: &LogTarget<F>,
+        current: &mut [f64],
+        sweeps: usize,
+        rng: &mut TeachRng,
+    ) {
         if self.constraints.is_empty() || sweeps == 0 {
             return;
         }
-        let (d, n) = self.particles.shape();
-        let k = self.constraints.len();
-        let mut normals = DMatrix::zeros(d, k);
-        for (mut col, c) in normals.column_iter_mut().zip(&self.constraints) {
-            col.copy_from(&c.direction);
+        if self.rejuvenation.proposals == Proposals::Sequential {
+            let (d, k) = (self.dim(), self.constraints.len());
+            let directions = DMatrix::from_fn(d, k, |i, j| self.constraints[j].direction[i]);
+            let likelihoods: Vec<Likelihood> =
+                self.constraints.iter().map(|c| c.likelihood).collect();
+            let log_likelihood = |j: usize, s: f64| likelihoods[j].log_likelihood(s);
+            let moves = sequential_sweeps(
+                &mut self.particles,
+                &directions,
+                log_likelihood,
+                self.step,
+                sweeps,
+                self.rejuvenation.target_acceptance,
+                rng,
+            );
+            return self.count(moves);
         }
-        let likelihoods: Vec<Likelihood> = self.constraints.iter().map(|c| c.likelihood).collect();
-        let log_target = |s: &[f64]| -> f64 {
-            let mut total = 0.0;
-            for (s, l) in s.iter().zip(&likelihoods) {
-                total += l.log_likelihood(*s);
-                if total == f64::NEG_INFINITY {
-                    break;
-                }
-            }
-            total
-        };
-        let normals = normals.transpose(); // K × d, so projections are one GEMM
-        let current_s = &normals * &self.particles; // K × N
-        let mut current: Vec<f64> = current_s
-            .column_iter()
-            .map(|c| log_target(c.as_slice()))
-            .collect();
-        let mut proposal = DMatrix::zeros(d, n);
-        for _ in 0..sweeps {
-            let sources = self.particles.as_slice().chunks_exact(d);
-            for (x, out) in sources.zip(proposal.as_mut_slice().chunks_exact_mut(d)) {
-                tangent_step(x, self.step, rng, out);
-            }
-            let s = &normals * &proposal;
-            let mut accepted = 0u64;
-            for (i, (col, cur)) in s.column_iter().zip(current.iter_mut()).enumerate() {
-                let lp = log_target(col.as_slice());
-                let u: f64 = rng.random::<f64>();
-                if lp > f64::NEG_INFINITY && u.ln() < lp - *cur {
-                    self.particles.column_mut(i).copy_from(&proposal.column(i));
-                    *cur = lp;
-                    accepted += 1;
-                }
-            }
-            let rate = accepted as f64 / n as f64;
-            self.counters.proposals += n as u64;
-            self.counters.accepted += accepted;
-            let scale = (2.0 * (rate - self.rejuvenation.target_acceptance)).exp();
-            self.step = (self.step * scale).clamp(1e-6, std::f64::consts::PI);
-        }
+        let moves = sweep(
+            &mut self.particles,
+            current,
+            target,
+            self.step,
+            sweeps,
+            self.rejuvenation.target_acceptance,
+            rng,
+        );
+        self.count(moves);
+    }
+
+    fn count(&mut self, moves: Moves) {
+        self.step = moves.step;
+        self.counters.proposals += moves.proposals;
+        self.counters.accepted += moves.accepted;
     }
 
     fn normalise_weights(&mut self) -> Result<(), ModelError> {
@@ -648,6 +628,22 @@ pub fn systematic_indices(weights: &[f64], n: usize, offset: f64) -> Vec<usize> 
         picks.push(i);
     }
     picks
+}
+
+/// The columns `picks` of the column-major `d × ·` matrix `src`, as a `d × picks.len()`
+/// matrix (copied four numbers at a time: a copy of one short column through `memcpy` costs
+/// more than the copy).
+fn gather_columns(src: &[f64], d: usize, picks: &[usize]) -> DMatrix<f64> {
+    let mut out = DMatrix::zeros(d, picks.len());
+    for (col, &i) in out.as_mut_slice().chunks_exact_mut(d).zip(picks) {
+        let from = &src[i * d..(i + 1) * d];
+        let (head, tail) = col.split_at_mut(d - d % 4);
+        for (o, s) in head.chunks_exact_mut(4).zip(from.chunks_exact(4)) {
+            o.copy_from_slice(s);
+        }
+        tail.copy_from_slice(&from[d - d % 4..]);
+    }
+    out
 }
 
 /// Adds each particle's weight `w_i` to `below[c]` where its projection `s_ci` on direction

@@ -56,25 +56,38 @@ pub fn geodesic(x: &[f64], y: &[f64]) -> f64 {
     2.0 * diff.sqrt().atan2(sum.sqrt())
 }
 
-/// One random-walk step on the sphere: a Gaussian step of scale `sigma` in the tangent
-/// space at `x` (the ambient Gaussian with its radial part removed), then renormalised
-/// back onto the sphere. The proposal is symmetric, so Metropolis needs no Hastings factor.
-pub fn tangent_step<R: Rng + ?Sized>(x: &[f64], sigma: f64, rng: &mut R, out: &mut [f64]) {
-    let mut radial = 0.0;
-    for (o, xi) in out.iter_mut().zip(x) {
-        let g: f64 = StandardNormal.sample(rng);
-        *o = g;
-        radial += g * xi;
+/// One random-walk step on the sphere, before it is renormalised: a Gaussian step of scale
+/// `sigma` in the tangent space at the unit vector `x` (the ambient Gaussian
+/// `g ~ N(0, I_d)`, given, with its radial part `(g·x) x` removed), `x + σ (g − (g·x) x)`.
+/// The step is `y = (x + σ (g − (g·x) x)) / |x + σ (g − (g·x) x)|`; its density depends only
+/// on the angle between `x` and `y`, so the proposal is symmetric and Metropolis needs no
+/// Hastings factor.
+#[inline]
+pub fn tangent_direction(x: &[f64], sigma: f64, g: &[f64], out: &mut [f64]) {
+    let radial = dot(g, x);
+    for ((o, &xi), &gi) in out.iter_mut().zip(x).zip(g) {
+        *o = xi + sigma * (gi - radial * xi);
     }
-    let mut norm2 = 0.0;
-    for (o, xi) in out.iter_mut().zip(x) {
-        *o = xi + sigma * (*o - radial * xi);
-        norm2 += *o * *o;
+}
+
+/// `a·b` with four running sums (lanes), so it vectorises instead of waiting on one chain of
+/// additions.
+#[inline]
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let rest: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(p, q)| p * q)
+        .sum();
+    let mut lanes = [0.0; 4];
+    for (p, q) in ca.zip(cb) {
+        for l in 0..4 {
+            lanes[l] += p[l] * q[l];
+        }
     }
-    let inv = 1.0 / norm2.sqrt();
-    for o in out.iter_mut() {
-        *o *= inv;
-    }
+    (lanes[0] + lanes[1]) + (lanes[2] + lanes[3]) + rest
 }
 
 #[cfg(test)]
@@ -105,20 +118,29 @@ mod tests {
     }
 
     #[test]
-    fn tangent_steps_stay_on_the_sphere_and_scale_with_sigma() {
+    fn tangent_steps_are_tangent_and_scale_with_sigma() {
         let mut rng = rng_from_seed(2);
         let x = uniform_point(10, &mut rng);
         let mut out = vec![0.0; 10];
         let mut small = 0.0;
         let mut large = 0.0;
+        let step = |sigma: f64, out: &mut Vec<f64>, rng: &mut crate::core::rng::TeachRng| {
+            let g = gaussian_vector(10, rng);
+            tangent_direction(x.as_slice(), sigma, g.as_slice(), out);
+            // The step off x is orthogonal to x, so x·(x + σ t) = 1.
+            assert!((dot(x.as_slice(), out) - 1.0).abs() < 1e-12);
+            let y = normalize(DVector::from_column_slice(out)).unwrap();
+            geodesic(x.as_slice(), y.as_slice())
+        };
         for _ in 0..200 {
-            tangent_step(x.as_slice(), 0.01, &mut rng, &mut out);
-            assert!((out.iter().map(|v| v * v).sum::<f64>() - 1.0).abs() < 1e-12);
-            small += geodesic(x.as_slice(), &out);
-            tangent_step(x.as_slice(), 0.1, &mut rng, &mut out);
-            large += geodesic(x.as_slice(), &out);
+            small += step(0.01, &mut out, &mut rng);
+            large += step(0.1, &mut out, &mut rng);
         }
         assert!(large > 5.0 * small);
+        let a: Vec<f64> = (0..23).map(|i| (i as f64).sin()).collect();
+        let b: Vec<f64> = (0..23).map(|i| (i as f64).cos()).collect();
+        let naive: f64 = a.iter().zip(&b).map(|(p, q)| p * q).sum();
+        assert!((dot(&a, &b) - naive).abs() < 1e-14);
     }
 }
 

@@ -15,13 +15,14 @@
 use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::condition::Condition;
 use super::experiment::{Experiment, Plan, PlanSettings, RoundRow, Run};
 use super::report::{
     read_rows, rows_csv, summarise, summary_csv, write_atomic, Manifest, Protocol, ReportError,
@@ -198,11 +199,14 @@ pub fn run_plan(
         .filter(|(i, _)| options.shard.is_none_or(|s| s.contains(*i)))
         .map(|(_, r)| *r)
         .collect();
-    let todo: Vec<Run> = mine
+    let mut todo: Vec<Run> = mine
         .iter()
         .filter(|r| !run_path(dir, r).exists())
         .copied()
         .collect();
+    // Longest first (a stable sort: equal estimates keep the plan's order), so that the
+    // last runs to start are short ones and no worker is left alone with a long one.
+    todo.sort_by(|a, b| estimated_cost(b, plan).total_cmp(&estimated_cost(a, plan)));
     options.progress.start(mine.len(), mine.len() - todo.len());
 
     let pool = rayon::ThreadPoolBuilder::new()
@@ -212,8 +216,16 @@ pub fn run_plan(
             BatchError::Merge(format!("cannot start {} worker threads: {e}", options.jobs))
         })?;
     let failure: Mutex<Option<BatchError>> = Mutex::new(None);
+    // Each worker takes the next run from one queue (greedy list scheduling: with the runs
+    // longest first, the work left when a worker falls idle is at most one short run).
+    // A worker with no run left helps the others through the parallel parts of a run.
+    let next = AtomicUsize::new(0);
+    let workers = options.jobs.max(1).min(todo.len());
     pool.install(|| {
-        todo.par_iter().for_each(|run| {
+        (0..workers).into_par_iter().for_each(|_| loop {
+            let Some(run) = todo.get(next.fetch_add(1, Ordering::Relaxed)) else {
+                return;
+            };
             if options.interrupt.load(Ordering::Relaxed)
                 || failure.lock().is_ok_and(|f| f.is_some())
             {
@@ -255,6 +267,20 @@ pub fn run_plan(
         interrupted,
         ..outcome
     })
+}
+
+/// A run's relative cost, for scheduling only: its rounds times the work of a round, about
+/// `N d` for the belief updates and a constant for the reduced EMDs, scaled by what the
+/// condition adds (the teachers' models, their statements; measured on the paper's
+/// settings: Uninformed about 1.4 times an EVR round, Mean and ToM-2 about 1.6).
+fn estimated_cost(run: &Run, plan: &Plan) -> f64 {
+    let condition = match (run.condition.teacher_guided(), run.condition.statements()) {
+        (_, Some(_)) => 1.4 + 0.1 * run.budget as f64,
+        (true, None) if run.condition != Condition::Ideal => 1.4,
+        _ => 1.0,
+    };
+    let round = (run.particles * run.d) as f64 + 50_000.0;
+    plan.settings.rounds as f64 * round * condition
 }
 
 /// Reads the run files of `runs` that exist and writes `rounds.csv` and `summary.csv`.
