@@ -365,3 +365,101 @@ fn propose(xs: &[f64], normals: &[f64], sigma: f64, d: usize, out: &mut [f64]) {
         tangent_direction(x, sigma, g, y);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::response::log_sigmoid;
+    use crate::core::sphere::{normalize, uniform_cloud};
+    use nalgebra::DVector;
+
+    /// A hard cut `a·x ≥ 0` and a soft one `σ(3 b·x)` on `S²`.
+    fn directions() -> [DVector<f64>; 2] {
+        let unit = |v: [f64; 3]| normalize(DVector::from_row_slice(&v)).unwrap();
+        [unit([1.0, 0.2, 0.0]), unit([0.0, 1.0, 0.5])]
+    }
+
+    fn log_likelihood(k: usize, s: f64) -> f64 {
+        if k == 0 {
+            if s >= 0.0 {
+                0.0
+            } else {
+                f64::NEG_INFINITY
+            }
+        } else {
+            log_sigmoid(3.0 * s)
+        }
+    }
+
+    /// The posterior mean by importance sampling: 400 000 uniform points weighted by the
+    /// likelihoods.
+    fn posterior_mean() -> DVector<f64> {
+        let [a, b] = directions();
+        let cloud = uniform_cloud(3, 400_000, &mut rng_from_seed(8));
+        let (mut mean, mut total) = (DVector::zeros(3), 0.0);
+        for x in cloud.column_iter() {
+            let w = (log_likelihood(0, a.dot(&x)) + log_likelihood(1, b.dot(&x))).exp();
+            mean += x * w;
+            total += w;
+        }
+        mean / total
+    }
+
+    /// Both samplers, started with every particle at one feasible point, reach the posterior:
+    /// the particles' mean matches the importance-sampled mean within 0.03 per coordinate
+    /// (4000 particles: a standard error near 0.01), every particle keeps the hard cut, and
+    /// the acceptance rate adapts toward its target.
+    #[test]
+    fn the_sweeps_sample_the_posterior() {
+        let [a, b] = directions();
+        let truth = posterior_mean();
+        let n = 4000;
+        let start = normalize(DVector::from_row_slice(&[1.0, 0.0, 0.0])).unwrap();
+        let columns: Vec<DVector<f64>> = vec![start.clone(); n];
+        let by_rows = |k: usize| if k == 0 { a.as_slice() } else { b.as_slice() };
+        for blocked in [true, false] {
+            let mut particles = DMatrix::from_columns(&columns);
+            let mut rng = rng_from_seed(21);
+            let moves = if blocked {
+                let target = LogTarget::new(3, by_rows, &[true, false], log_likelihood);
+                let mut current = target.of_columns(&particles);
+                sweep(
+                    &mut particles,
+                    &mut current,
+                    &target,
+                    0.5,
+                    40,
+                    0.3,
+                    &mut rng,
+                )
+            } else {
+                let directions = DMatrix::from_columns(&[a.clone(), b.clone()]);
+                sequential_sweeps(
+                    &mut particles,
+                    &directions,
+                    log_likelihood,
+                    0.5,
+                    40,
+                    0.3,
+                    &mut rng,
+                )
+            };
+            let mean = particles.column_mean();
+            for i in 0..3 {
+                assert!(
+                    (mean[i] - truth[i]).abs() < 0.03,
+                    "blocked {blocked}: mean {mean} vs posterior {truth}"
+                );
+            }
+            for x in particles.column_iter() {
+                assert!(a.dot(&x) >= 0.0);
+                assert!((x.norm() - 1.0).abs() < 1e-12);
+            }
+            let rate = moves.accepted as f64 / moves.proposals as f64;
+            assert!(
+                rate > 0.15 && rate < 0.6,
+                "blocked {blocked}: acceptance {rate}"
+            );
+        }
+    }
+}
