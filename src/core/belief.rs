@@ -439,8 +439,11 @@ impl Belief {
         if top == f64::NEG_INFINITY {
             return self.regenerate_or_reject(constraint);
         }
+        // `exp(0) = 1` exactly, so the particles at the top (under a hard cut: all that keep
+        // it) need no exponential.
         for (w, l) in self.weights.iter_mut().zip(&log_l) {
-            *w *= (l - top).exp();
+            let z = l - top;
+            *w *= if z == 0.0 { 1.0 } else { z.exp() };
         }
         self.normalise_weights()?;
         self.record(constraint);
