@@ -408,3 +408,36 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(Plan, BatchOutcome), Batch
     write_manifest(out, &manifest)?;
     Ok((plan, outcome))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The scheduling estimate ranks the paper's conditions as their rounds cost (ToM-2 and
+    /// Mean above Uninformed above Ideal and EVR) and larger beliefs above smaller ones, and
+    /// sorting by it keeps the plan's order among equal estimates.
+    #[test]
+    fn runs_are_ranked_longest_first() {
+        let plan = Plan::new(Experiment::Gap, Experiment::Gap.defaults()).unwrap();
+        let fig2a = Plan::new(Experiment::Fig2a, Experiment::Fig2a.defaults()).unwrap();
+        let cost = |plan: &Plan, condition: Condition| {
+            let run = plan.runs.iter().find(|r| r.condition == condition).unwrap();
+            estimated_cost(run, plan)
+        };
+        assert!(cost(&fig2a, Condition::Tom2) > cost(&fig2a, Condition::Uninformed));
+        assert!(cost(&fig2a, Condition::Mean) > cost(&fig2a, Condition::Uninformed));
+        assert!(cost(&fig2a, Condition::Uninformed) > cost(&fig2a, Condition::Ideal));
+        assert_eq!(cost(&fig2a, Condition::Ideal), cost(&fig2a, Condition::Evr));
+        let mut runs = plan.runs.clone();
+        runs.sort_by(|a, b| estimated_cost(b, &plan).total_cmp(&estimated_cost(a, &plan)));
+        let size = |r: &Run| r.d * r.particles;
+        assert_eq!(size(&runs[0]), plan.runs.iter().map(size).max().unwrap());
+        for pair in runs.windows(2) {
+            let (a, b) = (&pair[0], &pair[1]);
+            if estimated_cost(a, &plan) == estimated_cost(b, &plan) {
+                let at = |r: &Run| plan.runs.iter().position(|p| p == r).unwrap();
+                assert!(at(a) < at(b), "equal estimates keep the plan's order");
+            }
+        }
+    }
+}
