@@ -5,14 +5,17 @@
 //! 200). A reduction is systematic resampling with a *shared* offset: both beliefs of a
 //! comparison use the same `u ∈ [0,1)`, so two identical beliefs reduce to identical point
 //! sets and their distance is exactly 0. Each reduced point carries weight `1/n` (repeats
-//! are kept, not merged), so a comparison of two reductions is an assignment problem.
+//! are kept, not merged), so a comparison of two reductions is an assignment problem
+//! ([`equal_weight_emd`]; none at all when the two reductions are the same points).
 
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 use super::belief::{systematic_indices, Belief};
 use super::error::ModelError;
-use super::transport::{emd_geodesic, CostMatrix, SimplexProgress, TransportSolver};
+use super::transport::{
+    emd_geodesic, CostMatrix, SimplexProgress, TransportError, TransportSolver,
+};
 
 /// How many points per belief the EMD uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -96,8 +99,7 @@ pub fn model_error(
     }
     let a = reduce(model, points, offset);
     let b = reduce(learner, points, offset);
-    let cost = CostMatrix::geodesic(&a.points, &b.points);
-    Ok(solver.emd(&cost, &a.weights, &b.weights)?)
+    Ok(equal_weight_emd(&a.points, &b.points, solver)?)
 }
 
 /// `D(model ‖ learner)` between the full weighted beliefs (their positive-weight particles):
@@ -128,13 +130,144 @@ pub fn sampling_floor(
     let other = (offset + 0.5).fract();
     let a = reduce(learner, points, offset);
     let b = reduce(learner, points, other);
-    let cost = CostMatrix::geodesic(&a.points, &b.points);
-    Ok(solver.emd(&cost, &a.weights, &b.weights)?)
+    if points == EmdPoints::Full {
+        let cost = CostMatrix::geodesic(&a.points, &b.points);
+        return Ok(solver.emd(&cost, &a.weights, &b.weights)?);
+    }
+    Ok(equal_weight_emd(&a.points, &b.points, solver)?)
+}
+
+/// The EMD under the geodesic cost between two sets of `n` points of weight `1/n` each (the
+/// columns of `a` and `b`, repeats allowed): exactly `0.0` without a cost matrix when the two
+/// are the same multiset of points (bitwise-identical columns, in any order), otherwise the
+/// exact assignment over the full geodesic cost matrix.
+///
+/// The shortcut is exact and gives the full solve's bits: the angle is a metric, so a set is
+/// at distance 0 from itself, and the full solve reaches that optimum only through zero-cost
+/// pairs, whose sum is exactly `0.0`. It spares the solve for models still equal to the
+/// learner (every seat's at the start of a session, before its first update). (Pairing off
+/// only the *shared* points of two different sets is exact too, by Kantorovich–Rubinstein,
+/// but which copy of a repeated point takes which partner changes the order of the value's
+/// sum, so its last bits would differ from the full solve's.)
+///
+/// # Panics
+///
+/// If `a` and `b` have different shapes.
+pub fn equal_weight_emd(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    solver: &mut TransportSolver,
+) -> Result<f64, TransportError> {
+    assert_eq!(a.shape(), b.shape(), "two point sets of the same shape");
+    if same_points(a, b) {
+        return Ok(0.0);
+    }
+    let w = vec![1.0 / a.ncols() as f64; a.ncols()];
+    solver.emd(&CostMatrix::geodesic(a, b), &w, &w)
+}
+
+/// Whether the columns of `a` and `b` are the same multiset of points, bit for bit: first an
+/// order-independent fingerprint of each side (the wrapping sum of a hash of each column's
+/// bits; different fingerprints mean different multisets), then, only when they agree, both
+/// sides sorted by their coordinates' bits and compared.
+fn same_points(a: &DMatrix<f64>, b: &DMatrix<f64>) -> bool {
+    let d = a.nrows().max(1);
+    let fingerprint = |p: &DMatrix<f64>| {
+        p.as_slice()
+            .chunks_exact(d)
+            .map(|x| {
+                x.iter().fold(0xcbf2_9ce4_8422_2325_u64, |h, v| {
+                    (h ^ v.to_bits()).wrapping_mul(0x0000_0100_0000_01b3)
+                })
+            })
+            .fold(0_u64, u64::wrapping_add)
+    };
+    if a.shape() != b.shape() || fingerprint(a) != fingerprint(b) {
+        return false;
+    }
+    let sorted = |p: &DMatrix<f64>| {
+        let mut columns: Vec<Vec<u64>> = p
+            .as_slice()
+            .chunks_exact(d)
+            .map(|x| x.iter().map(|v| v.to_bits()).collect())
+            .collect();
+        columns.sort_unstable();
+        columns
+    };
+    sorted(a) == sorted(b)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::core::rng::rng_from_seed;
+    use crate::core::sphere::uniform_cloud;
+    use proptest::prelude::*;
+    use rand::RngExt;
+
+    /// Two sets of `n` points drawn from one pool of `pool` points (so with repeats within a
+    /// set and points shared across the sets), or fresh points with probability `fresh`.
+    fn overlapping(d: usize, n: usize, pool: usize, fresh: f64, seed: u64) -> [DMatrix<f64>; 2] {
+        let mut rng = rng_from_seed(seed);
+        let shared = uniform_cloud(d, pool, &mut rng);
+        let own = uniform_cloud(d, 2 * n, &mut rng);
+        [0, 1].map(|side| {
+            let cols: Vec<_> = (0..n)
+                .map(|k| {
+                    if rng.random::<f64>() < fresh {
+                        own.column(side * n + k).into_owned()
+                    } else {
+                        shared.column(rng.random_range(0..pool)).into_owned()
+                    }
+                })
+                .collect();
+            DMatrix::from_columns(&cols)
+        })
+    }
+
+    /// The EMD of the whole assignment, with no shortcut.
+    fn full_assignment(a: &DMatrix<f64>, b: &DMatrix<f64>) -> f64 {
+        let w = vec![1.0 / a.ncols() as f64; a.ncols()];
+        TransportSolver::new()
+            .emd(&CostMatrix::geodesic(a, b), &w, &w)
+            .unwrap()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(200))]
+
+        /// The value is the full assignment's to the bit, for sets that share points, and for
+        /// a set against a reordering of itself (exactly 0).
+        #[test]
+        fn the_equal_weight_emd_is_the_full_assignments_value(
+            d in 2usize..6,
+            n in 1usize..40,
+            pool in 1usize..30,
+            fresh in 0.0f64..1.0,
+            seed in any::<u64>(),
+        ) {
+            let [a, b] = overlapping(d, n, pool, fresh, seed);
+            let mut solver = TransportSolver::new();
+            let value = equal_weight_emd(&a, &b, &mut solver).unwrap();
+            prop_assert_eq!(value.to_bits(), full_assignment(&a, &b).to_bits());
+            let reversed = DMatrix::from_fn(d, n, |i, j| a[(i, n - 1 - j)]);
+            prop_assert!(same_points(&a, &reversed));
+            prop_assert_eq!(equal_weight_emd(&a, &reversed, &mut solver).unwrap(), 0.0);
+            prop_assert_eq!(full_assignment(&a, &reversed), 0.0);
+        }
+    }
+
+    /// Repeats count: a multiset differs from one with the same points repeated otherwise.
+    #[test]
+    fn same_points_counts_repeats() {
+        let col = |xs: &[f64]| {
+            DMatrix::from_iterator(2, xs.len(), xs.iter().flat_map(|&x| [x.cos(), x.sin()]))
+        };
+        let a = col(&[0.1, 0.1, 0.2]);
+        assert!(same_points(&a, &col(&[0.1, 0.2, 0.1])));
+        assert!(!same_points(&a, &col(&[0.1, 0.2, 0.2])));
+        assert!(!same_points(&a, &col(&[0.1, 0.1, 0.2 + 1e-16])));
+    }
 
     #[test]
     fn the_memory_estimate_is_the_cost_matrix_and_a_little() {
