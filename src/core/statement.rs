@@ -42,7 +42,10 @@
 //! already solved (same rows and weights, so the same value, which did not beat the best),
 //! or the dual bound refined on its own rows ([`DualBound::refined`]: the column potentials
 //! raised where dropped model points held them down, then the row potentials) reaches the
-//! best score plus a rounding margin.
+//! best score plus a rounding margin. A candidate that is solved stops as soon as the
+//! solver's own dual objective reaches that margin ([`TransportSolver::emd_below`]): weak
+//! duality again, so its value could not have beaten the best, and a candidate solved to the
+//! end has the same value, to the bit, as a plain solve.
 
 use nalgebra::{DMatrix, DVector};
 use rand::Rng;
@@ -374,9 +377,14 @@ pub fn tom2_statement<R: Rng + ?Sized>(
             continue;
         }
         solved.push((rows, w));
-        let value = solver.emd(&cost.select_rows(rows), w, &l.weights)?;
-        if value < incumbent {
-            best = Some((*k, value));
+        // The solve stops once its dual objective shows the candidate cannot beat the
+        // incumbent (the same test as the refined bound's, with the solver's own duals).
+        let bound = incumbent + DualBound::MARGIN;
+        let sub = cost.select_rows(rows);
+        if let Some(value) = solver.emd_below(&sub, w, &l.weights, bound)? {
+            if value < incumbent {
+                best = Some((*k, value));
+            }
         }
     }
     Ok(match best {

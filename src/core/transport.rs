@@ -88,6 +88,9 @@ use supplies::{integer_supplies, integer_total, is_uniform};
 /// Relative difference allowed between the source and target totals.
 const MASS_TOLERANCE: f64 = 1e-9;
 
+/// A value, and the optimal column potentials of an assignment over every column.
+type Optimum<'a> = (f64, Option<&'a [f64]>);
+
 /// The optimum of one transport problem, from [`TransportSolver::solve`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Solution {
@@ -163,13 +166,51 @@ impl TransportSolver {
         })
     }
 
+    /// The EMD as [`Self::emd`] computes it (the same bits), for a caller that needs it only
+    /// if it is below `bound`: `Ok(None)` when the solve proves first that it is at least
+    /// `bound`, and stops there.
+    ///
+    /// The proof is weak duality. The assignment solver keeps feasible duals throughout: the
+    /// column potentials `v`, for each assigned row the reduced cost of its column
+    /// `c_{iσ(i)} − v_{σ(i)}` (its row minimum), and for each row still free its row minimum
+    /// when the searches began (the searches only lower `v`, so that stays feasible). Their
+    /// objective `(Σ_{i assigned} c_{iσ(i)} + Σ_{j free} v_j + Σ_{i free} u_i) / n` is a lower
+    /// bound on the EMD that rises to it; it is checked before each augmenting search, and the
+    /// solve stops once it reaches `bound`. The duals are feasible up to the rounding of one
+    /// subtraction, so `bound` should carry a margin such as [`DualBound::MARGIN`] above the
+    /// value the caller must beat. Other problems (unequal weights or counts) are solved in
+    /// full.
+    pub fn emd_below(
+        &mut self,
+        cost: &CostMatrix,
+        wa: &[f64],
+        wb: &[f64],
+        bound: f64,
+    ) -> Result<Option<f64>, TransportError> {
+        Ok(self
+            .optimum_until(cost, wa, wb, bound)?
+            .map(|(value, _)| value))
+    }
+
     /// The value, and the optimal column potentials of an assignment over every column.
     fn optimum(
         &mut self,
         cost: &CostMatrix,
         wa: &[f64],
         wb: &[f64],
-    ) -> Result<(f64, Option<&[f64]>), TransportError> {
+    ) -> Result<Optimum<'_>, TransportError> {
+        let solved = self.optimum_until(cost, wa, wb, f64::INFINITY)?;
+        Ok(solved.expect("a solve with no bound runs to the end"))
+    }
+
+    /// [`Self::optimum`], or `None` once an assignment's dual objective reaches `bound`.
+    fn optimum_until(
+        &mut self,
+        cost: &CostMatrix,
+        wa: &[f64],
+        wb: &[f64],
+        bound: f64,
+    ) -> Result<Option<Optimum<'_>>, TransportError> {
         let source_total = validate_weights(Side::Source, wa, cost.rows())?;
         let target_total = validate_weights(Side::Target, wb, cost.cols())?;
         if (source_total - target_total).abs() > MASS_TOLERANCE * source_total.max(target_total) {
@@ -201,9 +242,11 @@ impl TransportSolver {
         let target_uniform = is_uniform(&cols, wb);
         let limit = self.iteration_limit.unwrap_or(1000 * (n + m) + 100_000);
         if source_uniform && target_uniform && n == m {
-            let (value, v) = self.assignment.solve(c, n, limit)?;
+            let Some((value, v)) = self.assignment.solve(c, n, limit, bound * n as f64)? else {
+                return Ok(None);
+            };
             // Potentials of a compacted problem index its columns, not the matrix's.
-            return Ok((value, (m == cost.cols()).then_some(v)));
+            return Ok(Some((value, (m == cost.cols()).then_some(v))));
         }
         let total = integer_total(source_uniform.then_some(n), target_uniform.then_some(m));
         let net = &mut self.network;
@@ -211,7 +254,7 @@ impl TransportSolver {
         let (supply, demand) = (&mut net.supply, &mut net.demand);
         integer_supplies(&rows, wa, source_total, source_uniform, total, supply);
         integer_supplies(&cols, wb, target_total, target_uniform, total, demand);
-        Ok((net.solve(c, total, limit)?, None))
+        Ok(Some((net.solve(c, total, limit)?, None)))
     }
 }
 
@@ -352,6 +395,42 @@ mod tests {
             "{dual} vs {}",
             solution.value
         );
+    }
+
+    /// A solve with a bound gives the plain solve's bits when it runs to the end, and stops
+    /// only when the value is at least the bound.
+    #[test]
+    fn a_bounded_solve_stops_only_above_its_bound() {
+        let mut state = 99_u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1_u64 << 53) as f64
+        };
+        let mut solver = TransportSolver::new();
+        let mut stopped = 0;
+        for n in [1, 2, 5, 17, 40, 90] {
+            let w = vec![1.0 / n as f64; n];
+            for _ in 0..10 {
+                let cost = CostMatrix::from_fn(n, n, |_, _| (next() * 8.0).floor() + next());
+                let value = emd(&cost, &w, &w).unwrap();
+                for bound in [f64::INFINITY, value + 1e-9, value, 0.9 * value, 0.0] {
+                    match solver.emd_below(&cost, &w, &w, bound).unwrap() {
+                        Some(v) => assert_eq!(v.to_bits(), value.to_bits(), "n {n}"),
+                        None => {
+                            stopped += 1;
+                            assert!(value >= bound - 1e-12, "n {n}: {value} < {bound}");
+                        }
+                    }
+                }
+                let bound = value + 1e-9;
+                assert_eq!(solver.emd_below(&cost, &w, &w, bound).unwrap(), Some(value));
+            }
+        }
+        // Of the 120 solves with a bound below the value, at least a tenth stop early (a solve
+        // whose row reduction assigns every row has no search to stop before).
+        assert!(stopped >= 12, "only {stopped} bounded solves stopped early");
     }
 
     #[test]

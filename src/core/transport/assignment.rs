@@ -20,7 +20,9 @@
 //!    settled columns' potentials are shifted and the alternating path flipped;
 //!    predecessors are not tracked during the search but recovered for the path's columns
 //!    from the scanned rows (the first one whose relaxation gave exactly the column's
-//!    distance).
+//!    distance). A solve with a cutoff checks the dual objective of its feasible duals before
+//!    each search and stops once it reaches the cutoff (weak duality: the optimum is at least
+//!    that); otherwise it runs exactly as without one.
 //!
 //! The value is `Σ_j c_{σ(j) j} / n` over the assignment, so it is exactly `0.0` when the
 //! assignment uses only zero-cost pairs (identical inputs, repeated points included). The
@@ -36,6 +38,7 @@
 
 use multiversion::multiversion;
 
+use super::dual::min_reduced;
 use super::error::TransportError;
 
 /// Row-reduction steps per source before the solver falls back to shortest paths (the
@@ -64,17 +67,23 @@ pub(super) struct Assignment {
     free_cols: Vec<usize>,
     /// Rows scanned by the current search, in order.
     scans: Vec<Scan>,
+    /// For a solve with a cutoff: the row minimum `min_j (c_ij − v_j)` of each row left free
+    /// by the row reduction, when the searches began (in the order of `free`).
+    free_bound: Vec<f64>,
 }
 
 impl Assignment {
     /// Optimal assignment of the `n×n` cost matrix `c`: `1/n` times its cost, and the optimal
-    /// column potentials `v_j`.
+    /// column potentials `v_j`; or `None` as soon as the dual objective (times `n`) reaches
+    /// `cutoff` (`+∞` for none), before an augmenting search (see
+    /// [`TransportSolver::emd_below`](super::TransportSolver::emd_below)).
     pub(super) fn solve(
         &mut self,
         c: &[f64],
         n: usize,
         limit: usize,
-    ) -> Result<(f64, &[f64]), TransportError> {
+        cutoff: f64,
+    ) -> Result<Option<(f64, &[f64])>, TransportError> {
         self.v.clear();
         self.v.resize(n, f64::INFINITY);
         self.col_of.clear();
@@ -91,7 +100,18 @@ impl Assignment {
         self.free_cols.clear();
         self.free_cols
             .extend((0..n).filter(|&j| self.row_of[j] == NONE));
+        let bounded = cutoff < f64::INFINITY;
+        if bounded {
+            self.free_bound.clear();
+            for &f in &self.free {
+                self.free_bound
+                    .push(min_reduced(&c[f * n..(f + 1) * n], &self.v));
+            }
+        }
         for k in 0..self.free.len() {
+            if bounded && self.dual_objective(c, n, k) >= cutoff {
+                return Ok(None);
+            }
             steps += 1;
             if steps > limit {
                 return Err(TransportError::NotConverged { limit });
@@ -107,7 +127,21 @@ impl Assignment {
             self.free_cols.retain(|&j| j != end);
         }
         let total: f64 = (0..n).map(|j| c[self.row_of[j] * n + j]).sum();
-        Ok((total / n as f64, &self.v))
+        Ok(Some((total / n as f64, &self.v)))
+    }
+
+    /// `n` times the dual objective before the search from the free row `free[k]`: the cost
+    /// of the assigned pairs plus the potentials of the free columns (the assigned rows'
+    /// potentials `c_{iσ(i)} − v_{σ(i)}` cancel their columns' `v`), plus the row minima of
+    /// the rows still free when the searches began.
+    fn dual_objective(&self, c: &[f64], n: usize, k: usize) -> f64 {
+        let columns: f64 = (0..n)
+            .map(|j| match self.row_of[j] {
+                NONE => self.v[j],
+                i => c[i * n + j],
+            })
+            .sum();
+        columns + self.free_bound[k..].iter().sum::<f64>()
     }
 
     /// Column reduction `v_j = min_i c_ij`, each column assigned to its cheapest row if that

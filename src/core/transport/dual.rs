@@ -32,6 +32,8 @@
 //! Building: `O(n·m)`. [`DualBound::bound`]: `O(rows)`. [`DualBound::refined`] with `k`
 //! distinct rows and `r` rounds: `O(r·k·m)`, a small fraction of a solve's `O(n·m)` start.
 
+use multiversion::multiversion;
+
 use super::cost::CostMatrix;
 
 /// Dual feasible potentials of a cost matrix and the target weights they are scored with.
@@ -57,12 +59,11 @@ impl DualBound {
     /// when `v` is missing, of the wrong length or not finite.
     pub fn from_potentials(cost: &CostMatrix, v: Option<&[f64]>, target: &[f64]) -> Option<Self> {
         let v = v.filter(|v| v.len() == cost.cols() && v.iter().all(|x| x.is_finite()))?;
-        let u = (0..cost.rows())
-            .map(|i| {
-                (0..cost.cols())
-                    .map(|j| cost.get(i, j) - v[j])
-                    .fold(f64::INFINITY, f64::min)
-            })
+        let u = cost
+            .as_slice()
+            .chunks_exact(cost.cols().max(1))
+            .take(cost.rows())
+            .map(|row| min_reduced(row, v))
             .collect();
         let target_term = target.iter().zip(v).map(|(b, v)| b * v).sum();
         Some(DualBound {
@@ -114,21 +115,49 @@ impl DualBound {
         for _ in 0..rounds {
             v.fill(f64::INFINITY);
             for (&i, &ui) in support.iter().zip(&u) {
-                for (vj, c) in v.iter_mut().zip(row(i)) {
-                    *vj = vj.min(c - ui);
-                }
+                lower_to(&mut v, row(i), ui);
             }
             best = best.max(objective(&u, &v));
             for (&i, ui) in support.iter().zip(u.iter_mut()) {
-                *ui = row(i)
-                    .iter()
-                    .zip(&v)
-                    .map(|(c, vj)| c - vj)
-                    .fold(f64::INFINITY, f64::min);
+                *ui = min_reduced(row(i), &v);
             }
             best = best.max(objective(&u, &v));
         }
         best
+    }
+}
+
+/// Lanes of [`min_reduced`], so that it vectorises.
+const LANES: usize = 4;
+
+/// `min_j (c_j − v_j)` over one row: a minimum in [`LANES`] lanes, branch-free so that it
+/// vectorises (with AVX2 where the processor has it). A minimum does not depend on the order
+/// it is taken in, so this is the plain fold's value.
+#[multiversion(targets("x86_64+avx2", "x86_64+avx"))]
+pub(super) fn min_reduced(row: &[f64], v: &[f64]) -> f64 {
+    let mut best = [f64::INFINITY; LANES];
+    let split = row.len() / LANES * LANES;
+    for (c4, v4) in row[..split]
+        .chunks_exact(LANES)
+        .zip(v[..split].chunks_exact(LANES))
+    {
+        for l in 0..LANES {
+            let h = c4[l] - v4[l];
+            best[l] = if h < best[l] { h } else { best[l] };
+        }
+    }
+    for (c, vj) in row[split..].iter().zip(&v[split..]) {
+        best[0] = best[0].min(c - vj);
+    }
+    best.into_iter().fold(f64::INFINITY, f64::min)
+}
+
+/// `v_j = min(v_j, c_j − u)` for every column, branch-free (it vectorises).
+#[multiversion(targets("x86_64+avx2", "x86_64+avx"))]
+fn lower_to(v: &mut [f64], row: &[f64], u: f64) {
+    for (vj, c) in v.iter_mut().zip(row) {
+        let h = c - u;
+        *vj = if h < *vj { h } else { *vj };
     }
 }
 
