@@ -14,8 +14,7 @@ use serde::{Deserialize, Serialize};
 use super::belief::{systematic_indices, Belief};
 use super::error::ModelError;
 use super::transport::{
-    emd_geodesic, emd_geodesic_memory, CostMatrix, SimplexProgress, TransportError,
-    TransportSolver,
+    emd_geodesic, emd_geodesic_memory, CostMatrix, SimplexProgress, TransportError, TransportSolver,
 };
 
 /// How many points per belief the EMD uses.
