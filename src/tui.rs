@@ -29,12 +29,14 @@ pub mod view;
 pub use crate::live::worker;
 
 use std::path::Path;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use ratatui::backend::Backend;
 use ratatui::crossterm::event::Event as TermEvent;
 use ratatui::Terminal;
 
+use crate::core::reduction::EmdMeter;
 use crate::live::worker::{LiveSession, SessionView, Worker};
 use app::{App, Msg};
 use args::ConsoleSetup;
@@ -82,9 +84,14 @@ pub fn launch(
         .transpose()
         .map_err(|e| e.to_string())?;
     let fresh = resumed.is_none();
+    let meter = Arc::new(EmdMeter::default());
     let session = match resumed {
-        Some(s) => s,
-        None => Session::new(setup.config.clone()).map_err(|e| e.to_string())?,
+        Some(mut s) => {
+            s.set_emd_meter(Arc::clone(&meter));
+            s
+        }
+        None => Session::new_metered(setup.config.clone(), Some(Arc::clone(&meter)))
+            .map_err(|e| e.to_string())?,
     };
     if fresh {
         if let Some(st) = store.as_mut() {
@@ -95,6 +102,7 @@ pub fn launch(
     setup.config = session.config().clone();
     let view = SessionView::of(&session);
     let mut app = App::new(setup.scenario.clone(), setup.config, view, setup.options);
+    app.emd_meter = Some(meter);
     app.replay(session.history());
     let live = LiveSession {
         session,

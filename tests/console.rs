@@ -616,3 +616,69 @@ fn the_exit_note_names_the_save_and_the_resume_command() {
         "{note}"
     );
 }
+
+/// The last line of the screen (the keys and, while the worker is busy, what it is doing).
+fn status_line(app: &App, w: u16, h: u16) -> String {
+    screen(app, w, h)
+        .lines()
+        .nth(h as usize - 1)
+        .unwrap_or("")
+        .to_string()
+}
+
+#[test]
+fn a_full_belief_emd_shows_its_progress_in_the_status_line() {
+    let mut setup = console_setup("sim,sim,sim,sim", Condition::Tom2, 3);
+    setup.config.particles = 2000;
+    setup.config.emd_points = EmdPoints::Full;
+    let (mut app, mut worker) = start(setup).unwrap();
+    let meter = app
+        .emd_meter
+        .clone()
+        .expect("the console watches the session's EMDs");
+    // Step the simulated seats while another thread would draw: the meter shows each seat's
+    // exact EMD while it runs, and the status line says so.
+    let mut seen = None;
+    for _ in 0..3 {
+        app.handle(Msg::Tick(10_000));
+        tomteach::tui::pump(&mut app, &mut worker);
+        while worker.in_flight() > 0 {
+            if let Some(run) = meter.current() {
+                let line = status_line(&app, 120, 40);
+                if line.contains("EMD ") {
+                    seen = Some((run, line));
+                }
+            }
+            std::thread::sleep(std::time::Duration::from_millis(1));
+            tomteach::tui::pump(&mut app, &mut worker);
+        }
+    }
+    let (run, line) = seen.expect("an exact EMD was seen under way");
+    assert!(run.sources > 0 && run.targets > 0 && run.estimate_s > 0.0);
+    assert!(
+        line.contains(&format!("EMD {}×{}:", run.sources, run.targets)),
+        "{line}"
+    );
+    assert_eq!(
+        meter.current(),
+        None,
+        "nothing under way once the worker is idle"
+    );
+    // The line itself, at 80 columns, from a fixed report: the size, the mass placed and the
+    // seconds beside the estimate.
+    app.busy = 1;
+    meter.set(Some(tomteach::core::reduction::EmdRun {
+        sources: 5000,
+        targets: 3522,
+        estimate_s: 3.4,
+        started: std::time::Instant::now(),
+        progress: Some(tomteach::core::transport::SimplexProgress {
+            pivots: 12_000,
+            artificial: 0.59,
+        }),
+    }));
+    let line = status_line(&app, 80, 24);
+    assert!(line.contains("EMD 5000×3522: 41% placed 0/~3 s"), "{line}");
+    meter.set(None);
+    assert!(status_line(&app, 80, 24).contains("computing"));
+}

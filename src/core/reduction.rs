@@ -8,6 +8,9 @@
 //! are kept, not merged), so a comparison of two reductions is an assignment problem
 //! ([`equal_weight_emd`]; none at all when the two reductions are the same points).
 
+use std::sync::Mutex;
+use std::time::Instant;
+
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -88,6 +91,73 @@ pub fn full_emd_seconds(n: usize, m: usize) -> f64 {
     FULL_EMD_SECONDS * n * m * (n + m)
 }
 
+/// A full-belief EMD under way, as an [`EmdMeter`] shows it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EmdRun {
+    /// Positive-weight particles of the two beliefs (model, learner).
+    pub sources: usize,
+    pub targets: usize,
+    /// [`full_emd_seconds`] for them.
+    pub estimate_s: f64,
+    pub started: Instant,
+    /// The solver's last report (every thousand pivots), if any yet.
+    pub progress: Option<SimplexProgress>,
+}
+
+/// Where a full-belief EMD ([`metered_full_model_error`]) reports how far it has got, for
+/// another thread to show (the console's status line) while the solve runs: empty between
+/// solves.
+#[derive(Debug, Default)]
+pub struct EmdMeter {
+    run: Mutex<Option<EmdRun>>,
+}
+
+impl EmdMeter {
+    /// The solve under way, if any.
+    pub fn current(&self) -> Option<EmdRun> {
+        *self.lock()
+    }
+
+    /// Shows `run` as the solve under way (`None`: none), as [`metered_full_model_error`]
+    /// does.
+    pub fn set(&self, run: Option<EmdRun>) {
+        *self.lock() = run;
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, Option<EmdRun>> {
+        // The meter holds plain numbers: a writer that panicked left them whole.
+        self.run
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+}
+
+/// [`full_model_error`], reporting to `meter` while it runs: the sizes and the estimate when
+/// it starts, the solver's progress every thousand pivots, and nothing once it is done
+/// (whatever the result).
+pub fn metered_full_model_error(
+    model: &Belief,
+    learner: &Belief,
+    meter: &EmdMeter,
+) -> Result<f64, ModelError> {
+    let live = |b: &Belief| b.weights().iter().filter(|&&w| w > 0.0).count();
+    let (sources, targets) = (live(model), live(learner));
+    meter.set(Some(EmdRun {
+        sources,
+        targets,
+        estimate_s: full_emd_seconds(sources, targets),
+        started: Instant::now(),
+        progress: None,
+    }));
+    let result = full_model_error(model, learner, &mut |p| {
+        if let Some(run) = meter.lock().as_mut() {
+            run.progress = Some(p);
+        }
+    });
+    meter.set(None);
+    result
+}
+
 /// A weighted point set standing in for a belief.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Reduced {
@@ -147,6 +217,11 @@ pub fn full_model_error(
 ) -> Result<f64, ModelError> {
     let a = reduce(model, EmdPoints::Full, 0.0);
     let b = reduce(learner, EmdPoints::Full, 0.0);
+    // The same weighted points (every model at the start of a session): exactly 0, as the
+    // solve would give from its plan on zero-cost arcs, without it.
+    if a == b && a.weights.iter().all(|w| w.is_finite()) {
+        return Ok(0.0);
+    }
     Ok(emd_geodesic(
         &a.points, &a.weights, &b.points, &b.weights, progress,
     )?)
@@ -322,6 +397,36 @@ mod tests {
             emd_memory(EmdPoints::Reduced(200), 5000, 20),
             dense_emd_memory(EmdPoints::Reduced(200), 5000, 20)
         );
+    }
+
+    #[test]
+    fn a_full_model_error_is_metered_and_zero_for_the_belief_itself() {
+        use crate::core::belief::{Belief, Rejuvenation};
+        let a = Belief::uniform_prior(3, 120, 1, Rejuvenation::default()).unwrap();
+        let b = Belief::uniform_prior(3, 90, 2, Rejuvenation::default()).unwrap();
+        let meter = EmdMeter::default();
+        let plain = full_model_error(&a, &b, &mut |_| {}).unwrap();
+        assert!(plain > 0.0);
+        assert_eq!(metered_full_model_error(&a, &b, &meter).unwrap(), plain);
+        assert_eq!(
+            meter.current(),
+            None,
+            "the meter is empty once the solve is done"
+        );
+        // The belief against itself: 0 without a solve, the solver's own value there.
+        assert_eq!(
+            full_model_error(&a, &a, &mut |_| panic!("no solve")).unwrap(),
+            0.0
+        );
+        let full = reduce(&a, EmdPoints::Full, 0.0);
+        let value = emd_geodesic(
+            &full.points,
+            &full.weights,
+            &full.points,
+            &full.weights,
+            &mut |_| {},
+        );
+        assert_eq!(value.unwrap(), 0.0);
     }
 
     #[test]

@@ -226,7 +226,7 @@ pub fn execute(live: &mut LiveSession, command: Command) -> Reply {
         }
         Command::Restart(restart) => {
             let (new_scenario, config) = *restart;
-            match Session::new(config) {
+            match Session::new_metered(config, session.emd_meter().cloned()) {
                 Ok(s) => {
                     *session = s;
                     *scenario = new_scenario;

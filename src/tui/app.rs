@@ -20,6 +20,7 @@ mod replies;
 mod shown;
 
 use std::collections::VecDeque;
+use std::sync::Arc;
 
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyEventKind, KeyModifiers};
 
@@ -28,6 +29,7 @@ pub use super::options::{AppOptions, MapPlane, MapSettings, Mode, MAP_TURN, PACE
 use super::setup::SetupForm;
 use super::theme::{self, Theme};
 use crate::core::query::Origin;
+use crate::core::reduction::EmdMeter;
 use crate::live::worker::{Command, Reply, SessionView};
 use crate::sim::scenario::Scenario;
 use crate::sim::session::{Event, Pending, Preference, Response, SeatKind, SessionConfig, Viewer};
@@ -117,6 +119,9 @@ pub struct App {
     /// Milliseconds the worker has been busy (the spinner shows after a short while).
     pub busy_ms: u64,
     pub spinner: usize,
+    /// Where the session's full-belief EMD reports its progress (the status line shows it
+    /// while the worker is busy with one).
+    pub emd_meter: Option<Arc<EmdMeter>>,
     pub quit: bool,
     /// The session cannot go on (its thread stopped, or a simulated seat cannot move): the
     /// message is shown and the console ends (exit 1) at a key or after
@@ -190,6 +195,7 @@ impl App {
             busy: 0,
             busy_ms: 0,
             spinner: 0,
+            emd_meter: None,
             quit: false,
             failure: None,
             failure_ms: 0,

@@ -2,6 +2,8 @@
 //! at a turn's start, then the query or slate), taking the response and measuring the
 //! round.
 
+use std::sync::Arc;
+
 use nalgebra::DVector;
 use rand::RngExt;
 use serde::{Deserialize, Serialize};
@@ -10,7 +12,9 @@ use crate::core::acquisition::select;
 use crate::core::belief::{Belief, Constraint};
 use crate::core::error::ModelError;
 use crate::core::query::{teacher_slate, Origin, ScoredQuery};
-use crate::core::reduction::{model_error, sampling_floor, EmdPoints};
+use crate::core::reduction::{
+    metered_full_model_error, model_error, sampling_floor, EmdMeter, EmdPoints,
+};
 use crate::core::rng::TeachRng;
 use crate::core::sphere::uniform_point;
 use crate::core::statement::{mean_statement, tom2_statement, StatementKind, Tom2Choice};
@@ -49,6 +53,9 @@ pub struct Session {
     pub(super) statement_rng: TeachRng,
     pub(super) metric_rng: TeachRng,
     pub(super) solver: TransportSolver,
+    /// Where a full-belief EMD reports its progress, if someone watches
+    /// ([`Session::set_emd_meter`]).
+    pub(super) meter: Option<Arc<EmdMeter>>,
     pub(super) metrics: Vec<RoundMetrics>,
     pub(super) history: Vec<Event>,
     /// Statements of the current round so far.
@@ -59,6 +66,15 @@ impl Session {
     /// Starts a session: draws the target and the common prior, copies the prior into every
     /// teacher's model, measures round 0 and prepares round 1.
     pub fn new(config: SessionConfig) -> Result<Self, SessionError> {
+        Self::new_metered(config, None)
+    }
+
+    /// [`Session::new`], with a full-belief model error reporting to `meter` from the first
+    /// measurement on (see [`Session::set_emd_meter`]).
+    pub fn new_metered(
+        config: SessionConfig,
+        meter: Option<Arc<EmdMeter>>,
+    ) -> Result<Self, SessionError> {
         config.validate()?;
         let cond = Some(config.condition.name());
         let target = match &config.target {
@@ -92,6 +108,7 @@ impl Session {
             round: 1,
             pending: Pending::Finished,
             solver: TransportSolver::new(),
+            meter,
             metrics: Vec::new(),
             history: Vec::new(),
             round_statements: RoundStatements::default(),
@@ -107,6 +124,17 @@ impl Session {
 
     pub fn config(&self) -> &SessionConfig {
         &self.config
+    }
+
+    /// From now on, a full-belief model error ([`EmdPoints::Full`]) reports how far it has
+    /// got to `meter` while it runs (the console shows it; the values are the same).
+    pub fn set_emd_meter(&mut self, meter: Arc<EmdMeter>) {
+        self.meter = Some(meter);
+    }
+
+    /// The meter given by [`Session::set_emd_meter`], if any.
+    pub fn emd_meter(&self) -> Option<&Arc<EmdMeter>> {
+        self.meter.as_ref()
     }
 
     pub fn target(&self) -> &DVector<f64> {
@@ -506,6 +534,9 @@ impl Session {
             .model
             .as_ref()
             .expect("only seats with a model are measured");
+        if let (EmdPoints::Full, Some(meter)) = (points, &self.meter) {
+            return Ok(metered_full_model_error(model, &self.learner, meter)?);
+        }
         Ok(model_error(
             model,
             &self.learner,

@@ -190,6 +190,7 @@ impl Session {
             round: state.round,
             pending: state.pending,
             solver: TransportSolver::new(),
+            meter: None,
             metrics: state.metrics,
             history: state.history,
             round_statements: state.round_statements,

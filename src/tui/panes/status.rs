@@ -5,6 +5,7 @@ use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Paragraph, Widget};
 
+use crate::core::reduction::EmdRun;
 use crate::sim::session::Pending;
 use crate::tui::app::{App, FlashKind, Screen, Visible};
 use crate::tui::keymap::Action;
@@ -12,6 +13,26 @@ use crate::tui::keymap::Action;
 pub struct StatusLine<'a> {
     pub app: &'a App,
     pub vis: &'a Visible,
+}
+
+/// A full-belief EMD under way, in a few words: its size, how much of the mass the solver
+/// has placed (then that it is lowering the cost), and the seconds so far beside the
+/// estimate.
+fn emd_progress(run: &EmdRun) -> String {
+    let elapsed = run.started.elapsed().as_secs_f64();
+    let stage = match run.progress {
+        None => String::new(),
+        Some(p) if p.artificial > 0.0 => {
+            format!(" {:.0}% placed", 100.0 * (1.0 - p.artificial))
+        }
+        Some(_) => " optimising".into(),
+    };
+    format!(
+        "EMD {}×{}:{stage} {elapsed:.0}/~{:.0} s",
+        run.sources,
+        run.targets,
+        run.estimate_s.max(1.0)
+    )
 }
 
 const SPINNER: [&str; 10] = ["⠋", "⠙", "⠹", "⠸", "⠼", "⠴", "⠦", "⠧", "⠇", "⠏"];
@@ -97,8 +118,13 @@ impl Widget for StatusLine<'_> {
         }
         let mut right = Vec::new();
         if app.busy > 0 {
+            let run = app.emd_meter.as_ref().and_then(|m| m.current());
             right.push(Span::styled(
-                format!(" {} computing ", SPINNER[app.spinner % SPINNER.len()]),
+                format!(
+                    " {} {} ",
+                    SPINNER[app.spinner % SPINNER.len()],
+                    run.map_or_else(|| "computing".into(), |r| emd_progress(&r))
+                ),
                 t.busy,
             ));
         }
