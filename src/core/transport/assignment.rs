@@ -61,6 +61,9 @@ pub(super) struct Assignment {
     free: Vec<usize>,
     /// Shortest-path search: tentative distance of each unsettled column, `+∞` once settled.
     dist: Vec<f64>,
+    /// The distances before the last relaxation ([`relax`] reads them here and writes
+    /// `dist`; the two are swapped before each one).
+    dist_before: Vec<f64>,
     /// `v_j` of each unsettled column, `−∞` once settled (so relaxing it gives `+∞`).
     open_v: Vec<f64>,
     /// Unassigned columns.
@@ -91,6 +94,7 @@ impl Assignment {
         self.row_of.clear();
         self.row_of.resize(n, NONE);
         self.dist.resize(n, 0.0);
+        self.dist_before.resize(n, 0.0);
         self.open_v.resize(n, 0.0);
         let mut steps = 0;
         self.reduce_columns(c, n);
@@ -248,9 +252,11 @@ impl Assignment {
             dist: 0.0,
         };
         loop {
+            std::mem::swap(&mut self.dist, &mut self.dist_before);
             let best = relax(
                 &c[scan.row * n..(scan.row + 1) * n],
                 &self.open_v,
+                &self.dist_before,
                 &mut self.dist,
                 scan.offset,
             );
@@ -413,32 +419,38 @@ fn two_smallest(row: &[f64], v: &[f64]) -> (f64, usize, f64, usize) {
 const LANES: usize = 4;
 
 /// Relaxes the arcs out of one row during a shortest-path search: for every column,
-/// `dist_j = min(dist_j, c_j − open_v_j + offset)`, and returns the smallest distance.
+/// `dist_j = min(before_j, c_j − open_v_j + offset)`, and returns the smallest distance.
 /// Branch-free, in lanes, so that it vectorises; predecessors are not recorded here but
 /// recovered for the one path that is used (see [`Assignment::augment`]). Not inlined: inlined
 /// into the search, the loop was no longer vectorised (2× the instructions). Compiled for
 /// several instruction sets (AVX2 where the processor has it, chosen at run time; the same
 /// operations, so the same bits).
+///
+/// The distances are read from one buffer and written to another: a minimum stored back
+/// where it was read is compiled to a masked store (`vmaskmovpd`, only the lanes that
+/// changed), which AMD processors execute in microcode, at several times the cost of the
+/// rest of the loop; a plain store of every lane is cheap everywhere.
 #[multiversion(targets("x86_64+avx2", "x86_64+avx"))]
 #[inline(never)]
-fn relax(costs: &[f64], open_v: &[f64], dist: &mut [f64], offset: f64) -> f64 {
+fn relax(costs: &[f64], open_v: &[f64], before: &[f64], dist: &mut [f64], offset: f64) -> f64 {
     let mut best = [f64::INFINITY; LANES];
     let split = costs.len() / LANES * LANES;
     let chunks = costs[..split]
         .chunks_exact(LANES)
         .zip(open_v[..split].chunks_exact(LANES))
+        .zip(before[..split].chunks_exact(LANES))
         .zip(dist[..split].chunks_exact_mut(LANES));
-    for ((c4, v4), d4) in chunks {
+    for (((c4, v4), b4), d4) in chunks {
         for l in 0..LANES {
             let h = c4[l] - v4[l] + offset;
-            let d = if h < d4[l] { h } else { d4[l] };
+            let d = if h < b4[l] { h } else { b4[l] };
             d4[l] = d;
             best[l] = if d < best[l] { d } else { best[l] };
         }
     }
     // The same for the last few columns.
     for j in split..costs.len() {
-        let d = dist[j].min(costs[j] - open_v[j] + offset);
+        let d = before[j].min(costs[j] - open_v[j] + offset);
         dist[j] = d;
         best[0] = best[0].min(d);
     }
