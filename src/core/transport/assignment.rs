@@ -339,13 +339,23 @@ fn first_equal(x: &[f64], value: f64) -> Option<usize> {
 /// where the processor has it).
 #[multiversion(targets("x86_64+avx2", "x86_64+avx"))]
 fn column_minima(c: &[f64], n: usize, v: &mut [f64], argmin: &mut [usize]) {
+    // Row by row from one pair of buffers into the other (plain stores: a minimum stored
+    // back where it was read becomes a masked store, microcoded on AMD processors; see
+    // `relax`), the result copied out at the end.
+    let (mut v_in, mut am_in) = (v.to_vec(), argmin.to_vec());
+    let (mut v_out, mut am_out) = (vec![0.0; n], vec![0; n]);
     for (i, row) in c.chunks_exact(n).enumerate() {
-        for ((vj, am), &cij) in v.iter_mut().zip(argmin.iter_mut()).zip(row) {
-            let below = cij < *vj;
-            *vj = if below { cij } else { *vj };
-            *am = if below { i } else { *am };
+        let lanes = v_out.iter_mut().zip(am_out.iter_mut()).zip(v_in.iter().zip(&am_in));
+        for (((vo, ao), (&vj, &aj)), &cij) in lanes.zip(row) {
+            let below = cij < vj;
+            *vo = if below { cij } else { vj };
+            *ao = if below { i } else { aj };
         }
+        std::mem::swap(&mut v_in, &mut v_out);
+        std::mem::swap(&mut am_in, &mut am_out);
     }
+    v.copy_from_slice(&v_in);
+    argmin.copy_from_slice(&am_in);
 }
 
 /// The smallest and second-smallest reduced costs `h_j = c_j − v_j` of one row with their

@@ -112,10 +112,12 @@ impl DualBound {
                 + self.target.iter().zip(v).map(|(b, v)| b * v).sum::<f64>()
         };
         let mut best = self.bound(rows, weights);
+        let mut lowered = vec![0.0; m];
         for _ in 0..rounds {
             v.fill(f64::INFINITY);
             for (&i, &ui) in support.iter().zip(&u) {
-                lower_to(&mut v, row(i), ui);
+                lower_to(&v, row(i), ui, &mut lowered);
+                std::mem::swap(&mut v, &mut lowered);
             }
             best = best.max(objective(&u, &v));
             for (&i, ui) in support.iter().zip(u.iter_mut()) {
@@ -152,12 +154,14 @@ pub(super) fn min_reduced(row: &[f64], v: &[f64]) -> f64 {
     best.into_iter().fold(f64::INFINITY, f64::min)
 }
 
-/// `v_j = min(v_j, c_j − u)` for every column, branch-free (it vectorises).
+/// `lowered_j = min(v_j, c_j − u)` for every column, branch-free (it vectorises). Into
+/// another buffer, so that the minimum is a plain store: stored back into `v`, it becomes a
+/// masked store, microcoded on AMD processors (see `relax` in `transport/assignment.rs`).
 #[multiversion(targets("x86_64+avx2", "x86_64+avx"))]
-fn lower_to(v: &mut [f64], row: &[f64], u: f64) {
-    for (vj, c) in v.iter_mut().zip(row) {
+fn lower_to(v: &[f64], row: &[f64], u: f64, lowered: &mut [f64]) {
+    for ((out, &vj), c) in lowered.iter_mut().zip(v).zip(row) {
         let h = c - u;
-        *vj = if h < *vj { h } else { *vj };
+        *out = if h < vj { h } else { vj };
     }
 }
 
