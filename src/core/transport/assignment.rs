@@ -345,7 +345,10 @@ fn column_minima(c: &[f64], n: usize, v: &mut [f64], argmin: &mut [usize]) {
     let (mut v_in, mut am_in) = (v.to_vec(), argmin.to_vec());
     let (mut v_out, mut am_out) = (vec![0.0; n], vec![0; n]);
     for (i, row) in c.chunks_exact(n).enumerate() {
-        let lanes = v_out.iter_mut().zip(am_out.iter_mut()).zip(v_in.iter().zip(&am_in));
+        let lanes = v_out
+            .iter_mut()
+            .zip(am_out.iter_mut())
+            .zip(v_in.iter().zip(&am_in));
         for (((vo, ao), (&vj, &aj)), &cij) in lanes.zip(row) {
             let below = cij < vj;
             *vo = if below { cij } else { vj };
@@ -363,66 +366,40 @@ fn column_minima(c: &[f64], n: usize, v: &mut [f64], argmin: &mut [usize]) {
 /// and `(u2, j2)` the same for the row without `j1` (so `u2 = u1` when the minimum is
 /// attained twice). The row needs at least two columns.
 ///
-/// Each of [`LANES`] lanes keeps these four for its own columns (`j ≡ l mod LANES`, and lane
-/// 0 the last few), updated branch-free so that the loop vectorises; the row's answer is
-/// then read off the lanes: `(u1, j1)` is the least lane minimum (the first column among
-/// equal values), and `(u2, j2)` the least of that lane's second and the other lanes'
-/// minima. This is the same `(u1, j1, u2, j2)` as one pass keeping the two smallest in
-/// column order (the reference in the tests).
-#[multiversion(targets("x86_64+avx2", "x86_64+avx"))]
+/// In four vectorised passes rather than one pass keeping both (whose updates do not
+/// vectorise: compiled, they are branches, one element at a time): the minimum
+/// ([`min_reduced`]), its first column, the minimum of the row without that column (the
+/// two sides of it), and that one's first column. This is the same `(u1, j1, u2, j2)` as one
+/// pass keeping the two smallest in column order (the reference in the tests).
 fn two_smallest(row: &[f64], v: &[f64]) -> (f64, usize, f64, usize) {
     debug_assert!(row.len() >= 2 && row.len() == v.len());
-    let mut u1 = [f64::INFINITY; LANES];
-    let mut u2 = [f64::INFINITY; LANES];
-    let mut j1 = [0_usize; LANES];
-    let mut j2 = [0_usize; LANES];
-    let mut step = |l: usize, j: usize, h: f64| {
-        let (below1, below2) = (h < u1[l], h < u2[l]);
-        u2[l] = if below1 {
-            u1[l]
-        } else if below2 {
-            h
-        } else {
-            u2[l]
-        };
-        j2[l] = if below1 {
-            j1[l]
-        } else if below2 {
-            j
-        } else {
-            j2[l]
-        };
-        u1[l] = if below1 { h } else { u1[l] };
-        j1[l] = if below1 { j } else { j1[l] };
-    };
-    let split = row.len() / LANES * LANES;
-    for (k, (c4, v4)) in row[..split]
-        .chunks_exact(LANES)
-        .zip(v[..split].chunks_exact(LANES))
-        .enumerate()
-    {
-        for l in 0..LANES {
-            step(l, k * LANES + l, c4[l] - v4[l]);
+    let u1 = min_reduced(row, v);
+    let j1 = first_reduced(row, v, u1, NONE).expect("the minimum is attained");
+    let u2 = min_reduced(&row[..j1], &v[..j1]).min(min_reduced(&row[j1 + 1..], &v[j1 + 1..]));
+    let j2 = first_reduced(row, v, u2, j1).expect("the second minimum is attained");
+    (u1, j1, u2, j2)
+}
+
+/// The first column `j ≠ skip` with `c_j − v_j = value` (the same expression as in
+/// [`min_reduced`], so the same bits): blocks of [`BLOCK`] columns are tested with one
+/// branch-free comparison each, and only a block with a match is searched one by one.
+#[multiversion(targets("x86_64+avx2", "x86_64+avx"))]
+fn first_reduced(row: &[f64], v: &[f64], value: f64, skip: usize) -> Option<usize> {
+    let hit = |j: usize| row[j] - v[j] == value && j != skip;
+    let split = row.len() / BLOCK * BLOCK;
+    for start in (0..split).step_by(BLOCK) {
+        let (c, w) = (&row[start..start + BLOCK], &v[start..start + BLOCK]);
+        let any = c
+            .iter()
+            .zip(w)
+            .fold(false, |any, (&cj, &vj)| any | (cj - vj == value));
+        if any {
+            if let Some(k) = (start..start + BLOCK).find(|&j| hit(j)) {
+                return Some(k);
+            }
         }
     }
-    for j in split..row.len() {
-        step(0, j, row[j] - v[j]);
-    }
-    // `(a, i)` before `(b, k)`: the smaller value, or the first column among equal ones.
-    let before = |a: f64, i: usize, b: f64, k: usize| a < b || (a == b && i < k);
-    let mut best = 0;
-    for l in 1..LANES {
-        if before(u1[l], j1[l], u1[best], j1[best]) {
-            best = l;
-        }
-    }
-    let (mut second, mut second_col) = (u2[best], j2[best]);
-    for l in (0..LANES).filter(|&l| l != best) {
-        if before(u1[l], j1[l], second, second_col) {
-            (second, second_col) = (u1[l], j1[l]);
-        }
-    }
-    (u1[best], j1[best], second, second_col)
+    (split..row.len()).find(|&j| hit(j))
 }
 
 /// Lanes of the hand-unrolled loop in [`relax`], so that it vectorises.
@@ -488,7 +465,7 @@ mod tests {
     }
 
     #[test]
-    fn the_lanes_find_the_two_smallest_of_one_pass_in_order() {
+    fn the_passes_find_the_two_smallest_of_one_pass_in_order() {
         // Few distinct values, so that ties within and across lanes are common.
         let mut state = 12345_u64;
         let mut next = || {
@@ -501,9 +478,9 @@ mod tests {
             for _ in 0..200 {
                 let row: Vec<f64> = (0..len).map(|_| next() as f64).collect();
                 let v: Vec<f64> = (0..len).map(|_| next() as f64 * 0.5).collect();
-                let lanes = two_smallest(&row, &v);
+                let passes = two_smallest(&row, &v);
                 let reference = two_smallest_in_order(&row, &v);
-                assert_eq!(lanes, reference, "{row:?} − {v:?}");
+                assert_eq!(passes, reference, "{row:?} − {v:?}");
             }
         }
     }
