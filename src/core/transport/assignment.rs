@@ -170,13 +170,10 @@ impl Assignment {
         for i in 0..n {
             let j1 = self.col_of[i];
             if count[i] == 1.0 && n > 1 {
-                let row = &c[i * n..(i + 1) * n];
-                let mut min = f64::INFINITY;
-                for (j, (&cij, &vj)) in row.iter().zip(&self.v).enumerate() {
-                    if j != j1 {
-                        min = min.min(cij - vj);
-                    }
-                }
+                // The row's least reduced cost off `j1`: the two sides of it, vectorised.
+                let (row, v) = (&c[i * n..(i + 1) * n], &self.v);
+                let min = min_reduced(&row[..j1], &v[..j1])
+                    .min(min_reduced(&row[j1 + 1..], &v[j1 + 1..]));
                 self.v[j1] -= min;
             }
         }
