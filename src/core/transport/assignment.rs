@@ -28,6 +28,18 @@
 //! assignment uses only zero-cost pairs (identical inputs, repeated points included). The
 //! column potentials `v` it ends with are optimal duals (with `u_i = min_j (c_ij − v_j)`).
 //!
+//! # Kernels
+//!
+//! Every pass over a row is a branch-free loop that the compiler vectorises (AVX2 where the
+//! processor has it). Two traps, measured on an AMD EPYC machine: a minimum stored back where
+//! it was read is compiled to a masked store (`vmaskmovpd`, microcoded on AMD processors),
+//! so [`relax`] and the column reduction write into a second buffer (the 500-point model
+//! error went from 4.9 to 3.4 ms); and one pass keeping the two smallest values with their
+//! columns compiles to scalar branches, so the row reduction takes them in four vectorised
+//! passes ([`two_smallest`]). A first phase in `f32` finished in `f64` from its duals was
+//! tried and left out: 5–8% faster on `sim fig2a`, but where two assignments are optimal to
+//! within rounding it can end on the other one, and the EMD's last bit changes.
+//!
 //! # Complexity
 //!
 //! The initialisation costs `O(n²)` plus `O(n)` per row-reduction step, and each
