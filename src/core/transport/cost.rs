@@ -25,6 +25,9 @@ use nalgebra::DMatrix;
 /// error is still below about 1e-12 rad.
 const NEAR_COS: f64 = 0.999_987_5;
 
+/// Dot products tested at once for [`NEAR_COS`] in [`angles`].
+const NEAR_BLOCK: usize = 16;
+
 /// Dense row-major cost matrix, rows = source points, cols = target points.
 ///
 /// The matrix is immutable once built, and remembers the first entry that is negative or not
@@ -182,12 +185,27 @@ fn angles(data: &mut [f64], m: usize, d: usize, a_flat: &[f64], b_flat: &[f64]) 
                 *theta = acos(g);
             }
         }
+        // The pairs within about 5e-3 rad of 0 or π, found a block at a time by one
+        // branch-free test (it vectorises; they are few), recomputed from the chord.
         let x = &a_flat[i * d..(i + 1) * d];
-        for (j, (theta, &g)) in row.iter_mut().zip(&dots_row).enumerate() {
-            if g > NEAR_COS {
-                *theta = stable_angle_near_zero(x, &b_flat[j * d..(j + 1) * d]);
-            } else if g < -NEAR_COS {
-                *theta = stable_angle_near_pi(x, &b_flat[j * d..(j + 1) * d]);
+        for (k, (thetas, gs)) in row
+            .chunks_mut(NEAR_BLOCK)
+            .zip(dots_row.chunks(NEAR_BLOCK))
+            .enumerate()
+        {
+            if !gs.iter().fold(false, |any, g| any | (g.abs() > NEAR_COS)) {
+                continue;
+            }
+            for (l, (theta, &g)) in thetas.iter_mut().zip(gs).enumerate() {
+                let y = || {
+                    let j = k * NEAR_BLOCK + l;
+                    &b_flat[j * d..(j + 1) * d]
+                };
+                if g > NEAR_COS {
+                    *theta = stable_angle_near_zero(x, y());
+                } else if g < -NEAR_COS {
+                    *theta = stable_angle_near_pi(x, y());
+                }
             }
         }
     }
