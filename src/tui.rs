@@ -167,6 +167,9 @@ pub fn run(
     }
     drop(guard);
     if autosave {
+        if worker.in_flight() > 0 {
+            eprintln!("tomteach: {}", finishing(&app));
+        }
         app.request_save(None);
         settle(&mut app, &mut worker);
     }
@@ -179,6 +182,20 @@ pub fn run(
             app.failure.clone().unwrap_or_default(),
         )),
         other => other.map_err(ConsoleError::Io),
+    }
+}
+
+/// What the last save waits for when the console closes while a step is being computed:
+/// the step, and, when it is computing full-belief EMDs, how long each should take.
+fn finishing(app: &App) -> String {
+    match app.emd_meter.as_ref().and_then(|m| m.current()) {
+        Some(run) => format!(
+            "saving once the step under way is done (it is computing exact EMDs of {}×{} particles, about {:.0} s each)",
+            run.sources,
+            run.targets,
+            run.estimate_s.max(1.0)
+        ),
+        None => "saving once the step under way is done".into(),
     }
 }
 
@@ -233,5 +250,36 @@ where
             app.handle(Msg::Tick(ms));
             pump(app, worker);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::reduction::EmdRun;
+    use crate::tui::args::SessionArgs;
+
+    #[test]
+    fn closing_during_a_full_emd_says_what_the_last_save_waits_for() {
+        let args = SessionArgs {
+            particles: Some(100),
+            rounds: Some(2),
+            ..SessionArgs::default()
+        };
+        let (app, _worker) = start(args.resolve().unwrap()).unwrap();
+        assert_eq!(finishing(&app), "saving once the step under way is done");
+        let meter = app.emd_meter.as_ref().expect("the console's meter");
+        meter.set(Some(EmdRun {
+            sources: 5000,
+            targets: 3522,
+            estimate_s: 3.4,
+            started: Instant::now(),
+            progress: None,
+        }));
+        assert_eq!(
+            finishing(&app),
+            "saving once the step under way is done (it is computing exact EMDs of \
+             5000×3522 particles, about 3 s each)"
+        );
     }
 }
