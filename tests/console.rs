@@ -643,9 +643,11 @@ fn a_full_belief_emd_shows_its_progress_in_the_status_line() {
         app.handle(Msg::Tick(10_000));
         tomteach::tui::pump(&mut app, &mut worker);
         while worker.in_flight() > 0 {
+            // The line is drawn after the meter is read: kept only if it shows that solve
+            // (the next seat's may have begun in between).
             if let Some(run) = meter.current() {
                 let line = status_line(&app, 120, 40);
-                if line.contains("EMD ") {
+                if line.contains(&format!("EMD {}×{}:", run.sources, run.targets)) {
                     seen = Some((run, line));
                 }
             }
@@ -653,11 +655,11 @@ fn a_full_belief_emd_shows_its_progress_in_the_status_line() {
             tomteach::tui::pump(&mut app, &mut worker);
         }
     }
-    let (run, line) = seen.expect("an exact EMD was seen under way");
+    let (run, line) = seen.expect("an exact EMD was seen under way in the status line");
     assert!(run.sources > 0 && run.targets > 0 && run.estimate_s > 0.0);
     assert!(
-        line.contains(&format!("EMD {}×{}:", run.sources, run.targets)),
-        "{line}"
+        line.contains(" s "),
+        "the seconds beside the estimate: {line}"
     );
     assert_eq!(
         meter.current(),
