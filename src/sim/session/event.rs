@@ -118,7 +118,7 @@ pub struct RoundMetrics {
     /// `x̄·x*` of the learner.
     pub alignment: f64,
     /// `EMD(model ‖ learner)` per seat, in seat order; `None` where there is no model or
-    /// the [`MetricScope`] leaves it unmeasured.
+    /// the [`MetricScope`](super::MetricScope) leaves it unmeasured.
     pub model_emd: Vec<Option<f64>>,
     /// The EMD between two independent reductions of the learner's belief.
     pub floor: f64,
