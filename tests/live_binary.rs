@@ -2,7 +2,7 @@
 //!
 //! * Ended from outside — SIGTERM, or its terminal gone (tmux's session killed, which hangs
 //!   the tty up and sends SIGHUP) — it still tells every attached client that the session
-//!   ended and was saved, exits, and leaves a save that loads.
+//!   ended and was saved, exits, leaves a save that loads, and records its end and why.
 //! * Garbage on its socket (random bytes, an oversized frame, a wrong version, half a
 //!   message then silence) gets each sender an error and a hang-up, is in the host's
 //!   record, and leaves the host and an attached client as they were.
@@ -96,7 +96,24 @@ fn last_word(conn: &mut Connection) -> Option<String> {
     ended
 }
 
-fn assert_told_exited_and_saved(pid: i32, conn: &mut Connection, saves: &Path) {
+/// The host's record (`*.host.jsonl` in `saves`), a JSON value a line.
+fn host_record(saves: &Path) -> Vec<serde_json::Value> {
+    let record = std::fs::read_dir(saves)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.to_string_lossy().ends_with(".host.jsonl"))
+        .expect("the host's record");
+    std::fs::read_to_string(&record)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+/// The client was told the session was saved, the host is gone, its save loads, and the
+/// last line of its record is the end, for one of the reasons `why` (a killed terminal is
+/// both a SIGHUP and a hang-up, whichever comes first).
+fn assert_told_exited_and_saved(pid: i32, conn: &mut Connection, saves: &Path, why: &[&str]) {
     assert_eq!(
         last_word(conn).as_deref(),
         Some("the session ended and was saved; the experimenter can resume it")
@@ -109,6 +126,10 @@ fn assert_told_exited_and_saved(pid: i32, conn: &mut Connection, saves: &Path) {
         .expect("a save");
     let (_, session) = tomteach::persist::save::load(&save).unwrap();
     assert_eq!(session.config().seats.len(), 2);
+    let record = host_record(saves);
+    let last = record.last().expect("a record");
+    assert_eq!(last["event"], "ended", "{record:?}");
+    assert!(why.contains(&last["why"].as_str().unwrap()), "{last}");
 }
 
 #[test]
@@ -123,7 +144,7 @@ fn sigterm_tells_every_client_the_session_was_saved() {
         .status()
         .unwrap();
     assert!(killed.success());
-    assert_told_exited_and_saved(pid, &mut ana, &saves);
+    assert_told_exited_and_saved(pid, &mut ana, &saves, &["stopped by SIGTERM"]);
 }
 
 #[test]
@@ -134,7 +155,8 @@ fn a_killed_terminal_tells_every_client_the_session_was_saved() {
     let dir = tempfile::tempdir().unwrap();
     let (pid, mut ana, saves) = host_with_ana(&t, dir.path());
     t.run(&["kill-session", "-t", "host"]);
-    assert_told_exited_and_saved(pid, &mut ana, &saves);
+    let why = ["stopped by SIGHUP", "the terminal hung up"];
+    assert_told_exited_and_saved(pid, &mut ana, &saves, &why);
 }
 
 /// What the host said to a connection before hanging up on it.
@@ -204,15 +226,8 @@ fn garbage_on_a_live_hosts_socket_harms_neither_the_host_nor_a_client() {
         }
     }
     // Each refusal is in the host's record.
-    let record = std::fs::read_dir(&saves)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .find(|p| p.to_string_lossy().ends_with(".host.jsonl"))
-        .expect("the host's record");
-    let dropped: Vec<String> = std::fs::read_to_string(&record)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+    let dropped: Vec<String> = host_record(&saves)
+        .into_iter()
         .filter(|v| v["event"] == "dropped")
         .map(|v| v["why"].as_str().unwrap().to_string())
         .collect();
@@ -234,5 +249,5 @@ fn garbage_on_a_live_hosts_socket_harms_neither_the_host_nor_a_client() {
         .status()
         .unwrap();
     assert!(killed.success());
-    assert_told_exited_and_saved(pid, &mut ana, &saves);
+    assert_told_exited_and_saved(pid, &mut ana, &saves, &["stopped by SIGTERM"]);
 }

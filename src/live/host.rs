@@ -105,7 +105,7 @@ pub fn ended_message(saved: bool) -> &'static str {
     }
 }
 
-fn now_ms() -> u64 {
+pub fn now_ms() -> u64 {
     SystemTime::now()
         .duration_since(UNIX_EPOCH)
         .map_or(0, |d| d.as_millis() as u64)
@@ -690,6 +690,11 @@ impl Host {
     /// Every client's writing end, for a last word when the process ends from outside.
     pub fn farewell(&self) -> Farewell {
         self.farewell.clone()
+    }
+
+    /// The host's record, for a process ended from outside to record its end in.
+    pub fn log(&self) -> HostLog {
+        self.log.clone()
     }
 
     /// The experimenter fills seat `seat` with a simulated teacher, or takes it back.

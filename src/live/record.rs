@@ -5,6 +5,7 @@
 use std::fs::{File, OpenOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 
 use serde::{Deserialize, Serialize};
 
@@ -62,25 +63,30 @@ pub fn record_path(save: &Path) -> PathBuf {
     save.with_extension("host.jsonl")
 }
 
-/// An open record (or none, when the session is not saved); each line is synced.
-#[derive(Debug, Default)]
+/// An open record (or none, when the session is not saved); each line is synced. Clones
+/// write to the same file, a whole line at a time: the host loop, and the watchdog ending
+/// the process from outside, which records the end itself (the loop no longer runs).
+#[derive(Debug, Default, Clone)]
 pub struct HostLog {
-    file: Option<File>,
+    file: Arc<Mutex<Option<File>>>,
 }
 
 impl HostLog {
     pub fn open(path: Option<&Path>) -> Self {
+        let file = path.and_then(|p| OpenOptions::new().create(true).append(true).open(p).ok());
         HostLog {
-            file: path.and_then(|p| OpenOptions::new().create(true).append(true).open(p).ok()),
+            file: Arc::new(Mutex::new(file)),
         }
     }
 
-    pub fn write(&mut self, at_ms: u64, record: &Record) {
-        if let Some(f) = &mut self.file {
+    pub fn write(&self, at_ms: u64, record: &Record) {
+        // A writer that panicked left at worst a line unsynced: the file is still whole.
+        let mut file = self.file.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(f) = file.as_mut() {
             let mut line = serde_json::to_vec(&Line { at_ms, record }).expect("plain data");
             line.push(b'\n');
             if f.write_all(&line).and_then(|()| f.sync_data()).is_err() {
-                self.file = None;
+                *file = None;
             }
         }
     }

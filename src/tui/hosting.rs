@@ -6,7 +6,8 @@
 //! Overview keys: `1`–`9` fill a seat with a simulated teacher or take it back, `p`
 //! pauses the simulated seats, `q` ends the session (saved; clients are told). A signal
 //! or a hang-up ends it as the console's do (the watchdog saves and ends the process),
-//! and every client is told first, as on `q`.
+//! and every client is told first, as on `q`; the host's record ends with why (`stopped
+//! by SIGTERM`, `the terminal hung up`), as it does with the experimenter's `q`.
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -26,9 +27,10 @@ use super::options::AppOptions;
 use super::terminal::{Input, Polled, TerminalGuard, TtyInput, Watchdog, Why};
 use super::{launch, view, ConsoleError, Ending};
 use crate::live::access::Access;
-use crate::live::host::{ended_message, Host, HostOptions, Overview};
+use crate::live::host::{ended_message, now_ms, Host, HostOptions, Overview};
 use crate::live::protocol::ToClient;
 use crate::live::record::record_path;
+use crate::live::record::Record;
 use crate::live::socket::Listening;
 use crate::sim::session::{SeatKind, Session};
 
@@ -114,8 +116,14 @@ pub fn run_host(
     let scenario = app.scenario.clone();
     let mut host =
         Host::start(options, listening, worker, scenario, view, shown).map_err(ConsoleError::Io)?;
-    let farewell = host.farewell();
-    watchdog.last_word(Box::new(move |saved, deadline| {
+    let (farewell, log) = (host.farewell(), host.log());
+    watchdog.last_word(Box::new(move |why, saved, deadline| {
+        log.write(
+            now_ms(),
+            &Record::Ended {
+                why: why.to_string(),
+            },
+        );
         let message = ToClient::Ended {
             message: ended_message(saved).to_string(),
         };

@@ -192,6 +192,16 @@ pub enum Why {
     HungUp,
 }
 
+impl Why {
+    /// For a record: `stopped by SIGTERM`, `the terminal hung up`.
+    pub fn describe(self) -> String {
+        match self {
+            Why::Signal(signal) => format!("stopped by {}", signal_name(signal)),
+            Why::HungUp => "the terminal hung up".to_string(),
+        }
+    }
+}
+
 fn signal_name(signal: i32) -> &'static str {
     match signal {
         signal_hook::consts::SIGHUP => "SIGHUP",
@@ -201,9 +211,9 @@ fn signal_name(signal: i32) -> &'static str {
     }
 }
 
-/// What the watchdog does once the final save is written (or given up on): told whether
-/// it was, and by when to be done.
-pub type LastWord = Box<dyn FnOnce(bool, Instant) + Send>;
+/// What the watchdog does once the final save is written (or given up on): told why the
+/// process ends ([`Why::describe`]), whether the save was written, and by when to be done.
+pub type LastWord = Box<dyn FnOnce(&str, bool, Instant) + Send>;
 
 struct Shared {
     begun: AtomicBool,
@@ -318,7 +328,11 @@ impl Watchdog {
             .unwrap_or_else(|e| e.into_inner())
             .take();
         if let Some(word) = word {
-            word(matches!(saved, Some(Ok(_))), start + LAST_WORD_WAIT);
+            word(
+                &why.describe(),
+                matches!(saved, Some(Ok(_))),
+                start + LAST_WORD_WAIT,
+            );
         }
         // Held until the process ends: no save or log write can start or be cut short.
         let writes = worker::hold_store_writes(start + WRITE_WAIT);
