@@ -3,7 +3,8 @@
 //! that the terminal was handed back; and a hang-up (SIGHUP) mid-session, after which the
 //! autosave resumes; the tmux session killed mid-turn (the pty closes, as on a dropped SSH
 //! connection) and SIGTERM while a seat computes, after which the process is gone within
-//! 2 s and the autosave resumes; a burst of keys in one write. Skipped where tmux is not
+//! 2 s and the autosave resumes; SIGTERM during `demo --compare`, which writes both
+//! sessions' final saves; a burst of keys in one write. Skipped where tmux is not
 //! installed, except under CI (the `CI` variable set), where that fails.
 
 use std::process::Command;
@@ -523,4 +524,47 @@ fn compose_value(screen: &str, i: usize) -> Option<f64> {
         .collect();
     // … A−B, want.
     numbers.len().checked_sub(2).map(|k| numbers[k])
+}
+
+#[test]
+fn sigterm_during_a_comparison_writes_both_final_saves() {
+    let Some(t) = Tmux::start("compare", 120, 40) else {
+        return;
+    };
+    let Console {
+        saves, status_file, ..
+    } = t.launch("demo --compare mean,tom2 --dims 3 --particles 300 --rounds 30");
+    t.wait_for("round 2", |s| s.contains("round 2/30"));
+    let demo = console_pid(&t);
+    let sent = Instant::now();
+    let killed = Command::new("kill")
+        .args(["-TERM", &demo.to_string()])
+        .status()
+        .expect("running kill");
+    assert!(killed.success());
+    gone_within(demo, sent, Duration::from_secs(2));
+    assert_eq!(
+        exit_status(&status_file),
+        "130",
+        "exit status after SIGTERM"
+    );
+    // Both sessions' final saves were written, and the note names them both.
+    let s = t.wait_for("the note", |s| s.contains("stopped by SIGTERM"));
+    let note: String = s.split_whitespace().collect::<Vec<_>>().join(" ");
+    assert!(note.contains("the sessions are saved in"), "{s}");
+    let mut files: Vec<_> = std::fs::read_dir(&saves)
+        .expect("the save directory")
+        .map(|e| e.expect("an entry").path())
+        .filter(|p| {
+            p.extension().is_some_and(|e| e == "json")
+                && !p.file_name().unwrap().to_string_lossy().starts_with('.')
+        })
+        .collect();
+    files.sort();
+    assert_eq!(files.len(), 2, "{files:?}");
+    for file in &files {
+        let name = file.file_name().unwrap().to_string_lossy().into_owned();
+        assert!(note.contains(&name), "{name} in the note: {s}");
+        tomteach::persist::save::load(file).unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
 }

@@ -49,9 +49,10 @@ pub fn run_compare(
     let mut input = terminal::TtyInput::open().map_err(ConsoleError::Io)?;
     let mut guard = terminal::TerminalGuard::enter().map_err(ConsoleError::Io)?;
     let (mut apps, mut workers) = launch_pair(setups, saves).map_err(ConsoleError::Input)?;
-    // The watchdog's final save is the first session's; the second's autosave holds its
-    // last completed step.
-    watchdog.watch(workers[0].stopper());
+    // A signal or a hang-up stops both and writes both final saves.
+    for worker in &workers {
+        watchdog.watch(worker.stopper());
+    }
     let result = run_loop(
         &mut guard.terminal,
         &mut apps,

@@ -26,6 +26,7 @@
 
 use std::io::{self, Write};
 use std::os::fd::{AsFd, BorrowedFd, OwnedFd};
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
@@ -192,6 +193,16 @@ pub enum Why {
     HungUp,
 }
 
+/// `the session is saved in A`, or `the sessions are saved in A and B`.
+fn saved_in(paths: &[PathBuf]) -> String {
+    let shown: Vec<String> = paths.iter().map(|p| p.display().to_string()).collect();
+    match shown.as_slice() {
+        [one] => format!("the session is saved in {one}"),
+        [first @ .., last] => format!("the sessions are saved in {} and {last}", first.join(", ")),
+        [] => "nothing was saved".to_string(),
+    }
+}
+
 impl Why {
     /// For a record: `stopped by SIGTERM`, `the terminal hung up`.
     pub fn describe(self) -> String {
@@ -220,7 +231,8 @@ struct Shared {
     last_word: Mutex<Option<LastWord>>,
     /// The main loop has stopped drawing.
     parked: AtomicBool,
-    stopper: Mutex<Option<Stopper>>,
+    /// The session threads to stop and save (two for `demo --compare`).
+    stoppers: Mutex<Vec<Stopper>>,
 }
 
 /// Ends the process on a signal or a hang-up (see the module docs).
@@ -237,7 +249,7 @@ impl Watchdog {
                 begun: AtomicBool::new(false),
                 last_word: Mutex::new(None),
                 parked: AtomicBool::new(false),
-                stopper: Mutex::new(None),
+                stoppers: Mutex::new(Vec::new()),
             }),
         };
         let mut signals = signal_hook::iterator::Signals::new([
@@ -271,13 +283,13 @@ impl Watchdog {
         Ok(watchdog)
     }
 
-    /// The session thread to stop and save when the end comes.
+    /// A session thread to stop and save when the end comes (each one watched is).
     pub fn watch(&self, stopper: Stopper) {
-        *self
-            .shared
-            .stopper
+        self.shared
+            .stoppers
             .lock()
-            .unwrap_or_else(|e| e.into_inner()) = Some(stopper);
+            .unwrap_or_else(|e| e.into_inner())
+            .push(stopper);
     }
 
     /// What to do after the final save, before the process ends (a host tells its
@@ -311,16 +323,25 @@ impl Watchdog {
             }
         }
         let start = Instant::now();
-        let stopper = self
+        let stoppers = self
             .shared
-            .stopper
+            .stoppers
             .lock()
             .unwrap_or_else(|e| e.into_inner())
             .clone();
-        let saved = stopper.and_then(|s| {
+        // All asked at once, so that they save side by side within the one wait.
+        for s in &stoppers {
             s.request();
-            s.wait_saved(start + SAVE_WAIT)
-        });
+        }
+        let saved: Vec<_> = stoppers
+            .iter()
+            .map(|s| s.wait_saved(start + SAVE_WAIT))
+            .collect();
+        let paths: Option<Vec<PathBuf>> = saved
+            .iter()
+            .map(|o| o.as_ref().and_then(|r| r.as_ref().ok()).cloned())
+            .collect();
+        let paths = paths.filter(|p| !p.is_empty());
         let word = self
             .shared
             .last_word
@@ -328,25 +349,21 @@ impl Watchdog {
             .unwrap_or_else(|e| e.into_inner())
             .take();
         if let Some(word) = word {
-            word(
-                &why.describe(),
-                matches!(saved, Some(Ok(_))),
-                start + LAST_WORD_WAIT,
-            );
+            word(&why.describe(), paths.is_some(), start + LAST_WORD_WAIT);
         }
         // Held until the process ends: no save or log write can start or be cut short.
         let writes = worker::hold_store_writes(start + WRITE_WAIT);
         while !self.shared.parked.load(Ordering::SeqCst) && start.elapsed() < PARK_WAIT {
             std::thread::sleep(Duration::from_millis(5));
         }
-        let note = match (why, &saved) {
+        let note = match (why, &paths) {
             (Why::HungUp, _) => None,
-            (Why::Signal(signal), Some(Ok(path))) => Some(format!(
-                "tomteach: stopped by {}; the session is saved in {}",
+            (Why::Signal(signal), Some(paths)) => Some(format!(
+                "tomteach: stopped by {}; {}",
                 signal_name(signal),
-                path.display()
+                saved_in(paths)
             )),
-            (Why::Signal(signal), _) => Some(format!(
+            (Why::Signal(signal), None) => Some(format!(
                 "tomteach: stopped by {}; the autosave holds the last completed step",
                 signal_name(signal)
             )),
