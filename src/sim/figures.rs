@@ -11,6 +11,7 @@ use std::sync::Once;
 use plotters::coord::combinators::WithKeyPoints;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::FontStyle;
 
 use super::condition::Condition;
@@ -86,6 +87,9 @@ fn condition_label(c: Condition) -> &'static str {
 
 type Panel<'a, DB> = DrawingArea<DB, Shift>;
 
+/// Pixels between the lines of a named tick.
+const TICK_LINE: i32 = 17;
+
 /// Ticks at whole rounds: every 1, 2, 5, 10, 20, … rounds, at most about ten of them.
 fn integer_ticks(x0: i32, x1: i32) -> Vec<i32> {
     let span = (x1 - x0).max(1);
@@ -129,12 +133,16 @@ fn draw_panel<DB: DrawingBackend>(area: &Panel<DB>, p: &PanelSpec) -> Result<(),
     // Rounds are whole numbers: an integer axis has integer ticks only.
     let (x0, x1) = (x0.floor() as i32, x1.ceil() as i32);
     let x1 = if x1 > x0 { x1 } else { x0 + 1 };
+    // Named ticks are drawn below the axis a part a line (`β = 5` / `τ = 0.1` / `skip 0.3`),
+    // so that long names stay narrow enough not to run into each other.
+    let name_lines: Vec<Vec<&str>> = p.x_names.iter().map(|n| n.split(", ").collect()).collect();
+    let extra_lines = name_lines.iter().map(Vec::len).max().unwrap_or(1).max(1) - 1;
     let mut chart = ChartBuilder::on(area)
         .caption(title, ("sans-serif", 22).into_font())
         .margin(12)
         // Room for the last named tick to be centred on its position.
         .margin_right(if p.x_names.is_empty() { 12 } else { 70 })
-        .x_label_area_size(42)
+        .x_label_area_size(42 + TICK_LINE * extra_lines as i32)
         .y_label_area_size(62)
         .build_cartesian_2d((x0..x1).with_key_points(integer_ticks(x0, x1)), y0..y1)
         .map_err(|e| e.to_string())?;
@@ -143,16 +151,34 @@ fn draw_panel<DB: DrawingBackend>(area: &Panel<DB>, p: &PanelSpec) -> Result<(),
         .x_desc(x_label)
         .y_desc(y_label)
         .x_label_formatter(&|x| {
-            usize::try_from(*x)
-                .ok()
-                .and_then(|i| p.x_names.get(i).cloned())
-                .unwrap_or_else(|| format!("{x}"))
+            if p.x_names.is_empty() {
+                format!("{x}")
+            } else {
+                String::new()
+            }
         })
         .label_style(("sans-serif", 15))
         .axis_desc_style(("sans-serif", 17))
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(|e| e.to_string())?;
+    let base = area.get_base_pixel();
+    let tick_style = ("sans-serif", 15)
+        .into_font()
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Center, VPos::Top));
+    for (k, lines) in name_lines.iter().enumerate() {
+        let Ok(x) = i32::try_from(k) else { break };
+        if x < x0 || x > x1 {
+            continue;
+        }
+        let (px, py) = chart.backend_coord(&(x, y0));
+        for (l, line) in lines.iter().enumerate() {
+            let at = (px - base.0, py - base.1 + 8 + TICK_LINE * l as i32);
+            area.draw(&Text::new(line.to_string(), at, tick_style.clone()))
+                .map_err(|e| e.to_string())?;
+        }
+    }
     for c in curves {
         let band: Vec<(i32, f64)> = c
             .points
@@ -193,15 +219,100 @@ fn draw_panel<DB: DrawingBackend>(area: &Panel<DB>, p: &PanelSpec) -> Result<(),
                 + PathElement::new(vec![(gap.1, 0), (22, 0)], legend_style)
         });
     }
+    // The legend where it hides the least of the curves.
+    let plot = chart.plotting_area();
+    let (origin, size) = (plot.get_base_pixel(), plot.dim_in_pixel());
+    let paths: Vec<Vec<(i32, i32)>> = curves
+        .iter()
+        .chain(floor)
+        .map(|c| {
+            c.points
+                .iter()
+                .map(|&(x, m, _)| {
+                    let (px, py) = chart.backend_coord(&(x.round() as i32, m));
+                    (px - origin.0, py - origin.1)
+                })
+                .collect()
+        })
+        .collect();
+    let labels = curves.iter().chain(floor).map(|c| c.label.as_str());
+    let place = legend_place(&p.legend, labels, &paths, size);
     chart
         .configure_series_labels()
-        .position(p.legend.clone())
+        .position(place)
         .label_font(("sans-serif", 15))
         .background_style(WHITE.mix(0.85))
         .border_style(RGBColor(180, 180, 180))
         .draw()
         .map_err(|e| e.to_string())?;
     Ok(())
+}
+
+/// Where the legend goes: of the eight places along the plot's edges, the one whose box
+/// covers the fewest points along the curves (`paths`, in pixels from the plot's top left,
+/// sampled every few pixels along each segment), the panel's `preferred` place first among
+/// equals. The box's size is estimated as plotters lays it out (15-pixel labels: about
+/// 8 pixels a character and 19 a line, plus its 30-pixel key and 10-pixel margins, 5 pixels
+/// from the plot's edges).
+fn legend_place<'a>(
+    preferred: &SeriesLabelPosition,
+    labels: impl Iterator<Item = &'a str>,
+    paths: &[Vec<(i32, i32)>],
+    (width, height): (u32, u32),
+) -> SeriesLabelPosition {
+    use SeriesLabelPosition::*;
+    let (mut longest, mut lines) = (0, 0);
+    for label in labels {
+        longest = longest.max(label.chars().count() as i32);
+        lines += 1;
+    }
+    let (w, h) = (8 * longest + 50, 19 * lines + 20);
+    let (area_w, area_h) = (width as i32, height as i32);
+    let corner = |place: &SeriesLabelPosition| -> (i32, i32) {
+        let x = match place {
+            UpperLeft | MiddleLeft | LowerLeft => 5,
+            UpperMiddle | MiddleMiddle | LowerMiddle => (area_w - w) / 2,
+            _ => area_w - w - 5,
+        };
+        let y = match place {
+            UpperLeft | UpperMiddle | UpperRight => 5,
+            MiddleLeft | MiddleMiddle | MiddleRight => (area_h - h) / 2,
+            _ => area_h - h - 5,
+        };
+        (x, y)
+    };
+    let samples: Vec<(i32, i32)> = paths
+        .iter()
+        .flat_map(|path| {
+            path.windows(2).flat_map(|seg| {
+                let ((x0, y0), (x1, y1)) = (seg[0], seg[1]);
+                let steps = ((x1 - x0).abs().max((y1 - y0).abs()) / 4).max(1);
+                (0..=steps).map(move |k| (x0 + (x1 - x0) * k / steps, y0 + (y1 - y0) * k / steps))
+            })
+        })
+        .chain(paths.iter().filter(|p| p.len() == 1).map(|p| p[0]))
+        .collect();
+    let hidden = |place: &SeriesLabelPosition| {
+        let (x, y) = corner(place);
+        samples
+            .iter()
+            .filter(|&&(px, py)| (x..=x + w).contains(&px) && (y..=y + h).contains(&py))
+            .count()
+    };
+    let places = [
+        UpperLeft,
+        UpperRight,
+        LowerLeft,
+        LowerRight,
+        MiddleLeft,
+        MiddleRight,
+        UpperMiddle,
+        LowerMiddle,
+    ];
+    std::iter::once(preferred.clone())
+        .chain(places)
+        .min_by_key(hidden)
+        .expect("places to choose from")
 }
 
 /// Draws into a PNG and an SVG of the same picture.
@@ -238,7 +349,8 @@ struct Figure {
 }
 
 struct PanelSpec {
-    /// Where the legend goes: away from where the curves end.
+    /// Where the legend goes if nothing is in the way: away from where the curves end
+    /// (otherwise where it hides the least of them, [`legend_place`]).
     legend: SeriesLabelPosition,
     title: String,
     x_label: String,
@@ -374,7 +486,8 @@ pub fn write_figures(
                         PanelSpec {
                             legend: SeriesLabelPosition::LowerRight,
                             title: format!(
-                                "{what} (d = {d}): learner alignment, ±1 std over {trials} trials"
+                                "{what} (d = {d}): learner alignment, ±1 std over {}",
+                                trials_text(trials)
                             ),
                             x_label: "round".into(),
                             y_label: "alignment  x̄·x*".into(),
@@ -436,7 +549,10 @@ pub fn write_figures(
                 .collect();
             let mut panels = vec![PanelSpec {
                 legend: SeriesLabelPosition::UpperLeft,
-                title: format!("Dimensionality scaling: alignment, ±1 std over {trials} trials"),
+                title: format!(
+                    "Dimensionality scaling: alignment, ±1 std over {}",
+                    trials_text(trials)
+                ),
                 x_label: "round".into(),
                 y_label: "alignment  x̄·x*".into(),
                 curves: align,
@@ -454,6 +570,14 @@ pub fn write_figures(
     let height = 450 * figure.panels.len() as u32;
     render(dir, stem, (1000, height), &figure)?;
     Ok(vec![stem.to_string()])
+}
+
+/// `1 trial`, `50 trials`.
+fn trials_text(trials: usize) -> String {
+    match trials {
+        1 => "1 trial".to_string(),
+        n => format!("{n} trials"),
+    }
 }
 
 /// The noise sweep: each condition's final-round alignment and model error against the
@@ -502,7 +626,8 @@ fn noise_figure(summary: &[SummaryRow], trials: usize) -> Figure {
             PanelSpec {
                 legend: SeriesLabelPosition::LowerLeft,
                 title: format!(
-                    "Noisy teachers (d = {d}): alignment after round {last}, ±1 std over {trials} trials"
+                    "Noisy teachers (d = {d}): alignment after round {last}, ±1 std over {}",
+                    trials_text(trials)
                 ),
                 x_label: "simulated teacher (noisier to the right)".into(),
                 y_label: "alignment  x̄·x*".into(),
@@ -727,4 +852,33 @@ fn draw_gap_series<DB: DrawingBackend>(
         )
         .map_err(|e| e.to_string())?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_legend_keeps_its_place_unless_a_curve_runs_under_it() {
+        use SeriesLabelPosition::*;
+        let size = (800, 300);
+        let labels = || ["Ideal", "ToM-2-informed"].into_iter();
+        // A curve along the bottom: the preferred upper left is clear.
+        let low = vec![vec![(0, 290), (800, 290)]];
+        assert_eq!(legend_place(&UpperLeft, labels(), &low, size), UpperLeft);
+        // A curve falling from the upper left to the lower right: the legend moves to a
+        // corner it does not cross.
+        let falling = vec![vec![(0, 10), (800, 290)]];
+        let place = legend_place(&UpperLeft, labels(), &falling, size);
+        assert!(matches!(place, UpperRight | LowerLeft), "{place:?}");
+        // A single point counts too.
+        let dot = vec![vec![(20, 20)]];
+        assert_ne!(legend_place(&UpperLeft, labels(), &dot, size), UpperLeft);
+    }
+
+    #[test]
+    fn one_trial_is_singular() {
+        assert_eq!(trials_text(1), "1 trial");
+        assert_eq!(trials_text(50), "50 trials");
+    }
 }
