@@ -548,10 +548,18 @@ fn sigterm_during_a_comparison_writes_both_final_saves() {
         "130",
         "exit status after SIGTERM"
     );
-    // Both sessions' final saves were written, and the note names them both.
-    let s = t.wait_for("the note", |s| s.contains("stopped by SIGTERM"));
+    // Both sessions' final saves were written, and the note names them both (read with
+    // the pane's history, wrapped lines joined: the note is longer than a line).
+    let deadline = Instant::now() + Duration::from_secs(20);
+    let s = loop {
+        let s = t.run(&["capture-pane", "-p", "-J", "-S", "-", "-t", "t"]);
+        if s.contains("stopped by SIGTERM") || Instant::now() > deadline {
+            break s;
+        }
+        sleep(Duration::from_millis(100));
+    };
     let note: String = s.split_whitespace().collect::<Vec<_>>().join(" ");
-    assert!(note.contains("the sessions are saved in"), "{s}");
+    assert!(note.contains("stopped by SIGTERM; the sessions are saved in"), "{s}");
     let mut files: Vec<_> = std::fs::read_dir(&saves)
         .expect("the save directory")
         .map(|e| e.expect("an entry").path())
