@@ -11,7 +11,6 @@ use std::sync::Once;
 use plotters::coord::combinators::WithKeyPoints;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::FontStyle;
 
 use super::condition::Condition;
@@ -19,6 +18,9 @@ use super::experiment::Experiment;
 use super::gain::GapPoint;
 use super::noise::{in_order, teacher_label, Teacher};
 use super::report::{ReportError, SummaryRow};
+
+mod layout;
+use layout::{legend_place, named_ticks, TICK_LINE};
 
 /// Okabe & Ito (2008), colour-blind-safe.
 pub const PALETTE: [RGBColor; 7] = [
@@ -87,9 +89,6 @@ fn condition_label(c: Condition) -> &'static str {
 
 type Panel<'a, DB> = DrawingArea<DB, Shift>;
 
-/// Pixels between the lines of a named tick.
-const TICK_LINE: i32 = 17;
-
 /// Ticks at whole rounds: every 1, 2, 5, 10, 20, … rounds, at most about ten of them.
 fn integer_ticks(x0: i32, x1: i32) -> Vec<i32> {
     let span = (x1 - x0).max(1);
@@ -133,7 +132,7 @@ fn draw_panel<DB: DrawingBackend>(area: &Panel<DB>, p: &PanelSpec) -> Result<(),
     // Rounds are whole numbers: an integer axis has integer ticks only.
     let (x0, x1) = (x0.floor() as i32, x1.ceil() as i32);
     let x1 = if x1 > x0 { x1 } else { x0 + 1 };
-    // Named ticks are drawn below the axis a part a line (`β = 5` / `τ = 0.1` / `skip 0.3`),
+    // Named ticks are drawn below the axis a part per line (`β = 5` / `τ = 0.1` / `skip 0.3`),
     // so that long names stay narrow enough not to run into each other.
     let name_lines: Vec<Vec<&str>> = p.x_names.iter().map(|n| n.split(", ").collect()).collect();
     let extra_lines = name_lines.iter().map(Vec::len).max().unwrap_or(1).max(1) - 1;
@@ -162,23 +161,11 @@ fn draw_panel<DB: DrawingBackend>(area: &Panel<DB>, p: &PanelSpec) -> Result<(),
         .light_line_style(RGBColor(235, 235, 235))
         .draw()
         .map_err(|e| e.to_string())?;
-    let base = area.get_base_pixel();
-    let tick_style = ("sans-serif", 15)
-        .into_font()
-        .color(&BLACK)
-        .pos(Pos::new(HPos::Center, VPos::Top));
-    for (k, lines) in name_lines.iter().enumerate() {
-        let Ok(x) = i32::try_from(k) else { break };
-        if x < x0 || x > x1 {
-            continue;
-        }
-        let (px, py) = chart.backend_coord(&(x, y0));
-        for (l, line) in lines.iter().enumerate() {
-            let at = (px - base.0, py - base.1 + 8 + TICK_LINE * l as i32);
-            area.draw(&Text::new(line.to_string(), at, tick_style.clone()))
-                .map_err(|e| e.to_string())?;
-        }
-    }
+    named_ticks(area, &name_lines, |x| {
+        (x0..=x1)
+            .contains(&x)
+            .then(|| chart.backend_coord(&(x, y0)))
+    })?;
     for c in curves {
         let band: Vec<(i32, f64)> = c
             .points
@@ -246,73 +233,6 @@ fn draw_panel<DB: DrawingBackend>(area: &Panel<DB>, p: &PanelSpec) -> Result<(),
         .draw()
         .map_err(|e| e.to_string())?;
     Ok(())
-}
-
-/// Where the legend goes: of the eight places along the plot's edges, the one whose box
-/// covers the fewest points along the curves (`paths`, in pixels from the plot's top left,
-/// sampled every few pixels along each segment), the panel's `preferred` place first among
-/// equals. The box's size is estimated as plotters lays it out (15-pixel labels: about
-/// 8 pixels a character and 19 a line, plus its 30-pixel key and 10-pixel margins, 5 pixels
-/// from the plot's edges).
-fn legend_place<'a>(
-    preferred: &SeriesLabelPosition,
-    labels: impl Iterator<Item = &'a str>,
-    paths: &[Vec<(i32, i32)>],
-    (width, height): (u32, u32),
-) -> SeriesLabelPosition {
-    use SeriesLabelPosition::*;
-    let (mut longest, mut lines) = (0, 0);
-    for label in labels {
-        longest = longest.max(label.chars().count() as i32);
-        lines += 1;
-    }
-    let (w, h) = (8 * longest + 50, 19 * lines + 20);
-    let (area_w, area_h) = (width as i32, height as i32);
-    let corner = |place: &SeriesLabelPosition| -> (i32, i32) {
-        let x = match place {
-            UpperLeft | MiddleLeft | LowerLeft => 5,
-            UpperMiddle | MiddleMiddle | LowerMiddle => (area_w - w) / 2,
-            _ => area_w - w - 5,
-        };
-        let y = match place {
-            UpperLeft | UpperMiddle | UpperRight => 5,
-            MiddleLeft | MiddleMiddle | MiddleRight => (area_h - h) / 2,
-            _ => area_h - h - 5,
-        };
-        (x, y)
-    };
-    let samples: Vec<(i32, i32)> = paths
-        .iter()
-        .flat_map(|path| {
-            path.windows(2).flat_map(|seg| {
-                let ((x0, y0), (x1, y1)) = (seg[0], seg[1]);
-                let steps = ((x1 - x0).abs().max((y1 - y0).abs()) / 4).max(1);
-                (0..=steps).map(move |k| (x0 + (x1 - x0) * k / steps, y0 + (y1 - y0) * k / steps))
-            })
-        })
-        .chain(paths.iter().filter(|p| p.len() == 1).map(|p| p[0]))
-        .collect();
-    let hidden = |place: &SeriesLabelPosition| {
-        let (x, y) = corner(place);
-        samples
-            .iter()
-            .filter(|&&(px, py)| (x..=x + w).contains(&px) && (y..=y + h).contains(&py))
-            .count()
-    };
-    let places = [
-        UpperLeft,
-        UpperRight,
-        LowerLeft,
-        LowerRight,
-        MiddleLeft,
-        MiddleRight,
-        UpperMiddle,
-        LowerMiddle,
-    ];
-    std::iter::once(preferred.clone())
-        .chain(places)
-        .min_by_key(hidden)
-        .expect("places to choose from")
 }
 
 /// Draws into a PNG and an SVG of the same picture.
@@ -857,24 +777,6 @@ fn draw_gap_series<DB: DrawingBackend>(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_legend_keeps_its_place_unless_a_curve_runs_under_it() {
-        use SeriesLabelPosition::*;
-        let size = (800, 300);
-        let labels = || ["Ideal", "ToM-2-informed"].into_iter();
-        // A curve along the bottom: the preferred upper left is clear.
-        let low = vec![vec![(0, 290), (800, 290)]];
-        assert_eq!(legend_place(&UpperLeft, labels(), &low, size), UpperLeft);
-        // A curve falling from the upper left to the lower right: the legend moves to a
-        // corner it does not cross.
-        let falling = vec![vec![(0, 10), (800, 290)]];
-        let place = legend_place(&UpperLeft, labels(), &falling, size);
-        assert!(matches!(place, UpperRight | LowerLeft), "{place:?}");
-        // A single point counts too.
-        let dot = vec![vec![(20, 20)]];
-        assert_ne!(legend_place(&UpperLeft, labels(), &dot, size), UpperLeft);
-    }
 
     #[test]
     fn one_trial_is_singular() {
