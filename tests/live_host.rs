@@ -291,10 +291,10 @@ fn a_two_person_session_is_played_to_the_end_and_no_seat_sees_the_other() {
         ana.received.last()
     );
     let log = std::fs::read_to_string(tmp.path().join("host.jsonl")).unwrap();
-    assert!(
-        log.contains("\"event\":\"attached\"") && log.contains("\"event\":\"ended\""),
-        "{log}"
-    );
+    assert!(log.contains("\"event\":\"attached\""), "{log}");
+    // The end is the record's last line, after every client's detach.
+    let last = log.lines().last().unwrap_or_default();
+    assert!(last.contains("\"event\":\"ended\""), "{log}");
 }
 
 #[test]

@@ -723,9 +723,6 @@ impl Host {
         stopper.request();
         let saved = stopper.wait_saved(Instant::now() + Duration::from_secs(10));
         let message = ended_message(matches!(saved, Some(Ok(_))));
-        self.record(Record::Ended {
-            why: why.to_string(),
-        });
         let ids: Vec<ClientId> = self.clients.keys().copied().collect();
         for id in ids {
             let ended = ToClient::Ended {
@@ -733,6 +730,10 @@ impl Host {
             };
             self.drop_client(id, "the session ended", Some(ended));
         }
+        // Last: the record closes after it.
+        self.record(Record::Ended {
+            why: why.to_string(),
+        });
         self.stop_accepting.store(true, Ordering::SeqCst);
         self.listening = None;
         saved

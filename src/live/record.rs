@@ -79,13 +79,17 @@ impl HostLog {
         }
     }
 
+    /// Appends `record`. The end ([`Record::Ended`]) is the last line: the record is closed
+    /// after it, and what a host still notices while the process ends (a client hanging up
+    /// on its last message) is not written.
     pub fn write(&self, at_ms: u64, record: &Record) {
         // A writer that panicked left at worst a line unsynced: the file is still whole.
         let mut file = self.file.lock().unwrap_or_else(|e| e.into_inner());
         if let Some(f) = file.as_mut() {
             let mut line = serde_json::to_vec(&Line { at_ms, record }).expect("plain data");
             line.push(b'\n');
-            if f.write_all(&line).and_then(|()| f.sync_data()).is_err() {
+            let written = f.write_all(&line).and_then(|()| f.sync_data()).is_ok();
+            if !written || matches!(record, Record::Ended { .. }) {
                 *file = None;
             }
         }
