@@ -20,6 +20,12 @@ fn bad_flags_name_the_flag() {
         (vec!["--dims", "5", "--scenario", "table"], "--dims"),
         (vec!["--scenario", "nowhere"], "--scenario"),
         (vec!["--theme", "neon"], "--theme"),
+        (vec!["--tie", "1"], "--tie: a tie band is from 0 to below 1"),
+        (vec!["--tie", "x"], "--tie"),
+        (
+            vec!["--tie", "0.1", "--rationality", "inf"],
+            "--tie: a tie band needs a finite rationality",
+        ),
     ] {
         tomteach()
             .args(&args)

@@ -559,7 +559,10 @@ fn sigterm_during_a_comparison_writes_both_final_saves() {
         sleep(Duration::from_millis(100));
     };
     let note: String = s.split_whitespace().collect::<Vec<_>>().join(" ");
-    assert!(note.contains("stopped by SIGTERM; the sessions are saved in"), "{s}");
+    assert!(
+        note.contains("stopped by SIGTERM; the sessions are saved in"),
+        "{s}"
+    );
     let mut files: Vec<_> = std::fs::read_dir(&saves)
         .expect("the save directory")
         .map(|e| e.expect("an entry").path())

@@ -1,5 +1,5 @@
 //! `tomteach play` end to end: the example scripts under `tests/scripts/` (a person in EVR,
-//! a slate choice and a composed query, a seat switched to simulated, a whole simulated
+//! a person with a tie band answering "about equal", a slate choice and a composed query, a seat switched to simulated, a whole simulated
 //! session), save and resume through the CLI, refused saves, and the exit codes of a failed
 //! `expect` and a malformed script.
 
@@ -75,6 +75,39 @@ fn a_person_plays_evr() {
     );
     assert_eq!(a[2]["kind"], "simulated");
     assert_eq!(a[4]["preference"], "b");
+}
+
+#[test]
+fn a_person_with_a_tie_band_answers_about_equal() {
+    let dir = tempfile::tempdir().unwrap();
+    let flags = [
+        "--seats",
+        "human:Ana,sim",
+        "--condition",
+        "evr",
+        "--rounds",
+        "4",
+    ];
+    let tie = [&flags[..], &["--tie", "0.1"]].concat();
+    play(dir.path(), &script("about_equal.script"), &tie).success();
+    let save = json(&dir.path().join("tie.json"));
+    assert_eq!(save["settings"]["human_tie"], 0.1);
+    let a = answers(&save);
+    assert_eq!(a[0]["preference"], "about_equal");
+    assert!(
+        !a[0]["direction"].is_null(),
+        "about equal is a constraint (the tie's likelihood), not a skip"
+    );
+    // Without a tie band the key is refused with a hint, and nothing is answered.
+    let refused = dir.path().join("refused.script");
+    std::fs::write(
+        &refused,
+        "expect \"Next teacher: Ana\"\nkey Enter\nexpect-not \"about equal\"\nkey d\n\
+         expect \"needs a tie band: start the session with --tie\"\nexpect-round 1\n\
+         key a\nexpect-round 2\nquit\n",
+    )
+    .unwrap();
+    play(dir.path(), &refused, &flags).success();
 }
 
 #[test]

@@ -83,6 +83,77 @@ fn a_person_answers_the_learners_queries_in_evr() {
 }
 
 #[test]
+fn a_person_with_a_tie_band_may_answer_about_equal_and_one_without_may_not() {
+    use tomteach::core::belief::Likelihood;
+    // Without a band: refused, with the seat's name and the flag, and nothing changes.
+    let mut s = Session::new(config(Condition::Evr)).unwrap();
+    let (round, history) = (s.round(), s.history().len());
+    let err = s
+        .submit(Response::Answer {
+            preference: Preference::AboutEqual,
+            response_ms: None,
+        })
+        .unwrap_err();
+    assert!(matches!(err, SessionError::PersonTie(_)), "{err:?}");
+    assert!(
+        err.to_string().contains("Ana") && err.to_string().contains("--tie"),
+        "{err}"
+    );
+    assert_eq!((s.round(), s.history().len()), (round, history));
+    assert!(s.learner().constraints().is_empty());
+    // With one: "about equal" is the tie's likelihood, a side the banded one.
+    let mut c = config(Condition::Evr);
+    c.seats[0].tie = 0.1;
+    c.human_tie = 0.1;
+    let mut s = Session::new(c.clone()).unwrap();
+    for (preference, tie) in [(Preference::AboutEqual, true), (Preference::A, false)] {
+        while s.awaits_simulated() {
+            s.submit(Response::Simulated).unwrap();
+        }
+        let Pending::Answer { query, .. } = s.pending().clone() else {
+            panic!("expected a query for Ana");
+        };
+        let along = query.direction.dot(s.target());
+        let events = s
+            .submit(Response::Answer {
+                preference,
+                response_ms: None,
+            })
+            .unwrap();
+        // Agreement with the target: inside Ana's own band for "about equal".
+        let agrees = if tie { along.abs() < 0.1 } else { along >= 0.0 };
+        assert_eq!(answers(&events)[0], (preference, Some(agrees)));
+        let last = s.learner().constraints().last().unwrap();
+        let expected = if tie {
+            Likelihood::Tie {
+                beta: 8.0,
+                tie: 0.1,
+            }
+        } else {
+            Likelihood::Banded {
+                beta: 8.0,
+                tie: 0.1,
+            }
+        };
+        assert_eq!(last.likelihood, expected);
+    }
+    // The band is checked with the rest of the settings.
+    for (tie, rationality) in [(1.0, Some(8.0)), (-0.1, Some(8.0)), (0.1, None)] {
+        let mut bad = c.clone();
+        bad.seats[0].tie = tie;
+        bad.seats[0].rationality = rationality;
+        let err = Session::new(bad).unwrap_err();
+        assert!(matches!(err, SessionError::PersonTie(_)), "{tie}: {err:?}");
+    }
+    // A seat made a person mid-session gets the session's band.
+    s.set_seat_kind(1, SeatKind::Human).unwrap();
+    assert_eq!(s.seats()[1].spec.tie, 0.1);
+    assert!(s.seats()[1].spec.can_tie());
+    s.set_seat_kind(1, SeatKind::Simulated).unwrap();
+    assert_eq!(s.seats()[1].spec.tie, 0.0);
+}
+
+#[test]
 fn a_person_teaches_from_the_slate_or_composes_a_query() {
     let mut s = Session::new(config(Condition::Tom2)).unwrap();
     let Pending::Teach { seat: 0, slate } = s.pending().clone() else {

@@ -54,8 +54,9 @@ mod turns;
 mod view;
 
 pub use config::{
-    MetricScope, SeatKind, SeatSpec, SessionConfig, SessionError, Setting, SimulatedTeacher,
-    DEFAULT_HUMAN_RATIONALITY, MAX_BUDGET, MAX_ROUNDS_PER_TURN, MAX_SEATS, MIN_PARTICLES_PER_DIM,
+    check_tie, MetricScope, SeatKind, SeatSpec, SessionConfig, SessionError, Setting,
+    SimulatedTeacher, DEFAULT_HUMAN_RATIONALITY, MAX_BUDGET, MAX_ROUNDS_PER_TURN, MAX_SEATS,
+    MIN_PARTICLES_PER_DIM,
 };
 pub use event::{
     fold_reported_emd, Event, Pending, Preference, Recipient, Response, RoundMetrics,

@@ -32,7 +32,9 @@ use crate::core::query::Origin;
 use crate::core::reduction::EmdMeter;
 use crate::live::worker::{Command, Reply, SessionView};
 use crate::sim::scenario::Scenario;
-use crate::sim::session::{Event, Pending, Preference, Response, SeatKind, SessionConfig, Viewer};
+use crate::sim::session::{
+    Event, Pending, Preference, Response, SeatKind, SeatSpec, SessionConfig, Viewer,
+};
 pub use crate::sim::session::{Flash, FlashKind, InboxItem, Shown, Visible};
 pub use shown::Compose;
 
@@ -465,6 +467,13 @@ impl App {
         }
     }
 
+    /// Whether the person at the keyboard may answer "about equal" (a tie band).
+    pub fn seat_ties(&self) -> bool {
+        self.human_seat()
+            .and_then(|seat| self.view.seats.get(seat))
+            .is_some_and(SeatSpec::can_tie)
+    }
+
     /// Keys that act on the hand-off screen or on a person's pending step.
     fn on_turn_key(&mut self, action: Action) {
         if let Screen::Handoff { seat } = self.screen {
@@ -482,8 +491,16 @@ impl App {
             Action::PreferA => Some(Preference::A),
             Action::PreferB => Some(Preference::B),
             Action::CantTell => Some(Preference::CantTell),
+            Action::AboutEqual => Some(Preference::AboutEqual),
             _ => None,
         };
+        if preference == Some(Preference::AboutEqual) && !self.seat_ties() {
+            self.flash(
+                FlashKind::Warning,
+                "\"about equal\" needs a tie band: start the session with --tie (e.g. --tie 0.1)",
+            );
+            return;
+        }
         match (&self.view.pending, preference) {
             (Pending::Answer { .. }, Some(p)) => {
                 let response_ms = Some(self.turn_ms);

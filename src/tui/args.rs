@@ -13,7 +13,9 @@ use super::theme::{self, Theme};
 use crate::core::reduction::EmdPoints;
 use crate::sim::condition::Condition;
 use crate::sim::scenario::{self, Scenario};
-use crate::sim::session::{SeatKind, SeatSpec, SessionConfig, Setting, DEFAULT_HUMAN_RATIONALITY};
+use crate::sim::session::{
+    check_tie, SeatKind, SeatSpec, SessionConfig, Setting, DEFAULT_HUMAN_RATIONALITY,
+};
 
 /// The rationality `β` a person's answers get by default (see the README: with unit
 /// feature differences, a person who clearly prefers one side — `a·x* ≈ 0.3` — is then
@@ -129,6 +131,14 @@ pub fn parse_rationality(s: &str) -> Result<Rationality, String> {
     }
 }
 
+/// `--tie`: a number (its range is checked with the rationality, [`check_tie`]).
+pub fn parse_tie(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(t) if t.is_finite() => Ok(t),
+        _ => Err(format!("'{s}' is not a number")),
+    }
+}
+
 /// A condition's name (`evr`, `ideal`, `uninformed`, `mean`, `tom2`).
 pub fn parse_condition(s: &str) -> Result<Condition, String> {
     s.parse()
@@ -178,6 +188,11 @@ pub struct SessionArgs {
     /// Rationality β of human seats, or 'inf' for noiseless [default: 10].
     #[arg(long, value_name = "β|inf", allow_negative_numbers = true, value_parser = parse_rationality)]
     pub rationality: Option<Rationality>,
+    /// A person's tie band τ, from 0 to below 1: above 0, people may answer "about equal"
+    /// (key d), and every answer is absorbed with the banded model; needs a finite
+    /// --rationality [default: 0, no "about equal"].
+    #[arg(long, value_name = "τ", allow_negative_numbers = true, value_parser = parse_tie)]
+    pub tie: Option<f64>,
     /// A theme in themes/ (default, high-contrast, monochrome, colour-blind) or a theme file.
     #[arg(long, value_name = "NAME|FILE")]
     pub theme: Option<String>,
@@ -260,6 +275,7 @@ impl SessionArgs {
             ("--seed", self.seed.is_some()),
             ("--emd-points", self.emd_points.is_some()),
             ("--rationality", self.rationality.is_some()),
+            ("--tie", self.tie.is_some()),
         ]
         .into_iter()
         .filter_map(|(flag, given)| given.then_some(flag))
@@ -311,6 +327,13 @@ impl SessionArgs {
         c.seats = seat_specs(&seats.0, beta);
         c.human_rationality = beta;
         let flag = |name: &str, e: String| format!("--{name}: {e}");
+        if let Some(tie) = self.tie {
+            check_tie(tie, beta).map_err(|e| flag("tie", e))?;
+            c.human_tie = tie;
+            for seat in c.seats.iter_mut().filter(|s| s.kind == SeatKind::Human) {
+                seat.tie = tie;
+            }
+        }
         if let Some(n) = self.particles {
             c.particles = n;
         }

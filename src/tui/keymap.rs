@@ -19,6 +19,7 @@ pub enum Action {
     PreferA,
     PreferB,
     CantTell,
+    AboutEqual,
     Up,
     Down,
     Increase,
@@ -45,10 +46,11 @@ pub enum Action {
 }
 
 impl Action {
-    pub const ALL: [Action; 28] = [
+    pub const ALL: [Action; 29] = [
         Action::PreferA,
         Action::PreferB,
         Action::CantTell,
+        Action::AboutEqual,
         Action::Up,
         Action::Down,
         Action::Compose,
@@ -101,6 +103,7 @@ impl Action {
             Action::PreferA => "prefer-a",
             Action::PreferB => "prefer-b",
             Action::CantTell => "cant-tell",
+            Action::AboutEqual => "about-equal",
             Action::Up => "up",
             Action::Down => "down",
             Action::Increase => "increase",
@@ -135,6 +138,7 @@ impl Action {
             Action::PreferA => "answer / prefer A",
             Action::PreferB => "answer / prefer B",
             Action::CantTell => "can't tell (no constraint)",
+            Action::AboutEqual => "about equal (with --tie)",
             Action::Up => "previous candidate/feature",
             Action::Down => "next candidate/feature",
             Action::Increase => "compose: raise difference",
@@ -293,12 +297,13 @@ pub struct KeyMap {
 
 impl Default for KeyMap {
     fn default() -> Self {
-        let defaults: [(Action, &[&str]); 28] = [
+        let defaults: [(Action, &[&str]); 29] = [
             (Action::Quit, &["q", "ctrl-c"]),
             (Action::Help, &["?", "F1"]),
             (Action::PreferA, &["a"]),
             (Action::PreferB, &["b"]),
             (Action::CantTell, &["c"]),
+            (Action::AboutEqual, &["d"]),
             (Action::Up, &["Up", "k"]),
             (Action::Down, &["Down", "j"]),
             (Action::Increase, &["Right", "l"]),

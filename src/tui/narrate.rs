@@ -51,6 +51,7 @@ pub fn narrate(events: &[Event], view: &SessionView, names: &[String]) -> Option
                 };
                 let what = match (preference, direction) {
                     (Preference::CantTell, _) | (_, None) => "could not tell".to_string(),
+                    (Preference::AboutEqual, _) => format!("{verb}: about equal"),
                     (_, Some(a)) => {
                         let a: Vec<f64> = a.iter().copied().collect();
                         format!("{verb}: prefers {}", strongest(&a, names))

@@ -23,6 +23,8 @@ pub struct SetupForm {
     pub row: usize,
     /// The human rationality to give human seats.
     pub beta: Option<f64>,
+    /// And the tie band ([`SessionConfig::human_tie`]).
+    pub tie: f64,
 }
 
 pub enum SetupOutcome {
@@ -33,8 +35,8 @@ pub enum SetupOutcome {
 
 impl SetupForm {
     /// The form for starting over from the running session: its scenario (offered beside
-    /// the built-in ones), its condition and seats, and the human rationality it gives a
-    /// person.
+    /// the built-in ones), its condition and seats, and the human rationality and tie band
+    /// it gives a person.
     pub fn new(running: &Scenario, config: &SessionConfig, view: &SessionView) -> Self {
         let mut scenarios: Vec<Scenario> = scenario::BUILT_IN
             .iter()
@@ -58,6 +60,7 @@ impl SetupForm {
                 .collect(),
             row: 0,
             beta: config.human_rationality,
+            tie: config.human_tie,
         }
     }
 
@@ -153,6 +156,10 @@ impl SetupForm {
             .collect();
         c.seats = seat_specs(&args, self.beta);
         c.human_rationality = self.beta;
+        c.human_tie = self.tie;
+        for seat in c.seats.iter_mut().filter(|s| s.kind == SeatKind::Human) {
+            seat.tie = self.tie;
+        }
         c.validate_new().map_err(|e| format!("setup: {e}"))?;
         Ok((scenario, c))
     }

@@ -31,7 +31,33 @@ pub struct SeatSpec {
     /// Rationality `β` of this seat's answers as the learner models them; `None` is
     /// noiseless (hard constraints, as the paper's simulated teachers).
     pub rationality: Option<f64>,
+    /// A person's tie band `τ`: with `τ > 0` (and a finite `β`) the person may answer
+    /// "about equal", and every answer is absorbed with the banded model's likelihood
+    /// ([`crate::core::response`]). `0` (none, the default) is not written, so saves read
+    /// and write as before.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub tie: f64,
 }
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
+
+/// Checks a person's tie band `tie` for rationality `rationality`: from 0 to below 1, and
+/// above 0 only with a finite rationality.
+pub fn check_tie(tie: f64, rationality: Option<f64>) -> Result<(), String> {
+    if !(tie.is_finite() && (0.0..1.0).contains(&tie)) {
+        return Err(format!("a tie band is from 0 to below 1 (got {tie})"));
+    }
+    if tie > 0.0 && rationality.is_none() {
+        return Err(NOISELESS_TIE.to_string());
+    }
+    Ok(())
+}
+
+/// Why a noiseless teacher cannot answer "about equal".
+const NOISELESS_TIE: &str = "a tie band needs a finite rationality: a noiseless \"about \
+    equal\" confines the belief to a slab |a·x| < τ, which no halfspace cut can hold";
 
 impl SeatSpec {
     pub fn simulated(name: impl Into<String>) -> Self {
@@ -39,6 +65,7 @@ impl SeatSpec {
             name: name.into(),
             kind: SeatKind::Simulated,
             rationality: None,
+            tie: 0.0,
         }
     }
 
@@ -47,7 +74,13 @@ impl SeatSpec {
             name: name.into(),
             kind: SeatKind::Human,
             rationality,
+            tie: 0.0,
         }
+    }
+
+    /// Whether this seat may answer "about equal": a person with a tie band.
+    pub fn can_tie(&self) -> bool {
+        self.kind == SeatKind::Human && self.tie > 0.0
     }
 
     pub(super) fn likelihood(&self) -> Result<Likelihood, ModelError> {
@@ -87,6 +120,9 @@ pub struct SessionConfig {
     /// [`DEFAULT_HUMAN_RATIONALITY`].
     #[serde(default = "default_human_rationality")]
     pub human_rationality: Option<f64>,
+    /// The tie band `τ` given with it (see [`SeatSpec::tie`]); `0`, not written, by default.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub human_tie: f64,
     /// How simulated seats answer; noiseless (the paper's) unless set, and then not
     /// written, so saves read and write as before.
     #[serde(default, skip_serializing_if = "SimulatedTeacher::is_noiseless")]
@@ -141,11 +177,7 @@ impl SimulatedTeacher {
             ));
         }
         if self.tie > 0.0 && self.rationality.is_none() {
-            return Err((
-                "tie",
-                "a tie band needs a finite rationality: a noiseless \"about equal\" confines                  the belief to a slab |a·x| < τ, which no halfspace cut can hold"
-                    .into(),
-            ));
+            return Err(("tie", NOISELESS_TIE.into()));
         }
         Ok(())
     }
@@ -235,6 +267,7 @@ impl SessionConfig {
             rejuvenation: Rejuvenation::default(),
             metric_scope: MetricScope::AllSeats,
             human_rationality: default_human_rationality(),
+            human_tie: 0.0,
             teacher: SimulatedTeacher::default(),
         }
     }
@@ -273,10 +306,16 @@ impl SessionConfig {
                 return Err(SessionError::SeatName(i + 1));
             }
             seat.likelihood()?;
+            if seat.kind == SeatKind::Human || seat.tie != 0.0 {
+                check_tie(seat.tie, seat.rationality).map_err(|message| {
+                    SessionError::PersonTie(format!("seat {} ({}): {message}", i + 1, seat.name))
+                })?;
+            }
         }
         if let Some(b) = self.human_rationality {
             Likelihood::soft(b)?;
         }
+        check_tie(self.human_tie, self.human_rationality).map_err(SessionError::PersonTie)?;
         self.teacher
             .check()
             .map_err(|(what, message)| SessionError::Teacher { what, message })?;
@@ -338,7 +377,11 @@ impl SessionConfig {
             SeatKind::Simulated if !self.teacher.is_noiseless() => self.teacher.response(),
             _ => ResponseModel {
                 rationality: seat.rationality,
-                tie: 0.0,
+                tie: if seat.kind == SeatKind::Human {
+                    seat.tie
+                } else {
+                    0.0
+                },
             },
         }
     }
@@ -360,6 +403,12 @@ impl SessionConfig {
                 beta: Likelihood::soft(beta).map(|_| beta)?,
                 tie: response.tie,
             },
+            _ if seat.kind == SeatKind::Human => {
+                return Err(SessionError::PersonTie(format!(
+                    "{} answered \"about equal\", which needs a tie band (the console's --tie)",
+                    seat.name
+                )))
+            }
             _ => {
                 return Err(SessionError::Teacher {
                     what: "tie",
@@ -406,6 +455,10 @@ pub enum SessionError {
     TooFewParticles { d: usize, min: usize, got: usize },
     #[error("simulated teacher's {what}: {message}")]
     Teacher { what: &'static str, message: String },
+    /// A person's tie band ([`SeatSpec::tie`]) out of range, or an "about equal" from a
+    /// person without one.
+    #[error("a person's tie band: {0}")]
+    PersonTie(String),
     #[error("seat {0} has an empty name")]
     SeatName(usize),
     #[error("no seat {0} (seats are numbered from 1)")]

@@ -190,19 +190,19 @@ impl Session {
     }
 
     /// Switches a seat (numbered from 0) between human and simulated play. A seat made a
-    /// person gets the session's human rationality; a simulated seat is noiseless, as the
-    /// paper's.
+    /// person gets the session's human rationality and tie band; a simulated seat is
+    /// noiseless, as the paper's.
     pub fn set_seat_kind(&mut self, seat: usize, kind: SeatKind) -> Result<(), SessionError> {
-        let beta = self.config.human_rationality;
+        let (beta, tie) = (self.config.human_rationality, self.config.human_tie);
         let s = self
             .seats
             .get_mut(seat)
             .ok_or(SessionError::NoSeat(seat + 1))?;
         if s.spec.kind != kind {
             s.spec.kind = kind;
-            s.spec.rationality = match kind {
-                SeatKind::Human => beta,
-                SeatKind::Simulated => None,
+            (s.spec.rationality, s.spec.tie) = match kind {
+                SeatKind::Human => (beta, tie),
+                SeatKind::Simulated => (None, 0.0),
             };
         }
         Ok(())
@@ -333,11 +333,13 @@ impl Session {
         let seat = answer.seat;
         let kind = self.seats[seat].spec.kind;
         let tie = answer.preference == Preference::AboutEqual;
+        // "About equal" agrees with the target inside the answering seat's own tie band.
+        let band = self.config.response_of(&self.seats[seat].spec).tie;
         let oriented = answer.oriented();
         let agrees = oriented.as_ref().map(|a| {
             let s = a.dot(&self.target);
             if tie {
-                s.abs() < self.config.teacher.tie
+                s.abs() < band
             } else {
                 s >= 0.0
             }

@@ -73,11 +73,13 @@ impl Widget for StatusLine<'_> {
                 }
                 Screen::Handoff { .. } => hints.push((k(Action::Confirm), "start my turn")),
                 Screen::Session => match (&app.view.pending, app.human_seat()) {
-                    (Pending::Answer { .. }, Some(_)) => hints.extend([
-                        (k(Action::PreferA), "A"),
-                        (k(Action::PreferB), "B"),
-                        (k(Action::CantTell), "can't tell"),
-                    ]),
+                    (Pending::Answer { .. }, Some(_)) => {
+                        hints.extend([(k(Action::PreferA), "A"), (k(Action::PreferB), "B")]);
+                        if app.seat_ties() {
+                            hints.push((k(Action::AboutEqual), "about equal"));
+                        }
+                        hints.push((k(Action::CantTell), "can't tell"));
+                    }
                     (Pending::Teach { .. }, Some(_)) if app.compose.is_some() => hints.extend([
                         ("↑↓".into(), "feature"),
                         ("←→".into(), "±0.1"),

@@ -348,6 +348,9 @@ fn answer_hint(app: &App, w: usize, compose: bool) -> Vec<Line<'static>> {
         (k(Action::PreferA), "prefer A"),
         (k(Action::PreferB), "prefer B"),
     ];
+    if app.seat_ties() {
+        items.push((k(Action::AboutEqual), "about equal"));
+    }
     if compose {
         items.extend([
             ("↑↓".to_string(), "feature"),
