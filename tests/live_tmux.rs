@@ -1,7 +1,9 @@
 //! End to end in tmux with three terminals — the host, Ana and Ben — running the real
 //! binary: Ana answers and the overview advances, Ben's terminal never shows Ana's answer,
 //! Ana's terminal is killed mid-turn and she rejoins where she was, the session finishes,
-//! every participant is told it ended, and the save resumes under a new host. Skipped
+//! every participant is told it ended, and the save resumes under a new host; and `join`
+//! without `--seat`, which offers the free person seats in a picker (or takes the only
+//! one). Skipped
 //! where tmux is not installed, except under CI (the `CI` variable set).
 
 mod tmux;
@@ -97,4 +99,61 @@ fn three_terminals_play_a_pilot_and_its_save_resumes() {
     });
     t.keys("again", "q");
     t.wait_for("again", "its exit", |s| s.contains("host exit 0"));
+}
+
+#[test]
+fn join_without_a_seat_picks_one_in_a_real_terminal() {
+    let Some(t) = Tmux::start("picker") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    std::fs::create_dir(&run).unwrap();
+    let bin = format!(
+        "env XDG_RUNTIME_DIR={} {}",
+        run.display(),
+        env!("CARGO_BIN_EXE_tomteach")
+    );
+    let host = format!(
+        "{bin} host --name pick --seats human:Ana,sim,human:Cleo,human:Dan --condition evr --rounds 4 --particles 300 --emd-points 50 --save-dir {}; echo host exit $?; sleep 120",
+        dir.path().join("saves").display()
+    );
+    t.open("host", 120, 40, &host);
+    t.wait_for("host", "the overview", |s| {
+        s.contains("waiting for Ana — not connected")
+    });
+    // Ana takes her seat by name; the picker then offers the two free person seats.
+    let join = |seat: &str| format!("{bin} join pick{seat}; echo join exit $?; sleep 120");
+    t.open("ana", 80, 24, &join(" --seat Ana"));
+    t.wait_for("ana", "her hand-off", |s| s.contains("Next teacher: Ana"));
+    t.open("p", 80, 24, &join(""));
+    let picker = t.wait_for("p", "the picker", |s| s.contains("pick: choose your seat"));
+    assert!(
+        picker.contains("3 Cleo") && picker.contains("4 Dan") && !picker.contains("1 Ana"),
+        "{picker}"
+    );
+    t.keys("p", "Down");
+    t.wait_for("p", "Dan chosen", |s| s.contains("› 4 Dan"));
+    t.keys("p", "Enter");
+    t.wait_for("p", "Dan's seat", |s| s.contains("Ana is teaching round 1"));
+    t.wait_for("host", "Dan attached", |s| {
+        s.contains("Dan") && !s.contains("Dan      not connected")
+    });
+    // With one person seat left, a join without a seat takes it: no picker.
+    t.open("cleo", 80, 24, &join(""));
+    let cleo = t.wait_for("cleo", "Cleo's seat", |s| {
+        s.contains("Ana is teaching round 1")
+    });
+    assert!(!cleo.contains("choose your seat"), "{cleo}");
+    t.keys("host", "q");
+    t.wait_for("host", "the quit question", |s| {
+        s.contains("Quit this session?")
+    });
+    t.keys("host", "y");
+    t.wait_for("host", "the host's exit", |s| s.contains("host exit 0"));
+    for seat in ["ana", "p", "cleo"] {
+        t.wait_for(seat, "the end notice", |s| {
+            s.contains("the session ended and was saved") && s.contains("join exit 0")
+        });
+    }
 }
