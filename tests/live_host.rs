@@ -9,7 +9,7 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use tomteach::core::reduction::EmdPoints;
+use tomteach::core::reduction::{EmdMeter, EmdPoints};
 use tomteach::live::access::Access;
 use tomteach::live::conn::{Connection, Received};
 use tomteach::live::host::{Host, HostOptions};
@@ -57,6 +57,17 @@ fn host_saved(
         emd_points: Some(EmdPoints::Reduced(50)),
         ..SessionArgs::default()
     };
+    host_with(dir, args, save, None)
+}
+
+/// A host of the session `args` describe (scoring statements on 50 points), autosaved to
+/// `save` as [`host_saved`]'s, its full-belief EMDs reported to `meter`.
+fn host_with(
+    dir: &Path,
+    args: SessionArgs,
+    save: Option<PathBuf>,
+    meter: Option<Arc<EmdMeter>>,
+) -> Running {
     let mut setup = args.resolve().unwrap();
     setup.config.statement.scoring_points = EmdPoints::Reduced(50);
     let socket = dir.join("run").join("pilot.sock");
@@ -70,7 +81,8 @@ fn host_saved(
             .filter(|p| p.exists())
             .map(|p| tomteach::persist::save::load(p).unwrap().1);
         let fresh = resumed.is_none();
-        let session = resumed.unwrap_or_else(|| Session::new(setup.config).unwrap());
+        let session =
+            resumed.unwrap_or_else(|| Session::new_metered(setup.config, meter.clone()).unwrap());
         let store = save.as_deref().map(|p| {
             let mut st = tomteach::persist::store::Store::open(p).unwrap();
             if fresh {
@@ -96,6 +108,7 @@ fn host_saved(
             log: Some(log),
         };
         let mut host = Host::start(options, listening, worker, scenario, view, shown).unwrap();
+        host.relay_emd(meter);
         while host.pump(Duration::from_millis(5)) {
             if flag.load(Ordering::SeqCst) {
                 host.end("test over");
@@ -690,5 +703,72 @@ fn a_participant_is_shown_only_a_participants_keys() {
     ] {
         assert!(console.contains(experimenter), "{console}");
     }
+    run.end();
+}
+
+#[test]
+fn the_seat_waiting_on_a_full_belief_emd_hears_how_far_it_has_got() {
+    let tmp = tempfile::tempdir().unwrap();
+    // Whole beliefs of 1500 particles: each model error is an exact solve that takes a
+    // moment, reported to the meter while it runs.
+    let args = SessionArgs {
+        seats: Some(parse_seats("human:Ana,human:Ben").unwrap()),
+        condition: Some(Condition::Tom2),
+        particles: Some(1500),
+        rounds: Some(4),
+        turns_per_seat: Some(1),
+        emd_points: Some(EmdPoints::Full),
+        ..SessionArgs::default()
+    };
+    let run = host_with(tmp.path(), args, None, Some(Arc::default()));
+    let mut ana = Seat::join(&run.socket, "Ana", false);
+    let mut ben = Seat::join(&run.socket, "Ben", false);
+    assert!(ana.play(), "Ana confirms her hand-off");
+    ana.read(WAIT);
+    let mark = ana.received.len();
+    assert!(ana.play(), "Ana answers");
+    // Her answer's step: what came before its screen.
+    let screen_after = |a: &Seat| {
+        a.received[mark..]
+            .iter()
+            .any(|m| matches!(m, ToClient::Screen { .. }))
+    };
+    let deadline = Instant::now() + WAIT;
+    while !screen_after(&ana) {
+        assert!(Instant::now() < deadline, "no screen after the answer");
+        ana.read(Duration::from_millis(100));
+    }
+    let before: Vec<&ToClient> = ana.received[mark..]
+        .iter()
+        .take_while(|m| !matches!(m, ToClient::Screen { .. }))
+        .collect();
+    let reports: Vec<_> = before
+        .iter()
+        .filter_map(|m| match m {
+            ToClient::Progress { emd } => Some(*emd),
+            _ => None,
+        })
+        .collect();
+    let first = reports
+        .first()
+        .copied()
+        .flatten()
+        .expect("a report while it ran");
+    assert!(first.sources > 0 && first.targets > 0, "{first:?}");
+    assert!(first.estimate_s > 0.0, "{first:?}");
+    assert_eq!(
+        reports.last(),
+        Some(&None),
+        "the end of the run is reported too"
+    );
+    // Ben's terminal was not waiting on it, and hears nothing of it.
+    ben.read(Duration::from_millis(200));
+    assert!(
+        !ben.received
+            .iter()
+            .any(|m| matches!(m, ToClient::Progress { .. })),
+        "{:?}",
+        ben.received
+    );
     run.end();
 }

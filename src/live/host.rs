@@ -22,12 +22,14 @@ use nalgebra::DVector;
 use super::access::{peer_of, Access, Peer};
 use super::conn::{ClientId, Farewell, Incoming, Link, SendError};
 use super::protocol::{
-    resolve_seat, Action, Attachment, SeatScreen, SeatStatus, ToClient, ToHost, Want, VERSION,
+    resolve_seat, Action, Attachment, EmdProgress, SeatScreen, SeatStatus, ToClient, ToHost, Want,
+    PROGRESS_EVERY, VERSION,
 };
 use super::record::{HostLog, Record};
 use super::socket::Listening;
 use super::worker::{Command, Reply, Worker};
 use crate::core::query::Origin;
+use crate::core::reduction::EmdMeter;
 use crate::sim::scenario::Scenario;
 use crate::sim::session::{
     Event, Pending, Response, SeatKind, SessionView, Shown, Viewer, Visible,
@@ -94,6 +96,10 @@ pub struct Host {
     log: HostLog,
     ended: bool,
     farewell: Farewell,
+    /// Where the worker's full-belief EMDs report (the app's, [`Host::relay_emd`]).
+    emd_meter: Option<Arc<EmdMeter>>,
+    /// The client last told of a full-belief EMD under way, and when.
+    progress_sent: Option<(ClientId, Instant)>,
 }
 
 /// What every client is told when the session ends, by whatever means.
@@ -193,6 +199,8 @@ impl Host {
             log,
             ended: false,
             farewell: Farewell::default(),
+            emd_meter: None,
+            progress_sent: None,
         };
         host.record(Record::Hosting {
             name: host.options.name.clone(),
@@ -304,11 +312,48 @@ impl Host {
                 return false;
             }
         }
+        // Before the screens: a client hears that its run is over before its next screen.
+        self.send_progress();
         self.step_simulated();
         if changed {
             self.send_screens();
         }
         !self.ended
+    }
+
+    /// Relays the full-belief EMDs reported to `meter` to the client whose step is being
+    /// computed, as the host's own status line shows them ([`ToClient::Progress`]).
+    pub fn relay_emd(&mut self, meter: Option<Arc<EmdMeter>>) {
+        self.emd_meter = meter;
+    }
+
+    /// Tells the client whose action is being computed how far a full-belief EMD has got:
+    /// when one starts or ends, and every [`PROGRESS_EVERY`] while it runs. Only that client:
+    /// the others' terminals do not wait on it (and, in study mode, see nothing of another
+    /// seat's step).
+    fn send_progress(&mut self) {
+        let Some(meter) = &self.emd_meter else {
+            return;
+        };
+        let waiting = self.sent_by.front().copied().flatten();
+        let now = waiting.and(meter.current()).map(|r| EmdProgress::of(&r));
+        // The client last told of a run hears that it is over (or that its step is).
+        if let Some((id, _)) = self.progress_sent {
+            if now.is_none() || waiting != Some(id) {
+                self.send_to(id, &ToClient::Progress { emd: None });
+                self.progress_sent = None;
+            }
+        }
+        let (Some(id), Some(emd)) = (waiting, now) else {
+            return;
+        };
+        if self
+            .progress_sent
+            .is_none_or(|(_, at)| at.elapsed() >= PROGRESS_EVERY)
+        {
+            self.send_to(id, &ToClient::Progress { emd: Some(emd) });
+            self.progress_sent = Some((id, Instant::now()));
+        }
     }
 
     /// A simulated seat's step, at the pace, when nothing is computing.

@@ -8,10 +8,54 @@
 //! each against the seat's pending step. Anything the host cannot read gets
 //! [`ToClient::Error`] and that client alone is disconnected.
 
+use std::time::{Duration, Instant};
+
 use serde::{Deserialize, Serialize};
 
+use crate::core::reduction::EmdRun;
+use crate::core::transport::SimplexProgress;
 use crate::sim::scenario::Scenario;
 use crate::sim::session::{Preference, SeatKind, SessionView, Visible};
+
+/// How often a client waiting on a full-belief EMD hears how far it has got.
+pub const PROGRESS_EVERY: Duration = Duration::from_millis(250);
+
+/// A full-belief EMD under way ([`EmdRun`]) as it crosses the connection: its clock as the
+/// seconds since it started.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct EmdProgress {
+    pub sources: usize,
+    pub targets: usize,
+    pub estimate_s: f64,
+    pub elapsed_s: f64,
+    pub progress: Option<SimplexProgress>,
+}
+
+impl EmdProgress {
+    pub fn of(run: &EmdRun) -> Self {
+        EmdProgress {
+            sources: run.sources,
+            targets: run.targets,
+            estimate_s: run.estimate_s,
+            elapsed_s: run.started.elapsed().as_secs_f64(),
+            progress: run.progress,
+        }
+    }
+
+    /// The run again, on this side's clock.
+    pub fn run(&self) -> EmdRun {
+        let elapsed = Duration::try_from_secs_f64(self.elapsed_s).unwrap_or_default();
+        EmdRun {
+            sources: self.sources,
+            targets: self.targets,
+            estimate_s: self.estimate_s,
+            started: Instant::now()
+                .checked_sub(elapsed)
+                .unwrap_or_else(Instant::now),
+            progress: self.progress,
+        }
+    }
+}
 
 /// The protocol version a hello must state.
 pub const VERSION: u32 = 1;
@@ -101,6 +145,10 @@ pub enum ToClient {
     Error { message: String },
     /// The session ended (and was saved); the connection is closed.
     Ended { message: String },
+    /// The exact full-belief EMD the host is computing for this client's step (`None`:
+    /// done), as the host's status line shows it: sent when one starts and ends, and about
+    /// every [`PROGRESS_EVERY`] while it runs.
+    Progress { emd: Option<EmdProgress> },
 }
 
 /// A seat as `join --list` and the experimenter's overview show it.

@@ -116,6 +116,7 @@ pub fn run_host(
     let scenario = app.scenario.clone();
     let mut host =
         Host::start(options, listening, worker, scenario, view, shown).map_err(ConsoleError::Io)?;
+    host.relay_emd(app.emd_meter.clone());
     let (farewell, log) = (host.farewell(), host.log());
     watchdog.last_word(Box::new(move |why, saved, deadline| {
         log.write(

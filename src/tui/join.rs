@@ -5,6 +5,7 @@
 //! neither the key bar nor the help shows them here.
 
 use std::path::Path;
+use std::sync::Arc;
 use std::time::Duration;
 
 use ratatui::crossterm::event::KeyEvent;
@@ -127,6 +128,8 @@ impl Joined {
         let mut app = App::new(*scenario, config, screen.view.clone(), options);
         app.attached = (!demo).then_some(seat);
         app.participant = true;
+        // The host's reports of a full-belief EMD for this seat's step land here.
+        app.emd_meter = Some(Arc::default());
         app.mode = if demo { Mode::Demo } else { Mode::Study };
         let mut joined = Joined {
             conn,
@@ -205,6 +208,11 @@ impl Joined {
                 }
                 ToClient::Ended { message } | ToClient::Error { message } => {
                     self.ended = Some(message)
+                }
+                ToClient::Progress { emd } => {
+                    if let Some(meter) = &self.app.emd_meter {
+                        meter.set(emd.map(|p| p.run()));
+                    }
                 }
                 ToClient::Welcome { .. } | ToClient::Roster { .. } => {}
             }

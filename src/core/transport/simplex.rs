@@ -73,7 +73,7 @@ pub(super) const TOLERANCE: f64 = 1e-12;
 const REFRESH: usize = 1000;
 
 /// How far a solve has got, for progress reports.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SimplexProgress {
     /// Pivots made so far.
     pub pivots: usize,
