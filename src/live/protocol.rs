@@ -3,7 +3,8 @@
 //! Each message is one JSON object on one line (newline-delimited JSON), tagged by its
 //! `"type"`. A client opens with [`ToHost::Hello`], stating the protocol version and what it
 //! wants (the list of seats, or a seat); the host answers [`ToClient::Welcome`] (then the
-//! seat's [`SeatScreen`] whenever it changes), [`ToClient::Roster`], or
+//! seat's [`SeatScreen`] whenever it changes, and [`ToClient::Progress`] while a
+//! full-belief EMD is computed for its step), [`ToClient::Roster`], or
 //! [`ToClient::Refused`] and closes. A client sends actions, never state: the host checks
 //! each against the seat's pending step. Anything the host cannot read gets
 //! [`ToClient::Error`] and that client alone is disconnected.

@@ -28,7 +28,8 @@
 //!
 //! # Reproducibility
 //!
-//! Every generator is seeded from a [`SeedPath`](crate::core::rng::SeedPath) of (seed, condition, d, N, trial, stream).
+//! Every generator is seeded from a [`SeedPath`](crate::core::rng::SeedPath) of (seed,
+//! condition, d, N, trial, stream).
 //! The target and the prior particles leave the condition out, so the conditions of one
 //! trial are compared on common random numbers. Nothing depends on the clock or on threads.
 //! [`Session::snapshot`] captures the complete state (every generator included) and

@@ -1,7 +1,7 @@
 //! The main loop of `tomteach demo --compare A,B`: two sessions, each with its own worker,
-//! drawn side by side ([`panes::compare`](super::panes::compare)). Every key goes to both, and they play in step:
-//! a session ahead by a round waits for the other, so the class compares them round by
-//! round.
+//! drawn side by side ([`panes::compare`](super::panes::compare)). Every key goes to both,
+//! and they play in step: a session ahead by a round waits for the other, so the class
+//! compares them round by round.
 
 use std::path::Path;
 use std::time::{Duration, Instant};
