@@ -9,20 +9,27 @@
 mod tmux;
 use tmux::Tmux;
 
+/// A runtime directory of the test's own in `dir` (where hosts put their sockets), and the
+/// binary's command line with it.
+fn runtime(dir: &std::path::Path) -> (std::path::PathBuf, String) {
+    let run = dir.join("run");
+    std::fs::create_dir(&run).unwrap();
+    let bin = format!(
+        "env XDG_RUNTIME_DIR={} {}",
+        run.display(),
+        env!("CARGO_BIN_EXE_tomteach")
+    );
+    (run, bin)
+}
+
 #[test]
 fn three_terminals_play_a_pilot_and_its_save_resumes() {
     let Some(t) = Tmux::start("live") else {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    let run = dir.path().join("run");
-    std::fs::create_dir(&run).unwrap();
+    let (run, bin) = runtime(dir.path());
     let saves = dir.path().join("saves");
-    let bin = format!(
-        "env XDG_RUNTIME_DIR={} {}",
-        run.display(),
-        env!("CARGO_BIN_EXE_tomteach")
-    );
     let host = format!(
         "{bin} host --name e2e --seats human:Ana,human:Ben --condition tom2 --rounds 4 --turns-per-seat 1 --particles 300 --emd-points 50 --save-dir {}; echo host exit $?; sleep 120",
         saves.display()
@@ -107,13 +114,7 @@ fn join_without_a_seat_picks_one_in_a_real_terminal() {
         return;
     };
     let dir = tempfile::tempdir().unwrap();
-    let run = dir.path().join("run");
-    std::fs::create_dir(&run).unwrap();
-    let bin = format!(
-        "env XDG_RUNTIME_DIR={} {}",
-        run.display(),
-        env!("CARGO_BIN_EXE_tomteach")
-    );
+    let (_, bin) = runtime(dir.path());
     let host = format!(
         "{bin} host --name pick --seats human:Ana,sim,human:Cleo,human:Dan --condition evr --rounds 4 --particles 300 --emd-points 50 --save-dir {}; echo host exit $?; sleep 120",
         dir.path().join("saves").display()
