@@ -169,7 +169,7 @@ pub fn run_join(args: &JoinArgs) -> Result<Exit, Failure> {
                         (Some(a), _) => format!(
                             "attached (uid {}) since {}",
                             a.uid,
-                            crate::live::host::clock(a.since_ms)
+                            crate::live::record::clock(a.since_ms)
                         ),
                     };
                     println!("  {} {}: {who}", i + 1, s.name);

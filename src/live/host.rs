@@ -15,7 +15,7 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{channel, Receiver, Sender};
 use std::sync::Arc;
-use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use std::time::{Duration, Instant};
 
 use nalgebra::DVector;
 
@@ -25,7 +25,7 @@ use super::protocol::{
     resolve_seat, Action, Attachment, EmdProgress, SeatScreen, SeatStatus, ToClient, ToHost, Want,
     PROGRESS_EVERY, VERSION,
 };
-use super::record::{HostLog, Record};
+use super::record::{clock, now_ms, HostLog, Record};
 use super::socket::Listening;
 use super::worker::{Command, Reply, Worker};
 use crate::core::query::Origin;
@@ -109,12 +109,6 @@ pub fn ended_message(saved: bool) -> &'static str {
     } else {
         "the session ended; the experimenter can resume it from its last autosave"
     }
-}
-
-pub fn now_ms() -> u64 {
-    SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map_or(0, |d| d.as_millis() as u64)
 }
 
 /// Accepts connections until told to stop: each peer is checked against the credential
@@ -789,15 +783,4 @@ impl Drop for Host {
     fn drop(&mut self) {
         self.stop_accepting.store(true, Ordering::SeqCst);
     }
-}
-
-/// `HH:MM:SS` UTC of a Unix time in milliseconds.
-pub fn clock(ms: u64) -> String {
-    let s = ms / 1000;
-    format!(
-        "{:02}:{:02}:{:02} UTC",
-        (s / 3600) % 24,
-        (s / 60) % 60,
-        s % 60
-    )
 }

@@ -27,10 +27,10 @@ use super::options::AppOptions;
 use super::terminal::{Input, Polled, TerminalGuard, TtyInput, Watchdog, Why};
 use super::{launch, view, ConsoleError, Ending};
 use crate::live::access::Access;
-use crate::live::host::{ended_message, now_ms, Host, HostOptions, Overview};
+use crate::live::host::{ended_message, Host, HostOptions, Overview};
 use crate::live::protocol::ToClient;
 use crate::live::record::record_path;
-use crate::live::record::Record;
+use crate::live::record::{now_ms, Record};
 use crate::live::socket::Listening;
 use crate::sim::session::{SeatKind, Session};
 
@@ -72,7 +72,7 @@ pub fn draw_overview(frame: &mut Frame, app: &App, overview: &Overview, name: &s
             (SeatKind::Human, Some(a)) => format!(
                 "attached (uid {}) since {}",
                 a.uid,
-                crate::live::host::clock(a.since_ms)
+                crate::live::record::clock(a.since_ms)
             ),
         };
         lines.push(Line::from(format!("{} {}: {who}", i + 1, s.name)).style(t.base.text));
