@@ -102,6 +102,9 @@ pub struct Host {
     progress_sent: Option<(ClientId, Instant)>,
 }
 
+/// How long the end waits for its last word to every client ([`Host::end`]).
+const FAREWELL_WAIT: Duration = Duration::from_secs(1);
+
 /// What every client is told when the session ends, by whatever means.
 pub fn ended_message(saved: bool) -> &'static str {
     if saved {
@@ -751,7 +754,8 @@ impl Host {
         self.paused = !self.paused;
     }
 
-    /// Ends the session: stops the worker with a final save, tells every client, closes.
+    /// Ends the session: stops the worker with a final save, tells every client (before
+    /// returning), closes.
     /// Returns the final save's outcome (`None` if it did not finish in time).
     pub fn end(&mut self, why: &str) -> Option<Result<PathBuf, String>> {
         if self.ended {
@@ -761,13 +765,15 @@ impl Host {
         let stopper = self.worker.stopper();
         stopper.request();
         let saved = stopper.wait_saved(Instant::now() + Duration::from_secs(10));
-        let message = ended_message(matches!(saved, Some(Ok(_))));
+        let ended = ToClient::Ended {
+            message: ended_message(matches!(saved, Some(Ok(_)))).to_string(),
+        };
+        // Written to each client at once and waited for (bounded, a thread each), not
+        // queued: the process may exit right after this, and take a queued message with it.
+        self.farewell.say(&ended, Instant::now() + FAREWELL_WAIT);
         let ids: Vec<ClientId> = self.clients.keys().copied().collect();
         for id in ids {
-            let ended = ToClient::Ended {
-                message: message.to_string(),
-            };
-            self.drop_client(id, "the session ended", Some(ended));
+            self.drop_client(id, "the session ended", None);
         }
         // Last: the record closes after it.
         self.record(Record::Ended {
