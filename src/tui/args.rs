@@ -219,8 +219,9 @@ pub struct ConsoleSetup {
 }
 
 /// The seats' specs with default names: a lone person is "You", several are P1, P2, …;
-/// simulated seats are T1, T2, … by position, as in the paper.
-pub fn seat_specs(seats: &[SeatArg], beta: Option<f64>) -> Vec<SeatSpec> {
+/// simulated seats are T1, T2, … by position, as in the paper. People get the rationality
+/// `beta` and the tie band `tie`.
+pub fn seat_specs(seats: &[SeatArg], beta: Option<f64>, tie: f64) -> Vec<SeatSpec> {
     let humans = seats.iter().filter(|s| s.kind == SeatKind::Human).count();
     let mut h = 0;
     seats
@@ -236,7 +237,10 @@ pub fn seat_specs(seats: &[SeatArg], beta: Option<f64>) -> Vec<SeatSpec> {
                         format!("P{h}")
                     }
                 });
-                SeatSpec::human(name, beta)
+                SeatSpec {
+                    tie,
+                    ..SeatSpec::human(name, beta)
+                }
             }
             SeatKind::Simulated => {
                 SeatSpec::simulated(s.name.clone().unwrap_or_else(|| format!("T{}", i + 1)))
@@ -324,16 +328,12 @@ impl SessionArgs {
             .seats
             .clone()
             .unwrap_or_else(|| parse_seats("human,sim,sim,sim").expect("default seats parse"));
-        c.seats = seat_specs(&seats.0, beta);
-        c.human_rationality = beta;
         let flag = |name: &str, e: String| format!("--{name}: {e}");
-        if let Some(tie) = self.tie {
-            check_tie(tie, beta).map_err(|e| flag("tie", e))?;
-            c.human_tie = tie;
-            for seat in c.seats.iter_mut().filter(|s| s.kind == SeatKind::Human) {
-                seat.tie = tie;
-            }
-        }
+        let tie = self.tie.unwrap_or(0.0);
+        check_tie(tie, beta).map_err(|e| flag("tie", e))?;
+        c.seats = seat_specs(&seats.0, beta, tie);
+        c.human_rationality = beta;
+        c.human_tie = tie;
         if let Some(n) = self.particles {
             c.particles = n;
         }
@@ -427,7 +427,7 @@ mod tests {
     #[test]
     fn seat_specs_parse() {
         let s = parse_seats("human:Ana,sim,human,sim:Robo").unwrap();
-        let specs = seat_specs(&s.0, None);
+        let specs = seat_specs(&s.0, None, 0.0);
         let names: Vec<_> = specs.iter().map(|s| s.name.as_str()).collect();
         assert_eq!(names, ["Ana", "T2", "P2", "Robo"]);
         assert!(parse_seats("human,robot").unwrap_err().contains("'robot'"));

@@ -154,12 +154,9 @@ impl SetupForm {
                 name: Some(name.trim().to_string()).filter(|n| !n.is_empty()),
             })
             .collect();
-        c.seats = seat_specs(&args, self.beta);
+        c.seats = seat_specs(&args, self.beta, self.tie);
         c.human_rationality = self.beta;
         c.human_tie = self.tie;
-        for seat in c.seats.iter_mut().filter(|s| s.kind == SeatKind::Human) {
-            seat.tie = self.tie;
-        }
         c.validate_new().map_err(|e| format!("setup: {e}"))?;
         Ok((scenario, c))
     }
