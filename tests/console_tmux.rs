@@ -279,6 +279,17 @@ fn gone_within(pid: u32, from: Instant, bound: Duration) -> Duration {
     took
 }
 
+/// Sends `pid` SIGTERM; returns when.
+fn sigterm(pid: u32) -> Instant {
+    let sent = Instant::now();
+    let killed = Command::new("kill")
+        .args(["-TERM", &pid.to_string()])
+        .status()
+        .expect("running kill");
+    assert!(killed.success());
+    sent
+}
+
 /// The one save in `dir`, parsed.
 fn the_save(dir: &std::path::Path) -> (std::path::PathBuf, serde_json::Value) {
     let path = std::fs::read_dir(dir)
@@ -430,12 +441,7 @@ fn sigterm_while_a_seat_computes_ends_the_console_within_two_seconds() {
         in_a_row = if computing() { in_a_row + 1 } else { 0 };
         sleep(Duration::from_millis(10));
     }
-    let sent = Instant::now();
-    let killed = Command::new("kill")
-        .args(["-TERM", &console.to_string()])
-        .status()
-        .expect("running kill");
-    assert!(killed.success());
+    let sent = sigterm(console);
     let took = gone_within(console, sent, Duration::from_secs(2));
     eprintln!("the console ended {took:?} after SIGTERM while computing");
     assert_eq!(
@@ -536,12 +542,7 @@ fn sigterm_during_a_comparison_writes_both_final_saves() {
     } = t.launch("demo --compare mean,tom2 --dims 3 --particles 300 --rounds 30");
     t.wait_for("round 2", |s| s.contains("round 2/30"));
     let demo = console_pid(&t);
-    let sent = Instant::now();
-    let killed = Command::new("kill")
-        .args(["-TERM", &demo.to_string()])
-        .status()
-        .expect("running kill");
-    assert!(killed.success());
+    let sent = sigterm(demo);
     gone_within(demo, sent, Duration::from_secs(2));
     assert_eq!(
         exit_status(&status_file),
