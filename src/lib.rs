@@ -18,6 +18,17 @@
 //! The terminal UI lives above these and is never named by them; a test
 //! (`tests/layering.rs`) enforces that.
 
+//! No `unsafe` is written here: `#![forbid(unsafe_code)]` holds for every module. The one
+//! `unsafe` in the build is what the `multiversion` crate's attribute generates around the
+//! vectorised kernels (an unchecked call of a `#[target_feature]` clone after its runtime
+//! CPU check): `core::belief` (the cut masses), `core::gaussian` (the ziggurat),
+//! `core::metropolis` (the moves' acceptance), `core::transport::cost` (the geodesic
+//! angles), `core::transport::assignment` (the searches' relax and reductions),
+//! `core::transport::dual` (the dual bounds) and `core::transport::pricing` (the `f32`
+//! pricing).
+
+#![forbid(unsafe_code)]
+
 pub mod atomic;
 pub mod cli;
 pub mod core;

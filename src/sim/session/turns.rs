@@ -26,7 +26,7 @@ impl TurnOrder {
 
     /// Whether a turn starts at round `round` (from 1).
     pub fn starts_turn(&self, round: usize) -> bool {
-        (round.max(1) - 1) % self.rounds_per_turn.max(1) == 0
+        (round.max(1) - 1).is_multiple_of(self.rounds_per_turn.max(1))
     }
 
     /// The first round of the turn that round `round` belongs to.
