@@ -1,5 +1,5 @@
 //! Command-line interface: raw arguments become validated plans here, and errors become
-//! the exit codes of DESIGN §4 (0 success, 1 a failed check, 2 bad usage or input).
+//! the exit codes of docs/contracts.md (0 success, 1 a failed check, 2 bad usage or input).
 
 use std::path::{Path, PathBuf};
 

@@ -1,4 +1,4 @@
-//! The `tomteach` binary: parse, run, map errors to the exit codes of DESIGN §4.
+//! The `tomteach` binary: parse, run, map errors to the exit codes of docs/contracts.md.
 
 use std::process::ExitCode;
 

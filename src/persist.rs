@@ -1,4 +1,4 @@
-//! Saves, the event log and where they live (DESIGN §4), above [`crate::sim`] and below
+//! Saves, the event log and where they live (docs/contracts.md), above [`crate::sim`] and below
 //! the console: it never names a UI crate.
 //!
 //! * [`save`] — the versioned JSON save: the complete session state, written atomically

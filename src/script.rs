@@ -1,4 +1,4 @@
-//! The headless player (`tomteach play SCRIPT`, DESIGN §4): a script drives the console's
+//! The headless player (`tomteach play SCRIPT`): a script drives the console's
 //! own state machine ([`crate::tui::app::App`]) and worker through the same key bindings,
 //! each frame drawn into an in-memory terminal, with no real terminal involved.
 //!

@@ -1,4 +1,4 @@
-//! The interactive teaching console (DESIGN §5), above [`crate::sim`] and never named by it.
+//! The interactive teaching console, above [`crate::sim`] and never named by it.
 //!
 //! * [`app`] — the state machine (`App::handle(Msg)`), no drawing, no I/O;
 //! * [`view`] and [`panes`] — drawing into any ratatui backend;

@@ -1,4 +1,4 @@
-//! Identities and behaviours of the model that the paper states or DESIGN §1 decides.
+//! Identities and behaviours of the model that the paper states or docs/decisions.md decides.
 
 use nalgebra::DVector;
 use tomteach::core::belief::{Belief, Constraint, Rejuvenation};
@@ -53,7 +53,7 @@ fn the_gain_identity_holds_for_pure_reweighting() {
     }
 }
 
-/// DESIGN §1: a model that absorbs exactly the learner's constraints, in order, from the
+/// docs/decisions.md: a model that absorbs exactly the learner's constraints, in order, from the
 /// common prior is the learner, bit for bit, and its model error is exactly 0.
 #[test]
 fn a_model_with_the_learners_history_is_the_learner() {

@@ -109,7 +109,7 @@ fn floats_survive_the_json_exactly() {
         b.particles().iter().map(|x| x.to_bits()).collect()
     };
     assert_eq!(bits(&back.state.learner), bits(&file.state.learner));
-    // The DESIGN's layout: particles as a list of unit vectors.
+    // The documented layout: particles as a list of unit vectors.
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
     assert_eq!(v["format"], "tomteach-save");
     assert_eq!(v["version"], 1);

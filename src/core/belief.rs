@@ -24,7 +24,7 @@
 //!   has absorbed, in order. Two beliefs that start from the same prior particles and absorb
 //!   the same constraints are therefore identical, bit for bit — which is what lets a
 //!   teacher's model, started as an exact copy of the common prior, have model error exactly
-//!   0 when it is in sync (DESIGN §1, "What the model error measures").
+//!   0 when it is in sync (docs/decisions.md, "What the model error measures").
 
 use multiversion::multiversion;
 use nalgebra::{DMatrix, DVector, SymmetricEigen};

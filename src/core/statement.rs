@@ -5,7 +5,7 @@
 //! * **ToM-2 statement** (second order, eq. 6):
 //!   `a = argmin_a D(model | a·x ≥ 0 ‖ learner)`, with `D` the EMD under geodesic cost.
 //!
-//! # The ToM-2 candidate set (DESIGN §1)
+//! # The ToM-2 candidate set
 //!
 //! The learner does not know `x*`, so it uses the learner-side analogue of the curriculum
 //! set, built from *axes* along which the model may hold mass the learner does not — the
@@ -18,7 +18,7 @@
 //!   mean until its boundary great circle touches the outermost point of the learner's
 //!   reduction (see `tilted`). It keeps every point of the learner's reduction and cuts as
 //!   much of the model as it can on the `−u` side.
-//! * **raw**: the axis itself, `a = ±u` (DESIGN §1's eigenvector and bisector directions).
+//! * **raw**: the axis itself, `a = ±u` (the eigenvector and bisector directions themselves).
 //! * **both**: the tilted pair and the raw axis.
 //!
 //! A statement must be true of the learner: each candidate is oriented so the learner keeps

@@ -1,4 +1,4 @@
-//! The save format (DESIGN §4): versioned JSON holding everything needed to resume a session
+//! The save format (docs/contracts.md): versioned JSON holding everything needed to resume a session
 //! bit-identically.
 //!
 //! The top level is `format` (`"tomteach-save"`), `version` (this reader writes and reads

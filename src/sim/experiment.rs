@@ -496,7 +496,7 @@ impl Plan {
     }
 }
 
-/// One row of `rounds.csv` (DESIGN §4): one round of one run. Its fields, in order, are the
+/// One row of `rounds.csv` (docs/contracts.md): one round of one run. Its fields, in order, are the
 /// file's columns ([`ROUND_COLUMNS`](super::report::ROUND_COLUMNS)); it is made from a run
 /// and the session's [`RoundMetrics`] by [`RoundRow::new`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -1,4 +1,4 @@
-//! The step-able multi-teacher session (paper §6, DESIGN §2).
+//! The step-able multi-teacher session (paper §6).
 //!
 //! # Protocol
 //!

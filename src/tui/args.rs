@@ -1,4 +1,4 @@
-//! The session flags shared by the console and the headless player (DESIGN §4), and their
+//! The session flags shared by the console and the headless player (docs/contracts.md), and their
 //! resolution into a validated session (flag > scenario default > built-in default).
 
 use std::path::{Path, PathBuf};
