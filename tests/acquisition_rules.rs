@@ -177,3 +177,107 @@ fn every_rule_is_a_condition_a_session_plays() {
         assert!(a.is_finite() && a.abs() <= 1.0, "{rule}: {a}");
     }
 }
+
+/// Information gain (Bıyık et al., CoRL 2019) under a noisy teacher is the mutual
+/// information between the answer `q` and `x`,
+/// `I(q; x) = Σ_i w_i Σ_q p_i(q) ln(p_i(q) / p̄(q))`, `p̄(q) = Σ_i w_i p_i(q)`, with
+/// `p_i(A) = σ(β(a·x_i − τ))`, `p_i(B) = σ(β(−a·x_i − τ))` and "about equal" the rest.
+/// Computed here in that (KL) form, from `σ` written out, on a seven-particle belief: the
+/// rule's query is the argmax of it over the EVR candidates and its score is its value.
+/// Volume removal's `1 − Σ_q p̄(q)²` is checked alongside. A score that drops the answer
+/// noise `Σ w H(p_i)`, adds it, or a response model that drops `β` fails by far more than
+/// the tolerance at these settings.
+#[test]
+fn info_gain_is_the_mutual_information_of_the_answer_under_a_noisy_teacher() {
+    use nalgebra::DMatrix;
+    use tomteach::core::query::evr_candidates;
+    use tomteach::core::rng::rng_from_seed;
+    let sigmoid = |z: f64| 1.0 / (1.0 + (-z).exp());
+    let columns = [
+        [0.9, 0.3, 0.1],
+        [0.7, 0.6, -0.2],
+        [0.8, -0.1, 0.5],
+        [0.2, 0.9, 0.3],
+        [-0.4, 0.8, 0.4],
+        [0.5, 0.2, -0.8],
+        [0.6, -0.7, 0.2],
+    ];
+    let weights = vec![0.3, 0.2, 0.15, 0.1, 0.1, 0.1, 0.05];
+    let points = DMatrix::from_fn(3, columns.len(), |r, c| columns[c][r]);
+    let b = Belief::from_particles(points, weights.clone(), 5, PURE).unwrap();
+    let settings = QuerySettings {
+        random_directions: 24,
+        particle_pairs: 12,
+        eigenvectors: 3,
+        counterfactuals: 0,
+    };
+    for (beta, tie) in [(2.0, 0.0), (6.0, 0.2)] {
+        let response = ResponseModel {
+            rationality: Some(beta),
+            tie,
+        };
+        // The answer distribution of each particle at a candidate, from the definition.
+        let answers = |a: &DVector<f64>| -> Vec<[f64; 3]> {
+            (0..columns.len())
+                .map(|i| {
+                    let s = a.dot(&DVector::from_column_slice(b.particle(i)));
+                    let (pa, pb) = (sigmoid(beta * (s - tie)), sigmoid(beta * (-s - tie)));
+                    // Without a band the answer is A or B (σ(z) + σ(−z) = 1 up to rounding).
+                    let pt = if tie > 0.0 { 1.0 - pa - pb } else { 0.0 };
+                    [pa, pb, pt]
+                })
+                .collect()
+        };
+        let predicted = |p: &[[f64; 3]]| -> [f64; 3] {
+            let mut m = [0.0; 3];
+            for (w, p) in weights.iter().zip(p) {
+                for (m, p) in m.iter_mut().zip(p) {
+                    *m += w * p;
+                }
+            }
+            m
+        };
+        let information = |a: &DVector<f64>| -> f64 {
+            let p = answers(a);
+            let m = predicted(&p);
+            let mut i = 0.0;
+            for (w, p) in weights.iter().zip(&p) {
+                for (p, m) in p.iter().zip(&m) {
+                    if *p > 0.0 {
+                        i += w * p * (p / m).ln();
+                    }
+                }
+            }
+            i
+        };
+        let removal = |a: &DVector<f64>| -> f64 {
+            1.0 - predicted(&answers(a)).iter().map(|m| m * m).sum::<f64>()
+        };
+        let rng = rng_from_seed(41);
+        let candidates = evr_candidates(&b, &settings, &mut rng.clone());
+        for (rule, score) in [
+            (
+                AcquisitionRule::InfoGain,
+                &information as &dyn Fn(&DVector<f64>) -> f64,
+            ),
+            (AcquisitionRule::VolumeRemoval, &removal),
+        ] {
+            let values: Vec<f64> = candidates.iter().map(|(a, _)| score(a)).collect();
+            let top = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let bottom = values.iter().copied().fold(f64::INFINITY, f64::min);
+            let q = select(rule, &b, &response, &settings, &mut rng.clone()).unwrap();
+            let own = score(&q.direction);
+            assert!(
+                (q.score - own).abs() < 1e-12,
+                "β {beta}, τ {tie}, {rule}: score {} vs the definition's {own}",
+                q.score
+            );
+            assert!(
+                (own - top).abs() < 1e-12,
+                "β {beta}, τ {tie}, {rule}: chose {own}, the best candidate has {top}"
+            );
+            // The candidates differ, so the argmax is a real choice.
+            assert!(top > bottom + 0.05, "{rule}: scores {bottom}…{top}");
+        }
+    }
+}

@@ -248,3 +248,72 @@ fn bad_settings_are_typed_errors() {
         assert!(err.to_string().starts_with(message), "{err} ≠ {message}");
     }
 }
+
+/// `σ(z) = 1/(1 + e^{−z})`, written out here rather than taken from the crate.
+fn sigmoid(z: f64) -> f64 {
+    1.0 / (1.0 + (-z).exp())
+}
+
+/// §3.1 with a Bradley–Terry teacher: absorbing a soft constraint `a` at rationality `β`
+/// multiplies each weight by `P(answer | x_i) = σ(β a·x_i)` and renormalises. Checked on
+/// explicit particles and unequal weights at two `β`, against the weights computed here
+/// from the definition, and for the banded answer `σ(β(a·x − τ))` and the tie
+/// `1 − σ(β(a·x − τ)) − σ(β(−a·x − τ))` of [`tomteach::core::response`]: a likelihood that
+/// drops `β`, squares it or loses the band moves the weights by far more than the
+/// tolerance (at `β` = 0.5 and 4 no such slip leaves `σ` unchanged).
+#[test]
+fn a_soft_update_weights_the_particles_by_bradley_terry_at_its_beta() {
+    use nalgebra::DMatrix;
+    use tomteach::core::belief::Likelihood;
+    // Never resample: the weights after one update are the reweighting alone.
+    let pure = Rejuvenation {
+        resample_below: 0.0,
+        ..Rejuvenation::default()
+    };
+    let columns = [
+        [1.0, 0.0, 0.0],
+        [0.6, 0.8, 0.0],
+        [-0.3, 0.2, 0.9],
+        [0.0, -1.0, 0.0],
+        [-0.7, -0.1, -0.7],
+        [0.2, 0.5, -0.8],
+    ];
+    let prior_weights = [0.1, 0.25, 0.05, 0.2, 0.3, 0.1];
+    let points = DMatrix::from_fn(3, columns.len(), |r, c| columns[c][r]);
+    let a = DVector::from_vec(vec![0.5, 0.7, -0.2]).normalize();
+    let (tie, mut largest_change) = (0.15, 0.0f64);
+    for beta in [0.5, 4.0] {
+        let likelihoods: [(Likelihood, &dyn Fn(f64) -> f64); 3] = [
+            (Likelihood::soft(beta).unwrap(), &|s| sigmoid(beta * s)),
+            (Likelihood::Banded { beta, tie }, &|s| {
+                sigmoid(beta * (s - tie))
+            }),
+            (Likelihood::Tie { beta, tie }, &|s| {
+                1.0 - sigmoid(beta * (s - tie)) - sigmoid(beta * (-s - tie))
+            }),
+        ];
+        for (likelihood, p) in likelihoods {
+            let mut b =
+                Belief::from_particles(points.clone(), prior_weights.to_vec(), 3, pure).unwrap();
+            b.absorb(&Constraint::new(a.clone(), likelihood).unwrap())
+                .unwrap();
+            let raw: Vec<f64> = (0..columns.len())
+                .map(|i| {
+                    let x = DVector::from_column_slice(&columns[i]).normalize();
+                    prior_weights[i] * p(a.dot(&x))
+                })
+                .collect();
+            let total: f64 = raw.iter().sum();
+            for (i, (got, want)) in b.weights().iter().zip(&raw).enumerate() {
+                let want = want / total;
+                assert!(
+                    (got - want).abs() < 1e-12,
+                    "{likelihood:?}, particle {i}: weight {got} vs σ-normalised {want}"
+                );
+                largest_change = largest_change.max((want - prior_weights[i]).abs());
+            }
+        }
+    }
+    // The update is not a no-op at these settings, so the comparison has something to say.
+    assert!(largest_change > 0.05, "largest change {largest_change}");
+}

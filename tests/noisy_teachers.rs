@@ -169,3 +169,33 @@ fn the_teacher_settings_are_checked_and_default_to_noiseless() {
         assert!(err.to_string().contains(message), "{err}");
     }
 }
+
+/// The simulated teacher answers by the response model: at rationality `β` and band `τ`,
+/// `P(A) = σ(β(s − τ))`, `P(B) = σ(β(−s − τ))` and "about equal" the rest (Bradley–Terry
+/// when `τ = 0`), checked against `σ` written out here at two `β`, so a model that drops
+/// or squares `β` fails.
+#[test]
+fn the_response_model_is_bradley_terry_at_its_beta() {
+    use tomteach::core::response::ResponseModel;
+    let sigmoid = |z: f64| 1.0 / (1.0 + (-z).exp());
+    for beta in [0.5, 4.0] {
+        for tie in [0.0, 0.2] {
+            let model = ResponseModel {
+                rationality: Some(beta),
+                tie,
+            };
+            for s in [-0.9, -0.3, -0.05, 0.0, 0.1, 0.4, 1.0] {
+                let a = sigmoid(beta * (s - tie));
+                let b = sigmoid(beta * (-s - tie));
+                let want = [a, b, 1.0 - a - b];
+                let got = model.probabilities(s);
+                for (g, w) in got.iter().zip(want) {
+                    assert!(
+                        (g - w).abs() < 1e-12,
+                        "β {beta}, τ {tie}, s {s}: {got:?} vs {want:?}"
+                    );
+                }
+            }
+        }
+    }
+}

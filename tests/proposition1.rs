@@ -10,7 +10,7 @@
 use nalgebra::DVector;
 use tomteach::core::belief::{Belief, Constraint, Proposals, Rejuvenation};
 use tomteach::core::query::{
-    select_evr, select_teacher, teacher_candidates, Origin, QuerySettings,
+    evr_candidates, select_evr, select_teacher, teacher_candidates, Origin, QuerySettings,
 };
 use tomteach::core::rng::{SeedPath, TeachRng};
 use tomteach::core::sphere::uniform_point;
@@ -147,5 +147,96 @@ fn the_teacher_advantage_grows_with_dimension() {
     assert!(
         (0.35..=0.65).contains(&slope),
         "log–log slope of the gain ratio against d is {slope:.3}, not ½ (ratios {ratios:?})"
+    );
+}
+
+/// A belief `rounds` hard constraints past the prior: each one a uniformly random direction
+/// oriented to keep `x*` (as the oracle orients it), absorbed with resample–move.
+fn taught(d: usize, n: usize, trial: u64, rounds: usize) -> (Belief, DVector<f64>) {
+    let target = uniform_point(d, &mut rng(d, n, trial, "target"));
+    let seed = SeedPath {
+        seed: 2024,
+        condition: None,
+        d,
+        particles: n,
+        trial,
+        stream: "prior",
+    }
+    .derive();
+    let mut b = Belief::uniform_prior(d, n, seed, Rejuvenation::default()).unwrap();
+    let mut r = rng(d, n, trial, "taught");
+    for _ in 0..rounds {
+        let a = uniform_point(d, &mut r);
+        let a = if a.dot(&target) < 0.0 { -a } else { a };
+        b.absorb(&Constraint::hard(a).unwrap()).unwrap();
+    }
+    (b, target)
+}
+
+/// `V(a) = Σ_{a·x_i < 0} w_i` (§4.1), from the particles.
+fn removed(b: &Belief, a: &DVector<f64>) -> f64 {
+    (0..b.len())
+        .filter(|&i| a.dot(&DVector::from_column_slice(b.particle(i))) < 0.0)
+        .map(|i| b.weights()[i])
+        .sum()
+}
+
+/// The selections behind Proposition 1, on rounds after the first. In the isotropic first
+/// round every central cut removes about half the mass, so any candidate is as good as the
+/// argmax and the statistical tests above cannot tell a broken selection from a working one.
+/// After 3 to 6 constraints the candidates' scores spread (checked: the best beats the first
+/// candidate and the worst by clear margins in most trials), and EVR's query must attain the
+/// max of `min(V(a), V(−a))` over its candidates (eq. 3) and the teacher's the max of `V(a)`
+/// (eq. 4), with `V` computed here from the particles. Freed from hedging, the teacher's cut
+/// then removes well over half the mass (§5: the objectives differ only in later rounds).
+#[test]
+fn after_the_first_round_evr_and_the_teacher_take_the_argmax_of_their_scores() {
+    let settings = QuerySettings::default();
+    let (d, n, trials) = (8, 600, 12);
+    let (mut evr_spread, mut teacher_spread, mut teacher_removes_more) = (0, 0, 0);
+    for t in 0..trials {
+        let (b, target) = taught(d, n, t, 3 + t as usize % 4);
+        let select = rng(d, n, t, "select");
+        let balanced = |a: &DVector<f64>| removed(&b, a).min(removed(&b, &-a));
+        let scores: Vec<f64> = evr_candidates(&b, &settings, &mut select.clone())
+            .iter()
+            .map(|(a, _)| balanced(a))
+            .collect();
+        let best = scores.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let worst = scores.iter().copied().fold(f64::INFINITY, f64::min);
+        let q = select_evr(&b, &settings, &mut select.clone()).unwrap();
+        assert!(
+            (balanced(&q.direction) - best).abs() < 1e-12,
+            "trial {t}: EVR's cut has min(V, V−) = {}, its best candidate {best}",
+            balanced(&q.direction)
+        );
+        evr_spread += usize::from(best > scores[0] + 0.02 && best > worst + 0.2);
+
+        let candidates = teacher_candidates(&b, &target, &settings, &mut select.clone());
+        let masses: Vec<f64> = candidates.iter().map(|(a, _)| removed(&b, a)).collect();
+        let most = masses.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let least = masses.iter().copied().fold(f64::INFINITY, f64::min);
+        let p = select_teacher(&b, &target, &settings, &mut select.clone()).unwrap();
+        assert!(
+            (removed(&b, &p.direction) - most).abs() < 1e-12,
+            "trial {t}: the teacher's cut removes {}, its best candidate {most}",
+            removed(&b, &p.direction)
+        );
+        assert!(p.direction.dot(&target) >= 0.0, "trial {t}: x* is cut off");
+        teacher_spread += usize::from(most > masses[0] + 0.02 && most > least + 0.2);
+        teacher_removes_more += usize::from(most > 0.6);
+    }
+    eprintln!(
+        "of {trials} trials: EVR scores spread in {evr_spread}, the teacher's in \
+         {teacher_spread}; the teacher removes over 0.6 in {teacher_removes_more}"
+    );
+    assert!(evr_spread >= trials as usize * 3 / 4, "EVR: {evr_spread}");
+    assert!(
+        teacher_spread >= trials as usize * 3 / 4,
+        "teacher: {teacher_spread}"
+    );
+    assert!(
+        teacher_removes_more >= trials as usize * 3 / 4,
+        "teacher over 0.6: {teacher_removes_more}"
     );
 }

@@ -306,3 +306,204 @@ fn a_seats_view_shows_only_its_own_statements_errors_and_answers() {
     assert_eq!(everyone.flash.as_ref().and_then(|f| f.seat), Some(1));
     assert!(shown.visible(&view, Viewer::Seat(0)).flash.is_none());
 }
+
+fn simulated(condition: Condition, budget: usize) -> SessionConfig {
+    SessionConfig {
+        budget,
+        seats: vec![
+            SeatSpec::simulated("T1"),
+            SeatSpec::simulated("T2"),
+            SeatSpec::simulated("T3"),
+        ],
+        ..config(condition)
+    }
+}
+
+/// §3.3: an understanding statement is applied by the teacher to its model of the learner.
+/// Over seeded mean and ToM-2 sessions, every round's events are replayed on copies of the
+/// models from before it (the answer on the answering seat's model, each statement as a hard
+/// cut on its recipient's): the result is every seat's model after the round, bit for bit.
+/// So a statement changes exactly the model it is sent to (which the test also sees differ
+/// from before), never another seat's and never the learner (which absorbs the answer alone).
+#[test]
+fn a_sent_statement_changes_the_model_it_is_sent_to_and_no_other() {
+    use tomteach::core::belief::{Constraint, UpdateOutcome};
+    use tomteach::sim::session::Recipient;
+    for condition in [Condition::Mean, Condition::Tom2] {
+        let mut s = Session::new(simulated(condition, 2)).unwrap();
+        let mut sent = 0;
+        while !s.is_finished() {
+            let models: Vec<_> = s.seats().iter().map(|x| x.model.clone().unwrap()).collect();
+            let learned = s.learner().constraints().len();
+            let events = s.submit(Response::Simulated).unwrap();
+            assert_eq!(s.learner().constraints().len(), learned + 1, "{condition}");
+            let answer = s.learner().constraints().last().unwrap().clone();
+            let mut expected = models.clone();
+            let mut told = Vec::new();
+            for e in &events {
+                match e {
+                    Event::ConstraintApplied {
+                        recipient: Recipient::Model(seat),
+                        ..
+                    } => {
+                        expected[*seat].absorb(&answer).unwrap();
+                    }
+                    Event::StatementSent {
+                        seat,
+                        statement,
+                        outcome,
+                        ..
+                    } => {
+                        assert_ne!(*outcome, UpdateOutcome::Rejected);
+                        let cut = Constraint::hard(statement.direction.clone()).unwrap();
+                        expected[*seat].absorb(&cut).unwrap();
+                        told.push(*seat);
+                        sent += 1;
+                    }
+                    _ => {}
+                }
+            }
+            for (seat, want) in expected.iter().enumerate() {
+                let got = s.seats()[seat].model.as_ref().unwrap();
+                assert!(
+                    got == want,
+                    "{condition}, round {}: seat {seat}'s model is not its model before \
+                     the round with the round's answer and statements applied",
+                    s.round() - 1
+                );
+            }
+            for seat in told {
+                assert_ne!(
+                    s.seats()[seat].model.as_ref(),
+                    Some(&models[seat]),
+                    "{condition}: seat {seat} was sent a statement and its model is as before"
+                );
+            }
+        }
+        assert!(sent >= 6, "{condition}: only {sent} statements sent");
+    }
+}
+
+/// The per-turn invariant of §6 (Fig. 2b's budget `u`): at the start of every turn the
+/// learner spends its whole budget, each of the `u` statements sent or withheld, and sends
+/// none between turns. Checked on the rounds' metrics and on the events, for mean and
+/// ToM-2 over several budgets (ToM-2 withholds once it has nothing left to correct, so both
+/// kinds occur).
+#[test]
+fn statements_sent_plus_withheld_is_the_budget_at_every_turn() {
+    let (mut sent, mut withheld) = (0, 0);
+    for condition in [Condition::Mean, Condition::Tom2] {
+        for budget in [0, 1, 3, 5] {
+            let mut s = Session::new(simulated(condition, budget)).unwrap();
+            s.run_simulated().unwrap();
+            assert!(s.is_finished());
+            let k = s.config().rounds_per_turn;
+            for m in s.metrics().iter().skip(1) {
+                let want = if (m.round - 1) % k == 0 { budget } else { 0 };
+                assert_eq!(
+                    m.statements_sent + m.statements_withheld,
+                    want,
+                    "{condition}, u = {budget}, round {}: {} sent, {} withheld",
+                    m.round,
+                    m.statements_sent,
+                    m.statements_withheld
+                );
+            }
+            // The events say the same, round by round.
+            let mut per_round = vec![(0, 0); s.config().rounds + 1];
+            for e in s.history() {
+                match e {
+                    Event::StatementSent { round, .. } => per_round[*round].0 += 1,
+                    Event::StatementWithheld { round, .. } => per_round[*round].1 += 1,
+                    _ => {}
+                }
+            }
+            for m in s.metrics().iter().skip(1) {
+                assert_eq!(
+                    per_round[m.round],
+                    (m.statements_sent, m.statements_withheld),
+                    "{condition}, u = {budget}, round {}",
+                    m.round
+                );
+                sent += m.statements_sent;
+                withheld += m.statements_withheld;
+            }
+        }
+    }
+    assert!(sent > 0 && withheld > 0, "{sent} sent, {withheld} withheld");
+}
+
+/// §3.1: the answer orients the constraint. From one session state, answering B instead of
+/// A applies the opposite cut `−a` (same likelihood) to the learner and, where there are
+/// models, to the answering seat's, and removes `V(−a)` rather than `V(a)` — in every
+/// condition, the paper's five and the other belief-only rules.
+#[test]
+fn answer_b_orients_the_cut_opposite_to_answer_a_in_every_condition() {
+    for condition in Condition::EVERY {
+        let mut s = Session::new(config(condition)).unwrap();
+        // One answer first, so the state is not the prior.
+        s.submit(answer_or_teach(&s, Preference::A)).unwrap();
+        assert_eq!(s.current_seat(), Some(0), "{condition}: round 2 is Ana's");
+        let before = s.learner().clone();
+        let mut applied = Vec::new();
+        for preference in [Preference::A, Preference::B] {
+            let mut one = s.clone();
+            let events = one.submit(answer_or_teach(&one, preference)).unwrap();
+            let oriented = events.iter().find_map(|e| match e {
+                Event::Answered { direction, .. } => direction.clone(),
+                _ => None,
+            });
+            let constraint = one.learner().constraints().last().unwrap().clone();
+            let off = (oriented.unwrap() - &constraint.direction).norm();
+            assert!(
+                off < 1e-12,
+                "{condition}: the answer's cut is the applied one ({off})"
+            );
+            assert_eq!(
+                one.metrics().last().unwrap().removed_mass,
+                Some(before.removed_mass(&constraint.direction)),
+                "{condition}"
+            );
+            if condition.teacher_guided() {
+                let model = one.seats()[0].model.as_ref().unwrap();
+                assert_eq!(
+                    model.constraints().last(),
+                    Some(&constraint),
+                    "{condition}: the seat's model takes the constraint the learner took"
+                );
+            }
+            applied.push(constraint);
+        }
+        let query = match s.pending() {
+            Pending::Answer { query, .. } => query.direction.clone(),
+            Pending::Teach { slate, .. } => slate[0].direction.clone(),
+            other => panic!("{condition}: {other:?}"),
+        };
+        // (The session normalises the direction it is given: equal up to rounding.)
+        let off = (&applied[0].direction - &query).norm();
+        assert!(off < 1e-12, "{condition}: A keeps the query's side ({off})");
+        assert_eq!(
+            applied[1],
+            applied[0].reversed(),
+            "{condition}: B is A reversed"
+        );
+    }
+}
+
+/// Seat 1's answer `preference` to the pending step: to the learner's query, or the best of
+/// its slate.
+fn answer_or_teach(s: &Session, preference: Preference) -> Response {
+    match s.pending() {
+        Pending::Answer { .. } => Response::Answer {
+            preference,
+            response_ms: None,
+        },
+        Pending::Teach { slate, .. } => Response::Teach {
+            direction: slate[0].direction.clone(),
+            origin: slate[0].origin,
+            preference,
+            response_ms: None,
+        },
+        other => panic!("expected a step for seat 1, got {other:?}"),
+    }
+}

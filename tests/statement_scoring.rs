@@ -6,7 +6,7 @@ use nalgebra::DMatrix;
 use nalgebra::DVector;
 use rand::RngExt;
 use tomteach::core::belief::{Belief, Constraint, Rejuvenation};
-use tomteach::core::reduction::{reduce, EmdPoints};
+use tomteach::core::reduction::{model_error, reduce, EmdPoints};
 use tomteach::core::rng::rng_from_seed;
 use tomteach::core::sphere::uniform_point;
 use tomteach::core::statement::{
@@ -147,4 +147,56 @@ fn the_refined_bound_is_a_tighter_lower_bound() {
         tighter += usize::from(last > plain + 1e-9);
     }
     assert!(tighter >= 15, "refinement tightened only {tighter} of 20");
+}
+
+/// §3.3: a statement is a constraint the teacher applies to its model of the learner, so one
+/// worth sending changes that model. On stale models, every ToM-2 statement sent (eq. 6)
+/// cuts model mass (`V(a) > 0` on the model: a cut that kept all of it could not lower the
+/// scored error it was chosen for), absorbing it moves the model's mean, and the model's
+/// error at the scoring resolution falls below the baseline it was scored against. (The mean
+/// statement, eq. 5, may cut nothing of a stale model: the paper's Fig. 3 case.)
+#[test]
+fn a_sent_tom2_statement_cuts_and_changes_the_model_it_is_sent_to() {
+    let mut sent = 0;
+    for case in 0..24u64 {
+        let d = [3, 6, 12][case as usize % 3];
+        let (learner, model) = stale_pair(d, 300, 6 + case as usize % 7, case);
+        let settings = StatementSettings::default();
+        let offset = (case as f64 * 0.377).fract();
+        let mut solver = TransportSolver::new();
+        let choice = tom2_statement(
+            &learner,
+            &model,
+            &settings,
+            offset,
+            &mut rng_from_seed(case),
+            &mut solver,
+        )
+        .unwrap();
+        let Tom2Choice::Send(s) = choice else {
+            continue;
+        };
+        sent += 1;
+        let (baseline, _) = s.scored.unwrap();
+        let cut = model.removed_mass(&s.direction);
+        assert!(cut > 0.0, "case {case}: the statement cuts no model mass");
+        let mut told = model.clone();
+        told.absorb(&Constraint::hard(s.direction.clone()).unwrap())
+            .unwrap();
+        let moved = (told.mean() - model.mean()).norm();
+        assert!(moved > 1e-6, "case {case}: the model's mean moved {moved}");
+        let after = model_error(
+            &told,
+            &learner,
+            settings.scoring_points,
+            offset,
+            &mut solver,
+        )
+        .unwrap();
+        assert!(
+            after < baseline,
+            "case {case}: model error {after} after the statement, {baseline} before"
+        );
+    }
+    assert!(sent >= 16, "only {sent} of 24 cases sent a statement");
 }

@@ -149,3 +149,47 @@ fn fig2b_model_error_decreases_with_the_budget() {
         "model error by budget: u=0 {e0:.4}, u=1 {e1:.4}, u=4 {e4:.4}"
     );
 }
+
+/// EVR's learning quality, not only its place below the teachers: against a learner that
+/// asks uniformly random questions, on common random numbers (the conditions of a trial
+/// share the target and the prior), EVR's alignment after `T` rounds is higher trial by
+/// trial. A random query cuts an already concentrated belief off-centre and removes little
+/// (eq. 2's prefactor `V/(1 − V)` is small); EVR's balanced cut keeps removing about half.
+/// A broken EVR selection (the least balanced candidate, or the first) learns no faster
+/// than random and fails the margins. Measured at these settings (d = 10, N = 1000, 20
+/// rounds, 32 trials): +0.135 with a standard error of 0.013 (10 standard errors), EVR
+/// ahead in 31 trials of 32. Fast enough for every run (about 2 s in debug).
+#[test]
+fn evr_learns_faster_than_random_queries() {
+    use tomteach::sim::{Session, SessionConfig};
+    let (trials, rounds) = (32u64, 20);
+    let last = |condition: Condition, trial: u64| {
+        let mut s = Session::new(SessionConfig {
+            d: 10,
+            particles: 1000,
+            rounds,
+            trial,
+            seed: 5,
+            emd_points: EmdPoints::Reduced(20),
+            ..tomteach::sim::SessionConfig::paper(condition)
+        })
+        .unwrap();
+        s.run_simulated().unwrap();
+        s.metrics().last().unwrap().alignment
+    };
+    let diffs: Vec<f64> = (0..trials)
+        .map(|t| last(Condition::Evr, t) - last(Condition::Random, t))
+        .collect();
+    let gain = Interval::paired(&diffs).unwrap();
+    let wins = diffs.iter().filter(|&&d| d > 0.0).count();
+    eprintln!(
+        "EVR − random alignment after {rounds} rounds: {}, EVR ahead in {wins} of {trials}",
+        gain.describe()
+    );
+    assert!(
+        gain.mean > 0.05 && gain.mean > 4.0 * gain.se,
+        "EVR − random alignment {}",
+        gain.describe()
+    );
+    assert!(wins >= 24, "EVR ahead in only {wins} trials of {trials}");
+}
