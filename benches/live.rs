@@ -54,6 +54,8 @@ fn host_latency(c: &mut Criterion) {
         access: Access::owner_only(),
         pace_ms: 1_000_000,
         log: None,
+        max_watchers: 64,
+        limits: tomteach::live::acceptor::Limits::default(),
     };
     let mut host = Host::start(options, listening, worker, scenario, view, shown).unwrap();
     // Each client redraws every screen it receives and reports the simulated seat's kind

@@ -6,7 +6,8 @@
 //! and decodes a byte stream into them, refusing frames over [`protocol::MAX_FRAME`];
 //! `access` is the credential rule a peer must pass (`SO_PEERCRED`); `socket` places the
 //! socket in the runtime directory with its modes, and tells a stale socket from a live one;
-//! `conn` is one connection (a reader thread, a writer thread behind a bounded queue) and a
+//! `acceptor` takes connections (a blocking `accept`, the cap on connections not yet
+//! attached); `conn` is one connection (a reader thread, a writer thread behind a bounded queue) and a
 //! client's end of it; `host` owns the session and its connections, checks every action
 //! against the seat's pending step and sends each seat its own view; `record` is the host's
 //! timestamped record of attaches, detaches and refusals; `worker` is the thread that owns
@@ -15,6 +16,7 @@
 //! This layer sits between persistence and the console: it names `core`, `sim` and
 //! `persist`, never a UI crate.
 
+pub mod acceptor;
 pub mod access;
 pub mod conn;
 pub mod frame;

@@ -106,6 +106,8 @@ fn host_with(
             access: Access::owner_only(),
             pace_ms: 0,
             log: Some(log),
+            max_watchers: 64,
+            limits: tomteach::live::acceptor::Limits::default(),
         };
         let mut host = Host::start(options, listening, worker, scenario, view, shown).unwrap();
         host.relay_emd(meter);

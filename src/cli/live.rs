@@ -7,9 +7,12 @@ use std::path::PathBuf;
 use clap::{Args, ValueEnum};
 
 use super::{open_session, Exit, Failure, PlayArgs};
+use crate::live::acceptor::Limits;
 use crate::live::access::{lookup_group, Access};
 use crate::live::protocol::ToClient;
-use crate::live::socket::{default_dir, search_dirs, socket_path, sockets_in};
+use crate::live::socket::{
+    default_dir, discover, find_session, join_dirs, not_for_this_user, socket_path, Found,
+};
 use crate::tui::args::SessionArgs;
 use crate::tui::hosting::{
     run_host as host_terminal, run_join as join_terminal, run_picker as pick_terminal, HostPlan,
@@ -43,6 +46,12 @@ pub struct HostArgs {
     /// What join clients see.
     #[arg(long, value_enum, default_value = "study")]
     pub clients: Clients,
+    /// With --clients demo: how many read-only viewers (`tomteach join NAME --watch`).
+    #[arg(long, value_name = "N", default_value_t = 64)]
+    pub max_watchers: usize,
+    /// Seconds a joined terminal may go unheard before its seat is freed (for tests).
+    #[arg(long, value_name = "SECS", default_value_t = 30, hide = true, value_parser = clap::value_parser!(u64).range(1..))]
+    pub heartbeat_timeout: u64,
     #[command(flatten)]
     pub session: SessionArgs,
 }
@@ -64,6 +73,13 @@ pub struct JoinArgs {
     /// List the sessions on this machine, their seats and who is attached.
     #[arg(long)]
     pub list: bool,
+    /// Watch a classroom session (a host started with --clients demo): no seat, read-only.
+    #[arg(long, conflicts_with_all = ["seat", "take_over"])]
+    pub watch: bool,
+    /// Also look in this directory: where a host another user started with --group
+    /// listens (/tmp/tomteach-UID).
+    #[arg(long, value_name = "DIR")]
+    pub dir: Option<PathBuf>,
 }
 
 /// `tomteach host`.
@@ -89,6 +105,11 @@ pub fn run_host(args: &HostArgs) -> Result<Exit, Failure> {
         socket,
         access,
         demo: args.clients == Clients::Demo,
+        max_watchers: args.max_watchers,
+        limits: Limits {
+            heartbeat: std::time::Duration::from_secs(args.heartbeat_timeout),
+            ..Limits::default()
+        },
     };
     match host_terminal(setup, resumed, save.as_deref(), plan) {
         Ok(Ending::Quit) => {
@@ -118,12 +139,11 @@ pub fn run_host(args: &HostArgs) -> Result<Exit, Failure> {
     }
 }
 
-/// The running sessions: (name, socket).
-fn sessions() -> Vec<(String, PathBuf)> {
-    let mut out: Vec<(String, PathBuf)> =
-        search_dirs().iter().flat_map(|d| sockets_in(d)).collect();
-    out.retain(|(_, p)| std::os::unix::net::UnixStream::connect(p).is_ok());
-    out
+/// What `join` finds where it looks (its own directories and `--dir`).
+fn sessions(args: &JoinArgs) -> (Vec<PathBuf>, Found) {
+    let dirs = join_dirs(args.dir.as_deref());
+    let found = discover(&dirs);
+    (dirs, found)
 }
 
 /// The socket `args` names.
@@ -131,20 +151,25 @@ fn find(args: &JoinArgs) -> Result<PathBuf, Failure> {
     if let Some(p) = &args.socket {
         return Ok(p.clone());
     }
-    let running = sessions();
+    let (dirs, found) = sessions(args);
     match &args.name {
-        Some(name) => running
-            .into_iter()
-            .find(|(n, _)| n == name)
-            .map(|(_, p)| p)
-            .ok_or_else(|| {
-                Failure::input(format!(
-                    "no session \"{name}\" is running on this machine (tomteach join --list)"
-                ))
-            }),
-        None => match &running[..] {
+        Some(name) => find_session(&found, &dirs, name).map_err(Failure::input),
+        None => match &found.running[..] {
             [(_, p)] => Ok(p.clone()),
-            [] => Err(Failure::input("no session is running on this machine")),
+            [] => Err(Failure::input(
+                match (&found.denied[..], &found.unreadable[..]) {
+                    ([(name, p), ..], _) => format!(
+                        "a session \"{name}\" is running at {}, but this user may not join it",
+                        p.display()
+                    ),
+                    (_, [(dir, _), ..]) => format!(
+                        "no session found: {} cannot be read by this user{}",
+                        dir.display(),
+                        not_for_this_user(dir)
+                    ),
+                    _ => "no session is running on this machine".to_string(),
+                },
+            )),
             many => Err(Failure::input(format!(
                 "several sessions are running ({}): name one",
                 many.iter()
@@ -159,9 +184,23 @@ fn find(args: &JoinArgs) -> Result<PathBuf, Failure> {
 /// `tomteach join`.
 pub fn run_join(args: &JoinArgs) -> Result<Exit, Failure> {
     if args.list {
-        for (name, path) in sessions() {
+        let (_, found) = sessions(args);
+        for (dir, why) in &found.unreadable {
+            println!(
+                "{}: cannot be read by this user ({why}){}",
+                dir.display(),
+                not_for_this_user(dir)
+            );
+        }
+        for (name, path) in &found.denied {
+            println!(
+                "{name}  ({}): a session this user may not join",
+                path.display()
+            );
+        }
+        for (name, path) in &found.running {
             println!("{name}  ({})", path.display());
-            if let Ok(ToClient::Roster { seats, .. }) = list(&path) {
+            if let Ok(ToClient::Roster { seats, .. }) = list(path) {
                 for (i, s) in seats.iter().enumerate() {
                     let who = match (&s.attached, s.kind) {
                         (_, crate::sim::session::SeatKind::Simulated) => "simulated".to_string(),
@@ -183,6 +222,18 @@ pub fn run_join(args: &JoinArgs) -> Result<Exit, Failure> {
         .resolve()
         .map_err(Failure::input)?
         .options;
+    if args.watch {
+        let joined = Joined::watch(&path, options).map_err(|e| match e {
+            JoinError::Refused(r) => Failure::input(format!("--watch: {r}")),
+            JoinError::Io(m) => Failure {
+                code: 1,
+                message: m,
+            },
+        })?;
+        let message = join_terminal(joined).map_err(console_failure)?;
+        println!("tomteach: {message}");
+        return Ok(Exit::Success);
+    }
     let seat = match &args.seat {
         Some(s) => s.clone(),
         None => {
@@ -202,26 +253,42 @@ pub fn run_join(args: &JoinArgs) -> Result<Exit, Failure> {
                             .join(", ")
                     )))
                 }
-                _ => match pick_terminal(picker, &options).map_err(console_failure)? {
-                    Some(seat) => seat,
-                    None => {
-                        println!("tomteach: you left without taking a seat");
-                        return Ok(Exit::Success);
+                _ => {
+                    let roster = || match list(&path) {
+                        Ok(ToClient::Roster { seats, .. }) => Some(seats),
+                        _ => None,
+                    };
+                    let take = |seat: &str| Joined::attach(&path, seat, false, options.clone());
+                    match pick_terminal(picker, &options, roster, take).map_err(console_failure)? {
+                        Some(joined) => {
+                            let message = join_terminal(joined).map_err(console_failure)?;
+                            println!("tomteach: {message}");
+                            return Ok(Exit::Success);
+                        }
+                        None => {
+                            println!("tomteach: you left without taking a seat");
+                            return Ok(Exit::Success);
+                        }
                     }
-                },
+                }
             }
         }
     };
-    let joined = Joined::attach(&path, &seat, args.take_over, options).map_err(|e| match e {
+    let joined = Joined::attach(&path, &seat, args.take_over, options).map_err(refused(&seat))?;
+    let message = join_terminal(joined).map_err(console_failure)?;
+    println!("tomteach: {message}");
+    Ok(Exit::Success)
+}
+
+/// A join to seat `seat` that failed.
+fn refused(seat: &str) -> impl Fn(JoinError) -> Failure + '_ {
+    move |e| match e {
         JoinError::Refused(r) => Failure::input(format!("--seat {seat}: {r}")),
         JoinError::Io(m) => Failure {
             code: 1,
             message: m,
         },
-    })?;
-    let message = join_terminal(joined).map_err(console_failure)?;
-    println!("tomteach: {message}");
-    Ok(Exit::Success)
+    }
 }
 
 fn console_failure(e: ConsoleError) -> Failure {
@@ -256,6 +323,8 @@ pub fn run_play_joined(args: &PlayArgs) -> Result<Exit, Failure> {
         socket: None,
         take_over: false,
         list: false,
+        watch: false,
+        dir: None,
     })?;
     let options = SessionArgs::default()
         .resolve()

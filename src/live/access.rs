@@ -69,6 +69,15 @@ pub fn group_id(etc_group: &str, name: &str) -> Option<u32> {
     })
 }
 
+/// The name of group `gid` in `/etc/group`-format text.
+pub fn group_name(etc_group: &str, gid: u32) -> Option<String> {
+    etc_group.lines().find_map(|line| {
+        let mut fields = line.split(':');
+        let name = fields.next()?;
+        (fields.nth(1)?.trim().parse::<u32>().ok()? == gid).then(|| name.to_string())
+    })
+}
+
 /// Looks up group `name` on this machine.
 pub fn lookup_group(name: &str) -> Result<u32, String> {
     if let Ok(gid) = name.parse::<u32>() {
@@ -158,6 +167,8 @@ mod tests {
         assert_eq!(group_id(etc, "lab"), Some(2000));
         assert_eq!(group_id(etc, "labmates"), Some(2001));
         assert_eq!(group_id(etc, "la"), None);
+        assert_eq!(group_name(etc, 2001).as_deref(), Some("labmates"));
+        assert_eq!(group_name(etc, 7), None);
         let status = "Name:\tbash\nUid:\t1000\t1000\t1000\t1000\nGroups:\t4 27 2000 \n";
         assert_eq!(status_groups(status), vec![4, 27, 2000]);
         assert!(status_groups("Name: x\n").is_empty());

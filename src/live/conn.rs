@@ -4,7 +4,7 @@
 //! client's end: [`Connection`].
 
 use std::collections::HashMap;
-use std::io::{self, Write};
+use std::io::{self, Read, Write};
 use std::net::Shutdown;
 use std::os::unix::net::UnixStream;
 use std::path::Path;
@@ -12,6 +12,7 @@ use std::sync::mpsc::{sync_channel, Sender, SyncSender, TrySendError};
 use std::sync::{Arc, Mutex, TryLockError};
 use std::time::{Duration, Instant};
 
+use super::acceptor::Ticket;
 use super::access::Peer;
 use super::frame::{encode, Decoder, FrameError};
 use super::protocol::{ToClient, ToHost};
@@ -22,8 +23,6 @@ pub const QUEUE: usize = 64;
 pub const PARTIAL_LIMIT: Duration = Duration::from_secs(10);
 /// How long one write to a client may take.
 const WRITE_LIMIT: Duration = Duration::from_secs(5);
-/// How often a reader looks at an unfinished message.
-const READ_TICK: Duration = Duration::from_millis(200);
 
 pub type ClientId = u64;
 
@@ -32,8 +31,9 @@ pub type ClientId = u64;
 pub enum Incoming {
     /// A peer that passed the credential rule.
     Connected(ClientId, Link, Peer),
-    /// A peer that did not (it was told and disconnected).
-    Denied(Peer),
+    /// A peer that did not pass the credential rule or found no place at the gate (it was
+    /// told and disconnected): why, for the record.
+    Denied(Peer, String),
     Message(ClientId, ToHost),
     /// The client hung up between messages.
     Closed(ClientId),
@@ -93,6 +93,8 @@ pub struct Link {
     stream: UnixStream,
     out: Option<SyncSender<Vec<u8>>>,
     writer: Writer,
+    /// Its place among the connections not yet attached, until it attaches.
+    ticket: Option<Ticket>,
 }
 
 /// The writing end of a client's stream, shared by its writer thread (which holds it for
@@ -141,11 +143,11 @@ impl Link {
         id: ClientId,
         stream: UnixStream,
         peer: Peer,
+        ticket: Ticket,
         to_host: Sender<Incoming>,
     ) -> io::Result<()> {
         let reader = stream.try_clone()?;
         let write_end = stream.try_clone()?;
-        reader.set_read_timeout(Some(READ_TICK))?;
         write_end.set_write_timeout(Some(WRITE_LIMIT))?;
         let writer = Writer(Arc::new(Mutex::new(write_end)));
         let (out, queue) = sync_channel::<Vec<u8>>(QUEUE);
@@ -168,6 +170,7 @@ impl Link {
             stream,
             out: Some(out),
             writer,
+            ticket: Some(ticket),
         };
         if to_host.send(Incoming::Connected(id, link, peer)).is_err() {
             return Ok(());
@@ -183,6 +186,17 @@ impl Link {
         let _ = stream.set_write_timeout(Some(WRITE_LIMIT));
         let _ = stream.write_all(&encode(message));
         let _ = stream.shutdown(Shutdown::Both);
+    }
+
+    /// The client has attached (to a seat, or as a watcher): it no longer counts among
+    /// the connections that have not.
+    pub fn attached(&mut self) {
+        self.ticket = None;
+    }
+
+    /// Whether the client has attached.
+    pub fn is_attached(&self) -> bool {
+        self.ticket.is_none()
     }
 
     /// The writing end, for the host's last word.
@@ -215,39 +229,70 @@ impl Link {
     }
 }
 
+/// Reads a client's messages until it hangs up, sends something unreadable, or leaves
+/// half a message unfinished for [`PARTIAL_LIMIT`]. Between messages it blocks without a
+/// timeout (the host wakes it by shutting the stream down when it drops the client); only
+/// while a message is unfinished does its read have a deadline.
 fn read_loop(id: ClientId, mut stream: UnixStream, to_host: &Sender<Incoming>) {
     let mut decoder = Decoder::new();
     let mut partial_since: Option<Instant> = None;
+    let mut timeout: Option<Duration> = None;
+    let mut chunk = [0u8; 8192];
     loop {
-        let report = match decoder.read::<ToHost>(&mut stream) {
-            Ok(Some(m)) => {
-                partial_since = None;
-                Incoming::Message(id, m)
+        let report = match decoder.message::<ToHost>() {
+            Ok(Some(m)) => Some(Incoming::Message(id, m)),
+            Ok(None) => None,
+            Err(e) => Some(Incoming::Broken(id, e.to_string())),
+        };
+        if let Some(report) = report {
+            // The next unfinished message has its own deadline.
+            partial_since = None;
+            let last = !matches!(report, Incoming::Message(..));
+            if to_host.send(report).is_err() || last {
+                return;
             }
-            Ok(None) => Incoming::Closed(id),
-            Err(FrameError::Io(e))
+            continue;
+        }
+        if !decoder.partial() {
+            partial_since = None;
+        } else if partial_since.is_none() {
+            partial_since = Some(Instant::now());
+        }
+        let left = partial_since.map(|since| {
+            PARTIAL_LIMIT
+                .saturating_sub(since.elapsed())
+                .max(Duration::from_millis(1))
+        });
+        if left != timeout {
+            if stream.set_read_timeout(left).is_err() {
+                let _ = to_host.send(Incoming::Closed(id));
+                return;
+            }
+            timeout = left;
+        }
+        let report = match stream.read(&mut chunk) {
+            Ok(0) if decoder.partial() => Incoming::Broken(id, FrameError::Truncated.to_string()),
+            Ok(0) => Incoming::Closed(id),
+            Ok(n) => {
+                decoder.push(&chunk[..n]);
+                continue;
+            }
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
+            Err(e)
                 if matches!(
                     e.kind(),
                     io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut
                 ) =>
             {
-                if !decoder.partial() {
-                    partial_since = None;
-                    continue;
-                }
-                let since = *partial_since.get_or_insert_with(Instant::now);
-                if since.elapsed() < PARTIAL_LIMIT {
+                if partial_since.is_some_and(|since| since.elapsed() < PARTIAL_LIMIT) {
                     continue;
                 }
                 Incoming::Broken(id, "half a message, then silence".into())
             }
-            Err(FrameError::Io(_)) => Incoming::Closed(id),
-            Err(e) => Incoming::Broken(id, e.to_string()),
+            Err(_) => Incoming::Closed(id),
         };
-        let last = !matches!(report, Incoming::Message(..));
-        if to_host.send(report).is_err() || last {
-            return;
-        }
+        let _ = to_host.send(report);
+        return;
     }
 }
 
@@ -278,6 +323,13 @@ impl Connection {
 
     pub fn send(&mut self, message: &ToHost) -> io::Result<()> {
         self.stream.write_all(&encode(message))
+    }
+
+    /// The socket, to wait on beside the terminal (`poll`). A message already read whole
+    /// waits in the decoder, so wait on it only after [`Connection::recv`] found nothing.
+    pub fn fd(&self) -> std::os::fd::BorrowedFd<'_> {
+        use std::os::fd::AsFd;
+        self.stream.as_fd()
     }
 
     /// The raw stream (for tests that send bytes no client would).

@@ -10,22 +10,21 @@
 //! experimenter's overview, or by a test.
 
 use std::collections::{HashMap, VecDeque};
-use std::os::unix::net::UnixListener;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{channel, Receiver, Sender};
+use std::sync::mpsc::{channel, Receiver};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use nalgebra::DVector;
 
-use super::access::{peer_of, Access, Peer};
+use super::acceptor::{Acceptor, Gate, Limits};
+use super::access::{Access, Peer};
 use super::conn::{ClientId, Farewell, Incoming, Link, SendError};
 use super::protocol::{
-    resolve_seat, Action, Attachment, EmdProgress, SeatScreen, SeatStatus, ToClient, ToHost, Want,
-    PROGRESS_EVERY, VERSION,
+    Action, Attachment, EmdProgress, SeatScreen, SeatStatus, ToClient, ToHost, PROGRESS_EVERY,
+    VERSION,
 };
-use super::record::{clock, now_ms, HostLog, Record};
+use super::record::{now_ms, HostLog, Record};
 use super::socket::Listening;
 use super::worker::{Command, Reply, Worker};
 use crate::core::query::Origin;
@@ -34,6 +33,8 @@ use crate::sim::scenario::Scenario;
 use crate::sim::session::{
     Event, Pending, Response, SeatKind, SessionView, Shown, Viewer, Visible,
 };
+
+mod handshake;
 
 /// How a host runs.
 #[derive(Debug, Clone)]
@@ -47,6 +48,10 @@ pub struct HostOptions {
     pub pace_ms: u64,
     /// Where attaches, detaches and refusals are recorded (JSON Lines), if anywhere.
     pub log: Option<PathBuf>,
+    /// `--max-watchers`: read-only viewers of a `--clients demo` session.
+    pub max_watchers: usize,
+    /// The hello and heartbeat timeouts and the cap on connections not yet attached.
+    pub limits: Limits,
 }
 
 struct Client {
@@ -56,6 +61,10 @@ struct Client {
     seat: Option<usize>,
     /// The last screen sent, so only changes are sent.
     last: Option<SeatScreen>,
+    /// A read-only viewer (no seat).
+    watching: bool,
+    /// When it connected, was last heard from and last pinged.
+    alive: handshake::Alive,
 }
 
 /// Who holds a seat.
@@ -80,7 +89,7 @@ pub struct Host {
     options: HostOptions,
     scenario: Scenario,
     listening: Option<Listening>,
-    stop_accepting: Arc<AtomicBool>,
+    acceptor: Acceptor,
     worker: Worker,
     view: SessionView,
     shown: Shown,
@@ -114,48 +123,6 @@ pub fn ended_message(saved: bool) -> &'static str {
     }
 }
 
-/// Accepts connections until told to stop: each peer is checked against the credential
-/// rule; one that passes gets its threads and is handed to the host.
-fn spawn_acceptor(
-    listener: UnixListener,
-    access: Access,
-    stop: Arc<AtomicBool>,
-    to_host: Sender<Incoming>,
-) -> std::io::Result<()> {
-    listener.set_nonblocking(true)?;
-    std::thread::Builder::new()
-        .name("tomteach-accept".into())
-        .spawn(move || {
-            let mut next: ClientId = 0;
-            while !stop.load(Ordering::SeqCst) {
-                let stream = match listener.accept() {
-                    Ok((stream, _)) => stream,
-                    Err(_) => {
-                        std::thread::sleep(Duration::from_millis(10));
-                        continue;
-                    }
-                };
-                let _ = stream.set_nonblocking(false);
-                let Ok(peer) = peer_of(&stream) else {
-                    continue;
-                };
-                next += 1;
-                if !access.admits(&peer) {
-                    Link::refuse(
-                        stream,
-                        &ToClient::Refused {
-                            reason: "this user may not join this session".into(),
-                        },
-                    );
-                    let _ = to_host.send(Incoming::Denied(peer));
-                    continue;
-                }
-                let _ = Link::open(next, stream, peer, to_host.clone());
-            }
-        })?;
-    Ok(())
-}
-
 impl Host {
     /// Starts hosting the session `worker` owns on `listening`; `view` is the session as it
     /// stands and `shown` what its history has shown ([`Shown::absorb`]).
@@ -169,11 +136,11 @@ impl Host {
     ) -> std::io::Result<Self> {
         shown.flash = None;
         let (to_host, incoming) = channel();
-        let stop_accepting = Arc::new(AtomicBool::new(false));
-        spawn_acceptor(
+        let acceptor = Acceptor::spawn(
             listening.listener.try_clone()?,
             options.access,
-            Arc::clone(&stop_accepting),
+            options.limits,
+            Gate::default(),
             to_host,
         )?;
         let seats = view.seats.len();
@@ -182,7 +149,7 @@ impl Host {
             options,
             scenario,
             listening: Some(listening),
-            stop_accepting,
+            acceptor,
             worker,
             view,
             shown,
@@ -312,8 +279,10 @@ impl Host {
         // Before the screens: a client hears that its run is over before its next screen.
         self.send_progress();
         self.step_simulated();
+        self.keep_alive();
         if changed {
             self.send_screens();
+            self.send_watch_screens();
         }
         !self.ended
     }
@@ -427,19 +396,26 @@ impl Host {
                         peer,
                         seat: None,
                         last: None,
+                        watching: false,
+                        alive: handshake::Alive::new(),
                     },
                 );
                 false
             }
-            Incoming::Denied(peer) => {
+            Incoming::Denied(peer, why) => {
                 self.record(Record::Refused {
                     seat: None,
                     uid: peer.uid,
-                    why: "credentials".into(),
+                    why,
                 });
                 false
             }
-            Incoming::Message(id, message) => self.on_message(id, message),
+            Incoming::Message(id, message) => {
+                if let Some(c) = self.clients.get_mut(&id) {
+                    c.alive.heard();
+                }
+                self.on_message(id, message)
+            }
             Incoming::Closed(id) => self.drop_client(id, "hung up", None),
             Incoming::Broken(id, why) => {
                 let reply = ToClient::Error {
@@ -464,7 +440,8 @@ impl Host {
                 why: why.to_string(),
             });
         }
-        if why.contains("behind") {
+        // A client too far behind, or silent, is not reading: what is queued is dropped.
+        if why.contains("behind") || why == handshake::TIMED_OUT {
             client.link.cut();
         } else {
             client.link.close(last.as_ref());
@@ -529,8 +506,13 @@ impl Host {
         };
         let seat = client.seat;
         let uid = client.peer.uid;
+        let (attached, watching) = (client.link.is_attached(), client.watching);
         match (message, seat) {
-            (ToHost::Hello { version, want }, None) => {
+            (ToHost::Hello { .. }, _) if attached => {
+                let why = "a second hello".to_string();
+                self.drop_client(id, &why.clone(), Some(ToClient::Error { message: why }))
+            }
+            (ToHost::Hello { version, want }, _) => {
                 if version != VERSION {
                     let why = format!("protocol version {version}; this host speaks {VERSION}");
                     return self.drop_client(
@@ -541,9 +523,16 @@ impl Host {
                 }
                 self.hello(id, want)
             }
-            (ToHost::Hello { .. }, Some(_)) => {
-                let why = "a second hello".to_string();
-                self.drop_client(id, &why.clone(), Some(ToClient::Error { message: why }))
+            (ToHost::Pong, _) => false,
+            (ToHost::Act { .. }, None) if watching => {
+                let reason = "a watcher cannot act: this terminal only watches".to_string();
+                self.record(Record::Refused {
+                    seat: None,
+                    uid,
+                    why: reason.clone(),
+                });
+                self.send_to(id, &ToClient::Refused { reason });
+                false
             }
             (ToHost::Act { .. }, None) => {
                 let why = "an action before a hello".to_string();
@@ -563,92 +552,6 @@ impl Host {
             },
             (ToHost::Bye, _) => self.drop_client(id, "left", None),
         }
-    }
-
-    fn hello(&mut self, id: ClientId, want: Want) -> bool {
-        let roster = self.roster();
-        let (wanted, take_over) = match want {
-            Want::List => {
-                let message = ToClient::Roster {
-                    session: self.options.name.clone(),
-                    seats: roster,
-                };
-                self.drop_client(id, "listed", Some(message));
-                return false;
-            }
-            Want::Seat { seat, take_over } => (seat, take_over),
-        };
-        let uid = self.clients[&id].peer.uid;
-        let refuse = |host: &mut Host, reason: String| {
-            host.record(Record::Refused {
-                seat: None,
-                uid,
-                why: reason.clone(),
-            });
-            host.drop_client(id, "refused", Some(ToClient::Refused { reason }));
-            false
-        };
-        let seat = match resolve_seat(&roster, &wanted) {
-            Ok(s) => s,
-            Err(reason) => return refuse(self, reason),
-        };
-        if let Some(holder) = self.holders[seat] {
-            if !take_over {
-                let who = roster[seat].attached.clone();
-                let reason = match who {
-                    Some(a) => format!(
-                        "seat {} is held by uid {}{} since {} (join with --take-over to replace it)",
-                        roster[seat].name,
-                        a.uid,
-                        a.pid.map_or(String::new(), |p| format!(", pid {p}")),
-                        clock(a.since_ms)
-                    ),
-                    None => format!("seat {} is held", roster[seat].name),
-                };
-                return refuse(self, reason);
-            }
-            let old = holder.client;
-            self.holders[seat] = None;
-            let peer = self.clients[&id].peer.clone();
-            self.record(Record::TakenOver {
-                seat,
-                uid: peer.uid,
-                pid: peer.pid,
-            });
-            self.drop_client(
-                old,
-                "taken over",
-                Some(ToClient::Ended {
-                    message: format!(
-                        "another terminal took over seat {}",
-                        self.view.seats[seat].name
-                    ),
-                }),
-            );
-        }
-        self.holders[seat] = Some(Holder {
-            client: id,
-            since_ms: now_ms(),
-        });
-        let peer = self.clients[&id].peer.clone();
-        self.record(Record::Attached {
-            seat,
-            uid: peer.uid,
-            pid: peer.pid,
-        });
-        if let Some(c) = self.clients.get_mut(&id) {
-            c.seat = Some(seat);
-        }
-        self.send_to(
-            id,
-            &ToClient::Welcome {
-                version: VERSION,
-                session: self.options.name.clone(),
-                seat,
-                scenario: Box::new(self.scenario.clone()),
-            },
-        );
-        true
     }
 
     /// A participant's action for seat `seat`, checked against its pending step.
@@ -779,14 +682,8 @@ impl Host {
         self.record(Record::Ended {
             why: why.to_string(),
         });
-        self.stop_accepting.store(true, Ordering::SeqCst);
+        self.acceptor.stop();
         self.listening = None;
         saved
-    }
-}
-
-impl Drop for Host {
-    fn drop(&mut self) {
-        self.stop_accepting.store(true, Ordering::SeqCst);
     }
 }

@@ -8,6 +8,12 @@
 //! [`ToClient::Refused`] and closes. A client sends actions, never state: the host checks
 //! each against the seat's pending step. Anything the host cannot read gets
 //! [`ToClient::Error`] and that client alone is disconnected.
+//!
+//! A watcher ([`Want::Watch`], a host started with `--clients demo`) is answered
+//! [`ToClient::Watching`] and then sent what a demo client sees; it holds no seat and may
+//! not act. The host pings every attached client ([`ToClient::Ping`]) and detaches one that
+//! has not been heard from (any message, [`ToHost::Pong`] the least) within its heartbeat
+//! timeout: a connection that went silent without closing frees its seat.
 
 use std::time::{Duration, Instant};
 
@@ -74,6 +80,8 @@ pub enum ToHost {
     Act { action: Action },
     /// The client is leaving; its seat is freed.
     Bye,
+    /// The answer to [`ToClient::Ping`]: this client is still there.
+    Pong,
 }
 
 /// What a client asks for in its hello.
@@ -85,6 +93,9 @@ pub enum Want {
     /// A person seat, by name or by number from 1; `take_over` replaces a terminal that
     /// holds it.
     Seat { seat: String, take_over: bool },
+    /// A read-only viewer of a `--clients demo` session (a classroom): no seat, never
+    /// counted as a participant, sent what a demo client sees (`tomteach join --watch`).
+    Watch,
 }
 
 /// A participant's input for their seat's pending step.
@@ -127,6 +138,17 @@ pub enum ToClient {
         /// The task and its features, to draw the seat's screen with.
         scenario: Box<Scenario>,
     },
+    /// This client watches the session (the answer to [`Want::Watch`]); its screens
+    /// follow.
+    Watching {
+        version: u32,
+        session: String,
+        /// The task and its features, to draw the screens with.
+        scenario: Box<Scenario>,
+    },
+    /// Is this client still there? Answered with [`ToHost::Pong`]; sent to every attached
+    /// client about every third of the host's heartbeat timeout.
+    Ping,
     /// The seats of the session and who holds them (the answer to [`Want::List`]).
     Roster {
         session: String,
@@ -283,6 +305,22 @@ mod tests {
                 }
             }
         );
+        let watch: ToHost =
+            serde_json::from_str(r#"{"type":"hello","version":1,"want":{"kind":"watch"}}"#)
+                .unwrap();
+        assert_eq!(
+            watch,
+            ToHost::Hello {
+                version: 1,
+                want: Want::Watch
+            }
+        );
+        assert_eq!(
+            serde_json::to_string(&ToClient::Ping).unwrap(),
+            r#"{"type":"ping"}"#
+        );
+        let pong: ToHost = serde_json::from_str(r#"{"type":"pong"}"#).unwrap();
+        assert_eq!(pong, ToHost::Pong);
         let refused = serde_json::to_string(&ToClient::Refused {
             reason: "not your turn".into(),
         })

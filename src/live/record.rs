@@ -26,6 +26,11 @@ pub enum Record {
         seat: usize,
         why: String,
     },
+    /// A watcher attached (`tomteach join --watch`, a demo session).
+    Watching {
+        uid: u32,
+        pid: Option<u32>,
+    },
     TakenOver {
         seat: usize,
         uid: u32,

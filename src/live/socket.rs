@@ -56,25 +56,103 @@ pub fn private_tmp_dir(uid: u32) -> PathBuf {
     std::env::temp_dir().join(format!("tomteach-{uid}"))
 }
 
-/// Every directory `join` looks in: this user's own, then the other users' `/tmp`
-/// directories it can read (hosts started with `--group`).
-pub fn search_dirs() -> Vec<PathBuf> {
-    let mut dirs = vec![default_dir(false)];
-    if let Ok(entries) = fs::read_dir(std::env::temp_dir()) {
-        let mut tmp: Vec<PathBuf> = entries
-            .flatten()
-            .map(|e| e.path())
-            .filter(|p| {
-                p.file_name()
-                    .and_then(|n| n.to_str())
-                    .is_some_and(|n| n.starts_with("tomteach-"))
-            })
-            .collect();
-        tmp.sort();
-        dirs.extend(tmp);
-    }
+/// The directories `join` looks in: this user's own (the runtime directory, and
+/// `/tmp/tomteach-UID` where its own `--group` hosts listen), then `dir` — another user's
+/// group directory it was pointed at (`--dir`). Never every `/tmp/tomteach-*`: another
+/// user's directory is looked in only when asked for.
+pub fn join_dirs(dir: Option<&Path>) -> Vec<PathBuf> {
+    let mut dirs = vec![default_dir(false), default_dir(true)];
+    dirs.extend(dir.map(Path::to_path_buf));
     dirs.dedup();
     dirs
+}
+
+/// What `join` found in the directories it looked in.
+#[derive(Debug, Default, PartialEq)]
+pub struct Found {
+    /// Sessions that answer: (name, socket).
+    pub running: Vec<(String, PathBuf)>,
+    /// Sessions this user may not connect to (the socket's mode): (name, socket).
+    pub denied: Vec<(String, PathBuf)>,
+    /// Directories this user cannot read, and why.
+    pub unreadable: Vec<(PathBuf, String)>,
+}
+
+/// What `join` finds in `dirs`: the sessions that answer, the ones this user may not
+/// join, and the directories it cannot read (a directory that does not exist is none of
+/// these). A socket nobody answers (a host that died) is left out.
+pub fn discover(dirs: &[PathBuf]) -> Found {
+    let mut found = Found::default();
+    for dir in dirs {
+        if let Err(e) = fs::read_dir(dir) {
+            if e.kind() != io::ErrorKind::NotFound {
+                found.unreadable.push((dir.clone(), e.to_string()));
+            }
+            continue;
+        }
+        for (name, path) in sockets_in(dir) {
+            match UnixStream::connect(&path) {
+                Ok(_) => found.running.push((name, path)),
+                Err(e) if e.kind() == io::ErrorKind::PermissionDenied => {
+                    found.denied.push((name, path))
+                }
+                Err(_) => {}
+            }
+        }
+    }
+    found
+}
+
+/// Why this user may not join what is in `dir`: who it belongs to, and the group that
+/// may (from `/etc/group`, when it can be read).
+pub fn not_for_this_user(dir: &Path) -> String {
+    let Ok(meta) = fs::metadata(dir) else {
+        return String::new();
+    };
+    let group = std::fs::read_to_string("/etc/group")
+        .ok()
+        .and_then(|t| super::access::group_name(&t, meta.gid()))
+        .unwrap_or_else(|| meta.gid().to_string());
+    format!(
+        " (it belongs to uid {} and group {group}: only the members of {group} may join its sessions)",
+        meta.uid()
+    )
+}
+
+/// The socket of session `name` among what was found in `dirs`, or what to tell the
+/// user: that it exists but this user may not join it, that a directory cannot be read, or
+/// that no such session runs where `join` looked.
+pub fn find_session(found: &Found, dirs: &[PathBuf], name: &str) -> Result<PathBuf, String> {
+    if let Some((_, p)) = found.running.iter().find(|(n, _)| n == name) {
+        return Ok(p.clone());
+    }
+    if let Some((_, p)) = found.denied.iter().find(|(n, _)| n == name) {
+        let why = p.parent().map(not_for_this_user).unwrap_or_default();
+        return Err(format!(
+            "a session \"{name}\" is running at {}, but this user may not join it{why}",
+            p.display()
+        ));
+    }
+    // A directory that cannot be listed may still be passed through to a socket in it.
+    for (dir, _) in &found.unreadable {
+        let Ok(path) = socket_path(dir, name) else {
+            continue;
+        };
+        match UnixStream::connect(&path) {
+            Ok(_) => return Ok(path),
+            Err(e) if e.kind() == io::ErrorKind::PermissionDenied => return Err(format!(
+                "{} cannot be read by this user, so session \"{name}\" cannot be joined from it{}",
+                dir.display(),
+                not_for_this_user(dir)
+            )),
+            Err(_) => {}
+        }
+    }
+    let looked: Vec<String> = dirs.iter().map(|d| d.display().to_string()).collect();
+    Err(format!(
+        "no session \"{name}\" is running in {} (tomteach join --list; a host another user started with --group listens in /tmp/tomteach-UID: join with --dir /tmp/tomteach-UID)",
+        looked.join(" or ")
+    ))
 }
 
 /// Checks a session name (it becomes a file name).

@@ -3,8 +3,10 @@
 //! seat, who is attached, whose turn it is and whom the session waits for, all panes);
 //! `tomteach join` shows one seat's view from the host.
 //!
-//! Overview keys: `1`–`9` fill a seat with a simulated teacher or take it back, `p`
-//! pauses the simulated seats, `q` ends the session (saved; clients are told). A signal
+//! Overview keys: `1`–`9` fill a seat with a simulated teacher or take it back, `x` then
+//! a seat's number frees that seat (its terminal is disconnected, as one gone silent
+//! would be), `p` pauses the simulated seats, `q` ends the session (saved; clients are
+//! told). A signal
 //! or a hang-up ends it as the console's do (the watchdog saves and ends the process),
 //! and every client is told first, as on `q`; the host's record ends with why (`stopped
 //! by SIGTERM`, `the terminal hung up`), as it does with the experimenter's `q`.
@@ -21,18 +23,19 @@ use ratatui::{Frame, Terminal};
 
 use super::app::{App, Mode, Msg, Screen};
 use super::args::ConsoleSetup;
-use super::join::{Joined, Picked, SeatPicker};
-use super::keymap::{seat_digit, Action};
+use super::join::{JoinError, Joined, Picked, SeatPicker};
+use super::keymap::{free_seat_key, seat_digit, Action};
 use super::options::AppOptions;
 use super::terminal::{Input, Polled, TerminalGuard, TtyInput, Watchdog, Why};
 use super::{launch, view, ConsoleError, Ending};
+use crate::live::acceptor::Limits;
 use crate::live::access::Access;
 use crate::live::host::{ended_message, Host, HostOptions, Overview};
-use crate::live::protocol::ToClient;
+use crate::live::protocol::{SeatStatus, ToClient};
 use crate::live::record::record_path;
 use crate::live::record::{now_ms, Record};
 use crate::live::socket::Listening;
-use crate::sim::session::{SeatKind, Session};
+use crate::sim::session::{Flash, FlashKind, SeatKind, Session};
 
 /// How a host is opened.
 #[derive(Debug, Clone)]
@@ -41,6 +44,9 @@ pub struct HostPlan {
     pub socket: std::path::PathBuf,
     pub access: Access,
     pub demo: bool,
+    /// `--max-watchers`.
+    pub max_watchers: usize,
+    pub limits: Limits,
 }
 
 /// The experimenter's overview: the console's screen with everything shown, and above it
@@ -110,6 +116,8 @@ pub fn run_host(
         access: plan.access,
         pace_ms: app.pace_ms(),
         log: save.map(record_path),
+        max_watchers: plan.max_watchers,
+        limits: plan.limits,
     };
     let view = app.view.clone();
     let shown = app.shown.clone();
@@ -159,11 +167,21 @@ fn host_loop<B: Backend>(
 where
     B::Error: std::error::Error + Send + Sync + 'static,
 {
+    // `x` was pressed: the next seat number frees that seat.
+    let mut freeing = false;
     loop {
         if stopping() {
             return Ok(Ending::Signal);
         }
         mirror(app, host);
+        if freeing {
+            app.shown.flash = Some(Flash::new(
+                &app.view,
+                None,
+                FlashKind::Info,
+                "free which seat? press its number (Esc: cancel)".into(),
+            ));
+        }
         let overview = host.overview();
         terminal
             .draw(|f| draw_overview(f, app, &overview, name))
@@ -183,6 +201,17 @@ where
                     if app.confirm_quit || app.help {
                         app.handle(Msg::Key(k));
                         app.take_commands();
+                        continue;
+                    }
+                    if freeing {
+                        freeing = false;
+                        if let Some(seat) = seat_digit(&k) {
+                            host.free_seat(seat);
+                        }
+                        continue;
+                    }
+                    if free_seat_key(&k) {
+                        freeing = true;
                         continue;
                     }
                     match (app.keymap.action(&k), seat_digit(&k)) {
@@ -221,29 +250,48 @@ where
     }
 }
 
-/// Lets the participant choose among several free seats on this terminal: the seat's
-/// name, or `None` if they left without one.
+/// How often a joined terminal with nothing moving on its screen wakes (to count the
+/// response time and to notice a resize); it otherwise sleeps until a key or a message.
+const IDLE_WAKE: Duration = Duration::from_millis(250);
+/// How often it wakes while its screen moves (a spinner).
+const BUSY_WAKE: Duration = Duration::from_millis(100);
+/// How often the seat picker asks the host which seats are still free.
+const PICKER_REFRESH: Duration = Duration::from_secs(1);
+
+/// Lets the participant choose among several free seats on this terminal and takes the
+/// one chosen (`take`); `None` if they left without one. The list is asked for again
+/// (`roster`) every [`PICKER_REFRESH`], so seats taken by others leave it; a seat taken
+/// between the choice and the attach is said to be so, and the picker goes on.
 pub fn run_picker(
     mut picker: SeatPicker,
     options: &AppOptions,
-) -> Result<Option<String>, ConsoleError> {
+    mut roster: impl FnMut() -> Option<Vec<SeatStatus>>,
+    mut take: impl FnMut(&str) -> Result<Joined, JoinError>,
+) -> Result<Option<Joined>, ConsoleError> {
     let mut input = TtyInput::open().map_err(ConsoleError::Io)?;
     let mut guard = TerminalGuard::enter().map_err(ConsoleError::Io)?;
+    let mut asked = Instant::now();
     loop {
         guard
             .terminal
             .draw(|f| picker.draw(f, &options.theme))
             .map_err(|e| ConsoleError::Io(std::io::Error::other(e)))?;
-        match input
-            .wait(Duration::from_millis(100))
-            .map_err(ConsoleError::Io)?
-        {
+        let left = PICKER_REFRESH.saturating_sub(asked.elapsed());
+        match input.wait(left).map_err(ConsoleError::Io)? {
             Polled::Events(events) => {
                 for e in events {
                     if let TermEvent::Key(k) = e {
                         match picker.key(&options.keymap, &k) {
                             Picked::Choosing => {}
-                            Picked::Seat(name) => return Ok(Some(name)),
+                            Picked::Seat(name) => match take(&name) {
+                                Ok(joined) => return Ok(Some(joined)),
+                                Err(JoinError::Refused(reason)) => {
+                                    let now = roster();
+                                    asked = Instant::now();
+                                    picker.refused(&name, &reason, now.as_deref());
+                                }
+                                Err(JoinError::Io(m)) => return Err(ConsoleError::Failed(m)),
+                            },
                             Picked::Left => return Ok(None),
                         }
                     }
@@ -252,15 +300,26 @@ pub fn run_picker(
             Polled::Idle => {}
             Polled::HungUp => return Ok(None),
         }
+        if asked.elapsed() >= PICKER_REFRESH {
+            if let Some(now) = roster() {
+                picker.refresh(&now);
+            }
+            asked = Instant::now();
+        }
     }
 }
 
-/// Runs this terminal attached to a seat until the host ends or the participant leaves.
-/// Returns the host's last word.
+/// Runs this terminal attached to a seat (or watching) until the host ends or the
+/// participant leaves. Returns the host's last word. It blocks on the terminal and the
+/// host's socket at once (one `poll`), waking only for a key, a message, or every
+/// [`IDLE_WAKE`] ([`BUSY_WAKE`] while a spinner turns).
 pub fn run_join(mut joined: Joined) -> Result<String, ConsoleError> {
     let mut input = TtyInput::open().map_err(ConsoleError::Io)?;
     let mut guard = TerminalGuard::enter().map_err(ConsoleError::Io)?;
     let mut last = Instant::now();
+    let failed = |e: JoinError| ConsoleError::Failed(e.to_string());
+    // Whatever arrived while the screen was being opened.
+    joined.receive(Duration::ZERO).map_err(failed)?;
     let end = loop {
         guard
             .terminal
@@ -272,16 +331,19 @@ pub fn run_join(mut joined: Joined) -> Result<String, ConsoleError> {
         if let Some(message) = joined.ended.clone() {
             break message;
         }
-        match input
-            .wait(Duration::from_millis(10))
-            .map_err(ConsoleError::Io)?
-        {
+        let wake = if joined.animating() {
+            BUSY_WAKE
+        } else {
+            IDLE_WAKE
+        };
+        let (polled, socket) = input
+            .wait_with(joined.fd(), Some(wake))
+            .map_err(ConsoleError::Io)?;
+        match polled {
             Polled::Events(events) => {
                 for e in events {
                     match e {
-                        TermEvent::Key(k) => joined
-                            .key(k)
-                            .map_err(|e| ConsoleError::Failed(e.to_string()))?,
+                        TermEvent::Key(k) => joined.key(k).map_err(failed)?,
                         TermEvent::Resize(..) => guard
                             .terminal
                             .autoresize()
@@ -293,9 +355,9 @@ pub fn run_join(mut joined: Joined) -> Result<String, ConsoleError> {
             Polled::Idle => {}
             Polled::HungUp => break "the terminal went away".to_string(),
         }
-        joined
-            .receive(Duration::from_millis(5))
-            .map_err(|e| ConsoleError::Failed(e.to_string()))?;
+        if socket {
+            joined.receive(Duration::ZERO).map_err(failed)?;
+        }
         let ms = last.elapsed().as_millis() as u64;
         if ms > 0 {
             last += Duration::from_millis(ms);

@@ -2,7 +2,8 @@
 //! view arrives from the host ([`SeatScreen`]) and is drawn by the console's own panes; the
 //! console's keys become actions for the host ([`Action`]), never state. The experimenter's
 //! controls (seat switches, pause, pace, mode, a new session) are the host's alone, and
-//! neither the key bar nor the help shows them here.
+//! neither the key bar nor the help shows them here. A watcher ([`Joined::watch`], a
+//! `--clients demo` session) is shown what a demo client sees and sends no actions.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -25,10 +26,13 @@ use crate::live::protocol::{Action, SeatScreen, SeatStatus, ToClient, ToHost, Wa
 use crate::live::worker::{Command, Reply};
 use crate::sim::session::{Flash, FlashKind, Response, SeatKind, SessionConfig, Shown};
 
-/// A terminal attached to a seat.
+/// A terminal attached to a seat (or watching).
 pub struct Joined {
     conn: Connection,
+    /// The seat (for a watcher, 0: it holds none).
     pub seat: usize,
+    /// A read-only viewer: no seat, no actions.
+    pub watching: bool,
     pub session: String,
     pub app: App,
     /// Set when the host ended the connection: what it said.
@@ -62,12 +66,17 @@ fn frame(e: FrameError) -> JoinError {
     JoinError::Io(format!("the host sent something unreadable: {e}"))
 }
 
-/// Waits for the host's next message (up to 30 s while attaching).
+/// Waits for the host's next message (up to 30 s while attaching), answering its pings.
 fn next(conn: &mut Connection) -> Result<ToClient, JoinError> {
-    match conn.recv(Duration::from_secs(30)).map_err(frame)? {
-        Received::Message(m) => Ok(m),
-        Received::Nothing => Err(JoinError::Io("the host did not answer".into())),
-        Received::Closed => Err(JoinError::Io("the host closed the connection".into())),
+    loop {
+        match conn.recv(Duration::from_secs(30)).map_err(frame)? {
+            Received::Message(ToClient::Ping) => {
+                let _ = conn.send(&ToHost::Pong);
+            }
+            Received::Message(m) => return Ok(m),
+            Received::Nothing => return Err(JoinError::Io("the host did not answer".into())),
+            Received::Closed => return Err(JoinError::Io("the host closed the connection".into())),
+        }
     }
 }
 
@@ -111,6 +120,38 @@ impl Joined {
             }
             other => return Err(JoinError::Io(format!("unexpected first message {other:?}"))),
         };
+        Self::open(conn, seat, session, *scenario, false, options)
+    }
+
+    /// Watches the `--clients demo` session at `path`: no seat, what a demo client sees.
+    pub fn watch(path: &Path, options: AppOptions) -> Result<Self, JoinError> {
+        let mut conn = Connection::connect(path).map_err(io(path))?;
+        conn.send(&ToHost::Hello {
+            version: VERSION,
+            want: Want::Watch,
+        })
+        .map_err(io(path))?;
+        let (session, scenario) = match next(&mut conn)? {
+            ToClient::Watching {
+                session, scenario, ..
+            } => (session, scenario),
+            ToClient::Refused { reason } | ToClient::Error { message: reason } => {
+                return Err(JoinError::Refused(reason))
+            }
+            other => return Err(JoinError::Io(format!("unexpected first message {other:?}"))),
+        };
+        Self::open(conn, 0, session, *scenario, true, options)
+    }
+
+    /// The first screen, and the console's state to draw it with.
+    fn open(
+        mut conn: Connection,
+        seat: usize,
+        session: String,
+        scenario: crate::sim::scenario::Scenario,
+        watching: bool,
+        options: AppOptions,
+    ) -> Result<Self, JoinError> {
         let ToClient::Screen { screen } = next(&mut conn)? else {
             return Err(JoinError::Io("the host sent no screen".into()));
         };
@@ -125,8 +166,8 @@ impl Joined {
             ..SessionConfig::paper(v.condition)
         };
         let demo = screen.visible.viewer.is_none();
-        let mut app = App::new(*scenario, config, screen.view.clone(), options);
-        app.attached = (!demo).then_some(seat);
+        let mut app = App::new(scenario, config, screen.view.clone(), options);
+        app.attached = (!demo && !watching).then_some(seat);
         app.participant = true;
         // The host's reports of a full-belief EMD for this seat's step land here.
         app.emd_meter = Some(Arc::default());
@@ -134,6 +175,7 @@ impl Joined {
         let mut joined = Joined {
             conn,
             seat,
+            watching,
             session,
             app,
             ended: None,
@@ -162,7 +204,7 @@ impl Joined {
         } else if matches!(app.screen, Screen::Handoff { .. }) {
             app.screen = Screen::Session;
         }
-        if !screen.handoff && app.view.current_seat() == Some(self.seat) {
+        if !self.watching && !screen.handoff && app.view.current_seat() == Some(self.seat) {
             app.keyboard = Some(self.seat);
         }
     }
@@ -214,7 +256,11 @@ impl Joined {
                         meter.set(emd.map(|p| p.run()));
                     }
                 }
-                ToClient::Welcome { .. } | ToClient::Roster { .. } => {}
+                // Is this terminal still there? It is, as long as this loop runs.
+                ToClient::Ping => {
+                    let _ = self.conn.send(&ToHost::Pong);
+                }
+                ToClient::Welcome { .. } | ToClient::Roster { .. } | ToClient::Watching { .. } => {}
             }
         }
         Ok(())
@@ -235,12 +281,35 @@ impl Joined {
             ));
             return Ok(());
         }
+        if self.watching {
+            self.app.handle(Msg::Key(key));
+            if !self.app.take_commands().is_empty() {
+                self.app.shown.flash = Some(Flash::new(
+                    &self.app.view,
+                    None,
+                    FlashKind::Info,
+                    "you are watching: only the participants' terminals can act".into(),
+                ));
+            }
+            return Ok(());
+        }
         let handoff = matches!(self.app.screen, Screen::Handoff { .. });
         self.app.handle(Msg::Key(key));
         if handoff && self.app.screen == Screen::Session {
             self.send(Action::Ready)?;
         }
         self.flush()
+    }
+
+    /// The host's socket, to wait on beside the terminal.
+    pub fn fd(&self) -> std::os::fd::BorrowedFd<'_> {
+        self.conn.fd()
+    }
+
+    /// Whether the screen moves by itself (a spinner while the host computes, a failure
+    /// about to close the screen): then the terminal is woken often to draw it.
+    pub fn animating(&self) -> bool {
+        self.awaiting > 0 || self.app.busy > 0 || self.app.failure.is_some()
     }
 
     /// Time passing (the response time of the step on screen).
@@ -320,6 +389,8 @@ pub struct SeatPicker {
     pub free: Vec<(usize, String)>,
     /// Which of `free` is highlighted.
     pub selected: usize,
+    /// Why the last seat chosen was not taken (shown under the list).
+    pub notice: Option<String>,
 }
 
 /// What a key did to the picker.
@@ -345,7 +416,44 @@ impl SeatPicker {
                 .map(|(i, s)| (i, s.name.clone()))
                 .collect(),
             selected: 0,
+            notice: None,
         }
+    }
+
+    /// The seats as they stand now (several people join at once): a seat taken meanwhile
+    /// leaves the list, and the selection stays on its seat while that is free.
+    pub fn refresh(&mut self, roster: &[SeatStatus]) {
+        let on = self.free.get(self.selected).map(|(i, _)| *i);
+        self.free = SeatPicker::new(&self.session, roster).free;
+        self.selected = on
+            .and_then(|i| self.free.iter().position(|(j, _)| *j == i))
+            .unwrap_or(self.selected)
+            .min(self.free.len().saturating_sub(1));
+    }
+
+    /// Taking seat `name` was refused with `reason`; `roster` is the session as it stands
+    /// after. A seat held now was taken a moment ago by someone else: say so, with the seats
+    /// still free, and let the participant choose again (never suggest `--take-over`,
+    /// which would take a classmate's seat).
+    pub fn refused(&mut self, name: &str, reason: &str, roster: Option<&[SeatStatus]>) {
+        if let Some(r) = roster {
+            self.refresh(r);
+        }
+        let taken =
+            roster.is_some_and(|r| r.iter().any(|s| s.name == name && s.attached.is_some()));
+        self.notice = Some(if taken {
+            let free: Vec<&str> = self.free.iter().map(|(_, n)| n.as_str()).collect();
+            format!(
+                "{name} was taken a moment ago; free seats: {}",
+                if free.is_empty() {
+                    "none".to_string()
+                } else {
+                    free.join(", ")
+                }
+            )
+        } else {
+            reason.to_string()
+        });
     }
 
     /// A key: ↑↓ move, a seat's number (from 1, as in `--seat N`) selects that seat,
@@ -375,10 +483,11 @@ impl SeatPicker {
     /// The list of free seats, the selected one highlighted, and the keys.
     pub fn draw(&self, frame: &mut Frame, theme: &Theme) {
         let rows = self.free.len() as u16 + 2;
-        let [_, list, keys, _] = Layout::vertical([
+        let [_, list, keys, notice, _] = Layout::vertical([
             Constraint::Fill(1),
             Constraint::Length(rows),
             Constraint::Length(1),
+            Constraint::Length(u16::from(self.notice.is_some())),
             Constraint::Fill(1),
         ])
         .areas(frame.area());
@@ -409,5 +518,11 @@ impl SeatPicker {
                 .centered(),
             keys,
         );
+        if let Some(n) = &self.notice {
+            frame.render_widget(
+                Paragraph::new(n.as_str()).style(theme.base.text).centered(),
+                notice,
+            );
+        }
     }
 }

@@ -179,6 +179,12 @@ pub fn seat_digit(key: &KeyEvent) -> Option<usize> {
     }
 }
 
+/// On the host's overview, `x` then a seat's number frees that seat (disconnects the
+/// terminal holding it); like the seat digits, not rebindable.
+pub fn free_seat_key(key: &KeyEvent) -> bool {
+    key.code == KeyCode::Char('x') && key.modifiers.difference(KeyModifiers::SHIFT).is_empty()
+}
+
 /// A key with its modifiers (shift is folded into the character).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Key {

@@ -146,14 +146,42 @@ impl TtyInput {
     pub fn hung_up(&self) -> bool {
         poll_fds(&[self.tty.fd()], PollFlags::empty(), Some(Duration::ZERO)).intersects(GONE)
     }
-}
 
-impl Input for TtyInput {
-    fn wait(&mut self, timeout: Duration) -> io::Result<Polled> {
-        let ready = poll_fds(&[self.tty.fd()], PollFlags::IN, Some(timeout));
-        if ready.intersects(GONE) {
-            return Ok(Polled::HungUp);
+    /// Waits up to `timeout` (`None`: for ever) for input, or for `other` (a socket) to
+    /// have something to read: one `poll` on both, so that a terminal with nothing to do
+    /// sleeps. Returns the input and whether `other` is ready (readable, or hung up).
+    pub fn wait_with(
+        &mut self,
+        other: BorrowedFd<'_>,
+        timeout: Option<Duration>,
+    ) -> io::Result<(Polled, bool)> {
+        let mut polls = [
+            PollFd::from_borrowed_fd(self.tty.fd(), PollFlags::IN),
+            PollFd::from_borrowed_fd(other, PollFlags::IN),
+        ];
+        let spec = timeout.map(|l| Timespec {
+            tv_sec: l.as_secs() as _,
+            tv_nsec: l.subsec_nanos() as _,
+        });
+        // Once, not again on EINTR: a signal (the terminal resized) ends the wait, and
+        // crossterm is asked for its resize event below.
+        let ready = match rustix::event::poll(&mut polls, spec.as_ref()) {
+            Ok(_) => [polls[0].revents(), polls[1].revents()],
+            Err(rustix::io::Errno::INTR) => [PollFlags::empty(); 2],
+            Err(_) => [PollFlags::HUP; 2],
+        };
+        let other = ready[1].intersects(PollFlags::IN | GONE);
+        if ready[0].intersects(GONE) {
+            return Ok((Polled::HungUp, other));
         }
+        let pause = timeout
+            .unwrap_or(Duration::MAX)
+            .min(Duration::from_millis(50));
+        Ok((self.take(ready[0], pause)?, other))
+    }
+
+    /// The events crossterm has, once the tty was polled (`ready`).
+    fn take(&mut self, ready: PollFlags, pause: Duration) -> io::Result<Polled> {
         // The tty is there: take every event crossterm has now, without letting it wait.
         // This runs even when the tty has no bytes, so that crossterm's resize signal is
         // taken as it comes: its poll is edge-triggered, and when the signal and the tty
@@ -167,11 +195,21 @@ impl Input for TtyInput {
             if ready.contains(PollFlags::IN) {
                 // Bytes crossterm no longer sees (above): they come with the next key.
                 // Don't spin on them meanwhile.
-                std::thread::sleep(timeout);
+                std::thread::sleep(pause);
             }
             return Ok(Polled::Idle);
         }
         Ok(Polled::Events(events))
+    }
+}
+
+impl Input for TtyInput {
+    fn wait(&mut self, timeout: Duration) -> io::Result<Polled> {
+        let ready = poll_fds(&[self.tty.fd()], PollFlags::IN, Some(timeout));
+        if ready.intersects(GONE) {
+            return Ok(Polled::HungUp);
+        }
+        self.take(ready, timeout)
     }
 }
 
