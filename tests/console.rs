@@ -463,6 +463,7 @@ fn task_card_and_finished_screens() {
         kind: tomteach::tui::app::FlashKind::Warning,
         seat: Some(0),
         turn: Some(0),
+        plain: None,
     });
     let s = screen(&app, 80, 24);
     assert!(s.contains("against the target (recorded)"), "{s}");

@@ -197,7 +197,9 @@ fn in_study_mode_the_map_shows_only_the_seats_own_model() {
             insta::assert_snapshot!("map_study_80x24", s);
         }
     }
-    let map = app.view.map_for(tomteach::sim::session::Viewer::Seat(0));
+    let map = app
+        .view
+        .map_for(tomteach::sim::session::Viewer::of(Some(0)));
     assert!(map.learner.is_none() && map.target.is_none());
     assert!(map.models[1].is_none() && map.models[0].is_some());
     assert!(map.statements[1].is_none());

@@ -481,7 +481,7 @@ fn join_clients_draw_their_seat_with_the_consoles_panes() {
     let mut ben = Joined::attach(&run.socket, "Ben", false, AppOptions::default()).unwrap();
     let key = |j: &mut Joined, k: &str| j.key(Key::parse(k).unwrap().event()).unwrap();
     let s = wait_for(&mut ana, |s| s.contains("Next teacher: Ana"));
-    assert!(s.contains("study mode"), "{s}");
+    assert!(s.contains("You see only your own turns"), "{s}");
     let s = wait_for(&mut ben, |s| s.contains("Ana is teaching round 1"));
     assert!(!s.contains("pick a query"), "{s}");
     key(&mut ana, "Enter");

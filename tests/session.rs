@@ -282,7 +282,7 @@ fn a_seats_view_shows_only_its_own_statements_errors_and_answers() {
     let everyone = shown.visible(&view, Viewer::Everyone);
     assert_eq!(everyone.inbox.len(), shown.inbox.len());
     for seat in 0..2 {
-        let v = shown.visible(&view, Viewer::Seat(seat));
+        let v = shown.visible(&view, Viewer::of(Some(seat)));
         assert!(v.inbox.iter().all(|i| i.seat == seat));
         assert!(!v.inbox.is_empty());
         assert_eq!(v.model_emd[1 - seat], None);
@@ -297,12 +297,12 @@ fn a_seats_view_shows_only_its_own_statements_errors_and_answers() {
     }
     // Round 5 is Ana's: Ben is shown whose step it is, not its slate; Ana sees it whole.
     assert_eq!(view.current_seat(), Some(0));
-    let for_ben = view.seen_by(Viewer::Seat(1));
+    let for_ben = view.seen_by(Viewer::of(Some(1)));
     assert_eq!(for_ben.pending, Pending::Hidden { seat: 0 });
     assert!(for_ben.metrics.iter().all(|m| m.model_emd[0].is_none()));
-    assert_eq!(view.seen_by(Viewer::Seat(0)).pending, view.pending);
+    assert_eq!(view.seen_by(Viewer::of(Some(0))).pending, view.pending);
     assert_eq!(view.seen_by(Viewer::Everyone), view);
     // The last answer was Ben's (round 4): his message, which Ana does not see.
     assert_eq!(everyone.flash.as_ref().and_then(|f| f.seat), Some(1));
-    assert!(shown.visible(&view, Viewer::Seat(0)).flash.is_none());
+    assert!(shown.visible(&view, Viewer::of(Some(0))).flash.is_none());
 }

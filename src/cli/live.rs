@@ -10,6 +10,7 @@ use super::{open_session, Exit, Failure, PlayArgs};
 use crate::live::access::{lookup_group, Access};
 use crate::live::protocol::ToClient;
 use crate::live::socket::{default_dir, search_dirs, socket_path, sockets_in};
+use crate::sim::session::Reveal;
 use crate::tui::args::SessionArgs;
 use crate::tui::hosting::{
     run_host as host_terminal, run_join as join_terminal, run_picker as pick_terminal, HostPlan,
@@ -43,6 +44,11 @@ pub struct HostArgs {
     /// What join clients see.
     #[arg(long, value_enum, default_value = "study")]
     pub clients: Clients,
+    /// With --clients study: what a participant is shown of the learner, comma-separated:
+    /// alignment (the learner's alignment over rounds, which moves in every seat's turn),
+    /// learner-state (how the learner took the participant's own answers) [default: neither].
+    #[arg(long, value_name = "ITEMS", value_parser = parse_show)]
+    pub show: Option<Reveal>,
     #[command(flatten)]
     pub session: SessionArgs,
 }
@@ -66,8 +72,17 @@ pub struct JoinArgs {
     pub list: bool,
 }
 
+fn parse_show(list: &str) -> Result<Reveal, String> {
+    Reveal::parse(list)
+}
+
 /// `tomteach host`.
 pub fn run_host(args: &HostArgs) -> Result<Exit, Failure> {
+    if args.show.is_some() && args.clients == Clients::Demo {
+        return Err(Failure::input(
+            "--show: only with --clients study (demo clients are shown everything)",
+        ));
+    }
     let group = args
         .group
         .as_deref()
@@ -89,6 +104,7 @@ pub fn run_host(args: &HostArgs) -> Result<Exit, Failure> {
         socket,
         access,
         demo: args.clients == Clients::Demo,
+        reveal: args.show.unwrap_or_default(),
     };
     match host_terminal(setup, resumed, save.as_deref(), plan) {
         Ok(Ending::Quit) => {

@@ -28,11 +28,13 @@ use super::protocol::{
 use super::record::{clock, now_ms, HostLog, Record};
 use super::socket::Listening;
 use super::worker::{Command, Reply, Worker};
+
+mod screens;
 use crate::core::query::Origin;
 use crate::core::reduction::EmdMeter;
 use crate::sim::scenario::Scenario;
 use crate::sim::session::{
-    Event, Pending, Response, SeatKind, SessionView, Shown, Viewer, Visible,
+    Event, Pending, Response, Reveal, SeatKind, SessionView, Shown, Viewer, Visible,
 };
 
 /// How a host runs.
@@ -56,6 +58,8 @@ struct Client {
     seat: Option<usize>,
     /// The last screen sent, so only changes are sent.
     last: Option<SeatScreen>,
+    /// Whether its belief map is on screen ([`ToHost::Shows`]): only then is it sent.
+    map: bool,
 }
 
 /// Who holds a seat.
@@ -100,6 +104,8 @@ pub struct Host {
     emd_meter: Option<Arc<EmdMeter>>,
     /// The client last told of a full-belief EMD under way, and when.
     progress_sent: Option<(ClientId, Instant)>,
+    /// What study mode shows a seat of the learner ([`Host::reveal`]).
+    reveal: Reveal,
 }
 
 /// How long the end waits for its last word to every client ([`Host::end`]).
@@ -198,6 +204,7 @@ impl Host {
             farewell: Farewell::default(),
             emd_meter: None,
             progress_sent: None,
+            reveal: Reveal::default(),
         };
         host.record(Record::Hosting {
             name: host.options.name.clone(),
@@ -271,22 +278,6 @@ impl Host {
             seats: self.roster(),
             waiting,
             paused: self.paused,
-        }
-    }
-
-    /// What seat `seat`'s terminal is shown.
-    pub fn screen_for(&self, seat: usize) -> SeatScreen {
-        let viewer = if self.options.demo {
-            Viewer::Everyone
-        } else {
-            Viewer::Seat(seat)
-        };
-        SeatScreen {
-            view: self.view.seen_by(viewer),
-            visible: self.shown.visible(&self.view, viewer),
-            handoff: self.view.current_seat() == Some(seat)
-                && self.view.seats[seat].kind == SeatKind::Human
-                && !self.ready[seat],
         }
     }
 
@@ -427,6 +418,7 @@ impl Host {
                         peer,
                         seat: None,
                         last: None,
+                        map: false,
                     },
                 );
                 false
@@ -498,31 +490,6 @@ impl Host {
         }
     }
 
-    /// Sends every attached seat its screen, if it changed.
-    fn send_screens(&mut self) {
-        let attached: Vec<(ClientId, usize)> = self
-            .clients
-            .iter()
-            .filter_map(|(id, c)| c.seat.map(|s| (*id, s)))
-            .collect();
-        for (id, seat) in attached {
-            let screen = self.screen_for(seat);
-            let Some(c) = self.clients.get_mut(&id) else {
-                continue;
-            };
-            if c.last.as_ref() == Some(&screen) {
-                continue;
-            }
-            c.last = Some(screen.clone());
-            self.send_to(
-                id,
-                &ToClient::Screen {
-                    screen: Box::new(screen),
-                },
-            );
-        }
-    }
-
     fn on_message(&mut self, id: ClientId, message: ToHost) -> bool {
         let Some(client) = self.clients.get(&id) else {
             return false;
@@ -561,6 +528,7 @@ impl Host {
                     false
                 }
             },
+            (ToHost::Shows { map }, _) => self.shows(id, map),
             (ToHost::Bye, _) => self.drop_client(id, "left", None),
         }
     }
@@ -750,8 +718,10 @@ impl Host {
         }
     }
 
+    /// Pauses or resumes the simulated seats; every terminal is told at once.
     pub fn toggle_pause(&mut self) {
         self.paused = !self.paused;
+        self.send_screens();
     }
 
     /// Ends the session: stops the worker with a final save, tells every client (before

@@ -72,6 +72,10 @@ pub enum ToHost {
     Hello { version: u32, want: Want },
     /// An action for the seat this client holds.
     Act { action: Action },
+    /// Whether the client's belief map is on its screen (a tab or pane), sent when that
+    /// changes: the host sends a seat's map (most of a screen's bytes) only while it is,
+    /// and none until told. Optional: a client that never says gets screens without it.
+    Shows { map: bool },
     /// The client is leaving; its seat is freed.
     Bye,
 }
@@ -179,6 +183,10 @@ pub struct SeatScreen {
     pub visible: Visible,
     /// "Next teacher: NAME": the seat's turn has come and the card is not yet confirmed.
     pub handoff: bool,
+    /// The experimenter has paused play (the simulated seats wait), so that the terminal
+    /// says so rather than that something is being computed.
+    #[serde(default)]
+    pub paused: bool,
 }
 
 /// The seat `wanted` names among `seats`: a name (exact, then ignoring case) or a number

@@ -68,4 +68,4 @@ pub use protocol::{Seat, Session};
 pub use shown::{Flash, FlashKind, InboxItem, Shown, Visible};
 pub use state::{Generators, SessionState};
 pub use turns::TurnOrder;
-pub use view::{SeatView, SessionView, Viewer};
+pub use view::{MessageForm, Reveal, SeatView, SessionView, Viewer};

@@ -33,7 +33,7 @@ use crate::core::reduction::EmdMeter;
 use crate::live::worker::{Command, Reply, SessionView};
 use crate::sim::scenario::Scenario;
 use crate::sim::session::{
-    Event, Pending, Preference, Response, SeatKind, SeatSpec, SessionConfig, Viewer,
+    Event, Pending, Preference, Response, Reveal, SeatKind, SeatSpec, SessionConfig, Viewer,
 };
 pub use crate::sim::session::{Flash, FlashKind, InboxItem, Shown, Visible};
 pub use shown::Compose;
@@ -145,6 +145,9 @@ pub struct App {
     /// A participant's terminal (`tomteach join`): only the keys a participant may use
     /// ([`Action::for_participant`](super::keymap::Action::for_participant)) are shown.
     pub participant: bool,
+    /// What this terminal's viewer is shown of the learner beyond its own model: the
+    /// host's `--show` for a joined study seat, everything elsewhere.
+    pub reveal: Reveal,
     /// A new session from the setup screen is on its way.
     restarting: bool,
     sim_wait_ms: u64,
@@ -207,6 +210,7 @@ impl App {
             keyboard: None,
             attached: None,
             participant: false,
+            reveal: Reveal::ALL,
             restarting: false,
             sim_wait_ms: 0,
             turn_ms: 0,
@@ -286,7 +290,8 @@ impl App {
 
     /// What the viewer may see (see [`Visible`]).
     pub fn visible(&self) -> Visible {
-        self.shown.visible(&self.view, Viewer::of(self.viewer()))
+        let viewer = Viewer::of(self.viewer()).revealing(self.reveal);
+        self.shown.visible(&self.view, viewer)
     }
 
     /// The update function.

@@ -41,6 +41,8 @@ pub struct HostPlan {
     pub socket: std::path::PathBuf,
     pub access: Access,
     pub demo: bool,
+    /// What study mode shows a participant of the learner (`--show`).
+    pub reveal: crate::sim::session::Reveal,
 }
 
 /// The experimenter's overview: the console's screen with everything shown, and above it
@@ -117,6 +119,7 @@ pub fn run_host(
     let mut host =
         Host::start(options, listening, worker, scenario, view, shown).map_err(ConsoleError::Io)?;
     host.relay_emd(app.emd_meter.clone());
+    host.reveal(plan.reveal);
     let (farewell, log) = (host.farewell(), host.log());
     watchdog.last_word(Box::new(move |why, saved, deadline| {
         log.write(

@@ -14,7 +14,7 @@ use ratatui::text::Line;
 use ratatui::widgets::Paragraph;
 use ratatui::Frame;
 
-use super::app::{App, AppOptions, Mode, Msg, Screen};
+use super::app::{App, AppOptions, Mode, Msg, Screen, Tab};
 use super::keymap::{seat_digit, Action as Key, KeyMap};
 use super::panes::block;
 use super::theme::Theme;
@@ -35,6 +35,8 @@ pub struct Joined {
     pub ended: Option<String>,
     /// Actions sent whose answer (a screen, a score, a refusal) has not yet come.
     awaiting: usize,
+    /// What the host was last told of this terminal's belief map ([`ToHost::Shows`]).
+    map_told: bool,
 }
 
 /// Why joining failed.
@@ -138,14 +140,20 @@ impl Joined {
             app,
             ended: None,
             awaiting: 0,
+            map_told: false,
         };
         joined.show(*screen);
+        joined.tell_shows()?;
         Ok(joined)
     }
 
     /// Puts a screen from the host on this terminal.
     fn show(&mut self, screen: SeatScreen) {
         let app = &mut self.app;
+        app.reveal = screen.visible.reveal;
+        // The host's pause: this terminal then steps no simulated seat (and shows no
+        // spinner for one) but says who paused.
+        app.paused = screen.paused;
         app.handle(Msg::Worker(Reply::Update {
             events: Vec::new(),
             view: Box::new(screen.view),
@@ -240,7 +248,27 @@ impl Joined {
         if handoff && self.app.screen == Screen::Session {
             self.send(Action::Ready)?;
         }
-        self.flush()
+        self.flush()?;
+        self.tell_shows()
+    }
+
+    /// Whether this terminal shows its belief map: on the Map tab, or in demo mode (whose
+    /// wide and `--big` layouts draw it beside the rest).
+    pub fn shows_map(&self) -> bool {
+        self.app.tab == Tab::Map || self.app.mode == Mode::Demo
+    }
+
+    /// Tells the host when the belief map comes on or goes off this terminal's screen, so
+    /// that it is sent only while shown ([`ToHost::Shows`]).
+    fn tell_shows(&mut self) -> Result<(), JoinError> {
+        let map = self.shows_map();
+        if map == self.map_told {
+            return Ok(());
+        }
+        self.map_told = map;
+        self.conn
+            .send(&ToHost::Shows { map })
+            .map_err(|e| JoinError::Io(format!("the host is gone: {e}")))
     }
 
     /// Time passing (the response time of the step on screen).

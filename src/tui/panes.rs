@@ -19,7 +19,17 @@ pub mod turn;
 use ratatui::text::Line;
 use ratatui::widgets::{Block, BorderType};
 
+use super::app::App;
 use super::theme::Theme;
+
+/// Whether this screen is a study-mode participant's (`tomteach join` to a `--clients
+/// study` host): it then speaks the participant's language — what the learner prefers,
+/// how far off their picture of it is — rather than the researcher's (model error, EMD,
+/// `x̄·x*`, query origins, `β`), and shows none of the experimenter's controls. The
+/// experimenter's, the console's and a demo client's screens keep the precise terms.
+pub fn participant_words(app: &App) -> bool {
+    app.participant && app.attached.is_some()
+}
 
 /// A pane's frame with its title.
 pub fn block<'a>(theme: &Theme, title: impl Into<Line<'a>>, focus: bool) -> Block<'a> {

@@ -124,10 +124,13 @@ fn draw_session(frame: &mut Frame, app: &App, vis: &Visible, body: Rect) {
     } else {
         0
     };
+    // The learner's alignment only where the viewer is shown it (a study seat by the
+    // protocol's choice); the model error takes its room otherwise.
+    let align_share = u16::from(vis.reveal.alignment);
     let [roster, map, align, emd] = Layout::vertical([
         Constraint::Length(roster_h),
         Constraint::Length(map_h),
-        Constraint::Fill(1),
+        Constraint::Fill(align_share),
         Constraint::Fill(1),
     ])
     .areas(right);
@@ -143,7 +146,9 @@ fn draw_session(frame: &mut Frame, app: &App, vis: &Visible, body: Rect) {
             map,
         );
     }
-    frame.render_widget(AlignmentChart(app), align);
+    if vis.reveal.alignment {
+        frame.render_widget(AlignmentChart(app), align);
+    }
     frame.render_widget(EmdChart { app, vis }, emd);
 }
 

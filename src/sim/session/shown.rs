@@ -9,7 +9,7 @@ use crate::core::belief::UpdateOutcome;
 
 use super::config::SeatKind;
 use super::event::{fold_reported_emd, Event, Preference, Recipient, RoundMetrics};
-use super::view::{SessionView, Viewer};
+use super::view::{MessageForm, Reveal, SessionView, Viewer};
 
 /// An understanding statement (or a silence) in the inbox.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -48,6 +48,10 @@ pub struct Flash {
     pub seat: Option<usize>,
     /// The turn it belongs to (`None` once the session is finished).
     pub turn: Option<usize>,
+    /// The same message without how the learner took the answer (its kind and text), for a
+    /// seat that is not shown the learner's state ([`Viewer::message`]). Never sent.
+    #[serde(skip)]
+    pub plain: Option<(FlashKind, String)>,
 }
 
 impl Flash {
@@ -58,6 +62,7 @@ impl Flash {
             kind,
             seat,
             turn: view.turn(),
+            plain: None,
         }
     }
 }
@@ -119,18 +124,25 @@ impl Shown {
                     agrees_with_target,
                     ..
                 } => {
-                    let (kind, text) = answer_message(events, view, *round, *seat, *preference);
-                    let kind = if agrees_with_target == &Some(false) {
-                        FlashKind::Warning
-                    } else {
-                        kind
+                    let (answer, learner) =
+                        answer_message(events, view, *round, *seat, *preference);
+                    let against = agrees_with_target == &Some(false);
+                    let say = |kind: FlashKind, text: String| {
+                        if against {
+                            let text = format!("{text} — against the target (recorded)");
+                            (FlashKind::Warning, text)
+                        } else {
+                            (kind, text)
+                        }
                     };
-                    let text = if agrees_with_target == &Some(false) {
-                        format!("{text} — against the target (recorded)")
-                    } else {
-                        text
+                    let plain = say(FlashKind::Info, answer.clone());
+                    let (kind, text) = match learner {
+                        Some((kind, note)) => say(kind, format!("{answer}{note}")),
+                        None => plain.clone(),
                     };
-                    self.flash = Some(Flash::new(view, Some(*seat), kind, text));
+                    let mut flash = Flash::new(view, Some(*seat), kind, text);
+                    flash.plain = Some(plain);
+                    self.flash = Some(flash);
                 }
                 Event::Finished { rounds } => {
                     self.flash = Some(Flash::new(
@@ -146,10 +158,12 @@ impl Shown {
         }
     }
 
-    /// What `viewer` may see of it, with the pending step and the metrics of `view`.
+    /// What `viewer` may see of it, with the pending step and the metrics of `view`, each
+    /// cut by the [`Viewer`]'s rule.
     pub fn visible(&self, view: &SessionView, viewer: Viewer) -> Visible {
         Visible {
             viewer: viewer.seat(),
+            reveal: viewer.reveal(),
             metrics: view.metrics_for(viewer),
             model_emd: viewer.model_errors(&self.model_emd_now),
             inbox: self
@@ -159,24 +173,29 @@ impl Shown {
                 .filter(|i| viewer.may_see(i.seat))
                 .cloned()
                 .collect(),
-            flash: self
-                .flash
-                .clone()
-                .filter(|f| f.seat.is_none_or(|s| viewer.may_see(s))),
+            flash: self.flash.as_ref().and_then(|f| {
+                let mut f = f.clone();
+                let plain = f.plain.take();
+                if let (MessageForm::Plain, Some((kind, text))) = (viewer.message(f.seat)?, plain) {
+                    (f.kind, f.text) = (kind, text);
+                }
+                Some(f)
+            }),
             step: view.step_visible_to(viewer),
         }
     }
 }
 
-/// The message for a person's answer in round `round`: what they answered, and whether it
-/// went against what was taught so far (from the learner's update among `events`).
+/// The message for a person's answer in round `round`: what they answered, and (apart, with
+/// its kind) whether it went against what was taught so far, from the learner's update
+/// among `events`.
 fn answer_message(
     events: &[Event],
     view: &SessionView,
     round: usize,
     seat: usize,
     preference: Preference,
-) -> (FlashKind, String) {
+) -> (String, Option<(FlashKind, String)>) {
     let name = &view.seats[seat].name;
     let removed = events.iter().find_map(|e| match e {
         Event::RoundCompleted(m) if m.round == round => m.removed_mass,
@@ -202,25 +221,20 @@ fn answer_message(
     }
     // A teaching query is meant to cut a lot; an answer that cuts nearly everything (or
     // contradicts the hard constraints) goes against what was taught so far.
-    let kind = match (learner_outcome, removed) {
+    let learner = match (learner_outcome, removed) {
         (Some(UpdateOutcome::Rejected), _) => {
-            text.push_str(" — contradicts what was taught so far; recorded, belief kept");
-            FlashKind::Warning
+            Some(" — contradicts what was taught so far; recorded, belief kept".to_string())
         }
         (Some(UpdateOutcome::Regenerated), _) => {
-            text.push_str(" — contradicts everything taught so far; accepted, belief regrown");
-            FlashKind::Warning
+            Some(" — contradicts everything taught so far; accepted, belief regrown".to_string())
         }
-        (_, Some(v)) if v >= 0.9 => {
-            text.push_str(&format!(
-                " — against {:.0}% of the learner's belief; accepted",
-                v * 100.0
-            ));
-            FlashKind::Warning
-        }
-        _ => FlashKind::Info,
+        (_, Some(v)) if v >= 0.9 => Some(format!(
+            " — against {:.0}% of the learner's belief; accepted",
+            v * 100.0
+        )),
+        _ => None,
     };
-    (kind, text)
+    (text, learner.map(|note| (FlashKind::Warning, note)))
 }
 
 /// What a viewer may see of the session, by the session's own rule ([`Viewer`]): every
@@ -231,7 +245,11 @@ fn answer_message(
 pub struct Visible {
     /// The seat whose view this is; `None` shows every seat.
     pub viewer: Option<usize>,
-    /// Per-round metrics with the model errors of seats the viewer may not see removed.
+    /// What the viewer is shown of the learner beyond its own model (a study protocol's
+    /// choice, `host --show`), so that its panes leave out what was not sent.
+    #[serde(default)]
+    pub reveal: Reveal,
+    /// Per-round metrics as the viewer may see them ([`Viewer::round_metrics`]).
     pub metrics: Vec<RoundMetrics>,
     /// Each seat's model error as of now (the reported metric), `None` where hidden or
     /// without a model.

@@ -11,27 +11,101 @@ use super::map::BeliefMap;
 use super::protocol::Session;
 use super::turns::TurnOrder;
 
+/// What study mode shows a seat of the learner beyond the seat's own model of it (`tomteach
+/// host --show`). Either tells a participant how another teacher did (the alignment moves
+/// in every seat's turn; how the learner took an answer says how well it was taught), so
+/// a study protocol shows them only by its own choice, and by default neither.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Reveal {
+    /// The learner's alignment `x̄·x*`, every round of it.
+    #[serde(default)]
+    pub alignment: bool,
+    /// How the learner's belief took the seat's own answers: the share of it an answer
+    /// removed (and whether it contradicted what was taught), how the learner is split on
+    /// the query it asks the seat, and the floor of the model error (the learner's own
+    /// reduction noise).
+    #[serde(default)]
+    pub learner_state: bool,
+}
+
+impl Reveal {
+    /// Everything (the experimenter, demo mode, the console).
+    pub const ALL: Reveal = Reveal {
+        alignment: true,
+        learner_state: true,
+    };
+
+    /// The items of `--show`, as written there.
+    pub const ITEMS: [&'static str; 2] = ["alignment", "learner-state"];
+
+    /// `--show`'s comma-separated items (an empty list shows nothing).
+    pub fn parse(list: &str) -> Result<Reveal, String> {
+        let mut reveal = Reveal::default();
+        for item in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+            match item {
+                "alignment" => reveal.alignment = true,
+                "learner-state" => reveal.learner_state = true,
+                other => {
+                    return Err(format!(
+                        "unknown item \"{other}\" (items: {})",
+                        Reveal::ITEMS.join(", ")
+                    ))
+                }
+            }
+        }
+        Ok(reveal)
+    }
+}
+
+/// How a viewer is shown a status message it may see ([`Viewer::message`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MessageForm {
+    Whole,
+    /// Without how the learner took the answer.
+    Plain,
+}
+
 /// Who is looking at a session: everything is shown to the experimenter (and in demo
 /// mode); in study mode a seat sees only its own queries, answers, statements and model
-/// error. The one place that decides study-mode privacy.
+/// error, and of the learner what its [`Reveal`] shows. The one place that decides
+/// study-mode privacy: everything a seat's terminal is sent ([`SessionView::seen_by`],
+/// [`super::Shown::visible`]) is cut by these methods.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case", tag = "viewer", content = "seat")]
 pub enum Viewer {
     Everyone,
-    Seat(usize),
+    Seat(usize, Reveal),
 }
 
 impl Viewer {
-    /// A seat's view, or (`None`) everyone's.
+    /// A seat's view as the console's study mode shows it (the learner's alignment and how
+    /// it took an answer included: the console's screen is the experimenter's too), or
+    /// (`None`) everyone's.
     pub fn of(seat: Option<usize>) -> Self {
-        seat.map_or(Viewer::Everyone, Viewer::Seat)
+        seat.map_or(Viewer::Everyone, |s| Viewer::Seat(s, Reveal::ALL))
+    }
+
+    /// The same viewer shown `reveal` of the learner (everyone sees everything).
+    pub fn revealing(self, reveal: Reveal) -> Self {
+        match self {
+            Viewer::Everyone => Viewer::Everyone,
+            Viewer::Seat(s, _) => Viewer::Seat(s, reveal),
+        }
     }
 
     /// The seat looking (`None` for everyone).
     pub fn seat(self) -> Option<usize> {
         match self {
             Viewer::Everyone => None,
-            Viewer::Seat(s) => Some(s),
+            Viewer::Seat(s, _) => Some(s),
+        }
+    }
+
+    /// What this viewer is shown of the learner beyond its own model.
+    pub fn reveal(self) -> Reveal {
+        match self {
+            Viewer::Everyone => Reveal::ALL,
+            Viewer::Seat(_, r) => r,
         }
     }
 
@@ -75,6 +149,83 @@ impl Viewer {
             .map(|(s, e)| e.filter(|_| self.may_see(s)))
             .collect()
     }
+
+    /// A round's metrics as this viewer may see them: other seats' model errors removed;
+    /// for a seat, the learner's alignment and floor zeroed unless revealed, the learner's
+    /// removed mass kept only for the seat's own round and if revealed, the counts of
+    /// resampled, regrown and rejected beliefs (every belief's, the learner's among them)
+    /// zeroed, and the statements counted only in its own round.
+    pub fn round_metrics(self, m: &RoundMetrics) -> RoundMetrics {
+        let Viewer::Seat(me, reveal) = self else {
+            return m.clone();
+        };
+        let own = m.seat == Some(me);
+        RoundMetrics {
+            round: m.round,
+            seat: m.seat,
+            alignment: if reveal.alignment { m.alignment } else { 0.0 },
+            model_emd: self.model_errors(&m.model_emd),
+            floor: if reveal.learner_state { m.floor } else { 0.0 },
+            removed_mass: m.removed_mass.filter(|_| own && reveal.learner_state),
+            resamples: 0,
+            regenerations: 0,
+            rejected: 0,
+            statements_sent: if own { m.statements_sent } else { 0 },
+            statements_withheld: if own { m.statements_withheld } else { 0 },
+            offset: m.offset,
+        }
+    }
+
+    /// The pending step as this viewer may see it: another seat's reduced to whose it is
+    /// ([`Pending::Hidden`]); the learner's query to this seat without how the learner is
+    /// split on it, unless revealed.
+    pub fn pending(self, pending: &Pending) -> Pending {
+        match pending {
+            p if p.seat().is_some_and(|s| !self.may_see(s)) => Pending::Hidden {
+                seat: p.seat().unwrap_or_default(),
+            },
+            Pending::Answer { seat, query } if !self.reveal().learner_state => {
+                let mut query = query.clone();
+                query.removed_mass = 0.0;
+                query.score = 0.0;
+                Pending::Answer { seat: *seat, query }
+            }
+            p => p.clone(),
+        }
+    }
+
+    /// The seats as this viewer may see them: another seat's name and kind only (not how
+    /// the learner models its answers).
+    pub fn seats(self, seats: &[SeatSpec]) -> Vec<SeatSpec> {
+        (seats.iter().enumerate())
+            .map(|(s, spec)| {
+                if self.may_see(s) {
+                    spec.clone()
+                } else {
+                    SeatSpec {
+                        name: spec.name.clone(),
+                        kind: spec.kind,
+                        rationality: None,
+                        tie: 0.0,
+                    }
+                }
+            })
+            .collect()
+    }
+
+    /// Whether this viewer may see a status message about seat `seat`'s private step
+    /// (`None`: anyone's), and if so whether with how the learner took it (else its plain
+    /// form, [`super::Flash::plain`]).
+    pub fn message(self, seat: Option<usize>) -> Option<MessageForm> {
+        if seat.is_some_and(|s| !self.may_see(s)) {
+            return None;
+        }
+        Some(if self.reveal().learner_state {
+            MessageForm::Whole
+        } else {
+            MessageForm::Plain
+        })
+    }
 }
 
 /// One seat as a front end sees it: its settings.
@@ -95,10 +246,10 @@ pub struct SessionView {
     pub pending: Pending,
     pub seats: Vec<SeatView>,
     pub metrics: Vec<RoundMetrics>,
-    /// The unit target `x*`.
+    /// The unit target `x*` (the task every teacher is given: "what you want").
     pub target: Vec<f64>,
     /// What a belief map draws (see [`BeliefMap`]); read it through
-    /// [`SessionView::map_for`].
+    /// [`SessionView::map_for`]. Empty in a seat's screen while its map is off screen.
     #[serde(default)]
     pub map: BeliefMap,
 }
@@ -141,10 +292,7 @@ impl SessionView {
     pub fn metrics_for(&self, viewer: Viewer) -> Vec<RoundMetrics> {
         self.metrics
             .iter()
-            .map(|m| RoundMetrics {
-                model_emd: viewer.model_errors(&m.model_emd),
-                ..m.clone()
-            })
+            .map(|m| viewer.round_metrics(m))
             .collect()
     }
 
@@ -153,18 +301,37 @@ impl SessionView {
         viewer.belief_map(&self.map)
     }
 
-    /// The view as `viewer` may see it: the metrics without the model errors it may not
-    /// see, and another seat's pending step reduced to whose it is ([`Pending::Hidden`]).
-    /// What a terminal attached to one seat receives, and nothing more.
+    /// The view as `viewer` may see it, every field cut by the [`Viewer`]'s rule: what a
+    /// terminal attached to one seat receives, and nothing more. (Each field is named, so
+    /// that a field added later must be decided here.)
     pub fn seen_by(&self, viewer: Viewer) -> SessionView {
-        let pending = match self.pending.seat() {
-            Some(seat) if !viewer.may_see(seat) => Pending::Hidden { seat },
-            _ => self.pending.clone(),
-        };
-        SessionView {
-            metrics: self.metrics_for(viewer),
+        let SessionView {
+            condition,
+            d,
+            particles,
+            rounds,
+            rounds_per_turn,
+            budget,
+            round,
             pending,
-            ..self.clone()
+            seats,
+            metrics: _,
+            target,
+            map,
+        } = self;
+        SessionView {
+            condition: *condition,
+            d: *d,
+            particles: *particles,
+            rounds: *rounds,
+            rounds_per_turn: *rounds_per_turn,
+            budget: *budget,
+            round: *round,
+            pending: viewer.pending(pending),
+            seats: viewer.seats(seats),
+            metrics: self.metrics_for(viewer),
+            target: target.clone(),
+            map: viewer.belief_map(map),
         }
     }
 

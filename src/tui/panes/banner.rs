@@ -31,17 +31,28 @@ impl Widget for Banner<'_> {
             }
             None => " session over ".to_string(),
         };
-        let line = Line::from(vec![
-            Span::styled(
-                format!(
-                    " tomteach · {} · {} · {round} ",
-                    app.scenario.name, v.condition
+        // A participant is not told the condition (nor the mode): it is the experiment's.
+        let line = if super::participant_words(app) {
+            Line::from(vec![
+                Span::styled(
+                    format!(" tomteach · {} · {round} ", app.scenario.name),
+                    t.text,
                 ),
-                t.text,
-            ),
-            Span::styled(turn, if v.finished() { t.finished } else { t.turn }),
-            Span::styled(format!(" {} mode ", app.mode.name()), t.mode),
-        ]);
+                Span::styled(turn, if v.finished() { t.finished } else { t.turn }),
+            ])
+        } else {
+            Line::from(vec![
+                Span::styled(
+                    format!(
+                        " tomteach · {} · {} · {round} ",
+                        app.scenario.name, v.condition
+                    ),
+                    t.text,
+                ),
+                Span::styled(turn, if v.finished() { t.finished } else { t.turn }),
+                Span::styled(format!(" {} mode ", app.mode.name()), t.mode),
+            ])
+        };
         Paragraph::new(line).style(t.text).render(area, buf);
     }
 }

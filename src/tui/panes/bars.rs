@@ -33,7 +33,9 @@ const WANT_W: usize = 6;
 
 impl Bars<'_> {
     /// The header and rows for `width` × at most `rows` lines. When the rows do not fit,
-    /// the largest differences are kept (in feature order) and a last line counts the rest.
+    /// the largest differences are kept, largest first (in feature order while composing,
+    /// so that the cursor's row stays put), and a last line counts the rest and says how to
+    /// see them.
     pub fn lines(&self, theme: &Theme, width: usize, rows: usize) -> Vec<Line<'static>> {
         let t = &theme.query;
         let n = self.values.len();
@@ -63,7 +65,9 @@ impl Bars<'_> {
                     shown.push(c);
                 }
             }
-            shown.sort_unstable();
+            if self.cursor.is_some() {
+                shown.sort_unstable();
+            }
             hidden = n - shown.len();
         }
         let scale = shown
@@ -131,10 +135,22 @@ impl Bars<'_> {
             out.push(Line::from(spans));
         }
         if hidden > 0 {
-            out.push(
-                Line::from(format!("  … {hidden} smaller differences not shown"))
-                    .style(theme.base.dim),
-            );
+            let said = if self.cursor.is_some() {
+                vec![
+                    format!("  … {hidden} smaller of {n} differences not shown (↑↓ reaches each)"),
+                    format!("… {hidden} of {n} hidden; ↑↓ reaches each"),
+                ]
+            } else {
+                vec![
+                    format!("  … {hidden} smaller of {n} differences not shown (largest first; a taller window shows all)"),
+                    format!("  … {hidden} smaller of {n} not shown; a taller window shows all"),
+                    format!("… {hidden} of {n} hidden; a taller window shows all"),
+                    format!("… {hidden} of {n} hidden (taller: all)"),
+                ]
+            };
+            let fits = said.iter().find(|l| l.chars().count() <= width);
+            let line = fits.unwrap_or(&said[said.len() - 1]);
+            out.push(Line::from(fit(line, width)).style(theme.base.dim));
         }
         out
     }

@@ -7,7 +7,7 @@ use ratatui::symbols::Marker;
 use ratatui::text::Line;
 use ratatui::widgets::{Axis, Chart, Dataset, GraphType, Paragraph, Widget};
 
-use super::{block, signed};
+use super::{block, participant_words, signed};
 use crate::tui::app::{App, Visible};
 
 pub struct AlignmentChart<'a>(pub &'a App);
@@ -39,7 +39,14 @@ impl Widget for AlignmentChart<'_> {
             .map(|m| (m.round as f64, m.alignment))
             .collect();
         let last = data.last().map_or(0.0, |p| p.1);
-        let title = format!(" Learner alignment x̄·x*  {} ", signed(last, 3));
+        let title = if participant_words(app) {
+            format!(
+                " How close the learner is to your goal  {} ",
+                signed(last, 3)
+            )
+        } else {
+            format!(" Learner alignment x̄·x*  {} ", signed(last, 3))
+        };
         if area.height < 5 {
             Paragraph::new(title)
                 .block(block(t, "", false))
@@ -87,9 +94,9 @@ impl Widget for EmdChart<'_> {
                 (s, pts)
             })
             .collect();
-        let floor: Vec<(f64, f64)> = v
-            .metrics
-            .iter()
+        // The floor is the learner's own reduction noise: drawn only where it is shown.
+        let floor: Vec<(f64, f64)> = (v.metrics.iter())
+            .filter(|_| vis.reveal.learner_state)
             .map(|m| (m.round as f64, m.floor))
             .collect();
         if app.shown.model_emd_now.iter().all(Option::is_none) {
@@ -119,7 +126,16 @@ impl Widget for EmdChart<'_> {
                 Some(format!("  {} {e:.3}", v.seats[s].name))
             })
             .unwrap_or_default();
-        let title = format!(" Model error (EMD){cur} ");
+        let title = if participant_words(app) {
+            let own = vis
+                .viewer
+                .and_then(|s| vis.model_emd.get(s).copied().flatten());
+            own.map_or(" How far off you are ".into(), |e| {
+                format!(" How far off you are: {e:.3} ")
+            })
+        } else {
+            format!(" Model error (EMD){cur} ")
+        };
         if area.height < 5 {
             Paragraph::new(title)
                 .block(block(t, "", false))

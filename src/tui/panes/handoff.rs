@@ -67,12 +67,12 @@ impl Widget for Handoff<'_> {
             Line::from(""),
         ];
         if app.mode == crate::tui::options::Mode::Study {
-            lines.push(
-                Line::from(
-                    "Study mode: you see only your own turns and the statements sent to you.",
-                )
-                .style(t.help.text),
-            );
+            let note = if super::participant_words(app) {
+                "You see only your own turns and what the learner tells you."
+            } else {
+                "Study mode: you see only your own turns and the statements sent to you."
+            };
+            lines.push(Line::from(note).style(t.help.text));
             lines.push(Line::from(""));
         }
         lines.extend([

@@ -12,6 +12,22 @@ use crate::tui::keymap::Action;
 
 pub struct Help<'a>(pub &'a App);
 
+/// What a key does, in a study-mode participant's words where the precise ones are a
+/// researcher's.
+fn describe(app: &App, a: Action) -> &'static str {
+    if !super::participant_words(app) {
+        return a.describe();
+    }
+    match a {
+        Action::CantTell => "can't tell",
+        Action::AboutEqual => "about equal",
+        Action::Confirm => "continue",
+        Action::MapView => "map: another view",
+        Action::Compose => "make your own pair (A − B)",
+        _ => a.describe(),
+    }
+}
+
 impl Widget for Help<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
         let app = self.0;
@@ -23,7 +39,7 @@ impl Widget for Help<'_> {
                 let keys: Vec<String> = app.keymap.keys(*a).iter().map(|k| k.name()).collect();
                 Line::from(vec![
                     Span::styled(format!("{:<11}", keys.join(" ")), t.key),
-                    Span::styled(a.describe().to_string(), t.text),
+                    Span::styled(describe(app, *a).to_string(), t.text),
                 ])
             })
             .collect();

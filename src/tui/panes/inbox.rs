@@ -8,7 +8,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Paragraph, Widget, Wrap};
 
 use super::bars::top_features;
-use super::{block, signed};
+use super::{block, participant_words, signed};
 use crate::tui::app::{App, InboxItem, Visible};
 
 pub struct InboxPane<'a> {
@@ -17,8 +17,69 @@ pub struct InboxPane<'a> {
     pub bordered: bool,
 }
 
+/// A statement `dir` (a difference A − B the learner already prefers) in the scenario's
+/// own terms: the feature it favours most over the one it favours least, as in "The
+/// learner already prefers “napkin folded” over “clutter”".
+pub fn in_words(names: &[&str], dir: &[f64]) -> String {
+    let name = |i: usize| names.get(i).copied().unwrap_or("?");
+    let by = |a: &usize, b: &usize| dir[*a].total_cmp(&dir[*b]);
+    let (Some(most), Some(least)) = ((0..dir.len()).max_by(by), (0..dir.len()).min_by(by)) else {
+        return "The learner told you nothing".into();
+    };
+    match (dir[most] > 0.0, dir[least] < 0.0) {
+        (true, true) => format!(
+            "The learner already prefers “{}” over “{}”",
+            name(most),
+            name(least)
+        ),
+        (true, false) => format!("The learner already prefers more “{}”", name(most)),
+        _ => format!("The learner already prefers less “{}”", name(least)),
+    }
+}
+
+/// An inbox item in a participant's words ([`participant_words`]): what the learner
+/// prefers, and how far off the participant's picture of the learner is, before and after.
+fn participant_lines(app: &App, item: &InboxItem, fresh: bool) -> Vec<Line<'static>> {
+    let t = &app.theme.inbox;
+    let names: Vec<&str> = (app.scenario.features.iter())
+        .map(|f| f.name.as_str())
+        .collect();
+    let head_style = if fresh { t.fresh } else { t.text };
+    let new = if fresh { "new · " } else { "" };
+    let Some(dir) = &item.direction else {
+        return vec![Line::from(Span::styled(
+            format!(
+                "{new}round {}: nothing new — nothing it could tell you would sharpen your picture of it",
+                item.round
+            ),
+            head_style,
+        ))];
+    };
+    let mut lines = vec![Line::from(Span::styled(
+        format!("{new}round {}: {}.", item.round, in_words(&names, dir)),
+        head_style,
+    ))];
+    if let (Some(b), Some(a)) = (item.reported_before, item.reported_after) {
+        let better = a <= b;
+        lines.push(Line::from(vec![
+            Span::styled(
+                format!("  your picture of it: off by {b:.3} → {a:.3} "),
+                t.text,
+            ),
+            Span::styled(
+                if better { "(closer)" } else { "(further)" },
+                if better { t.better } else { t.worse },
+            ),
+        ]));
+    }
+    lines
+}
+
 /// The lines of one inbox item.
 pub fn item_lines(app: &App, item: &InboxItem, fresh: bool) -> Vec<Line<'static>> {
+    if participant_words(app) {
+        return participant_lines(app, item, fresh);
+    }
     let t = &app.theme.inbox;
     let names: Vec<&str> = app
         .scenario
@@ -101,7 +162,9 @@ impl Widget for InboxPane<'_> {
         let round = app.view.round;
         let mut lines: Vec<Line> = Vec::new();
         if items.is_empty() {
-            let why = if app.view.condition.statements().is_some() {
+            let why = if participant_words(app) {
+                "Nothing yet: what the learner tells you arrives at the start of your turn."
+            } else if app.view.condition.statements().is_some() {
                 "No statements yet: they arrive at the start of a turn."
             } else {
                 "This condition sends no understanding statements."
@@ -113,12 +176,12 @@ impl Widget for InboxPane<'_> {
         }
         let p = Paragraph::new(lines).wrap(Wrap { trim: false });
         if self.bordered {
-            p.block(block(
-                &app.theme,
-                " Inbox: understanding statements ",
-                false,
-            ))
-            .render(area, buf);
+            let title = if participant_words(app) {
+                " Inbox: what the learner tells you "
+            } else {
+                " Inbox: understanding statements "
+            };
+            p.block(block(&app.theme, title, false)).render(area, buf);
         } else {
             p.render(area, buf);
         }

@@ -182,6 +182,10 @@ impl Widget for MapPane<'_> {
             .as_ref()
             .map_or("no beliefs to show", |f| f.1.as_str());
         let title = match self.tag {
+            // A participant's map is their picture of the learner, not a projection.
+            None if super::participant_words(app) => {
+                "Your picture of what the learner believes".to_string()
+            }
             Some(tag) => format!("Belief map · {tag} · {name}"),
             None => format!("Belief map · {name}"),
         };
@@ -237,7 +241,9 @@ fn legend(
 ) -> Vec<Line<'static>> {
     let t = &app.theme.map;
     let own = vis.viewer.is_some();
+    let plain = super::participant_words(app);
     let model_name = match seat {
+        Some(_) if own && plain => "your picture of the learner".to_string(),
         Some(_) if own => "your model".to_string(),
         Some(s) => format!(
             "model of {}",
@@ -261,10 +267,20 @@ fn legend(
     }
     // The projector layout keeps only the marks.
     if let Some(q) = map.query.as_ref().filter(|_| !app.big) {
-        items.push((format!("· query r{}", q.round), t.query));
+        let q = if plain {
+            format!("· your answer, round {}", q.round)
+        } else {
+            format!("· query r{}", q.round)
+        };
+        items.push((q, t.query));
     }
     if let Some(b) = statement_of(map, seat).filter(|_| !app.big) {
-        items.push((format!("+ statement r{}", b.round), t.statement));
+        let b = if plain {
+            format!("+ what it told you, round {}", b.round)
+        } else {
+            format!("+ statement r{}", b.round)
+        };
+        items.push((b, t.statement));
     }
     let mut lines: Vec<Vec<Span<'static>>> = vec![Vec::new()];
     let mut used = 0;

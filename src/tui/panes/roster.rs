@@ -6,7 +6,7 @@ use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Paragraph, Widget};
 
-use super::{block, fit};
+use super::{block, fit, participant_words};
 use crate::sim::session::SeatKind;
 use crate::tui::app::{App, Visible};
 
@@ -21,6 +21,7 @@ impl Widget for Roster<'_> {
         let t = &app.theme;
         let v = &app.view;
         let current = v.current_seat();
+        let plain = participant_words(app);
         let inner_w = area.width.saturating_sub(2) as usize;
         let lines: Vec<Line> = v
             .seats
@@ -29,8 +30,8 @@ impl Widget for Roster<'_> {
             .map(|(i, s)| {
                 let is_current = current == Some(i);
                 let kind = match (s.kind, s.rationality) {
-                    (SeatKind::Human, Some(b)) => format!("person β{b}"),
-                    (SeatKind::Human, None) => "person".to_string(),
+                    (SeatKind::Human, Some(b)) if !plain => format!("person β{b}"),
+                    (SeatKind::Human, _) => "person".to_string(),
                     (SeatKind::Simulated, _) => "simulated".to_string(),
                 };
                 let has_model = app.shown.model_emd_now.get(i).copied().flatten().is_some();
@@ -57,8 +58,14 @@ impl Widget for Roster<'_> {
                 ])
             })
             .collect();
+        // Switching seats is the experimenter's (and the console's), not a participant's.
+        let title = if app.participant {
+            " Seats "
+        } else {
+            " Seats  (n: switch seat n) "
+        };
         Paragraph::new(lines)
-            .block(block(t, " Seats  (n: switch seat n) ", false))
+            .block(block(t, title, false))
             .render(area, buf);
     }
 }

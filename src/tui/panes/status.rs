@@ -125,12 +125,23 @@ impl Widget for StatusLine<'_> {
                 format!(
                     " {} {} ",
                     SPINNER[app.spinner % SPINNER.len()],
-                    run.map_or_else(|| "computing".into(), |r| emd_progress(&r))
+                    match run {
+                        // A participant is told how long, not what is being solved.
+                        Some(r) if crate::tui::panes::participant_words(app) => format!(
+                            "working {:.0}/~{:.0} s",
+                            r.started.elapsed().as_secs_f64(),
+                            r.estimate_s.max(1.0)
+                        ),
+                        Some(r) => emd_progress(&r),
+                        None => "computing".into(),
+                    }
                 ),
                 t.busy,
             ));
         }
-        if app.paused {
+        if app.paused && app.participant {
+            right.push(Span::styled(" Paused by the experimenter ", t.paused));
+        } else if app.paused {
             right.push(Span::styled(" PAUSED ", t.paused));
         }
         if !app.participant {

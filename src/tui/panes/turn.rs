@@ -9,7 +9,7 @@ use ratatui::widgets::{Paragraph, Widget, Wrap};
 use super::bars::{BarKind, Bars};
 use super::inbox::InboxPane;
 use super::map::MapPane;
-use super::{block, fit, signed, wrap};
+use super::{block, fit, participant_words, signed, wrap};
 use crate::core::query::{Origin, ScoredQuery};
 use crate::sim::session::{Pending, SeatKind};
 use crate::tui::app::{App, Tab, Visible};
@@ -124,7 +124,7 @@ fn turn_lines(app: &App, vis: &Visible, area: Rect) -> Vec<Line<'static>> {
     let Some(seat) = v.current_seat() else {
         let last = v.metrics.last();
         lines.push(Line::from("The session is over.").style(t.base.title));
-        if let Some(m) = last {
+        if let Some(m) = last.filter(|_| vis.reveal.alignment) {
             lines.extend(para(
                 &format!(
                     "Final learner alignment {} after {} rounds.",
@@ -135,23 +135,34 @@ fn turn_lines(app: &App, vis: &Visible, area: Rect) -> Vec<Line<'static>> {
                 t.base.text,
             ));
         }
-        lines.extend(para(
-            &format!(
+        // A participant may not start a session: only leaving is theirs.
+        let next = if app.participant {
+            format!(
+                "Thank you for teaching. Press {} to leave.",
+                app.keymap.hint(Action::Quit)
+            )
+        } else {
+            format!(
                 "Press {} for a new session or {} to quit.",
                 app.keymap.hint(Action::Setup),
                 app.keymap.hint(Action::Quit)
-            ),
-            w,
-            t.base.text,
-        ));
+            )
+        };
+        lines.extend(para(&next, w, t.base.text));
         return lines;
     };
     let seat_view = &v.seats[seat];
     let human = seat_view.kind == SeatKind::Human;
+    let plain = participant_words(app);
     // A fresh statement for this seat, at the top of its turn.
     if let Some(item) = vis.inbox.first() {
         if item.seat == seat && item.round == v.round && vis.may_see(seat) {
             let text = match (&item.direction, item.reported_before, item.reported_after) {
+                (Some(_), _, _) if plain => format!(
+                    "✉ The learner told you something it already prefers ({} tab)",
+                    Tab::Inbox.title()
+                ),
+                (None, _, _) if plain => "✉ The learner had nothing new to tell you".into(),
                 (Some(_), Some(b), Some(a)) => format!(
                     "✉ A statement for {}: model error {b:.3} → {a:.3} ({} tab)",
                     seat_view.name,
@@ -177,18 +188,29 @@ fn turn_lines(app: &App, vis: &Visible, area: Rect) -> Vec<Line<'static>> {
                 w,
                 t.base.text,
             ));
-            lines.extend(para(
-                "Study mode: you see only your own turns and the statements sent to you. \
-                 Wait for yours.",
-                w,
-                t.base.dim,
-            ));
+            if app.paused {
+                lines.extend(para("Paused by the experimenter.", w, t.base.title));
+            }
+            lines.extend(para(wait_note(plain), w, t.base.dim));
             return lines;
         }
-        let state = if app.busy > 0 {
+        // A participant whose seat the experimenter filled is told why it plays itself.
+        if app.attached == Some(seat) {
+            lines.extend(para(
+                "The experimenter has handed your seat to a simulated teacher; it plays \
+                 your turns until they hand it back.",
+                w,
+                t.base.title,
+            ));
+        }
+        let state = if app.paused {
+            if app.participant {
+                "paused by the experimenter"
+            } else {
+                "paused"
+            }
+        } else if app.busy > 0 {
             "thinking"
-        } else if app.paused {
-            "paused"
         } else {
             "about to play"
         };
@@ -213,15 +235,17 @@ fn turn_lines(app: &App, vis: &Visible, area: Rect) -> Vec<Line<'static>> {
                     t.base.title,
                 ));
             }
-            lines.extend(para(
-                &format!(
-                    "The learner is split {:.0}% / {:.0}% on it.",
-                    (1.0 - query.removed_mass) * 100.0,
-                    query.removed_mass * 100.0
-                ),
-                w,
-                t.query.origin,
-            ));
+            if vis.reveal.learner_state {
+                lines.extend(para(
+                    &format!(
+                        "The learner is split {:.0}% / {:.0}% on it.",
+                        (1.0 - query.removed_mass) * 100.0,
+                        query.removed_mass * 100.0
+                    ),
+                    w,
+                    t.query.origin,
+                ));
+            }
             let values: Vec<f64> = query.direction.iter().copied().collect();
             let room = h.saturating_sub(lines.len() + usize::from(human));
             lines.extend(
@@ -248,11 +272,15 @@ fn turn_lines(app: &App, vis: &Visible, area: Rect) -> Vec<Line<'static>> {
                 let value = c
                     .predicted
                     .map_or("…".to_string(), |p| format!("{:.0}%", p * 100.0));
-                lines.extend(para(
-                    &format!("If you prefer A, it removes {value} of your model."),
-                    w,
-                    t.query.origin,
-                ));
+                let removes = if plain {
+                    format!(
+                        "If you prefer A, this rules out {value} of what you think the \
+                         learner may believe."
+                    )
+                } else {
+                    format!("If you prefer A, it removes {value} of your model.")
+                };
+                lines.extend(para(&removes, w, t.query.origin));
                 let room = h.saturating_sub(lines.len() + 2);
                 lines.extend(
                     Bars {
@@ -307,16 +335,20 @@ fn turn_lines(app: &App, vis: &Visible, area: Rect) -> Vec<Line<'static>> {
                 w,
                 t.base.text,
             ));
-            lines.extend(para(
-                "Study mode: you see only your own turns and the statements sent to you. \
-                 Wait for yours.",
-                w,
-                t.base.dim,
-            ));
+            lines.extend(para(wait_note(plain), w, t.base.dim));
         }
         Pending::Finished => {}
     }
     lines
+}
+
+/// What a seat waiting for its turn is told in study mode.
+fn wait_note(plain: bool) -> &'static str {
+    if plain {
+        "You see only your own turns and what the learner tells you. Wait for yours."
+    } else {
+        "Study mode: you see only your own turns and the statements sent to you. Wait for yours."
+    }
 }
 
 fn slate_line(app: &App, i: usize, q: &ScoredQuery, selected: bool, w: usize) -> Line<'static> {
@@ -331,6 +363,24 @@ fn slate_line(app: &App, i: usize, q: &ScoredQuery, selected: bool, w: usize) ->
             origin_name(q.origin)
         )
     };
+    // A participant is shown how much a candidate rules out, not where it came from.
+    if participant_words(app) {
+        let text = |of: &str| {
+            format!(
+                "{}#{:<2} rules out {:>3.0}%{of}",
+                if selected { "▸" } else { " " },
+                i + 1,
+                q.removed_mass * 100.0
+            )
+        };
+        let long = text(" of what it may believe");
+        let text = if long.chars().count() <= w {
+            long
+        } else {
+            text("")
+        };
+        return Line::from(fit(&text, w)).style(if selected { t.selected } else { t.label });
+    }
     let long = text(" of your model");
     let text = if long.chars().count() <= w {
         long
