@@ -13,6 +13,7 @@ use crate::live::protocol::ToClient;
 use crate::live::socket::{
     default_dir, discover, find_session, join_dirs, not_for_this_user, socket_path, Found,
 };
+use crate::sim::session::Reveal;
 use crate::tui::args::SessionArgs;
 use crate::tui::hosting::{
     run_host as host_terminal, run_join as join_terminal, run_picker as pick_terminal, HostPlan,
@@ -52,6 +53,11 @@ pub struct HostArgs {
     /// Seconds a joined terminal may go unheard before its seat is freed (for tests).
     #[arg(long, value_name = "SECS", default_value_t = 30, hide = true, value_parser = clap::value_parser!(u64).range(1..))]
     pub heartbeat_timeout: u64,
+    /// With --clients study: what a participant is shown of the learner, comma-separated:
+    /// alignment (the learner's alignment over rounds, which moves in every seat's turn),
+    /// learner-state (how the learner took the participant's own answers) [default: neither].
+    #[arg(long, value_name = "ITEMS", value_parser = parse_show)]
+    pub show: Option<Reveal>,
     #[command(flatten)]
     pub session: SessionArgs,
 }
@@ -82,8 +88,17 @@ pub struct JoinArgs {
     pub dir: Option<PathBuf>,
 }
 
+fn parse_show(list: &str) -> Result<Reveal, String> {
+    Reveal::parse(list)
+}
+
 /// `tomteach host`.
 pub fn run_host(args: &HostArgs) -> Result<Exit, Failure> {
+    if args.show.is_some() && args.clients == Clients::Demo {
+        return Err(Failure::input(
+            "--show: only with --clients study (demo clients are shown everything)",
+        ));
+    }
     let group = args
         .group
         .as_deref()
@@ -110,6 +125,7 @@ pub fn run_host(args: &HostArgs) -> Result<Exit, Failure> {
             heartbeat: std::time::Duration::from_secs(args.heartbeat_timeout),
             ..Limits::default()
         },
+        reveal: args.show.unwrap_or_default(),
     };
     match host_terminal(setup, resumed, save.as_deref(), plan) {
         Ok(Ending::Quit) => {

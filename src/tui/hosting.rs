@@ -47,6 +47,8 @@ pub struct HostPlan {
     /// `--max-watchers`.
     pub max_watchers: usize,
     pub limits: Limits,
+    /// What study mode shows a participant of the learner (`--show`).
+    pub reveal: crate::sim::session::Reveal,
 }
 
 /// The experimenter's overview: the console's screen with everything shown, and above it
@@ -125,6 +127,7 @@ pub fn run_host(
     let mut host =
         Host::start(options, listening, worker, scenario, view, shown).map_err(ConsoleError::Io)?;
     host.relay_emd(app.emd_meter.clone());
+    host.reveal(plan.reveal);
     let (farewell, log) = (host.farewell(), host.log());
     watchdog.last_word(Box::new(move |why, saved, deadline| {
         log.write(

@@ -180,6 +180,7 @@ impl Host {
             view: self.view.seen_by(Viewer::Everyone),
             visible: self.shown.visible(&self.view, Viewer::Everyone),
             handoff: false,
+            paused: self.paused,
         }
     }
 
