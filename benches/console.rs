@@ -7,7 +7,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use ratatui::backend::TestBackend;
 use ratatui::Terminal;
 
-use tomteach::sim::session::Response;
+use tomteach::sim::session::{Actor, Intent};
 use tomteach::sim::Condition;
 use tomteach::tui::app::{App, Msg, Tab};
 use tomteach::tui::args::{parse_seats, SessionArgs};
@@ -65,7 +65,7 @@ fn key_to_redraw(c: &mut Criterion) {
             let mut total = Duration::ZERO;
             for _ in 0..iters {
                 if worker.in_flight() == 0 {
-                    worker.send(Command::Submit(Response::Simulated));
+                    worker.send(Command::Act(Actor::Experimenter, Intent::Simulate));
                 }
                 let start = Instant::now();
                 app.handle(tab.clone());

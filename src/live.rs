@@ -21,5 +21,6 @@ pub mod frame;
 pub mod host;
 pub mod protocol;
 pub mod record;
+mod showing;
 pub mod socket;
 pub mod worker;

@@ -12,7 +12,7 @@ use ratatui::Terminal;
 use tomteach::core::reduction::EmdPoints;
 use tomteach::persist::save;
 use tomteach::persist::store::Store;
-use tomteach::sim::session::{Event as SessionEvent, Pending, Response, Session};
+use tomteach::sim::session::{Event as SessionEvent, Intent, Pending, Session};
 use tomteach::sim::Condition;
 use tomteach::tui::app::{App, Msg};
 use tomteach::tui::args::{parse_seats, ConsoleSetup, SessionArgs};
@@ -83,13 +83,13 @@ fn answer(app: &mut App, worker: &mut Worker) {
 }
 
 #[test]
-fn keys_typed_while_an_answer_computes_are_applied_in_order() {
+fn keys_typed_while_an_answer_computes_are_applied_in_order_but_not_an_answer_key() {
     let (mut app, mut w) = console("human:Ana,sim,sim,sim", None, execute);
     press(&mut app, "Enter");
     press(&mut app, "a");
     assert_eq!(send(&mut app, &mut w), 1, "the answer is sent");
     // While round 1's answer computes: compose round 2's query, move the first feature
-    // three steps, answer.
+    // three steps, and press an answer key (a double press of round 1's).
     for k in ["e", "Right", "Right", "Right", "a"] {
         press(&mut app, k);
     }
@@ -110,8 +110,15 @@ fn keys_typed_while_an_answer_computes_are_applied_in_order() {
     let expected = (((start + 0.3) * 10.0).round() / 10.0).clamp(-1.0, 1.0);
     assert!((c.values[0] - expected).abs() < 1e-9, "{:?}", c.values);
     settle(&mut app, &mut w);
-    assert_eq!(app.view.round, 3, "the queued answer landed");
-    assert!(app.compose.is_none());
+    // The answer key was typed while round 1's answer was computing: it was round 1's, and
+    // is dropped; round 2's query waits for a fresh key.
+    assert_eq!(app.view.round, 2, "no answer nobody gave");
+    assert_eq!(app.dropped, 1);
+    assert!(app.compose.is_some(), "the composed query stays");
+    press(&mut app, "a");
+    settle(&mut app, &mut w);
+    assert_eq!(app.view.round, 3, "a fresh key answers");
+    assert_eq!(app.dropped, 0);
 }
 
 #[test]
@@ -215,7 +222,7 @@ fn a_panicking_worker_is_reported_on_screen_and_ends_the_loop() {
     let dir = tempfile::tempdir().unwrap();
     let save_path = dir.path().join("session.json");
     let (mut app, mut w) = console("human:Ana,sim,sim,sim", Some(&save_path), |held, c| {
-        if matches!(c, Command::Submit(_)) {
+        if c.is_step() {
             panic!("the solver exploded");
         }
         execute(held, c)
@@ -251,7 +258,7 @@ fn a_panicking_worker_is_reported_on_screen_and_ends_the_loop() {
 #[test]
 fn a_simulated_seat_that_cannot_move_stops_the_session() {
     let (mut app, mut w) = console("sim,sim", None, |held, c| match c {
-        Command::Submit(Response::Simulated) => Reply::Error {
+        Command::Act(_, Intent::Simulate) => Reply::Error {
             message: "the assignment did not converge".into(),
             view: Box::new(SessionView::of(&held.session)),
         },
@@ -289,7 +296,7 @@ fn a_stop_request_saves_between_commands_and_never_waits_for_a_computation() {
     // last completed step.
     let save_path = dir.path().join("busy.json");
     let (mut app, mut w) = console("human:Ana,sim", Some(&save_path), |held, c| {
-        if matches!(c, Command::Submit(_)) {
+        if c.is_step() {
             std::thread::sleep(Duration::from_secs(3));
         }
         execute(held, c)

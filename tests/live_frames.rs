@@ -5,7 +5,7 @@
 use proptest::prelude::*;
 use tomteach::live::frame::{encode, Decoder, FrameError};
 use tomteach::live::protocol::{Action, ToHost, Want, MAX_FRAME, VERSION};
-use tomteach::sim::session::Preference;
+use tomteach::sim::session::{Given, Preference};
 
 fn message() -> impl Strategy<Value = ToHost> {
     prop_oneof![
@@ -20,13 +20,19 @@ fn message() -> impl Strategy<Value = ToHost> {
                 want: Want::Seat { seat, take_over },
             }
         }),
-        (0usize..40, any::<Option<u64>>()).prop_map(|(index, response_ms)| ToHost::Act {
-            action: Action::Pick {
-                index,
-                preference: Preference::CantTell,
-                response_ms,
-            },
-        }),
+        (0usize..40, any::<Option<u64>>(), any::<Option<usize>>()).prop_map(
+            |(index, response_ms, round)| ToHost::Act {
+                action: Action::Pick {
+                    index,
+                    preference: Preference::CantTell,
+                    response_ms,
+                    given: Given {
+                        round,
+                        after_reconnect: false,
+                    },
+                },
+            }
+        ),
         prop::collection::vec(-1.0f64..1.0, 0..8).prop_map(|direction| ToHost::Act {
             action: Action::Score { direction },
         }),

@@ -16,7 +16,7 @@ use tomteach::live::host::{Host, HostOptions};
 use tomteach::live::protocol::{Action, SeatScreen, ToClient, ToHost, Want, VERSION};
 use tomteach::live::socket::Listening;
 use tomteach::live::worker::{LiveSession, Worker};
-use tomteach::sim::session::{Pending, Preference, SessionView, Shown};
+use tomteach::sim::session::{Given, Pending, Preference, SessionView, Shown};
 use tomteach::sim::{Condition, Session};
 use tomteach::tui::args::{parse_seats, SessionArgs};
 
@@ -194,11 +194,13 @@ impl Seat {
             Pending::Answer { .. } => Action::Answer {
                 preference: Preference::A,
                 response_ms: Some(800),
+                given: Given::default(),
             },
             Pending::Teach { .. } => Action::Pick {
                 index: 0,
                 preference: Preference::B,
                 response_ms: Some(1200),
+                given: Given::default(),
             },
             _ => return false,
         };
@@ -322,7 +324,8 @@ fn out_of_turn_actions_garbage_and_a_second_terminal_are_refused() {
     assert!(
         ben.received
             .iter()
-            .any(|m| matches!(m, ToClient::Refused { reason } if reason.contains("Ana's"))),
+            .any(|m| matches!(m, ToClient::Refused { reason, code, .. }
+                if reason.contains("Ana's") && code == "not_your_turn")),
         "{:?}",
         ben.received
     );
@@ -332,16 +335,17 @@ fn out_of_turn_actions_garbage_and_a_second_terminal_are_refused() {
         index: 0,
         preference: Preference::A,
         response_ms: None,
+        given: Given::default(),
     });
     ana.read(Duration::from_secs(10));
-    assert!(ana
-        .received
-        .iter()
-        .any(|m| matches!(m, ToClient::Refused { .. })));
+    assert!(ana.received.iter().any(|m| matches!(m,
+        ToClient::Refused { code, action, .. }
+            if code == "handoff_unread" && action.as_deref() == Some("pick"))));
     // A second terminal for Ana is told who holds the seat.
     let second = Seat::join(&run.socket, "Ana", false);
     match &second.received[..] {
-        [ToClient::Refused { reason }] => {
+        [ToClient::Refused { reason, code, .. }] => {
+            assert_eq!(code, "seat_held");
             assert!(
                 reason.contains("held by uid") && reason.contains("--take-over"),
                 "{reason}"

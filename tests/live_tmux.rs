@@ -3,7 +3,7 @@
 //! Ana's terminal is killed mid-turn and she rejoins where she was, the session finishes,
 //! every participant is told it ended, and the save resumes under a new host; and `join`
 //! without `--seat`, which offers the free person seats in a picker (or takes the only
-//! one). Skipped
+//! one); and a double-pressed answer key, which answers one query only. Skipped
 //! where tmux is not installed, except under CI (the `CI` variable set).
 
 mod tmux;
@@ -157,4 +157,68 @@ fn join_without_a_seat_picks_one_in_a_real_terminal() {
             s.contains("the session ended and was saved") && s.contains("join exit 0")
         });
     }
+}
+
+#[test]
+fn a_double_pressed_answer_key_in_a_real_terminal_answers_one_query() {
+    let Some(t) = Tmux::start("double") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (_, bin) = runtime(dir.path());
+    let saves = dir.path().join("saves");
+    let host = format!(
+        "{bin} host --name dbl --seats human:Ana,sim --condition evr --rounds 6 --turns-per-seat 3 --particles 300 --emd-points 50 --save-dir {}; echo host exit $?; sleep 120",
+        saves.display()
+    );
+    t.open("host", 120, 40, &host);
+    t.wait_for("host", "the overview", |s| {
+        s.contains("waiting for Ana — not connected")
+    });
+    t.open(
+        "ana",
+        100,
+        30,
+        &format!("{bin} join dbl --seat Ana; echo join exit $?; sleep 120"),
+    );
+    t.wait_for("ana", "her hand-off", |s| s.contains("Next teacher: Ana"));
+    t.keys("ana", "Enter");
+    t.wait_for("ana", "round 1's query", |s| {
+        s.contains("Round 1 · the learner asks Ana")
+    });
+    // Both keys in one write, as a double press over SSH arrives.
+    t.run(&["send-keys", "-t", "ana", "-l", "aa"]);
+    let ana = t.wait_for("ana", "round 2 and the dropped key", |s| {
+        s.contains("Round 2 · the learner asks Ana") && s.contains("1 answer key")
+    });
+    assert!(!ana.contains("computing"), "{ana}");
+    // The next query waits for a fresh key: nothing more is answered.
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let ana = t.screen("ana");
+    assert!(ana.contains("Round 2 · the learner asks Ana"), "{ana}");
+    assert!(!ana.contains("computing"), "{ana}");
+    t.wait_for("host", "round 2 on the overview", |s| {
+        s.contains("round 2/6")
+    });
+    t.keys("host", "q");
+    t.wait_for("host", "the quit question", |s| {
+        s.contains("Quit this session?")
+    });
+    t.keys("host", "y");
+    t.wait_for("host", "the host's exit", |s| s.contains("host exit 0"));
+    let save = std::fs::read_dir(&saves)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.extension().is_some_and(|x| x == "json"))
+        .expect("a save");
+    let (_, session) = tomteach::persist::save::load(&save).unwrap();
+    let answered: Vec<usize> = session
+        .history()
+        .iter()
+        .filter_map(|e| match e {
+            tomteach::sim::session::Event::Answered { round, .. } => Some(*round),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(answered, [1], "exactly one answer");
 }

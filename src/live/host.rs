@@ -1,6 +1,7 @@
 //! The host: it owns the session (through the [`Worker`], which autosaves) and every
-//! connection to it. Clients send actions, never state; the host checks each against the
-//! seat's pending step, refuses anything out of turn, and sends every attached seat its
+//! connection to it. Clients send actions ([`Intent`]s), never state; each goes to the
+//! session's rulebook for the seat the connection holds ([`Actor::Seat`]), whose typed
+//! refusal goes back to that client alone, and the host sends every attached seat its
 //! own view ([`SeatScreen`], computed by `sim` for that seat) whenever it changes. In
 //! study mode nothing of another seat's queries, answers, statements or model error is
 //! ever sent to a seat's terminal.
@@ -17,23 +18,19 @@ use std::sync::mpsc::{channel, Receiver, Sender};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use nalgebra::DVector;
-
 use super::access::{peer_of, Access, Peer};
 use super::conn::{ClientId, Farewell, Incoming, Link, SendError};
 use super::protocol::{
-    resolve_seat, Action, Attachment, EmdProgress, SeatScreen, SeatStatus, ToClient, ToHost, Want,
+    resolve_seat, Attachment, EmdProgress, SeatScreen, SeatStatus, ToClient, ToHost, Want,
     PROGRESS_EVERY, VERSION,
 };
 use super::record::{clock, now_ms, HostLog, Record};
+use super::showing::Showings;
 use super::socket::Listening;
 use super::worker::{Command, Reply, Worker};
-use crate::core::query::Origin;
 use crate::core::reduction::EmdMeter;
 use crate::sim::scenario::Scenario;
-use crate::sim::session::{
-    Event, Pending, Response, SeatKind, SessionView, Shown, Viewer, Visible,
-};
+use crate::sim::session::{Actor, Intent, SeatKind, SessionView, Shown, Viewer, Visible};
 
 /// How a host runs.
 #[derive(Debug, Clone)]
@@ -85,8 +82,8 @@ pub struct Host {
     view: SessionView,
     shown: Shown,
     holders: Vec<Option<Holder>>,
-    /// Whether each seat has confirmed its hand-off card for its current turn.
-    ready: Vec<bool>,
+    /// When each seat's query was first shown (response times across a reconnect).
+    showings: Showings,
     clients: HashMap<ClientId, Client>,
     incoming: Receiver<Incoming>,
     /// Who sent each command in flight (`None` for the host's own), oldest first.
@@ -143,9 +140,7 @@ fn spawn_acceptor(
                 if !access.admits(&peer) {
                     Link::refuse(
                         stream,
-                        &ToClient::Refused {
-                            reason: "this user may not join this session".into(),
-                        },
+                        &ToClient::refused("not_permitted", "this user may not join this session"),
                     );
                     let _ = to_host.send(Incoming::Denied(peer));
                     continue;
@@ -187,7 +182,7 @@ impl Host {
             view,
             shown,
             holders: vec![None; seats],
-            ready: vec![false; seats],
+            showings: Showings::new(seats),
             clients: HashMap::new(),
             incoming,
             sent_by: VecDeque::new(),
@@ -261,7 +256,9 @@ impl Host {
                 let name = &self.view.seats[s].name;
                 match self.holders[s] {
                     None => format!("waiting for {name} — not connected"),
-                    Some(_) if !self.ready[s] => format!("waiting for {name} — hand-off card"),
+                    Some(_) if !self.view.handoff_read(s) => {
+                        format!("waiting for {name} — hand-off card")
+                    }
                     Some(_) => format!("waiting for {name}"),
                 }
             });
@@ -286,7 +283,7 @@ impl Host {
             visible: self.shown.visible(&self.view, viewer),
             handoff: self.view.current_seat() == Some(seat)
                 && self.view.seats[seat].kind == SeatKind::Human
-                && !self.ready[seat],
+                && !self.view.handoff_read(seat),
         }
     }
 
@@ -360,7 +357,7 @@ impl Host {
             return;
         }
         if self.sim_wait.elapsed() >= Duration::from_millis(self.options.pace_ms) {
-            self.command(None, Command::Submit(Response::Simulated));
+            self.command(None, Command::Act(Actor::Experimenter, Intent::Simulate));
         }
     }
 
@@ -373,22 +370,36 @@ impl Host {
         let from = self.sent_by.pop_front().flatten();
         match reply {
             Reply::Update { events, view } => {
-                for e in &events {
-                    if let Event::TurnStarted { seat, .. } = e {
-                        if let Some(r) = self.ready.get_mut(*seat) {
-                            *r = false;
-                        }
-                    }
-                }
                 self.view = *view;
+                self.showings.note(&self.view);
                 self.shown.absorb(&events, &self.view);
                 self.sim_wait = Instant::now();
+                true
+            }
+            Reply::Refused {
+                refusal,
+                action,
+                view,
+            } => {
+                self.view = *view;
+                if let Some(id) = from {
+                    let (seat, uid) = match self.clients.get(&id) {
+                        Some(c) => (c.seat, c.peer.uid),
+                        None => return true,
+                    };
+                    self.record(Record::Refused {
+                        seat,
+                        uid,
+                        why: refusal.to_string(),
+                    });
+                    self.send_to(id, &ToClient::refusal(&refusal, Some(action)));
+                }
                 true
             }
             Reply::Error { message, view } => {
                 self.view = *view;
                 if let Some(id) = from {
-                    self.send_to(id, &ToClient::Refused { reason: message });
+                    self.send_to(id, &ToClient::refused("failed", message));
                 }
                 true
             }
@@ -528,7 +539,6 @@ impl Host {
             return false;
         };
         let seat = client.seat;
-        let uid = client.peer.uid;
         match (message, seat) {
             (ToHost::Hello { version, want }, None) => {
                 if version != VERSION {
@@ -549,18 +559,10 @@ impl Host {
                 let why = "an action before a hello".to_string();
                 self.drop_client(id, &why.clone(), Some(ToClient::Error { message: why }))
             }
-            (ToHost::Act { action }, Some(s)) => match self.act(id, s, action) {
-                Ok(changed) => changed,
-                Err(reason) => {
-                    self.record(Record::Refused {
-                        seat: Some(s),
-                        uid,
-                        why: reason.clone(),
-                    });
-                    self.send_to(id, &ToClient::Refused { reason });
-                    false
-                }
-            },
+            (ToHost::Act { action }, Some(s)) => {
+                self.act(id, s, action);
+                false
+            }
             (ToHost::Bye, _) => self.drop_client(id, "left", None),
         }
     }
@@ -579,18 +581,18 @@ impl Host {
             Want::Seat { seat, take_over } => (seat, take_over),
         };
         let uid = self.clients[&id].peer.uid;
-        let refuse = |host: &mut Host, reason: String| {
+        let refuse = |host: &mut Host, code: &str, reason: String| {
             host.record(Record::Refused {
                 seat: None,
                 uid,
                 why: reason.clone(),
             });
-            host.drop_client(id, "refused", Some(ToClient::Refused { reason }));
+            host.drop_client(id, "refused", Some(ToClient::refused(code, reason)));
             false
         };
         let seat = match resolve_seat(&roster, &wanted) {
             Ok(s) => s,
-            Err(reason) => return refuse(self, reason),
+            Err(reason) => return refuse(self, "no_seat", reason),
         };
         if let Some(holder) = self.holders[seat] {
             if !take_over {
@@ -605,7 +607,7 @@ impl Host {
                     ),
                     None => format!("seat {} is held", roster[seat].name),
                 };
-                return refuse(self, reason);
+                return refuse(self, "seat_held", reason);
             }
             let old = holder.client;
             self.holders[seat] = None;
@@ -639,6 +641,7 @@ impl Host {
         if let Some(c) = self.clients.get_mut(&id) {
             c.seat = Some(seat);
         }
+        self.showings.attached(seat, &self.view);
         self.send_to(
             id,
             &ToClient::Welcome {
@@ -651,82 +654,16 @@ impl Host {
         true
     }
 
-    /// A participant's action for seat `seat`, checked against its pending step.
-    fn act(&mut self, id: ClientId, seat: usize, action: Action) -> Result<bool, String> {
-        let name = self.view.seats[seat].name.clone();
-        if self.view.current_seat() != Some(seat) {
-            return Err(match self.view.current_seat() {
-                Some(s) => format!(
-                    "not {name}'s turn: round {} is {}'s",
-                    self.view.round, self.view.seats[s].name
-                ),
-                None => "the session is over".into(),
-            });
+    /// A participant's action for seat `seat`, for the session's rulebook. An answer that
+    /// names no round answers the round the host last showed; one given after a re-attach
+    /// is timed from the query's first showing.
+    fn act(&mut self, id: ClientId, seat: usize, mut intent: Intent) {
+        let round = self.view.round;
+        if let Some((_, given)) = intent.timing_mut() {
+            let round = *given.round.get_or_insert(round);
+            self.showings.stamp(seat, round, &mut intent);
         }
-        if self.view.seats[seat].kind != SeatKind::Human {
-            return Err(format!("{name} is being played by a simulated teacher"));
-        }
-        if self.worker.in_flight() > 0 {
-            return Err("the last step is still being computed; try again".into());
-        }
-        if let Action::Ready = action {
-            self.ready[seat] = true;
-            return Ok(true);
-        }
-        if !self.ready[seat] {
-            return Err("the hand-off card is not yet confirmed".into());
-        }
-        let response = match (action, &self.view.pending) {
-            (Action::Score { direction }, Pending::Teach { .. }) => {
-                self.command(Some(id), Command::Score { seat, direction });
-                return Ok(false);
-            }
-            (
-                Action::Answer {
-                    preference,
-                    response_ms,
-                },
-                Pending::Answer { .. },
-            ) => Response::Answer {
-                preference,
-                response_ms,
-            },
-            (
-                Action::Pick {
-                    index,
-                    preference,
-                    response_ms,
-                },
-                Pending::Teach { slate, .. },
-            ) => {
-                let q = slate.get(index).ok_or_else(|| {
-                    format!("the slate has {} entries, not {}", slate.len(), index + 1)
-                })?;
-                Response::Teach {
-                    direction: q.direction.clone(),
-                    origin: q.origin,
-                    preference,
-                    response_ms,
-                }
-            }
-            (
-                Action::Compose {
-                    direction,
-                    preference,
-                    response_ms,
-                },
-                Pending::Teach { .. },
-            ) => Response::Teach {
-                direction: DVector::from_vec(direction),
-                origin: Origin::Composed,
-                preference,
-                response_ms,
-            },
-            (_, Pending::Answer { .. }) => return Err("the learner asks for an answer".into()),
-            (_, _) => return Err("this round asks for a teaching query".into()),
-        };
-        self.command(Some(id), Command::Submit(response));
-        Ok(false)
+        self.command(Some(id), Command::Act(Actor::Seat(seat), intent));
     }
 
     /// Every client's writing end, for a last word when the process ends from outside.
@@ -742,7 +679,10 @@ impl Host {
     /// The experimenter fills seat `seat` with a simulated teacher, or takes it back.
     pub fn set_seat_kind(&mut self, seat: usize, kind: SeatKind) {
         if seat < self.view.seats.len() {
-            self.command(None, Command::SetSeatKind(seat, kind));
+            self.command(
+                None,
+                Command::Act(Actor::Experimenter, Intent::SetSeatKind { seat, kind }),
+            );
             self.record(Record::SeatKind {
                 seat,
                 simulated: kind == SeatKind::Simulated,

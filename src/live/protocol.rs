@@ -5,8 +5,9 @@
 //! wants (the list of seats, or a seat); the host answers [`ToClient::Welcome`] (then the
 //! seat's [`SeatScreen`] whenever it changes, and [`ToClient::Progress`] while a
 //! full-belief EMD is computed for its step), [`ToClient::Roster`], or
-//! [`ToClient::Refused`] and closes. A client sends actions, never state: the host checks
-//! each against the seat's pending step. Anything the host cannot read gets
+//! [`ToClient::Refused`] and closes. A client sends actions ([`Intent`]s), never state: the
+//! session's rulebook checks each for the seat the connection holds, and a refusal names
+//! its [`Refusal::code`]. Anything the host cannot read gets
 //! [`ToClient::Error`] and that client alone is disconnected.
 
 use std::time::{Duration, Instant};
@@ -16,7 +17,9 @@ use serde::{Deserialize, Serialize};
 use crate::core::reduction::EmdRun;
 use crate::core::transport::SimplexProgress;
 use crate::sim::scenario::Scenario;
-use crate::sim::session::{Preference, SeatKind, SessionView, Visible};
+#[cfg(test)]
+use crate::sim::session::{Given, Preference};
+use crate::sim::session::{Intent, Refusal, SeatKind, SessionView, Visible};
 
 /// How often a client waiting on a full-belief EMD hears how far it has got.
 pub const PROGRESS_EVERY: Duration = Duration::from_millis(250);
@@ -59,7 +62,7 @@ impl EmdProgress {
 }
 
 /// The protocol version a hello must state.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 
 /// The longest frame (one message, without its newline) either side accepts: 1 MiB.
 pub const MAX_FRAME: usize = 1 << 20;
@@ -87,33 +90,10 @@ pub enum Want {
     Seat { seat: String, take_over: bool },
 }
 
-/// A participant's input for their seat's pending step.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "action", rename_all = "snake_case")]
-pub enum Action {
-    /// The hand-off card was read: the seat's step is shown from now (its response time
-    /// starts).
-    Ready,
-    /// `evr`: the answer to the learner's query.
-    Answer {
-        preference: Preference,
-        response_ms: Option<u64>,
-    },
-    /// Teacher conditions: slate entry `index` (from 0), with the side preferred.
-    Pick {
-        index: usize,
-        preference: Preference,
-        response_ms: Option<u64>,
-    },
-    /// Teacher conditions: a composed query (A − B), with the side preferred.
-    Compose {
-        direction: Vec<f64>,
-        preference: Preference,
-        response_ms: Option<u64>,
-    },
-    /// The removed mass `V(a)` of a query being composed, on the seat's own model.
-    Score { direction: Vec<f64> },
-}
+/// A participant's input for their seat's pending step: the session's own [`Intent`],
+/// checked by its rulebook ([`Session::act`](crate::sim::session::Session::act)) for the
+/// seat the connection holds.
+pub type Action = Intent;
 
 /// From the host to a client.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -139,9 +119,16 @@ pub enum ToClient {
         direction: Vec<f64>,
         removed_mass: Option<f64>,
     },
-    /// An action or a hello that was refused, with why. After a refused hello the host
-    /// closes the connection; after a refused action the seat stays attached.
-    Refused { reason: String },
+    /// An action or a hello that was refused: why, in words, and as a stable snake_case
+    /// `code` (an action's is its [`Refusal::code`]). After a refused hello the host closes
+    /// the connection; after a refused action the seat stays attached, and `action` names
+    /// the refused action's tag (`"answer"`, `"score"`, …) where the host knows it.
+    Refused {
+        reason: String,
+        code: String,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        action: Option<String>,
+    },
     /// The client sent something the host cannot read; the connection is closed.
     Error { message: String },
     /// The session ended (and was saved); the connection is closed.
@@ -150,6 +137,26 @@ pub enum ToClient {
     /// done), as the host's status line shows it: sent when one starts and ends, and about
     /// every [`PROGRESS_EVERY`] while it runs.
     Progress { emd: Option<EmdProgress> },
+}
+
+impl ToClient {
+    /// A refused hello, with its code.
+    pub fn refused(code: &str, reason: impl Into<String>) -> Self {
+        ToClient::Refused {
+            reason: reason.into(),
+            code: code.to_string(),
+            action: None,
+        }
+    }
+
+    /// A refused action (its tag, where known), as the rulebook refused it.
+    pub fn refusal(refusal: &Refusal, action: Option<&str>) -> Self {
+        ToClient::Refused {
+            reason: refusal.to_string(),
+            code: refusal.code().to_string(),
+            action: action.map(str::to_string),
+        }
+    }
 }
 
 /// A seat as `join --list` and the experimenter's overview show it.
@@ -279,14 +286,51 @@ mod tests {
                 action: Action::Pick {
                     index: 2,
                     preference: Preference::B,
-                    response_ms: Some(1200)
+                    response_ms: Some(1200),
+                    given: Given::default(),
                 }
             }
         );
-        let refused = serde_json::to_string(&ToClient::Refused {
-            reason: "not your turn".into(),
-        })
+        // Version 2's additions to an answer are optional and written only when set.
+        let act: ToHost = serde_json::from_str(
+            r#"{"type":"act","action":{"action":"answer","preference":"a","response_ms":null,"round":3}}"#,
+        )
         .unwrap();
-        assert_eq!(refused, r#"{"type":"refused","reason":"not your turn"}"#);
+        assert_eq!(
+            act,
+            ToHost::Act {
+                action: Action::Answer {
+                    preference: Preference::A,
+                    response_ms: None,
+                    given: Given::round(3),
+                }
+            }
+        );
+        let back = serde_json::to_string(&act).unwrap();
+        assert_eq!(
+            back,
+            r#"{"type":"act","action":{"action":"answer","preference":"a","response_ms":null,"round":3}}"#
+        );
+        let composed = ToHost::Act {
+            action: Action::Compose {
+                direction: vec![0.1, -0.30000000000000004],
+                preference: Preference::A,
+                response_ms: Some(5),
+                given: Given::default(),
+            },
+        };
+        let text = serde_json::to_string(&composed).unwrap();
+        assert_eq!(
+            text,
+            r#"{"type":"act","action":{"action":"compose","direction":[0.1,-0.30000000000000004],"preference":"a","response_ms":5}}"#
+        );
+        assert_eq!(serde_json::from_str::<ToHost>(&text).unwrap(), composed);
+        let refused =
+            serde_json::to_string(&ToClient::refusal(&Refusal::HandoffUnread, Some("pick")))
+                .unwrap();
+        assert_eq!(
+            refused,
+            r#"{"type":"refused","reason":"the hand-off card is not yet confirmed","code":"handoff_unread","action":"pick"}"#
+        );
     }
 }

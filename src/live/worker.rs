@@ -1,5 +1,6 @@
 //! The worker: a thread that owns the [`Session`], so selection, statements and metrics
-//! run off the input path. The UI sends [`Command`]s; every command gets exactly one
+//! run off the input path. The UI sends [`Command`]s (an actor's intent goes through the
+//! session's rulebook, and a refusal comes back typed, [`Reply::Refused`]); every command gets exactly one
 //! [`Reply`] carrying the events that followed and a fresh [`SessionView`].
 //!
 //! Tests and the headless player drive it synchronously: send, then
@@ -25,28 +26,30 @@ use std::sync::{Arc, Condvar, Mutex, MutexGuard, TryLockError};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
-use nalgebra::DVector;
-
 use crate::persist::paths::new_save_path;
 use crate::persist::save;
 use crate::persist::store::Store;
 use crate::sim::scenario::Scenario;
-use crate::sim::session::{Event, Response, SeatKind, Session, SessionConfig};
+use crate::sim::session::{Acted, Actor, Event, Intent, Refusal, Session, SessionConfig};
 pub use crate::sim::session::{SeatView, SessionView};
 
 /// What the UI asks of the session.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Command {
-    /// Give the pending step its response.
-    Submit(Response),
-    /// Switch a seat (from 0) between human and simulated.
-    SetSeatKind(usize, SeatKind),
-    /// The predicted teaching value `V(a)` of a composed direction on `seat`'s model.
-    Score { seat: usize, direction: Vec<f64> },
+    /// An actor's intent, through the session's rulebook ([`Session::act`]): a step, a
+    /// hand-off read, a seat switched, or a composed query's predicted value.
+    Act(Actor, Intent),
     /// Start over with a new configuration on a scenario (autosaved to a new file).
     Restart(Box<(Scenario, SessionConfig)>),
     /// Save now: to the given file, or (`None`) to the autosave.
     Save(Option<PathBuf>),
+}
+
+impl Command {
+    /// Whether it gives the pending step its answer (a person's or a simulated seat's).
+    pub fn is_step(&self) -> bool {
+        matches!(self, Command::Act(_, i) if i.is_answer() || *i == Intent::Simulate)
+    }
 }
 
 /// The answer to one command.
@@ -63,6 +66,13 @@ pub enum Reply {
     },
     /// A save was written (`Ok` with its path) or failed.
     Saved(Result<PathBuf, String>),
+    /// The rulebook refused the intent (named by its tag, [`Intent::name`]); the session
+    /// is unchanged.
+    Refused {
+        refusal: Refusal,
+        action: &'static str,
+        view: Box<SessionView>,
+    },
     /// The command failed; the session is unchanged.
     Error {
         message: String,
@@ -206,24 +216,31 @@ pub fn execute(live: &mut LiveSession, command: Command) -> Reply {
                 None => final_save(session, scenario, store.as_mut()),
             });
         }
-        Command::Submit(r) => session.submit(r),
-        Command::SetSeatKind(seat, kind) => session.set_seat_kind(seat, kind).map(|()| Vec::new()),
-        Command::Score { seat, direction } => {
-            let removed_mass = session
-                .seats()
-                .get(seat)
-                .and_then(|s| s.model.as_ref())
-                .and_then(|m| {
-                    let a = crate::core::sphere::normalize(DVector::from_vec(direction.clone()))
-                        .ok()?;
-                    (a.len() == m.dim()).then(|| m.removed_mass(&a))
-                });
-            return Reply::Score {
-                seat,
-                direction,
-                removed_mass,
-            };
-        }
+        Command::Act(actor, intent) => match (intent.name(), session.act(actor, intent)) {
+            (_, Ok(Acted::Events(events))) => Ok(events),
+            (
+                _,
+                Ok(Acted::Scored {
+                    seat,
+                    direction,
+                    removed_mass,
+                }),
+            ) => {
+                return Reply::Score {
+                    seat,
+                    direction,
+                    removed_mass,
+                }
+            }
+            (_, Err(Refusal::Failed(e))) => Err(e),
+            (action, Err(refusal)) => {
+                return Reply::Refused {
+                    refusal,
+                    action,
+                    view: Box::new(SessionView::of(session)),
+                }
+            }
+        },
         Command::Restart(restart) => {
             let (new_scenario, config) = *restart;
             match Session::new_metered(config, session.emd_meter().cloned()) {

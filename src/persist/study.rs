@@ -323,6 +323,7 @@ pub fn events_csv(file: &SaveFile) -> Result<Vec<u8>, csv::Error> {
                 direction,
                 agrees_with_target,
                 response_ms,
+                ..
             } => {
                 row[3] = (seat + 1).to_string();
                 row[4] = name(kind);

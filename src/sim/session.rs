@@ -21,8 +21,11 @@
 //!
 //! # Driving it
 //!
-//! [`Session::pending`] says what the session needs next; [`Session::submit`] gives it and
-//! returns the events that followed. A simulated seat is answered with
+//! [`Session::pending`] says what the session needs next; [`Session::act`] is the
+//! rulebook every front end goes through: an [`Actor`] (the experimenter or a seat) asks
+//! for an [`Intent`] and the session applies it, returning the events that followed, or
+//! refuses it with a typed [`Refusal`] and changes nothing. [`Session::submit`] gives the
+//! pending step a response with no rule but the step's own (simulations and tests). A simulated seat is answered with
 //! [`Response::Simulated`]; any seat can be switched between human and simulated at any
 //! time ([`Session::set_seat_kind`]).
 //!
@@ -39,7 +42,7 @@
 //!
 //! `config` holds the settings and their validation; `event` what the session asks for,
 //! is given and reports (with the round's statement counts); `protocol` the [`Session`]
-//! and its rounds; `state` the snapshot and the checked restore; `turns` the round robin;
+//! and its rounds; `state` the snapshot and the checked restore; `turns` the round robin; `rules` the rulebook ([`Session::act`]);
 //! `view` the plain copy a front end draws, `map` the beliefs a belief map draws; `shown`
 //! what a viewer may see of it (the inbox, the models' errors as of now, the last message),
 //! plain data for every pane. Everything public is re-exported here, and no
@@ -49,6 +52,7 @@ mod config;
 mod event;
 mod map;
 mod protocol;
+mod rules;
 mod shown;
 mod state;
 mod turns;
@@ -65,6 +69,7 @@ pub use event::{
 };
 pub use map::{BeliefMap, Boundary, Cloud, MAP_POINTS};
 pub use protocol::{Seat, Session};
+pub use rules::{Acted, Actor, Given, Intent, Refusal};
 pub use shown::{Flash, FlashKind, InboxItem, Shown, Visible};
 pub use state::{Generators, SessionState};
 pub use turns::TurnOrder;

@@ -5,11 +5,19 @@
 //! loop (or a test, or the headless player) drains with [`App::take_commands`]. Time enters
 //! only through `Msg::Tick`, so a scripted run is exactly repeatable.
 //!
-//! Every key counts: a key for the turn pressed while the step it acts on is being
-//! computed (an answer or a seat switch in flight) is queued and applied, in order, once
-//! the worker has answered; keys left over when the turn they were typed for has ended (the
-//! next step is another seat's) are dropped with a note. Editing a composed query never
-//! waits: its predicted value follows when the worker has scored it.
+//! Every key goes to the session's rulebook ([`Session::act`](crate::sim::session::Session::act))
+//! as an [`Intent`]; the console acts as the experimenter, whose keyboard the people pass
+//! (its hand-off card says whose turn it is), and a refusal comes back typed.
+//!
+//! An answer key (a, b, c, d, a slate pick) belongs to the query on screen when it was
+//! typed: it names that round. One typed while that query's answer is being computed is
+//! refused as stale once the answer lands, and counted on screen as dropped ("1 answer key
+//! dropped"); the next query waits for a fresh key. Other keys for the turn (moving in the
+//! slate, composing, ←/→ on a feature) pressed while a step is computing are queued and
+//! applied, in order, once the worker has answered; keys left over when the turn they were
+//! typed for has ended (the next step is another seat's) are dropped with a note. Editing a
+//! composed query never waits: its predicted value follows when the worker has scored it,
+//! and a value for a query no longer on screen is not shown.
 //!
 //! `app/replies.rs` takes the worker's replies (the events become inbox items and status
 //! messages, through `sim`'s [`Shown`]); `app/shown.rs` holds the composed query. What the
@@ -28,12 +36,11 @@ use super::keymap::{seat_digit, Action, KeyMap};
 pub use super::options::{AppOptions, MapPlane, MapSettings, Mode, MAP_TURN, PACES};
 use super::setup::SetupForm;
 use super::theme::{self, Theme};
-use crate::core::query::Origin;
 use crate::core::reduction::EmdMeter;
 use crate::live::worker::{Command, Reply, SessionView};
 use crate::sim::scenario::Scenario;
 use crate::sim::session::{
-    Event, Pending, Preference, Response, SeatKind, SeatSpec, SessionConfig, Viewer,
+    Actor, Event, Given, Intent, Pending, Preference, SeatKind, SeatSpec, SessionConfig, Viewer,
 };
 pub use crate::sim::session::{Flash, FlashKind, InboxItem, Shown, Visible};
 pub use shown::Compose;
@@ -133,8 +140,12 @@ pub struct App {
     /// Commands in flight that move the pending step, oldest first: `true` for a
     /// simulated seat's step.
     stepping: VecDeque<bool>,
-    /// Turn keys typed while a step was in flight, with the seat whose step was pending.
-    typeahead: VecDeque<(Option<usize>, Action)>,
+    /// Turn keys typed while a step was in flight, with the seat whose step was pending
+    /// and the round on screen.
+    typeahead: VecDeque<(Option<usize>, Action, usize)>,
+    /// Answer keys dropped since the last answer given in time: typed while the answer to
+    /// the query they were typed for was being computed.
+    pub dropped: usize,
     /// `q` was pressed mid-session: `y` quits, any other key goes back.
     pub confirm_quit: bool,
     /// The person who has the keyboard (who last confirmed a hand-off).
@@ -203,6 +214,7 @@ impl App {
             failure_ms: 0,
             stepping: VecDeque::new(),
             typeahead: VecDeque::new(),
+            dropped: 0,
             confirm_quit: false,
             keyboard: None,
             attached: None,
@@ -313,9 +325,9 @@ impl App {
             return;
         }
         match &command {
-            Command::Score { .. } | Command::Save(_) => {}
-            Command::Submit(r) => self.stepping.push_back(*r == Response::Simulated),
-            Command::SetSeatKind(..) | Command::Restart(_) => self.stepping.push_back(false),
+            Command::Act(_, Intent::Score { .. }) | Command::Save(_) => {}
+            Command::Act(_, intent) => self.stepping.push_back(*intent == Intent::Simulate),
+            Command::Restart(_) => self.stepping.push_back(false),
         }
         self.busy += 1;
         self.outbox.push(command);
@@ -328,11 +340,11 @@ impl App {
         if !self.stepping.is_empty() || !self.typeahead.is_empty() {
             // A key during a simulated seat's step acts on nothing, as it would when idle.
             if person {
-                self.typeahead.push_back((pending, action));
+                self.typeahead.push_back((pending, action, self.view.round));
             }
             return;
         }
-        self.on_turn_key(action);
+        self.on_turn_key(action, self.view.round);
     }
 
     /// Applies queued turn keys, in order, while no step is in flight.
@@ -341,9 +353,18 @@ impl App {
             && !self.help
             && matches!(self.screen, Screen::Session | Screen::Handoff { .. })
         {
-            let Some((seat, action)) = self.typeahead.pop_front() else {
+            let Some((seat, action, typed_for)) = self.typeahead.pop_front() else {
                 return;
             };
+            let answer = matches!(
+                action,
+                Action::PreferA | Action::PreferB | Action::CantTell | Action::AboutEqual
+            );
+            if answer && typed_for != self.view.round {
+                // The rulebook refuses it as stale; its refusal is counted as dropped.
+                self.on_turn_key(action, typed_for);
+                continue;
+            }
             if seat != self.view.current_seat() || self.human_seat().is_none() {
                 let unused = self.typeahead.len() + 1;
                 self.typeahead.clear();
@@ -357,7 +378,7 @@ impl App {
                 }
                 return;
             }
-            self.on_turn_key(action);
+            self.on_turn_key(action, typed_for);
         }
     }
 
@@ -474,8 +495,9 @@ impl App {
             .is_some_and(SeatSpec::can_tie)
     }
 
-    /// Keys that act on the hand-off screen or on a person's pending step.
-    fn on_turn_key(&mut self, action: Action) {
+    /// Keys that act on the hand-off screen or on a person's pending step; an answer names
+    /// `typed_for`, the round on screen when its key was typed.
+    fn on_turn_key(&mut self, action: Action, typed_for: usize) {
         if let Screen::Handoff { seat } = self.screen {
             if action == Action::Confirm {
                 self.screen = Screen::Session;
@@ -484,9 +506,9 @@ impl App {
             }
             return;
         }
-        let Some(seat) = self.human_seat() else {
+        if self.human_seat().is_none() {
             return;
-        };
+        }
         let preference = match action {
             Action::PreferA => Some(Preference::A),
             Action::PreferB => Some(Preference::B),
@@ -494,96 +516,92 @@ impl App {
             Action::AboutEqual => Some(Preference::AboutEqual),
             _ => None,
         };
-        if preference == Some(Preference::AboutEqual) && !self.seat_ties() {
-            self.flash(
-                FlashKind::Warning,
-                "\"about equal\" needs a tie band: start the session with --tie (e.g. --tie 0.1)",
-            );
-            return;
-        }
-        match (&self.view.pending, preference) {
-            (Pending::Answer { .. }, Some(p)) => {
-                let response_ms = Some(self.turn_ms);
-                self.send(Command::Submit(Response::Answer {
-                    preference: p,
+        let (given, response_ms) = (Given::round(typed_for), Some(self.turn_ms));
+        let intent = match (&self.view.pending, preference) {
+            (Pending::Answer { .. }, Some(preference)) => Intent::Answer {
+                preference,
+                response_ms,
+                given,
+            },
+            (Pending::Teach { .. }, Some(preference)) => match &self.compose {
+                Some(c) => Intent::Compose {
+                    direction: c.values.clone(),
+                    preference,
                     response_ms,
-                }));
-            }
-            (Pending::Teach { slate, .. }, Some(p)) => {
-                let (direction, origin) = match &self.compose {
-                    Some(c) => {
-                        if c.values.iter().all(|v| v.abs() < 1e-9) {
-                            self.flash(
-                                FlashKind::Warning,
-                                "a composed query needs at least one non-zero difference",
-                            );
-                            return;
-                        }
-                        (c.values.clone(), Origin::Composed)
-                    }
-                    None => match slate.get(self.slate_index) {
-                        Some(q) => (q.direction.iter().copied().collect(), q.origin),
-                        None => return,
-                    },
-                };
-                self.send(Command::Submit(Response::Teach {
-                    direction: nalgebra::DVector::from_vec(direction),
-                    origin,
-                    preference: p,
-                    response_ms: Some(self.turn_ms),
-                }));
-            }
+                    given,
+                },
+                None => Intent::Pick {
+                    index: self.slate_index,
+                    preference,
+                    response_ms,
+                    given,
+                },
+            },
             (Pending::Teach { slate, .. }, None) => {
                 let len = slate.len();
-                match (&mut self.compose, action) {
-                    (None, Action::Up) => self.slate_index = self.slate_index.saturating_sub(1),
-                    (None, Action::Down) => {
-                        self.slate_index = (self.slate_index + 1).min(len.saturating_sub(1));
-                    }
-                    (None, Action::Compose) => {
-                        let values = slate
-                            .get(self.slate_index)
-                            .map(|q| {
-                                q.direction
-                                    .iter()
-                                    .map(|v| (v * 10.0).round() / 10.0)
-                                    .collect()
-                            })
-                            .unwrap_or_else(|| vec![0.0; self.view.d]);
-                        self.compose = Some(Compose {
-                            values,
-                            feature: 0,
-                            predicted: None,
-                        });
-                        self.score_compose(seat);
-                    }
-                    (Some(c), Action::Up) => c.feature = c.feature.saturating_sub(1),
-                    (Some(c), Action::Down) => c.feature = (c.feature + 1).min(c.values.len() - 1),
-                    (Some(c), Action::Increase | Action::Decrease) => {
-                        let step = if action == Action::Increase {
-                            0.1
-                        } else {
-                            -0.1
-                        };
-                        let v = &mut c.values[c.feature];
-                        *v = ((*v + step) * 10.0).round() / 10.0;
-                        *v = v.clamp(-1.0, 1.0);
-                        c.predicted = None;
-                        self.score_compose(seat);
-                    }
-                    (Some(_), Action::Back) => self.compose = None,
-                    _ => {}
-                }
+                self.compose_key(action, len);
+                return;
             }
+            _ => return,
+        };
+        if typed_for == self.view.round {
+            self.dropped = 0;
+        }
+        self.send(Command::Act(Actor::Experimenter, intent));
+    }
+
+    /// Moving in the slate, and composing a query.
+    fn compose_key(&mut self, action: Action, len: usize) {
+        match (&mut self.compose, action) {
+            (None, Action::Up) => self.slate_index = self.slate_index.saturating_sub(1),
+            (None, Action::Down) => {
+                self.slate_index = (self.slate_index + 1).min(len.saturating_sub(1));
+            }
+            (None, Action::Compose) => {
+                let values = match &self.view.pending {
+                    Pending::Teach { slate, .. } => slate.get(self.slate_index).map(|q| {
+                        q.direction
+                            .iter()
+                            .map(|v| (v * 10.0).round() / 10.0)
+                            .collect()
+                    }),
+                    _ => None,
+                };
+                self.compose = Some(Compose {
+                    values: values.unwrap_or_else(|| vec![0.0; self.view.d]),
+                    feature: 0,
+                    predicted: None,
+                });
+                self.score_compose();
+            }
+            (Some(c), Action::Up) => c.feature = c.feature.saturating_sub(1),
+            (Some(c), Action::Down) => c.feature = (c.feature + 1).min(c.values.len() - 1),
+            (Some(c), Action::Increase | Action::Decrease) => {
+                let step = if action == Action::Increase {
+                    0.1
+                } else {
+                    -0.1
+                };
+                let v = &mut c.values[c.feature];
+                *v = ((*v + step) * 10.0).round() / 10.0;
+                *v = v.clamp(-1.0, 1.0);
+                c.predicted = None;
+                self.score_compose();
+            }
+            (Some(_), Action::Back) => self.compose = None,
             _ => {}
         }
     }
 
-    fn score_compose(&mut self, seat: usize) {
+    /// Asks for the predicted value of the query being composed (a preview).
+    fn score_compose(&mut self) {
         if let Some(c) = &self.compose {
             if c.values.iter().any(|v| v.abs() > 1e-9) {
                 let direction = c.values.clone();
-                self.send(Command::Score { seat, direction });
+                self.send(Command::Act(
+                    Actor::Experimenter,
+                    Intent::Score { direction },
+                ));
             }
         }
     }
@@ -607,7 +625,10 @@ impl App {
             SeatKind::Simulated => SeatKind::Human,
         };
         let (kind, name) = (s.kind, s.name.clone());
-        self.send(Command::SetSeatKind(seat, kind));
+        self.send(Command::Act(
+            Actor::Experimenter,
+            Intent::SetSeatKind { seat, kind },
+        ));
         let what = match kind {
             SeatKind::Human => "played by a person",
             SeatKind::Simulated => "simulated",
@@ -637,7 +658,7 @@ impl App {
     /// One simulated step, if a simulated seat is up and nothing is computing.
     pub fn step(&mut self) {
         if self.view.awaits_simulated() && self.busy == 0 {
-            self.send(Command::Submit(Response::Simulated));
+            self.send(Command::Act(Actor::Experimenter, Intent::Simulate));
             self.sim_wait_ms = 0;
         }
     }

@@ -1,6 +1,8 @@
 //! `tomteach join`: this terminal attached to one person seat of a running host. The seat's
 //! view arrives from the host ([`SeatScreen`]) and is drawn by the console's own panes; the
-//! console's keys become actions for the host ([`Action`]), never state. The experimenter's
+//! console's keys become the session's own [`Intent`]s, sent to the host as they are (the
+//! host's rulebook decides for the seat), never state. The terminal shows "computing" only
+//! while the host has one of its answers or previews to take or refuse, never longer. The experimenter's
 //! controls (seat switches, pause, pace, mode, a new session) are the host's alone, and
 //! neither the key bar nor the help shows them here.
 
@@ -18,12 +20,21 @@ use super::app::{App, AppOptions, Mode, Msg, Screen};
 use super::keymap::{seat_digit, Action as Key, KeyMap};
 use super::panes::block;
 use super::theme::Theme;
-use crate::core::query::Origin;
+use std::collections::VecDeque;
+
 use crate::live::conn::{Connection, Received};
 use crate::live::frame::FrameError;
 use crate::live::protocol::{Action, SeatScreen, SeatStatus, ToClient, ToHost, Want, VERSION};
 use crate::live::worker::{Command, Reply};
-use crate::sim::session::{Flash, FlashKind, Response, SeatKind, SessionConfig, Shown};
+use crate::sim::session::{Flash, FlashKind, Intent, SeatKind, SessionConfig, Shown};
+
+/// An action the host has yet to answer: an answer to a round (answered once a screen of
+/// another round comes), or a preview (answered by its score).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Sent {
+    Answer(usize),
+    Score,
+}
 
 /// A terminal attached to a seat.
 pub struct Joined {
@@ -35,6 +46,8 @@ pub struct Joined {
     pub ended: Option<String>,
     /// Actions sent whose answer (a screen, a score, a refusal) has not yet come.
     awaiting: usize,
+    /// Answers and previews the host has yet to take, score or refuse, oldest first.
+    in_flight: VecDeque<Sent>,
 }
 
 /// Why joining failed.
@@ -106,7 +119,7 @@ impl Joined {
                 scenario,
                 ..
             } => (seat, session, scenario),
-            ToClient::Refused { reason } | ToClient::Error { message: reason } => {
+            ToClient::Refused { reason, .. } | ToClient::Error { message: reason } => {
                 return Err(JoinError::Refused(reason))
             }
             other => return Err(JoinError::Io(format!("unexpected first message {other:?}"))),
@@ -138,6 +151,7 @@ impl Joined {
             app,
             ended: None,
             awaiting: 0,
+            in_flight: VecDeque::new(),
         };
         joined.show(*screen);
         Ok(joined)
@@ -145,11 +159,12 @@ impl Joined {
 
     /// Puts a screen from the host on this terminal.
     fn show(&mut self, screen: SeatScreen) {
+        // An answer is taken once the host shows another round.
+        let round = screen.view.round;
+        self.in_flight
+            .retain(|s| !matches!(s, Sent::Answer(r) if *r != round));
         let app = &mut self.app;
-        app.handle(Msg::Worker(Reply::Update {
-            events: Vec::new(),
-            view: Box::new(screen.view),
-        }));
+        app.host_view(screen.view);
         let mut inbox = screen.visible.inbox;
         inbox.reverse();
         app.shown = Shown {
@@ -165,6 +180,27 @@ impl Joined {
         if !screen.handoff && app.view.current_seat() == Some(self.seat) {
             app.keyboard = Some(self.seat);
         }
+        self.settled();
+    }
+
+    /// Tells the console how much the host has yet to answer.
+    fn settled(&mut self) {
+        let steps = self.in_flight.iter().filter(|s| **s != Sent::Score).count();
+        let previews = self.in_flight.len() - steps;
+        self.app.host_settled(steps, previews);
+    }
+
+    /// The oldest action in flight that `action` (a refused action's tag) names; the
+    /// oldest of all when the host did not say.
+    fn answered(&mut self, action: Option<&str>) {
+        let at = self.in_flight.iter().position(|s| match (s, action) {
+            (_, None) => true,
+            (Sent::Score, Some(a)) => a == "score",
+            (Sent::Answer(_), Some(a)) => matches!(a, "answer" | "pick" | "compose"),
+        });
+        if let Some(at) = at {
+            self.in_flight.remove(at);
+        }
     }
 
     /// Takes what the host sent in the last `wait`.
@@ -173,7 +209,7 @@ impl Joined {
         while self.ended.is_none() {
             let message = match self.conn.recv(wait).map_err(frame)? {
                 Received::Message(m) => m,
-                Received::Nothing => return Ok(()),
+                Received::Nothing => break,
                 Received::Closed => {
                     self.ended = Some(
                         "the host closed the connection (if the session ended, the experimenter can resume it and you can join again)"
@@ -194,17 +230,26 @@ impl Joined {
                 ToClient::Score {
                     direction,
                     removed_mass,
-                } => self.app.handle(Msg::Worker(Reply::Score {
-                    seat: self.seat,
-                    direction,
-                    removed_mass,
-                })),
-                ToClient::Refused { reason } => {
-                    let view = Box::new(self.app.view.clone());
-                    self.app.handle(Msg::Worker(Reply::Error {
-                        message: reason,
-                        view,
+                } => {
+                    self.answered(Some("score"));
+                    // The console shows it only if it is still the query on screen.
+                    self.app.handle(Msg::Worker(Reply::Score {
+                        seat: self.seat,
+                        direction,
+                        removed_mass,
                     }));
+                    self.settled();
+                }
+                ToClient::Refused {
+                    reason,
+                    code,
+                    action,
+                } => {
+                    if action.as_deref() != Some("ready") {
+                        self.answered(action.as_deref());
+                    }
+                    self.app.host_refused(&code, reason);
+                    self.settled();
                 }
                 ToClient::Ended { message } | ToClient::Error { message } => {
                     self.ended = Some(message)
@@ -217,7 +262,8 @@ impl Joined {
                 ToClient::Welcome { .. } | ToClient::Roster { .. } => {}
             }
         }
-        Ok(())
+        // Keys queued behind an answer apply once it is taken; what they ask goes now.
+        self.flush()
     }
 
     /// A key: the experimenter's controls are refused here; the rest go to the console's
@@ -248,43 +294,33 @@ impl Joined {
         self.app.handle(Msg::Tick(ms));
     }
 
-    /// Sends the actions for the console's commands.
+    /// Sends the console's intents to the host as they are.
     fn flush(&mut self) -> Result<(), JoinError> {
         for command in self.app.take_commands() {
-            let action = match command {
-                Command::Submit(Response::Answer {
-                    preference,
-                    response_ms,
-                }) => Action::Answer {
-                    preference,
-                    response_ms,
-                },
-                Command::Submit(Response::Teach {
-                    direction,
-                    origin: Origin::Composed,
-                    preference,
-                    response_ms,
-                }) => Action::Compose {
-                    direction: direction.iter().copied().collect(),
-                    preference,
-                    response_ms,
-                },
-                Command::Submit(Response::Teach {
-                    preference,
-                    response_ms,
-                    ..
-                }) => Action::Pick {
-                    index: self.app.slate_index,
-                    preference,
-                    response_ms,
-                },
-                Command::Score { direction, .. } => Action::Score { direction },
-                // The console's own (a save, a seat switch, a new session, a simulated
-                // step) have no action: the host does those.
-                _ => continue,
+            let intent = match command {
+                // The experimenter's (a simulated step, a seat switch) are the host's own,
+                // as are a save and a new session.
+                Command::Act(_, Intent::Simulate | Intent::SetSeatKind { .. }) => continue,
+                Command::Act(_, intent) => intent,
+                Command::Save(_) | Command::Restart(_) => continue,
             };
-            self.send(action)?;
+            match &intent {
+                Intent::Score { .. } => self.in_flight.push_back(Sent::Score),
+                i if i.is_answer() => {
+                    let round = match i {
+                        Intent::Answer { given, .. }
+                        | Intent::Pick { given, .. }
+                        | Intent::Compose { given, .. } => given.round,
+                        _ => None,
+                    };
+                    self.in_flight
+                        .push_back(Sent::Answer(round.unwrap_or(self.app.view.round)));
+                }
+                _ => {}
+            }
+            self.send(intent)?;
         }
+        self.settled();
         Ok(())
     }
 

@@ -206,7 +206,13 @@ pub enum Event {
         #[serde(with = "crate::core::sphere::vector_list::option")]
         direction: Option<DVector<f64>>,
         agrees_with_target: Option<bool>,
+        /// Milliseconds from the query's first showing to the answer (a person's).
         response_ms: Option<u64>,
+        /// The seat's terminal had re-attached since the query was first shown (then the
+        /// host measured `response_ms` from that first showing). Not written when false, so
+        /// saves and logs read and write as before.
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        after_reconnect: bool,
     },
     ConstraintApplied {
         round: usize,

@@ -60,6 +60,9 @@ pub struct Session {
     pub(super) history: Vec<Event>,
     /// Statements of the current round so far.
     pub(super) round_statements: RoundStatements,
+    /// Whether each seat has read its hand-off card for its current turn (cleared when its
+    /// turn starts; not saved: a resumed session shows every card again).
+    pub(super) ready: Vec<bool>,
 }
 
 impl Session {
@@ -112,7 +115,9 @@ impl Session {
             metrics: Vec::new(),
             history: Vec::new(),
             round_statements: RoundStatements::default(),
+            ready: Vec::new(),
         };
+        session.ready = vec![false; session.seats.len()];
         let initial = session.measure(0, None, None)?;
         session.metrics.push(initial.clone());
         session.history.push(Event::RoundCompleted(initial));
@@ -220,12 +225,23 @@ impl Session {
     /// Gives the pending step its response; returns the events that followed, up to and
     /// including the preparation of the next round.
     pub fn submit(&mut self, response: Response) -> Result<Vec<Event>, SessionError> {
+        self.submit_given(response, false)
+    }
+
+    /// [`Session::submit`], for an answer given after the seat's terminal re-attached
+    /// (`after_reconnect`, recorded in its [`Event::Answered`]).
+    pub(super) fn submit_given(
+        &mut self,
+        response: Response,
+        after_reconnect: bool,
+    ) -> Result<Vec<Event>, SessionError> {
         let response_is_simulated = matches!(response, Response::Simulated);
         let round = self.round;
         let mut answer = self.answer_of(response)?;
         if response_is_simulated {
             self.noisy(&mut answer);
         }
+        answer.after_reconnect = after_reconnect;
         let seat = answer.seat;
         let mut events = Vec::new();
         let removed = self.apply_answer(round, answer, &mut events)?;
@@ -265,6 +281,7 @@ impl Session {
                 preference,
                 origin: query.origin,
                 response_ms,
+                after_reconnect: false,
             }),
             (Pending::Teach { seat, slate }, Response::Simulated) => {
                 simulated_teaching(*seat, slate)
@@ -283,6 +300,7 @@ impl Session {
                 preference,
                 origin,
                 response_ms,
+                after_reconnect: false,
             }),
             (Pending::Answer { .. }, other) => Err(SessionError::WrongResponse {
                 needed: "an answer",
@@ -353,6 +371,7 @@ impl Session {
             direction: oriented.clone(),
             agrees_with_target: agrees,
             response_ms: answer.response_ms,
+            after_reconnect: answer.after_reconnect,
         });
         let Some(a) = oriented else {
             return Ok(None);
@@ -399,6 +418,9 @@ impl Session {
         let seat = self.seat_of_round(round);
         if self.config.turn_order().starts_turn(round) {
             events.push(Event::TurnStarted { round, seat });
+            if let Some(r) = self.ready.get_mut(seat) {
+                *r = false;
+            }
             if self.config.condition == Condition::Ideal {
                 self.sync_models();
             }
@@ -601,6 +623,7 @@ struct Answer {
     preference: Preference,
     origin: Origin,
     response_ms: Option<u64>,
+    after_reconnect: bool,
 }
 
 impl Answer {
@@ -628,6 +651,7 @@ fn simulated_answer(seat: usize, query: &ScoredQuery, target: &DVector<f64>) -> 
         preference,
         origin: query.origin,
         response_ms: None,
+        after_reconnect: false,
     }
 }
 
@@ -645,6 +669,7 @@ fn simulated_teaching(seat: usize, slate: &[ScoredQuery]) -> Result<Answer, Sess
         preference: Preference::A,
         origin: best.origin,
         response_ms: None,
+        after_reconnect: false,
     })
 }
 

@@ -194,6 +194,7 @@ impl Session {
             metrics: state.metrics,
             history: state.history,
             round_statements: state.round_statements,
+            ready: vec![false; seats],
             config: state.settings,
         })
     }

@@ -101,6 +101,10 @@ pub struct SessionView {
     /// [`SessionView::map_for`].
     #[serde(default)]
     pub map: BeliefMap,
+    /// Whether each seat has read its hand-off card for its current turn
+    /// ([`Session::handoff_read`]): the host's to know, never sent to a terminal.
+    #[serde(skip)]
+    pub handoff_read: Vec<bool>,
 }
 
 impl SessionView {
@@ -119,7 +123,15 @@ impl SessionView {
             metrics: session.metrics().to_vec(),
             target: session.target().iter().copied().collect(),
             map: BeliefMap::of(session),
+            handoff_read: (0..session.seats().len())
+                .map(|s| session.handoff_read(s))
+                .collect(),
         }
+    }
+
+    /// Whether seat `seat` has read its hand-off card for its current turn.
+    pub fn handoff_read(&self, seat: usize) -> bool {
+        self.handoff_read.get(seat).copied().unwrap_or(false)
     }
 
     /// The seat whose round it is (`None` once finished).

@@ -1,8 +1,11 @@
 //! The worker's replies: the new view, the events that followed (folded into what the
 //! session has shown, [`crate::sim::session::Shown`]), scores, saves and failures.
 
+use std::collections::VecDeque;
+
 use super::{App, FlashKind, MapSettings, Mode};
-use crate::live::worker::Reply;
+use crate::live::worker::{Reply, SessionView};
+use crate::sim::session::{Event, Refusal};
 use crate::tui::narrate::narrate;
 
 impl App {
@@ -12,37 +15,13 @@ impl App {
         }
         self.busy = self.busy.saturating_sub(1);
         let simulated_step = match reply {
-            Reply::Update { .. } | Reply::Error { .. } => {
+            Reply::Update { .. } | Reply::Error { .. } | Reply::Refused { .. } => {
                 self.stepping.pop_front().unwrap_or(false)
             }
             _ => false,
         };
         match reply {
-            Reply::Update { events, view } => {
-                let round_changed = view.round != self.view.round;
-                let turn = view.turn();
-                if self.shown.flash.as_ref().is_some_and(|f| f.turn != turn) {
-                    self.shown.flash = None;
-                }
-                self.view = *view;
-                self.shown.absorb(&events, &self.view);
-                if let Some(n) = narrate(&events, &self.view, &self.feature_names()) {
-                    self.narration = Some(n);
-                }
-                if std::mem::take(&mut self.restarting) {
-                    self.shown.flash = None;
-                    let facing = (self.mode == Mode::Demo).then_some(&self.view.target[..]);
-                    self.map = MapSettings::for_dim(self.view.d, facing);
-                    self.open_handoff();
-                    return;
-                }
-                if round_changed {
-                    self.slate_index = 0;
-                    self.compose = None;
-                    self.turn_ms = 0;
-                }
-                self.check_turn_start();
-            }
+            Reply::Update { events, view } => self.take_view(&events, *view),
             Reply::Score {
                 direction,
                 removed_mass,
@@ -76,7 +55,92 @@ impl App {
                     self.flash(FlashKind::Error, message);
                 }
             }
+            Reply::Refused { refusal, view, .. } => {
+                self.view = *view;
+                self.refused(&refusal);
+            }
             Reply::Failed(message) => self.fail(message),
+        }
+    }
+
+    /// A new view of the session and the events that led to it.
+    fn take_view(&mut self, events: &[Event], view: SessionView) {
+        let round_changed = view.round != self.view.round;
+        let turn = view.turn();
+        if self.shown.flash.as_ref().is_some_and(|f| f.turn != turn) {
+            self.shown.flash = None;
+        }
+        self.view = view;
+        self.shown.absorb(events, &self.view);
+        if let Some(n) = narrate(events, &self.view, &self.feature_names()) {
+            self.narration = Some(n);
+        }
+        if std::mem::take(&mut self.restarting) {
+            self.shown.flash = None;
+            let facing = (self.mode == Mode::Demo).then_some(&self.view.target[..]);
+            self.map = MapSettings::for_dim(self.view.d, facing);
+            self.open_handoff();
+            return;
+        }
+        if round_changed {
+            self.slate_index = 0;
+            self.compose = None;
+            self.turn_ms = 0;
+        }
+        self.check_turn_start();
+    }
+
+    /// A joined terminal: the view the host sent.
+    pub fn host_view(&mut self, view: SessionView) {
+        self.take_view(&[], view);
+    }
+
+    /// A joined terminal: how many of its answers the host has yet to take or refuse
+    /// (`steps`) and of its previews yet to score; the keys queued behind them wait, the
+    /// others apply now. The terminal computes nothing the host is not computing.
+    pub fn host_settled(&mut self, steps: usize, previews: usize) {
+        self.stepping = VecDeque::from(vec![false; steps]);
+        self.busy = steps + previews;
+        if self.busy == 0 {
+            self.busy_ms = 0;
+        }
+        self.apply_typeahead();
+    }
+
+    /// A joined terminal: the host refused one of its actions (`code`, [`Refusal::code`]).
+    pub fn host_refused(&mut self, code: &str, reason: String) {
+        self.refusal_shown(
+            code == Refusal::Stale {
+                typed_for: 0,
+                now: 0,
+            }
+            .code(),
+            reason,
+        );
+    }
+
+    /// A refusal from the rulebook: a stale answer is counted as dropped; anything else is
+    /// said.
+    pub(super) fn refused(&mut self, refusal: &Refusal) {
+        self.refusal_shown(
+            matches!(refusal, Refusal::Stale { .. }),
+            refusal.to_string(),
+        );
+    }
+
+    fn refusal_shown(&mut self, stale: bool, reason: String) {
+        if stale {
+            self.dropped += 1;
+            let n = self.dropped;
+            self.flash(
+                FlashKind::Info,
+                format!(
+                    "{n} answer key{} typed while the last answer was being computed dropped",
+                    if n == 1 { "" } else { "s" }
+                ),
+            );
+        } else {
+            self.flash(FlashKind::Warning, reason);
         }
     }
 }

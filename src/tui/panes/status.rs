@@ -130,6 +130,14 @@ impl Widget for StatusLine<'_> {
                 t.busy,
             ));
         }
+        if app.dropped > 0 {
+            // Answer keys typed for a query already answered (see the app's docs).
+            let n = app.dropped;
+            right.push(Span::styled(
+                format!(" {n} answer key{} dropped ", if n == 1 { "" } else { "s" }),
+                t.busy,
+            ));
+        }
         if app.paused {
             right.push(Span::styled(" PAUSED ", t.paused));
         }

@@ -1,0 +1,405 @@
+//! The rulebook: who may do what, and when. Every front end (the console, the host and its
+//! joined terminals, the script player) sends an [`Intent`] for an [`Actor`] to
+//! [`Session::act`], which either applies it or refuses it with a typed [`Refusal`] and
+//! changes nothing. The rules live here once:
+//!
+//! * an answer (`answer`, `pick`, `compose`) names the round whose query was on screen when
+//!   it was given; one for another round is [`Refusal::Stale`] (a key typed while the last
+//!   answer was being computed belongs to that query, not to the next);
+//! * a seat acts only in its own round, only while a person plays it, and (from its own
+//!   terminal) only after reading its hand-off card for the turn ([`Intent::Ready`]);
+//! * "about equal" needs the seat's tie band; a slate pick needs an entry of the slate; a
+//!   composed query needs `d` finite numbers, not all zero;
+//! * scoring a composed query ([`Intent::Score`]) is a preview on the seat's own model: it
+//!   changes nothing and is never refused as out of turn;
+//! * only the experimenter plays a simulated seat's step or switches a seat's kind. The
+//!   experimenter's own keyboard (the console, where people pass one keyboard and the
+//!   console's card says whose turn it is) may give a person's step without a hand-off read.
+
+use nalgebra::DVector;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::core::query::Origin;
+
+use super::config::{SeatKind, SessionError};
+use super::event::{Event, Pending, Preference, Response};
+use super::protocol::Session;
+
+/// Who acts: the experimenter (the console's keyboard, the host itself) or a seat's own
+/// terminal (numbered from 0).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", tag = "actor", content = "seat")]
+pub enum Actor {
+    Experimenter,
+    Seat(usize),
+}
+
+/// What an actor asks of the session. This is the live protocol's `action` (its tag and
+/// fields are the protocol's since version 1; `round` and `after_reconnect` were added in
+/// version 2 and may be left out).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "action", rename_all = "snake_case")]
+pub enum Intent {
+    /// The hand-off card was read: the seat's step is shown from now (its response time
+    /// starts).
+    Ready,
+    /// `evr`: the answer to the learner's query.
+    Answer {
+        preference: Preference,
+        response_ms: Option<u64>,
+        #[serde(flatten)]
+        given: Given,
+    },
+    /// Teacher conditions: slate entry `index` (from 0), with the side preferred.
+    Pick {
+        index: usize,
+        preference: Preference,
+        response_ms: Option<u64>,
+        #[serde(flatten)]
+        given: Given,
+    },
+    /// Teacher conditions: a composed query (A − B), with the side preferred.
+    Compose {
+        direction: Vec<f64>,
+        preference: Preference,
+        response_ms: Option<u64>,
+        #[serde(flatten)]
+        given: Given,
+    },
+    /// The removed mass `V(a)` of a query being composed, on the seat's own model (a
+    /// preview: nothing changes).
+    Score { direction: Vec<f64> },
+    /// The experimenter's: a simulated seat takes its step.
+    Simulate,
+    /// The experimenter's: seat `seat` (from 0) is played by a person or simulated.
+    SetSeatKind { seat: usize, kind: SeatKind },
+}
+
+/// When an answer was given: the round whose query was on screen (`None`: whatever round
+/// is pending), and whether the seat's terminal had re-attached since the query was first
+/// shown (set by the host, which measures `response_ms` from the first showing then).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Given {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub round: Option<usize>,
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub after_reconnect: bool,
+}
+
+impl Given {
+    /// An answer to round `round`'s query.
+    pub fn round(round: usize) -> Self {
+        Given {
+            round: Some(round),
+            after_reconnect: false,
+        }
+    }
+}
+
+impl Intent {
+    /// The answer's response time and stamp, for the three answering intents.
+    pub fn timing_mut(&mut self) -> Option<(&mut Option<u64>, &mut Given)> {
+        match self {
+            Intent::Answer {
+                response_ms, given, ..
+            }
+            | Intent::Pick {
+                response_ms, given, ..
+            }
+            | Intent::Compose {
+                response_ms, given, ..
+            } => Some((response_ms, given)),
+            _ => None,
+        }
+    }
+
+    /// The intent's tag in the protocol (`"answer"`, `"score"`, …).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Intent::Ready => "ready",
+            Intent::Answer { .. } => "answer",
+            Intent::Pick { .. } => "pick",
+            Intent::Compose { .. } => "compose",
+            Intent::Score { .. } => "score",
+            Intent::Simulate => "simulate",
+            Intent::SetSeatKind { .. } => "set_seat_kind",
+        }
+    }
+
+    /// Whether this intent answers the pending step.
+    pub fn is_answer(&self) -> bool {
+        matches!(
+            self,
+            Intent::Answer { .. } | Intent::Pick { .. } | Intent::Compose { .. }
+        )
+    }
+}
+
+/// Why an intent was refused. The session is unchanged by every refusal but
+/// [`Refusal::Failed`]. [`Refusal::code`] is stable (the protocol's `refused` carries it).
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum Refusal {
+    #[error("an answer typed for round {typed_for}, whose answer was already given (round {now} is being played)")]
+    Stale { typed_for: usize, now: usize },
+    #[error("the session is over")]
+    Finished,
+    #[error("not {seat}'s turn: round {round} is {playing}'s")]
+    NotYourTurn {
+        seat: String,
+        round: usize,
+        playing: String,
+    },
+    #[error("{0} is being played by a simulated teacher")]
+    SeatSimulated(String),
+    #[error("the hand-off card is not yet confirmed")]
+    HandoffUnread,
+    #[error("the learner asks for an answer")]
+    NeedsAnswer,
+    #[error("this round asks for a teaching query")]
+    NeedsTeaching,
+    #[error("the slate has {len} entries, not {}", .index + 1)]
+    SlateIndex { len: usize, index: usize },
+    #[error("\"about equal\" needs a tie band: start the session with --tie (e.g. --tie 0.1)")]
+    NoTieBand,
+    #[error("a composed query needs at least one non-zero difference")]
+    EmptyQuery,
+    #[error("a composed query needs {expected} finite numbers (got {got})")]
+    BadQuery { expected: usize, got: usize },
+    #[error("only the experimenter can do that")]
+    ExperimenterOnly,
+    #[error("{0}'s step is a person's, not a simulated teacher's")]
+    PersonsStep(String),
+    #[error("no seat {0} (seats are numbered from 1)")]
+    NoSeat(usize),
+    #[error("this condition has no teacher's model to score a query on")]
+    NoModel,
+    /// The intent was valid but the step could not be computed.
+    #[error("{0}")]
+    Failed(SessionError),
+}
+
+impl Refusal {
+    /// The refusal's stable name, in snake_case.
+    pub fn code(&self) -> &'static str {
+        match self {
+            Refusal::Stale { .. } => "stale",
+            Refusal::Finished => "finished",
+            Refusal::NotYourTurn { .. } => "not_your_turn",
+            Refusal::SeatSimulated(_) => "seat_simulated",
+            Refusal::HandoffUnread => "handoff_unread",
+            Refusal::NeedsAnswer => "needs_answer",
+            Refusal::NeedsTeaching => "needs_teaching",
+            Refusal::SlateIndex { .. } => "slate_index",
+            Refusal::NoTieBand => "no_tie_band",
+            Refusal::EmptyQuery => "empty_query",
+            Refusal::BadQuery { .. } => "bad_query",
+            Refusal::ExperimenterOnly => "experimenter_only",
+            Refusal::PersonsStep(_) => "persons_step",
+            Refusal::NoSeat(_) => "no_seat",
+            Refusal::NoModel => "no_model",
+            Refusal::Failed(_) => "failed",
+        }
+    }
+
+    /// Every code, for the README's table and its test.
+    pub const CODES: [&'static str; 16] = [
+        "stale",
+        "finished",
+        "not_your_turn",
+        "seat_simulated",
+        "handoff_unread",
+        "needs_answer",
+        "needs_teaching",
+        "slate_index",
+        "no_tie_band",
+        "empty_query",
+        "bad_query",
+        "experimenter_only",
+        "persons_step",
+        "no_seat",
+        "no_model",
+        "failed",
+    ];
+}
+
+/// What an accepted intent did.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Acted {
+    /// The events that followed (none for a hand-off read or a seat switch).
+    Events(Vec<Event>),
+    /// A preview's value: `V(a)` of `direction` on `seat`'s model (`None`: not a direction
+    /// of the model's dimension).
+    Scored {
+        seat: usize,
+        direction: Vec<f64>,
+        removed_mass: Option<f64>,
+    },
+}
+
+impl Session {
+    /// Applies `intent` for `actor`, or refuses it and changes nothing (see the module
+    /// docs for the rules).
+    pub fn act(&mut self, actor: Actor, intent: Intent) -> Result<Acted, Refusal> {
+        if let Intent::Score { direction } = intent {
+            return self.score(actor, direction);
+        }
+        match (actor, intent) {
+            (Actor::Seat(_), Intent::Simulate | Intent::SetSeatKind { .. }) => {
+                Err(Refusal::ExperimenterOnly)
+            }
+            (Actor::Experimenter, Intent::SetSeatKind { seat, kind }) => {
+                self.set_seat_kind(seat, kind)
+                    .map_err(|_| Refusal::NoSeat(seat + 1))?;
+                Ok(Acted::Events(Vec::new()))
+            }
+            (Actor::Experimenter, Intent::Simulate) => {
+                let seat = self.current_seat().ok_or(Refusal::Finished)?;
+                if !self.awaits_simulated() {
+                    return Err(Refusal::PersonsStep(self.seats[seat].spec.name.clone()));
+                }
+                self.step(Response::Simulated, false)
+            }
+            (actor, intent) => self.person_step(actor, intent),
+        }
+    }
+
+    /// Whether seat `seat` has read its hand-off card for its current turn.
+    pub fn handoff_read(&self, seat: usize) -> bool {
+        self.ready.get(seat).copied().unwrap_or(false)
+    }
+
+    fn score(&self, actor: Actor, direction: Vec<f64>) -> Result<Acted, Refusal> {
+        let seat = match actor {
+            Actor::Seat(s) => s,
+            Actor::Experimenter => self.current_seat().ok_or(Refusal::Finished)?,
+        };
+        let model = self.seats.get(seat).ok_or(Refusal::NoSeat(seat + 1))?;
+        let model = model.model.as_ref().ok_or(Refusal::NoModel)?;
+        let removed_mass = (direction.len() == model.dim())
+            .then(|| crate::core::sphere::normalize(DVector::from_vec(direction.clone())).ok())
+            .flatten()
+            .map(|a| model.removed_mass(&a));
+        Ok(Acted::Scored {
+            seat,
+            direction,
+            removed_mass,
+        })
+    }
+
+    /// A person's hand-off read or answer.
+    fn person_step(&mut self, actor: Actor, mut intent: Intent) -> Result<Acted, Refusal> {
+        let given = intent.timing_mut().map(|(_, g)| *g).unwrap_or_default();
+        if let Some(typed_for) = given.round.filter(|&r| r != self.round) {
+            return Err(Refusal::Stale {
+                typed_for,
+                now: self.round,
+            });
+        }
+        let seat = self.current_seat().ok_or(Refusal::Finished)?;
+        let name = |s: usize| self.seats[s].spec.name.clone();
+        if let Actor::Seat(s) = actor {
+            if s >= self.seats.len() {
+                return Err(Refusal::NoSeat(s + 1));
+            }
+            if s != seat {
+                return Err(Refusal::NotYourTurn {
+                    seat: name(s),
+                    round: self.round,
+                    playing: name(seat),
+                });
+            }
+        }
+        let spec = &self.seats[seat].spec;
+        if spec.kind != SeatKind::Human {
+            return Err(Refusal::SeatSimulated(name(seat)));
+        }
+        if intent == Intent::Ready {
+            self.ready[seat] = true;
+            return Ok(Acted::Events(Vec::new()));
+        }
+        if matches!(actor, Actor::Seat(_)) && !self.ready[seat] {
+            return Err(Refusal::HandoffUnread);
+        }
+        let can_tie = spec.can_tie();
+        let response = match (intent, &self.pending) {
+            (
+                Intent::Answer {
+                    preference,
+                    response_ms,
+                    ..
+                },
+                Pending::Answer { .. },
+            ) => {
+                tie_allowed(preference, can_tie)?;
+                Response::Answer {
+                    preference,
+                    response_ms,
+                }
+            }
+            (
+                Intent::Pick {
+                    index,
+                    preference,
+                    response_ms,
+                    ..
+                },
+                Pending::Teach { slate, .. },
+            ) => {
+                let q = slate.get(index).ok_or(Refusal::SlateIndex {
+                    len: slate.len(),
+                    index,
+                })?;
+                tie_allowed(preference, can_tie)?;
+                Response::Teach {
+                    direction: q.direction.clone(),
+                    origin: q.origin,
+                    preference,
+                    response_ms,
+                }
+            }
+            (
+                Intent::Compose {
+                    direction,
+                    preference,
+                    response_ms,
+                    ..
+                },
+                Pending::Teach { .. },
+            ) => {
+                if direction.len() != self.config.d || !direction.iter().all(|v| v.is_finite()) {
+                    return Err(Refusal::BadQuery {
+                        expected: self.config.d,
+                        got: direction.len(),
+                    });
+                }
+                if direction.iter().all(|v| v.abs() < 1e-9) {
+                    return Err(Refusal::EmptyQuery);
+                }
+                tie_allowed(preference, can_tie)?;
+                Response::Teach {
+                    direction: DVector::from_vec(direction),
+                    origin: Origin::Composed,
+                    preference,
+                    response_ms,
+                }
+            }
+            (_, Pending::Answer { .. }) => return Err(Refusal::NeedsAnswer),
+            (_, _) => return Err(Refusal::NeedsTeaching),
+        };
+        self.step(response, given.after_reconnect)
+    }
+
+    fn step(&mut self, response: Response, after_reconnect: bool) -> Result<Acted, Refusal> {
+        self.submit_given(response, after_reconnect)
+            .map(Acted::Events)
+            .map_err(Refusal::Failed)
+    }
+}
+
+fn tie_allowed(preference: Preference, can_tie: bool) -> Result<(), Refusal> {
+    if preference == Preference::AboutEqual && !can_tie {
+        return Err(Refusal::NoTieBand);
+    }
+    Ok(())
+}
