@@ -547,3 +547,22 @@ fn an_answer_after_a_reconnect_is_timed_from_the_querys_first_showing_and_marked
     assert_eq!(text.matches("\"after_reconnect\":true").count(), 1);
     assert!(!text.contains("\"after_reconnect\":false"));
 }
+
+#[test]
+fn a_client_of_version_1_is_told_the_version_the_host_speaks() {
+    let tmp = tempfile::tempdir().unwrap();
+    let run = host(tmp.path(), "human:Ana,sim", Condition::Evr, 1);
+    let mut conn = Connection::connect(&run.socket).unwrap();
+    conn.send(&ToHost::Hello {
+        version: 1,
+        want: Want::List,
+    })
+    .unwrap();
+    match conn.recv(WAIT).unwrap() {
+        Received::Message(ToClient::Error { message }) => {
+            assert_eq!(message, "protocol version 1; this host speaks 2")
+        }
+        other => panic!("{other:?}"),
+    }
+    run.end();
+}
