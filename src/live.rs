@@ -23,5 +23,6 @@ pub mod frame;
 pub mod host;
 pub mod protocol;
 pub mod record;
+mod showing;
 pub mod socket;
 pub mod worker;

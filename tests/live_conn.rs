@@ -256,7 +256,7 @@ fn connections_that_never_say_hello_are_capped_and_dropped() {
     let mut waiting = Vec::new();
     for mut c in idle.drain(..) {
         match c.recv(Duration::from_millis(200)).unwrap() {
-            Received::Message(ToClient::Refused { reason }) => {
+            Received::Message(ToClient::Refused { reason, .. }) => {
                 assert!(reason.contains("not joined yet"), "{reason}");
                 refused += 1;
             }
@@ -314,7 +314,7 @@ fn watchers_see_a_classroom_session_and_a_study_refuses_them() {
     }
     let (_, third) = hello(&run.socket, Want::Watch);
     assert!(
-        matches!(&third, ToClient::Refused { reason } if reason.contains("2 watchers")),
+        matches!(&third, ToClient::Refused { reason, .. } if reason.contains("2 watchers")),
         "{third:?}"
     );
     // A watcher cannot act, and stays.
@@ -325,7 +325,7 @@ fn watchers_see_a_classroom_session_and_a_study_refuses_them() {
         .unwrap();
     let got = next(&mut watchers[0]);
     assert!(
-        matches!(&got, Some(ToClient::Refused { reason }) if reason.contains("watcher")),
+        matches!(&got, Some(ToClient::Refused { reason, .. }) if reason.contains("watcher")),
         "{got:?}"
     );
     // Watchers are no participants: the roster has the two seats, Ana's attached.
@@ -341,6 +341,7 @@ fn watchers_see_a_classroom_session_and_a_study_refuses_them() {
         Action::Answer {
             preference: Preference::A,
             response_ms: Some(500),
+            given: Default::default(),
         },
     ] {
         ana.send(&ToHost::Act { action }).unwrap();
@@ -360,7 +361,7 @@ fn watchers_see_a_classroom_session_and_a_study_refuses_them() {
     let run = Running::start(tmp.path(), false, Limits::default(), 64);
     let (_, first) = hello(&run.socket, Want::Watch);
     assert!(
-        matches!(&first, ToClient::Refused { reason } if reason.contains("--clients demo")),
+        matches!(&first, ToClient::Refused { reason, .. } if reason.contains("--clients demo")),
         "{first:?}"
     );
     run.end();

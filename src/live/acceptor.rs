@@ -174,13 +174,14 @@ impl Acceptor {
                             let _ = Link::open(next, stream, peer, ticket, to_host.clone());
                         }
                         Err(reason) => {
-                            Link::refuse(
-                                stream,
-                                &ToClient::Refused {
-                                    reason: reason.clone(),
-                                },
-                            );
-                            let why = if access.admits(&peer) {
+                            let permitted = access.admits(&peer);
+                            let code = if permitted {
+                                "too_many_waiting"
+                            } else {
+                                "not_permitted"
+                            };
+                            Link::refuse(stream, &ToClient::refused(code, reason.clone()));
+                            let why = if permitted {
                                 reason
                             } else {
                                 "credentials".into()

@@ -1,6 +1,7 @@
 //! The host: it owns the session (through the [`Worker`], which autosaves) and every
-//! connection to it. Clients send actions, never state; the host checks each against the
-//! seat's pending step, refuses anything out of turn, and sends every attached seat its
+//! connection to it. Clients send actions ([`Intent`]s), never state; each goes to the
+//! session's rulebook for the seat the connection holds ([`Actor::Seat`]), whose typed
+//! refusal goes back to that client alone, and the host sends every attached seat its
 //! own view ([`SeatScreen`], computed by `sim` for that seat) whenever it changes. In
 //! study mode nothing of another seat's queries, answers, statements or model error is
 //! ever sent to a seat's terminal.
@@ -15,26 +16,21 @@ use std::sync::mpsc::{channel, Receiver};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use nalgebra::DVector;
-
 use super::acceptor::{Acceptor, Gate, Limits};
 use super::access::{Access, Peer};
 use super::conn::{ClientId, Farewell, Incoming, Link, SendError};
 use super::protocol::{
-    Action, Attachment, EmdProgress, SeatScreen, SeatStatus, ToClient, ToHost, PROGRESS_EVERY,
-    VERSION,
+    Attachment, EmdProgress, SeatScreen, SeatStatus, ToClient, ToHost, PROGRESS_EVERY, VERSION,
 };
 use super::record::{now_ms, HostLog, Record};
+use super::showing::Showings;
 use super::socket::Listening;
 use super::worker::{Command, Reply, Worker};
 
 mod screens;
-use crate::core::query::Origin;
 use crate::core::reduction::EmdMeter;
 use crate::sim::scenario::Scenario;
-use crate::sim::session::{
-    Event, Pending, Response, Reveal, SeatKind, SessionView, Shown, Viewer, Visible,
-};
+use crate::sim::session::{Actor, Intent, Reveal, SeatKind, SessionView, Shown, Viewer, Visible};
 
 mod handshake;
 
@@ -98,8 +94,8 @@ pub struct Host {
     view: SessionView,
     shown: Shown,
     holders: Vec<Option<Holder>>,
-    /// Whether each seat has confirmed its hand-off card for its current turn.
-    ready: Vec<bool>,
+    /// When each seat's query was first shown (response times across a reconnect).
+    showings: Showings,
     clients: HashMap<ClientId, Client>,
     incoming: Receiver<Incoming>,
     /// Who sent each command in flight (`None` for the host's own), oldest first.
@@ -160,7 +156,7 @@ impl Host {
             view,
             shown,
             holders: vec![None; seats],
-            ready: vec![false; seats],
+            showings: Showings::new(seats),
             clients: HashMap::new(),
             incoming,
             sent_by: VecDeque::new(),
@@ -235,7 +231,9 @@ impl Host {
                 let name = &self.view.seats[s].name;
                 match self.holders[s] {
                     None => format!("waiting for {name} — not connected"),
-                    Some(_) if !self.ready[s] => format!("waiting for {name} — hand-off card"),
+                    Some(_) if !self.view.handoff_read(s) => {
+                        format!("waiting for {name} — hand-off card")
+                    }
                     Some(_) => format!("waiting for {name}"),
                 }
             });
@@ -320,7 +318,7 @@ impl Host {
             return;
         }
         if self.sim_wait.elapsed() >= Duration::from_millis(self.options.pace_ms) {
-            self.command(None, Command::Submit(Response::Simulated));
+            self.command(None, Command::Act(Actor::Experimenter, Intent::Simulate));
         }
     }
 
@@ -333,22 +331,36 @@ impl Host {
         let from = self.sent_by.pop_front().flatten();
         match reply {
             Reply::Update { events, view } => {
-                for e in &events {
-                    if let Event::TurnStarted { seat, .. } = e {
-                        if let Some(r) = self.ready.get_mut(*seat) {
-                            *r = false;
-                        }
-                    }
-                }
                 self.view = *view;
+                self.showings.note(&self.view);
                 self.shown.absorb(&events, &self.view);
                 self.sim_wait = Instant::now();
+                true
+            }
+            Reply::Refused {
+                refusal,
+                action,
+                view,
+            } => {
+                self.view = *view;
+                if let Some(id) = from {
+                    let (seat, uid) = match self.clients.get(&id) {
+                        Some(c) => (c.seat, c.peer.uid),
+                        None => return true,
+                    };
+                    self.record(Record::Refused {
+                        seat,
+                        uid,
+                        why: refusal.to_string(),
+                    });
+                    self.send_to(id, &ToClient::refusal(&refusal, Some(action)));
+                }
                 true
             }
             Reply::Error { message, view } => {
                 self.view = *view;
                 if let Some(id) = from {
-                    self.send_to(id, &ToClient::Refused { reason: message });
+                    self.send_to(id, &ToClient::refused("failed", message));
                 }
                 true
             }
@@ -498,106 +510,32 @@ impl Host {
                     uid,
                     why: reason.clone(),
                 });
-                self.send_to(id, &ToClient::Refused { reason });
+                self.send_to(id, &ToClient::refused("watcher", reason));
                 false
             }
             (ToHost::Act { .. }, None) => {
                 let why = "an action before a hello".to_string();
                 self.drop_client(id, &why.clone(), Some(ToClient::Error { message: why }))
             }
-            (ToHost::Act { action }, Some(s)) => match self.act(id, s, action) {
-                Ok(changed) => changed,
-                Err(reason) => {
-                    self.record(Record::Refused {
-                        seat: Some(s),
-                        uid,
-                        why: reason.clone(),
-                    });
-                    self.send_to(id, &ToClient::Refused { reason });
-                    false
-                }
-            },
+            (ToHost::Act { action }, Some(s)) => {
+                self.act(id, s, action);
+                false
+            }
             (ToHost::Shows { map }, _) => self.shows(id, map),
             (ToHost::Bye, _) => self.drop_client(id, "left", None),
         }
     }
 
-    /// A participant's action for seat `seat`, checked against its pending step.
-    fn act(&mut self, id: ClientId, seat: usize, action: Action) -> Result<bool, String> {
-        let name = self.view.seats[seat].name.clone();
-        if self.view.current_seat() != Some(seat) {
-            return Err(match self.view.current_seat() {
-                Some(s) => format!(
-                    "not {name}'s turn: round {} is {}'s",
-                    self.view.round, self.view.seats[s].name
-                ),
-                None => "the session is over".into(),
-            });
+    /// A participant's action for seat `seat`, for the session's rulebook. An answer that
+    /// names no round answers the round the host last showed; one given after a re-attach
+    /// is timed from the query's first showing.
+    fn act(&mut self, id: ClientId, seat: usize, mut intent: Intent) {
+        let round = self.view.round;
+        if let Some((_, given)) = intent.timing_mut() {
+            let round = *given.round.get_or_insert(round);
+            self.showings.stamp(seat, round, &mut intent);
         }
-        if self.view.seats[seat].kind != SeatKind::Human {
-            return Err(format!("{name} is being played by a simulated teacher"));
-        }
-        if self.worker.in_flight() > 0 {
-            return Err("the last step is still being computed; try again".into());
-        }
-        if let Action::Ready = action {
-            self.ready[seat] = true;
-            return Ok(true);
-        }
-        if !self.ready[seat] {
-            return Err("the hand-off card is not yet confirmed".into());
-        }
-        let response = match (action, &self.view.pending) {
-            (Action::Score { direction }, Pending::Teach { .. }) => {
-                self.command(Some(id), Command::Score { seat, direction });
-                return Ok(false);
-            }
-            (
-                Action::Answer {
-                    preference,
-                    response_ms,
-                },
-                Pending::Answer { .. },
-            ) => Response::Answer {
-                preference,
-                response_ms,
-            },
-            (
-                Action::Pick {
-                    index,
-                    preference,
-                    response_ms,
-                },
-                Pending::Teach { slate, .. },
-            ) => {
-                let q = slate.get(index).ok_or_else(|| {
-                    format!("the slate has {} entries, not {}", slate.len(), index + 1)
-                })?;
-                Response::Teach {
-                    direction: q.direction.clone(),
-                    origin: q.origin,
-                    preference,
-                    response_ms,
-                }
-            }
-            (
-                Action::Compose {
-                    direction,
-                    preference,
-                    response_ms,
-                },
-                Pending::Teach { .. },
-            ) => Response::Teach {
-                direction: DVector::from_vec(direction),
-                origin: Origin::Composed,
-                preference,
-                response_ms,
-            },
-            (_, Pending::Answer { .. }) => return Err("the learner asks for an answer".into()),
-            (_, _) => return Err("this round asks for a teaching query".into()),
-        };
-        self.command(Some(id), Command::Submit(response));
-        Ok(false)
+        self.command(Some(id), Command::Act(Actor::Seat(seat), intent));
     }
 
     /// Every client's writing end, for a last word when the process ends from outside.
@@ -613,7 +551,10 @@ impl Host {
     /// The experimenter fills seat `seat` with a simulated teacher, or takes it back.
     pub fn set_seat_kind(&mut self, seat: usize, kind: SeatKind) {
         if seat < self.view.seats.len() {
-            self.command(None, Command::SetSeatKind(seat, kind));
+            self.command(
+                None,
+                Command::Act(Actor::Experimenter, Intent::SetSeatKind { seat, kind }),
+            );
             self.record(Record::SeatKind {
                 seat,
                 simulated: kind == SeatKind::Simulated,

@@ -57,7 +57,7 @@ impl Host {
         };
         let seat = match resolve_seat(&roster, &wanted) {
             Ok(s) => s,
-            Err(reason) => return self.refuse_hello(id, reason),
+            Err(reason) => return self.refuse_hello(id, "no_seat", reason),
         };
         if let Some(holder) = self.holders[seat] {
             if !take_over {
@@ -72,7 +72,7 @@ impl Host {
                     ),
                     None => format!("seat {} is held", roster[seat].name),
                 };
-                return self.refuse_hello(id, reason);
+                return self.refuse_hello(id, "seat_held", reason);
             }
             let old = holder.client;
             self.holders[seat] = None;
@@ -107,6 +107,7 @@ impl Host {
             c.seat = Some(seat);
             c.link.attached();
         }
+        self.showings.attached(seat, &self.view);
         self.send_to(
             id,
             &ToClient::Welcome {
@@ -120,14 +121,14 @@ impl Host {
     }
 
     /// A hello refused: recorded, the client told and disconnected.
-    fn refuse_hello(&mut self, id: ClientId, reason: String) -> bool {
+    fn refuse_hello(&mut self, id: ClientId, code: &str, reason: String) -> bool {
         let uid = self.clients[&id].peer.uid;
         self.record(Record::Refused {
             seat: None,
             uid,
             why: reason.clone(),
         });
-        self.drop_client(id, "refused", Some(ToClient::Refused { reason }));
+        self.drop_client(id, "refused", Some(ToClient::refused(code, reason)));
         false
     }
 
@@ -141,6 +142,7 @@ impl Host {
         if !self.options.demo {
             return self.refuse_hello(
                 id,
+                "not_a_classroom",
                 "this session is a study (--clients study): only a classroom session (tomteach host --clients demo) can be watched"
                     .into(),
             );
@@ -149,6 +151,7 @@ impl Host {
         if self.watchers() >= max {
             return self.refuse_hello(
                 id,
+                "too_many_watchers",
                 format!(
                     "this session already has its {max} watchers (tomteach host --max-watchers)"
                 ),

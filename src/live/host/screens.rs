@@ -39,7 +39,7 @@ impl Host {
             visible,
             handoff: self.view.current_seat() == Some(seat)
                 && self.view.seats[seat].kind == SeatKind::Human
-                && !self.ready[seat],
+                && !self.view.handoff_read(seat),
             paused: self.paused,
         }
     }

@@ -252,6 +252,10 @@ pub struct SessionView {
     /// [`SessionView::map_for`]. Empty in a seat's screen while its map is off screen.
     #[serde(default)]
     pub map: BeliefMap,
+    /// Whether each seat has read its hand-off card for its current turn
+    /// ([`Session::handoff_read`]): the host's to know, never sent to a terminal.
+    #[serde(skip)]
+    pub handoff_read: Vec<bool>,
 }
 
 impl SessionView {
@@ -270,7 +274,15 @@ impl SessionView {
             metrics: session.metrics().to_vec(),
             target: session.target().iter().copied().collect(),
             map: BeliefMap::of(session),
+            handoff_read: (0..session.seats().len())
+                .map(|s| session.handoff_read(s))
+                .collect(),
         }
+    }
+
+    /// Whether seat `seat` has read its hand-off card for its current turn.
+    pub fn handoff_read(&self, seat: usize) -> bool {
+        self.handoff_read.get(seat).copied().unwrap_or(false)
     }
 
     /// The seat whose round it is (`None` once finished).
@@ -318,6 +330,7 @@ impl SessionView {
             metrics: _,
             target,
             map,
+            handoff_read,
         } = self;
         SessionView {
             condition: *condition,
@@ -332,6 +345,10 @@ impl SessionView {
             metrics: self.metrics_for(viewer),
             target: target.clone(),
             map: viewer.belief_map(map),
+            // Never sent (the host's to know); a seat's view holds only its own.
+            handoff_read: (handoff_read.iter().enumerate())
+                .map(|(s, &read)| read && viewer.may_see(s))
+                .collect(),
         }
     }
 
