@@ -19,6 +19,7 @@ pub mod access;
 pub mod conn;
 pub mod frame;
 pub mod host;
+pub mod patch;
 pub mod protocol;
 pub mod record;
 pub mod socket;

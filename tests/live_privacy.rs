@@ -132,18 +132,26 @@ impl Raw {
         }
     }
 
+    /// The screens and patches sent.
     fn screens(&self) -> impl Iterator<Item = &String> {
         self.lines
             .iter()
-            .filter(|l| l.starts_with(r#"{"type":"screen""#))
+            .filter(|l| l.starts_with(r#"{"type":"screen""#) || l.starts_with(r#"{"type":"patch""#))
     }
 
+    /// The last screen, rebuilt from the last whole one and the patches since.
     fn last_screen(&self) -> Option<tomteach::live::protocol::SeatScreen> {
-        let line = self.screens().last()?;
-        match serde_json::from_str(line).unwrap() {
-            ToClient::Screen { screen } => Some(*screen),
-            _ => None,
+        let mut screen: Option<Value> = None;
+        for line in self.screens() {
+            match serde_json::from_str(line).unwrap() {
+                ToClient::Screen { screen: s } => screen = Some(serde_json::to_value(s).unwrap()),
+                ToClient::Patch { patch } => {
+                    tomteach::live::patch::apply(screen.as_mut().unwrap(), &patch).unwrap()
+                }
+                _ => {}
+            }
         }
+        Some(serde_json::from_value(screen?).unwrap())
     }
 
     /// Plays this seat's step if its last screen asks for one; whether it did.
@@ -173,11 +181,11 @@ impl Raw {
 }
 
 /// Plays a session to its end with `seats`' terminals, each showing its belief map
-/// (`map`) throughout.
-fn play_out(run: &Running, names: &[&str], map: bool) -> Vec<Raw> {
+/// (`map`) throughout, and taking patches after the first screen if `patches`.
+fn play_out(run: &Running, names: &[&str], map: bool, patches: bool) -> Vec<Raw> {
     let mut seats: Vec<Raw> = names.iter().map(|n| Raw::join(&run.socket, n)).collect();
     for s in &mut seats {
-        s.send(json!({"type": "shows", "map": map}));
+        s.send(json!({"type": "shows", "map": map, "patches": patches}));
     }
     let start = Instant::now();
     let done = |s: &Raw| s.last_screen().is_some_and(|s| s.view.finished());
@@ -334,7 +342,7 @@ fn args(dims: usize, rounds: usize) -> SessionArgs {
 fn a_study_seat_is_sent_nothing_of_another_seat_or_the_learner() {
     let tmp = tempfile::tempdir().unwrap();
     let run = host(tmp.path(), args(3, 6), Reveal::default());
-    let seats = play_out(&run, &["Ana", "Ben"], true);
+    let seats = play_out(&run, &["Ana", "Ben"], true, false);
     let views = run.end();
     for s in &seats {
         // The map was on screen, and so sent: its own model is there to be found.
@@ -352,7 +360,7 @@ fn what_study_mode_reveals_is_the_hosts_setting() {
         learner_state: true,
     };
     let run = host(tmp.path(), args(3, 4), reveal);
-    let seats = play_out(&run, &["Ana", "Ben"], false);
+    let seats = play_out(&run, &["Ana", "Ben"], false, true);
     let views = run.end();
     let last = views.last().unwrap();
     for s in &seats {
@@ -368,42 +376,81 @@ fn what_study_mode_reveals_is_the_hosts_setting() {
     }
 }
 
-/// Bytes per screen (a state change) for each participant at d = 20, with the belief map
-/// off screen (the Turn tab, what 80×24 shows first) and on screen. Off screen, no map is
-/// sent, and a screen is at most 16 KB unless it carries the seat's own teaching slate
-/// (every candidate's 20 differences).
+/// Bytes per state change for each participant at d = 20: whole screens, and patches
+/// (what changed since the last screen), each with the belief map off screen (the Turn
+/// tab, what 80×24 shows first) and on screen. Taking patches with the map off screen,
+/// no message is over 16 KB but the one that brings the seat its own teaching slate
+/// (every candidate's 20 differences), and no map is sent.
 #[test]
 fn bytes_per_state_change_per_participant() {
-    for map in [false, true] {
+    for (map, patches) in [(false, false), (true, false), (false, true), (true, true)] {
         let tmp = tempfile::tempdir().unwrap();
         let run = host(tmp.path(), args(20, 6), Reveal::default());
-        let seats = play_out(&run, &["Ana", "Ben"], map);
+        let seats = play_out(&run, &["Ana", "Ben"], map, patches);
         run.end();
         for s in &seats {
             let sizes: Vec<usize> = s.screens().map(|l| l.len() + 1).collect();
             let max = sizes.iter().max().copied().unwrap_or(0);
             let total: usize = sizes.iter().sum();
             println!(
-                "d=20 map {}: seat {} sent {} screens, {} bytes, mean {} B, max {} B",
+                "d=20, 6 rounds, map {}, {}: seat {} was sent {} screens, {} bytes, mean {} B, max {} B",
                 if map { "shown" } else { "hidden" },
+                if patches { "patches" } else { "whole screens" },
                 s.seat,
                 sizes.len(),
                 total,
                 total / sizes.len().max(1),
                 max
             );
-            if map {
+            assert!(s.last_screen().unwrap().view.finished());
+            if map || !patches {
                 continue;
             }
+            let mut slates = 0;
             for line in s.screens() {
-                let v: Value = serde_json::from_str(line).unwrap();
-                let screen = &v["screen"]["view"];
-                assert_eq!(screen["map"]["learner"], Value::Null);
-                assert!(screen["map"]["models"].as_array().unwrap().is_empty());
-                if screen["pending"]["step"] != "teach" {
-                    assert!(line.len() < 16 * 1024, "a screen of {} bytes", line.len());
+                assert!(
+                    !line.contains("\"models\":[{"),
+                    "a map was sent: {line:.200}"
+                );
+                if line.len() >= 16 * 1024 {
+                    assert!(
+                        line.contains("\"slate\""),
+                        "{} bytes: {line:.300}",
+                        line.len()
+                    );
+                    slates += 1;
                 }
             }
+            // Its own turns bring a slate each: 6 rounds, two people and a simulated seat.
+            assert!(slates <= 2, "{slates} messages over 16 KB");
         }
     }
+}
+
+#[test]
+fn show_is_checked_and_named() {
+    use assert_cmd::Command;
+    use predicates::str::contains;
+    let tomteach = || Command::cargo_bin("tomteach").unwrap();
+    tomteach()
+        .args(["host", "--show", "alignment,beliefs"])
+        .assert()
+        .code(2)
+        .stderr(contains("--show"))
+        .stderr(contains(
+            "unknown item \"beliefs\" (items: alignment, learner-state)",
+        ));
+    tomteach()
+        .args(["host", "--clients", "demo", "--show", "alignment"])
+        .assert()
+        .code(2)
+        .stderr(contains("--show: only with --clients study"));
+    assert_eq!(
+        Reveal::parse("learner-state"),
+        Ok(Reveal {
+            alignment: false,
+            learner_state: true
+        })
+    );
+    assert_eq!(Reveal::parse(""), Ok(Reveal::default()));
 }

@@ -58,8 +58,10 @@ struct Client {
     seat: Option<usize>,
     /// The last screen sent, so only changes are sent.
     last: Option<SeatScreen>,
-    /// Whether its belief map is on screen ([`ToHost::Shows`]): only then is it sent.
+    /// Whether its belief map is on screen, and whether it takes patches
+    /// ([`ToHost::Shows`]).
     map: bool,
+    patches: bool,
 }
 
 /// Who holds a seat.
@@ -419,6 +421,7 @@ impl Host {
                         seat: None,
                         last: None,
                         map: false,
+                        patches: false,
                     },
                 );
                 false
@@ -528,7 +531,7 @@ impl Host {
                     false
                 }
             },
-            (ToHost::Shows { map }, _) => self.shows(id, map),
+            (ToHost::Shows { map, patches }, _) => self.shows(id, map, patches),
             (ToHost::Bye, _) => self.drop_client(id, "left", None),
         }
     }

@@ -72,10 +72,16 @@ pub enum ToHost {
     Hello { version: u32, want: Want },
     /// An action for the seat this client holds.
     Act { action: Action },
-    /// Whether the client's belief map is on its screen (a tab or pane), sent when that
-    /// changes: the host sends a seat's map (most of a screen's bytes) only while it is,
-    /// and none until told. Optional: a client that never says gets screens without it.
-    Shows { map: bool },
+    /// How the client takes its screens, sent after the welcome and whenever it changes:
+    /// whether its belief map is on screen (a tab or pane) — the host sends a seat's map
+    /// (most of a screen's bytes) only while it is, and none until told — and whether it
+    /// takes each screen after the first as a [`ToClient::Patch`]. Optional: a client that
+    /// never says gets whole screens without the map.
+    Shows {
+        map: bool,
+        #[serde(default)]
+        patches: bool,
+    },
     /// The client is leaving; its seat is freed.
     Bye,
 }
@@ -138,6 +144,9 @@ pub enum ToClient {
     },
     /// The seat's view, sent on attaching and after every change.
     Screen { screen: Box<SeatScreen> },
+    /// The seat's view as what changed since the last one sent (to a client that takes
+    /// patches, [`ToHost::Shows`]): see [`super::patch`].
+    Patch { patch: serde_json::Value },
     /// The removed mass of a composed query (the answer to [`Action::Score`]).
     Score {
         direction: Vec<f64>,

@@ -21,6 +21,7 @@ use super::theme::Theme;
 use crate::core::query::Origin;
 use crate::live::conn::{Connection, Received};
 use crate::live::frame::FrameError;
+use crate::live::patch::apply;
 use crate::live::protocol::{Action, SeatScreen, SeatStatus, ToClient, ToHost, Want, VERSION};
 use crate::live::worker::{Command, Reply};
 use crate::sim::session::{Flash, FlashKind, Response, SeatKind, SessionConfig, Shown};
@@ -35,8 +36,11 @@ pub struct Joined {
     pub ended: Option<String>,
     /// Actions sent whose answer (a screen, a score, a refusal) has not yet come.
     awaiting: usize,
-    /// What the host was last told of this terminal's belief map ([`ToHost::Shows`]).
-    map_told: bool,
+    /// What the host was last told of this terminal's belief map ([`ToHost::Shows`]);
+    /// `None` before the first word.
+    map_told: Option<bool>,
+    /// The last screen, as sent, for the next patch to apply to ([`ToClient::Patch`]).
+    last: serde_json::Value,
 }
 
 /// Why joining failed.
@@ -140,7 +144,8 @@ impl Joined {
             app,
             ended: None,
             awaiting: 0,
-            map_told: false,
+            map_told: None,
+            last: serde_json::to_value(&screen).unwrap_or_default(),
         };
         joined.show(*screen);
         joined.tell_shows()?;
@@ -193,12 +198,27 @@ impl Joined {
             wait = Duration::from_millis(1);
             if matches!(
                 message,
-                ToClient::Screen { .. } | ToClient::Score { .. } | ToClient::Refused { .. }
+                ToClient::Screen { .. }
+                    | ToClient::Patch { .. }
+                    | ToClient::Score { .. }
+                    | ToClient::Refused { .. }
             ) {
                 self.awaiting = self.awaiting.saturating_sub(1);
             }
             match message {
-                ToClient::Screen { screen } => self.show(*screen),
+                ToClient::Screen { screen } => {
+                    self.last = serde_json::to_value(&screen).unwrap_or_default();
+                    self.show(*screen)
+                }
+                ToClient::Patch { patch } => {
+                    let unreadable = |e: String| {
+                        JoinError::Io(format!("the host sent a screen that does not fit: {e}"))
+                    };
+                    apply(&mut self.last, &patch).map_err(unreadable)?;
+                    let screen: SeatScreen = serde_json::from_value(self.last.clone())
+                        .map_err(|e| unreadable(e.to_string()))?;
+                    self.show(screen)
+                }
                 ToClient::Score {
                     direction,
                     removed_mass,
@@ -262,12 +282,12 @@ impl Joined {
     /// that it is sent only while shown ([`ToHost::Shows`]).
     fn tell_shows(&mut self) -> Result<(), JoinError> {
         let map = self.shows_map();
-        if map == self.map_told {
+        if Some(map) == self.map_told {
             return Ok(());
         }
-        self.map_told = map;
+        self.map_told = Some(map);
         self.conn
-            .send(&ToHost::Shows { map })
+            .send(&ToHost::Shows { map, patches: true })
             .map_err(|e| JoinError::Io(format!("the host is gone: {e}")))
     }
 

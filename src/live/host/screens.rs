@@ -3,6 +3,7 @@
 //! the belief map (most of a screen's bytes) only while it is on that terminal's screen.
 
 use super::{ClientId, Host, SeatKind, SeatScreen, ToClient, Viewer};
+use crate::live::patch::diff;
 use crate::sim::session::Reveal;
 
 impl Host {
@@ -44,16 +45,15 @@ impl Host {
         }
     }
 
-    /// A terminal says whether its belief map is on screen; it is sent its screen again
-    /// if that changes what it is sent. Returns whether anything changed.
-    pub(super) fn shows(&mut self, id: ClientId, map: bool) -> bool {
-        match self.clients.get_mut(&id) {
-            Some(c) if c.map != map => {
-                c.map = map;
-                true
-            }
-            _ => false,
-        }
+    /// A terminal says whether its belief map is on screen and whether it takes patches;
+    /// it is sent its screen again if that changes what it is sent. Returns whether
+    /// anything changed.
+    pub(super) fn shows(&mut self, id: ClientId, map: bool, patches: bool) -> bool {
+        let Some(c) = self.clients.get_mut(&id) else {
+            return false;
+        };
+        c.patches = patches;
+        std::mem::replace(&mut c.map, map) != map
     }
 
     /// Sends every attached seat its screen, if it changed.
@@ -71,13 +71,24 @@ impl Host {
             if c.last.as_ref() == Some(&screen) {
                 continue;
             }
+            // Only what changed since the last screen, to a client that takes patches.
+            let patch = (c.last.as_ref())
+                .filter(|_| c.patches)
+                .and_then(|last| {
+                    Some(diff(
+                        &serde_json::to_value(last).ok()?,
+                        &serde_json::to_value(&screen).ok()?,
+                    ))
+                })
+                .flatten();
             c.last = Some(screen.clone());
-            self.send_to(
-                id,
-                &ToClient::Screen {
+            let message = match patch {
+                Some(patch) => ToClient::Patch { patch },
+                None => ToClient::Screen {
                     screen: Box::new(screen),
                 },
-            );
+            };
+            self.send_to(id, &message);
         }
     }
 }
