@@ -204,6 +204,14 @@ fn a_participants_screens_speak_the_participants_language() {
     screens.push(wait_for(&mut ana, |s| s.contains("The session is over")));
     for (i, s) in screens.iter().enumerate() {
         assert_plain(s, &format!("screen {i}"));
+        // By default (no --show) neither the learner's alignment nor how it took an answer.
+        for hidden in [
+            "How close the learner",
+            "learner's belief",
+            "learner is split",
+        ] {
+            assert!(!s.contains(hidden), "screen {i}: {hidden:?} on\n{s}");
+        }
     }
     let inbox = &screens[8];
     assert!(
