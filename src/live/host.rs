@@ -28,14 +28,14 @@ use super::protocol::{
 use super::record::{clock, now_ms, HostLog, Record};
 use super::socket::Listening;
 use super::worker::{Command, Reply, Worker};
-
-mod screens;
 use crate::core::query::Origin;
 use crate::core::reduction::EmdMeter;
 use crate::sim::scenario::Scenario;
 use crate::sim::session::{
     Event, Pending, Response, Reveal, SeatKind, SessionView, Shown, Viewer, Visible,
 };
+
+mod screens;
 
 /// How a host runs.
 #[derive(Debug, Clone)]
