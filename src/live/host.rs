@@ -26,13 +26,12 @@ use super::record::{now_ms, HostLog, Record};
 use super::showing::Showings;
 use super::socket::Listening;
 use super::worker::{Command, Reply, Worker};
-
-mod screens;
 use crate::core::reduction::EmdMeter;
 use crate::sim::scenario::Scenario;
 use crate::sim::session::{Actor, Intent, Reveal, SeatKind, SessionView, Shown, Viewer, Visible};
 
 mod handshake;
+mod screens;
 
 /// How a host runs.
 #[derive(Debug, Clone)]
@@ -63,8 +62,10 @@ struct Client {
     watching: bool,
     /// When it connected, was last heard from and last pinged.
     alive: handshake::Alive,
-    /// Whether its belief map is on screen ([`ToHost::Shows`]): only then is it sent.
+    /// Whether its belief map is on screen, and whether it takes patches
+    /// ([`ToHost::Shows`]).
     map: bool,
+    patches: bool,
 }
 
 /// Who holds a seat.
@@ -402,6 +403,7 @@ impl Host {
                         watching: false,
                         alive: handshake::Alive::new(),
                         map: false,
+                        patches: false,
                     },
                 );
                 false
@@ -521,7 +523,7 @@ impl Host {
                 self.act(id, s, action);
                 false
             }
-            (ToHost::Shows { map }, _) => self.shows(id, map),
+            (ToHost::Shows { map, patches }, _) => self.shows(id, map, patches),
             (ToHost::Bye, _) => self.drop_client(id, "left", None),
         }
     }
