@@ -99,8 +99,8 @@ pub struct InspectArgs {
 pub struct ExportArgs {
     /// The save file.
     pub save: PathBuf,
-    /// The CSV file to write.
-    #[arg(long, value_name = "OUT")]
+    /// The CSV file to write, or `-` for standard output.
+    #[arg(long, value_name = "OUT|-")]
     pub csv: PathBuf,
 }
 
@@ -120,9 +120,9 @@ pub fn run_inspect(args: &InspectArgs) -> Result<Exit, Failure> {
     if args.json {
         let json =
             serde_json::to_string_pretty(&summary).map_err(|e| Failure::input(e.to_string()))?;
-        println!("{json}");
+        crate::outln!("{json}");
     } else {
-        print!("{}", study::summary_text(&summary));
+        crate::out!("{}", study::summary_text(&summary));
     }
     Ok(Exit::Success)
 }
@@ -130,7 +130,12 @@ pub fn run_inspect(args: &InspectArgs) -> Result<Exit, Failure> {
 /// `tomteach export`.
 pub fn run_export(args: &ExportArgs) -> Result<Exit, Failure> {
     let (file, _) = save::load(&args.save).map_err(|e| Failure::input(e.to_string()))?;
-    let csv = study::events_csv(&file).map_err(|e| Failure::input(e.to_string()))?;
+    let csv = study::events_csv(&args.save, &file).map_err(|e| Failure::input(e.to_string()))?;
+    if args.csv.as_os_str() == "-" {
+        crate::stdio::write_out(&csv)
+            .map_err(|e| Failure::input(format!("--csv -: standard output: {e}")))?;
+        return Ok(Exit::Success);
+    }
     crate::atomic::write_atomic(&args.csv, &csv)
         .map_err(|e| Failure::input(format!("--csv {}: {e}", args.csv.display())))?;
     Ok(Exit::Success)
@@ -178,7 +183,7 @@ pub fn open_session(
     };
     let ignored = args.ignored_by_resume();
     if !ignored.is_empty() {
-        eprintln!(
+        crate::errln!(
             "tomteach: warning: --resume continues with the save's own settings; ignoring {}",
             ignored.join(", ")
         );
@@ -209,7 +214,7 @@ pub fn open_session(
                 paths::release(&new);
                 return Err(Failure::input(format!("--save-dir: {e}")));
             }
-            eprintln!(
+            crate::errln!(
                 "tomteach: {} is outside the save directory: the session continues in {} and the file read is left as it is",
                 path.display(),
                 new.display()
@@ -319,35 +324,55 @@ pub fn run_play(args: &PlayArgs) -> Result<Exit, Failure> {
     })
 }
 
-/// What the console prints on exit (after the terminal is restored): where the session
-/// was saved and the exact command that resumes it.
-pub fn resume_note(save: &Path, save_dir: Option<&Path>) -> String {
-    fn quoted(p: &Path) -> String {
-        let s = p.display().to_string();
-        if !s.is_empty()
-            && s.chars()
-                .all(|c| c.is_ascii_alphanumeric() || "/._-+=:,@%".contains(c))
-        {
-            s
-        } else {
-            format!("'{}'", s.replace('\'', "'\\''"))
-        }
+/// A word as a shell reads it back: as it is when it needs no quoting, else in single
+/// quotes.
+pub fn shell_word(s: &str) -> String {
+    if !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "/._-+=:,@%".contains(c))
+    {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
     }
-    let mut command = format!("tomteach --resume {}", quoted(save));
+}
+
+/// A path as a shell word, made absolute, so that the command works from any directory.
+pub(crate) fn path_word(p: &Path) -> String {
+    let p = std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+    shell_word(&p.display().to_string())
+}
+
+/// The command that resumes the console's session saved at `save`.
+pub fn console_resume_command(save: &Path, save_dir: Option<&Path>) -> String {
+    let mut command = format!("tomteach --resume {}", path_word(save));
     if let Some(dir) = save_dir {
-        command.push_str(&format!(" --save-dir {}", quoted(dir)));
+        command.push_str(&format!(" --save-dir {}", path_word(dir)));
     }
+    command
+}
+
+/// What the console prints on exit (after the terminal is restored): where the session
+/// was saved, its seed, and the exact command that resumes it.
+pub fn resume_note(save: &Path, save_dir: Option<&Path>, seed: u64) -> String {
     format!(
-        "tomteach: session saved to {}\nresume it with: {command}\n",
-        save.display()
+        "tomteach: session saved to {} (seed {seed})\nresume it with: {}\n",
+        save.display(),
+        console_resume_command(save, save_dir)
     )
 }
 
 /// Opens the console with the session flags.
 pub fn run_console(args: &SessionArgs) -> Result<Exit, Failure> {
-    let (setup, resumed, save) = open_session(args, true)?;
+    let (setup, resumed, save) = open_session(&args.with_fresh_seed(), true)?;
+    let seed = resumed
+        .as_ref()
+        .map_or(setup.config.seed, |s| s.config().seed);
     let started = std::time::SystemTime::now();
-    let result = crate::tui::run(setup, resumed, save.as_deref());
+    let dir = args.save_dir.clone();
+    let resume_with: crate::tui::terminal::ResumeWith =
+        Box::new(move |path| console_resume_command(path, dir.as_deref()));
+    let result = crate::tui::run(setup, resumed, save.as_deref(), Some(resume_with));
     if result.is_err() {
         // A console that never started leaves no empty save behind.
         save.as_deref().map(paths::release);
@@ -368,7 +393,7 @@ pub fn run_console(args: &SessionArgs) -> Result<Exit, Failure> {
         if path.exists() {
             // The terminal may be gone (a hang-up): a failed write is not an error.
             use std::io::Write;
-            let note = resume_note(path, args.save_dir.as_deref());
+            let note = resume_note(path, args.save_dir.as_deref(), seed);
             let _ = std::io::stdout().write_all(note.as_bytes());
         }
     }

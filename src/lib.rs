@@ -5,6 +5,7 @@
 //! Layers, each importing only those below it:
 //!
 //! - [`atomic`]: atomic, durable file writes, used by every layer that writes files.
+//! - [`stdio`]: printing that a closed pipe ends quietly instead of panicking.
 //! - [`core`]: the numerical model — points on the sphere, particle beliefs, queries,
 //!   understanding statements, exact EMD, seeded randomness. No I/O, no UI.
 //! - [`sim`]: conditions, teachers and the step-able multi-teacher session used by the
@@ -25,4 +26,5 @@ pub mod live;
 pub mod persist;
 pub mod script;
 pub mod sim;
+pub mod stdio;
 pub mod tui;

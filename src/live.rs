@@ -8,7 +8,8 @@
 //! socket in the runtime directory with its modes, and tells a stale socket from a live one;
 //! `conn` is one connection (a reader thread, a writer thread behind a bounded queue) and a
 //! client's end of it; `host` owns the session and its connections, checks every action
-//! against the seat's pending step and sends each seat its own view; `record` is the host's
+//! against the seat's pending step and sends each seat its own view; `overview` words what
+//! the experimenter's overview says the session waits for; `record` is the host's
 //! timestamped record of attaches, detaches and refusals; `worker` is the thread that owns
 //! a live session and autosaves it (the console's too).
 //!
@@ -19,6 +20,7 @@ pub mod access;
 pub mod conn;
 pub mod frame;
 pub mod host;
+pub mod overview;
 pub mod protocol;
 pub mod record;
 pub mod socket;

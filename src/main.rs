@@ -30,7 +30,7 @@ fn main() -> ExitCode {
     match result {
         Ok(exit) => ExitCode::from(exit as u8),
         Err(failure) => {
-            eprintln!("tomteach: error: {}", failure.message);
+            tomteach::errln!("tomteach: error: {}", failure.message);
             ExitCode::from(failure.code)
         }
     }

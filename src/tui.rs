@@ -143,8 +143,12 @@ pub fn run(
     setup: ConsoleSetup,
     resumed: Option<Session>,
     save: Option<&Path>,
+    resume_with: Option<terminal::ResumeWith>,
 ) -> Result<Ending, ConsoleError> {
     let watchdog = Watchdog::start().map_err(ConsoleError::Io)?;
+    if let Some(resume) = resume_with {
+        watchdog.resume_with(resume);
+    }
     let mut input = terminal::TtyInput::open().map_err(ConsoleError::Io)?;
     let mut guard = terminal::TerminalGuard::enter().map_err(ConsoleError::Io)?;
     let (mut app, mut worker) = launch(setup, resumed, save).map_err(ConsoleError::Input)?;
@@ -168,7 +172,9 @@ pub fn run(
     drop(guard);
     if autosave {
         if worker.in_flight() > 0 {
-            eprintln!("tomteach: {}", finishing(&app));
+            // Not through `stdio`: a closed stderr must not end the process before the save.
+            use std::io::Write;
+            let _ = writeln!(std::io::stderr(), "tomteach: {}", finishing(&app));
         }
         app.request_save(None);
         settle(&mut app, &mut worker);

@@ -604,13 +604,16 @@ fn a_session_from_the_setup_screen_starts_like_a_fresh_launch() {
 #[test]
 fn the_exit_note_names_the_save_and_the_resume_command() {
     use std::path::Path;
-    let note = tomteach::cli::resume_note(Path::new("/s/session-1.json"), None);
+    let note = tomteach::cli::resume_note(Path::new("/s/session-1.json"), None, 7);
     assert_eq!(
         note,
-        "tomteach: session saved to /s/session-1.json\nresume it with: tomteach --resume /s/session-1.json\n"
+        "tomteach: session saved to /s/session-1.json (seed 7)\nresume it with: tomteach --resume /s/session-1.json\n"
     );
-    let note =
-        tomteach::cli::resume_note(Path::new("/my saves/s.json"), Some(Path::new("/my saves")));
+    let note = tomteach::cli::resume_note(
+        Path::new("/my saves/s.json"),
+        Some(Path::new("/my saves")),
+        0,
+    );
     assert!(
         note.ends_with("tomteach --resume '/my saves/s.json' --save-dir '/my saves'\n"),
         "{note}"

@@ -96,7 +96,7 @@ fn the_console_plays_resizes_and_quits_cleanly_in_tmux() {
     let status_dir = tempfile::tempdir().expect("a temporary directory");
     let status_file = status_dir.path().join("status");
     let cmd = format!(
-        "{} --seats human:Ana,sim,sim,sim --condition tom2 --particles 300 --rounds 8 --emd-points 50 --save-dir {}; echo $? > {}",
+        "{} --seats human:Ana,sim,sim,sim --condition tom2 --particles 300 --rounds 8 --emd-points 50 --seed 0 --save-dir {}; echo $? > {}",
         env!("CARGO_BIN_EXE_tomteach"),
         status_dir.path().join("saves").display(),
         status_file.display()
@@ -170,7 +170,7 @@ fn a_hang_up_autosaves_and_the_session_resumes() {
     let saves = dir.path().join("saves");
     let status_file = dir.path().join("status");
     let cmd = format!(
-        "{} --seats human:Ana,sim,sim,sim --condition tom2 --particles 300 --rounds 8 --emd-points 50 --save-dir {}; echo $? > {}",
+        "{} --seats human:Ana,sim,sim,sim --condition tom2 --particles 300 --rounds 8 --emd-points 50 --seed 0 --save-dir {}; echo $? > {}",
         env!("CARGO_BIN_EXE_tomteach"),
         saves.display(),
         status_file.display()
@@ -376,7 +376,7 @@ fn killing_the_tmux_session_mid_turn_ends_the_console_and_keeps_the_turn() {
         saves,
         status_file,
     } = t.launch(
-        "--seats human:Ana,sim,sim,sim --condition tom2 --particles 300 --rounds 8 --emd-points 50",
+        "--seats human:Ana,sim,sim,sim --condition tom2 --particles 300 --rounds 8 --emd-points 50 --seed 0",
     );
     t.start_anas_turn();
     t.run(&["send-keys", "-t", "t", "a"]);
@@ -421,7 +421,7 @@ fn sigterm_while_a_seat_computes_ends_the_console_within_two_seconds() {
         saves,
         status_file,
     } = t.launch(
-        "--scenario abstract --dims 20 --particles 5000 --seats sim,sim,sim,sim --rounds 40",
+        "--scenario abstract --dims 20 --particles 5000 --seats sim,sim,sim,sim --rounds 40 --seed 0",
     );
     t.wait_for("round 2", |s| s.contains("round 2/40"));
     let console = console_pid(&t);
@@ -475,7 +475,7 @@ fn a_burst_of_keys_in_one_write_counts_every_key() {
         status_file,
         ..
     } = t.launch(
-        "--seats human:Ana,sim,sim,sim --condition tom2 --particles 300 --rounds 8 --emd-points 50",
+        "--seats human:Ana,sim,sim,sim --condition tom2 --particles 300 --rounds 8 --emd-points 50 --seed 0",
     );
     t.start_anas_turn();
     // Compose; twenty Left in one write take the first feature to −1.0 whatever it was.

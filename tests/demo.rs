@@ -108,7 +108,14 @@ fn the_demo_plays_on_its_own_and_narrates() {
     let s = screen(&app, 120, 40);
     assert!(s.contains("What just happened: round 3"), "{s}");
     insta::assert_snapshot!("demo_120x40", s);
-    insta::assert_snapshot!("demo_80x24", screen(&app, 80, 24));
+    let small = screen(&app, 80, 24);
+    insta::assert_snapshot!("demo_80x24", small);
+    // Issue 21, item 18: the demo's own keys are on its key bar.
+    let bar = small.lines().nth(23).unwrap();
+    assert!(
+        bar.contains("C condition") && bar.contains("R reseed") && bar.contains("q quit"),
+        "{bar}"
+    );
 
     // C: the next condition, restarted from round 1 on the same seed; R: a new seed.
     assert_eq!(app.config.condition, Condition::Tom2);
@@ -138,9 +145,10 @@ fn the_big_layout_keeps_the_map_and_the_charts() {
             "{s}"
         );
         assert!(!s.contains("Seats") && !s.contains("Inbox"), "{s}");
+        // Issue 21, item 18: the key names the `·` and `+` marks the map draws.
         assert!(
-            !s.contains("query r") && s.contains("x* target"),
-            "fewer labels: {s}"
+            s.contains("· query r") && s.contains("+ statement r") && s.contains("x* target"),
+            "every mark in the key: {s}"
         );
         insta::assert_snapshot!(format!("demo_big_{wd}x{ht}"), s);
     }
@@ -223,6 +231,61 @@ fn compare_runs_two_conditions_on_the_same_seed_target_and_prior() {
 
     let same = compare_setups(&a_args_twice(), &[Condition::Mean, Condition::Mean]);
     assert!(same.is_err_and(|e| e.message.contains("two different conditions")));
+}
+
+/// Issue 21, item 18: at 80×24 the comparison's banner says the round once (it read
+/// `round 5/10 · round 5/10`, and `finished · finished`), and its chart titles keep both
+/// values instead of being cut.
+#[test]
+fn the_comparison_reads_at_80x24() {
+    let a = args(Some(vec![Condition::Mean, Condition::Tom2]), false, None);
+    let [(mut sa, _), (mut sb, _)] =
+        compare_setups(&a, &[Condition::Mean, Condition::Tom2]).unwrap();
+    fast(&mut sa);
+    fast(&mut sb);
+    let (mut apps, mut workers) = launch_pair([sa, sb], [None, None]).unwrap();
+    let play_until =
+        |apps: &mut [App; 2], workers: &mut [Worker; 2], done: &dyn Fn(&App) -> bool| {
+            for _ in 0..200 {
+                if apps.iter().all(done) {
+                    return;
+                }
+                tick(apps, 10_000);
+                for (app, worker) in apps.iter_mut().zip(workers.iter_mut()) {
+                    settle(app, worker);
+                }
+            }
+            panic!("the pair did not get there");
+        };
+    play_until(&mut apps, &mut workers, &|a: &App| a.view.round >= 5);
+    let draw = |apps: &[App; 2], w, h| {
+        screen_of(w, h, |f| {
+            f.render_widget(Compare([&apps[0], &apps[1]]), f.area())
+        })
+    };
+    let s = draw(&apps, 80, 24);
+    let banner = s.lines().next().unwrap();
+    assert_eq!(banner.matches("round ").count(), 1, "{banner}");
+    assert!(banner.contains("round 5/10"), "{banner}");
+    let titles: Vec<&str> = s.lines().filter(|l| l.contains("⣿ mean")).collect();
+    assert_eq!(titles.len(), 1, "one line of chart titles: {s}");
+    assert_eq!(
+        titles[0].matches("• tom2").count(),
+        2,
+        "both values, twice: {s}"
+    );
+    assert!(!titles[0].contains('…'), "a title was cut: {}", titles[0]);
+    // Both narrations are whole: the second's last words were cut.
+    for app in &apps {
+        let said = app.narration.as_deref().unwrap();
+        let flat = s.split_whitespace().collect::<Vec<_>>().join(" ");
+        assert!(flat.contains(said), "{said:?} cut:\n{s}");
+    }
+    insta::assert_snapshot!("compare_80x24", s);
+    play_until(&mut apps, &mut workers, &|a: &App| a.view.finished());
+    let s = draw(&apps, 80, 24);
+    let banner = s.lines().next().unwrap();
+    assert_eq!(banner.matches("finished").count(), 1, "{banner}");
 }
 
 fn a_args_twice() -> DemoArgs {

@@ -47,7 +47,7 @@ fn host_with_ana(t: &Tmux, dir: &Path) -> (i32, Connection, PathBuf) {
     std::fs::create_dir(&run).unwrap();
     let saves = dir.join("saves");
     let cmd = format!(
-        "exec env XDG_RUNTIME_DIR={} {} host --name sig --seats human:Ana,human:Ben --condition tom2 --rounds 4 --particles 300 --emd-points 50 --save-dir {}",
+        "exec env XDG_RUNTIME_DIR={} {} host --name sig --seats human:Ana,human:Ben --condition tom2 --rounds 4 --particles 300 --emd-points 50 --seed 0 --save-dir {}",
         run.display(),
         env!("CARGO_BIN_EXE_tomteach"),
         saves.display()

@@ -31,7 +31,7 @@ fn three_terminals_play_a_pilot_and_its_save_resumes() {
     let (run, bin) = runtime(dir.path());
     let saves = dir.path().join("saves");
     let host = format!(
-        "{bin} host --name e2e --seats human:Ana,human:Ben --condition tom2 --rounds 4 --turns-per-seat 1 --particles 300 --emd-points 50 --save-dir {}; echo host exit $?; sleep 120",
+        "{bin} host --name e2e --seats human:Ana,human:Ben --condition tom2 --rounds 4 --turns-per-seat 1 --particles 300 --emd-points 50 --seed 0 --save-dir {}; echo host exit $?; sleep 120",
         saves.display()
     );
     t.open("host", 120, 40, &host);
@@ -95,17 +95,60 @@ fn three_terminals_play_a_pilot_and_its_save_resumes() {
         });
     }
     assert!(!socket.exists(), "the host removes its socket");
-    // The save resumes under a new host.
-    let resume = format!(
-        "{bin} host --name e2e --resume latest --save-dir {}; echo host exit $?; sleep 120",
-        saves.display()
+    // The save resumes under a new host, by the command the host printed and recorded
+    // (issue 21, item 9: it named neither the save directory nor the save).
+    let command = recorded_resume(&saves);
+    assert!(command.contains("--save-dir"), "{command}");
+    let printed = t.run(&["capture-pane", "-p", "-J", "-S", "-200", "-t", "host"]);
+    assert!(
+        printed.contains(&format!("Resume it with: {command}")),
+        "{printed}"
     );
-    t.open("again", 120, 40, &resume);
+    let as_run = command.replacen("tomteach", &bin, 1);
+    t.open(
+        "again",
+        120,
+        40,
+        &format!("{as_run}; echo host exit $?; sleep 120"),
+    );
     t.wait_for("again", "the resumed session", |s| {
         s.contains("host e2e") && s.contains("finished")
     });
-    t.keys("again", "q");
-    t.wait_for("again", "its exit", |s| s.contains("host exit 0"));
+    // SIGTERM prints the same command.
+    let shell = t.run(&["display-message", "-p", "-t", "again", "#{pane_pid}"]);
+    let shell = shell.trim();
+    let children = std::fs::read_to_string(format!("/proc/{shell}/task/{shell}/children"))
+        .expect("the pane's shell and its child");
+    let host = children
+        .split_whitespace()
+        .next()
+        .expect("the host process");
+    let killed = std::process::Command::new("kill")
+        .args(["-TERM", host])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    t.wait_for("again", "its exit", |s| s.contains("host exit 130"));
+    let printed = t.run(&["capture-pane", "-p", "-J", "-S", "-200", "-t", "again"]);
+    assert!(
+        printed.contains(&format!("resume it with: {command}")),
+        "{printed}"
+    );
+}
+
+/// The command in the host's record that resumes its session (the `resume` line).
+fn recorded_resume(saves: &std::path::Path) -> String {
+    let record = std::fs::read_dir(saves)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.to_string_lossy().ends_with(".host.jsonl"))
+        .expect("the host's record");
+    let text = std::fs::read_to_string(&record).unwrap();
+    text.lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap())
+        .find(|v| v["event"] == "resume")
+        .and_then(|v| v["command"].as_str().map(String::from))
+        .unwrap_or_else(|| panic!("no resume line in {}:\n{text}", record.display()))
 }
 
 #[test]
@@ -116,7 +159,7 @@ fn join_without_a_seat_picks_one_in_a_real_terminal() {
     let dir = tempfile::tempdir().unwrap();
     let (_, bin) = runtime(dir.path());
     let host = format!(
-        "{bin} host --name pick --seats human:Ana,sim,human:Cleo,human:Dan --condition evr --rounds 4 --particles 300 --emd-points 50 --save-dir {}; echo host exit $?; sleep 120",
+        "{bin} host --name pick --seats human:Ana,sim,human:Cleo,human:Dan --condition evr --rounds 4 --particles 300 --emd-points 50 --seed 0 --save-dir {}; echo host exit $?; sleep 120",
         dir.path().join("saves").display()
     );
     t.open("host", 120, 40, &host);

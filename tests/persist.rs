@@ -389,11 +389,48 @@ fn the_event_log_appends_one_event_a_line() {
     let path = log::log_path(&dir.path().join("s.json"));
     assert!(path.ends_with("s.events.jsonl"));
     let mut s = Session::new(config(Condition::Evr, 4)).unwrap();
+    let names: Vec<String> = s.seats().iter().map(|t| t.spec.name.clone()).collect();
+    let names: Vec<&str> = names.iter().map(String::as_str).collect();
     let mut log = EventLog::open(&path).unwrap();
-    log.append(s.history()).unwrap();
+    log.append(s.history(), &names).unwrap();
     let n = s.history().len();
     step(&mut s);
-    log.append(&s.history()[n..]).unwrap();
+    log.append(&s.history()[n..], &names).unwrap();
     drop(log);
     assert_eq!(log::read(&path).unwrap(), s.history());
+}
+
+#[test]
+fn each_event_log_line_names_its_seat_and_the_save_keeps_only_the_index() {
+    let dir = tempfile::tempdir().unwrap();
+    let save_path = dir.path().join("s.json");
+    let mut s = Session::new(config(Condition::Tom2, 4)).unwrap();
+    while !s.is_finished() {
+        step(&mut s);
+    }
+    let scenario = Scenario::abstract_features(5);
+    let mut store = tomteach::persist::store::Store::open(&save_path).unwrap();
+    store.record(&s, &scenario, s.history()).unwrap();
+    drop(store);
+    let text = std::fs::read_to_string(log::log_path(&save_path)).unwrap();
+    let mut named = 0;
+    for (line, event) in text.lines().zip(s.history()) {
+        let v: serde_json::Value = serde_json::from_str(line).unwrap();
+        match tomteach::sim::session::event_seat(event) {
+            Some(seat) => {
+                assert_eq!(
+                    v["seat_name"].as_str(),
+                    Some(s.seats()[seat].spec.name.as_str()),
+                    "{line}"
+                );
+                named += 1;
+            }
+            None => assert!(v.get("seat_name").is_none(), "{line}"),
+        }
+    }
+    assert!(named > 0, "no event named a seat:\n{text}");
+    // The log reads back as the events; the save has no names beside its indices.
+    assert_eq!(log::read(&log::log_path(&save_path)).unwrap(), s.history());
+    let saved = std::fs::read_to_string(&save_path).unwrap();
+    assert!(!saved.contains("seat_name"), "the save format changed");
 }

@@ -122,27 +122,28 @@ fn inspect_recomputes_the_metrics_from_the_saved_beliefs() {
     assert!(text.contains("4 Ana"), "{text}");
 }
 
+/// Issue 21, item 16: every row says which session, condition, seed and seat (by number
+/// from 0, as the event log and the host's record, and by name) it is, and a statement
+/// row carries its model error before and after.
 #[test]
-fn export_writes_one_row_per_event() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("events.csv");
-    tomteach()
-        .arg("export")
-        .arg(sample())
-        .arg("--csv")
-        .arg(&out)
-        .assert()
-        .success();
+fn export_writes_one_row_per_event_with_what_concatenating_sessions_needs() {
+    let (file, _) = tomteach::persist::save::load(&sample()).unwrap();
+    let csv = tomteach::persist::study::events_csv(&sample(), &file).unwrap();
     let save: Value = serde_json::from_slice(&std::fs::read(sample()).unwrap()).unwrap();
-    let mut r = csv::Reader::from_path(&out).unwrap();
+    let mut r = csv::Reader::from_reader(&csv[..]);
     let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
     assert_eq!(
         header,
         [
+            "session",
+            "scenario",
+            "condition",
+            "seed",
             "index",
             "event",
             "round",
             "seat",
+            "seat_name",
             "player",
             "source",
             "direction",
@@ -151,25 +152,101 @@ fn export_writes_one_row_per_event() {
             "response_ms",
             "outcome",
             "recipient",
+            "model_emd_before",
+            "model_emd_after",
+            "reported_emd_before",
+            "reported_emd_after",
             "alignment",
+            "model_emd_0",
             "model_emd_1",
             "model_emd_2",
-            "model_emd_3",
-            "model_emd_4"
+            "model_emd_3"
         ]
     );
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
     let rows: Vec<csv::StringRecord> = r.records().map(Result::unwrap).collect();
-    assert_eq!(rows.len(), save["history"].as_array().unwrap().len());
-    let answered: Vec<_> = rows.iter().filter(|r| &r[1] == "answered").collect();
+    let history = save["history"].as_array().unwrap();
+    assert_eq!(rows.len(), history.len());
+    let names: Vec<&str> = save["seats"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["name"].as_str().unwrap())
+        .collect();
+    for (row, event) in rows.iter().zip(history) {
+        assert_eq!(&row[col("session")], "v1-tom2-table");
+        assert_eq!(&row[col("scenario")], "table");
+        assert_eq!(&row[col("condition")], "tom2");
+        assert_eq!(
+            row[col("seed")],
+            save["settings"]["seed"].to_string(),
+            "the session's seed"
+        );
+        // The seat as the save and the event log number it, and its name.
+        let seat = event["seat"]
+            .as_u64()
+            .or_else(|| event["recipient"]["seat"].as_u64());
+        match seat {
+            Some(s) => {
+                assert_eq!(row[col("seat")], s.to_string(), "{event}");
+                assert_eq!(&row[col("seat_name")], names[s as usize], "{event}");
+            }
+            None => assert_eq!(&row[col("seat")], "", "{event}"),
+        }
+    }
+    let answered: Vec<_> = rows
+        .iter()
+        .filter(|r| &r[col("event")] == "answered")
+        .collect();
     assert_eq!(answered.len(), 6);
     assert!(answered
         .iter()
-        .all(|r| &r[4] == "simulated" && &r[7] == "a"));
+        .all(|r| &r[col("player")] == "simulated" && &r[col("answer")] == "a"));
     assert_eq!(
-        answered[0][6].split(' ').count(),
+        answered[0][col("direction")].split(' ').count(),
         7,
         "a 7-dimensional direction"
     );
+    let sent: Vec<(&csv::StringRecord, &Value)> = rows
+        .iter()
+        .zip(history)
+        .filter(|(r, _)| &r[col("event")] == "statement_sent")
+        .collect();
+    assert!(!sent.is_empty());
+    for (row, event) in sent {
+        let value = |c: &str| row[col(c)].parse::<f64>().unwrap();
+        assert_eq!(
+            value("model_emd_before"),
+            event["model_emd_before"].as_f64().unwrap()
+        );
+        assert_eq!(
+            value("model_emd_after"),
+            event["model_emd_after"].as_f64().unwrap()
+        );
+        assert_eq!(&row[col("recipient")], "model");
+    }
+}
+
+/// Issue 21, item 16: `--csv -` writes the CSV to standard output, not to a file `-`.
+#[test]
+fn export_to_standard_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = tomteach()
+        .current_dir(dir.path())
+        .arg("export")
+        .arg(sample())
+        .args(["--csv", "-"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (file, _) = tomteach::persist::save::load(&sample()).unwrap();
+    let expected = tomteach::persist::study::events_csv(&sample(), &file).unwrap();
+    assert_eq!(out.stdout, expected);
+    assert!(!dir.path().join("-").exists(), "a file named - was written");
 }
 
 #[test]

@@ -91,7 +91,7 @@ pub fn run_demo(args: &DemoArgs) -> Result<Exit, Failure> {
     let result = match &args.compare {
         None => {
             let (setup, save) = demo_setup(args)?;
-            crate::tui::run(setup, None, save.as_deref())
+            crate::tui::run(setup, None, save.as_deref(), None)
         }
         Some(pair) => {
             let [(a, sa), (b, sb)] = compare_setups(args, pair)?;

@@ -83,20 +83,24 @@ pub fn run_host(args: &HostArgs) -> Result<Exit, Failure> {
         None => socket_path(&default_dir(group.is_some()), &args.name)
             .map_err(|e| Failure::input(format!("--name: {e}")))?,
     };
-    let (setup, resumed, save) = open_session(&args.session, true)?;
+    let (setup, resumed, save) = open_session(&args.session.with_fresh_seed(), true)?;
+    let seed = resumed
+        .as_ref()
+        .map_or(setup.config.seed, |s| s.config().seed);
+    let resume = save.as_deref().map(|path| host_resume_command(args, path));
     let plan = HostPlan {
         name: args.name.clone(),
         socket,
         access,
         demo: args.clients == Clients::Demo,
+        resume: resume.clone(),
     };
     match host_terminal(setup, resumed, save.as_deref(), plan) {
         Ok(Ending::Quit) => {
-            if let Some(path) = &save {
-                println!(
-                    "The session is saved in {}. Resume it with: tomteach host --name {} --resume latest",
+            if let (Some(path), Some(resume)) = (&save, &resume) {
+                crate::outln!(
+                    "The session (seed {seed}) is saved in {}. Resume it with: {resume}",
                     path.display(),
-                    args.name
                 );
             }
             Ok(Exit::Success)
@@ -116,6 +120,36 @@ pub fn run_host(args: &HostArgs) -> Result<Exit, Failure> {
             message: m,
         }),
     }
+}
+
+/// The command that resumes, as it was hosted, the session `args` host and save at `save`:
+/// every flag it needs (the name, the socket, the group, what clients see, the save
+/// directory — `--resume latest` alone would look in the default one — and the display
+/// flags), with the save named by its path.
+pub fn host_resume_command(args: &HostArgs, save: &std::path::Path) -> String {
+    use super::{path_word, shell_word};
+    let mut words = vec!["tomteach host --name".to_string(), shell_word(&args.name)];
+    if let Some(socket) = &args.socket {
+        words.extend(["--socket".into(), path_word(socket)]);
+    }
+    if let Some(group) = &args.group {
+        words.extend(["--group".into(), shell_word(group)]);
+    }
+    if args.clients == Clients::Demo {
+        words.extend(["--clients".into(), "demo".into()]);
+    }
+    let s = &args.session;
+    if let Some(theme) = &s.theme {
+        words.extend(["--theme".into(), shell_word(theme)]);
+    }
+    if let Some(keys) = &s.keys {
+        words.extend(["--keys".into(), path_word(keys)]);
+    }
+    if let Some(dir) = &s.save_dir {
+        words.extend(["--save-dir".into(), path_word(dir)]);
+    }
+    words.extend(["--resume".into(), path_word(save)]);
+    words.join(" ")
 }
 
 /// The running sessions: (name, socket).
@@ -160,7 +194,7 @@ fn find(args: &JoinArgs) -> Result<PathBuf, Failure> {
 pub fn run_join(args: &JoinArgs) -> Result<Exit, Failure> {
     if args.list {
         for (name, path) in sessions() {
-            println!("{name}  ({})", path.display());
+            crate::outln!("{name}  ({})", path.display());
             if let Ok(ToClient::Roster { seats, .. }) = list(&path) {
                 for (i, s) in seats.iter().enumerate() {
                     let who = match (&s.attached, s.kind) {
@@ -172,7 +206,7 @@ pub fn run_join(args: &JoinArgs) -> Result<Exit, Failure> {
                             crate::live::record::clock(a.since_ms)
                         ),
                     };
-                    println!("  {} {}: {who}", i + 1, s.name);
+                    crate::outln!("  {} {}: {who}", i + 1, s.name);
                 }
             }
         }
@@ -205,7 +239,7 @@ pub fn run_join(args: &JoinArgs) -> Result<Exit, Failure> {
                 _ => match pick_terminal(picker, &options).map_err(console_failure)? {
                     Some(seat) => seat,
                     None => {
-                        println!("tomteach: you left without taking a seat");
+                        crate::outln!("tomteach: you left without taking a seat");
                         return Ok(Exit::Success);
                     }
                 },
@@ -220,7 +254,7 @@ pub fn run_join(args: &JoinArgs) -> Result<Exit, Failure> {
         },
     })?;
     let message = join_terminal(joined).map_err(console_failure)?;
-    println!("tomteach: {message}");
+    crate::outln!("tomteach: {message}");
     Ok(Exit::Success)
 }
 

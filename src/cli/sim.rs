@@ -239,7 +239,7 @@ pub fn run_sim(args: &SimArgs) -> Result<Exit, Failure> {
         check_plan_memory(plan, jobs)?;
         if !args.quiet {
             if let Some(line) = full_emd_estimate(plan, jobs) {
-                eprintln!("tomteach: {line}");
+                crate::errln!("tomteach: {line}");
             }
         }
     }
@@ -259,7 +259,7 @@ pub fn run_sim(args: &SimArgs) -> Result<Exit, Failure> {
         };
         let outcome = run_plan(plan, &dir, &options).map_err(|e| Failure::input(e.to_string()))?;
         if outcome.interrupted {
-            eprintln!(
+            crate::errln!(
                 "tomteach: interrupted; {} of {} runs are in {} (run the same command again to resume)",
                 outcome.runs_done,
                 outcome.runs_total,
@@ -271,7 +271,7 @@ pub fn run_sim(args: &SimArgs) -> Result<Exit, Failure> {
             finish_report(plan, &outcome, &dir)?;
         }
         if !args.quiet {
-            eprintln!(
+            crate::errln!(
                 "tomteach: {} — {} runs written to {}",
                 plan.experiment,
                 outcome.runs_done,
@@ -317,9 +317,9 @@ fn run_fig3(args: &SimArgs) -> Result<Exit, Failure> {
         crate::sim::fig3::write(&args.out, &settings).map_err(|e| Failure::input(e.to_string()))?;
     if !args.quiet {
         for line in crate::sim::fig3::caption(&scene) {
-            eprintln!("tomteach: {line}");
+            crate::errln!("tomteach: {line}");
         }
-        eprintln!(
+        crate::errln!(
             "tomteach: fig3.png and fig3.svg written to {}",
             args.out.display()
         );
@@ -441,7 +441,7 @@ fn run_merge(args: &SimArgs) -> Result<Exit, Failure> {
     if outcome.complete() {
         finish_report(&plan, &outcome, &args.out)?;
     } else {
-        eprintln!(
+        crate::errln!(
             "tomteach: merged {} of {} runs into {}; the rest are missing from the shards given",
             outcome.runs_done,
             outcome.runs_total,

@@ -21,6 +21,7 @@ use nalgebra::DVector;
 
 use super::access::{peer_of, Access, Peer};
 use super::conn::{ClientId, Farewell, Incoming, Link, SendError};
+use super::overview::waiting_for;
 use super::protocol::{
     resolve_seat, Action, Attachment, EmdProgress, SeatScreen, SeatStatus, ToClient, ToHost, Want,
     PROGRESS_EVERY, VERSION,
@@ -71,7 +72,8 @@ pub struct Overview {
     pub view: SessionView,
     pub visible: Visible,
     pub seats: Vec<SeatStatus>,
-    /// "waiting for Ana — not connected", when a person's step waits.
+    /// "waiting for Ana — not connected", when a person's step waits; "computing Ana's
+    /// step" (with a full-belief EMD's progress) once they have acted.
     pub waiting: Option<String>,
     pub paused: bool,
 }
@@ -177,7 +179,8 @@ impl Host {
             to_host,
         )?;
         let seats = view.seats.len();
-        let log = HostLog::open(options.log.as_deref());
+        let names = view.seats.iter().map(|s| s.name.clone()).collect();
+        let log = HostLog::open(options.log.as_deref()).with_seat_names(names);
         let mut host = Host {
             options,
             scenario,
@@ -258,12 +261,12 @@ impl Host {
             .current_seat()
             .filter(|&s| self.view.seats[s].kind == SeatKind::Human)
             .map(|s| {
-                let name = &self.view.seats[s].name;
-                match self.holders[s] {
-                    None => format!("waiting for {name} — not connected"),
-                    Some(_) if !self.ready[s] => format!("waiting for {name} — hand-off card"),
-                    Some(_) => format!("waiting for {name}"),
-                }
+                let computing = (self.worker.in_flight() > 0).then(|| {
+                    let run = self.emd_meter.as_ref().and_then(|m| m.current());
+                    run.map(|r| EmdProgress::of(&r))
+                });
+                let (seat, attached) = (&self.view.seats[s].name, self.holders[s].is_some());
+                waiting_for(seat, attached, self.ready[s], computing)
             });
         Overview {
             view: self.view.clone(),

@@ -1,6 +1,8 @@
 //! The host's record of who was attached when: attaches, detaches, take-overs, refusals
 //! and the end, one JSON object a line (`at_ms` is Unix time in milliseconds), beside the
 //! save's event log (`session-1.json` → `session-1.host.jsonl`). Part of a study's record.
+//! A line that names a seat (`seat`, from 0, as in the event log) also carries its
+//! `seat_name`.
 
 use std::fs::{File, OpenOptions};
 use std::io::Write;
@@ -47,6 +49,10 @@ pub enum Record {
         seat: usize,
         simulated: bool,
     },
+    /// The command that resumes this session as it was hosted (every flag it needs).
+    Resume {
+        command: String,
+    },
     Ended {
         why: String,
     },
@@ -70,6 +76,8 @@ pub fn record_path(save: &Path) -> PathBuf {
 #[derive(Debug, Default, Clone)]
 pub struct HostLog {
     file: Arc<Mutex<Option<File>>>,
+    /// The seats' names in seat order, written beside a record's seat number.
+    seat_names: Arc<Vec<String>>,
 }
 
 impl HostLog {
@@ -77,7 +85,27 @@ impl HostLog {
         let file = path.and_then(|p| OpenOptions::new().create(true).append(true).open(p).ok());
         HostLog {
             file: Arc::new(Mutex::new(file)),
+            seat_names: Arc::default(),
         }
+    }
+
+    /// This record with the seats' names (in seat order) beside their numbers.
+    pub fn with_seat_names(self, names: Vec<String>) -> Self {
+        HostLog {
+            seat_names: Arc::new(names),
+            ..self
+        }
+    }
+
+    /// The line of `record`: `at_ms`, the record, and the name of the seat it names.
+    pub fn line(&self, at_ms: u64, record: &Record) -> serde_json::Value {
+        let mut value = serde_json::to_value(Line { at_ms, record }).expect("plain data");
+        let seat = value.get("seat").and_then(serde_json::Value::as_u64);
+        let name = seat.and_then(|s| self.seat_names.get(s as usize));
+        if let (Some(name), Some(fields)) = (name, value.as_object_mut()) {
+            fields.insert("seat_name".into(), name.clone().into());
+        }
+        value
     }
 
     /// Appends `record`. The end ([`Record::Ended`]) is the last line: the record is closed
@@ -87,7 +115,7 @@ impl HostLog {
         // A writer that panicked left at worst a line unsynced: the file is still whole.
         let mut file = self.file.lock().unwrap_or_else(|e| e.into_inner());
         if let Some(f) = file.as_mut() {
-            let mut line = serde_json::to_vec(&Line { at_ms, record }).expect("plain data");
+            let mut line = serde_json::to_vec(&self.line(at_ms, record)).expect("plain data");
             line.push(b'\n');
             let written = f.write_all(&line).and_then(|()| f.sync_data()).is_ok();
             if !written || matches!(record, Record::Ended { .. }) {
@@ -113,4 +141,52 @@ pub fn clock(ms: u64) -> String {
         (s / 60) % 60,
         s % 60
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_line_naming_a_seat_carries_its_name() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.host.jsonl");
+        let log = HostLog::open(Some(&path)).with_seat_names(vec!["Ana".into(), "Ben".into()]);
+        log.write(
+            1,
+            &Record::Attached {
+                seat: 1,
+                uid: 1000,
+                pid: None,
+            },
+        );
+        log.write(
+            2,
+            &Record::Refused {
+                seat: None,
+                uid: 1000,
+                why: "no".into(),
+            },
+        );
+        log.write(3, &Record::Hosting { name: "p".into() });
+        let text = std::fs::read_to_string(&path).unwrap();
+        let lines: Vec<serde_json::Value> = text
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        assert_eq!(lines[0]["seat"], 1);
+        assert_eq!(lines[0]["seat_name"], "Ben");
+        assert!(lines[1].get("seat_name").is_none(), "{}", lines[1]);
+        assert!(lines[2].get("seat_name").is_none(), "{}", lines[2]);
+        // A line still reads back as its record.
+        let back: Record = serde_json::from_value(lines[0].clone()).unwrap();
+        assert_eq!(
+            back,
+            Record::Attached {
+                seat: 1,
+                uid: 1000,
+                pid: None
+            }
+        );
+    }
 }

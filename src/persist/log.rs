@@ -1,11 +1,14 @@
 //! The event log: append-only JSON Lines beside a save, one [`Event`] a line, each line
 //! written and synced to disk as it happens, so a power cut loses at most the event in flight.
+//! A line that names a seat (`seat`, from 0, as in the save) also carries its `seat_name`,
+//! for whoever reads the log; the save's events do not (its format keeps its indices), and
+//! reading a line back ignores the name.
 
 use std::fs::{File, OpenOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use crate::sim::session::Event;
+use crate::sim::session::{event_seat, Event};
 
 /// The log of a save: `session-1.json` logs to `session-1.events.jsonl`.
 pub fn log_path(save: &Path) -> PathBuf {
@@ -33,16 +36,29 @@ impl EventLog {
         &self.path
     }
 
-    /// Appends the events, each as one line, synced after each.
-    pub fn append(&mut self, events: &[Event]) -> std::io::Result<()> {
+    /// Appends the events, each as one line, synced after each; `seat_names` are the
+    /// seats' names in seat order.
+    pub fn append(&mut self, events: &[Event], seat_names: &[&str]) -> std::io::Result<()> {
         for event in events {
-            let mut line = serde_json::to_vec(event).map_err(std::io::Error::other)?;
+            let mut line =
+                serde_json::to_vec(&line_of(event, seat_names)).map_err(std::io::Error::other)?;
             line.push(b'\n');
             self.file.write_all(&line)?;
             self.file.sync_data()?;
         }
         Ok(())
     }
+}
+
+/// The log's line for `event`: the event, and the name of the seat it names beside the
+/// seat's number.
+pub fn line_of(event: &Event, seat_names: &[&str]) -> serde_json::Value {
+    let mut value = serde_json::to_value(event).unwrap_or(serde_json::Value::Null);
+    let name = event_seat(event).and_then(|s| seat_names.get(s));
+    if let (Some(name), Some(fields)) = (name, value.as_object_mut()) {
+        fields.insert("seat_name".into(), (*name).into());
+    }
+    value
 }
 
 /// Reads a log back: the events, or the 1-based line that is not an event.

@@ -45,10 +45,17 @@ impl Store {
         scenario: &Scenario,
         events: &[Event],
     ) -> Result<(), SaveError> {
-        self.log.append(events).map_err(|source| SaveError::Write {
-            path: self.log.path().to_path_buf(),
-            source,
-        })?;
+        let names: Vec<&str> = session
+            .seats()
+            .iter()
+            .map(|s| s.spec.name.as_str())
+            .collect();
+        self.log
+            .append(events, &names)
+            .map_err(|source| SaveError::Write {
+                path: self.log.path().to_path_buf(),
+                source,
+            })?;
         save::write(&self.path, session, scenario)
     }
 

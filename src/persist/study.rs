@@ -4,17 +4,24 @@
 //!
 //! # CSV columns
 //!
-//! `index` (the event's place in the history, from 0), `event` (`turn_started`,
-//! `statement_sent`, `statement_withheld`, `query_posed`, `answered`,
-//! `constraint_applied`, `round_completed`, `finished`), `round` (0 is the prior), `seat`
-//! (from 1), `player` (`human` or `simulated`, for answers), `source` (where a query came
-//! from: `random`, `particle_pair`, `eigenvector`, `counterfactual`, `composed`; for a
-//! statement, `mean` or `tom2`), `direction` (the oriented unit vector, numbers separated by
-//! spaces), `answer` (`a`, `b`, `cant_tell`), `agrees_with_target` (`true`/`false`),
+//! Every row carries what a researcher needs to concatenate sessions: `session` (the
+//! save's file name without `.json`, which its event log and host record share),
+//! `scenario`, `condition`, `seed`; then `index` (the event's place in the history, from
+//! 0), `event` (`turn_started`, `statement_sent`, `statement_withheld`, `query_posed`,
+//! `answered`, `constraint_applied`, `round_completed`, `finished`), `round` (0 is the
+//! prior), `seat` (from 0, as in the event log and the host's record) and `seat_name`,
+//! `player` (`human` or `simulated`, for answers), `source` (where a query came from:
+//! `random`, `particle_pair`, `eigenvector`, `counterfactual`, `composed`; for a
+//! statement, `mean` or `tom2`), `direction` (the oriented unit vector, numbers separated
+//! by spaces), `answer` (`a`, `b`, `cant_tell`), `agrees_with_target` (`true`/`false`),
 //! `response_ms`, `outcome` (`reweighted`, `resampled`, `regenerated`, `rejected`),
-//! `recipient` (`learner`, or `model` of the seat), `alignment` (the learner's `x̄·x*` after
-//! the event's round) and `model_emd_1` … `model_emd_S` (each seat's model error after the
-//! round). Empty cells mean "does not apply".
+//! `recipient` (`learner`, or `model`: the model of the row's seat), for a statement its
+//! seat's model error before and after it at the scoring resolution (`model_emd_before`,
+//! `model_emd_after`) and as the reported metric measures it (`reported_emd_before`,
+//! `reported_emd_after`, when the session reports every seat's), `alignment` (the
+//! learner's `x̄·x*` after the event's round) and `model_emd_0` … `model_emd_{S-1}` (each
+//! seat's model error after the round, by seat number). Empty cells mean "does not
+//! apply".
 
 use std::path::Path;
 
@@ -29,7 +36,9 @@ use indicatif::{ProgressBar, ProgressDrawTarget};
 use crate::core::belief::Belief;
 use crate::core::reduction::{full_emd_seconds, full_model_error, model_error, EmdPoints};
 use crate::core::transport::TransportSolver;
-use crate::sim::session::{fold_reported_emd, Event, Recipient, RoundMetrics, SeatKind, Session};
+use crate::sim::session::{
+    event_seat, fold_reported_emd, Event, Recipient, RoundMetrics, SeatKind, Session,
+};
 
 /// The reduction offset of recomputed EMDs for a save that does not record the offset of
 /// its last measurement (older saves).
@@ -109,10 +118,10 @@ fn full_with_progress(
         bar.finish_and_clear();
         value
     } else {
-        eprintln!("{what}");
+        crate::errln!("{what}");
         full_model_error(model, learner, &mut |_| {})
     };
-    eprintln!("{seat}: done in {:.1} s", start.elapsed().as_secs_f64());
+    crate::errln!("{seat}: done in {:.1} s", start.elapsed().as_secs_f64());
     result
 }
 
@@ -246,30 +255,52 @@ fn name<T: Serialize>(v: &T) -> String {
     }
 }
 
-/// The CSV of every event in the save, columns as in the module docs.
-pub fn events_csv(file: &SaveFile) -> Result<Vec<u8>, csv::Error> {
+/// The columns before the seats' model errors, in order (see the module docs).
+pub const CSV_COLUMNS: [&str; 22] = [
+    "session",
+    "scenario",
+    "condition",
+    "seed",
+    "index",
+    "event",
+    "round",
+    "seat",
+    "seat_name",
+    "player",
+    "source",
+    "direction",
+    "answer",
+    "agrees_with_target",
+    "response_ms",
+    "outcome",
+    "recipient",
+    "model_emd_before",
+    "model_emd_after",
+    "reported_emd_before",
+    "reported_emd_after",
+    "alignment",
+];
+
+/// The session id of a save in the export: its file name without `.json`
+/// (`session-1765670000`), the name its event log and host record share.
+pub fn session_id(path: &Path) -> String {
+    path.file_stem()
+        .map_or_else(String::new, |s| s.to_string_lossy().into_owned())
+}
+
+/// The CSV of every event in the save at `path`, columns as in the module docs.
+pub fn events_csv(path: &Path, file: &SaveFile) -> Result<Vec<u8>, csv::Error> {
     let seats = file.state.seats.len();
     let mut w = csv::Writer::from_writer(Vec::new());
-    let mut header: Vec<String> = [
-        "index",
-        "event",
-        "round",
-        "seat",
-        "player",
-        "source",
-        "direction",
-        "answer",
-        "agrees_with_target",
-        "response_ms",
-        "outcome",
-        "recipient",
-        "alignment",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    header.extend((1..=seats).map(|i| format!("model_emd_{i}")));
+    let mut header: Vec<String> = CSV_COLUMNS.iter().map(|s| s.to_string()).collect();
+    header.extend((0..seats).map(|i| format!("model_emd_{i}")));
     w.write_record(&header)?;
+    let col = |name: &str| {
+        CSV_COLUMNS
+            .iter()
+            .position(|c| *c == name)
+            .expect("a CSV column")
+    };
     let metrics = |round: usize| -> Option<&RoundMetrics> {
         file.state.metrics.iter().find(|m| m.round == round)
     };
@@ -279,60 +310,79 @@ pub fn events_csv(file: &SaveFile) -> Result<Vec<u8>, csv::Error> {
             .collect::<Vec<_>>()
             .join(" ")
     };
+    let number = |v: Option<f64>| v.map_or_else(String::new, |x| x.to_string());
+    let session = session_id(path);
+    let settings = &file.state.settings;
     for (index, event) in file.state.history.iter().enumerate() {
         let mut row = vec![String::new(); header.len()];
-        row[0] = index.to_string();
-        row[1] = event_name(event);
+        let mut set = |name: &str, value: String| row[col(name)] = value;
+        set("session", session.clone());
+        set("scenario", file.scenario.name.clone());
+        set("condition", settings.condition.name().to_string());
+        set("seed", settings.seed.to_string());
+        set("index", index.to_string());
+        set("event", event_name(event));
+        if let Some(seat) = event_seat(event) {
+            set("seat", seat.to_string());
+            let name = file.state.seats.get(seat).map(|s| s.spec.name.clone());
+            set("seat_name", name.unwrap_or_default());
+        }
         let round = match event {
-            Event::TurnStarted { round, seat } => {
-                row[3] = (seat + 1).to_string();
+            Event::TurnStarted { round, .. } | Event::StatementWithheld { round, .. } => {
                 Some(*round)
             }
             Event::StatementSent {
                 round,
-                seat,
                 statement,
                 outcome,
+                model_emd_before,
+                model_emd_after,
+                reported_emd_before,
+                reported_emd_after,
                 ..
             } => {
-                row[3] = (seat + 1).to_string();
-                row[5] = name(&statement.kind);
-                row[6] = vector(statement.direction.as_slice());
-                row[10] = name(outcome);
-                row[11] = format!("model {}", seat + 1);
+                set("source", name(&statement.kind));
+                set("direction", vector(statement.direction.as_slice()));
+                set("outcome", name(outcome));
+                set("recipient", "model".into());
+                set("model_emd_before", model_emd_before.to_string());
+                set("model_emd_after", model_emd_after.to_string());
+                set("reported_emd_before", number(*reported_emd_before));
+                set("reported_emd_after", number(*reported_emd_after));
                 Some(*round)
             }
-            Event::StatementWithheld { round, seat, .. } => {
-                row[3] = (seat + 1).to_string();
-                Some(*round)
-            }
-            Event::QueryPosed {
-                round, seat, query, ..
-            } => {
-                row[3] = (seat + 1).to_string();
-                row[5] = name(&query.origin);
-                row[6] = vector(query.direction.as_slice());
+            Event::QueryPosed { round, query, .. } => {
+                set("source", name(&query.origin));
+                set("direction", vector(query.direction.as_slice()));
                 Some(*round)
             }
             Event::Answered {
                 round,
-                seat,
                 kind,
                 preference,
                 origin,
                 direction,
                 agrees_with_target,
                 response_ms,
+                ..
             } => {
-                row[3] = (seat + 1).to_string();
-                row[4] = name(kind);
-                row[5] = name(origin);
-                row[6] = direction
-                    .as_ref()
-                    .map_or_else(String::new, |d| vector(d.as_slice()));
-                row[7] = name(preference);
-                row[8] = agrees_with_target.map_or_else(String::new, |a| a.to_string());
-                row[9] = response_ms.map_or_else(String::new, |r| r.to_string());
+                set("player", name(kind));
+                set("source", name(origin));
+                set(
+                    "direction",
+                    direction
+                        .as_ref()
+                        .map_or_else(String::new, |d| vector(d.as_slice())),
+                );
+                set("answer", name(preference));
+                set(
+                    "agrees_with_target",
+                    agrees_with_target.map_or_else(String::new, |a| a.to_string()),
+                );
+                set(
+                    "response_ms",
+                    response_ms.map_or_else(String::new, |r| r.to_string()),
+                );
                 Some(*round)
             }
             Event::ConstraintApplied {
@@ -340,28 +390,23 @@ pub fn events_csv(file: &SaveFile) -> Result<Vec<u8>, csv::Error> {
                 recipient,
                 outcome,
             } => {
-                row[10] = name(outcome);
-                row[11] = match recipient {
-                    Recipient::Learner => "learner".into(),
-                    Recipient::Model(s) => {
-                        row[3] = (s + 1).to_string();
-                        format!("model {}", s + 1)
-                    }
+                set("outcome", name(outcome));
+                let to = match recipient {
+                    Recipient::Learner => "learner",
+                    Recipient::Model(_) => "model",
                 };
+                set("recipient", to.into());
                 Some(*round)
             }
-            Event::RoundCompleted(m) => {
-                row[3] = m.seat.map_or_else(String::new, |s| (s + 1).to_string());
-                Some(m.round)
-            }
+            Event::RoundCompleted(m) => Some(m.round),
             Event::Finished { .. } => None,
         };
         if let Some(r) = round {
-            row[2] = r.to_string();
+            set("round", r.to_string());
             if let Some(m) = metrics(r) {
-                row[12] = m.alignment.to_string();
+                set("alignment", m.alignment.to_string());
                 for (i, e) in m.model_emd.iter().enumerate().take(seats) {
-                    row[13 + i] = e.map_or_else(String::new, |x| x.to_string());
+                    row[CSV_COLUMNS.len() + i] = number(*e);
                 }
             }
         }

@@ -60,7 +60,7 @@ pub use config::{
     MIN_PARTICLES_PER_DIM,
 };
 pub use event::{
-    fold_reported_emd, Event, Pending, Preference, Recipient, Response, RoundMetrics,
+    event_seat, fold_reported_emd, Event, Pending, Preference, Recipient, Response, RoundMetrics,
     RoundStatements,
 };
 pub use map::{BeliefMap, Boundary, Cloud, MAP_POINTS};

@@ -145,6 +145,9 @@ pub struct App {
     /// A participant's terminal (`tomteach join`): only the keys a participant may use
     /// ([`Action::for_participant`](super::keymap::Action::for_participant)) are shown.
     pub participant: bool,
+    /// The experimenter's overview (`tomteach host`): the key bar and help list the host's
+    /// keys, not a teacher's.
+    pub hosting: bool,
     /// A new session from the setup screen is on its way.
     restarting: bool,
     sim_wait_ms: u64,
@@ -207,6 +210,7 @@ impl App {
             keyboard: None,
             attached: None,
             participant: false,
+            hosting: false,
             restarting: false,
             sim_wait_ms: 0,
             turn_ms: 0,

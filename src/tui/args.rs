@@ -179,7 +179,8 @@ pub struct SessionArgs {
     /// Consecutive rounds per seat's turn [default: 2].
     #[arg(long, value_name = "K", allow_negative_numbers = true, value_parser = Whole::<usize>::new("from 1 to 10000"))]
     pub turns_per_seat: Option<usize>,
-    /// Seed of every generator [default: 0].
+    /// Seed of every generator [default: a fresh one for the console and `host`, recorded
+    /// in the save; 0 for `play`].
     #[arg(long, value_name = "S", allow_negative_numbers = true, value_parser = Whole::<u64>::new("≥ 0"))]
     pub seed: Option<u64>,
     /// Points per belief for the reported EMD, or 'full' [default: 500].
@@ -249,6 +250,22 @@ pub fn seat_specs(seats: &[SeatArg], beta: Option<f64>, tie: f64) -> Vec<SeatSpe
         .collect()
 }
 
+/// A seed drawn fresh from the operating system (`/dev/urandom`; else the clock and the
+/// process id), below 2³² so that it is short to note down and exact in every tool that
+/// reads the save or the export.
+pub fn fresh_seed() -> u64 {
+    use std::io::Read;
+    let mut bytes = [0u8; 4];
+    let drawn = std::fs::File::open("/dev/urandom").and_then(|mut f| f.read_exact(&mut bytes));
+    if drawn.is_ok() {
+        return u64::from(u32::from_le_bytes(bytes));
+    }
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64);
+    (nanos ^ (nanos >> 32) ^ u64::from(std::process::id())) & u64::from(u32::MAX)
+}
+
 /// A built-in scenario name or a scenario file.
 pub fn load_scenario(name: &str, dims: Option<usize>) -> Result<Scenario, String> {
     if let Some(s) = Scenario::built_in(name, dims) {
@@ -284,6 +301,16 @@ impl SessionArgs {
         .into_iter()
         .filter_map(|(flag, given)| given.then_some(flag))
         .collect()
+    }
+
+    /// These flags with a seed for a new session: `--seed S` if given, else a fresh one
+    /// ([`fresh_seed`]), so that two sessions started with the same flags are not the same
+    /// session. A resumed session keeps its save's seed.
+    pub fn with_fresh_seed(&self) -> SessionArgs {
+        SessionArgs {
+            seed: self.seed.or_else(|| self.resume.is_none().then(fresh_seed)),
+            ..self.clone()
+        }
     }
 
     /// These flags without those [`SessionArgs::ignored_by_resume`] lists (the theme, the

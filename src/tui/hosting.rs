@@ -24,10 +24,12 @@ use super::args::ConsoleSetup;
 use super::join::{Joined, Picked, SeatPicker};
 use super::keymap::{seat_digit, Action};
 use super::options::AppOptions;
+use super::panes::too_small::{TooSmall, MIN_HEIGHT, MIN_WIDTH};
 use super::terminal::{Input, Polled, TerminalGuard, TtyInput, Watchdog, Why};
 use super::{launch, view, ConsoleError, Ending};
 use crate::live::access::Access;
 use crate::live::host::{ended_message, Host, HostOptions, Overview};
+use crate::live::protocol::SeatStatus;
 use crate::live::protocol::ToClient;
 use crate::live::record::record_path;
 use crate::live::record::{now_ms, Record};
@@ -41,14 +43,88 @@ pub struct HostPlan {
     pub socket: std::path::PathBuf,
     pub access: Access,
     pub demo: bool,
+    /// The command that resumes the session as it is hosted (when it is saved): printed
+    /// on `q` and on a signal, and written in the host's record.
+    pub resume: Option<String>,
+}
+
+/// How much a seat's entry on the overview says: everything, the time to the minute, or
+/// only the state, whichever lets the seat lines leave the console its rows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Detail {
+    Full,
+    Minutes,
+    State,
+}
+
+/// One seat's entry: its number (from 1, as the keys 1–9), its name, and whether it is a
+/// person or simulated and, either way, whether its person's terminal is attached (a seat
+/// the experimenter filled keeps its participant's terminal, to hand it back).
+fn seat_entry(i: usize, s: &SeatStatus, detail: Detail) -> String {
+    let attached = s.attached.as_ref().map(|a| {
+        let at = crate::live::record::clock(a.since_ms);
+        match detail {
+            Detail::Full => format!("attached (uid {}) since {at}", a.uid),
+            Detail::Minutes => format!("attached {} (uid {})", &at[..5], a.uid),
+            Detail::State => "attached".to_string(),
+        }
+    });
+    let who = match (s.kind, attached) {
+        (SeatKind::Human, None) => "not connected".to_string(),
+        (SeatKind::Human, Some(a)) => a,
+        (SeatKind::Simulated, None) => "simulated".to_string(),
+        (SeatKind::Simulated, Some(a)) if detail == Detail::State => format!("simulated, {a}"),
+        (SeatKind::Simulated, Some(a)) => format!("simulated; terminal {a}"),
+    };
+    format!("{} {}: {who}", i + 1, s.name)
+}
+
+/// The entries packed into as few lines of `width` as they fit on, in order.
+fn pack(entries: &[String], width: usize) -> Vec<String> {
+    const GAP: &str = "   ";
+    let mut lines: Vec<String> = Vec::new();
+    for e in entries {
+        match lines.last_mut() {
+            Some(l) if l.chars().count() + GAP.len() + e.chars().count() <= width => {
+                l.push_str(GAP);
+                l.push_str(e);
+            }
+            _ => lines.push(e.clone()),
+        }
+    }
+    lines
 }
 
 /// The experimenter's overview: the console's screen with everything shown, and above it
-/// a line per seat (who is attached and since when) and whom the session waits for.
+/// a line saying whom the session waits for and the seats, as many to a line as fit (who
+/// is attached and since when), so that 80×24 leaves the console its 60×20. A smaller
+/// terminal is told its own size and the size it needs.
 pub fn draw_overview(frame: &mut Frame, app: &App, overview: &Overview, name: &str) {
-    let seats = overview.seats.len() as u16;
-    let [top, body] =
-        Layout::vertical([Constraint::Length(seats + 1), Constraint::Min(0)]).areas(frame.area());
+    let area = frame.area();
+    let fits = |rows: usize| rows + 1 + MIN_HEIGHT as usize <= area.height as usize;
+    let seats = |detail| {
+        let entries: Vec<String> = (overview.seats.iter().enumerate())
+            .map(|(i, s)| seat_entry(i, s, detail))
+            .collect();
+        pack(&entries, area.width as usize)
+    };
+    let mut rows = seats(Detail::Full);
+    for detail in [Detail::Minutes, Detail::State] {
+        if !fits(rows.len()) {
+            rows = seats(detail);
+        }
+    }
+    let top_h = rows.len() as u16 + 1;
+    if area.width < MIN_WIDTH || !fits(rows.len()) {
+        let too_small = TooSmall {
+            app,
+            terminal: (area.width, area.height),
+            needs: (MIN_WIDTH, MIN_HEIGHT + top_h),
+        };
+        frame.render_widget(too_small, area);
+        return;
+    }
+    let [top, body] = Layout::vertical([Constraint::Length(top_h), Constraint::Min(0)]).areas(area);
     let t = &app.theme;
     let mut lines = vec![Line::from(format!(
         "host {name} · round {}/{} · {}{}",
@@ -65,18 +141,7 @@ pub fn draw_overview(frame: &mut Frame, app: &App, overview: &Overview, name: &s
         if overview.paused { " · paused" } else { "" }
     ))
     .style(t.base.title)];
-    for (i, s) in overview.seats.iter().enumerate() {
-        let who = match (&s.kind, &s.attached) {
-            (SeatKind::Simulated, _) => "simulated".to_string(),
-            (SeatKind::Human, None) => "not connected".to_string(),
-            (SeatKind::Human, Some(a)) => format!(
-                "attached (uid {}) since {}",
-                a.uid,
-                crate::live::record::clock(a.since_ms)
-            ),
-        };
-        lines.push(Line::from(format!("{} {}: {who}", i + 1, s.name)).style(t.base.text));
-    }
+    lines.extend(rows.into_iter().map(|r| Line::from(r).style(t.base.text)));
     frame.render_widget(Paragraph::new(lines), top);
     view::draw_in(frame, app, body);
 }
@@ -104,6 +169,7 @@ pub fn run_host(
     let (mut app, worker) = launch(setup, resumed, save).map_err(ConsoleError::Input)?;
     watchdog.watch(worker.stopper());
     app.mode = Mode::Demo;
+    app.hosting = true;
     let options = HostOptions {
         name: plan.name.clone(),
         demo: plan.demo,
@@ -118,6 +184,16 @@ pub fn run_host(
         Host::start(options, listening, worker, scenario, view, shown).map_err(ConsoleError::Io)?;
     host.relay_emd(app.emd_meter.clone());
     let (farewell, log) = (host.farewell(), host.log());
+    if let Some(command) = &plan.resume {
+        log.write(
+            now_ms(),
+            &Record::Resume {
+                command: command.clone(),
+            },
+        );
+        let command = command.clone();
+        watchdog.resume_with(Box::new(move |_| command.clone()));
+    }
     watchdog.last_word(Box::new(move |why, saved, deadline| {
         log.write(
             now_ms(),
@@ -165,6 +241,7 @@ where
         }
         mirror(app, host);
         let overview = host.overview();
+        app.paused = overview.paused;
         terminal
             .draw(|f| draw_overview(f, app, &overview, name))
             .map_err(std::io::Error::other)?;

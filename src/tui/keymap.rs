@@ -95,6 +95,20 @@ impl Action {
         )
     }
 
+    /// Whether the experimenter's overview (`tomteach host`) takes it: the host's own keys
+    /// (with the digits, [`seat_digit`]); a teacher's keys are their terminals'.
+    pub fn for_host(self) -> bool {
+        matches!(
+            self,
+            Action::Pause
+                | Action::NextTab
+                | Action::Theme
+                | Action::Back
+                | Action::Help
+                | Action::Quit
+        )
+    }
+
     /// The action's name in keys files (`prefer-a`).
     pub fn name(self) -> &'static str {
         match self {

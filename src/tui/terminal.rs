@@ -226,9 +226,14 @@ fn signal_name(signal: i32) -> &'static str {
 /// process ends ([`Why::describe`]), whether the save was written, and by when to be done.
 pub type LastWord = Box<dyn FnOnce(&str, bool, Instant) + Send>;
 
+/// The command that resumes the session saved at a path (printed with the note a signal
+/// leaves, as on a quit).
+pub type ResumeWith = Box<dyn Fn(&std::path::Path) -> String + Send>;
+
 struct Shared {
     begun: AtomicBool,
     last_word: Mutex<Option<LastWord>>,
+    resume_with: Mutex<Option<ResumeWith>>,
     /// The main loop has stopped drawing.
     parked: AtomicBool,
     /// The session threads to stop and save (two for `demo --compare`).
@@ -248,6 +253,7 @@ impl Watchdog {
             shared: Arc::new(Shared {
                 begun: AtomicBool::new(false),
                 last_word: Mutex::new(None),
+                resume_with: Mutex::new(None),
                 parked: AtomicBool::new(false),
                 stoppers: Mutex::new(Vec::new()),
             }),
@@ -300,6 +306,16 @@ impl Watchdog {
             .last_word
             .lock()
             .unwrap_or_else(|e| e.into_inner()) = Some(word);
+    }
+
+    /// How the session saved at a path is resumed: the note a signal leaves then ends with
+    /// `resume it with: COMMAND`.
+    pub fn resume_with(&self, resume: ResumeWith) {
+        *self
+            .shared
+            .resume_with
+            .lock()
+            .unwrap_or_else(|e| e.into_inner()) = Some(resume);
     }
 
     /// Whether the end has begun (the main loop then stops drawing).
@@ -356,10 +372,17 @@ impl Watchdog {
         while !self.shared.parked.load(Ordering::SeqCst) && start.elapsed() < PARK_WAIT {
             std::thread::sleep(Duration::from_millis(5));
         }
+        let resume = match (&paths, self.shared.resume_with.lock()) {
+            (Some(paths), Ok(resume)) => match (paths.as_slice(), resume.as_ref()) {
+                ([one], Some(resume)) => format!("\nresume it with: {}", resume(one)),
+                _ => String::new(),
+            },
+            _ => String::new(),
+        };
         let note = match (why, &paths) {
             (Why::HungUp, _) => None,
             (Why::Signal(signal), Some(paths)) => Some(format!(
-                "tomteach: stopped by {}; {}",
+                "tomteach: stopped by {}; {}{resume}",
                 signal_name(signal),
                 saved_in(paths)
             )),

@@ -43,7 +43,12 @@ pub fn draw(frame: &mut Frame, app: &App) {
 /// seat lines).
 pub fn draw_in(frame: &mut Frame, app: &App, area: ratatui::layout::Rect) {
     if area.width < MIN_WIDTH || area.height < MIN_HEIGHT {
-        frame.render_widget(TooSmall { app, area }, area);
+        let too_small = TooSmall {
+            app,
+            terminal: (area.width, area.height),
+            needs: (MIN_WIDTH, MIN_HEIGHT),
+        };
+        frame.render_widget(too_small, area);
         return;
     }
     let vis = &app.visible();
@@ -71,8 +76,9 @@ pub fn draw_in(frame: &mut Frame, app: &App, area: ratatui::layout::Rect) {
             body,
         ),
         Screen::Session if app.demo => {
+            let rows = Narration(app).rows(body.width);
             let [said, rest] =
-                Layout::vertical([Constraint::Length(2), Constraint::Min(0)]).areas(body);
+                Layout::vertical([Constraint::Length(rows), Constraint::Min(0)]).areas(body);
             frame.render_widget(Narration(app), said);
             if app.big {
                 draw_big(frame, app, vis, rest);

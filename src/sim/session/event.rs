@@ -238,8 +238,8 @@ pub fn fold_reported_emd(now: &mut Vec<Option<f64>>, event: &Event) {
     }
 }
 
-/// The seat an event names, if any.
-pub(super) fn event_seat(e: &Event) -> Option<usize> {
+/// The seat an event names, if any (numbered from 0, as in the save).
+pub fn event_seat(e: &Event) -> Option<usize> {
     match e {
         Event::TurnStarted { seat, .. }
         | Event::StatementSent { seat, .. }

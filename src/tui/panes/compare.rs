@@ -12,6 +12,7 @@ use ratatui::widgets::{Axis, Chart, Dataset, GraphType, Paragraph, Widget, Wrap}
 use super::dialog::{ConfirmQuit, Stopped};
 use super::help::Help;
 use super::map::MapPane;
+use super::narration::wrapped_lines;
 use super::{block, fit};
 use crate::tui::app::App;
 
@@ -43,11 +44,32 @@ impl Widget for Compare<'_> {
         let t = &apps[0].theme;
         let big = apps[0].big;
         let w = area.width as usize;
+        let said: Vec<(String, String)> = apps
+            .iter()
+            .map(|a| {
+                let said = a.narration.as_deref().unwrap_or("starting…");
+                (format!("{}: ", a.view.condition), said.to_string())
+            })
+            .collect();
+        // Each narration gets the lines its words need (up to three, one on a projector),
+        // taken from the charts rather than cut.
+        let needed: u16 = said
+            .iter()
+            .map(|(who, what)| {
+                let lines = wrapped_lines(&format!("{who}{what}"), w);
+                lines.clamp(1, if big { 1 } else { 3 }) as u16
+            })
+            .sum();
+        let narration_h = needed.max(if big { 2 } else { 4 });
+        let charts_h = (area.height * if big { 30 } else { 38 } / 100)
+            .max(8)
+            .saturating_sub(narration_h.saturating_sub(4))
+            .max(7);
         let [top, narration, maps, charts, keys] = Layout::vertical([
             Constraint::Length(1),
-            Constraint::Length(if big { 2 } else { 4 }),
+            Constraint::Length(narration_h),
             Constraint::Fill(1),
-            Constraint::Length((area.height * if big { 30 } else { 38 } / 100).max(8)),
+            Constraint::Length(charts_h),
             Constraint::Length(1),
         ])
         .areas(area);
@@ -59,25 +81,24 @@ impl Widget for Compare<'_> {
                 format!("round {}/{}", a.view.round, a.view.rounds)
             }
         };
+        // The two sessions mostly keep step: their round is said once, unless they differ.
+        let progress = match (round(apps[0]), round(apps[1])) {
+            (a, b) if a == b => a,
+            (a, b) => format!("{} {a} · {} {b}", v.condition, apps[1].view.condition),
+        };
         let banner = format!(
-            " tomteach demo · {} · {} vs {} · seed {} · {} · {} ",
-            apps[0].scenario.name,
-            v.condition,
-            apps[1].view.condition,
-            apps[0].config.seed,
-            round(apps[0]),
-            round(apps[1])
+            " tomteach demo · {} · {} vs {} · seed {} · {progress} ",
+            apps[0].scenario.name, v.condition, apps[1].view.condition, apps[0].config.seed,
         );
         Paragraph::new(fit(&banner, w))
             .style(t.banner.text)
             .render(top, buf);
-        let lines: Vec<Line> = apps
-            .iter()
-            .map(|a| {
-                let said = a.narration.as_deref().unwrap_or("starting…");
+        let lines: Vec<Line> = said
+            .into_iter()
+            .map(|(who, what)| {
                 Line::from(vec![
-                    Span::styled(format!("{}: ", a.view.condition), t.base.title),
-                    Span::styled(said.to_string(), t.base.text),
+                    Span::styled(who, t.base.title),
+                    Span::styled(what, t.base.text),
                 ])
             })
             .collect();
@@ -113,14 +134,26 @@ impl Widget for Compare<'_> {
         let errors: Vec<Vec<(f64, f64)>> = apps.iter().map(|a| team_error(a)).collect();
         let now = |d: &[(f64, f64)]| d.last().map_or("—".to_string(), |p| format!("{:.3}", p.1));
         let names: Vec<&str> = apps.iter().map(|a| a.view.condition.name()).collect();
-        let title = |what: &str, d: &[Vec<(f64, f64)>]| {
-            format!(
-                " {what}  ⣿ {} {}  • {} {} ",
+        // The title names both curves' latest values; in a narrow chart its words shorten
+        // rather than the values being cut.
+        let title = |what: [&str; 2], d: &[Vec<(f64, f64)>], width: u16| {
+            let values = format!(
+                "⣿ {} {}  • {} {}",
                 names[0],
                 now(&d[0]),
                 names[1],
                 now(&d[1])
-            )
+            );
+            let room = usize::from(width.saturating_sub(2));
+            let long = format!(" {}  {values} ", what[0]);
+            if long.chars().count() <= room {
+                return long;
+            }
+            let short = format!(" {} {values} ", what[1]);
+            if short.chars().count() <= room {
+                return short;
+            }
+            fit(&format!(" {values} "), room)
         };
         let max_err = errors
             .iter()
@@ -131,20 +164,20 @@ impl Widget for Compare<'_> {
             (
                 align,
                 &alignment,
-                "Alignment x̄·x*",
+                ["Alignment x̄·x*", "x̄·x*"],
                 [-1.0, 1.0],
                 vec!["-1".to_string(), "1".to_string()],
             ),
             (
                 emd,
                 &errors,
-                "Model error (teachers' mean)",
+                ["Model error (teachers' mean)", "EMD"],
                 [0.0, max_err],
                 vec!["0".to_string(), format!("{max_err:.2}")],
             ),
         ] {
             if area.height < 5 {
-                Paragraph::new(title(what, data))
+                Paragraph::new(title(what, data, area.width))
                     .block(block(t, "", false))
                     .render(area, buf);
                 continue;
@@ -159,7 +192,7 @@ impl Widget for Compare<'_> {
                 })
                 .collect();
             Chart::new(sets)
-                .block(block(t, title(what, data), false))
+                .block(block(t, title(what, data, area.width), false))
                 .x_axis(
                     Axis::default()
                         .bounds([0.0, v.rounds as f64])

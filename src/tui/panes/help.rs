@@ -1,5 +1,6 @@
 //! Help: every binding in the key map (in two columns when the screen is short); on a
-//! participant's terminal, only the participant's.
+//! participant's terminal, only the participant's; on the experimenter's overview, only
+//! the host's.
 
 use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Layout, Rect};
@@ -19,15 +20,29 @@ impl Widget for Help<'_> {
         let mut rows: Vec<Line> = Action::ALL
             .iter()
             .filter(|a| !app.participant || a.for_participant())
+            .filter(|a| !app.hosting || a.for_host())
             .map(|a| {
                 let keys: Vec<String> = app.keymap.keys(*a).iter().map(|k| k.name()).collect();
+                let what = match a {
+                    Action::Quit if app.hosting => "end the session (saved; clients are told)",
+                    Action::Back if app.hosting => "close help / dialog",
+                    _ => a.describe(),
+                };
                 Line::from(vec![
                     Span::styled(format!("{:<11}", keys.join(" ")), t.key),
-                    Span::styled(a.describe().to_string(), t.text),
+                    Span::styled(what.to_string(), t.text),
                 ])
             })
             .collect();
-        if !app.participant {
+        if app.hosting {
+            rows.insert(
+                0,
+                Line::from(vec![
+                    Span::styled(format!("{:<11}", "1 … 9"), t.key),
+                    Span::styled("seat n: simulated teacher <-> its person", t.text),
+                ]),
+            );
+        } else if !app.participant {
             rows.push(Line::from(vec![
                 Span::styled(format!("{:<11}", "1 … 9"), t.key),
                 Span::styled("seat n: person <-> sim", t.text),

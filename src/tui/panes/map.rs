@@ -227,7 +227,9 @@ impl Widget for MapPane<'_> {
     }
 }
 
-/// The key of the marks, in as many lines as the width needs (at most two).
+/// The key of the marks, in as many lines as the width needs (at most two); when the
+/// marks' full names do not fit, their short ones (no round, no seat), so that every mark
+/// drawn is named.
 fn legend(
     app: &App,
     vis: &Visible,
@@ -235,6 +237,46 @@ fn legend(
     seat: Option<usize>,
     width: usize,
 ) -> Vec<Line<'static>> {
+    let full = legend_items(app, vis, map, seat, false);
+    legend_lines(&full, width, false).unwrap_or_else(|| {
+        let short = legend_items(app, vis, map, seat, true);
+        legend_lines(&short, width, true).unwrap_or_default()
+    })
+}
+
+/// The items in at most two lines of `width`: `None` if they do not fit, unless `cut`
+/// (then those that do not are left out).
+fn legend_lines(items: &[(String, Style)], width: usize, cut: bool) -> Option<Vec<Line<'static>>> {
+    let mut lines: Vec<Vec<Span<'static>>> = vec![Vec::new()];
+    let mut used = 0;
+    for (text, style) in items {
+        let n = text.chars().count() + 2;
+        if used > 0 && used + n > width {
+            if lines.len() == 2 {
+                if cut {
+                    break;
+                }
+                return None;
+            }
+            lines.push(Vec::new());
+            used = 0;
+        }
+        used += n;
+        let last = lines.last_mut().expect("one line");
+        last.push(Span::styled(text.clone(), *style));
+        last.push(Span::raw("  "));
+    }
+    Some(lines.into_iter().map(Line::from).collect())
+}
+
+/// The marks drawn, named in full or (`short`) briefly.
+fn legend_items(
+    app: &App,
+    vis: &Visible,
+    map: &BeliefMap,
+    seat: Option<usize>,
+    short: bool,
+) -> Vec<(String, Style)> {
     let t = &app.theme.map;
     let own = vis.viewer.is_some();
     let model_name = match seat {
@@ -257,32 +299,24 @@ fn legend(
         .and_then(|s| map.models.get(s))
         .is_some_and(Option::is_some)
     {
-        items.push((format!("M▒ {model_name}"), t.model_mean));
+        let name = if short { "model" } else { &model_name };
+        items.push((format!("M▒ {name}"), t.model_mean));
     }
-    // The projector layout keeps only the marks.
-    if let Some(q) = map.query.as_ref().filter(|_| !app.big) {
-        items.push((format!("· query r{}", q.round), t.query));
-    }
-    if let Some(b) = statement_of(map, seat).filter(|_| !app.big) {
-        items.push((format!("+ statement r{}", b.round), t.statement));
-    }
-    let mut lines: Vec<Vec<Span<'static>>> = vec![Vec::new()];
-    let mut used = 0;
-    for (text, style) in items {
-        let n = text.chars().count() + 2;
-        if used > 0 && used + n > width {
-            if lines.len() == 2 {
-                break;
-            }
-            lines.push(Vec::new());
-            used = 0;
+    // The projector layout draws these marks too: its key names them.
+    let round = |r: usize| {
+        if short {
+            String::new()
+        } else {
+            format!(" r{r}")
         }
-        used += n;
-        let last = lines.last_mut().expect("one line");
-        last.push(Span::styled(text, style));
-        last.push(Span::raw("  "));
+    };
+    if let Some(q) = map.query.as_ref() {
+        items.push((format!("· query{}", round(q.round)), t.query));
     }
-    lines.into_iter().map(Line::from).collect()
+    if let Some(b) = statement_of(map, seat) {
+        items.push((format!("+ statement{}", round(b.round)), t.statement));
+    }
+    items
 }
 
 /// The latest statement sent to the seat shown.

@@ -1,4 +1,5 @@
-//! Demo mode's "what just happened" line (two lines at most): the last step in words.
+//! Demo mode's "what just happened" line (two or three lines, as the words need): the last
+//! step in words.
 
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
@@ -10,12 +11,41 @@ use crate::tui::keymap::Action;
 
 pub struct Narration<'a>(pub &'a App);
 
-impl Widget for Narration<'_> {
-    fn render(self, area: Rect, buf: &mut Buffer) {
+/// The prefix of the narration.
+const SAID: &str = "What just happened: ";
+
+/// The lines `text` takes wrapped at word boundaries to `width` columns (as
+/// `Wrap { trim: true }` wraps it; a word longer than the width is cut across lines).
+pub fn wrapped_lines(text: &str, width: usize) -> usize {
+    let width = width.max(1);
+    let (mut lines, mut used) = (1, 0);
+    for word in text.split_whitespace() {
+        let n = word.chars().count();
+        let need = if used == 0 { n } else { used + 1 + n };
+        if need <= width {
+            used = need;
+        } else if used == 0 {
+            lines += (n - 1) / width;
+            used = (n - 1) % width + 1;
+        } else {
+            lines += 1 + (n.max(1) - 1) / width;
+            used = (n - 1) % width + 1;
+        }
+    }
+    lines
+}
+
+impl Narration<'_> {
+    /// The rows the narration needs at `width`: two, or three when the words need them.
+    pub fn rows(&self, width: u16) -> u16 {
+        let text = format!("{SAID}{}", self.said());
+        wrapped_lines(&text, usize::from(width)).clamp(2, 3) as u16
+    }
+
+    fn said(&self) -> String {
         let app = self.0;
-        let t = &app.theme;
         let k = |a: Action| app.keymap.hint(a);
-        let said = app.narration.clone().unwrap_or_else(|| {
+        app.narration.clone().unwrap_or_else(|| {
             if app.participant {
                 return "the session plays on; the experimenter runs it".into();
             }
@@ -26,9 +56,16 @@ impl Widget for Narration<'_> {
                 k(Action::NextCondition),
                 k(Action::NewSeed)
             )
-        });
+        })
+    }
+}
+
+impl Widget for Narration<'_> {
+    fn render(self, area: Rect, buf: &mut Buffer) {
+        let t = &self.0.theme;
+        let said = self.said();
         Paragraph::new(Line::from(vec![
-            Span::styled("What just happened: ", t.base.title),
+            Span::styled(SAID, t.base.title),
             Span::styled(said, t.base.text),
         ]))
         .wrap(Wrap { trim: true })

@@ -72,6 +72,14 @@ impl Widget for StatusLine<'_> {
                     ]);
                 }
                 Screen::Handoff { .. } => hints.push((k(Action::Confirm), "start my turn")),
+                // The experimenter's overview: the host's keys (room is left for more).
+                Screen::Session if app.hosting => hints.extend([
+                    ("1–9".into(), "seat ⇄ sim"),
+                    (
+                        k(Action::Pause),
+                        if app.paused { "resume" } else { "pause" },
+                    ),
+                ]),
                 Screen::Session => match (&app.view.pending, app.human_seat()) {
                     (Pending::Answer { .. }, Some(_)) => {
                         hints.extend([(k(Action::PreferA), "A"), (k(Action::PreferB), "B")]);
@@ -94,14 +102,23 @@ impl Widget for StatusLine<'_> {
                         (k(Action::Compose), "compose"),
                     ]),
                     _ if app.participant => {}
-                    _ => hints.extend([
-                        (
-                            k(Action::Pause),
-                            if app.paused { "resume" } else { "pause" },
-                        ),
-                        (k(Action::Step), "step"),
-                        ("+/-".into(), "pace"),
-                    ]),
+                    _ => {
+                        hints.extend([
+                            (
+                                k(Action::Pause),
+                                if app.paused { "resume" } else { "pause" },
+                            ),
+                            (k(Action::Step), "step"),
+                            ("+/-".into(), "pace"),
+                        ]);
+                        // `tomteach demo`'s own keys.
+                        if app.demo {
+                            hints.extend([
+                                (k(Action::NextCondition), "condition"),
+                                (k(Action::NewSeed), "reseed"),
+                            ]);
+                        }
+                    }
                 },
             }
             // The setup form takes every other key itself.
@@ -113,7 +130,7 @@ impl Widget for StatusLine<'_> {
                     (k(Action::NextTab), "tab"),
                     (k(Action::Quit), "quit"),
                 ]);
-                if !app.participant {
+                if !app.participant && !app.hosting {
                     general.push((k(Action::FillIn), "fill in"));
                 }
             }
@@ -133,7 +150,7 @@ impl Widget for StatusLine<'_> {
         if app.paused {
             right.push(Span::styled(" PAUSED ", t.paused));
         }
-        if !app.participant {
+        if !app.participant && !app.hosting {
             right.push(Span::styled(
                 format!(" pace {:.2}s ", app.pace_ms() as f64 / 1000.0),
                 t.text,

@@ -13,7 +13,11 @@ pub const MIN_HEIGHT: u16 = 20;
 
 pub struct TooSmall<'a> {
     pub app: &'a App,
-    pub area: Rect,
+    /// The terminal's size, as the message names it (the host's overview draws the console
+    /// below its seat lines, so its terminal needs more rows than the console's area).
+    pub terminal: (u16, u16),
+    /// The smallest terminal that fits.
+    pub needs: (u16, u16),
 }
 
 impl Widget for TooSmall<'_> {
@@ -22,8 +26,8 @@ impl Widget for TooSmall<'_> {
         let text = vec![
             Line::from("Terminal too small").style(t.heading),
             Line::from(format!(
-                "{}×{}; tomteach needs at least {MIN_WIDTH}×{MIN_HEIGHT}.",
-                self.area.width, self.area.height
+                "{}×{}; tomteach needs at least {}×{}.",
+                self.terminal.0, self.terminal.1, self.needs.0, self.needs.1
             ))
             .style(t.text),
             Line::from("Enlarge the window, or press q to quit.").style(t.text),

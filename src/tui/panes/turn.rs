@@ -342,6 +342,10 @@ fn slate_line(app: &App, i: usize, q: &ScoredQuery, selected: bool, w: usize) ->
 
 /// The answer keys; in compose mode also how to move and leave (wrapped to `w`).
 fn answer_hint(app: &App, w: usize, compose: bool) -> Vec<Line<'static>> {
+    // The experimenter's overview shows the person's step, not keys that do nothing there.
+    if app.hosting {
+        return Vec::new();
+    }
     let t = &app.theme.status;
     let k = |x: Action| app.keymap.hint(x);
     let mut items = vec![
