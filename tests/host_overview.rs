@@ -136,6 +136,12 @@ fn the_overview_lists_the_hosts_keys() {
             "{teacher:?} on the host's bar: {bar}"
         );
     }
+    // While the host computes, its progress takes the right of the bar: quitting stays.
+    app.busy = 1;
+    let busy = screen(&app, &o, 80, 24);
+    let bar = busy.lines().nth(23).unwrap();
+    assert!(bar.contains("computing") && bar.contains("q quit"), "{bar}");
+    app.busy = 0;
     app.help = true;
     let s = screen(&app, &o, 120, 40);
     assert!(s.contains("1 … 9"), "{s}");

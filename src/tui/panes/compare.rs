@@ -81,10 +81,21 @@ impl Widget for Compare<'_> {
                 format!("round {}/{}", a.view.round, a.view.rounds)
             }
         };
-        // The two sessions mostly keep step: their round is said once, unless they differ.
+        // The two sessions mostly keep step: their round is said once, unless they differ
+        // (then briefly, each beside its condition: `mean 3/24 · tom2 2/24`).
         let progress = match (round(apps[0]), round(apps[1])) {
             (a, b) if a == b => a,
-            (a, b) => format!("{} {a} · {} {b}", v.condition, apps[1].view.condition),
+            _ => {
+                let brief = |a: &App| {
+                    let at = if a.view.finished() {
+                        "finished".to_string()
+                    } else {
+                        format!("{}/{}", a.view.round, a.view.rounds)
+                    };
+                    format!("{} {at}", a.view.condition)
+                };
+                format!("{} · {}", brief(apps[0]), brief(apps[1]))
+            }
         };
         let banner = format!(
             " tomteach demo · {} · {} vs {} · seed {} · {progress} ",

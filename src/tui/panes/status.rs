@@ -72,13 +72,16 @@ impl Widget for StatusLine<'_> {
                     ]);
                 }
                 Screen::Handoff { .. } => hints.push((k(Action::Confirm), "start my turn")),
-                // The experimenter's overview: the host's keys (room is left for more).
+                // The experimenter's overview: the host's keys, quitting among them so that
+                // a computation's progress on the right never hides it (room is left for
+                // more).
                 Screen::Session if app.hosting => hints.extend([
                     ("1–9".into(), "seat ⇄ sim"),
                     (
                         k(Action::Pause),
                         if app.paused { "resume" } else { "pause" },
                     ),
+                    (k(Action::Quit), "quit"),
                 ]),
                 Screen::Session => match (&app.view.pending, app.human_seat()) {
                     (Pending::Answer { .. }, Some(_)) => {
@@ -102,34 +105,33 @@ impl Widget for StatusLine<'_> {
                         (k(Action::Compose), "compose"),
                     ]),
                     _ if app.participant => {}
-                    _ => {
-                        hints.extend([
-                            (
-                                k(Action::Pause),
-                                if app.paused { "resume" } else { "pause" },
-                            ),
-                            (k(Action::Step), "step"),
-                            ("+/-".into(), "pace"),
-                        ]);
-                        // `tomteach demo`'s own keys.
-                        if app.demo {
-                            hints.extend([
-                                (k(Action::NextCondition), "condition"),
-                                (k(Action::NewSeed), "reseed"),
-                            ]);
-                        }
-                    }
+                    _ => hints.extend([
+                        (
+                            k(Action::Pause),
+                            if app.paused { "resume" } else { "pause" },
+                        ),
+                        (k(Action::Step), "step"),
+                        ("+/-".into(), "pace"),
+                    ]),
                 },
             }
             // The setup form takes every other key itself.
             if matches!(app.screen, Screen::Setup(_)) {
                 general.push(("ctrl-c".into(), "quit"));
             } else {
-                general.extend([
-                    (k(Action::Help), "help"),
-                    (k(Action::NextTab), "tab"),
-                    (k(Action::Quit), "quit"),
-                ]);
+                general.extend([(k(Action::Help), "help"), (k(Action::NextTab), "tab")]);
+                // The host's bar has quitting among its own keys.
+                if !(app.hosting && matches!(app.screen, Screen::Session)) {
+                    general.push((k(Action::Quit), "quit"));
+                }
+                // `tomteach demo`'s own keys, after quitting: they go first when the bar
+                // is short.
+                if app.demo && matches!(app.screen, Screen::Session) {
+                    general.extend([
+                        (k(Action::NextCondition), "condition"),
+                        (k(Action::NewSeed), "reseed"),
+                    ]);
+                }
                 if !app.participant && !app.hosting {
                     general.push((k(Action::FillIn), "fill in"));
                 }
