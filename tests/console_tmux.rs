@@ -454,6 +454,14 @@ fn sigterm_while_a_seat_computes_ends_the_console_within_two_seconds() {
     assert!(!s.contains("Learner alignment"), "{s}");
 
     let (save, json) = the_save(&saves);
+    // The note on the way out names the command that resumes it (issue 21, item 9).
+    let note = t.run(&["capture-pane", "-p", "-J", "-t", "t"]);
+    let command = format!(
+        "resume it with: tomteach --resume {} --save-dir {}",
+        save.display(),
+        saves.display()
+    );
+    assert!(note.contains(&command), "no {command:?} in:\n{note}");
     let round = json["round"].as_u64().expect("a round");
     assert!(round >= 2, "the save holds the completed rounds: {round}");
     assert_eq!(json["pending"]["step"], "teach", "{}", json["pending"]);
