@@ -9,7 +9,8 @@
 //! `acceptor` takes connections (a blocking `accept`, the cap on connections not yet
 //! attached); `conn` is one connection (a reader thread, a writer thread behind a bounded queue) and a
 //! client's end of it; `host` owns the session and its connections, checks every action
-//! against the seat's pending step and sends each seat its own view; `record` is the host's
+//! against the seat's pending step and sends each seat its own view; `overview` words what
+//! the experimenter's overview says the session waits for; `record` is the host's
 //! timestamped record of attaches, detaches and refusals; `worker` is the thread that owns
 //! a live session and autosaves it (the console's too).
 //!
@@ -21,6 +22,7 @@ pub mod access;
 pub mod conn;
 pub mod frame;
 pub mod host;
+pub mod overview;
 pub mod patch;
 pub mod protocol;
 pub mod record;

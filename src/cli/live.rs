@@ -114,7 +114,11 @@ pub fn run_host(args: &HostArgs) -> Result<Exit, Failure> {
         None => socket_path(&default_dir(group.is_some()), &args.name)
             .map_err(|e| Failure::input(format!("--name: {e}")))?,
     };
-    let (setup, resumed, save) = open_session(&args.session, true)?;
+    let (setup, resumed, save) = open_session(&args.session.with_fresh_seed(), true)?;
+    let seed = resumed
+        .as_ref()
+        .map_or(setup.config.seed, |s| s.config().seed);
+    let resume = save.as_deref().map(|path| host_resume_command(args, path));
     let plan = HostPlan {
         name: args.name.clone(),
         socket,
@@ -126,14 +130,14 @@ pub fn run_host(args: &HostArgs) -> Result<Exit, Failure> {
             ..Limits::default()
         },
         reveal: args.show.unwrap_or_default(),
+        resume: resume.clone(),
     };
     match host_terminal(setup, resumed, save.as_deref(), plan) {
         Ok(Ending::Quit) => {
-            if let Some(path) = &save {
-                println!(
-                    "The session is saved in {}. Resume it with: tomteach host --name {} --resume latest",
+            if let (Some(path), Some(resume)) = (&save, &resume) {
+                crate::outln!(
+                    "The session (seed {seed}) is saved in {}. Resume it with: {resume}",
                     path.display(),
-                    args.name
                 );
             }
             Ok(Exit::Success)
@@ -160,6 +164,48 @@ fn sessions(args: &JoinArgs) -> (Vec<PathBuf>, Found) {
     let dirs = join_dirs(args.dir.as_deref());
     let found = discover(&dirs);
     (dirs, found)
+}
+
+/// The command that resumes, as it was hosted, the session `args` host and save at `save`:
+/// every flag it needs (the name, the socket, the group, what clients see, the save
+/// directory — `--resume latest` alone would look in the default one — and the display
+/// flags), with the save named by its path.
+pub fn host_resume_command(args: &HostArgs, save: &std::path::Path) -> String {
+    use super::{path_word, shell_word};
+    let mut words = vec!["tomteach host --name".to_string(), shell_word(&args.name)];
+    if let Some(socket) = &args.socket {
+        words.extend(["--socket".into(), path_word(socket)]);
+    }
+    if let Some(group) = &args.group {
+        words.extend(["--group".into(), shell_word(group)]);
+    }
+    if args.clients == Clients::Demo {
+        words.extend(["--clients".into(), "demo".into()]);
+    }
+    // What participants are shown is the protocol's choice: a resumed session keeps it.
+    if let Some(show) = args.show {
+        let items: Vec<&str> = [show.alignment, show.learner_state]
+            .iter()
+            .zip(Reveal::ITEMS)
+            .filter_map(|(&on, item)| on.then_some(item))
+            .collect();
+        words.extend(["--show".into(), shell_word(&items.join(","))]);
+    }
+    if args.max_watchers != 64 {
+        words.extend(["--max-watchers".into(), args.max_watchers.to_string()]);
+    }
+    let s = &args.session;
+    if let Some(theme) = &s.theme {
+        words.extend(["--theme".into(), shell_word(theme)]);
+    }
+    if let Some(keys) = &s.keys {
+        words.extend(["--keys".into(), path_word(keys)]);
+    }
+    if let Some(dir) = &s.save_dir {
+        words.extend(["--save-dir".into(), path_word(dir)]);
+    }
+    words.extend(["--resume".into(), path_word(save)]);
+    words.join(" ")
 }
 
 /// The socket `args` names.
@@ -202,20 +248,20 @@ pub fn run_join(args: &JoinArgs) -> Result<Exit, Failure> {
     if args.list {
         let (_, found) = sessions(args);
         for (dir, why) in &found.unreadable {
-            println!(
+            crate::outln!(
                 "{}: cannot be read by this user ({why}){}",
                 dir.display(),
                 not_for_this_user(dir)
             );
         }
         for (name, path) in &found.denied {
-            println!(
+            crate::outln!(
                 "{name}  ({}): a session this user may not join",
                 path.display()
             );
         }
         for (name, path) in &found.running {
-            println!("{name}  ({})", path.display());
+            crate::outln!("{name}  ({})", path.display());
             if let Ok(ToClient::Roster { seats, .. }) = list(path) {
                 for (i, s) in seats.iter().enumerate() {
                     let who = match (&s.attached, s.kind) {
@@ -227,7 +273,7 @@ pub fn run_join(args: &JoinArgs) -> Result<Exit, Failure> {
                             crate::live::record::clock(a.since_ms)
                         ),
                     };
-                    println!("  {} {}: {who}", i + 1, s.name);
+                    crate::outln!("  {} {}: {who}", i + 1, s.name);
                 }
             }
         }
@@ -247,7 +293,7 @@ pub fn run_join(args: &JoinArgs) -> Result<Exit, Failure> {
             },
         })?;
         let message = join_terminal(joined).map_err(console_failure)?;
-        println!("tomteach: {message}");
+        crate::outln!("tomteach: {message}");
         return Ok(Exit::Success);
     }
     let seat = match &args.seat {
@@ -278,11 +324,11 @@ pub fn run_join(args: &JoinArgs) -> Result<Exit, Failure> {
                     match pick_terminal(picker, &options, roster, take).map_err(console_failure)? {
                         Some(joined) => {
                             let message = join_terminal(joined).map_err(console_failure)?;
-                            println!("tomteach: {message}");
+                            crate::outln!("tomteach: {message}");
                             return Ok(Exit::Success);
                         }
                         None => {
-                            println!("tomteach: you left without taking a seat");
+                            crate::outln!("tomteach: you left without taking a seat");
                             return Ok(Exit::Success);
                         }
                     }
@@ -292,7 +338,7 @@ pub fn run_join(args: &JoinArgs) -> Result<Exit, Failure> {
     };
     let joined = Joined::attach(&path, &seat, args.take_over, options).map_err(refused(&seat))?;
     let message = join_terminal(joined).map_err(console_failure)?;
-    println!("tomteach: {message}");
+    crate::outln!("tomteach: {message}");
     Ok(Exit::Success)
 }
 

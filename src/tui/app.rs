@@ -160,6 +160,9 @@ pub struct App {
     /// What this terminal's viewer is shown of the learner beyond its own model: the
     /// host's `--show` for a joined study seat, everything elsewhere.
     pub reveal: Reveal,
+    /// The experimenter's overview (`tomteach host`): the key bar and help list the host's
+    /// keys, not a teacher's.
+    pub hosting: bool,
     /// A new session from the setup screen is on its way.
     restarting: bool,
     sim_wait_ms: u64,
@@ -224,6 +227,7 @@ impl App {
             attached: None,
             participant: false,
             reveal: Reveal::ALL,
+            hosting: false,
             restarting: false,
             sim_wait_ms: 0,
             turn_ms: 0,

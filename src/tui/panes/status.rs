@@ -72,6 +72,17 @@ impl Widget for StatusLine<'_> {
                     ]);
                 }
                 Screen::Handoff { .. } => hints.push((k(Action::Confirm), "start my turn")),
+                // The experimenter's overview: the host's keys, quitting among them so that
+                // a computation's progress on the right never hides it (room is left for
+                // more).
+                Screen::Session if app.hosting => hints.extend([
+                    ("1–9".into(), "seat ⇄ sim"),
+                    (
+                        k(Action::Pause),
+                        if app.paused { "resume" } else { "pause" },
+                    ),
+                    (k(Action::Quit), "quit"),
+                ]),
                 Screen::Session => match (&app.view.pending, app.human_seat()) {
                     (Pending::Answer { .. }, Some(_)) => {
                         hints.extend([(k(Action::PreferA), "A"), (k(Action::PreferB), "B")]);
@@ -108,12 +119,20 @@ impl Widget for StatusLine<'_> {
             if matches!(app.screen, Screen::Setup(_)) {
                 general.push(("ctrl-c".into(), "quit"));
             } else {
-                general.extend([
-                    (k(Action::Help), "help"),
-                    (k(Action::NextTab), "tab"),
-                    (k(Action::Quit), "quit"),
-                ]);
-                if !app.participant {
+                general.extend([(k(Action::Help), "help"), (k(Action::NextTab), "tab")]);
+                // The host's bar has quitting among its own keys.
+                if !(app.hosting && matches!(app.screen, Screen::Session)) {
+                    general.push((k(Action::Quit), "quit"));
+                }
+                // `tomteach demo`'s own keys, after quitting: they go first when the bar
+                // is short.
+                if app.demo && matches!(app.screen, Screen::Session) {
+                    general.extend([
+                        (k(Action::NextCondition), "condition"),
+                        (k(Action::NewSeed), "reseed"),
+                    ]);
+                }
+                if !app.participant && !app.hosting {
                     general.push((k(Action::FillIn), "fill in"));
                 }
             }
@@ -152,7 +171,7 @@ impl Widget for StatusLine<'_> {
         } else if app.paused {
             right.push(Span::styled(" PAUSED ", t.paused));
         }
-        if !app.participant {
+        if !app.participant && !app.hosting {
             right.push(Span::styled(
                 format!(" pace {:.2}s ", app.pace_ms() as f64 / 1000.0),
                 t.text,
