@@ -177,8 +177,7 @@ fn taught(d: usize, n: usize, trial: u64, rounds: usize) -> (Belief, DVector<f64
 fn removed(b: &Belief, a: &DVector<f64>) -> f64 {
     (0..b.len())
         .filter(|&i| a.dot(&DVector::from_column_slice(b.particle(i))) < 0.0)
-        .map(|i| b.weights()[i])
-        .sum()
+        .fold(0.0, |v, i| v + b.weights()[i])
 }
 
 /// The selections behind Proposition 1, on rounds after the first. In the isotropic first
