@@ -58,6 +58,13 @@ impl Widget for Help<'_> {
                     Span::styled("seat n: simulated teacher <-> its person", t.text),
                 ]),
             );
+            rows.insert(
+                1,
+                Line::from(vec![
+                    Span::styled(format!("{:<11}", "x 1 … 9"), t.key),
+                    Span::styled("free seat n (its terminal is let go)", t.text),
+                ]),
+            );
         } else if !app.participant {
             rows.push(Line::from(vec![
                 Span::styled(format!("{:<11}", "1 … 9"), t.key),

@@ -77,6 +77,7 @@ impl Widget for StatusLine<'_> {
                 // more).
                 Screen::Session if app.hosting => hints.extend([
                     ("1–9".into(), "seat ⇄ sim"),
+                    ("x 1–9".into(), "free seat"),
                     (
                         k(Action::Pause),
                         if app.paused { "resume" } else { "pause" },
