@@ -55,7 +55,11 @@ fn host_latency(c: &mut Criterion) {
         pace_ms: 1_000_000,
         log: None,
         max_watchers: 64,
-        limits: tomteach::live::acceptor::Limits::default(),
+        // The bench's clients answer no pings.
+        limits: tomteach::live::acceptor::Limits {
+            heartbeat: Duration::from_secs(3600),
+            ..tomteach::live::acceptor::Limits::default()
+        },
     };
     let mut host = Host::start(options, listening, worker, scenario, view, shown).unwrap();
     // Each client redraws every screen it receives and reports the simulated seat's kind

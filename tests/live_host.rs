@@ -107,7 +107,11 @@ fn host_with(
             pace_ms: 0,
             log: Some(log),
             max_watchers: 64,
-            limits: tomteach::live::acceptor::Limits::default(),
+            // These clients answer no pings (the heartbeat has tests of its own).
+            limits: tomteach::live::acceptor::Limits {
+                heartbeat: Duration::from_secs(3600),
+                ..tomteach::live::acceptor::Limits::default()
+            },
         };
         let mut host = Host::start(options, listening, worker, scenario, view, shown).unwrap();
         host.relay_emd(meter);

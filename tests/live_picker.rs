@@ -96,3 +96,53 @@ fn q_or_esc_leaves_without_a_seat() {
         assert_eq!(press(&mut picker, &options, key), Picked::Left, "{key}");
     }
 }
+
+#[test]
+fn the_list_follows_seats_taken_meanwhile_and_a_seat_taken_first_is_said_so() {
+    let options = AppOptions::default();
+    let mut picker = SeatPicker::new("pilot-3", &roster());
+    press(&mut picker, &options, "5");
+    assert_eq!(picker.free[picker.selected].1, "Dan");
+    // Cleo joined elsewhere: she leaves the list, and Dan stays selected.
+    let mut now = roster();
+    now[3].attached = roster()[1].attached.clone();
+    picker.refresh(&now);
+    let names: Vec<&str> = picker.free.iter().map(|(_, n)| n.as_str()).collect();
+    assert_eq!(names, ["Ana", "Dan"]);
+    assert_eq!(picker.free[picker.selected].1, "Dan");
+    // Dan is taken between the choice and the attach.
+    assert_eq!(
+        press(&mut picker, &options, "Enter"),
+        Picked::Seat("Dan".into())
+    );
+    now[4].attached = roster()[1].attached.clone();
+    picker.refused(
+        "Dan",
+        "seat Dan is held by uid 1000 since 10:00:00 UTC (join with --take-over to replace it)",
+        Some(&now),
+    );
+    assert_eq!(
+        picker.notice.as_deref(),
+        Some("Dan was taken a moment ago; free seats: Ana")
+    );
+    let s = screen(&picker, &options, 80, 24);
+    assert!(
+        s.contains("Dan was taken a moment ago; free seats: Ana") && !s.contains("take-over"),
+        "{s}"
+    );
+    // The picker goes on with what is free.
+    assert_eq!(
+        press(&mut picker, &options, "Enter"),
+        Picked::Seat("Ana".into())
+    );
+    // Any other refusal is shown as the host gave it.
+    picker.refused(
+        "Ana",
+        "this user may not join this session",
+        Some(&roster()),
+    );
+    assert_eq!(
+        picker.notice.as_deref(),
+        Some("this user may not join this session")
+    );
+}

@@ -140,11 +140,13 @@ pub fn find_session(found: &Found, dirs: &[PathBuf], name: &str) -> Result<PathB
         };
         match UnixStream::connect(&path) {
             Ok(_) => return Ok(path),
-            Err(e) if e.kind() == io::ErrorKind::PermissionDenied => return Err(format!(
+            Err(e) if e.kind() == io::ErrorKind::PermissionDenied => {
+                return Err(format!(
                 "{} cannot be read by this user, so session \"{name}\" cannot be joined from it{}",
                 dir.display(),
                 not_for_this_user(dir)
-            )),
+            ))
+            }
             Err(_) => {}
         }
     }

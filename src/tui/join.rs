@@ -282,8 +282,26 @@ impl Joined {
             return Ok(());
         }
         if self.watching {
-            self.app.handle(Msg::Key(key));
-            if !self.app.take_commands().is_empty() {
+            // Answering, composing and confirming are the participants'; the rest (tabs,
+            // help, the theme, the map's view, leaving) work as on any screen.
+            let acts = matches!(
+                action,
+                Some(
+                    Key::PreferA
+                        | Key::PreferB
+                        | Key::CantTell
+                        | Key::AboutEqual
+                        | Key::Compose
+                        | Key::Increase
+                        | Key::Decrease
+                        | Key::Confirm
+                )
+            ) && !self.app.confirm_quit
+                && !self.app.help;
+            if !acts {
+                self.app.handle(Msg::Key(key));
+            }
+            if acts || !self.app.take_commands().is_empty() {
                 self.app.shown.flash = Some(Flash::new(
                     &self.app.view,
                     None,
