@@ -6,19 +6,18 @@
 //! never says hello would hold them for ever; so until a connection has attached (to a
 //! seat, or as a watcher) it holds a [`Ticket`] of the [`Gate`], which admits at most
 //! [`Limits::unattached_per_uid`] such connections per uid and [`Limits::unattached`] in
-//! all, and the host drops a connection that has not said hello within [`Limits::hello`].
+//! all (the gate and its tickets are `conn`'s), and the host drops a connection that has not said hello within [`Limits::hello`].
 //! Attached participants and watchers hold no ticket: a shared lab account is one uid for
 //! everyone in the room.
 
-use std::collections::HashMap;
 use std::os::unix::net::UnixListener;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::Sender;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 use std::time::Duration;
 
 use super::access::{peer_of, Access};
-use super::conn::{ClientId, Incoming, Link};
+use super::conn::{ClientId, Gate, Incoming, Link};
 use super::protocol::ToClient;
 
 /// How long a host waits on its connections, and how many unattached ones it takes.
@@ -50,71 +49,6 @@ impl Limits {
     /// How often an attached client is pinged.
     pub fn ping_every(&self) -> Duration {
         self.heartbeat / 3
-    }
-}
-
-#[derive(Debug, Default)]
-struct Counts {
-    per_uid: HashMap<u32, usize>,
-    total: usize,
-}
-
-/// The connections not yet attached, counted as the acceptor admits them and as the host
-/// attaches or drops them (each holds a [`Ticket`]).
-#[derive(Debug, Clone, Default)]
-pub struct Gate(Arc<Mutex<Counts>>);
-
-/// One unattached connection's place at the [`Gate`], given back when it is dropped.
-#[derive(Debug)]
-pub struct Ticket {
-    gate: Gate,
-    uid: u32,
-}
-
-impl Gate {
-    fn counts(&self) -> std::sync::MutexGuard<'_, Counts> {
-        self.0.lock().unwrap_or_else(|e| e.into_inner())
-    }
-
-    /// A place for one more unattached connection of `uid`, or why there is none.
-    pub fn admit(&self, uid: u32, limits: &Limits) -> Result<Ticket, String> {
-        let mut c = self.counts();
-        let mine = c.per_uid.get(&uid).copied().unwrap_or(0);
-        if mine >= limits.unattached_per_uid {
-            return Err(format!(
-                "too many connections of uid {uid} that have not joined yet ({mine}); try again in a moment"
-            ));
-        }
-        if c.total >= limits.unattached {
-            return Err(format!(
-                "too many connections that have not joined yet ({}); try again in a moment",
-                c.total
-            ));
-        }
-        *c.per_uid.entry(uid).or_default() += 1;
-        c.total += 1;
-        Ok(Ticket {
-            gate: self.clone(),
-            uid,
-        })
-    }
-
-    /// Unattached connections now (all uids).
-    pub fn unattached(&self) -> usize {
-        self.counts().total
-    }
-}
-
-impl Drop for Ticket {
-    fn drop(&mut self) {
-        let mut c = self.gate.counts();
-        c.total = c.total.saturating_sub(1);
-        if let Some(n) = c.per_uid.get_mut(&self.uid) {
-            *n = n.saturating_sub(1);
-            if *n == 0 {
-                c.per_uid.remove(&self.uid);
-            }
-        }
     }
 }
 
@@ -165,7 +99,7 @@ impl Acceptor {
                     };
                     next += 1;
                     let admitted = if access.admits(&peer) {
-                        gate.admit(peer.uid, &limits)
+                        gate.admit(peer.uid, limits.unattached_per_uid, limits.unattached)
                     } else {
                         Err("this user may not join this session".to_string())
                     };
@@ -242,19 +176,17 @@ mod tests {
             ..Limits::default()
         };
         let gate = Gate::default();
-        let a1 = gate.admit(1000, &limits).unwrap();
-        let a2 = gate.admit(1000, &limits).unwrap();
-        let e = gate.admit(1000, &limits).unwrap_err();
+        let admit = |uid| gate.admit(uid, limits.unattached_per_uid, limits.unattached);
+        let a1 = admit(1000).unwrap();
+        let a2 = admit(1000).unwrap();
+        let e = admit(1000).unwrap_err();
         assert!(e.contains("uid 1000"), "{e}");
-        let b1 = gate.admit(1001, &limits).unwrap();
-        let e = gate.admit(1002, &limits).unwrap_err();
+        let b1 = admit(1001).unwrap();
+        let e = admit(1002).unwrap_err();
         assert!(e.contains("too many connections"), "{e}");
         assert_eq!(gate.unattached(), 3);
         drop(a1);
-        assert!(
-            gate.admit(1000, &limits).is_ok(),
-            "a place given back is taken again"
-        );
+        assert!(admit(1000).is_ok(), "a place given back is taken again");
         drop((a2, b1));
         assert_eq!(gate.unattached(), 0);
     }

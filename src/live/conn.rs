@@ -12,7 +12,6 @@ use std::sync::mpsc::{sync_channel, Sender, SyncSender, TrySendError};
 use std::sync::{Arc, Mutex, TryLockError};
 use std::time::{Duration, Instant};
 
-use super::acceptor::Ticket;
 use super::access::Peer;
 use super::frame::{encode, Decoder, FrameError};
 use super::protocol::{ToClient, ToHost};
@@ -293,6 +292,72 @@ fn read_loop(id: ClientId, mut stream: UnixStream, to_host: &Sender<Incoming>) {
         };
         let _ = to_host.send(report);
         return;
+    }
+}
+
+#[derive(Debug, Default)]
+struct Counts {
+    per_uid: HashMap<u32, usize>,
+    total: usize,
+}
+
+/// The connections not yet attached, counted as the acceptor admits them and as the host
+/// attaches or drops them (each holds a [`Ticket`]).
+#[derive(Debug, Clone, Default)]
+pub struct Gate(Arc<Mutex<Counts>>);
+
+/// One unattached connection's place at the [`Gate`], given back when it is dropped.
+#[derive(Debug)]
+pub struct Ticket {
+    gate: Gate,
+    uid: u32,
+}
+
+impl Gate {
+    fn counts(&self) -> std::sync::MutexGuard<'_, Counts> {
+        self.0.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    /// A place for one more unattached connection of `uid`, or why there is none: at most
+    /// `per_uid` of one uid, `total` in all.
+    pub fn admit(&self, uid: u32, per_uid: usize, total: usize) -> Result<Ticket, String> {
+        let mut c = self.counts();
+        let mine = c.per_uid.get(&uid).copied().unwrap_or(0);
+        if mine >= per_uid {
+            return Err(format!(
+                "too many connections of uid {uid} that have not joined yet ({mine}); try again in a moment"
+            ));
+        }
+        if c.total >= total {
+            return Err(format!(
+                "too many connections that have not joined yet ({}); try again in a moment",
+                c.total
+            ));
+        }
+        *c.per_uid.entry(uid).or_default() += 1;
+        c.total += 1;
+        Ok(Ticket {
+            gate: self.clone(),
+            uid,
+        })
+    }
+
+    /// Unattached connections now (all uids).
+    pub fn unattached(&self) -> usize {
+        self.counts().total
+    }
+}
+
+impl Drop for Ticket {
+    fn drop(&mut self) {
+        let mut c = self.gate.counts();
+        c.total = c.total.saturating_sub(1);
+        if let Some(n) = c.per_uid.get_mut(&self.uid) {
+            *n = n.saturating_sub(1);
+            if *n == 0 {
+                c.per_uid.remove(&self.uid);
+            }
+        }
     }
 }
 

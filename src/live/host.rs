@@ -7,7 +7,9 @@
 //!
 //! [`Host::pump`] does one round of work (accepted connections, messages, the worker's
 //! replies, a simulated seat's step) and is called in a loop by whoever shows the
-//! experimenter's overview, or by a test.
+//! experimenter's overview, or by a test. Connections are taken by the
+//! [`Acceptor`](super::acceptor::Acceptor); a connection's hello, its hello timeout, the
+//! heartbeat and the watchers are in `handshake`.
 
 use std::collections::{HashMap, VecDeque};
 use std::path::PathBuf;
@@ -17,9 +19,9 @@ use std::time::{Duration, Instant};
 
 use nalgebra::DVector;
 
-use super::acceptor::{Acceptor, Gate, Limits};
+use super::acceptor::{Acceptor, Limits};
 use super::access::{Access, Peer};
-use super::conn::{ClientId, Farewell, Incoming, Link, SendError};
+use super::conn::{ClientId, Farewell, Gate, Incoming, Link, SendError};
 use super::protocol::{
     Action, Attachment, EmdProgress, SeatScreen, SeatStatus, ToClient, ToHost, PROGRESS_EVERY,
     VERSION,
