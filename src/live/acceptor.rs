@@ -37,7 +37,9 @@ pub struct Limits {
 impl Default for Limits {
     fn default() -> Self {
         Limits {
-            hello: Duration::from_secs(10),
+            // Longer than a message may stay unfinished (`conn::PARTIAL_LIMIT`), so that a
+            // client that stalls mid-hello is told that, the more precise of the two.
+            hello: Duration::from_secs(15),
             heartbeat: Duration::from_secs(30),
             unattached_per_uid: 16,
             unattached: 64,
