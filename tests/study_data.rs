@@ -318,10 +318,11 @@ fn inspect_of_a_fresh_save_equals_the_saved_values_exactly() {
 /// Issue 8, item 5: the `--emd-points` defaults in `--help` are the README's (500 points
 /// for the reported metric), for the console and for `sim`.
 #[test]
-fn emd_points_defaults_agree_with_the_readme() {
-    let readme =
-        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
-    assert!(readme.contains("500 points for the reported metric"));
+fn emd_points_defaults_agree_with_the_decisions() {
+    let decisions =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/decisions.md"))
+            .unwrap();
+    assert!(decisions.contains("500 points for the reported metric"));
     for args in [vec!["--help"], vec!["sim", "--help"]] {
         let out = tomteach()
             .args(&args)
