@@ -162,8 +162,16 @@ fn threads() -> usize {
     std::fs::read_dir("/proc/self/task").map_or(0, |d| d.count())
 }
 
+/// The test that counts this process's threads runs alone; the others share the process.
+static THREADS_COUNTED: std::sync::RwLock<()> = std::sync::RwLock::new(());
+
+fn sharing() -> std::sync::RwLockReadGuard<'static, ()> {
+    THREADS_COUNTED.read().unwrap_or_else(|e| e.into_inner())
+}
+
 #[test]
 fn a_client_gone_silent_is_detached_and_its_seat_can_be_rejoined() {
+    let _shared = sharing();
     let tmp = tempfile::tempdir().unwrap();
     let limits = Limits {
         heartbeat: Duration::from_millis(1500),
@@ -192,8 +200,11 @@ fn a_client_gone_silent_is_detached_and_its_seat_can_be_rejoined() {
         }
     }
     assert!(pinged >= 2, "Ben was pinged {pinged} times");
-    let log = run.wait_record(r#""event":"detached","seat":0,"why":"timed out""#);
-    assert!(!log.contains(r#""seat":1,"why""#), "Ben answered: {log}");
+    let log = run.wait_record(r#""event":"detached","seat":0,"seat_name":"Ana","why":"timed out""#);
+    assert!(
+        !log.contains(r#""seat":1,"seat_name":"Ben","why""#),
+        "Ben answered: {log}"
+    );
     // Ana's seat is free: she joins again without --take-over.
     let (_again, first) = hello(&run.socket, seat("Ana"));
     assert!(
@@ -206,6 +217,7 @@ fn a_client_gone_silent_is_detached_and_its_seat_can_be_rejoined() {
 
 #[test]
 fn the_experimenter_frees_a_seat_and_its_terminal_is_told() {
+    let _shared = sharing();
     let tmp = tempfile::tempdir().unwrap();
     let run = Running::start(tmp.path(), false, Limits::default(), 0);
     let (mut ana, _) = hello(&run.socket, seat("Ana"));
@@ -223,7 +235,9 @@ fn the_experimenter_frees_a_seat_and_its_terminal_is_told() {
         ),
         "{got:?}"
     );
-    run.wait_record(r#""event":"detached","seat":0,"why":"freed by the experimenter""#);
+    run.wait_record(
+        r#""event":"detached","seat":0,"seat_name":"Ana","why":"freed by the experimenter""#,
+    );
     let (_again, first) = hello(&run.socket, seat("Ana"));
     assert!(
         matches!(first, ToClient::Welcome { seat: 0, .. }),
@@ -234,6 +248,7 @@ fn the_experimenter_frees_a_seat_and_its_terminal_is_told() {
 
 #[test]
 fn connections_that_never_say_hello_are_capped_and_dropped() {
+    let _alone = THREADS_COUNTED.write().unwrap_or_else(|e| e.into_inner());
     let tmp = tempfile::tempdir().unwrap();
     let limits = Limits {
         hello: Duration::from_millis(1500),
@@ -292,6 +307,7 @@ fn connections_that_never_say_hello_are_capped_and_dropped() {
 
 #[test]
 fn watchers_see_a_classroom_session_and_a_study_refuses_them() {
+    let _shared = sharing();
     let tmp = tempfile::tempdir().unwrap();
     let run = Running::start(tmp.path(), true, Limits::default(), 2);
     let (mut ana, _) = hello(&run.socket, seat("Ana"));

@@ -102,7 +102,7 @@ fn a_stopped_terminal_loses_its_seat_and_its_participant_rejoins() {
     });
     let record = host_record(&saves);
     assert!(
-        record.contains(r#""event":"detached","seat":0,"why":"timed out""#),
+        record.contains(r#""event":"detached","seat":0,"seat_name":"Ana","why":"timed out""#),
         "{record}"
     );
     // She comes back on another terminal: the seat is hers without --take-over.
