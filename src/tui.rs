@@ -113,14 +113,23 @@ pub fn launch(
 }
 
 /// Drains the app's commands into the worker and the worker's ready replies into the app.
-pub fn pump(app: &mut App, worker: &mut Worker) {
+/// Returns whether anything went either way.
+pub fn pump(app: &mut App, worker: &mut Worker) -> bool {
+    let mut moved = false;
     for c in app.take_commands() {
         worker.send(c);
+        moved = true;
     }
     while let Some(r) = worker.try_recv() {
         app.handle(Msg::Worker(r));
+        moved = true;
     }
+    moved
 }
+
+/// How often the console is drawn while nothing happens (no key, no reply, nothing
+/// computing): often enough for what moves with time alone, such as a message fading.
+const IDLE_REDRAW: Duration = Duration::from_millis(250);
 
 /// Runs the worker until it is idle, feeding every reply to the app (tests, the player).
 pub fn settle(app: &mut App, worker: &mut Worker) {
@@ -220,13 +229,21 @@ where
 {
     let frame = Duration::from_millis(25);
     let mut last = Instant::now();
+    // Drawn at once after a key, a resize or a reply, at the frame rate while something is
+    // computing (its spinner and progress move), and otherwise every IDLE_REDRAW.
+    let mut drawn: Option<Instant> = None;
+    let mut touched = true;
     loop {
         if stopping() {
             return Ok(Ending::Signal);
         }
-        terminal
-            .draw(|f| view::draw(f, app))
-            .map_err(std::io::Error::other)?;
+        if touched || app.busy > 0 || drawn.is_none_or(|at| at.elapsed() >= IDLE_REDRAW) {
+            terminal
+                .draw(|f| view::draw(f, app))
+                .map_err(std::io::Error::other)?;
+            drawn = Some(Instant::now());
+            touched = false;
+        }
         if app.quit {
             return Ok(if app.failure.is_some() {
                 Ending::Failed
@@ -234,8 +251,12 @@ where
                 Ending::Quit
             });
         }
-        match input.wait(frame)? {
+        // Nothing in flight and no simulated seat to pace: only a key can change anything,
+        // and the wait ends at once for one.
+        let idle = app.busy == 0 && (app.paused || !app.view.awaits_simulated());
+        match input.wait(if idle { IDLE_REDRAW } else { frame })? {
             Polled::Events(events) => {
+                touched = true;
                 for e in events {
                     match e {
                         TermEvent::Key(k) => app.handle(Msg::Key(k)),
@@ -249,12 +270,12 @@ where
             Polled::Idle => {}
             Polled::HungUp => return Ok(Ending::HungUp),
         }
-        pump(app, worker);
+        touched |= pump(app, worker);
         let ms = last.elapsed().as_millis() as u64;
         if ms > 0 {
             last += Duration::from_millis(ms);
             app.handle(Msg::Tick(ms));
-            pump(app, worker);
+            touched |= pump(app, worker);
         }
     }
 }

@@ -116,6 +116,8 @@ pub struct Host {
     progress_sent: Option<(ClientId, Instant)>,
     /// What study mode shows a seat of the learner ([`Host::reveal`]).
     reveal: Reveal,
+    /// Counts the changes to what the session shows ([`Host::generation`]).
+    generation: u64,
 }
 
 /// How long the end waits for its last word to every client ([`Host::end`]).
@@ -174,6 +176,7 @@ impl Host {
             emd_meter: None,
             progress_sent: None,
             reveal: Reveal::default(),
+            generation: 0,
         };
         host.record(Record::Hosting {
             name: host.options.name.clone(),
@@ -274,10 +277,22 @@ impl Host {
         self.step_simulated();
         self.keep_alive();
         if changed {
+            self.generation += 1;
             self.send_screens();
             self.send_watch_screens();
         }
         !self.ended
+    }
+
+    /// A number that changes whenever what the session shows changes (a step, a reply, a
+    /// seat taken or freed), so that the experimenter's overview is drawn only then.
+    pub fn generation(&self) -> u64 {
+        self.generation
+    }
+
+    /// Whether the experimenter paused the simulated seats.
+    pub fn paused(&self) -> bool {
+        self.paused
     }
 
     /// Relays the full-belief EMDs reported to `meter` to the client whose step is being

@@ -247,29 +247,39 @@ where
 {
     // `x` was pressed: the next seat number frees that seat.
     let mut freeing = false;
+    // What the screen was last drawn from: it is drawn again only when that changes, a key
+    // or a resize came, or something on it moves (a computation's spinner and progress).
+    let mut drawn = None;
+    let mut touched = true;
     loop {
         if stopping() {
             return Ok(Ending::Signal);
         }
-        mirror(app, host);
-        if freeing {
-            app.shown.flash = Some(Flash::new(
-                &app.view,
-                None,
-                FlashKind::Info,
-                "free which seat? press its number (Esc: cancel)".into(),
-            ));
+        let now = (host.generation(), host.roster(), host.paused());
+        if touched || freeing || host.busy() || drawn.as_ref() != Some(&now) {
+            mirror(app, host);
+            if freeing {
+                app.shown.flash = Some(Flash::new(
+                    &app.view,
+                    None,
+                    FlashKind::Info,
+                    "free which seat? press its number (Esc: cancel)".into(),
+                ));
+            }
+            let overview = host.overview();
+            app.paused = overview.paused;
+            terminal
+                .draw(|f| draw_overview(f, app, &overview, name))
+                .map_err(std::io::Error::other)?;
+            drawn = Some(now);
+            touched = false;
         }
-        let overview = host.overview();
-        app.paused = overview.paused;
-        terminal
-            .draw(|f| draw_overview(f, app, &overview, name))
-            .map_err(std::io::Error::other)?;
         if app.quit {
             return Ok(Ending::Quit);
         }
-        match input.wait(Duration::from_millis(10))? {
+        match input.wait(HOST_WAIT)? {
             Polled::Events(events) => {
+                touched = true;
                 for e in events {
                     let TermEvent::Key(k) = e else {
                         if let TermEvent::Resize(..) = e {
@@ -323,11 +333,15 @@ where
             Polled::Idle => {}
             Polled::HungUp => return Ok(Ending::HungUp),
         }
-        if !host.pump(Duration::from_millis(5)) {
+        if !host.pump(HOST_WAIT) {
             return Ok(Ending::Failed);
         }
     }
 }
+
+/// How long the host's loop waits on the terminal, then on the connections, each turn: a
+/// key or a message waits at most this long for the other.
+const HOST_WAIT: Duration = Duration::from_millis(25);
 
 /// How often a joined terminal with nothing moving on its screen wakes (to count the
 /// response time and to notice a resize); it otherwise sleeps until a key or a message.
