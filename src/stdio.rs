@@ -43,7 +43,7 @@ pub fn eprint(text: &str) {
     let _ = closed_pipe_ends(err.write_all(text.as_bytes()).and_then(|()| err.flush()));
 }
 
-/// `println!` through [`print`]: never panics, a closed pipe ends the command quietly.
+/// `println!` through [`print()`]: never panics, a closed pipe ends the command quietly.
 #[macro_export]
 macro_rules! outln {
     ($($arg:tt)*) => {
@@ -51,7 +51,7 @@ macro_rules! outln {
     };
 }
 
-/// `print!` through [`print`].
+/// `print!` through [`print()`].
 #[macro_export]
 macro_rules! out {
     ($($arg:tt)*) => {
@@ -59,7 +59,7 @@ macro_rules! out {
     };
 }
 
-/// `eprintln!` through [`eprint`]: never panics, a closed pipe ends the command quietly.
+/// `eprintln!` through [`eprint()`]: never panics, a closed pipe ends the command quietly.
 #[macro_export]
 macro_rules! errln {
     ($($arg:tt)*) => {

@@ -4,7 +4,7 @@
 //!
 //! A connection costs the host two threads from the moment it is accepted, and one that
 //! never says hello would hold them for ever; so until a connection has attached (to a
-//! seat, or as a watcher) it holds a [`Ticket`] of the [`Gate`], which admits at most
+//! seat, or as a watcher) it holds a [`Ticket`](super::conn::Ticket) of the [`Gate`], which admits at most
 //! [`Limits::unattached_per_uid`] such connections per uid and [`Limits::unattached`] in
 //! all (the gate and its tickets are `conn`'s), and the host drops a connection that has not said hello within [`Limits::hello`].
 //! Attached participants and watchers hold no ticket: a shared lab account is one uid for

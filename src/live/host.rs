@@ -9,7 +9,7 @@
 //! [`Host::pump`] does one round of work (accepted connections, messages, the worker's
 //! replies, a simulated seat's step) and is called in a loop by whoever shows the
 //! experimenter's overview, or by a test. Connections are taken by the
-//! [`Acceptor`](super::acceptor::Acceptor); a connection's hello, its hello timeout, the
+//! [`Acceptor`]; a connection's hello, its hello timeout, the
 //! heartbeat and the watchers are in `handshake`.
 
 use std::collections::{HashMap, VecDeque};

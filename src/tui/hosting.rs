@@ -353,7 +353,7 @@ const PICKER_REFRESH: Duration = Duration::from_secs(1);
 
 /// Lets the participant choose among several free seats on this terminal and takes the
 /// one chosen (`take`); `None` if they left without one. The list is asked for again
-/// (`roster`) every [`PICKER_REFRESH`], so seats taken by others leave it; a seat taken
+/// (`roster`) every second (`PICKER_REFRESH`), so seats taken by others leave it; a seat taken
 /// between the choice and the attach is said to be so, and the picker goes on.
 pub fn run_picker(
     mut picker: SeatPicker,
@@ -405,7 +405,7 @@ pub fn run_picker(
 /// Runs this terminal attached to a seat (or watching) until the host ends or the
 /// participant leaves. Returns the host's last word. It blocks on the terminal and the
 /// host's socket at once (one `poll`), waking only for a key, a message, or every
-/// [`IDLE_WAKE`] ([`BUSY_WAKE`] while a spinner turns).
+/// quarter of a second (`IDLE_WAKE`; `BUSY_WAKE` while a spinner turns).
 pub fn run_join(mut joined: Joined) -> Result<String, ConsoleError> {
     let mut input = TtyInput::open().map_err(ConsoleError::Io)?;
     let mut guard = TerminalGuard::enter().map_err(ConsoleError::Io)?;
