@@ -19,25 +19,33 @@ use tomteach::live::host::{Host, HostOptions};
 use tomteach::live::protocol::{ToClient, VERSION};
 use tomteach::live::socket::Listening;
 use tomteach::live::worker::{LiveSession, Worker};
-use tomteach::sim::session::{Pending, Reveal, SessionView, Shown};
+use tomteach::sim::session::{InboxItem, Pending, Reveal, SessionView, Shown};
 use tomteach::sim::{Condition, Session};
 use tomteach::tui::args::{parse_seats, SessionArgs};
 
 const WAIT: Duration = Duration::from_secs(120);
 
-/// A study-mode host in this process; every full view it held is kept in `views`.
+/// Everything the host held over a session: every full view, and every statement of
+/// every seat's inbox (with the model errors before and after, which no view holds).
+#[derive(Default)]
+struct Held {
+    views: Vec<SessionView>,
+    inbox: Vec<InboxItem>,
+}
+
+/// A study-mode host in this process; what it held is kept in `held`.
 struct Running {
     stop: Arc<AtomicBool>,
     thread: Option<JoinHandle<()>>,
     socket: PathBuf,
-    views: Arc<Mutex<Vec<SessionView>>>,
+    held: Arc<Mutex<Held>>,
 }
 
 impl Running {
-    fn end(mut self) -> Vec<SessionView> {
+    fn end(mut self) -> Held {
         self.stop.store(true, Ordering::SeqCst);
         self.thread.take().unwrap().join().unwrap();
-        std::mem::take(&mut *self.views.lock().unwrap())
+        std::mem::take(&mut *self.held.lock().unwrap())
     }
 }
 
@@ -47,8 +55,8 @@ fn host(dir: &Path, args: SessionArgs, reveal: Reveal) -> Running {
     let socket = dir.join("pilot.sock");
     let listening = Listening::bind(&socket, &Access::owner_only()).unwrap();
     let stop = Arc::new(AtomicBool::new(false));
-    let views = Arc::new(Mutex::new(Vec::new()));
-    let (flag, kept) = (Arc::clone(&stop), Arc::clone(&views));
+    let held = Arc::new(Mutex::new(Held::default()));
+    let (flag, kept) = (Arc::clone(&stop), Arc::clone(&held));
     let thread = std::thread::spawn(move || {
         let session = Session::new(setup.config).unwrap();
         let view = SessionView::of(&session);
@@ -73,8 +81,13 @@ fn host(dir: &Path, args: SessionArgs, reveal: Reveal) -> Running {
         host.reveal(reveal);
         while host.pump(Duration::from_millis(5)) {
             let mut kept = kept.lock().unwrap();
-            if kept.last() != Some(host.view()) {
-                kept.push(host.view().clone());
+            if kept.views.last() != Some(host.view()) {
+                kept.views.push(host.view().clone());
+            }
+            for item in &host.shown().inbox {
+                if !kept.inbox.contains(item) {
+                    kept.inbox.push(item.clone());
+                }
             }
             drop(kept);
             if flag.load(Ordering::SeqCst) {
@@ -86,7 +99,7 @@ fn host(dir: &Path, args: SessionArgs, reveal: Reveal) -> Running {
         stop,
         thread: Some(thread),
         socket,
-        views,
+        held,
     }
 }
 
@@ -228,7 +241,7 @@ fn leaves<'a>(v: &'a Value, numbers: &mut Vec<f64>, strings: &mut Vec<&'a str>) 
 /// and how its belief took each answer. Values the seat legitimately holds (its own model,
 /// its own statements and step, `x*`) are taken out, and so are whole numbers (rounds,
 /// counts), which any message has.
-fn forbidden(views: &[SessionView], me: usize, reveal: Reveal) -> HashSet<u64> {
+fn forbidden(held: &Held, me: usize, reveal: Reveal) -> HashSet<u64> {
     let mut out: Vec<f64> = Vec::new();
     let mut own: Vec<f64> = Vec::new();
     let cloud = |c: &Option<tomteach::sim::session::Cloud>, to: &mut Vec<f64>| {
@@ -237,7 +250,21 @@ fn forbidden(views: &[SessionView], me: usize, reveal: Reveal) -> HashSet<u64> {
             to.extend(&c.mean);
         }
     };
-    for v in views {
+    for i in &held.inbox {
+        let to = if i.seat == me { &mut own } else { &mut out };
+        to.extend(i.direction.iter().flatten());
+        to.extend(
+            [
+                i.emd_before,
+                i.emd_after,
+                i.reported_before,
+                i.reported_after,
+            ]
+            .iter()
+            .flatten(),
+        );
+    }
+    for v in &held.views {
         cloud(&v.map.learner, &mut out);
         for (s, m) in v.map.models.iter().enumerate() {
             cloud(m, if s == me { &mut own } else { &mut out });
@@ -293,8 +320,8 @@ fn forbidden(views: &[SessionView], me: usize, reveal: Reveal) -> HashSet<u64> {
 
 /// Fails on any value or word of another seat or of the learner in anything `seat` was
 /// sent.
-fn assert_private(seat: &Raw, views: &[SessionView], names: &[&str], reveal: Reveal) {
-    let bad = forbidden(views, seat.seat, reveal);
+fn assert_private(seat: &Raw, held: &Held, names: &[&str], reveal: Reveal) {
+    let bad = forbidden(held, seat.seat, reveal);
     assert!(bad.len() > 1000, "the session held other seats' data");
     for line in &seat.lines {
         let tree: Value = serde_json::from_str(line).unwrap();
@@ -345,12 +372,16 @@ fn a_study_seat_is_sent_nothing_of_another_seat_or_the_learner() {
     let tmp = tempfile::tempdir().unwrap();
     let run = host(tmp.path(), args(3, 6), Reveal::default());
     let seats = play_out(&run, &["Ana", "Ben"], true, false);
-    let views = run.end();
+    let held = run.end();
+    assert!(
+        held.inbox.iter().any(|i| i.emd_before.is_some()),
+        "no statement was scored"
+    );
     for s in &seats {
         // The map was on screen, and so sent: its own model is there to be found.
         let last = s.last_screen().unwrap();
         assert!(last.view.map.models[s.seat].is_some(), "no map was sent");
-        assert_private(s, &views, &["Ana", "Ben", "T3"], Reveal::default());
+        assert_private(s, &held, &["Ana", "Ben", "T3"], Reveal::default());
     }
 }
 
@@ -363,10 +394,10 @@ fn what_study_mode_reveals_is_the_hosts_setting() {
     };
     let run = host(tmp.path(), args(3, 4), reveal);
     let seats = play_out(&run, &["Ana", "Ben"], false, true);
-    let views = run.end();
-    let last = views.last().unwrap();
+    let held = run.end();
+    let last = held.views.last().unwrap();
     for s in &seats {
-        assert_private(s, &views, &["Ana", "Ben", "T3"], reveal);
+        assert_private(s, &held, &["Ana", "Ben", "T3"], reveal);
         let screen = s.last_screen().unwrap();
         assert_eq!(screen.visible.reveal, reveal);
         // The team's alignment, every round of it, is shown.
