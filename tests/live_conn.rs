@@ -3,6 +3,8 @@
 //! say hello are dropped and capped (per uid and in all) while attached ones are not
 //! counted, and watchers of a classroom session.
 
+mod hosting;
+
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{channel, Sender};
 use std::thread::JoinHandle;
@@ -15,8 +17,7 @@ use tomteach::live::conn::{Connection, Received};
 use tomteach::live::host::{Host, HostOptions};
 use tomteach::live::protocol::{Action, ToClient, ToHost, Want, VERSION};
 use tomteach::live::socket::Listening;
-use tomteach::live::worker::{LiveSession, Worker};
-use tomteach::sim::session::{Preference, SessionView, Shown};
+use tomteach::sim::session::Preference;
 use tomteach::sim::{Condition, Session};
 use tomteach::tui::args::{parse_seats, SessionArgs};
 
@@ -50,24 +51,12 @@ impl Running {
         let record = log.clone();
         let thread = std::thread::spawn(move || {
             let session = Session::new(setup.config).unwrap();
-            let view = SessionView::of(&session);
-            let scenario = setup.scenario.clone();
-            let worker = Worker::spawn(LiveSession {
-                session,
-                scenario: setup.scenario,
-                store: None,
-            });
             let options = HostOptions {
-                name: "pilot".into(),
-                demo,
-                access: Access::owner_only(),
-                pace_ms: 0,
-                log: Some(record),
                 max_watchers,
                 limits,
+                ..hosting::options(demo, Some(record))
             };
-            let mut host =
-                Host::start(options, listening, worker, scenario, view, Shown::default()).unwrap();
+            let mut host = hosting::start(session, setup.scenario, None, listening, options);
             while host.pump(Duration::from_millis(5)) {
                 match inbox.try_recv() {
                     Ok(Some(job)) => job(&mut host),

@@ -2,6 +2,8 @@
 //! session, privacy over every message, refusals, garbage, a dropped and rejoined seat,
 //! take-over, and the host's end.
 
+mod hosting;
+
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -12,11 +14,10 @@ use std::time::{Duration, Instant};
 use tomteach::core::reduction::{EmdMeter, EmdPoints};
 use tomteach::live::access::Access;
 use tomteach::live::conn::{Connection, Received};
-use tomteach::live::host::{Host, HostOptions};
+use tomteach::live::host::HostOptions;
 use tomteach::live::protocol::{Action, SeatScreen, ToClient, ToHost, Want, VERSION};
 use tomteach::live::socket::Listening;
-use tomteach::live::worker::{LiveSession, Worker};
-use tomteach::sim::session::{Given, Pending, Preference, SessionView, Shown};
+use tomteach::sim::session::{Given, Pending, Preference};
 use tomteach::sim::{Condition, Session};
 use tomteach::tui::args::{parse_seats, SessionArgs};
 
@@ -91,29 +92,15 @@ fn host_with(
             }
             st
         });
-        let view = SessionView::of(&session);
-        let mut shown = Shown::default();
-        shown.absorb(session.history(), &view);
-        let scenario = setup.scenario.clone();
-        let worker = Worker::spawn(LiveSession {
-            session,
-            scenario: setup.scenario,
-            store,
-        });
         let options = HostOptions {
-            name: "pilot".into(),
-            demo: false,
-            access: Access::owner_only(),
-            pace_ms: 0,
-            log: Some(log),
-            max_watchers: 64,
             // These clients answer no pings (the heartbeat has tests of its own).
             limits: tomteach::live::acceptor::Limits {
                 heartbeat: Duration::from_secs(3600),
                 ..tomteach::live::acceptor::Limits::default()
             },
+            ..hosting::options(false, Some(log))
         };
-        let mut host = Host::start(options, listening, worker, scenario, view, shown).unwrap();
+        let mut host = hosting::start(session, setup.scenario, store, listening, options);
         host.relay_emd(meter);
         while host.pump(Duration::from_millis(5)) {
             if flag.load(Ordering::SeqCst) {

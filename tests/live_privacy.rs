@@ -3,6 +3,8 @@
 //! added later is covered too), for any value of another seat or of the learner that the
 //! session held at some point; and the bytes each participant is sent per state change.
 
+mod hosting;
+
 use std::collections::HashSet;
 use std::io::{BufRead, BufReader, Write};
 use std::os::unix::net::UnixStream;
@@ -15,11 +17,9 @@ use std::time::{Duration, Instant};
 use serde_json::{json, Value};
 use tomteach::core::reduction::EmdPoints;
 use tomteach::live::access::Access;
-use tomteach::live::host::{Host, HostOptions};
 use tomteach::live::protocol::{ToClient, VERSION};
 use tomteach::live::socket::Listening;
-use tomteach::live::worker::{LiveSession, Worker};
-use tomteach::sim::session::{InboxItem, Pending, Reveal, SessionView, Shown};
+use tomteach::sim::session::{InboxItem, Pending, Reveal, SessionView};
 use tomteach::sim::{Condition, Session};
 use tomteach::tui::args::{parse_seats, SessionArgs};
 
@@ -59,25 +59,8 @@ fn host(dir: &Path, args: SessionArgs, reveal: Reveal) -> Running {
     let (flag, kept) = (Arc::clone(&stop), Arc::clone(&held));
     let thread = std::thread::spawn(move || {
         let session = Session::new(setup.config).unwrap();
-        let view = SessionView::of(&session);
-        let mut shown = Shown::default();
-        shown.absorb(session.history(), &view);
-        let scenario = setup.scenario.clone();
-        let worker = Worker::spawn(LiveSession {
-            session,
-            scenario: setup.scenario,
-            store: None,
-        });
-        let options = HostOptions {
-            name: "pilot".into(),
-            demo: false,
-            access: Access::owner_only(),
-            pace_ms: 0,
-            log: None,
-            max_watchers: 64,
-            limits: tomteach::live::acceptor::Limits::default(),
-        };
-        let mut host = Host::start(options, listening, worker, scenario, view, shown).unwrap();
+        let options = hosting::options(false, None);
+        let mut host = hosting::start(session, setup.scenario, None, listening, options);
         host.reveal(reveal);
         while host.pump(Duration::from_millis(5)) {
             let mut kept = kept.lock().unwrap();

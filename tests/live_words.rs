@@ -3,6 +3,8 @@
 //! the experimenter's controls, says how to see differences that do not fit, and says
 //! why its seat plays itself or waits when the experimenter filled it or paused play.
 
+mod hosting;
+
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{channel, Sender};
 use std::thread::JoinHandle;
@@ -12,10 +14,9 @@ use ratatui::backend::TestBackend;
 use ratatui::Terminal;
 use tomteach::core::reduction::EmdPoints;
 use tomteach::live::access::Access;
-use tomteach::live::host::{Host, HostOptions};
+use tomteach::live::host::Host;
 use tomteach::live::socket::Listening;
-use tomteach::live::worker::{LiveSession, Worker};
-use tomteach::sim::session::{SeatKind, SessionView, Shown};
+use tomteach::sim::session::SeatKind;
 use tomteach::sim::{Condition, Session};
 use tomteach::tui::app::{AppOptions, Tab};
 use tomteach::tui::args::{parse_seats, SessionArgs};
@@ -55,25 +56,8 @@ fn host(dir: &Path, args: SessionArgs, demo: bool) -> Running {
     let (jobs, inbox) = channel::<Job>();
     let thread = std::thread::spawn(move || {
         let session = Session::new(setup.config).unwrap();
-        let view = SessionView::of(&session);
-        let mut shown = Shown::default();
-        shown.absorb(session.history(), &view);
-        let scenario = setup.scenario.clone();
-        let worker = Worker::spawn(LiveSession {
-            session,
-            scenario: setup.scenario,
-            store: None,
-        });
-        let options = HostOptions {
-            name: "pilot".into(),
-            demo,
-            access: Access::owner_only(),
-            pace_ms: 0,
-            log: None,
-            max_watchers: 64,
-            limits: tomteach::live::acceptor::Limits::default(),
-        };
-        let mut host = Host::start(options, listening, worker, scenario, view, shown).unwrap();
+        let options = hosting::options(demo, None);
+        let mut host = hosting::start(session, setup.scenario, None, listening, options);
         while host.pump(Duration::from_millis(5)) {
             while let Ok(job) = inbox.try_recv() {
                 job(&mut host);

@@ -4,6 +4,8 @@
 //! one query only, scoring a composed query is a preview that is never refused, and an
 //! answer after a reconnect is timed from the query's first showing.
 
+mod hosting;
+
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -15,12 +17,10 @@ use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use tomteach::core::reduction::EmdPoints;
 use tomteach::live::access::Access;
 use tomteach::live::conn::{Connection, Received};
-use tomteach::live::host::{Host, HostOptions};
 use tomteach::live::protocol::{ToClient, ToHost, Want, VERSION};
 use tomteach::live::socket::Listening;
-use tomteach::live::worker::{LiveSession, Worker};
 use tomteach::sim::session::{
-    Acted, Actor, Event, Given, Intent, Preference, Refusal, SeatKind, SeatSpec, SessionView, Shown,
+    Acted, Actor, Event, Given, Intent, Preference, Refusal, SeatKind, SeatSpec,
 };
 use tomteach::sim::{Condition, Pending, Session, SessionConfig};
 use tomteach::tui::app::AppOptions;
@@ -322,25 +322,8 @@ fn host(dir: &Path, seats: &str, condition: Condition, rounds_per_turn: usize) -
         store
             .record(&session, &setup.scenario, session.history())
             .unwrap();
-        let view = SessionView::of(&session);
-        let mut shown = Shown::default();
-        shown.absorb(session.history(), &view);
-        let scenario = setup.scenario.clone();
-        let worker = Worker::spawn(LiveSession {
-            session,
-            scenario: setup.scenario,
-            store: Some(store),
-        });
-        let options = HostOptions {
-            name: "pilot".into(),
-            demo: false,
-            access: Access::owner_only(),
-            pace_ms: 0,
-            log: Some(log2),
-            max_watchers: 64,
-            limits: tomteach::live::acceptor::Limits::default(),
-        };
-        let mut host = Host::start(options, listening, worker, scenario, view, shown).unwrap();
+        let options = hosting::options(false, Some(log2));
+        let mut host = hosting::start(session, setup.scenario, Some(store), listening, options);
         while host.pump(Duration::from_millis(5)) {
             if flag.load(Ordering::SeqCst) {
                 host.end("test over");
