@@ -6,22 +6,10 @@
 //! except under CI (the `CI` variable set).
 
 mod tmux;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
-use tmux::Tmux;
-
-/// A runtime directory of the test's own in `dir`, and the binary's command line with it.
-fn runtime(dir: &Path) -> (PathBuf, String) {
-    let run = dir.join("run");
-    std::fs::create_dir(&run).unwrap();
-    let bin = format!(
-        "env XDG_RUNTIME_DIR={} {}",
-        run.display(),
-        env!("CARGO_BIN_EXE_tomteach")
-    );
-    (run, bin)
-}
+use tmux::{runtime, Tmux};
 
 /// The `tomteach` process running in session `name`'s pane (a child of its shell).
 fn tomteach_in(t: &Tmux, name: &str) -> i32 {

@@ -7,20 +7,7 @@
 //! where tmux is not installed, except under CI (the `CI` variable set).
 
 mod tmux;
-use tmux::Tmux;
-
-/// A runtime directory of the test's own in `dir` (where hosts put their sockets), and the
-/// binary's command line with it.
-fn runtime(dir: &std::path::Path) -> (std::path::PathBuf, String) {
-    let run = dir.join("run");
-    std::fs::create_dir(&run).unwrap();
-    let bin = format!(
-        "env XDG_RUNTIME_DIR={} {}",
-        run.display(),
-        env!("CARGO_BIN_EXE_tomteach")
-    );
-    (run, bin)
-}
+use tmux::{runtime, Tmux};
 
 #[test]
 fn three_terminals_play_a_pilot_and_its_save_resumes() {

@@ -107,3 +107,16 @@ impl Drop for Tmux {
         self.run(&["kill-server"]);
     }
 }
+
+/// A runtime directory of the test's own under `dir` (for the host's socket), and the
+/// command line that runs the binary with it.
+pub fn runtime(dir: &std::path::Path) -> (std::path::PathBuf, String) {
+    let run = dir.join("run");
+    std::fs::create_dir(&run).unwrap();
+    let bin = format!(
+        "env XDG_RUNTIME_DIR={} {}",
+        run.display(),
+        env!("CARGO_BIN_EXE_tomteach")
+    );
+    (run, bin)
+}
