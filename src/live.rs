@@ -12,13 +12,15 @@
 //! against the seat's pending step and sends each seat its own view; `overview` words what
 //! the experimenter's overview says the session waits for; `record` is the host's
 //! timestamped record of attaches, detaches and refusals; `worker` is the thread that owns
-//! a live session and autosaves it (the console's too).
+//! a live session and autosaves it (the console's too); `bell` is how the worker and the
+//! connections wake the front end's event loop.
 //!
 //! This layer sits between persistence and the console: it names `core`, `sim` and
 //! `persist`, never a UI crate.
 
 pub mod acceptor;
 pub mod access;
+pub mod bell;
 pub mod conn;
 pub mod frame;
 pub mod host;

@@ -5,8 +5,9 @@
 //! * [`worker`] — the thread that owns the session so the UI never blocks on computation;
 //! * [`theme`], [`keymap`], [`setup`], [`args`] (the session flags), [`terminal`].
 //!
-//! The main loop is generic over the backend and the input: the real terminal here, a
-//! `TestBackend` and scripted keys in tests.
+//! Every screen runs the one event loop of [`driver`]; the console's own is fed by
+//! [`Console`]. The loop is generic over the backend and fed by a channel: the real
+//! terminal here, a `TestBackend` and scripted keys in tests.
 //!
 //! Ways out of [`run`]: `q` (exit 0, after a final save); a signal or a hang-up, handled by
 //! the [`terminal::Watchdog`] even when the main loop is stuck (final save, exit 130 within
@@ -16,6 +17,7 @@
 pub mod app;
 pub mod args;
 pub mod compare;
+pub mod driver;
 pub mod hosting;
 pub mod join;
 pub mod keymap;
@@ -30,17 +32,17 @@ pub use crate::live::worker;
 
 use std::path::Path;
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-use ratatui::backend::Backend;
-use ratatui::crossterm::event::Event as TermEvent;
-use ratatui::Terminal;
+use ratatui::crossterm::event::KeyEvent;
+use ratatui::Frame;
 
 use crate::core::reduction::EmdMeter;
 use crate::live::worker::{LiveSession, SessionView, Worker};
 use app::{App, Msg};
 use args::ConsoleSetup;
-use terminal::{Input, Polled, Watchdog, Why};
+use driver::{Driver, Events};
+use terminal::{Opened, Watchdog, Why};
 
 use crate::persist::store::Store;
 use crate::sim::session::Session;
@@ -112,24 +114,65 @@ pub fn launch(
     Ok((app, Worker::spawn(live)))
 }
 
-/// Drains the app's commands into the worker and the worker's ready replies into the app.
-/// Returns whether anything went either way.
+/// Drains the app's commands into the worker and the worker's ready replies into the app,
+/// until neither has more (a reply can make the app ask for more). Returns whether anything
+/// went either way.
 pub fn pump(app: &mut App, worker: &mut Worker) -> bool {
     let mut moved = false;
-    for c in app.take_commands() {
-        worker.send(c);
+    loop {
+        let mut now = false;
+        for c in app.take_commands() {
+            worker.send(c);
+            now = true;
+        }
+        while let Some(r) = worker.try_recv() {
+            app.handle(Msg::Worker(r));
+            now = true;
+        }
+        if !now {
+            return moved;
+        }
         moved = true;
     }
-    while let Some(r) = worker.try_recv() {
-        app.handle(Msg::Worker(r));
-        moved = true;
-    }
-    moved
 }
 
-/// How often the console is drawn while nothing happens (no key, no reply, nothing
-/// computing): often enough for what moves with time alone, such as a message fading.
-const IDLE_REDRAW: Duration = Duration::from_millis(250);
+/// The console's own session: its app, and the session thread it drives (which rings the
+/// loop with every reply).
+pub struct Console<'a> {
+    pub app: &'a mut App,
+    pub worker: &'a mut Worker,
+}
+
+impl<'a> Console<'a> {
+    pub fn new(app: &'a mut App, worker: &'a mut Worker, events: &Events) -> Self {
+        worker.bell().on_ring(events.ring());
+        Console { app, worker }
+    }
+}
+
+impl Driver for Console<'_> {
+    fn draw(&self, frame: &mut Frame) {
+        view::draw(frame, self.app)
+    }
+    fn tick(&mut self, ms: u64) {
+        self.app.handle(Msg::Tick(ms))
+    }
+    fn key(&mut self, key: KeyEvent) {
+        self.app.handle(Msg::Key(key))
+    }
+    fn pump(&mut self) -> bool {
+        pump(self.app, self.worker)
+    }
+    fn wake_in(&self) -> Option<Duration> {
+        self.app.wake_in()
+    }
+    fn moving(&self) -> bool {
+        self.app.moving()
+    }
+    fn over(&self) -> Option<Ending> {
+        self.app.ending()
+    }
+}
 
 /// Runs the worker until it is idle, feeding every reply to the app (tests, the player).
 pub fn settle(app: &mut App, worker: &mut Worker) {
@@ -158,27 +201,12 @@ pub fn run(
     if let Some(resume) = resume_with {
         watchdog.resume_with(resume);
     }
-    let mut input = terminal::TtyInput::open().map_err(ConsoleError::Io)?;
-    let mut guard = terminal::TerminalGuard::enter().map_err(ConsoleError::Io)?;
+    let mut opened = Opened::open(Some(&watchdog)).map_err(ConsoleError::Io)?;
     let (mut app, mut worker) = launch(setup, resumed, save).map_err(ConsoleError::Input)?;
     watchdog.watch(worker.stopper());
     let autosave = save.is_some();
-    let result = run_loop(
-        &mut guard.terminal,
-        &mut app,
-        &mut worker,
-        &mut input,
-        || watchdog.begun(),
-    );
-    match &result {
-        // The watchdog has begun: it ends the process.
-        Ok(Ending::Signal) => watchdog.park(Why::HungUp),
-        Ok(Ending::HungUp) => watchdog.park(Why::HungUp),
-        // A write or read that failed because the terminal went away.
-        Err(_) if watchdog.begun() || input.hung_up() => watchdog.park(Why::HungUp),
-        _ => {}
-    }
-    drop(guard);
+    let result = opened.run(&mut Console::new(&mut app, &mut worker, &opened.events));
+    opened.close(&result);
     if autosave {
         if worker.in_flight() > 0 {
             // Not through `stdio`: a closed stderr must not end the process before the save.
@@ -214,77 +242,12 @@ fn finishing(app: &App) -> String {
     }
 }
 
-/// The main loop: draw, wait briefly for input, feed replies and time, repeat. Ends on
-/// quit, on a failure once it was shown and a key pressed, when the input hangs up, or
-/// when `stopping` says so (then nothing more is drawn).
-pub fn run_loop<B: Backend>(
-    terminal: &mut Terminal<B>,
-    app: &mut App,
-    worker: &mut Worker,
-    input: &mut impl Input,
-    stopping: impl Fn() -> bool,
-) -> std::io::Result<Ending>
-where
-    B::Error: std::error::Error + Send + Sync + 'static,
-{
-    let frame = Duration::from_millis(25);
-    let mut last = Instant::now();
-    // Drawn at once after a key, a resize or a reply, at the frame rate while something is
-    // computing (its spinner and progress move), and otherwise every IDLE_REDRAW.
-    let mut drawn: Option<Instant> = None;
-    let mut touched = true;
-    loop {
-        if stopping() {
-            return Ok(Ending::Signal);
-        }
-        if touched || app.busy > 0 || drawn.is_none_or(|at| at.elapsed() >= IDLE_REDRAW) {
-            terminal
-                .draw(|f| view::draw(f, app))
-                .map_err(std::io::Error::other)?;
-            drawn = Some(Instant::now());
-            touched = false;
-        }
-        if app.quit {
-            return Ok(if app.failure.is_some() {
-                Ending::Failed
-            } else {
-                Ending::Quit
-            });
-        }
-        // Nothing in flight and no simulated seat to pace: only a key can change anything,
-        // and the wait ends at once for one.
-        let idle = app.busy == 0 && (app.paused || !app.view.awaits_simulated());
-        match input.wait(if idle { IDLE_REDRAW } else { frame })? {
-            Polled::Events(events) => {
-                touched = true;
-                for e in events {
-                    match e {
-                        TermEvent::Key(k) => app.handle(Msg::Key(k)),
-                        TermEvent::Resize(..) => {
-                            terminal.autoresize().map_err(std::io::Error::other)?
-                        }
-                        _ => {}
-                    }
-                }
-            }
-            Polled::Idle => {}
-            Polled::HungUp => return Ok(Ending::HungUp),
-        }
-        touched |= pump(app, worker);
-        let ms = last.elapsed().as_millis() as u64;
-        if ms > 0 {
-            last += Duration::from_millis(ms);
-            app.handle(Msg::Tick(ms));
-            touched |= pump(app, worker);
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::core::reduction::EmdRun;
     use crate::tui::args::SessionArgs;
+    use std::time::Instant;
 
     #[test]
     fn closing_during_a_full_emd_says_what_the_last_save_waits_for() {

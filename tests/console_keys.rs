@@ -2,11 +2,9 @@
 //! and main loop driven headless (real key events, a `TestBackend`, scripted input), with
 //! a worker that can be made to fail.
 
-use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 
 use ratatui::backend::TestBackend;
-use ratatui::crossterm::event::Event;
 use ratatui::Terminal;
 
 use tomteach::core::reduction::EmdPoints;
@@ -16,10 +14,10 @@ use tomteach::sim::session::{Event as SessionEvent, Intent, Pending, Session};
 use tomteach::sim::Condition;
 use tomteach::tui::app::{App, Msg};
 use tomteach::tui::args::{parse_seats, ConsoleSetup, SessionArgs};
+use tomteach::tui::driver::{run, Event as LoopEvent, Events};
 use tomteach::tui::keymap::Key;
-use tomteach::tui::terminal::{Input, Polled};
 use tomteach::tui::worker::{execute, Command, LiveSession, Reply, SessionView, Worker};
-use tomteach::tui::{run_loop, settle, Ending};
+use tomteach::tui::{settle, Console, Ending};
 
 fn setup(seats: &str) -> ConsoleSetup {
     let args = SessionArgs {
@@ -167,41 +165,19 @@ fn keys_left_when_the_turn_ends_are_dropped_with_a_note() {
     );
 }
 
-/// Input from a script: each key once its delay (from the key before) has passed, idle
-/// frames meanwhile, then nothing; an error once the script has been over for `patience`
-/// (so a loop that never ends fails the test).
-struct Script {
-    steps: VecDeque<(Duration, &'static str)>,
-    since: Option<Instant>,
-    over: Option<Instant>,
-    patience: Duration,
-}
-
-impl Input for Script {
-    fn wait(&mut self, timeout: Duration) -> std::io::Result<Polled> {
-        match self.steps.front().copied() {
-            Some((delay, key)) => {
-                let since = *self.since.get_or_insert_with(Instant::now);
-                if since.elapsed() < delay {
-                    std::thread::sleep(timeout);
-                    return Ok(Polled::Idle);
-                }
-                self.steps.pop_front();
-                self.since = Some(Instant::now());
-                Ok(Polled::Events(vec![Event::Key(
-                    Key::parse(key).unwrap().event(),
-                )]))
-            }
-            None => {
-                let over = *self.over.get_or_insert_with(Instant::now);
-                if over.elapsed() > self.patience {
-                    return Err(std::io::Error::other("the script is over"));
-                }
-                std::thread::sleep(timeout);
-                Ok(Polled::Idle)
-            }
+/// Keys from a script, sent to the loop's channel from a thread, each once its delay (from
+/// the key before) has passed; once the script has been over for `patience`, a hang-up, so
+/// that a loop that never ends fails the test.
+fn script(events: &Events, steps: Vec<(Duration, &'static str)>, patience: Duration) {
+    let tx = events.sender();
+    std::thread::spawn(move || {
+        for (delay, key) in steps {
+            std::thread::sleep(delay);
+            let _ = tx.send(LoopEvent::Key(Key::parse(key).unwrap().event()));
         }
-    }
+        std::thread::sleep(patience);
+        let _ = tx.send(LoopEvent::HungUp);
+    });
 }
 
 fn screen(t: &Terminal<TestBackend>) -> String {
@@ -228,18 +204,24 @@ fn a_panicking_worker_is_reported_on_screen_and_ends_the_loop() {
         execute(held, c)
     });
     let mut terminal = Terminal::new(TestBackend::new(100, 30)).unwrap();
-    let mut input = Script {
-        steps: VecDeque::from([
+    let events = Events::default();
+    script(
+        &events,
+        vec![
             (Duration::ZERO, "Enter"),
             (Duration::ZERO, "a"),
             // The failure is on screen by then; any key leaves.
             (Duration::from_millis(1500), "x"),
-        ]),
-        since: None,
-        over: None,
-        patience: Duration::from_secs(10),
-    };
-    let ending = run_loop(&mut terminal, &mut app, &mut w, &mut input, || false).unwrap();
+        ],
+        Duration::from_secs(10),
+    );
+    let ending = run(
+        &mut terminal,
+        &mut Console::new(&mut app, &mut w, &events),
+        &events,
+        || false,
+    )
+    .unwrap();
     assert_eq!(ending, Ending::Failed);
     let message = app.failure.clone().expect("the failure is kept");
     assert!(message.contains("the solver exploded"), "{message}");

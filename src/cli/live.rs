@@ -19,6 +19,7 @@ use crate::tui::hosting::{
     run_host as host_terminal, run_join as join_terminal, run_picker as pick_terminal, HostPlan,
 };
 use crate::tui::join::{list, JoinError, Joined, SeatPicker};
+use crate::tui::terminal::Opened;
 use crate::tui::{ConsoleError, Ending};
 
 /// What join clients see.
@@ -292,7 +293,7 @@ pub fn run_join(args: &JoinArgs) -> Result<Exit, Failure> {
                 message: m,
             },
         })?;
-        let message = join_terminal(joined).map_err(console_failure)?;
+        let message = join_terminal(&mut open_terminal()?, joined).map_err(console_failure)?;
         crate::outln!("tomteach: {message}");
         return Ok(Exit::Success);
     }
@@ -321,13 +322,18 @@ pub fn run_join(args: &JoinArgs) -> Result<Exit, Failure> {
                         _ => None,
                     };
                     let take = |seat: &str| Joined::attach(&path, seat, false, options.clone());
-                    match pick_terminal(picker, &options, roster, take).map_err(console_failure)? {
+                    let mut opened = open_terminal()?;
+                    let picked = pick_terminal(&mut opened, picker, &options, roster, take)
+                        .map_err(console_failure)?;
+                    match picked {
                         Some(joined) => {
-                            let message = join_terminal(joined).map_err(console_failure)?;
+                            let message =
+                                join_terminal(&mut opened, joined).map_err(console_failure)?;
                             crate::outln!("tomteach: {message}");
                             return Ok(Exit::Success);
                         }
                         None => {
+                            drop(opened);
                             crate::outln!("tomteach: you left without taking a seat");
                             return Ok(Exit::Success);
                         }
@@ -337,7 +343,7 @@ pub fn run_join(args: &JoinArgs) -> Result<Exit, Failure> {
         }
     };
     let joined = Joined::attach(&path, &seat, args.take_over, options).map_err(refused(&seat))?;
-    let message = join_terminal(joined).map_err(console_failure)?;
+    let message = join_terminal(&mut open_terminal()?, joined).map_err(console_failure)?;
     crate::outln!("tomteach: {message}");
     Ok(Exit::Success)
 }
@@ -351,6 +357,11 @@ fn refused(seat: &str) -> impl Fn(JoinError) -> Failure + '_ {
             message: m,
         },
     }
+}
+
+/// This terminal, opened for a joined seat's screens (the picker's, then the seat's).
+fn open_terminal() -> Result<Opened, Failure> {
+    Opened::open(None).map_err(|e| console_failure(ConsoleError::Io(e)))
 }
 
 fn console_failure(e: ConsoleError) -> Failure {

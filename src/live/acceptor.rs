@@ -12,12 +12,11 @@
 
 use std::os::unix::net::UnixListener;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::Sender;
 use std::sync::Arc;
 use std::time::Duration;
 
 use super::access::{peer_of, Access};
-use super::conn::{ClientId, Gate, Incoming, Link};
+use super::conn::{ClientId, Gate, Incoming, Link, Reports};
 use super::protocol::ToClient;
 
 /// How long a host waits on its connections, and how many unattached ones it takes.
@@ -70,7 +69,7 @@ impl Acceptor {
         access: Access,
         limits: Limits,
         gate: Gate,
-        to_host: Sender<Incoming>,
+        to_host: Reports,
     ) -> std::io::Result<Self> {
         listener.set_nonblocking(false)?;
         let stop = Arc::new(AtomicBool::new(false));
@@ -158,7 +157,7 @@ mod tests {
             Access::owner_only(),
             Limits::default(),
             Gate::default(),
-            tx,
+            Reports::new(tx, crate::live::bell::Bell::default()),
         )
         .unwrap();
         // It blocks in accept: nothing comes while nobody connects.

@@ -13,6 +13,7 @@ use std::sync::{Arc, Mutex, TryLockError};
 use std::time::{Duration, Instant};
 
 use super::access::Peer;
+use super::bell::Bell;
 use super::frame::{encode, Decoder, FrameError};
 use super::protocol::{ToClient, ToHost};
 
@@ -38,6 +39,27 @@ pub enum Incoming {
     Closed(ClientId),
     /// The client sent something unreadable (or stalled mid-message): why.
     Broken(ClientId, String),
+}
+
+/// The host's queue of what connections report: each report queued rings the host's
+/// [`Bell`], so that its loop sleeps until there is one.
+#[derive(Debug, Clone)]
+pub struct Reports {
+    queue: Sender<Incoming>,
+    bell: Bell,
+}
+
+impl Reports {
+    pub fn new(queue: Sender<Incoming>, bell: Bell) -> Self {
+        Reports { queue, bell }
+    }
+
+    /// Queues a report and rings; `false` once the host has stopped listening.
+    pub fn send(&self, report: Incoming) -> bool {
+        let sent = self.queue.send(report).is_ok();
+        self.bell.ring();
+        sent
+    }
 }
 
 /// Every client's writing end, so that a process ended from outside (a signal, a
@@ -143,7 +165,7 @@ impl Link {
         stream: UnixStream,
         peer: Peer,
         ticket: Ticket,
-        to_host: Sender<Incoming>,
+        to_host: Reports,
     ) -> io::Result<()> {
         let reader = stream.try_clone()?;
         let write_end = stream.try_clone()?;
@@ -171,7 +193,7 @@ impl Link {
             writer,
             ticket: Some(ticket),
         };
-        if to_host.send(Incoming::Connected(id, link, peer)).is_err() {
+        if !to_host.send(Incoming::Connected(id, link, peer)) {
             return Ok(());
         }
         std::thread::Builder::new()
@@ -232,7 +254,7 @@ impl Link {
 /// half a message unfinished for [`PARTIAL_LIMIT`]. Between messages it blocks without a
 /// timeout (the host wakes it by shutting the stream down when it drops the client); only
 /// while a message is unfinished does its read have a deadline.
-fn read_loop(id: ClientId, mut stream: UnixStream, to_host: &Sender<Incoming>) {
+fn read_loop(id: ClientId, mut stream: UnixStream, to_host: &Reports) {
     let mut decoder = Decoder::new();
     let mut partial_since: Option<Instant> = None;
     let mut timeout: Option<Duration> = None;
@@ -247,7 +269,7 @@ fn read_loop(id: ClientId, mut stream: UnixStream, to_host: &Sender<Incoming>) {
             // The next unfinished message has its own deadline.
             partial_since = None;
             let last = !matches!(report, Incoming::Message(..));
-            if to_host.send(report).is_err() || last {
+            if !to_host.send(report) || last {
                 return;
             }
             continue;

@@ -20,7 +20,8 @@ use std::time::{Duration, Instant};
 
 use super::acceptor::{Acceptor, Limits};
 use super::access::{Access, Peer};
-use super::conn::{ClientId, Farewell, Gate, Incoming, Link, SendError};
+use super::bell::Bell;
+use super::conn::{ClientId, Farewell, Gate, Incoming, Link, Reports, SendError};
 use super::overview::waiting_for;
 use super::protocol::{
     Attachment, EmdProgress, SeatScreen, SeatStatus, ToClient, ToHost, PROGRESS_EVERY, VERSION,
@@ -118,6 +119,8 @@ pub struct Host {
     reveal: Reveal,
     /// Counts the changes to what the session shows ([`Host::generation`]).
     generation: u64,
+    /// Rung by the connections when they report ([`Host::ring_with`]).
+    bell: Bell,
 }
 
 /// How long the end waits for its last word to every client ([`Host::end`]).
@@ -145,12 +148,13 @@ impl Host {
     ) -> std::io::Result<Self> {
         shown.flash = None;
         let (to_host, incoming) = channel();
+        let bell = Bell::default();
         let acceptor = Acceptor::spawn(
             listening.listener.try_clone()?,
             options.access,
             options.limits,
             Gate::default(),
-            to_host,
+            Reports::new(to_host, bell.clone()),
         )?;
         let seats = view.seats.len();
         let names = view.seats.iter().map(|s| s.name.clone()).collect();
@@ -177,6 +181,7 @@ impl Host {
             progress_sent: None,
             reveal: Reveal::default(),
             generation: 0,
+            bell,
         };
         host.record(Record::Hosting {
             name: host.options.name.clone(),
@@ -282,6 +287,29 @@ impl Host {
             self.send_watch_screens();
         }
         !self.ended
+    }
+
+    /// What ringing the host's bell does: the worker rings it with every reply and the
+    /// connections with every message, so whoever runs the host's loop waits for that (or
+    /// for [`Host::wake_in`]) instead of looking.
+    pub fn ring_with(&self, ring: impl Fn() + Clone + Send + Sync + 'static) {
+        self.worker.bell().on_ring(ring.clone());
+        self.bell.on_ring(ring);
+    }
+
+    /// How long the host has nothing to do unless a message or a reply comes: until a
+    /// connection's hello or heartbeat is due, a simulated seat's step at the pace, or the
+    /// next report of a full-belief EMD's progress; `None` when only a message can change
+    /// anything.
+    pub fn wake_in(&self) -> Option<Duration> {
+        let limits = self.options.limits;
+        let alive = (self.clients.values()).map(|c| c.alive.due(c.link.is_attached(), limits));
+        let step = (!self.paused && !self.busy() && self.view.awaits_simulated())
+            .then(|| self.sim_wait + Duration::from_millis(self.options.pace_ms));
+        let progress =
+            (self.busy() && self.emd_meter.is_some()).then(|| Instant::now() + PROGRESS_EVERY);
+        let due = alive.chain(step).chain(progress).min()?;
+        Some(due.saturating_duration_since(Instant::now()))
     }
 
     /// A number that changes whenever what the session shows changes (a step, a reply, a

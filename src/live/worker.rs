@@ -21,11 +21,12 @@
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{channel, Receiver, RecvTimeoutError, Sender, TryRecvError};
+use std::sync::mpsc::{channel, Receiver, Sender, TryRecvError};
 use std::sync::{Arc, Condvar, Mutex, MutexGuard, TryLockError};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+use super::bell::Bell;
 use crate::persist::paths::new_save_path;
 use crate::persist::save;
 use crate::persist::store::Store;
@@ -109,8 +110,11 @@ pub fn hold_store_writes(deadline: Instant) -> Option<MutexGuard<'static, ()>> {
     }
 }
 
-/// How often an idle session thread looks for a stop request.
-const STOP_CHECK: Duration = Duration::from_millis(20);
+/// What the session thread is sent: a command, or a wake-up to look at a stop request.
+enum Job {
+    Run(Command),
+    Stop,
+}
 
 #[derive(Default)]
 struct StopState {
@@ -118,6 +122,10 @@ struct StopState {
     /// The final save's outcome, once the thread has stopped.
     saved: Mutex<Option<Result<PathBuf, String>>>,
     done: Condvar,
+    /// The way to the thread, shared by the [`Worker`] (which closes it when dropped, so
+    /// the thread ends after its current step) and its stoppers (which wake the thread,
+    /// waiting for a command, to stop it).
+    jobs: Mutex<Option<Sender<Job>>>,
 }
 
 impl StopState {
@@ -137,6 +145,15 @@ impl Stopper {
     /// the final save.
     pub fn request(&self) {
         self.0.requested.store(true, Ordering::SeqCst);
+        if let Some(jobs) = self
+            .0
+            .jobs
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .as_ref()
+        {
+            let _ = jobs.send(Job::Stop);
+        }
     }
 
     /// Waits until `deadline` for the final save: its outcome, or `None` if the thread is
@@ -297,12 +314,14 @@ fn final_save(
 
 /// The handle the UI keeps on the worker thread.
 pub struct Worker {
-    commands: Option<Sender<Command>>,
     replies: Receiver<Reply>,
     in_flight: usize,
     /// The thread is gone and that was reported (as [`Reply::Failed`]).
     gone: bool,
     stop: Arc<StopState>,
+    /// Rung after every reply, so the front end's loop need not
+    /// look for replies.
+    bell: Bell,
     thread: Option<JoinHandle<()>>,
 }
 
@@ -318,10 +337,15 @@ impl Worker {
     where
         F: FnMut(&mut LiveSession, Command) -> Reply + Send + 'static,
     {
-        let (ctx, crx) = channel::<Command>();
+        let (ctx, crx) = channel::<Job>();
         let (rtx, rrx) = channel::<Reply>();
-        let stop = Arc::new(StopState::default());
+        let stop = Arc::new(StopState {
+            jobs: Mutex::new(Some(ctx)),
+            ..StopState::default()
+        });
         let state = Arc::clone(&stop);
+        let bell = Bell::default();
+        let ring = bell.clone();
         let thread = std::thread::Builder::new()
             .name(SESSION_THREAD.into())
             .spawn(move || loop {
@@ -334,10 +358,12 @@ impl Worker {
                     state.finish(final_save(session, scenario, store.as_mut()));
                     return;
                 }
-                let command = match crx.recv_timeout(STOP_CHECK) {
-                    Ok(c) => c,
-                    Err(RecvTimeoutError::Timeout) => continue,
-                    Err(RecvTimeoutError::Disconnected) => return,
+                // Blocks until a command, a stop request (which wakes it) or the worker's
+                // end.
+                let command = match crx.recv() {
+                    Ok(Job::Run(c)) => c,
+                    Ok(Job::Stop) => continue,
+                    Err(_) => return,
                 };
                 if state.requested.load(Ordering::SeqCst) {
                     continue;
@@ -347,6 +373,7 @@ impl Worker {
                         if rtx.send(reply).is_err() {
                             return;
                         }
+                        ring.ring();
                     }
                     Err(payload) => {
                         let mut message = panic_text(payload.as_ref());
@@ -357,6 +384,7 @@ impl Worker {
                         let _ = rtx.send(Reply::Failed(format!(
                             "the session thread panicked: {message}"
                         )));
+                        ring.ring();
                         // The session may be half changed: it is dropped unsaved.
                         return;
                     }
@@ -364,13 +392,19 @@ impl Worker {
             })
             .expect("spawning the session thread");
         Worker {
-            commands: Some(ctx),
             replies: rrx,
             in_flight: 0,
             gone: false,
             stop,
+            bell,
             thread: Some(thread),
         }
+    }
+
+    /// The bell the session thread rings after each reply ([`Bell::on_ring`] says what
+    /// that does).
+    pub fn bell(&self) -> &Bell {
+        &self.bell
     }
 
     /// A handle that asks the thread to stop and save (see the module docs).
@@ -395,10 +429,11 @@ impl Worker {
         if self.gone {
             return;
         }
-        if let Some(tx) = &self.commands {
+        let jobs = self.stop.jobs.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(tx) = jobs.as_ref() {
             // A send to a thread that is gone counts as in flight: its answer is the
             // failure reported by the next receive.
-            let _ = tx.send(command);
+            let _ = tx.send(Job::Run(command));
             self.in_flight += 1;
         }
     }
@@ -444,7 +479,7 @@ impl Worker {
 impl Drop for Worker {
     fn drop(&mut self) {
         // Closing the channel ends the thread after its current step; don't wait for it.
-        self.commands = None;
+        *self.stop.jobs.lock().unwrap_or_else(|e| e.into_inner()) = None;
         drop(self.thread.take());
     }
 }

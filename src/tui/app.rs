@@ -29,13 +29,16 @@ mod shown;
 
 use std::collections::VecDeque;
 use std::sync::Arc;
+use std::time::Duration;
 
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyEventKind, KeyModifiers};
 
+use super::driver::SPIN;
 use super::keymap::{seat_digit, Action, KeyMap};
 pub use super::options::{AppOptions, MapPlane, MapSettings, Mode, MAP_TURN, PACES};
 use super::setup::SetupForm;
 use super::theme::{self, Theme};
+use super::Ending;
 use crate::core::reduction::EmdMeter;
 use crate::live::worker::{Command, Reply, SessionView};
 use crate::sim::scenario::Scenario;
@@ -694,6 +697,47 @@ impl App {
         self.flash(FlashKind::Info, format!("theme: {name}"));
     }
 
+    /// How long the console may sleep with no key and no reply: until a failure's time on
+    /// screen is up, the next frame of a spinner while something computes, or a simulated
+    /// seat's step at the pace; `None` while only a key or a reply can change anything.
+    pub fn wake_in(&self) -> Option<Duration> {
+        if self.failure.is_some() {
+            return Some(Duration::from_millis(
+                FAILURE_LINGER_MS.saturating_sub(self.failure_ms),
+            ));
+        }
+        if self.busy > 0 {
+            return Some(SPIN);
+        }
+        self.steps_simulated()
+            .then(|| Duration::from_millis(self.pace_ms().saturating_sub(self.sim_wait_ms)))
+    }
+
+    /// Whether the screen moves with time alone: a spinner while something computes.
+    pub fn moving(&self) -> bool {
+        self.busy > 0
+    }
+
+    /// How the console ended, once it has (`q`, or a failure shown and left).
+    pub fn ending(&self) -> Option<Ending> {
+        self.quit.then_some(if self.failure.is_some() {
+            Ending::Failed
+        } else {
+            Ending::Quit
+        })
+    }
+
+    /// Whether a simulated seat's step is this console's to play now, at the pace: not
+    /// while paused or computing, and never on a participant's terminal (the host plays
+    /// them).
+    fn steps_simulated(&self) -> bool {
+        !self.paused
+            && !self.participant
+            && self.busy == 0
+            && self.view.awaits_simulated()
+            && matches!(self.screen, Screen::Session | Screen::Handoff { .. })
+    }
+
     fn on_tick(&mut self, ms: u64) {
         if self.failure.is_some() {
             self.failure_ms += ms;
@@ -711,11 +755,7 @@ impl App {
         if self.human_seat().is_some() && self.screen == Screen::Session {
             self.turn_ms += ms;
         }
-        let can_step = !self.paused
-            && self.busy == 0
-            && self.view.awaits_simulated()
-            && matches!(self.screen, Screen::Session | Screen::Handoff { .. });
-        if can_step {
+        if self.steps_simulated() {
             self.sim_wait_ms += ms;
             if self.sim_wait_ms >= self.pace_ms() {
                 self.step();

@@ -4,16 +4,16 @@
 //! compares them round by round.
 
 use std::path::Path;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-use ratatui::backend::Backend;
-use ratatui::crossterm::event::Event as TermEvent;
-use ratatui::Terminal;
+use ratatui::crossterm::event::KeyEvent;
+use ratatui::Frame;
 
 use super::app::{App, Msg};
 use super::args::ConsoleSetup;
+use super::driver::Driver;
 use super::panes::compare::Compare;
-use super::terminal::{self, Input, Polled, Watchdog, Why};
+use super::terminal::{Opened, Watchdog};
 use super::worker::Worker;
 use super::{launch, pump, ConsoleError, Ending};
 
@@ -40,30 +40,63 @@ pub fn tick(apps: &mut [App; 2], ms: u64) {
     }
 }
 
+/// The two sessions side by side, each with its session thread (both ring the loop).
+pub struct Paired<'a> {
+    pub apps: &'a mut [App; 2],
+    pub workers: &'a mut [Worker; 2],
+}
+
+impl Driver for Paired<'_> {
+    fn draw(&self, frame: &mut Frame) {
+        frame.render_widget(Compare([&self.apps[0], &self.apps[1]]), frame.area())
+    }
+    fn tick(&mut self, ms: u64) {
+        tick(self.apps, ms)
+    }
+    fn key(&mut self, key: KeyEvent) {
+        self.apps.iter_mut().for_each(|a| a.handle(Msg::Key(key)))
+    }
+    fn pump(&mut self) -> bool {
+        let mut moved = false;
+        for (app, worker) in self.apps.iter_mut().zip(self.workers.iter_mut()) {
+            moved |= pump(app, worker);
+        }
+        moved
+    }
+    fn wake_in(&self) -> Option<Duration> {
+        self.apps.iter().filter_map(App::wake_in).min()
+    }
+    fn moving(&self) -> bool {
+        self.apps.iter().any(App::moving)
+    }
+    fn over(&self) -> Option<Ending> {
+        let ended: Vec<Ending> = self.apps.iter().filter_map(App::ending).collect();
+        match ended.as_slice() {
+            [] => None,
+            _ if ended.contains(&Ending::Failed) => Some(Ending::Failed),
+            [first, ..] => Some(*first),
+        }
+    }
+}
+
 /// Opens both sessions on the real terminal until `q` (then `y`), a signal or a hang-up.
 pub fn run_compare(
     setups: [ConsoleSetup; 2],
     saves: [Option<&Path>; 2],
 ) -> Result<Ending, ConsoleError> {
     let watchdog = Watchdog::start().map_err(ConsoleError::Io)?;
-    let mut input = terminal::TtyInput::open().map_err(ConsoleError::Io)?;
-    let mut guard = terminal::TerminalGuard::enter().map_err(ConsoleError::Io)?;
+    let mut opened = Opened::open(Some(&watchdog)).map_err(ConsoleError::Io)?;
     let (mut apps, mut workers) = launch_pair(setups, saves).map_err(ConsoleError::Input)?;
     // A signal or a hang-up stops both and writes both final saves.
     for worker in &workers {
         watchdog.watch(worker.stopper());
+        worker.bell().on_ring(opened.events.ring());
     }
-    let result = run_loop(
-        &mut guard.terminal,
-        &mut apps,
-        &mut workers,
-        &mut input,
-        || watchdog.begun(),
-    );
-    if matches!(result, Ok(Ending::Signal | Ending::HungUp)) || input.hung_up() {
-        watchdog.park(Why::HungUp);
-    }
-    drop(guard);
+    let result = opened.run(&mut Paired {
+        apps: &mut apps,
+        workers: &mut workers,
+    });
+    opened.close(&result);
     for (app, worker) in apps.iter_mut().zip(workers.iter_mut()) {
         if saves.iter().any(Option::is_some) {
             app.request_save(None);
@@ -77,60 +110,5 @@ pub fn run_compare(
                 .unwrap_or_default(),
         )),
         other => other.map_err(ConsoleError::Io),
-    }
-}
-
-fn run_loop<B: Backend>(
-    terminal: &mut Terminal<B>,
-    apps: &mut [App; 2],
-    workers: &mut [Worker; 2],
-    input: &mut impl Input,
-    stopping: impl Fn() -> bool,
-) -> std::io::Result<Ending>
-where
-    B::Error: std::error::Error + Send + Sync + 'static,
-{
-    let frame = Duration::from_millis(25);
-    let mut last = Instant::now();
-    loop {
-        if stopping() {
-            return Ok(Ending::Signal);
-        }
-        terminal
-            .draw(|f| f.render_widget(Compare([&apps[0], &apps[1]]), f.area()))
-            .map_err(std::io::Error::other)?;
-        if apps.iter().any(|a| a.quit) {
-            return Ok(if apps.iter().any(|a| a.failure.is_some()) {
-                Ending::Failed
-            } else {
-                Ending::Quit
-            });
-        }
-        match input.wait(frame)? {
-            Polled::Events(events) => {
-                for e in events {
-                    match e {
-                        TermEvent::Key(k) => apps.iter_mut().for_each(|a| a.handle(Msg::Key(k))),
-                        TermEvent::Resize(..) => {
-                            terminal.autoresize().map_err(std::io::Error::other)?
-                        }
-                        _ => {}
-                    }
-                }
-            }
-            Polled::Idle => {}
-            Polled::HungUp => return Ok(Ending::HungUp),
-        }
-        for (app, worker) in apps.iter_mut().zip(workers.iter_mut()) {
-            pump(app, worker);
-        }
-        let ms = last.elapsed().as_millis() as u64;
-        if ms > 0 {
-            last += Duration::from_millis(ms);
-            tick(apps, ms);
-            for (app, worker) in apps.iter_mut().zip(workers.iter_mut()) {
-                pump(app, worker);
-            }
-        }
     }
 }

@@ -14,20 +14,20 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use ratatui::backend::Backend;
-use ratatui::crossterm::event::Event as TermEvent;
+use ratatui::crossterm::event::KeyEvent;
 use ratatui::layout::{Constraint, Layout};
 use ratatui::text::Line;
 use ratatui::widgets::Paragraph;
-use ratatui::{Frame, Terminal};
+use ratatui::Frame;
 
 use super::app::{App, Mode, Msg, Screen};
 use super::args::ConsoleSetup;
+use super::driver::{watch_readable, Driver, Events, Rearm, SPIN};
 use super::join::{JoinError, Joined, Picked, SeatPicker};
 use super::keymap::{free_seat_key, seat_digit, Action};
 use super::options::AppOptions;
 use super::panes::too_small::{TooSmall, MIN_HEIGHT, MIN_WIDTH};
-use super::terminal::{Input, Polled, TerminalGuard, TtyInput, Watchdog, Why};
+use super::terminal::{Opened, Watchdog};
 use super::{launch, view, ConsoleError, Ending};
 use crate::live::acceptor::Limits;
 use crate::live::access::Access;
@@ -153,12 +153,137 @@ pub fn draw_overview(frame: &mut Frame, app: &App, overview: &Overview, name: &s
     view::draw_in(frame, app, body);
 }
 
-/// Copies the host's state into the app that draws it.
-fn mirror(app: &mut App, host: &Host) {
-    app.view = host.view().clone();
-    app.shown = host.shown().clone();
-    app.screen = Screen::Session;
-    app.busy = usize::from(host.busy());
+/// The experimenter's overview of a host: the app that draws it, a mirror of the host's
+/// state, redrawn only when that changes (a step, a reply, a seat taken or freed, the
+/// pause), at a key, or while something computes.
+pub struct Hosting<'a> {
+    app: &'a mut App,
+    host: &'a mut Host,
+    name: &'a str,
+    /// `x` was pressed: the next seat number frees that seat.
+    freeing: bool,
+    /// What the screen was last mirrored from.
+    seen: Option<(u64, Vec<SeatStatus>, bool)>,
+    /// The host stopped (its session thread failed).
+    failed: bool,
+}
+
+impl<'a> Hosting<'a> {
+    /// The host rings the loop with every reply and message from now on.
+    pub fn new(app: &'a mut App, host: &'a mut Host, name: &'a str, events: &Events) -> Self {
+        host.ring_with(events.ring());
+        let mut hosting = Hosting {
+            app,
+            host,
+            name,
+            freeing: false,
+            seen: None,
+            failed: false,
+        };
+        hosting.mirror();
+        hosting
+    }
+
+    /// Copies the host's state into the app that draws it.
+    fn mirror(&mut self) {
+        let (app, host) = (&mut *self.app, &*self.host);
+        app.view = host.view().clone();
+        app.shown = host.shown().clone();
+        app.screen = Screen::Session;
+        app.busy = usize::from(host.busy());
+        app.paused = host.paused();
+        if self.freeing {
+            app.shown.flash = Some(Flash::new(
+                &app.view,
+                None,
+                FlashKind::Info,
+                "free which seat? press its number (Esc: cancel)".into(),
+            ));
+        }
+        self.seen = Some((host.generation(), host.roster(), host.paused()));
+    }
+}
+
+impl Driver for Hosting<'_> {
+    fn draw(&self, frame: &mut Frame) {
+        draw_overview(frame, self.app, &self.host.overview(), self.name)
+    }
+
+    fn key(&mut self, k: KeyEvent) {
+        let (app, host) = (&mut *self.app, &mut *self.host);
+        if app.confirm_quit || app.help {
+            app.handle(Msg::Key(k));
+            app.take_commands();
+        } else if self.freeing {
+            self.freeing = false;
+            if let Some(seat) = seat_digit(&k) {
+                host.free_seat(seat);
+            }
+        } else if free_seat_key(&k) {
+            self.freeing = true;
+        } else {
+            match (app.keymap.action(&k), seat_digit(&k)) {
+                (Some(Action::Pause), _) => host.toggle_pause(),
+                (None, Some(seat)) if seat < host.view().seats.len() => {
+                    let kind = match host.view().seats[seat].kind {
+                        SeatKind::Human => SeatKind::Simulated,
+                        SeatKind::Simulated => SeatKind::Human,
+                    };
+                    host.set_seat_kind(seat, kind);
+                }
+                (
+                    Some(
+                        Action::Quit
+                        | Action::Help
+                        | Action::Back
+                        | Action::Confirm
+                        | Action::NextTab
+                        | Action::Theme,
+                    ),
+                    _,
+                ) => {
+                    app.handle(Msg::Key(k));
+                    app.take_commands();
+                }
+                _ => {}
+            }
+        }
+        self.mirror();
+    }
+
+    fn pump(&mut self) -> bool {
+        if !self.host.pump(Duration::ZERO) {
+            self.failed = true;
+            return true;
+        }
+        let now = (
+            self.host.generation(),
+            self.host.roster(),
+            self.host.paused(),
+        );
+        if self.seen.as_ref() == Some(&now) && !self.host.busy() {
+            return false;
+        }
+        self.mirror();
+        true
+    }
+
+    fn wake_in(&self) -> Option<Duration> {
+        let spin = self.host.busy().then_some(SPIN);
+        self.host.wake_in().into_iter().chain(spin).min()
+    }
+
+    fn moving(&self) -> bool {
+        self.host.busy()
+    }
+
+    fn over(&self) -> Option<Ending> {
+        if self.failed {
+            Some(Ending::Failed)
+        } else {
+            self.app.quit.then_some(Ending::Quit)
+        }
+    }
 }
 
 /// Runs a host on this terminal until the experimenter ends it.
@@ -171,8 +296,7 @@ pub fn run_host(
     let listening = Listening::bind(&plan.socket, &plan.access)
         .map_err(|e| ConsoleError::Input(e.to_string()))?;
     let watchdog = Watchdog::start().map_err(ConsoleError::Io)?;
-    let mut input = TtyInput::open().map_err(ConsoleError::Io)?;
-    let mut guard = TerminalGuard::enter().map_err(ConsoleError::Io)?;
+    let mut opened = Opened::open(Some(&watchdog)).map_err(ConsoleError::Io)?;
     let (mut app, worker) = launch(setup, resumed, save).map_err(ConsoleError::Input)?;
     watchdog.watch(worker.stopper());
     app.mode = Mode::Demo;
@@ -216,248 +340,191 @@ pub fn run_host(
         };
         farewell.say(&message, deadline);
     }));
-    let result = host_loop(
-        &mut guard.terminal,
+    let result = opened.run(&mut Hosting::new(
         &mut app,
         &mut host,
-        &mut input,
         &plan.name,
-        || watchdog.begun(),
-    );
-    match &result {
-        Ok(Ending::Signal | Ending::HungUp) => watchdog.park(Why::HungUp),
-        Err(_) if watchdog.begun() || input.hung_up() => watchdog.park(Why::HungUp),
-        _ => {}
-    }
-    drop(guard);
+        &opened.events,
+    ));
+    opened.close(&result);
     host.end("the experimenter ended the session");
     result.map_err(ConsoleError::Io)
 }
 
-fn host_loop<B: Backend>(
-    terminal: &mut Terminal<B>,
-    app: &mut App,
-    host: &mut Host,
-    input: &mut impl Input,
-    name: &str,
-    stopping: impl Fn() -> bool,
-) -> std::io::Result<Ending>
-where
-    B::Error: std::error::Error + Send + Sync + 'static,
-{
-    // `x` was pressed: the next seat number frees that seat.
-    let mut freeing = false;
-    // What the screen was last drawn from: it is drawn again only when that changes, a key
-    // or a resize came, or something on it moves (a computation's spinner and progress).
-    let mut drawn = None;
-    let mut touched = true;
-    loop {
-        if stopping() {
-            return Ok(Ending::Signal);
-        }
-        let now = (host.generation(), host.roster(), host.paused());
-        if touched || freeing || host.busy() || drawn.as_ref() != Some(&now) {
-            mirror(app, host);
-            if freeing {
-                app.shown.flash = Some(Flash::new(
-                    &app.view,
-                    None,
-                    FlashKind::Info,
-                    "free which seat? press its number (Esc: cancel)".into(),
-                ));
-            }
-            let overview = host.overview();
-            app.paused = overview.paused;
-            terminal
-                .draw(|f| draw_overview(f, app, &overview, name))
-                .map_err(std::io::Error::other)?;
-            drawn = Some(now);
-            touched = false;
-        }
-        if app.quit {
-            return Ok(Ending::Quit);
-        }
-        match input.wait(HOST_WAIT)? {
-            Polled::Events(events) => {
-                touched = true;
-                for e in events {
-                    let TermEvent::Key(k) = e else {
-                        if let TermEvent::Resize(..) = e {
-                            terminal.autoresize().map_err(std::io::Error::other)?;
-                        }
-                        continue;
-                    };
-                    if app.confirm_quit || app.help {
-                        app.handle(Msg::Key(k));
-                        app.take_commands();
-                        continue;
-                    }
-                    if freeing {
-                        freeing = false;
-                        if let Some(seat) = seat_digit(&k) {
-                            host.free_seat(seat);
-                        }
-                        continue;
-                    }
-                    if free_seat_key(&k) {
-                        freeing = true;
-                        continue;
-                    }
-                    match (app.keymap.action(&k), seat_digit(&k)) {
-                        (Some(Action::Pause), _) => host.toggle_pause(),
-                        (None, Some(seat)) if seat < host.view().seats.len() => {
-                            let kind = match host.view().seats[seat].kind {
-                                SeatKind::Human => SeatKind::Simulated,
-                                SeatKind::Simulated => SeatKind::Human,
-                            };
-                            host.set_seat_kind(seat, kind);
-                        }
-                        (
-                            Some(
-                                Action::Quit
-                                | Action::Help
-                                | Action::Back
-                                | Action::Confirm
-                                | Action::NextTab
-                                | Action::Theme,
-                            ),
-                            _,
-                        ) => {
-                            app.handle(Msg::Key(k));
-                            app.take_commands();
-                        }
-                        _ => {}
-                    }
-                }
-            }
-            Polled::Idle => {}
-            Polled::HungUp => return Ok(Ending::HungUp),
-        }
-        if !host.pump(HOST_WAIT) {
-            return Ok(Ending::Failed);
-        }
-    }
-}
-
-/// How long the host's loop waits on the terminal, then on the connections, each turn: a
-/// key or a message waits at most this long for the other.
-const HOST_WAIT: Duration = Duration::from_millis(25);
-
-/// How often a joined terminal with nothing moving on its screen wakes (to count the
-/// response time and to notice a resize); it otherwise sleeps until a key or a message.
-const IDLE_WAKE: Duration = Duration::from_millis(250);
-/// How often it wakes while its screen moves (a spinner).
-const BUSY_WAKE: Duration = Duration::from_millis(100);
 /// How often the seat picker asks the host which seats are still free.
 const PICKER_REFRESH: Duration = Duration::from_secs(1);
 
-/// Lets the participant choose among several free seats on this terminal and takes the
-/// one chosen (`take`); `None` if they left without one. The list is asked for again
-/// (`roster`) every second (`PICKER_REFRESH`), so seats taken by others leave it; a seat taken
-/// between the choice and the attach is said to be so, and the picker goes on.
-pub fn run_picker(
-    mut picker: SeatPicker,
-    options: &AppOptions,
-    mut roster: impl FnMut() -> Option<Vec<SeatStatus>>,
-    mut take: impl FnMut(&str) -> Result<Joined, JoinError>,
-) -> Result<Option<Joined>, ConsoleError> {
-    let mut input = TtyInput::open().map_err(ConsoleError::Io)?;
-    let mut guard = TerminalGuard::enter().map_err(ConsoleError::Io)?;
-    let mut asked = Instant::now();
-    loop {
-        guard
-            .terminal
-            .draw(|f| picker.draw(f, &options.theme))
-            .map_err(|e| ConsoleError::Io(std::io::Error::other(e)))?;
-        let left = PICKER_REFRESH.saturating_sub(asked.elapsed());
-        match input.wait(left).map_err(ConsoleError::Io)? {
-            Polled::Events(events) => {
-                for e in events {
-                    if let TermEvent::Key(k) = e {
-                        match picker.key(&options.keymap, &k) {
-                            Picked::Choosing => {}
-                            Picked::Seat(name) => match take(&name) {
-                                Ok(joined) => return Ok(Some(joined)),
-                                Err(JoinError::Refused(reason)) => {
-                                    let now = roster();
-                                    asked = Instant::now();
-                                    picker.refused(&name, &reason, now.as_deref());
-                                }
-                                Err(JoinError::Io(m)) => return Err(ConsoleError::Failed(m)),
-                            },
-                            Picked::Left => return Ok(None),
-                        }
-                    }
+/// The seat picker of `join` without `--seat` while several person seats are free: the
+/// list is asked for again (`roster`) every [`PICKER_REFRESH`], so seats taken by others
+/// leave it; a seat taken between the choice and the attach (`take`) is said to be so, and
+/// the picker goes on.
+pub struct Picking<'a, R, T> {
+    picker: SeatPicker,
+    options: &'a AppOptions,
+    roster: R,
+    take: T,
+    asked: Instant,
+    /// The seat taken (`None`: left without one), or why taking failed.
+    chosen: Option<Result<Option<Joined>, ConsoleError>>,
+}
+
+impl<R, T> Driver for Picking<'_, R, T>
+where
+    R: FnMut() -> Option<Vec<SeatStatus>>,
+    T: FnMut(&str) -> Result<Joined, JoinError>,
+{
+    fn draw(&self, frame: &mut Frame) {
+        self.picker.draw(frame, &self.options.theme)
+    }
+
+    fn key(&mut self, k: KeyEvent) {
+        match self.picker.key(&self.options.keymap, &k) {
+            Picked::Choosing => {}
+            Picked::Seat(name) => match (self.take)(&name) {
+                Ok(joined) => self.chosen = Some(Ok(Some(joined))),
+                Err(JoinError::Refused(reason)) => {
+                    let now = (self.roster)();
+                    self.asked = Instant::now();
+                    self.picker.refused(&name, &reason, now.as_deref());
                 }
-            }
-            Polled::Idle => {}
-            Polled::HungUp => return Ok(None),
+                Err(JoinError::Io(m)) => self.chosen = Some(Err(ConsoleError::Failed(m))),
+            },
+            Picked::Left => self.chosen = Some(Ok(None)),
         }
-        if asked.elapsed() >= PICKER_REFRESH {
-            if let Some(now) = roster() {
-                picker.refresh(&now);
+    }
+
+    fn pump(&mut self) -> bool {
+        if self.asked.elapsed() < PICKER_REFRESH {
+            return false;
+        }
+        self.asked = Instant::now();
+        match (self.roster)() {
+            Some(now) => {
+                self.picker.refresh(&now);
+                true
             }
-            asked = Instant::now();
+            None => false,
+        }
+    }
+
+    fn wake_in(&self) -> Option<Duration> {
+        Some(PICKER_REFRESH.saturating_sub(self.asked.elapsed()))
+    }
+
+    fn moving(&self) -> bool {
+        false
+    }
+
+    fn over(&self) -> Option<Ending> {
+        self.chosen.is_some().then_some(Ending::Quit)
+    }
+}
+
+/// Lets the participant choose among several free seats on this terminal and takes the
+/// one chosen ([`Picking`]); `None` if they left without one.
+pub fn run_picker(
+    opened: &mut Opened,
+    picker: SeatPicker,
+    options: &AppOptions,
+    roster: impl FnMut() -> Option<Vec<SeatStatus>>,
+    take: impl FnMut(&str) -> Result<Joined, JoinError>,
+) -> Result<Option<Joined>, ConsoleError> {
+    let mut picking = Picking {
+        picker,
+        options,
+        roster,
+        take,
+        asked: Instant::now(),
+        chosen: None,
+    };
+    opened.run(&mut picking).map_err(ConsoleError::Io)?;
+    picking.chosen.unwrap_or(Ok(None))
+}
+
+/// A terminal attached to a seat (or watching): the host's messages wake the loop through
+/// a thread that waits on the socket ([`watch_readable`]).
+pub struct Joining {
+    joined: Joined,
+    socket: Rearm,
+    /// The host could not be reached or sent something unreadable.
+    error: Option<String>,
+}
+
+impl Joining {
+    pub fn new(joined: Joined, events: &Events) -> std::io::Result<Self> {
+        let fd = joined.fd().try_clone_to_owned()?;
+        let socket = watch_readable(fd, events.ring())?;
+        Ok(Joining {
+            joined,
+            socket,
+            error: None,
+        })
+    }
+}
+
+impl Driver for Joining {
+    fn draw(&self, frame: &mut Frame) {
+        view::draw(frame, &self.joined.app)
+    }
+
+    fn tick(&mut self, ms: u64) {
+        self.joined.tick(ms)
+    }
+
+    fn key(&mut self, k: KeyEvent) {
+        if let Err(e) = self.joined.key(k) {
+            self.error = Some(e.to_string());
+        }
+    }
+
+    fn pump(&mut self) -> bool {
+        let received = self.joined.receive(Duration::ZERO);
+        self.socket.done();
+        match received {
+            Ok(changed) => changed,
+            Err(e) => {
+                self.error = Some(e.to_string());
+                true
+            }
+        }
+    }
+
+    fn wake_in(&self) -> Option<Duration> {
+        if self.joined.animating() {
+            Some(SPIN)
+        } else {
+            self.joined.app.wake_in()
+        }
+    }
+
+    fn moving(&self) -> bool {
+        self.joined.animating()
+    }
+
+    fn over(&self) -> Option<Ending> {
+        if self.error.is_some() {
+            Some(Ending::Failed)
+        } else {
+            (self.joined.app.quit || self.joined.ended.is_some()).then_some(Ending::Quit)
         }
     }
 }
 
 /// Runs this terminal attached to a seat (or watching) until the host ends or the
-/// participant leaves. Returns the host's last word. It blocks on the terminal and the
-/// host's socket at once (one `poll`), waking only for a key, a message, or every
-/// quarter of a second (`IDLE_WAKE`; `BUSY_WAKE` while a spinner turns).
-pub fn run_join(mut joined: Joined) -> Result<String, ConsoleError> {
-    let mut input = TtyInput::open().map_err(ConsoleError::Io)?;
-    let mut guard = TerminalGuard::enter().map_err(ConsoleError::Io)?;
-    let mut last = Instant::now();
-    let failed = |e: JoinError| ConsoleError::Failed(e.to_string());
-    // Whatever arrived while the screen was being opened.
-    joined.receive(Duration::ZERO).map_err(failed)?;
-    let end = loop {
-        guard
-            .terminal
-            .draw(|f| view::draw(f, &joined.app))
-            .map_err(|e| ConsoleError::Io(std::io::Error::other(e)))?;
-        if joined.app.quit {
-            break "you left the seat; join again to come back".to_string();
-        }
-        if let Some(message) = joined.ended.clone() {
-            break message;
-        }
-        let wake = if joined.animating() {
-            BUSY_WAKE
-        } else {
-            IDLE_WAKE
-        };
-        let (polled, socket) = input
-            .wait_with(joined.fd(), Some(wake))
-            .map_err(ConsoleError::Io)?;
-        match polled {
-            Polled::Events(events) => {
-                for e in events {
-                    match e {
-                        TermEvent::Key(k) => joined.key(k).map_err(failed)?,
-                        TermEvent::Resize(..) => guard
-                            .terminal
-                            .autoresize()
-                            .map_err(|e| ConsoleError::Io(std::io::Error::other(e)))?,
-                        _ => {}
-                    }
-                }
-            }
-            Polled::Idle => {}
-            Polled::HungUp => break "the terminal went away".to_string(),
-        }
-        if socket {
-            joined.receive(Duration::ZERO).map_err(failed)?;
-        }
-        let ms = last.elapsed().as_millis() as u64;
-        if ms > 0 {
-            last += Duration::from_millis(ms);
-            joined.tick(ms);
-        }
+/// participant leaves. Returns the host's last word.
+pub fn run_join(opened: &mut Opened, joined: Joined) -> Result<String, ConsoleError> {
+    let mut joining = Joining::new(joined, &opened.events).map_err(ConsoleError::Io)?;
+    let result = opened.run(&mut joining);
+    opened.close(&result);
+    let Joining { joined, error, .. } = joining;
+    if let Some(e) = error {
+        return Err(ConsoleError::Failed(e));
+    }
+    let end = match result.map_err(ConsoleError::Io)? {
+        Ending::HungUp => "the terminal went away".to_string(),
+        _ if joined.app.quit => "you left the seat; join again to come back".to_string(),
+        _ => joined.ended.clone().unwrap_or_default(),
     };
-    drop(guard);
     if !joined.app.quit || joined.ended.is_none() {
         joined.leave();
     }

@@ -258,9 +258,10 @@ impl Joined {
         }
     }
 
-    /// Takes what the host sent in the last `wait`.
-    pub fn receive(&mut self, wait: Duration) -> Result<(), JoinError> {
+    /// Takes what the host sent in the last `wait`; returns whether anything came.
+    pub fn receive(&mut self, wait: Duration) -> Result<bool, JoinError> {
         let mut wait = wait;
+        let mut came = false;
         while self.ended.is_none() {
             let message = match self.conn.recv(wait).map_err(frame)? {
                 Received::Message(m) => m,
@@ -270,9 +271,10 @@ impl Joined {
                         "the host closed the connection (if the session ended, the experimenter can resume it and you can join again)"
                             .into(),
                     );
-                    return Ok(());
+                    return Ok(true);
                 }
             };
+            came = true;
             wait = Duration::from_millis(1);
             if matches!(
                 message,
@@ -337,7 +339,8 @@ impl Joined {
             }
         }
         // Keys queued behind an answer apply once it is taken; what they ask goes now.
-        self.flush()
+        self.flush()?;
+        Ok(came)
     }
 
     /// A key: the experimenter's controls are refused here; the rest go to the console's

@@ -3,7 +3,7 @@
 //! * [`TerminalGuard`]: raw mode and the alternate screen on entry, restored when dropped
 //!   (quit, error) and by ratatui's panic hook (a panic on the main thread). A panic on the
 //!   session thread leaves the terminal alone: the console reports it itself.
-//! * [`TtyInput`]: the main loop's input. crossterm 0.29 spins for ever on a tty that has
+//! * [`TtyReader`]: the event loop's keys. crossterm 0.29 spins for ever on a tty that has
 //!   hung up — its event source retries `read` returning 0 (or `EIO`) without end, so
 //!   `event::poll` never returns, whatever its timeout (crossterm issue #793). So the tty
 //!   is polled here first (rustix `poll`, which reports `POLLHUP` at once on a hung-up
@@ -24,17 +24,21 @@
 //!   terminal and calls `std::process::exit(130)`: within [`EXIT_WITHIN`] of the signal or
 //!   hang-up.
 
-use std::io::{self, Write};
+use std::io::{self, Read, Write};
 use std::os::fd::{AsFd, BorrowedFd, OwnedFd};
+use std::os::unix::net::UnixStream;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::Sender;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use ratatui::crossterm::event::{self, Event};
+use ratatui::crossterm::event::{self, Event as CrosstermEvent};
 use ratatui::DefaultTerminal;
 use rustix::event::{PollFd, PollFlags, Timespec};
 
+use super::driver::{Driver, Event, Events};
+use super::Ending;
 use crate::live::worker::{self, Stopper};
 
 /// The terminal in raw mode; restored when dropped.
@@ -59,21 +63,56 @@ impl Drop for TerminalGuard {
     }
 }
 
-/// What waiting for input brought.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub enum Polled {
-    /// Every event that had arrived, in order.
-    Events(Vec<Event>),
-    /// Nothing within the timeout.
-    Idle,
-    /// The terminal has gone away (the tty hung up).
-    HungUp,
+/// The real terminal opened for the [event loop](super::driver::run): raw mode and the
+/// alternate screen, its keys read on their own thread into the loop's [`Events`], and the
+/// [`Watchdog`] (where there is one) told how to wake the loop when the end begins.
+pub struct Opened {
+    guard: Option<TerminalGuard>,
+    reader: TtyReader,
+    pub events: Events,
+    watchdog: Option<Watchdog>,
 }
 
-/// Where the main loop's input comes from: the terminal, or a test's script.
-pub trait Input {
-    /// Waits up to `timeout` for input.
-    fn wait(&mut self, timeout: Duration) -> io::Result<Polled>;
+impl Opened {
+    pub fn open(watchdog: Option<&Watchdog>) -> io::Result<Self> {
+        let events = Events::default();
+        let reader = TtyReader::start(events.sender())?;
+        let guard = TerminalGuard::enter()?;
+        if let Some(w) = watchdog {
+            w.wake_with(events.ring());
+        }
+        Ok(Opened {
+            guard: Some(guard),
+            reader,
+            events,
+            watchdog: watchdog.cloned(),
+        })
+    }
+
+    /// Runs `driver` on this terminal (see [`driver::run`](super::driver::run)).
+    pub fn run(&mut self, driver: &mut impl Driver) -> io::Result<Ending> {
+        let Some(guard) = self.guard.as_mut() else {
+            return Err(io::Error::other("the terminal is closed"));
+        };
+        let watchdog = self.watchdog.as_ref();
+        super::driver::run(&mut guard.terminal, driver, &self.events, || {
+            watchdog.is_some_and(Watchdog::begun)
+        })
+    }
+
+    /// After the loop: a signal or a hang-up (or a terminal that failed because it went
+    /// away) is the watchdog's to end, and this thread stands still for it; otherwise the
+    /// terminal is restored.
+    pub fn close(&mut self, result: &io::Result<Ending>) {
+        if let Some(w) = &self.watchdog {
+            match result {
+                Ok(Ending::Signal | Ending::HungUp) => w.park(Why::HungUp),
+                Err(_) if w.begun() || self.reader.hung_up() => w.park(Why::HungUp),
+                _ => {}
+            }
+        }
+        self.guard = None;
+    }
 }
 
 /// The tty crossterm reads from: stdin if it is a terminal, else `/dev/tty` (as crossterm
@@ -132,84 +171,90 @@ fn poll_fds(fds: &[BorrowedFd<'_>], events: PollFlags, timeout: Option<Duration>
     }
 }
 
-/// The terminal's input, read through crossterm only when the tty has bytes for it.
-pub struct TtyInput {
-    tty: Tty,
+/// The terminal's keys, resizes and hang-up, read on a thread of its own (see the module
+/// docs) and sent to the event loop as they come. The thread waits in one `poll` on the tty
+/// and on a pipe that `SIGWINCH` writes to, so it costs nothing while nobody types; it
+/// ends when the tty hangs up (after sending [`Event::HungUp`]) or the loop is gone.
+pub struct TtyReader {
+    tty: Arc<Tty>,
 }
 
-impl TtyInput {
-    pub fn open() -> io::Result<Self> {
-        Ok(TtyInput { tty: Tty::open()? })
+impl TtyReader {
+    /// Starts reading the terminal for `events`.
+    pub fn start(events: Sender<Event>) -> io::Result<Self> {
+        let tty = Arc::new(Tty::open()?);
+        let (resized, winch) = UnixStream::pair()?;
+        resized.set_nonblocking(true)?;
+        winch.set_nonblocking(true)?;
+        // crossterm's event source (made on its first poll) registers its own SIGWINCH
+        // handler; made first, its handler runs before ours (handlers run in the order they
+        // were registered), so that when ours wakes the thread crossterm has its resize
+        // already. Otherwise crossterm could take its resize with the next key's bytes and,
+        // being edge-triggered, forget those bytes until another key comes.
+        event::poll(Duration::ZERO)?;
+        signal_hook::low_level::pipe::register(signal_hook::consts::SIGWINCH, winch)?;
+        let reading = Arc::clone(&tty);
+        std::thread::Builder::new()
+            .name("tomteach-keys".into())
+            .spawn(move || read_terminal(&reading, resized, &events))?;
+        Ok(TtyReader { tty })
     }
 
     /// Whether the tty has hung up (never waits).
     pub fn hung_up(&self) -> bool {
         poll_fds(&[self.tty.fd()], PollFlags::empty(), Some(Duration::ZERO)).intersects(GONE)
     }
-
-    /// Waits up to `timeout` (`None`: for ever) for input, or for `other` (a socket) to
-    /// have something to read: one `poll` on both, so that a terminal with nothing to do
-    /// sleeps. Returns the input and whether `other` is ready (readable, or hung up).
-    pub fn wait_with(
-        &mut self,
-        other: BorrowedFd<'_>,
-        timeout: Option<Duration>,
-    ) -> io::Result<(Polled, bool)> {
-        let mut polls = [
-            PollFd::from_borrowed_fd(self.tty.fd(), PollFlags::IN),
-            PollFd::from_borrowed_fd(other, PollFlags::IN),
-        ];
-        let spec = timeout.map(|l| Timespec {
-            tv_sec: l.as_secs() as _,
-            tv_nsec: l.subsec_nanos() as _,
-        });
-        // Once, not again on EINTR: a signal (the terminal resized) ends the wait, and
-        // crossterm is asked for its resize event below.
-        let ready = match rustix::event::poll(&mut polls, spec.as_ref()) {
-            Ok(_) => [polls[0].revents(), polls[1].revents()],
-            Err(rustix::io::Errno::INTR) => [PollFlags::empty(); 2],
-            Err(_) => [PollFlags::HUP; 2],
-        };
-        let other = ready[1].intersects(PollFlags::IN | GONE);
-        if ready[0].intersects(GONE) {
-            return Ok((Polled::HungUp, other));
-        }
-        let pause = timeout
-            .unwrap_or(Duration::MAX)
-            .min(Duration::from_millis(50));
-        Ok((self.take(ready[0], pause)?, other))
-    }
-
-    /// The events crossterm has, once the tty was polled (`ready`).
-    fn take(&mut self, ready: PollFlags, pause: Duration) -> io::Result<Polled> {
-        // The tty is there: take every event crossterm has now, without letting it wait.
-        // This runs even when the tty has no bytes, so that crossterm's resize signal is
-        // taken as it comes: its poll is edge-triggered, and when the signal and the tty
-        // are reported together it returns the resize and forgets the tty, whose bytes then
-        // wait for the next key.
-        let mut events = Vec::new();
-        while events.len() < 1024 && event::poll(Duration::ZERO)? {
-            events.push(event::read()?);
-        }
-        if events.is_empty() {
-            if ready.contains(PollFlags::IN) {
-                // Bytes crossterm no longer sees (above): they come with the next key.
-                // Don't spin on them meanwhile.
-                std::thread::sleep(pause);
-            }
-            return Ok(Polled::Idle);
-        }
-        Ok(Polled::Events(events))
-    }
 }
 
-impl Input for TtyInput {
-    fn wait(&mut self, timeout: Duration) -> io::Result<Polled> {
-        let ready = poll_fds(&[self.tty.fd()], PollFlags::IN, Some(timeout));
-        if ready.intersects(GONE) {
-            return Ok(Polled::HungUp);
+/// The reading thread of [`TtyReader`].
+fn read_terminal(tty: &Tty, mut resized: UnixStream, events: &Sender<Event>) {
+    loop {
+        let mut polls = [
+            PollFd::from_borrowed_fd(tty.fd(), PollFlags::IN),
+            PollFd::from_borrowed_fd(resized.as_fd(), PollFlags::IN),
+        ];
+        let ready = match rustix::event::poll(&mut polls, None) {
+            Ok(_) => [polls[0].revents(), polls[1].revents()],
+            Err(rustix::io::Errno::INTR) => continue,
+            Err(_) => [PollFlags::HUP; 2],
+        };
+        if ready[0].intersects(GONE) {
+            let _ = events.send(Event::HungUp);
+            return;
         }
-        self.take(ready, timeout)
+        let mut sent = Ok(());
+        if ready[1].contains(PollFlags::IN) {
+            let mut drain = [0u8; 64];
+            while matches!(resized.read(&mut drain), Ok(n) if n > 0) {}
+            sent = events.send(Event::Resized);
+        }
+        // Every event crossterm has now, without letting it wait. This runs on a resize
+        // too, so that crossterm's own resize signal is taken as it comes: its poll is
+        // edge-triggered, and when the signal and the tty are reported together it returns
+        // the resize and forgets the tty, whose bytes then wait for the next key.
+        let mut taken = 0;
+        while sent.is_ok() && taken < 1024 {
+            match event::poll(Duration::ZERO).and_then(|ready| ready.then(event::read).transpose())
+            {
+                Ok(Some(CrosstermEvent::Key(k))) => sent = events.send(Event::Key(k)),
+                Ok(Some(CrosstermEvent::Resize(..))) => sent = events.send(Event::Resized),
+                Ok(Some(_)) => {}
+                Ok(None) => break,
+                Err(_) => {
+                    let _ = events.send(Event::HungUp);
+                    return;
+                }
+            }
+            taken += 1;
+        }
+        if sent.is_err() {
+            return;
+        }
+        if taken == 0 && ready[0].contains(PollFlags::IN) {
+            // Bytes crossterm no longer sees (above): they come with the next key. Don't
+            // spin on them meanwhile.
+            std::thread::sleep(Duration::from_millis(50));
+        }
     }
 }
 
@@ -274,6 +319,8 @@ struct Shared {
     resume_with: Mutex<Option<ResumeWith>>,
     /// The main loop has stopped drawing.
     parked: AtomicBool,
+    /// Wakes the main loop, so that it notices the end has begun and stops drawing.
+    wake: Mutex<Option<Box<dyn Fn() + Send>>>,
     /// The session threads to stop and save (two for `demo --compare`).
     stoppers: Mutex<Vec<Stopper>>,
 }
@@ -293,6 +340,7 @@ impl Watchdog {
                 last_word: Mutex::new(None),
                 resume_with: Mutex::new(None),
                 parked: AtomicBool::new(false),
+                wake: Mutex::new(None),
                 stoppers: Mutex::new(Vec::new()),
             }),
         };
@@ -356,6 +404,11 @@ impl Watchdog {
             .unwrap_or_else(|e| e.into_inner()) = Some(resume);
     }
 
+    /// How the main loop is woken when the end begins (its [`Events::ring`](super::driver::Events::ring)).
+    pub fn wake_with(&self, wake: impl Fn() + Send + 'static) {
+        *self.shared.wake.lock().unwrap_or_else(|e| e.into_inner()) = Some(Box::new(wake));
+    }
+
     /// Whether the end has begun (the main loop then stops drawing).
     pub fn begun(&self) -> bool {
         self.shared.begun.load(Ordering::SeqCst)
@@ -377,6 +430,15 @@ impl Watchdog {
             }
         }
         let start = Instant::now();
+        if let Some(wake) = self
+            .shared
+            .wake
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .as_ref()
+        {
+            wake();
+        }
         let stoppers = self
             .shared
             .stoppers

@@ -5,6 +5,7 @@
 use std::time::Instant;
 
 use super::{Holder, Host};
+use crate::live::acceptor::Limits;
 use crate::live::conn::ClientId;
 use crate::live::protocol::{resolve_seat, SeatScreen, ToClient, Want, VERSION};
 use crate::live::record::{clock, now_ms, Record};
@@ -37,6 +38,16 @@ impl Alive {
     /// A message came from it.
     pub fn heard(&mut self) {
         self.heard = Instant::now();
+    }
+
+    /// When [`Host::keep_alive`] next has something to do for it: drop it for want of a
+    /// hello, or (attached) ping it or detach it as silent.
+    pub fn due(&self, attached: bool, limits: Limits) -> Instant {
+        if attached {
+            (self.heard + limits.heartbeat).min(self.pinged + limits.ping_every())
+        } else {
+            self.since + limits.hello
+        }
     }
 }
 
