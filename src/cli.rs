@@ -313,7 +313,14 @@ pub fn run_play(args: &PlayArgs) -> Result<Exit, Failure> {
             save.as_deref().map(paths::release);
             Failure::input(e)
         })?;
-    let result = run::play(&script, &mut app, &mut worker);
+    crate::tui::settle(&mut app, &mut worker);
+    let result = run::play(
+        &script,
+        &mut crate::tui::Console {
+            app: &mut app,
+            worker: &mut worker,
+        },
+    );
     if save.is_some() {
         app.request_save(None);
         crate::tui::settle(&mut app, &mut worker);

@@ -566,14 +566,14 @@ fn a_script_plays_a_seat_against_a_running_host() {
     let text = "expect \"Next teacher: Ana\"\nkey Enter\nexpect \"pick a query\"\nkey a\nexpect \"Ana answered A\"\nwait-turn\nexpect-round 3\nexpect \"Next teacher: Ana\"\nkey Enter\nkey b\nwait-round 5\nexpect \"The session is over\"\n";
     let script = parse(Path::new("ana.script"), text).unwrap();
     let mut joined = Joined::attach(&run.socket, "Ana", false, AppOptions::default()).unwrap();
-    tomteach::script::join::play_joined(&script, &mut joined).unwrap();
+    tomteach::script::run::play(&script, &mut joined).unwrap();
     let bad = parse(Path::new("bad.script"), "expect \"Ben answered\"\n").unwrap();
-    let err = tomteach::script::join::play_joined(&bad, &mut joined).unwrap_err();
+    let err = tomteach::script::run::play(&bad, &mut joined).unwrap_err();
     assert_eq!(err.code(), 1, "{err}");
     assert!(err.to_string().contains("bad.script:1"), "{err}");
     let save = parse(Path::new("s.script"), "save x.json\n").unwrap();
     assert_eq!(
-        tomteach::script::join::play_joined(&save, &mut joined)
+        tomteach::script::run::play(&save, &mut joined)
             .unwrap_err()
             .code(),
         2

@@ -410,7 +410,7 @@ pub fn run_play_joined(args: &PlayArgs) -> Result<Exit, Failure> {
             message: m,
         },
     })?;
-    let result = crate::script::join::play_joined(&script, &mut joined);
+    let result = crate::script::run::play(&script, &mut joined);
     joined.leave();
     result.map(|()| Exit::Success).map_err(|e| Failure {
         code: e.code(),

@@ -1,5 +1,6 @@
-//! Playing a script: every directive goes through the console's own [`App`] and worker,
-//! and every `expect` looks at a frame drawn into an in-memory terminal.
+//! Playing a script: every directive goes through the console's own [`App`], fed by its
+//! session thread or by a host ([`Stage`]), and every `expect` looks at a frame drawn into
+//! an in-memory terminal.
 
 use std::fmt;
 
@@ -8,9 +9,8 @@ use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use ratatui::Terminal;
 
 use super::parse::{Directive, Script, DEFAULT_SIZE};
-use crate::live::worker::Worker;
 use crate::tui::app::{App, FlashKind, Msg};
-use crate::tui::{settle, view};
+use crate::tui::{settle, view, Console};
 
 /// Why a script stopped early.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -64,120 +64,157 @@ pub fn screen(terminal: &mut Terminal<TestBackend>, app: &App) -> String {
     out
 }
 
-fn press(app: &mut App, worker: &mut Worker, key: KeyEvent) {
-    app.handle(Msg::Key(key));
-    settle(app, worker);
+/// What a script plays against: the console's own session ([`Console`]) or one seat of a
+/// running host ([`Joined`](crate::tui::join::Joined), `play --join`). The directives are
+/// played once, by [`play`], against either.
+pub trait Stage {
+    /// The console's state, as drawn and checked.
+    fn app(&self) -> &App;
+    /// A key, and everything it set off answered.
+    fn press(&mut self, key: KeyEvent) -> Result<(), PlayError>;
+    /// `tick MS`: time passing.
+    fn tick(&mut self, ms: u64) -> Result<(), PlayError>;
+    /// Whether the turn `wait-turn` waits for has come: a person's (this terminal's seat's,
+    /// when joined).
+    fn turn_came(&self) -> bool;
+    /// Lets others play one step towards what `what` waits for (simulated seats here, the
+    /// host's other seats when joined); an error naming `at` when play cannot go on.
+    fn play_on(&mut self, at: &str, what: &str) -> Result<(), PlayError>;
+    /// `save FILE`.
+    fn save(&mut self, at: &str, path: &std::path::Path) -> Result<(), PlayError>;
 }
 
-/// Lets simulated seats play, one step a tick, until `done`; fails if play cannot go on.
-fn wait(
-    app: &mut App,
-    worker: &mut Worker,
-    at: &str,
-    what: &str,
-    done: impl Fn(&App) -> bool,
-) -> Result<(), PlayError> {
-    while !done(app) && !app.view.finished() {
-        if app.human_seat().is_some() {
+impl Stage for Console<'_> {
+    fn app(&self) -> &App {
+        self.app
+    }
+
+    fn press(&mut self, key: KeyEvent) -> Result<(), PlayError> {
+        self.app.handle(Msg::Key(key));
+        settle(self.app, self.worker);
+        Ok(())
+    }
+
+    fn tick(&mut self, ms: u64) -> Result<(), PlayError> {
+        self.app.handle(Msg::Tick(ms));
+        settle(self.app, self.worker);
+        Ok(())
+    }
+
+    fn turn_came(&self) -> bool {
+        self.app.human_seat().is_some()
+    }
+
+    /// One simulated step, a tick longer than the slowest pace.
+    fn play_on(&mut self, at: &str, what: &str) -> Result<(), PlayError> {
+        if let Some(seat) = self.app.human_seat() {
             return Err(PlayError::Failed(format!(
                 "{at}: {what}: {}'s turn came at round {}",
-                app.view.seats[app.human_seat().unwrap_or(0)].name,
-                app.view.round
+                self.app.view.seats[seat].name, self.app.view.round
             )));
         }
-        let round = app.view.round;
-        // Longer than the slowest pace, so every tick takes one simulated step.
-        app.handle(Msg::Tick(10_000));
-        settle(app, worker);
-        if app.view.round == round {
+        let round = self.app.view.round;
+        self.tick(10_000)?;
+        if self.app.view.round == round {
             return Err(PlayError::Failed(format!(
                 "{at}: {what}: simulated play cannot go on at round {round} (paused, or a screen is open)"
             )));
         }
+        Ok(())
+    }
+
+    fn save(&mut self, at: &str, path: &std::path::Path) -> Result<(), PlayError> {
+        self.app.request_save(Some(path.to_path_buf()));
+        settle(self.app, self.worker);
+        match (self.app.shown.flash.as_ref()).filter(|f| f.kind == FlashKind::Error) {
+            Some(f) => Err(PlayError::Input(format!("{at}: {}", f.text))),
+            None => Ok(()),
+        }
+    }
+}
+
+/// Lets play go on until `done` (or the session's end).
+fn wait(
+    stage: &mut impl Stage,
+    at: &str,
+    what: &str,
+    done: impl Fn(&App) -> bool,
+) -> Result<(), PlayError> {
+    while !done(stage.app()) && !stage.app().view.finished() {
+        stage.play_on(at, what)?;
     }
     Ok(())
 }
 
-/// Plays `script` on a started console; `Ok` at `quit`, at a quit key or at the end.
-pub fn play(script: &Script, app: &mut App, worker: &mut Worker) -> Result<(), PlayError> {
+/// Checks the frame `stage` draws now against `expect` / `expect-not`.
+fn expect(
+    term: &mut Terminal<TestBackend>,
+    stage: &impl Stage,
+    at: &str,
+    text: &str,
+    shown: bool,
+) -> Result<(), PlayError> {
+    let s = screen(term, stage.app());
+    match (s.contains(text), shown) {
+        (true, true) | (false, false) => Ok(()),
+        (false, true) => Err(PlayError::Failed(format!(
+            "{at}: expected \"{text}\" on the screen, which shows:\n{s}"
+        ))),
+        (true, false) => Err(PlayError::Failed(format!(
+            "{at}: expected no \"{text}\" on the screen, which shows:\n{s}"
+        ))),
+    }
+}
+
+/// Plays `script` on `stage`; `Ok` at `quit`, at a quit key or at the end.
+pub fn play(script: &Script, stage: &mut impl Stage) -> Result<(), PlayError> {
     let (w, h) = DEFAULT_SIZE;
     let mut term = terminal(w, h);
-    settle(app, worker);
     for line in &script.lines {
         let at = format!("{}:{}", script.file.display(), line.number);
         match &line.directive {
             Directive::Size(w, h) => term = terminal(*w, *h),
             Directive::Key(key, times) => {
                 for _ in 0..*times {
-                    press(app, worker, key.event());
-                    if app.quit {
+                    stage.press(key.event())?;
+                    if stage.app().quit {
                         break;
                     }
                 }
             }
             Directive::Type(text) => {
                 for c in text.chars() {
-                    press(
-                        app,
-                        worker,
-                        KeyEvent::new(KeyCode::Char(c), KeyModifiers::NONE),
-                    );
+                    stage.press(KeyEvent::new(KeyCode::Char(c), KeyModifiers::NONE))?;
                 }
             }
-            Directive::Expect(text) => {
-                let s = screen(&mut term, app);
-                if !s.contains(text.as_str()) {
-                    return Err(PlayError::Failed(format!(
-                        "{at}: expected \"{text}\" on the screen, which shows:\n{s}"
-                    )));
-                }
-            }
-            Directive::ExpectNot(text) => {
-                let s = screen(&mut term, app);
-                if s.contains(text.as_str()) {
-                    return Err(PlayError::Failed(format!(
-                        "{at}: expected no \"{text}\" on the screen, which shows:\n{s}"
-                    )));
-                }
-            }
+            Directive::Expect(text) => expect(&mut term, stage, &at, text, true)?,
+            Directive::ExpectNot(text) => expect(&mut term, stage, &at, text, false)?,
             Directive::ExpectRound(n) => {
-                if app.view.round != *n {
+                let round = stage.app().view.round;
+                if round != *n {
                     return Err(PlayError::Failed(format!(
-                        "{at}: expected round {n}, but round {} is being played",
-                        app.view.round
+                        "{at}: expected round {n}, but round {round} is being played"
                     )));
                 }
             }
             Directive::Snapshot(path) => {
-                let s = screen(&mut term, app);
+                let s = screen(&mut term, stage.app());
                 std::fs::write(path, s).map_err(|e| {
                     PlayError::Input(format!("{at}: cannot write {}: {e}", path.display()))
                 })?;
             }
-            Directive::Tick(ms) => {
-                app.handle(Msg::Tick(*ms));
-                settle(app, worker);
-            }
+            Directive::Tick(ms) => stage.tick(*ms)?,
             Directive::WaitTurn => {
-                wait(app, worker, &at, "wait-turn", |a| a.human_seat().is_some())?;
+                while !stage.turn_came() && !stage.app().view.finished() {
+                    stage.play_on(&at, "wait-turn")?;
+                }
             }
             Directive::WaitRound(n) => {
-                wait(app, worker, &at, &format!("wait-round {n}"), |a| {
+                wait(stage, &at, &format!("wait-round {n}"), |a| {
                     a.view.round >= *n
                 })?;
             }
-            Directive::Save(path) => {
-                app.request_save(Some(path.clone()));
-                settle(app, worker);
-                if let Some(f) = app
-                    .shown
-                    .flash
-                    .as_ref()
-                    .filter(|f| f.kind == FlashKind::Error)
-                {
-                    return Err(PlayError::Input(format!("{at}: {}", f.text)));
-                }
-            }
+            Directive::Save(path) => stage.save(&at, path)?,
             Directive::ExpectSave {
                 file,
                 pointer,
@@ -185,7 +222,7 @@ pub fn play(script: &Script, app: &mut App, worker: &mut Worker) -> Result<(), P
             } => expect_save(&at, file, pointer, value)?,
             Directive::Quit => return Ok(()),
         }
-        if app.quit {
+        if stage.app().quit {
             return Ok(());
         }
     }
