@@ -41,23 +41,12 @@ use crate::core::reduction::EmdMeter;
 use crate::live::worker::{LiveSession, SessionView, Worker};
 use app::{App, Msg};
 use args::ConsoleSetup;
+pub use driver::Ending;
 use driver::{Driver, Events};
 use terminal::{Opened, Watchdog, Why};
 
 use crate::persist::store::Store;
 use crate::sim::session::Session;
-
-/// How the console ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Ending {
-    Quit,
-    /// SIGHUP, SIGTERM or SIGINT.
-    Signal,
-    /// The terminal went away.
-    HungUp,
-    /// The session could not go on ([`App::failure`] says why).
-    Failed,
-}
 
 /// A console error: bad settings (exit 2), a terminal failure, or a session that could
 /// not go on (exit 1).

@@ -32,7 +32,9 @@ use super::socket::Listening;
 use super::worker::{Command, Reply, Worker};
 use crate::core::reduction::EmdMeter;
 use crate::sim::scenario::Scenario;
-use crate::sim::session::{Actor, Intent, Reveal, SeatKind, SessionView, Shown, Viewer, Visible};
+use crate::sim::session::{
+    Actor, Intent, Pacing, Reveal, SeatKind, SessionView, Shown, Viewer, Visible,
+};
 
 mod handshake;
 mod screens;
@@ -107,7 +109,9 @@ pub struct Host {
     /// Who sent each command in flight (`None` for the host's own), oldest first.
     sent_by: VecDeque<Option<ClientId>>,
     paused: bool,
-    sim_wait: Instant,
+    /// When a simulated seat's next step is due, and when that was last counted.
+    pacing: Pacing,
+    paced_at: Instant,
     log: HostLog,
     ended: bool,
     farewell: Farewell,
@@ -173,7 +177,8 @@ impl Host {
             incoming,
             sent_by: VecDeque::new(),
             paused: false,
-            sim_wait: Instant::now(),
+            pacing: Pacing::default(),
+            paced_at: Instant::now(),
             log,
             ended: false,
             farewell: Farewell::default(),
@@ -266,6 +271,7 @@ impl Host {
             return false;
         }
         let mut changed = false;
+        self.count_pace();
         let mut next = self.incoming.recv_timeout(wait).ok();
         while let Some(m) = next {
             changed |= self.on_incoming(m);
@@ -304,8 +310,9 @@ impl Host {
     pub fn wake_in(&self) -> Option<Duration> {
         let limits = self.options.limits;
         let alive = (self.clients.values()).map(|c| c.alive.due(c.link.is_attached(), limits));
-        let step = (!self.paused && !self.busy() && self.view.awaits_simulated())
-            .then(|| self.sim_wait + Duration::from_millis(self.options.pace_ms));
+        let step = (self.may_step()).then(|| {
+            self.paced_at + Duration::from_millis(self.pacing.due_in(self.options.pace_ms))
+        });
         let progress =
             (self.busy() && self.emd_meter.is_some()).then(|| Instant::now() + PROGRESS_EVERY);
         let due = alive.chain(step).chain(progress).min()?;
@@ -358,13 +365,31 @@ impl Host {
         }
     }
 
-    /// A simulated seat's step, at the pace, when nothing is computing.
+    /// Whether a simulated seat's step could be played now: its round is up, nothing is
+    /// computing and play is not paused.
+    fn may_step(&self) -> bool {
+        !self.paused && !self.busy() && self.view.awaits_simulated()
+    }
+
+    /// Counts the time since the pace was last counted, as the seats stood in it (it is
+    /// counted before anything changes them: at the start of [`Host::pump`], and before a
+    /// pause or a switch); returns whether a simulated step is due.
+    fn count_pace(&mut self) -> bool {
+        let ms = self.paced_at.elapsed().as_millis() as u64;
+        self.paced_at += Duration::from_millis(ms);
+        self.pacing.pass(ms, self.may_step(), self.options.pace_ms)
+    }
+
+    /// The seats changed (a step answered, a pause, a switch): the pace counts from now.
+    fn restart_pace(&mut self) {
+        self.count_pace();
+        self.pacing.restart();
+    }
+
+    /// A simulated seat's step, at the pace ([`Pacing`]), when nothing is computing.
     fn step_simulated(&mut self) {
-        if self.paused || self.worker.in_flight() > 0 || !self.view.awaits_simulated() {
-            self.sim_wait = Instant::now();
-            return;
-        }
-        if self.sim_wait.elapsed() >= Duration::from_millis(self.options.pace_ms) {
+        if self.count_pace() {
+            self.pacing.restart();
             self.command(None, Command::Act(Actor::Experimenter, Intent::Simulate));
         }
     }
@@ -381,7 +406,7 @@ impl Host {
                 self.view = *view;
                 self.showings.note(&self.view);
                 self.shown.absorb(&events, &self.view);
-                self.sim_wait = Instant::now();
+                self.pacing.restart();
                 true
             }
             Reply::Refused {
@@ -612,6 +637,7 @@ impl Host {
 
     /// Pauses or resumes the simulated seats; every terminal is told at once.
     pub fn toggle_pause(&mut self) {
+        self.restart_pace();
         self.paused = !self.paused;
         self.send_screens();
     }

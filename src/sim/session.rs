@@ -72,5 +72,5 @@ pub use protocol::{Seat, Session};
 pub use rules::{Acted, Actor, Given, Intent, Refusal};
 pub use shown::{Flash, FlashKind, InboxItem, Shown, Visible};
 pub use state::{Generators, SessionState};
-pub use turns::TurnOrder;
+pub use turns::{Pacing, TurnOrder};
 pub use view::{MessageForm, Reveal, SeatView, SessionView, Viewer};

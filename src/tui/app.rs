@@ -26,25 +26,23 @@
 mod demo;
 mod replies;
 mod shown;
+mod time;
 
 use std::collections::VecDeque;
 use std::sync::Arc;
-use std::time::Duration;
 
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyEventKind, KeyModifiers};
 
-use super::driver::SPIN;
 use super::keymap::{seat_digit, Action, KeyMap};
 pub use super::options::{AppOptions, MapPlane, MapSettings, Mode, MAP_TURN, PACES};
 use super::setup::SetupForm;
 use super::theme::{self, Theme};
-use super::Ending;
 use crate::core::reduction::EmdMeter;
 use crate::live::worker::{Command, Reply, SessionView};
 use crate::sim::scenario::Scenario;
 use crate::sim::session::{
-    Actor, Event, Given, Intent, Pending, Preference, Reveal, SeatKind, SeatSpec, SessionConfig,
-    Viewer,
+    Actor, Event, Given, Intent, Pacing, Pending, Preference, Reveal, SeatKind, SeatSpec,
+    SessionConfig, Viewer,
 };
 pub use crate::sim::session::{Flash, FlashKind, InboxItem, Shown, Visible};
 pub use shown::Compose;
@@ -168,7 +166,8 @@ pub struct App {
     pub hosting: bool,
     /// A new session from the setup screen is on its way.
     restarting: bool,
-    sim_wait_ms: u64,
+    /// When the next simulated step is due.
+    pacing: Pacing,
     /// Milliseconds the current human step has been shown (its response time).
     turn_ms: u64,
     outbox: Vec<Command>,
@@ -232,7 +231,7 @@ impl App {
             reveal: Reveal::ALL,
             hosting: false,
             restarting: false,
-            sim_wait_ms: 0,
+            pacing: Pacing::default(),
             turn_ms: 0,
             outbox: Vec::new(),
         };
@@ -633,10 +632,7 @@ impl App {
         let Some(s) = self.view.seats.get_mut(seat) else {
             return;
         };
-        s.kind = match s.kind {
-            SeatKind::Human => SeatKind::Simulated,
-            SeatKind::Simulated => SeatKind::Human,
-        };
+        s.kind = s.kind.switched();
         let (kind, name) = (s.kind, s.name.clone());
         self.send(Command::Act(
             Actor::Experimenter,
@@ -661,7 +657,7 @@ impl App {
             }
             self.check_turn_start();
         }
-        self.sim_wait_ms = 0;
+        self.pacing.restart();
     }
 
     pub fn toggle_pause(&mut self) {
@@ -672,7 +668,7 @@ impl App {
     pub fn step(&mut self) {
         if self.view.awaits_simulated() && self.busy == 0 {
             self.send(Command::Act(Actor::Experimenter, Intent::Simulate));
-            self.sim_wait_ms = 0;
+            self.pacing.restart();
         }
     }
 
@@ -695,74 +691,6 @@ impl App {
         self.theme = if self.no_color { t.without_colour() } else { t };
         self.theme_index = Some(next);
         self.flash(FlashKind::Info, format!("theme: {name}"));
-    }
-
-    /// How long the console may sleep with no key and no reply: until a failure's time on
-    /// screen is up, the next frame of a spinner while something computes, or a simulated
-    /// seat's step at the pace; `None` while only a key or a reply can change anything.
-    pub fn wake_in(&self) -> Option<Duration> {
-        if self.failure.is_some() {
-            return Some(Duration::from_millis(
-                FAILURE_LINGER_MS.saturating_sub(self.failure_ms),
-            ));
-        }
-        if self.busy > 0 {
-            return Some(SPIN);
-        }
-        self.steps_simulated()
-            .then(|| Duration::from_millis(self.pace_ms().saturating_sub(self.sim_wait_ms)))
-    }
-
-    /// Whether the screen moves with time alone: a spinner while something computes.
-    pub fn moving(&self) -> bool {
-        self.busy > 0
-    }
-
-    /// How the console ended, once it has (`q`, or a failure shown and left).
-    pub fn ending(&self) -> Option<Ending> {
-        self.quit.then_some(if self.failure.is_some() {
-            Ending::Failed
-        } else {
-            Ending::Quit
-        })
-    }
-
-    /// Whether a simulated seat's step is this console's to play now, at the pace: not
-    /// while paused or computing, and never on a participant's terminal (the host plays
-    /// them).
-    fn steps_simulated(&self) -> bool {
-        !self.paused
-            && !self.participant
-            && self.busy == 0
-            && self.view.awaits_simulated()
-            && matches!(self.screen, Screen::Session | Screen::Handoff { .. })
-    }
-
-    fn on_tick(&mut self, ms: u64) {
-        if self.failure.is_some() {
-            self.failure_ms += ms;
-            if self.failure_ms >= FAILURE_LINGER_MS {
-                self.quit = true;
-            }
-            return;
-        }
-        if self.busy > 0 {
-            self.busy_ms += ms;
-            self.spinner = self.spinner.wrapping_add(1);
-        } else {
-            self.busy_ms = 0;
-        }
-        if self.human_seat().is_some() && self.screen == Screen::Session {
-            self.turn_ms += ms;
-        }
-        if self.steps_simulated() {
-            self.sim_wait_ms += ms;
-            if self.sim_wait_ms >= self.pace_ms() {
-                self.step();
-            }
-        } else if self.busy == 0 {
-            self.sim_wait_ms = 0;
-        }
     }
 
     /// When a person's round is up and someone else has the keyboard, hand it over: the

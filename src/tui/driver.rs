@@ -27,7 +27,18 @@ use ratatui::crossterm::event::KeyEvent;
 use ratatui::{Frame, Terminal};
 use rustix::event::{PollFd, PollFlags};
 
-use super::Ending;
+/// How a screen's loop ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ending {
+    Quit,
+    /// SIGHUP, SIGTERM or SIGINT.
+    Signal,
+    /// The terminal went away.
+    HungUp,
+    /// The session could not go on (the console's [`App::failure`](super::app::App::failure)
+    /// says why), or a joined terminal lost its host.
+    Failed,
+}
 
 /// What wakes the loop.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -280,9 +291,10 @@ mod tests {
         let ending = run(&mut terminal, &mut driver, &events, || false).unwrap();
         sender.join().unwrap();
         assert_eq!(ending, Ending::Quit);
-        // Fifty rings made one wake; then two keys: three turns of the loop, and the
-        // screen drawn at the start and after each key, not while it waited.
-        assert_eq!(driver.pumps.get(), 3);
+        // The loop takes what came before it listened, then fifty rings make one wake and
+        // two keys two turns; the screen is drawn at the start and after each key, not
+        // while it waited.
+        assert_eq!(driver.pumps.get(), 4);
         assert_eq!(driver.drawn.get(), 3);
         assert!(driver.ticks >= 140, "{} ms told", driver.ticks);
     }

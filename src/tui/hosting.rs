@@ -225,11 +225,7 @@ impl Driver for Hosting<'_> {
             match (app.keymap.action(&k), seat_digit(&k)) {
                 (Some(Action::Pause), _) => host.toggle_pause(),
                 (None, Some(seat)) if seat < host.view().seats.len() => {
-                    let kind = match host.view().seats[seat].kind {
-                        SeatKind::Human => SeatKind::Simulated,
-                        SeatKind::Simulated => SeatKind::Human,
-                    };
-                    host.set_seat_kind(seat, kind);
+                    host.set_seat_kind(seat, host.view().seats[seat].kind.switched());
                 }
                 (
                     Some(

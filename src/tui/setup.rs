@@ -126,10 +126,7 @@ impl SetupForm {
             }
             r if r >= 3 && r - 3 < self.seats.len() => {
                 let s = &mut self.seats[r - 3];
-                s.0 = match s.0 {
-                    SeatKind::Human => SeatKind::Simulated,
-                    SeatKind::Simulated => SeatKind::Human,
-                };
+                s.0 = s.0.switched();
             }
             _ => {}
         }

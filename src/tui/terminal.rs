@@ -37,8 +37,7 @@ use ratatui::crossterm::event::{self, Event as CrosstermEvent};
 use ratatui::DefaultTerminal;
 use rustix::event::{PollFd, PollFlags, Timespec};
 
-use super::driver::{Driver, Event, Events};
-use super::Ending;
+use super::driver::{Driver, Ending, Event, Events};
 use crate::live::worker::{self, Stopper};
 
 /// The terminal in raw mode; restored when dropped.

@@ -23,6 +23,16 @@ pub enum SeatKind {
     Simulated,
 }
 
+impl SeatKind {
+    /// The other kind: what switching a seat makes it.
+    pub fn switched(self) -> SeatKind {
+        match self {
+            SeatKind::Human => SeatKind::Simulated,
+            SeatKind::Simulated => SeatKind::Human,
+        }
+    }
+}
+
 /// One teacher's seat as configured.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SeatSpec {

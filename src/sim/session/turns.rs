@@ -68,3 +68,35 @@ mod tests {
         assert_eq!(order.seats_from(2).collect::<Vec<_>>(), [2, 0, 1]);
     }
 }
+
+/// A simulated seat's pace: its step is due `pace_ms` after it could first be played (the
+/// step before answered, play resumed, the seat switched), counting only the time in which
+/// it could be — no step is computing, play is not paused and a simulated seat's round is
+/// up. The console counts its ticks with it and the host its wall time, so both pace alike.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Pacing {
+    waited_ms: u64,
+}
+
+impl Pacing {
+    /// `ms` have passed, in which a simulated step could be played (`may`) or not; returns
+    /// whether the step is due. Time in which it could not be played starts the count over.
+    pub fn pass(&mut self, ms: u64, may: bool, pace_ms: u64) -> bool {
+        if !may {
+            self.waited_ms = 0;
+            return false;
+        }
+        self.waited_ms = self.waited_ms.saturating_add(ms);
+        self.waited_ms >= pace_ms
+    }
+
+    /// Milliseconds until the step is due, while one could be played.
+    pub fn due_in(&self, pace_ms: u64) -> u64 {
+        pace_ms.saturating_sub(self.waited_ms)
+    }
+
+    /// A step was sent, or the seats changed: the count starts over.
+    pub fn restart(&mut self) {
+        self.waited_ms = 0;
+    }
+}
