@@ -24,6 +24,7 @@
 //! person at the keyboard may see is `sim`'s [`Visible`] for the console's viewer.
 
 mod demo;
+mod link;
 mod replies;
 mod shown;
 mod time;

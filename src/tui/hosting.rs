@@ -20,7 +20,7 @@ use ratatui::text::Line;
 use ratatui::widgets::Paragraph;
 use ratatui::Frame;
 
-use super::app::{App, Mode, Msg, Screen};
+use super::app::{App, Msg};
 use super::args::ConsoleSetup;
 use super::driver::{watch_readable, Driver, Events, Rearm, SPIN};
 use super::join::{JoinError, Joined, Picked, SeatPicker};
@@ -186,21 +186,18 @@ impl<'a> Hosting<'a> {
 
     /// Copies the host's state into the app that draws it.
     fn mirror(&mut self) {
-        let (app, host) = (&mut *self.app, &*self.host);
-        app.view = host.view().clone();
-        app.shown = host.shown().clone();
-        app.screen = Screen::Session;
-        app.busy = usize::from(host.busy());
-        app.paused = host.paused();
-        if self.freeing {
-            app.shown.flash = Some(Flash::new(
-                &app.view,
+        let host = &*self.host;
+        let note = self.freeing.then(|| {
+            Flash::new(
+                host.view(),
                 None,
                 FlashKind::Info,
                 "free which seat? press its number (Esc: cancel)".into(),
-            ));
-        }
-        self.seen = Some((host.generation(), host.roster(), host.paused()));
+            )
+        });
+        let (busy, paused) = (host.busy(), host.paused());
+        (self.app).mirror_host(host.view(), host.shown(), busy, paused, note);
+        self.seen = Some((host.generation(), host.roster(), paused));
     }
 }
 
@@ -293,10 +290,9 @@ pub fn run_host(
         .map_err(|e| ConsoleError::Input(e.to_string()))?;
     let watchdog = Watchdog::start().map_err(ConsoleError::Io)?;
     let mut opened = Opened::open(Some(&watchdog)).map_err(ConsoleError::Io)?;
-    let (mut app, worker) = launch(setup, resumed, save).map_err(ConsoleError::Input)?;
+    let (app, worker) = launch(setup, resumed, save).map_err(ConsoleError::Input)?;
+    let mut app = app.into_overview();
     watchdog.watch(worker.stopper());
-    app.mode = Mode::Demo;
-    app.hosting = true;
     let options = HostOptions {
         name: plan.name.clone(),
         demo: plan.demo,

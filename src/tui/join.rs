@@ -8,7 +8,6 @@
 //! `--clients demo` session) is shown what a demo client sees and sends no actions.
 
 use std::path::Path;
-use std::sync::Arc;
 use std::time::Duration;
 
 use ratatui::crossterm::event::KeyEvent;
@@ -28,7 +27,7 @@ use crate::live::frame::FrameError;
 use crate::live::patch::apply;
 use crate::live::protocol::{Action, SeatScreen, SeatStatus, ToClient, ToHost, Want, VERSION};
 use crate::live::worker::{Command, Reply};
-use crate::sim::session::{Flash, FlashKind, Intent, SeatKind, SessionConfig, Shown};
+use crate::sim::session::{Flash, FlashKind, Intent, SeatKind, SessionConfig};
 
 /// An action the host has yet to answer: an answer to a round (answered once a screen of
 /// another round comes), or a preview (answered by its score).
@@ -185,12 +184,8 @@ impl Joined {
             ..SessionConfig::paper(v.condition)
         };
         let demo = screen.visible.viewer.is_none();
-        let mut app = App::new(scenario, config, screen.view.clone(), options);
-        app.attached = (!demo && !watching).then_some(seat);
-        app.participant = true;
-        // The host's reports of a full-belief EMD for this seat's step land here.
-        app.emd_meter = Some(Arc::default());
-        app.mode = if demo { Mode::Demo } else { Mode::Study };
+        let app = App::new(scenario, config, screen.view.clone(), options)
+            .into_seat(seat, demo, watching);
         let mut joined = Joined {
             conn,
             seat,
@@ -214,27 +209,7 @@ impl Joined {
         let round = screen.view.round;
         self.in_flight
             .retain(|s| !matches!(s, Sent::Answer(r) if *r != round));
-        let app = &mut self.app;
-        app.reveal = screen.visible.reveal;
-        // The host's pause: this terminal then steps no simulated seat (and shows no
-        // spinner for one) but says who paused.
-        app.paused = screen.paused;
-        app.host_view(screen.view);
-        let mut inbox = screen.visible.inbox;
-        inbox.reverse();
-        app.shown = Shown {
-            inbox,
-            model_emd_now: screen.visible.model_emd,
-            flash: screen.visible.flash.or(app.shown.flash.take()),
-        };
-        if screen.handoff {
-            app.screen = Screen::Handoff { seat: self.seat };
-        } else if matches!(app.screen, Screen::Handoff { .. }) {
-            app.screen = Screen::Session;
-        }
-        if !self.watching && !screen.handoff && app.view.current_seat() == Some(self.seat) {
-            app.keyboard = Some(self.seat);
-        }
+        self.app.show_seat(screen, self.seat, self.watching);
         self.settled();
     }
 
