@@ -102,6 +102,18 @@ impl Events {
         }
         event
     }
+
+    /// Every event already waiting, without waiting for more.
+    fn queued(&self) -> Vec<Event> {
+        let mut queued = Vec::new();
+        while let Ok(event) = self.rx.try_recv() {
+            if event == Event::Wake {
+                self.waking.store(false, Ordering::SeqCst);
+            }
+            queued.push(event);
+        }
+        queued
+    }
 }
 
 /// One way a screen is fed; see the module docs.
@@ -154,7 +166,12 @@ where
         if let Some(ending) = driver.over() {
             return Ok(ending);
         }
-        let event = events.next(driver.wake_in());
+        // Everything that came while the screen was drawn, taken together: its keys before
+        // what the driver's sources brought, so that a key typed while a screen was still
+        // on the terminal is the key of that screen, however the two arrived.
+        let first = events.next(driver.wake_in());
+        let timed_out = first.is_none();
+        let came: Vec<Event> = first.into_iter().chain(events.queued()).collect();
         if stopping() {
             return Ok(Ending::Signal);
         }
@@ -163,19 +180,24 @@ where
             last += Duration::from_millis(ms);
             driver.tick(ms);
         }
-        match &event {
-            Some(Event::Key(k)) => {
-                driver.key(*k);
-                changed = true;
+        for event in came {
+            match event {
+                Event::Key(k) => {
+                    driver.key(k);
+                    changed = true;
+                }
+                Event::Resized => {
+                    terminal.autoresize().map_err(std::io::Error::other)?;
+                    changed = true;
+                }
+                Event::HungUp => return Ok(Ending::HungUp),
+                Event::Wake => {}
             }
-            Some(Event::Resized) => {
-                terminal.autoresize().map_err(std::io::Error::other)?;
-                changed = true;
+            if driver.over().is_some() {
+                break;
             }
-            Some(Event::HungUp) => return Ok(Ending::HungUp),
-            Some(Event::Wake) | None => {}
         }
-        changed |= driver.pump() || (event.is_none() && driver.moving());
+        changed |= driver.pump() || (timed_out && driver.moving());
     }
 }
 
@@ -285,6 +307,7 @@ mod tests {
         let sender = std::thread::spawn(move || {
             std::thread::sleep(Duration::from_millis(150));
             tx.send(key()).unwrap();
+            std::thread::sleep(Duration::from_millis(50));
             tx.send(key()).unwrap();
         });
         let mut terminal = Terminal::new(TestBackend::new(20, 5)).unwrap();
@@ -328,6 +351,55 @@ mod tests {
             1,
             "nothing changed, nothing drawn again"
         );
+    }
+
+    /// Where the keys and the reply that arrive during the first draw come from.
+    type Arriving = Option<(Sender<Event>, Box<dyn Fn()>)>;
+
+    /// Records the order of keys and pumps; while its first screen is drawn, a reply and
+    /// then two keys arrive.
+    struct Ordered {
+        log: Vec<&'static str>,
+        arriving: Cell<Arriving>,
+    }
+
+    impl Driver for Ordered {
+        fn draw(&self, _: &mut Frame) {
+            if let Some((keys, ring)) = self.arriving.take() {
+                ring();
+                keys.send(key()).unwrap();
+                keys.send(key()).unwrap();
+            }
+        }
+        fn key(&mut self, _: KeyEvent) {
+            self.log.push("key");
+        }
+        fn pump(&mut self) -> bool {
+            self.log.push("pump");
+            false
+        }
+        fn wake_in(&self) -> Option<Duration> {
+            None
+        }
+        fn moving(&self) -> bool {
+            false
+        }
+        fn over(&self) -> Option<Ending> {
+            (self.log.iter().filter(|e| **e == "key").count() == 2).then_some(Ending::Quit)
+        }
+    }
+
+    #[test]
+    fn keys_that_came_with_news_are_the_keys_of_the_screen_before_it() {
+        let events = Events::default();
+        let mut driver = Ordered {
+            log: Vec::new(),
+            arriving: Cell::new(Some((events.sender(), Box::new(events.ring())))),
+        };
+        let mut terminal = Terminal::new(TestBackend::new(20, 5)).unwrap();
+        run(&mut terminal, &mut driver, &events, || false).unwrap();
+        // What came before the loop, then both keys before the reply is taken.
+        assert_eq!(driver.log, ["pump", "key", "key", "pump"]);
     }
 
     #[test]
