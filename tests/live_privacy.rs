@@ -123,8 +123,9 @@ fn what_study_mode_reveals_is_the_hosts_setting() {
 /// Bytes per state change for each participant at d = 20: whole screens, and patches
 /// (what changed since the last screen), each with the belief map off screen (the Turn
 /// tab, what 80×24 shows first) and on screen. Taking patches with the map off screen,
-/// no message is over 16 KB but the one that brings the seat its own teaching slate
-/// (every candidate's 20 differences), and no map is sent.
+/// no message is over 16 KB — the one that brings the seat its own teaching slate (96
+/// candidates' 20 differences) included, its numbers at the precision shown — and no map
+/// is sent.
 #[test]
 fn bytes_per_state_change_per_participant() {
     for (map, patches) in [(false, false), (true, false), (false, true), (true, true)] {
@@ -156,17 +157,10 @@ fn bytes_per_state_change_per_participant() {
                     !line.contains("\"models\":[{"),
                     "a map was sent: {line:.200}"
                 );
-                if line.len() >= 16 * 1024 {
-                    assert!(
-                        line.contains("\"slate\""),
-                        "{} bytes: {line:.300}",
-                        line.len()
-                    );
-                    slates += 1;
-                }
+                assert!(line.len() <= 16 * 1024, "{} bytes: {line:.300}", line.len());
+                slates += usize::from(line.contains("\"slate\""));
             }
-            // Its own turns bring a slate each: 6 rounds, two people and a simulated seat.
-            assert!(slates <= 2, "{slates} messages over 16 KB");
+            assert!(slates > 0, "no slate was sent");
         }
     }
 }
