@@ -464,6 +464,7 @@ fn task_card_and_finished_screens() {
         seat: Some(0),
         turn: Some(0),
         plain: None,
+        own: None,
     });
     let s = screen(&app, 80, 24);
     assert!(s.contains("against the target (recorded)"), "{s}");

@@ -257,3 +257,34 @@ fn a_participant_is_told_when_the_experimenter_fills_their_seat_or_pauses() {
     assert_plain(&s, "a filled seat");
     run.end();
 }
+
+/// Issue 21: a participant is not told how their answer compared with the target; the
+/// experimenter's screen (the host's message) still says it, and so does a demo client's.
+#[test]
+fn a_participant_is_not_told_their_answer_went_against_the_target() {
+    for demo in [false, true] {
+        let tmp = tempfile::tempdir().unwrap();
+        // Ben's turn waits for him: the message about Ana's answer stays.
+        let run = host(tmp.path(), args("human:Ana,human:Ben", 4), demo);
+        let mut ana = Joined::attach(&run.socket, "Ana", false, AppOptions::default()).unwrap();
+        wait_for(&mut ana, |s| s.contains("Next teacher: Ana"));
+        key(&mut ana, "Enter");
+        wait_for(&mut ana, |s| s.contains("pick a query"));
+        // The slate faces the target on side A: preferring B goes against it.
+        key(&mut ana, "b");
+        let s = wait_for(&mut ana, |s| s.contains("Ana answered B"));
+        let (tx, rx) = channel();
+        run.on_host(move |h| {
+            let _ = tx.send(h.shown().flash.as_ref().map(|f| f.text.clone()));
+        });
+        let told = rx.recv_timeout(WAIT).unwrap().unwrap_or_default();
+        assert!(told.contains("against the target (recorded)"), "{told}");
+        let flat: String = s.split_whitespace().collect::<Vec<_>>().join(" ");
+        assert_eq!(
+            flat.contains("against the target"),
+            demo,
+            "demo {demo}:\n{s}"
+        );
+        run.end();
+    }
+}

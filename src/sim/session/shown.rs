@@ -48,10 +48,16 @@ pub struct Flash {
     pub seat: Option<usize>,
     /// The turn it belongs to (`None` once the session is finished).
     pub turn: Option<usize>,
-    /// The same message without how the learner took the answer (its kind and text), for a
-    /// seat that is not shown the learner's state ([`Viewer::message`]). Never sent.
+    /// The same message as a seat reads it, without how the learner took the answer (its
+    /// kind and text), for a seat that is not shown the learner's state
+    /// ([`Viewer::message`]). Never sent.
     #[serde(skip)]
     pub plain: Option<(FlashKind, String)>,
+    /// The same message as a seat shown the learner's state reads it: a participant is not
+    /// told how their answer compared with the target (`text` says it, for the
+    /// experimenter and in demo mode). Never sent.
+    #[serde(skip)]
+    pub own: Option<(FlashKind, String)>,
 }
 
 impl Flash {
@@ -63,6 +69,7 @@ impl Flash {
             seat,
             turn: view.turn(),
             plain: None,
+            own: None,
         }
     }
 }
@@ -135,13 +142,15 @@ impl Shown {
                             (kind, text)
                         }
                     };
-                    let plain = say(FlashKind::Info, answer.clone());
-                    let (kind, text) = match learner {
-                        Some((kind, note)) => say(kind, format!("{answer}{note}")),
+                    let plain = (FlashKind::Info, answer.clone());
+                    let own = match learner {
+                        Some((kind, note)) => (kind, format!("{answer}{note}")),
                         None => plain.clone(),
                     };
+                    let (kind, text) = say(own.0, own.1.clone());
                     let mut flash = Flash::new(view, Some(*seat), kind, text);
                     flash.plain = Some(plain);
+                    flash.own = Some(own);
                     self.flash = Some(flash);
                 }
                 Event::Finished { rounds } => {
@@ -175,8 +184,13 @@ impl Shown {
                 .collect(),
             flash: self.flash.as_ref().and_then(|f| {
                 let mut f = f.clone();
-                let plain = f.plain.take();
-                if let (MessageForm::Plain, Some((kind, text))) = (viewer.message(f.seat)?, plain) {
+                let (plain, own) = (f.plain.take(), f.own.take());
+                let form = match viewer.message(f.seat)? {
+                    _ if viewer.seat().is_none() => None,
+                    MessageForm::Plain => plain,
+                    MessageForm::Whole => own,
+                };
+                if let Some((kind, text)) = form {
                     (f.kind, f.text) = (kind, text);
                 }
                 Some(f)
