@@ -154,6 +154,10 @@ pub struct PlayArgs {
     /// With --join: the seat to play (a name or a number from 1).
     #[arg(long, value_name = "NAME|N", requires = "join")]
     pub seat: Option<String>,
+    /// With --join: also look in this directory for the host's socket, as `join --dir`
+    /// does (/tmp/tomteach-UID, where a host another user started with --group listens).
+    #[arg(long, value_name = "DIR", requires = "join")]
+    pub dir: Option<PathBuf>,
     /// Session flags, as for the console.
     #[command(flatten)]
     pub session: SessionArgs,

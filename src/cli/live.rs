@@ -386,7 +386,7 @@ pub fn run_play_joined(args: &PlayArgs) -> Result<Exit, Failure> {
         take_over: false,
         list: false,
         watch: false,
-        dir: None,
+        dir: args.dir.clone(),
     })?;
     let options = SessionArgs::default()
         .resolve()
