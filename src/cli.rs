@@ -34,10 +34,12 @@ pub struct Failure {
 }
 
 impl Failure {
-    pub fn input(message: impl Into<String>) -> Self {
+    /// Bad usage or input (exit 2): the message is the error's own (a typed error from the
+    /// library, or prose written here at the edge).
+    pub fn input(message: impl std::fmt::Display) -> Self {
         Failure {
             code: 2,
-            message: message.into(),
+            message: message.to_string(),
         }
     }
 }

@@ -61,16 +61,64 @@ pub fn line_of(event: &Event, seat_names: &[&str]) -> serde_json::Value {
     value
 }
 
+/// An event log that could not be read back; the message names the file and the line.
+#[derive(Debug, thiserror::Error)]
+pub enum LogError {
+    #[error("{}: cannot read the event log: {source}", path.display())]
+    Read {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// Line `line` (from 1) is not an event.
+    #[error("{}:{line}: not an event: {source}", path.display())]
+    NotAnEvent {
+        path: PathBuf,
+        line: usize,
+        #[source]
+        source: serde_json::Error,
+    },
+}
+
 /// Reads a log back: the events, or the 1-based line that is not an event.
-pub fn read(path: &Path) -> Result<Vec<Event>, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("{}: cannot read the event log: {e}", path.display()))?;
+pub fn read(path: &Path) -> Result<Vec<Event>, LogError> {
+    let text = std::fs::read_to_string(path).map_err(|source| LogError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
     text.lines()
         .enumerate()
         .filter(|(_, l)| !l.trim().is_empty())
         .map(|(i, l)| {
-            serde_json::from_str(l)
-                .map_err(|e| format!("{}:{}: not an event: {e}", path.display(), i + 1))
+            serde_json::from_str(l).map_err(|source| LogError::NotAnEvent {
+                path: path.to_path_buf(),
+                line: i + 1,
+                source,
+            })
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_line_that_is_not_an_event_is_named_by_its_number() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.events.jsonl");
+        std::fs::write(&path, "\n{\"not\": \"an event\"}\n").unwrap();
+        let e = read(&path).unwrap_err();
+        assert!(
+            matches!(&e, LogError::NotAnEvent { path: p, line: 2, .. } if *p == path),
+            "{e:?}"
+        );
+        assert!(
+            e.to_string()
+                .starts_with(&format!("{}:2: not an event: ", path.display())),
+            "{e}"
+        );
+        let missing = dir.path().join("none.events.jsonl");
+        assert!(matches!(read(&missing), Err(LogError::Read { path, .. }) if path == missing));
+    }
 }

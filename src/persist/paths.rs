@@ -46,10 +46,25 @@ pub fn release(path: &Path) {
     }
 }
 
+/// Why `--resume latest` found no save; the message names the directory.
+#[derive(Debug, thiserror::Error)]
+pub enum LatestError {
+    #[error("--resume latest: cannot read {}: {source}", dir.display())]
+    Unreadable {
+        dir: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("--resume latest: no saves in {}", dir.display())]
+    NoSaves { dir: PathBuf },
+}
+
 /// The most recently written save in `dir`.
-pub fn latest(dir: &Path) -> Result<PathBuf, String> {
-    let entries = std::fs::read_dir(dir)
-        .map_err(|e| format!("--resume latest: cannot read {}: {e}", dir.display()))?;
+pub fn latest(dir: &Path) -> Result<PathBuf, LatestError> {
+    let entries = std::fs::read_dir(dir).map_err(|source| LatestError::Unreadable {
+        dir: dir.to_path_buf(),
+        source,
+    })?;
     entries
         .flatten()
         .map(|e| e.path())
@@ -62,7 +77,9 @@ pub fn latest(dir: &Path) -> Result<PathBuf, String> {
         .filter_map(|p| Some((std::fs::metadata(&p).ok()?.modified().ok()?, p)))
         .max()
         .map(|(_, p)| p)
-        .ok_or_else(|| format!("--resume latest: no saves in {}", dir.display()))
+        .ok_or_else(|| LatestError::NoSaves {
+            dir: dir.to_path_buf(),
+        })
 }
 
 #[cfg(test)]
@@ -93,5 +110,30 @@ mod tests {
         assert!(!b.exists());
         release(&a);
         assert!(a.exists(), "a written save is kept");
+    }
+
+    #[test]
+    fn latest_tells_an_empty_directory_from_an_unreadable_one() {
+        let dir = tempfile::tempdir().unwrap();
+        // Only claimed, unwritten and hidden files: no save.
+        claim(dir.path(), "session-1");
+        std::fs::write(dir.path().join(".hidden.json"), "{}").unwrap();
+        let e = latest(dir.path()).unwrap_err();
+        assert!(
+            matches!(&e, LatestError::NoSaves { dir: named } if named == dir.path()),
+            "{e:?}"
+        );
+        assert_eq!(
+            e.to_string(),
+            format!("--resume latest: no saves in {}", dir.path().display())
+        );
+        let missing = dir.path().join("nowhere");
+        match latest(&missing) {
+            Err(LatestError::Unreadable { dir, source }) => {
+                assert_eq!(dir, missing);
+                assert_eq!(source.kind(), ErrorKind::NotFound);
+            }
+            other => panic!("{other:?}"),
+        }
     }
 }

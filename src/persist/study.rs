@@ -23,7 +23,7 @@
 //! seat's model error after the round, by seat number). Empty cells mean "does not
 //! apply".
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
@@ -125,6 +125,15 @@ fn full_with_progress(
     result
 }
 
+/// A summary whose EMDs could not be recomputed from the saved beliefs; names the save.
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {source}", path.display())]
+pub struct SummaryError {
+    pub path: PathBuf,
+    #[source]
+    pub source: crate::core::error::ModelError,
+}
+
 /// Summarises a loaded save, recomputing the EMDs with the session's own reduction (the
 /// offset of its last measurement) and `points` (the session's setting unless overridden).
 pub fn summarize(
@@ -132,7 +141,7 @@ pub fn summarize(
     file: &SaveFile,
     session: &Session,
     points: Option<EmdPoints>,
-) -> Result<Summary, String> {
+) -> Result<Summary, SummaryError> {
     let points = points.unwrap_or(session.config().emd_points);
     let offset = session
         .metrics()
@@ -149,7 +158,10 @@ pub fn summarize(
                 } else {
                     model_error(m, session.learner(), points, offset, &mut solver)
                 }
-                .map_err(|e| format!("{}: {e}", path.display()))?,
+                .map_err(|source| SummaryError {
+                    path: path.to_path_buf(),
+                    source,
+                })?,
             ),
             None => None,
         };
