@@ -38,21 +38,34 @@ pub struct Shard {
     pub count: usize,
 }
 
+/// A `--shard` that is not `K/N` with 1 ≤ K ≤ N; carries what was written.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ShardError {
+    #[error("'{0}' is not of the form K/N (e.g. 2/8)")]
+    Form(String),
+    #[error("'{0}' is not a shard number")]
+    Index(String),
+    #[error("'{0}' is not a shard count")]
+    Count(String),
+    #[error("shard {index}/{count}: need 1 ≤ K ≤ N")]
+    OutOfRange { index: usize, count: usize },
+}
+
 impl Shard {
-    pub fn parse(s: &str) -> Result<Self, String> {
+    pub fn parse(s: &str) -> Result<Self, ShardError> {
         let (k, n) = s
             .split_once('/')
-            .ok_or_else(|| format!("'{s}' is not of the form K/N (e.g. 2/8)"))?;
+            .ok_or_else(|| ShardError::Form(s.to_string()))?;
         let index: usize = k
             .trim()
             .parse()
-            .map_err(|_| format!("'{k}' is not a shard number"))?;
+            .map_err(|_| ShardError::Index(k.to_string()))?;
         let count: usize = n
             .trim()
             .parse()
-            .map_err(|_| format!("'{n}' is not a shard count"))?;
+            .map_err(|_| ShardError::Count(n.to_string()))?;
         if count == 0 || index == 0 || index > count {
-            return Err(format!("shard {index}/{count}: need 1 ≤ K ≤ N"));
+            return Err(ShardError::OutOfRange { index, count });
         }
         Ok(Shard { index, count })
     }

@@ -203,16 +203,14 @@ pub fn write(dir: &Path, settings: &Fig3Settings) -> Result<Scene, ReportError> 
     let png = dir.join("fig3.png");
     {
         let root = BitMapBackend::new(&png, size).into_drawing_area();
-        draw(&root, &scene).map_err(|e| ReportError::format(&png, e))?;
-        root.present()
-            .map_err(|e| ReportError::format(&png, e.to_string()))?;
+        draw(&root, &scene).map_err(|e| ReportError::draw(&png, e))?;
+        root.present().map_err(|e| ReportError::draw(&png, e))?;
     }
     let svg = dir.join("fig3.svg");
     {
         let root = SVGBackend::new(&svg, size).into_drawing_area();
-        draw(&root, &scene).map_err(|e| ReportError::format(&svg, e))?;
-        root.present()
-            .map_err(|e| ReportError::format(&svg, e.to_string()))?;
+        draw(&root, &scene).map_err(|e| ReportError::draw(&svg, e))?;
+        root.present().map_err(|e| ReportError::draw(&svg, e))?;
     }
     Ok(scene)
 }
@@ -259,9 +257,11 @@ fn viewpoint(s: &Scene, l: &[f64], m: &[f64]) -> Vec<f64> {
     }
 }
 
-fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &Scene) -> Result<(), String> {
-    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-    root.fill(&WHITE).map_err(err)?;
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    s: &Scene,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    root.fill(&WHITE)?;
     let (top, bottom) = root.split_vertically(860);
     // Seen from between the two beliefs' mean directions, a little above and aside.
     let l = unit(s.learner.mean().as_slice());
@@ -277,8 +277,7 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &Scene) -> Result<
             ("sans-serif", 24).into_font(),
         )
         .margin(20)
-        .build_cartesian_2d(-rx..rx, -ry..ry)
-        .map_err(err)?;
+        .build_cartesian_2d(-rx..rx, -ry..ry)?;
     let at = |x: &[f64]| {
         let (a, b, depth) = view.project(x);
         ((a, b), depth >= 0.0)
@@ -288,34 +287,26 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &Scene) -> Result<
         .map(|i| (std::f64::consts::TAU * i as f64 / 180.0).sin_cos())
         .map(|(s, c)| (c, s))
         .collect();
-    chart
-        .draw_series(std::iter::once(Polygon::new(
-            rim.clone(),
-            RGBColor(245, 245, 245).filled(),
-        )))
-        .map_err(err)?;
-    chart
-        .draw_series(std::iter::once(PathElement::new(
-            rim,
-            RGBColor(120, 120, 120).stroke_width(2),
-        )))
-        .map_err(err)?;
+    chart.draw_series(std::iter::once(Polygon::new(
+        rim.clone(),
+        RGBColor(245, 245, 245).filled(),
+    )))?;
+    chart.draw_series(std::iter::once(PathElement::new(
+        rim,
+        RGBColor(120, 120, 120).stroke_width(2),
+    )))?;
     // The two beliefs: the far side faint, the near side strong.
     for (belief, colour) in [(&s.model, MODEL), (&s.learner, LEARNER)] {
         let cloud = Cloud::of(belief);
         let (near, far): (Vec<_>, Vec<_>) = cloud.points.iter().map(|x| at(x)).partition(|p| p.1);
-        chart
-            .draw_series(
-                far.iter()
-                    .map(|(p, _)| Circle::new(*p, 3, colour.mix(0.15).filled())),
-            )
-            .map_err(err)?;
-        chart
-            .draw_series(
-                near.iter()
-                    .map(|(p, _)| Circle::new(*p, 3, colour.mix(0.6).filled())),
-            )
-            .map_err(err)?;
+        chart.draw_series(
+            far.iter()
+                .map(|(p, _)| Circle::new(*p, 3, colour.mix(0.15).filled())),
+        )?;
+        chart.draw_series(
+            near.iter()
+                .map(|(p, _)| Circle::new(*p, 3, colour.mix(0.6).filled())),
+        )?;
     }
     // Each statement's plane a·x = 0: a translucent disc, its near rim solid, far rim dashed.
     for (st, colour) in [(&s.mean, MEAN), (&s.tom2, TOM2)] {
@@ -323,32 +314,26 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &Scene) -> Result<
             .iter()
             .map(|x| at(x))
             .collect();
-        chart
-            .draw_series(std::iter::once(Polygon::new(
-                circle.iter().map(|p| p.0).collect::<Vec<_>>(),
-                colour.mix(0.12).filled(),
-            )))
-            .map_err(err)?;
+        chart.draw_series(std::iter::once(Polygon::new(
+            circle.iter().map(|p| p.0).collect::<Vec<_>>(),
+            colour.mix(0.12).filled(),
+        )))?;
         for k in 0..circle.len() {
             let (a, b) = (circle[k], circle[(k + 1) % circle.len()]);
             let near = a.1 && b.1;
             if near || k % 4 < 2 {
-                chart
-                    .draw_series(std::iter::once(PathElement::new(
-                        vec![a.0, b.0],
-                        colour.stroke_width(if near { 3 } else { 1 }),
-                    )))
-                    .map_err(err)?;
+                chart.draw_series(std::iter::once(PathElement::new(
+                    vec![a.0, b.0],
+                    colour.stroke_width(if near { 3 } else { 1 }),
+                )))?;
             }
         }
         // The normal a, from the centre: the side the statement keeps.
         let tip = at(&st.direction.iter().map(|x| 0.35 * x).collect::<Vec<_>>()).0;
-        chart
-            .draw_series(std::iter::once(PathElement::new(
-                vec![(0.0, 0.0), tip],
-                colour.stroke_width(3),
-            )))
-            .map_err(err)?;
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(0.0, 0.0), tip],
+            colour.stroke_width(3),
+        )))?;
     }
     // x* and the two means' directions, labelled (in parentheses on the far side).
     let font = ("sans-serif", 20).into_font();
@@ -363,13 +348,11 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &Scene) -> Result<
         } else {
             format!("({label})")
         };
-        chart
-            .draw_series(std::iter::once(
-                EmptyElement::at(p)
-                    + Circle::new((0, 0), 6, colour.filled())
-                    + Text::new(text, offset, font.clone().color(&colour)),
-            ))
-            .map_err(err)?;
+        chart.draw_series(std::iter::once(
+            EmptyElement::at(p)
+                + Circle::new((0, 0), 6, colour.filled())
+                + Text::new(text, offset, font.clone().color(&colour)),
+        ))?;
     }
     // The key.
     let key = [
@@ -383,23 +366,19 @@ fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, s: &Scene) -> Result<
         top.draw(&Rectangle::new(
             [(30, y), (52, y + 16)],
             colour.mix(0.7).filled(),
-        ))
-        .map_err(err)?;
+        ))?;
         top.draw(&Text::new(
             label.to_string(),
             (60, y - 1),
             ("sans-serif", 18).into_font(),
-        ))
-        .map_err(err)?;
+        ))?;
     }
     for (i, line) in caption(s).iter().enumerate() {
-        bottom
-            .draw(&Text::new(
-                line.clone(),
-                (24, 12 + 30 * i as i32),
-                ("sans-serif", 19).into_font(),
-            ))
-            .map_err(err)?;
+        bottom.draw(&Text::new(
+            line.clone(),
+            (24, 12 + 30 * i as i32),
+            ("sans-serif", 19).into_font(),
+        ))?;
     }
     Ok(())
 }

@@ -22,6 +22,12 @@ pub enum ReportError {
     },
     #[error("{path}: {message}")]
     Format { path: PathBuf, message: String },
+    /// A figure that could not be drawn (plotters' error, for a PNG or an SVG).
+    #[error("{path}: {source}")]
+    Draw {
+        path: PathBuf,
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
 }
 
 impl ReportError {
@@ -29,6 +35,13 @@ impl ReportError {
         ReportError::Io {
             path: path.to_path_buf(),
             source,
+        }
+    }
+
+    pub fn draw(path: &Path, source: impl std::error::Error + Send + Sync + 'static) -> Self {
+        ReportError::Draw {
+            path: path.to_path_buf(),
+            source: Box::new(source),
         }
     }
 

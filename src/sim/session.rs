@@ -59,9 +59,9 @@ mod turns;
 mod view;
 
 pub use config::{
-    check_tie, MetricScope, SeatKind, SeatSpec, SessionConfig, SessionError, Setting,
-    SimulatedTeacher, DEFAULT_HUMAN_RATIONALITY, MAX_BUDGET, MAX_ROUNDS_PER_TURN, MAX_SEATS,
-    MIN_PARTICLES_PER_DIM,
+    check_tie, MetricScope, PersonTie, SeatKind, SeatSpec, SessionConfig, SessionError, Setting,
+    SimulatedTeacher, TieError, DEFAULT_HUMAN_RATIONALITY, MAX_BUDGET, MAX_ROUNDS_PER_TURN,
+    MAX_SEATS, MIN_PARTICLES_PER_DIM,
 };
 pub use event::{
     event_seat, fold_reported_emd, Event, Pending, Preference, Recipient, Response, RoundMetrics,
@@ -73,4 +73,4 @@ pub use rules::{Acted, Actor, Given, Intent, Refusal};
 pub use shown::{Flash, FlashKind, InboxItem, Shown, Visible};
 pub use state::{Generators, SessionState};
 pub use turns::TurnOrder;
-pub use view::{MessageForm, Reveal, SeatView, SessionView, Viewer};
+pub use view::{MessageForm, Reveal, SeatView, SessionView, UnknownItem, Viewer};

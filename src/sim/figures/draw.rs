@@ -106,7 +106,10 @@ fn log_ticks(lo: f64, hi: f64, preferred: &[f64]) -> Vec<f64> {
     }
 }
 
-fn draw_panel<DB: DrawingBackend>(area: &Panel<DB>, p: &PanelSpec) -> Result<(), String> {
+fn draw_panel<DB: DrawingBackend>(
+    area: &Panel<DB>,
+    p: &PanelSpec,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let (title, x_label, y_label) = (p.title.as_str(), p.x_label.as_str(), p.y_label.as_str());
     let (curves, floor) = (p.curves.as_slice(), p.floor.as_ref());
     let all = curves.iter().chain(floor).flat_map(|c| c.points.iter());
@@ -136,8 +139,7 @@ fn draw_panel<DB: DrawingBackend>(area: &Panel<DB>, p: &PanelSpec) -> Result<(),
         .margin_right(if p.x_names.is_empty() { 12 } else { 70 })
         .x_label_area_size(42 + TICK_LINE * extra_lines as i32)
         .y_label_area_size(62)
-        .build_cartesian_2d((x0..x1).with_key_points(integer_ticks(x0, x1)), y0..y1)
-        .map_err(|e| e.to_string())?;
+        .build_cartesian_2d((x0..x1).with_key_points(integer_ticks(x0, x1)), y0..y1)?;
     chart
         .configure_mesh()
         .x_desc(x_label)
@@ -152,8 +154,7 @@ fn draw_panel<DB: DrawingBackend>(area: &Panel<DB>, p: &PanelSpec) -> Result<(),
         .label_style(("sans-serif", 15))
         .axis_desc_style(("sans-serif", 17))
         .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .draw()?;
     named_ticks(area, &name_lines, |x| {
         (x0..=x1)
             .contains(&x)
@@ -171,25 +172,19 @@ fn draw_panel<DB: DrawingBackend>(area: &Panel<DB>, p: &PanelSpec) -> Result<(),
                     .map(|&(x, m, s)| (x.round() as i32, m - s)),
             )
             .collect();
-        chart
-            .draw_series(std::iter::once(Polygon::new(
-                band,
-                c.color.mix(0.15).filled(),
-            )))
-            .map_err(|e| e.to_string())?;
+        chart.draw_series(std::iter::once(Polygon::new(
+            band,
+            c.color.mix(0.15).filled(),
+        )))?;
     }
     for c in curves.iter().chain(floor) {
         let style = ShapeStyle::from(&c.color).stroke_width(if c.dashed { 2 } else { 3 });
         let pts = c.points.iter().map(|&(x, m, _)| (x.round() as i32, m));
         let legend_style = style;
         let anno = if c.dashed {
-            chart
-                .draw_series(DashedLineSeries::new(pts, 8, 5, style))
-                .map_err(|e| e.to_string())?
+            chart.draw_series(DashedLineSeries::new(pts, 8, 5, style))?
         } else {
-            chart
-                .draw_series(LineSeries::new(pts, style))
-                .map_err(|e| e.to_string())?
+            chart.draw_series(LineSeries::new(pts, style))?
         };
         // Two segments, apart for a dashed curve and touching for a solid one.
         let gap = if c.dashed { (8, 14) } else { (11, 11) };
@@ -223,8 +218,7 @@ fn draw_panel<DB: DrawingBackend>(area: &Panel<DB>, p: &PanelSpec) -> Result<(),
         .label_font(("sans-serif", 15))
         .background_style(WHITE.mix(0.85))
         .border_style(RGBColor(180, 180, 180))
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .draw()?;
     Ok(())
 }
 
@@ -239,24 +233,16 @@ pub(super) fn render(
     let png = dir.join(format!("{stem}.png"));
     {
         let root = BitMapBackend::new(&png, size).into_drawing_area();
-        root.fill(&WHITE)
-            .map_err(|e| ReportError::format(&png, e.to_string()))?;
-        figure
-            .draw(&root)
-            .map_err(|e| ReportError::format(&png, e))?;
-        root.present()
-            .map_err(|e| ReportError::format(&png, e.to_string()))?;
+        root.fill(&WHITE).map_err(|e| ReportError::draw(&png, e))?;
+        figure.draw(&root).map_err(|e| ReportError::draw(&png, e))?;
+        root.present().map_err(|e| ReportError::draw(&png, e))?;
     }
     let svg = dir.join(format!("{stem}.svg"));
     {
         let root = SVGBackend::new(&svg, size).into_drawing_area();
-        root.fill(&WHITE)
-            .map_err(|e| ReportError::format(&svg, e.to_string()))?;
-        figure
-            .draw(&root)
-            .map_err(|e| ReportError::format(&svg, e))?;
-        root.present()
-            .map_err(|e| ReportError::format(&svg, e.to_string()))?;
+        root.fill(&WHITE).map_err(|e| ReportError::draw(&svg, e))?;
+        figure.draw(&root).map_err(|e| ReportError::draw(&svg, e))?;
+        root.present().map_err(|e| ReportError::draw(&svg, e))?;
     }
     Ok(())
 }
@@ -283,7 +269,10 @@ pub(super) struct PanelSpec {
 }
 
 impl Figure {
-    fn draw<DB: DrawingBackend>(&self, root: &Panel<DB>) -> Result<(), String> {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        root: &Panel<DB>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
         let areas = root.split_evenly((self.panels.len(), 1));
         for (area, p) in areas.iter().zip(&self.panels) {
             match &p.gap {
@@ -320,7 +309,7 @@ fn draw_gap_panel<DB: DrawingBackend>(
     area: &Panel<DB>,
     p: &PanelSpec,
     series: &[(Condition, Vec<GapPoint>)],
-) -> Result<(), String> {
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let series: Vec<(Condition, Vec<GapPoint>)> = series
         .iter()
         .map(|(c, points)| {
@@ -390,8 +379,7 @@ fn draw_gap_panel<DB: DrawingBackend>(
             (y0..y1)
                 .log_scale()
                 .with_key_points(log_ticks(y0, y1, &ratios)),
-        )
-        .map_err(|e| e.to_string())?;
+        )?;
     chart
         .configure_mesh()
         .x_desc(p.x_label.as_str())
@@ -401,8 +389,7 @@ fn draw_gap_panel<DB: DrawingBackend>(
         .label_style(("sans-serif", 15))
         .axis_desc_style(("sans-serif", 17))
         .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .draw()?;
     // Several rules at one d are set slightly apart so their error bars stay readable.
     let k = series.len() as f64;
     for (i, (c, points)) in series.iter().enumerate() {
@@ -415,8 +402,7 @@ fn draw_gap_panel<DB: DrawingBackend>(
     }
     let dashed = ShapeStyle::from(&PALETTE[1]).stroke_width(2);
     chart
-        .draw_series(DashedLineSeries::new(reference, 8, 5, dashed))
-        .map_err(|e| e.to_string())?
+        .draw_series(DashedLineSeries::new(reference, 8, 5, dashed))?
         .label("√d reference (slope ½)")
         .legend(move |(x, y)| {
             EmptyElement::at((x, y))
@@ -429,8 +415,7 @@ fn draw_gap_panel<DB: DrawingBackend>(
         .label_font(("sans-serif", 15))
         .background_style(WHITE.mix(0.85))
         .border_style(RGBColor(180, 180, 180))
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .draw()?;
     Ok(())
 }
 
@@ -443,7 +428,7 @@ fn draw_gap_series<DB: DrawingBackend>(
     c: Condition,
     points: &[GapPoint],
     dodge: f64,
-) -> Result<(), String> {
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let color = gap_color(c);
     let x = |q: &GapPoint| q.d as f64 * dodge;
     let measured = ShapeStyle::from(&color).stroke_width(3);
@@ -451,8 +436,7 @@ fn draw_gap_series<DB: DrawingBackend>(
         .draw_series(LineSeries::new(
             points.iter().map(|q| (x(q), q.ratio)),
             measured,
-        ))
-        .map_err(|e| e.to_string())?
+        ))?
         .label(format!("Ideal / {} first-round gain, 95% CI", gap_name(c)))
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], measured));
     let bar = color.stroke_width(2);
@@ -467,17 +451,13 @@ fn draw_gap_series<DB: DrawingBackend>(
             vec![(d / cap, lo), (d * cap, lo)],
             vec![(d / cap, hi), (d * cap, hi)],
         ] {
-            chart
-                .draw_series(std::iter::once(PathElement::new(path, bar)))
-                .map_err(|e| e.to_string())?;
+            chart.draw_series(std::iter::once(PathElement::new(path, bar)))?;
         }
     }
-    chart
-        .draw_series(
-            points
-                .iter()
-                .map(|q| Circle::new((x(q), q.ratio), 4, color.filled())),
-        )
-        .map_err(|e| e.to_string())?;
+    chart.draw_series(
+        points
+            .iter()
+            .map(|q| Circle::new((x(q), q.ratio), 4, color.filled())),
+    )?;
     Ok(())
 }

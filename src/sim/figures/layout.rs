@@ -15,7 +15,7 @@ pub(super) fn named_ticks<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     lines: &[Vec<&str>],
     at: impl Fn(i32) -> Option<(i32, i32)>,
-) -> Result<(), String> {
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let base = area.get_base_pixel();
     let style = ("sans-serif", 15)
         .into_font()
@@ -27,8 +27,7 @@ pub(super) fn named_ticks<DB: DrawingBackend>(
         };
         for (l, line) in name.iter().enumerate() {
             let xy = (px - base.0, py - base.1 + 8 + TICK_LINE * l as i32);
-            area.draw(&Text::new(line.to_string(), xy, style.clone()))
-                .map_err(|e| e.to_string())?;
+            area.draw(&Text::new(line.to_string(), xy, style.clone()))?;
         }
     }
     Ok(())

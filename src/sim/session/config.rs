@@ -45,14 +45,41 @@ fn is_zero(x: &f64) -> bool {
 
 /// Checks a person's tie band `tie` for rationality `rationality`: from 0 to below 1, and
 /// above 0 only with a finite rationality.
-pub fn check_tie(tie: f64, rationality: Option<f64>) -> Result<(), String> {
+pub fn check_tie(tie: f64, rationality: Option<f64>) -> Result<(), TieError> {
     if !(tie.is_finite() && (0.0..1.0).contains(&tie)) {
-        return Err(format!("a tie band is from 0 to below 1 (got {tie})"));
+        return Err(TieError::OutOfRange(tie));
     }
     if tie > 0.0 && rationality.is_none() {
-        return Err(NOISELESS_TIE.to_string());
+        return Err(TieError::Noiseless);
     }
     Ok(())
+}
+
+/// A tie band that cannot be used ([`check_tie`]).
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum TieError {
+    #[error("a tie band is from 0 to below 1 (got {0})")]
+    OutOfRange(f64),
+    #[error("{NOISELESS_TIE}")]
+    Noiseless,
+}
+
+/// Why a person's "about equal" cannot be taken ([`SessionError::PersonTie`]).
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum PersonTie {
+    /// Seat `seat` (from 1) has a tie band that cannot be used.
+    #[error("seat {seat} ({name}): {source}")]
+    Seat {
+        seat: usize,
+        name: String,
+        source: TieError,
+    },
+    /// The console's own band for people (`--tie`) cannot be used.
+    #[error(transparent)]
+    Console(TieError),
+    /// A person answered "about equal" without a tie band.
+    #[error("{name} answered \"about equal\", which needs a tie band (the console's --tie)")]
+    NoBand { name: String },
 }
 
 /// Why a noiseless teacher cannot answer "about equal".
@@ -307,15 +334,20 @@ impl SessionConfig {
             }
             seat.likelihood()?;
             if seat.kind == SeatKind::Human || seat.tie != 0.0 {
-                check_tie(seat.tie, seat.rationality).map_err(|message| {
-                    SessionError::PersonTie(format!("seat {} ({}): {message}", i + 1, seat.name))
+                check_tie(seat.tie, seat.rationality).map_err(|source| {
+                    SessionError::PersonTie(PersonTie::Seat {
+                        seat: i + 1,
+                        name: seat.name.clone(),
+                        source,
+                    })
                 })?;
             }
         }
         if let Some(b) = self.human_rationality {
             Likelihood::soft(b)?;
         }
-        check_tie(self.human_tie, self.human_rationality).map_err(SessionError::PersonTie)?;
+        check_tie(self.human_tie, self.human_rationality)
+            .map_err(|e| SessionError::PersonTie(PersonTie::Console(e)))?;
         self.teacher
             .check()
             .map_err(|(what, message)| SessionError::Teacher { what, message })?;
@@ -404,10 +436,9 @@ impl SessionConfig {
                 tie: response.tie,
             },
             _ if seat.kind == SeatKind::Human => {
-                return Err(SessionError::PersonTie(format!(
-                    "{} answered \"about equal\", which needs a tie band (the console's --tie)",
-                    seat.name
-                )))
+                return Err(SessionError::PersonTie(PersonTie::NoBand {
+                    name: seat.name.clone(),
+                }))
             }
             _ => {
                 return Err(SessionError::Teacher {
@@ -458,7 +489,7 @@ pub enum SessionError {
     /// A person's tie band ([`SeatSpec::tie`]) out of range, or an "about equal" from a
     /// person without one.
     #[error("a person's tie band: {0}")]
-    PersonTie(String),
+    PersonTie(PersonTie),
     #[error("seat {0} has an empty name")]
     SeatName(usize),
     #[error("no seat {0} (seats are numbered from 1)")]

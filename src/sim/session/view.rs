@@ -39,23 +39,23 @@ impl Reveal {
     pub const ITEMS: [&'static str; 2] = ["alignment", "learner-state"];
 
     /// `--show`'s comma-separated items (an empty list shows nothing).
-    pub fn parse(list: &str) -> Result<Reveal, String> {
+    pub fn parse(list: &str) -> Result<Reveal, UnknownItem> {
         let mut reveal = Reveal::default();
         for item in list.split(',').map(str::trim).filter(|s| !s.is_empty()) {
             match item {
                 "alignment" => reveal.alignment = true,
                 "learner-state" => reveal.learner_state = true,
-                other => {
-                    return Err(format!(
-                        "unknown item \"{other}\" (items: {})",
-                        Reveal::ITEMS.join(", ")
-                    ))
-                }
+                other => return Err(UnknownItem(other.to_string())),
             }
         }
         Ok(reveal)
     }
 }
+
+/// An item of `--show` that is none of [`Reveal::ITEMS`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown item \"{0}\" (items: {items})", items = Reveal::ITEMS.join(", "))]
+pub struct UnknownItem(pub String);
 
 /// How a viewer is shown a status message it may see ([`Viewer::message`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
