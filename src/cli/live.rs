@@ -88,7 +88,7 @@ pub struct JoinArgs {
     pub dir: Option<PathBuf>,
 }
 
-fn parse_show(list: &str) -> Result<Reveal, String> {
+fn parse_show(list: &str) -> Result<Reveal, crate::sim::session::UnknownItem> {
     Reveal::parse(list)
 }
 

@@ -745,7 +745,7 @@ impl App {
         match form.config(&self.config) {
             Ok((scenario, config)) => self.restart(scenario, config),
             Err(e) => {
-                self.flash(FlashKind::Error, e);
+                self.flash(FlashKind::Error, e.to_string());
             }
         }
     }

@@ -8,14 +8,74 @@ use clap::error::ErrorKind;
 use clap::Args;
 
 use super::keymap::KeyMap;
+use super::keymap::KeysFileError;
 use super::options::{AppOptions, Mode};
+use super::theme::ThemeError;
 use super::theme::{self, Theme};
 use crate::core::reduction::EmdPoints;
 use crate::sim::condition::Condition;
-use crate::sim::scenario::{self, Scenario};
+use crate::sim::scenario::{self, Scenario, ScenarioError};
 use crate::sim::session::{
-    check_tie, SeatKind, SeatSpec, SessionConfig, Setting, DEFAULT_HUMAN_RATIONALITY,
+    check_tie, SeatKind, SeatSpec, SessionConfig, SessionError, Setting, TieError,
+    DEFAULT_HUMAN_RATIONALITY,
 };
+
+/// A flag's value that does not parse (clap names the flag and the value before it).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ValueError {
+    #[error("must be at least 1, or 'full'")]
+    NoPoints,
+    #[error("'{0}' is neither a number of points nor 'full'")]
+    Points(String),
+    #[error("seat '{0}' is neither 'human[:Name]' nor 'sim[:Name]'")]
+    SeatKind(String),
+    #[error("seat '{0}' has an empty name")]
+    SeatName(String),
+    #[error("'{0}' is neither a positive number nor 'inf'")]
+    Rationality(String),
+    #[error("'{0}' is not a number")]
+    NotANumber(String),
+    #[error("'{0}' is neither 'study' nor 'demo'")]
+    Mode(String),
+}
+
+/// Session flags that do not make a session ([`SessionArgs::resolve`]); the message names
+/// the flag or the file.
+#[derive(Debug, thiserror::Error)]
+pub enum FlagError {
+    #[error(
+        "--scenario: unknown scenario '{0}' (built in: {list}; or give a .toml file)",
+        list = scenario::BUILT_IN.join(", ")
+    )]
+    UnknownScenario(String),
+    #[error("{0}")]
+    ScenarioFile(ScenarioError),
+    #[error("--dims: must be at least 2 (got {0})")]
+    TooFewDims(usize),
+    #[error("--dims {d}: the scenario '{scenario}' has {features} features")]
+    DimsMismatch {
+        d: usize,
+        scenario: String,
+        features: usize,
+    },
+    #[error("--tie: {0}")]
+    Tie(#[source] TieError),
+    /// The first invalid setting, with the flag behind it (without its dashes).
+    #[error("--{flag}: {source}")]
+    Setting {
+        flag: &'static str,
+        source: SessionError,
+    },
+    #[error("--theme: {0}")]
+    Theme(ThemeError),
+    #[error("--keys: cannot read keys file {}: {source}", path.display())]
+    KeysUnreadable {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Keys(#[from] KeysFileError),
+}
 
 /// The rationality `β` a person's answers get by default (see the README: with unit
 /// feature differences, a person who clearly prefers one side — `a·x* ≈ 0.3` — is then
@@ -77,14 +137,14 @@ impl<T: std::str::FromStr + Clone + Send + Sync + 'static> TypedValueParser for 
     }
 }
 
-pub fn parse_emd_points(s: &str) -> Result<EmdPoints, String> {
+pub fn parse_emd_points(s: &str) -> Result<EmdPoints, ValueError> {
     if s == "full" {
         return Ok(EmdPoints::Full);
     }
     match s.parse::<usize>() {
-        Ok(0) => Err("must be at least 1, or 'full'".into()),
+        Ok(0) => Err(ValueError::NoPoints),
         Ok(n) => Ok(EmdPoints::Reduced(n)),
-        Err(_) => Err(format!("'{s}' is neither a number of points nor 'full'")),
+        Err(_) => Err(ValueError::Points(s.to_string())),
     }
 }
 
@@ -92,7 +152,7 @@ pub fn parse_emd_points(s: &str) -> Result<EmdPoints, String> {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SeatList(pub Vec<SeatArg>);
 
-pub fn parse_seats(s: &str) -> Result<SeatList, String> {
+pub fn parse_seats(s: &str) -> Result<SeatList, ValueError> {
     s.split(',')
         .map(|entry| {
             let entry = entry.trim();
@@ -103,14 +163,10 @@ pub fn parse_seats(s: &str) -> Result<SeatList, String> {
             let kind = match kind {
                 "human" | "h" => SeatKind::Human,
                 "sim" | "s" | "simulated" => SeatKind::Simulated,
-                other => {
-                    return Err(format!(
-                        "seat '{other}' is neither 'human[:Name]' nor 'sim[:Name]'"
-                    ))
-                }
+                other => return Err(ValueError::SeatKind(other.to_string())),
             };
             if name.is_some_and(str::is_empty) {
-                return Err(format!("seat '{entry}' has an empty name"));
+                return Err(ValueError::SeatName(entry.to_string()));
             }
             Ok(SeatArg {
                 kind,
@@ -121,21 +177,21 @@ pub fn parse_seats(s: &str) -> Result<SeatList, String> {
         .map(SeatList)
 }
 
-pub fn parse_rationality(s: &str) -> Result<Rationality, String> {
+pub fn parse_rationality(s: &str) -> Result<Rationality, ValueError> {
     if s == "inf" || s == "noiseless" {
         return Ok(Rationality::Noiseless);
     }
     match s.parse::<f64>() {
         Ok(b) if b.is_finite() && b > 0.0 => Ok(Rationality::Beta(b)),
-        _ => Err(format!("'{s}' is neither a positive number nor 'inf'")),
+        _ => Err(ValueError::Rationality(s.to_string())),
     }
 }
 
 /// `--tie`: a number (its range is checked with the rationality, [`check_tie`]).
-pub fn parse_tie(s: &str) -> Result<f64, String> {
+pub fn parse_tie(s: &str) -> Result<f64, ValueError> {
     match s.parse::<f64>() {
         Ok(t) if t.is_finite() => Ok(t),
-        _ => Err(format!("'{s}' is not a number")),
+        _ => Err(ValueError::NotANumber(s.to_string())),
     }
 }
 
@@ -144,11 +200,11 @@ pub fn parse_condition(s: &str) -> Result<Condition, String> {
     s.parse()
 }
 
-fn parse_mode(s: &str) -> Result<Mode, String> {
+fn parse_mode(s: &str) -> Result<Mode, ValueError> {
     match s {
         "study" => Ok(Mode::Study),
         "demo" => Ok(Mode::Demo),
-        _ => Err(format!("'{s}' is neither 'study' nor 'demo'")),
+        _ => Err(ValueError::Mode(s.to_string())),
     }
 }
 
@@ -267,18 +323,15 @@ pub fn fresh_seed() -> u64 {
 }
 
 /// A built-in scenario name or a scenario file.
-pub fn load_scenario(name: &str, dims: Option<usize>) -> Result<Scenario, String> {
+pub fn load_scenario(name: &str, dims: Option<usize>) -> Result<Scenario, FlagError> {
     if let Some(s) = Scenario::built_in(name, dims) {
         return Ok(s);
     }
     let path = Path::new(name);
     if !path.exists() && !name.contains(['/', '.']) {
-        return Err(format!(
-            "--scenario: unknown scenario '{name}' (built in: {}; or give a .toml file)",
-            scenario::BUILT_IN.join(", ")
-        ));
+        return Err(FlagError::UnknownScenario(name.to_string()));
     }
-    Scenario::from_file(path).map_err(|e| e.to_string())
+    Scenario::from_file(path).map_err(FlagError::ScenarioFile)
 }
 
 impl SessionArgs {
@@ -327,7 +380,7 @@ impl SessionArgs {
     }
 
     /// Resolves the flags; the message of an error names the flag or file.
-    pub fn resolve(&self) -> Result<ConsoleSetup, String> {
+    pub fn resolve(&self) -> Result<ConsoleSetup, FlagError> {
         let scenario = match (&self.scenario, self.dims) {
             (Some(name), _) => load_scenario(name, self.dims)?,
             (None, Some(d)) => Scenario::abstract_features(d),
@@ -335,14 +388,14 @@ impl SessionArgs {
         };
         if let Some(d) = self.dims {
             if d < 2 {
-                return Err(format!("--dims: must be at least 2 (got {d})"));
+                return Err(FlagError::TooFewDims(d));
             }
             if d != scenario.dim() {
-                return Err(format!(
-                    "--dims {d}: the scenario '{}' has {} features",
-                    scenario.name,
-                    scenario.dim()
-                ));
+                return Err(FlagError::DimsMismatch {
+                    d,
+                    scenario: scenario.name.clone(),
+                    features: scenario.dim(),
+                });
             }
         }
         let mut c = scenario.session_config(self.condition);
@@ -355,9 +408,8 @@ impl SessionArgs {
             .seats
             .clone()
             .unwrap_or_else(|| parse_seats("human,sim,sim,sim").expect("default seats parse"));
-        let flag = |name: &str, e: String| format!("--{name}: {e}");
         let tie = self.tie.unwrap_or(0.0);
-        check_tie(tie, beta).map_err(|e| flag("tie", e))?;
+        check_tie(tie, beta).map_err(FlagError::Tie)?;
         c.seats = seat_specs(&seats.0, beta, tie);
         c.human_rationality = beta;
         c.human_tie = tie;
@@ -381,7 +433,7 @@ impl SessionArgs {
         }
         // Name the flag behind the first invalid setting.
         if let Err(e) = c.validate_new() {
-            let name = match e.setting() {
+            let flag = match e.setting() {
                 Some(Setting::Dims) => "dims",
                 Some(Setting::Particles) => "particles",
                 Some(Setting::Rounds) => "rounds",
@@ -392,22 +444,24 @@ impl SessionArgs {
                 Some(Setting::Target) => "scenario",
                 None => "settings",
             };
-            return Err(flag(name, e.to_string()));
+            return Err(FlagError::Setting { flag, source: e });
         }
         let no_color = theme::no_color_requested();
         let (theme, theme_index) = match &self.theme {
             None => (Theme::built_in("default").expect("built in"), Some(0)),
             Some(t) => (
-                Theme::resolve(t).map_err(|e| flag("theme", e.to_string()))?,
+                Theme::resolve(t).map_err(FlagError::Theme)?,
                 theme::BUILT_IN.iter().position(|b| b == t),
             ),
         };
         let keymap = match &self.keys {
             None => KeyMap::default(),
             Some(path) => {
-                let text = std::fs::read_to_string(path).map_err(|e| {
-                    format!("--keys: cannot read keys file {}: {e}", path.display())
-                })?;
+                let text =
+                    std::fs::read_to_string(path).map_err(|source| FlagError::KeysUnreadable {
+                        path: path.clone(),
+                        source,
+                    })?;
                 KeyMap::from_toml(&text, &path.display().to_string())?
             }
         };
@@ -457,7 +511,14 @@ mod tests {
         let specs = seat_specs(&s.0, None, 0.0);
         let names: Vec<_> = specs.iter().map(|s| s.name.as_str()).collect();
         assert_eq!(names, ["Ana", "T2", "P2", "Robo"]);
-        assert!(parse_seats("human,robot").unwrap_err().contains("'robot'"));
+        assert_eq!(
+            parse_seats("human,robot"),
+            Err(ValueError::SeatKind("robot".into()))
+        );
+        assert_eq!(
+            parse_seats("human:").unwrap_err().to_string(),
+            "seat 'human:' has an empty name"
+        );
     }
 
     #[test]
@@ -472,11 +533,31 @@ mod tests {
             scenario: Some("table".into()),
             ..SessionArgs::default()
         };
-        assert!(b.resolve().unwrap_err().starts_with("--dims 5"));
+        let e = b.resolve().unwrap_err();
+        assert!(
+            matches!(
+                &e,
+                FlagError::DimsMismatch {
+                    d: 5,
+                    features: 7,
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+        assert_eq!(
+            e.to_string(),
+            "--dims 5: the scenario 'table' has 7 features"
+        );
         let c = SessionArgs {
             rounds: Some(0),
             ..SessionArgs::default()
         };
-        assert!(c.resolve().unwrap_err().starts_with("--rounds"));
+        let e = c.resolve().unwrap_err();
+        assert!(
+            matches!(e, FlagError::Setting { flag: "rounds", .. }),
+            "{e:?}"
+        );
+        assert!(e.to_string().starts_with("--rounds: "), "{e}");
     }
 }

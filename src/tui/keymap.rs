@@ -207,6 +207,44 @@ pub struct Key {
     pub alt: bool,
 }
 
+/// A key name that names no key (see the module docs).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown key '{0}'")]
+pub struct UnknownKey(pub String);
+
+/// A keys file that is refused; the message names the file and, where known, the line.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("keys file {origin}{}: {problem}", line.map_or_else(String::new, |l| format!(", line {l}")))]
+pub struct KeysFileError {
+    pub origin: String,
+    /// From 1.
+    pub line: Option<usize>,
+    pub problem: KeysProblem,
+}
+
+/// What is wrong in a keys file.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum KeysProblem {
+    #[error("{}", .0.message().trim_end())]
+    Toml(Box<toml::de::Error>),
+    #[error(transparent)]
+    Key(UnknownKey),
+    #[error("{} has no key left (give it at least one)", .0.name())]
+    NoKey(Action),
+    /// `key` is bound to `first` and to `second`, the one the file rebound.
+    #[error(
+        "key '{}' is bound to both {} and {} (a key can do one thing)",
+        key.name(),
+        first.name(),
+        second.name()
+    )]
+    Twice {
+        key: Key,
+        first: Action,
+        second: Action,
+    },
+}
+
 impl Key {
     pub fn from_event(e: &KeyEvent) -> Self {
         Key {
@@ -217,7 +255,7 @@ impl Key {
     }
 
     /// Parses a key name (see the module docs).
-    pub fn parse(name: &str) -> Result<Self, String> {
+    pub fn parse(name: &str) -> Result<Self, UnknownKey> {
         let mut rest = name;
         let (mut ctrl, mut alt) = (false, false);
         loop {
@@ -261,7 +299,7 @@ impl Key {
                 {
                     KeyCode::F(f[1..].parse().expect("checked"))
                 }
-                _ => return Err(format!("unknown key '{name}'")),
+                _ => return Err(UnknownKey(name.to_string())),
             },
         };
         Ok(Key { code, ctrl, alt })
@@ -386,38 +424,33 @@ impl KeyMap {
     /// Applies a keys file: `action = ["key", …]` per line, replacing that action's keys.
     /// `origin` names the file in errors, with the line. Refused: a key bound to two
     /// actions (both named) and an action left without a key.
-    pub fn from_toml(text: &str, origin: &str) -> Result<Self, String> {
+    pub fn from_toml(text: &str, origin: &str) -> Result<Self, KeysFileError> {
+        let error = |line: Option<usize>, problem| KeysFileError {
+            origin: origin.to_string(),
+            line,
+            problem,
+        };
         let table: BTreeMap<Action, toml::Spanned<Vec<String>>> =
             toml::from_str(text).map_err(|e| {
                 let line = e
                     .span()
-                    .map(|s| format!(", line {}", crate::sim::scenario::line_of(text, s.start)))
-                    .unwrap_or_default();
-                format!("keys file {origin}{line}: {}", e.message().trim_end())
+                    .map(|s| crate::sim::scenario::line_of(text, s.start));
+                error(line, KeysProblem::Toml(Box::new(e)))
             })?;
         let line = |action: Action| {
-            table.get(&action).map_or(String::new(), |v| {
-                format!(
-                    ", line {}",
-                    crate::sim::scenario::line_of(text, v.span().start)
-                )
-            })
+            table
+                .get(&action)
+                .map(|v| crate::sim::scenario::line_of(text, v.span().start))
         };
         let mut map = KeyMap::default();
         for (action, names) in &table {
             let keys = names
                 .get_ref()
                 .iter()
-                .map(|n| {
-                    Key::parse(n).map_err(|e| format!("keys file {origin}{}: {e}", line(*action)))
-                })
+                .map(|n| Key::parse(n).map_err(|e| error(line(*action), KeysProblem::Key(e))))
                 .collect::<Result<Vec<_>, _>>()?;
             if keys.is_empty() {
-                return Err(format!(
-                    "keys file {origin}{}: {} has no key left (give it at least one)",
-                    line(*action),
-                    action.name()
-                ));
+                return Err(error(line(*action), KeysProblem::NoKey(*action)));
             }
             map.bindings.insert(*action, keys);
         }
@@ -436,12 +469,13 @@ impl KeyMap {
                     } else {
                         other
                     };
-                    return Err(format!(
-                        "keys file {origin}{}: key '{}' is bound to both {} and {} (a key can do one thing)",
+                    return Err(error(
                         line(blamed),
-                        key.name(),
-                        other.name(),
-                        action.name()
+                        KeysProblem::Twice {
+                            key: *key,
+                            first: other,
+                            second: *action,
+                        },
                     ));
                 }
                 owner.insert(*key, *action);
@@ -482,7 +516,9 @@ mod tests {
         );
         assert_eq!(m.action(&Key::parse("a").unwrap().event()), None);
         let e = KeyMap::from_toml("\nprefer-z = [\"1\"]\n", "k.toml").unwrap_err();
-        assert!(e.contains("k.toml, line 2"), "{e}");
+        assert_eq!(e.line, Some(2));
+        assert!(matches!(e.problem, KeysProblem::Toml(_)), "{e:?}");
+        assert!(e.to_string().contains("k.toml, line 2"), "{e}");
     }
 
     #[test]
@@ -498,19 +534,27 @@ mod tests {
     fn a_key_bound_twice_or_an_action_left_without_keys_is_refused() {
         let e = KeyMap::from_toml("prefer-a = [\"b\"]\n", "k.toml").unwrap_err();
         assert_eq!(
-            e,
+            e.problem,
+            KeysProblem::Twice {
+                key: Key::parse("b").unwrap(),
+                first: Action::PreferA,
+                second: Action::PreferB
+            }
+        );
+        assert_eq!(
+            e.to_string(),
             "keys file k.toml, line 1: key 'b' is bound to both prefer-a and prefer-b (a key can do one thing)"
         );
         // Moving both answers is fine; swapping them too.
         KeyMap::from_toml("prefer-a = [\"b\"]\nprefer-b = [\"a\"]\n", "k.toml").unwrap();
         let e = KeyMap::from_toml("quit = [\"x\"]\n\nhelp = [\"x\"]\n", "k.toml").unwrap_err();
         assert_eq!(
-            e,
+            e.to_string(),
             "keys file k.toml, line 3: key 'x' is bound to both quit and help (a key can do one thing)"
         );
         let e = KeyMap::from_toml("compose = []\n", "k.toml").unwrap_err();
         assert_eq!(
-            e,
+            e.to_string(),
             "keys file k.toml, line 1: compose has no key left (give it at least one)"
         );
     }

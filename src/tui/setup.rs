@@ -7,7 +7,12 @@ use super::args::{seat_specs, SeatArg};
 use super::keymap::{Action, KeyMap};
 use crate::sim::condition::Condition;
 use crate::sim::scenario::{self, Scenario};
-use crate::sim::session::{SeatKind, SessionConfig, SessionView};
+use crate::sim::session::{SeatKind, SessionConfig, SessionError, SessionView};
+
+/// The setup form describes a session that cannot start (shown on the form's line).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("setup: {0}")]
+pub struct SetupError(#[source] pub SessionError);
 
 pub const MAX_SETUP_SEATS: usize = 8;
 
@@ -136,7 +141,7 @@ impl SetupForm {
     }
 
     /// The scenario and configuration the form describes (seed and EMD settings kept).
-    pub fn config(&self, base: &SessionConfig) -> Result<(Scenario, SessionConfig), String> {
+    pub fn config(&self, base: &SessionConfig) -> Result<(Scenario, SessionConfig), SetupError> {
         let scenario = self.scenarios[self.scenario].clone();
         let mut c = scenario.session_config(Some(self.condition));
         if scenario.dim() == base.d {
@@ -157,7 +162,7 @@ impl SetupForm {
         c.seats = seat_specs(&args, self.beta, self.tie);
         c.human_rationality = self.beta;
         c.human_tie = self.tie;
-        c.validate_new().map_err(|e| format!("setup: {e}"))?;
+        c.validate_new().map_err(SetupError)?;
         Ok((scenario, c))
     }
 }
