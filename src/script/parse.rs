@@ -4,7 +4,46 @@
 
 use std::path::{Path, PathBuf};
 
-use crate::tui::keymap::Key;
+use crate::tui::keymap::{Key, UnknownKey};
+
+/// A malformed script: the file, the line (from 1) and what is wrong there.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}:{line}: {problem}", file.display())]
+pub struct ScriptError {
+    pub file: PathBuf,
+    pub line: usize,
+    pub problem: LineError,
+}
+
+/// What is wrong with a script's line.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LineError {
+    #[error("unknown directive '{0}'")]
+    UnknownDirective(String),
+    /// `word` needs an argument: `what`.
+    #[error("{word} needs {what}")]
+    Needs { word: String, what: &'static str },
+    #[error("{word} takes no argument (got '{got}')")]
+    NoArgument { word: String, got: String },
+    #[error("{what}: expected a number, got '{got}'")]
+    NotANumber { what: String, got: String },
+    #[error("expected a double-quoted text, got {0}")]
+    NotQuoted(String),
+    #[error("unknown escape \\{} (use \\\" or \\\\)", .0.map_or(String::new(), String::from))]
+    UnknownEscape(Option<char>),
+    #[error("a quote inside the text must be written \\\"")]
+    BareQuote,
+    #[error("size: expected WxH, got '{0}'")]
+    SizeForm(String),
+    #[error("size: {w}x{h} is outside 1x1..1000x1000")]
+    SizeRange { w: u16, h: u16 },
+    #[error(transparent)]
+    Key(#[from] UnknownKey),
+    #[error("expect-save: expected FILE /POINTER VALUE, got '{0}'")]
+    SaveForm(String),
+    #[error("expect-save: '{0}' is not a JSON value")]
+    NotJson(String),
+}
 
 /// One directive.
 #[derive(Debug, Clone, PartialEq)]
@@ -60,12 +99,12 @@ pub struct Script {
 pub const DEFAULT_SIZE: (u16, u16) = (100, 30);
 
 /// A double-quoted string, whole.
-fn quoted(arg: &str) -> Result<String, String> {
+fn quoted(arg: &str) -> Result<String, LineError> {
     let inner = arg
         .strip_prefix('"')
         .and_then(|a| a.strip_suffix('"'))
         .filter(|_| arg.len() >= 2)
-        .ok_or_else(|| format!("expected a double-quoted text, got {arg}"))?;
+        .ok_or_else(|| LineError::NotQuoted(arg.to_string()))?;
     let mut out = String::new();
     let mut chars = inner.chars();
     while let Some(c) = chars.next() {
@@ -73,33 +112,33 @@ fn quoted(arg: &str) -> Result<String, String> {
             '\\' => match chars.next() {
                 Some(e @ ('"' | '\\')) => out.push(e),
                 Some('n') => out.push('\n'),
-                other => {
-                    return Err(format!(
-                        "unknown escape \\{} (use \\\" or \\\\)",
-                        other.map_or(String::new(), String::from)
-                    ))
-                }
+                other => return Err(LineError::UnknownEscape(other)),
             },
-            '"' => return Err("a quote inside the text must be written \\\"".into()),
+            '"' => return Err(LineError::BareQuote),
             c => out.push(c),
         }
     }
     Ok(out)
 }
 
-fn number<T: std::str::FromStr>(what: &str, arg: &str) -> Result<T, String> {
-    arg.parse()
-        .map_err(|_| format!("{what}: expected a number, got '{arg}'"))
+fn number<T: std::str::FromStr>(what: &str, arg: &str) -> Result<T, LineError> {
+    arg.parse().map_err(|_| LineError::NotANumber {
+        what: what.to_string(),
+        got: arg.to_string(),
+    })
 }
 
-fn directive(line: &str) -> Result<Directive, String> {
+fn directive(line: &str) -> Result<Directive, LineError> {
     let (word, arg) = match line.split_once(char::is_whitespace) {
         Some((w, a)) => (w, a.trim()),
         None => (line, ""),
     };
-    let need = |what: &str| {
+    let need = |what: &'static str| {
         if arg.is_empty() {
-            Err(format!("{word} needs {what}"))
+            Err(LineError::Needs {
+                word: word.to_string(),
+                what,
+            })
         } else {
             Ok(())
         }
@@ -108,7 +147,10 @@ fn directive(line: &str) -> Result<Directive, String> {
         if arg.is_empty() {
             Ok(())
         } else {
-            Err(format!("{word} takes no argument (got '{arg}')"))
+            Err(LineError::NoArgument {
+                word: word.to_string(),
+                got: arg.to_string(),
+            })
         }
     };
     Ok(match word {
@@ -116,10 +158,10 @@ fn directive(line: &str) -> Result<Directive, String> {
             need("a size such as 80x24")?;
             let (w, h) = arg
                 .split_once(['x', '×'])
-                .ok_or_else(|| format!("size: expected WxH, got '{arg}'"))?;
+                .ok_or_else(|| LineError::SizeForm(arg.to_string()))?;
             let (w, h): (u16, u16) = (number("size", w)?, number("size", h)?);
             if !(1..=1000).contains(&w) || !(1..=1000).contains(&h) {
-                return Err(format!("size: {w}x{h} is outside 1x1..1000x1000"));
+                return Err(LineError::SizeRange { w, h });
             }
             Directive::Size(w, h)
         }
@@ -172,14 +214,10 @@ fn directive(line: &str) -> Result<Directive, String> {
             let mut parts = arg.splitn(3, char::is_whitespace);
             let (file, pointer, value) = match (parts.next(), parts.next(), parts.next()) {
                 (Some(f), Some(p), Some(v)) if p.starts_with('/') => (f, p, v.trim()),
-                _ => {
-                    return Err(format!(
-                        "expect-save: expected FILE /POINTER VALUE, got '{arg}'"
-                    ))
-                }
+                _ => return Err(LineError::SaveForm(arg.to_string())),
             };
-            let value = serde_json::from_str(value)
-                .map_err(|_| format!("expect-save: '{value}' is not a JSON value"))?;
+            let value =
+                serde_json::from_str(value).map_err(|_| LineError::NotJson(value.to_string()))?;
             Directive::ExpectSave {
                 file: PathBuf::from(file),
                 pointer: pointer.into(),
@@ -190,19 +228,23 @@ fn directive(line: &str) -> Result<Directive, String> {
             none()?;
             Directive::Quit
         }
-        other => return Err(format!("unknown directive '{other}'")),
+        other => return Err(LineError::UnknownDirective(other.to_string())),
     })
 }
 
 /// Parses a whole script; the error names the file and line of the first bad line.
-pub fn parse(file: &Path, text: &str) -> Result<Script, String> {
+pub fn parse(file: &Path, text: &str) -> Result<Script, ScriptError> {
     let mut lines = Vec::new();
     for (i, raw) in text.lines().enumerate() {
         let line = raw.trim();
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
-        let d = directive(line).map_err(|e| format!("{}:{}: {e}", file.display(), i + 1))?;
+        let d = directive(line).map_err(|problem| ScriptError {
+            file: file.to_path_buf(),
+            line: i + 1,
+            problem,
+        })?;
         lines.push(Line {
             number: i + 1,
             directive: d,
@@ -230,9 +272,20 @@ mod tests {
         assert_eq!(s.lines[1].number, 4);
         assert_eq!(s.lines[3].directive, Directive::Expect("say \"hi\"".into()));
         let e = parse(Path::new("t.script"), "size 80x24\nfrobnicate\n").unwrap_err();
-        assert_eq!(e, "t.script:2: unknown directive 'frobnicate'");
+        assert_eq!(
+            e,
+            ScriptError {
+                file: "t.script".into(),
+                line: 2,
+                problem: LineError::UnknownDirective("frobnicate".into())
+            }
+        );
+        assert_eq!(e.to_string(), "t.script:2: unknown directive 'frobnicate'");
         let e = parse(Path::new("t.script"), "expect hello\n").unwrap_err();
-        assert_eq!(e, "t.script:1: expected a double-quoted text, got hello");
+        assert_eq!(
+            e.to_string(),
+            "t.script:1: expected a double-quoted text, got hello"
+        );
         let s = parse(
             Path::new("t.script"),
             "expect-save s.json /seats/0/kind \"human\"\n",
@@ -248,10 +301,26 @@ mod tests {
         );
         let e = parse(Path::new("t.script"), "expect-save s.json round 6\n").unwrap_err();
         assert_eq!(
-            e,
+            e.to_string(),
             "t.script:1: expect-save: expected FILE /POINTER VALUE, got 's.json round 6'"
         );
         let e = parse(Path::new("t.script"), "wait-turn now\n").unwrap_err();
-        assert_eq!(e, "t.script:1: wait-turn takes no argument (got 'now')");
+        assert_eq!(
+            e.to_string(),
+            "t.script:1: wait-turn takes no argument (got 'now')"
+        );
+        for (line, message) in [
+            ("type \"a\\tb\"", "unknown escape \\t (use \\\" or \\\\)"),
+            ("type \"a\\\"", "unknown escape \\ (use \\\" or \\\\)"),
+            (
+                "type \"a\"b\"",
+                "a quote inside the text must be written \\\"",
+            ),
+            ("key nokey", "unknown key 'nokey'"),
+            ("size 0x5", "size: 0x5 is outside 1x1..1000x1000"),
+        ] {
+            let e = parse(Path::new("t.script"), line).unwrap_err();
+            assert_eq!(e.to_string(), format!("t.script:1: {message}"), "{line}");
+        }
     }
 }
