@@ -100,29 +100,29 @@ impl Acceptor {
                         continue;
                     };
                     next += 1;
+                    // `None`: this user may not join at all.
                     let admitted = if access.admits(&peer) {
                         gate.admit(peer.uid, limits.unattached_per_uid, limits.unattached)
+                            .map_err(Some)
                     } else {
-                        Err("this user may not join this session".to_string())
+                        Err(None)
                     };
                     match admitted {
                         Ok(ticket) => {
                             let _ = Link::open(next, stream, peer, ticket, to_host.clone());
                         }
-                        Err(reason) => {
-                            let permitted = access.admits(&peer);
-                            let code = if permitted {
-                                "too_many_waiting"
-                            } else {
-                                "not_permitted"
-                            };
-                            Link::refuse(stream, &ToClient::refused(code, reason.clone()));
-                            let why = if permitted {
-                                reason
-                            } else {
-                                "credentials".into()
-                            };
-                            let _ = to_host.send(Incoming::Denied(peer, why));
+                        Err(Some(crowded)) => {
+                            let reason = crowded.to_string();
+                            Link::refuse(
+                                stream,
+                                &ToClient::refused(crowded.code(), reason.clone()),
+                            );
+                            let _ = to_host.send(Incoming::Denied(peer, reason));
+                        }
+                        Err(None) => {
+                            let reason = "this user may not join this session";
+                            Link::refuse(stream, &ToClient::refused("not_permitted", reason));
+                            let _ = to_host.send(Incoming::Denied(peer, "credentials".into()));
                         }
                     }
                 }
@@ -147,6 +147,7 @@ impl Drop for Acceptor {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::live::conn::Crowded;
 
     #[test]
     fn a_stopped_acceptor_wakes_from_accept_and_ends() {
@@ -183,10 +184,18 @@ mod tests {
         let a1 = admit(1000).unwrap();
         let a2 = admit(1000).unwrap();
         let e = admit(1000).unwrap_err();
-        assert!(e.contains("uid 1000"), "{e}");
+        assert_eq!(
+            e,
+            Crowded::PerUid {
+                uid: 1000,
+                waiting: 2
+            }
+        );
+        assert!(e.to_string().contains("uid 1000"), "{e}");
         let b1 = admit(1001).unwrap();
         let e = admit(1002).unwrap_err();
-        assert!(e.contains("too many connections"), "{e}");
+        assert_eq!(e, Crowded::Total { waiting: 3 });
+        assert!(e.to_string().contains("too many connections"), "{e}");
         assert_eq!(gate.unattached(), 3);
         drop(a1);
         assert!(admit(1000).is_ok(), "a place given back is taken again");

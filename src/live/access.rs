@@ -78,14 +78,25 @@ pub fn group_name(etc_group: &str, gid: u32) -> Option<String> {
     })
 }
 
+/// A `--group` that names no group of this machine.
+#[derive(Debug, thiserror::Error)]
+pub enum GroupError {
+    #[error("--group {name}: cannot read /etc/group: {source}")]
+    Unreadable { name: String, source: io::Error },
+    #[error("--group {0}: no such group")]
+    NoSuchGroup(String),
+}
+
 /// Looks up group `name` on this machine.
-pub fn lookup_group(name: &str) -> Result<u32, String> {
+pub fn lookup_group(name: &str) -> Result<u32, GroupError> {
     if let Ok(gid) = name.parse::<u32>() {
         return Ok(gid);
     }
-    let text = std::fs::read_to_string("/etc/group")
-        .map_err(|e| format!("--group {name}: cannot read /etc/group: {e}"))?;
-    group_id(&text, name).ok_or_else(|| format!("--group {name}: no such group"))
+    let text = std::fs::read_to_string("/etc/group").map_err(|source| GroupError::Unreadable {
+        name: name.to_string(),
+        source,
+    })?;
+    group_id(&text, name).ok_or_else(|| GroupError::NoSuchGroup(name.to_string()))
 }
 
 /// The supplementary groups in `/proc/PID/status` text (its `Groups:` line).

@@ -306,6 +306,23 @@ struct Counts {
 #[derive(Debug, Clone, Default)]
 pub struct Gate(Arc<Mutex<Counts>>);
 
+/// No place at the [`Gate`]: `waiting` connections of the uid, or in all, have not
+/// joined yet.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum Crowded {
+    #[error("too many connections of uid {uid} that have not joined yet ({waiting}); try again in a moment")]
+    PerUid { uid: u32, waiting: usize },
+    #[error("too many connections that have not joined yet ({waiting}); try again in a moment")]
+    Total { waiting: usize },
+}
+
+impl Crowded {
+    /// The `refused` message's code.
+    pub fn code(&self) -> &'static str {
+        "too_many_waiting"
+    }
+}
+
 /// One unattached connection's place at the [`Gate`], given back when it is dropped.
 #[derive(Debug)]
 pub struct Ticket {
@@ -320,19 +337,14 @@ impl Gate {
 
     /// A place for one more unattached connection of `uid`, or why there is none: at most
     /// `per_uid` of one uid, `total` in all.
-    pub fn admit(&self, uid: u32, per_uid: usize, total: usize) -> Result<Ticket, String> {
+    pub fn admit(&self, uid: u32, per_uid: usize, total: usize) -> Result<Ticket, Crowded> {
         let mut c = self.counts();
         let mine = c.per_uid.get(&uid).copied().unwrap_or(0);
         if mine >= per_uid {
-            return Err(format!(
-                "too many connections of uid {uid} that have not joined yet ({mine}); try again in a moment"
-            ));
+            return Err(Crowded::PerUid { uid, waiting: mine });
         }
         if c.total >= total {
-            return Err(format!(
-                "too many connections that have not joined yet ({}); try again in a moment",
-                c.total
-            ));
+            return Err(Crowded::Total { waiting: c.total });
         }
         *c.per_uid.entry(uid).or_default() += 1;
         c.total += 1;

@@ -36,22 +36,37 @@ pub fn diff(old: &Value, new: &Value) -> Option<Value> {
     }
 }
 
+/// A patch that does not fit the value it is applied to.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum PatchError {
+    #[error("a patch node is not an object")]
+    NotANode,
+    #[error("a patch for an object, on something else")]
+    NotAnObject,
+    /// Under key `key`.
+    #[error("{key}: {inner}")]
+    At { key: String, inner: Box<PatchError> },
+}
+
 /// Applies `patch` (from [`diff`]) to `old`; an error if it does not fit (a patched key
 /// that `old` has no object under).
-pub fn apply(old: &mut Value, patch: &Value) -> Result<(), String> {
+pub fn apply(old: &mut Value, patch: &Value) -> Result<(), PatchError> {
     let Value::Object(p) = patch else {
-        return Err("a patch node is not an object".into());
+        return Err(PatchError::NotANode);
     };
     if let (1, Some(v)) = (p.len(), p.get(SET)) {
         *old = v.clone();
         return Ok(());
     }
     let Value::Object(o) = old else {
-        return Err("a patch for an object, on something else".into());
+        return Err(PatchError::NotAnObject);
     };
     for (k, node) in p {
         let slot = o.entry(k.clone()).or_insert(Value::Null);
-        apply(slot, node).map_err(|e| format!("{k}: {e}"))?;
+        apply(slot, node).map_err(|e| PatchError::At {
+            key: k.clone(),
+            inner: Box::new(e),
+        })?;
     }
     Ok(())
 }
@@ -75,6 +90,17 @@ mod tests {
         assert_eq!(got, new);
         assert_eq!(diff(&new, &new), None);
         let mut bad = json!(3);
-        assert!(apply(&mut bad, &json!({"x": {"y": {"=": 1}}})).is_err());
+        let e = apply(&mut bad, &json!({"x": {"y": {"=": 1}}})).unwrap_err();
+        assert_eq!(e, PatchError::NotAnObject);
+        let mut nested = json!({"x": 1});
+        let e = apply(&mut nested, &json!({"x": {"y": {"=": 1}}})).unwrap_err();
+        assert_eq!(
+            e,
+            PatchError::At {
+                key: "x".into(),
+                inner: Box::new(PatchError::NotAnObject)
+            }
+        );
+        assert_eq!(e.to_string(), "x: a patch for an object, on something else");
     }
 }

@@ -227,9 +227,25 @@ pub struct SeatScreen {
     pub paused: bool,
 }
 
+/// A seat that `join --seat` cannot have; `people` are the person seats' names.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum NoSeat {
+    #[error("no seat \"{wanted}\" in this session (person seats: {})", people.join(", "))]
+    Unknown { wanted: String, people: Vec<String> },
+    #[error("seat \"{seat}\" is simulated; person seats: {}", people.join(", "))]
+    Simulated { seat: String, people: Vec<String> },
+}
+
+impl NoSeat {
+    /// The `refused` message's code.
+    pub fn code(&self) -> &'static str {
+        "no_seat"
+    }
+}
+
 /// The seat `wanted` names among `seats`: a name (exact, then ignoring case) or a number
 /// from 1. Only person seats may be joined.
-pub fn resolve_seat(seats: &[SeatStatus], wanted: &str) -> Result<usize, String> {
+pub fn resolve_seat(seats: &[SeatStatus], wanted: &str) -> Result<usize, NoSeat> {
     let found = seats
         .iter()
         .position(|s| s.name == wanted)
@@ -245,24 +261,22 @@ pub fn resolve_seat(seats: &[SeatStatus], wanted: &str) -> Result<usize, String>
                 .filter(|n| (1..=seats.len()).contains(n))
                 .map(|n| n - 1)
         });
-    let names = || {
+    let people = || {
         seats
             .iter()
             .filter(|s| s.kind == SeatKind::Human)
-            .map(|s| s.name.as_str())
-            .collect::<Vec<_>>()
-            .join(", ")
+            .map(|s| s.name.clone())
+            .collect()
     };
     match found {
-        None => Err(format!(
-            "no seat \"{wanted}\" in this session (person seats: {})",
-            names()
-        )),
-        Some(i) if seats[i].kind != SeatKind::Human => Err(format!(
-            "seat \"{}\" is simulated; person seats: {}",
-            seats[i].name,
-            names()
-        )),
+        None => Err(NoSeat::Unknown {
+            wanted: wanted.to_string(),
+            people: people(),
+        }),
+        Some(i) if seats[i].kind != SeatKind::Human => Err(NoSeat::Simulated {
+            seat: seats[i].name.clone(),
+            people: people(),
+        }),
         Some(i) => Ok(i),
     }
 }
@@ -292,11 +306,22 @@ mod tests {
         assert_eq!(resolve_seat(&seats(), "ana"), Ok(0));
         assert_eq!(resolve_seat(&seats(), "2"), Ok(1));
         let e = resolve_seat(&seats(), "T3").unwrap_err();
-        assert!(e.contains("simulated") && e.contains("Ana, Ben"), "{e}");
-        assert!(resolve_seat(&seats(), "4").is_err());
-        assert!(resolve_seat(&seats(), "Cy")
-            .unwrap_err()
-            .contains("no seat"));
+        assert!(
+            matches!(&e, NoSeat::Simulated { seat, .. } if seat == "T3"),
+            "{e:?}"
+        );
+        assert_eq!(
+            e.to_string(),
+            "seat \"T3\" is simulated; person seats: Ana, Ben"
+        );
+        assert!(matches!(
+            resolve_seat(&seats(), "4"),
+            Err(NoSeat::Unknown { .. })
+        ));
+        assert_eq!(
+            resolve_seat(&seats(), "Cy").unwrap_err().to_string(),
+            "no seat \"Cy\" in this session (person seats: Ana, Ben)"
+        );
     }
 
     #[test]

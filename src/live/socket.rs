@@ -103,35 +103,86 @@ pub fn discover(dirs: &[PathBuf]) -> Found {
     found
 }
 
-/// Why this user may not join what is in `dir`: who it belongs to, and the group that
-/// may (from `/etc/group`, when it can be read).
-pub fn not_for_this_user(dir: &Path) -> String {
-    let Ok(meta) = fs::metadata(dir) else {
-        return String::new();
-    };
+/// Who a runtime directory belongs to: its uid, and its group's name (from `/etc/group`,
+/// else its number). Shown as the note that tells a user why they may not join.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Owner {
+    pub uid: u32,
+    pub group: String,
+}
+
+impl std::fmt::Display for Owner {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let Owner { uid, group } = self;
+        write!(
+            f,
+            " (it belongs to uid {uid} and group {group}: only the members of {group} may join its sessions)"
+        )
+    }
+}
+
+/// Who owns `dir` (`None` when it cannot be read).
+pub fn owner_of(dir: &Path) -> Option<Owner> {
+    let meta = fs::metadata(dir).ok()?;
     let group = std::fs::read_to_string("/etc/group")
         .ok()
         .and_then(|t| super::access::group_name(&t, meta.gid()))
         .unwrap_or_else(|| meta.gid().to_string());
-    format!(
-        " (it belongs to uid {} and group {group}: only the members of {group} may join its sessions)",
-        meta.uid()
-    )
+    Some(Owner {
+        uid: meta.uid(),
+        group,
+    })
+}
+
+/// Why this user may not join what is in `dir`: who it belongs to, and the group that
+/// may (from `/etc/group`, when it can be read); empty when `dir` cannot be read.
+pub fn not_for_this_user(dir: &Path) -> String {
+    owner_of(dir).map_or_else(String::new, |o| o.to_string())
+}
+
+/// [`Owner`]'s note, or nothing.
+fn note(owner: &Option<Owner>) -> String {
+    owner.as_ref().map_or_else(String::new, Owner::to_string)
+}
+
+/// A session `join` cannot reach by its name.
+#[derive(Debug, Clone, PartialEq, Eq, Error)]
+pub enum FindError {
+    /// It runs, but this user may not connect to its socket.
+    #[error("a session \"{name}\" is running at {}, but this user may not join it{}", path.display(), note(owner))]
+    Denied {
+        name: String,
+        path: PathBuf,
+        owner: Option<Owner>,
+    },
+    /// A directory it may be in cannot be read by this user.
+    #[error("{} cannot be read by this user, so session \"{name}\" cannot be joined from it{}", dir.display(), note(owner))]
+    Unreadable {
+        name: String,
+        dir: PathBuf,
+        owner: Option<Owner>,
+    },
+    /// It runs in none of `looked`.
+    #[error(
+        "no session \"{name}\" is running in {} (tomteach join --list; a host another user started with --group listens in /tmp/tomteach-UID: join with --dir /tmp/tomteach-UID)",
+        looked.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(" or ")
+    )]
+    NotRunning { name: String, looked: Vec<PathBuf> },
 }
 
 /// The socket of session `name` among what was found in `dirs`, or what to tell the
 /// user: that it exists but this user may not join it, that a directory cannot be read, or
 /// that no such session runs where `join` looked.
-pub fn find_session(found: &Found, dirs: &[PathBuf], name: &str) -> Result<PathBuf, String> {
+pub fn find_session(found: &Found, dirs: &[PathBuf], name: &str) -> Result<PathBuf, FindError> {
     if let Some((_, p)) = found.running.iter().find(|(n, _)| n == name) {
         return Ok(p.clone());
     }
     if let Some((_, p)) = found.denied.iter().find(|(n, _)| n == name) {
-        let why = p.parent().map(not_for_this_user).unwrap_or_default();
-        return Err(format!(
-            "a session \"{name}\" is running at {}, but this user may not join it{why}",
-            p.display()
-        ));
+        return Err(FindError::Denied {
+            name: name.to_string(),
+            path: p.clone(),
+            owner: p.parent().and_then(owner_of),
+        });
     }
     // A directory that cannot be listed may still be passed through to a socket in it.
     for (dir, _) in &found.unreadable {
@@ -141,20 +192,19 @@ pub fn find_session(found: &Found, dirs: &[PathBuf], name: &str) -> Result<PathB
         match UnixStream::connect(&path) {
             Ok(_) => return Ok(path),
             Err(e) if e.kind() == io::ErrorKind::PermissionDenied => {
-                return Err(format!(
-                "{} cannot be read by this user, so session \"{name}\" cannot be joined from it{}",
-                dir.display(),
-                not_for_this_user(dir)
-            ))
+                return Err(FindError::Unreadable {
+                    name: name.to_string(),
+                    dir: dir.clone(),
+                    owner: owner_of(dir),
+                })
             }
             Err(_) => {}
         }
     }
-    let looked: Vec<String> = dirs.iter().map(|d| d.display().to_string()).collect();
-    Err(format!(
-        "no session \"{name}\" is running in {} (tomteach join --list; a host another user started with --group listens in /tmp/tomteach-UID: join with --dir /tmp/tomteach-UID)",
-        looked.join(" or ")
-    ))
+    Err(FindError::NotRunning {
+        name: name.to_string(),
+        looked: dirs.to_vec(),
+    })
 }
 
 /// Checks a session name (it becomes a file name).
@@ -332,5 +382,51 @@ mod tests {
         assert_eq!(meta(&path).permissions().mode() & 0o777, 0o660);
         assert_eq!(meta(&path).gid(), gid);
         drop(l);
+    }
+
+    #[test]
+    fn a_session_not_found_says_where_join_looked_and_one_denied_where_it_runs() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dirs = vec![tmp.path().join("a"), tmp.path().join("b")];
+        let found = Found {
+            running: vec![("pilot".into(), tmp.path().join("a/pilot.sock"))],
+            denied: vec![("paper".into(), tmp.path().join("pilot.sock"))],
+            unreadable: Vec::new(),
+        };
+        assert_eq!(
+            find_session(&found, &dirs, "pilot").unwrap(),
+            tmp.path().join("a/pilot.sock")
+        );
+        let e = find_session(&found, &dirs, "other").unwrap_err();
+        assert_eq!(
+            e,
+            FindError::NotRunning {
+                name: "other".into(),
+                looked: dirs.clone()
+            }
+        );
+        assert!(
+            e.to_string().starts_with(&format!(
+                "no session \"other\" is running in {} or {} (tomteach join --list;",
+                dirs[0].display(),
+                dirs[1].display()
+            )),
+            "{e}"
+        );
+        // The socket's directory is this user's own: its owner is named.
+        let e = find_session(&found, &dirs, "paper").unwrap_err();
+        let FindError::Denied { path, owner, .. } = &e else {
+            panic!("{e:?}")
+        };
+        assert_eq!(path, &tmp.path().join("pilot.sock"));
+        assert_eq!(
+            owner.as_ref().map(|o| o.uid),
+            Some(rustix::process::getuid().as_raw())
+        );
+        assert!(
+            e.to_string()
+                .contains("but this user may not join it (it belongs to uid"),
+            "{e}"
+        );
     }
 }

@@ -292,7 +292,7 @@ impl Joined {
                     let unreadable = |e: String| {
                         JoinError::Io(format!("the host sent a screen that does not fit: {e}"))
                     };
-                    apply(&mut self.last, &patch).map_err(unreadable)?;
+                    apply(&mut self.last, &patch).map_err(|e| unreadable(e.to_string()))?;
                     let screen: SeatScreen = serde_json::from_value(self.last.clone())
                         .map_err(|e| unreadable(e.to_string()))?;
                     self.show(screen)

@@ -57,7 +57,7 @@ impl Host {
         };
         let seat = match resolve_seat(&roster, &wanted) {
             Ok(s) => s,
-            Err(reason) => return self.refuse_hello(id, "no_seat", reason),
+            Err(no) => return self.refuse_hello(id, no.code(), no.to_string()),
         };
         if let Some(holder) = self.holders[seat] {
             if !take_over {
