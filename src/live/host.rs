@@ -28,7 +28,7 @@ use super::protocol::{
 use super::record::{now_ms, HostLog, Record};
 use super::showing::Showings;
 use super::socket::Listening;
-use super::worker::{Command, Reply, Worker};
+use super::worker::{Command, Reply, SaveFailed, Worker};
 use crate::core::reduction::EmdMeter;
 use crate::sim::scenario::Scenario;
 use crate::sim::session::{Actor, Intent, Reveal, SeatKind, SessionView, Shown, Viewer, Visible};
@@ -591,7 +591,7 @@ impl Host {
     /// Ends the session: stops the worker with a final save, tells every client (before
     /// returning), closes.
     /// Returns the final save's outcome (`None` if it did not finish in time).
-    pub fn end(&mut self, why: &str) -> Option<Result<PathBuf, String>> {
+    pub fn end(&mut self, why: &str) -> Option<Result<PathBuf, SaveFailed>> {
         if self.ended {
             return None;
         }

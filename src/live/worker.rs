@@ -27,7 +27,7 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use crate::persist::paths::new_save_path;
-use crate::persist::save;
+use crate::persist::save::{self, SaveError};
 use crate::persist::store::Store;
 use crate::sim::scenario::Scenario;
 use crate::sim::session::{Acted, Actor, Event, Intent, Refusal, Session, SessionConfig};
@@ -65,7 +65,7 @@ pub enum Reply {
         removed_mass: Option<f64>,
     },
     /// A save was written (`Ok` with its path) or failed.
-    Saved(Result<PathBuf, String>),
+    Saved(Result<PathBuf, SaveFailed>),
     /// The rulebook refused the intent (named by its tag, [`Intent::name`]); the session
     /// is unchanged.
     Refused {
@@ -81,6 +81,42 @@ pub enum Reply {
     /// The session thread stopped (a command panicked, or the thread is gone): nothing
     /// more will be answered. The autosave holds the last completed step.
     Failed(String),
+}
+
+/// A save the session thread did not write.
+#[derive(Debug, Clone, thiserror::Error)]
+pub enum SaveFailed {
+    /// The final save of a session without an autosave.
+    #[error("autosave is off")]
+    AutosaveOff,
+    /// Shared: a reply and the stop outcome may both hold it.
+    #[error(transparent)]
+    Write(Arc<SaveError>),
+    /// A command panicked (the panic's message and place): the session, maybe half
+    /// changed, is dropped unsaved.
+    #[error("the session thread panicked: {0}")]
+    Panicked(String),
+}
+
+/// Two failures are the same when they are the same kind and say the same (a
+/// [`SaveError`] holds an `io::Error`, which has no equality).
+impl PartialEq for SaveFailed {
+    fn eq(&self, other: &Self) -> bool {
+        match (self, other) {
+            (SaveFailed::AutosaveOff, SaveFailed::AutosaveOff) => true,
+            (SaveFailed::Panicked(a), SaveFailed::Panicked(b)) => a == b,
+            (SaveFailed::Write(a), SaveFailed::Write(b)) => {
+                Arc::ptr_eq(a, b) || a.to_string() == b.to_string()
+            }
+            _ => false,
+        }
+    }
+}
+
+impl From<SaveError> for SaveFailed {
+    fn from(e: SaveError) -> Self {
+        SaveFailed::Write(Arc::new(e))
+    }
 }
 
 /// The name of the thread that owns the session.
@@ -116,12 +152,12 @@ const STOP_CHECK: Duration = Duration::from_millis(20);
 struct StopState {
     requested: AtomicBool,
     /// The final save's outcome, once the thread has stopped.
-    saved: Mutex<Option<Result<PathBuf, String>>>,
+    saved: Mutex<Option<Result<PathBuf, SaveFailed>>>,
     done: Condvar,
 }
 
 impl StopState {
-    fn finish(&self, outcome: Result<PathBuf, String>) {
+    fn finish(&self, outcome: Result<PathBuf, SaveFailed>) {
         let mut saved = self.saved.lock().unwrap_or_else(|e| e.into_inner());
         *saved = Some(outcome);
         self.done.notify_all();
@@ -141,7 +177,7 @@ impl Stopper {
 
     /// Waits until `deadline` for the final save: its outcome, or `None` if the thread is
     /// still computing (then the autosave of the last completed step stands).
-    pub fn wait_saved(&self, deadline: Instant) -> Option<Result<PathBuf, String>> {
+    pub fn wait_saved(&self, deadline: Instant) -> Option<Result<PathBuf, SaveFailed>> {
         let mut saved = self.0.saved.lock().unwrap_or_else(|e| e.into_inner());
         loop {
             if let Some(outcome) = saved.as_ref() {
@@ -212,7 +248,7 @@ pub fn execute(live: &mut LiveSession, command: Command) -> Reply {
             return Reply::Saved(match path {
                 Some(path) => writing(|| save::write(&path, session, scenario))
                     .map(|()| path)
-                    .map_err(|e| e.to_string()),
+                    .map_err(SaveFailed::from),
                 None => final_save(session, scenario, store.as_mut()),
             });
         }
@@ -286,12 +322,12 @@ fn final_save(
     session: &Session,
     scenario: &Scenario,
     store: Option<&mut Store>,
-) -> Result<PathBuf, String> {
+) -> Result<PathBuf, SaveFailed> {
     match store {
         Some(store) => writing(|| store.record(session, scenario, &[]))
             .map(|()| store.path().to_path_buf())
-            .map_err(|e| e.to_string()),
-        None => Err("autosave is off".into()),
+            .map_err(SaveFailed::from),
+        None => Err(SaveFailed::AutosaveOff),
     }
 }
 
@@ -353,7 +389,7 @@ impl Worker {
                         if let Some(at) = PANIC_AT.with(|p| p.borrow_mut().take()) {
                             message.push_str(&format!(" (at {at})"));
                         }
-                        state.finish(Err(format!("the session thread panicked: {message}")));
+                        state.finish(Err(SaveFailed::Panicked(message.clone())));
                         let _ = rtx.send(Reply::Failed(format!(
                             "the session thread panicked: {message}"
                         )));
@@ -446,5 +482,43 @@ impl Drop for Worker {
         // Closing the channel ends the thread after its current step; don't wait for it.
         self.commands = None;
         drop(self.thread.take());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::persist::save::SaveError;
+
+    fn live() -> LiveSession {
+        let scenario = Scenario::table();
+        let mut config = scenario.session_config(None);
+        config.seats = vec![crate::sim::session::SeatSpec::simulated("T1")];
+        LiveSession {
+            session: Session::new(config).unwrap(),
+            scenario,
+            store: None,
+        }
+    }
+
+    #[test]
+    fn a_save_that_fails_says_why_as_a_variant() {
+        let dir = tempfile::tempdir().unwrap();
+        // A directory cannot be written as a file: the save error, with its path.
+        let reply = execute(&mut live(), Command::Save(Some(dir.path().to_path_buf())));
+        let Reply::Saved(Err(SaveFailed::Write(e))) = &reply else {
+            panic!("{reply:?}")
+        };
+        assert!(
+            matches!(&**e, SaveError::Write { path, .. } if path == dir.path()),
+            "{e:?}"
+        );
+        // Without an autosave, the final save is refused as such.
+        let w = Worker::spawn(live());
+        let stopper = w.stopper();
+        stopper.request();
+        let saved = stopper.wait_saved(Instant::now() + Duration::from_secs(5));
+        assert_eq!(saved, Some(Err(SaveFailed::AutosaveOff)));
+        assert_eq!(SaveFailed::AutosaveOff.to_string(), "autosave is off");
     }
 }

@@ -36,7 +36,7 @@ impl App {
             Reply::Saved(Ok(path)) => {
                 self.flash(FlashKind::Info, format!("saved to {}", path.display()));
             }
-            Reply::Saved(Err(message)) => self.flash(FlashKind::Error, message),
+            Reply::Saved(Err(e)) => self.flash(FlashKind::Error, e.to_string()),
             Reply::Error { message, view } => {
                 // A simulated seat's step that failed left the session as it was; trying
                 // again would fail the same way.
