@@ -265,21 +265,37 @@ pub fn machine_memory() -> Option<Memory> {
     parse_meminfo(&std::fs::read_to_string("/proc/meminfo").ok()?)
 }
 
+/// Settings (`what`, as flags) that need more memory (`need` bytes) than the machine has.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "{what} asks for about {:.1} GB of memory, but this machine has {:.1} GB available (of {:.1} GB)",
+    gb(*need),
+    gb(memory.available),
+    gb(memory.total)
+)]
+pub struct TooLittleMemory {
+    pub what: String,
+    pub need: u64,
+    pub memory: Memory,
+}
+
+fn gb(bytes: u64) -> f64 {
+    bytes as f64 / 1e9
+}
+
 /// Refuses `need` bytes for `what` when the machine has less memory available.
-pub fn memory_check(need: u64, memory: Option<Memory>, what: &str) -> Result<(), String> {
+pub fn memory_check(need: u64, memory: Option<Memory>, what: &str) -> Result<(), TooLittleMemory> {
     let Some(m) = memory else {
         return Ok(());
     };
     if need <= m.available {
         return Ok(());
     }
-    let gb = |b: u64| b as f64 / 1e9;
-    Err(format!(
-        "{what} asks for about {:.1} GB of memory, but this machine has {:.1} GB available (of {:.1} GB)",
-        gb(need),
-        gb(m.available),
-        gb(m.total)
-    ))
+    Err(TooLittleMemory {
+        what: what.to_string(),
+        need,
+        memory: m,
+    })
 }
 
 /// The settings behind a memory estimate, as flags.
@@ -440,13 +456,13 @@ mod tests {
             total: 8_000_000_000,
             available: 4_000_000_000,
         };
+        let e =
+            memory_check(ten, Some(small), "--particles 50000 with --emd-points full").unwrap_err();
+        assert_eq!((e.need, e.memory), (ten, small));
         assert_eq!(
-            memory_check(ten, Some(small), "--particles 50000 with --emd-points full"),
-            Err(
-                "--particles 50000 with --emd-points full asks for about 10.1 GB of memory, \
-                 but this machine has 4.0 GB available (of 8.0 GB)"
-                    .to_string()
-            )
+            e.to_string(),
+            "--particles 50000 with --emd-points full asks for about 10.1 GB of memory, \
+             but this machine has 4.0 GB available (of 8.0 GB)"
         );
         assert_eq!(memory_check(ten, None, "x"), Ok(()), "no figure, no check");
         assert_eq!(memory_check(1_000_000, Some(small), "x"), Ok(()));

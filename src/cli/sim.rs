@@ -20,7 +20,7 @@ use crate::sim::experiment::{Experiment, Plan};
 use crate::sim::figures::write_figures;
 use crate::sim::report::write_atomic;
 use crate::sim::session::SessionConfig;
-use crate::tui::args::{parse_emd_points, Whole};
+use crate::tui::args::{parse_emd_points, ValueError, Whole};
 
 #[derive(Debug, Args)]
 #[command(
@@ -147,13 +147,13 @@ impl SimArgs {
 }
 
 /// A simulated teacher's `β`: a positive number, or `inf` for the noiseless teacher.
-fn parse_teacher_beta(s: &str) -> Result<Option<f64>, String> {
+fn parse_teacher_beta(s: &str) -> Result<Option<f64>, ValueError> {
     if s == "inf" {
         return Ok(None);
     }
     match s.parse::<f64>() {
         Ok(b) if b.is_finite() && b > 0.0 => Ok(Some(b)),
-        _ => Err(format!("'{s}' is neither a positive number nor 'inf'")),
+        _ => Err(ValueError::Rationality(s.to_string())),
     }
 }
 
