@@ -86,17 +86,22 @@ impl fmt::Display for AcquisitionRule {
     }
 }
 
+/// A name that is none of [`AcquisitionRule::ALL`]'s.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "unknown rule '{0}' (expected one of: {names})",
+    names = AcquisitionRule::ALL.map(|r| r.name()).join(", ")
+)]
+pub struct UnknownRule(pub String);
+
 impl FromStr for AcquisitionRule {
-    type Err = String;
+    type Err = UnknownRule;
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         AcquisitionRule::ALL
             .into_iter()
             .find(|r| r.name() == s)
-            .ok_or_else(|| {
-                let names: Vec<&str> = AcquisitionRule::ALL.iter().map(|r| r.name()).collect();
-                format!("unknown rule '{s}' (expected one of: {})", names.join(", "))
-            })
+            .ok_or_else(|| UnknownRule(s.to_string()))
     }
 }
 

@@ -98,14 +98,19 @@ impl std::fmt::Display for CandidateSet {
     }
 }
 
+/// A name that is none of [`CandidateSet::ALL`]'s.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown candidate set '{0}' (expected tilted, raw or both)")]
+pub struct UnknownCandidateSet(pub String);
+
 impl std::str::FromStr for CandidateSet {
-    type Err = String;
+    type Err = UnknownCandidateSet;
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         CandidateSet::ALL
             .into_iter()
             .find(|c| c.name() == s)
-            .ok_or_else(|| format!("unknown candidate set '{s}' (expected tilted, raw or both)"))
+            .ok_or_else(|| UnknownCandidateSet(s.to_string()))
     }
 }
 

@@ -116,20 +116,22 @@ impl fmt::Display for Condition {
     }
 }
 
+/// A name that is none of [`Condition::EVERY`]'s.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "unknown condition '{0}' (expected one of: {names})",
+    names = Condition::EVERY.map(|c| c.name()).join(", ")
+)]
+pub struct UnknownCondition(pub String);
+
 impl FromStr for Condition {
-    type Err = String;
+    type Err = UnknownCondition;
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         Condition::EVERY
             .into_iter()
             .find(|c| c.name() == s)
-            .ok_or_else(|| {
-                let names: Vec<&str> = Condition::EVERY.iter().map(|c| c.name()).collect();
-                format!(
-                    "unknown condition '{s}' (expected one of: {})",
-                    names.join(", ")
-                )
-            })
+            .ok_or_else(|| UnknownCondition(s.to_string()))
     }
 }
 

@@ -130,18 +130,19 @@ impl fmt::Display for Experiment {
     }
 }
 
+/// A name that is none of [`Experiment::EVERY`]'s (nor `all`).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown experiment '{0}' (expected fig2a, fig2b, fig2c, gap, noise or all)")]
+pub struct UnknownExperiment(pub String);
+
 impl FromStr for Experiment {
-    type Err = String;
+    type Err = UnknownExperiment;
 
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         Experiment::EVERY
             .into_iter()
             .find(|e| e.name() == s)
-            .ok_or_else(|| {
-                format!(
-                    "unknown experiment '{s}' (expected fig2a, fig2b, fig2c, gap, noise or all)"
-                )
-            })
+            .ok_or_else(|| UnknownExperiment(s.to_string()))
     }
 }
 

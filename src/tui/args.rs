@@ -196,7 +196,7 @@ pub fn parse_tie(s: &str) -> Result<f64, ValueError> {
 }
 
 /// A condition's name (`evr`, `ideal`, `uninformed`, `mean`, `tom2`).
-pub fn parse_condition(s: &str) -> Result<Condition, String> {
+pub fn parse_condition(s: &str) -> Result<Condition, crate::sim::condition::UnknownCondition> {
     s.parse()
 }
 

@@ -137,5 +137,6 @@ fn rule_names_round_trip() {
         assert_eq!(json, format!("\"{}\"", rule.name()));
     }
     let err = "bald".parse::<AcquisitionRule>().unwrap_err();
-    assert!(err.contains("info-gain"), "{err}");
+    assert_eq!(err, UnknownRule("bald".into()));
+    assert!(err.to_string().contains("info-gain"), "{err}");
 }
