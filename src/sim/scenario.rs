@@ -24,8 +24,7 @@
 //! turns_per_seat = 2
 //! ```
 
-use std::fmt;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 use toml::Spanned;
@@ -75,16 +74,55 @@ pub struct Scenario {
 }
 
 /// A scenario that could not be loaded; the message names the file and, where known, the line.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct ScenarioError(pub String);
-
-impl fmt::Display for ScenarioError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
-    }
+#[derive(Debug, thiserror::Error)]
+pub enum ScenarioError {
+    #[error("cannot read scenario file {}: {source}", path.display())]
+    Unreadable {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// What is wrong in the file `origin`, at `line` (from 1) where known.
+    #[error(
+        "scenario file {origin}{}: {problem}",
+        line.map_or_else(String::new, |l| format!(", line {l}"))
+    )]
+    Invalid {
+        origin: String,
+        line: Option<usize>,
+        problem: ScenarioProblem,
+    },
 }
 
-impl std::error::Error for ScenarioError {}
+/// What is wrong in a scenario file.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ScenarioProblem {
+    #[error("{}", .0.message().trim_end())]
+    Toml(Box<toml::de::Error>),
+    #[error("`name` is empty")]
+    NoName,
+    #[error("needs at least 2 [[feature]] entries (found {0})")]
+    TooFewFeatures(usize),
+    /// Feature `0` (from 1).
+    #[error("feature {0} has an empty name")]
+    UnnamedFeature(usize),
+    #[error(
+        "feature name '{name}' is used twice (first at line {first}); feature names must differ"
+    )]
+    SameName { name: String, first: usize },
+    #[error("feature '{0}': target is not finite")]
+    TargetNotFinite(String),
+    #[error("the target weights are all zero")]
+    ZeroTarget,
+    #[error("feature '{0}' has no target: give a target for every feature or for none")]
+    NoTarget(String),
+    /// A `[defaults]` value out of `range` (in words).
+    #[error("[defaults] {key} must be {range} (got {got})")]
+    Default {
+        key: &'static str,
+        range: String,
+        got: usize,
+    },
+}
 
 /// The names of the built-in scenarios.
 pub const BUILT_IN: [&str; 2] = ["table", "abstract"];
@@ -234,44 +272,38 @@ impl Scenario {
 
     /// Reads a scenario file; errors name the file and, for syntax and type errors, the line.
     pub fn from_file(path: &Path) -> Result<Self, ScenarioError> {
-        let text = std::fs::read_to_string(path).map_err(|e| {
-            ScenarioError(format!("cannot read scenario file {}: {e}", path.display()))
+        let text = std::fs::read_to_string(path).map_err(|source| ScenarioError::Unreadable {
+            path: path.to_path_buf(),
+            source,
         })?;
         Scenario::from_toml(&text, &path.display().to_string())
     }
 
     /// Parses scenario TOML; `origin` names the source in messages.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, ScenarioError> {
+        let invalid = |line: Option<usize>, problem| ScenarioError::Invalid {
+            origin: origin.to_string(),
+            line,
+            problem,
+        };
         let file: ScenarioFile = toml::from_str(text).map_err(|e| {
-            let line = e
-                .span()
-                .map(|s| format!(", line {}", line_of(text, s.start)))
-                .unwrap_or_default();
-            ScenarioError(format!(
-                "scenario file {origin}{line}: {}",
-                e.message().trim_end()
-            ))
+            let line = e.span().map(|s| line_of(text, s.start));
+            invalid(line, ScenarioProblem::Toml(Box::new(e)))
         })?;
-        let bad = |what: String| ScenarioError(format!("scenario file {origin}: {what}"));
+        let bad = |problem| invalid(None, problem);
         if file.name.trim().is_empty() {
-            return Err(bad("`name` is empty".into()));
+            return Err(bad(ScenarioProblem::NoName));
         }
         if file.features.len() < 2 {
-            return Err(bad(format!(
-                "needs at least 2 [[feature]] entries (found {})",
-                file.features.len()
-            )));
+            return Err(bad(ScenarioProblem::TooFewFeatures(file.features.len())));
         }
-        let at = |span: std::ops::Range<usize>, what: String| {
-            ScenarioError(format!(
-                "scenario file {origin}, line {}: {what}",
-                line_of(text, span.start)
-            ))
+        let at = |span: std::ops::Range<usize>, problem: ScenarioProblem| {
+            invalid(Some(line_of(text, span.start)), problem)
         };
         for (i, f) in file.features.iter().enumerate() {
             let name = f.name.get_ref().trim();
             if name.is_empty() {
-                return Err(bad(format!("feature {} has an empty name", i + 1)));
+                return Err(bad(ScenarioProblem::UnnamedFeature(i + 1)));
             }
             if let Some(first) = file.features[..i]
                 .iter()
@@ -279,15 +311,15 @@ impl Scenario {
             {
                 return Err(at(
                     f.name.span(),
-                    format!(
-                        "feature name '{name}' is used twice (first at line {}); feature names must differ",
-                        line_of(text, first.name.span().start)
-                    ),
+                    ScenarioProblem::SameName {
+                        name: name.to_string(),
+                        first: line_of(text, first.name.span().start),
+                    },
                 ));
             }
             if let Some(t) = f.target {
                 if !t.is_finite() {
-                    return Err(bad(format!("feature '{name}': target is not finite")));
+                    return Err(bad(ScenarioProblem::TargetNotFinite(name.to_string())));
                 }
             }
         }
@@ -298,7 +330,7 @@ impl Scenario {
         } else if given == file.features.len() {
             let t: Vec<f64> = file.features.iter().filter_map(|f| f.target).collect();
             if t.iter().all(|w| *w == 0.0) {
-                return Err(bad("the target weights are all zero".into()));
+                return Err(bad(ScenarioProblem::ZeroTarget));
             }
             Some(t)
         } else {
@@ -308,9 +340,7 @@ impl Scenario {
                 .find(|f| f.target.is_none())
                 .map(|f| f.name.get_ref().clone())
                 .unwrap_or_default();
-            return Err(bad(format!(
-                "feature '{missing}' has no target: give a target for every feature or for none"
-            )));
+            return Err(bad(ScenarioProblem::NoTarget(missing)));
         };
         let task = file.task.unwrap_or_else(|| {
             if target.is_some() {
@@ -343,11 +373,17 @@ impl DefaultsFile {
     fn check(
         self,
         d: usize,
-        at: &dyn Fn(std::ops::Range<usize>, String) -> ScenarioError,
+        at: &dyn Fn(std::ops::Range<usize>, ScenarioProblem) -> ScenarioError,
     ) -> Result<ScenarioDefaults, ScenarioError> {
         let min_particles = SessionConfig::min_particles(d);
         // (key, value, min, max, the range in words)
-        type Check<'a> = (&'a str, &'a Option<Spanned<usize>>, usize, usize, String);
+        type Check<'a> = (
+            &'static str,
+            &'a Option<Spanned<usize>>,
+            usize,
+            usize,
+            String,
+        );
         let checks: [Check; 4] = [
             (
                 "particles",
@@ -376,10 +412,7 @@ impl DefaultsFile {
             if let Some(v) = value {
                 let got = *v.get_ref();
                 if got < min || got > max {
-                    return Err(at(
-                        v.span(),
-                        format!("[defaults] {key} must be {range} (got {got})"),
-                    ));
+                    return Err(at(v.span(), ScenarioProblem::Default { key, range, got }));
                 }
             }
         }
@@ -428,15 +461,33 @@ mod tests {
     #[test]
     fn malformed_files_name_the_file_and_line() {
         let e = Scenario::from_toml("name = \"k\"\n[[feature]]\nname = 3\n", "k.toml").unwrap_err();
-        assert!(e.0.starts_with("scenario file k.toml, line 3:"), "{e}");
+        assert!(
+            matches!(
+                &e,
+                ScenarioError::Invalid {
+                    line: Some(3),
+                    problem: ScenarioProblem::Toml(_),
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+        assert!(
+            e.to_string().starts_with("scenario file k.toml, line 3:"),
+            "{e}"
+        );
         let e = Scenario::from_toml(
             "name = \"k\"\n[[feature]]\nname = \"a\"\ntarget = 1\n[[feature]]\nname = \"b\"\n",
             "k.toml",
         )
         .unwrap_err();
-        assert!(e.0.contains("feature 'b' has no target"), "{e}");
+        assert!(
+            matches!(&e, ScenarioError::Invalid { line: None, problem: ScenarioProblem::NoTarget(b), .. } if b == "b"),
+            "{e:?}"
+        );
+        assert!(e.to_string().contains("feature 'b' has no target"), "{e}");
         let e = Scenario::from_toml("name = \"k\"\ncolour = 1\n", "k.toml").unwrap_err();
-        assert!(e.0.contains("line 2"), "{e}");
+        assert!(e.to_string().contains("line 2"), "{e}");
     }
 
     #[test]
@@ -461,12 +512,12 @@ mod tests {
             ),
         ] {
             let e = Scenario::from_toml(&format!("{two}{defaults}"), "k.toml").unwrap_err();
-            assert_eq!(e.0, message);
+            assert_eq!(e.to_string(), message);
         }
         let e = Scenario::from_toml(&format!("{two}[[feature]]\nname = \" A \"\n"), "k.toml")
             .unwrap_err();
         assert_eq!(
-            e.0,
+            e.to_string(),
             "scenario file k.toml, line 7: feature name 'A' is used twice (first at line 3); feature names must differ"
         );
     }

@@ -48,7 +48,7 @@ pub enum FlagError {
         list = scenario::BUILT_IN.join(", ")
     )]
     UnknownScenario(String),
-    #[error("{0}")]
+    #[error(transparent)]
     ScenarioFile(ScenarioError),
     #[error("--dims: must be at least 2 (got {0})")]
     TooFewDims(usize),
@@ -67,7 +67,7 @@ pub enum FlagError {
         source: SessionError,
     },
     #[error("--theme: {0}")]
-    Theme(ThemeError),
+    Theme(#[source] ThemeError),
     #[error("--keys: cannot read keys file {}: {source}", path.display())]
     KeysUnreadable {
         path: PathBuf,

@@ -14,7 +14,7 @@
 //! indices (`208`) or `#rrggbb`. `NO_COLOR` (set and non-empty) strips every colour and
 //! keeps the modifiers, so bold/reverse still mark what is current.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
 use ratatui::style::{Color, Modifier, Style};
@@ -164,16 +164,30 @@ fn built_in_text(name: &str) -> Option<&'static str> {
 }
 
 /// A theme that could not be loaded; the message names the file and line.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct ThemeError(pub String);
-
-impl std::fmt::Display for ThemeError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
+#[derive(Debug, thiserror::Error)]
+pub enum ThemeError {
+    #[error(
+        "unknown theme '{0}' (built in: {list}; or give a .toml file)",
+        list = BUILT_IN.join(", ")
+    )]
+    Unknown(String),
+    #[error("cannot read theme file {}: {source}", path.display())]
+    Unreadable {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// Not a theme file: TOML's message, at `line` (from 1) where it says.
+    #[error(
+        "theme file {origin}{}: {}",
+        line.map_or_else(String::new, |l| format!(", line {l}")),
+        toml.message().trim_end()
+    )]
+    Toml {
+        origin: String,
+        line: Option<usize>,
+        toml: Box<toml::de::Error>,
+    },
 }
-
-impl std::error::Error for ThemeError {}
 
 impl Default for Theme {
     /// The built-in base every theme file is layered over: 16 ANSI colours only.
@@ -258,15 +272,12 @@ impl Default for Theme {
 impl Theme {
     /// Layers a theme file's text over the built-in default; `origin` names it in errors.
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, ThemeError> {
-        let f: file::ThemeFile = toml::from_str(text).map_err(|e| {
-            let line = e
+        let f: file::ThemeFile = toml::from_str(text).map_err(|e| ThemeError::Toml {
+            origin: origin.to_string(),
+            line: e
                 .span()
-                .map(|s| format!(", line {}", crate::sim::scenario::line_of(text, s.start)))
-                .unwrap_or_default();
-            ThemeError(format!(
-                "theme file {origin}{line}: {}",
-                e.message().trim_end()
-            ))
+                .map(|s| crate::sim::scenario::line_of(text, s.start)),
+            toml: Box::new(e),
         })?;
         let mut theme = Theme::default();
         theme.apply(&f);
@@ -289,13 +300,12 @@ impl Theme {
         }
         let path = Path::new(name_or_file);
         if !path.exists() && !name_or_file.contains(['/', '.']) {
-            return Err(ThemeError(format!(
-                "unknown theme '{name_or_file}' (built in: {}; or give a .toml file)",
-                BUILT_IN.join(", ")
-            )));
+            return Err(ThemeError::Unknown(name_or_file.to_string()));
         }
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ThemeError(format!("cannot read theme file {}: {e}", path.display())))?;
+        let text = std::fs::read_to_string(path).map_err(|source| ThemeError::Unreadable {
+            path: path.to_path_buf(),
+            source,
+        })?;
         Theme::from_toml(&text, &path.display().to_string())
     }
 
@@ -351,10 +361,22 @@ mod tests {
             "x.toml",
         )
         .unwrap_err();
-        assert!(e.0.starts_with("theme file x.toml, line 3:"), "{e}");
-        assert!(e.0.contains("unknown colour 'grene'"), "{e}");
+        assert!(
+            matches!(&e, ThemeError::Toml { line: Some(3), .. }),
+            "{e:?}"
+        );
+        assert!(
+            e.to_string().starts_with("theme file x.toml, line 3:"),
+            "{e}"
+        );
+        assert!(e.to_string().contains("unknown colour 'grene'"), "{e}");
         let e = Theme::from_toml("[qurey]\n", "x.toml").unwrap_err();
-        assert!(e.0.contains("line 1"), "{e}");
+        assert!(e.to_string().contains("line 1"), "{e}");
+        let e = Theme::resolve("neon").unwrap_err();
+        assert!(
+            matches!(&e, ThemeError::Unknown(name) if name == "neon"),
+            "{e:?}"
+        );
     }
 
     #[test]
