@@ -23,7 +23,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::condition::Condition;
-use super::experiment::{Experiment, Plan, PlanSettings, RoundRow, Run};
+use super::experiment::{Experiment, Plan, PlanError, PlanSettings, RoundRow, Run};
 use super::report::{
     read_rows, rows_csv, summarise, summary_csv, write_atomic, Manifest, Protocol, ReportError,
     SummaryRow,
@@ -97,8 +97,22 @@ pub enum BatchError {
     Mismatch { dir: PathBuf, found: String },
     #[error("run {run}: {source}")]
     Session { run: String, source: SessionError },
+    #[error("merge: cannot start {jobs} worker threads: {source}")]
+    Threads {
+        jobs: usize,
+        source: rayon::ThreadPoolBuildError,
+    },
+    /// Merged directories hold different runs: `found` in `dir`, `expected` before it.
+    #[error("merge: {} holds {found}, which differs from {expected}", dir.display())]
+    MergeMismatch {
+        dir: PathBuf,
+        found: String,
+        expected: String,
+    },
+    #[error("merge: no directories given")]
+    NothingToMerge,
     #[error("merge: {0}")]
-    Merge(String),
+    MergePlan(#[source] PlanError),
 }
 
 /// Observes progress (the CLI draws a bar; tests pass [`Quiet`]).
@@ -225,8 +239,9 @@ pub fn run_plan(
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(options.jobs.max(1))
         .build()
-        .map_err(|e| {
-            BatchError::Merge(format!("cannot start {} worker threads: {e}", options.jobs))
+        .map_err(|source| BatchError::Threads {
+            jobs: options.jobs,
+            source,
         })?;
     let failure: Mutex<Option<BatchError>> = Mutex::new(None);
     // Each worker takes the next run from one queue (greedy list scheduling: with the runs
@@ -372,12 +387,11 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(Plan, BatchOutcome), Batch
         match &record {
             None => record = Some(unsharded),
             Some(r) if *r != unsharded => {
-                return Err(BatchError::Merge(format!(
-                    "{} holds {}, which differs from {}",
-                    dir.display(),
-                    describe(&unsharded),
-                    describe(r)
-                )))
+                return Err(BatchError::MergeMismatch {
+                    dir: dir.clone(),
+                    found: describe(&unsharded),
+                    expected: describe(r),
+                })
             }
             Some(_) => {}
         }
@@ -394,9 +408,9 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(Plan, BatchOutcome), Batch
             }
         }
     }
-    let record = record.ok_or_else(|| BatchError::Merge("no directories given".into()))?;
-    let plan = Plan::new(record.experiment, record.settings.clone())
-        .map_err(|e| BatchError::Merge(e.to_string()))?;
+    let record = record.ok_or(BatchError::NothingToMerge)?;
+    let plan =
+        Plan::new(record.experiment, record.settings.clone()).map_err(BatchError::MergePlan)?;
     prepare_dir(out)?;
     check_plan_record(out, &record)?;
     for run in &plan.runs {
@@ -452,5 +466,40 @@ mod tests {
                 assert!(at(a) < at(b), "equal estimates keep the plan's order");
             }
         }
+    }
+
+    /// Shards of different plans are not merged: the error names the directory that
+    /// differs, and merging nothing is refused as such.
+    #[test]
+    fn merging_different_plans_names_the_directory_that_differs() {
+        let tmp = tempfile::tempdir().unwrap();
+        let out = tmp.path().join("out");
+        assert!(matches!(merge(&[], &out), Err(BatchError::NothingToMerge)));
+        let write = |name: &str, trials: u64| {
+            let dir = tmp.path().join(name);
+            fs::create_dir_all(&dir).unwrap();
+            let record = PlanRecord {
+                experiment: Experiment::Gap,
+                settings: PlanSettings {
+                    trials,
+                    ..Experiment::Gap.defaults()
+                },
+                shard: None,
+            };
+            fs::write(dir.join("plan.json"), serde_json::to_vec(&record).unwrap()).unwrap();
+            fs::create_dir_all(dir.join("runs")).unwrap();
+            dir
+        };
+        let (a, b) = (write("a", 2), write("b", 3));
+        let e = merge(&[a, b.clone()], &out).unwrap_err();
+        assert!(
+            matches!(&e, BatchError::MergeMismatch { dir, .. } if *dir == b),
+            "{e:?}"
+        );
+        assert!(
+            e.to_string()
+                .starts_with(&format!("merge: {} holds ", b.display())),
+            "{e}"
+        );
     }
 }
