@@ -45,20 +45,34 @@ pub use driver::Ending;
 use driver::{Driver, Events};
 use terminal::{Opened, Watchdog, Why};
 
+use crate::live::socket::SocketError;
+use crate::persist::save::SaveError;
 use crate::persist::store::Store;
-use crate::sim::session::Session;
+use crate::sim::session::{Session, SessionError};
 
-/// A console error: bad settings (exit 2), a terminal failure, or a session that could
-/// not go on (exit 1).
+/// Why a screen could not be opened on its session: the autosave, the session's settings,
+/// or (for a host) its socket. Bad input: exit 2.
+#[derive(Debug, thiserror::Error)]
+pub enum LaunchError {
+    #[error(transparent)]
+    Save(#[from] SaveError),
+    #[error(transparent)]
+    Session(#[from] SessionError),
+    #[error(transparent)]
+    Socket(#[from] SocketError),
+}
+
+/// A console error: a screen that could not be opened (exit 2), a terminal failure, or a
+/// session that could not go on (exit 1, with the session thread's reason).
 #[derive(Debug)]
 pub enum ConsoleError {
-    Input(String),
+    Input(LaunchError),
     Io(std::io::Error),
     Failed(String),
 }
 
 /// Builds the app and its worker for a setup (no terminal involved, no autosave).
-pub fn start(setup: ConsoleSetup) -> Result<(App, Worker), String> {
+pub fn start(setup: ConsoleSetup) -> Result<(App, Worker), LaunchError> {
     launch(setup, None, None)
 }
 
@@ -69,11 +83,8 @@ pub fn launch(
     mut setup: ConsoleSetup,
     resumed: Option<Session>,
     save: Option<&Path>,
-) -> Result<(App, Worker), String> {
-    let mut store = save
-        .map(Store::open)
-        .transpose()
-        .map_err(|e| e.to_string())?;
+) -> Result<(App, Worker), LaunchError> {
+    let mut store = save.map(Store::open).transpose()?;
     let fresh = resumed.is_none();
     let meter = Arc::new(EmdMeter::default());
     let session = match resumed {
@@ -81,13 +92,11 @@ pub fn launch(
             s.set_emd_meter(Arc::clone(&meter));
             s
         }
-        None => Session::new_metered(setup.config.clone(), Some(Arc::clone(&meter)))
-            .map_err(|e| e.to_string())?,
+        None => Session::new_metered(setup.config.clone(), Some(Arc::clone(&meter)))?,
     };
     if fresh {
         if let Some(st) = store.as_mut() {
-            worker::writing(|| st.record(&session, &setup.scenario, session.history()))
-                .map_err(|e| e.to_string())?;
+            worker::writing(|| st.record(&session, &setup.scenario, session.history()))?;
         }
     }
     setup.config = session.config().clone();

@@ -15,13 +15,16 @@ use super::driver::Driver;
 use super::panes::compare::Compare;
 use super::terminal::{Opened, Watchdog};
 use super::worker::Worker;
-use super::{launch, pump, ConsoleError, Ending};
+use super::{launch, pump, ConsoleError, Ending, LaunchError};
 
 /// The two apps and their workers.
 pub type Pair = ([App; 2], [Worker; 2]);
 
 /// Builds both sessions (autosaved where a save is given).
-pub fn launch_pair(setups: [ConsoleSetup; 2], saves: [Option<&Path>; 2]) -> Result<Pair, String> {
+pub fn launch_pair(
+    setups: [ConsoleSetup; 2],
+    saves: [Option<&Path>; 2],
+) -> Result<Pair, LaunchError> {
     let [a, b] = setups;
     let (app_a, worker_a) = launch(a, None, saves[0])?;
     let (app_b, worker_b) = launch(b, None, saves[1])?;

@@ -286,8 +286,8 @@ pub fn run_host(
     save: Option<&Path>,
     plan: HostPlan,
 ) -> Result<Ending, ConsoleError> {
-    let listening = Listening::bind(&plan.socket, &plan.access)
-        .map_err(|e| ConsoleError::Input(e.to_string()))?;
+    let listening =
+        Listening::bind(&plan.socket, &plan.access).map_err(|e| ConsoleError::Input(e.into()))?;
     let watchdog = Watchdog::start().map_err(ConsoleError::Io)?;
     let mut opened = Opened::open(Some(&watchdog)).map_err(ConsoleError::Io)?;
     let (app, worker) = launch(setup, resumed, save).map_err(ConsoleError::Input)?;
