@@ -277,8 +277,10 @@ fn a_stop_request_saves_between_commands_and_never_waits_for_a_computation() {
     // Mid-computation: the wait ends at its bound, and the save on disk still holds the
     // last completed step.
     let save_path = dir.path().join("busy.json");
-    let (mut app, mut w) = console("human:Ana,sim", Some(&save_path), |held, c| {
+    let (started, step_started) = std::sync::mpsc::channel();
+    let (mut app, mut w) = console("human:Ana,sim", Some(&save_path), move |held, c| {
         if c.is_step() {
+            let _ = started.send(());
             std::thread::sleep(Duration::from_secs(3));
         }
         execute(held, c)
@@ -286,7 +288,8 @@ fn a_stop_request_saves_between_commands_and_never_waits_for_a_computation() {
     press(&mut app, "Enter");
     press(&mut app, "a");
     assert_eq!(send(&mut app, &mut w), 1);
-    std::thread::sleep(Duration::from_millis(100));
+    // The step is being computed when the stop is asked for.
+    step_started.recv_timeout(Duration::from_secs(10)).unwrap();
     let stopper = w.stopper();
     stopper.request();
     let asked = Instant::now();

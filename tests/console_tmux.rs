@@ -498,19 +498,9 @@ fn a_burst_of_keys_in_one_write_counts_every_key() {
     let mut args = vec!["send-keys", "-t", "t"];
     args.extend(["Right"; 8]);
     t.run(&args);
-    let s = t.wait_for("eight steps of +0.1", |s| {
-        first(s).is_some_and(|v| v > -0.95)
-    });
-    sleep(Duration::from_millis(500));
-    let s = {
-        let now = t.screen();
-        assert_eq!(
-            first(&now),
-            Some(-0.2),
-            "eight Right move +0.80:\n{s}\n{now}"
-        );
-        now
-    };
+    // Eight steps of +0.1 and no key lost: the value comes to −0.2 exactly (it cannot pass
+    // it, and a key lost would leave it short until the wait's bound).
+    let s = t.wait_for("eight Right moving +0.80", |s| first(s) == Some(-0.2));
     assert!(!s.contains("still computing"), "{s}");
     t.run(&["send-keys", "-t", "t", "Right", "a"]);
     let s = t.wait_for("the answer", |s| s.contains("round 2/8"));
