@@ -1,7 +1,7 @@
 //! The one event loop every screen runs ([`run`]), and what feeds it.
 //!
 //! Whatever can change a screen arrives as one [`Event`] on one channel ([`Events`]): a key
-//! or a resize read from the terminal by a thread of its own ([`super::terminal::read_terminal`]),
+//! or a resize read from the terminal by a thread of its own ([`TtyReader`](super::terminal::TtyReader)),
 //! the terminal hanging up, or a wake-up rung by what the screen's [`Driver`] owns — the
 //! session thread with a reply, the host's connections with a message, a joined terminal's
 //! socket with something to read ([`Bell`](crate::live::bell::Bell), [`watch_readable`]).
@@ -10,11 +10,11 @@
 //! and draws only when something changed.
 //!
 //! A driver is one way a screen is fed: the console's own session thread
-//! ([`super::Console`]), a pair of them side by side ([`super::compare::Pair`]), a host
+//! ([`super::Console`]), a pair of them side by side ([`super::compare::Paired`]), a host
 //! ([`super::hosting::Hosting`]), a joined terminal ([`super::hosting::Joining`]) and its
 //! seat picker ([`super::hosting::Picking`]). The loop owns the watchdog's check, the
 //! redraw, the keys, time and the order of things: time is told first (so a key's response
-//! time counts to the key), then the event, then the driver takes what its sources have.
+//! time counts to the key), then the keys, then what the driver's sources have.
 
 use std::os::fd::{AsFd, OwnedFd};
 use std::sync::atomic::{AtomicBool, Ordering};

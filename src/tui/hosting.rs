@@ -347,7 +347,7 @@ pub fn run_host(
 const PICKER_REFRESH: Duration = Duration::from_secs(1);
 
 /// The seat picker of `join` without `--seat` while several person seats are free: the
-/// list is asked for again (`roster`) every [`PICKER_REFRESH`], so seats taken by others
+/// list is asked for again (`roster`) every second, so seats taken by others
 /// leave it; a seat taken between the choice and the attach (`take`) is said to be so, and
 /// the picker goes on.
 pub struct Picking<'a, R, T> {
