@@ -466,7 +466,7 @@ fn wait_for(joined: &mut Joined, done: impl Fn(&str) -> bool) -> String {
     }
 }
 
-use tomteach::tui::join::Joined;
+use tomteach::tui::join::{JoinError, Joined};
 
 #[test]
 fn join_clients_draw_their_seat_with_the_consoles_panes() {
@@ -476,6 +476,14 @@ fn join_clients_draw_their_seat_with_the_consoles_panes() {
     let run = host(tmp.path(), "human:Ana,human:Ben", Condition::Tom2, 4);
     let mut ana = Joined::attach(&run.socket, "Ana", false, AppOptions::default()).unwrap();
     let mut ben = Joined::attach(&run.socket, "Ben", false, AppOptions::default()).unwrap();
+    // A refusal keeps the protocol's code, for a caller to tell one from another.
+    for (seat, want) in [("Ana", "seat_held"), ("Zoe", "no_seat")] {
+        match Joined::attach(&run.socket, seat, false, AppOptions::default()) {
+            Err(JoinError::Refused { code, .. }) => assert_eq!(code.as_deref(), Some(want)),
+            Err(e) => panic!("{seat}: refused otherwise: {e}"),
+            Ok(_) => panic!("{seat}: attached"),
+        }
+    }
     let key = |j: &mut Joined, k: &str| j.key(Key::parse(k).unwrap().event()).unwrap();
     let s = wait_for(&mut ana, |s| s.contains("Next teacher: Ana"));
     assert!(s.contains("You see only your own turns"), "{s}");

@@ -287,10 +287,10 @@ pub fn run_join(args: &JoinArgs) -> Result<Exit, Failure> {
         .options;
     if args.watch {
         let joined = Joined::watch(&path, options).map_err(|e| match e {
-            JoinError::Refused(r) => Failure::input(format!("--watch: {r}")),
-            JoinError::Io(m) => Failure {
+            JoinError::Refused { reason, .. } => Failure::input(format!("--watch: {reason}")),
+            other => Failure {
                 code: 1,
-                message: m,
+                message: other.to_string(),
             },
         })?;
         let message = join_terminal(&mut open_terminal()?, joined).map_err(console_failure)?;
@@ -351,10 +351,10 @@ pub fn run_join(args: &JoinArgs) -> Result<Exit, Failure> {
 /// A join to seat `seat` that failed.
 fn refused(seat: &str) -> impl Fn(JoinError) -> Failure + '_ {
     move |e| match e {
-        JoinError::Refused(r) => Failure::input(format!("--seat {seat}: {r}")),
-        JoinError::Io(m) => Failure {
+        JoinError::Refused { reason, .. } => Failure::input(format!("--seat {seat}: {reason}")),
+        other => Failure {
             code: 1,
-            message: m,
+            message: other.to_string(),
         },
     }
 }
@@ -404,10 +404,10 @@ pub fn run_play_joined(args: &PlayArgs) -> Result<Exit, Failure> {
         .map_err(Failure::input)?
         .options;
     let mut joined = Joined::attach(&path, seat, false, options).map_err(|e| match e {
-        JoinError::Refused(r) => Failure::input(format!("--seat {seat}: {r}")),
-        JoinError::Io(m) => Failure {
+        JoinError::Refused { reason, .. } => Failure::input(format!("--seat {seat}: {reason}")),
+        other => Failure {
             code: 1,
-            message: m,
+            message: other.to_string(),
         },
     })?;
     let result = crate::script::run::play(&script, &mut joined);

@@ -374,12 +374,12 @@ where
             Picked::Choosing => {}
             Picked::Seat(name) => match (self.take)(&name) {
                 Ok(joined) => self.chosen = Some(Ok(Some(joined))),
-                Err(JoinError::Refused(reason)) => {
+                Err(JoinError::Refused { reason, .. }) => {
                     let now = (self.roster)();
                     self.asked = Instant::now();
                     self.picker.refused(&name, &reason, now.as_deref());
                 }
-                Err(JoinError::Io(m)) => self.chosen = Some(Err(ConsoleError::Failed(m))),
+                Err(e) => self.chosen = Some(Err(ConsoleError::Failed(e.to_string()))),
             },
             Picked::Left => self.chosen = Some(Ok(None)),
         }

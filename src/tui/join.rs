@@ -7,7 +7,7 @@
 //! neither the key bar nor the help shows them here. A watcher ([`Joined::watch`], a
 //! `--clients demo` session) is shown what a demo client sees and sends no actions.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use ratatui::crossterm::event::KeyEvent;
@@ -59,41 +59,55 @@ pub struct Joined {
     in_flight: VecDeque<Sent>,
 }
 
-/// Why joining failed.
-#[derive(Debug)]
+/// Why joining failed, or why a joined terminal lost its host.
+#[derive(Debug, thiserror::Error)]
 pub enum JoinError {
-    /// The host refused (the seat is taken, no such seat, this user may not join).
-    Refused(String),
-    Io(String),
-}
-
-impl std::fmt::Display for JoinError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            JoinError::Refused(r) => write!(f, "refused: {r}"),
-            JoinError::Io(e) => f.write_str(e),
-        }
-    }
+    /// The host refused (the seat is taken, no such seat, this user may not join): its
+    /// reason, and the protocol's code for it when it gave one.
+    #[error("refused: {reason}")]
+    Refused {
+        code: Option<String>,
+        reason: String,
+    },
+    #[error("{}: cannot reach the host: {source}", path.display())]
+    Unreachable {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("the host sent something unreadable: {0}")]
+    Unreadable(#[from] FrameError),
+    #[error("the host did not answer")]
+    NoAnswer,
+    #[error("the host closed the connection")]
+    Closed,
+    /// A first message that is not the answer to this terminal's hello.
+    #[error("unexpected first message {0}")]
+    Unexpected(String),
+    #[error("the host sent no screen")]
+    NoScreen,
+    #[error("the host sent a screen that does not fit: {0}")]
+    Misfit(String),
+    #[error("the host is gone: {0}")]
+    Gone(std::io::Error),
 }
 
 fn io(path: &Path) -> impl Fn(std::io::Error) -> JoinError + '_ {
-    move |e| JoinError::Io(format!("{}: cannot reach the host: {e}", path.display()))
-}
-
-fn frame(e: FrameError) -> JoinError {
-    JoinError::Io(format!("the host sent something unreadable: {e}"))
+    move |source| JoinError::Unreachable {
+        path: path.to_path_buf(),
+        source,
+    }
 }
 
 /// Waits for the host's next message (up to 30 s while attaching), answering its pings.
 fn next(conn: &mut Connection) -> Result<ToClient, JoinError> {
     loop {
-        match conn.recv(Duration::from_secs(30)).map_err(frame)? {
+        match conn.recv(Duration::from_secs(30))? {
             Received::Message(ToClient::Ping) => {
                 let _ = conn.send(&ToHost::Pong);
             }
             Received::Message(m) => return Ok(m),
-            Received::Nothing => return Err(JoinError::Io("the host did not answer".into())),
-            Received::Closed => return Err(JoinError::Io("the host closed the connection".into())),
+            Received::Nothing => return Err(JoinError::NoAnswer),
+            Received::Closed => return Err(JoinError::Closed),
         }
     }
 }
@@ -133,10 +147,19 @@ impl Joined {
                 scenario,
                 ..
             } => (seat, session, scenario),
-            ToClient::Refused { reason, .. } | ToClient::Error { message: reason } => {
-                return Err(JoinError::Refused(reason))
+            ToClient::Refused { reason, code, .. } => {
+                return Err(JoinError::Refused {
+                    code: Some(code),
+                    reason,
+                })
             }
-            other => return Err(JoinError::Io(format!("unexpected first message {other:?}"))),
+            ToClient::Error { message } => {
+                return Err(JoinError::Refused {
+                    code: None,
+                    reason: message,
+                })
+            }
+            other => return Err(JoinError::Unexpected(format!("{other:?}"))),
         };
         Self::open(conn, seat, session, *scenario, false, options)
     }
@@ -153,10 +176,19 @@ impl Joined {
             ToClient::Watching {
                 session, scenario, ..
             } => (session, scenario),
-            ToClient::Refused { reason, .. } | ToClient::Error { message: reason } => {
-                return Err(JoinError::Refused(reason))
+            ToClient::Refused { reason, code, .. } => {
+                return Err(JoinError::Refused {
+                    code: Some(code),
+                    reason,
+                })
             }
-            other => return Err(JoinError::Io(format!("unexpected first message {other:?}"))),
+            ToClient::Error { message } => {
+                return Err(JoinError::Refused {
+                    code: None,
+                    reason: message,
+                })
+            }
+            other => return Err(JoinError::Unexpected(format!("{other:?}"))),
         };
         Self::open(conn, 0, session, *scenario, true, options)
     }
@@ -171,7 +203,7 @@ impl Joined {
         options: AppOptions,
     ) -> Result<Self, JoinError> {
         let ToClient::Screen { screen } = next(&mut conn)? else {
-            return Err(JoinError::Io("the host sent no screen".into()));
+            return Err(JoinError::NoScreen);
         };
         let v = &screen.view;
         let config = SessionConfig {
@@ -238,7 +270,7 @@ impl Joined {
         let mut wait = wait;
         let mut came = false;
         while self.ended.is_none() {
-            let message = match self.conn.recv(wait).map_err(frame)? {
+            let message = match self.conn.recv(wait)? {
                 Received::Message(m) => m,
                 Received::Nothing => break,
                 Received::Closed => {
@@ -266,12 +298,10 @@ impl Joined {
                     self.show(*screen)
                 }
                 ToClient::Patch { patch } => {
-                    let unreadable = |e: String| {
-                        JoinError::Io(format!("the host sent a screen that does not fit: {e}"))
-                    };
-                    apply(&mut self.last, &patch).map_err(|e| unreadable(e.to_string()))?;
-                    let screen: SeatScreen = serde_json::from_value(self.last.clone())
-                        .map_err(|e| unreadable(e.to_string()))?;
+                    let misfit = |e: &dyn std::fmt::Display| JoinError::Misfit(e.to_string());
+                    apply(&mut self.last, &patch).map_err(|e| misfit(&e))?;
+                    let screen: SeatScreen =
+                        serde_json::from_value(self.last.clone()).map_err(|e| misfit(&e))?;
                     self.show(screen)
                 }
                 ToClient::Score {
@@ -388,7 +418,7 @@ impl Joined {
         self.map_told = Some(map);
         self.conn
             .send(&ToHost::Shows { map, patches: true })
-            .map_err(|e| JoinError::Io(format!("the host is gone: {e}")))
+            .map_err(JoinError::Gone)
     }
 
     /// The host's socket, to wait on beside the terminal.
@@ -441,7 +471,7 @@ impl Joined {
         self.awaiting += 1;
         self.conn
             .send(&ToHost::Act { action })
-            .map_err(|e| JoinError::Io(format!("the host is gone: {e}")))
+            .map_err(JoinError::Gone)
     }
 
     /// Takes what the host sends until it has answered every action sent, it ends, or
