@@ -577,6 +577,10 @@ fn a_script_plays_a_seat_against_a_running_host() {
     tomteach::script::run::play(&script, &mut joined).unwrap();
     let bad = parse(Path::new("bad.script"), "expect \"Ben answered\"\n").unwrap();
     let err = tomteach::script::run::play(&bad, &mut joined).unwrap_err();
+    assert!(
+        matches!(&err, tomteach::script::run::PlayError::NotShown { text, .. } if text == "Ben answered"),
+        "{err}"
+    );
     assert_eq!(err.code(), 1, "{err}");
     assert!(err.to_string().contains("bad.script:1"), "{err}");
     let save = parse(Path::new("s.script"), "save x.json\n").unwrap();

@@ -8,16 +8,12 @@ use std::time::{Duration, Instant};
 
 use ratatui::crossterm::event::KeyEvent;
 
-use super::run::{PlayError, Stage};
+use super::run::{PlayError, Stage, Stuck};
 use crate::tui::app::App;
 use crate::tui::join::Joined;
 
 /// How long a directive waits for the host.
 const HOST_WAIT: Duration = Duration::from_secs(120);
-
-fn gone(e: impl std::fmt::Display) -> PlayError {
-    PlayError::Failed(e.to_string())
-}
 
 impl Stage for Joined {
     fn app(&self) -> &App {
@@ -25,8 +21,8 @@ impl Stage for Joined {
     }
 
     fn press(&mut self, key: KeyEvent) -> Result<(), PlayError> {
-        self.key(key).map_err(gone)?;
-        self.settle(HOST_WAIT).map_err(gone)
+        self.key(key)?;
+        Ok(self.settle(HOST_WAIT)?)
     }
 
     fn tick(&mut self, ms: u64) -> Result<(), PlayError> {
@@ -43,24 +39,32 @@ impl Stage for Joined {
         let start = Instant::now();
         loop {
             if let Some(m) = &self.ended {
-                return Err(PlayError::Failed(format!("{at}: {what}: {m}")));
+                return Err(PlayError::Stuck {
+                    at: at.into(),
+                    what: what.into(),
+                    why: Stuck::Ended(m.clone()),
+                });
             }
             if start.elapsed() > HOST_WAIT {
-                return Err(PlayError::Failed(format!(
-                    "{at}: {what}: nothing came from the host in {} s (round {})",
-                    HOST_WAIT.as_secs(),
-                    self.app.view.round
-                )));
+                return Err(PlayError::Stuck {
+                    at: at.into(),
+                    what: what.into(),
+                    why: Stuck::Silent {
+                        secs: HOST_WAIT.as_secs(),
+                        round: self.app.view.round,
+                    },
+                });
             }
-            if self.receive(Duration::from_millis(20)).map_err(gone)? {
+            if self.receive(Duration::from_millis(20))? {
                 return Ok(());
             }
         }
     }
 
     fn save(&mut self, at: &str, _: &std::path::Path) -> Result<(), PlayError> {
-        Err(PlayError::Input(format!(
-            "{at}: save: a participant cannot save; the host saves the session"
-        )))
+        Err(PlayError::Save {
+            at: at.into(),
+            why: "save: a participant cannot save; the host saves the session".into(),
+        })
     }
 }

@@ -2,7 +2,7 @@
 //! session thread or by a host ([`Stage`]), and every `expect` looks at a frame drawn into
 //! an in-memory terminal.
 
-use std::fmt;
+use std::path::PathBuf;
 
 use ratatui::backend::TestBackend;
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
@@ -10,30 +10,90 @@ use ratatui::Terminal;
 
 use super::parse::{Directive, Script, DEFAULT_SIZE};
 use crate::tui::app::{App, FlashKind, Msg};
+use crate::tui::join::JoinError;
 use crate::tui::{settle, view, Console};
 
-/// Why a script stopped early.
-#[derive(Debug, Clone, PartialEq, Eq)]
+/// Why a script stopped early, at `at` (`FILE:LINE`). A check or a wait that failed is
+/// exit 1; a file that could not be written or read, or a `save` refused, exit 2.
+#[derive(Debug, thiserror::Error)]
 pub enum PlayError {
-    /// An `expect` (or a wait) did not hold (exit 1).
-    Failed(String),
-    /// A file could not be written (exit 2).
-    Input(String),
+    #[error("{at}: expected \"{text}\" on the screen, which shows:\n{screen}")]
+    NotShown {
+        at: String,
+        text: String,
+        screen: String,
+    },
+    #[error("{at}: expected no \"{text}\" on the screen, which shows:\n{screen}")]
+    Shown {
+        at: String,
+        text: String,
+        screen: String,
+    },
+    #[error("{at}: expected round {want}, but round {now} is being played")]
+    Round { at: String, want: usize, now: usize },
+    /// `expect-save`: the field wanted (`POINTER = JSON`) and what the save holds there.
+    #[error("{at}: expected {wanted} in {}, found {found}", file.display())]
+    SaveField {
+        at: String,
+        wanted: String,
+        file: PathBuf,
+        found: String,
+    },
+    /// A wait (`what`: `wait-turn`, `wait-round N`) that cannot end.
+    #[error("{at}: {what}: {why}")]
+    Stuck {
+        at: String,
+        what: String,
+        why: Stuck,
+    },
+    /// The host, for a seat played against it.
+    #[error(transparent)]
+    Host(#[from] JoinError),
+    #[error("{at}: cannot write {}: {source}", path.display())]
+    Write {
+        at: String,
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{at}: cannot read {}: {source}", path.display())]
+    Read {
+        at: String,
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{at}: {} is not JSON: {source}", path.display())]
+    NotJson {
+        at: String,
+        path: PathBuf,
+        source: serde_json::Error,
+    },
+    /// A save that was refused or failed: why.
+    #[error("{at}: {why}")]
+    Save { at: String, why: String },
+}
+
+/// Why a wait cannot end.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum Stuck {
+    #[error("{seat}'s turn came at round {round}")]
+    TurnCame { seat: String, round: usize },
+    #[error("simulated play cannot go on at round {round} (paused, or a screen is open)")]
+    CannotGoOn { round: usize },
+    /// The host ended the session: what it said.
+    #[error("{0}")]
+    Ended(String),
+    #[error("nothing came from the host in {secs} s (round {round})")]
+    Silent { secs: u64, round: usize },
 }
 
 impl PlayError {
     pub fn code(&self) -> u8 {
         match self {
-            PlayError::Failed(_) => 1,
-            PlayError::Input(_) => 2,
-        }
-    }
-}
-
-impl fmt::Display for PlayError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            PlayError::Failed(m) | PlayError::Input(m) => f.write_str(m),
+            PlayError::Write { .. }
+            | PlayError::Read { .. }
+            | PlayError::NotJson { .. }
+            | PlayError::Save { .. } => 2,
+            _ => 1,
         }
     }
 }
@@ -108,17 +168,23 @@ impl Stage for Console<'_> {
     /// One simulated step, a tick longer than the slowest pace.
     fn play_on(&mut self, at: &str, what: &str) -> Result<(), PlayError> {
         if let Some(seat) = self.app.human_seat() {
-            return Err(PlayError::Failed(format!(
-                "{at}: {what}: {}'s turn came at round {}",
-                self.app.view.seats[seat].name, self.app.view.round
-            )));
+            return Err(PlayError::Stuck {
+                at: at.into(),
+                what: what.into(),
+                why: Stuck::TurnCame {
+                    seat: self.app.view.seats[seat].name.clone(),
+                    round: self.app.view.round,
+                },
+            });
         }
         let round = self.app.view.round;
         self.tick(10_000)?;
         if self.app.view.round == round {
-            return Err(PlayError::Failed(format!(
-                "{at}: {what}: simulated play cannot go on at round {round} (paused, or a screen is open)"
-            )));
+            return Err(PlayError::Stuck {
+                at: at.into(),
+                what: what.into(),
+                why: Stuck::CannotGoOn { round },
+            });
         }
         Ok(())
     }
@@ -127,7 +193,10 @@ impl Stage for Console<'_> {
         self.app.request_save(Some(path.to_path_buf()));
         settle(self.app, self.worker);
         match (self.app.shown.flash.as_ref()).filter(|f| f.kind == FlashKind::Error) {
-            Some(f) => Err(PlayError::Input(format!("{at}: {}", f.text))),
+            Some(f) => Err(PlayError::Save {
+                at: at.into(),
+                why: f.text.clone(),
+            }),
             None => Ok(()),
         }
     }
@@ -157,12 +226,16 @@ fn expect(
     let s = screen(term, stage.app());
     match (s.contains(text), shown) {
         (true, true) | (false, false) => Ok(()),
-        (false, true) => Err(PlayError::Failed(format!(
-            "{at}: expected \"{text}\" on the screen, which shows:\n{s}"
-        ))),
-        (true, false) => Err(PlayError::Failed(format!(
-            "{at}: expected no \"{text}\" on the screen, which shows:\n{s}"
-        ))),
+        (false, true) => Err(PlayError::NotShown {
+            at: at.into(),
+            text: text.into(),
+            screen: s,
+        }),
+        (true, false) => Err(PlayError::Shown {
+            at: at.into(),
+            text: text.into(),
+            screen: s,
+        }),
     }
 }
 
@@ -192,15 +265,19 @@ pub fn play(script: &Script, stage: &mut impl Stage) -> Result<(), PlayError> {
             Directive::ExpectRound(n) => {
                 let round = stage.app().view.round;
                 if round != *n {
-                    return Err(PlayError::Failed(format!(
-                        "{at}: expected round {n}, but round {round} is being played"
-                    )));
+                    return Err(PlayError::Round {
+                        at,
+                        want: *n,
+                        now: round,
+                    });
                 }
             }
             Directive::Snapshot(path) => {
                 let s = screen(&mut term, stage.app());
-                std::fs::write(path, s).map_err(|e| {
-                    PlayError::Input(format!("{at}: cannot write {}: {e}", path.display()))
+                std::fs::write(path, s).map_err(|source| PlayError::Write {
+                    at: at.clone(),
+                    path: path.clone(),
+                    source,
                 })?;
             }
             Directive::Tick(ms) => stage.tick(*ms)?,
@@ -236,16 +313,24 @@ pub(super) fn expect_save(
     pointer: &str,
     value: &serde_json::Value,
 ) -> Result<(), PlayError> {
-    let text = std::fs::read(file)
-        .map_err(|e| PlayError::Input(format!("{at}: cannot read {}: {e}", file.display())))?;
-    let save: serde_json::Value = serde_json::from_slice(&text)
-        .map_err(|e| PlayError::Input(format!("{at}: {} is not JSON: {e}", file.display())))?;
+    let text = std::fs::read(file).map_err(|source| PlayError::Read {
+        at: at.into(),
+        path: file.to_path_buf(),
+        source,
+    })?;
+    let save: serde_json::Value =
+        serde_json::from_slice(&text).map_err(|source| PlayError::NotJson {
+            at: at.into(),
+            path: file.to_path_buf(),
+            source,
+        })?;
     match save.pointer(pointer) {
         Some(found) if found == value => Ok(()),
-        found => Err(PlayError::Failed(format!(
-            "{at}: expected {pointer} = {value} in {}, found {}",
-            file.display(),
-            found.map_or_else(|| "nothing".into(), ToString::to_string)
-        ))),
+        found => Err(PlayError::SaveField {
+            at: at.into(),
+            wanted: format!("{pointer} = {value}"),
+            file: file.to_path_buf(),
+            found: found.map_or_else(|| "nothing".into(), ToString::to_string),
+        }),
     }
 }
