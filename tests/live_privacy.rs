@@ -19,7 +19,7 @@ use tomteach::live::socket::Listening;
 use tomteach::sim::session::Reveal;
 use tomteach::sim::{Condition, Session};
 use tomteach::tui::args::{parse_seats, SessionArgs};
-use wire::{assert_private, play_out, Held};
+use wire::{assert_pending_is_own, assert_private, play_out, Held};
 
 /// A study-mode host in this process; what it held is kept in `held`.
 struct Running {
@@ -93,6 +93,11 @@ fn a_study_seat_is_sent_nothing_of_another_seat_or_the_learner() {
         let last = s.last_screen().unwrap();
         assert!(last.view.map.models[s.seat].is_some(), "no map was sent");
         assert_private(s, &held, &["Ana", "Ben", "T3"], Reveal::default());
+        assert!(
+            assert_pending_is_own(s, &held) > 0,
+            "seat {} was sent no step of its own",
+            s.seat
+        );
     }
 }
 

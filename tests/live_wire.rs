@@ -18,7 +18,7 @@ use std::time::{Duration, Instant};
 use tmux::{runtime, Tmux};
 use tomteach::sim::session::Reveal;
 use tomteach::sim::Session;
-use wire::{assert_private, play_out, Held};
+use wire::{assert_pending_is_own, assert_private, play_out, Held};
 
 /// Waits (at most a minute) until `path` exists.
 fn wait_for_file(path: &Path) {
@@ -92,6 +92,11 @@ fn a_study_seat_on_the_binarys_socket_is_sent_nothing_of_another_seat_or_the_lea
         // The map was on screen, so sent: its own model is there to be found.
         assert!(last.view.map.models[s.seat].is_some(), "no map was sent");
         assert_private(s, &held, &["Ana", "Ben", "T3"], Reveal::default());
+        assert!(
+            assert_pending_is_own(s, &held) > 0,
+            "seat {} was sent no step of its own",
+            s.seat
+        );
     }
     t.keys("host", "q");
     t.wait_for("host", "the host's exit", |s| s.contains("host exit 0"));

@@ -112,15 +112,31 @@ fn next(conn: &mut Connection) -> Result<ToClient, JoinError> {
     }
 }
 
-/// The seats of the host at `path` (`join --list`).
-pub fn list(path: &Path) -> Result<ToClient, JoinError> {
+/// Says hello to the host at `path` wanting `want`: its answer, unless it refused (with its
+/// code) or sent an error, and the connection.
+fn hello(path: &Path, want: Want) -> Result<(ToClient, Connection), JoinError> {
     let mut conn = Connection::connect(path).map_err(io(path))?;
     conn.send(&ToHost::Hello {
         version: VERSION,
-        want: Want::List,
+        want,
     })
     .map_err(io(path))?;
-    next(&mut conn)
+    match next(&mut conn)? {
+        ToClient::Refused { reason, code, .. } => Err(JoinError::Refused {
+            code: Some(code),
+            reason,
+        }),
+        ToClient::Error { message } => Err(JoinError::Refused {
+            code: None,
+            reason: message,
+        }),
+        answer => Ok((answer, conn)),
+    }
+}
+
+/// The seats of the host at `path` (`join --list`).
+pub fn list(path: &Path) -> Result<ToClient, JoinError> {
+    hello(path, Want::List).map(|(roster, _)| roster)
 }
 
 impl Joined {
@@ -131,64 +147,35 @@ impl Joined {
         take_over: bool,
         options: AppOptions,
     ) -> Result<Self, JoinError> {
-        let mut conn = Connection::connect(path).map_err(io(path))?;
-        conn.send(&ToHost::Hello {
-            version: VERSION,
-            want: Want::Seat {
-                seat: seat.to_string(),
-                take_over,
-            },
-        })
-        .map_err(io(path))?;
-        let (seat, session, scenario) = match next(&mut conn)? {
-            ToClient::Welcome {
-                seat,
-                session,
-                scenario,
-                ..
-            } => (seat, session, scenario),
-            ToClient::Refused { reason, code, .. } => {
-                return Err(JoinError::Refused {
-                    code: Some(code),
-                    reason,
-                })
-            }
-            ToClient::Error { message } => {
-                return Err(JoinError::Refused {
-                    code: None,
-                    reason: message,
-                })
-            }
-            other => return Err(JoinError::Unexpected(format!("{other:?}"))),
+        let want = Want::Seat {
+            seat: seat.to_string(),
+            take_over,
+        };
+        let (seat, session, scenario, conn) = match hello(path, want)? {
+            (
+                ToClient::Welcome {
+                    seat,
+                    session,
+                    scenario,
+                    ..
+                },
+                conn,
+            ) => (seat, session, scenario, conn),
+            (other, _) => return Err(JoinError::Unexpected(format!("{other:?}"))),
         };
         Self::open(conn, seat, session, *scenario, false, options)
     }
 
     /// Watches the `--clients demo` session at `path`: no seat, what a demo client sees.
     pub fn watch(path: &Path, options: AppOptions) -> Result<Self, JoinError> {
-        let mut conn = Connection::connect(path).map_err(io(path))?;
-        conn.send(&ToHost::Hello {
-            version: VERSION,
-            want: Want::Watch,
-        })
-        .map_err(io(path))?;
-        let (session, scenario) = match next(&mut conn)? {
-            ToClient::Watching {
-                session, scenario, ..
-            } => (session, scenario),
-            ToClient::Refused { reason, code, .. } => {
-                return Err(JoinError::Refused {
-                    code: Some(code),
-                    reason,
-                })
-            }
-            ToClient::Error { message } => {
-                return Err(JoinError::Refused {
-                    code: None,
-                    reason: message,
-                })
-            }
-            other => return Err(JoinError::Unexpected(format!("{other:?}"))),
+        let (session, scenario, conn) = match hello(path, Want::Watch)? {
+            (
+                ToClient::Watching {
+                    session, scenario, ..
+                },
+                conn,
+            ) => (session, scenario, conn),
+            (other, _) => return Err(JoinError::Unexpected(format!("{other:?}"))),
         };
         Self::open(conn, 0, session, *scenario, true, options)
     }

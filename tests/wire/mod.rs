@@ -280,6 +280,67 @@ pub fn forbidden(held: &Held, me: usize, reveal: Reveal) -> HashSet<u64> {
 
 /// Fails on any value or word of another seat or of the learner in anything `seat` was
 /// sent.
+/// The seat's own query or slate is sent at display precision (differences to 2
+/// decimals), which no exact-bits comparison with another seat's values would catch: so
+/// every query or slate a seat's screens carry, rebuilt message by message, must be that
+/// seat's own, for the round on screen, each difference within rounding of the exact one
+/// the host held. Returns how many screens carried one (a test asks for some).
+pub fn assert_pending_is_own(seat: &Raw, held: &Held) -> usize {
+    let close = |sent: &tomteach::core::query::ScoredQuery,
+                 exact: &tomteach::core::query::ScoredQuery| {
+        sent.direction.len() == exact.direction.len()
+            && (sent.direction.iter().zip(exact.direction.iter()))
+                .all(|(s, e)| (s - e).abs() <= 0.005 + 1e-12)
+    };
+    let mut screen: Option<Value> = None;
+    let mut carried = 0;
+    for line in seat.screens() {
+        match serde_json::from_str(line).unwrap() {
+            ToClient::Screen { screen: s } => screen = Some(serde_json::to_value(s).unwrap()),
+            ToClient::Patch { patch } => {
+                tomteach::live::patch::apply(screen.as_mut().unwrap(), &patch).unwrap()
+            }
+            _ => continue,
+        }
+        let now: tomteach::live::protocol::SeatScreen =
+            serde_json::from_value(screen.clone().unwrap()).unwrap();
+        let own =
+            |h: &&SessionView| h.round == now.view.round && h.pending.seat() == Some(seat.seat);
+        let matched = match &now.view.pending {
+            Pending::Answer { seat: s, query } => {
+                assert_eq!(
+                    *s, seat.seat,
+                    "seat {} was sent seat {s}'s query",
+                    seat.seat
+                );
+                held.views.iter().filter(own).any(|h| {
+                    matches!(&h.pending, Pending::Answer { query: exact, .. } if close(query, exact))
+                })
+            }
+            Pending::Teach { seat: s, slate } => {
+                assert_eq!(
+                    *s, seat.seat,
+                    "seat {} was sent seat {s}'s slate",
+                    seat.seat
+                );
+                held.views.iter().filter(own).any(|h| {
+                    matches!(&h.pending, Pending::Teach { slate: exact, .. }
+                        if exact.len() == slate.len()
+                            && slate.iter().zip(exact).all(|(q, e)| close(q, e)))
+                })
+            }
+            Pending::Hidden { .. } | Pending::Finished => continue,
+        };
+        assert!(
+            matched,
+            "seat {} was sent a step for round {} that is not its own as the host held it",
+            seat.seat, now.view.round
+        );
+        carried += 1;
+    }
+    carried
+}
+
 pub fn assert_private(seat: &Raw, held: &Held, names: &[&str], reveal: Reveal) {
     let bad = forbidden(held, seat.seat, reveal);
     assert!(bad.len() > 1000, "the session held other seats' data");
