@@ -17,7 +17,7 @@
 //! - [`tui`]: the interactive teaching console (ratatui, crossterm).
 //!
 //! The terminal UI lives above these and is never named by them; a test
-//! (`tests/layering.rs`) enforces that.
+//! (`tests/it/layering.rs`) enforces that.
 
 //! No `unsafe` is written here: `#![forbid(unsafe_code)]` holds for every module. The one
 //! `unsafe` in the build is what the `multiversion` crate's attribute generates around the
