@@ -2,13 +2,12 @@
 //! session, privacy over every message, refusals, garbage, a dropped and rejoined seat,
 //! take-over, and the host's end.
 
-use crate::util::{hosting, wait_for};
+use crate::util::hosting::{self, Running};
+use crate::util::wait_for;
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use tomteach::core::reduction::{EmdMeter, EmdPoints};
@@ -22,19 +21,6 @@ use tomteach::sim::{Condition, Session};
 use tomteach::tui::args::{parse_seats, SessionArgs};
 
 const WAIT: Duration = Duration::from_secs(60);
-
-struct Running {
-    stop: Arc<AtomicBool>,
-    thread: Option<JoinHandle<()>>,
-    socket: PathBuf,
-}
-
-impl Running {
-    fn end(mut self) {
-        self.stop.store(true, Ordering::SeqCst);
-        self.thread.take().unwrap().join().unwrap();
-    }
-}
 
 fn host(dir: &Path, seats: &str, condition: Condition, rounds: usize) -> Running {
     host_saved(dir, seats, condition, rounds, 1, None)
@@ -73,46 +59,39 @@ fn host_with(
     setup.config.statement.scoring_points = EmdPoints::Reduced(50);
     let socket = dir.join("run").join("pilot.sock");
     let listening = Listening::bind(&socket, &Access::owner_only()).unwrap();
-    let stop = Arc::new(AtomicBool::new(false));
-    let flag = Arc::clone(&stop);
     let log = dir.join("host.jsonl");
-    let thread = std::thread::spawn(move || {
-        let resumed = save
-            .as_deref()
-            .filter(|p| p.exists())
-            .map(|p| tomteach::persist::save::load(p).unwrap().1);
-        let fresh = resumed.is_none();
-        let session =
-            resumed.unwrap_or_else(|| Session::new_metered(setup.config, meter.clone()).unwrap());
-        let store = save.as_deref().map(|p| {
-            let mut st = tomteach::persist::store::Store::open(p).unwrap();
-            if fresh {
-                st.record(&session, &setup.scenario, session.history())
-                    .unwrap();
-            }
-            st
-        });
-        let options = HostOptions {
-            // These clients answer no pings (the heartbeat has tests of its own).
-            limits: tomteach::live::acceptor::Limits {
-                heartbeat: Duration::from_secs(3600),
-                ..tomteach::live::acceptor::Limits::default()
-            },
-            ..hosting::options(false, Some(log))
-        };
-        let mut host = hosting::start(session, setup.scenario, store, listening, options);
-        host.relay_emd(meter);
-        while host.pump(Duration::from_millis(5)) {
-            if flag.load(Ordering::SeqCst) {
-                host.end("test over");
-            }
-        }
-    });
-    Running {
-        stop,
-        thread: Some(thread),
+    Running::spawn(
         socket,
-    }
+        move || {
+            let resumed = save
+                .as_deref()
+                .filter(|p| p.exists())
+                .map(|p| tomteach::persist::save::load(p).unwrap().1);
+            let fresh = resumed.is_none();
+            let session = resumed
+                .unwrap_or_else(|| Session::new_metered(setup.config, meter.clone()).unwrap());
+            let store = save.as_deref().map(|p| {
+                let mut st = tomteach::persist::store::Store::open(p).unwrap();
+                if fresh {
+                    st.record(&session, &setup.scenario, session.history())
+                        .unwrap();
+                }
+                st
+            });
+            let options = HostOptions {
+                // These clients answer no pings (the heartbeat has tests of its own).
+                limits: tomteach::live::acceptor::Limits {
+                    heartbeat: Duration::from_secs(3600),
+                    ..tomteach::live::acceptor::Limits::default()
+                },
+                ..hosting::options(false, Some(log))
+            };
+            let mut host = hosting::start(session, setup.scenario, store, listening, options);
+            host.relay_emd(meter);
+            host
+        },
+        |_| {},
+    )
 }
 
 /// One participant's terminal, recording every message it was sent.

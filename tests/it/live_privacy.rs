@@ -8,10 +8,7 @@ use crate::util::hosting;
 use crate::util::wire;
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
-use std::thread::JoinHandle;
-use std::time::Duration;
 
 use tomteach::core::reduction::EmdPoints;
 use tomteach::live::access::Access;
@@ -22,17 +19,16 @@ use tomteach::tui::args::{parse_seats, SessionArgs};
 use wire::{assert_pending_is_own, assert_private, play_out, Held};
 
 /// A study-mode host in this process; what it held is kept in `held`.
+/// A host and what its session held at some point.
 struct Running {
-    stop: Arc<AtomicBool>,
-    thread: Option<JoinHandle<()>>,
+    host: hosting::Running,
     socket: PathBuf,
     held: Arc<Mutex<Held>>,
 }
 
 impl Running {
-    fn end(mut self) -> Held {
-        self.stop.store(true, Ordering::SeqCst);
-        self.thread.take().unwrap().join().unwrap();
+    fn end(self) -> Held {
+        self.host.end();
         std::mem::take(&mut *self.held.lock().unwrap())
     }
 }
@@ -42,27 +38,20 @@ fn host(dir: &Path, args: SessionArgs, reveal: Reveal) -> Running {
     setup.config.statement.scoring_points = EmdPoints::Reduced(50);
     let socket = dir.join("pilot.sock");
     let listening = Listening::bind(&socket, &Access::owner_only()).unwrap();
-    let stop = Arc::new(AtomicBool::new(false));
     let held = Arc::new(Mutex::new(Held::default()));
-    let (flag, kept) = (Arc::clone(&stop), Arc::clone(&held));
-    let thread = std::thread::spawn(move || {
-        let session = Session::new(setup.config).unwrap();
-        let options = hosting::options(false, None);
-        let mut host = hosting::start(session, setup.scenario, None, listening, options);
-        host.reveal(reveal);
-        while host.pump(Duration::from_millis(5)) {
-            kept.lock().unwrap().keep(host.view(), host.shown());
-            if flag.load(Ordering::SeqCst) {
-                host.end("test over");
-            }
-        }
-    });
-    Running {
-        stop,
-        thread: Some(thread),
-        socket,
-        held,
-    }
+    let kept = Arc::clone(&held);
+    let host = hosting::Running::spawn(
+        socket.clone(),
+        move || {
+            let session = Session::new(setup.config).unwrap();
+            let options = hosting::options(false, None);
+            let mut host = hosting::start(session, setup.scenario, None, listening, options);
+            host.reveal(reveal);
+            host
+        },
+        move |host| kept.lock().unwrap().keep(host.view(), host.shown()),
+    );
+    Running { host, socket, held }
 }
 
 fn args(dims: usize, rounds: usize) -> SessionArgs {

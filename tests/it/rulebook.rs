@@ -7,9 +7,6 @@
 use crate::util::hosting;
 
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
-use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use proptest::prelude::*;
@@ -281,18 +278,17 @@ fn the_rules_of_a_turn_are_the_sessions() {
 
 const WAIT: Duration = Duration::from_secs(60);
 
+/// A host whose session is autosaved to `save` and its record kept in `log`.
 struct Running {
-    stop: Arc<AtomicBool>,
-    thread: Option<JoinHandle<()>>,
+    host: hosting::Running,
     socket: PathBuf,
     save: PathBuf,
     log: PathBuf,
 }
 
 impl Running {
-    fn end(mut self) -> Session {
-        self.stop.store(true, Ordering::SeqCst);
-        self.thread.take().unwrap().join().unwrap();
+    fn end(self) -> Session {
+        self.host.end();
         tomteach::persist::save::load(&self.save).unwrap().1
     }
 }
@@ -312,27 +308,23 @@ fn host(dir: &Path, seats: &str, condition: Condition, rounds_per_turn: usize) -
     setup.config.statement.scoring_points = EmdPoints::Reduced(50);
     let socket = dir.join("run").join("pilot.sock");
     let listening = Listening::bind(&socket, &Access::owner_only()).unwrap();
-    let stop = Arc::new(AtomicBool::new(false));
-    let flag = Arc::clone(&stop);
     let (save, log) = (dir.join("session.json"), dir.join("host.jsonl"));
     let (save2, log2) = (save.clone(), log.clone());
-    let thread = std::thread::spawn(move || {
-        let session = Session::new(setup.config).unwrap();
-        let mut store = tomteach::persist::store::Store::open(&save2).unwrap();
-        store
-            .record(&session, &setup.scenario, session.history())
-            .unwrap();
-        let options = hosting::options(false, Some(log2));
-        let mut host = hosting::start(session, setup.scenario, Some(store), listening, options);
-        while host.pump(Duration::from_millis(5)) {
-            if flag.load(Ordering::SeqCst) {
-                host.end("test over");
-            }
-        }
-    });
+    let host = hosting::Running::spawn(
+        socket.clone(),
+        move || {
+            let session = Session::new(setup.config).unwrap();
+            let mut store = tomteach::persist::store::Store::open(&save2).unwrap();
+            store
+                .record(&session, &setup.scenario, session.history())
+                .unwrap();
+            let options = hosting::options(false, Some(log2));
+            hosting::start(session, setup.scenario, Some(store), listening, options)
+        },
+        |_| {},
+    );
     Running {
-        stop,
-        thread: Some(thread),
+        host,
         socket,
         save,
         log,

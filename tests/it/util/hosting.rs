@@ -3,6 +3,10 @@
 //! `live_privacy.rs`, `live_words.rs`, `rulebook.rs`). Each test file uses what it needs.
 
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::Duration;
 
 use tomteach::live::acceptor::Limits;
 use tomteach::live::access::Access;
@@ -46,4 +50,45 @@ pub fn start(
         store,
     });
     Host::start(options, listening, worker, scenario, view, shown).unwrap()
+}
+
+/// A host running in a thread of its own, pumped until [`Running::end`].
+pub struct Running {
+    stop: Arc<AtomicBool>,
+    thread: Option<JoinHandle<()>>,
+    /// Where it listens.
+    pub socket: PathBuf,
+}
+
+impl Running {
+    /// Runs the host `make` builds (in the thread) on `socket`, calling `each` after every
+    /// pump.
+    pub fn spawn(
+        socket: PathBuf,
+        make: impl FnOnce() -> Host + Send + 'static,
+        mut each: impl FnMut(&Host) + Send + 'static,
+    ) -> Running {
+        let stop = Arc::new(AtomicBool::new(false));
+        let flag = Arc::clone(&stop);
+        let thread = std::thread::spawn(move || {
+            let mut host = make();
+            while host.pump(Duration::from_millis(5)) {
+                each(&host);
+                if flag.load(Ordering::SeqCst) {
+                    host.end("test over");
+                }
+            }
+        });
+        Running {
+            stop,
+            thread: Some(thread),
+            socket,
+        }
+    }
+
+    /// Ends the session ("test over") and waits for the host's thread.
+    pub fn end(mut self) {
+        self.stop.store(true, Ordering::SeqCst);
+        self.thread.take().unwrap().join().unwrap();
+    }
 }
