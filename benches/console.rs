@@ -44,7 +44,9 @@ fn render(c: &mut Criterion) {
     }
     // The belief map alone: its tab at 80×24 (projection, binning and the canvas).
     let mut map_app = app.clone();
-    map_app.tab = Tab::Map;
+    while map_app.ui().tab != Tab::Map {
+        map_app.handle(Msg::Key(Key::parse("Tab").unwrap().event()));
+    }
     let mut t = Terminal::new(TestBackend::new(80, 24)).unwrap();
     group.bench_function("map_tab_80x24", |b| {
         b.iter(|| {

@@ -80,7 +80,7 @@ fn host_latency(c: &mut Criterion) {
             let mut last = None;
             while joined.ended.is_none() {
                 joined.receive(Duration::from_millis(50)).unwrap();
-                let kind = joined.app.view.seats[CLIENTS].kind;
+                let kind = joined.app.view().seats[CLIENTS].kind;
                 if last != Some(kind) {
                     term.draw(|f| view::draw(f, &joined.app)).unwrap();
                     last = Some(kind);

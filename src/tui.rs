@@ -101,8 +101,8 @@ pub fn launch(
     }
     setup.config = session.config().clone();
     let view = SessionView::of(&session);
-    let mut app = App::new(setup.scenario.clone(), setup.config, view, setup.options);
-    app.emd_meter = Some(meter);
+    let mut app =
+        App::new(setup.scenario.clone(), setup.config, view, setup.options).metered(meter);
     app.replay(session.history());
     let live = LiveSession {
         session,
@@ -220,7 +220,7 @@ pub fn run(
     }
     match result {
         Ok(Ending::Failed) => Err(ConsoleError::Failed(
-            app.failure.clone().unwrap_or_default(),
+            app.failure().unwrap_or_default().to_string(),
         )),
         other => other.map_err(ConsoleError::Io),
     }
@@ -229,7 +229,7 @@ pub fn run(
 /// What the last save waits for when the console closes while a step is being computed:
 /// the step, and, when it is computing full-belief EMDs, how long each should take.
 fn finishing(app: &App) -> String {
-    match app.emd_meter.as_ref().and_then(|m| m.current()) {
+    match app.link().emd_meter.as_ref().and_then(|m| m.current()) {
         Some(run) => format!(
             "saving once the step under way is done (it is computing exact EMDs of {}×{} particles, about {:.0} s each)",
             run.sources,
@@ -256,7 +256,7 @@ mod tests {
         };
         let (app, _worker) = start(args.resolve().unwrap()).unwrap();
         assert_eq!(finishing(&app), "saving once the step under way is done");
-        let meter = app.emd_meter.as_ref().expect("the console's meter");
+        let meter = app.link().emd_meter.as_ref().expect("the console's meter");
         meter.set(Some(EmdRun {
             sources: 5000,
             targets: 3522,

@@ -31,7 +31,7 @@ impl Stage for Joined {
     }
 
     fn turn_came(&self) -> bool {
-        self.app.view.current_seat() == Some(self.seat)
+        self.app.view().current_seat() == Some(self.seat)
     }
 
     /// Waits for the host's next message.
@@ -51,7 +51,7 @@ impl Stage for Joined {
                     what: what.into(),
                     why: Stuck::Silent {
                         secs: HOST_WAIT.as_secs(),
-                        round: self.app.view.round,
+                        round: self.app.view().round,
                     },
                 });
             }

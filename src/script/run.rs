@@ -172,14 +172,14 @@ impl Stage for Console<'_> {
                 at: at.into(),
                 what: what.into(),
                 why: Stuck::TurnCame {
-                    seat: self.app.view.seats[seat].name.clone(),
-                    round: self.app.view.round,
+                    seat: self.app.view().seats[seat].name.clone(),
+                    round: self.app.view().round,
                 },
             });
         }
-        let round = self.app.view.round;
+        let round = self.app.view().round;
         self.tick(10_000)?;
-        if self.app.view.round == round {
+        if self.app.view().round == round {
             return Err(PlayError::Stuck {
                 at: at.into(),
                 what: what.into(),
@@ -192,7 +192,7 @@ impl Stage for Console<'_> {
     fn save(&mut self, at: &str, path: &std::path::Path) -> Result<(), PlayError> {
         self.app.request_save(Some(path.to_path_buf()));
         settle(self.app, self.worker);
-        match (self.app.shown.flash.as_ref()).filter(|f| f.kind == FlashKind::Error) {
+        match (self.app.shown().flash.as_ref()).filter(|f| f.kind == FlashKind::Error) {
             Some(f) => Err(PlayError::Save {
                 at: at.into(),
                 why: f.text.clone(),
@@ -209,7 +209,7 @@ fn wait(
     what: &str,
     done: impl Fn(&App) -> bool,
 ) -> Result<(), PlayError> {
-    while !done(stage.app()) && !stage.app().view.finished() {
+    while !done(stage.app()) && !stage.app().view().finished() {
         stage.play_on(at, what)?;
     }
     Ok(())
@@ -250,7 +250,7 @@ pub fn play(script: &Script, stage: &mut impl Stage) -> Result<(), PlayError> {
             Directive::Key(key, times) => {
                 for _ in 0..*times {
                     stage.press(key.event())?;
-                    if stage.app().quit {
+                    if stage.app().quit() {
                         break;
                     }
                 }
@@ -263,7 +263,7 @@ pub fn play(script: &Script, stage: &mut impl Stage) -> Result<(), PlayError> {
             Directive::Expect(text) => expect(&mut term, stage, &at, text, true)?,
             Directive::ExpectNot(text) => expect(&mut term, stage, &at, text, false)?,
             Directive::ExpectRound(n) => {
-                let round = stage.app().view.round;
+                let round = stage.app().view().round;
                 if round != *n {
                     return Err(PlayError::Round {
                         at,
@@ -282,13 +282,13 @@ pub fn play(script: &Script, stage: &mut impl Stage) -> Result<(), PlayError> {
             }
             Directive::Tick(ms) => stage.tick(*ms)?,
             Directive::WaitTurn => {
-                while !stage.turn_came() && !stage.app().view.finished() {
+                while !stage.turn_came() && !stage.app().view().finished() {
                     stage.play_on(&at, "wait-turn")?;
                 }
             }
             Directive::WaitRound(n) => {
                 wait(stage, &at, &format!("wait-round {n}"), |a| {
-                    a.view.round >= *n
+                    a.view().round >= *n
                 })?;
             }
             Directive::Save(path) => stage.save(&at, path)?,
@@ -299,7 +299,7 @@ pub fn play(script: &Script, stage: &mut impl Stage) -> Result<(), PlayError> {
             } => expect_save(&at, file, pointer, value)?,
             Directive::Quit => return Ok(()),
         }
-        if stage.app().quit {
+        if stage.app().quit() {
             return Ok(());
         }
     }

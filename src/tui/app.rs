@@ -23,22 +23,22 @@
 //! messages, through `sim`'s [`Shown`]); `app/shown.rs` holds the composed query. What the
 //! person at the keyboard may see is `sim`'s [`Visible`] for the console's viewer.
 
+mod attach;
 mod demo;
 mod link;
 mod replies;
 mod shown;
 mod time;
+mod ui;
 
 use std::collections::VecDeque;
-use std::sync::Arc;
 
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyEventKind, KeyModifiers};
 
-use super::keymap::{seat_digit, Action, KeyMap};
+use super::keymap::{seat_digit, Action};
 pub use super::options::{AppOptions, MapPlane, MapSettings, Mode, MAP_TURN, PACES};
 use super::setup::SetupForm;
 use super::theme::{self, Theme};
-use crate::core::reduction::EmdMeter;
 use crate::live::worker::{Command, Reply, SessionView};
 use crate::sim::scenario::Scenario;
 use crate::sim::session::{
@@ -46,39 +46,9 @@ use crate::sim::session::{
     SessionConfig, Viewer,
 };
 pub use crate::sim::session::{Flash, FlashKind, InboxItem, Shown, Visible};
+pub use link::{Audience, Link};
 pub use shown::Compose;
-
-#[derive(Debug, Clone, PartialEq)]
-pub enum Screen {
-    Session,
-    /// "Pass the keyboard to …": shown when a human seat's turn starts.
-    Handoff {
-        seat: usize,
-    },
-    Setup(SetupForm),
-}
-
-/// The tabs of the main pane.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Tab {
-    Turn,
-    Inbox,
-    Task,
-    Map,
-}
-
-impl Tab {
-    pub const ALL: [Tab; 4] = [Tab::Turn, Tab::Inbox, Tab::Task, Tab::Map];
-
-    pub fn title(self) -> &'static str {
-        match self {
-            Tab::Turn => "Turn",
-            Tab::Inbox => "Inbox",
-            Tab::Task => "Task",
-            Tab::Map => "Map",
-        }
-    }
-}
+pub use ui::{Screen, Tab, Ui};
 
 /// Input to the state machine.
 #[derive(Debug, Clone, PartialEq)]
@@ -94,84 +64,22 @@ pub const FAILURE_LINGER_MS: u64 = 60_000;
 /// Keys within this many milliseconds of a failure were typed before it was shown.
 const FAILURE_KEY_GRACE_MS: u64 = 300;
 
-/// Everything the console shows; see the module docs.
+/// Everything the console shows; see the module docs. Its state is in two parts, each
+/// read through [`App::ui`] and [`App::link`] and changed only by the app itself: the
+/// console's own [`Ui`] and the [`Link`] to the session it shows.
 #[derive(Debug, Clone)]
 pub struct App {
-    pub scenario: Scenario,
+    scenario: Scenario,
     /// The configuration the session started from (the setup screen edits a copy).
-    pub config: SessionConfig,
-    pub theme: Theme,
-    /// Index into [`theme::BUILT_IN`] when a built-in theme is shown.
-    pub theme_index: Option<usize>,
-    pub no_color: bool,
-    pub keymap: KeyMap,
-    pub mode: Mode,
-    pub screen: Screen,
-    pub help: bool,
-    pub tab: Tab,
-    pub view: SessionView,
-    /// What the session's events have shown: the inbox, the models' errors as of now, the
-    /// status message.
-    pub shown: Shown,
-    pub slate_index: usize,
-    pub compose: Option<Compose>,
-    pub paused: bool,
-    /// Index into [`PACES`].
-    pub pace: usize,
-    /// The belief map's plane and sphere rotation.
-    pub map: MapSettings,
-    /// The projector layout (see [`AppOptions::big`]).
-    pub big: bool,
-    /// `tomteach demo` (see [`AppOptions::demo`]).
-    pub demo: bool,
-    /// Demo mode's "what just happened" line: the last step in words.
-    pub narration: Option<String>,
-    /// Commands sent and not yet answered.
-    pub busy: usize,
-    /// Milliseconds the worker has been busy (the spinner shows after a short while).
-    pub busy_ms: u64,
-    pub spinner: usize,
-    /// Where the session's full-belief EMD reports its progress (the status line shows it
-    /// while the worker is busy with one).
-    pub emd_meter: Option<Arc<EmdMeter>>,
-    pub quit: bool,
+    config: SessionConfig,
+    ui: Ui,
+    link: Link,
+    quit: bool,
     /// The session cannot go on (its thread stopped, or a simulated seat cannot move): the
     /// message is shown and the console ends (exit 1) at a key or after
     /// [`FAILURE_LINGER_MS`].
-    pub failure: Option<String>,
+    failure: Option<String>,
     failure_ms: u64,
-    /// Commands in flight that move the pending step, oldest first: `true` for a
-    /// simulated seat's step.
-    stepping: VecDeque<bool>,
-    /// Turn keys typed while a step was in flight, with the seat whose step was pending
-    /// and the round on screen.
-    typeahead: VecDeque<(Option<usize>, Action, usize)>,
-    /// Answer keys dropped since the last answer given in time: typed while the answer to
-    /// the query they were typed for was being computed.
-    pub dropped: usize,
-    /// `q` was pressed mid-session: `y` quits, any other key goes back.
-    pub confirm_quit: bool,
-    /// The person who has the keyboard (who last confirmed a hand-off).
-    pub keyboard: Option<usize>,
-    /// The seat this terminal is attached to (`tomteach join` in study mode): the viewer,
-    /// whatever the session is doing.
-    pub attached: Option<usize>,
-    /// A participant's terminal (`tomteach join`): only the keys a participant may use
-    /// ([`Action::for_participant`](super::keymap::Action::for_participant)) are shown.
-    pub participant: bool,
-    /// What this terminal's viewer is shown of the learner beyond its own model: the
-    /// host's `--show` for a joined study seat, everything elsewhere.
-    pub reveal: Reveal,
-    /// The experimenter's overview (`tomteach host`): the key bar and help list the host's
-    /// keys, not a teacher's.
-    pub hosting: bool,
-    /// A new session from the setup screen is on its way.
-    restarting: bool,
-    /// When the next simulated step is due.
-    pacing: Pacing,
-    /// Milliseconds the current human step has been shown (its response time).
-    turn_ms: u64,
-    outbox: Vec<Command>,
 }
 
 impl App {
@@ -194,55 +102,100 @@ impl App {
             ..Shown::default()
         };
         let (d, facing) = (view.d, view.target.clone());
-        let mut app = App {
-            scenario,
-            config,
+        let ui = Ui {
+            screen: Screen::Session,
+            help: false,
+            tab: Tab::Turn,
             theme,
             theme_index: options.theme_index,
             no_color: options.no_color,
             keymap: options.keymap,
             mode: options.mode,
-            screen: Screen::Session,
-            help: false,
-            tab: Tab::Turn,
-            view,
-            shown,
             slate_index: 0,
             compose: None,
-            paused: options.paused,
-            pace: options.pace.min(PACES.len() - 1),
             map: MapSettings::for_dim(d, (options.mode == Mode::Demo).then_some(&facing[..])),
             big: options.big,
             demo: options.demo,
             narration: None,
+            paused: options.paused,
+            pace: options.pace.min(PACES.len() - 1),
+            confirm_quit: false,
+        };
+        let link = Link {
+            view,
+            shown,
             busy: 0,
             busy_ms: 0,
             spinner: 0,
             emd_meter: None,
-            quit: false,
-            failure: None,
-            failure_ms: 0,
-            stepping: VecDeque::new(),
-            typeahead: VecDeque::new(),
             dropped: 0,
-            confirm_quit: false,
             keyboard: None,
             attached: None,
             participant: false,
             reveal: Reveal::ALL,
             hosting: false,
+            stepping: VecDeque::new(),
+            typeahead: VecDeque::new(),
             restarting: false,
             pacing: Pacing::default(),
             turn_ms: 0,
             outbox: Vec::new(),
         };
+        let mut app = App {
+            scenario,
+            config,
+            ui,
+            link,
+            quit: false,
+            failure: None,
+            failure_ms: 0,
+        };
         app.open_handoff();
         app
     }
 
+    /// The console's own state.
+    pub fn ui(&self) -> &Ui {
+        &self.ui
+    }
+
+    /// The link to the session shown.
+    pub fn link(&self) -> &Link {
+        &self.link
+    }
+
+    /// What the session last showed of itself.
+    pub fn view(&self) -> &SessionView {
+        &self.link.view
+    }
+
+    /// What the session's events have shown (see [`Link::shown`]).
+    pub fn shown(&self) -> &Shown {
+        &self.link.shown
+    }
+
+    pub fn scenario(&self) -> &Scenario {
+        &self.scenario
+    }
+
+    /// The configuration the session started from.
+    pub fn config(&self) -> &SessionConfig {
+        &self.config
+    }
+
+    /// The person at the keyboard asked to leave (or a failure was acknowledged).
+    pub fn quit(&self) -> bool {
+        self.quit
+    }
+
+    /// Why the session cannot go on, once it cannot.
+    pub fn failure(&self) -> Option<&str> {
+        self.failure.as_deref()
+    }
+
     /// A session opens with the hand-off card of the first person to play.
     fn open_handoff(&mut self) {
-        self.screen = match self.human_seat().or_else(|| self.next_person()) {
+        self.ui.screen = match self.human_seat().or_else(|| self.next_person()) {
             Some(seat) => Screen::Handoff { seat },
             None => Screen::Session,
         };
@@ -250,16 +203,20 @@ impl App {
 
     /// The next person to play, from the seat whose round it is on in turn order.
     pub fn next_person(&self) -> Option<usize> {
-        let from = self.view.current_seat()?;
-        self.view
+        let from = self.link.view.current_seat()?;
+        self.link
+            .view
             .turn_order()
             .seats_from(from)
-            .find(|&s| self.view.seats[s].kind == SeatKind::Human)
+            .find(|&s| self.link.view.seats[s].kind == SeatKind::Human)
     }
 
     /// The first round of seat `seat`'s next turn, from the round being played.
     pub fn next_round_of(&self, seat: usize) -> Option<usize> {
-        self.view.turn_order().next_round_of(seat, self.view.round)
+        self.link
+            .view
+            .turn_order()
+            .next_round_of(seat, self.link.view.round)
     }
 
     /// Asks the worker to save: to `path`, or (`None`) to the autosave.
@@ -270,48 +227,49 @@ impl App {
     /// Rebuilds the inbox and the seats' model errors from a session's history (a resumed
     /// session's, or a new one's first events); old messages are not shown again.
     pub fn replay(&mut self, history: &[Event]) {
-        self.shown.model_emd_now.clear();
-        self.shown.absorb(history, &self.view);
-        self.shown.flash = None;
+        self.link.shown.model_emd_now.clear();
+        self.link.shown.absorb(history, &self.link.view);
+        self.link.shown.flash = None;
     }
 
     /// Commands for the worker since the last call.
     pub fn take_commands(&mut self) -> Vec<Command> {
-        std::mem::take(&mut self.outbox)
+        std::mem::take(&mut self.link.outbox)
     }
 
     pub fn pace_ms(&self) -> u64 {
-        PACES[self.pace]
+        PACES[self.ui.pace]
     }
 
     /// The seat whose step is pending, if it is a person's.
     pub fn human_seat(&self) -> Option<usize> {
-        self.view
+        self.link
+            .view
             .current_seat()
-            .filter(|&s| self.view.seats[s].kind == SeatKind::Human)
+            .filter(|&s| self.link.view.seats[s].kind == SeatKind::Human)
     }
 
     /// The seat whose view is shown: in study mode the person at the keyboard (the one a
     /// hand-off card is addressed to, the person playing, else the last one to play or the
     /// next); `None` means everything (demo mode, or no person seated).
     pub fn viewer(&self) -> Option<usize> {
-        if self.attached.is_some() {
-            return self.attached;
+        if self.link.attached.is_some() {
+            return self.link.attached;
         }
-        match (self.mode, &self.screen) {
+        match (self.ui.mode, &self.ui.screen) {
             (Mode::Demo, _) => None,
             (Mode::Study, Screen::Handoff { seat }) => Some(*seat),
             (Mode::Study, _) => self
                 .human_seat()
-                .or(self.keyboard)
+                .or(self.link.keyboard)
                 .or_else(|| self.next_person()),
         }
     }
 
     /// What the viewer may see (see [`Visible`]).
     pub fn visible(&self) -> Visible {
-        let viewer = Viewer::of(self.viewer()).revealing(self.reveal);
-        self.shown.visible(&self.view, viewer)
+        let viewer = Viewer::of(self.viewer()).revealing(self.link.reveal);
+        self.link.shown.visible(&self.link.view, viewer)
     }
 
     /// The update function.
@@ -330,7 +288,7 @@ impl App {
 
     /// Turn keys still queued behind a step in flight.
     pub fn typeahead(&self) -> usize {
-        self.typeahead.len()
+        self.link.typeahead.len()
     }
 
     fn send(&mut self, command: Command) {
@@ -339,53 +297,55 @@ impl App {
         }
         match &command {
             Command::Act(_, Intent::Score { .. }) | Command::Save(_) => {}
-            Command::Act(_, intent) => self.stepping.push_back(*intent == Intent::Simulate),
-            Command::Restart(_) => self.stepping.push_back(false),
+            Command::Act(_, intent) => self.link.stepping.push_back(*intent == Intent::Simulate),
+            Command::Restart(_) => self.link.stepping.push_back(false),
         }
-        self.busy += 1;
-        self.outbox.push(command);
+        self.link.busy += 1;
+        self.link.outbox.push(command);
     }
 
     /// A key for the turn: applied now, or queued while the step it acts on is computing.
     fn turn_key(&mut self, action: Action) {
-        let pending = self.view.current_seat();
-        let person = pending.is_some_and(|s| self.view.seats[s].kind == SeatKind::Human);
-        if !self.stepping.is_empty() || !self.typeahead.is_empty() {
+        let pending = self.link.view.current_seat();
+        let person = pending.is_some_and(|s| self.link.view.seats[s].kind == SeatKind::Human);
+        if !self.link.stepping.is_empty() || !self.link.typeahead.is_empty() {
             // A key during a simulated seat's step acts on nothing, as it would when idle.
             if person {
-                self.typeahead.push_back((pending, action, self.view.round));
+                self.link
+                    .typeahead
+                    .push_back((pending, action, self.link.view.round));
             }
             return;
         }
-        self.on_turn_key(action, self.view.round);
+        self.on_turn_key(action, self.link.view.round);
     }
 
     /// Applies queued turn keys, in order, while no step is in flight.
     fn apply_typeahead(&mut self) {
-        while self.stepping.is_empty()
-            && !self.help
-            && matches!(self.screen, Screen::Session | Screen::Handoff { .. })
+        while self.link.stepping.is_empty()
+            && !self.ui.help
+            && matches!(self.ui.screen, Screen::Session | Screen::Handoff { .. })
         {
-            let Some((seat, action, typed_for)) = self.typeahead.pop_front() else {
+            let Some((seat, action, typed_for)) = self.link.typeahead.pop_front() else {
                 return;
             };
             let answer = matches!(
                 action,
                 Action::PreferA | Action::PreferB | Action::CantTell | Action::AboutEqual
             );
-            if answer && typed_for != self.view.round {
+            if answer && typed_for != self.link.view.round {
                 // The rulebook refuses it as stale; its refusal is counted as dropped.
                 self.on_turn_key(action, typed_for);
                 continue;
             }
-            if seat != self.view.current_seat() || self.human_seat().is_none() {
-                let unused = self.typeahead.len() + 1;
-                self.typeahead.clear();
+            if seat != self.link.view.current_seat() || self.human_seat().is_none() {
+                let unused = self.link.typeahead.len() + 1;
+                self.link.typeahead.clear();
                 let note = format!(
                     "{unused} key{} typed for the last turn not used",
                     if unused == 1 { "" } else { "s" }
                 );
-                match &mut self.shown.flash {
+                match &mut self.link.shown.flash {
                     Some(f) => f.text = format!("{} ({note})", f.text),
                     None => self.flash(FlashKind::Info, note),
                 }
@@ -403,11 +363,11 @@ impl App {
         );
         self.failure = Some(message);
         self.failure_ms = 0;
-        self.busy = 0;
-        self.busy_ms = 0;
-        self.stepping.clear();
-        self.typeahead.clear();
-        self.outbox.clear();
+        self.link.busy = 0;
+        self.link.busy_ms = 0;
+        self.link.stepping.clear();
+        self.link.typeahead.clear();
+        self.link.outbox.clear();
     }
 
     fn on_key(&mut self, key: KeyEvent) {
@@ -419,21 +379,21 @@ impl App {
             }
             return;
         }
-        if self.confirm_quit {
-            self.confirm_quit = false;
+        if self.ui.confirm_quit {
+            self.ui.confirm_quit = false;
             if matches!(key.code, KeyCode::Char('y' | 'Y')) || ctrl_c {
                 self.quit = true;
             }
             return;
         }
-        if let Screen::Setup(form) = &mut self.screen {
+        if let Screen::Setup(form) = &mut self.ui.screen {
             if ctrl_c {
                 self.quit = true;
                 return;
             }
-            match form.on_key(key, &self.keymap) {
+            match form.on_key(key, &self.ui.keymap) {
                 super::setup::SetupOutcome::Stay => {}
-                super::setup::SetupOutcome::Cancel => self.screen = Screen::Session,
+                super::setup::SetupOutcome::Cancel => self.ui.screen = Screen::Session,
                 super::setup::SetupOutcome::Start => {
                     let form = form.clone();
                     self.start_from(&form);
@@ -441,7 +401,7 @@ impl App {
             }
             return;
         }
-        let Some(action) = self.keymap.action(&key) else {
+        let Some(action) = self.ui.keymap.action(&key) else {
             if let Some(seat) = seat_digit(&key) {
                 self.toggle_seat(seat);
             }
@@ -451,10 +411,10 @@ impl App {
             self.quit = true;
             return;
         }
-        if self.help {
+        if self.ui.help {
             match action {
                 Action::Quit => self.ask_quit(),
-                Action::Help | Action::Back | Action::Confirm => self.help = false,
+                Action::Help | Action::Back | Action::Confirm => self.ui.help = false,
                 Action::Theme => self.next_theme(),
                 _ => {}
             }
@@ -462,31 +422,34 @@ impl App {
         }
         match action {
             Action::Quit => self.ask_quit(),
-            Action::Help => self.help = true,
+            Action::Help => self.ui.help = true,
             Action::Theme => self.next_theme(),
             Action::Mode => self.toggle_mode(),
             Action::Pause => self.toggle_pause(),
             Action::Step => self.step(),
-            Action::Faster => self.pace = self.pace.saturating_sub(1),
-            Action::Slower => self.pace = (self.pace + 1).min(PACES.len() - 1),
+            Action::Faster => self.ui.pace = self.ui.pace.saturating_sub(1),
+            Action::Slower => self.ui.pace = (self.ui.pace + 1).min(PACES.len() - 1),
             Action::FillIn => {
-                if let Some(s) = self.view.current_seat() {
+                if let Some(s) = self.link.view.current_seat() {
                     self.toggle_seat(s);
                 }
             }
             Action::NextTab => {
-                let i = Tab::ALL.iter().position(|t| *t == self.tab).unwrap_or(0);
-                self.tab = Tab::ALL[(i + 1) % Tab::ALL.len()];
+                let i = Tab::ALL.iter().position(|t| *t == self.ui.tab).unwrap_or(0);
+                self.ui.tab = Tab::ALL[(i + 1) % Tab::ALL.len()];
             }
-            Action::MapView => self.map.plane = self.map.plane.next(self.view.d),
-            Action::TurnLeft => self.map.sphere = self.map.sphere.turned(-MAP_TURN, 0.0),
-            Action::TurnRight => self.map.sphere = self.map.sphere.turned(MAP_TURN, 0.0),
-            Action::TiltUp => self.map.sphere = self.map.sphere.turned(0.0, MAP_TURN),
-            Action::TiltDown => self.map.sphere = self.map.sphere.turned(0.0, -MAP_TURN),
-            Action::NextCondition | Action::NewSeed if self.demo => self.demo_key(action),
+            Action::MapView => self.ui.map.plane = self.ui.map.plane.next(self.link.view.d),
+            Action::TurnLeft => self.ui.map.sphere = self.ui.map.sphere.turned(-MAP_TURN, 0.0),
+            Action::TurnRight => self.ui.map.sphere = self.ui.map.sphere.turned(MAP_TURN, 0.0),
+            Action::TiltUp => self.ui.map.sphere = self.ui.map.sphere.turned(0.0, MAP_TURN),
+            Action::TiltDown => self.ui.map.sphere = self.ui.map.sphere.turned(0.0, -MAP_TURN),
+            Action::NextCondition | Action::NewSeed if self.ui.demo => self.demo_key(action),
             Action::Setup => {
-                self.screen =
-                    Screen::Setup(SetupForm::new(&self.scenario, &self.config, &self.view))
+                self.ui.screen = Screen::Setup(SetupForm::new(
+                    &self.scenario,
+                    &self.config,
+                    &self.link.view,
+                ))
             }
             _ => self.turn_key(action),
         }
@@ -494,28 +457,28 @@ impl App {
 
     /// `q`: quits at once when the session is over, else asks first.
     fn ask_quit(&mut self) {
-        if self.view.finished() {
+        if self.link.view.finished() {
             self.quit = true;
         } else {
-            self.confirm_quit = true;
+            self.ui.confirm_quit = true;
         }
     }
 
     /// Whether the person at the keyboard may answer "about equal" (a tie band).
     pub fn seat_ties(&self) -> bool {
         self.human_seat()
-            .and_then(|seat| self.view.seats.get(seat))
+            .and_then(|seat| self.link.view.seats.get(seat))
             .is_some_and(SeatSpec::can_tie)
     }
 
     /// Keys that act on the hand-off screen or on a person's pending step; an answer names
     /// `typed_for`, the round on screen when its key was typed.
     fn on_turn_key(&mut self, action: Action, typed_for: usize) {
-        if let Screen::Handoff { seat } = self.screen {
+        if let Screen::Handoff { seat } = self.ui.screen {
             if action == Action::Confirm {
-                self.screen = Screen::Session;
-                self.keyboard = Some(seat);
-                self.turn_ms = 0;
+                self.ui.screen = Screen::Session;
+                self.link.keyboard = Some(seat);
+                self.link.turn_ms = 0;
             }
             return;
         }
@@ -529,14 +492,14 @@ impl App {
             Action::AboutEqual => Some(Preference::AboutEqual),
             _ => None,
         };
-        let (given, response_ms) = (Given::round(typed_for), Some(self.turn_ms));
-        let intent = match (&self.view.pending, preference) {
+        let (given, response_ms) = (Given::round(typed_for), Some(self.link.turn_ms));
+        let intent = match (&self.link.view.pending, preference) {
             (Pending::Answer { .. }, Some(preference)) => Intent::Answer {
                 preference,
                 response_ms,
                 given,
             },
-            (Pending::Teach { .. }, Some(preference)) => match &self.compose {
+            (Pending::Teach { .. }, Some(preference)) => match &self.ui.compose {
                 Some(c) => Intent::Compose {
                     direction: c.values.clone(),
                     preference,
@@ -544,7 +507,7 @@ impl App {
                     given,
                 },
                 None => Intent::Pick {
-                    index: self.slate_index,
+                    index: self.ui.slate_index,
                     preference,
                     response_ms,
                     given,
@@ -557,22 +520,22 @@ impl App {
             }
             _ => return,
         };
-        if typed_for == self.view.round {
-            self.dropped = 0;
+        if typed_for == self.link.view.round {
+            self.link.dropped = 0;
         }
         self.send(Command::Act(Actor::Experimenter, intent));
     }
 
     /// Moving in the slate, and composing a query.
     fn compose_key(&mut self, action: Action, len: usize) {
-        match (&mut self.compose, action) {
-            (None, Action::Up) => self.slate_index = self.slate_index.saturating_sub(1),
+        match (&mut self.ui.compose, action) {
+            (None, Action::Up) => self.ui.slate_index = self.ui.slate_index.saturating_sub(1),
             (None, Action::Down) => {
-                self.slate_index = (self.slate_index + 1).min(len.saturating_sub(1));
+                self.ui.slate_index = (self.ui.slate_index + 1).min(len.saturating_sub(1));
             }
             (None, Action::Compose) => {
-                let values = match &self.view.pending {
-                    Pending::Teach { slate, .. } => slate.get(self.slate_index).map(|q| {
+                let values = match &self.link.view.pending {
+                    Pending::Teach { slate, .. } => slate.get(self.ui.slate_index).map(|q| {
                         q.direction
                             .iter()
                             .map(|v| (v * 10.0).round() / 10.0)
@@ -580,8 +543,8 @@ impl App {
                     }),
                     _ => None,
                 };
-                self.compose = Some(Compose {
-                    values: values.unwrap_or_else(|| vec![0.0; self.view.d]),
+                self.ui.compose = Some(Compose {
+                    values: values.unwrap_or_else(|| vec![0.0; self.link.view.d]),
                     feature: 0,
                     predicted: None,
                 });
@@ -601,14 +564,14 @@ impl App {
                 c.predicted = None;
                 self.score_compose();
             }
-            (Some(_), Action::Back) => self.compose = None,
+            (Some(_), Action::Back) => self.ui.compose = None,
             _ => {}
         }
     }
 
     /// Asks for the predicted value of the query being composed (a preview).
     fn score_compose(&mut self) {
-        if let Some(c) = &self.compose {
+        if let Some(c) = &self.ui.compose {
             if c.values.iter().any(|v| v.abs() > 1e-9) {
                 let direction = c.values.clone();
                 self.send(Command::Act(
@@ -625,12 +588,12 @@ impl App {
 
     /// A message private to `seat` (in study mode only that seat sees it).
     fn flash_for(&mut self, seat: Option<usize>, kind: FlashKind, text: impl Into<String>) {
-        self.shown.flash = Some(Flash::new(&self.view, seat, kind, text.into()));
+        self.link.shown.flash = Some(Flash::new(&self.link.view, seat, kind, text.into()));
     }
 
     /// Switches seat `seat` (from 0) between human and simulated ("fill in for me").
     pub fn toggle_seat(&mut self, seat: usize) {
-        let Some(s) = self.view.seats.get_mut(seat) else {
+        let Some(s) = self.link.view.seats.get_mut(seat) else {
             return;
         };
         s.kind = s.kind.switched();
@@ -644,67 +607,72 @@ impl App {
             SeatKind::Simulated => "simulated",
         };
         self.flash(FlashKind::Info, format!("{name} is now {what}"));
-        if kind == SeatKind::Simulated && self.view.current_seat() == Some(seat) {
-            self.compose = None;
+        if kind == SeatKind::Simulated && self.link.view.current_seat() == Some(seat) {
+            self.ui.compose = None;
         }
-        if kind == SeatKind::Simulated && self.screen == (Screen::Handoff { seat }) {
+        if kind == SeatKind::Simulated && self.ui.screen == (Screen::Handoff { seat }) {
             // The card was for this seat: open the next person's, if any.
             self.open_handoff();
         }
         if kind == SeatKind::Human {
             // A seat made a person gets its hand-off card (now, if its round is up).
-            if self.keyboard == Some(seat) {
-                self.keyboard = None;
+            if self.link.keyboard == Some(seat) {
+                self.link.keyboard = None;
             }
             self.check_turn_start();
         }
-        self.pacing.restart();
+        self.link.pacing.restart();
     }
 
     pub fn toggle_pause(&mut self) {
-        self.paused = !self.paused;
+        self.ui.paused = !self.ui.paused;
     }
 
     /// One simulated step, if a simulated seat is up and nothing is computing.
     pub fn step(&mut self) {
-        if self.view.awaits_simulated() && self.busy == 0 {
+        if self.link.view.awaits_simulated() && self.link.busy == 0 {
             self.send(Command::Act(Actor::Experimenter, Intent::Simulate));
-            self.pacing.restart();
+            self.link.pacing.restart();
         }
     }
 
     pub fn toggle_mode(&mut self) {
-        self.mode = match self.mode {
+        self.ui.mode = match self.ui.mode {
             Mode::Study => Mode::Demo,
             Mode::Demo => Mode::Study,
         };
-        self.flash(FlashKind::Info, format!("{} mode", self.mode.name()));
+        self.flash(FlashKind::Info, format!("{} mode", self.ui.mode.name()));
     }
 
     /// Cycles through the built-in themes (a theme file given at start-up is left for the
     /// first built-in).
     pub fn next_theme(&mut self) {
         let next = self
+            .ui
             .theme_index
             .map_or(0, |i| (i + 1) % theme::BUILT_IN.len());
         let name = theme::BUILT_IN[next];
         let t = Theme::built_in(name).expect("built in");
-        self.theme = if self.no_color { t.without_colour() } else { t };
-        self.theme_index = Some(next);
+        self.ui.theme = if self.ui.no_color {
+            t.without_colour()
+        } else {
+            t
+        };
+        self.ui.theme_index = Some(next);
         self.flash(FlashKind::Info, format!("theme: {name}"));
     }
 
     /// When a person's round is up and someone else has the keyboard, hand it over: the
     /// hand-off card shows when the person at the keyboard changes, not every turn.
     fn check_turn_start(&mut self) {
-        if matches!(self.screen, Screen::Setup(_)) {
+        if matches!(self.ui.screen, Screen::Setup(_)) {
             return;
         }
         if let Some(seat) = self.human_seat() {
-            if self.keyboard != Some(seat) && self.screen != (Screen::Handoff { seat }) {
-                self.screen = Screen::Handoff { seat };
-                self.tab = Tab::Turn;
-                self.help = false;
+            if self.link.keyboard != Some(seat) && self.ui.screen != (Screen::Handoff { seat }) {
+                self.ui.screen = Screen::Handoff { seat };
+                self.ui.tab = Tab::Turn;
+                self.ui.help = false;
             }
         }
     }
@@ -725,17 +693,17 @@ impl App {
         self.config = config.clone();
         // The new session starts exactly as a fresh launch: its own first events fill the
         // inbox, and it opens with its first person's hand-off card.
-        self.shown.inbox.clear();
-        self.shown.model_emd_now.clear();
-        self.compose = None;
-        self.slate_index = 0;
-        self.typeahead.clear();
-        self.shown.flash = None;
-        self.keyboard = None;
-        self.tab = Tab::Turn;
-        self.screen = Screen::Session;
-        self.restarting = true;
-        self.narration = None;
+        self.link.shown.inbox.clear();
+        self.link.shown.model_emd_now.clear();
+        self.ui.compose = None;
+        self.ui.slate_index = 0;
+        self.link.typeahead.clear();
+        self.link.shown.flash = None;
+        self.link.keyboard = None;
+        self.ui.tab = Tab::Turn;
+        self.ui.screen = Screen::Session;
+        self.link.restarting = true;
+        self.ui.narration = None;
         self.send(Command::Restart(Box::new((self.scenario.clone(), config))));
     }
 

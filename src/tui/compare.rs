@@ -34,10 +34,10 @@ pub fn launch_pair(
 /// Time for each session: a session ahead of the other by a round waits for it (unless the
 /// other is finished).
 pub fn tick(apps: &mut [App; 2], ms: u64) {
-    let rounds = [apps[0].view.round, apps[1].view.round];
+    let rounds = [apps[0].view().round, apps[1].view().round];
     for (i, app) in apps.iter_mut().enumerate() {
         let other = rounds[1 - i];
-        if rounds[i] <= other || other > app.view.rounds {
+        if rounds[i] <= other || other > app.view().rounds {
             app.handle(Msg::Tick(ms));
         }
     }
@@ -109,8 +109,9 @@ pub fn run_compare(
     match result {
         Ok(Ending::Failed) => Err(ConsoleError::Failed(
             apps.iter()
-                .find_map(|a| a.failure.clone())
-                .unwrap_or_default(),
+                .find_map(|a| a.failure())
+                .unwrap_or_default()
+                .to_string(),
         )),
         other => other.map_err(ConsoleError::Io),
     }

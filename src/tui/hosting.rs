@@ -124,7 +124,7 @@ pub fn draw_overview(frame: &mut Frame, app: &App, overview: &Overview, name: &s
     let top_h = rows.len() as u16 + 1;
     if area.width < MIN_WIDTH || !fits(rows.len()) {
         let too_small = TooSmall {
-            app,
+            theme: &app.ui().theme,
             terminal: (area.width, area.height),
             needs: (MIN_WIDTH, MIN_HEIGHT + top_h),
         };
@@ -132,7 +132,7 @@ pub fn draw_overview(frame: &mut Frame, app: &App, overview: &Overview, name: &s
         return;
     }
     let [top, body] = Layout::vertical([Constraint::Length(top_h), Constraint::Min(0)]).areas(area);
-    let t = &app.theme;
+    let t = &app.ui().theme;
     let mut lines = vec![Line::from(format!(
         "host {name} · round {}/{} · {}{}",
         overview.view.round.min(overview.view.rounds),
@@ -208,7 +208,7 @@ impl Driver for Hosting<'_> {
 
     fn key(&mut self, k: KeyEvent) {
         let (app, host) = (&mut *self.app, &mut *self.host);
-        if app.confirm_quit || app.help {
+        if app.ui().confirm_quit || app.ui().help {
             app.handle(Msg::Key(k));
             app.take_commands();
         } else if self.freeing {
@@ -219,7 +219,7 @@ impl Driver for Hosting<'_> {
         } else if free_seat_key(&k) {
             self.freeing = true;
         } else {
-            match (app.keymap.action(&k), seat_digit(&k)) {
+            match (app.ui().keymap.action(&k), seat_digit(&k)) {
                 (Some(Action::Pause), _) => host.toggle_pause(),
                 (None, Some(seat)) if seat < host.view().seats.len() => {
                     host.set_seat_kind(seat, host.view().seats[seat].kind.switched());
@@ -274,7 +274,7 @@ impl Driver for Hosting<'_> {
         if self.failed {
             Some(Ending::Failed)
         } else {
-            self.app.quit.then_some(Ending::Quit)
+            self.app.quit().then_some(Ending::Quit)
         }
     }
 }
@@ -302,12 +302,12 @@ pub fn run_host(
         max_watchers: plan.max_watchers,
         limits: plan.limits,
     };
-    let view = app.view.clone();
-    let shown = app.shown.clone();
-    let scenario = app.scenario.clone();
+    let view = app.view().clone();
+    let shown = app.shown().clone();
+    let scenario = app.scenario().clone();
     let mut host =
         Host::start(options, listening, worker, scenario, view, shown).map_err(ConsoleError::Io)?;
-    host.relay_emd(app.emd_meter.clone());
+    host.relay_emd(app.link().emd_meter.clone());
     host.reveal(plan.reveal);
     let (farewell, log) = (host.farewell(), host.log());
     if let Some(command) = &plan.resume {
@@ -497,7 +497,7 @@ impl Driver for Joining {
         if self.error.is_some() {
             Some(Ending::Failed)
         } else {
-            (self.joined.app.quit || self.joined.ended.is_some()).then_some(Ending::Quit)
+            (self.joined.app.quit() || self.joined.ended.is_some()).then_some(Ending::Quit)
         }
     }
 }
@@ -514,10 +514,10 @@ pub fn run_join(opened: &mut Opened, joined: Joined) -> Result<String, ConsoleEr
     }
     let end = match result.map_err(ConsoleError::Io)? {
         Ending::HungUp => "the terminal went away".to_string(),
-        _ if joined.app.quit => "you left the seat; join again to come back".to_string(),
+        _ if joined.app.quit() => "you left the seat; join again to come back".to_string(),
         _ => joined.ended.clone().unwrap_or_default(),
     };
-    if !joined.app.quit || joined.ended.is_none() {
+    if !joined.app.quit() || joined.ended.is_none() {
         joined.leave();
     }
     Ok(end)

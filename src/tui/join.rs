@@ -27,7 +27,7 @@ use crate::live::frame::FrameError;
 use crate::live::patch::apply;
 use crate::live::protocol::{Action, SeatScreen, SeatStatus, ToClient, ToHost, Want, VERSION};
 use crate::live::worker::{Command, Reply};
-use crate::sim::session::{Flash, FlashKind, Intent, SeatKind, SessionConfig};
+use crate::sim::session::{FlashKind, Intent, SeatKind, SessionConfig};
 
 /// An action the host has yet to answer: an answer to a round (answered once a screen of
 /// another round comes), or a preview (answered by its score).
@@ -319,7 +319,7 @@ impl Joined {
                     self.ended = Some(message)
                 }
                 ToClient::Progress { emd } => {
-                    if let Some(meter) = &self.app.emd_meter {
+                    if let Some(meter) = &self.app.link().emd_meter {
                         meter.set(emd.map(|p| p.run()));
                     }
                 }
@@ -338,16 +338,12 @@ impl Joined {
     /// A key: the experimenter's controls are refused here; the rest go to the console's
     /// state machine, whose commands become actions for the host.
     pub fn key(&mut self, key: KeyEvent) -> Result<(), JoinError> {
-        let action = self.app.keymap.action(&key);
+        let action = self.app.ui().keymap.action(&key);
         let experimenter = action.is_some_and(|a| !a.for_participant())
             || (action.is_none() && seat_digit(&key).is_some());
-        if experimenter && !self.app.confirm_quit && !self.app.help {
-            self.app.shown.flash = Some(Flash::new(
-                &self.app.view,
-                None,
-                FlashKind::Warning,
-                "only the experimenter can do that".into(),
-            ));
+        if experimenter && !self.app.ui().confirm_quit && !self.app.ui().help {
+            self.app
+                .note(FlashKind::Warning, "only the experimenter can do that");
             return Ok(());
         }
         if self.watching {
@@ -365,24 +361,22 @@ impl Joined {
                         | Key::Decrease
                         | Key::Confirm
                 )
-            ) && !self.app.confirm_quit
-                && !self.app.help;
+            ) && !self.app.ui().confirm_quit
+                && !self.app.ui().help;
             if !acts {
                 self.app.handle(Msg::Key(key));
             }
             if acts || !self.app.take_commands().is_empty() {
-                self.app.shown.flash = Some(Flash::new(
-                    &self.app.view,
-                    None,
+                self.app.note(
                     FlashKind::Info,
-                    "you are watching: only the participants' terminals can act".into(),
-                ));
+                    "you are watching: only the participants' terminals can act",
+                );
             }
             return Ok(());
         }
-        let handoff = matches!(self.app.screen, Screen::Handoff { .. });
+        let handoff = matches!(self.app.ui().screen, Screen::Handoff { .. });
         self.app.handle(Msg::Key(key));
-        if handoff && self.app.screen == Screen::Session {
+        if handoff && self.app.ui().screen == Screen::Session {
             self.send(Action::Ready)?;
         }
         self.flush()?;
@@ -392,7 +386,7 @@ impl Joined {
     /// Whether this terminal shows its belief map: on the Map tab, or in demo mode (whose
     /// wide and `--big` layouts draw it beside the rest).
     pub fn shows_map(&self) -> bool {
-        self.app.tab == Tab::Map || self.app.mode == Mode::Demo
+        self.app.ui().tab == Tab::Map || self.app.ui().mode == Mode::Demo
     }
 
     /// Tells the host when the belief map comes on or goes off this terminal's screen, so
@@ -416,7 +410,7 @@ impl Joined {
     /// Whether the screen moves by itself (a spinner while the host computes, a failure
     /// about to close the screen): then the terminal is woken often to draw it.
     pub fn animating(&self) -> bool {
-        self.awaiting > 0 || self.app.busy > 0 || self.app.failure.is_some()
+        self.awaiting > 0 || self.app.link().busy > 0 || self.app.failure().is_some()
     }
 
     /// Time passing (the response time of the step on screen).
@@ -444,7 +438,7 @@ impl Joined {
                         _ => None,
                     };
                     self.in_flight
-                        .push_back(Sent::Answer(round.unwrap_or(self.app.view.round)));
+                        .push_back(Sent::Answer(round.unwrap_or(self.app.view().round)));
                 }
                 _ => {}
             }

@@ -1,4 +1,6 @@
-//! The panes: each renders itself from the [`super::app::App`] through `impl Widget`.
+//! The panes: each renders itself through `impl Widget` from the props it draws, which
+//! `view` hands it from the [`super::app::App`]; those that draw the session read it as
+//! the viewer sees it, a [`Sight`].
 
 pub mod banner;
 pub mod bars;
@@ -19,16 +21,52 @@ pub mod turn;
 use ratatui::text::Line;
 use ratatui::widgets::{Block, BorderType};
 
-use super::app::App;
+use super::app::{App, Audience, Visible};
 use super::theme::Theme;
+use crate::live::worker::SessionView;
+use crate::sim::scenario::Scenario;
 
-/// Whether this screen is a study-mode participant's (`tomteach join` to a `--clients
-/// study` host): it then speaks the participant's language — what the learner prefers,
-/// how far off their picture of it is — rather than the researcher's (model error, EMD,
-/// `x̄·x*`, query origins, `β`), and shows none of the experimenter's controls. The
-/// experimenter's, the console's and a demo client's screens keep the precise terms.
+/// Whether this screen is a study-mode participant's, in the participant's language
+/// (see [`Audience`]).
 pub fn participant_words(app: &App) -> bool {
-    app.participant && app.attached.is_some()
+    app.link().audience().plain()
+}
+
+/// The session as a pane draws it: the look, the scenario, the session as it last showed
+/// itself, what this screen's viewer may see of it, and whose screen it is.
+pub struct Sight<'a> {
+    pub theme: &'a Theme,
+    pub scenario: &'a Scenario,
+    pub view: &'a SessionView,
+    pub vis: &'a Visible,
+    pub audience: Audience,
+    /// Which seats keep a model of the learner (whether or not the viewer sees its error).
+    modelled: Vec<bool>,
+}
+
+impl<'a> Sight<'a> {
+    pub fn of(app: &'a App, vis: &'a Visible) -> Sight<'a> {
+        Sight {
+            theme: &app.ui().theme,
+            scenario: app.scenario(),
+            view: app.view(),
+            vis,
+            audience: app.link().audience(),
+            modelled: (app.shown().model_emd_now.iter())
+                .map(Option::is_some)
+                .collect(),
+        }
+    }
+
+    /// Whether seat `seat` keeps a model of the learner.
+    pub fn modelled(&self, seat: usize) -> bool {
+        self.modelled.get(seat).copied().unwrap_or(false)
+    }
+
+    /// Whether any seat keeps one (not in a condition where the learner picks the queries).
+    pub fn any_modelled(&self) -> bool {
+        self.modelled.iter().any(|m| *m)
+    }
 }
 
 /// A pane's frame with its title.

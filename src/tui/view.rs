@@ -1,5 +1,6 @@
-//! Drawing: the layout of the screen, pane by pane. Reads the [`App`], never changes it;
-//! seat-private data reaches the panes only through the viewer's [`Visible`].
+//! Drawing: the layout of the screen, pane by pane. Reads the [`App`], never changes it,
+//! and hands each pane the props it draws; seat-private data reaches the panes only
+//! through the viewer's [`Visible`].
 //!
 //! * at least 110×32: turn pane and inbox on the left; seats, alignment and model error on
 //!   the right, and in demo mode the belief map above the charts;
@@ -14,6 +15,7 @@ use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::Frame;
 
 use super::app::{App, Mode, Screen, Visible};
+use super::panes::Sight;
 use super::panes::{
     banner::Banner,
     charts::AlignmentChart,
@@ -44,7 +46,7 @@ pub fn draw(frame: &mut Frame, app: &App) {
 pub fn draw_in(frame: &mut Frame, app: &App, area: ratatui::layout::Rect) {
     if area.width < MIN_WIDTH || area.height < MIN_HEIGHT {
         let too_small = TooSmall {
-            app,
+            theme: &app.ui().theme,
             terminal: (area.width, area.height),
             needs: (MIN_WIDTH, MIN_HEIGHT),
         };
@@ -63,10 +65,16 @@ pub fn draw_in(frame: &mut Frame, app: &App, area: ratatui::layout::Rect) {
         Constraint::Length(if long { 3 } else { 2 }),
     ])
     .areas(area);
-    frame.render_widget(Banner(app), top);
+    frame.render_widget(banner(app), top);
     frame.render_widget(StatusLine { app, vis }, bottom);
-    match &app.screen {
-        Screen::Setup(form) => frame.render_widget(SetupPane { app, form }, body),
+    match &app.ui().screen {
+        Screen::Setup(form) => frame.render_widget(
+            SetupPane {
+                theme: &app.ui().theme,
+                form,
+            },
+            body,
+        ),
         Screen::Handoff { seat } => frame.render_widget(
             Handoff {
                 app,
@@ -75,12 +83,12 @@ pub fn draw_in(frame: &mut Frame, app: &App, area: ratatui::layout::Rect) {
             },
             body,
         ),
-        Screen::Session if app.demo => {
-            let rows = Narration(app).rows(body.width);
+        Screen::Session if app.ui().demo => {
+            let rows = narration(app).rows(body.width);
             let [said, rest] =
                 Layout::vertical([Constraint::Length(rows), Constraint::Min(0)]).areas(body);
-            frame.render_widget(Narration(app), said);
-            if app.big {
+            frame.render_widget(narration(app), said);
+            if app.ui().big {
                 draw_big(frame, app, vis, rest);
             } else {
                 draw_session(frame, app, vis, rest);
@@ -88,14 +96,45 @@ pub fn draw_in(frame: &mut Frame, app: &App, area: ratatui::layout::Rect) {
         }
         Screen::Session => draw_session(frame, app, vis, body),
     }
-    if app.help {
-        frame.render_widget(Help(app), body);
+    if app.ui().help {
+        frame.render_widget(help(app), body);
     }
-    if app.confirm_quit {
-        frame.render_widget(ConfirmQuit(app), body);
+    if app.ui().confirm_quit {
+        frame.render_widget(ConfirmQuit(&app.ui().theme), body);
     }
-    if let Some(message) = &app.failure {
-        frame.render_widget(Stopped { app, message }, body);
+    if let Some(message) = app.failure() {
+        let theme = &app.ui().theme;
+        frame.render_widget(Stopped { theme, message }, body);
+    }
+}
+
+/// The top line's props.
+pub fn banner(app: &App) -> Banner<'_> {
+    Banner {
+        theme: &app.ui().theme,
+        view: app.view(),
+        scenario: &app.scenario().name,
+        mode: app.ui().mode,
+        audience: app.link().audience(),
+    }
+}
+
+/// The help's props.
+pub fn help(app: &App) -> Help<'_> {
+    Help {
+        theme: &app.ui().theme,
+        keymap: &app.ui().keymap,
+        audience: app.link().audience(),
+    }
+}
+
+/// Demo mode's line's props.
+pub fn narration(app: &App) -> Narration<'_> {
+    Narration {
+        theme: &app.ui().theme,
+        keymap: &app.ui().keymap,
+        said: app.ui().narration.as_deref(),
+        audience: app.link().audience(),
     }
 }
 
@@ -113,8 +152,7 @@ fn draw_session(frame: &mut Frame, app: &App, vis: &Visible, body: Rect) {
         frame.render_widget(TurnPane { app, vis }, turn);
         frame.render_widget(
             InboxPane {
-                app,
-                vis,
+                sight: &Sight::of(app, vis),
                 bordered: true,
             },
             inbox,
@@ -122,10 +160,10 @@ fn draw_session(frame: &mut Frame, app: &App, vis: &Visible, body: Rect) {
     } else {
         frame.render_widget(TurnPane { app, vis }, left);
     }
-    let roster_h = (app.view.seats.len() as u16 + 2)
+    let roster_h = (app.view().seats.len() as u16 + 2)
         .min(right.height / 3)
         .max(3);
-    let map_h = if wide && app.mode == Mode::Demo {
+    let map_h = if wide && app.ui().mode == Mode::Demo {
         right.height.saturating_sub(roster_h) / 2
     } else {
         0
@@ -140,7 +178,8 @@ fn draw_session(frame: &mut Frame, app: &App, vis: &Visible, body: Rect) {
         Constraint::Fill(1),
     ])
     .areas(right);
-    frame.render_widget(Roster { app, vis }, roster);
+    let sight = &Sight::of(app, vis);
+    frame.render_widget(Roster { sight }, roster);
     if map_h > 0 {
         frame.render_widget(
             MapPane {
@@ -153,14 +192,15 @@ fn draw_session(frame: &mut Frame, app: &App, vis: &Visible, body: Rect) {
         );
     }
     if vis.reveal.alignment {
-        frame.render_widget(AlignmentChart(app), align);
+        frame.render_widget(AlignmentChart(sight), align);
     }
-    frame.render_widget(EmdChart { app, vis }, emd);
+    frame.render_widget(EmdChart { sight }, emd);
 }
 
 /// The projector layout (`tomteach demo --big`): the belief map large on the left, the two
 /// charts on the right; the turn pane, the inbox and the seats are left out.
 fn draw_big(frame: &mut Frame, app: &App, vis: &Visible, body: Rect) {
+    let sight = &Sight::of(app, vis);
     let [map, right] =
         Layout::horizontal([Constraint::Percentage(60), Constraint::Percentage(40)]).areas(body);
     frame.render_widget(
@@ -173,6 +213,6 @@ fn draw_big(frame: &mut Frame, app: &App, vis: &Visible, body: Rect) {
         map,
     );
     let [align, emd] = Layout::vertical([Constraint::Fill(1), Constraint::Fill(1)]).areas(right);
-    frame.render_widget(AlignmentChart(app), align);
-    frame.render_widget(EmdChart { app, vis }, emd);
+    frame.render_widget(AlignmentChart(sight), align);
+    frame.render_widget(EmdChart { sight }, emd);
 }

@@ -43,7 +43,7 @@ fn key(app: &mut App, worker: &mut Worker, name: &str) {
 /// Lets simulated seats play (one tick past the pace per step) until a person is up.
 fn wait_turn(app: &mut App, worker: &mut Worker) {
     for _ in 0..200 {
-        if app.human_seat().is_some() || app.view.finished() {
+        if app.human_seat().is_some() || app.view().finished() {
             return;
         }
         app.handle(Msg::Tick(10_000));
@@ -61,34 +61,34 @@ fn snap(name: &str, app: &App) {
 #[test]
 fn screens_of_a_teacher_condition() {
     let (mut app, mut w) = console("human:Ana,sim,sim,sim", Condition::Tom2);
-    assert_eq!(app.screen, Screen::Handoff { seat: 0 });
+    assert_eq!(app.ui().screen, Screen::Handoff { seat: 0 });
     snap("handoff", &app);
     key(&mut app, &mut w, "Enter");
-    assert_eq!(app.screen, Screen::Session);
-    assert!(matches!(app.view.pending, Pending::Teach { .. }));
+    assert_eq!(app.ui().screen, Screen::Session);
+    assert!(matches!(app.view().pending, Pending::Teach { .. }));
     snap("slate", &app);
     key(&mut app, &mut w, "Down");
-    assert_eq!(app.slate_index, 1);
+    assert_eq!(app.ui().slate_index, 1);
     key(&mut app, &mut w, "e");
-    assert!(app.compose.is_some());
+    assert!(app.ui().compose.is_some());
     key(&mut app, &mut w, "Down");
     key(&mut app, &mut w, "Right");
     key(&mut app, &mut w, "Right");
-    let c = app.compose.as_ref().unwrap();
+    let c = app.ui().compose.as_ref().unwrap();
     assert_eq!(c.feature, 1);
     assert!(c.predicted.is_some(), "the worker scores a composed query");
     snap("composing", &app);
     key(&mut app, &mut w, "a");
-    assert_eq!(app.view.round, 2);
-    assert!(app.compose.is_none());
+    assert_eq!(app.view().round, 2);
+    assert!(app.ui().compose.is_none());
     key(&mut app, &mut w, "?");
-    assert!(app.help);
+    assert!(app.ui().help);
     snap("help", &app);
     key(&mut app, &mut w, "Esc");
-    assert!(!app.help);
+    assert!(!app.ui().help);
     insta::assert_snapshot!("too_small_50x15", screen(&app, 50, 15));
     key(&mut app, &mut w, "S");
-    assert!(matches!(app.screen, Screen::Setup(_)));
+    assert!(matches!(app.ui().screen, Screen::Setup(_)));
     snap("setup", &app);
 }
 
@@ -104,22 +104,22 @@ fn too_small_shows_a_notice() {
 fn a_human_turn_in_evr() {
     let (mut app, mut w) = console("human:Ana,sim,sim,sim", Condition::Evr);
     key(&mut app, &mut w, "Enter");
-    assert!(matches!(app.view.pending, Pending::Answer { .. }));
+    assert!(matches!(app.view().pending, Pending::Answer { .. }));
     snap("evr_turn", &app);
     key(&mut app, &mut w, "b");
-    assert_eq!(app.view.round, 2);
-    assert_eq!(app.view.metrics.len(), 2);
+    assert_eq!(app.view().round, 2);
+    assert_eq!(app.view().metrics.len(), 2);
     assert!(app
-        .shown
+        .shown()
         .flash
         .as_ref()
         .unwrap()
         .text
         .contains("Ana answered B"));
     key(&mut app, &mut w, "c");
-    assert_eq!(app.view.round, 3, "can't tell still ends the round");
+    assert_eq!(app.view().round, 3, "can't tell still ends the round");
     assert!(app
-        .shown
+        .shown()
         .flash
         .as_ref()
         .unwrap()
@@ -132,18 +132,24 @@ fn statements_arrive_at_the_start_of_a_turn() {
     let (mut app, mut w) = console("sim,human:Ben", Condition::Tom2);
     wait_turn(&mut app, &mut w);
     assert_eq!(app.human_seat(), Some(1));
-    assert_eq!(app.screen, Screen::Handoff { seat: 1 });
+    assert_eq!(app.ui().screen, Screen::Handoff { seat: 1 });
     assert!(
-        app.shown.inbox.iter().any(|i| i.seat == 1),
+        app.shown().inbox.iter().any(|i| i.seat == 1),
         "the learner addresses the seat whose turn starts"
     );
     key(&mut app, &mut w, "Enter");
     // Issue 8, item 5: one model error: the inbox's "after" is the seat pane's number.
-    let item = app.shown.inbox.iter().rev().find(|i| i.seat == 1).unwrap();
+    let item = app
+        .shown()
+        .inbox
+        .iter()
+        .rev()
+        .find(|i| i.seat == 1)
+        .unwrap();
     let after = item
         .reported_after
         .expect("measured as the reported metric");
-    assert_eq!(app.shown.model_emd_now[1], Some(after));
+    assert_eq!(app.shown().model_emd_now[1], Some(after));
     let s = screen(&app, 120, 40);
     assert!(s.contains(&format!("→ {after:.3}")), "{s}");
     assert!(
@@ -154,7 +160,7 @@ fn statements_arrive_at_the_start_of_a_turn() {
     );
     snap("statements", &app);
     key(&mut app, &mut w, "Tab");
-    assert_eq!(app.tab, Tab::Inbox);
+    assert_eq!(app.ui().tab, Tab::Inbox);
     snap("inbox", &app);
 }
 
@@ -164,14 +170,14 @@ fn simulated_seats_pause_step_and_fill_in() {
     key(&mut app, &mut w, "Enter");
     // Fill in for the person: seat 1 becomes simulated and plays on the next tick.
     key(&mut app, &mut w, "f");
-    assert_eq!(app.view.seats[0].kind, SeatKind::Simulated);
+    assert_eq!(app.view().seats[0].kind, SeatKind::Simulated);
     key(&mut app, &mut w, "p");
-    assert!(app.paused);
+    assert!(app.ui().paused);
     app.handle(Msg::Tick(60_000));
     settle(&mut app, &mut w);
-    assert_eq!(app.view.round, 1, "paused: no step");
+    assert_eq!(app.view().round, 1, "paused: no step");
     key(&mut app, &mut w, "s");
-    assert_eq!(app.view.round, 2, "single step");
+    assert_eq!(app.view().round, 2, "single step");
     key(&mut app, &mut w, "p");
     let pace = app.pace_ms();
     key(&mut app, &mut w, "+");
@@ -182,14 +188,14 @@ fn simulated_seats_pause_step_and_fill_in() {
     // Less than the pace: nothing; then past it: one round.
     app.handle(Msg::Tick(app.pace_ms() - 1));
     settle(&mut app, &mut w);
-    assert_eq!(app.view.round, 2);
+    assert_eq!(app.view().round, 2);
     app.handle(Msg::Tick(1));
     settle(&mut app, &mut w);
-    assert_eq!(app.view.round, 3);
+    assert_eq!(app.view().round, 3);
     // Seat 1 back to a person with the digit key.
     key(&mut app, &mut w, "1");
-    assert_eq!(app.view.seats[0].kind, SeatKind::Human);
-    while !app.view.finished() {
+    assert_eq!(app.view().seats[0].kind, SeatKind::Human);
+    while !app.view().finished() {
         app.handle(Msg::Tick(60_000));
         settle(&mut app, &mut w);
         if app.human_seat().is_some() {
@@ -197,36 +203,36 @@ fn simulated_seats_pause_step_and_fill_in() {
             key(&mut app, &mut w, "a");
         }
     }
-    assert_eq!(app.view.metrics.len(), 9);
+    assert_eq!(app.view().metrics.len(), 9);
     assert!(screen(&app, 80, 24).contains("session is over"));
 }
 
 #[test]
 fn themes_and_modes_switch_live() {
     let (mut app, mut w) = console("human,sim", Condition::Tom2);
-    assert_eq!(app.theme.name, "default");
+    assert_eq!(app.ui().theme.name, "default");
     key(&mut app, &mut w, "t");
-    assert_eq!(app.theme.name, "high-contrast");
+    assert_eq!(app.ui().theme.name, "high-contrast");
     key(&mut app, &mut w, "t");
     key(&mut app, &mut w, "t");
-    assert_eq!(app.theme.name, "colour-blind");
+    assert_eq!(app.ui().theme.name, "colour-blind");
     key(&mut app, &mut w, "t");
-    assert_eq!(app.theme.name, "default");
-    assert_eq!(app.mode, tomteach::tui::app::Mode::Demo);
+    assert_eq!(app.ui().theme.name, "default");
+    assert_eq!(app.ui().mode, tomteach::tui::app::Mode::Demo);
     key(&mut app, &mut w, "m");
-    assert_eq!(app.mode, tomteach::tui::app::Mode::Study);
+    assert_eq!(app.ui().mode, tomteach::tui::app::Mode::Study);
     assert_eq!(app.viewer(), Some(0));
     // Mid-session, q asks first: any key but y goes back, y quits.
     key(&mut app, &mut w, "q");
-    assert!(!app.quit);
-    assert!(app.confirm_quit);
+    assert!(!app.quit());
+    assert!(app.ui().confirm_quit);
     assert!(screen(&app, 80, 24).contains("Quit this session?"));
     key(&mut app, &mut w, "x");
-    assert!(!app.quit && !app.confirm_quit, "another key returns");
+    assert!(!app.quit() && !app.ui().confirm_quit, "another key returns");
     key(&mut app, &mut w, "q");
     snap("confirm_quit", &app);
     key(&mut app, &mut w, "y");
-    assert!(app.quit);
+    assert!(app.quit());
 }
 
 #[test]
@@ -245,10 +251,10 @@ fn the_setup_screen_starts_a_new_session() {
         key(&mut app, &mut w, c);
     }
     key(&mut app, &mut w, "Enter");
-    assert_eq!(app.view.condition, Condition::Mean);
-    assert_eq!(app.view.seats.len(), 3);
-    assert_eq!(app.view.seats[0].name, "Zoe");
-    assert_eq!(app.screen, Screen::Handoff { seat: 0 });
+    assert_eq!(app.view().condition, Condition::Mean);
+    assert_eq!(app.view().seats.len(), 3);
+    assert_eq!(app.view().seats[0].name, "Zoe");
+    assert_eq!(app.ui().screen, Screen::Handoff { seat: 0 });
 }
 
 #[test]
@@ -259,7 +265,7 @@ fn study_mode_hides_other_seats() {
     key(&mut app, &mut w, "a");
     key(&mut app, &mut w, "a");
     // Robo's turn: Ana sees that someone else is teaching, not the query.
-    assert_eq!(app.view.current_seat(), Some(1));
+    assert_eq!(app.view().current_seat(), Some(1));
     let s = screen(&app, 80, 24);
     assert!(s.contains("Study mode"), "{s}");
 }
@@ -270,7 +276,7 @@ fn all_screens(app: &mut App, w: &mut Worker) -> Vec<String> {
     for _ in 0..Tab::ALL.len() {
         out.push(screen(app, 80, 24));
         out.push(screen(app, 120, 40));
-        if app.screen == Screen::Session {
+        if app.ui().screen == Screen::Session {
             key(app, w, "Tab");
         }
     }
@@ -301,11 +307,11 @@ fn study_mode_keeps_each_teachers_turns_private() {
     // like another seat's model error, so any match below is a leak.
     setup.config.seed = 1;
     let (mut app, mut w) = start(setup).unwrap();
-    assert_eq!(app.screen, Screen::Handoff { seat: 0 });
+    assert_eq!(app.ui().screen, Screen::Handoff { seat: 0 });
     key(&mut app, &mut w, "Enter");
     key(&mut app, &mut w, "b");
     assert!(app
-        .shown
+        .shown()
         .flash
         .as_ref()
         .unwrap()
@@ -324,26 +330,26 @@ fn study_mode_keeps_each_teachers_turns_private() {
         .collect();
     assert!(ana_rows.len() >= 3, "{ana_rows:?}");
     key(&mut app, &mut w, "a");
-    assert_eq!(app.view.round, 3);
+    assert_eq!(app.view().round, 3);
 
     let mut ben = Vec::new();
     let mut ben_emd = Vec::new();
     let mut others_emd = Vec::new();
     let record = |app: &App, ben_emd: &mut Vec<String>, others: &mut Vec<String>| {
         ben_emd.extend(emd_texts(
-            app.view
+            app.view()
                 .metrics
                 .iter()
                 .map(|m| m.model_emd[1])
-                .chain([app.shown.model_emd_now[1]]),
+                .chain([app.shown().model_emd_now[1]]),
         ));
         for s in [0, 2, 3] {
             others.extend(emd_texts(
-                app.view
+                app.view()
                     .metrics
                     .iter()
                     .map(|m| m.model_emd[s])
-                    .chain([app.shown.model_emd_now[s]]),
+                    .chain([app.shown().model_emd_now[s]]),
             ));
         }
     };
@@ -351,7 +357,7 @@ fn study_mode_keeps_each_teachers_turns_private() {
     // second turn and the end.
     for part in 0..2 {
         assert_eq!(
-            app.screen,
+            app.ui().screen,
             Screen::Handoff { seat: 1 },
             "Ben is handed the keyboard"
         );
@@ -364,7 +370,7 @@ fn study_mode_keeps_each_teachers_turns_private() {
             record(&app, &mut ben_emd, &mut others_emd);
             key(&mut app, &mut w, "a");
         }
-        while !app.view.finished() && app.human_seat().is_none() {
+        while !app.view().finished() && app.human_seat().is_none() {
             assert_eq!(app.viewer(), Some(1), "the keyboard stays with Ben");
             ben.extend(all_screens(&mut app, &mut w));
             record(&app, &mut ben_emd, &mut others_emd);
@@ -373,19 +379,22 @@ fn study_mode_keeps_each_teachers_turns_private() {
         }
         if part == 0 {
             // Ana's second turn (not Ben's screens).
-            assert_eq!(app.screen, Screen::Handoff { seat: 0 });
+            assert_eq!(app.ui().screen, Screen::Handoff { seat: 0 });
             assert_eq!(app.viewer(), Some(0));
             key(&mut app, &mut w, "Enter");
             key(&mut app, &mut w, "a");
             key(&mut app, &mut w, "a");
         }
     }
-    assert!(app.view.finished());
+    assert!(app.view().finished());
     ben.extend(all_screens(&mut app, &mut w));
     record(&app, &mut ben_emd, &mut others_emd);
 
     assert!(
-        app.shown.inbox.iter().any(|i| i.seat == 0 && i.round == 9),
+        app.shown()
+            .inbox
+            .iter()
+            .any(|i| i.seat == 0 && i.round == 9),
         "Ana received statements"
     );
     let mut forbidden: Vec<String> = vec!["Ana answered".into(), "→ Ana".into()];
@@ -418,7 +427,7 @@ fn study_mode_screens() {
         key(&mut app, &mut w, "a");
         key(&mut app, &mut w, "a");
     }
-    assert_eq!(app.view.current_seat(), Some(2));
+    assert_eq!(app.view().current_seat(), Some(2));
     let s = screen(&app, 80, 24);
     assert!(s.contains("Study mode: you see only your own turns"), "{s}");
     assert!(!s.contains("T3 0."), "{s}");
@@ -432,7 +441,7 @@ fn task_card_and_finished_screens() {
     key(&mut app, &mut w, "Enter");
     key(&mut app, &mut w, "Tab");
     key(&mut app, &mut w, "Tab");
-    assert_eq!(app.tab, Tab::Task);
+    assert_eq!(app.ui().tab, Tab::Task);
     let s = screen(&app, 80, 24);
     assert!(
         s.contains("want") && !s.contains("A−B"),
@@ -441,22 +450,14 @@ fn task_card_and_finished_screens() {
     snap("task", &app);
     // A status message longer than the line takes two lines rather than being cut.
     let text = "round 1: Ana answered B — against 95% of the learner's belief; accepted — against the target (recorded)";
-    app.shown.flash = Some(tomteach::tui::app::Flash {
-        text: text.into(),
-        kind: tomteach::tui::app::FlashKind::Warning,
-        seat: Some(0),
-        turn: Some(0),
-        plain: None,
-        own: None,
-    });
+    app.note(tomteach::tui::app::FlashKind::Warning, text);
     let s = screen(&app, 80, 24);
     assert!(s.contains("against the target (recorded)"), "{s}");
     assert!(s.contains("? help"), "{s}");
-    app.shown.flash = None;
-    while app.tab != Tab::Turn {
+    while app.ui().tab != Tab::Turn {
         key(&mut app, &mut w, "Tab");
     }
-    while !app.view.finished() {
+    while !app.view().finished() {
         if app.human_seat().is_some() {
             key(&mut app, &mut w, "a");
         } else {
@@ -484,29 +485,29 @@ fn the_hand_off_card_comes_when_the_person_changes() {
     key(&mut app, &mut w, "a");
     key(&mut app, &mut w, "b");
     assert!(app
-        .shown
+        .shown()
         .flash
         .as_ref()
         .unwrap()
         .text
         .contains("round 2: Ana answered B"));
     wait_turn(&mut app, &mut w);
-    assert_eq!(app.view.round, 9);
-    assert_eq!(app.screen, Screen::Session, "the same person: no card");
+    assert_eq!(app.view().round, 9);
+    assert_eq!(app.ui().screen, Screen::Session, "the same person: no card");
     assert!(
-        app.shown.flash.is_none(),
+        app.shown().flash.is_none(),
         "round 2 message is gone by round 9: {:?}",
-        app.shown.flash
+        app.shown().flash
     );
     assert!(!screen(&app, 80, 24).contains("answered"));
     // Seat 3 becomes a person: it gets its card at its turn, with the session's β.
     key(&mut app, &mut w, "3");
-    assert_eq!(app.view.seats[2].rationality, Some(10.0));
+    assert_eq!(app.view().seats[2].rationality, Some(10.0));
     key(&mut app, &mut w, "a");
     key(&mut app, &mut w, "a");
     wait_turn(&mut app, &mut w);
     assert_eq!(app.human_seat(), Some(2));
-    assert_eq!(app.screen, Screen::Handoff { seat: 2 });
+    assert_eq!(app.ui().screen, Screen::Handoff { seat: 2 });
     assert!(screen(&app, 80, 24).contains("Next teacher: T3"));
 }
 
@@ -521,11 +522,12 @@ fn every_person_seat_gets_the_human_rationality() {
     key(&mut app, &mut w, "f"); // Ana to simulated …
     key(&mut app, &mut w, "f"); // … and back
     for s in [0, 1] {
-        assert_eq!(app.view.seats[s].kind, SeatKind::Human);
-        assert_eq!(app.view.seats[s].rationality, Some(10.0), "seat {s}");
+        assert_eq!(app.view().seats[s].kind, SeatKind::Human);
+        assert_eq!(app.view().seats[s].rationality, Some(10.0), "seat {s}");
     }
     assert_eq!(
-        app.view.seats[2].rationality, None,
+        app.view().seats[2].rationality,
+        None,
         "simulated seats are noiseless"
     );
     let path = dir.path().join("s.json");
@@ -541,8 +543,8 @@ fn every_person_seat_gets_the_human_rationality() {
     }
     key(&mut app, &mut w, "Right");
     key(&mut app, &mut w, "Enter");
-    assert_eq!(app.view.seats[2].kind, SeatKind::Human);
-    assert_eq!(app.view.seats[2].rationality, Some(10.0));
+    assert_eq!(app.view().seats[2].kind, SeatKind::Human);
+    assert_eq!(app.view().seats[2].rationality, Some(10.0));
 }
 
 /// Issue 8, item 6: a session from the setup screen starts exactly like a fresh launch of
@@ -551,7 +553,7 @@ fn every_person_seat_gets_the_human_rationality() {
 fn a_session_from_the_setup_screen_starts_like_a_fresh_launch() {
     let (mut app, mut w) = console("human:Ana,sim", Condition::Tom2);
     key(&mut app, &mut w, "Enter");
-    while !app.view.finished() {
+    while !app.view().finished() {
         if app.human_seat().is_some() {
             key(&mut app, &mut w, "a");
         } else {
@@ -560,7 +562,7 @@ fn a_session_from_the_setup_screen_starts_like_a_fresh_launch() {
         }
     }
     assert!(app
-        .shown
+        .shown()
         .flash
         .as_ref()
         .unwrap()
@@ -571,13 +573,13 @@ fn a_session_from_the_setup_screen_starts_like_a_fresh_launch() {
     let restarted = screen(&app, 80, 24);
     assert!(!restarted.contains("finished"), "{restarted}");
     let fresh = ConsoleSetup {
-        scenario: app.scenario.clone(),
-        config: app.config.clone(),
+        scenario: app.scenario().clone(),
+        config: app.config().clone(),
         options: console_setup("human:Ana,sim", Condition::Tom2, 8).options,
     };
     let (mut fresh, mut fw) = start(fresh).unwrap();
     assert_eq!(restarted, screen(&fresh, 80, 24));
-    assert_eq!(app.shown.inbox, fresh.shown.inbox);
+    assert_eq!(app.shown().inbox, fresh.shown().inbox);
     key(&mut app, &mut w, "Enter");
     key(&mut fresh, &mut fw, "Enter");
     key(&mut app, &mut w, "Tab");
@@ -621,6 +623,7 @@ fn a_full_belief_emd_shows_its_progress_in_the_status_line() {
     setup.config.emd_points = EmdPoints::Full;
     let (mut app, mut worker) = start(setup).unwrap();
     let meter = app
+        .link()
         .emd_meter
         .clone()
         .expect("the console watches the session's EMDs");
@@ -654,9 +657,13 @@ fn a_full_belief_emd_shows_its_progress_in_the_status_line() {
         None,
         "nothing under way once the worker is idle"
     );
-    // The line itself, at 80 columns, from a fixed report: the size, the mass placed and the
-    // seconds beside the estimate.
-    app.busy = 1;
+    // The line itself, at 80 columns, from a fixed report while a step is in flight (sent,
+    // not yet taken by the worker): the size, the mass placed and the seconds beside the
+    // estimate.
+    let (mut app, _idle) = start(console_setup("sim,sim,sim,sim", Condition::Tom2, 3)).unwrap();
+    app.handle(Msg::Tick(10_000));
+    assert_eq!(app.link().busy, 1, "a simulated step is in flight");
+    let meter = app.link().emd_meter.clone().expect("the console's meter");
     meter.set(Some(tomteach::core::reduction::EmdRun {
         sources: 5000,
         targets: 3522,

@@ -94,30 +94,30 @@ fn keys_typed_while_an_answer_computes_are_applied_in_order_but_not_an_answer_ke
     }
     assert_eq!(app.typeahead(), 5, "the keys wait for the step");
     assert!(app
-        .shown
+        .shown()
         .flash
         .as_ref()
         .is_none_or(|f| !f.text.contains("still computing")));
     answer(&mut app, &mut w);
-    assert_eq!(app.view.round, 2);
+    assert_eq!(app.view().round, 2);
     assert_eq!(app.typeahead(), 0, "every key was applied");
-    let Pending::Teach { slate, .. } = &app.view.pending else {
-        panic!("round 2 is Ana's to teach: {:?}", app.view.pending);
+    let Pending::Teach { slate, .. } = &app.view().pending else {
+        panic!("round 2 is Ana's to teach: {:?}", app.view().pending);
     };
     let start = (slate[0].direction[0] * 10.0).round() / 10.0;
-    let c = app.compose.as_ref().expect("composing");
+    let c = app.ui().compose.as_ref().expect("composing");
     let expected = (((start + 0.3) * 10.0).round() / 10.0).clamp(-1.0, 1.0);
     assert!((c.values[0] - expected).abs() < 1e-9, "{:?}", c.values);
     settle(&mut app, &mut w);
     // The answer key was typed while round 1's answer was computing: it was round 1's, and
     // is dropped; round 2's query waits for a fresh key.
-    assert_eq!(app.view.round, 2, "no answer nobody gave");
-    assert_eq!(app.dropped, 1);
-    assert!(app.compose.is_some(), "the composed query stays");
+    assert_eq!(app.view().round, 2, "no answer nobody gave");
+    assert_eq!(app.link().dropped, 1);
+    assert!(app.ui().compose.is_some(), "the composed query stays");
     press(&mut app, "a");
     settle(&mut app, &mut w);
-    assert_eq!(app.view.round, 3, "a fresh key answers");
-    assert_eq!(app.dropped, 0);
+    assert_eq!(app.view().round, 3, "a fresh key answers");
+    assert_eq!(app.link().dropped, 0);
 }
 
 #[test]
@@ -133,12 +133,12 @@ fn a_burst_of_compose_keys_moves_the_feature_by_every_key() {
     for _ in 0..8 {
         press(&mut app, "Right");
     }
-    let c = app.compose.as_ref().unwrap();
+    let c = app.ui().compose.as_ref().unwrap();
     assert!((c.values[0] - -0.2).abs() < 1e-9, "{:?}", c.values);
     press(&mut app, "Right");
     press(&mut app, "a");
     settle(&mut app, &mut w);
-    assert_eq!(app.view.round, 2, "the answer after the burst lands");
+    assert_eq!(app.view().round, 2, "the answer after the burst lands");
 }
 
 #[test]
@@ -147,16 +147,16 @@ fn keys_left_when_the_turn_ends_are_dropped_with_a_note() {
     press(&mut app, "Enter");
     press(&mut app, "a");
     settle(&mut app, &mut w);
-    assert_eq!(app.view.round, 2);
+    assert_eq!(app.view().round, 2);
     // Round 2 is Ana's last of her turn; a key typed behind its answer has no step left.
     press(&mut app, "a");
     press(&mut app, "Down");
     assert_eq!(app.typeahead(), 1);
     settle(&mut app, &mut w);
-    assert_eq!(app.view.round, 3);
+    assert_eq!(app.view().round, 3);
     assert!(app.human_seat().is_none(), "a simulated seat is up");
     assert_eq!(app.typeahead(), 0);
-    let flash = app.shown.flash.as_ref().unwrap();
+    let flash = app.shown().flash.as_ref().unwrap();
     assert!(
         flash
             .text
@@ -211,14 +211,14 @@ fn a_panicking_worker_is_reported_on_screen_and_ends_the_loop() {
     )
     .unwrap();
     assert_eq!(ending, Ending::Failed);
-    let message = app.failure.clone().expect("the failure is kept");
+    let message = app.failure().expect("the failure is kept");
     assert!(message.contains("the solver exploded"), "{message}");
     let seen = text(terminal.backend().buffer());
     assert!(seen.contains("The session stopped"), "{seen}");
     assert!(seen.contains("the solver exploded"), "{seen}");
     assert!(seen.contains("Press any key to leave"), "{seen}");
     assert!(!seen.contains("still computing"), "{seen}");
-    assert_eq!(app.busy, 0, "nothing is left computing");
+    assert_eq!(app.link().busy, 0, "nothing is left computing");
     // The autosave holds the last completed step: round 1, Ana to teach.
     let (_, session) = save::load(&save_path).unwrap();
     assert_eq!(session.round(), 1);
@@ -236,7 +236,7 @@ fn a_simulated_seat_that_cannot_move_stops_the_session() {
     });
     app.handle(Msg::Tick(10_000));
     settle(&mut app, &mut w);
-    let message = app.failure.clone().expect("a failure");
+    let message = app.failure().expect("a failure");
     assert!(
         message.contains("a simulated seat could not take its turn")
             && message.contains("did not converge"),
@@ -248,7 +248,7 @@ fn a_simulated_seat_that_cannot_move_stops_the_session() {
     // It stays on screen until a key (after a moment) or the linger time.
     app.handle(Msg::Tick(1_000));
     press(&mut app, "x");
-    assert!(app.quit);
+    assert!(app.quit());
 }
 
 #[test]

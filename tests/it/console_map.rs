@@ -42,7 +42,7 @@ fn key(app: &mut App, worker: &mut Worker, name: &str) {
 
 /// Steps simulated seats until round `round` is up.
 fn play_to(app: &mut App, worker: &mut Worker, round: usize) {
-    while app.view.round < round {
+    while app.view().round < round {
         key(app, worker, "s");
     }
 }
@@ -56,7 +56,7 @@ fn draw(app: &App, w: u16, h: u16) -> Terminal<TestBackend> {
 /// The map at both sizes: the pane at 120×40, the Map tab at 80×24.
 fn snap_map(name: &str, app: &mut App, worker: &mut Worker) {
     insta::assert_snapshot!(format!("{name}_120x40"), screen(app, 120, 40));
-    while app.tab != Tab::Map {
+    while app.ui().tab != Tab::Map {
         key(app, worker, "Tab");
     }
     insta::assert_snapshot!(format!("{name}_80x24"), screen(app, 80, 24));
@@ -81,18 +81,18 @@ fn the_map_of_a_table_session() {
     }
     snap_map("map_table", &mut app, &mut w);
     key(&mut app, &mut w, "v");
-    assert_eq!(app.map.plane, MapPlane::Pca);
+    assert_eq!(app.ui().map.plane, MapPlane::Pca);
     assert!(screen(&app, 80, 24).contains("Belief map · PCA plane"));
 }
 
 #[test]
 fn the_sphere_view_at_three_dimensions() {
     let (mut app, mut w) = console("sim,sim,sim,sim", Some(3), None, Mode::Demo);
-    assert_eq!(app.map.plane, MapPlane::Sphere);
+    assert_eq!(app.ui().map.plane, MapPlane::Sphere);
     play_to(&mut app, &mut w, 7);
     // In demo mode the sphere is seen from beside x*, so x* is on the near side.
-    let o = app.map.sphere;
-    let (_, _, depth) = o.project(&app.view.target);
+    let o = app.ui().map.sphere;
+    let (_, _, depth) = o.project(&app.view().target);
     assert!(depth > 0.5, "{depth}");
     let title = |o: tomteach::sim::projection::Orthographic| {
         format!(
@@ -107,7 +107,7 @@ fn the_sphere_view_at_three_dimensions() {
     snap_map("map_sphere", &mut app, &mut w);
     key(&mut app, &mut w, "]");
     key(&mut app, &mut w, "{");
-    let turned = app.map.sphere;
+    let turned = app.ui().map.sphere;
     assert!(
         (turned.yaw - (o.yaw + 15f64.to_radians()).rem_euclid(std::f64::consts::TAU)).abs() < 1e-9
     );
@@ -161,7 +161,9 @@ fn in_study_mode_the_map_shows_only_the_seats_own_model() {
     key(&mut app, &mut w, "a");
     key(&mut app, &mut w, "a");
     // Robo's turn, then Ana's again: she has a statement.
-    app.paused = false;
+    if app.ui().paused {
+        app.toggle_pause();
+    }
     for _ in 0..10 {
         if app.human_seat().is_some() {
             break;
@@ -169,9 +171,9 @@ fn in_study_mode_the_map_shows_only_the_seats_own_model() {
         app.handle(Msg::Tick(60_000));
         settle(&mut app, &mut w);
     }
-    assert_eq!(app.view.current_seat(), Some(0));
+    assert_eq!(app.view().current_seat(), Some(0));
     key(&mut app, &mut w, "Enter");
-    while app.tab != Tab::Map {
+    while app.ui().tab != Tab::Map {
         key(&mut app, &mut w, "Tab");
     }
     for (wd, ht) in [(80, 24), (120, 40)] {
@@ -187,7 +189,7 @@ fn in_study_mode_the_map_shows_only_the_seats_own_model() {
         }
     }
     let map = app
-        .view
+        .view()
         .map_for(tomteach::sim::session::Viewer::of(Some(0)));
     assert!(map.learner.is_none() && map.target.is_none());
     assert!(map.models[1].is_none() && map.models[0].is_some());

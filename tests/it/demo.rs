@@ -50,7 +50,7 @@ fn key(app: &mut App, worker: &mut Worker, name: &str) {
 /// Lets the demo play on its own (ticks past the pace, no keys) until round `round`.
 fn play_to(app: &mut App, worker: &mut Worker, round: usize) {
     for _ in 0..100 {
-        if app.view.round >= round {
+        if app.view().round >= round {
             return;
         }
         app.handle(Msg::Tick(10_000));
@@ -71,8 +71,8 @@ fn the_demo_plays_on_its_own_and_narrates() {
         .all(|s| s.kind == SeatKind::Simulated));
     assert_eq!(setup.config.seats[0].name, "Ana");
     let (mut app, mut w) = start(setup).unwrap();
-    assert_eq!(app.mode, Mode::Demo);
-    assert!(!app.paused && app.demo);
+    assert_eq!(app.ui().mode, Mode::Demo);
+    assert!(!app.ui().paused && app.ui().demo);
     let s = screen(&app, 120, 40);
     assert!(
         s.contains("round 1/10") && s.contains("Belief map · sphere"),
@@ -80,7 +80,7 @@ fn the_demo_plays_on_its_own_and_narrates() {
     );
     assert!(!s.contains("Next teacher"), "no hand-off card: {s}");
     play_to(&mut app, &mut w, 4);
-    let said = app.narration.clone().unwrap();
+    let said = app.ui().narration.clone().unwrap();
     assert!(
         said.contains("round 3: T2 taught") || said.contains("round 3:"),
         "{said}"
@@ -99,17 +99,17 @@ fn the_demo_plays_on_its_own_and_narrates() {
     );
 
     // C: the next condition, restarted from round 1 on the same seed; R: a new seed.
-    assert_eq!(app.config.condition, Condition::Tom2);
+    assert_eq!(app.config().condition, Condition::Tom2);
     key(&mut app, &mut w, "C");
-    assert_eq!(app.config.condition, Condition::Ideal);
-    assert_eq!(app.view.condition, Condition::Ideal);
-    assert_eq!(app.view.round, 1);
-    assert!(app.narration.is_none());
-    let target = app.view.target.clone();
+    assert_eq!(app.config().condition, Condition::Ideal);
+    assert_eq!(app.view().condition, Condition::Ideal);
+    assert_eq!(app.view().round, 1);
+    assert!(app.ui().narration.is_none());
+    let target = app.view().target.clone();
     key(&mut app, &mut w, "R");
-    assert_eq!(app.config.seed, 6);
-    assert_eq!(app.view.condition, Condition::Ideal);
-    assert_ne!(app.view.target, target, "a new seed draws a new target");
+    assert_eq!(app.config().seed, 6);
+    assert_eq!(app.view().condition, Condition::Ideal);
+    assert_ne!(app.view().target, target, "a new seed draws a new target");
     play_to(&mut app, &mut w, 2);
 }
 
@@ -160,14 +160,14 @@ fn compare_runs_two_conditions_on_the_same_seed_target_and_prior() {
 
     // They play in step.
     for _ in 0..60 {
-        if apps.iter().all(|a| a.view.round >= 5) {
+        if apps.iter().all(|a| a.view().round >= 5) {
             break;
         }
         tick(&mut apps, 10_000);
         for (app, worker) in apps.iter_mut().zip(workers.iter_mut()) {
             settle(app, worker);
         }
-        let r = [apps[0].view.round, apps[1].view.round];
+        let r = [apps[0].view().round, apps[1].view().round];
         assert!(r[0].abs_diff(r[1]) <= 1, "in step: {r:?}");
     }
     let s = drawn(120, 40, |f| {
@@ -238,7 +238,7 @@ fn the_comparison_reads_at_80x24() {
             }
             panic!("the pair did not get there");
         };
-    play_until(&mut apps, &mut workers, &|a: &App| a.view.round >= 5);
+    play_until(&mut apps, &mut workers, &|a: &App| a.view().round >= 5);
     let draw = |apps: &[App; 2], w, h| {
         drawn(w, h, |f| {
             f.render_widget(Compare([&apps[0], &apps[1]]), f.area())
@@ -258,12 +258,12 @@ fn the_comparison_reads_at_80x24() {
     assert!(!titles[0].contains('…'), "a title was cut: {}", titles[0]);
     // Both narrations are whole: the second's last words were cut.
     for app in &apps {
-        let said = app.narration.as_deref().unwrap();
+        let said = app.ui().narration.as_deref().unwrap();
         let flat = s.split_whitespace().collect::<Vec<_>>().join(" ");
         assert!(flat.contains(said), "{said:?} cut:\n{s}");
     }
     insta::assert_snapshot!("compare_80x24", s);
-    play_until(&mut apps, &mut workers, &|a: &App| a.view.finished());
+    play_until(&mut apps, &mut workers, &|a: &App| a.view().finished());
     let s = draw(&apps, 80, 24);
     let banner = s.lines().next().unwrap();
     assert_eq!(banner.matches("finished").count(), 1, "{banner}");

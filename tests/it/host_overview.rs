@@ -10,9 +10,10 @@ use tomteach::live::overview::waiting_for;
 use tomteach::live::protocol::{Attachment, EmdProgress, SeatStatus};
 use tomteach::sim::session::SeatKind;
 use tomteach::sim::Condition;
-use tomteach::tui::app::{App, Mode, Screen};
+use tomteach::tui::app::{App, Msg};
 use tomteach::tui::args::{parse_seats, SessionArgs};
 use tomteach::tui::hosting::draw_overview;
+use tomteach::tui::keymap::Key;
 use tomteach::tui::start;
 
 /// Ana and Ben are people, T3 and T4 simulated; the overview's app as `run_host` sets it.
@@ -27,11 +28,16 @@ fn hosted() -> App {
     };
     let mut setup = args.resolve().unwrap();
     setup.config.statement.scoring_points = EmdPoints::Reduced(50);
-    let (mut app, _worker) = start(setup).unwrap();
-    app.mode = Mode::Demo;
-    app.hosting = true;
-    app.screen = Screen::Session;
+    let (app, _worker) = start(setup).unwrap();
+    let mut app = app.into_overview();
+    mirror(&mut app, false);
     app
+}
+
+/// The overview's app shows the host's session as it stands, `busy` while it computes.
+fn mirror(app: &mut App, busy: bool) {
+    let (view, shown) = (app.view().clone(), app.shown().clone());
+    app.mirror_host(&view, &shown, busy, false, None);
 }
 
 fn attached(uid: u32) -> Option<Attachment> {
@@ -51,7 +57,7 @@ fn overview(app: &App, waiting: &str) -> Overview {
         attached,
     };
     Overview {
-        view: app.view.clone(),
+        view: app.view().clone(),
         visible: app.visible(),
         seats: vec![
             seat("Ana", SeatKind::Human, attached(1001)),
@@ -121,12 +127,13 @@ fn the_overview_lists_the_hosts_keys() {
         );
     }
     // While the host computes, its progress takes the right of the bar: quitting stays.
-    app.busy = 1;
+    mirror(&mut app, true);
     let busy = screen(&app, &o, 80, 24);
     let bar = busy.lines().nth(23).unwrap();
     assert!(bar.contains("computing") && bar.contains("q quit"), "{bar}");
-    app.busy = 0;
-    app.help = true;
+    mirror(&mut app, false);
+    app.handle(Msg::Key(Key::parse("?").unwrap().event()));
+    assert!(app.ui().help);
     let s = screen(&app, &o, 120, 40);
     assert!(s.contains("1 … 9"), "{s}");
     assert!(s.contains("end the session"), "{s}");

@@ -3,7 +3,7 @@
 //! take-over, and the host's end.
 
 use crate::util::hosting::{self, Running};
-use crate::util::wait_for;
+use crate::util::{console_of, wait_for};
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -627,7 +627,7 @@ fn render(widget: impl ratatui::widgets::Widget, w: u16, h: u16) -> String {
 #[test]
 fn a_participant_is_shown_only_a_participants_keys() {
     use tomteach::tui::app::AppOptions;
-    use tomteach::tui::panes::help::Help;
+    use tomteach::tui::view;
     let tmp = tempfile::tempdir().unwrap();
     let run = host(tmp.path(), "human:Ana,human:Ben", Condition::Tom2, 4);
     let mut ben = Joined::attach(&run.socket, "Ben", false, AppOptions::default()).unwrap();
@@ -637,7 +637,7 @@ fn a_participant_is_shown_only_a_participants_keys() {
     for experimenter in ["pause", "fill in", "pace", "step"] {
         assert!(!bar.contains(experimenter), "{bar}");
     }
-    let help = render(Help(&ben.app), 80, 24);
+    let help = render(view::help(&ben.app), 80, 24);
     insta::assert_snapshot!("participant_help_80x24", help);
     for experimenter in [
         "pause",
@@ -650,8 +650,7 @@ fn a_participant_is_shown_only_a_participants_keys() {
         assert!(!help.contains(experimenter), "{help}");
     }
     // The same session's help at the console lists them all.
-    ben.app.participant = false;
-    let console = render(Help(&ben.app), 80, 24);
+    let console = render(view::help(&console_of(&ben.app)), 80, 24);
     for experimenter in [
         "pause",
         "fill in",

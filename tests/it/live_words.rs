@@ -3,7 +3,7 @@
 //! the experimenter's controls, says how to see differences that do not fit, and says
 //! why its seat plays itself or waits when the experimenter filled it or paused play.
 
-use crate::util::{hosting, screen, wait_for, WAIT};
+use crate::util::{console_of, hosting, screen, wait_for, WAIT};
 
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{channel, Sender};
@@ -137,7 +137,7 @@ fn a_participants_screens_speak_the_participants_language() {
     screens.push(wait_for(&mut ben, |s| s.contains("pick a query")));
     for tab in [Tab::Inbox, Tab::Task, Tab::Map] {
         key(&mut ben, "Tab");
-        assert_eq!(ben.app.tab, tab);
+        assert_eq!(ben.app.ui().tab, tab);
         screens.push(wait_for(&mut ben, |_| true));
     }
     key(&mut ben, "Tab");
@@ -145,11 +145,11 @@ fn a_participants_screens_speak_the_participants_language() {
     screens.push(wait_for(&mut ben, |s| s.contains("Ben answered A")));
     // Play to the end.
     let start = Instant::now();
-    while !ana.app.view.finished() || !ben.app.view.finished() {
+    while !ana.app.view().finished() || !ben.app.view().finished() {
         assert!(start.elapsed() < WAIT);
         for j in [&mut ana, &mut ben] {
             j.receive(Duration::from_millis(20)).unwrap();
-            if j.app.view.current_seat() == Some(j.seat) {
+            if j.app.view().current_seat() == Some(j.seat) {
                 key(j, "Enter");
                 key(j, "a");
             }
@@ -174,8 +174,7 @@ fn a_participants_screens_speak_the_participants_language() {
     );
     assert!(screens.last().unwrap().contains("Thank you for teaching"));
     // The experimenter's console, drawing the same session, keeps the precise terms.
-    ben.app.participant = false;
-    let console = screen(&ben.app, 80, 24);
+    let console = screen(&console_of(&ben.app), 80, 24);
     assert!(console.contains("Model error (EMD)"), "{console}");
     assert!(console.contains("switch seat"), "{console}");
     run.end();

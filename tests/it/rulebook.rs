@@ -371,18 +371,18 @@ fn a_double_pressed_answer_key_answers_one_query_and_the_next_waits_for_a_fresh_
     let mut ana = Joined::attach(&run.socket, "Ana", false, AppOptions::default()).unwrap();
     ana.key(code(KeyCode::Enter)).unwrap();
     until(&mut ana, "the query", |j| {
-        j.app.screen == tomteach::tui::app::Screen::Session
+        j.app.ui().screen == tomteach::tui::app::Screen::Session
     });
     ana.tick(700);
     // Both presses before anything comes back from the host.
     ana.key(key('a')).unwrap();
     ana.key(key('a')).unwrap();
     until(&mut ana, "round 2 and the key dropped", |j| {
-        j.app.view.round == 2 && j.app.dropped == 1 && j.app.busy == 0
+        j.app.view().round == 2 && j.app.link().dropped == 1 && j.app.link().busy == 0
     });
     let flash = ana
         .app
-        .shown
+        .shown()
         .flash
         .clone()
         .map(|f| f.text)
@@ -396,11 +396,11 @@ fn a_double_pressed_answer_key_answers_one_query_and_the_next_waits_for_a_fresh_
     while start.elapsed() < Duration::from_millis(600) {
         ana.receive(Duration::from_millis(20)).unwrap();
     }
-    assert_eq!(ana.app.view.round, 2);
-    assert_eq!(ana.app.busy, 0, "the terminal waits on nothing");
+    assert_eq!(ana.app.view().round, 2);
+    assert_eq!(ana.app.link().busy, 0, "the terminal waits on nothing");
     ana.tick(300);
     ana.key(key('b')).unwrap();
-    until(&mut ana, "round 3", |j| j.app.view.round == 3);
+    until(&mut ana, "round 3", |j| j.app.view().round == 3);
     ana.leave();
     let session = run.end();
     let got = answers(&session);
@@ -418,7 +418,7 @@ fn scoring_a_burst_of_edits_is_never_refused_and_shows_the_querys_own_value() {
     let mut ana = Joined::attach(&run.socket, "Ana", false, AppOptions::default()).unwrap();
     ana.key(code(KeyCode::Enter)).unwrap();
     until(&mut ana, "the slate", |j| {
-        j.app.screen == tomteach::tui::app::Screen::Session
+        j.app.ui().screen == tomteach::tui::app::Screen::Session
     });
     ana.key(key('e')).unwrap();
     // A burst: every key before any reply.
@@ -429,13 +429,13 @@ fn scoring_a_burst_of_edits_is_never_refused_and_shows_the_querys_own_value() {
     for _ in 0..4 {
         ana.key(code(KeyCode::Left)).unwrap();
     }
-    until(&mut ana, "every score", |j| j.app.busy == 0);
-    let compose = ana.app.compose.clone().expect("still composing");
+    until(&mut ana, "every score", |j| j.app.link().busy == 0);
+    let compose = ana.app.ui().compose.clone().expect("still composing");
     let predicted = compose.predicted.expect("the value of the query on screen");
     assert!((0.0..=1.0).contains(&predicted));
     let flash = ana
         .app
-        .shown
+        .shown()
         .flash
         .clone()
         .map(|f| f.text)

@@ -1,75 +1,100 @@
-//! What a host tells the app that draws it: the experimenter's overview mirrors the host's
-//! session ([`App::mirror_host`]), and a joined terminal shows the screens sent for its seat
-//! ([`App::into_seat`], [`App::show_seat`]). These are the only ways from outside the app to
-//! set what it shows.
+//! The link to the session the app shows ([`Link`]) and whose screen it is ([`Audience`]).
 
+use std::collections::VecDeque;
 use std::sync::Arc;
 
-use super::{App, Mode, Screen};
-use crate::live::protocol::SeatScreen;
-use crate::sim::session::{Flash, SessionView, Shown};
+use crate::core::reduction::EmdMeter;
+use crate::live::worker::Command;
+use crate::sim::session::{Pacing, Reveal, SessionView, Shown};
+use crate::tui::keymap::Action;
 
-impl App {
-    /// The app of `tomteach host`'s overview: everything shown, and the host's own keys.
-    pub fn into_overview(mut self) -> Self {
-        self.mode = Mode::Demo;
-        self.hosting = true;
-        self
+/// The link to the session the console shows, fed by its driver (the local worker's
+/// replies, a host's screens): what the session last showed, the commands in flight and
+/// the keys queued behind them, and whose terminal this is.
+#[derive(Debug, Clone)]
+pub struct Link {
+    pub view: SessionView,
+    /// What the session's events have shown: the inbox, the models' errors as of now, the
+    /// status message.
+    pub shown: Shown,
+    /// Commands sent and not yet answered.
+    pub busy: usize,
+    /// Milliseconds the worker has been busy (the spinner shows after a short while).
+    pub busy_ms: u64,
+    pub spinner: usize,
+    /// Where the session's full-belief EMD reports its progress (the status line shows it
+    /// while the worker is busy with one).
+    pub emd_meter: Option<Arc<EmdMeter>>,
+    /// Answer keys dropped since the last answer given in time: typed while the answer to
+    /// the query they were typed for was being computed.
+    pub dropped: usize,
+    /// The person who has the keyboard (who last confirmed a hand-off).
+    pub keyboard: Option<usize>,
+    /// The seat this terminal is attached to (`tomteach join` in study mode): the viewer,
+    /// whatever the session is doing.
+    pub attached: Option<usize>,
+    /// A participant's terminal (`tomteach join`): only the keys a participant may use
+    /// ([`Action::for_participant`](crate::tui::keymap::Action::for_participant)) are shown.
+    pub participant: bool,
+    /// What this terminal's viewer is shown of the learner beyond its own model: the
+    /// host's `--show` for a joined study seat, everything elsewhere.
+    pub reveal: Reveal,
+    /// The experimenter's overview (`tomteach host`): the key bar and help list the host's
+    /// keys, not a teacher's.
+    pub hosting: bool,
+    /// Commands in flight that move the pending step, oldest first: `true` for a
+    /// simulated seat's step.
+    pub(super) stepping: VecDeque<bool>,
+    /// Turn keys typed while a step was in flight, with the seat whose step was pending
+    /// and the round on screen.
+    pub(super) typeahead: VecDeque<(Option<usize>, Action, usize)>,
+    /// A new session from the setup screen is on its way.
+    pub(super) restarting: bool,
+    /// When the next simulated step is due.
+    pub(super) pacing: Pacing,
+    /// Milliseconds the current human step has been shown (its response time).
+    pub(super) turn_ms: u64,
+    pub(super) outbox: Vec<Command>,
+}
+
+/// Whose screen the app draws, which decides its words and the keys it lists.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Audience {
+    /// The console: the experimenter's words and every key.
+    Console,
+    /// The experimenter's overview (`tomteach host`): the host's keys.
+    Host,
+    /// A joined terminal (`tomteach join`): only a participant's keys. `plain` for a study
+    /// seat's (attached to it): it then speaks the participant's language — what the
+    /// learner prefers, how far off their picture of it is — rather than the researcher's
+    /// (model error, EMD, `x̄·x*`, query origins, `β`). A demo client or a watcher keeps
+    /// the precise terms.
+    Participant { plain: bool },
+}
+
+impl Audience {
+    /// A study-mode participant's screen, in the participant's language.
+    pub fn plain(self) -> bool {
+        self == Audience::Participant { plain: true }
     }
 
-    /// The overview drawn from the host's session as it stands; `note` is the overview's
-    /// own message, shown in place of the session's.
-    pub fn mirror_host(
-        &mut self,
-        view: &SessionView,
-        shown: &Shown,
-        busy: bool,
-        paused: bool,
-        note: Option<Flash>,
-    ) {
-        self.view = view.clone();
-        self.shown = shown.clone();
-        if note.is_some() {
-            self.shown.flash = note;
-        }
-        self.screen = Screen::Session;
-        self.busy = usize::from(busy);
-        self.paused = paused;
+    /// A joined terminal: only the keys a participant may use.
+    pub fn participant(self) -> bool {
+        matches!(self, Audience::Participant { .. })
     }
+}
 
-    /// The app of a joined terminal: attached to `seat` in study mode (or shown everything
-    /// in demo mode, or watching, attached to none); a participant's keys only, and a meter
-    /// for the host's reports of a full-belief EMD for this seat's step.
-    pub fn into_seat(mut self, seat: usize, demo: bool, watching: bool) -> Self {
-        self.attached = (!demo && !watching).then_some(seat);
-        self.participant = true;
-        self.emd_meter = Some(Arc::default());
-        self.mode = if demo { Mode::Demo } else { Mode::Study };
-        self
-    }
-
-    /// A screen the host sent for `seat`: its view, what its viewer is shown (the inbox
-    /// comes newest first), the host's pause (this terminal then says who paused and shows
-    /// no spinner), and the hand-off card when the host shows one. The keyboard is the
-    /// seat's once its turn is on screen, unless this terminal only watches.
-    pub fn show_seat(&mut self, screen: SeatScreen, seat: usize, watching: bool) {
-        self.reveal = screen.visible.reveal;
-        self.paused = screen.paused;
-        self.host_view(screen.view);
-        let mut inbox = screen.visible.inbox;
-        inbox.reverse();
-        self.shown = Shown {
-            inbox,
-            model_emd_now: screen.visible.model_emd,
-            flash: screen.visible.flash.or(self.shown.flash.take()),
-        };
-        if screen.handoff {
-            self.screen = Screen::Handoff { seat };
-        } else if matches!(self.screen, Screen::Handoff { .. }) {
-            self.screen = Screen::Session;
-        }
-        if !watching && !screen.handoff && self.view.current_seat() == Some(seat) {
-            self.keyboard = Some(seat);
+impl Link {
+    /// Whose screen this is.
+    pub fn audience(&self) -> Audience {
+        if self.hosting {
+            Audience::Host
+        } else if self.participant {
+            Audience::Participant {
+                plain: self.attached.is_some(),
+            }
+        } else {
+            Audience::Console
         }
     }
 }

@@ -13,10 +13,10 @@ impl App {
         if self.failure.is_some() {
             return;
         }
-        self.busy = self.busy.saturating_sub(1);
+        self.link.busy = self.link.busy.saturating_sub(1);
         let simulated_step = match reply {
             Reply::Update { .. } | Reply::Error { .. } | Reply::Refused { .. } => {
-                self.stepping.pop_front().unwrap_or(false)
+                self.link.stepping.pop_front().unwrap_or(false)
             }
             _ => false,
         };
@@ -27,7 +27,7 @@ impl App {
                 removed_mass,
                 ..
             } => {
-                if let Some(c) = &mut self.compose {
+                if let Some(c) = &mut self.ui.compose {
                     if c.values == direction {
                         c.predicted = removed_mass;
                     }
@@ -41,10 +41,10 @@ impl App {
                 // A simulated seat's step that failed left the session as it was; trying
                 // again would fail the same way.
                 let stuck = simulated_step
-                    && view.round == self.view.round
-                    && view.pending == self.view.pending;
-                self.view = *view;
-                if std::mem::take(&mut self.restarting) {
+                    && view.round == self.link.view.round
+                    && view.pending == self.link.view.pending;
+                self.link.view = *view;
+                if std::mem::take(&mut self.link.restarting) {
                     self.open_handoff();
                 }
                 if stuck {
@@ -56,7 +56,7 @@ impl App {
                 }
             }
             Reply::Refused { refusal, view, .. } => {
-                self.view = *view;
+                self.link.view = *view;
                 self.refused(&refusal);
             }
             Reply::Failed(message) => self.fail(message),
@@ -65,27 +65,33 @@ impl App {
 
     /// A new view of the session and the events that led to it.
     fn take_view(&mut self, events: &[Event], view: SessionView) {
-        let round_changed = view.round != self.view.round;
+        let round_changed = view.round != self.link.view.round;
         let turn = view.turn();
-        if self.shown.flash.as_ref().is_some_and(|f| f.turn != turn) {
-            self.shown.flash = None;
+        if self
+            .link
+            .shown
+            .flash
+            .as_ref()
+            .is_some_and(|f| f.turn != turn)
+        {
+            self.link.shown.flash = None;
         }
-        self.view = view;
-        self.shown.absorb(events, &self.view);
-        if let Some(n) = narrate(events, &self.view, &self.feature_names()) {
-            self.narration = Some(n);
+        self.link.view = view;
+        self.link.shown.absorb(events, &self.link.view);
+        if let Some(n) = narrate(events, &self.link.view, &self.feature_names()) {
+            self.ui.narration = Some(n);
         }
-        if std::mem::take(&mut self.restarting) {
-            self.shown.flash = None;
-            let facing = (self.mode == Mode::Demo).then_some(&self.view.target[..]);
-            self.map = MapSettings::for_dim(self.view.d, facing);
+        if std::mem::take(&mut self.link.restarting) {
+            self.link.shown.flash = None;
+            let facing = (self.ui.mode == Mode::Demo).then_some(&self.link.view.target[..]);
+            self.ui.map = MapSettings::for_dim(self.link.view.d, facing);
             self.open_handoff();
             return;
         }
         if round_changed {
-            self.slate_index = 0;
-            self.compose = None;
-            self.turn_ms = 0;
+            self.ui.slate_index = 0;
+            self.ui.compose = None;
+            self.link.turn_ms = 0;
         }
         self.check_turn_start();
     }
@@ -99,10 +105,10 @@ impl App {
     /// (`steps`) and of its previews yet to score; the keys queued behind them wait, the
     /// others apply now. The terminal computes nothing the host is not computing.
     pub fn host_settled(&mut self, steps: usize, previews: usize) {
-        self.stepping = VecDeque::from(vec![false; steps]);
-        self.busy = steps + previews;
-        if self.busy == 0 {
-            self.busy_ms = 0;
+        self.link.stepping = VecDeque::from(vec![false; steps]);
+        self.link.busy = steps + previews;
+        if self.link.busy == 0 {
+            self.link.busy_ms = 0;
         }
         self.apply_typeahead();
     }
@@ -130,8 +136,8 @@ impl App {
 
     fn refusal_shown(&mut self, stale: bool, reason: String) {
         if stale {
-            self.dropped += 1;
-            let n = self.dropped;
+            self.link.dropped += 1;
+            let n = self.link.dropped;
             self.flash(
                 FlashKind::Info,
                 format!(

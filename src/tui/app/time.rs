@@ -18,16 +18,16 @@ impl App {
                 FAILURE_LINGER_MS.saturating_sub(self.failure_ms),
             ));
         }
-        if self.busy > 0 {
+        if self.link.busy > 0 {
             return Some(SPIN);
         }
         self.steps_simulated()
-            .then(|| Duration::from_millis(self.pacing.due_in(self.pace_ms())))
+            .then(|| Duration::from_millis(self.link.pacing.due_in(self.pace_ms())))
     }
 
     /// Whether the screen moves with time alone: a spinner while something computes.
     pub fn moving(&self) -> bool {
-        self.busy > 0
+        self.link.busy > 0
     }
 
     /// How the console ended, once it has (`q`, or a failure shown and left).
@@ -43,11 +43,11 @@ impl App {
     /// while paused or computing, and never on a participant's terminal (the host plays
     /// them).
     fn steps_simulated(&self) -> bool {
-        !self.paused
-            && !self.participant
-            && self.busy == 0
-            && self.view.awaits_simulated()
-            && matches!(self.screen, Screen::Session | Screen::Handoff { .. })
+        !self.ui.paused
+            && !self.link.participant
+            && self.link.busy == 0
+            && self.link.view.awaits_simulated()
+            && matches!(self.ui.screen, Screen::Session | Screen::Handoff { .. })
     }
 
     pub(super) fn on_tick(&mut self, ms: u64) {
@@ -58,16 +58,20 @@ impl App {
             }
             return;
         }
-        if self.busy > 0 {
-            self.busy_ms += ms;
-            self.spinner = self.spinner.wrapping_add(1);
+        if self.link.busy > 0 {
+            self.link.busy_ms += ms;
+            self.link.spinner = self.link.spinner.wrapping_add(1);
         } else {
-            self.busy_ms = 0;
+            self.link.busy_ms = 0;
         }
-        if self.human_seat().is_some() && self.screen == Screen::Session {
-            self.turn_ms += ms;
+        if self.human_seat().is_some() && self.ui.screen == Screen::Session {
+            self.link.turn_ms += ms;
         }
-        if self.pacing.pass(ms, self.steps_simulated(), self.pace_ms()) {
+        if self
+            .link
+            .pacing
+            .pass(ms, self.steps_simulated(), self.pace_ms())
+        {
             self.step();
         }
     }

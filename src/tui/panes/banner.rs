@@ -5,16 +5,24 @@ use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Paragraph, Widget};
 
+use crate::live::worker::SessionView;
 use crate::sim::session::SeatKind;
-use crate::tui::app::App;
+use crate::tui::app::{Audience, Mode};
+use crate::tui::theme::Theme;
 
-pub struct Banner<'a>(pub &'a App);
+pub struct Banner<'a> {
+    pub theme: &'a Theme,
+    pub view: &'a SessionView,
+    /// The scenario's name.
+    pub scenario: &'a str,
+    pub mode: Mode,
+    pub audience: Audience,
+}
 
 impl Widget for Banner<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let app = self.0;
-        let t = &app.theme.banner;
-        let v = &app.view;
+        let t = &self.theme.banner;
+        let v = self.view;
         let round = if v.finished() {
             format!("finished ({} rounds)", v.rounds)
         } else {
@@ -32,25 +40,19 @@ impl Widget for Banner<'_> {
             None => " session over ".to_string(),
         };
         // A participant is not told the condition (nor the mode): it is the experiment's.
-        let line = if super::participant_words(app) {
+        let line = if self.audience.plain() {
             Line::from(vec![
-                Span::styled(
-                    format!(" tomteach · {} · {round} ", app.scenario.name),
-                    t.text,
-                ),
+                Span::styled(format!(" tomteach · {} · {round} ", self.scenario), t.text),
                 Span::styled(turn, if v.finished() { t.finished } else { t.turn }),
             ])
         } else {
             Line::from(vec![
                 Span::styled(
-                    format!(
-                        " tomteach · {} · {} · {round} ",
-                        app.scenario.name, v.condition
-                    ),
+                    format!(" tomteach · {} · {} · {round} ", self.scenario, v.condition),
                     t.text,
                 ),
                 Span::styled(turn, if v.finished() { t.finished } else { t.turn }),
-                Span::styled(format!(" {} mode ", app.mode.name()), t.mode),
+                Span::styled(format!(" {} mode ", self.mode.name()), t.mode),
             ])
         };
         Paragraph::new(line).style(t.text).render(area, buf);

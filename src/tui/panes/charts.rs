@@ -7,39 +7,37 @@ use ratatui::symbols::Marker;
 use ratatui::text::Line;
 use ratatui::widgets::{Axis, Chart, Dataset, GraphType, Paragraph, Widget};
 
-use super::{block, participant_words, signed};
-use crate::tui::app::{App, Visible};
+use super::{block, signed, Sight};
 
-pub struct AlignmentChart<'a>(pub &'a App);
-/// Drawn from the viewer's [`Visible`]: only the seats the viewer may see.
+pub struct AlignmentChart<'a>(pub &'a Sight<'a>);
+/// Drawn from the viewer's [`Visible`](crate::tui::app::Visible): only the seats the viewer may see.
 pub struct EmdChart<'a> {
-    pub app: &'a App,
-    pub vis: &'a Visible,
+    pub sight: &'a Sight<'a>,
 }
 
-fn x_axis<'a>(app: &App) -> Axis<'a> {
-    let n = app.view.rounds as f64;
+fn x_axis<'a>(sight: &Sight) -> Axis<'a> {
+    let n = sight.view.rounds as f64;
     Axis::default()
         .bounds([0.0, n])
         .labels(vec![
             Line::from("0"),
-            Line::from(format!("{}", app.view.rounds)),
+            Line::from(format!("{}", sight.view.rounds)),
         ])
-        .style(app.theme.chart.axis)
+        .style(sight.theme.chart.axis)
 }
 
 impl Widget for AlignmentChart<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let app = self.0;
-        let t = &app.theme;
-        let data: Vec<(f64, f64)> = app
+        let sight = self.0;
+        let t = &sight.theme;
+        let data: Vec<(f64, f64)> = sight
             .view
             .metrics
             .iter()
             .map(|m| (m.round as f64, m.alignment))
             .collect();
         let last = data.last().map_or(0.0, |p| p.1);
-        let title = if participant_words(app) {
+        let title = if sight.audience.plain() {
             format!(
                 " How close the learner is to your goal  {} ",
                 signed(last, 3)
@@ -59,7 +57,7 @@ impl Widget for AlignmentChart<'_> {
             .style(t.chart.alignment)
             .data(&data)])
         .block(block(t, title, false))
-        .x_axis(x_axis(app))
+        .x_axis(x_axis(sight))
         .y_axis(
             Axis::default()
                 .bounds([-1.0, 1.0])
@@ -73,9 +71,9 @@ impl Widget for AlignmentChart<'_> {
 
 impl Widget for EmdChart<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let (app, vis) = (self.app, self.vis);
-        let t = &app.theme;
-        let v = &app.view;
+        let (sight, vis) = (self.sight, self.sight.vis);
+        let t = &sight.theme;
+        let v = &sight.view;
         let current = v.current_seat();
         let series: Vec<(usize, Vec<(f64, f64)>)> = (0..v.seats.len())
             .filter(|s| vis.may_see(*s))
@@ -99,7 +97,7 @@ impl Widget for EmdChart<'_> {
             .filter(|_| vis.reveal.learner_state)
             .map(|m| (m.round as f64, m.floor))
             .collect();
-        if app.shown.model_emd_now.iter().all(Option::is_none) {
+        if !sight.any_modelled() {
             let note = format!(
                 "No teacher models in '{}': the learner picks the queries.",
                 v.condition
@@ -126,7 +124,7 @@ impl Widget for EmdChart<'_> {
                 Some(format!("  {} {e:.3}", v.seats[s].name))
             })
             .unwrap_or_default();
-        let title = if participant_words(app) {
+        let title = if sight.audience.plain() {
             let own = vis
                 .viewer
                 .and_then(|s| vis.model_emd.get(s).copied().flatten());
@@ -170,7 +168,7 @@ impl Widget for EmdChart<'_> {
         }
         Chart::new(sets)
             .block(block(t, title, false))
-            .x_axis(x_axis(app))
+            .x_axis(x_axis(sight))
             .y_axis(
                 Axis::default()
                     .bounds([0.0, max])

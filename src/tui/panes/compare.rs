@@ -10,7 +10,6 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Axis, Chart, Dataset, GraphType, Paragraph, Widget, Wrap};
 
 use super::dialog::{ConfirmQuit, Stopped};
-use super::help::Help;
 use super::map::MapPane;
 use super::narration::wrapped_lines;
 use super::{block, fit};
@@ -20,7 +19,7 @@ pub struct Compare<'a>(pub [&'a App; 2]);
 
 /// The teachers' mean model error each round (the team's model error).
 fn team_error(app: &App) -> Vec<(f64, f64)> {
-    app.view
+    app.view()
         .metrics
         .iter()
         .filter_map(|m| {
@@ -41,14 +40,14 @@ fn marker(i: usize) -> Marker {
 impl Widget for Compare<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
         let apps = self.0;
-        let t = &apps[0].theme;
-        let big = apps[0].big;
+        let t = &apps[0].ui().theme;
+        let big = apps[0].ui().big;
         let w = area.width as usize;
         let said: Vec<(String, String)> = apps
             .iter()
             .map(|a| {
-                let said = a.narration.as_deref().unwrap_or("starting…");
-                (format!("{}: ", a.view.condition), said.to_string())
+                let said = a.ui().narration.as_deref().unwrap_or("starting…");
+                (format!("{}: ", a.view().condition), said.to_string())
             })
             .collect();
         // Each narration gets the lines its words need (up to three, one on a projector),
@@ -73,12 +72,12 @@ impl Widget for Compare<'_> {
             Constraint::Length(1),
         ])
         .areas(area);
-        let v = &apps[0].view;
+        let v = &apps[0].view();
         let round = |a: &App| {
-            if a.view.finished() {
+            if a.view().finished() {
                 "finished".to_string()
             } else {
-                format!("round {}/{}", a.view.round, a.view.rounds)
+                format!("round {}/{}", a.view().round, a.view().rounds)
             }
         };
         // The two sessions mostly keep step: their round is said once, unless they differ
@@ -87,19 +86,22 @@ impl Widget for Compare<'_> {
             (a, b) if a == b => a,
             _ => {
                 let brief = |a: &App| {
-                    let at = if a.view.finished() {
+                    let at = if a.view().finished() {
                         "finished".to_string()
                     } else {
-                        format!("{}/{}", a.view.round, a.view.rounds)
+                        format!("{}/{}", a.view().round, a.view().rounds)
                     };
-                    format!("{} {at}", a.view.condition)
+                    format!("{} {at}", a.view().condition)
                 };
                 format!("{} · {}", brief(apps[0]), brief(apps[1]))
             }
         };
         let banner = format!(
             " tomteach demo · {} · {} vs {} · seed {} · {progress} ",
-            apps[0].scenario.name, v.condition, apps[1].view.condition, apps[0].config.seed,
+            apps[0].scenario().name,
+            v.condition,
+            apps[1].view().condition,
+            apps[0].config().seed,
         );
         Paragraph::new(fit(&banner, w))
             .style(t.banner.text)
@@ -125,7 +127,7 @@ impl Widget for Compare<'_> {
                 app: a,
                 vis: &vis,
                 bordered: true,
-                tag: Some(a.view.condition.name()),
+                tag: Some(a.view().condition.name()),
             }
             .render(half, buf);
         }
@@ -135,7 +137,7 @@ impl Widget for Compare<'_> {
         let alignment: Vec<Vec<(f64, f64)>> = apps
             .iter()
             .map(|a| {
-                a.view
+                a.view()
                     .metrics
                     .iter()
                     .map(|m| (m.round as f64, m.alignment))
@@ -144,7 +146,7 @@ impl Widget for Compare<'_> {
             .collect();
         let errors: Vec<Vec<(f64, f64)>> = apps.iter().map(|a| team_error(a)).collect();
         let now = |d: &[(f64, f64)]| d.last().map_or("—".to_string(), |p| format!("{:.3}", p.1));
-        let names: Vec<&str> = apps.iter().map(|a| a.view.condition.name()).collect();
+        let names: Vec<&str> = apps.iter().map(|a| a.view().condition.name()).collect();
         // The title names both curves' latest values; in a narrow chart its words shorten
         // rather than the values being cut.
         let title = |what: [&str; 2], d: &[Vec<(f64, f64)>], width: u16| {
@@ -219,7 +221,7 @@ impl Widget for Compare<'_> {
                 .hidden_legend_constraints((Constraint::Length(0), Constraint::Length(0)))
                 .render(area, buf);
         }
-        let km = &apps[0].keymap;
+        let km = &apps[0].ui().keymap;
         let hints = format!(
             " {} pause  {} step  +/- pace  {} map view  {} new seed  {} quit ",
             km.hint(crate::tui::keymap::Action::Pause),
@@ -228,22 +230,23 @@ impl Widget for Compare<'_> {
             km.hint(crate::tui::keymap::Action::NewSeed),
             km.hint(crate::tui::keymap::Action::Quit),
         );
-        let paused = if apps[0].paused { "PAUSED " } else { "" };
+        let paused = if apps[0].ui().paused { "PAUSED " } else { "" };
         Paragraph::new(Line::from(vec![
             Span::styled(paused, t.status.paused),
             Span::styled(fit(&hints, w.saturating_sub(paused.len())), t.status.text),
         ]))
         .render(keys, buf);
         // Keys go to both sessions, so the first one's overlays stand for both.
-        if apps[0].help {
-            Help(apps[0]).render(area, buf);
+        if apps[0].ui().help {
+            crate::tui::view::help(apps[0]).render(area, buf);
         }
-        if apps[0].confirm_quit {
-            ConfirmQuit(apps[0]).render(area, buf);
+        if apps[0].ui().confirm_quit {
+            ConfirmQuit(&apps[0].ui().theme).render(area, buf);
         }
         for app in apps {
-            if let Some(message) = &app.failure {
-                Stopped { app, message }.render(area, buf);
+            if let Some(message) = app.failure() {
+                let theme = &app.ui().theme;
+                Stopped { theme, message }.render(area, buf);
             }
         }
     }

@@ -6,7 +6,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Clear, Paragraph, Widget, Wrap};
 
 use super::block;
-use crate::tui::app::App;
+use crate::tui::theme::Theme;
 
 /// A `w × h` box centred in `area` (clipped to it).
 fn centred(area: Rect, w: u16, h: u16) -> Rect {
@@ -20,9 +20,9 @@ fn centred(area: Rect, w: u16, h: u16) -> Rect {
 }
 
 /// Clears `popup`, frames it with `title` and fills it with `lines`, wrapped.
-fn render_popup(app: &App, title: &str, lines: Vec<Line>, popup: Rect, buf: &mut Buffer) {
+fn render_popup(theme: &Theme, title: &str, lines: Vec<Line>, popup: Rect, buf: &mut Buffer) {
     Clear.render(popup, buf);
-    let b = block(&app.theme, title.to_string(), true);
+    let b = block(theme, title.to_string(), true);
     let inner = b.inner(popup);
     b.render(popup, buf);
     Paragraph::new(lines)
@@ -31,12 +31,11 @@ fn render_popup(app: &App, title: &str, lines: Vec<Line>, popup: Rect, buf: &mut
 }
 
 /// "Quit?": asked when `q` is pressed mid-session.
-pub struct ConfirmQuit<'a>(pub &'a App);
+pub struct ConfirmQuit<'a>(pub &'a Theme);
 
 impl Widget for ConfirmQuit<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let app = self.0;
-        let t = &app.theme.help;
+        let t = &self.0.help;
         let lines = vec![
             Line::from("Quit this session?").style(t.heading),
             Line::from("On exit the console prints where it was saved and how to resume it.")
@@ -49,19 +48,19 @@ impl Widget for ConfirmQuit<'_> {
                 Span::styled(" back to the session", t.text),
             ]),
         ];
-        render_popup(app, " Quit? ", lines, centred(area, 60, 7), buf);
+        render_popup(self.0, " Quit? ", lines, centred(area, 60, 7), buf);
     }
 }
 
 /// The session cannot go on: the message, and how to leave.
 pub struct Stopped<'a> {
-    pub app: &'a App,
+    pub theme: &'a Theme,
     pub message: &'a str,
 }
 
 impl Widget for Stopped<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let style = self.app.theme.status.error;
+        let style = self.theme.status.error;
         let lines = vec![
             Line::from(self.message.to_string()).style(style),
             Line::from(""),
@@ -69,6 +68,6 @@ impl Widget for Stopped<'_> {
             Line::from("Press any key to leave (the console exits with status 1).").style(style),
         ];
         let popup = centred(area, area.width.saturating_sub(4).min(76), 9);
-        render_popup(self.app, " The session stopped ", lines, popup, buf);
+        render_popup(self.theme, " The session stopped ", lines, popup, buf);
     }
 }

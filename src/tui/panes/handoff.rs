@@ -18,8 +18,8 @@ pub struct Handoff<'a> {
 impl Widget for Handoff<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
         let (app, vis) = (self.app, self.vis);
-        let t = &app.theme;
-        let v = &app.view;
+        let t = &app.ui().theme;
+        let v = &app.view();
         let name = v.seats.get(self.seat).map_or("?", |s| s.name.as_str());
         // Statements sent to this seat at the start of its current turn.
         let turn_start = v.turn_order().turn_start(v.round);
@@ -66,7 +66,7 @@ impl Widget for Handoff<'_> {
             Line::from(format!("{turn}{inbox}.")).style(t.help.text),
             Line::from(""),
         ];
-        if app.mode == crate::tui::options::Mode::Study {
+        if app.ui().mode == crate::tui::options::Mode::Study {
             let note = if super::participant_words(app) {
                 "You see only your own turns and what the learner tells you."
             } else {
@@ -77,13 +77,13 @@ impl Widget for Handoff<'_> {
         }
         lines.extend([
             Line::from("Task card").style(t.help.heading),
-            Line::from(app.scenario.task.clone()).style(t.help.text),
+            Line::from(app.scenario().task.clone()).style(t.help.text),
             Line::from(""),
         ]);
         lines.push(
             Line::from(format!(
                 "Press {} to start your turn.",
-                app.keymap.hint(Action::Confirm)
+                app.ui().keymap.hint(Action::Confirm)
             ))
             .style(t.status.key),
         );

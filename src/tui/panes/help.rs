@@ -8,15 +8,20 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Clear, Paragraph, Widget};
 
 use super::block;
-use crate::tui::app::App;
-use crate::tui::keymap::Action;
+use crate::tui::app::Audience;
+use crate::tui::keymap::{Action, KeyMap};
+use crate::tui::theme::Theme;
 
-pub struct Help<'a>(pub &'a App);
+pub struct Help<'a> {
+    pub theme: &'a Theme,
+    pub keymap: &'a KeyMap,
+    pub audience: Audience,
+}
 
 /// What a key does, in a study-mode participant's words where the precise ones are a
 /// researcher's.
-fn describe(app: &App, a: Action) -> &'static str {
-    if !super::participant_words(app) {
+fn describe(audience: Audience, a: Action) -> &'static str {
+    if !audience.plain() {
         return a.describe();
     }
     match a {
@@ -31,18 +36,18 @@ fn describe(app: &App, a: Action) -> &'static str {
 
 impl Widget for Help<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let app = self.0;
-        let t = &app.theme.help;
+        let (audience, host) = (self.audience, self.audience == Audience::Host);
+        let t = &self.theme.help;
         let mut rows: Vec<Line> = Action::ALL
             .iter()
-            .filter(|a| !app.participant || a.for_participant())
-            .filter(|a| !app.hosting || a.for_host())
+            .filter(|a| !audience.participant() || a.for_participant())
+            .filter(|a| !host || a.for_host())
             .map(|a| {
-                let keys: Vec<String> = app.keymap.keys(*a).iter().map(|k| k.name()).collect();
+                let keys: Vec<String> = self.keymap.keys(*a).iter().map(|k| k.name()).collect();
                 let what = match a {
-                    Action::Quit if app.hosting => "end the session (saved; clients are told)",
-                    Action::Back if app.hosting => "close help / dialog",
-                    _ => describe(app, *a),
+                    Action::Quit if host => "end the session (saved; clients are told)",
+                    Action::Back if host => "close help / dialog",
+                    _ => describe(audience, *a),
                 };
                 Line::from(vec![
                     Span::styled(format!("{:<11}", keys.join(" ")), t.key),
@@ -50,7 +55,7 @@ impl Widget for Help<'_> {
                 ])
             })
             .collect();
-        if app.hosting {
+        if host {
             rows.insert(
                 0,
                 Line::from(vec![
@@ -65,14 +70,14 @@ impl Widget for Help<'_> {
                     Span::styled("free seat n (its terminal is let go)", t.text),
                 ]),
             );
-        } else if !app.participant {
+        } else if audience == Audience::Console {
             rows.push(Line::from(vec![
                 Span::styled(format!("{:<11}", "1 … 9"), t.key),
                 Span::styled("seat n: person <-> sim", t.text),
             ]));
         }
         Clear.render(area, buf);
-        let b = block(&app.theme, " Help — keys (Esc closes) ", true);
+        let b = block(self.theme, " Help — keys (Esc closes) ", true);
         let inner = b.inner(area);
         b.render(area, buf);
         if rows.len() <= inner.height as usize || inner.width < 100 {

@@ -8,12 +8,11 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Paragraph, Widget, Wrap};
 
 use super::bars::top_features;
-use super::{block, participant_words, signed};
-use crate::tui::app::{App, InboxItem, Visible};
+use super::{block, signed, Sight};
+use crate::tui::app::InboxItem;
 
 pub struct InboxPane<'a> {
-    pub app: &'a App,
-    pub vis: &'a Visible,
+    pub sight: &'a Sight<'a>,
     pub bordered: bool,
 }
 
@@ -39,9 +38,9 @@ pub fn in_words(names: &[&str], dir: &[f64]) -> String {
 
 /// An inbox item in a participant's words ([`participant_words`]): what the learner
 /// prefers, and how far off the participant's picture of the learner is, before and after.
-fn participant_lines(app: &App, item: &InboxItem, fresh: bool) -> Vec<Line<'static>> {
-    let t = &app.theme.inbox;
-    let names: Vec<&str> = (app.scenario.features.iter())
+fn participant_lines(sight: &Sight, item: &InboxItem, fresh: bool) -> Vec<Line<'static>> {
+    let t = &sight.theme.inbox;
+    let names: Vec<&str> = (sight.scenario.features.iter())
         .map(|f| f.name.as_str())
         .collect();
     let head_style = if fresh { t.fresh } else { t.text };
@@ -76,18 +75,18 @@ fn participant_lines(app: &App, item: &InboxItem, fresh: bool) -> Vec<Line<'stat
 }
 
 /// The lines of one inbox item.
-pub fn item_lines(app: &App, item: &InboxItem, fresh: bool) -> Vec<Line<'static>> {
-    if participant_words(app) {
-        return participant_lines(app, item, fresh);
+pub fn item_lines(sight: &Sight, item: &InboxItem, fresh: bool) -> Vec<Line<'static>> {
+    if sight.audience.plain() {
+        return participant_lines(sight, item, fresh);
     }
-    let t = &app.theme.inbox;
-    let names: Vec<&str> = app
+    let t = &sight.theme.inbox;
+    let names: Vec<&str> = sight
         .scenario
         .features
         .iter()
         .map(|f| f.name.as_str())
         .collect();
-    let seat = app
+    let seat = sight
         .view
         .seats
         .get(item.seat)
@@ -157,31 +156,31 @@ pub fn item_lines(app: &App, item: &InboxItem, fresh: bool) -> Vec<Line<'static>
 
 impl Widget for InboxPane<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let (app, vis) = (self.app, self.vis);
+        let (sight, vis) = (self.sight, self.sight.vis);
         let items = &vis.inbox;
-        let round = app.view.round;
+        let round = sight.view.round;
         let mut lines: Vec<Line> = Vec::new();
         if items.is_empty() {
-            let why = if participant_words(app) {
+            let why = if sight.audience.plain() {
                 "Nothing yet: what the learner tells you arrives at the start of your turn."
-            } else if app.view.condition.statements().is_some() {
+            } else if sight.view.condition.statements().is_some() {
                 "No statements yet: they arrive at the start of a turn."
             } else {
                 "This condition sends no understanding statements."
             };
-            lines.push(Line::from(why).style(app.theme.base.dim));
+            lines.push(Line::from(why).style(sight.theme.base.dim));
         }
         for item in items {
-            lines.extend(item_lines(app, item, item.round == round));
+            lines.extend(item_lines(sight, item, item.round == round));
         }
         let p = Paragraph::new(lines).wrap(Wrap { trim: false });
         if self.bordered {
-            let title = if participant_words(app) {
+            let title = if sight.audience.plain() {
                 " Inbox: what the learner tells you "
             } else {
                 " Inbox: understanding statements "
             };
-            p.block(block(&app.theme, title, false)).render(area, buf);
+            p.block(block(sight.theme, title, false)).render(area, buf);
         } else {
             p.render(area, buf);
         }

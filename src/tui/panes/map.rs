@@ -59,8 +59,8 @@ impl Projector {
 /// last seat to teach once finished).
 pub fn shown_seat(app: &App, vis: &Visible) -> Option<usize> {
     vis.viewer
-        .or(app.view.current_seat())
-        .or_else(|| app.view.metrics.last().and_then(|m| m.seat))
+        .or(app.view().current_seat())
+        .or_else(|| app.view().metrics.last().and_then(|m| m.seat))
 }
 
 /// The projection for this map and the title naming it.
@@ -68,9 +68,9 @@ fn projector(app: &App, map: &BeliefMap, seat: Option<usize>) -> Option<(Project
     let model = seat
         .and_then(|s| map.models.get(s))
         .and_then(Option::as_ref);
-    let plane = match app.map.plane {
-        MapPlane::Sphere if app.view.d == 3 => {
-            let o = app.map.sphere;
+    let plane = match app.ui().map.plane {
+        MapPlane::Sphere if app.view().d == 3 => {
+            let o = app.ui().map.sphere;
             let title = format!(
                 "sphere, yaw {:.0}° pitch {:.0}°",
                 o.yaw.to_degrees(),
@@ -90,7 +90,7 @@ fn projector(app: &App, map: &BeliefMap, seat: Option<usize>) -> Option<(Project
             let mut clouds: Vec<&[Vec<f64>]> = Vec::new();
             clouds.extend(map.learner.as_ref().map(|c| c.points.as_slice()));
             clouds.extend(model.map(|c| c.points.as_slice()));
-            let hidden = app.map.plane != MapPlane::Pca && map.target.is_none();
+            let hidden = app.ui().map.plane != MapPlane::Pca && map.target.is_none();
             let name = if hidden {
                 "PCA plane (x* not shown here)"
             } else {
@@ -174,8 +174,8 @@ fn trace(projector: &Projector, a: &[f64], steps: usize) -> Vec<(f64, f64)> {
 impl Widget for MapPane<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
         let (app, vis) = (self.app, self.vis);
-        let t = &app.theme;
-        let map = app.view.map_for(Viewer::of(vis.viewer));
+        let t = &app.ui().theme;
+        let map = app.view().map_for(Viewer::of(vis.viewer));
         let seat = shown_seat(app, vis);
         let found = projector(app, &map, seat);
         let name = found
@@ -281,7 +281,7 @@ fn legend_items(
     seat: Option<usize>,
     short: bool,
 ) -> Vec<(String, Style)> {
-    let t = &app.theme.map;
+    let t = &app.ui().theme.map;
     let own = vis.viewer.is_some();
     let plain = super::participant_words(app);
     let model_name = match seat {
@@ -289,7 +289,7 @@ fn legend_items(
         Some(_) if own => "your model".to_string(),
         Some(s) => format!(
             "model of {}",
-            app.view.seats.get(s).map_or("?", |x| &x.name)
+            app.view().seats.get(s).map_or("?", |x| &x.name)
         ),
         None => "model".into(),
     };
@@ -298,7 +298,7 @@ fn legend_items(
         items.push(("x* target".into(), t.target));
     }
     if map.learner.is_some() {
-        let glyph = if app.big { "█" } else { "⣿" };
+        let glyph = if app.ui().big { "█" } else { "⣿" };
         items.push((format!("L{glyph} learner"), t.learner_mean));
     }
     if seat
@@ -348,7 +348,7 @@ fn draw(
     area: Rect,
     buf: &mut Buffer,
 ) {
-    let t = &app.theme.map;
+    let t = &app.ui().theme.map;
     let n = usize::from(cells.w) * usize::from(cells.h);
     let front = |pts: &[Vec<f64>]| -> Vec<(f64, f64)> {
         pts.iter()
@@ -391,7 +391,7 @@ fn draw(
                 .is_none_or(|c| excess[cells.index(c)] == 0)
         })
         .collect();
-    let big = app.big;
+    let big = app.ui().big;
     let marks = marks(app, map, model_cloud.map(|c| c.mean.as_slice()), projector);
     let traces: Vec<Trace> = [
         map.query.as_ref().map(|q| (q, "·", t.query)),
@@ -472,7 +472,7 @@ fn marks(
     model_mean: Option<&[f64]>,
     projector: &Projector,
 ) -> Vec<(String, (f64, f64), Style)> {
-    let t = &app.theme.map;
+    let t = &app.ui().theme.map;
     let mut out = Vec::new();
     let mut mark = |label: &str, x: &[f64], style: Style| {
         let x: Vec<f64> = match projector {

@@ -6,10 +6,17 @@ use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Paragraph, Widget, Wrap};
 
-use crate::tui::app::App;
-use crate::tui::keymap::Action;
+use crate::tui::app::Audience;
+use crate::tui::keymap::{Action, KeyMap};
+use crate::tui::theme::Theme;
 
-pub struct Narration<'a>(pub &'a App);
+pub struct Narration<'a> {
+    pub theme: &'a Theme,
+    pub keymap: &'a KeyMap,
+    /// The last step in words, once there is one.
+    pub said: Option<&'a str>,
+    pub audience: Audience,
+}
 
 /// The prefix of the narration.
 const SAID: &str = "What just happened: ";
@@ -43,10 +50,9 @@ impl Narration<'_> {
     }
 
     fn said(&self) -> String {
-        let app = self.0;
-        let k = |a: Action| app.keymap.hint(a);
-        app.narration.clone().unwrap_or_else(|| {
-            if app.participant {
+        let k = |a: Action| self.keymap.hint(a);
+        self.said.map(str::to_string).unwrap_or_else(|| {
+            if self.audience.participant() {
                 return "the session plays on; the experimenter runs it".into();
             }
             format!(
@@ -62,7 +68,7 @@ impl Narration<'_> {
 
 impl Widget for Narration<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let t = &self.0.theme;
+        let t = self.theme;
         let said = self.said();
         Paragraph::new(Line::from(vec![
             Span::styled(SAID, t.base.title),

@@ -6,22 +6,20 @@ use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Paragraph, Widget};
 
-use super::{block, fit, participant_words};
+use super::{block, fit, Sight};
 use crate::sim::session::SeatKind;
-use crate::tui::app::{App, Visible};
 
 pub struct Roster<'a> {
-    pub app: &'a App,
-    pub vis: &'a Visible,
+    pub sight: &'a Sight<'a>,
 }
 
 impl Widget for Roster<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let (app, vis) = (self.app, self.vis);
-        let t = &app.theme;
-        let v = &app.view;
+        let (sight, vis) = (self.sight, self.sight.vis);
+        let t = &sight.theme;
+        let v = &sight.view;
         let current = v.current_seat();
-        let plain = participant_words(app);
+        let plain = sight.audience.plain();
         let inner_w = area.width.saturating_sub(2) as usize;
         let lines: Vec<Line> = v
             .seats
@@ -34,7 +32,7 @@ impl Widget for Roster<'_> {
                     (SeatKind::Human, _) => "person".to_string(),
                     (SeatKind::Simulated, _) => "simulated".to_string(),
                 };
-                let has_model = app.shown.model_emd_now.get(i).copied().flatten().is_some();
+                let has_model = sight.modelled(i);
                 let emd = match vis.model_emd.get(i).copied().flatten() {
                     Some(e) => format!("{e:.3}"),
                     None if has_model => "·".into(),
@@ -59,7 +57,7 @@ impl Widget for Roster<'_> {
             })
             .collect();
         // Switching seats is the experimenter's (and the console's), not a participant's.
-        let title = if app.participant {
+        let title = if sight.audience.participant() {
             " Seats "
         } else {
             " Seats  (n: switch seat n) "

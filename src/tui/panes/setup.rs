@@ -7,17 +7,17 @@ use ratatui::widgets::{Paragraph, Widget};
 
 use super::block;
 use crate::sim::session::SeatKind;
-use crate::tui::app::App;
 use crate::tui::setup::SetupForm;
+use crate::tui::theme::Theme;
 
 pub struct SetupPane<'a> {
-    pub app: &'a App,
+    pub theme: &'a Theme,
     pub form: &'a SetupForm,
 }
 
 impl Widget for SetupPane<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let t = &self.app.theme;
+        let t = self.theme;
         let f = self.form;
         let row = |i: usize, label: &str, value: String| {
             let sel = f.row == i;

@@ -40,7 +40,7 @@ const SPINNER: [&str; 10] = ["⠋", "⠙", "⠹", "⠸", "⠼", "⠴", "⠦", "�
 impl Widget for StatusLine<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
         let app = self.app;
-        let t = &app.theme.status;
+        let t = &app.ui().theme.status;
         let flash = match &self.vis.flash {
             Some(f) => Line::from(Span::styled(
                 format!(" {}", f.text),
@@ -52,17 +52,17 @@ impl Widget for StatusLine<'_> {
             )),
             None => Line::from(""),
         };
-        let k = |a: Action| app.keymap.hint(a);
+        let k = |a: Action| app.ui().keymap.hint(a);
         let mut hints: Vec<(String, &str)> = Vec::new();
         // The keys of the moment come first; of the rest, as many as fit, help always.
         let mut general: Vec<(String, &str)> = Vec::new();
-        if app.confirm_quit {
+        if app.ui().confirm_quit {
             hints.push(("y".into(), "quit"));
             hints.push(("any other key".into(), "back to the session"));
-        } else if app.help {
+        } else if app.ui().help {
             hints.push((k(Action::Help), "close help"));
         } else {
-            match &app.screen {
+            match &app.ui().screen {
                 Screen::Setup(_) => {
                     hints.extend([
                         ("↑↓".into(), "field"),
@@ -75,16 +75,16 @@ impl Widget for StatusLine<'_> {
                 // The experimenter's overview: the host's keys, quitting among them so that
                 // a computation's progress on the right never hides it (room is left for
                 // more).
-                Screen::Session if app.hosting => hints.extend([
+                Screen::Session if app.link().hosting => hints.extend([
                     ("1–9".into(), "seat ⇄ sim"),
                     ("x 1–9".into(), "free seat"),
                     (
                         k(Action::Pause),
-                        if app.paused { "resume" } else { "pause" },
+                        if app.ui().paused { "resume" } else { "pause" },
                     ),
                     (k(Action::Quit), "quit"),
                 ]),
-                Screen::Session => match (&app.view.pending, app.human_seat()) {
+                Screen::Session => match (&app.view().pending, app.human_seat()) {
                     (Pending::Answer { .. }, Some(_)) => {
                         hints.extend([(k(Action::PreferA), "A"), (k(Action::PreferB), "B")]);
                         if app.seat_ties() {
@@ -92,24 +92,26 @@ impl Widget for StatusLine<'_> {
                         }
                         hints.push((k(Action::CantTell), "can't tell"));
                     }
-                    (Pending::Teach { .. }, Some(_)) if app.compose.is_some() => hints.extend([
-                        ("↑↓".into(), "feature"),
-                        ("←→".into(), "±0.1"),
-                        (k(Action::PreferA), "prefer A"),
-                        (k(Action::PreferB), "prefer B"),
-                        (k(Action::Back), "cancel"),
-                    ]),
+                    (Pending::Teach { .. }, Some(_)) if app.ui().compose.is_some() => {
+                        hints.extend([
+                            ("↑↓".into(), "feature"),
+                            ("←→".into(), "±0.1"),
+                            (k(Action::PreferA), "prefer A"),
+                            (k(Action::PreferB), "prefer B"),
+                            (k(Action::Back), "cancel"),
+                        ])
+                    }
                     (Pending::Teach { .. }, Some(_)) => hints.extend([
                         ("↑↓".into(), "pick"),
                         (k(Action::PreferA), "prefer A"),
                         (k(Action::PreferB), "prefer B"),
                         (k(Action::Compose), "compose"),
                     ]),
-                    _ if app.participant => {}
+                    _ if app.link().participant => {}
                     _ => hints.extend([
                         (
                             k(Action::Pause),
-                            if app.paused { "resume" } else { "pause" },
+                            if app.ui().paused { "resume" } else { "pause" },
                         ),
                         (k(Action::Step), "step"),
                         ("+/-".into(), "pace"),
@@ -117,34 +119,34 @@ impl Widget for StatusLine<'_> {
                 },
             }
             // The setup form takes every other key itself.
-            if matches!(app.screen, Screen::Setup(_)) {
+            if matches!(app.ui().screen, Screen::Setup(_)) {
                 general.push(("ctrl-c".into(), "quit"));
             } else {
                 general.extend([(k(Action::Help), "help"), (k(Action::NextTab), "tab")]);
                 // The host's bar has quitting among its own keys.
-                if !(app.hosting && matches!(app.screen, Screen::Session)) {
+                if !(app.link().hosting && matches!(app.ui().screen, Screen::Session)) {
                     general.push((k(Action::Quit), "quit"));
                 }
                 // `tomteach demo`'s own keys, after quitting: they go first when the bar
                 // is short.
-                if app.demo && matches!(app.screen, Screen::Session) {
+                if app.ui().demo && matches!(app.ui().screen, Screen::Session) {
                     general.extend([
                         (k(Action::NextCondition), "condition"),
                         (k(Action::NewSeed), "reseed"),
                     ]);
                 }
-                if !app.participant && !app.hosting {
+                if !app.link().participant && !app.link().hosting {
                     general.push((k(Action::FillIn), "fill in"));
                 }
             }
         }
         let mut right = Vec::new();
-        if app.busy > 0 {
-            let run = app.emd_meter.as_ref().and_then(|m| m.current());
+        if app.link().busy > 0 {
+            let run = app.link().emd_meter.as_ref().and_then(|m| m.current());
             right.push(Span::styled(
                 format!(
                     " {} {} ",
-                    SPINNER[app.spinner % SPINNER.len()],
+                    SPINNER[app.link().spinner % SPINNER.len()],
                     match run {
                         // A participant is told how long, not what is being solved.
                         Some(r) if crate::tui::panes::participant_words(app) => format!(
@@ -159,20 +161,20 @@ impl Widget for StatusLine<'_> {
                 t.busy,
             ));
         }
-        if app.dropped > 0 {
+        if app.link().dropped > 0 {
             // Answer keys typed for a query already answered (see the app's docs).
-            let n = app.dropped;
+            let n = app.link().dropped;
             right.push(Span::styled(
                 format!(" {n} answer key{} dropped ", if n == 1 { "" } else { "s" }),
                 t.busy,
             ));
         }
-        if app.paused && app.participant {
+        if app.ui().paused && app.link().participant {
             right.push(Span::styled(" Paused by the experimenter ", t.paused));
-        } else if app.paused {
+        } else if app.ui().paused {
             right.push(Span::styled(" PAUSED ", t.paused));
         }
-        if !app.participant && !app.hosting {
+        if !app.link().participant && !app.link().hosting {
             right.push(Span::styled(
                 format!(" pace {:.2}s ", app.pace_ms() as f64 / 1000.0),
                 t.text,

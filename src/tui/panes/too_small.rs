@@ -5,14 +5,14 @@ use ratatui::layout::Rect;
 use ratatui::text::Line;
 use ratatui::widgets::{Paragraph, Widget, Wrap};
 
-use crate::tui::app::App;
+use crate::tui::theme::Theme;
 
 /// The smallest terminal the console draws in (80×24 over SSH fits).
 pub const MIN_WIDTH: u16 = 60;
 pub const MIN_HEIGHT: u16 = 20;
 
 pub struct TooSmall<'a> {
-    pub app: &'a App,
+    pub theme: &'a Theme,
     /// The terminal's size, as the message names it (the host's overview draws the console
     /// below its seat lines, so its terminal needs more rows than the console's area).
     pub terminal: (u16, u16),
@@ -22,7 +22,7 @@ pub struct TooSmall<'a> {
 
 impl Widget for TooSmall<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let t = &self.app.theme.help;
+        let t = &self.theme.help;
         let text = vec![
             Line::from("Terminal too small").style(t.heading),
             Line::from(format!(

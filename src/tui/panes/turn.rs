@@ -9,7 +9,7 @@ use ratatui::widgets::{Paragraph, Widget, Wrap};
 use super::bars::{BarKind, Bars};
 use super::inbox::InboxPane;
 use super::map::MapPane;
-use super::{block, fit, participant_words, signed, wrap};
+use super::{block, fit, participant_words, signed, wrap, Sight};
 use crate::core::query::{Origin, ScoredQuery};
 use crate::sim::session::{Pending, SeatKind};
 use crate::tui::app::{App, Tab, Visible};
@@ -39,7 +39,7 @@ pub fn origin_name(o: Origin) -> &'static str {
 }
 
 fn names(app: &App) -> Vec<&str> {
-    app.scenario
+    app.scenario()
         .features
         .iter()
         .map(|f| f.name.as_str())
@@ -49,13 +49,13 @@ fn names(app: &App) -> Vec<&str> {
 impl Widget for TurnPane<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
         let (app, vis) = (self.app, self.vis);
-        let t = &app.theme;
+        let t = &app.ui().theme;
         let mut title = vec![Span::raw(" ")];
         for (i, tab) in Tab::ALL.iter().enumerate() {
             if i > 0 {
                 title.push(Span::styled(" │ ", t.base.border));
             }
-            let style = if *tab == app.tab {
+            let style = if *tab == app.ui().tab {
                 t.query.selected
             } else {
                 t.base.dim
@@ -71,10 +71,9 @@ impl Widget for TurnPane<'_> {
         let b = block(t, Line::from(title), true);
         let inner = b.inner(area);
         b.render(area, buf);
-        match app.tab {
+        match app.ui().tab {
             Tab::Inbox => InboxPane {
-                app,
-                vis,
+                sight: &Sight::of(app, vis),
                 bordered: false,
             }
             .render(inner, buf),
@@ -95,16 +94,16 @@ impl Widget for TurnPane<'_> {
 
 /// The task card: what the teacher wants, in words and as weights.
 pub fn task_lines(app: &App, area: Rect) -> Vec<Line<'static>> {
-    let t = &app.theme;
+    let t = &app.ui().theme;
     let w = area.width as usize;
-    let mut lines = para(&app.scenario.description, w, t.base.title);
-    lines.extend(para(&app.scenario.task, w, t.base.text));
+    let mut lines = para(&app.scenario().description, w, t.base.title);
+    lines.extend(para(&app.scenario().task, w, t.base.text));
     lines.push(Line::from(""));
     lines.push(Line::from("What you want, feature by feature:").style(t.base.title));
     let names = names(app);
     let bars = Bars {
         names: names.clone(),
-        values: &app.view.target,
+        values: &app.view().target,
         target: None,
         cursor: None,
         kind: BarKind::Target,
@@ -115,8 +114,8 @@ pub fn task_lines(app: &App, area: Rect) -> Vec<Line<'static>> {
 }
 
 fn turn_lines(app: &App, vis: &Visible, area: Rect) -> Vec<Line<'static>> {
-    let t = &app.theme;
-    let v = &app.view;
+    let t = &app.ui().theme;
+    let v = &app.view();
     let w = area.width as usize;
     let h = area.height as usize;
     let names = names(app);
@@ -136,16 +135,16 @@ fn turn_lines(app: &App, vis: &Visible, area: Rect) -> Vec<Line<'static>> {
             ));
         }
         // A participant may not start a session: only leaving is theirs.
-        let next = if app.participant {
+        let next = if app.link().participant {
             format!(
                 "Thank you for teaching. Press {} to leave.",
-                app.keymap.hint(Action::Quit)
+                app.ui().keymap.hint(Action::Quit)
             )
         } else {
             format!(
                 "Press {} for a new session or {} to quit.",
-                app.keymap.hint(Action::Setup),
-                app.keymap.hint(Action::Quit)
+                app.ui().keymap.hint(Action::Setup),
+                app.ui().keymap.hint(Action::Quit)
             )
         };
         lines.extend(para(&next, w, t.base.text));
@@ -188,14 +187,14 @@ fn turn_lines(app: &App, vis: &Visible, area: Rect) -> Vec<Line<'static>> {
                 w,
                 t.base.text,
             ));
-            if app.paused {
+            if app.ui().paused {
                 lines.extend(para("Paused by the experimenter.", w, t.base.title));
             }
             lines.extend(para(wait_note(plain), w, t.base.dim));
             return lines;
         }
         // A participant whose seat the experimenter filled is told why it plays itself.
-        if app.attached == Some(seat) {
+        if app.link().attached == Some(seat) {
             lines.extend(para(
                 "The experimenter has handed your seat to a simulated teacher; it plays \
                  your turns until they hand it back.",
@@ -203,13 +202,13 @@ fn turn_lines(app: &App, vis: &Visible, area: Rect) -> Vec<Line<'static>> {
                 t.base.title,
             ));
         }
-        let state = if app.paused {
-            if app.participant {
+        let state = if app.ui().paused {
+            if app.link().participant {
                 "paused by the experimenter"
             } else {
                 "paused"
             }
-        } else if app.busy > 0 {
+        } else if app.link().busy > 0 {
             "thinking"
         } else {
             "about to play"
@@ -263,7 +262,7 @@ fn turn_lines(app: &App, vis: &Visible, area: Rect) -> Vec<Line<'static>> {
             }
         }
         Pending::Teach { slate, .. } => {
-            if let Some(c) = &app.compose {
+            if let Some(c) = &app.ui().compose {
                 lines.extend(para(
                     &format!("{}: compose your own query (A − B)", seat_view.name),
                     w,
@@ -306,7 +305,7 @@ fn turn_lines(app: &App, vis: &Visible, area: Rect) -> Vec<Line<'static>> {
                 ));
             }
             let list_rows = (h / 4).clamp(2, 6).min(slate.len());
-            let sel = if human { app.slate_index } else { 0 };
+            let sel = if human { app.ui().slate_index } else { 0 };
             let start = sel.saturating_sub(list_rows.saturating_sub(1));
             for (i, q) in slate.iter().enumerate().skip(start).take(list_rows) {
                 lines.push(slate_line(app, i, q, i == sel, w));
@@ -352,7 +351,7 @@ fn wait_note(plain: bool) -> &'static str {
 }
 
 fn slate_line(app: &App, i: usize, q: &ScoredQuery, selected: bool, w: usize) -> Line<'static> {
-    let t = &app.theme.query;
+    let t = &app.ui().theme.query;
     // The candidate's source is kept whole: "of your model" goes first when space is short.
     let text = |of: &str| {
         format!(
@@ -393,11 +392,11 @@ fn slate_line(app: &App, i: usize, q: &ScoredQuery, selected: bool, w: usize) ->
 /// The answer keys; in compose mode also how to move and leave (wrapped to `w`).
 fn answer_hint(app: &App, w: usize, compose: bool) -> Vec<Line<'static>> {
     // The experimenter's overview shows the person's step, not keys that do nothing there.
-    if app.hosting {
+    if app.link().hosting {
         return Vec::new();
     }
-    let t = &app.theme.status;
-    let k = |x: Action| app.keymap.hint(x);
+    let t = &app.ui().theme.status;
+    let k = |x: Action| app.ui().keymap.hint(x);
     let mut items = vec![
         (k(Action::PreferA), "prefer A"),
         (k(Action::PreferB), "prefer B"),

@@ -47,6 +47,18 @@ pub fn screen(app: &App, w: u16, h: u16) -> String {
     drawn(w, h, |f| tomteach::tui::view::draw(f, app))
 }
 
+/// The experimenter's console drawing the session `app` shows, as it stands.
+pub fn console_of(app: &App) -> App {
+    let mut console = App::new(
+        app.scenario().clone(),
+        app.config().clone(),
+        app.view().clone(),
+        tomteach::tui::app::AppOptions::default(),
+    );
+    console.mirror_host(app.view(), app.shown(), false, false, None);
+    console
+}
+
 /// Reads `joined`'s socket until its 80×24 screen satisfies `done`; returns that screen.
 pub fn wait_for(joined: &mut Joined, done: impl Fn(&str) -> bool) -> String {
     let start = Instant::now();
