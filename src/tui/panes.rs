@@ -26,12 +26,6 @@ use super::theme::Theme;
 use crate::live::worker::SessionView;
 use crate::sim::scenario::Scenario;
 
-/// Whether this screen is a study-mode participant's, in the participant's language
-/// (see [`Audience`]).
-pub fn participant_words(app: &App) -> bool {
-    app.link().audience().plain()
-}
-
 /// The session as a pane draws it: the look, the scenario, the session as it last showed
 /// itself, what this screen's viewer may see of it, and whose screen it is.
 pub struct Sight<'a> {

@@ -66,7 +66,15 @@ pub fn draw_in(frame: &mut Frame, app: &App, area: ratatui::layout::Rect) {
     ])
     .areas(area);
     frame.render_widget(banner(app), top);
-    frame.render_widget(StatusLine { app, vis }, bottom);
+    let status = StatusLine {
+        ui: app.ui(),
+        link: app.link(),
+        vis,
+        human_seat: app.human_seat(),
+        ties: app.seat_ties(),
+        pace_ms: app.pace_ms(),
+    };
+    frame.render_widget(status, bottom);
     match &app.ui().screen {
         Screen::Setup(form) => frame.render_widget(
             SetupPane {
@@ -77,9 +85,11 @@ pub fn draw_in(frame: &mut Frame, app: &App, area: ratatui::layout::Rect) {
         ),
         Screen::Handoff { seat } => frame.render_widget(
             Handoff {
-                app,
-                vis,
+                sight: &Sight::of(app, vis),
+                keymap: &app.ui().keymap,
+                mode: app.ui().mode,
                 seat: *seat,
+                next_round: app.next_round_of(*seat),
             },
             body,
         ),
@@ -138,7 +148,26 @@ pub fn narration(app: &App) -> Narration<'_> {
     }
 }
 
+/// The main pane's props.
+fn turn_pane<'a>(app: &'a App, sight: &'a Sight<'a>) -> TurnPane<'a> {
+    let ui = app.ui();
+    TurnPane {
+        sight,
+        keymap: &ui.keymap,
+        tab: ui.tab,
+        map: ui.map,
+        big: ui.big,
+        slate_index: ui.slate_index,
+        compose: ui.compose.as_ref(),
+        paused: ui.paused,
+        busy: app.link().busy > 0,
+        attached: app.link().attached,
+        ties: app.seat_ties(),
+    }
+}
+
 fn draw_session(frame: &mut Frame, app: &App, vis: &Visible, body: Rect) {
+    let sight = &Sight::of(app, vis);
     let wide = body.width >= WIDE_WIDTH && body.height + 3 >= WIDE_HEIGHT;
     let left_share = if wide { 55 } else { 58 };
     let [left, right] = Layout::horizontal([
@@ -149,16 +178,16 @@ fn draw_session(frame: &mut Frame, app: &App, vis: &Visible, body: Rect) {
     if wide {
         let [turn, inbox] =
             Layout::vertical([Constraint::Min(12), Constraint::Percentage(30)]).areas(left);
-        frame.render_widget(TurnPane { app, vis }, turn);
+        frame.render_widget(turn_pane(app, sight), turn);
         frame.render_widget(
             InboxPane {
-                sight: &Sight::of(app, vis),
+                sight,
                 bordered: true,
             },
             inbox,
         );
     } else {
-        frame.render_widget(TurnPane { app, vis }, left);
+        frame.render_widget(turn_pane(app, sight), left);
     }
     let roster_h = (app.view().seats.len() as u16 + 2)
         .min(right.height / 3)
@@ -178,13 +207,13 @@ fn draw_session(frame: &mut Frame, app: &App, vis: &Visible, body: Rect) {
         Constraint::Fill(1),
     ])
     .areas(right);
-    let sight = &Sight::of(app, vis);
     frame.render_widget(Roster { sight }, roster);
     if map_h > 0 {
         frame.render_widget(
             MapPane {
-                app,
-                vis,
+                sight,
+                settings: app.ui().map,
+                big: app.ui().big,
                 bordered: true,
                 tag: None,
             },
@@ -205,8 +234,9 @@ fn draw_big(frame: &mut Frame, app: &App, vis: &Visible, body: Rect) {
         Layout::horizontal([Constraint::Percentage(60), Constraint::Percentage(40)]).areas(body);
     frame.render_widget(
         MapPane {
-            app,
-            vis,
+            sight,
+            settings: app.ui().map,
+            big: app.ui().big,
             bordered: true,
             tag: None,
         },

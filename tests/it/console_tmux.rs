@@ -54,14 +54,19 @@ fn the_console_plays_resizes_and_quits_cleanly_in_tmux() {
         status_file.display()
     );
     t.run(&["respawn-pane", "-k", "-t", "t", &cmd]);
-    let s = t.wait_for("the hand-off", |s| s.contains("Next teacher: Ana"));
-    assert!(s.contains("round 1/8"), "{s}");
+    // Each wait is for all it checks: a screen read mid-redraw may hold one part and not
+    // yet another.
+    t.wait_for("the hand-off of round 1", |s| {
+        s.contains("Next teacher: Ana") && s.contains("round 1/8")
+    });
     t.run(&["send-keys", "-t", "t", "Enter"]);
-    let before = t.wait_for("the slate", |s| s.contains("pick a query"));
-    assert!(before.contains("Learner alignment"), "{before}");
+    let before = t.wait_for("the slate beside the charts", |s| {
+        s.contains("pick a query") && s.contains("Learner alignment")
+    });
     t.run(&["send-keys", "-t", "t", "a"]);
-    let after = t.wait_for("round 2", |s| s.contains("round 2/8"));
-    assert!(after.contains("answered A"), "{after}");
+    let after = t.wait_for("round 2 and the answer", |s| {
+        s.contains("round 2/8") && s.contains("answered A")
+    });
     assert_ne!(
         chart_rows(&before),
         chart_rows(&after),
@@ -442,8 +447,9 @@ fn a_burst_of_keys_in_one_write_counts_every_key() {
     let s = t.wait_for("eight Right moving +0.80", |s| first(s) == Some(-0.2));
     assert!(!s.contains("still computing"), "{s}");
     t.run(&["send-keys", "-t", "t", "Right", "a"]);
-    let s = t.wait_for("the answer", |s| s.contains("round 2/8"));
-    assert!(s.contains("answered A"), "{s}");
+    t.wait_for("the answer", |s| {
+        s.contains("round 2/8") && s.contains("answered A")
+    });
     let console = console_pid(&t);
     t.run(&["send-keys", "-t", "t", "q"]);
     t.wait_for("the quit question", |s| s.contains("Quit this session?"));

@@ -12,6 +12,7 @@ use ratatui::widgets::{Axis, Chart, Dataset, GraphType, Paragraph, Widget, Wrap}
 use super::dialog::{ConfirmQuit, Stopped};
 use super::map::MapPane;
 use super::narration::wrapped_lines;
+use super::Sight;
 use super::{block, fit};
 use crate::tui::app::App;
 
@@ -124,8 +125,9 @@ impl Widget for Compare<'_> {
         for (a, half) in apps.iter().zip(halves) {
             let vis = a.visible();
             MapPane {
-                app: a,
-                vis: &vis,
+                sight: &Sight::of(a, &vis),
+                settings: a.ui().map,
+                big: a.ui().big,
                 bordered: true,
                 tag: Some(a.view().condition.name()),
             }

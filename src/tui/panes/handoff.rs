@@ -5,21 +5,24 @@ use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::text::Line;
 use ratatui::widgets::{Clear, Paragraph, Widget, Wrap};
 
-use super::block;
-use crate::tui::app::{App, Visible};
-use crate::tui::keymap::Action;
+use super::{block, Sight};
+use crate::tui::app::Mode;
+use crate::tui::keymap::{Action, KeyMap};
 
 pub struct Handoff<'a> {
-    pub app: &'a App,
-    pub vis: &'a Visible,
+    pub sight: &'a Sight<'a>,
+    pub keymap: &'a KeyMap,
+    pub mode: Mode,
+    /// The seat the card is addressed to.
     pub seat: usize,
+    /// The first round of that seat's next turn.
+    pub next_round: Option<usize>,
 }
 
 impl Widget for Handoff<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let (app, vis) = (self.app, self.vis);
-        let t = &app.ui().theme;
-        let v = &app.view();
+        let (sight, vis) = (self.sight, self.sight.vis);
+        let (t, v) = (sight.theme, sight.view);
         let name = v.seats.get(self.seat).map_or("?", |s| s.name.as_str());
         // Statements sent to this seat at the start of its current turn.
         let turn_start = v.turn_order().turn_start(v.round);
@@ -39,7 +42,7 @@ impl Widget for Handoff<'_> {
         let b = block(t, " Hand-off ", true);
         let inner = b.inner(mid);
         b.render(mid, buf);
-        let when = match (up, app.next_round_of(self.seat)) {
+        let when = match (up, self.next_round) {
             (true, _) | (false, None) => format!("Round {} of {}", v.round, v.rounds),
             (false, Some(r)) => format!(
                 "Round {} of {}: simulated seats play until your turn at round {r}",
@@ -66,8 +69,8 @@ impl Widget for Handoff<'_> {
             Line::from(format!("{turn}{inbox}.")).style(t.help.text),
             Line::from(""),
         ];
-        if app.ui().mode == crate::tui::options::Mode::Study {
-            let note = if super::participant_words(app) {
+        if self.mode == Mode::Study {
+            let note = if sight.audience.plain() {
                 "You see only your own turns and what the learner tells you."
             } else {
                 "Study mode: you see only your own turns and the statements sent to you."
@@ -77,13 +80,13 @@ impl Widget for Handoff<'_> {
         }
         lines.extend([
             Line::from("Task card").style(t.help.heading),
-            Line::from(app.scenario().task.clone()).style(t.help.text),
+            Line::from(sight.scenario.task.clone()).style(t.help.text),
             Line::from(""),
         ]);
         lines.push(
             Line::from(format!(
                 "Press {} to start your turn.",
-                app.ui().keymap.hint(Action::Confirm)
+                self.keymap.hint(Action::Confirm)
             ))
             .style(t.status.key),
         );

@@ -36,7 +36,7 @@ pub fn in_words(names: &[&str], dir: &[f64]) -> String {
     }
 }
 
-/// An inbox item in a participant's words ([`participant_words`]): what the learner
+/// An inbox item in a participant's words ([`Audience::plain`](crate::tui::app::Audience::plain)): what the learner
 /// prefers, and how far off the participant's picture of the learner is, before and after.
 fn participant_lines(sight: &Sight, item: &InboxItem, fresh: bool) -> Vec<Line<'static>> {
     let t = &sight.theme.inbox;

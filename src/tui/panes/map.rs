@@ -19,14 +19,18 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::canvas::{Canvas, Circle, Context, Points};
 use ratatui::widgets::{Paragraph, Widget};
 
+use super::Sight;
 use super::{block, fit};
 use crate::sim::projection::{great_circle, Orthographic, Plane};
 use crate::sim::session::{BeliefMap, Boundary, Viewer};
-use crate::tui::app::{App, MapPlane, Visible};
+use crate::tui::app::{MapPlane, MapSettings, Visible};
 
 pub struct MapPane<'a> {
-    pub app: &'a App,
-    pub vis: &'a Visible,
+    pub sight: &'a Sight<'a>,
+    /// The plane and the sphere's rotation.
+    pub settings: MapSettings,
+    /// The projector layout's glyphs.
+    pub big: bool,
     /// Draw a frame with the title (a tab draws its own).
     pub bordered: bool,
     /// Added to the title (the condition, side by side).
@@ -57,20 +61,20 @@ impl Projector {
 
 /// The seat whose model is drawn: the viewer's own, else the seat whose round it is (the
 /// last seat to teach once finished).
-pub fn shown_seat(app: &App, vis: &Visible) -> Option<usize> {
+pub fn shown_seat(sight: &Sight, vis: &Visible) -> Option<usize> {
     vis.viewer
-        .or(app.view().current_seat())
-        .or_else(|| app.view().metrics.last().and_then(|m| m.seat))
+        .or(sight.view.current_seat())
+        .or_else(|| sight.view.metrics.last().and_then(|m| m.seat))
 }
 
 /// The projection for this map and the title naming it.
-fn projector(app: &App, map: &BeliefMap, seat: Option<usize>) -> Option<(Projector, String)> {
+fn projector(p: &MapPane, map: &BeliefMap, seat: Option<usize>) -> Option<(Projector, String)> {
     let model = seat
         .and_then(|s| map.models.get(s))
         .and_then(Option::as_ref);
-    let plane = match app.ui().map.plane {
-        MapPlane::Sphere if app.view().d == 3 => {
-            let o = app.ui().map.sphere;
+    let plane = match p.settings.plane {
+        MapPlane::Sphere if p.sight.view.d == 3 => {
+            let o = p.settings.sphere;
             let title = format!(
                 "sphere, yaw {:.0}° pitch {:.0}°",
                 o.yaw.to_degrees(),
@@ -90,7 +94,7 @@ fn projector(app: &App, map: &BeliefMap, seat: Option<usize>) -> Option<(Project
             let mut clouds: Vec<&[Vec<f64>]> = Vec::new();
             clouds.extend(map.learner.as_ref().map(|c| c.points.as_slice()));
             clouds.extend(model.map(|c| c.points.as_slice()));
-            let hidden = app.ui().map.plane != MapPlane::Pca && map.target.is_none();
+            let hidden = p.settings.plane != MapPlane::Pca && map.target.is_none();
             let name = if hidden {
                 "PCA plane (x* not shown here)"
             } else {
@@ -173,17 +177,17 @@ fn trace(projector: &Projector, a: &[f64], steps: usize) -> Vec<(f64, f64)> {
 
 impl Widget for MapPane<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let (app, vis) = (self.app, self.vis);
-        let t = &app.ui().theme;
-        let map = app.view().map_for(Viewer::of(vis.viewer));
-        let seat = shown_seat(app, vis);
-        let found = projector(app, &map, seat);
+        let (p, vis) = (&self, self.sight.vis);
+        let t = &p.sight.theme;
+        let map = p.sight.view.map_for(Viewer::of(vis.viewer));
+        let seat = shown_seat(p.sight, vis);
+        let found = projector(p, &map, seat);
         let name = found
             .as_ref()
             .map_or("no beliefs to show", |f| f.1.as_str());
         let title = match self.tag {
             // A participant's map is their picture of the learner, not a projection.
-            None if super::participant_words(app) => {
+            None if p.sight.audience.plain() => {
                 "Your picture of what the learner believes".to_string()
             }
             Some(tag) => format!("Belief map · {tag} · {name}"),
@@ -202,7 +206,7 @@ impl Widget for MapPane<'_> {
         let Some((projector, _)) = found else {
             return;
         };
-        let legend = legend(app, vis, &map, seat, inner.width as usize);
+        let legend = legend(p, vis, &map, seat, inner.width as usize);
         let below = legend.len() as u16;
         if inner.width < 12 || inner.height < top + below + 3 {
             return;
@@ -219,7 +223,7 @@ impl Widget for MapPane<'_> {
             w: canvas_area.width,
             h: canvas_area.height,
         };
-        draw(app, &map, seat, &projector, &cells, canvas_area, buf);
+        draw(p, &map, seat, &projector, &cells, canvas_area, buf);
         Paragraph::new(legend).render(
             Rect {
                 y: canvas_area.bottom(),
@@ -235,15 +239,15 @@ impl Widget for MapPane<'_> {
 /// marks' full names do not fit, their short ones (no round, no seat), so that every mark
 /// drawn is named.
 fn legend(
-    app: &App,
+    p: &MapPane,
     vis: &Visible,
     map: &BeliefMap,
     seat: Option<usize>,
     width: usize,
 ) -> Vec<Line<'static>> {
-    let full = legend_items(app, vis, map, seat, false);
+    let full = legend_items(p, vis, map, seat, false);
     legend_lines(&full, width, false).unwrap_or_else(|| {
-        let short = legend_items(app, vis, map, seat, true);
+        let short = legend_items(p, vis, map, seat, true);
         legend_lines(&short, width, true).unwrap_or_default()
     })
 }
@@ -275,21 +279,21 @@ fn legend_lines(items: &[(String, Style)], width: usize, cut: bool) -> Option<Ve
 
 /// The marks drawn, named in full or (`short`) briefly.
 fn legend_items(
-    app: &App,
+    p: &MapPane,
     vis: &Visible,
     map: &BeliefMap,
     seat: Option<usize>,
     short: bool,
 ) -> Vec<(String, Style)> {
-    let t = &app.ui().theme.map;
+    let t = &p.sight.theme.map;
     let own = vis.viewer.is_some();
-    let plain = super::participant_words(app);
+    let plain = p.sight.audience.plain();
     let model_name = match seat {
         Some(_) if own && plain => "your picture of the learner".to_string(),
         Some(_) if own => "your model".to_string(),
         Some(s) => format!(
             "model of {}",
-            app.view().seats.get(s).map_or("?", |x| &x.name)
+            p.sight.view.seats.get(s).map_or("?", |x| &x.name)
         ),
         None => "model".into(),
     };
@@ -298,7 +302,7 @@ fn legend_items(
         items.push(("x* target".into(), t.target));
     }
     if map.learner.is_some() {
-        let glyph = if app.ui().big { "█" } else { "⣿" };
+        let glyph = if p.big { "█" } else { "⣿" };
         items.push((format!("L{glyph} learner"), t.learner_mean));
     }
     if seat
@@ -340,7 +344,7 @@ type Trace = (Vec<(f64, f64)>, &'static str, Style);
 
 /// The map itself: outline, the two beliefs, the traces and the marks.
 fn draw(
-    app: &App,
+    p: &MapPane,
     map: &BeliefMap,
     seat: Option<usize>,
     projector: &Projector,
@@ -348,7 +352,7 @@ fn draw(
     area: Rect,
     buf: &mut Buffer,
 ) {
-    let t = &app.ui().theme.map;
+    let t = &p.sight.theme.map;
     let n = usize::from(cells.w) * usize::from(cells.h);
     let front = |pts: &[Vec<f64>]| -> Vec<(f64, f64)> {
         pts.iter()
@@ -391,8 +395,8 @@ fn draw(
                 .is_none_or(|c| excess[cells.index(c)] == 0)
         })
         .collect();
-    let big = app.ui().big;
-    let marks = marks(app, map, model_cloud.map(|c| c.mean.as_slice()), projector);
+    let big = p.big;
+    let marks = marks(p, map, model_cloud.map(|c| c.mean.as_slice()), projector);
     let traces: Vec<Trace> = [
         map.query.as_ref().map(|q| (q, "·", t.query)),
         statement_of(map, seat).map(|b| (b, "+", t.statement)),
@@ -467,12 +471,12 @@ fn draw(
 /// the far side of the sphere). Means are drawn at their direction `x̄/|x̄|` on the sphere,
 /// and at their projection on a plane.
 fn marks(
-    app: &App,
+    p: &MapPane,
     map: &BeliefMap,
     model_mean: Option<&[f64]>,
     projector: &Projector,
 ) -> Vec<(String, (f64, f64), Style)> {
-    let t = &app.ui().theme.map;
+    let t = &p.sight.theme.map;
     let mut out = Vec::new();
     let mut mark = |label: &str, x: &[f64], style: Style| {
         let x: Vec<f64> = match projector {

@@ -7,12 +7,21 @@ use ratatui::widgets::{Paragraph, Widget};
 
 use crate::core::reduction::EmdRun;
 use crate::sim::session::Pending;
-use crate::tui::app::{App, FlashKind, Screen, Visible};
+use crate::tui::app::{Audience, FlashKind, Link, Screen, Ui, Visible};
 use crate::tui::keymap::Action;
 
+/// The bottom lines: the status message, the keys of the moment, and what the session is
+/// doing — the console's own state and its link's, as the viewer may see them.
 pub struct StatusLine<'a> {
-    pub app: &'a App,
+    pub ui: &'a Ui,
+    pub link: &'a Link,
     pub vis: &'a Visible,
+    /// The seat whose step is pending, if it is a person's.
+    pub human_seat: Option<usize>,
+    /// That person may answer "about equal".
+    pub ties: bool,
+    /// The pace of simulated seats, in ms a step.
+    pub pace_ms: u64,
 }
 
 /// A full-belief EMD under way, in a few words: its size, how much of the mass the solver
@@ -39,8 +48,10 @@ const SPINNER: [&str; 10] = ["⠋", "⠙", "⠹", "⠸", "⠼", "⠴", "⠦", "�
 
 impl Widget for StatusLine<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let app = self.app;
-        let t = &app.ui().theme.status;
+        let (ui, link) = (self.ui, self.link);
+        let audience = link.audience();
+        let host = audience == Audience::Host;
+        let t = &ui.theme.status;
         let flash = match &self.vis.flash {
             Some(f) => Line::from(Span::styled(
                 format!(" {}", f.text),
@@ -52,17 +63,17 @@ impl Widget for StatusLine<'_> {
             )),
             None => Line::from(""),
         };
-        let k = |a: Action| app.ui().keymap.hint(a);
+        let k = |a: Action| ui.keymap.hint(a);
         let mut hints: Vec<(String, &str)> = Vec::new();
         // The keys of the moment come first; of the rest, as many as fit, help always.
         let mut general: Vec<(String, &str)> = Vec::new();
-        if app.ui().confirm_quit {
+        if ui.confirm_quit {
             hints.push(("y".into(), "quit"));
             hints.push(("any other key".into(), "back to the session"));
-        } else if app.ui().help {
+        } else if ui.help {
             hints.push((k(Action::Help), "close help"));
         } else {
-            match &app.ui().screen {
+            match &ui.screen {
                 Screen::Setup(_) => {
                     hints.extend([
                         ("↑↓".into(), "field"),
@@ -75,81 +86,73 @@ impl Widget for StatusLine<'_> {
                 // The experimenter's overview: the host's keys, quitting among them so that
                 // a computation's progress on the right never hides it (room is left for
                 // more).
-                Screen::Session if app.link().hosting => hints.extend([
+                Screen::Session if host => hints.extend([
                     ("1–9".into(), "seat ⇄ sim"),
                     ("x 1–9".into(), "free seat"),
-                    (
-                        k(Action::Pause),
-                        if app.ui().paused { "resume" } else { "pause" },
-                    ),
+                    (k(Action::Pause), if ui.paused { "resume" } else { "pause" }),
                     (k(Action::Quit), "quit"),
                 ]),
-                Screen::Session => match (&app.view().pending, app.human_seat()) {
+                Screen::Session => match (&link.view.pending, self.human_seat) {
                     (Pending::Answer { .. }, Some(_)) => {
                         hints.extend([(k(Action::PreferA), "A"), (k(Action::PreferB), "B")]);
-                        if app.seat_ties() {
+                        if self.ties {
                             hints.push((k(Action::AboutEqual), "about equal"));
                         }
                         hints.push((k(Action::CantTell), "can't tell"));
                     }
-                    (Pending::Teach { .. }, Some(_)) if app.ui().compose.is_some() => {
-                        hints.extend([
-                            ("↑↓".into(), "feature"),
-                            ("←→".into(), "±0.1"),
-                            (k(Action::PreferA), "prefer A"),
-                            (k(Action::PreferB), "prefer B"),
-                            (k(Action::Back), "cancel"),
-                        ])
-                    }
+                    (Pending::Teach { .. }, Some(_)) if ui.compose.is_some() => hints.extend([
+                        ("↑↓".into(), "feature"),
+                        ("←→".into(), "±0.1"),
+                        (k(Action::PreferA), "prefer A"),
+                        (k(Action::PreferB), "prefer B"),
+                        (k(Action::Back), "cancel"),
+                    ]),
                     (Pending::Teach { .. }, Some(_)) => hints.extend([
                         ("↑↓".into(), "pick"),
                         (k(Action::PreferA), "prefer A"),
                         (k(Action::PreferB), "prefer B"),
                         (k(Action::Compose), "compose"),
                     ]),
-                    _ if app.link().participant => {}
+                    _ if audience.participant() => {}
                     _ => hints.extend([
-                        (
-                            k(Action::Pause),
-                            if app.ui().paused { "resume" } else { "pause" },
-                        ),
+                        (k(Action::Pause), if ui.paused { "resume" } else { "pause" }),
                         (k(Action::Step), "step"),
                         ("+/-".into(), "pace"),
                     ]),
                 },
             }
             // The setup form takes every other key itself.
-            if matches!(app.ui().screen, Screen::Setup(_)) {
+            if matches!(ui.screen, Screen::Setup(_)) {
                 general.push(("ctrl-c".into(), "quit"));
             } else {
                 general.extend([(k(Action::Help), "help"), (k(Action::NextTab), "tab")]);
                 // The host's bar has quitting among its own keys.
-                if !(app.link().hosting && matches!(app.ui().screen, Screen::Session)) {
+                if !(host && matches!(ui.screen, Screen::Session)) {
                     general.push((k(Action::Quit), "quit"));
                 }
                 // `tomteach demo`'s own keys, after quitting: they go first when the bar
                 // is short.
-                if app.ui().demo && matches!(app.ui().screen, Screen::Session) {
+                if ui.demo && matches!(ui.screen, Screen::Session) {
                     general.extend([
                         (k(Action::NextCondition), "condition"),
                         (k(Action::NewSeed), "reseed"),
                     ]);
                 }
-                if !app.link().participant && !app.link().hosting {
+                if audience == Audience::Console {
                     general.push((k(Action::FillIn), "fill in"));
                 }
             }
         }
         let mut right = Vec::new();
-        if app.link().busy > 0 {
-            let run = app.link().emd_meter.as_ref().and_then(|m| m.current());
+        if link.busy > 0 {
+            let run = link.emd_meter.as_ref().and_then(|m| m.current());
             right.push(Span::styled(
                 format!(
                     " {} {} ",
-                    SPINNER[app.link().spinner % SPINNER.len()],
+                    SPINNER[link.spinner % SPINNER.len()],
                     match run {
                         // A participant is told how long, not what is being solved.
-                        Some(r) if crate::tui::panes::participant_words(app) => format!(
+                        Some(r) if audience.plain() => format!(
                             "working {:.0}/~{:.0} s",
                             r.started.elapsed().as_secs_f64(),
                             r.estimate_s.max(1.0)
@@ -161,22 +164,22 @@ impl Widget for StatusLine<'_> {
                 t.busy,
             ));
         }
-        if app.link().dropped > 0 {
+        if link.dropped > 0 {
             // Answer keys typed for a query already answered (see the app's docs).
-            let n = app.link().dropped;
+            let n = link.dropped;
             right.push(Span::styled(
                 format!(" {n} answer key{} dropped ", if n == 1 { "" } else { "s" }),
                 t.busy,
             ));
         }
-        if app.ui().paused && app.link().participant {
+        if ui.paused && audience.participant() {
             right.push(Span::styled(" Paused by the experimenter ", t.paused));
-        } else if app.ui().paused {
+        } else if ui.paused {
             right.push(Span::styled(" PAUSED ", t.paused));
         }
-        if !app.link().participant && !app.link().hosting {
+        if audience == Audience::Console {
             right.push(Span::styled(
-                format!(" pace {:.2}s ", app.pace_ms() as f64 / 1000.0),
+                format!(" pace {:.2}s ", self.pace_ms as f64 / 1000.0),
                 t.text,
             ));
         }

@@ -9,15 +9,30 @@ use ratatui::widgets::{Paragraph, Widget, Wrap};
 use super::bars::{BarKind, Bars};
 use super::inbox::InboxPane;
 use super::map::MapPane;
-use super::{block, fit, participant_words, signed, wrap, Sight};
+use super::{block, fit, signed, wrap, Sight};
 use crate::core::query::{Origin, ScoredQuery};
 use crate::sim::session::{Pending, SeatKind};
-use crate::tui::app::{App, Tab, Visible};
-use crate::tui::keymap::Action;
+use crate::tui::app::{Audience, Compose, MapSettings, Tab, Visible};
+use crate::tui::keymap::{Action, KeyMap};
 
+/// The main pane: its tabs, and on the Turn tab the step of the seat whose round it is.
 pub struct TurnPane<'a> {
-    pub app: &'a App,
-    pub vis: &'a Visible,
+    pub sight: &'a Sight<'a>,
+    pub keymap: &'a KeyMap,
+    pub tab: Tab,
+    /// The Map tab's plane and rotation, and the projector layout's glyphs.
+    pub map: MapSettings,
+    pub big: bool,
+    /// The slate's cursor, and the query being composed.
+    pub slate_index: usize,
+    pub compose: Option<&'a Compose>,
+    pub paused: bool,
+    /// A command is in flight.
+    pub busy: bool,
+    /// The seat this terminal is attached to.
+    pub attached: Option<usize>,
+    /// The person at the keyboard may answer "about equal".
+    pub ties: bool,
 }
 
 /// `text` wrapped to `w` as lines of one style.
@@ -38,8 +53,9 @@ pub fn origin_name(o: Origin) -> &'static str {
     }
 }
 
-fn names(app: &App) -> Vec<&str> {
-    app.scenario()
+fn names<'a>(p: &TurnPane<'a>) -> Vec<&'a str> {
+    p.sight
+        .scenario
         .features
         .iter()
         .map(|f| f.name.as_str())
@@ -48,14 +64,14 @@ fn names(app: &App) -> Vec<&str> {
 
 impl Widget for TurnPane<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let (app, vis) = (self.app, self.vis);
-        let t = &app.ui().theme;
+        let (p, vis) = (&self, self.sight.vis);
+        let t = &p.sight.theme;
         let mut title = vec![Span::raw(" ")];
         for (i, tab) in Tab::ALL.iter().enumerate() {
             if i > 0 {
                 title.push(Span::styled(" │ ", t.base.border));
             }
-            let style = if *tab == app.ui().tab {
+            let style = if *tab == p.tab {
                 t.query.selected
             } else {
                 t.base.dim
@@ -71,39 +87,40 @@ impl Widget for TurnPane<'_> {
         let b = block(t, Line::from(title), true);
         let inner = b.inner(area);
         b.render(area, buf);
-        match app.ui().tab {
+        match p.tab {
             Tab::Inbox => InboxPane {
-                sight: &Sight::of(app, vis),
+                sight: p.sight,
                 bordered: false,
             }
             .render(inner, buf),
-            Tab::Task => Paragraph::new(task_lines(app, inner))
+            Tab::Task => Paragraph::new(task_lines(p, inner))
                 .wrap(Wrap { trim: false })
                 .render(inner, buf),
             Tab::Map => MapPane {
-                app,
-                vis,
+                sight: p.sight,
+                settings: p.map,
+                big: p.big,
                 bordered: false,
                 tag: None,
             }
             .render(inner, buf),
-            Tab::Turn => Paragraph::new(turn_lines(app, vis, inner)).render(inner, buf),
+            Tab::Turn => Paragraph::new(turn_lines(p, vis, inner)).render(inner, buf),
         }
     }
 }
 
 /// The task card: what the teacher wants, in words and as weights.
-pub fn task_lines(app: &App, area: Rect) -> Vec<Line<'static>> {
-    let t = &app.ui().theme;
+pub fn task_lines(p: &TurnPane, area: Rect) -> Vec<Line<'static>> {
+    let t = &p.sight.theme;
     let w = area.width as usize;
-    let mut lines = para(&app.scenario().description, w, t.base.title);
-    lines.extend(para(&app.scenario().task, w, t.base.text));
+    let mut lines = para(&p.sight.scenario.description, w, t.base.title);
+    lines.extend(para(&p.sight.scenario.task, w, t.base.text));
     lines.push(Line::from(""));
     lines.push(Line::from("What you want, feature by feature:").style(t.base.title));
-    let names = names(app);
+    let names = names(p);
     let bars = Bars {
         names: names.clone(),
-        values: &app.view().target,
+        values: &p.sight.view.target,
         target: None,
         cursor: None,
         kind: BarKind::Target,
@@ -113,12 +130,12 @@ pub fn task_lines(app: &App, area: Rect) -> Vec<Line<'static>> {
     lines
 }
 
-fn turn_lines(app: &App, vis: &Visible, area: Rect) -> Vec<Line<'static>> {
-    let t = &app.ui().theme;
-    let v = &app.view();
+fn turn_lines(p: &TurnPane, vis: &Visible, area: Rect) -> Vec<Line<'static>> {
+    let t = &p.sight.theme;
+    let v = &p.sight.view;
     let w = area.width as usize;
     let h = area.height as usize;
-    let names = names(app);
+    let names = names(p);
     let mut lines: Vec<Line<'static>> = Vec::new();
     let Some(seat) = v.current_seat() else {
         let last = v.metrics.last();
@@ -135,16 +152,16 @@ fn turn_lines(app: &App, vis: &Visible, area: Rect) -> Vec<Line<'static>> {
             ));
         }
         // A participant may not start a session: only leaving is theirs.
-        let next = if app.link().participant {
+        let next = if p.sight.audience.participant() {
             format!(
                 "Thank you for teaching. Press {} to leave.",
-                app.ui().keymap.hint(Action::Quit)
+                p.keymap.hint(Action::Quit)
             )
         } else {
             format!(
                 "Press {} for a new session or {} to quit.",
-                app.ui().keymap.hint(Action::Setup),
-                app.ui().keymap.hint(Action::Quit)
+                p.keymap.hint(Action::Setup),
+                p.keymap.hint(Action::Quit)
             )
         };
         lines.extend(para(&next, w, t.base.text));
@@ -152,7 +169,7 @@ fn turn_lines(app: &App, vis: &Visible, area: Rect) -> Vec<Line<'static>> {
     };
     let seat_view = &v.seats[seat];
     let human = seat_view.kind == SeatKind::Human;
-    let plain = participant_words(app);
+    let plain = p.sight.audience.plain();
     // A fresh statement for this seat, at the top of its turn.
     if let Some(item) = vis.inbox.first() {
         if item.seat == seat && item.round == v.round && vis.may_see(seat) {
@@ -187,14 +204,14 @@ fn turn_lines(app: &App, vis: &Visible, area: Rect) -> Vec<Line<'static>> {
                 w,
                 t.base.text,
             ));
-            if app.ui().paused {
+            if p.paused {
                 lines.extend(para("Paused by the experimenter.", w, t.base.title));
             }
             lines.extend(para(wait_note(plain), w, t.base.dim));
             return lines;
         }
         // A participant whose seat the experimenter filled is told why it plays itself.
-        if app.link().attached == Some(seat) {
+        if p.attached == Some(seat) {
             lines.extend(para(
                 "The experimenter has handed your seat to a simulated teacher; it plays \
                  your turns until they hand it back.",
@@ -202,13 +219,13 @@ fn turn_lines(app: &App, vis: &Visible, area: Rect) -> Vec<Line<'static>> {
                 t.base.title,
             ));
         }
-        let state = if app.ui().paused {
-            if app.link().participant {
+        let state = if p.paused {
+            if p.sight.audience.participant() {
                 "paused by the experimenter"
             } else {
                 "paused"
             }
-        } else if app.link().busy > 0 {
+        } else if p.busy {
             "thinking"
         } else {
             "about to play"
@@ -258,11 +275,11 @@ fn turn_lines(app: &App, vis: &Visible, area: Rect) -> Vec<Line<'static>> {
                 .lines(t, w, room),
             );
             if human {
-                lines.extend(answer_hint(app, w, false));
+                lines.extend(answer_hint(p, w, false));
             }
         }
         Pending::Teach { slate, .. } => {
-            if let Some(c) = &app.ui().compose {
+            if let Some(c) = p.compose {
                 lines.extend(para(
                     &format!("{}: compose your own query (A − B)", seat_view.name),
                     w,
@@ -291,7 +308,7 @@ fn turn_lines(app: &App, vis: &Visible, area: Rect) -> Vec<Line<'static>> {
                     }
                     .lines(t, w, room),
                 );
-                lines.extend(answer_hint(app, w, true));
+                lines.extend(answer_hint(p, w, true));
                 return lines;
             }
             if human {
@@ -305,10 +322,10 @@ fn turn_lines(app: &App, vis: &Visible, area: Rect) -> Vec<Line<'static>> {
                 ));
             }
             let list_rows = (h / 4).clamp(2, 6).min(slate.len());
-            let sel = if human { app.ui().slate_index } else { 0 };
+            let sel = if human { p.slate_index } else { 0 };
             let start = sel.saturating_sub(list_rows.saturating_sub(1));
             for (i, q) in slate.iter().enumerate().skip(start).take(list_rows) {
-                lines.push(slate_line(app, i, q, i == sel, w));
+                lines.push(slate_line(p, i, q, i == sel, w));
             }
             if let Some(q) = slate.get(sel) {
                 let values: Vec<f64> = q.direction.iter().copied().collect();
@@ -325,7 +342,7 @@ fn turn_lines(app: &App, vis: &Visible, area: Rect) -> Vec<Line<'static>> {
                 );
             }
             if human {
-                lines.extend(answer_hint(app, w, false));
+                lines.extend(answer_hint(p, w, false));
             }
         }
         Pending::Hidden { .. } => {
@@ -350,8 +367,8 @@ fn wait_note(plain: bool) -> &'static str {
     }
 }
 
-fn slate_line(app: &App, i: usize, q: &ScoredQuery, selected: bool, w: usize) -> Line<'static> {
-    let t = &app.ui().theme.query;
+fn slate_line(p: &TurnPane, i: usize, q: &ScoredQuery, selected: bool, w: usize) -> Line<'static> {
+    let t = &p.sight.theme.query;
     // The candidate's source is kept whole: "of your model" goes first when space is short.
     let text = |of: &str| {
         format!(
@@ -363,7 +380,7 @@ fn slate_line(app: &App, i: usize, q: &ScoredQuery, selected: bool, w: usize) ->
         )
     };
     // A participant is shown how much a candidate rules out, not where it came from.
-    if participant_words(app) {
+    if p.sight.audience.plain() {
         let text = |of: &str| {
             format!(
                 "{}#{:<2} rules out {:>3.0}%{of}",
@@ -390,18 +407,18 @@ fn slate_line(app: &App, i: usize, q: &ScoredQuery, selected: bool, w: usize) ->
 }
 
 /// The answer keys; in compose mode also how to move and leave (wrapped to `w`).
-fn answer_hint(app: &App, w: usize, compose: bool) -> Vec<Line<'static>> {
+fn answer_hint(p: &TurnPane, w: usize, compose: bool) -> Vec<Line<'static>> {
     // The experimenter's overview shows the person's step, not keys that do nothing there.
-    if app.link().hosting {
+    if p.sight.audience == Audience::Host {
         return Vec::new();
     }
-    let t = &app.ui().theme.status;
-    let k = |x: Action| app.ui().keymap.hint(x);
+    let t = &p.sight.theme.status;
+    let k = |x: Action| p.keymap.hint(x);
     let mut items = vec![
         (k(Action::PreferA), "prefer A"),
         (k(Action::PreferB), "prefer B"),
     ];
-    if app.seat_ties() {
+    if p.ties {
         items.push((k(Action::AboutEqual), "about equal"));
     }
     if compose {
