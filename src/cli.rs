@@ -9,7 +9,7 @@ use crate::core::reduction::{emd_memory, EmdPoints};
 use crate::persist::paths;
 use crate::persist::save;
 use crate::persist::store::Store;
-use crate::persist::study;
+use crate::persist::study as data;
 use crate::script::{parse, run};
 use crate::sim::session::{Session, SessionConfig};
 use crate::tui::args::{parse_emd_points, ConsoleSetup, SessionArgs};
@@ -17,6 +17,7 @@ use crate::tui::args::{parse_emd_points, ConsoleSetup, SessionArgs};
 pub mod demo;
 pub mod live;
 pub mod sim;
+pub mod study;
 
 /// Exit status of a command.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -79,6 +80,8 @@ pub enum Command {
     Host(live::HostArgs),
     /// Attach this terminal to a person seat of a running host.
     Join(live::JoinArgs),
+    /// A study of many teams: its protocol and its ledger (init, check, status).
+    Study(study::StudyArgs),
 }
 
 #[derive(Debug, Args)]
@@ -118,13 +121,13 @@ pub fn run_inspect(args: &InspectArgs) -> Result<Exit, Failure> {
     )
     .map_err(Failure::input)?;
     let summary =
-        study::summarize(&args.save, &file, &session, args.emd_points).map_err(Failure::input)?;
+        data::summarize(&args.save, &file, &session, args.emd_points).map_err(Failure::input)?;
     if args.json {
         let json =
             serde_json::to_string_pretty(&summary).map_err(|e| Failure::input(e.to_string()))?;
         crate::outln!("{json}");
     } else {
-        crate::out!("{}", study::summary_text(&summary));
+        crate::out!("{}", data::summary_text(&summary));
     }
     Ok(Exit::Success)
 }
@@ -132,7 +135,7 @@ pub fn run_inspect(args: &InspectArgs) -> Result<Exit, Failure> {
 /// `tomteach export`.
 pub fn run_export(args: &ExportArgs) -> Result<Exit, Failure> {
     let (file, _) = save::load(&args.save).map_err(|e| Failure::input(e.to_string()))?;
-    let csv = study::events_csv(&args.save, &file).map_err(|e| Failure::input(e.to_string()))?;
+    let csv = data::events_csv(&args.save, &file).map_err(|e| Failure::input(e.to_string()))?;
     if args.csv.as_os_str() == "-" {
         crate::stdio::write_out(&csv)
             .map_err(|e| Failure::input(format!("--csv -: standard output: {e}")))?;

@@ -6,6 +6,7 @@ use clap::Parser;
 use tomteach::cli::demo::run_demo;
 use tomteach::cli::live::{run_host, run_join, run_play_joined};
 use tomteach::cli::sim::run_sim;
+use tomteach::cli::study::run_study;
 use tomteach::cli::{run_console, run_export, run_inspect, run_play, Cli, Command};
 
 fn main() -> ExitCode {
@@ -26,6 +27,7 @@ fn main() -> ExitCode {
         Some(Command::Demo(args)) => run_demo(args),
         Some(Command::Host(args)) => run_host(args),
         Some(Command::Join(args)) => run_join(args),
+        Some(Command::Study(args)) => run_study(args),
     };
     match result {
         Ok(exit) => ExitCode::from(exit as u8),

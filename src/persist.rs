@@ -6,10 +6,14 @@
 //! * [`log`] — the append-only JSON Lines event log beside each save;
 //! * [`paths`] — the default save directory, new save names and `--resume latest`;
 //! * [`store`] — a save and its log kept up to date as a session goes;
-//! * [`study`] — `inspect` (a summary with recomputed metrics) and `export` (CSV of events).
+//! * [`study`] — `inspect` (a summary with recomputed metrics) and `export` (CSV of events);
+//! * [`protocol`] — a study's protocol, checked whole before anyone takes part;
+//! * [`ledger`] — the study's ledger: which team plays which order, and where each stands.
 
+pub mod ledger;
 pub mod log;
 pub mod paths;
+pub mod protocol;
 pub mod save;
 pub mod store;
 pub mod study;

@@ -12,6 +12,7 @@
 pub mod batch;
 pub mod claims;
 pub mod condition;
+pub mod design;
 pub mod experiment;
 pub mod fig3;
 pub mod figures;

@@ -41,6 +41,7 @@ mod sim_rules;
 mod statement_scoring;
 mod study;
 mod study_data;
+mod study_dir;
 mod study_tmux;
 mod transport;
 mod transport_simplex;

@@ -1,0 +1,154 @@
+//! `tomteach study`: a study's directory — its protocol checked whole and its ledger of
+//! teams (README, *Running a study*).
+
+use std::path::{Path, PathBuf};
+
+use clap::{Args, Subcommand};
+
+use super::{Exit, Failure};
+use crate::persist::ledger::{Ledger, Standing};
+use crate::persist::protocol::{self, Protocol};
+use crate::sim::design::positions;
+
+#[derive(Debug, Args)]
+pub struct StudyArgs {
+    #[command(subcommand)]
+    pub command: StudyCommand,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum StudyCommand {
+    /// Write the paper's four-condition design (its protocol and texts) into a new study
+    /// directory, to edit.
+    #[command(after_help = "Example:\n  tomteach study init tom2-table")]
+    Init {
+        /// The study directory to make (it must not exist yet).
+        dir: PathBuf,
+    },
+    /// Check a study's protocol and texts: every problem with its file and line (exit 2).
+    #[command(after_help = "Example:\n  tomteach study check tom2-table")]
+    Check {
+        /// The study directory.
+        dir: PathBuf,
+    },
+    /// The study's teams: done, running and to run, each team's order and state, and how
+    /// often each condition has been in each position.
+    #[command(after_help = "Example:\n  tomteach study status tom2-table")]
+    Status {
+        /// The study directory.
+        dir: PathBuf,
+    },
+}
+
+/// `tomteach study`.
+pub fn run_study(args: &StudyArgs) -> Result<Exit, Failure> {
+    match &args.command {
+        StudyCommand::Init { dir } => {
+            protocol::init(dir).map_err(Failure::input)?;
+            crate::outln!(
+                "wrote the paper's four-condition design to {}: edit {} and the texts, then `tomteach study check {}`",
+                dir.display(),
+                dir.join(protocol::PROTOCOL).display(),
+                dir.display()
+            );
+        }
+        StudyCommand::Check { dir } => {
+            let p = Protocol::load(dir).map_err(Failure::input)?;
+            crate::outln!("{}", checked(&p));
+        }
+        StudyCommand::Status { dir } => {
+            let (p, ledger) = open(dir)?;
+            crate::out!("{}", status(&p, &ledger));
+        }
+    }
+    Ok(Exit::Success)
+}
+
+/// The protocol and the ledger of the study in `dir`.
+fn open(dir: &Path) -> Result<(Protocol, Ledger), Failure> {
+    let p = Protocol::load(dir).map_err(Failure::input)?;
+    let ledger = Ledger::load(dir).map_err(Failure::input)?;
+    Ok((p, ledger))
+}
+
+/// What `study check` says of a protocol that can run.
+fn checked(p: &Protocol) -> String {
+    let people = p.seats.iter().filter(|s| **s).count();
+    format!(
+        "{}: ok — {} conditions ({}), {} design of {} orders, {} teams of {} ({} {}), {} pages",
+        p.name,
+        p.conditions.len(),
+        names(&p.conditions),
+        p.order.name(),
+        p.design.len(),
+        p.teams,
+        p.seats.len(),
+        people,
+        if people == 1 { "person" } else { "people" },
+        p.pages.len()
+    )
+}
+
+fn names(conditions: &[crate::sim::Condition]) -> String {
+    let n: Vec<&str> = conditions.iter().map(|c| c.name()).collect();
+    n.join(", ")
+}
+
+/// `study status`: the counts, each team, and each condition's positions over the teams
+/// not aborted.
+fn status(p: &Protocol, ledger: &Ledger) -> String {
+    let (done, running) = (
+        ledger.count(Standing::Done),
+        ledger.count(Standing::Running),
+    );
+    let to_run = p.teams.saturating_sub(done + running);
+    let mut out = format!(
+        "{}: done {done} · running {running} · to run {to_run} ({} teams planned, {} design of {} orders)\n",
+        p.name,
+        p.teams,
+        p.order.name(),
+        p.design.len()
+    );
+    if ledger.teams.is_empty() {
+        out.push_str("no team yet\n");
+    }
+    for t in &ledger.teams {
+        out.push_str(&format!(
+            "{}  slot {:>2}  {:<8}{}  {}\n",
+            t.code,
+            t.slot + 1,
+            t.standing.name(),
+            if t.dry_run { "  dry run" } else { "" },
+            names(&t.order)
+        ));
+    }
+    let k = p.conditions.len();
+    let orders: Vec<Vec<usize>> = (ledger.teams.iter())
+        .filter(|t| t.standing != Standing::Aborted)
+        .map(|t| {
+            (t.order.iter())
+                .filter_map(|c| p.conditions.iter().position(|x| x == c))
+                .collect()
+        })
+        .collect();
+    out.push_str("position of each condition, over the teams not aborted:\n");
+    let width = p
+        .conditions
+        .iter()
+        .map(|c| c.name().len())
+        .max()
+        .unwrap_or(0);
+    out.push_str(&format!("  {:width$}", ""));
+    for position in 1..=k {
+        out.push_str(&format!(" {position:>3}"));
+    }
+    out.push('\n');
+    for (c, row) in p.conditions.iter().zip(positions(&orders, k)) {
+        out.push_str(&format!("  {:width$}", c.name()));
+        for n in row {
+            out.push_str(&format!(" {n:>3}"));
+        }
+        out.push('\n');
+    }
+    out
+}

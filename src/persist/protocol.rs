@@ -1,0 +1,552 @@
+//! A study's protocol: `DIR/protocol.toml`, what every team of the study does, in order
+//! (`tomteach study init` writes the paper's four-condition design; README, *Running a
+//! study*, shows it whole).
+//!
+//! It names the team's seats (people and simulated teachers), the scenario, the rounds
+//! of a block, the conditions and the order design that counterbalances them across teams
+//! ([`crate::sim::design`]), the planned number of teams, how each block's target is
+//! chosen, the pages every participant goes through (consent, instructions, a practice
+//! block, the condition blocks with questionnaires after each, breaks, a debrief; each
+//! page's text from a file beside the protocol), and what happens when a participant
+//! declines consent or drops out. [`Protocol::load`] checks all of it before anyone is
+//! touched: every problem names the file and, where it has one, the line.
+
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+use toml::Spanned;
+
+use crate::sim::condition::Condition;
+use crate::sim::design::{Design, OrderDesign};
+use crate::sim::scenario::{line_of, Scenario, ScenarioError};
+
+/// The protocol's file in a study directory.
+pub const PROTOCOL: &str = "protocol.toml";
+
+/// A built-in questionnaire, scored as its authors score it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Instrument {
+    /// NASA raw TLX: six subscales, 0–100 in steps of 5.
+    Tlx,
+    /// The Jian–Bisantz–Drury trust in automation scale: 12 items, 7 points.
+    Trust,
+    /// The System Usability Scale: 10 items, 5 points, scored ×2.5.
+    Sus,
+}
+
+impl Instrument {
+    pub const NAMES: &str = "tlx, trust, sus";
+}
+
+/// A page of the protocol, in the order every participant meets it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Page {
+    Consent {
+        text: String,
+    },
+    Instructions {
+        text: String,
+    },
+    /// A block not analysed, in `condition`.
+    Practice {
+        condition: Condition,
+        rounds: usize,
+    },
+    /// The condition blocks, in the team's order, each followed by `after`.
+    Blocks {
+        after: Vec<Instrument>,
+    },
+    Questionnaire {
+        instrument: Instrument,
+    },
+    Break {
+        text: String,
+    },
+    Debrief {
+        text: String,
+    },
+}
+
+/// What happens to a seat whose participant declines consent.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Declined {
+    /// A simulated teacher takes the seat (its rows flagged).
+    Simulate,
+    /// The team ends (aborted; its order goes to the next team).
+    End,
+}
+
+/// What happens while a participant who hung up is away.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Dropout {
+    /// The team waits (the overview counts the time).
+    Wait,
+    /// A simulated teacher takes the seat after this many seconds (its rows flagged).
+    Simulate { after_s: u64 },
+    /// The team ends.
+    End,
+}
+
+/// How each block's target `x*` is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Targets {
+    /// A new target per block, drawn from the study's seed, so that learning does not carry
+    /// over from one block to the next.
+    Drawn,
+    /// The scenario's own target in every block.
+    Fixed,
+}
+
+/// A checked protocol.
+#[derive(Debug, Clone)]
+pub struct Protocol {
+    pub name: String,
+    pub scenario: Scenario,
+    pub seed: u64,
+    /// Each seat of a team: `true` for a person, `false` for a simulated teacher.
+    pub seats: Vec<bool>,
+    pub rounds: usize,
+    pub turns_per_seat: usize,
+    pub particles: Option<usize>,
+    pub budget: usize,
+    pub conditions: Vec<Condition>,
+    pub order: OrderDesign,
+    pub design: Design,
+    /// The teams planned (a whole number of the design's rounds).
+    pub teams: usize,
+    pub targets: Targets,
+    pub pages: Vec<Page>,
+    pub declined: Declined,
+    pub dropout: Dropout,
+}
+
+/// A protocol that cannot be run: the file, the line where there is one, and what to write.
+#[derive(Debug, thiserror::Error)]
+#[error("{}{}: {problem}", file.display(), line.map_or_else(String::new, |l| format!(", line {l}")))]
+pub struct ProtocolError {
+    pub file: PathBuf,
+    pub line: Option<usize>,
+    pub problem: Problem,
+}
+
+/// What is wrong in a protocol.
+#[derive(Debug, thiserror::Error)]
+pub enum Problem {
+    #[error("cannot read it: {0}")]
+    Unreadable(std::io::Error),
+    #[error("{}", .0.message().trim_end())]
+    Toml(Box<toml::de::Error>),
+    #[error("`name` is empty")]
+    NoName,
+    #[error("scenario `{0}` is neither built in (table, abstract) nor a file beside the protocol")]
+    NoScenario(String),
+    #[error("{0}")]
+    Scenario(Box<ScenarioError>),
+    #[error("seat `{0}`: write \"person\" or \"sim\"")]
+    SeatKind(String),
+    #[error("a team needs at least one person seat (write \"person\" in `seats`)")]
+    NoPerson,
+    #[error("`{0}` must be at least 1")]
+    Zero(&'static str),
+    #[error("a within-team design needs at least 2 conditions (found {0})")]
+    TooFewConditions(usize),
+    #[error("condition `{0}` is listed twice")]
+    Repeated(Condition),
+    #[error("`order = \"fixed\"` needs `orders`, each order every condition once")]
+    NoOrders,
+    #[error("`orders` is only read with `order = \"fixed\"`")]
+    OrdersUnused,
+    #[error("order {0} is not every condition once: {1}")]
+    NotAnOrder(usize, String),
+    #[error(
+        "{teams} teams do not fill whole rounds of the {design} design ({len} orders): write {} or {}",
+        (teams / len).max(1) * len,
+        (teams / len + 1) * len
+    )]
+    Unbalanced {
+        teams: usize,
+        design: &'static str,
+        len: usize,
+    },
+    #[error("page kind `{0}` is not one of consent, instructions, practice, blocks, questionnaire, break, debrief")]
+    PageKind(String),
+    #[error("a `{kind}` page needs `{field}`")]
+    Missing {
+        kind: &'static str,
+        field: &'static str,
+    },
+    #[error("a `{kind}` page has no `{field}`")]
+    Unused {
+        kind: &'static str,
+        field: &'static str,
+    },
+    #[error("text file {} is missing: write it beside the protocol, or change `text`", .0.display())]
+    NoText(PathBuf),
+    #[error("instrument `{0}` is not built in: write one of {names}", names = Instrument::NAMES)]
+    UnknownInstrument(String),
+    #[error("no `blocks` page: the condition blocks have no place in the pages (add [[page]] kind = \"blocks\")")]
+    NoBlocks,
+    #[error("only one `blocks` page: every condition block is in it")]
+    TwoBlocks,
+    #[error("`policy = \"simulate\"` needs `after_s`, the seconds before a simulated teacher takes the seat")]
+    NoWait,
+    #[error("dropout policy `{0}`: write \"wait\", \"simulate\" or \"end\"")]
+    DropoutPolicy(String),
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct File {
+    name: String,
+    scenario: Spanned<String>,
+    seed: u64,
+    team: TeamFile,
+    design: DesignFile,
+    #[serde(default)]
+    consent: ConsentFile,
+    #[serde(default)]
+    dropout: DropoutFile,
+    #[serde(default, rename = "page")]
+    pages: Vec<Spanned<PageFile>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TeamFile {
+    seats: Vec<Spanned<String>>,
+    rounds: Spanned<usize>,
+    turns_per_seat: Option<Spanned<usize>>,
+    particles: Option<Spanned<usize>>,
+    budget: Option<usize>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DesignFile {
+    conditions: Vec<Spanned<Condition>>,
+    order: Spanned<OrderDesign>,
+    orders: Option<Spanned<Vec<Vec<Condition>>>>,
+    teams: Spanned<usize>,
+    targets: Targets,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ConsentFile {
+    declined: Declined,
+}
+
+impl Default for ConsentFile {
+    fn default() -> Self {
+        ConsentFile {
+            declined: Declined::End,
+        }
+    }
+}
+
+#[derive(Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct DropoutFile {
+    policy: Option<Spanned<String>>,
+    after_s: Option<u64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PageFile {
+    kind: Spanned<String>,
+    text: Option<Spanned<String>>,
+    condition: Option<Condition>,
+    rounds: Option<Spanned<usize>>,
+    #[serde(default)]
+    after: Vec<Spanned<String>>,
+    instrument: Option<Spanned<String>>,
+}
+
+impl Protocol {
+    /// Reads and checks `dir/protocol.toml` and the texts it names.
+    pub fn load(dir: &Path) -> Result<Protocol, ProtocolError> {
+        let file = dir.join(PROTOCOL);
+        let text = std::fs::read_to_string(&file).map_err(|e| ProtocolError {
+            file: file.clone(),
+            line: None,
+            problem: Problem::Unreadable(e),
+        })?;
+        Protocol::parse(&text, dir).map_err(|(line, problem)| ProtocolError {
+            file,
+            line,
+            problem,
+        })
+    }
+
+    /// Checks protocol `text`, whose texts and scenario files are in `dir`; a problem comes
+    /// with its line, where it has one.
+    fn parse(text: &str, dir: &Path) -> Result<Protocol, (Option<usize>, Problem)> {
+        let at = |span: std::ops::Range<usize>| Some(line_of(text, span.start));
+        let f: File = toml::from_str(text).map_err(|e| {
+            let line = e.span().map(|s| line_of(text, s.start));
+            (line, Problem::Toml(Box::new(e)))
+        })?;
+        if f.name.trim().is_empty() {
+            return Err((None, Problem::NoName));
+        }
+        let scenario = match Scenario::built_in(f.scenario.get_ref(), None) {
+            Some(s) => s,
+            None => {
+                let path = dir.join(f.scenario.get_ref());
+                if !path.is_file() {
+                    let name = f.scenario.get_ref().clone();
+                    return Err((at(f.scenario.span()), Problem::NoScenario(name)));
+                }
+                Scenario::from_file(&path)
+                    .map_err(|e| (at(f.scenario.span()), Problem::Scenario(Box::new(e))))?
+            }
+        };
+        let seats = (f.team.seats.iter())
+            .map(|s| match s.get_ref().as_str() {
+                "person" => Ok(true),
+                "sim" => Ok(false),
+                other => Err((at(s.span()), Problem::SeatKind(other.to_string()))),
+            })
+            .collect::<Result<Vec<bool>, _>>()?;
+        if !seats.contains(&true) {
+            return Err((None, Problem::NoPerson));
+        }
+        let positive = |v: &Spanned<usize>, name: &'static str| {
+            if *v.get_ref() == 0 {
+                Err((at(v.span()), Problem::Zero(name)))
+            } else {
+                Ok(*v.get_ref())
+            }
+        };
+        let rounds = positive(&f.team.rounds, "rounds")?;
+        let turns_per_seat = match &f.team.turns_per_seat {
+            Some(t) => positive(t, "turns_per_seat")?,
+            None => 1,
+        };
+        let particles = match &f.team.particles {
+            Some(p) => Some(positive(p, "particles")?),
+            None => None,
+        };
+        let d = &f.design;
+        let conditions: Vec<Condition> = d.conditions.iter().map(|c| *c.get_ref()).collect();
+        if conditions.len() < 2 {
+            return Err((None, Problem::TooFewConditions(conditions.len())));
+        }
+        for (i, c) in d.conditions.iter().enumerate() {
+            if conditions[..i].contains(c.get_ref()) {
+                return Err((at(c.span()), Problem::Repeated(*c.get_ref())));
+            }
+        }
+        let k = conditions.len();
+        let order = *d.order.get_ref();
+        let design = match (order, &d.orders) {
+            (OrderDesign::Fixed, None) => return Err((at(d.order.span()), Problem::NoOrders)),
+            (OrderDesign::Fixed, Some(orders)) => {
+                let mut list = Vec::new();
+                for (i, o) in orders.get_ref().iter().enumerate() {
+                    let idx: Vec<usize> = (o.iter())
+                        .filter_map(|c| conditions.iter().position(|x| x == c))
+                        .collect();
+                    let mut sorted = idx.clone();
+                    sorted.sort_unstable();
+                    sorted.dedup();
+                    if o.len() != k || sorted.len() != k {
+                        let names: Vec<&str> = o.iter().map(|c| c.name()).collect();
+                        let problem = Problem::NotAnOrder(i + 1, names.join(", "));
+                        return Err((at(orders.span()), problem));
+                    }
+                    list.push(idx);
+                }
+                if list.is_empty() {
+                    return Err((at(orders.span()), Problem::NoOrders));
+                }
+                Design::Orders(list)
+            }
+            (_, Some(orders)) => return Err((at(orders.span()), Problem::OrdersUnused)),
+            (other, None) => Design::new(other, k, f.seed),
+        };
+        let teams = positive(&d.teams, "teams")?;
+        if !teams.is_multiple_of(design.len()) {
+            let problem = Problem::Unbalanced {
+                teams,
+                design: order.name(),
+                len: design.len(),
+            };
+            return Err((at(d.teams.span()), problem));
+        }
+        let pages = pages(&f.pages, text, dir)?;
+        let dropout = match (f.dropout.policy.as_ref(), f.dropout.after_s) {
+            (None, _) => Dropout::Wait,
+            (Some(p), after) => match (p.get_ref().as_str(), after) {
+                ("wait", _) => Dropout::Wait,
+                ("end", _) => Dropout::End,
+                ("simulate", Some(after_s)) => Dropout::Simulate { after_s },
+                ("simulate", None) => return Err((at(p.span()), Problem::NoWait)),
+                (other, _) => {
+                    return Err((at(p.span()), Problem::DropoutPolicy(other.to_string())))
+                }
+            },
+        };
+        Ok(Protocol {
+            name: f.name,
+            scenario,
+            seed: f.seed,
+            seats,
+            rounds,
+            turns_per_seat,
+            particles,
+            budget: f.team.budget.unwrap_or(1),
+            conditions,
+            order,
+            design,
+            teams,
+            targets: d.targets,
+            pages,
+            declined: f.consent.declined,
+            dropout,
+        })
+    }
+}
+
+/// The pages, each checked for its kind's fields and its text file.
+fn pages(
+    files: &[Spanned<PageFile>],
+    text: &str,
+    dir: &Path,
+) -> Result<Vec<Page>, (Option<usize>, Problem)> {
+    let at = |span: std::ops::Range<usize>| Some(line_of(text, span.start));
+    let mut pages = Vec::new();
+    for spanned in files {
+        let p = spanned.get_ref();
+        let line = at(p.kind.span());
+        let kind: &'static str = match p.kind.get_ref().as_str() {
+            "consent" => "consent",
+            "instructions" => "instructions",
+            "practice" => "practice",
+            "blocks" => "blocks",
+            "questionnaire" => "questionnaire",
+            "break" => "break",
+            "debrief" => "debrief",
+            other => return Err((line, Problem::PageKind(other.to_string()))),
+        };
+        let missing = |field| (line, Problem::Missing { kind, field });
+        let unused = |field| (line, Problem::Unused { kind, field });
+        let read = |t: &Option<Spanned<String>>| -> Result<String, (Option<usize>, Problem)> {
+            let t = t.as_ref().ok_or_else(|| missing("text"))?;
+            let path = dir.join(t.get_ref());
+            std::fs::read_to_string(&path).map_err(|_| (at(t.span()), Problem::NoText(path)))
+        };
+        let instrument = |s: &Spanned<String>| match s.get_ref().as_str() {
+            "tlx" => Ok(Instrument::Tlx),
+            "trust" => Ok(Instrument::Trust),
+            "sus" => Ok(Instrument::Sus),
+            other => Err((at(s.span()), Problem::UnknownInstrument(other.to_string()))),
+        };
+        let texted = matches!(kind, "consent" | "instructions" | "break" | "debrief");
+        if !texted && p.text.is_some() {
+            return Err(unused("text"));
+        }
+        if kind != "practice" && (p.condition.is_some() || p.rounds.is_some()) {
+            return Err(unused(if p.condition.is_some() {
+                "condition"
+            } else {
+                "rounds"
+            }));
+        }
+        if kind != "blocks" && !p.after.is_empty() {
+            return Err(unused("after"));
+        }
+        if kind != "questionnaire" && p.instrument.is_some() {
+            return Err(unused("instrument"));
+        }
+        pages.push(match kind {
+            "consent" => Page::Consent {
+                text: read(&p.text)?,
+            },
+            "instructions" => Page::Instructions {
+                text: read(&p.text)?,
+            },
+            "break" => Page::Break {
+                text: read(&p.text)?,
+            },
+            "debrief" => Page::Debrief {
+                text: read(&p.text)?,
+            },
+            "practice" => Page::Practice {
+                condition: p.condition.ok_or_else(|| missing("condition"))?,
+                rounds: match &p.rounds {
+                    Some(r) if *r.get_ref() == 0 => {
+                        return Err((at(r.span()), Problem::Zero("rounds")))
+                    }
+                    Some(r) => *r.get_ref(),
+                    None => return Err(missing("rounds")),
+                },
+            },
+            "blocks" => Page::Blocks {
+                after: p.after.iter().map(instrument).collect::<Result<_, _>>()?,
+            },
+            _ => Page::Questionnaire {
+                instrument: instrument(
+                    p.instrument.as_ref().ok_or_else(|| missing("instrument"))?,
+                )?,
+            },
+        });
+    }
+    match pages
+        .iter()
+        .filter(|p| matches!(p, Page::Blocks { .. }))
+        .count()
+    {
+        0 => Err((None, Problem::NoBlocks)),
+        1 => Ok(pages),
+        _ => Err((None, Problem::TwoBlocks)),
+    }
+}
+
+/// The paper's four-condition design (`tomteach study init`): its protocol and texts, each
+/// as (file name in the study directory, contents).
+pub const PAPER_STUDY: [(&str, &str); 5] = [
+    (PROTOCOL, include_str!("protocol/paper.toml")),
+    ("texts/consent.txt", include_str!("protocol/consent.txt")),
+    (
+        "texts/instructions.txt",
+        include_str!("protocol/instructions.txt"),
+    ),
+    ("texts/break.txt", include_str!("protocol/break.txt")),
+    ("texts/debrief.txt", include_str!("protocol/debrief.txt")),
+];
+
+/// Writes the paper's design into `dir`, which must not exist yet.
+pub fn init(dir: &Path) -> Result<(), InitError> {
+    if dir.exists() {
+        return Err(InitError::Exists(dir.to_path_buf()));
+    }
+    for (name, contents) in PAPER_STUDY {
+        let path = dir.join(name);
+        let write = || -> std::io::Result<()> {
+            std::fs::create_dir_all(path.parent().unwrap_or(dir))?;
+            crate::atomic::write_atomic(&path, contents.as_bytes())
+        };
+        write().map_err(|source| InitError::Write { path, source })?;
+    }
+    Ok(())
+}
+
+/// Why `study init` wrote nothing, or not everything.
+#[derive(Debug, thiserror::Error)]
+pub enum InitError {
+    #[error("{}: already exists (a study directory is made by `study init`; give a new path)", .0.display())]
+    Exists(PathBuf),
+    #[error("cannot write {}: {source}", path.display())]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+}
+
+#[cfg(test)]
+mod tests;

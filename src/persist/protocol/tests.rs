@@ -1,0 +1,111 @@
+use super::*;
+
+/// A study directory with the paper's design, `edit` applied to its protocol.
+fn study(edit: impl FnOnce(String) -> String) -> (tempfile::TempDir, PathBuf) {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("s");
+    init(&dir).unwrap();
+    let path = dir.join(PROTOCOL);
+    let text = std::fs::read_to_string(&path).unwrap();
+    std::fs::write(&path, edit(text)).unwrap();
+    (tmp, dir)
+}
+
+fn refused(edit: impl FnOnce(String) -> String) -> String {
+    let (_tmp, dir) = study(edit);
+    Protocol::load(&dir).unwrap_err().to_string()
+}
+
+#[test]
+fn the_papers_design_is_written_and_reads_back_as_the_paper_says() {
+    let (_tmp, dir) = study(|t| t);
+    let p = Protocol::load(&dir).unwrap();
+    assert_eq!(
+        p.conditions,
+        [
+            Condition::Evr,
+            Condition::Uninformed,
+            Condition::Mean,
+            Condition::Tom2
+        ]
+    );
+    assert_eq!(p.order, OrderDesign::Williams);
+    assert_eq!((p.design.len(), p.teams), (4, 8));
+    assert_eq!(p.seats, [true, true]);
+    assert_eq!(p.scenario.name, "table");
+    assert_eq!(p.dropout, Dropout::Simulate { after_s: 120 });
+    assert!(matches!(p.pages[0], Page::Consent { ref text } if text.contains("agree")));
+    assert!(p.pages.contains(&Page::Blocks {
+        after: vec![Instrument::Tlx]
+    }));
+    // A study directory is made once.
+    let again = init(&dir).unwrap_err().to_string();
+    assert!(again.contains("already exists"), "{again}");
+}
+
+#[test]
+fn each_mistake_is_named_with_its_file_and_line() {
+    let cases: [(&str, &str, &str); 9] = [
+        ("kind = \"debrief\"", "kind = \"survey\"", "line 58: page kind `survey` is not one of"),
+        ("\"mean\", \"tom2\"]", "\"mean\", \"tom3\"]", "line 16: unknown variant `tom3`"),
+        ("teams = 8 ", "teams = 6 ", "line 18: 6 teams do not fill whole rounds of the williams design (4 orders): write 4 or 8"),
+        ("text = \"texts/debrief.txt\"", "text = \"texts/thanks.txt\"", "line 59: text file"),
+        ("instrument = \"sus\"", "instrument = \"nps\"", "line 55: instrument `nps` is not built in"),
+        ("[\"person\", \"person\"]", "[\"person\", \"robot\"]", "line 10: seat `robot`: write \"person\" or \"sim\""),
+        ("\"evr\", \"uninformed\"", "\"evr\", \"evr\"", "line 16: condition `evr` is listed twice"),
+        ("scenario = \"table\"", "scenario = \"kitchen.toml\"", "line 6: scenario `kitchen.toml` is neither built in"),
+        ("after_s = 120\n", "\n", "line 25: `policy = \"simulate\"` needs `after_s`"),
+    ];
+    for (from, to, want) in cases {
+        let e = refused(|t| {
+            assert!(t.contains(from), "{from}");
+            t.replacen(from, to, 1)
+        });
+        assert!(
+            e.contains("protocol.toml, ") && e.contains(want),
+            "{to}: {e}"
+        );
+    }
+}
+
+#[test]
+fn a_fixed_design_lists_orders_of_every_condition_once() {
+    let fixed = |orders: &'static str| {
+        move |t: String| {
+            t.replace(
+                "order = \"williams\"",
+                &format!("order = \"fixed\"\norders = {orders}"),
+            )
+        }
+    };
+    let (_tmp, dir) = study(fixed(
+        "[[\"evr\", \"uninformed\", \"mean\", \"tom2\"], [\"tom2\", \"mean\", \"uninformed\", \"evr\"]]",
+    ));
+    let p = Protocol::load(&dir).unwrap();
+    assert_eq!(p.design.order(1), vec![3, 2, 1, 0]);
+    let e = refused(fixed("[[\"evr\", \"mean\", \"mean\", \"tom2\"]]"));
+    assert!(
+        e.contains("order 1 is not every condition once: evr, mean, mean, tom2"),
+        "{e}"
+    );
+    let e = refused(|t| t.replace("order = \"williams\"", "order = \"fixed\""));
+    assert!(e.contains("needs `orders`"), "{e}");
+    let e = refused(|t| t.replace("order = \"williams\"", "order = \"latin\"\norders = []"));
+    assert!(
+        e.contains("`orders` is only read with `order = \"fixed\"`"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_protocol_needs_its_blocks_and_a_person() {
+    let e = refused(|t| {
+        t.replace("kind = \"blocks\"", "kind = \"questionnaire\"")
+            .replace("after = [\"tlx\"]", "instrument = \"tlx\"")
+    });
+    assert!(e.contains("no `blocks` page"), "{e}");
+    let e = refused(|t| t.replace("[\"person\", \"person\"]", "[\"sim\", \"sim\"]"));
+    assert!(e.contains("at least one person seat"), "{e}");
+    let e = refused(|t| t.replace("kind = \"practice\"", "kind = \"break\""));
+    assert!(e.contains("a `break` page has no `condition`"), "{e}");
+}
