@@ -19,6 +19,7 @@ pub mod figures;
 pub mod gain;
 pub mod noise;
 pub mod projection;
+pub mod questionnaire;
 pub mod report;
 pub mod scenario;
 pub mod session;

@@ -18,26 +18,11 @@ use toml::Spanned;
 
 use crate::sim::condition::Condition;
 use crate::sim::design::{Design, OrderDesign};
+pub use crate::sim::questionnaire::Instrument;
 use crate::sim::scenario::{line_of, Scenario, ScenarioError};
 
 /// The protocol's file in a study directory.
 pub const PROTOCOL: &str = "protocol.toml";
-
-/// A built-in questionnaire, scored as its authors score it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Instrument {
-    /// NASA raw TLX: six subscales, 0–100 in steps of 5.
-    Tlx,
-    /// The Jian–Bisantz–Drury trust in automation scale: 12 items, 7 points.
-    Trust,
-    /// The System Usability Scale: 10 items, 5 points, scored ×2.5.
-    Sus,
-}
-
-impl Instrument {
-    pub const NAMES: &str = "tlx, trust, sus";
-}
 
 /// A page of the protocol, in the order every participant meets it.
 #[derive(Debug, Clone, PartialEq)]
@@ -185,7 +170,7 @@ pub enum Problem {
     },
     #[error("text file {} is missing: write it beside the protocol, or change `text`", .0.display())]
     NoText(PathBuf),
-    #[error("instrument `{0}` is not built in: write one of {names}", names = Instrument::NAMES)]
+    #[error("instrument `{0}` is not built in: write one of tlx, trust, sus")]
     UnknownInstrument(String),
     #[error("no `blocks` page: the condition blocks have no place in the pages (add [[page]] kind = \"blocks\")")]
     NoBlocks,

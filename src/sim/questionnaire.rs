@@ -1,0 +1,292 @@
+//! The built-in questionnaires of a study, item by item, scored as their authors score
+//! them. Each item is answered on a scale of whole points (`from..=to` in steps of
+//! `step`); a reverse-keyed item counts `from + to − x`.
+//!
+//! * **NASA raw TLX** (Hart & Staveland 1988; raw, unweighted, as Hart 2006 reviews):
+//!   six subscales, 0–100 in steps of 5; the score is their mean. Performance runs from
+//!   "perfect" (0) to "failure" (100), so every subscale counts higher workload higher.
+//! * **Trust in automation** (Jian, Bisantz & Drury 2000): 12 items, 1 ("not at all") to
+//!   7 ("extremely"); items 1–5 speak of distrust and are reverse-keyed; the score is the
+//!   mean, 1–7.
+//! * **System Usability Scale** (Brooke 1996): 10 items, 1 ("strongly disagree") to 5
+//!   ("strongly agree"); odd items count `x − 1`, even items `5 − x`; the sum × 2.5 is the
+//!   score, 0–100.
+
+use serde::{Deserialize, Serialize};
+
+/// A built-in questionnaire.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Instrument {
+    Tlx,
+    Trust,
+    Sus,
+}
+
+/// One item: what it asks and the scale it is answered on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Item {
+    /// A short stable name for the data (`mental`, `trust_1`, `sus_1`, …).
+    pub id: &'static str,
+    pub text: &'static str,
+    pub from: i32,
+    pub to: i32,
+    pub step: i32,
+    /// The words at each end of the scale.
+    pub low: &'static str,
+    pub high: &'static str,
+    pub reverse: bool,
+}
+
+const fn tlx(id: &'static str, text: &'static str, low: &'static str, high: &'static str) -> Item {
+    Item {
+        id,
+        text,
+        from: 0,
+        to: 100,
+        step: 5,
+        low,
+        high,
+        reverse: false,
+    }
+}
+
+const fn trust(id: &'static str, text: &'static str, reverse: bool) -> Item {
+    Item {
+        id,
+        text,
+        from: 1,
+        to: 7,
+        step: 1,
+        low: "not at all",
+        high: "extremely",
+        reverse,
+    }
+}
+
+const fn sus(id: &'static str, text: &'static str, reverse: bool) -> Item {
+    Item {
+        id,
+        text,
+        from: 1,
+        to: 5,
+        step: 1,
+        low: "strongly disagree",
+        high: "strongly agree",
+        reverse,
+    }
+}
+
+const TLX: [Item; 6] = [
+    tlx(
+        "mental",
+        "Mental demand: how mentally demanding was the task?",
+        "very low",
+        "very high",
+    ),
+    tlx(
+        "physical",
+        "Physical demand: how physically demanding was the task?",
+        "very low",
+        "very high",
+    ),
+    tlx(
+        "temporal",
+        "Temporal demand: how hurried or rushed was the pace of the task?",
+        "very low",
+        "very high",
+    ),
+    tlx(
+        "performance",
+        "Performance: how successful were you in accomplishing what you were asked to do?",
+        "perfect",
+        "failure",
+    ),
+    tlx(
+        "effort",
+        "Effort: how hard did you have to work to accomplish your level of performance?",
+        "very low",
+        "very high",
+    ),
+    tlx(
+        "frustration",
+        "Frustration: how insecure, discouraged, irritated, stressed and annoyed were you?",
+        "very low",
+        "very high",
+    ),
+];
+
+const TRUST: [Item; 12] = [
+    trust("trust_1", "The system is deceptive.", true),
+    trust(
+        "trust_2",
+        "The system behaves in an underhanded manner.",
+        true,
+    ),
+    trust(
+        "trust_3",
+        "I am suspicious of the system's intent, action, or outputs.",
+        true,
+    ),
+    trust("trust_4", "I am wary of the system.", true),
+    trust(
+        "trust_5",
+        "The system's actions will have a harmful or injurious outcome.",
+        true,
+    ),
+    trust("trust_6", "I am confident in the system.", false),
+    trust("trust_7", "The system provides security.", false),
+    trust("trust_8", "The system has integrity.", false),
+    trust("trust_9", "The system is dependable.", false),
+    trust("trust_10", "The system is reliable.", false),
+    trust("trust_11", "I can trust the system.", false),
+    trust("trust_12", "I am familiar with the system.", false),
+];
+
+const SUS: [Item; 10] = [
+    sus("sus_1", "I think that I would like to use this system frequently.", false),
+    sus("sus_2", "I found the system unnecessarily complex.", true),
+    sus("sus_3", "I thought the system was easy to use.", false),
+    sus("sus_4", "I think that I would need the support of a technical person to be able to use this system.", true),
+    sus("sus_5", "I found the various functions in this system were well integrated.", false),
+    sus("sus_6", "I thought there was too much inconsistency in this system.", true),
+    sus("sus_7", "I would imagine that most people would learn to use this system very quickly.", false),
+    sus("sus_8", "I found the system very cumbersome to use.", true),
+    sus("sus_9", "I felt very confident using the system.", false),
+    sus("sus_10", "I needed to learn a lot of things before I could get going with this system.", true),
+];
+
+/// Answers that cannot be scored.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ScoreError {
+    #[error("{instrument} has {items} items, {answers} answers were given")]
+    Count {
+        instrument: &'static str,
+        items: usize,
+        answers: usize,
+    },
+    #[error("{item}: {value} is not on its scale ({from} to {to} in steps of {step})")]
+    OffScale {
+        item: &'static str,
+        value: i32,
+        from: i32,
+        to: i32,
+        step: i32,
+    },
+}
+
+impl Instrument {
+    pub fn name(self) -> &'static str {
+        match self {
+            Instrument::Tlx => "tlx",
+            Instrument::Trust => "trust",
+            Instrument::Sus => "sus",
+        }
+    }
+
+    pub fn items(self) -> &'static [Item] {
+        match self {
+            Instrument::Tlx => &TLX,
+            Instrument::Trust => &TRUST,
+            Instrument::Sus => &SUS,
+        }
+    }
+
+    /// The score of `answers`, one per item in order: the raw TLX (0–100), the trust
+    /// scale's mean (1–7) or the SUS (0–100), as the module docs give them.
+    pub fn score(self, answers: &[i32]) -> Result<f64, ScoreError> {
+        let items = self.items();
+        if answers.len() != items.len() {
+            return Err(ScoreError::Count {
+                instrument: self.name(),
+                items: items.len(),
+                answers: answers.len(),
+            });
+        }
+        let mut keyed = Vec::with_capacity(items.len());
+        for (item, &x) in items.iter().zip(answers) {
+            if x < item.from || x > item.to || (x - item.from) % item.step != 0 {
+                return Err(ScoreError::OffScale {
+                    item: item.id,
+                    value: x,
+                    from: item.from,
+                    to: item.to,
+                    step: item.step,
+                });
+            }
+            keyed.push(f64::from(if item.reverse {
+                item.from + item.to - x
+            } else {
+                x
+            }));
+        }
+        let sum: f64 = keyed.iter().sum();
+        Ok(match self {
+            Instrument::Tlx | Instrument::Trust => sum / keyed.len() as f64,
+            // Each item counts 0–4: the keyed answer less the scale's bottom.
+            Instrument::Sus => (sum - keyed.len() as f64) * 2.5,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_raw_tlx_is_the_mean_of_its_six_subscales() {
+        assert_eq!(Instrument::Tlx.score(&[70, 10, 55, 30, 65, 40]), Ok(45.0));
+        assert_eq!(Instrument::Tlx.score(&[0; 6]), Ok(0.0));
+        assert_eq!(Instrument::Tlx.score(&[100; 6]), Ok(100.0));
+        let off = Instrument::Tlx
+            .score(&[70, 12, 55, 30, 65, 40])
+            .unwrap_err();
+        assert_eq!(
+            off.to_string(),
+            "physical: 12 is not on its scale (0 to 100 in steps of 5)"
+        );
+    }
+
+    #[test]
+    fn the_trust_scale_reverses_its_five_distrust_items() {
+        // Distrust items 1–5 at 2 count 6; the rest at 5: (5·6 + 7·5) / 12 = 65 / 12.
+        let answers = [2, 2, 2, 2, 2, 5, 5, 5, 5, 5, 5, 5];
+        let s = Instrument::Trust.score(&answers).unwrap();
+        assert!((s - 65.0 / 12.0).abs() < 1e-12, "{s}");
+        // Full trust: no distrust, everything else at the top.
+        let top = [1, 1, 1, 1, 1, 7, 7, 7, 7, 7, 7, 7];
+        assert_eq!(Instrument::Trust.score(&top), Ok(7.0));
+        assert_eq!(
+            Instrument::Trust
+                .items()
+                .iter()
+                .filter(|i| i.reverse)
+                .count(),
+            5
+        );
+    }
+
+    #[test]
+    fn the_sus_counts_odd_items_up_and_even_items_down_times_two_and_a_half() {
+        // Brooke's worked example shape: odd 4 → 3 each, even 2 → 3 each; 30 × 2.5 = 75.
+        assert_eq!(
+            Instrument::Sus.score(&[4, 2, 4, 2, 4, 2, 4, 2, 4, 2]),
+            Ok(75.0)
+        );
+        assert_eq!(
+            Instrument::Sus.score(&[5, 1, 5, 1, 5, 1, 5, 1, 5, 1]),
+            Ok(100.0)
+        );
+        assert_eq!(
+            Instrument::Sus.score(&[1, 5, 1, 5, 1, 5, 1, 5, 1, 5]),
+            Ok(0.0)
+        );
+        // Mixed: odd (5,3,4,2,5) → 4,2,3,1,4 = 14; even (2,1,3,4,1) → 3,4,2,1,4 = 14.
+        assert_eq!(
+            Instrument::Sus.score(&[5, 2, 3, 1, 4, 3, 2, 4, 5, 1]),
+            Ok(70.0)
+        );
+        let e = Instrument::Sus.score(&[3; 9]).unwrap_err();
+        assert_eq!(e.to_string(), "sus has 10 items, 9 answers were given");
+    }
+}
