@@ -294,7 +294,13 @@ fn a_seats_view_shows_only_its_own_statements_errors_and_answers() {
         assert_eq!(v.step, view.current_seat() == Some(seat));
         let json = serde_json::to_string(&v).unwrap();
         assert_eq!(serde_json::from_str::<Visible>(&json).unwrap(), v);
+        // What a joined terminal holds of it shows it the same again.
+        let held = Shown::seen(v.clone(), None);
+        assert_eq!(held.visible(&view, Viewer::of(Some(seat))), v);
     }
+    // Seen whole, it is the session's own.
+    let held = Shown::seen(everyone.clone(), None);
+    assert_eq!(held.inbox, shown.inbox);
     // Round 5 is Ana's: Ben is shown whose step it is, not its slate; Ana sees it whole.
     assert_eq!(view.current_seat(), Some(0));
     let for_ben = view.seen_by(Viewer::of(Some(1)));

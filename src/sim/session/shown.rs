@@ -167,6 +167,20 @@ impl Shown {
         }
     }
 
+    /// What a viewer was shown, held as the session's own (the inbox oldest first, as it
+    /// came): the part of a [`Visible`] that [`Shown::visible`] makes from a `Shown`. A
+    /// joined terminal keeps its seat's screens this way; its `flash` stands when the
+    /// screen has none of its own.
+    pub fn seen(visible: Visible, flash: Option<Flash>) -> Shown {
+        let mut inbox = visible.inbox;
+        inbox.reverse();
+        Shown {
+            inbox,
+            model_emd_now: visible.model_emd,
+            flash: visible.flash.or(flash),
+        }
+    }
+
     /// What `viewer` may see of it, with the pending step and the metrics of `view`, each
     /// cut by the [`Viewer`]'s rule.
     pub fn visible(&self, view: &SessionView, viewer: Viewer) -> Visible {

@@ -61,21 +61,15 @@ impl App {
         self
     }
 
-    /// A screen the host sent for `seat`: its view, what its viewer is shown (the inbox
-    /// comes newest first), the host's pause (this terminal then says who paused and shows
+    /// A screen the host sent for `seat`: its view, what its viewer is shown, the host's
+    /// pause (this terminal then says who paused and shows
     /// no spinner), and the hand-off card when the host shows one. The keyboard is the
     /// seat's once its turn is on screen, unless this terminal only watches.
     pub fn show_seat(&mut self, screen: SeatScreen, seat: usize, watching: bool) {
         self.link.reveal = screen.visible.reveal;
         self.ui.paused = screen.paused;
         self.host_view(screen.view);
-        let mut inbox = screen.visible.inbox;
-        inbox.reverse();
-        self.link.shown = Shown {
-            inbox,
-            model_emd_now: screen.visible.model_emd,
-            flash: screen.visible.flash.or(self.link.shown.flash.take()),
-        };
+        self.link.shown = Shown::seen(screen.visible, self.link.shown.flash.take());
         if screen.handoff {
             self.ui.screen = Screen::Handoff { seat };
         } else if matches!(self.ui.screen, Screen::Handoff { .. }) {
