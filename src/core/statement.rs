@@ -46,6 +46,17 @@
 //! solver's own dual objective reaches that margin ([`TransportSolver::emd_below`]): weak
 //! duality again, so its value could not have beaten the best, and a candidate solved to the
 //! end has the same value, to the bit, as a plain solve.
+//!
+//! # The decision
+//!
+//! The choice holds to [`DECISION_TOLERANCE`] (1e-9 relative), not to the last bit of an
+//! EMD, so that a solver that rounds differently cannot change a statement. With `v_min` the
+//! least candidate value and `b` the baseline: a statement is sent only when
+//! `v_min < b·(1 − 1e-9)`, and then it is the candidate of lowest index among those with
+//! `v ≤ v_min·(1 + 1e-9)`. A decision changes only when a value crosses one of those two
+//! thresholds, 1e-9 away from every exact tie. The skips above keep the outcome: a candidate
+//! is skipped only when a bound shows its value above `min(v, b·(1 − 1e-9))·(1 + 1e-9)` for
+//! the least value `v` found so far, which cannot put it among the chosen.
 
 use nalgebra::{DMatrix, DVector};
 use rand::Rng;
@@ -56,7 +67,7 @@ use super::error::ModelError;
 use super::query::stack;
 use super::reduction::{reduce, EmdPoints};
 use super::sphere::normalize;
-use super::transport::{CostMatrix, DualBound, TransportSolver};
+use super::transport::{CostMatrix, DualBound, TransportSolver, DECISION_TOLERANCE};
 
 /// Which policy chose a statement.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -363,37 +374,63 @@ pub fn tom2_statement<R: Rng + ?Sized>(
     }
     scored.sort_by(|a, b| a.3.total_cmp(&b.3));
 
-    let mut best: Option<(usize, f64)> = None;
-    let mut solved: Vec<(&[usize], &[f64])> = Vec::new();
+    // The choice (see "The decision" in the module doc) depends only on the candidates whose
+    // value is within the tolerance of the least one and below the baseline, so every other
+    // candidate may be skipped once a bound shows its value above `limit`: the least value
+    // so far (or the baseline, less the tolerance), plus the tolerance. `limit` only falls.
+    let send_below = baseline - DECISION_TOLERANCE * baseline;
+    let limit_of = |least: f64| {
+        let least = least.min(send_below);
+        least + DECISION_TOLERANCE * least
+    };
+    let mut least = f64::INFINITY;
+    // The candidates solved to the end, as (candidate index, value).
+    let mut values: Vec<(usize, f64)> = Vec::new();
+    // Each conditioned model solved, with its value (`None`: stopped above the limit).
+    let mut solved: Vec<(&[usize], &[f64], Option<f64>)> = Vec::new();
     for (k, rows, w, bound) in &scored {
-        let incumbent = best.map_or(baseline, |(_, v)| v);
-        if *bound >= incumbent {
+        let limit = limit_of(least);
+        if *bound >= limit + DualBound::MARGIN {
             break;
         }
-        // Skipped without changing the outcome: a candidate whose conditioned model is one
-        // already solved (its value did not go below the incumbent then, nor can it now), and
-        // one whose refined dual bound shows it cannot go below the incumbent.
-        if solved.contains(&(rows.as_slice(), w.as_slice())) {
+        // A candidate whose conditioned model is one already solved has its value (or is
+        // above the limit as that one was, and the limit only falls).
+        if let Some(&(_, _, value)) = solved
+            .iter()
+            .find(|(r, x, _)| *r == rows.as_slice() && *x == w.as_slice())
+        {
+            values.extend(value.map(|v| (*k, v)));
             continue;
         }
+        // Skipped without changing the outcome: one whose refined dual bound shows its value
+        // above the limit.
         if dual.as_ref().is_some_and(|d| {
-            d.refined(&cost, rows, w, REFINEMENT_ROUNDS) >= incumbent + DualBound::MARGIN
+            d.refined(&cost, rows, w, REFINEMENT_ROUNDS) >= limit + DualBound::MARGIN
         }) {
             continue;
         }
-        solved.push((rows, w));
-        // The solve stops once its dual objective shows the candidate cannot beat the
-        // incumbent (the same test as the refined bound's, with the solver's own duals).
-        let bound = incumbent + DualBound::MARGIN;
+        // The solve stops once its dual objective shows the value above the limit (the same
+        // test as the refined bound's, with the solver's own duals).
         let sub = cost.select_rows(rows);
-        if let Some(value) = solver.emd_below(&sub, w, &l.weights, bound)? {
-            if value < incumbent {
-                best = Some((*k, value));
-            }
+        let value = solver.emd_below(&sub, w, &l.weights, limit + DualBound::MARGIN)?;
+        solved.push((rows, w, value));
+        if let Some(value) = value {
+            values.push((*k, value));
+            least = least.min(value);
         }
     }
-    Ok(match best {
-        Some((k, value)) => {
+    // Send when the least value is clearly below the baseline: the lowest-index candidate
+    // within the tolerance of the least value.
+    let chosen = (least < send_below)
+        .then(|| {
+            values
+                .iter()
+                .filter(|&&(_, v)| v <= least + DECISION_TOLERANCE * least)
+                .min_by_key(|&&(k, _)| k)
+        })
+        .flatten();
+    Ok(match chosen {
+        Some(&(k, value)) => {
             let (direction, learner_removed) = candidates[k].clone();
             Tom2Choice::Send(UnderstandingStatement {
                 kind: StatementKind::Tom2,

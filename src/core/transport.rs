@@ -89,6 +89,31 @@ use supplies::{integer_supplies, integer_total, is_uniform};
 /// Relative difference allowed between the source and target totals.
 const MASS_TOLERANCE: f64 = 1e-9;
 
+/// Relative tolerance of every decision taken on EMD values (the ToM-2 choice among
+/// candidates, anything that compares two EMDs): two values within `1e-9` of the larger are
+/// a tie, broken by candidate index, never by their last bits.
+///
+/// Why: the solvers may round differently from one version to the next (an `f32` first
+/// phase, warm starts, another summation order), so a reported EMD may move in its last
+/// bits, about `1e-15` relative; a decision that compared the bits would then change a
+/// statement, a query and every random draw after it. The tolerance sits far above that
+/// rounding and far below any difference that means something (EMDs of beliefs differ by
+/// `1e-3` and more), so an exact tie — two candidates whose conditioned models are the same
+/// point set, a candidate that cuts nothing and ties the baseline — is decided the same way
+/// whatever the rounding.
+pub const DECISION_TOLERANCE: f64 = 1e-9;
+
+/// Whether the EMD `a` is below `b` by more than [`DECISION_TOLERANCE`] relative to the
+/// larger of the two: a decision prefers `a` only then.
+pub fn clearly_below(a: f64, b: f64) -> bool {
+    a < b - DECISION_TOLERANCE * a.abs().max(b.abs())
+}
+
+/// Whether the EMDs `a` and `b` tie to within [`DECISION_TOLERANCE`] (relative to the larger).
+pub fn near_tie(a: f64, b: f64) -> bool {
+    !clearly_below(a, b) && !clearly_below(b, a)
+}
+
 /// A value, and the optimal column potentials of an assignment over every column.
 type Optimum<'a> = (f64, Option<&'a [f64]>);
 
@@ -117,6 +142,8 @@ pub struct Solution {
 #[derive(Debug, Default, Clone)]
 pub struct TransportSolver {
     iteration_limit: Option<usize>,
+    /// Set by [`Self::with_perturbed_results`] only.
+    perturbation: Option<Perturbation>,
     /// Cost sub-matrix of the positive-weight rows and columns, when some weights are zero.
     compact: Vec<f64>,
     network: Network,
@@ -135,6 +162,25 @@ impl TransportSolver {
     /// augmentation.
     pub fn with_iteration_limit(mut self, limit: usize) -> Self {
         self.iteration_limit = Some(limit);
+        self
+    }
+
+    /// A solver whose every returned value is multiplied by `1 + relative` or `1 − relative`,
+    /// the sign drawn afresh for each call from `seed` and the number of calls so far (so the
+    /// same sequence of calls is perturbed the same way every time).
+    ///
+    /// This is how a test shows that decisions hold to [`DECISION_TOLERANCE`]: with
+    /// `relative = 1e-12`, far beyond the rounding any solver version may differ by, a
+    /// seeded session must take every decision it takes with the plain solver. It is a
+    /// public method rather than a test-only one so that integration tests can run whole
+    /// sessions with it; nothing else calls it. The column potentials of [`Self::solve`] are
+    /// left as they are (they only feed lower bounds, which carry their own margin).
+    pub fn with_perturbed_results(mut self, relative: f64, seed: u64) -> Self {
+        self.perturbation = Some(Perturbation {
+            relative,
+            seed,
+            calls: 0,
+        });
         self
     }
 
@@ -204,8 +250,25 @@ impl TransportSolver {
         Ok(solved.expect("a solve with no bound runs to the end"))
     }
 
-    /// [`Self::optimum`], or `None` once an assignment's dual objective reaches `bound`.
+    /// [`Self::optimum`], or `None` once an assignment's dual objective reaches `bound`,
+    /// with the value perturbed when [`Self::with_perturbed_results`] asked for it.
     fn optimum_until(
+        &mut self,
+        cost: &CostMatrix,
+        wa: &[f64],
+        wb: &[f64],
+        bound: f64,
+    ) -> Result<Option<Optimum<'_>>, TransportError> {
+        let factor = self
+            .perturbation
+            .as_mut()
+            .map_or(1.0, Perturbation::next_factor);
+        let solved = self.exact_optimum_until(cost, wa, wb, bound)?;
+        Ok(solved.map(|(value, v)| (value * factor, v)))
+    }
+
+    /// The exact [`Self::optimum_until`], unperturbed.
+    fn exact_optimum_until(
         &mut self,
         cost: &CostMatrix,
         wa: &[f64],
@@ -256,6 +319,33 @@ impl TransportSolver {
         integer_supplies(&rows, wa, source_total, source_uniform, total, supply);
         integer_supplies(&cols, wb, target_total, target_uniform, total, demand);
         Ok(Some((net.solve(c, total, limit)?, None)))
+    }
+}
+
+/// The perturbation of [`TransportSolver::with_perturbed_results`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Perturbation {
+    relative: f64,
+    seed: u64,
+    calls: u64,
+}
+
+impl Perturbation {
+    /// `1 ± relative` for the next call, the sign from a SplitMix64 step of the seed and
+    /// the call count.
+    fn next_factor(&mut self) -> f64 {
+        let mut z = self
+            .seed
+            .wrapping_add(self.calls.wrapping_mul(0x9E37_79B9_7F4A_7C15));
+        self.calls += 1;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        if z & 1 == 0 {
+            1.0 + self.relative
+        } else {
+            1.0 - self.relative
+        }
     }
 }
 

@@ -20,7 +20,7 @@ use plotters::prelude::*;
 use crate::core::belief::{Belief, Constraint};
 use crate::core::reduction::{model_error, EmdPoints};
 use crate::core::statement::{mean_statement, UnderstandingStatement};
-use crate::core::transport::TransportSolver;
+use crate::core::transport::{TransportSolver, DECISION_TOLERANCE};
 
 use super::figures::{register_fonts, PALETTE};
 use super::projection::{great_circle, Orthographic};
@@ -141,7 +141,11 @@ pub fn scene(settings: &Fig3Settings) -> Result<Option<Scene>, SessionError> {
             let error_tom2 =
                 error_after(&model, learner, &statement.direction, points, &mut solver)?;
             let gap = error_mean - error_tom2;
-            if best.as_ref().is_none_or(|(g, _)| gap > *g) {
+            // A later scene replaces the best only with a gap larger by more than the
+            // decision tolerance of the EMDs it is the difference of (a near-tie keeps the
+            // earlier scene, whatever the solver's last bits).
+            let margin = DECISION_TOLERANCE * error_mean.max(error_tom2);
+            if best.as_ref().is_none_or(|(g, _)| gap > *g + margin) {
                 best = Some((
                     gap,
                     Scene {

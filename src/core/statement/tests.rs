@@ -70,8 +70,9 @@ fn brute_force(
     (baseline, values)
 }
 
-/// Pruning by the two lower bounds returns exactly the minimum of scoring every
-/// candidate, or silence exactly when no candidate beats the baseline.
+/// Pruning by the two lower bounds returns exactly the choice of scoring every candidate:
+/// the lowest-index candidate within the decision tolerance of the minimum, or silence
+/// exactly when no candidate is clearly below the baseline.
 #[test]
 fn pruned_selection_is_the_brute_force_argmin() {
     let (mut sent, mut silent) = (0, 0);
@@ -96,8 +97,17 @@ fn pruned_selection_is_the_brute_force_argmin() {
             &mut TransportSolver::new(),
         )
         .unwrap();
-        match choice {
-            Tom2Choice::Send(s) => {
+        // The rule of the module doc: send when the least value is clearly below the
+        // baseline, the lowest-index candidate within the tolerance of it.
+        let expected = (best < baseline - DECISION_TOLERANCE * baseline)
+            .then(|| {
+                values
+                    .iter()
+                    .find(|(_, v)| v.is_some_and(|v| v <= best + DECISION_TOLERANCE * best))
+            })
+            .flatten();
+        match (choice, expected) {
+            (Tom2Choice::Send(s), Some((a, v))) => {
                 sent += 1;
                 let (before, after) = s.scored.unwrap();
                 assert_eq!(before, baseline, "case {case}");
@@ -109,29 +119,99 @@ fn pruned_selection_is_the_brute_force_argmin() {
                     (after - best).abs() < 1e-12,
                     "case {case}: {after} vs brute force {best}"
                 );
-                // The direction sent is the one whose exact value is that minimum.
-                let own = values
-                    .iter()
-                    .find(|(a, _)| *a == s.direction)
-                    .and_then(|(_, v)| *v);
-                assert!(
-                    own.is_some_and(|v| (v - best).abs() < 1e-12),
-                    "case {case}: {own:?} vs {best}"
-                );
+                // The direction sent is that candidate, with its exact value.
+                assert_eq!(s.direction, *a, "case {case}");
+                assert!((after - v.unwrap()).abs() < 1e-12, "case {case}");
             }
-            Tom2Choice::Silence { baseline: b } => {
+            (Tom2Choice::Silence { baseline: b }, None) => {
                 silent += 1;
                 assert_eq!(b, baseline);
-                assert!(
-                    best >= baseline,
-                    "case {case}: silent though {best} < {baseline}"
-                );
             }
+            (choice, expected) => panic!("case {case}: {choice:?}, expected {expected:?}"),
         }
     }
     assert!(
         sent >= 24,
         "only {sent} of 36 cases sent a statement ({silent} silent)"
+    );
+}
+
+/// A model that absorbed every constraint the learner did and a few more (it is ahead of
+/// the learner, so many statements cut none of it and tie the baseline exactly).
+fn ahead_pair(d: usize, n: usize, k: usize, seed: u64) -> (Belief, Belief) {
+    let mut rng = rng_from_seed(2000 + seed);
+    let mut learner = Belief::uniform_prior(d, n, seed, Rejuvenation::default()).unwrap();
+    let target = uniform_point(d, &mut rng);
+    let mut toward = || {
+        let a = uniform_point(d, &mut rng);
+        Constraint::hard(if a.dot(&target) < 0.0 { -a } else { a }).unwrap()
+    };
+    for _ in 0..k {
+        learner.absorb(&toward()).unwrap();
+    }
+    let mut model = learner.clone();
+    for _ in 0..3 {
+        model.absorb(&toward()).unwrap();
+    }
+    (learner, model)
+}
+
+/// Issue 25: the choice holds to the decision tolerance. With every solver result
+/// multiplied by `1 ± 1e-12` (a sign per call), the same statement is sent, or none, in
+/// every case, including those where candidates tie each other or the baseline exactly.
+#[test]
+fn perturbed_values_change_no_choice() {
+    let mut ties = 0;
+    for case in 0..60u64 {
+        let d = [3, 5, 8][case as usize % 3];
+        let set = CandidateSet::ALL[(case as usize / 3) % 3];
+        let (learner, model) = if case % 2 == 0 {
+            ahead_pair(d, 240, 3 + (case as usize % 5), case)
+        } else {
+            stale_pair(d, 240, 4 + (case as usize % 7), case)
+        };
+        let settings = settings(40, set);
+        let offset = (case as f64 * 0.377).fract();
+        let choose = |solver: &mut TransportSolver| match tom2_statement(
+            &learner,
+            &model,
+            &settings,
+            offset,
+            &mut rng_from_seed(case),
+            solver,
+        )
+        .unwrap()
+        {
+            Tom2Choice::Send(s) => Some(s.direction),
+            Tom2Choice::Silence { .. } => None,
+        };
+        let plain = choose(&mut TransportSolver::new());
+        let (_, values) = brute_force(
+            &learner,
+            &model,
+            &settings,
+            offset,
+            &mut rng_from_seed(case),
+        );
+        let m = reduce(&model, settings.scoring_points, offset);
+        let l = reduce(&learner, settings.scoring_points, offset);
+        let baseline = TransportSolver::new()
+            .emd(
+                &CostMatrix::geodesic(&m.points, &l.points),
+                &m.weights,
+                &l.weights,
+            )
+            .unwrap();
+        let exact: Vec<f64> = values.iter().filter_map(|(_, v)| *v).collect();
+        ties += exact.iter().filter(|&&v| v == baseline).count();
+        for stream in 0..4 {
+            let mut solver = TransportSolver::new().with_perturbed_results(1e-12, stream);
+            assert_eq!(choose(&mut solver), plain, "case {case} stream {stream}");
+        }
+    }
+    assert!(
+        ties >= 10,
+        "only {ties} candidates tie their baseline exactly"
     );
 }
 

@@ -78,6 +78,18 @@ impl Session {
         config: SessionConfig,
         meter: Option<Arc<EmdMeter>>,
     ) -> Result<Self, SessionError> {
+        Self::new_with_solver(config, meter, TransportSolver::new())
+    }
+
+    /// [`Session::new_metered`] with its EMDs computed by `solver` (e.g. one that perturbs
+    /// its results, [`TransportSolver::with_perturbed_results`], to show that every decision
+    /// holds to the decision tolerance). The solver is not saved: a restored session uses a
+    /// plain one.
+    pub fn new_with_solver(
+        config: SessionConfig,
+        meter: Option<Arc<EmdMeter>>,
+        solver: TransportSolver,
+    ) -> Result<Self, SessionError> {
         config.validate()?;
         let cond = Some(config.condition.name());
         let target = match &config.target {
@@ -110,7 +122,7 @@ impl Session {
             seats,
             round: 1,
             pending: Pending::Finished,
-            solver: TransportSolver::new(),
+            solver,
             meter,
             metrics: Vec::new(),
             history: Vec::new(),

@@ -1,0 +1,153 @@
+//! Issue 25: every decision taken on an EMD holds to the decision tolerance, not to the
+//! EMD's last bits. A seeded session whose solver multiplies every result by `1 ± 1e-12`
+//! (the sign drawn per call) takes the same decisions as with the plain solver: the same
+//! statements sent or withheld, the same queries, answers and beliefs, the same random
+//! streams; only the EMD values themselves may differ, by about that factor.
+
+use serde_json::Value;
+use tomteach::core::reduction::EmdPoints;
+use tomteach::core::transport::TransportSolver;
+use tomteach::sim::session::SeatSpec;
+use tomteach::sim::{Condition, MetricScope, Response, Session, SessionConfig};
+
+/// Keys whose values are EMDs (model errors, the sampling floor, ToM-2's scored values):
+/// there numbers may differ by the perturbation; everywhere else the saves must agree
+/// exactly.
+const EMD_KEYS: [&str; 8] = [
+    "model_emd",
+    "floor",
+    "model_emd_before",
+    "model_emd_after",
+    "reported_emd_before",
+    "reported_emd_after",
+    "baseline",
+    "scored",
+];
+
+fn config(condition: Condition, seed: u64, scope: MetricScope) -> SessionConfig {
+    let mut c = SessionConfig {
+        d: 5,
+        particles: 300,
+        rounds: 12,
+        seed,
+        emd_points: EmdPoints::Reduced(60),
+        metric_scope: scope,
+        seats: vec![
+            SeatSpec::simulated("T1"),
+            SeatSpec::simulated("T2"),
+            SeatSpec::simulated("T3"),
+        ],
+        ..SessionConfig::paper(condition)
+    };
+    c.statement.scoring_points = EmdPoints::Reduced(60);
+    c
+}
+
+/// The session played to its end with `solver`, as its save's JSON.
+fn played(config: SessionConfig, solver: TransportSolver) -> Value {
+    let mut session = Session::new_with_solver(config, None, solver).unwrap();
+    while !session.is_finished() {
+        session.submit(Response::Simulated).unwrap();
+    }
+    serde_json::to_value(session.snapshot()).unwrap()
+}
+
+/// `a` and `b` agree exactly, except that numbers under an [`EMD_KEYS`] key may differ by
+/// `1e-10` relative; the first difference is reported with its path.
+fn agree(a: &Value, b: &Value, path: &str, emd: bool) -> Result<(), String> {
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) if emd => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            if (x - y).abs() <= 1e-10 * x.abs().max(y.abs()) {
+                Ok(())
+            } else {
+                Err(format!("{path}: {x} vs {y}"))
+            }
+        }
+        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => x
+            .iter()
+            .zip(y)
+            .enumerate()
+            .try_for_each(|(i, (x, y))| agree(x, y, &format!("{path}[{i}]"), emd)),
+        (Value::Object(x), Value::Object(y)) if x.len() == y.len() => {
+            x.iter().try_for_each(|(k, v)| match y.get(k) {
+                Some(w) => agree(
+                    v,
+                    w,
+                    &format!("{path}.{k}"),
+                    emd || EMD_KEYS.contains(&k.as_str()),
+                ),
+                None => Err(format!("{path}.{k}: missing")),
+            })
+        }
+        _ if a == b => Ok(()),
+        _ => Err(format!("{path}: {a} vs {b}")),
+    }
+}
+
+/// How many ToM-2 statements a save's history sent and withheld.
+fn statements(save: &Value) -> (usize, usize) {
+    let history = save["history"].as_array().unwrap();
+    let count = |kind: &str| history.iter().filter(|e| e["event"] == kind).count();
+    (count("statement_sent"), count("statement_withheld"))
+}
+
+#[test]
+fn perturbed_solver_results_change_no_decision() {
+    let (mut sent, mut withheld) = (0, 0);
+    for seed in 0..3 {
+        for (condition, scope) in [
+            (Condition::Tom2, MetricScope::AllSeats),
+            (Condition::Tom2, MetricScope::ActiveSeat),
+            (Condition::Mean, MetricScope::AllSeats),
+        ] {
+            let plain = played(config(condition, seed, scope), TransportSolver::new());
+            let (s, w) = statements(&plain);
+            if condition == Condition::Tom2 {
+                sent += s;
+                withheld += w;
+            }
+            for (relative, stream) in [(1e-12, 1), (1e-12, 2), (-1e-12, 3)] {
+                let solver = TransportSolver::new().with_perturbed_results(relative, stream);
+                let perturbed = played(config(condition, seed, scope), solver);
+                if let Err(e) = agree(&plain, &perturbed, "save", false) {
+                    panic!("{condition:?} seed {seed} {scope:?} stream {stream}: {e}");
+                }
+            }
+        }
+    }
+    // The sessions exercise both outcomes of the ToM-2 choice.
+    assert!(
+        sent >= 6 && withheld >= 1,
+        "{sent} statements sent, {withheld} withheld"
+    );
+}
+
+/// The perturbation is real: a perturbed solver's value differs from the plain one by the
+/// factor asked for, and the same calls are perturbed the same way every time.
+#[test]
+fn the_perturbed_solver_moves_each_value_by_its_factor() {
+    use tomteach::core::transport::CostMatrix;
+    let cost = CostMatrix::from_fn(5, 5, |i, j| ((i * 7 + j * 3) % 5) as f64 + 0.5);
+    let w = vec![0.2; 5];
+    let exact = TransportSolver::new().emd(&cost, &w, &w).unwrap();
+    let run = || {
+        let mut solver = TransportSolver::new().with_perturbed_results(1e-12, 9);
+        (0..16)
+            .map(|_| solver.emd(&cost, &w, &w).unwrap())
+            .collect::<Vec<_>>()
+    };
+    let values = run();
+    assert_eq!(values, run());
+    let (mut up, mut down) = (0, 0);
+    for v in &values {
+        let r = v / exact - 1.0;
+        assert!((r.abs() - 1e-12).abs() < 1e-14, "{v} vs {exact}");
+        if r > 0.0 {
+            up += 1;
+        } else {
+            down += 1;
+        }
+    }
+    assert!(up > 0 && down > 0, "{up} up, {down} down");
+}
