@@ -28,6 +28,9 @@ const NEAR_COS: f64 = 0.999_987_5;
 /// Dot products tested at once for [`NEAR_COS`] in [`angles`].
 const NEAR_BLOCK: usize = 16;
 
+/// Dot products tested at once for the outer formula (`|x| > 1/2`) in [`angles`].
+const OUTER_BLOCK: usize = 8;
+
 /// Dense row-major cost matrix, rows = source points, cols = target points.
 ///
 /// The matrix is immutable once built, and remembers the first entry that is negative or not
@@ -158,10 +161,10 @@ impl CostMatrix {
 
 /// Turns the row-major `n × m` dot products in `data` into angles, in place (see
 /// [`CostMatrix::geodesic`]); `a_flat` and `b_flat` hold the points, `d` coordinates each.
-/// Compiled for several instruction sets (AVX2 where the processor has it, chosen at run
-/// time): the operations are the same IEEE ones in the same order, so the same bits, only
-/// more of them at once.
-#[multiversion(targets("x86_64+avx2", "x86_64+avx"))]
+/// Compiled for several instruction sets (AVX-512 or AVX2 where the processor has it,
+/// chosen at run time): the operations are the same IEEE ones in the same order (no fused
+/// multiply-adds are formed), so the same bits, only more of them at once.
+#[multiversion(targets("x86_64+avx512f+avx512dq+avx512vl", "x86_64+avx2", "x86_64+avx"))]
 fn angles(data: &mut [f64], m: usize, d: usize, a_flat: &[f64], b_flat: &[f64]) {
     let mut dots_row = vec![0.0; m];
     for (i, row) in data.chunks_exact_mut(m.max(1)).enumerate() {
@@ -175,9 +178,20 @@ fn angles(data: &mut [f64], m: usize, d: usize, a_flat: &[f64], b_flat: &[f64]) 
             for (theta, &g) in row.iter_mut().zip(&dots_row) {
                 *theta = acos_central(g);
             }
-            for (theta, &g) in row.iter_mut().zip(&dots_row) {
-                if g.abs() > 0.5 {
-                    *theta = acos_outer(g);
+            // The few outer entries patched a block at a time: a branch-free test per
+            // block, the outer formula only in blocks that hold one (a patch over the
+            // whole row, vectorised with blends, computed it for every entry).
+            for (thetas, gs) in row
+                .chunks_mut(OUTER_BLOCK)
+                .zip(dots_row.chunks(OUTER_BLOCK))
+            {
+                if !gs.iter().fold(false, |any, g| any | (g.abs() > 0.5)) {
+                    continue;
+                }
+                for (theta, &g) in thetas.iter_mut().zip(gs) {
+                    if g.abs() > 0.5 {
+                        *theta = acos_outer(g);
+                    }
                 }
             }
         } else {
@@ -358,6 +372,66 @@ mod tests {
                 "acos({x}): {ours} vs {}",
                 x.acos()
             );
+        }
+    }
+
+    /// The vectorised passes of [`angles`] (the central formula and its blocked outer
+    /// patch, the fused formula, the chord near 0 and π) give, bit for bit, the formula of
+    /// each entry applied to the same dot products one at a time, for spread-out points
+    /// (mostly central) and clustered ones (mostly outer, some near 0 and π).
+    #[test]
+    fn the_vectorised_angles_are_the_entrywise_formulas_bit_for_bit() {
+        let mut state = 7_u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1_u64 << 53) as f64 - 0.5
+        };
+        for (d, n, m, spread) in [(20, 37, 203, 1.0), (5, 41, 77, 0.05), (3, 9, 130, 0.3)] {
+            let mut points = |count: usize| {
+                let mut p = DMatrix::from_fn(d, count, |i, _| if i == 0 { 1.0 } else { 0.0 });
+                for mut c in p.column_iter_mut() {
+                    for x in c.iter_mut() {
+                        *x += spread * next();
+                    }
+                    let sign = if next() < -0.3 { -1.0 } else { 1.0 };
+                    c *= sign / c.norm();
+                }
+                p
+            };
+            let (a, b) = (points(n), points(m));
+            let b = DMatrix::from_fn(d, m + 1, |i, j| {
+                if j < m {
+                    b[(i, j)]
+                } else {
+                    a[(i, 0)] // a point of `a` itself: angle exactly 0
+                }
+            });
+            let cost = CostMatrix::geodesic(&a, &b);
+            let dots = b.transpose() * &a;
+            for i in 0..n {
+                let x: Vec<f64> = a.column(i).iter().copied().collect();
+                for j in 0..=m {
+                    let y: Vec<f64> = b.column(j).iter().copied().collect();
+                    let g = dots[(j, i)];
+                    let expected = if g > NEAR_COS {
+                        stable_angle_near_zero(&x, &y)
+                    } else if g < -NEAR_COS {
+                        stable_angle_near_pi(&x, &y)
+                    } else if g.abs() > 0.5 {
+                        acos_outer(g)
+                    } else {
+                        acos_central(g)
+                    };
+                    assert_eq!(
+                        cost.get(i, j).to_bits(),
+                        expected.to_bits(),
+                        "d {d}: entry ({i}, {j}), dot {g}"
+                    );
+                }
+            }
+            assert_eq!(cost.get(0, m), 0.0);
         }
     }
 
