@@ -11,6 +11,7 @@ mod console_cli;
 mod console_keys;
 mod console_map;
 mod console_tmux;
+mod decisions_tolerance;
 mod demo;
 mod fig3;
 mod host_overview;
