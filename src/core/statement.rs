@@ -58,6 +58,9 @@ use super::reduction::{reduce, EmdPoints};
 use super::sphere::normalize;
 use super::transport::{CostMatrix, DualBound, TransportSolver};
 
+pub mod policy;
+pub use policy::{PolicyError, PolicyNote, StatementPolicy};
+
 /// Which policy chose a statement.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]

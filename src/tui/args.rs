@@ -13,6 +13,7 @@ use super::options::{AppOptions, Mode};
 use super::theme::ThemeError;
 use super::theme::{self, Theme};
 use crate::core::reduction::EmdPoints;
+use crate::core::statement::{PolicyError, StatementPolicy};
 use crate::sim::condition::Condition;
 use crate::sim::scenario::{self, Scenario, ScenarioError};
 use crate::sim::session::{
@@ -200,6 +201,11 @@ pub fn parse_condition(s: &str) -> Result<Condition, crate::sim::condition::Unkn
     s.parse()
 }
 
+/// A statement policy (`fixed:U`, `threshold:θ[@U]`, `gain:κ[@U]`).
+pub fn parse_statements(s: &str) -> Result<StatementPolicy, PolicyError> {
+    s.parse()
+}
+
 fn parse_mode(s: &str) -> Result<Mode, ValueError> {
     match s {
         "study" => Ok(Mode::Study),
@@ -232,6 +238,12 @@ pub struct SessionArgs {
     /// Statements per turn [default: 1].
     #[arg(long, value_name = "U", allow_negative_numbers = true, value_parser = Whole::<usize>::new("from 0 to 64"))]
     pub budget: Option<usize>,
+    /// How many statements a hand-off sends: fixed:U (the same as --budget U),
+    /// threshold:θ[@U] (while the incoming teacher's model error is above θ) or gain:κ[@U]
+    /// (while the best statement lowers it by at least κ), at most U [default: --budget's];
+    /// see the README's "Statement policies".
+    #[arg(long, value_name = "POLICY", value_parser = parse_statements)]
+    pub statements: Option<StatementPolicy>,
     /// Consecutive rounds per seat's turn [default: 2].
     #[arg(long, value_name = "K", allow_negative_numbers = true, value_parser = Whole::<usize>::new("from 1 to 10000"))]
     pub turns_per_seat: Option<usize>,
@@ -345,6 +357,7 @@ impl SessionArgs {
             ("--particles", self.particles.is_some()),
             ("--rounds", self.rounds.is_some()),
             ("--budget", self.budget.is_some()),
+            ("--statements", self.statements.is_some()),
             ("--turns-per-seat", self.turns_per_seat.is_some()),
             ("--seed", self.seed.is_some()),
             ("--emd-points", self.emd_points.is_some()),
@@ -422,6 +435,9 @@ impl SessionArgs {
         if let Some(u) = self.budget {
             c.budget = u;
         }
+        if let Some(p) = self.statements {
+            c.set_policy(p);
+        }
         if let Some(k) = self.turns_per_seat {
             c.rounds_per_turn = k;
         }
@@ -442,6 +458,7 @@ impl SessionArgs {
                 Some(Setting::Seats) => "seats",
                 Some(Setting::Rationality) => "rationality",
                 Some(Setting::Target) => "scenario",
+                Some(Setting::Statements) => "statements",
                 None => "settings",
             };
             return Err(FlagError::Setting { flag, source: e });

@@ -9,7 +9,7 @@ use crate::core::query::QuerySettings;
 use crate::core::reduction::{dense_emd_memory, emd_memory, EmdPoints};
 use crate::core::response::ResponseModel;
 use crate::core::rng::SeedPath;
-use crate::core::statement::StatementSettings;
+use crate::core::statement::{StatementPolicy, StatementSettings};
 
 use crate::sim::condition::Condition;
 
@@ -164,6 +164,11 @@ pub struct SessionConfig {
     /// written, so saves read and write as before.
     #[serde(default, skip_serializing_if = "SimulatedTeacher::is_noiseless")]
     pub teacher: SimulatedTeacher,
+    /// How many statements a hand-off sends ([`StatementPolicy`]); `None` is the paper's
+    /// `fixed:u` with `u` the budget, and is not written, so saves read and write as
+    /// before. Set it with [`SessionConfig::set_policy`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub statements: Option<StatementPolicy>,
 }
 
 /// A simulated teacher that makes mistakes: it answers by the response model
@@ -257,6 +262,8 @@ pub enum Setting {
     Seats,
     Rationality,
     Target,
+    /// The statement policy (its max, `@u`, is checked as the budget).
+    Statements,
 }
 
 impl Setting {
@@ -271,6 +278,7 @@ impl Setting {
             Setting::Seats => "seats",
             Setting::Rationality => "rationality",
             Setting::Target => "target",
+            Setting::Statements => "statement policy",
         }
     }
 }
@@ -306,7 +314,24 @@ impl SessionConfig {
             human_rationality: default_human_rationality(),
             human_tie: 0.0,
             teacher: SimulatedTeacher::default(),
+            statements: None,
         }
+    }
+
+    /// The statement policy of every hand-off: the one set, else `fixed:u` of the budget.
+    pub fn policy(&self) -> StatementPolicy {
+        self.statements
+            .unwrap_or(StatementPolicy::Fixed(self.budget))
+    }
+
+    /// Sets the statement policy. A `fixed:u` (and a max `@u`) sets the budget `u`, and
+    /// `fixed:u` is kept as the budget alone, so a session started with `--statements
+    /// fixed:u` is the one started with `--budget u`, to the byte.
+    pub fn set_policy(&mut self, policy: StatementPolicy) {
+        if let Some(u) = policy.given_max() {
+            self.budget = u;
+        }
+        self.statements = (!policy.is_fixed()).then_some(policy);
     }
 
     /// Checks every setting; the first problem found is the error.
@@ -337,6 +362,9 @@ impl SessionConfig {
             MAX_ROUNDS_PER_TURN,
         )?;
         range(Setting::Budget, self.budget, 0, MAX_BUDGET)?;
+        if let Some(p) = self.statements {
+            range(Setting::Statements, p.max(self.budget), 0, MAX_BUDGET)?;
+        }
         range(Setting::Seats, self.seats.len(), 1, MAX_SEATS)?;
         for (i, seat) in self.seats.iter().enumerate() {
             if seat.name.trim().is_empty() {

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::core::belief::UpdateOutcome;
 use crate::core::query::{Origin, ScoredQuery};
-use crate::core::statement::UnderstandingStatement;
+use crate::core::statement::{PolicyNote, UnderstandingStatement};
 
 use super::config::SeatKind;
 
@@ -127,7 +127,9 @@ pub struct RoundMetrics {
     pub resamples: u64,
     pub regenerations: u64,
     pub rejected: u64,
-    /// Statements sent at the start of this round, and budget left unused by silence.
+    /// Statements sent at the start of this round, and the rest of the statement policy's
+    /// most (the budget, under `fixed:u`) left unsent, by silence or by the policy: the two
+    /// add up to the policy's most at every hand-off.
     pub statements_sent: usize,
     pub statements_withheld: usize,
     /// The systematic-reduction offset this round's model errors and floor were measured
@@ -181,13 +183,23 @@ pub enum Event {
         reported_emd_before: Option<f64>,
         #[serde(default, skip_serializing_if = "Option::is_none")]
         reported_emd_after: Option<f64>,
+        /// Why an adaptive statement policy sent it (`None` under `fixed:u`, not written).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        policy: Option<PolicyNote>,
     },
     /// No statement was sent: ToM-2 found none lowering the scored model error below
-    /// `baseline`, or the mean statement would not have been true of the learner (`None`).
+    /// `baseline`, or the mean statement would not have been true of the learner (`None`),
+    /// or an adaptive statement policy stopped (`policy` says why; `baseline` is then the
+    /// model error it looked at). `withheld` is how many of the policy's statements this
+    /// silence leaves unsent (1, and not written, but when a policy stops early).
     StatementWithheld {
         round: usize,
         seat: usize,
         baseline: Option<f64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        policy: Option<PolicyNote>,
+        #[serde(default = "one", skip_serializing_if = "is_one")]
+        withheld: usize,
     },
     QueryPosed {
         round: usize,
@@ -223,6 +235,14 @@ pub enum Event {
     Finished {
         rounds: usize,
     },
+}
+
+fn one() -> usize {
+    1
+}
+
+fn is_one(n: &usize) -> bool {
+    *n == 1
 }
 
 /// Folds one event into each seat's reported model error as of now: a completed round sets

@@ -6,6 +6,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::core::belief::UpdateOutcome;
+use crate::core::statement::PolicyNote;
 
 use super::config::SeatKind;
 use super::event::{fold_reported_emd, Event, Preference, Recipient, RoundMetrics};
@@ -27,6 +28,11 @@ pub struct InboxItem {
     /// in a session that did not measure it (older saves).
     pub reported_before: Option<f64>,
     pub reported_after: Option<f64>,
+    /// Why an adaptive statement policy sent the statement or stopped (`None` under
+    /// `fixed:u`, and for a seat not shown the learner's state: it speaks of the model
+    /// error).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub policy: Option<PolicyNote>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -100,6 +106,7 @@ impl Shown {
                     model_emd_after,
                     reported_emd_before,
                     reported_emd_after,
+                    policy,
                     ..
                 } => self.inbox.push(InboxItem {
                     round: *round,
@@ -109,11 +116,14 @@ impl Shown {
                     emd_after: Some(*model_emd_after),
                     reported_before: *reported_emd_before,
                     reported_after: *reported_emd_after,
+                    policy: policy.clone(),
                 }),
                 Event::StatementWithheld {
                     round,
                     seat,
                     baseline,
+                    policy,
+                    ..
                 } => self.inbox.push(InboxItem {
                     round: *round,
                     seat: *seat,
@@ -122,6 +132,7 @@ impl Shown {
                     emd_after: *baseline,
                     reported_before: now(self, *seat),
                     reported_after: now(self, *seat),
+                    policy: policy.clone(),
                 }),
                 Event::Answered {
                     round,
@@ -180,7 +191,10 @@ impl Shown {
                 .iter()
                 .rev()
                 .filter(|i| viewer.may_see(i.seat))
-                .cloned()
+                .map(|i| InboxItem {
+                    policy: i.policy.clone().filter(|_| viewer.reveal().learner_state),
+                    ..i.clone()
+                })
                 .collect(),
             flash: self.flash.as_ref().and_then(|f| {
                 let mut f = f.clone();

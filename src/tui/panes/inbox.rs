@@ -9,6 +9,7 @@ use ratatui::widgets::{Paragraph, Widget, Wrap};
 
 use super::bars::top_features;
 use super::{block, participant_words, signed};
+use crate::core::statement::StatementPolicy;
 use crate::tui::app::{App, InboxItem, Visible};
 
 pub struct InboxPane<'a> {
@@ -47,11 +48,14 @@ fn participant_lines(app: &App, item: &InboxItem, fresh: bool) -> Vec<Line<'stat
     let head_style = if fresh { t.fresh } else { t.text };
     let new = if fresh { "new · " } else { "" };
     let Some(dir) = &item.direction else {
+        // A threshold policy that stops says so in the participant's words, without the
+        // learner's numbers.
+        let why = match item.policy.as_ref().map(|n| n.policy) {
+            Some(StatementPolicy::Threshold { .. }) => "your picture of it is close enough",
+            _ => "nothing it could tell you would sharpen your picture of it",
+        };
         return vec![Line::from(Span::styled(
-            format!(
-                "{new}round {}: nothing new — nothing it could tell you would sharpen your picture of it",
-                item.round
-            ),
+            format!("{new}round {}: nothing new — {why}", item.round),
             head_style,
         ))];
     };
@@ -107,7 +111,7 @@ pub fn item_lines(app: &App, item: &InboxItem, fresh: bool) -> Vec<Line<'static>
                 ),
             };
             let delta = after - before;
-            vec![
+            let mut lines = vec![
                 Line::from(Span::styled(
                     format!(
                         "{new}round {} → {seat}: \"I already prefer A over B\"",
@@ -130,29 +134,48 @@ pub fn item_lines(app: &App, item: &InboxItem, fresh: bool) -> Vec<Line<'static>
                         if delta <= 0.0 { t.better } else { t.worse },
                     ),
                 ]),
-            ]
+            ];
+            lines.extend(policy_line(app, item));
+            lines
         }
         None => vec![
             Line::from(Span::styled(
                 format!("{new}round {} → {seat}: (no statement)", item.round),
                 head_style,
             )),
-            Line::from(Span::styled(
-                match (item.emd_before, item.reported_before) {
-                    (Some(_), Some(e)) => {
-                        format!("  silence: no statement would lower the model error {e:.3}")
-                    }
-                    (Some(_), None) => {
-                        "  silence: no statement would lower the model error".to_string()
-                    }
-                    (None, _) => {
-                        "  silence: the mean statement is not yet true of the learner".to_string()
-                    }
-                },
-                t.silence,
-            )),
+            policy_line(app, item).unwrap_or_else(|| silence_line(app, item)),
         ],
     }
+}
+
+/// Why the statement policy sent a statement or stopped, e.g. "threshold:0.5 · model
+/// error 0.410 is below the threshold 0.5: no statement".
+fn policy_line(app: &App, item: &InboxItem) -> Option<Line<'static>> {
+    let note = item.policy.as_ref()?;
+    let style = if note.sent {
+        app.theme.inbox.text
+    } else {
+        app.theme.inbox.silence
+    };
+    Some(Line::from(Span::styled(
+        format!("  {} · {}", note.policy, note.reason),
+        style,
+    )))
+}
+
+/// Why a silence under `fixed:u`: no statement would help, or none is true yet.
+fn silence_line(app: &App, item: &InboxItem) -> Line<'static> {
+    let t = &app.theme.inbox;
+    Line::from(Span::styled(
+        match (item.emd_before, item.reported_before) {
+            (Some(_), Some(e)) => {
+                format!("  silence: no statement would lower the model error {e:.3}")
+            }
+            (Some(_), None) => "  silence: no statement would lower the model error".to_string(),
+            (None, _) => "  silence: the mean statement is not yet true of the learner".to_string(),
+        },
+        t.silence,
+    ))
 }
 
 impl Widget for InboxPane<'_> {
