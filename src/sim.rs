@@ -15,6 +15,7 @@ pub mod condition;
 pub mod experiment;
 pub mod fig3;
 pub mod figures;
+pub mod frontier;
 pub mod gain;
 pub mod noise;
 pub mod projection;

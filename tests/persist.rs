@@ -241,6 +241,7 @@ fn every_committed_sample_save_loads_and_plays_on() {
                     model_emd_after: *model_emd_after,
                     reported_emd_before: None,
                     reported_emd_after: None,
+                    policy: None,
                 },
                 e => e.clone(),
             })

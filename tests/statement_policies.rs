@@ -188,3 +188,290 @@ fn a_policys_max_above_the_limit_is_refused() {
     let e = c.validate().unwrap_err();
     assert!(e.to_string().contains("statement policy"), "{e}");
 }
+
+/// A seat in study mode is sent no policy note (it speaks of the learner's model error)
+/// unless it is shown the learner's state; the experimenter reads every note.
+#[test]
+fn a_study_seat_is_not_sent_the_policys_reasons() {
+    use tomteach::sim::session::{Reveal, SessionView, Shown, Viewer};
+    let s = played(Condition::Tom2, "threshold:0.3@2");
+    let view = SessionView::of(&s);
+    let mut shown = Shown::default();
+    shown.absorb(s.history(), &view);
+    let notes = |viewer: Viewer| {
+        let v = shown.visible(&view, viewer);
+        (
+            v.inbox.len(),
+            v.inbox.iter().filter(|i| i.policy.is_some()).count(),
+        )
+    };
+    let (items, noted) = notes(Viewer::Everyone);
+    assert!(items > 0 && noted == items, "{noted} of {items} noted");
+    for seat in 0..3 {
+        let (items, noted) = notes(Viewer::Seat(seat, Reveal::default()));
+        assert!(items > 0);
+        assert_eq!(noted, 0, "seat {seat} is sent no reasons");
+        let shown_state = Reveal {
+            learner_state: true,
+            ..Reveal::default()
+        };
+        assert_eq!(notes(Viewer::Seat(seat, shown_state)).1, items);
+    }
+}
+
+mod binary {
+    use std::fs;
+    use std::path::Path;
+
+    use assert_cmd::Command;
+
+    const TINY: [&str; 10] = [
+        "--trials",
+        "2",
+        "--dims",
+        "4",
+        "--particles",
+        "150",
+        "--rounds",
+        "6",
+        "--emd-points",
+        "40",
+    ];
+
+    fn sim(experiment: &str, out: &Path, extra: &[&str]) -> assert_cmd::assert::Assert {
+        Command::cargo_bin("tomteach")
+            .unwrap()
+            .arg("sim")
+            .arg(experiment)
+            .args(TINY)
+            .args(extra)
+            .args(["--quiet", "--jobs", "2", "--out"])
+            .arg(out)
+            .assert()
+    }
+
+    fn read(path: &Path) -> String {
+        fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+    }
+
+    #[test]
+    fn sims_fixed_policies_are_its_budgets_to_the_byte() {
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b) = (dir.path().join("budgets"), dir.path().join("statements"));
+        sim("fig2b", &a, &["--budgets", "0,2"]).success();
+        sim("fig2b", &b, &["--statements", "fixed:0,fixed:2"]).success();
+        for file in ["rounds.csv", "summary.csv", "plan.json"] {
+            assert_eq!(read(&a.join(file)), read(&b.join(file)), "{file}");
+        }
+    }
+
+    #[test]
+    fn the_frontier_writes_its_table_figure_and_claims() {
+        let dir = tempfile::tempdir().unwrap();
+        let policies = "fixed:0,fixed:1,fixed:2,threshold:0@2,threshold:0.5@2,threshold:100@2,gain:0@2,gain:0.05@2";
+        sim("frontier", dir.path(), &["--statements", policies]).success();
+        let csv = read(&dir.path().join("frontier.csv"));
+        let mut lines = csv.lines();
+        assert_eq!(
+            lines.next().unwrap(),
+            "statements,policy,level,max,trials,sent_per_turn_mean,sent_per_turn_lo,\
+             sent_per_turn_hi,alignment_mean,alignment_lo,alignment_hi,model_emd_mean,\
+             model_emd_lo,model_emd_hi,pareto"
+        );
+        let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+        let names: Vec<&str> = rows.iter().map(|r| r[0]).collect();
+        assert_eq!(names, policies.split(',').collect::<Vec<_>>());
+        for r in &rows {
+            assert_eq!(r.len(), 15, "{r:?}");
+            assert_eq!(r[4], "2", "two trials");
+            let v: Vec<f64> = r[5..14].iter().map(|x| x.parse().unwrap()).collect();
+            for k in [0, 3, 6] {
+                assert!(
+                    v[k + 1] <= v[k] && v[k] <= v[k + 2],
+                    "{r:?}: lo ≤ mean ≤ hi"
+                );
+            }
+        }
+        let sent = |name: &str| -> f64 {
+            rows.iter().find(|r| r[0] == name).unwrap()[5]
+                .parse()
+                .unwrap()
+        };
+        // The zero threshold is the fixed budget, the unreachable one is silence.
+        let (fixed2, zero) = (
+            rows.iter().find(|r| r[0] == "fixed:2").unwrap(),
+            rows.iter().find(|r| r[0] == "threshold:0@2").unwrap(),
+        );
+        assert_eq!(fixed2[5..14], zero[5..14]);
+        assert_eq!(sent("threshold:100@2"), 0.0);
+        assert_eq!(sent("fixed:0"), 0.0);
+        // fixed:0 sends nothing: it is on both frontiers unless another point equals it.
+        assert!(
+            rows.iter().any(|r| !r[14].is_empty()),
+            "some point is on a frontier"
+        );
+        let rounds = read(&dir.path().join("rounds.csv"));
+        assert!(rounds
+            .lines()
+            .next()
+            .unwrap()
+            .ends_with(",rejected,statements"));
+        for stem in ["frontier.png", "frontier.svg"] {
+            let bytes = fs::read(dir.path().join(stem)).unwrap();
+            assert!(bytes.len() > 1000, "{stem}");
+        }
+        assert!(fs::read(dir.path().join("frontier.png"))
+            .unwrap()
+            .starts_with(b"\x89PNG"));
+        assert!(read(&dir.path().join("frontier.svg")).contains("Pareto frontier"));
+        let claims = read(&dir.path().join("claims.md"));
+        for family in ["threshold", "gain"] {
+            assert!(
+                claims.contains(&format!("Frontier ({family}): an adaptive policy beats a fixed budget at an equal number of statements")),
+                "{claims}"
+            );
+        }
+        assert!(
+            claims.contains("Statement policies: fixed:0, fixed:1"),
+            "{claims}"
+        );
+    }
+
+    fn refused(args: &[&str], flag: &str, says: &str) {
+        let out = Command::cargo_bin("tomteach")
+            .unwrap()
+            .args(args)
+            .assert()
+            .code(2)
+            .get_output()
+            .clone();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(flag) && err.contains(says), "{args:?}: {err}");
+    }
+
+    #[test]
+    fn bad_policies_exit_2_naming_the_flag() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().display().to_string();
+        let script = dir.path().join("quit.script");
+        fs::write(&script, "quit\n").unwrap();
+        let script = script.display().to_string();
+        for args in [
+            vec!["--statements", "often:2"],
+            vec!["play", &script, "--statements", "often:2"],
+            vec![
+                "sim",
+                "frontier",
+                "--statements",
+                "fixed:1,often:2",
+                "--out",
+                &out,
+            ],
+        ] {
+            refused(&args, "--statements", "unknown statement policy 'often:2'");
+        }
+        refused(
+            &["--statements", "threshold:-0.5"],
+            "--statements",
+            "threshold θ '-0.5' is not a number of 0 or more",
+        );
+        refused(
+            &["--statements", "gain:-1@2"],
+            "--statements",
+            "gain κ '-1'",
+        );
+        refused(
+            &["--statements", "gain:0.1@-1"],
+            "--statements",
+            "'-1' is not a number of statements",
+        );
+        refused(
+            &["--statements", "fixed:65"],
+            "--statements",
+            "between 0 and 64",
+        );
+        refused(
+            &["play", &script, "--statements", "threshold:0.1@65"],
+            "--statements",
+            "between 0 and 64",
+        );
+        refused(
+            &[
+                "sim",
+                "frontier",
+                "--statements",
+                "gain:0.1@65,fixed:1",
+                "--out",
+                &out,
+            ],
+            "--statements",
+            "at most 64",
+        );
+    }
+}
+
+/// The console's inbox says why the policy sent or withheld, in the experimenter's words.
+mod console {
+    use ratatui::backend::TestBackend;
+    use ratatui::crossterm::event::KeyEvent;
+    use ratatui::Terminal;
+
+    use tomteach::core::reduction::EmdPoints;
+    use tomteach::sim::Condition;
+    use tomteach::tui::app::{App, Msg, Tab};
+    use tomteach::tui::args::{parse_seats, parse_statements, SessionArgs};
+    use tomteach::tui::keymap::Key;
+    use tomteach::tui::worker::Worker;
+    use tomteach::tui::{settle, start, view};
+
+    fn key(app: &mut App, worker: &mut Worker, name: &str) {
+        let k: KeyEvent = Key::parse(name).unwrap().event();
+        app.handle(Msg::Key(k));
+        settle(app, worker);
+    }
+
+    fn screen(app: &App, w: u16, h: u16) -> String {
+        let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
+        t.draw(|f| view::draw(f, app)).unwrap();
+        let buf = t.backend().buffer();
+        let mut out = String::new();
+        for y in 0..h {
+            let line: String = (0..w).map(|x| buf[(x, y)].symbol()).collect();
+            out.push_str(line.trim_end());
+            out.push('\n');
+        }
+        out
+    }
+
+    #[test]
+    fn the_inbox_says_why_a_statement_was_or_was_not_sent() {
+        let args = SessionArgs {
+            seats: Some(parse_seats("sim,human:Ben").unwrap()),
+            condition: Some(Condition::Tom2),
+            particles: Some(300),
+            rounds: Some(8),
+            seed: Some(3),
+            emd_points: Some(EmdPoints::Reduced(50)),
+            statements: Some(parse_statements("threshold:0.4@2").unwrap()),
+            ..SessionArgs::default()
+        };
+        let mut setup = args.resolve().unwrap();
+        setup.config.statement.scoring_points = EmdPoints::Reduced(50);
+        setup.options.no_color = false;
+        let (mut app, mut w) = start(setup).unwrap();
+        for _ in 0..200 {
+            if app.human_seat().is_some() {
+                break;
+            }
+            app.handle(Msg::Tick(10_000));
+            settle(&mut app, &mut w);
+        }
+        assert_eq!(app.human_seat(), Some(1));
+        key(&mut app, &mut w, "Enter");
+        key(&mut app, &mut w, "Tab");
+        assert_eq!(app.tab, Tab::Inbox);
+        let s = screen(&app, 120, 40);
+        assert!(s.contains("threshold:0.4@2 · scored model error"), "{s}");
+        insta::assert_snapshot!("policy_inbox_120x40", s);
+    }
+}

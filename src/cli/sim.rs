@@ -13,21 +13,22 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use super::{machine_memory, memory_check, memory_settings, Exit, Failure};
 use crate::core::acquisition::AcquisitionRule;
 use crate::core::reduction::EmdPoints;
-use crate::core::statement::CandidateSet;
+use crate::core::statement::{CandidateSet, StatementPolicy};
 use crate::sim::batch::{merge, run_plan, BatchOptions, BatchOutcome, Progress, Shard};
 use crate::sim::claims;
 use crate::sim::experiment::{Experiment, Plan};
-use crate::sim::figures::write_figures;
+use crate::sim::figures::{write_figures, write_frontier};
+use crate::sim::frontier;
 use crate::sim::report::write_atomic;
 use crate::sim::session::SessionConfig;
-use crate::tui::args::{parse_emd_points, ValueError, Whole};
+use crate::tui::args::{parse_emd_points, parse_statements, ValueError, Whole};
 
 #[derive(Debug, Args)]
 #[command(
     after_help = "Examples:\n  tomteach sim fig2a --out results/fig2a\n  tomteach sim gap --trials 20 --out results/gap\n  tomteach sim fig3 --seed 0 --out results/fig3\n  tomteach sim fig2a --shard 1/4 --out shard1   (… then: tomteach sim merge shard1 shard2 shard3 shard4 --out fig2a)"
 )]
 pub struct SimArgs {
-    /// fig2a | fig2b | fig2c | gap | noise | all | merge | fig3
+    /// fig2a | fig2b | fig2c | gap | noise | frontier | all | merge | fig3
     pub experiment: String,
     /// With `merge`: the shard directories to combine.
     pub dirs: Vec<PathBuf>,
@@ -46,6 +47,12 @@ pub struct SimArgs {
     /// Statement budgets per turn [default: 1; fig2b: 0,1,2,4,6].
     #[arg(long, value_delimiter = ',', value_name = "U,..", allow_negative_numbers = true, value_parser = Whole::<usize>::new("from 0 to 64"))]
     pub budgets: Option<Vec<usize>>,
+    /// Statement policies in place of --budgets, comma-separated: fixed:U, threshold:θ[@U]
+    /// (send while the model error is at least θ), gain:κ[@U] (while a statement lowers it
+    /// by at least κ), at most U [default: --budgets's; frontier: fixed:0,1,2,4,6 and sweeps
+    /// of threshold:θ@6 and gain:κ@6].
+    #[arg(long, value_delimiter = ',', value_name = "POLICY,..", value_parser = parse_statements)]
+    pub statements: Option<Vec<StatementPolicy>>,
     /// Seed of every generator [default: 0].
     #[arg(long, value_name = "S", allow_negative_numbers = true, value_parser = Whole::<u64>::new("≥ 0"))]
     pub seed: Option<u64>,
@@ -117,6 +124,23 @@ impl SimArgs {
         }
         if let Some(u) = &self.budgets {
             s.budgets = u.clone();
+        }
+        if let Some(p) = &self.statements {
+            // Fixed policies alone are budgets, so the plan is the one `--budgets` makes.
+            let fixed: Option<Vec<usize>> = p
+                .iter()
+                .map(|p| match p {
+                    StatementPolicy::Fixed(u) => Some(*u),
+                    _ => None,
+                })
+                .collect();
+            match fixed {
+                Some(u) if experiment != Experiment::Frontier => {
+                    s.budgets = u;
+                    s.statements = Vec::new();
+                }
+                _ => s.statements = p.clone(),
+            }
         }
         if let Some(seed) = self.seed {
             s.seed = seed;
@@ -289,6 +313,7 @@ fn run_fig3(args: &SimArgs) -> Result<Exit, Failure> {
         ("--trials", args.trials.is_some()),
         ("--dims", args.dims.is_some()),
         ("--budgets", args.budgets.is_some()),
+        ("--statements", args.statements.is_some()),
         ("--tom2-candidates", args.tom2_candidates.is_some()),
         ("--jobs", args.jobs.is_some()),
         ("--shard", args.shard.is_some()),
@@ -386,14 +411,25 @@ fn check_plan_memory(plan: &Plan, jobs: usize) -> Result<(), Failure> {
     memory_check(need, machine_memory(), &what).map_err(Failure::input)
 }
 
-/// Figures and `claims.md` for a complete plan.
+/// Figures and `claims.md` for a complete plan (and `frontier.csv` for the frontier).
 fn finish_report(plan: &Plan, outcome: &BatchOutcome, dir: &Path) -> Result<(), Failure> {
+    let failed = |e: crate::sim::report::ReportError| Failure::input(e.to_string());
     let series = crate::sim::gain::gap_points_by_rule(&outcome.rows);
     let gap = (plan.experiment == Experiment::Gap).then_some(series.as_slice());
-    write_figures(plan.experiment, &outcome.summary, gap, dir)
-        .map_err(|e| Failure::input(e.to_string()))?;
+    write_figures(plan.experiment, &outcome.summary, gap, dir).map_err(failed)?;
     let checked = match plan.experiment {
         Experiment::Noise => crate::sim::noise::check(&outcome.rows),
+        Experiment::Frontier => {
+            let points = frontier::points(&outcome.rows, plan.turns());
+            let d = plan.runs.first().map_or(0, |r| r.d);
+            write_atomic(
+                &dir.join("frontier.csv"),
+                &frontier::frontier_csv(&points).map_err(failed)?,
+            )
+            .map_err(failed)?;
+            write_frontier(&points, d, dir).map_err(failed)?;
+            frontier::check(&points)
+        }
         e => claims::check(e, &outcome.rows, &outcome.summary),
     };
     let s = &plan.settings;
@@ -410,6 +446,15 @@ fn finish_report(plan: &Plan, outcome: &BatchOutcome, dir: &Path) -> Result<(), 
         plan.experiment,
         plan.experiment
     );
+    let header = if plan.names_policies() {
+        let policies: Vec<String> = s.policies().iter().map(|p| p.to_string()).collect();
+        format!(
+            "{header} Statement policies: {}; `frontier.csv` holds each policy's point.",
+            policies.join(", ")
+        )
+    } else {
+        header
+    };
     let header = if plan.names_teachers() {
         let teachers: Vec<String> = s
             .teachers()

@@ -633,8 +633,8 @@ pub fn check(experiment: Experiment, rows: &[RoundRow], summary: &[SummaryRow]) 
         Experiment::Fig2a => vec![p1(&data), order(&data), versus(&data), p3_tracking(&data)],
         Experiment::Fig2b => vec![p3_budget(&data)],
         Experiment::Fig2c => vec![p2(&data, rounds)],
-        // The noise sweep's claims are `sim::noise`'s.
-        Experiment::Noise => Vec::new(),
+        // The noise sweep's claims are `sim::noise`'s, the frontier's `sim::frontier`'s.
+        Experiment::Noise | Experiment::Frontier => Vec::new(),
         Experiment::Gap => {
             let rules = rules_in(rows);
             let slopes = rules.into_iter().map(|c| gap_slope(rows, c));

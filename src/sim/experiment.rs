@@ -12,6 +12,7 @@
 //! | `fig2b` | ToM-2 with u ∈ {0, 1, 2, 4, 6} (u = 0 is uninformed) plus Ideal, d = 20 |
 //! | `fig2c` | EVR and Ideal at (d, N) = (20, 5000) and (40, 10000) |
 //! | `gap`   | EVR and Ideal over d ∈ {10, 20, 40, 80} with N = 250·d (the paper's density), T = 20; `rules` puts other belief-only rules in EVR's place |
+//! | `frontier` | ToM-2 under statement policies: fixed u ∈ {0, 1, 2, 4, 6} and sweeps of `threshold:θ@6` and `gain:κ@6` ([`super::frontier`]) |
 //! | `noise` | the five conditions with simulated teachers of rationality β ∈ {∞, 20, 10, 5, 2, 1} (× tie bands × skip probabilities), d = 10, N = 2500, T = 20 |
 //!
 //! A plan's teachers are every combination of its `teacher_rationality`, `teacher_tie` and
@@ -26,7 +27,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::core::acquisition::AcquisitionRule;
 use crate::core::reduction::EmdPoints;
-use crate::core::statement::CandidateSet;
+use crate::core::statement::{CandidateSet, StatementPolicy};
 
 use super::condition::Condition;
 use super::session::{
@@ -41,6 +42,7 @@ pub enum Experiment {
     Fig2c,
     Gap,
     Noise,
+    Frontier,
 }
 
 impl Experiment {
@@ -52,13 +54,14 @@ impl Experiment {
         Experiment::Gap,
     ];
 
-    /// Every experiment: [`Experiment::ALL`] and the noise sweep.
-    pub const EVERY: [Experiment; 5] = [
+    /// Every experiment: [`Experiment::ALL`], the noise sweep and the statement frontier.
+    pub const EVERY: [Experiment; 6] = [
         Experiment::Fig2a,
         Experiment::Fig2b,
         Experiment::Fig2c,
         Experiment::Gap,
         Experiment::Noise,
+        Experiment::Frontier,
     ];
 
     pub fn name(self) -> &'static str {
@@ -68,6 +71,7 @@ impl Experiment {
             Experiment::Fig2c => "fig2c",
             Experiment::Gap => "gap",
             Experiment::Noise => "noise",
+            Experiment::Frontier => "frontier",
         }
     }
 
@@ -86,6 +90,7 @@ impl Experiment {
             teacher_rationality: noiseless(),
             teacher_tie: zero(),
             teacher_skip: zero(),
+            statements: Vec::new(),
         };
         match self {
             Experiment::Fig2a => base,
@@ -120,6 +125,11 @@ impl Experiment {
                 ],
                 ..base
             },
+            Experiment::Frontier => PlanSettings {
+                budgets: vec![6],
+                statements: frontier_policies(),
+                ..base
+            },
         }
     }
 }
@@ -132,7 +142,7 @@ impl fmt::Display for Experiment {
 
 /// A name that is none of [`Experiment::EVERY`]'s (nor `all`).
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown experiment '{0}' (expected fig2a, fig2b, fig2c, gap, noise or all)")]
+#[error("unknown experiment '{0}' (expected fig2a, fig2b, fig2c, gap, noise, frontier or all)")]
 pub struct UnknownExperiment(pub String);
 
 impl FromStr for Experiment {
@@ -144,6 +154,19 @@ impl FromStr for Experiment {
             .find(|e| e.name() == s)
             .ok_or_else(|| UnknownExperiment(s.to_string()))
     }
+}
+
+/// The sweep's adaptive policies send at most this many statements (the largest fixed `u`).
+pub const SWEEP_MAX: usize = 6;
+
+/// The frontier's policies ([`super::frontier`]): the paper's fixed budgets, then the threshold and gain sweeps.
+pub fn frontier_policies() -> Vec<StatementPolicy> {
+    let max = Some(SWEEP_MAX);
+    let fixed = [0, 1, 2, 4, 6].map(StatementPolicy::Fixed);
+    let thresholds =
+        [0.8, 0.6, 0.5, 0.4, 0.3, 0.2].map(|theta| StatementPolicy::Threshold { theta, max });
+    let gains = [0.1, 0.05, 0.02, 0.01, 0.005].map(|kappa| StatementPolicy::Gain { kappa, max });
+    fixed.into_iter().chain(thresholds).chain(gains).collect()
 }
 
 /// The settings a researcher can change. `particles` pairs with `dims` element by element
@@ -174,6 +197,12 @@ pub struct PlanSettings {
     pub teacher_tie: Vec<f64>,
     #[serde(default = "zero", skip_serializing_if = "is_zero")]
     pub teacher_skip: Vec<f64>,
+    /// The statement policies of the statement conditions, in place of `budgets` (each
+    /// `fixed:u` is the budget `u`; a policy without `@u` sends at most the first budget).
+    /// Empty, and not written, when the budgets say it all, so older `plan.json` files
+    /// read, and are written, as before.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub statements: Vec<StatementPolicy>,
 }
 
 impl PlanSettings {
@@ -235,6 +264,10 @@ pub struct Run {
     /// The run's simulated teacher: its place in [`PlanSettings::teachers`].
     #[serde(default)]
     pub teacher: usize,
+    /// An adaptive statement policy's place in [`PlanSettings::statements`] (`None`: the
+    /// paper's fixed `budget`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub policy: Option<usize>,
 }
 
 impl Run {
@@ -244,8 +277,9 @@ impl Run {
             0 => String::new(),
             k => format!("-k{k}"),
         };
+        let policy = self.policy.map_or(String::new(), |p| format!("-p{p}"));
         format!(
-            "{}-{}-d{}-n{}-u{}{teacher}-t{}",
+            "{}-{}-d{}-n{}-u{}{policy}{teacher}-t{}",
             self.experiment, self.condition, self.d, self.particles, self.budget, self.trial
         )
     }
@@ -346,6 +380,25 @@ impl Plan {
                 ),
             ));
         }
+        if let Some(p) = settings
+            .policies()
+            .iter()
+            .find(|p| p.max(settings.budgets[0]) > super::session::MAX_BUDGET)
+        {
+            return Err(bad(
+                "--statements",
+                format!(
+                    "a policy sends at most {} statements (got {p})",
+                    super::session::MAX_BUDGET
+                ),
+            ));
+        }
+        if experiment == Experiment::Frontier && settings.policies().len() < 2 {
+            return Err(bad(
+                "--statements",
+                "the frontier needs at least two policies",
+            ));
+        }
         if settings.rules.is_empty() {
             return Err(bad("--rules", "needs at least one rule"));
         }
@@ -397,38 +450,40 @@ impl Plan {
             return Err(bad("--emd-points", "must be at least 1, or 'full'"));
         }
         // Configurations: (condition, budget) per experiment, over every (d, N).
-        let configs: Vec<(Condition, usize)> = match experiment {
+        let policies = 0..settings.policies().len();
+        let configs: Vec<(Condition, (usize, Option<usize>))> = match experiment {
             Experiment::Fig2a | Experiment::Noise => Condition::ALL
                 .into_iter()
                 .map(|c| {
                     (
                         c,
                         if c.statements().is_some() {
-                            settings.budgets[0]
+                            settings.policy_config(0)
                         } else {
-                            0
+                            (0, None)
                         },
                     )
                 })
                 .collect(),
-            Experiment::Fig2b => settings
-                .budgets
-                .iter()
-                .map(|&u| (Condition::Tom2, u))
-                .chain([(Condition::Ideal, 0)])
+            Experiment::Fig2b => policies
+                .map(|i| (Condition::Tom2, settings.policy_config(i)))
+                .chain([(Condition::Ideal, (0, None))])
                 .collect(),
-            Experiment::Fig2c => vec![(Condition::Evr, 0), (Condition::Ideal, 0)],
+            Experiment::Frontier => policies
+                .map(|i| (Condition::Tom2, settings.policy_config(i)))
+                .collect(),
+            Experiment::Fig2c => vec![(Condition::Evr, (0, None)), (Condition::Ideal, (0, None))],
             Experiment::Gap => settings
                 .rules
                 .iter()
-                .map(|&r| (Condition::of_rule(r), 0))
-                .chain([(Condition::Ideal, 0)])
+                .map(|&r| (Condition::of_rule(r), (0, None)))
+                .chain([(Condition::Ideal, (0, None))])
                 .collect(),
         };
         let mut runs = Vec::new();
         for &(d, particles) in &pairs {
             for teacher in 0..settings.teachers().len() {
-                for &(condition, budget) in &configs {
+                for &(condition, (budget, policy)) in &configs {
                     for trial in 0..settings.trials {
                         runs.push(Run {
                             experiment,
@@ -438,6 +493,7 @@ impl Plan {
                             budget,
                             trial,
                             teacher,
+                            policy,
                         });
                     }
                 }
@@ -466,6 +522,7 @@ impl Plan {
         };
         config.statement.candidate_set = self.settings.tom2_candidates;
         config.teacher = self.teacher_of(run);
+        config.statements = self.policy_of(run);
         config
     }
 
@@ -489,10 +546,20 @@ impl Plan {
         let mut session = Session::new(self.session_config(run))?;
         session.run_simulated()?;
         let named = self.names_teachers().then(|| self.teacher_of(run));
+        let policy = self.names_policies().then(|| {
+            match (run.condition.statements(), self.policy_of(run)) {
+                (None, _) => "none".to_string(),
+                (Some(_), Some(p)) => p.to_string(),
+                (Some(_), None) => StatementPolicy::Fixed(run.budget).to_string(),
+            }
+        });
         Ok(session
             .metrics()
             .iter()
-            .map(|m| RoundRow::new(run, m, named))
+            .map(|m| RoundRow {
+                statements: policy.clone(),
+                ..RoundRow::new(run, m, named)
+            })
             .collect())
     }
 }
@@ -533,6 +600,10 @@ pub struct RoundRow {
     pub teacher_tie: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub teacher_skip: Option<f64>,
+    /// The run's statement policy (`none` for a condition without statements); a column
+    /// only where [`Plan::names_policies`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub statements: Option<String>,
 }
 
 impl RoundRow {
@@ -554,6 +625,8 @@ impl RoundRow {
             trial,
             // The teacher's index is a key, not a column: `teacher` gives its parameters.
             teacher: _,
+            // The policy's index is a key; [`Plan::play`] names the policy.
+            policy: _,
         } = *run;
         let RoundMetrics {
             round,
@@ -593,6 +666,7 @@ impl RoundRow {
             teacher_rationality: teacher.map(|t| t.rationality.unwrap_or(f64::INFINITY)),
             teacher_tie: teacher.map(|t| t.tie),
             teacher_skip: teacher.map(|t| t.skip),
+            statements: None,
         }
     }
 
@@ -614,6 +688,7 @@ impl RoundRow {
             budget: 1,
             trial,
             teacher: 0,
+            policy: None,
         };
         let metrics = RoundMetrics {
             round,
@@ -647,6 +722,7 @@ mod tests {
             budget: 2,
             trial: 7,
             teacher: 1,
+            policy: None,
         };
         let metrics = RoundMetrics {
             round: 5,

@@ -19,10 +19,12 @@ use super::noise::{in_order, teacher_label, Teacher};
 use super::report::{ReportError, SummaryRow};
 
 mod draw;
+mod frontier;
 mod layout;
 pub(super) use draw::register_fonts;
 use draw::{condition_color, condition_label, gap_color, gap_name, render, Figure, PanelSpec};
 pub use draw::{Curve, PALETTE};
+pub use frontier::write_frontier;
 
 fn curve(rows: &[&SummaryRow], label: String, color: RGBColor, dashed: bool, emd: bool) -> Curve {
     Curve {
@@ -213,6 +215,8 @@ pub fn write_figures(
             (Figure { panels }, experiment.name())
         }
         Experiment::Noise => (noise_figure(summary, trials), experiment.name()),
+        // Drawn from the trials, not the summary: [`write_frontier`].
+        Experiment::Frontier => return Ok(Vec::new()),
     };
     let height = 450 * figure.panels.len() as u32;
     render(dir, stem, (1000, height), &figure)?;

@@ -97,6 +97,10 @@ pub const ROUND_COLUMNS: [&str; 17] = [
 /// The columns a plan that names its teachers adds ([`super::experiment::Plan::names_teachers`]).
 pub const TEACHER_COLUMNS: [&str; 3] = ["teacher_rationality", "teacher_tie", "teacher_skip"];
 
+/// The column a plan that names its statement policies adds, last
+/// ([`super::experiment::Plan::names_policies`]).
+pub const POLICY_COLUMN: &str = "statements";
+
 /// Reads rows written by [`rows_csv`].
 pub fn read_rows(path: &Path) -> Result<Vec<RoundRow>, ReportError> {
     let mut reader =
@@ -105,8 +109,18 @@ pub fn read_rows(path: &Path) -> Result<Vec<RoundRow>, ReportError> {
         .headers()
         .map_err(|e| ReportError::format(path, e.to_string()))?
         .clone();
-    let with_teachers = ROUND_COLUMNS.iter().chain(&TEACHER_COLUMNS);
-    if headers.iter().ne(ROUND_COLUMNS) && headers.iter().ne(with_teachers.copied()) {
+    let with_teachers = || ROUND_COLUMNS.iter().chain(&TEACHER_COLUMNS).copied();
+    let known = [
+        ROUND_COLUMNS.to_vec(),
+        with_teachers().collect(),
+        ROUND_COLUMNS
+            .iter()
+            .copied()
+            .chain([POLICY_COLUMN])
+            .collect(),
+        with_teachers().chain([POLICY_COLUMN]).collect::<Vec<_>>(),
+    ];
+    if !known.iter().any(|k| headers.iter().eq(k.iter().copied())) {
         return Err(ReportError::format(
             path,
             "not a tomteach rounds file (unexpected columns)",
@@ -148,7 +162,7 @@ impl Stat {
 }
 
 /// One configuration of a plan: what a curve in a figure is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 pub struct Series {
     pub experiment: Experiment,
     pub condition: Condition,
@@ -158,6 +172,8 @@ pub struct Series {
     /// The teacher's `(β, τ, skip)` as bits (ordered as the numbers are, all being ≥ 0),
     /// where the rows name it.
     pub teacher: Option<[u64; 3]>,
+    /// The statement policy, where the rows name it.
+    pub statements: Option<String>,
 }
 
 /// Per-round statistics of one series.
@@ -183,6 +199,9 @@ pub struct SummaryRow {
     pub teacher_tie: Option<f64>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub teacher_skip: Option<f64>,
+    /// The series' statement policy, where the rows name it (as in `rounds.csv`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub statements: Option<String>,
 }
 
 /// A row's teacher as series bits.
@@ -205,6 +224,7 @@ pub fn summarise(rows: &[RoundRow]) -> Vec<SummaryRow> {
             particles: r.particles,
             budget: r.budget,
             teacher: teacher_key(r),
+            statements: r.statements.clone(),
         };
         groups.entry((series, r.round)).or_default().push(r);
     }
@@ -234,6 +254,7 @@ pub fn summarise(rows: &[RoundRow]) -> Vec<SummaryRow> {
                 teacher_rationality: s.teacher.map(|t| f64::from_bits(t[0])),
                 teacher_tie: s.teacher.map(|t| f64::from_bits(t[1])),
                 teacher_skip: s.teacher.map(|t| f64::from_bits(t[2])),
+                statements: s.statements.clone(),
             }
         })
         .collect()

@@ -454,6 +454,7 @@ impl SessionArgs {
                 Some(Setting::Particles) => "particles",
                 Some(Setting::Rounds) => "rounds",
                 Some(Setting::RoundsPerTurn) => "turns-per-seat",
+                Some(Setting::Budget) if self.statements.is_some() => "statements",
                 Some(Setting::Budget) => "budget",
                 Some(Setting::Seats) => "seats",
                 Some(Setting::Rationality) => "rationality",

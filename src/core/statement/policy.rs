@@ -176,8 +176,9 @@ impl PolicyNote {
         note
     }
 
-    /// The decision in words, e.g. "model error 0.410 is below the threshold 0.5: no
-    /// statement".
+    /// The decision in words, e.g. "scored model error 0.410 is below the threshold 0.5:
+    /// no statement" ("scored": at the statement scoring resolution, as the inbox's
+    /// "scoring estimate", which may differ from the reported metric a little).
     pub fn reason(&self) -> String {
         let e = self.model_error;
         let outcome = if self.sent {
@@ -194,7 +195,7 @@ impl PolicyNote {
                 } else {
                     "at"
                 };
-                format!("model error {e:.3} is {side} the threshold {theta}: {outcome}")
+                format!("scored model error {e:.3} is {side} the threshold {theta}: {outcome}")
             }
             (StatementPolicy::Gain { .. }, Some(a)) if a >= e => format!(
                 "the best statement would not lower the model error ({e:.3} → {a:.3}): {outcome}"
@@ -270,11 +271,11 @@ mod tests {
         };
         assert_eq!(
             PolicyNote::new(t, 0.41, None, false).reason,
-            "model error 0.410 is below the threshold 0.5: no statement"
+            "scored model error 0.410 is below the threshold 0.5: no statement"
         );
         assert_eq!(
             PolicyNote::new(t, 0.62, None, true).reason,
-            "model error 0.620 is above the threshold 0.5: statement sent"
+            "scored model error 0.620 is above the threshold 0.5: statement sent"
         );
         let g = StatementPolicy::Gain {
             kappa: 0.01,

@@ -80,7 +80,24 @@ pub(super) fn condition_label(c: Condition) -> &'static str {
     }
 }
 
-type Panel<'a, DB> = DrawingArea<DB, Shift>;
+pub(super) type Panel<'a, DB> = DrawingArea<DB, Shift>;
+
+/// What [`render`] draws: a [`Figure`] of panels, or another picture of the same style.
+pub(super) trait Picture {
+    fn draw_on<DB: DrawingBackend>(
+        &self,
+        root: &Panel<DB>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>;
+}
+
+impl Picture for Figure {
+    fn draw_on<DB: DrawingBackend>(
+        &self,
+        root: &Panel<DB>,
+    ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+        self.draw(root)
+    }
+}
 
 /// Ticks at whole rounds: every 1, 2, 5, 10, 20, … rounds, at most about ten of them.
 fn integer_ticks(x0: i32, x1: i32) -> Vec<i32> {
@@ -227,21 +244,25 @@ pub(super) fn render(
     dir: &Path,
     stem: &str,
     size: (u32, u32),
-    figure: &Figure,
+    figure: &impl Picture,
 ) -> Result<(), ReportError> {
     register_fonts();
     let png = dir.join(format!("{stem}.png"));
     {
         let root = BitMapBackend::new(&png, size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| ReportError::draw(&png, e))?;
-        figure.draw(&root).map_err(|e| ReportError::draw(&png, e))?;
+        figure
+            .draw_on(&root)
+            .map_err(|e| ReportError::draw(&png, e))?;
         root.present().map_err(|e| ReportError::draw(&png, e))?;
     }
     let svg = dir.join(format!("{stem}.svg"));
     {
         let root = SVGBackend::new(&svg, size).into_drawing_area();
         root.fill(&WHITE).map_err(|e| ReportError::draw(&svg, e))?;
-        figure.draw(&root).map_err(|e| ReportError::draw(&svg, e))?;
+        figure
+            .draw_on(&root)
+            .map_err(|e| ReportError::draw(&svg, e))?;
         root.present().map_err(|e| ReportError::draw(&svg, e))?;
     }
     Ok(())
