@@ -17,7 +17,7 @@ use super::layout::legend_place;
 
 /// The families, each with its colour and marker size.
 const FAMILIES: [(&str, &str, usize); 3] = [
-    ("fixed", "fixed u (the paper's budget)", 6),
+    ("fixed", "fixed u (the paper's budget)", 2),
     ("threshold", "threshold θ: while the model error ≥ θ", 0),
     ("gain", "gain κ: while a statement lowers it by ≥ κ", 1),
 ];
