@@ -239,7 +239,7 @@ pub struct SessionArgs {
     #[arg(long, value_name = "U", allow_negative_numbers = true, value_parser = Whole::<usize>::new("from 0 to 64"))]
     pub budget: Option<usize>,
     /// How many statements a hand-off sends: fixed:U (the same as --budget U),
-    /// threshold:θ[@U] (while the incoming teacher's model error is above θ) or gain:κ[@U]
+    /// threshold:θ[@U] (while the incoming teacher's model error is at least θ) or gain:κ[@U]
     /// (while the best statement lowers it by at least κ), at most U [default: --budget's];
     /// see the README's "Statement policies".
     #[arg(long, value_name = "POLICY", value_parser = parse_statements)]
