@@ -164,9 +164,9 @@ pub fn frontier_policies() -> Vec<StatementPolicy> {
     let max = Some(SWEEP_MAX);
     let fixed = [0, 1, 2, 4, 6].map(StatementPolicy::Fixed);
     let thresholds =
-        [1.0, 0.8, 0.6, 0.4, 0.3, 0.2, 0.1].map(|theta| StatementPolicy::Threshold { theta, max });
+        [1.0, 0.9, 0.8, 0.7, 0.6, 0.5, 0.4].map(|theta| StatementPolicy::Threshold { theta, max });
     let gains =
-        [0.1, 0.05, 0.02, 0.01, 0.005, 0.002].map(|kappa| StatementPolicy::Gain { kappa, max });
+        [0.1, 0.05, 0.02, 0.01, 0.005, 0.001].map(|kappa| StatementPolicy::Gain { kappa, max });
     fixed.into_iter().chain(thresholds).chain(gains).collect()
 }
 
