@@ -16,6 +16,7 @@ pub mod design;
 pub mod experiment;
 pub mod fig3;
 pub mod figures;
+pub mod frontier;
 pub mod gain;
 pub mod noise;
 pub mod projection;
