@@ -16,6 +16,7 @@ use std::path::{Path, PathBuf};
 use serde::Deserialize;
 use toml::Spanned;
 
+use crate::core::statement::{PolicyError, StatementPolicy};
 use crate::sim::condition::Condition;
 use crate::sim::design::{Design, OrderDesign};
 pub use crate::sim::questionnaire::Instrument;
@@ -97,6 +98,9 @@ pub struct Protocol {
     pub turns_per_seat: usize,
     pub particles: Option<usize>,
     pub budget: usize,
+    /// How many statements each hand-off sends, in the statement conditions (the
+    /// budget's `fixed:u` unless the protocol says otherwise).
+    pub statements: StatementPolicy,
     pub conditions: Vec<Condition>,
     pub order: OrderDesign,
     pub design: Design,
@@ -156,6 +160,8 @@ pub enum Problem {
         design: &'static str,
         len: usize,
     },
+    #[error("`statements`: {0}")]
+    Statements(PolicyError),
     #[error("page kind `{0}` is not one of consent, instructions, practice, blocks, questionnaire, break, debrief")]
     PageKind(String),
     #[error("a `{kind}` page needs `{field}`")]
@@ -206,6 +212,7 @@ struct TeamFile {
     turns_per_seat: Option<Spanned<usize>>,
     particles: Option<Spanned<usize>>,
     budget: Option<usize>,
+    statements: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize)]
@@ -316,6 +323,11 @@ impl Protocol {
             Some(p) => Some(positive(p, "particles")?),
             None => None,
         };
+        let budget = f.team.budget.unwrap_or(1);
+        let statements = match &f.team.statements {
+            Some(s) => (s.get_ref().parse()).map_err(|e| (at(s.span()), Problem::Statements(e)))?,
+            None => StatementPolicy::Fixed(budget),
+        };
         let d = &f.design;
         let conditions: Vec<Condition> = d.conditions.iter().map(|c| *c.get_ref()).collect();
         if conditions.len() < 2 {
@@ -384,7 +396,8 @@ impl Protocol {
             rounds,
             turns_per_seat,
             particles,
-            budget: f.team.budget.unwrap_or(1),
+            budget,
+            statements,
             conditions,
             order,
             design,

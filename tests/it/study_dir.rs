@@ -120,7 +120,7 @@ fn a_wrong_protocol_or_a_damaged_ledger_is_refused_with_file_and_line() {
         .assert()
         .code(2)
         .stderr(contains(
-            "protocol.toml, line 46: page kind `pause` is not one of",
+            "protocol.toml, line 47: page kind `pause` is not one of",
         ));
     std::fs::write(&protocol, &text).unwrap();
     assign(&dir, 1, 0);
@@ -143,4 +143,15 @@ fn a_wrong_protocol_or_a_damaged_ledger_is_refused_with_file_and_line() {
         .assert()
         .code(2)
         .stderr(contains("already exists"));
+}
+
+#[test]
+fn the_readme_shows_the_protocol_study_init_writes_whole() {
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let protocol = tomteach::persist::protocol::PAPER_STUDY[0].1;
+    assert!(
+        readme.contains(&format!("```toml\n{protocol}```")),
+        "README, Running a study"
+    );
 }

@@ -45,16 +45,17 @@ fn the_papers_design_is_written_and_reads_back_as_the_paper_says() {
 
 #[test]
 fn each_mistake_is_named_with_its_file_and_line() {
-    let cases: [(&str, &str, &str); 9] = [
-        ("kind = \"debrief\"", "kind = \"survey\"", "line 58: page kind `survey` is not one of"),
-        ("\"mean\", \"tom2\"]", "\"mean\", \"tom3\"]", "line 16: unknown variant `tom3`"),
-        ("teams = 8 ", "teams = 6 ", "line 18: 6 teams do not fill whole rounds of the williams design (4 orders): write 4 or 8"),
-        ("text = \"texts/debrief.txt\"", "text = \"texts/thanks.txt\"", "line 59: text file"),
-        ("instrument = \"sus\"", "instrument = \"nps\"", "line 55: instrument `nps` is not built in"),
+    let cases: [(&str, &str, &str); 10] = [
+        ("kind = \"debrief\"", "kind = \"survey\"", "line 59: page kind `survey` is not one of"),
+        ("\"mean\", \"tom2\"]", "\"mean\", \"tom3\"]", "line 17: unknown variant `tom3`"),
+        ("teams = 8 ", "teams = 6 ", "line 19: 6 teams do not fill whole rounds of the williams design (4 orders): write 4 or 8"),
+        ("text = \"texts/debrief.txt\"", "text = \"texts/thanks.txt\"", "line 60: text file"),
+        ("instrument = \"sus\"", "instrument = \"nps\"", "line 56: instrument `nps` is not built in"),
         ("[\"person\", \"person\"]", "[\"person\", \"robot\"]", "line 10: seat `robot`: write \"person\" or \"sim\""),
-        ("\"evr\", \"uninformed\"", "\"evr\", \"evr\"", "line 16: condition `evr` is listed twice"),
+        ("\"evr\", \"uninformed\"", "\"evr\", \"evr\"", "line 17: condition `evr` is listed twice"),
         ("scenario = \"table\"", "scenario = \"kitchen.toml\"", "line 6: scenario `kitchen.toml` is neither built in"),
-        ("after_s = 120\n", "\n", "line 25: `policy = \"simulate\"` needs `after_s`"),
+        ("after_s = 120\n", "\n", "line 26: `policy = \"simulate\"` needs `after_s`"),
+        ("\"fixed:1\"", "\"often:2\"", "line 13: `statements`: unknown statement policy 'often:2'"),
     ];
     for (from, to, want) in cases {
         let e = refused(|t| {
