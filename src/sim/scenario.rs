@@ -21,6 +21,7 @@
 //! particles = 1500
 //! rounds = 24
 //! budget = 1
+//! statements = "threshold:0.5@2"   # or fixed:u, gain:κ[@u] (the budget's fixed:u if not given)
 //! turns_per_seat = 2
 //! ```
 
@@ -32,6 +33,7 @@ use toml::Spanned;
 use super::condition::Condition;
 use super::session::{MetricScope, SessionConfig, MAX_BUDGET, MAX_ROUNDS_PER_TURN};
 use crate::core::reduction::EmdPoints;
+use crate::core::statement::{PolicyError, StatementPolicy};
 
 /// Particles per dimension of a session on a scenario that does not set them (`N = 250·d`).
 pub const DEFAULT_PARTICLES_PER_DIM: usize = 250;
@@ -58,6 +60,10 @@ pub struct ScenarioDefaults {
     /// `K`, consecutive rounds per turn (the file's `turns_per_seat`).
     #[serde(rename = "turns_per_seat")]
     pub rounds_per_turn: Option<usize>,
+    /// The statement policy (`fixed:u`, `threshold:θ[@u]`, `gain:κ[@u]`); the budget's
+    /// `fixed:u` when not given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub statements: Option<StatementPolicy>,
 }
 
 /// A validated scenario.
@@ -122,6 +128,8 @@ pub enum ScenarioProblem {
         range: String,
         got: usize,
     },
+    #[error("[defaults] statements: {0}")]
+    Statements(PolicyError),
 }
 
 /// The names of the built-in scenarios.
@@ -150,6 +158,7 @@ struct DefaultsFile {
     rounds: Option<Spanned<usize>>,
     budget: Option<Spanned<usize>>,
     turns_per_seat: Option<Spanned<usize>>,
+    statements: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize)]
@@ -215,6 +224,7 @@ impl Scenario {
                 rounds: Some(24),
                 budget: Some(1),
                 rounds_per_turn: Some(2),
+                statements: None,
             },
         }
     }
@@ -264,6 +274,9 @@ impl Scenario {
         c.rounds = def.rounds.unwrap_or(DEFAULT_ROUNDS);
         c.budget = def.budget.unwrap_or(1);
         c.rounds_per_turn = def.rounds_per_turn.unwrap_or(2);
+        if let Some(policy) = def.statements {
+            c.set_policy(policy);
+        }
         c.target = self.target.clone();
         c.emd_points = EmdPoints::Reduced(DEFAULT_EMD_POINTS);
         c.metric_scope = MetricScope::AllSeats;
@@ -416,6 +429,12 @@ impl DefaultsFile {
                 }
             }
         }
+        let statements = match &self.statements {
+            Some(s) => Some(
+                (s.get_ref().parse()).map_err(|e| at(s.span(), ScenarioProblem::Statements(e)))?,
+            ),
+            None => None,
+        };
         let plain = |v: Option<Spanned<usize>>| v.map(Spanned::into_inner);
         Ok(ScenarioDefaults {
             condition: self.condition,
@@ -423,6 +442,7 @@ impl DefaultsFile {
             rounds: plain(self.rounds),
             budget: plain(self.budget),
             rounds_per_turn: plain(self.turns_per_seat),
+            statements,
         })
     }
 }
@@ -491,6 +511,25 @@ mod tests {
     }
 
     #[test]
+    fn a_scenario_sets_its_statement_policy_and_the_budget_overrides_it() {
+        let text = "name = \"k\"\n[[feature]]\nname = \"a\"\n[[feature]]\nname = \"b\"\n\
+                    [defaults]\nbudget = 3\nstatements = \"threshold:0.5\"\n";
+        let s = Scenario::from_toml(text, "k.toml").unwrap();
+        let c = s.session_config(None);
+        let threshold = StatementPolicy::Threshold {
+            theta: 0.5,
+            max: None,
+        };
+        assert_eq!((c.statements, c.budget), (Some(threshold), 3));
+        // A fixed policy is the budget alone, as `--statements fixed:u` is.
+        let fixed = text.replace("threshold:0.5", "fixed:2");
+        let c = Scenario::from_toml(&fixed, "k.toml")
+            .unwrap()
+            .session_config(None);
+        assert_eq!((c.statements, c.budget), (None, 2));
+    }
+
+    #[test]
     fn bad_defaults_and_duplicate_features_name_their_line() {
         let two = "name = \"k\"\n[[feature]]\nname = \"a\"\n[[feature]]\nname = \"b\"\n";
         for (defaults, message) in [
@@ -505,6 +544,10 @@ mod tests {
             (
                 "[defaults]\nbudget = 65\n",
                 "scenario file k.toml, line 7: [defaults] budget must be between 0 and 64 (got 65)",
+            ),
+            (
+                "[defaults]\nbudget = 2\nstatements = \"often\"\n",
+                "scenario file k.toml, line 8: [defaults] statements: unknown statement policy 'often' (expected fixed:U, threshold:θ[@U] or gain:κ[@U])",
             ),
             (
                 "[defaults]\nturns_per_seat = 0\n",

@@ -433,7 +433,8 @@ impl SessionArgs {
             c.rounds = t;
         }
         if let Some(u) = self.budget {
-            c.budget = u;
+            // `--budget u` is `fixed:u`, over a policy the scenario may set.
+            c.set_policy(StatementPolicy::Fixed(u));
         }
         if let Some(p) = self.statements {
             c.set_policy(p);

@@ -455,3 +455,38 @@ mod console {
         insta::assert_snapshot!("policy_inbox_120x40", s);
     }
 }
+
+/// A scenario file may set a policy in `[defaults]`; `--budget u` is `fixed:u` over it and
+/// `--statements` replaces it.
+#[test]
+fn a_scenarios_policy_gives_way_to_the_flags() {
+    use tomteach::tui::args::{parse_statements, SessionArgs};
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("k.toml");
+    std::fs::write(
+        &file,
+        "name = \"k\"\n[[feature]]\nname = \"a\"\n[[feature]]\nname = \"b\"\n[defaults]\nstatements = \"gain:0.01@3\"\n",
+    )
+    .unwrap();
+    let args = |budget: Option<usize>, statements: Option<&str>| SessionArgs {
+        scenario: Some(file.display().to_string()),
+        budget,
+        statements: statements.map(|s| parse_statements(s).unwrap()),
+        ..SessionArgs::default()
+    };
+    let c = args(None, None).resolve().unwrap().config;
+    assert_eq!(
+        (c.statements.map(|p| p.to_string()), c.budget),
+        (Some("gain:0.01@3".into()), 3)
+    );
+    let c = args(Some(2), None).resolve().unwrap().config;
+    assert_eq!((c.statements, c.budget), (None, 2));
+    let c = args(None, Some("threshold:0.5@1"))
+        .resolve()
+        .unwrap()
+        .config;
+    assert_eq!(
+        c.statements.map(|p| p.to_string()),
+        Some("threshold:0.5@1".into())
+    );
+}
