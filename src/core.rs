@@ -12,6 +12,7 @@ pub mod cone;
 pub mod error;
 pub mod gaussian;
 pub mod metropolis;
+pub mod probe;
 pub mod query;
 pub mod reduction;
 pub mod rejuvenation;

@@ -47,11 +47,15 @@ pub struct SimArgs {
     /// Statement budgets per turn [default: 1; fig2b: 0,1,2,4,6].
     #[arg(long, value_delimiter = ',', value_name = "U,..", allow_negative_numbers = true, value_parser = Whole::<usize>::new("from 0 to 64"))]
     pub budgets: Option<Vec<usize>>,
-    /// Statement policies in place of --budgets, comma-separated: fixed:U, threshold:θ[@U]
-    /// (send while the model error is at least θ), gain:κ[@U] (while a statement lowers it
-    /// by at least κ), at most U [default: --budgets's; frontier: fixed:0,1,2,4,6 and sweeps
-    /// of threshold:θ@6 and gain:κ@6].
-    #[arg(long, value_delimiter = ',', value_name = "POLICY,..", value_parser = parse_statements)]
+    /// Statement policies in place of `--budgets` (the help text gives the syntax; the
+    /// README's "Statement policies" the rules).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        value_name = "POLICY,..",
+        value_parser = parse_statements,
+        help = "Statement policies in place of --budgets, comma-separated: fixed:U, threshold:θ[@U] (send while the model error is at least θ), gain:κ[@U] (while a statement lowers it by at least κ), at most U [default: --budgets's; frontier: fixed:0,1,2,4,6 and sweeps of threshold:θ@6 and gain:κ@6]"
+    )]
     pub statements: Option<Vec<StatementPolicy>>,
     /// Seed of every generator [default: 0].
     #[arg(long, value_name = "S", allow_negative_numbers = true, value_parser = Whole::<u64>::new("≥ 0"))]

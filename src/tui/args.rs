@@ -238,11 +238,14 @@ pub struct SessionArgs {
     /// Statements per turn [default: 1].
     #[arg(long, value_name = "U", allow_negative_numbers = true, value_parser = Whole::<usize>::new("from 0 to 64"))]
     pub budget: Option<usize>,
-    /// How many statements a hand-off sends: fixed:U (the same as --budget U),
-    /// threshold:θ[@U] (while the incoming teacher's model error is at least θ) or gain:κ[@U]
-    /// (while the best statement lowers it by at least κ), at most U [default: --budget's];
-    /// see the README's "Statement policies".
-    #[arg(long, value_name = "POLICY", value_parser = parse_statements)]
+    /// How many statements a hand-off sends (the help text gives the syntax; the README's
+    /// "Statement policies" the rules).
+    #[arg(
+        long,
+        value_name = "POLICY",
+        value_parser = parse_statements,
+        help = "How many statements a hand-off sends: fixed:U (the same as --budget U), threshold:θ[@U] (while the incoming teacher's model error is at least θ) or gain:κ[@U] (while the best statement lowers it by at least κ), at most U [default: --budget's]; see the README's \"Statement policies\""
+    )]
     pub statements: Option<StatementPolicy>,
     /// Consecutive rounds per seat's turn [default: 2].
     #[arg(long, value_name = "K", allow_negative_numbers = true, value_parser = Whole::<usize>::new("from 1 to 10000"))]
