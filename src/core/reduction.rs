@@ -201,9 +201,30 @@ pub fn model_error(
     if points == EmdPoints::Full {
         return full_model_error(model, learner, &mut |_| {});
     }
-    let a = reduce(model, points, offset);
     let b = reduce(learner, points, offset);
-    Ok(equal_weight_emd(&a.points, &b.points, solver)?)
+    reduced_model_error(model, &b, points, offset, solver)
+}
+
+/// [`model_error`] for [`EmdPoints::Reduced`] against the learner's reduction `learner`
+/// (`reduce(learner, points, offset)`), made once for every seat of a round: the same
+/// reductions and the same solve, so the same bits.
+///
+/// # Panics
+///
+/// If `points` is [`EmdPoints::Full`] (a full belief is not reduced).
+pub fn reduced_model_error(
+    model: &Belief,
+    learner: &Reduced,
+    points: EmdPoints,
+    offset: f64,
+    solver: &mut TransportSolver,
+) -> Result<f64, ModelError> {
+    assert!(
+        points != EmdPoints::Full,
+        "a full model error is not reduced"
+    );
+    let a = reduce(model, points, offset);
+    Ok(equal_weight_emd(&a.points, &learner.points, solver)?)
 }
 
 /// `D(model ‖ learner)` between the full weighted beliefs (their positive-weight particles):
@@ -243,10 +264,30 @@ pub fn sampling_floor(
     if points == EmdPoints::Full {
         return Ok(0.0);
     }
-    let other = (offset + 0.5).fract();
     let a = reduce(learner, points, offset);
+    reduced_sampling_floor(learner, &a, points, offset, solver)
+}
+
+/// [`sampling_floor`] for [`EmdPoints::Reduced`] with the learner's reduction at `offset`
+/// already made (`reduced`, the one its model errors of the round use): the same bits.
+///
+/// # Panics
+///
+/// If `points` is [`EmdPoints::Full`].
+pub fn reduced_sampling_floor(
+    learner: &Belief,
+    reduced: &Reduced,
+    points: EmdPoints,
+    offset: f64,
+    solver: &mut TransportSolver,
+) -> Result<f64, ModelError> {
+    assert!(
+        points != EmdPoints::Full,
+        "a full belief has no sampling floor"
+    );
+    let other = (offset + 0.5).fract();
     let b = reduce(learner, points, other);
-    Ok(equal_weight_emd(&a.points, &b.points, solver)?)
+    Ok(equal_weight_emd(&reduced.points, &b.points, solver)?)
 }
 
 /// The EMD under the geodesic cost between two sets of `n` points of weight `1/n` each (the
@@ -427,6 +468,32 @@ mod tests {
             &mut |_| {},
         );
         assert_eq!(value.unwrap(), 0.0);
+    }
+
+    /// A learner reduction made once for a round gives every seat's model error and the
+    /// floor to the bit, as reducing the learner for each of them does.
+    #[test]
+    fn a_shared_learner_reduction_gives_the_same_bits() {
+        use crate::core::belief::{Belief, Rejuvenation};
+        let learner = Belief::uniform_prior(5, 400, 7, Rejuvenation::default()).unwrap();
+        let models = [11, 12]
+            .map(|seed| Belief::uniform_prior(5, 300, seed, Rejuvenation::default()).unwrap());
+        let mut solver = TransportSolver::new();
+        for offset in [0.0, 0.37, 0.9] {
+            let points = EmdPoints::Reduced(60);
+            let shared = reduce(&learner, points, offset);
+            for model in models.iter().chain([&learner]) {
+                let alone = model_error(model, &learner, points, offset, &mut solver).unwrap();
+                let reused =
+                    reduced_model_error(model, &shared, points, offset, &mut solver).unwrap();
+                assert_eq!(alone.to_bits(), reused.to_bits());
+            }
+            let alone = sampling_floor(&learner, points, offset, &mut solver).unwrap();
+            let reused =
+                reduced_sampling_floor(&learner, &shared, points, offset, &mut solver).unwrap();
+            assert_eq!(alone.to_bits(), reused.to_bits());
+            assert!(alone > 0.0);
+        }
     }
 
     #[test]

@@ -13,7 +13,8 @@ use crate::core::belief::{Belief, Constraint};
 use crate::core::error::ModelError;
 use crate::core::query::{teacher_slate, Origin, ScoredQuery};
 use crate::core::reduction::{
-    metered_full_model_error, model_error, sampling_floor, EmdMeter, EmdPoints,
+    metered_full_model_error, model_error, reduce, reduced_model_error, reduced_sampling_floor,
+    sampling_floor, EmdMeter, EmdPoints, Reduced,
 };
 use crate::core::rng::TeachRng;
 use crate::core::sphere::uniform_point;
@@ -522,13 +523,18 @@ impl Session {
         // The statement's effect is measured at the scoring resolution, with the offset the
         // selection used (for ToM-2, `before` is the baseline it scored against).
         let points = self.config.statement.scoring_points;
-        let before = self.model_error_of(seat, points, offset)?;
+        // The learner does not change while a statement is sent: its reductions are made
+        // once for the errors before and after.
+        let scoring = self.learner_reduction(points, offset);
+        let before = self.model_error_of(seat, points, offset, scoring.as_ref())?;
         // Where every seat's error is reported (the console), the change is also measured
         // as the reported metric, so what a screen calls "model error" is one number.
         let reported = match (self.config.metric_scope, self.metrics.last()) {
             (MetricScope::AllSeats, Some(m)) => {
                 let (p, o) = (self.config.emd_points, m.offset.unwrap_or(0.5));
-                Some((p, o, self.model_error_of(seat, p, o)?))
+                let l = self.learner_reduction(p, o);
+                let before = self.model_error_of(seat, p, o, l.as_ref())?;
+                Some((p, o, l, before))
             }
             _ => None,
         };
@@ -538,11 +544,11 @@ impl Session {
             .as_mut()
             .expect("statement conditions give every seat a model")
             .absorb(&constraint)?;
-        let after = self.model_error_of(seat, points, offset)?;
+        let after = self.model_error_of(seat, points, offset, scoring.as_ref())?;
         let (reported_emd_before, reported_emd_after) = match reported {
-            Some((points, offset, before)) => (
+            Some((points, offset, l, before)) => (
                 Some(before),
-                Some(self.model_error_of(seat, points, offset)?),
+                Some(self.model_error_of(seat, points, offset, l.as_ref())?),
             ),
             None => (None, None),
         };
@@ -560,16 +566,35 @@ impl Session {
         Ok(())
     }
 
+    /// The learner's reduction for `points` at `offset` (`None` for [`EmdPoints::Full`]):
+    /// made once and shared by every model error (and the sampling floor) measured against
+    /// the same learner with the same points and offset, as [`Self::model_error_of`] takes it.
+    fn learner_reduction(&self, points: EmdPoints, offset: f64) -> Option<Reduced> {
+        (points != EmdPoints::Full).then(|| reduce(&self.learner, points, offset))
+    }
+
+    /// The seat's model error against the learner; `learner` is
+    /// [`Self::learner_reduction`]`(points, offset)` of the current learner.
     fn model_error_of(
         &mut self,
         seat: usize,
         points: EmdPoints,
         offset: f64,
+        learner: Option<&Reduced>,
     ) -> Result<f64, SessionError> {
         let model = self.seats[seat]
             .model
             .as_ref()
             .expect("only seats with a model are measured");
+        if let Some(learner) = learner {
+            return Ok(reduced_model_error(
+                model,
+                learner,
+                points,
+                offset,
+                &mut self.solver,
+            )?);
+        }
         if let (EmdPoints::Full, Some(meter)) = (points, &self.meter) {
             return Ok(metered_full_model_error(model, &self.learner, meter)?);
         }
@@ -589,6 +614,8 @@ impl Session {
         removed_mass: Option<f64>,
     ) -> Result<RoundMetrics, SessionError> {
         let offset: f64 = self.metric_rng.random::<f64>();
+        let points = self.config.emd_points;
+        let learner = self.learner_reduction(points, offset);
         let mut model_emd = Vec::with_capacity(self.seats.len());
         for s in 0..self.seats.len() {
             let measured = match self.config.metric_scope {
@@ -598,17 +625,17 @@ impl Session {
             };
             model_emd.push(match self.seats[s].model {
                 Some(_) if measured => {
-                    Some(self.model_error_of(s, self.config.emd_points, offset)?)
+                    Some(self.model_error_of(s, points, offset, learner.as_ref())?)
                 }
                 _ => None,
             });
         }
-        let floor = sampling_floor(
-            &self.learner,
-            self.config.emd_points,
-            offset,
-            &mut self.solver,
-        )?;
+        let floor = match &learner {
+            Some(reduced) => {
+                reduced_sampling_floor(&self.learner, reduced, points, offset, &mut self.solver)?
+            }
+            None => sampling_floor(&self.learner, points, offset, &mut self.solver)?,
+        };
         let counters = self.learner.counters();
         Ok(RoundMetrics {
             round,
