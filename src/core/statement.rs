@@ -411,8 +411,7 @@ pub fn tom2_statement<R: Rng + ?Sized>(
         }
         // The solve stops once its dual objective shows the value above the limit (the same
         // test as the refined bound's, with the solver's own duals).
-        let sub = cost.select_rows(rows);
-        let value = solver.emd_below(&sub, w, &l.weights, limit + DualBound::MARGIN)?;
+        let value = solver.emd_below_rows(&cost, rows, w, &l.weights, limit + DualBound::MARGIN)?;
         solved.push((rows, w, value));
         if let Some(value) = value {
             values.push((*k, value));

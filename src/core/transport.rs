@@ -239,6 +239,32 @@ impl TransportSolver {
             .map(|(value, _)| value))
     }
 
+    /// [`Self::emd_below`] on the rows `rows` of `cost` (in that order, repeats allowed; `wa`
+    /// has one weight per entry of `rows`): the same bits as
+    /// `emd_below(&cost.select_rows(rows), wa, wb, bound)`, but an equal-weight assignment
+    /// over every column reads the rows in place instead of copying them (ToM-2 scoring
+    /// solves a few hundred rows of one matrix for each candidate). Other problems are
+    /// solved on the copied rows.
+    ///
+    /// # Panics
+    ///
+    /// If a row index is out of range (as [`CostMatrix::select_rows`]).
+    pub fn emd_below_rows(
+        &mut self,
+        cost: &CostMatrix,
+        rows: &[usize],
+        wa: &[f64],
+        wb: &[f64],
+        bound: f64,
+    ) -> Result<Option<f64>, TransportError> {
+        let factor = self
+            .perturbation
+            .as_mut()
+            .map_or(1.0, Perturbation::next_factor);
+        let solved = self.exact_optimum_until(cost, Some(rows), wa, wb, bound)?;
+        Ok(solved.map(|(value, _)| value * factor))
+    }
+
     /// The value, and the optimal column potentials of an assignment over every column.
     fn optimum(
         &mut self,
@@ -263,25 +289,50 @@ impl TransportSolver {
             .perturbation
             .as_mut()
             .map_or(1.0, Perturbation::next_factor);
-        let solved = self.exact_optimum_until(cost, wa, wb, bound)?;
+        let solved = self.exact_optimum_until(cost, None, wa, wb, bound)?;
         Ok(solved.map(|(value, v)| (value * factor, v)))
     }
 
-    /// The exact [`Self::optimum_until`], unperturbed.
+    /// The exact [`Self::optimum_until`], unperturbed, on the rows `picked` of `cost` (`None`:
+    /// all of them).
     fn exact_optimum_until(
         &mut self,
         cost: &CostMatrix,
+        picked: Option<&[usize]>,
         wa: &[f64],
         wb: &[f64],
         bound: f64,
     ) -> Result<Option<Optimum<'_>>, TransportError> {
-        let source_total = validate_weights(Side::Source, wa, cost.rows())?;
+        let sources = picked.map_or(cost.rows(), <[usize]>::len);
+        let source_total = validate_weights(Side::Source, wa, sources)?;
         let target_total = validate_weights(Side::Target, wb, cost.cols())?;
         if (source_total - target_total).abs() > MASS_TOLERANCE * source_total.max(target_total) {
             return Err(TransportError::MassMismatch {
                 source_total,
                 target_total,
             });
+        }
+        if let Some(picked) = picked {
+            // In place only where the copy would be solved as it is: an equal-weight
+            // assignment over all its rows and columns, with no invalid cost to report.
+            let all = |w: &[f64]| (0..w.len()).collect::<Vec<_>>();
+            let positive = wa.iter().chain(wb).all(|&w| w > 0.0);
+            let in_place = cost.first_invalid().is_none()
+                && sources == cost.cols()
+                && positive
+                && picked.iter().all(|&r| r < cost.rows())
+                && is_uniform(&all(wa), wa)
+                && is_uniform(&all(wb), wb);
+            if !in_place {
+                return self.exact_optimum_until(&cost.select_rows(picked), None, wa, wb, bound);
+            }
+            let (n, data) = (sources, cost.as_slice());
+            let c: Vec<&[f64]> = picked.iter().map(|&r| &data[r * n..(r + 1) * n]).collect();
+            let limit = self.iteration_limit.unwrap_or(1000 * (n + n) + 100_000);
+            let Some((value, v)) = self.assignment.solve(&c, n, limit, bound * n as f64)? else {
+                return Ok(None);
+            };
+            return Ok(Some((value, Some(v))));
         }
         if let Some((row, col, value)) = cost.first_invalid() {
             return Err(TransportError::InvalidCost { row, col, value });
@@ -306,7 +357,8 @@ impl TransportSolver {
         let target_uniform = is_uniform(&cols, wb);
         let limit = self.iteration_limit.unwrap_or(1000 * (n + m) + 100_000);
         if source_uniform && target_uniform && n == m {
-            let Some((value, v)) = self.assignment.solve(c, n, limit, bound * n as f64)? else {
+            let c: Vec<&[f64]> = c.chunks_exact(n.max(1)).collect();
+            let Some((value, v)) = self.assignment.solve(&c, n, limit, bound * n as f64)? else {
                 return Ok(None);
             };
             // Potentials of a compacted problem index its columns, not the matrix's.

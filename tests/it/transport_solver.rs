@@ -242,3 +242,49 @@ fn solver_switches_cost_matrices_safely() {
         assert_abs_diff_eq!(again, first, epsilon = 1e-12);
     }
 }
+
+#[test]
+fn rows_solved_in_place_give_the_copied_rows_bits() {
+    // The ToM-2 pattern: candidates are rows of one cost matrix (repeats allowed), solved
+    // with and without a bound, and with weights that take the copied path.
+    let mut r = rng(15);
+    let n = 120;
+    let cost = CostMatrix::geodesic(&sphere_points(&mut r, 8, n), &sphere_points(&mut r, 8, n));
+    let target = uniform(n);
+    let mut solver = TransportSolver::new();
+    for round in 0..24 {
+        let rows: Vec<usize> = (0..n).map(|_| r.random_range(0..n)).collect();
+        let wa = if round % 6 == 5 {
+            dirichlet(&mut r, n)
+        } else {
+            uniform(n)
+        };
+        let copied = cost.select_rows(&rows);
+        let exact = solver.emd(&copied, &wa, &target).unwrap();
+        for bound in [f64::INFINITY, exact * 1.5, exact * 0.9] {
+            let in_place = solver
+                .emd_below_rows(&cost, &rows, &wa, &target, bound)
+                .unwrap();
+            let from_copy = solver.emd_below(&copied, &wa, &target, bound).unwrap();
+            assert_eq!(in_place.map(f64::to_bits), from_copy.map(f64::to_bits));
+        }
+        assert_eq!(
+            solver
+                .emd_below_rows(&cost, &rows, &wa, &target, f64::INFINITY)
+                .unwrap()
+                .map(f64::to_bits),
+            Some(exact.to_bits())
+        );
+    }
+    // Bad weights get the same errors as the copied rows.
+    let rows = [0, 1, 1];
+    assert_eq!(
+        solver.emd_below_rows(&cost, &rows, &[0.5, 0.5], &target, f64::INFINITY),
+        solver.emd_below(
+            &cost.select_rows(&rows),
+            &[0.5, 0.5],
+            &target,
+            f64::INFINITY
+        )
+    );
+}

@@ -88,13 +88,14 @@ pub(super) struct Assignment {
 }
 
 impl Assignment {
-    /// Optimal assignment of the `n×n` cost matrix `c`: `1/n` times its cost, and the optimal
+    /// Optimal assignment of the `n×n` cost matrix whose rows are `c` (`n` costs each, read
+    /// in place, so rows chosen from a larger matrix need no copy): `1/n` times its cost, and the optimal
     /// column potentials `v_j`; or `None` as soon as the dual objective (times `n`) reaches
     /// `cutoff` (`+∞` for none), before an augmenting search (see
     /// [`TransportSolver::emd_below`](super::TransportSolver::emd_below)).
     pub(super) fn solve(
         &mut self,
-        c: &[f64],
+        c: &[&[f64]],
         n: usize,
         limit: usize,
         cutoff: f64,
@@ -120,8 +121,7 @@ impl Assignment {
         if bounded {
             self.free_bound.clear();
             for &f in &self.free {
-                self.free_bound
-                    .push(min_reduced(&c[f * n..(f + 1) * n], &self.v));
+                self.free_bound.push(min_reduced(c[f], &self.v));
             }
         }
         for k in 0..self.free.len() {
@@ -133,8 +133,8 @@ impl Assignment {
                 return Err(TransportError::NotConverged { limit });
             }
             let f = self.free[k];
-            let (end, dist) = self.shortest_path(c, n, f);
-            self.augment(c, n, f, (end, dist));
+            let (end, dist) = self.shortest_path(c, f);
+            self.augment(c, f, (end, dist));
             // Shift the settled columns' potentials: reduced costs stay non-negative and the
             // path becomes tight.
             for scan in &self.scans[1..] {
@@ -142,7 +142,7 @@ impl Assignment {
             }
             self.free_cols.retain(|&j| j != end);
         }
-        let total: f64 = (0..n).map(|j| c[self.row_of[j] * n + j]).sum();
+        let total: f64 = (0..n).map(|j| c[self.row_of[j]][j]).sum();
         Ok(Some((total / n as f64, &self.v)))
     }
 
@@ -150,11 +150,11 @@ impl Assignment {
     /// of the assigned pairs plus the potentials of the free columns (the assigned rows'
     /// potentials `c_{iσ(i)} − v_{σ(i)}` cancel their columns' `v`), plus the row minima of
     /// the rows still free when the searches began.
-    fn dual_objective(&self, c: &[f64], n: usize, k: usize) -> f64 {
+    fn dual_objective(&self, c: &[&[f64]], n: usize, k: usize) -> f64 {
         let columns: f64 = (0..n)
             .map(|j| match self.row_of[j] {
                 NONE => self.v[j],
-                i => c[i * n + j],
+                i => c[i][j],
             })
             .sum();
         columns + self.free_bound[k..].iter().sum::<f64>()
@@ -162,7 +162,7 @@ impl Assignment {
 
     /// Column reduction `v_j = min_i c_ij`, each column assigned to its cheapest row if that
     /// row is still free, then reduction transfer from the rows assigned once.
-    fn reduce_columns(&mut self, c: &[f64], n: usize) {
+    fn reduce_columns(&mut self, c: &[&[f64]], n: usize) {
         // `free` holds the cheapest row of each column for now.
         let argmin = &mut self.free;
         argmin.clear();
@@ -183,7 +183,7 @@ impl Assignment {
             let j1 = self.col_of[i];
             if count[i] == 1.0 && n > 1 {
                 // The row's least reduced cost off `j1`: the two sides of it, vectorised.
-                let (row, v) = (&c[i * n..(i + 1) * n], &self.v);
+                let (row, v) = (c[i], &self.v);
                 let min = min_reduced(&row[..j1], &v[..j1])
                     .min(min_reduced(&row[j1 + 1..], &v[j1 + 1..]));
                 self.v[j1] -= min;
@@ -194,7 +194,7 @@ impl Assignment {
     /// Jonker–Volgenant's augmenting row reduction, two passes over the free rows.
     fn reduce_rows(
         &mut self,
-        c: &[f64],
+        c: &[&[f64]],
         n: usize,
         steps: &mut usize,
         limit: usize,
@@ -219,7 +219,7 @@ impl Assignment {
                 }
                 let i = self.free[k];
                 k += 1;
-                let row = &c[i * n..(i + 1) * n];
+                let row = c[i];
                 let (u1, mut j1, u2, j2) = two_smallest(row, &self.v);
                 let mut i0 = self.row_of[j1];
                 if u1 < u2 {
@@ -250,7 +250,7 @@ impl Assignment {
     /// one column at a time (scanning the row assigned to it) until the nearest column is
     /// free, preferring a free column among ties. Returns that column and its distance; the
     /// rows scanned are left in `scans`.
-    fn shortest_path(&mut self, c: &[f64], n: usize, f: usize) -> (usize, f64) {
+    fn shortest_path(&mut self, c: &[&[f64]], f: usize) -> (usize, f64) {
         self.dist.fill(f64::INFINITY);
         self.open_v.copy_from_slice(&self.v);
         self.scans.clear();
@@ -263,7 +263,7 @@ impl Assignment {
         loop {
             std::mem::swap(&mut self.dist, &mut self.dist_before);
             let best = relax(
-                &c[scan.row * n..(scan.row + 1) * n],
+                c[scan.row],
                 &self.open_v,
                 &self.dist_before,
                 &mut self.dist,
@@ -281,7 +281,7 @@ impl Assignment {
             let row = self.row_of[col];
             scan = Scan {
                 row,
-                offset: best - (c[row * n + col] - self.v[col]),
+                offset: best - (c[row][col] - self.v[col]),
                 col,
                 dist: best,
             };
@@ -292,13 +292,13 @@ impl Assignment {
     /// `dist` found by the last search (before the potentials are shifted). The predecessor of a column at distance `d` is the first scanned row whose
     /// relaxation gave exactly `d` (the same floating-point expression as in [`relax`], and
     /// only rows scanned before the column was settled qualify).
-    fn augment(&mut self, c: &[f64], n: usize, f: usize, (mut col, mut dist): (usize, f64)) {
+    fn augment(&mut self, c: &[&[f64]], f: usize, (mut col, mut dist): (usize, f64)) {
         let mut before = self.scans.len();
         loop {
             let v = self.v[col];
             let k = self.scans[..before]
                 .iter()
-                .position(|s| c[s.row * n + col] - v + s.offset == dist)
+                .position(|s| c[s.row][col] - v + s.offset == dist)
                 .expect("the column was reached from a scanned row");
             let scan = self.scans[k];
             self.row_of[col] = scan.row;
@@ -344,16 +344,16 @@ fn first_equal(x: &[f64], value: f64) -> Option<usize> {
 }
 
 /// `v_j = min_i c_ij` and `argmin_j` = the first row attaining it, over the `n` columns of
-/// the row-major `c` (`v` starts at `+∞`): branch-free, so that it vectorises (with AVX2
+/// the rows `c` (`v` starts at `+∞`): branch-free, so that it vectorises (with AVX2
 /// where the processor has it).
 #[multiversion(targets("x86_64+avx2", "x86_64+avx"))]
-fn column_minima(c: &[f64], n: usize, v: &mut [f64], argmin: &mut [usize]) {
+fn column_minima(c: &[&[f64]], n: usize, v: &mut [f64], argmin: &mut [usize]) {
     // Row by row from one pair of buffers into the other (plain stores: a minimum stored
     // back where it was read becomes a masked store, microcoded on AMD processors; see
     // `relax`), the result copied out at the end.
     let (mut v_in, mut am_in) = (v.to_vec(), argmin.to_vec());
     let (mut v_out, mut am_out) = (vec![0.0; n], vec![0; n]);
-    for (i, row) in c.chunks_exact(n).enumerate() {
+    for (i, &row) in c.iter().enumerate() {
         let lanes = v_out
             .iter_mut()
             .zip(am_out.iter_mut())
