@@ -3,9 +3,10 @@
 //! the SLURM array script runs its task's shard. Skipped where GNU parallel is not
 //! installed, except under CI (the `CI` variable set), where that fails.
 
-use std::fs;
 use std::path::Path;
 use std::process::Command;
+
+use crate::util::read;
 
 const TINY: [&str; 10] = [
     "--trials",
@@ -22,10 +23,6 @@ const TINY: [&str; 10] = [
 
 fn binary() -> &'static str {
     env!("CARGO_BIN_EXE_tomteach")
-}
-
-fn read(path: &Path) -> String {
-    fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
 }
 
 /// Whether GNU parallel is installed (and not, say, moreutils' `parallel`).

@@ -7,36 +7,7 @@ use std::path::Path;
 use predicates::prelude::PredicateBooleanExt;
 use predicates::str::contains;
 
-use crate::util::tomteach;
-
-const TINY: [&str; 10] = [
-    "--trials",
-    "2",
-    "--dims",
-    "4",
-    "--particles",
-    "150",
-    "--rounds",
-    "6",
-    "--emd-points",
-    "40",
-];
-
-fn sim(experiment: &str, out: &Path, extra: &[&str]) -> assert_cmd::assert::Assert {
-    tomteach()
-        .arg("sim")
-        .arg(experiment)
-        .args(TINY)
-        .args(extra)
-        .arg("--quiet")
-        .arg("--out")
-        .arg(out)
-        .assert()
-}
-
-fn read(path: &Path) -> String {
-    fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-}
+use crate::util::{read, sim, tomteach, TINY};
 
 #[test]
 fn fig2a_writes_every_output_with_the_documented_schema() {

@@ -1,16 +1,9 @@
 //! `tomteach sim noise` and the `--teacher-*` flags: the sweep's files and their schema,
 //! and refusals of bad teachers.
 
-use std::fs;
-use std::path::Path;
-
 use predicates::str::contains;
 
-use crate::util::tomteach;
-
-fn read(path: &Path) -> String {
-    fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-}
+use crate::util::{read, tomteach};
 
 const TINY: [&str; 10] = [
     "--trials",

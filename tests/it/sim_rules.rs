@@ -3,15 +3,10 @@
 
 use std::collections::BTreeMap;
 use std::fs;
-use std::path::Path;
 
 use predicates::str::contains;
 
-use crate::util::tomteach;
-
-fn read(path: &Path) -> String {
-    fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-}
+use crate::util::{read, tomteach};
 
 const RULES: [&str; 5] = ["evr", "info-gain", "volume-removal", "thompson", "random"];
 

@@ -223,34 +223,12 @@ mod binary {
     use std::fs;
     use std::path::Path;
 
-    use crate::util::tomteach;
+    use crate::util::{read, tomteach};
 
-    const TINY: [&str; 10] = [
-        "--trials",
-        "2",
-        "--dims",
-        "4",
-        "--particles",
-        "150",
-        "--rounds",
-        "6",
-        "--emd-points",
-        "40",
-    ];
-
+    /// `sim` on the tiny configuration, on two threads.
     fn sim(experiment: &str, out: &Path, extra: &[&str]) -> assert_cmd::assert::Assert {
-        tomteach()
-            .arg("sim")
-            .arg(experiment)
-            .args(TINY)
-            .args(extra)
-            .args(["--quiet", "--jobs", "2", "--out"])
-            .arg(out)
-            .assert()
-    }
-
-    fn read(path: &Path) -> String {
-        fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        let extra: Vec<&str> = extra.iter().copied().chain(["--jobs", "2"]).collect();
+        crate::util::sim(experiment, out, &extra)
     }
 
     #[test]

@@ -24,6 +24,38 @@ pub fn tomteach() -> assert_cmd::Command {
     assert_cmd::Command::cargo_bin("tomteach").expect("the binary is built")
 }
 
+/// A file's text, or a panic that names it.
+pub fn read(path: &Path) -> String {
+    std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// A tiny configuration for `tomteach sim` (two trials at d = 4, seconds a run).
+pub const TINY: [&str; 10] = [
+    "--trials",
+    "2",
+    "--dims",
+    "4",
+    "--particles",
+    "150",
+    "--rounds",
+    "6",
+    "--emd-points",
+    "40",
+];
+
+/// `tomteach sim EXPERIMENT` on [`TINY`] and `extra`, quiet, into `out`.
+pub fn sim(experiment: &str, out: &Path, extra: &[&str]) -> assert_cmd::assert::Assert {
+    tomteach()
+        .arg("sim")
+        .arg(experiment)
+        .args(TINY)
+        .args(extra)
+        .arg("--quiet")
+        .arg("--out")
+        .arg(out)
+        .assert()
+}
+
 /// A buffer's text, one line per row, trailing blanks trimmed.
 pub fn text(buf: &Buffer) -> String {
     let mut out = String::new();
