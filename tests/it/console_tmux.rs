@@ -480,8 +480,11 @@ fn sigterm_during_a_comparison_writes_both_final_saves() {
     let Some(t) = Tmux::start("compare", 120, 40) else {
         return;
     };
+    // The directory is kept to the end (`..` would drop it, and remove it, at once).
     let Console {
-        saves, status_file, ..
+        dir: _dir,
+        saves,
+        status_file,
     } = t.launch("demo --compare mean,tom2 --dims 3 --particles 300 --rounds 30");
     t.wait_for("round 2", |s| s.contains("round 2/30"));
     let demo = console_pid(&t);
