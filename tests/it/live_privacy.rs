@@ -15,7 +15,7 @@ use tomteach::live::access::Access;
 use tomteach::live::socket::Listening;
 use tomteach::sim::session::Reveal;
 use tomteach::sim::{Condition, Session};
-use tomteach::tui::args::{parse_seats, SessionArgs};
+use tomteach::tui::args::{parse_seats, parse_statements, SessionArgs};
 use wire::{assert_pending_is_own, assert_private, play_out, Held};
 
 /// A study-mode host in this process; what it held is kept in `held`.
@@ -87,6 +87,37 @@ fn a_study_seat_is_sent_nothing_of_another_seat_or_the_learner() {
             "seat {} was sent no step of its own",
             s.seat
         );
+    }
+}
+
+/// Under an adaptive statement policy the host decides at every hand-off and keeps its
+/// reason (the model error it measured, the error after, the words): every message each
+/// seat receives over a whole session is walked for them, another seat's and its own
+/// alike, since they are the learner's state.
+#[test]
+fn a_study_seat_is_sent_no_statement_policys_reason() {
+    for policy in ["threshold:0.3@2", "gain:0.001@2"] {
+        let tmp = tempfile::tempdir().unwrap();
+        let run = host(
+            tmp.path(),
+            SessionArgs {
+                statements: Some(parse_statements(policy).unwrap()),
+                ..args(3, 6)
+            },
+            Reveal::default(),
+        );
+        let seats = play_out(&run.socket, &["Ana", "Ben"], true, true, || ());
+        let held = run.end();
+        for me in 0..2 {
+            assert!(
+                (held.inbox.iter()).any(|i| i.seat == me && i.policy.is_some()),
+                "{policy}: the host held no decision for seat {me}"
+            );
+        }
+        for s in &seats {
+            assert!(s.last_screen().unwrap().view.finished(), "{policy}");
+            assert_private(s, &held, &["Ana", "Ben", "T3"], Reveal::default());
+        }
     }
 }
 

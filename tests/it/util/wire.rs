@@ -222,6 +222,17 @@ pub fn forbidden(held: &Held, me: usize, reveal: Reveal) -> HashSet<u64> {
             .iter()
             .flatten(),
         );
+        // A statement policy's reason is the learner's state: not even the seat's own
+        // unless the host shows that.
+        if let Some(note) = &i.policy {
+            let to = if i.seat == me && reveal.learner_state {
+                &mut own
+            } else {
+                &mut out
+            };
+            to.push(note.model_error);
+            to.extend(note.after);
+        }
     }
     for v in &held.views {
         cloud(&v.map.learner, &mut out);
@@ -340,8 +351,18 @@ pub fn assert_pending_is_own(seat: &Raw, held: &Held) -> usize {
     carried
 }
 
+/// The words a seat may not be sent: the reason of every statement policy's decision it
+/// may not see (another seat's, or its own unless the host shows the learner's state).
+pub fn forbidden_words(held: &Held, me: usize, reveal: Reveal) -> Vec<String> {
+    (held.inbox.iter())
+        .filter(|i| i.seat != me || !reveal.learner_state)
+        .filter_map(|i| i.policy.as_ref().map(|n| n.reason.clone()))
+        .collect()
+}
+
 pub fn assert_private(seat: &Raw, held: &Held, names: &[&str], reveal: Reveal) {
     let bad = forbidden(held, seat.seat, reveal);
+    let words = forbidden_words(held, seat.seat, reveal);
     assert!(bad.len() > 1000, "the session held other seats' data");
     for line in &seat.lines {
         let tree: Value = serde_json::from_str(line).unwrap();
@@ -369,6 +390,9 @@ pub fn assert_private(seat: &Raw, held: &Held, names: &[&str], reveal: Reveal) {
             }
             if !reveal.learner_state {
                 assert!(!s.contains("learner's belief"), "{s:?}");
+            }
+            for w in &words {
+                assert!(!s.contains(w.as_str()), "seat {} was sent {s:?}", seat.seat);
             }
         }
     }
