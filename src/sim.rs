@@ -25,6 +25,7 @@ pub mod report;
 pub mod scenario;
 pub mod session;
 pub mod stats;
+pub mod walk;
 
 pub use condition::Condition;
 pub use session::{Event, MetricScope, Pending, Response, Session, SessionConfig, SessionError};

@@ -21,6 +21,8 @@ use crate::sim::condition::Condition;
 use crate::sim::design::{Design, OrderDesign};
 pub use crate::sim::questionnaire::Instrument;
 use crate::sim::scenario::{line_of, Scenario, ScenarioError};
+pub use crate::sim::walk::Declined;
+use crate::sim::walk::{self, Block, Stage, TextKind};
 
 /// The protocol's file in a study directory.
 pub const PROTOCOL: &str = "protocol.toml";
@@ -52,16 +54,6 @@ pub enum Page {
     Debrief {
         text: String,
     },
-}
-
-/// What happens to a seat whose participant declines consent.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Declined {
-    /// A simulated teacher takes the seat (its rows flagged).
-    Simulate,
-    /// The team ends (aborted; its order goes to the next team).
-    End,
 }
 
 /// What happens while a participant who hung up is away.
@@ -407,6 +399,80 @@ impl Protocol {
             declined: f.consent.declined,
             dropout,
         })
+    }
+}
+
+impl Protocol {
+    /// A team's walk through the pages, for a team meeting the conditions in `order`: the
+    /// protocol's pages in turn, the `blocks` page unrolled into one block per condition,
+    /// each followed by its questionnaires; consecutive pages make one stage.
+    pub fn stages(&self, order: &[Condition]) -> Vec<Stage> {
+        let mut stages: Vec<Stage> = Vec::new();
+        let mut number = 0;
+        let push_page = |stages: &mut Vec<Stage>, page: walk::Page| match stages.last_mut() {
+            Some(Stage::Pages { pages }) => pages.push(page),
+            _ => stages.push(Stage::Pages { pages: vec![page] }),
+        };
+        for page in &self.pages {
+            match page {
+                Page::Consent { text } => {
+                    push_page(&mut stages, walk::Page::Consent { text: text.clone() })
+                }
+                Page::Instructions { text } => {
+                    push_page(&mut stages, text_page(TextKind::Instructions, text))
+                }
+                Page::Break { text } => push_page(&mut stages, text_page(TextKind::Break, text)),
+                Page::Debrief { text } => {
+                    push_page(&mut stages, text_page(TextKind::Debrief, text))
+                }
+                Page::Questionnaire { instrument } => push_page(
+                    &mut stages,
+                    walk::Page::Questionnaire {
+                        instrument: *instrument,
+                        block: None,
+                    },
+                ),
+                Page::Practice { condition, rounds } => {
+                    number += 1;
+                    stages.push(Stage::Block(Block {
+                        number,
+                        condition: *condition,
+                        practice: true,
+                        rounds: *rounds,
+                        position: None,
+                    }));
+                }
+                Page::Blocks { after } => {
+                    for (i, condition) in order.iter().enumerate() {
+                        number += 1;
+                        stages.push(Stage::Block(Block {
+                            number,
+                            condition: *condition,
+                            practice: false,
+                            rounds: self.rounds,
+                            position: Some(i + 1),
+                        }));
+                        for instrument in after {
+                            push_page(
+                                &mut stages,
+                                walk::Page::Questionnaire {
+                                    instrument: *instrument,
+                                    block: Some(number),
+                                },
+                            );
+                        }
+                    }
+                }
+            }
+        }
+        stages
+    }
+}
+
+fn text_page(text_kind: TextKind, text: &str) -> walk::Page {
+    walk::Page::Text {
+        text_kind,
+        text: text.to_string(),
     }
 }
 

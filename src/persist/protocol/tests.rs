@@ -110,3 +110,57 @@ fn a_protocol_needs_its_blocks_and_a_person() {
     let e = refused(|t| t.replace("kind = \"practice\"", "kind = \"break\""));
     assert!(e.contains("a `break` page has no `condition`"), "{e}");
 }
+
+#[test]
+fn the_papers_walk_unrolls_the_blocks_in_the_teams_order_each_followed_by_its_tlx() {
+    let (_tmp, dir) = study(|s| s);
+    let p = Protocol::load(&dir).unwrap();
+    let order = [
+        Condition::Tom2,
+        Condition::Evr,
+        Condition::Mean,
+        Condition::Uninformed,
+    ];
+    let stages = p.stages(&order);
+    let shape: Vec<String> = stages
+        .iter()
+        .map(|s| match s {
+            Stage::Pages { pages } => {
+                let names: Vec<&str> = pages.iter().map(|p| p.name()).collect();
+                names.join("+")
+            }
+            Stage::Block(b) => format!(
+                "{}{}:{}@{:?}",
+                if b.practice { "practice " } else { "" },
+                b.number,
+                b.condition.name(),
+                b.position
+            ),
+        })
+        .collect();
+    assert_eq!(
+        shape,
+        [
+            "consent+instructions",
+            "practice 1:uninformed@None",
+            "2:tom2@Some(1)",
+            "tlx",
+            "3:evr@Some(2)",
+            "tlx",
+            "4:mean@Some(3)",
+            "tlx",
+            "5:uninformed@Some(4)",
+            "tlx+break+trust+sus+debrief",
+        ]
+    );
+    let Stage::Pages { pages } = &stages[3] else {
+        panic!()
+    };
+    assert_eq!(
+        pages[0],
+        walk::Page::Questionnaire {
+            instrument: Instrument::Tlx,
+            block: Some(2)
+        }
+    );
+}

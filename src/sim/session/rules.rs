@@ -74,6 +74,27 @@ pub enum Intent {
     Simulate,
     /// The experimenter's: seat `seat` (from 0) is played by a person or simulated.
     SetSeatKind { seat: usize, kind: SeatKind },
+    /// A study's page ([`crate::sim::walk`]): go on from a page of text, or hand in a
+    /// questionnaire whose every item is answered. `page` names the page on screen
+    /// ([`Walk::number`](crate::sim::walk::Walk::number)); `None`: whatever page is up.
+    Continue {
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        page: Option<usize>,
+    },
+    /// The consent form: agreed, or declined (the participant leaves the team).
+    Consent {
+        agree: bool,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        page: Option<usize>,
+    },
+    /// A questionnaire's item `item` (from 0) answered with `value` on its scale.
+    Respond {
+        item: usize,
+        value: i32,
+        response_ms: Option<u64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        page: Option<usize>,
+    },
 }
 
 /// When an answer was given: the round whose query was on screen (`None`: whatever round
@@ -124,6 +145,27 @@ impl Intent {
             Intent::Score { .. } => "score",
             Intent::Simulate => "simulate",
             Intent::SetSeatKind { .. } => "set_seat_kind",
+            Intent::Continue { .. } => "continue",
+            Intent::Consent { .. } => "consent",
+            Intent::Respond { .. } => "respond",
+        }
+    }
+
+    /// Whether this intent is a study page's (decided by the walk, not the session).
+    pub fn is_page_action(&self) -> bool {
+        matches!(
+            self,
+            Intent::Continue { .. } | Intent::Consent { .. } | Intent::Respond { .. }
+        )
+    }
+
+    /// The page a page action names.
+    pub fn page(&self) -> Option<usize> {
+        match self {
+            Intent::Continue { page }
+            | Intent::Consent { page, .. }
+            | Intent::Respond { page, .. } => *page,
+            _ => None,
         }
     }
 
@@ -174,6 +216,35 @@ pub enum Refusal {
     NoSeat(usize),
     #[error("this condition has no teacher's model to score a query on")]
     NoModel,
+    #[error("a page is up: the session's steps wait until everyone is done with it")]
+    PageUp,
+    #[error("no page is up: a block is being played")]
+    NoPage,
+    #[error("done with these pages: waiting for the others")]
+    PagesDone,
+    #[error("an answer for page {typed_for}, which was left (page {now} is up)")]
+    StalePage { typed_for: usize, now: usize },
+    #[error("this page is not the consent form")]
+    NotConsent,
+    #[error("the consent form asks to agree or decline")]
+    NeedsConsent,
+    #[error("this page has no questions: continue")]
+    NotQuestionnaire,
+    #[error("the questionnaire has {len} items, not {}", .index + 1)]
+    ItemIndex { len: usize, index: usize },
+    #[error("{value} is not on the scale ({from} to {to} in steps of {step})")]
+    OffScale {
+        value: i32,
+        from: i32,
+        to: i32,
+        step: i32,
+    },
+    #[error("question {item} has no answer yet")]
+    Unanswered { item: usize },
+    #[error("this participant has left the study")]
+    LeftTeam,
+    #[error("a page is the participant's to answer")]
+    PersonsPage,
     /// The intent was valid but the step could not be computed.
     #[error("{0}")]
     Failed(SessionError),
@@ -198,12 +269,24 @@ impl Refusal {
             Refusal::PersonsStep(_) => "persons_step",
             Refusal::NoSeat(_) => "no_seat",
             Refusal::NoModel => "no_model",
+            Refusal::PageUp => "page_up",
+            Refusal::NoPage => "no_page",
+            Refusal::PagesDone => "pages_done",
+            Refusal::StalePage { .. } => "stale_page",
+            Refusal::NotConsent => "not_consent",
+            Refusal::NeedsConsent => "needs_consent",
+            Refusal::NotQuestionnaire => "not_questionnaire",
+            Refusal::ItemIndex { .. } => "item_index",
+            Refusal::OffScale { .. } => "off_scale",
+            Refusal::Unanswered { .. } => "unanswered",
+            Refusal::LeftTeam => "left_team",
+            Refusal::PersonsPage => "persons_page",
             Refusal::Failed(_) => "failed",
         }
     }
 
     /// Every code, for the README's table and its test.
-    pub const CODES: [&'static str; 16] = [
+    pub const CODES: [&'static str; 28] = [
         "stale",
         "finished",
         "not_your_turn",
@@ -219,6 +302,18 @@ impl Refusal {
         "persons_step",
         "no_seat",
         "no_model",
+        "page_up",
+        "no_page",
+        "pages_done",
+        "stale_page",
+        "not_consent",
+        "needs_consent",
+        "not_questionnaire",
+        "item_index",
+        "off_scale",
+        "unanswered",
+        "left_team",
+        "persons_page",
         "failed",
     ];
 }
@@ -243,6 +338,9 @@ impl Session {
     pub fn act(&mut self, actor: Actor, intent: Intent) -> Result<Acted, Refusal> {
         if let Intent::Score { direction } = intent {
             return self.score(actor, direction);
+        }
+        if intent.is_page_action() {
+            return Err(Refusal::NoPage);
         }
         match (actor, intent) {
             (Actor::Seat(_), Intent::Simulate | Intent::SetSeatKind { .. }) => {

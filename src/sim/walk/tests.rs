@@ -1,0 +1,312 @@
+use super::*;
+use crate::sim::session::Preference;
+
+fn text(kind: TextKind) -> Page {
+    Page::Text {
+        text_kind: kind,
+        text: "Read this.".into(),
+    }
+}
+
+fn block(number: usize, condition: Condition) -> Stage {
+    Stage::Block(Block {
+        number,
+        condition,
+        practice: false,
+        rounds: 2,
+        position: Some(number),
+    })
+}
+
+/// Consent and instructions, a block, a TLX, a block, a debrief.
+fn stages() -> Vec<Stage> {
+    vec![
+        Stage::Pages {
+            pages: vec![
+                Page::Consent {
+                    text: "Agree?".into(),
+                },
+                text(TextKind::Instructions),
+            ],
+        },
+        block(1, Condition::Mean),
+        Stage::Pages {
+            pages: vec![Page::Questionnaire {
+                instrument: Instrument::Tlx,
+                block: Some(1),
+            }],
+        },
+        block(2, Condition::Tom2),
+        Stage::Pages {
+            pages: vec![text(TextKind::Debrief)],
+        },
+    ]
+}
+
+fn team(declined: Declined) -> Walk {
+    let names = vec!["P1".to_string(), "P2".to_string(), "Robo".to_string()];
+    Walk::new(stages(), names, &[true, true, false], declined).0
+}
+
+fn walked(r: Result<Routed, Refusal>) -> Vec<WalkEvent> {
+    match r {
+        Ok(Routed::Walked(e)) => e,
+        other => panic!("not walked: {other:?}"),
+    }
+}
+
+fn go(w: &mut Walk, seat: usize) -> Vec<WalkEvent> {
+    walked(w.act(Actor::Seat(seat), Intent::Continue { page: None }))
+}
+
+fn agree(w: &mut Walk, seat: usize, agree: bool) -> Vec<WalkEvent> {
+    walked(w.act(Actor::Seat(seat), Intent::Consent { agree, page: None }))
+}
+
+fn respond(item: usize, value: i32) -> Intent {
+    Intent::Respond {
+        item,
+        value,
+        response_ms: Some(900),
+        page: None,
+    }
+}
+
+fn answer() -> Intent {
+    Intent::Answer {
+        preference: Preference::A,
+        response_ms: None,
+        given: Default::default(),
+    }
+}
+
+#[test]
+fn everyone_enters_the_first_page_and_a_simulated_seat_sees_no_pages() {
+    let names = vec!["P1".to_string(), "Robo".to_string()];
+    let (w, events) = Walk::new(stages(), names, &[true, false], Declined::End);
+    assert_eq!(events, vec![WalkEvent::Entered { seat: 0, page: 0 }]);
+    assert!(matches!(
+        w.page_for(0),
+        Some(PageView::Page {
+            number: 0,
+            page: Page::Consent { .. },
+            ..
+        })
+    ));
+    assert_eq!(w.page_for(1), None);
+}
+
+#[test]
+fn a_participant_done_first_waits_for_the_other_then_the_block_begins() {
+    let mut w = team(Declined::End);
+    agree(&mut w, 0, true);
+    assert_eq!(go(&mut w, 0), vec![WalkEvent::Left { seat: 0, page: 1 }]);
+    assert_eq!(
+        w.page_for(0),
+        Some(PageView::Waiting {
+            for_whom: vec!["P2".into()],
+            doing: "the consent form".into()
+        })
+    );
+    // A session's step waits while a page is up, for everyone.
+    assert_eq!(w.act(Actor::Seat(0), answer()), Err(Refusal::PageUp));
+    assert_eq!(
+        w.act(Actor::Experimenter, Intent::Simulate),
+        Err(Refusal::PageUp)
+    );
+    assert_eq!(
+        w.act(Actor::Seat(0), Intent::Continue { page: None }),
+        Err(Refusal::PagesDone)
+    );
+    agree(&mut w, 1, true);
+    let events = go(&mut w, 1);
+    assert_eq!(
+        events,
+        vec![
+            WalkEvent::Left { seat: 1, page: 1 },
+            WalkEvent::BlockBegins { number: 1 }
+        ]
+    );
+    assert_eq!(w.block().map(|b| b.condition), Some(Condition::Mean));
+    assert_eq!(w.page_for(0), None);
+    assert_eq!(
+        w.act(Actor::Seat(0), answer()),
+        Ok(Routed::Session(answer()))
+    );
+    assert_eq!(
+        w.act(Actor::Seat(0), Intent::Continue { page: None }),
+        Err(Refusal::NoPage)
+    );
+}
+
+#[test]
+fn a_questionnaire_takes_every_item_on_its_scale_before_it_is_handed_in() {
+    let mut w = team(Declined::End);
+    for s in 0..2 {
+        agree(&mut w, s, true);
+        go(&mut w, s);
+    }
+    let events = w.block_done().unwrap();
+    assert_eq!(
+        events,
+        vec![
+            WalkEvent::BlockEnds { number: 1 },
+            WalkEvent::Entered { seat: 0, page: 2 },
+            WalkEvent::Entered { seat: 1, page: 2 },
+        ]
+    );
+    assert_eq!(
+        w.act(Actor::Seat(0), respond(0, 7)),
+        Err(Refusal::OffScale {
+            value: 7,
+            from: 0,
+            to: 100,
+            step: 5
+        })
+    );
+    assert_eq!(
+        w.act(Actor::Seat(0), respond(6, 5)),
+        Err(Refusal::ItemIndex { len: 6, index: 6 })
+    );
+    assert_eq!(
+        w.act(
+            Actor::Seat(0),
+            Intent::Consent {
+                agree: true,
+                page: None
+            }
+        ),
+        Err(Refusal::NotConsent)
+    );
+    for item in 0..5 {
+        walked(w.act(Actor::Seat(0), respond(item, 50)));
+    }
+    assert_eq!(
+        w.act(Actor::Seat(0), Intent::Continue { page: None }),
+        Err(Refusal::Unanswered { item: 6 })
+    );
+    // Answers are kept as given, and can be changed before handing in.
+    walked(w.act(Actor::Seat(0), respond(5, 100)));
+    walked(w.act(Actor::Seat(0), respond(5, 95)));
+    match w.page_for(0) {
+        Some(PageView::Page { answers, .. }) => {
+            assert_eq!(
+                answers,
+                vec![Some(50), Some(50), Some(50), Some(50), Some(50), Some(95)]
+            )
+        }
+        other => panic!("{other:?}"),
+    }
+    go(&mut w, 0);
+    // A key typed for the questionnaire page does not answer a later page.
+    for item in 0..6 {
+        walked(w.act(Actor::Seat(1), respond(item, 0)));
+    }
+    go(&mut w, 1);
+    assert_eq!(w.block().map(|b| b.number), Some(2));
+    assert_eq!(
+        w.block_done().unwrap(),
+        vec![
+            WalkEvent::BlockEnds { number: 2 },
+            WalkEvent::Entered { seat: 0, page: 3 },
+            WalkEvent::Entered { seat: 1, page: 3 },
+        ]
+    );
+    assert_eq!(
+        w.act(Actor::Seat(0), Intent::Continue { page: Some(2) }),
+        Err(Refusal::StalePage {
+            typed_for: 2,
+            now: 3
+        })
+    );
+    walked(w.act(Actor::Seat(0), Intent::Continue { page: Some(3) }));
+    let last = go(&mut w, 1);
+    assert_eq!(last.last(), Some(&WalkEvent::Finished));
+    assert!(w.is_over());
+    assert_eq!(w.page_for(0), Some(PageView::Finished));
+    assert_eq!(
+        w.act(Actor::Seat(0), Intent::Continue { page: None }),
+        Err(Refusal::Finished)
+    );
+}
+
+#[test]
+fn a_declined_consent_ends_the_team_or_hands_the_seat_to_a_simulated_teacher() {
+    let mut w = team(Declined::End);
+    let events = agree(&mut w, 1, false);
+    assert_eq!(
+        events,
+        vec![
+            WalkEvent::Consented {
+                seat: 1,
+                agree: false
+            },
+            WalkEvent::Left { seat: 1, page: 0 },
+            WalkEvent::Ended {
+                why: "P2 declined consent".into()
+            },
+        ]
+    );
+    assert!(w.is_over());
+    assert_eq!(
+        w.page_for(0),
+        Some(PageView::Ended {
+            why: "P2 declined consent".into()
+        })
+    );
+
+    let mut w = team(Declined::Simulate);
+    let events = agree(&mut w, 1, false);
+    assert_eq!(events.last(), Some(&WalkEvent::StoodIn { seat: 1 }));
+    assert_eq!(w.page_for(1), Some(PageView::Left));
+    assert_eq!(w.act(Actor::Seat(1), answer()), Err(Refusal::LeftTeam));
+    agree(&mut w, 0, true);
+    let events = go(&mut w, 0);
+    assert_eq!(events.last(), Some(&WalkEvent::BlockBegins { number: 1 }));
+    // Later pages are the one who stayed's alone.
+    let events = w.block_done().unwrap();
+    assert_eq!(&events[1..], &[WalkEvent::Entered { seat: 0, page: 2 }]);
+}
+
+#[test]
+fn a_page_action_is_a_participants_and_a_session_never_takes_one() {
+    let mut w = team(Declined::End);
+    assert_eq!(
+        w.act(Actor::Experimenter, Intent::Continue { page: None }),
+        Err(Refusal::PersonsPage)
+    );
+    assert_eq!(
+        w.act(Actor::Seat(5), Intent::Continue { page: None }),
+        Err(Refusal::NoSeat(6))
+    );
+    assert_eq!(
+        w.act(Actor::Seat(0), Intent::Continue { page: None }),
+        Err(Refusal::NeedsConsent)
+    );
+    // The simulated seat has no pages.
+    assert_eq!(
+        w.act(Actor::Seat(2), Intent::Continue { page: None }),
+        Err(Refusal::PagesDone)
+    );
+}
+
+#[test]
+fn a_saved_walk_resumes_where_it_stood() {
+    let mut w = team(Declined::Simulate);
+    agree(&mut w, 0, true);
+    walked(w.act(
+        Actor::Seat(1),
+        Intent::Consent {
+            agree: true,
+            page: Some(0),
+        },
+    ));
+    let json = serde_json::to_string(w.state()).unwrap();
+    let state: WalkState = serde_json::from_str(&json).unwrap();
+    let names = vec!["P1".to_string(), "P2".to_string(), "Robo".to_string()];
+    let mut back =
+        Walk::restore(stages(), names.clone(), Declined::Simulate, state.clone()).unwrap();
+    assert_eq!(back.page_for(1), w.page_for(1));
+    assert_eq!(go(&mut back, 1), go(&mut w, 1));
+    assert!(Walk::restore(stages(), names[..2].to_vec(), Declined::Simulate, state).is_err());
+}
