@@ -91,6 +91,20 @@ pub struct Overview {
     /// step" (with a full-belief EMD's progress) once they have acted.
     pub waiting: Option<String>,
     pub paused: bool,
+    /// In a study: where the team is and each participant's page.
+    pub study: Option<StudyOverview>,
+}
+
+/// A study team's place, for the experimenter's overview.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StudyOverview {
+    /// The team's code (`T03`).
+    pub team: String,
+    /// Where the walk is: "pages 1 of 6", "block 2 of 5 · tom2 · position 1", "finished".
+    pub stage: String,
+    /// Each seat: its page's name (`consent`, `tlx`, …) and for how many milliseconds it
+    /// has been on it; `None` for a simulated seat or one done with the stage's pages.
+    pub pages: Vec<Option<(String, u64)>>,
 }
 
 pub struct Host {
@@ -260,6 +274,7 @@ impl Host {
             seats: self.roster(),
             waiting,
             paused: self.paused,
+            study: None,
         }
     }
 

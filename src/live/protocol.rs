@@ -26,6 +26,7 @@ use crate::sim::scenario::Scenario;
 #[cfg(test)]
 use crate::sim::session::{Given, Preference};
 use crate::sim::session::{Intent, Refusal, SeatKind, SessionView, Visible};
+pub use crate::sim::walk::PageView;
 
 /// How often a client waiting on a full-belief EMD hears how far it has got.
 pub const PROGRESS_EVERY: Duration = Duration::from_millis(250);
@@ -225,6 +226,10 @@ pub struct SeatScreen {
     /// says so rather than that something is being computed.
     #[serde(default)]
     pub paused: bool,
+    /// In a study ([`crate::sim::walk`]): the page the seat is on, or whom it waits for;
+    /// `None` while a block is played (and outside a study).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub page: Option<PageView>,
 }
 
 /// A seat that `join --seat` cannot have; `people` are the person seats' names.

@@ -67,6 +67,7 @@ fn overview(app: &App, waiting: &str) -> Overview {
         ],
         waiting: Some(waiting.into()),
         paused: false,
+        study: None,
     }
 }
 

@@ -195,6 +195,7 @@ impl Host {
             visible: self.shown.visible(&self.view, Viewer::Everyone),
             handoff: false,
             paused: self.paused,
+            page: None,
         }
     }
 

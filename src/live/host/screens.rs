@@ -76,6 +76,7 @@ impl Host {
                 && self.view.seats[seat].kind == SeatKind::Human
                 && !self.view.handoff_read(seat),
             paused: self.paused,
+            page: None,
         }
     }
 
