@@ -21,6 +21,7 @@
 pub mod acceptor;
 pub mod access;
 pub mod bell;
+pub mod bot;
 pub mod conn;
 pub mod frame;
 pub mod host;
@@ -30,4 +31,5 @@ pub mod protocol;
 pub mod record;
 mod showing;
 pub mod socket;
+pub mod study;
 pub mod worker;

@@ -133,7 +133,7 @@ pub fn run_host(args: &HostArgs) -> Result<Exit, Failure> {
         reveal: args.show.unwrap_or_default(),
         resume: resume.clone(),
     };
-    match host_terminal(setup, resumed, save.as_deref(), plan) {
+    match host_terminal(setup, resumed, save.as_deref(), plan, None) {
         Ok(Ending::Quit) => {
             if let (Some(path), Some(resume)) = (&save, &resume) {
                 crate::outln!(

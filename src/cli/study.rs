@@ -10,6 +10,8 @@ use crate::persist::ledger::{Ledger, Standing};
 use crate::persist::protocol::{self, Protocol};
 use crate::sim::design::positions;
 
+mod run;
+
 #[derive(Debug, Args)]
 pub struct StudyArgs {
     #[command(subcommand)]
@@ -38,6 +40,9 @@ pub enum StudyCommand {
         /// The study directory.
         dir: PathBuf,
     },
+    /// Host a team of the study: the next slot of the design, or a team to continue;
+    /// participants `tomteach join` and are walked through the protocol's pages and blocks.
+    Run(run::RunArgs),
 }
 
 /// `tomteach study`.
@@ -60,6 +65,7 @@ pub fn run_study(args: &StudyArgs) -> Result<Exit, Failure> {
             let (p, ledger) = open(dir)?;
             crate::out!("{}", status(&p, &ledger));
         }
+        StudyCommand::Run(args) => return run::run(args),
     }
     Ok(Exit::Success)
 }

@@ -29,6 +29,7 @@ use super::protocol::{
 use super::record::{now_ms, HostLog, Record};
 use super::showing::Showings;
 use super::socket::Listening;
+use super::study::TeamRun;
 use super::worker::{Command, Reply, SaveFailed, Worker};
 use crate::core::reduction::EmdMeter;
 use crate::sim::scenario::Scenario;
@@ -38,6 +39,7 @@ use crate::sim::session::{
 
 mod handshake;
 mod screens;
+mod team;
 
 /// How a host runs.
 #[derive(Debug, Clone)]
@@ -139,6 +141,11 @@ pub struct Host {
     generation: u64,
     /// Rung by the connections when they report ([`Host::ring_with`]).
     bell: Bell,
+    /// A study's team, whose walk decides every participant's action first
+    /// ([`Host::run_team`]).
+    team: Option<TeamRun>,
+    /// The block (its number) whose session the worker holds, in a study.
+    held_block: Option<usize>,
 }
 
 /// How long the end waits for its last word to every client ([`Host::end`]).
@@ -201,6 +208,8 @@ impl Host {
             reveal: Reveal::default(),
             generation: 0,
             bell,
+            team: None,
+            held_block: None,
         };
         host.record(Record::Hosting {
             name: host.options.name.clone(),
@@ -274,7 +283,7 @@ impl Host {
             seats: self.roster(),
             waiting,
             paused: self.paused,
-            study: None,
+            study: self.team.as_ref().map(|t| t.overview()),
         }
     }
 
@@ -383,7 +392,7 @@ impl Host {
     /// Whether a simulated seat's step could be played now: its round is up, nothing is
     /// computing and play is not paused.
     fn may_step(&self) -> bool {
-        !self.paused && !self.busy() && self.view.awaits_simulated()
+        !self.paused && !self.busy() && self.view.awaits_simulated() && self.playing_block()
     }
 
     /// Counts the time since the pace was last counted, as the seats stood in it (it is
@@ -422,6 +431,7 @@ impl Host {
                 self.showings.note(&self.view);
                 self.shown.absorb(&events, &self.view);
                 self.pacing.restart();
+                self.block_played();
                 true
             }
             Reply::Refused {
@@ -617,7 +627,10 @@ impl Host {
     /// A participant's action for seat `seat`, for the session's rulebook. An answer that
     /// names no round answers the round the host last showed; one given after a re-attach
     /// is timed from the query's first showing.
-    fn act(&mut self, id: ClientId, seat: usize, mut intent: Intent) {
+    fn act(&mut self, id: ClientId, seat: usize, intent: Intent) {
+        let Some(mut intent) = self.walk(id, seat, intent) else {
+            return;
+        };
         let round = self.view.round;
         if let Some((_, given)) = intent.timing_mut() {
             let round = *given.round.get_or_insert(round);

@@ -40,8 +40,9 @@ pub enum Command {
     /// An actor's intent, through the session's rulebook ([`Session::act`]): a step, a
     /// hand-off read, a seat switched, or a composed query's predicted value.
     Act(Actor, Intent),
-    /// Start over with a new configuration on a scenario (autosaved to a new file).
-    Restart(Box<(Scenario, SessionConfig)>),
+    /// Start over with a new configuration on a scenario, autosaved to the file given, or
+    /// (`None`) to a new file in the autosave's directory.
+    Restart(Box<(Scenario, SessionConfig, Option<PathBuf>)>),
     /// Save now: to the given file, or (`None`) to the autosave.
     Save(Option<PathBuf>),
 }
@@ -295,14 +296,22 @@ pub fn execute(live: &mut LiveSession, command: Command) -> Reply {
             }
         },
         Command::Restart(restart) => {
-            let (new_scenario, config) = *restart;
+            let (new_scenario, config, to) = *restart;
             match Session::new_metered(config, session.emd_meter().cloned()) {
                 Ok(s) => {
                     *session = s;
                     *scenario = new_scenario;
-                    if let Some(st) = store.as_mut() {
+                    let to = to.or_else(|| {
+                        let st = store.as_ref()?;
                         let dir = st.path().parent().map(PathBuf::from).unwrap_or_default();
-                        if let Err(e) = writing(|| st.switch(&new_save_path(&dir))) {
+                        Some(new_save_path(&dir))
+                    });
+                    if let Some(to) = to {
+                        let opened = match store.as_mut() {
+                            Some(st) => writing(|| st.switch(&to)),
+                            None => Store::open(&to).map(|st| *store = Some(st)),
+                        };
+                        if let Err(e) = opened {
                             *store = None;
                             return Reply::Error {
                                 message: format!("autosave stopped: {e}"),

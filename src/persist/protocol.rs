@@ -21,6 +21,7 @@ use crate::sim::condition::Condition;
 use crate::sim::design::{Design, OrderDesign};
 pub use crate::sim::questionnaire::Instrument;
 use crate::sim::scenario::{line_of, Scenario, ScenarioError};
+use crate::sim::session::{SeatSpec, SessionConfig};
 pub use crate::sim::walk::Declined;
 use crate::sim::walk::{self, Block, Stage, TextKind};
 
@@ -466,6 +467,54 @@ impl Protocol {
             }
         }
         stages
+    }
+}
+
+impl Protocol {
+    /// The seats' names: participants `P1`, `P2`, … and simulated teachers `S1`, … in
+    /// seat order (a participant's code in the data is the team's code and this name,
+    /// `T03-P1`).
+    pub fn seat_names(&self) -> Vec<String> {
+        let (mut people, mut sims) = (0, 0);
+        (self.seats.iter())
+            .map(|&person| {
+                if person {
+                    people += 1;
+                    format!("P{people}")
+                } else {
+                    sims += 1;
+                    format!("S{sims}")
+                }
+            })
+            .collect()
+    }
+
+    /// The session of `block` for the team in design slot `slot`: the protocol's
+    /// scenario, seats, rounds, turns and statements in the block's condition. With
+    /// `targets = "drawn"` each block of each team has its own target, drawn from the
+    /// study's seed (trial `1000·slot + block`); with `fixed`, the scenario's.
+    pub fn block_config(&self, block: &Block, slot: usize) -> SessionConfig {
+        let mut c = self.scenario.session_config(Some(block.condition));
+        c.rounds = block.rounds;
+        c.rounds_per_turn = self.turns_per_seat;
+        c.budget = self.budget;
+        c.set_policy(self.statements);
+        if let Some(p) = self.particles {
+            c.particles = p;
+        }
+        let rationality = c.human_rationality;
+        c.seats = (self.seat_names().into_iter().zip(&self.seats))
+            .map(|(name, &person)| match person {
+                true => SeatSpec::human(name, rationality),
+                false => SeatSpec::simulated(name),
+            })
+            .collect();
+        c.seed = self.seed;
+        c.trial = 1000 * slot as u64 + block.number as u64;
+        if self.targets == Targets::Drawn {
+            c.target = None;
+        }
+        c
     }
 }
 

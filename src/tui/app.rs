@@ -704,7 +704,11 @@ impl App {
         self.ui.screen = Screen::Session;
         self.link.restarting = true;
         self.ui.narration = None;
-        self.send(Command::Restart(Box::new((self.scenario.clone(), config))));
+        self.send(Command::Restart(Box::new((
+            self.scenario.clone(),
+            config,
+            None,
+        ))));
     }
 
     /// Statements in the inbox the current viewer may see, newest first.

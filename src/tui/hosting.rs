@@ -36,6 +36,7 @@ use crate::live::protocol::{SeatStatus, ToClient};
 use crate::live::record::record_path;
 use crate::live::record::{now_ms, Record};
 use crate::live::socket::Listening;
+use crate::live::study::TeamRun;
 use crate::sim::session::{Flash, FlashKind, SeatKind, Session};
 
 /// How a host is opened.
@@ -285,6 +286,7 @@ pub fn run_host(
     resumed: Option<Session>,
     save: Option<&Path>,
     plan: HostPlan,
+    team: Option<TeamRun>,
 ) -> Result<Ending, ConsoleError> {
     let listening =
         Listening::bind(&plan.socket, &plan.access).map_err(|e| ConsoleError::Input(e.into()))?;
@@ -309,6 +311,9 @@ pub fn run_host(
         Host::start(options, listening, worker, scenario, view, shown).map_err(ConsoleError::Io)?;
     host.relay_emd(app.link().emd_meter.clone());
     host.reveal(plan.reveal);
+    if let Some(team) = team {
+        host.run_team(team);
+    }
     let (farewell, log) = (host.farewell(), host.log());
     if let Some(command) = &plan.resume {
         log.write(

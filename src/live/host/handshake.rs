@@ -66,7 +66,7 @@ impl Host {
             Want::Watch => return self.watch(id),
             Want::Seat { seat, take_over } => (seat, take_over),
         };
-        let seat = match resolve_seat(&roster, &wanted) {
+        let seat = match resolve_seat(&self.joinable(roster.clone()), &wanted) {
             Ok(s) => s,
             Err(no) => return self.refuse_hello(id, no.code(), no.to_string()),
         };

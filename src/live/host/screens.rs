@@ -76,7 +76,7 @@ impl Host {
                 && self.view.seats[seat].kind == SeatKind::Human
                 && !self.view.handoff_read(seat),
             paused: self.paused,
-            page: None,
+            page: self.team.as_ref().and_then(|t| t.page_for(seat)),
         }
     }
 

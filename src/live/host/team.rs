@@ -1,0 +1,135 @@
+//! A study's team on the host (`tomteach study run`): the team's walk
+//! ([`TeamRun`]) decides every participant's action before the session does — a page
+//! action is applied by the walk and never reaches the session; a session action passes
+//! only while a block is played. Simulated seats step only then too. When a block's
+//! session is finished the walk goes on, and the worker starts the next block's session
+//! (autosaved as that block's save) while its pages are read.
+
+use super::{ClientId, Command, Host, Record, SeatKind, ToClient};
+use crate::live::protocol::SeatStatus;
+use crate::live::study::TeamRun;
+use crate::sim::session::{Actor, Intent, Shown};
+use crate::sim::walk::{Routed, WalkEvent};
+
+use super::super::showing::Showings;
+
+impl Host {
+    /// Runs `team` on this host. The worker must hold the session of the team's block
+    /// now ([`TeamRun::block_now`]).
+    pub fn run_team(&mut self, team: TeamRun) {
+        self.held_block = Some(team.block_now().number);
+        self.team = Some(team);
+        self.changed_team();
+    }
+
+    /// The study's team this host runs, if it runs one.
+    pub fn team(&self) -> Option<&TeamRun> {
+        self.team.as_ref()
+    }
+
+    /// Whether the team's walk is over (every stage done, or the team ended).
+    pub fn team_over(&self) -> bool {
+        self.team.as_ref().is_some_and(|t| t.walk().is_over())
+    }
+
+    /// The roster as a hello resolves a seat in: in a study, a seat whose participant is
+    /// still in the team may be joined while a simulated teacher plays its steps.
+    pub(super) fn joinable(&self, mut roster: Vec<SeatStatus>) -> Vec<SeatStatus> {
+        if let Some(team) = &self.team {
+            for (s, status) in roster.iter_mut().enumerate() {
+                if team.joinable(s) {
+                    status.kind = SeatKind::Human;
+                }
+            }
+        }
+        roster
+    }
+
+    /// Whether the session's steps may be played: always outside a study; in one, only
+    /// while a block is.
+    pub(super) fn playing_block(&self) -> bool {
+        (self.team.as_ref()).is_none_or(|t| t.walk().block().is_some())
+    }
+
+    /// Seat `seat`'s action, through the walk: `Some` for the session, `None` if the walk
+    /// took it (applied, or refused to that client alone).
+    pub(super) fn walk(&mut self, id: ClientId, seat: usize, intent: Intent) -> Option<Intent> {
+        let team = self.team.as_mut()?.act(Actor::Seat(seat), intent.clone());
+        let team = match team {
+            Ok(Routed::Session(intent)) => return Some(intent),
+            Ok(Routed::Walked(events)) => events,
+            Err(refusal) => {
+                let uid = self.clients.get(&id).map(|c| c.peer.uid);
+                if let Some(uid) = uid {
+                    self.record(Record::Refused {
+                        seat: Some(seat),
+                        uid,
+                        why: refusal.to_string(),
+                    });
+                }
+                self.send_to(id, &ToClient::refusal(&refusal, Some(intent.name())));
+                return None;
+            }
+        };
+        self.walked(team);
+        None
+    }
+
+    /// After a step: a finished block's session ends the block.
+    pub(super) fn block_played(&mut self) {
+        let playing = (self.team.as_ref()).and_then(|t| t.walk().block());
+        if !self.view.finished() || playing.map(|b| b.number) != self.held_block {
+            return;
+        }
+        if let Some(Ok(events)) = self.team.as_mut().map(|t| t.block_done()) {
+            self.walked(events);
+        }
+    }
+
+    /// What the walk did: a seat handed to a simulated teacher, the next block's session
+    /// started, the team's files broken; every terminal is sent its screen.
+    fn walked(&mut self, events: Vec<WalkEvent>) {
+        for e in &events {
+            match e {
+                WalkEvent::StoodIn { seat } => self.set_seat_kind(*seat, SeatKind::Simulated),
+                WalkEvent::BlockEnds { .. } => self.next_block(),
+                _ => {}
+            }
+        }
+        if let Some(why) = self.team.as_ref().and_then(|t| t.broken()) {
+            let why = format!("the study's files cannot be written: {why}");
+            self.end(&why);
+            return;
+        }
+        self.changed_team();
+    }
+
+    /// Starts the session of the walk's next block, so that it is ready when the pages
+    /// before it are done: a new save in the team's directory, and what the last block
+    /// showed is forgotten.
+    fn next_block(&mut self) {
+        let Some(team) = self.team.as_ref().filter(|t| !t.walk().is_over()) else {
+            return;
+        };
+        let block = team.block_now();
+        if self.held_block == Some(block.number) {
+            return;
+        }
+        let config = team.block_config(&block);
+        let save = team.block_save(block.number);
+        let scenario = self.scenario.clone();
+        self.held_block = Some(block.number);
+        self.shown = Shown::default();
+        self.showings = Showings::new(self.view.seats.len());
+        self.command(
+            None,
+            Command::Restart(Box::new((scenario, config, Some(save)))),
+        );
+    }
+
+    /// The walk changed: the overview is drawn again and every terminal sent its screen.
+    fn changed_team(&mut self) {
+        self.generation += 1;
+        self.send_screens();
+    }
+}

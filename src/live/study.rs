@@ -1,0 +1,332 @@
+//! A study's team on a host (`tomteach study run`): the team's walk through its pages and
+//! blocks ([`Walk`], whose rulebook decides every participant's action first), and its
+//! files in the study directory, `DIR/teams/CODE/`:
+//!
+//! * `walk.json` — where the walk stands, rewritten atomically after every change, so a
+//!   team resumes where it stopped;
+//! * `pages.jsonl` — every page entered and left, every consent, every questionnaire
+//!   answer with its response time, every stand-in, each with the host's clock (`at_ms`),
+//!   appended and synced line by line;
+//! * `block-N.json` — block `N`'s save (and its event log beside it), as any session's;
+//! * `host.jsonl` — the host's record of attaches, detaches and refusals.
+//!
+//! When the walk is over the ledger records the team as completed, or aborted with why.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use super::host::StudyOverview;
+use super::record::now_ms;
+use crate::atomic::write_atomic;
+use crate::persist::ledger::{Entry, Ledger, LedgerError, Team};
+use crate::persist::protocol::Protocol;
+use crate::sim::session::{Actor, Intent, Refusal, SeatKind, SessionConfig};
+use crate::sim::walk::{Block, PageView, Routed, Stage, Walk, WalkEvent, WalkState};
+
+/// A team's directory in a study directory.
+pub fn team_dir(study: &Path, code: &str) -> PathBuf {
+    study.join("teams").join(code)
+}
+
+/// The walk's file, as saved.
+#[derive(Serialize, Deserialize)]
+struct WalkFile {
+    team: String,
+    state: WalkState,
+}
+
+/// One line of `pages.jsonl`.
+#[derive(Serialize)]
+struct PageLine<'a> {
+    at_ms: u64,
+    #[serde(flatten)]
+    event: &'a WalkEvent,
+}
+
+/// Why a team cannot be run.
+#[derive(Debug, thiserror::Error)]
+pub enum StudyError {
+    #[error("cannot read {}: {source}", path.display())]
+    Unreadable {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{}: {problem} (it is never rewritten: restore it from a backup)", path.display())]
+    Damaged { path: PathBuf, problem: String },
+    #[error("cannot write {}: {source}", path.display())]
+    Unwritable {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Ledger(#[from] LedgerError),
+}
+
+/// A team's walk and its files.
+pub struct TeamRun {
+    study: PathBuf,
+    protocol: Protocol,
+    team: Team,
+    dir: PathBuf,
+    walk: Walk,
+    /// When each seat entered the page it is on (the overview's clock).
+    entered: Vec<Option<Instant>>,
+    /// A file of the team's could not be written: the host ends the team with this.
+    broken: Option<String>,
+}
+
+impl TeamRun {
+    /// Team `team` of the study in `study`: its saved walk, or a new one.
+    pub fn open(study: &Path, protocol: Protocol, team: Team) -> Result<TeamRun, StudyError> {
+        let dir = team_dir(study, &team.code);
+        let stages = protocol.stages(&team.order);
+        let names = protocol.seat_names();
+        let path = dir.join("walk.json");
+        let walk = match std::fs::read_to_string(&path) {
+            Ok(text) => {
+                let damaged = |problem: String| StudyError::Damaged {
+                    path: path.clone(),
+                    problem,
+                };
+                let file: WalkFile =
+                    serde_json::from_str(&text).map_err(|e| damaged(e.to_string()))?;
+                if file.team != team.code {
+                    return Err(damaged(format!("it is team {}'s", file.team)));
+                }
+                Walk::restore(stages, names, protocol.declined, file.state).map_err(damaged)?
+            }
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                std::fs::create_dir_all(&dir).map_err(|source| StudyError::Unwritable {
+                    path: dir.clone(),
+                    source,
+                })?;
+                let (walk, events) = Walk::new(stages, names, &protocol.seats, protocol.declined);
+                let mut run = TeamRun::with(study, protocol, team, dir, walk);
+                run.record(&events);
+                return match run.broken.take() {
+                    Some(why) => Err(StudyError::Unwritable {
+                        path: run.dir.join("pages.jsonl"),
+                        source: std::io::Error::other(why),
+                    }),
+                    None => Ok(run),
+                };
+            }
+            Err(source) => return Err(StudyError::Unreadable { path, source }),
+        };
+        Ok(TeamRun::with(study, protocol, team, dir, walk))
+    }
+
+    fn with(study: &Path, protocol: Protocol, team: Team, dir: PathBuf, walk: Walk) -> Self {
+        let seats = protocol.seats.len();
+        TeamRun {
+            study: study.to_path_buf(),
+            protocol,
+            team,
+            dir,
+            walk,
+            entered: vec![Some(Instant::now()); seats],
+            broken: None,
+        }
+    }
+
+    pub fn walk(&self) -> &Walk {
+        &self.walk
+    }
+
+    pub fn code(&self) -> &str {
+        &self.team.code
+    }
+
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    pub fn protocol(&self) -> &Protocol {
+        &self.protocol
+    }
+
+    /// Why the team's files could not be written, if they could not.
+    pub fn broken(&self) -> Option<&str> {
+        self.broken.as_deref()
+    }
+
+    /// What seat `seat`'s terminal shows of the walk.
+    pub fn page_for(&self, seat: usize) -> Option<PageView> {
+        self.walk.page_for(seat)
+    }
+
+    /// The block whose session the host holds: the one being played, else the next, else
+    /// the last (the walk's last pages follow it).
+    pub fn block_now(&self) -> Block {
+        let stages = self.walk.stages();
+        let block = |s: &Stage| match s {
+            Stage::Block(b) => Some(*b),
+            Stage::Pages { .. } => None,
+        };
+        let at = self.walk.state().stage.min(stages.len());
+        (stages[at..].iter().find_map(block))
+            .or_else(|| stages.iter().rev().find_map(block))
+            .expect("a checked protocol has a block")
+    }
+
+    /// Block `number`'s save.
+    pub fn block_save(&self, number: usize) -> PathBuf {
+        self.dir.join(format!("block-{number}.json"))
+    }
+
+    /// Block `block`'s session settings: the protocol's, with a simulated teacher in the
+    /// seat of every participant who left the team, and (a dry run) of every bot.
+    pub fn block_config(&self, block: &Block) -> SessionConfig {
+        let mut config = self.protocol.block_config(block, self.team.slot);
+        for (s, seat) in config.seats.iter_mut().enumerate() {
+            if self.stood_in(s) {
+                seat.kind = SeatKind::Simulated;
+            }
+        }
+        config
+    }
+
+    /// Whether a simulated teacher plays participant seat `seat`'s steps: its participant
+    /// left, or this is a dry run (its participants are bots).
+    pub fn stood_in(&self, seat: usize) -> bool {
+        let person = self.protocol.seats.get(seat).copied().unwrap_or(false);
+        person && (self.walk.has_left(seat) || self.team.dry_run)
+    }
+
+    /// Whether seat `seat` has a participant still in the team (who may join it, even
+    /// while a simulated teacher plays its steps).
+    pub fn joinable(&self, seat: usize) -> bool {
+        matches!(self.walk.state().seats.get(seat), Some(Some(w)) if !w.left)
+    }
+
+    /// Decides `actor`'s `intent` with the walk's rulebook; what the walk did is
+    /// recorded before this returns.
+    pub fn act(&mut self, actor: Actor, intent: Intent) -> Result<Routed, Refusal> {
+        let routed = self.walk.act(actor, intent)?;
+        if let Routed::Walked(events) = &routed {
+            self.record(events);
+        }
+        Ok(routed)
+    }
+
+    /// The block's session is finished; the walk goes on.
+    pub fn block_done(&mut self) -> Result<Vec<WalkEvent>, Refusal> {
+        let events = self.walk.block_done()?;
+        self.record(&events);
+        Ok(events)
+    }
+
+    /// The experimenter ends the team.
+    pub fn end(&mut self, why: &str) -> Vec<WalkEvent> {
+        let events = self.walk.end(why);
+        self.record(&events);
+        events
+    }
+
+    /// Writes what the walk did: its lines in `pages.jsonl`, the walk's state, and the
+    /// ledger's record of the team's end.
+    fn record(&mut self, events: &[WalkEvent]) {
+        if events.is_empty() {
+            return;
+        }
+        for e in events {
+            if let WalkEvent::Entered { seat, .. } = e {
+                self.entered[*seat] = Some(Instant::now());
+            }
+        }
+        if let Err(e) = self.write(events) {
+            self.broken.get_or_insert(e);
+        }
+    }
+
+    fn write(&self, events: &[WalkEvent]) -> Result<(), String> {
+        let at_ms = now_ms();
+        let path = self.dir.join("pages.jsonl");
+        let mut lines = String::new();
+        for event in events {
+            let line =
+                serde_json::to_string(&PageLine { at_ms, event }).expect("a walk event serializes");
+            lines.push_str(&line);
+            lines.push('\n');
+        }
+        let append = || -> std::io::Result<()> {
+            let mut f = std::fs::OpenOptions::new()
+                .create(true)
+                .append(true)
+                .open(&path)?;
+            f.write_all(lines.as_bytes())?;
+            f.sync_all()
+        };
+        let shown = |p: &Path, e: &dyn std::fmt::Display| format!("{}: {e}", p.display());
+        append().map_err(|e| shown(&path, &e))?;
+        let file = WalkFile {
+            team: self.team.code.clone(),
+            state: self.walk.state().clone(),
+        };
+        let walk = self.dir.join("walk.json");
+        let json = serde_json::to_vec_pretty(&file).expect("a walk serializes");
+        write_atomic(&walk, &json).map_err(|e| shown(&walk, &e))?;
+        let end = events.iter().find_map(|e| match e {
+            WalkEvent::Finished => Some(Entry::Completed {
+                at_ms,
+                team: self.team.code.clone(),
+            }),
+            WalkEvent::Ended { why } => Some(Entry::Aborted {
+                at_ms,
+                team: self.team.code.clone(),
+                why: why.clone(),
+            }),
+            _ => None,
+        });
+        if let Some(entry) = end {
+            let mut ledger = Ledger::load(&self.study).map_err(|e| e.to_string())?;
+            ledger
+                .append(&self.study, entry)
+                .map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    }
+
+    /// The team's place, for the experimenter's overview.
+    pub fn overview(&self) -> StudyOverview {
+        let stages = self.walk.stages();
+        let at = self.walk.state().stage;
+        let blocks = (stages.iter())
+            .filter(|s| matches!(s, Stage::Block(_)))
+            .count();
+        let stage = match (&self.walk.state().ended, stages.get(at)) {
+            (Some(why), _) => format!("ended: {why}"),
+            (None, None) => "finished".to_string(),
+            (None, Some(Stage::Block(b))) => format!(
+                "block {} of {blocks} · {}{}",
+                b.number,
+                b.condition.name(),
+                match b.position {
+                    Some(p) => format!(" · position {p}"),
+                    None => " · practice".to_string(),
+                }
+            ),
+            (None, Some(Stage::Pages { .. })) => {
+                let done = stages[..at]
+                    .iter()
+                    .filter(|s| matches!(s, Stage::Block(_)))
+                    .count();
+                format!("pages after block {done} of {blocks}")
+            }
+        };
+        let pages = (self.walk.seat_pages().into_iter().enumerate())
+            .map(|(s, page)| {
+                let since = self.entered[s].map_or(0, |t| t.elapsed().as_millis() as u64);
+                page.map(|p| (p.to_string(), since))
+            })
+            .collect();
+        StudyOverview {
+            team: self.team.code.clone(),
+            stage,
+            pages,
+        }
+    }
+}
