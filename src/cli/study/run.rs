@@ -335,10 +335,19 @@ fn dry_run_team(dir: &Path, protocol: &Protocol, team: Team) -> Result<usize, Fa
             std::thread::spawn(move || bot::play(&socket, &name, seed))
         })
         .collect();
+    // The host's loop waits for its bell (a message, a reply) or its next due time.
+    let (ring, rung) = std::sync::mpsc::channel();
+    host.ring_with(move || {
+        let _ = ring.send(());
+    });
     let deadline = Instant::now() + DRY_RUN_LIMIT;
     while !host.team_over() && Instant::now() < deadline {
-        if !host.pump(Duration::from_millis(20)) {
+        if !host.pump(Duration::ZERO) {
             break;
+        }
+        let wait = host.wake_in().unwrap_or(Duration::from_secs(1));
+        if rung.recv_timeout(wait).is_ok() {
+            while rung.try_recv().is_ok() {}
         }
     }
     let over = host.team_over();

@@ -1,0 +1,173 @@
+//! `tomteach study run` on the real binary: a dry run's teams played by bots through the
+//! real host and join protocol, every page's data present for every participant, the
+//! ledger balanced; a finished or unknown team refused; a study held by another run
+//! refused with who holds it.
+
+use std::fs::File;
+use std::path::{Path, PathBuf};
+
+use predicates::prelude::PredicateBooleanExt;
+use predicates::str::contains;
+use serde_json::Value;
+use tomteach::persist::ledger::{Ledger, Standing};
+use tomteach::sim::Condition;
+
+use crate::util::{read, tomteach};
+
+/// The paper's design, made small: two conditions, two rounds a block, a one-round
+/// practice, 100 particles, two teams.
+fn small_study(tmp: &Path) -> PathBuf {
+    let dir = tmp.join("small");
+    tomteach().args(["study", "init"]).arg(&dir).assert().success();
+    let path = dir.join("protocol.toml");
+    let text = read(&path)
+        .replace("rounds = 12 ", "rounds = 2 \nparticles = 100")
+        .replace("rounds = 4", "rounds = 1")
+        .replace(
+            r#"conditions = ["evr", "uninformed", "mean", "tom2"]"#,
+            r#"conditions = ["uninformed", "tom2"]"#,
+        )
+        .replace("teams = 8 ", "teams = 2 ");
+    std::fs::write(&path, text).unwrap();
+    tomteach().args(["study", "check"]).arg(&dir).assert().success();
+    dir
+}
+
+fn lines(path: &Path) -> Vec<Value> {
+    read(path)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+/// Every participant of team `code` consented, answered every item of every
+/// questionnaire once per page, and left every page; every answer in the blocks was a
+/// simulated teacher's (the bots' seats are stood in).
+fn check_team(dir: &Path, code: &str, blocks: usize, questionnaire_items: usize) {
+    let team = dir.join("teams").join(code);
+    let pages = lines(&team.join("pages.jsonl"));
+    for seat in 0..2 {
+        let of = |event: &str| {
+            pages
+                .iter()
+                .filter(|l| l["event"] == event && l["seat"] == seat)
+                .count()
+        };
+        assert_eq!(of("consented"), 1, "{code} seat {seat}");
+        assert_eq!(of("responded"), questionnaire_items, "{code} seat {seat}");
+        assert_eq!(of("entered"), of("left"), "{code} seat {seat}");
+    }
+    let begun = pages.iter().filter(|l| l["event"] == "block_begins").count();
+    assert_eq!(begun, blocks);
+    assert_eq!(pages.last().unwrap()["event"], "finished");
+    for b in 1..=blocks {
+        let save = team.join(format!("block-{b}.json"));
+        assert!(save.is_file(), "{}", save.display());
+        let log = lines(&team.join(format!("block-{b}.events.jsonl")));
+        let answers: Vec<&Value> = log.iter().filter(|l| l["event"] == "answered").collect();
+        assert!(!answers.is_empty());
+        assert!(answers.iter().all(|a| a["kind"] == "simulated"));
+    }
+}
+
+#[test]
+fn a_dry_run_plays_every_team_through_the_real_host_and_keeps_the_design_balanced() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = small_study(tmp.path());
+    let run = tmp.path().join("run");
+    tomteach()
+        .env("XDG_RUNTIME_DIR", &run)
+        .args(["study", "run"])
+        .arg(&dir)
+        .args(["--dry-run", "--teams", "2"])
+        .assert()
+        .success()
+        .stdout(contains("T01: done").and(contains("T02: done")));
+    let ledger = Ledger::load(&dir).unwrap();
+    assert_eq!(ledger.teams.len(), 2);
+    assert!(ledger
+        .teams
+        .iter()
+        .all(|t| t.standing == Standing::Done && t.dry_run));
+    // A Williams square of two: each condition once in each position.
+    let firsts: Vec<Condition> = ledger.teams.iter().map(|t| t.order[0]).collect();
+    assert!(firsts.contains(&Condition::Uninformed) && firsts.contains(&Condition::Tom2));
+    // TLX after each of 2 blocks (6 items), trust (12) and SUS (10); a practice block and
+    // two condition blocks.
+    for code in ["T01", "T02"] {
+        check_team(&dir, code, 3, 2 * 6 + 12 + 10);
+    }
+    tomteach()
+        .args(["study", "status"])
+        .arg(&dir)
+        .assert()
+        .success()
+        .stdout(contains("done 2 · running 0 · to run 0"));
+    // A finished team is not played again; an unknown one is named.
+    tomteach()
+        .args(["study", "run"])
+        .arg(&dir)
+        .args(["--team", "T01"])
+        .assert()
+        .code(2)
+        .stderr(contains("team T01 is finished"));
+    tomteach()
+        .args(["study", "run"])
+        .arg(&dir)
+        .args(["--team", "T09"])
+        .assert()
+        .code(2)
+        .stderr(contains("no such team").and(contains("T01, T02")));
+}
+
+#[test]
+fn a_study_held_by_another_run_is_refused_with_who_holds_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = small_study(tmp.path());
+    let lock = File::create(dir.join("run.lock")).unwrap();
+    lock.try_lock().unwrap();
+    std::fs::write(dir.join("run.lock"), "pid 4242, team T01").unwrap();
+    tomteach()
+        .args(["study", "run"])
+        .arg(&dir)
+        .args(["--dry-run"])
+        .assert()
+        .code(2)
+        .stderr(contains("another `study run` holds this study (pid 4242, team T01)"));
+    assert!(!dir.join("ledger.jsonl").exists(), "nothing was assigned");
+    drop(lock);
+}
+
+/// The paper's own protocol, as `study init` writes it, for 8 teams (two Williams
+/// squares of four): every condition once in every position per square, every page's data
+/// for every participant.
+#[test]
+#[ignore = "slow (a few seconds a team in release); run in release with --ignored"]
+fn the_papers_protocol_dry_runs_for_eight_teams_balanced_in_every_position() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("tom2-table");
+    tomteach().args(["study", "init"]).arg(&dir).assert().success();
+    tomteach()
+        .env("XDG_RUNTIME_DIR", tmp.path().join("run"))
+        .args(["study", "run"])
+        .arg(&dir)
+        .args(["--dry-run", "--teams", "8"])
+        .assert()
+        .success();
+    let ledger = Ledger::load(&dir).unwrap();
+    assert_eq!(ledger.teams.len(), 8);
+    for square in ledger.teams.chunks(4) {
+        for position in 0..4 {
+            let mut at: Vec<Condition> = square.iter().map(|t| t.order[position]).collect();
+            at.sort_by_key(|c| c.name());
+            at.dedup();
+            assert_eq!(at.len(), 4, "position {} of a square: {at:?}", position + 1);
+        }
+    }
+    for t in &ledger.teams {
+        assert_eq!(t.standing, Standing::Done);
+        // A practice block and four condition blocks; TLX after each of the four (6
+        // items), trust (12) and SUS (10).
+        check_team(&dir, &t.code, 5, 4 * 6 + 12 + 10);
+    }
+}
