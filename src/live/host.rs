@@ -146,6 +146,8 @@ pub struct Host {
     team: Option<TeamRun>,
     /// The block (its number) whose session the worker holds, in a study.
     held_block: Option<usize>,
+    /// In a study: which participants are away, and whose seat a simulated teacher covers.
+    absences: team::Absences,
 }
 
 /// How long the end waits for its last word to every client ([`Host::end`]).
@@ -210,6 +212,7 @@ impl Host {
             bell,
             team: None,
             held_block: None,
+            absences: team::Absences::default(),
         };
         host.record(Record::Hosting {
             name: host.options.name.clone(),
@@ -309,6 +312,7 @@ impl Host {
         }
         // Before the screens: a client hears that its run is over before its next screen.
         self.send_progress();
+        self.dropouts();
         self.step_simulated();
         self.keep_alive();
         if changed {
@@ -339,7 +343,9 @@ impl Host {
         });
         let progress =
             (self.busy() && self.emd_meter.is_some()).then(|| Instant::now() + PROGRESS_EVERY);
-        let due = alive.chain(step).chain(progress).min()?;
+        let due = (alive.chain(step).chain(progress))
+            .chain(self.dropout_due())
+            .min()?;
         Some(due.saturating_duration_since(Instant::now()))
     }
 
@@ -555,6 +561,7 @@ impl Host {
                     seat: s,
                     why: why.to_string(),
                 });
+                self.seat_freed(s);
                 true
             }
             _ => false,

@@ -44,6 +44,7 @@ mod statement_scoring;
 mod study;
 mod study_data;
 mod study_dir;
+mod study_host;
 mod study_run;
 mod study_tmux;
 mod transport;

@@ -18,7 +18,11 @@ use crate::util::{read, tomteach};
 /// practice, 100 particles, two teams.
 fn small_study(tmp: &Path) -> PathBuf {
     let dir = tmp.join("small");
-    tomteach().args(["study", "init"]).arg(&dir).assert().success();
+    tomteach()
+        .args(["study", "init"])
+        .arg(&dir)
+        .assert()
+        .success();
     let path = dir.join("protocol.toml");
     let text = read(&path)
         .replace("rounds = 12 ", "rounds = 2 \nparticles = 100")
@@ -29,7 +33,11 @@ fn small_study(tmp: &Path) -> PathBuf {
         )
         .replace("teams = 8 ", "teams = 2 ");
     std::fs::write(&path, text).unwrap();
-    tomteach().args(["study", "check"]).arg(&dir).assert().success();
+    tomteach()
+        .args(["study", "check"])
+        .arg(&dir)
+        .assert()
+        .success();
     dir
 }
 
@@ -57,7 +65,10 @@ fn check_team(dir: &Path, code: &str, blocks: usize, questionnaire_items: usize)
         assert_eq!(of("responded"), questionnaire_items, "{code} seat {seat}");
         assert_eq!(of("entered"), of("left"), "{code} seat {seat}");
     }
-    let begun = pages.iter().filter(|l| l["event"] == "block_begins").count();
+    let begun = pages
+        .iter()
+        .filter(|l| l["event"] == "block_begins")
+        .count();
     assert_eq!(begun, blocks);
     assert_eq!(pages.last().unwrap()["event"], "finished");
     for b in 1..=blocks {
@@ -133,7 +144,9 @@ fn a_study_held_by_another_run_is_refused_with_who_holds_it() {
         .args(["--dry-run"])
         .assert()
         .code(2)
-        .stderr(contains("another `study run` holds this study (pid 4242, team T01)"));
+        .stderr(contains(
+            "another `study run` holds this study (pid 4242, team T01)",
+        ));
     assert!(!dir.join("ledger.jsonl").exists(), "nothing was assigned");
     drop(lock);
 }
@@ -146,7 +159,11 @@ fn a_study_held_by_another_run_is_refused_with_who_holds_it() {
 fn the_papers_protocol_dry_runs_for_eight_teams_balanced_in_every_position() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("tom2-table");
-    tomteach().args(["study", "init"]).arg(&dir).assert().success();
+    tomteach()
+        .args(["study", "init"])
+        .arg(&dir)
+        .assert()
+        .success();
     tomteach()
         .env("XDG_RUNTIME_DIR", tmp.path().join("run"))
         .args(["study", "run"])

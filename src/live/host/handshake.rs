@@ -108,6 +108,7 @@ impl Host {
             client: id,
             since_ms: now_ms(),
         });
+        self.seat_taken(seat);
         let peer = self.clients[&id].peer.clone();
         self.record(Record::Attached {
             seat,

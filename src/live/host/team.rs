@@ -6,12 +6,29 @@
 //! (autosaved as that block's save) while its pages are read.
 
 use super::{ClientId, Command, Host, Record, SeatKind, ToClient};
+use std::time::{Duration, Instant};
+
 use crate::live::protocol::SeatStatus;
 use crate::live::study::TeamRun;
+use crate::persist::protocol::Dropout;
 use crate::sim::session::{Actor, Intent, Shown};
 use crate::sim::walk::{Routed, WalkEvent};
 
 use super::super::showing::Showings;
+
+/// Who is away: when each seat's terminal was freed (since it was last attached), and
+/// the seats a simulated teacher covers while their participant is away.
+#[derive(Debug, Default)]
+pub(super) struct Absences {
+    since: Vec<Option<Instant>>,
+    covered: Vec<bool>,
+}
+
+impl Absences {
+    fn covering(&self, seat: usize) -> bool {
+        self.covered.get(seat).copied().unwrap_or(false)
+    }
+}
 
 impl Host {
     /// Runs `team` on this host. The worker must hold the session of the team's block
@@ -119,12 +136,93 @@ impl Host {
         let save = team.block_save(block.number);
         let scenario = self.scenario.clone();
         self.held_block = Some(block.number);
+        // The new session's seats are the protocol's: a participant still away is covered
+        // again once the block is played.
+        self.absences.covered.clear();
         self.shown = Shown::default();
         self.showings = Showings::new(self.view.seats.len());
         self.command(
             None,
             Command::Restart(Box::new((scenario, config, Some(save)))),
         );
+    }
+
+    /// Seat `seat`'s terminal was freed: with `[dropout] policy = "end"` the team ends;
+    /// otherwise its time away starts.
+    pub(super) fn seat_freed(&mut self, seat: usize) {
+        let Some(team) = self.team.as_mut().filter(|t| t.joinable(seat)) else {
+            return;
+        };
+        if team.walk().is_over() {
+            return;
+        }
+        let n = self.view.seats.len();
+        let a = &mut self.absences;
+        a.since.resize(n, None);
+        a.since[seat] = Some(Instant::now());
+        if team.protocol().dropout == Dropout::End {
+            let why = format!("{} hung up", self.view.seats[seat].name);
+            let events = team.end(&why);
+            self.walked(events);
+        }
+    }
+
+    /// Seat `seat`'s participant is back: a simulated teacher covering for them hands the
+    /// seat back.
+    pub(super) fn seat_taken(&mut self, seat: usize) {
+        let a = &mut self.absences;
+        if let Some(since) = a.since.get_mut(seat) {
+            *since = None;
+        }
+        if a.covering(seat) {
+            a.covered[seat] = false;
+            self.set_seat_kind(seat, SeatKind::Human);
+        }
+    }
+
+    /// With `[dropout] policy = "simulate"`: when a block is played, a simulated teacher
+    /// takes the seat of each participant away for `after_s` seconds (its steps flagged
+    /// `simulated`), until they are back. Pages wait for them: nobody answers a
+    /// questionnaire for a person.
+    pub(super) fn dropouts(&mut self) {
+        let Some(team) = self.team.as_ref() else {
+            return;
+        };
+        let Dropout::Simulate { after_s } = team.protocol().dropout else {
+            return;
+        };
+        if team.walk().block().is_none() {
+            return;
+        }
+        let n = self.view.seats.len();
+        let due: Vec<usize> = (0..n)
+            .filter(|&s| {
+                let away = self.absences.since.get(s).copied().flatten();
+                away.is_some_and(|t| t.elapsed() >= Duration::from_secs(after_s))
+                    && self.view.seats[s].kind == SeatKind::Human
+                    && !self.absences.covering(s)
+            })
+            .collect();
+        for seat in due {
+            self.absences.covered.resize(n, false);
+            self.absences.covered[seat] = true;
+            self.set_seat_kind(seat, SeatKind::Simulated);
+        }
+    }
+
+    /// When [`Host::dropouts`] next has a seat to cover.
+    pub(super) fn dropout_due(&self) -> Option<Instant> {
+        let team = self.team.as_ref()?;
+        let Dropout::Simulate { after_s } = team.protocol().dropout else {
+            return None;
+        };
+        team.walk().block()?;
+        let n = self.view.seats.len();
+        (0..n)
+            .filter(|&s| self.view.seats[s].kind == SeatKind::Human && !self.absences.covering(s))
+            .filter_map(|s| self.absences.since.get(s).copied().flatten())
+            .map(|t| t + Duration::from_secs(after_s))
+            .min()
     }
 
     /// The walk changed: the overview is drawn again and every terminal sent its screen.
