@@ -76,7 +76,7 @@ pub fn play(socket: &Path, seat: &str, seed: u64) -> Result<Played, String> {
                 page,
                 answers,
             }) => (number, page, answers),
-            Some(PageView::Finished | PageView::Ended { .. } | PageView::Left) => {
+            Some(PageView::Finished | PageView::Ended | PageView::Left) => {
                 let _ = conn.send(&ToHost::Bye);
                 return Ok(played);
             }

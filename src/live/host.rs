@@ -688,8 +688,12 @@ impl Host {
         let stopper = self.worker.stopper();
         stopper.request();
         let saved = stopper.wait_saved(Instant::now() + Duration::from_secs(10));
+        let message = match self.team_over() {
+            true => "the study is over: thank you for taking part",
+            false => ended_message(matches!(saved, Some(Ok(_)))),
+        };
         let ended = ToClient::Ended {
-            message: ended_message(matches!(saved, Some(Ok(_)))).to_string(),
+            message: message.to_string(),
         };
         // Written to each client at once and waited for (bounded, a thread each), not
         // queued: the process may exit right after this, and take a queued message with it.

@@ -21,7 +21,7 @@ use crate::sim::condition::Condition;
 use crate::sim::design::{Design, OrderDesign};
 pub use crate::sim::questionnaire::Instrument;
 use crate::sim::scenario::{line_of, Scenario, ScenarioError};
-use crate::sim::session::{SeatSpec, SessionConfig};
+use crate::sim::session::{SeatSpec, SessionConfig, SessionError};
 pub use crate::sim::walk::Declined;
 use crate::sim::walk::{self, Block, Stage, TextKind};
 
@@ -179,6 +179,8 @@ pub enum Problem {
     NoWait,
     #[error("dropout policy `{0}`: write \"wait\", \"simulate\" or \"end\"")]
     DropoutPolicy(String),
+    #[error("the {0} block cannot be played: {1}")]
+    Block(String, SessionError),
 }
 
 #[derive(Deserialize)]
@@ -381,7 +383,7 @@ impl Protocol {
                 }
             },
         };
-        Ok(Protocol {
+        let protocol = Protocol {
             name: f.name,
             scenario,
             seed: f.seed,
@@ -399,7 +401,19 @@ impl Protocol {
             pages,
             declined: f.consent.declined,
             dropout,
-        })
+        };
+        // Every block's session, with the settings it will be played with.
+        for stage in protocol.stages(&protocol.conditions) {
+            if let Stage::Block(b) = stage {
+                let name = match b.practice {
+                    true => "practice".to_string(),
+                    false => b.condition.name().to_string(),
+                };
+                (protocol.block_config(&b, 0).validate_new())
+                    .map_err(|e| (None, Problem::Block(name, e)))?;
+            }
+        }
+        Ok(protocol)
     }
 }
 

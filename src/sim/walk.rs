@@ -218,8 +218,9 @@ pub enum PageView {
     },
     /// The participant left the team (declined consent).
     Left,
-    /// The team ended early.
-    Ended { why: String },
+    /// The team ended early (why is the experimenter's to know, not a participant's: it
+    /// may be another participant's choice).
+    Ended,
     /// Every stage is done.
     Finished,
 }
@@ -346,8 +347,8 @@ impl Walk {
     /// session's screen) or for a simulated seat.
     pub fn page_for(&self, seat: usize) -> Option<PageView> {
         let w = self.state.seats.get(seat)?.as_ref()?;
-        if let Some(why) = &self.state.ended {
-            return Some(PageView::Ended { why: why.clone() });
+        if self.state.ended.is_some() {
+            return Some(PageView::Ended);
         }
         if w.left {
             return Some(PageView::Left);

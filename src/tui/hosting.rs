@@ -300,7 +300,10 @@ pub fn run_host(
         demo: plan.demo,
         access: plan.access,
         pace_ms: app.pace_ms(),
-        log: save.map(record_path),
+        log: match &team {
+            Some(t) => Some(t.dir().join("host.jsonl")),
+            None => save.map(record_path),
+        },
         max_watchers: plan.max_watchers,
         limits: plan.limits,
     };

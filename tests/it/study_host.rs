@@ -393,3 +393,27 @@ fn a_host_stopped_mid_block_continues_the_team_where_it_stopped() {
     assert_eq!(after.pending, before.pending);
     running.end();
 }
+
+#[test]
+fn with_dropout_end_a_hang_up_ends_the_team_and_the_others_are_not_told_why() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = study(tmp.path(), |t| {
+        t.replace(r#"policy = "simulate""#, r#"policy = "end""#)
+    });
+    let (running, _) = host(&dir, first_team(&dir), tmp.path().join("h.sock"));
+    let p1 = Raw::join(&running.socket, "P1");
+    let mut p2 = Raw::join(&running.socket, "P2");
+    until(&mut p2, "the consent form", |s| page_of(s).is_some());
+    drop(p1);
+    until(&mut p2, "the team's end", |s| {
+        s.page == Some(PageView::Ended)
+    });
+    assert!(
+        p2.lines.iter().all(|l| !l.contains("hung up")),
+        "P2 was told why the team ended"
+    );
+    let ledger = Ledger::load(&dir).unwrap();
+    assert_eq!(ledger.teams[0].standing, Standing::Aborted);
+    assert!(read(&dir.join("ledger.jsonl")).contains(r#""why":"P1 hung up""#));
+    running.end();
+}

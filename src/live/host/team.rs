@@ -150,6 +150,9 @@ impl Host {
     /// Seat `seat`'s terminal was freed: with `[dropout] policy = "end"` the team ends;
     /// otherwise its time away starts.
     pub(super) fn seat_freed(&mut self, seat: usize) {
+        if self.ended {
+            return;
+        }
         let Some(team) = self.team.as_mut().filter(|t| t.joinable(seat)) else {
             return;
         };

@@ -164,3 +164,10 @@ fn the_papers_walk_unrolls_the_blocks_in_the_teams_order_each_followed_by_its_tl
         }
     );
 }
+
+#[test]
+fn a_block_that_cannot_be_played_is_refused_before_anyone_takes_part() {
+    let e = refused(|s| s.replace("rounds = 12 ", "rounds = 12\nparticles = 3 "));
+    assert!(e.contains("block cannot be played"), "{e}");
+    assert!(e.contains("particles"), "{e}");
+}

@@ -248,12 +248,9 @@ fn a_declined_consent_ends_the_team_or_hands_the_seat_to_a_simulated_teacher() {
         ]
     );
     assert!(w.is_over());
-    assert_eq!(
-        w.page_for(0),
-        Some(PageView::Ended {
-            why: "P2 declined consent".into()
-        })
-    );
+    // The others are told the team ended, not why (it was another's choice).
+    assert_eq!(w.page_for(0), Some(PageView::Ended));
+    assert_eq!(w.state().ended.as_deref(), Some("P2 declined consent"));
 
     let mut w = team(Declined::Simulate);
     let events = agree(&mut w, 1, false);
