@@ -22,7 +22,7 @@ use tomteach::sim::walk::Page;
 use tomteach::sim::Session;
 
 use crate::util::hosting::{options, start, Running};
-use crate::util::wire::Raw;
+use crate::util::wire::{assert_private, Held, Raw};
 use crate::util::{read, tomteach};
 
 /// The paper's design made small, one participant and one simulated teacher per team,
@@ -86,13 +86,16 @@ fn first_team(dir: &Path) -> Team {
 /// What the test sees of the host after every pump: the session's view.
 type Seen = Arc<Mutex<Option<SessionView>>>;
 
+/// Everything the host held over the team's blocks.
+type Kept = Arc<Mutex<Held>>;
+
 /// Hosts team `team` of the study in `dir` from its files (its walk, its block's save).
-fn host(dir: &Path, team: Team, socket: PathBuf) -> (Running, Seen) {
+fn host(dir: &Path, team: Team, socket: PathBuf) -> (Running, Seen, Kept) {
     host_paced(dir, team, socket, 0)
 }
 
 /// As [`host`], the simulated seats' steps `pace_ms` apart.
-fn host_paced(dir: &Path, team: Team, socket: PathBuf, pace_ms: u64) -> (Running, Seen) {
+fn host_paced(dir: &Path, team: Team, socket: PathBuf, pace_ms: u64) -> (Running, Seen, Kept) {
     let p = Protocol::load(dir).unwrap();
     let run = TeamRun::open(dir, p.clone(), team).unwrap();
     let block = run.block_now();
@@ -108,6 +111,8 @@ fn host_paced(dir: &Path, team: Team, socket: PathBuf, pace_ms: u64) -> (Running
     let log = run.dir().join("host.jsonl");
     let seen: Seen = Arc::default();
     let mine = Arc::clone(&seen);
+    let kept: Kept = Arc::default();
+    let held = Arc::clone(&kept);
     let listening =
         Listening::bind(&socket, &tomteach::live::access::Access::owner_only()).unwrap();
     let running = Running::spawn(
@@ -121,9 +126,12 @@ fn host_paced(dir: &Path, team: Team, socket: PathBuf, pace_ms: u64) -> (Running
             host.run_team(run);
             host
         },
-        move |h| *mine.lock().unwrap() = Some(h.view().clone()),
+        move |h| {
+            *mine.lock().unwrap() = Some(h.view().clone());
+            held.lock().unwrap().keep(h.view(), h.shown());
+        },
     );
-    (running, seen)
+    (running, seen, kept)
 }
 
 /// Reads `raw` until its last screen satisfies `done`, within 30 s.
@@ -193,7 +201,7 @@ fn a_participant_who_hangs_up_mid_block_is_covered_after_the_wait_and_takes_the_
         .replace("after_s = 120", "after_s = 1")
     });
     // Simulated steps 5 s apart: nothing moves while the test looks.
-    let (running, seen) = host_paced(&dir, first_team(&dir), tmp.path().join("h.sock"), 5000);
+    let (running, seen, _) = host_paced(&dir, first_team(&dir), tmp.path().join("h.sock"), 5000);
     let mut p1 = Raw::join(&running.socket, "P1");
     agree_and_read(&mut p1);
     until(&mut p1, "P1's turn", |s| {
@@ -231,7 +239,7 @@ fn a_team_plays_on_without_a_participant_away_and_their_questionnaire_waits_at_t
         )
         .replace("after_s = 120", "after_s = 1")
     });
-    let (running, _) = host(&dir, first_team(&dir), tmp.path().join("h.sock"));
+    let (running, _, _) = host(&dir, first_team(&dir), tmp.path().join("h.sock"));
     let mut p1 = Raw::join(&running.socket, "P1");
     agree_and_read(&mut p1);
     until(&mut p1, "P1's turn", |s| {
@@ -301,7 +309,7 @@ fn a_declined_consent_with_simulate_hands_the_seat_to_a_simulated_teacher_for_th
     let dir = study(tmp.path(), |t| {
         t.replace(r#"declined = "end""#, r#"declined = "simulate""#)
     });
-    let (running, _) = host(&dir, first_team(&dir), tmp.path().join("h.sock"));
+    let (running, _, _) = host(&dir, first_team(&dir), tmp.path().join("h.sock"));
     let mut p1 = Raw::join(&running.socket, "P1");
     let mut p2 = Raw::join(&running.socket, "P2");
     let s = until(&mut p2, "the consent form", |s| page_of(s).is_some());
@@ -356,7 +364,7 @@ fn a_host_stopped_mid_block_continues_the_team_where_it_stopped() {
         .replace(r#"policy = "simulate""#, r#"policy = "wait""#)
     });
     let team = first_team(&dir);
-    let (running, seen) = host(&dir, team.clone(), tmp.path().join("h.sock"));
+    let (running, seen, _) = host(&dir, team.clone(), tmp.path().join("h.sock"));
     let mut p1 = Raw::join(&running.socket, "P1");
     agree_and_read(&mut p1);
     // An answer into the practice block, then the host stops.
@@ -383,7 +391,7 @@ fn a_host_stopped_mid_block_continues_the_team_where_it_stopped() {
     let walk = read(&dir.join("teams/T01/walk.json"));
     assert!(walk.contains(r#""stage": 1"#), "{walk}");
     // The same team again: the practice block at the round it had reached.
-    let (running, seen) = host(&dir, team, tmp.path().join("h2.sock"));
+    let (running, seen, _) = host(&dir, team, tmp.path().join("h2.sock"));
     let mut p1 = Raw::join(&running.socket, "P1");
     let s = until(&mut p1, "the block again", |s| s.page.is_none());
     assert_eq!(s.view.round, before.round);
@@ -400,7 +408,7 @@ fn with_dropout_end_a_hang_up_ends_the_team_and_the_others_are_not_told_why() {
     let dir = study(tmp.path(), |t| {
         t.replace(r#"policy = "simulate""#, r#"policy = "end""#)
     });
-    let (running, _) = host(&dir, first_team(&dir), tmp.path().join("h.sock"));
+    let (running, _, _) = host(&dir, first_team(&dir), tmp.path().join("h.sock"));
     let p1 = Raw::join(&running.socket, "P1");
     let mut p2 = Raw::join(&running.socket, "P2");
     until(&mut p2, "the consent form", |s| page_of(s).is_some());
@@ -416,4 +424,112 @@ fn with_dropout_end_a_hang_up_ends_the_team_and_the_others_are_not_told_why() {
     assert_eq!(ledger.teams[0].standing, Standing::Aborted);
     assert!(read(&dir.join("ledger.jsonl")).contains(r#""why":"P1 hung up""#));
     running.end();
+}
+
+/// A whole team, pages and blocks, captured message by message: nothing of another seat's
+/// steps, statements or model error, nor of the learner, in anything a seat was sent; and
+/// of the pages only its own (the others' answers never, whom it waits for by name only).
+#[test]
+fn a_study_seat_is_sent_nothing_of_another_seat_through_the_pages_and_blocks() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = study(tmp.path(), |t| {
+        t.replace(
+            r#"seats = ["person", "person"]"#,
+            r#"seats = ["person", "person", "sim"]"#,
+        )
+        .replace("turns_per_seat = 2", "turns_per_seat = 1")
+    });
+    let (running, _, kept) = host(&dir, first_team(&dir), tmp.path().join("h.sock"));
+    let mut seats = [
+        Raw::join(&running.socket, "P1"),
+        Raw::join(&running.socket, "P2"),
+    ];
+    for s in &mut seats {
+        s.send(json!({"type": "shows", "map": true, "patches": false}));
+    }
+    // P1 answers every TLX item 35, P2 70; on the 7- and 5-point scales P1 answers the
+    // top, P2 one below.
+    let values = [35, 70];
+    let deadline = Instant::now() + Duration::from_secs(90);
+    let mut acted: [Option<String>; 2] = [None, None];
+    while !seats.iter().all(|s| {
+        s.last_screen()
+            .is_some_and(|s| s.page == Some(PageView::Finished))
+    }) {
+        assert!(Instant::now() < deadline, "the team did not finish");
+        for (i, raw) in seats.iter_mut().enumerate() {
+            raw.read(Duration::from_millis(10));
+            let Some(screen) = raw.last_screen() else {
+                continue;
+            };
+            let key = serde_json::to_string(&screen).unwrap();
+            if acted[i].as_deref() == Some(key.as_str()) {
+                continue;
+            }
+            match &screen.page {
+                Some(PageView::Page {
+                    number,
+                    page,
+                    answers,
+                }) => {
+                    let action = match page {
+                        Page::Consent { .. } => {
+                            json!({"action": "consent", "agree": true, "page": number})
+                        }
+                        Page::Text { .. } => json!({"action": "continue", "page": number}),
+                        Page::Questionnaire { instrument, .. } => {
+                            match (0..instrument.items().len())
+                                .find(|&k| answers.get(k).copied().flatten().is_none())
+                            {
+                                Some(item) => {
+                                    let it = &instrument.items()[item];
+                                    let value = if it.to >= 100 {
+                                        values[i]
+                                    } else {
+                                        it.to - i as i32
+                                    };
+                                    json!({"action": "respond", "item": item, "value": value, "response_ms": 500, "page": number})
+                                }
+                                None => json!({"action": "continue", "page": number}),
+                            }
+                        }
+                    };
+                    act(raw, action);
+                }
+                None => {
+                    raw.play();
+                }
+                _ => {}
+            }
+            acted[i] = Some(key);
+        }
+    }
+    running.end();
+    let held = std::mem::take(&mut *kept.lock().unwrap());
+    for (i, raw) in seats.iter().enumerate() {
+        assert_private(raw, &held, &["P1", "P2", "S1"], Default::default());
+        let other = values[1 - i];
+        for line in raw.screens() {
+            let Ok(tomteach::live::protocol::ToClient::Screen { screen }) =
+                serde_json::from_str(line)
+            else {
+                continue;
+            };
+            match &screen.page {
+                Some(PageView::Page { answers, .. }) => {
+                    assert!(
+                        !answers.contains(&Some(other)),
+                        "P{} was sent P{}'s answers",
+                        i + 1,
+                        2 - i
+                    )
+                }
+                Some(PageView::Waiting { for_whom, doing }) => {
+                    assert_eq!(for_whom, &vec![format!("P{}", 2 - i)]);
+                    assert!(!doing.contains(char::is_numeric), "{doing}");
+                }
+                _ => {}
+            }
+        }
+    }
 }
