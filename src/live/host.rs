@@ -627,6 +627,11 @@ impl Host {
                 false
             }
             (ToHost::Shows { map, patches }, _) => self.shows(id, map, patches),
+            (ToHost::Name { name }, Some(s)) => self.name_seat(id, s, &name),
+            (ToHost::Name { .. }, None) => {
+                let why = "a name before a hello".to_string();
+                self.drop_client(id, &why.clone(), Some(ToClient::Error { message: why }))
+            }
             (ToHost::Bye, _) => self.drop_client(id, "left", None),
         }
     }

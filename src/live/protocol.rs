@@ -92,6 +92,9 @@ pub enum ToHost {
         #[serde(default)]
         patches: bool,
     },
+    /// In a study: the name the participant would be called by on the others' screens
+    /// ("waiting for Ana …"), kept only in the study's key of names, never in its data.
+    Name { name: String },
     /// The client is leaving; its seat is freed.
     Bye,
     /// The answer to [`ToClient::Ping`]: this client is still there.

@@ -12,6 +12,7 @@
 //!
 //! When the walk is over the ledger records the team as completed, or aborted with why.
 
+use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -20,7 +21,7 @@ use serde::{Deserialize, Serialize};
 
 use super::host::StudyOverview;
 use super::record::now_ms;
-use crate::atomic::write_atomic;
+use crate::atomic::{write_atomic, write_private};
 use crate::persist::ledger::{Entry, Ledger, LedgerError, Team};
 use crate::persist::protocol::Protocol;
 use crate::sim::session::{Actor, Intent, Refusal, SeatKind, SessionConfig};
@@ -76,6 +77,28 @@ pub struct TeamRun {
     entered: Vec<Option<Instant>>,
     /// A file of the team's could not be written: the host ends the team with this.
     broken: Option<String>,
+    /// What each seat's participant would be called on the others' screens, from the
+    /// study's key of names.
+    shown: Vec<Option<String>>,
+}
+
+/// The study's key of names, `DIR/names.json` (mode 0600): each participant's code and the
+/// name they gave to be called by. Nothing else of the study holds a name.
+pub const NAMES: &str = "names.json";
+
+/// The longest name a participant may give.
+const NAME_CHARS: usize = 32;
+
+fn read_names(study: &Path) -> Result<BTreeMap<String, String>, StudyError> {
+    let path = study.join(NAMES);
+    match std::fs::read_to_string(&path) {
+        Ok(text) => serde_json::from_str(&text).map_err(|e| StudyError::Damaged {
+            path,
+            problem: e.to_string(),
+        }),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(BTreeMap::new()),
+        Err(source) => Err(StudyError::Unreadable { path, source }),
+    }
 }
 
 impl TeamRun {
@@ -121,7 +144,12 @@ impl TeamRun {
 
     fn with(study: &Path, protocol: Protocol, team: Team, dir: PathBuf, walk: Walk) -> Self {
         let seats = protocol.seats.len();
+        let names = read_names(study).unwrap_or_default();
+        let shown = (protocol.seat_names().iter())
+            .map(|s| names.get(&format!("{}-{s}", team.code)).cloned())
+            .collect();
         TeamRun {
+            shown,
             study: study.to_path_buf(),
             protocol,
             team,
@@ -153,9 +181,43 @@ impl TeamRun {
         self.broken.as_deref()
     }
 
-    /// What seat `seat`'s terminal shows of the walk.
+    /// What seat `seat`'s terminal shows of the walk; whom it waits for by the names they
+    /// gave, where they gave one.
     pub fn page_for(&self, seat: usize) -> Option<PageView> {
-        self.walk.page_for(seat)
+        let mut page = self.walk.page_for(seat)?;
+        if let PageView::Waiting { for_whom, .. } = &mut page {
+            let codes = self.protocol.seat_names();
+            for who in for_whom.iter_mut() {
+                let s = codes.iter().position(|c| c == who);
+                if let Some(name) = s.and_then(|s| self.shown[s].clone()) {
+                    *who = name;
+                }
+            }
+        }
+        Some(page)
+    }
+
+    /// Participant `seat` would be called `name` on the others' screens: kept in the
+    /// study's key of names (`names.json`, mode 0600) under their code.
+    pub fn name_seat(&mut self, seat: usize, name: &str) -> Result<(), String> {
+        let name = name.trim();
+        if !self.joinable(seat) {
+            return Err("only a participant's seat takes a name".into());
+        }
+        if name.is_empty()
+            || name.chars().count() > NAME_CHARS
+            || name.chars().any(char::is_control)
+        {
+            return Err(format!("a name is 1 to {NAME_CHARS} printable characters"));
+        }
+        let code = format!("{}-{}", self.team.code, self.protocol.seat_names()[seat]);
+        let mut names = read_names(&self.study).map_err(|e| e.to_string())?;
+        names.insert(code, name.to_string());
+        let json = serde_json::to_vec_pretty(&names).expect("names serialize");
+        let path = self.study.join(NAMES);
+        write_private(&path, &json).map_err(|e| format!("{}: {e}", path.display()))?;
+        self.shown[seat] = Some(name.to_string());
+        Ok(())
     }
 
     /// The block whose session the host holds: the one being played, else the next, else

@@ -533,3 +533,67 @@ fn a_study_seat_is_sent_nothing_of_another_seat_through_the_pages_and_blocks() {
         }
     }
 }
+
+/// Every file under `dir` but the key of names, with what it holds.
+fn files(dir: &Path) -> Vec<(PathBuf, String)> {
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).unwrap() {
+        let path = e.unwrap().path();
+        if path.is_dir() {
+            out.extend(files(&path));
+        } else if path.file_name().unwrap() != "names.json" {
+            out.push((
+                path.clone(),
+                String::from_utf8_lossy(&std::fs::read(&path).unwrap()).into_owned(),
+            ));
+        }
+    }
+    out
+}
+
+#[test]
+fn a_name_given_for_the_screen_is_kept_in_the_key_alone() {
+    use std::os::unix::fs::PermissionsExt;
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = study(tmp.path(), |t| t);
+    let (running, _, _) = host(&dir, first_team(&dir), tmp.path().join("h.sock"));
+    let mut p1 = Raw::join(&running.socket, "P1");
+    let mut p2 = Raw::join(&running.socket, "P2");
+    p2.send(json!({"type": "name", "name": "Benedikt Quill"}));
+    p1.send(json!({"type": "name", "name": "\u{7}bell"}));
+    agree_and_read(&mut p1);
+    let s = until(&mut p1, "waiting for P2", |s| {
+        matches!(s.page, Some(PageView::Waiting { .. }))
+    });
+    assert_eq!(
+        s.page,
+        Some(PageView::Waiting {
+            for_whom: vec!["Benedikt Quill".into()],
+            doing: "the consent form".into()
+        })
+    );
+    assert!(
+        p1.lines.iter().any(|l| l.contains(r#""code":"bad_name""#)),
+        "a control character was taken"
+    );
+    agree_and_read(&mut p2);
+    until(&mut p1, "the practice block", |s| s.page.is_none());
+    running.end();
+    let key = dir.join("names.json");
+    assert_eq!(
+        std::fs::metadata(&key).unwrap().permissions().mode() & 0o777,
+        0o600
+    );
+    assert!(
+        read(&key).contains(r#""T01-P2": "Benedikt Quill""#),
+        "{}",
+        read(&key)
+    );
+    for (path, text) in files(&dir) {
+        assert!(
+            !text.contains("Benedikt"),
+            "{} holds the name",
+            path.display()
+        );
+    }
+}

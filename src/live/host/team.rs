@@ -228,6 +228,25 @@ impl Host {
             .min()
     }
 
+    /// Seat `seat`'s participant would be called `name` on the others' screens: kept in
+    /// the study's key of names (outside a study, refused).
+    pub(super) fn name_seat(&mut self, id: ClientId, seat: usize, name: &str) -> bool {
+        let named = match self.team.as_mut() {
+            Some(team) => team.name_seat(seat, name),
+            None => Err("a name is kept only in a study (`tomteach study run`)".to_string()),
+        };
+        match named {
+            Ok(()) => {
+                self.changed_team();
+                false
+            }
+            Err(why) => {
+                self.send_to(id, &ToClient::refused("bad_name", why));
+                false
+            }
+        }
+    }
+
     /// The walk changed: the overview is drawn again and every terminal sent its screen.
     fn changed_team(&mut self) {
         self.generation += 1;
