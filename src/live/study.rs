@@ -281,6 +281,13 @@ impl TeamRun {
         Ok(events)
     }
 
+    /// The experimenter moves the participants on pages of text to the next page.
+    pub fn advance(&mut self) -> Vec<WalkEvent> {
+        let events = self.walk.advance();
+        self.record(&events);
+        events
+    }
+
     /// The experimenter ends the team.
     pub fn end(&mut self, why: &str) -> Vec<WalkEvent> {
         let events = self.walk.end(why);

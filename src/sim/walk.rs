@@ -169,6 +169,11 @@ pub enum WalkEvent {
         value: i32,
         response_ms: Option<u64>,
     },
+    /// The experimenter moved seat `seat` on from page `page` ([`Walk::advance`]).
+    Advanced {
+        seat: usize,
+        page: usize,
+    },
     /// The participant of seat `seat` left the team (declined consent); a simulated
     /// teacher plays the seat from now ([`Declined::Simulate`]).
     StoodIn {
@@ -501,6 +506,21 @@ impl Walk {
         self.state.stage += 1;
         events.extend(self.enter_stage());
         Ok(events)
+    }
+
+    /// The experimenter moves every participant on a page of text (instructions, a break,
+    /// the debrief) to the next page, as if each had pressed "continue": recorded as
+    /// [`WalkEvent::Advanced`]. A consent form or a questionnaire is the participant's own
+    /// to answer and is left as it is.
+    pub fn advance(&mut self) -> Vec<WalkEvent> {
+        let mut events = Vec::new();
+        for seat in 0..self.names.len() {
+            if let Some((number, Page::Text { .. })) = self.page_of(seat) {
+                events.push(WalkEvent::Advanced { seat, page: number });
+                self.leave_page(seat, number, &mut events);
+            }
+        }
+        events
     }
 
     /// The experimenter ends the team.

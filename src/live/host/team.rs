@@ -228,6 +228,22 @@ impl Host {
             .min()
     }
 
+    /// The experimenter moves every participant on a page of text to the next page
+    /// ([`crate::sim::walk::Walk::advance`]).
+    pub fn advance_team(&mut self) {
+        if let Some(events) = self.team.as_mut().map(|t| t.advance()) {
+            self.walked(events);
+        }
+    }
+
+    /// The experimenter ends the team (aborted in the ledger: its slot goes to the next
+    /// team); every participant is told it ended.
+    pub fn end_team(&mut self, why: &str) {
+        if let Some(events) = self.team.as_mut().map(|t| t.end(why)) {
+            self.walked(events);
+        }
+    }
+
     /// Seat `seat`'s participant would be called `name` on the others' screens: kept in
     /// the study's key of names (outside a study, refused).
     pub(super) fn name_seat(&mut self, id: ClientId, seat: usize, name: &str) -> bool {

@@ -307,3 +307,22 @@ fn a_saved_walk_resumes_where_it_stood() {
     assert_eq!(go(&mut back, 1), go(&mut w, 1));
     assert!(Walk::restore(stages(), names[..2].to_vec(), Declined::Simulate, state).is_err());
 }
+
+#[test]
+fn the_experimenter_advances_pages_of_text_but_never_a_participants_own_answers() {
+    let mut w = team(Declined::End);
+    // P1 on the instructions, P2 still on the consent form.
+    agree(&mut w, 0, true);
+    let events = w.advance();
+    assert_eq!(
+        events,
+        vec![
+            WalkEvent::Advanced { seat: 0, page: 1 },
+            WalkEvent::Left { seat: 0, page: 1 },
+        ]
+    );
+    assert!(w.advance().is_empty(), "the consent form is P2's to answer");
+    agree(&mut w, 1, true);
+    let events = w.advance();
+    assert_eq!(events.last(), Some(&WalkEvent::BlockBegins { number: 1 }));
+}
