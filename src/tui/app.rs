@@ -26,6 +26,7 @@
 mod attach;
 mod demo;
 mod link;
+mod page;
 mod replies;
 mod shown;
 mod time;
@@ -47,6 +48,7 @@ use crate::sim::session::{
 };
 pub use crate::sim::session::{Flash, FlashKind, InboxItem, Shown, Visible};
 pub use link::{Audience, Link};
+pub use page::{middle, plain_refusal, points, PageCursor};
 pub use shown::Compose;
 pub use ui::{Screen, Tab, Ui};
 
@@ -120,6 +122,7 @@ impl App {
             paused: options.paused,
             pace: options.pace.min(PACES.len() - 1),
             confirm_quit: false,
+            page: PageCursor::default(),
         };
         let link = Link {
             view,
@@ -140,6 +143,7 @@ impl App {
             pacing: Pacing::default(),
             turn_ms: 0,
             outbox: Vec::new(),
+            page: None,
         };
         let mut app = App {
             scenario,
@@ -384,6 +388,10 @@ impl App {
             if matches!(key.code, KeyCode::Char('y' | 'Y')) || ctrl_c {
                 self.quit = true;
             }
+            return;
+        }
+        if self.link.page.is_some() {
+            self.page_key(key);
             return;
         }
         if let Screen::Setup(form) = &mut self.ui.screen {

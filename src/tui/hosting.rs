@@ -67,7 +67,9 @@ enum Detail {
 /// One seat's entry: its number (from 1, as the keys 1–9), its name, and whether it is a
 /// person or simulated and, either way, whether its person's terminal is attached (a seat
 /// the experimenter filled keeps its participant's terminal, to hand it back).
-fn seat_entry(i: usize, s: &SeatStatus, detail: Detail) -> String {
+/// In a study, `page` is the seat's page and how long it has been on it ("consent
+/// 0:42"; the page alone at [`Detail::State`]).
+fn seat_entry(i: usize, s: &SeatStatus, detail: Detail, page: Option<&(String, u64)>) -> String {
     let attached = s.attached.as_ref().map(|a| {
         let at = crate::live::record::clock(a.since_ms);
         match detail {
@@ -83,7 +85,17 @@ fn seat_entry(i: usize, s: &SeatStatus, detail: Detail) -> String {
         (SeatKind::Simulated, Some(a)) if detail == Detail::State => format!("simulated, {a}"),
         (SeatKind::Simulated, Some(a)) => format!("simulated; terminal {a}"),
     };
-    format!("{} {}: {who}", i + 1, s.name)
+    let page = page.map_or_else(String::new, |(name, ms)| match detail {
+        Detail::State => format!(" · {name}"),
+        _ => format!(" · {name} {}", on_page(*ms)),
+    });
+    format!("{} {}: {who}{page}", i + 1, s.name)
+}
+
+/// Time on a page, `m:ss`.
+fn on_page(ms: u64) -> String {
+    let s = ms / 1000;
+    format!("{}:{:02}", s / 60, s % 60)
 }
 
 /// The entries packed into as few lines of `width` as they fit on, in order.
@@ -105,13 +117,19 @@ fn pack(entries: &[String], width: usize) -> Vec<String> {
 /// The experimenter's overview: the console's screen with everything shown, and above it
 /// a line saying whom the session waits for and the seats, as many to a line as fit (who
 /// is attached and since when), so that 80×24 leaves the console its 60×20. A smaller
-/// terminal is told its own size and the size it needs.
+/// terminal is told its own size and the size it needs. In a study the line names the
+/// team and where it is, and each seat's entry its page and the time on it.
 pub fn draw_overview(frame: &mut Frame, app: &App, overview: &Overview, name: &str) {
     let area = frame.area();
     let fits = |rows: usize| rows + 1 + MIN_HEIGHT as usize <= area.height as usize;
     let seats = |detail| {
         let entries: Vec<String> = (overview.seats.iter().enumerate())
-            .map(|(i, s)| seat_entry(i, s, detail))
+            .map(|(i, s)| {
+                let page = (overview.study.as_ref())
+                    .and_then(|st| st.pages.get(i))
+                    .and_then(Option::as_ref);
+                seat_entry(i, s, detail, page)
+            })
             .collect();
         pack(&entries, area.width as usize)
     };
@@ -133,8 +151,11 @@ pub fn draw_overview(frame: &mut Frame, app: &App, overview: &Overview, name: &s
     }
     let [top, body] = Layout::vertical([Constraint::Length(top_h), Constraint::Min(0)]).areas(area);
     let t = &app.ui().theme;
+    let team = (overview.study.as_ref()).map_or_else(String::new, |st| {
+        format!(" · team {} · {}", st.team, st.stage)
+    });
     let mut lines = vec![Line::from(format!(
-        "host {name} · round {}/{} · {}{}",
+        "host {name}{team} · round {}/{} · {}{}",
         overview.view.round.min(overview.view.rounds),
         overview.view.rounds,
         overview

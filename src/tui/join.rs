@@ -337,7 +337,13 @@ impl Joined {
 
     /// A key: the experimenter's controls are refused here; the rest go to the console's
     /// state machine, whose commands become actions for the host.
+    /// While a study page is up the keys are the page's (digits answer a question there,
+    /// they switch no seat): each goes to the console's state machine as it is.
     pub fn key(&mut self, key: KeyEvent) -> Result<(), JoinError> {
+        if self.app.page().is_some() && !self.watching {
+            self.app.handle(Msg::Key(key));
+            return self.flush();
+        }
         let action = self.app.ui().keymap.action(&key);
         let experimenter = action.is_some_and(|a| !a.for_participant())
             || (action.is_none() && seat_digit(&key).is_some());

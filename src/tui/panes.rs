@@ -12,6 +12,7 @@ pub mod help;
 pub mod inbox;
 pub mod map;
 pub mod narration;
+pub mod page;
 pub mod roster;
 pub mod setup;
 pub mod status;

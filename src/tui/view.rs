@@ -8,6 +8,8 @@
 //!   task card and the belief map; seats and the two charts share the right column;
 //! * smaller: a "terminal too small" notice.
 //!
+//! A study page ([`App::page`]) takes the whole screen in place of all of these.
+//!
 //! `tomteach demo` adds the "what just happened" line above the body; with `--big` the
 //! body is the belief map and the two charts only.
 
@@ -26,6 +28,7 @@ use super::panes::{
     inbox::InboxPane,
     map::MapPane,
     narration::Narration,
+    page::PageScreen,
     roster::Roster,
     setup::SetupPane,
     status::StatusLine,
@@ -54,6 +57,24 @@ pub fn draw_in(frame: &mut Frame, app: &App, area: ratatui::layout::Rect) {
         return;
     }
     let vis = &app.visible();
+    if let Some(page) = app.page() {
+        // A study page: the whole screen is the page's.
+        let theme = &app.ui().theme;
+        let screen = PageScreen {
+            theme,
+            page,
+            cursor: app.page_cursor(),
+            flash: vis.flash.as_ref(),
+        };
+        frame.render_widget(screen, area);
+        if app.ui().confirm_quit {
+            frame.render_widget(ConfirmQuit(theme), area);
+        }
+        if let Some(message) = app.failure() {
+            frame.render_widget(Stopped { theme, message }, area);
+        }
+        return;
+    }
     // A status message too long for one line takes two rather than being cut.
     let long = vis
         .flash

@@ -73,7 +73,7 @@ fn key(j: &mut Joined, k: &str) {
 
 /// A researcher's words and the experimenter's controls, none of which a study-mode
 /// participant's screen may show.
-const JARGON: [&str; 16] = [
+pub const JARGON: [&str; 16] = [
     "counterfactual",
     "eigenvector",
     "particle pair",

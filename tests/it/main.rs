@@ -44,6 +44,7 @@ mod statement_scoring;
 mod study;
 mod study_data;
 mod study_dir;
+mod study_pages;
 mod study_tmux;
 mod transport;
 mod transport_simplex;

@@ -65,7 +65,10 @@ impl App {
     /// pause (this terminal then says who paused and shows
     /// no spinner), and the hand-off card when the host shows one. The keyboard is the
     /// seat's once its turn is on screen, unless this terminal only watches.
+    /// A study page on the screen ([`SeatScreen::page`]) is drawn instead of the session,
+    /// and the keys are its own until the host sends none.
     pub fn show_seat(&mut self, screen: SeatScreen, seat: usize, watching: bool) {
+        let page = screen.page;
         self.link.reveal = screen.visible.reveal;
         self.ui.paused = screen.paused;
         self.host_view(screen.view);
@@ -78,5 +81,9 @@ impl App {
         if !watching && !screen.handoff && self.link.view.current_seat() == Some(seat) {
             self.link.keyboard = Some(seat);
         }
+        if page.is_some() {
+            self.ui.help = false;
+        }
+        self.set_page(page);
     }
 }

@@ -4,6 +4,7 @@ use std::collections::VecDeque;
 use std::sync::Arc;
 
 use crate::core::reduction::EmdMeter;
+use crate::live::protocol::PageView;
 use crate::live::worker::Command;
 use crate::sim::session::{Pacing, Reveal, SessionView, Shown};
 use crate::tui::keymap::Action;
@@ -55,6 +56,9 @@ pub struct Link {
     /// Milliseconds the current human step has been shown (its response time).
     pub(super) turn_ms: u64,
     pub(super) outbox: Vec<Command>,
+    /// A joined study seat: the page the host's last screen carried, or whom it waits
+    /// for; `None`: the session's own screen.
+    pub page: Option<PageView>,
 }
 
 /// Whose screen the app draws, which decides its words and the keys it lists.

@@ -114,7 +114,14 @@ impl App {
     }
 
     /// A joined terminal: the host refused one of its actions (`code`, [`Refusal::code`]).
+    /// A page action's refusal is said in plain words ([`super::plain_refusal`]).
     pub fn host_refused(&mut self, code: &str, reason: String) {
+        if self.link.page.is_some() {
+            self.page_refused();
+            let plain = super::plain_refusal(code).map_or(reason, str::to_string);
+            self.flash(FlashKind::Warning, plain);
+            return;
+        }
         self.refusal_shown(
             code == Refusal::Stale {
                 typed_for: 0,

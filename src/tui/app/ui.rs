@@ -1,5 +1,6 @@
 //! The console's own state ([`Ui`]): the screen it shows and the tabs of its main pane.
 
+use super::page::PageCursor;
 use super::shown::Compose;
 use crate::tui::keymap::KeyMap;
 use crate::tui::options::{MapSettings, Mode};
@@ -67,4 +68,6 @@ pub struct Ui {
     pub pace: usize,
     /// `q` was pressed mid-session: `y` quits, any other key goes back.
     pub confirm_quit: bool,
+    /// This terminal's place on a study page (see [`PageCursor`]).
+    pub page: PageCursor,
 }

@@ -1,0 +1,415 @@
+//! A study's page on a participant's terminal, full-screen in place of the session's
+//! panes: a page of text, the consent form, a questionnaire one item at a time, or what
+//! the participant waits for — in the participant's words only. A text longer than the
+//! screen scrolls (↑/↓, PgUp/PgDn); the page's keys are on the bottom line, the host's
+//! word on the last key (a refusal) above them.
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::style::Style;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Clear, Paragraph, Widget};
+
+use super::{block, wrap};
+use crate::live::protocol::PageView;
+use crate::sim::questionnaire::Item;
+use crate::sim::session::{Flash, FlashKind};
+use crate::sim::walk::Page;
+use crate::tui::app::{middle, points, PageCursor};
+use crate::tui::theme::Theme;
+
+/// The page screen's props: the look, the host's page, this terminal's place on it and
+/// the last message.
+pub struct PageScreen<'a> {
+    pub theme: &'a Theme,
+    pub page: &'a PageView,
+    pub cursor: &'a PageCursor,
+    pub flash: Option<&'a Flash>,
+}
+
+/// "Ana", "Ana and Ben", "Ana, Ben and Cem".
+pub fn names(names: &[String]) -> String {
+    match names {
+        [] => "the others".to_string(),
+        [one] => one.clone(),
+        [rest @ .., last] => format!("{} and {last}", rest.join(", ")),
+    }
+}
+
+/// The page's heading.
+fn heading(view: &PageView) -> &'static str {
+    match view {
+        PageView::Page { page, .. } => match page {
+            Page::Consent { .. } => "Consent",
+            Page::Text { text_kind, .. } => text_kind.title(),
+            Page::Questionnaire { .. } => "Questionnaire",
+        },
+        PageView::Waiting { .. } => "Please wait",
+        PageView::Left | PageView::Ended { .. } | PageView::Finished => "Thank you",
+    }
+}
+
+/// A text's lines at `width`: its paragraphs (at line breaks), each wrapped.
+fn text_lines(text: &str, width: usize) -> Vec<String> {
+    text.trim_end()
+        .lines()
+        .flat_map(|l| wrap(l.trim_end(), width))
+        .collect()
+}
+
+impl PageScreen<'_> {
+    /// The keys of this page, for the bottom line.
+    fn keys(&self) -> Vec<(String, &'static str)> {
+        let keys = |ks: &[(&str, &'static str)]| -> Vec<(String, &'static str)> {
+            ks.iter().map(|(k, w)| (k.to_string(), *w)).collect()
+        };
+        match self.page {
+            PageView::Page { page, .. } => match page {
+                Page::Text { .. } => keys(&[
+                    ("Enter", "continue"),
+                    ("↑↓ PgUp PgDn", "scroll"),
+                    ("q", "leave"),
+                ]),
+                Page::Consent { .. } => keys(&[
+                    ("← → y n", "choose"),
+                    ("Enter", "confirm"),
+                    ("↑↓", "scroll"),
+                    ("q", "leave"),
+                ]),
+                Page::Questionnaire { instrument, .. } => {
+                    let item = instrument.items().get(self.cursor.focus);
+                    let mut out = keys(&[("← →", "change")]);
+                    if let Some(n) = item.map(points).filter(|&n| n <= 9) {
+                        out.push((format!("1–{n}"), "choose"));
+                    }
+                    out.extend(keys(&[
+                        ("Enter", "save, next"),
+                        ("↑↓", "other question"),
+                        ("q", "leave"),
+                    ]));
+                    out
+                }
+            },
+            PageView::Waiting { .. } => keys(&[("q", "leave")]),
+            _ => keys(&[("q", "close")]),
+        }
+    }
+
+    /// A long text in `area`, scrolled to the cursor, and a note when it does not fit.
+    fn scrolled(&self, text: &str, area: Rect, note: Rect, buf: &mut Buffer) {
+        let t = self.theme;
+        let lines = text_lines(text, area.width as usize);
+        let rows = area.height as usize;
+        let max = lines.len().saturating_sub(rows);
+        self.cursor.max_scroll.set(max);
+        let from = self.cursor.scroll.min(max);
+        let shown: Vec<Line> = (lines.iter().skip(from).take(rows))
+            .map(|l| Line::from(l.as_str()).style(t.base.text))
+            .collect();
+        Paragraph::new(shown).render(area, buf);
+        if max > 0 {
+            let to = (from + rows).min(lines.len());
+            let more = if to < lines.len() {
+                "more below: ↓ or PgDn"
+            } else {
+                "the end: ↑ or PgUp to go back"
+            };
+            let said = format!("lines {}–{to} of {} · {more}", from + 1, lines.len());
+            Paragraph::new(Line::from(said).style(t.base.dim)).render(note, buf);
+        }
+    }
+
+    fn text_page(&self, text: &str, area: Rect, buf: &mut Buffer) {
+        let [body, note, _, prompt] = Layout::vertical([
+            Constraint::Fill(1),
+            Constraint::Length(1),
+            Constraint::Length(1),
+            Constraint::Length(1),
+        ])
+        .areas(area);
+        self.scrolled(text, body, note, buf);
+        let said = if self.cursor.sent {
+            "One moment…"
+        } else {
+            "Press Enter to continue"
+        };
+        Paragraph::new(Line::from(said).style(self.theme.status.key)).render(prompt, buf);
+    }
+
+    fn consent(&self, text: &str, area: Rect, buf: &mut Buffer) {
+        let t = self.theme;
+        let [body, note, _, choices, _, prompt] = Layout::vertical([
+            Constraint::Fill(1),
+            Constraint::Length(1),
+            Constraint::Length(1),
+            Constraint::Length(1),
+            Constraint::Length(1),
+            Constraint::Length(2),
+        ])
+        .areas(area);
+        self.scrolled(text, body, note, buf);
+        let c = self.cursor;
+        let choice = |label: &str, mine: bool| {
+            if c.agree == Some(mine) {
+                Span::styled(format!("› {label} ‹"), t.query.selected)
+            } else {
+                Span::styled(format!("  {label}  "), t.base.text)
+            }
+        };
+        let line = Line::from(vec![
+            choice("I agree", true),
+            Span::raw("      "),
+            choice("I do not agree", false),
+        ]);
+        Paragraph::new(line).centered().render(choices, buf);
+        let (said, style) = match (c.agree, c.confirm_decline) {
+            _ if c.sent => ("One moment…", t.status.key),
+            (None, _) => (
+                "Choose with ← → (or y / n), then press Enter.",
+                t.base.text,
+            ),
+            (Some(true), _) => ("Press Enter to agree and continue.", t.status.key),
+            (Some(false), false) => ("Press Enter to decline.", t.status.key),
+            (Some(false), true) => (
+                "Declining is final: you will leave the study. Press Enter again to leave, or Esc to go back.",
+                t.status.busy,
+            ),
+        };
+        let lines: Vec<Line> = wrap(said, prompt.width as usize)
+            .into_iter()
+            .map(|l| Line::from(l).style(style))
+            .collect();
+        Paragraph::new(lines).centered().render(prompt, buf);
+    }
+
+    fn questionnaire(&self, items: &[Item], answers: &[Option<i32>], area: Rect, buf: &mut Buffer) {
+        let t = self.theme;
+        let c = self.cursor;
+        let n = items.len();
+        let focus = c.focus.min(n.saturating_sub(1));
+        let Some(item) = items.get(focus) else {
+            return;
+        };
+        let held = |i: usize| answers.get(i).copied().flatten();
+        let draft = |i: usize| c.drafts.get(i).copied().flatten();
+        let w = area.width as usize;
+        let mut lines = Vec::new();
+        // "Question 3 of 12", and a mark for each item: answered ●, chosen ◐, not yet ○.
+        let mut marks: Vec<Span> = Vec::new();
+        for i in 0..n {
+            let mark = match (held(i), draft(i)) {
+                (_, Some(d)) if Some(d) != held(i) => "◐",
+                (Some(_), _) => "●",
+                _ => "○",
+            };
+            let style = if i == focus {
+                t.query.selected
+            } else {
+                t.base.text
+            };
+            marks.push(Span::styled(mark, style));
+            marks.push(Span::raw(" "));
+        }
+        let title = format!("Question {} of {n}", focus + 1);
+        let gap = w.saturating_sub(title.chars().count() + 2 * n);
+        let mut top = vec![
+            Span::styled(title, t.help.heading),
+            Span::raw(" ".repeat(gap)),
+        ];
+        top.extend(marks);
+        lines.push(Line::from(top));
+        lines.push(Line::from(""));
+        for l in wrap(item.text, w) {
+            lines.push(Line::from(l).style(t.help.heading));
+        }
+        lines.push(Line::from(""));
+        let value = draft(focus).or(held(focus));
+        lines.extend(scale(item, value, w, t));
+        lines.push(Line::from(""));
+        let (said, style) = match (value, draft(focus).filter(|d| Some(*d) != held(focus))) {
+            (None, _) => {
+                let start = middle(item);
+                (
+                    format!("No answer yet: ← or → starts at {start}."),
+                    t.base.text,
+                )
+            }
+            (Some(v), Some(_)) if c.sending.get(focus) == Some(&Some(v)) => {
+                (format!("Your answer: {v} (saving…)"), t.base.text)
+            }
+            (Some(v), Some(_)) => (
+                format!("Your answer: {v} — press Enter to save it."),
+                t.status.key,
+            ),
+            (Some(v), None) => (format!("Your answer: {v} (saved)"), t.base.text),
+        };
+        lines.push(Line::from(said).style(style));
+        let all = (0..n).all(|i| held(i).is_some());
+        let done = all && focus + 1 == n && draft(focus).is_none_or(|d| Some(d) == held(focus));
+        if done {
+            lines.push(Line::from(""));
+            let said = if c.sent {
+                "One moment…"
+            } else {
+                "Every question has an answer: press Enter to hand in the questionnaire."
+            };
+            for l in wrap(said, w) {
+                lines.push(Line::from(l).style(t.status.key));
+            }
+        }
+        Paragraph::new(lines).render(area, buf);
+    }
+
+    /// What a participant with no page of their own is told.
+    fn message(&self, area: Rect, buf: &mut Buffer) {
+        let t = self.theme;
+        let said: Vec<String> = match self.page {
+            PageView::Waiting { for_whom, doing } => vec![
+                format!("Waiting for {} to finish {doing}.", names(for_whom)),
+                String::new(),
+                "The study goes on when everyone is ready.".into(),
+            ],
+            PageView::Left => vec![
+                "You have left the study. Thank you.".into(),
+                String::new(),
+                "You may close this window.".into(),
+            ],
+            // Not why: that may be another participant's choice.
+            PageView::Ended { .. } => {
+                vec!["The session has ended. Thank you for taking part.".into()]
+            }
+            PageView::Finished => vec!["The study is over. Thank you for taking part.".into()],
+            PageView::Page { .. } => Vec::new(),
+        };
+        let lines: Vec<Line> = said
+            .iter()
+            .flat_map(|s| wrap(s, area.width as usize))
+            .map(|l| Line::from(l).style(t.help.heading))
+            .collect();
+        let h = (lines.len() as u16).min(area.height);
+        let [_, mid, _] = Layout::vertical([
+            Constraint::Fill(1),
+            Constraint::Length(h),
+            Constraint::Fill(1),
+        ])
+        .areas(area);
+        Paragraph::new(lines).centered().render(mid, buf);
+    }
+}
+
+/// The scale of `item` in `width` columns: the anchors over its ends, a mark for every
+/// point (the value `value` filled), and the points' numbers under them (on a scale of
+/// more than 9 points, the ends' and the middle's only).
+fn scale(item: &Item, value: Option<i32>, width: usize, t: &Theme) -> Vec<Line<'static>> {
+    let n = points(item);
+    let (low, high) = (item.low.chars().count(), item.high.chars().count());
+    // Each point a cell, wide enough for the anchors to sit side by side, at most 6.
+    let fit = (width / n).max(1);
+    let cell = fit.min(6.max((low + high + 2).div_ceil(n)));
+    let bar_w = cell * n;
+    let pad = width.saturating_sub(bar_w) / 2;
+    let centre = |i: usize| pad + i * cell + cell / 2;
+    let (first, last) = (centre(0), centre(n - 1));
+    let at = value.map(|v| ((v - item.from) / item.step.max(1)) as usize);
+    // The anchors: the low one from the first point, the high one up to the last.
+    let low_at = first.saturating_sub(low.min(cell) / 2);
+    let high_end = (last + 1 + high.min(cell) / 2).min(width);
+    let high_at = high_end.saturating_sub(high).max(low_at + low + 1);
+    let anchors = format!(
+        "{}{}{}{}",
+        " ".repeat(low_at),
+        item.low,
+        " ".repeat(high_at - low_at - low),
+        item.high
+    );
+    let mut bar: Vec<Span> = vec![Span::raw(" ".repeat(first))];
+    for i in 0..n {
+        let style: Style = if Some(i) == at {
+            t.query.selected
+        } else {
+            t.query.axis
+        };
+        let mark = if Some(i) == at { "●" } else { "┼" };
+        bar.push(Span::styled(mark, style));
+        if i + 1 < n {
+            bar.push(Span::styled("─".repeat(cell - 1), t.query.axis));
+        }
+    }
+    let mut labels = vec![' '; width.max(last + 4)];
+    let numbered: Vec<usize> = if n <= 9 {
+        (0..n).collect()
+    } else {
+        vec![0, (n - 1) / 2, n - 1]
+    };
+    for i in numbered {
+        let label = (item.from + i as i32 * item.step).to_string();
+        let start = centre(i).saturating_sub((label.len() - 1) / 2);
+        for (k, ch) in label.chars().enumerate() {
+            if let Some(slot) = labels.get_mut(start + k) {
+                *slot = ch;
+            }
+        }
+    }
+    let labels: String = labels.into_iter().collect();
+    vec![
+        Line::from(anchors).style(t.base.text),
+        Line::from(bar),
+        Line::from(labels.trim_end().to_string()).style(t.base.dim),
+    ]
+}
+
+impl Widget for PageScreen<'_> {
+    fn render(self, area: Rect, buf: &mut Buffer) {
+        let t = self.theme;
+        Clear.render(area, buf);
+        let [top, body, said, keys] = Layout::vertical([
+            Constraint::Length(1),
+            Constraint::Min(0),
+            Constraint::Length(1),
+            Constraint::Length(1),
+        ])
+        .areas(area);
+        let title = heading(self.page);
+        Paragraph::new(format!(" tomteach · {title}"))
+            .style(t.banner.text)
+            .render(top, buf);
+        let [_, mid, _] = Layout::horizontal([
+            Constraint::Fill(1),
+            Constraint::Max(80),
+            Constraint::Fill(1),
+        ])
+        .areas(body);
+        let b = block(t, format!(" {title} "), true);
+        let inner = b.inner(mid);
+        b.render(mid, buf);
+        let content = Rect {
+            x: inner.x + 1,
+            width: inner.width.saturating_sub(2),
+            ..inner
+        };
+        match self.page {
+            PageView::Page { page, answers, .. } => match page {
+                Page::Text { text, .. } => self.text_page(text, content, buf),
+                Page::Consent { text } => self.consent(text, content, buf),
+                Page::Questionnaire { instrument, .. } => {
+                    self.questionnaire(instrument.items(), answers, content, buf)
+                }
+            },
+            _ => self.message(content, buf),
+        }
+        if let Some(f) = self.flash {
+            let style = match f.kind {
+                FlashKind::Info => t.status.flash,
+                FlashKind::Warning => t.status.busy,
+                FlashKind::Error => t.status.error,
+            };
+            Paragraph::new(Line::from(format!(" {}", f.text)).style(style)).render(said, buf);
+        }
+        let mut hint = vec![Span::raw(" ")];
+        for (key, what) in self.keys() {
+            hint.push(Span::styled(key, t.status.key));
+            hint.push(Span::styled(format!(" {what}   "), t.status.text));
+        }
+        Paragraph::new(Line::from(hint)).render(keys, buf);
+    }
+}
