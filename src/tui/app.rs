@@ -24,6 +24,7 @@
 //! person at the keyboard may see is `sim`'s [`Visible`] for the console's viewer.
 
 mod attach;
+mod cursor;
 mod demo;
 mod link;
 mod page;
@@ -47,8 +48,8 @@ use crate::sim::session::{
     SessionConfig, Viewer,
 };
 pub use crate::sim::session::{Flash, FlashKind, InboxItem, Shown, Visible};
+pub use cursor::{middle, plain_refusal, points, PageCursor};
 pub use link::{Audience, Link};
-pub use page::{middle, plain_refusal, points, PageCursor};
 pub use shown::Compose;
 pub use ui::{Screen, Tab, Ui};
 

@@ -9,10 +9,9 @@
 //! first screen is a new page to this terminal) a questionnaire opens at its first
 //! unanswered item, so a participant who reconnects goes on where they were.
 
-use std::cell::Cell;
-
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 
+use super::cursor::{middle, points, PageCursor};
 use super::App;
 use crate::live::protocol::PageView;
 use crate::live::worker::Command;
@@ -20,45 +19,6 @@ use crate::sim::questionnaire::Item;
 use crate::sim::session::{Actor, FlashKind, Intent};
 use crate::sim::walk::Page;
 use crate::tui::keymap::Action;
-
-/// This terminal's place on the page on screen: which item has the focus, the values
-/// chosen and not yet held by the host, the consent choice, how far a long text is
-/// scrolled. Reset whenever another page comes.
-#[derive(Debug, Clone, Default)]
-pub struct PageCursor {
-    /// The page this cursor is for (`None`: no page of one's own on screen).
-    pub number: Option<usize>,
-    /// The questionnaire's focused item (from 0).
-    pub focus: usize,
-    /// Values chosen per item that the host does not hold (yet).
-    pub drafts: Vec<Option<i32>>,
-    /// Values sent per item and not yet held or refused: Enter again sends none twice.
-    pub sending: Vec<Option<i32>>,
-    /// Milliseconds the focused item has had the focus (its response time).
-    pub focused_ms: u64,
-    /// The consent choice highlighted: `Some(true)` "I agree", `Some(false)` "I do not
-    /// agree"; none until the participant chooses (Enter alone never consents).
-    pub agree: Option<bool>,
-    /// "I do not agree" was confirmed once: the next Enter declines (it is final).
-    pub confirm_decline: bool,
-    /// The first line of a long text shown.
-    pub scroll: usize,
-    /// How far the text can scroll at the size last drawn (the drawing sets it).
-    pub max_scroll: Cell<usize>,
-    /// The page was handed in (continue or consent sent) and is still on screen: a second
-    /// Enter waits for the host rather than saying the page was left.
-    pub sent: bool,
-}
-
-/// The scale's points, from its lowest.
-pub fn points(item: &Item) -> usize {
-    ((item.to - item.from) / item.step.max(1)) as usize + 1
-}
-
-/// Where ←/→ start on an unanswered item: the scale's middle, on a step.
-pub fn middle(item: &Item) -> i32 {
-    item.from + (points(item) as i32 - 1) / 2 * item.step
-}
 
 /// What a key does on a page.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -78,20 +38,6 @@ enum PageKey {
     Digit(u8),
     Yes,
     No,
-}
-
-/// The plain words for a page action the host refused (by its code), where the host's
-/// own message would name the walk's page numbers.
-pub fn plain_refusal(code: &str) -> Option<&'static str> {
-    Some(match code {
-        "stale_page" => "that key was meant for the page before; nothing was changed",
-        "off_scale" => "that answer is not on the scale",
-        "pages_done" => "you are done with these pages: waiting for the others",
-        "left_team" => "you have left the study",
-        "page_up" | "no_page" | "not_consent" | "needs_consent" | "not_questionnaire"
-        | "item_index" | "persons_page" => "that key does nothing on this page",
-        _ => return None,
-    })
 }
 
 impl App {

@@ -1,6 +1,6 @@
 //! The console's own state ([`Ui`]): the screen it shows and the tabs of its main pane.
 
-use super::page::PageCursor;
+use super::cursor::PageCursor;
 use super::shown::Compose;
 use crate::tui::keymap::KeyMap;
 use crate::tui::options::{MapSettings, Mode};
