@@ -29,6 +29,7 @@ use super::protocol::{
 use super::record::{now_ms, HostLog, Record};
 use super::showing::Showings;
 use super::socket::Listening;
+pub use super::study::StudyOverview;
 use super::study::TeamRun;
 use super::worker::{Command, Reply, SaveFailed, Worker};
 use crate::core::reduction::EmdMeter;
@@ -95,18 +96,6 @@ pub struct Overview {
     pub paused: bool,
     /// In a study: where the team is and each participant's page.
     pub study: Option<StudyOverview>,
-}
-
-/// A study team's place, for the experimenter's overview.
-#[derive(Debug, Clone, PartialEq)]
-pub struct StudyOverview {
-    /// The team's code (`T03`).
-    pub team: String,
-    /// Where the walk is: "pages 1 of 6", "block 2 of 5 · tom2 · position 1", "finished".
-    pub stage: String,
-    /// Each seat: its page's name (`consent`, `tlx`, …) and for how many milliseconds it
-    /// has been on it; `None` for a simulated seat or one done with the stage's pages.
-    pub pages: Vec<Option<(String, u64)>>,
 }
 
 pub struct Host {

@@ -19,7 +19,6 @@ use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
-use super::host::StudyOverview;
 use super::record::now_ms;
 use crate::atomic::{write_atomic, write_private};
 use crate::persist::ledger::{Entry, Ledger, LedgerError, Team};
@@ -64,6 +63,18 @@ pub enum StudyError {
     },
     #[error(transparent)]
     Ledger(#[from] LedgerError),
+}
+
+/// A study team's place, for the experimenter's overview.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StudyOverview {
+    /// The team's code (`T03`).
+    pub team: String,
+    /// Where the walk is: "pages 1 of 6", "block 2 of 5 · tom2 · position 1", "finished".
+    pub stage: String,
+    /// Each seat: its page's name (`consent`, `tlx`, …) and for how many milliseconds it
+    /// has been on it; `None` for a simulated seat or one done with the stage's pages.
+    pub pages: Vec<Option<(String, u64)>>,
 }
 
 /// A team's walk and its files.

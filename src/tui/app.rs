@@ -24,8 +24,10 @@
 //! person at the keyboard may see is `sim`'s [`Visible`] for the console's viewer.
 
 mod attach;
+mod cursor;
 mod demo;
 mod link;
+mod page;
 mod replies;
 mod shown;
 mod time;
@@ -46,6 +48,7 @@ use crate::sim::session::{
     SessionConfig, Viewer,
 };
 pub use crate::sim::session::{Flash, FlashKind, InboxItem, Shown, Visible};
+pub use cursor::{middle, plain_refusal, points, PageCursor};
 pub use link::{Audience, Link};
 pub use shown::Compose;
 pub use ui::{Screen, Tab, Ui};
@@ -120,6 +123,7 @@ impl App {
             paused: options.paused,
             pace: options.pace.min(PACES.len() - 1),
             confirm_quit: false,
+            page: PageCursor::default(),
         };
         let link = Link {
             view,
@@ -140,6 +144,7 @@ impl App {
             pacing: Pacing::default(),
             turn_ms: 0,
             outbox: Vec::new(),
+            page: None,
         };
         let mut app = App {
             scenario,
@@ -384,6 +389,10 @@ impl App {
             if matches!(key.code, KeyCode::Char('y' | 'Y')) || ctrl_c {
                 self.quit = true;
             }
+            return;
+        }
+        if self.link.page.is_some() {
+            self.page_key(key);
             return;
         }
         if let Screen::Setup(form) = &mut self.ui.screen {

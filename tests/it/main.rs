@@ -45,6 +45,7 @@ mod study;
 mod study_data;
 mod study_dir;
 mod study_host;
+mod study_pages;
 mod study_run;
 mod study_tmux;
 mod transport;

@@ -71,8 +71,10 @@ impl Host {
     /// Seat `seat`'s action, through the walk: `Some` for the session, `None` if the walk
     /// took it (applied, or refused to that client alone).
     pub(super) fn walk(&mut self, id: ClientId, seat: usize, intent: Intent) -> Option<Intent> {
-        let team = self.team.as_mut()?.act(Actor::Seat(seat), intent.clone());
-        let team = match team {
+        let Some(team) = self.team.as_mut() else {
+            return Some(intent);
+        };
+        let team = match team.act(Actor::Seat(seat), intent.clone()) {
             Ok(Routed::Session(intent)) => return Some(intent),
             Ok(Routed::Walked(events)) => events,
             Err(refusal) => {
