@@ -257,9 +257,10 @@ impl Host {
 
     /// Everything, for the experimenter.
     pub fn overview(&self) -> Overview {
-        let waiting = self
-            .view
-            .current_seat()
+        // While a study's pages are up the session waits for nobody: the seats' entries say
+        // which page each participant is on.
+        let waiting = (self.view.current_seat())
+            .filter(|_| self.playing_block())
             .filter(|&s| self.view.seats[s].kind == SeatKind::Human)
             .map(|s| {
                 let computing = (self.worker.in_flight() > 0).then(|| {

@@ -72,6 +72,8 @@ pub struct StudyOverview {
     pub team: String,
     /// Where the walk is: "pages 1 of 6", "block 2 of 5 · tom2 · position 1", "finished".
     pub stage: String,
+    /// Whether a block is being played (else the team is on pages, or over).
+    pub playing: bool,
     /// Each seat: its page's name (`consent`, `tlx`, …) and for how many milliseconds it
     /// has been on it; `None` for a simulated seat or one done with the stage's pages.
     pub pages: Vec<Option<(String, u64)>>,
@@ -394,7 +396,10 @@ impl TeamRun {
                     .iter()
                     .filter(|s| matches!(s, Stage::Block(_)))
                     .count();
-                format!("pages after block {done} of {blocks}")
+                match done {
+                    0 => format!("pages before block 1 of {blocks}"),
+                    n => format!("pages after block {n} of {blocks}"),
+                }
             }
         };
         let pages = (self.walk.seat_pages().into_iter().enumerate())
@@ -406,6 +411,7 @@ impl TeamRun {
         StudyOverview {
             team: self.team.code.clone(),
             stage,
+            playing: self.walk.block().is_some(),
             pages,
         }
     }

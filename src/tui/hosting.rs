@@ -155,18 +155,26 @@ pub fn draw_overview(frame: &mut Frame, app: &App, overview: &Overview, name: &s
     let team = (overview.study.as_ref()).map_or_else(String::new, |st| {
         format!(" · team {} · {}", st.team, st.stage)
     });
+    // A study's team on pages: the seats' entries say who is on which page; no round is
+    // being played.
+    let session = match &overview.study {
+        Some(st) if !st.playing => String::new(),
+        _ => format!(
+            " · round {}/{} · {}",
+            overview.view.round.min(overview.view.rounds),
+            overview.view.rounds,
+            overview
+                .waiting
+                .as_deref()
+                .unwrap_or(if overview.view.finished() {
+                    "finished"
+                } else {
+                    "simulated seat playing"
+                })
+        ),
+    };
     let mut lines = vec![Line::from(format!(
-        "host {name}{team} · round {}/{} · {}{}",
-        overview.view.round.min(overview.view.rounds),
-        overview.view.rounds,
-        overview
-            .waiting
-            .as_deref()
-            .unwrap_or(if overview.view.finished() {
-                "finished"
-            } else {
-                "simulated seat playing"
-            }),
+        "host {name}{team}{session}{}",
         if overview.paused { " · paused" } else { "" }
     ))
     .style(t.base.title)];

@@ -47,6 +47,7 @@ mod study_dir;
 mod study_host;
 mod study_pages;
 mod study_run;
+mod study_run_tmux;
 mod study_tmux;
 mod transport;
 mod transport_simplex;

@@ -106,7 +106,7 @@ fn instructions() -> String {
          you two settings, A and B, or you show it one of your own.\n\n",
     );
     for i in 1..=24 {
-        text.push_str(&format!("Point {i} of the instructions.\n"));
+        text.push_str(&format!("- Point {i} of the instructions.\n"));
     }
     text
 }
@@ -560,13 +560,19 @@ fn the_overview_names_the_team_its_stage_and_each_seats_page() {
         paused: false,
         study: Some(StudyOverview {
             team: "T03".into(),
-            stage: "pages 1 of 6".into(),
+            stage: "pages before block 1 of 5".into(),
+            playing: false,
             pages: vec![Some(("consent".into(), 42_000)), None],
         }),
     };
     let s = drawn(80, 24, |f| draw_overview(f, &app, &overview, "pilot"));
     let top = s.lines().next().unwrap();
-    assert!(top.contains("team T03 · pages 1 of 6"), "{s}");
+    assert!(top.contains("team T03 · pages before block 1 of 5"), "{s}");
+    // On pages no round is played: the header says none.
+    assert!(
+        !top.contains("round") && !top.contains("simulated seat"),
+        "{s}"
+    );
     assert!(
         s.contains("1 P1: attached") && s.contains("consent 0:42"),
         "{s}"

@@ -49,12 +49,35 @@ fn heading(view: &PageView) -> &'static str {
     }
 }
 
-/// A text's lines at `width`: its paragraphs (at line breaks), each wrapped.
+/// A text's lines at `width`: its paragraphs (between blank lines) reflowed and wrapped, so
+/// that a text file written at any width reads at this one; a line that starts a list
+/// item (`-`, `*`, `•`) starts a line of its own.
 fn text_lines(text: &str, width: usize) -> Vec<String> {
-    text.trim_end()
-        .lines()
-        .flat_map(|l| wrap(l.trim_end(), width))
-        .collect()
+    let mut out = Vec::new();
+    let mut paragraph = String::new();
+    let flush = |paragraph: &mut String, out: &mut Vec<String>| {
+        if !paragraph.is_empty() {
+            out.extend(wrap(paragraph, width));
+            paragraph.clear();
+        }
+    };
+    for line in text.trim_end().lines() {
+        let line = line.trim();
+        if line.is_empty() {
+            flush(&mut paragraph, &mut out);
+            out.push(String::new());
+            continue;
+        }
+        if ["- ", "* ", "• "].iter().any(|m| line.starts_with(m)) {
+            flush(&mut paragraph, &mut out);
+        }
+        if !paragraph.is_empty() {
+            paragraph.push(' ');
+        }
+        paragraph.push_str(line);
+    }
+    flush(&mut paragraph, &mut out);
+    out
 }
 
 impl PageScreen<'_> {
@@ -411,5 +434,20 @@ impl Widget for PageScreen<'_> {
             hint.push(Span::styled(format!(" {what}   "), t.status.text));
         }
         Paragraph::new(Line::from(hint)).render(keys, buf);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::text_lines;
+
+    #[test]
+    fn a_texts_paragraphs_reflow_at_the_screens_width_and_its_list_items_keep_their_lines() {
+        let text = "One two\nthree four.\n\n- first\n- second\nwrapped\n";
+        assert_eq!(
+            text_lines(text, 80),
+            ["One two three four.", "", "- first", "- second wrapped"]
+        );
+        assert_eq!(text_lines("one two three", 7), ["one two", "three"]);
     }
 }

@@ -1,0 +1,155 @@
+//! `tomteach study run` in real terminals: a host and two participants who join over the
+//! socket go through consent, the instructions, the practice block, a condition block and
+//! its TLX into the next block; a participant whose terminal goes away mid-questionnaire
+//! (the pty closed under it) rejoins at the same item; the host stopped by SIGTERM
+//! mid-block prints the command that continues the team, and that command continues it at
+//! the round it had reached.
+
+use crate::util::read;
+use crate::util::tmux::{quit_host, Lab};
+
+#[test]
+fn a_team_is_walked_through_its_pages_and_blocks_and_continues_after_sigterm() {
+    let Some(Lab {
+        t,
+        dir,
+        run: _run,
+        bin,
+    }) = Lab::start("study-run")
+    else {
+        return;
+    };
+    let study = dir.path().join("study");
+    let init = std::process::Command::new(env!("CARGO_BIN_EXE_tomteach"))
+        .args(["study", "init"])
+        .arg(&study)
+        .output()
+        .unwrap();
+    assert!(init.status.success());
+    let path = study.join("protocol.toml");
+    let text = read(&path)
+        .replace("rounds = 12 ", "rounds = 2 \nparticles = 100")
+        .replace("rounds = 4\n", "rounds = 2\n")
+        .replace("turns_per_seat = 2", "turns_per_seat = 1")
+        .replace(
+            r#"conditions = ["evr", "uninformed", "mean", "tom2"]"#,
+            r#"conditions = ["uninformed", "tom2"]"#,
+        )
+        .replace("teams = 8 ", "teams = 2 ");
+    std::fs::write(&path, text).unwrap();
+    let host = |name: &str, team: &str| {
+        let cmd = format!(
+            "{bin} study run {} --team {team} --name e2e; echo host exit $?; sleep 120",
+            study.display()
+        );
+        t.open(name, 100, 30, &cmd);
+    };
+    let join_as = |window: &str, seat: &str| {
+        let cmd = format!("{bin} join e2e --seat {seat}; echo join exit $?; sleep 120");
+        t.open(window, 80, 24, &cmd);
+    };
+    let join = |seat: &str| join_as(seat, seat);
+    host("host", "next");
+    t.wait_for("host", "the overview", |s| {
+        s.contains("team T01 · pages before block 1 of 3")
+    });
+    join("P1");
+    join("P2");
+    for p in ["P1", "P2"] {
+        t.wait_visible(p, "the consent form", |s| s.contains("I do not agree"));
+        t.keys(p, "y");
+        t.keys(p, "Enter");
+    }
+    t.wait_visible("P1", "the instructions", |s| s.contains("How it works"));
+    t.keys("P1", "Enter");
+    let waiting = t.wait_visible("P1", "waiting for P2", |s| {
+        s.contains("Waiting for P2 to finish the instructions.")
+    });
+    assert!(!waiting.contains("Round"), "{waiting}");
+    t.wait_visible("P2", "the instructions", |s| s.contains("How it works"));
+    t.keys("P2", "Enter");
+    // The practice block, then the first condition block: a round each a block.
+    for _block in 0..2 {
+        for p in ["P1", "P2"] {
+            t.wait_visible(p, "the hand-off", |s| {
+                s.contains(&format!("Next teacher: {p}"))
+            });
+            t.keys(p, "Enter");
+            t.wait_visible(p, "the step", |s| {
+                s.contains("pick a query") || s.contains("which do you prefer")
+            });
+            t.keys(p, "a");
+        }
+    }
+    t.wait_visible("P1", "the TLX", |s| s.contains("Question 1 of 6"));
+    t.wait_for("host", "the TLX on the overview", |s| s.contains("tlx"));
+    for keys in [["Right", "Enter"], ["Right", "Enter"], ["Left", "Enter"]] {
+        for k in keys {
+            t.keys("P1", k);
+        }
+    }
+    t.wait_visible("P1", "three answers", |s| s.contains("Question 4 of 6"));
+    // P1's terminal goes away mid-questionnaire, and comes back at the same item.
+    t.run(&["kill-session", "-t", "P1"]);
+    t.wait_for("host", "P1 gone", |s| s.contains("P1: not connected"));
+    join("P1");
+    let back = t.wait_visible("P1", "the same item", |s| s.contains("Question 4 of 6"));
+    assert!(back.contains("● ● ● ○ ○ ○"), "{back}");
+    for p in ["P1", "P2"] {
+        let items = if p == "P1" { 3 } else { 6 };
+        for _ in 0..items {
+            t.keys(p, "Right");
+            t.keys(p, "Enter");
+        }
+        t.wait_visible(p, "every item answered", |s| s.contains("● ● ● ● ● ●"));
+        t.keys(p, "Enter");
+    }
+    // The second condition block: P1 plays its round, then the host is stopped.
+    t.wait_visible("P1", "the next block", |s| s.contains("Next teacher: P1"));
+    t.keys("P1", "Enter");
+    t.wait_visible("P1", "the step", |s| {
+        s.contains("pick a query") || s.contains("which do you prefer")
+    });
+    t.keys("P1", "a");
+    t.wait_for("host", "round 2 of block 3", |s| {
+        s.contains("block 3 of 3") && s.contains("round 2/2")
+    });
+    let shell = t.pid("host");
+    let children = std::fs::read_to_string(format!("/proc/{shell}/task/{shell}/children")).unwrap();
+    let pid = children.split_whitespace().next().unwrap();
+    assert!(std::process::Command::new("kill")
+        .args(["-TERM", pid])
+        .status()
+        .unwrap()
+        .success());
+    t.wait_for("host", "its exit", |s| s.contains("host exit 130"));
+    let printed = t.run(&["capture-pane", "-p", "-J", "-S", "-200", "-t", "host"]);
+    let resume = format!(
+        "resume it with: tomteach study run {} --team T01",
+        study.display()
+    );
+    assert!(printed.contains(&resume), "{printed}");
+    for p in ["P1", "P2"] {
+        t.wait_for(p, "the host's end", |s| s.contains("join exit 0"));
+    }
+    // The printed command continues the team at the round it had reached.
+    t.run(&["kill-session", "-t", "host"]);
+    host("host", "T01");
+    t.wait_for("host", "block 3 again", |s| {
+        s.contains("block 3 of 3") && s.contains("round 2/2")
+    });
+    join_as("P2b", "P2");
+    t.wait_visible("P2b", "P2's turn", |s| {
+        s.contains("Round 2 of 2") && s.contains("Next teacher: P2")
+    });
+    let ledger = read(&study.join("ledger.jsonl"));
+    assert_eq!(
+        ledger.matches(r#""event":"started""#).count(),
+        2,
+        "{ledger}"
+    );
+    quit_host(&t);
+    t.wait_for("host", "the host's word", |s| {
+        s.contains("team T01 stopped where it was") && s.contains("host exit 0")
+    });
+}
