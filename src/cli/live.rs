@@ -74,6 +74,10 @@ pub struct JoinArgs {
     /// The host's socket [default: found by NAME].
     #[arg(long, value_name = "PATH")]
     pub socket: Option<PathBuf>,
+    /// In a study: the name the others' screens call you by ("waiting for Ana …"),
+    /// kept only in the study's key of names, never in its data.
+    #[arg(long = "as", value_name = "NAME", conflicts_with_all = ["list", "watch"])]
+    pub shown_as: Option<String>,
     /// Replace a terminal that holds the seat.
     #[arg(long)]
     pub take_over: bool,
@@ -321,7 +325,13 @@ pub fn run_join(args: &JoinArgs) -> Result<Exit, Failure> {
                         Ok(ToClient::Roster { seats, .. }) => Some(seats),
                         _ => None,
                     };
-                    let take = |seat: &str| Joined::attach(&path, seat, false, options.clone());
+                    let take = |seat: &str| {
+                        let mut joined = Joined::attach(&path, seat, false, options.clone())?;
+                        if let Some(name) = &args.shown_as {
+                            joined.call_me(name)?;
+                        }
+                        Ok(joined)
+                    };
                     let mut opened = open_terminal()?;
                     let picked = pick_terminal(&mut opened, picker, &options, roster, take)
                         .map_err(console_failure)?;
@@ -342,7 +352,11 @@ pub fn run_join(args: &JoinArgs) -> Result<Exit, Failure> {
             }
         }
     };
-    let joined = Joined::attach(&path, &seat, args.take_over, options).map_err(refused(&seat))?;
+    let mut joined =
+        Joined::attach(&path, &seat, args.take_over, options).map_err(refused(&seat))?;
+    if let Some(name) = &args.shown_as {
+        joined.call_me(name).map_err(refused(&seat))?;
+    }
     let message = join_terminal(&mut open_terminal()?, joined).map_err(console_failure)?;
     crate::outln!("tomteach: {message}");
     Ok(Exit::Success)
@@ -394,6 +408,7 @@ pub fn run_play_joined(args: &PlayArgs) -> Result<Exit, Failure> {
         name: Some(name.clone()),
         seat: None,
         socket: None,
+        shown_as: None,
         take_over: false,
         list: false,
         watch: false,

@@ -454,6 +454,15 @@ impl Joined {
         Ok(())
     }
 
+    /// In a study: the name the others' screens call this participant by (the host keeps
+    /// it only in the study's key of names; a name it cannot take is refused in words).
+    pub fn call_me(&mut self, name: &str) -> Result<(), JoinError> {
+        let name = ToHost::Name {
+            name: name.to_string(),
+        };
+        self.conn.send(&name).map_err(JoinError::Gone)
+    }
+
     fn send(&mut self, action: Action) -> Result<(), JoinError> {
         self.awaiting += 1;
         self.conn

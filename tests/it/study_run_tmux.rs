@@ -54,7 +54,8 @@ fn a_team_is_walked_through_its_pages_and_blocks_and_continues_after_sigterm() {
         s.contains("team T01 · pages before block 1 of 3")
     });
     join("P1");
-    join("P2");
+    // P2 gives a name for the others' screens; the data keeps their code.
+    join_as("P2", "P2 --as Ann");
     for p in ["P1", "P2"] {
         t.wait_visible(p, "the consent form", |s| s.contains("I do not agree"));
         t.keys(p, "y");
@@ -63,7 +64,7 @@ fn a_team_is_walked_through_its_pages_and_blocks_and_continues_after_sigterm() {
     t.wait_visible("P1", "the instructions", |s| s.contains("How it works"));
     t.keys("P1", "Enter");
     let waiting = t.wait_visible("P1", "waiting for P2", |s| {
-        s.contains("Waiting for P2 to finish the instructions.")
+        s.contains("Waiting for Ann to finish the instructions.")
     });
     assert!(!waiting.contains("Round"), "{waiting}");
     t.wait_visible("P2", "the instructions", |s| s.contains("How it works"));
@@ -143,6 +144,8 @@ fn a_team_is_walked_through_its_pages_and_blocks_and_continues_after_sigterm() {
         s.contains("Round 2 of 2") && s.contains("Next teacher: P2")
     });
     let ledger = read(&study.join("ledger.jsonl"));
+    assert!(read(&study.join("names.json")).contains(r#""T01-P2": "Ann""#));
+    assert!(!read(&study.join("teams/T01/pages.jsonl")).contains("Ann"));
     assert_eq!(
         ledger.matches(r#""event":"started""#).count(),
         2,
