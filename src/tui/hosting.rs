@@ -24,7 +24,7 @@ use super::app::{App, Msg};
 use super::args::ConsoleSetup;
 use super::driver::{watch_readable, Driver, Events, Rearm, SPIN};
 use super::join::{JoinError, Joined, Picked, SeatPicker};
-use super::keymap::{free_seat_key, seat_digit, Action};
+use super::keymap::{free_seat_key, seat_digit, study_key, Action, StudyKey};
 use super::options::AppOptions;
 use super::panes::too_small::{TooSmall, MIN_HEIGHT, MIN_WIDTH};
 use super::terminal::{Opened, Watchdog};
@@ -153,7 +153,8 @@ pub fn draw_overview(frame: &mut Frame, app: &App, overview: &Overview, name: &s
     let [top, body] = Layout::vertical([Constraint::Length(top_h), Constraint::Min(0)]).areas(area);
     let t = &app.ui().theme;
     let team = (overview.study.as_ref()).map_or_else(String::new, |st| {
-        format!(" · team {} · {}", st.team, st.stage)
+        let keys = if st.playing { "" } else { " · n: next page" };
+        format!(" · team {} · {}{keys} · E: end team", st.team, st.stage)
     });
     // A study's team on pages: the seats' entries say who is on which page; no round is
     // being played.
@@ -192,6 +193,8 @@ pub struct Hosting<'a> {
     name: &'a str,
     /// `x` was pressed: the next seat number frees that seat.
     freeing: bool,
+    /// `E` was pressed on a study's team: `E` again ends it.
+    ending: bool,
     /// What the screen was last mirrored from.
     seen: Option<(u64, Vec<SeatStatus>, bool)>,
     /// The host stopped (its session thread failed).
@@ -207,6 +210,7 @@ impl<'a> Hosting<'a> {
             host,
             name,
             freeing: false,
+            ending: false,
             seen: None,
             failed: false,
         };
@@ -217,14 +221,17 @@ impl<'a> Hosting<'a> {
     /// Copies the host's state into the app that draws it.
     fn mirror(&mut self) {
         let host = &*self.host;
-        let note = self.freeing.then(|| {
-            Flash::new(
-                host.view(),
-                None,
-                FlashKind::Info,
-                "free which seat? press its number (Esc: cancel)".into(),
-            )
-        });
+        let ask = match (self.freeing, self.ending) {
+            (true, _) => Some("free which seat? press its number (Esc: cancel)".to_string()),
+            (_, true) => host.team().map(|t| {
+                format!(
+                    "end team {}? it is recorded as aborted and its order goes to the next team: press E again (any other key: cancel)",
+                    t.code()
+                )
+            }),
+            _ => None,
+        };
+        let note = ask.map(|ask| Flash::new(host.view(), None, FlashKind::Info, ask));
         let (busy, paused) = (host.busy(), host.paused());
         (self.app).mirror_host(host.view(), host.shown(), busy, paused, note);
         self.seen = Some((host.generation(), host.roster(), paused));
@@ -246,8 +253,18 @@ impl Driver for Hosting<'_> {
             if let Some(seat) = seat_digit(&k) {
                 host.free_seat(seat);
             }
+        } else if self.ending {
+            self.ending = false;
+            if study_key(&k) == Some(StudyKey::EndTeam) {
+                host.end_team("the experimenter ended the team");
+            }
         } else if free_seat_key(&k) {
             self.freeing = true;
+        } else if let Some(key) = study_key(&k).filter(|_| host.team().is_some()) {
+            match key {
+                StudyKey::Advance => host.advance_team(),
+                StudyKey::EndTeam => self.ending = true,
+            }
         } else {
             match (app.ui().keymap.action(&k), seat_digit(&k)) {
                 (Some(Action::Pause), _) => host.toggle_pause(),

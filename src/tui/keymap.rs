@@ -199,6 +199,26 @@ pub fn free_seat_key(key: &KeyEvent) -> bool {
     key.code == KeyCode::Char('x') && key.modifiers.difference(KeyModifiers::SHIFT).is_empty()
 }
 
+/// On the host's overview of a study's team, `n` moves every participant on a page of
+/// text to the next page, and `E` (twice) ends the team; not rebindable.
+pub fn study_key(key: &KeyEvent) -> Option<StudyKey> {
+    if !key.modifiers.difference(KeyModifiers::SHIFT).is_empty() {
+        return None;
+    }
+    match key.code {
+        KeyCode::Char('n') => Some(StudyKey::Advance),
+        KeyCode::Char('E') => Some(StudyKey::EndTeam),
+        _ => None,
+    }
+}
+
+/// The experimenter's keys for a study's team ([`study_key`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StudyKey {
+    Advance,
+    EndTeam,
+}
+
 /// A key with its modifiers (shift is folded into the character).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Key {

@@ -67,8 +67,9 @@ fn a_team_is_walked_through_its_pages_and_blocks_and_continues_after_sigterm() {
         s.contains("Waiting for Ann to finish the instructions.")
     });
     assert!(!waiting.contains("Round"), "{waiting}");
+    // The experimenter moves P2 on from the instructions (`n`).
     t.wait_visible("P2", "the instructions", |s| s.contains("How it works"));
-    t.keys("P2", "Enter");
+    t.keys("host", "n");
     // The practice block, then the first condition block: a round each a block.
     for _block in 0..2 {
         for p in ["P1", "P2"] {
@@ -151,8 +152,18 @@ fn a_team_is_walked_through_its_pages_and_blocks_and_continues_after_sigterm() {
         2,
         "{ledger}"
     );
+    assert!(read(&study.join("teams/T01/pages.jsonl")).contains(r#""event":"advanced","seat":1"#));
+    // The experimenter ends the team (`E`, twice): aborted, its slot free for the next.
+    t.keys("host", "E");
+    t.wait_for("host", "the question", |s| s.contains("end team T01?"));
+    t.keys("host", "E");
+    t.wait_visible("P2b", "the end", |s| s.contains("The session has ended."));
+    t.wait_for("host", "the team ended", |s| {
+        s.contains("ended: the experimenter ended the team")
+    });
+    assert!(read(&study.join("ledger.jsonl")).contains(r#""event":"aborted""#));
     quit_host(&t);
     t.wait_for("host", "the host's word", |s| {
-        s.contains("team T01 stopped where it was") && s.contains("host exit 0")
+        s.contains("team T01 was aborted") && s.contains("host exit 0")
     });
 }
