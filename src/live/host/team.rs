@@ -5,16 +5,15 @@
 //! session is finished the walk goes on, and the worker starts the next block's session
 //! (autosaved as that block's save) while its pages are read.
 
-use super::{ClientId, Command, Host, Record, SeatKind, ToClient};
 use std::time::{Duration, Instant};
 
+use super::{ClientId, Command, Host, Record, SeatKind, ToClient};
 use crate::live::protocol::SeatStatus;
+use crate::live::showing::Showings;
 use crate::live::study::TeamRun;
 use crate::persist::protocol::Dropout;
 use crate::sim::session::{Actor, Intent, Shown};
 use crate::sim::walk::{Routed, WalkEvent};
-
-use super::super::showing::Showings;
 
 /// Who is away: when each seat's terminal was freed (since it was last attached), and
 /// the seats a simulated teacher covers while their participant is away.
@@ -37,6 +36,9 @@ impl Host {
         self.held_block = Some(team.block_now().number);
         self.team = Some(team);
         self.changed_team();
+        // A team stopped between its block's last step and the walk's record of it goes
+        // on now.
+        self.block_played();
     }
 
     /// The study's team this host runs, if it runs one.
@@ -74,7 +76,7 @@ impl Host {
         let Some(team) = self.team.as_mut() else {
             return Some(intent);
         };
-        let team = match team.act(Actor::Seat(seat), intent.clone()) {
+        let events = match team.act(Actor::Seat(seat), intent.clone()) {
             Ok(Routed::Session(intent)) => return Some(intent),
             Ok(Routed::Walked(events)) => events,
             Err(refusal) => {
@@ -90,7 +92,7 @@ impl Host {
                 return None;
             }
         };
-        self.walked(team);
+        self.walked(events);
         None
     }
 
