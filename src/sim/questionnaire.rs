@@ -11,73 +11,105 @@
 //! * **System Usability Scale** (Brooke 1996): 10 items, 1 ("strongly disagree") to 5
 //!   ("strongly agree"); odd items count `x − 1`, even items `5 − x`; the sum × 2.5 is the
 //!   score, 0–100.
+//!
+//! A protocol may define its own instruments ([`Defined`]): items on scales of whole
+//! points with the words at each end, reverse-keyed or not, required or not; scored as the
+//! mean of the keyed answers given.
+
+use std::borrow::Cow;
 
 use serde::{Deserialize, Serialize};
 
-/// A built-in questionnaire.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+/// A questionnaire: built in, or defined by a study's protocol.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Instrument {
     Tlx,
     Trust,
     Sus,
+    Defined(Box<Defined>),
+}
+
+/// An instrument a protocol defines: its name (in the data) and its items.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Defined {
+    pub name: String,
+    pub items: Vec<Item>,
 }
 
 /// One item: what it asks and the scale it is answered on.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Item {
     /// A short stable name for the data (`mental`, `trust_1`, `sus_1`, …).
-    pub id: &'static str,
-    pub text: &'static str,
+    pub id: Cow<'static, str>,
+    pub text: Cow<'static, str>,
     pub from: i32,
     pub to: i32,
     pub step: i32,
     /// The words at each end of the scale.
-    pub low: &'static str,
-    pub high: &'static str,
+    pub low: Cow<'static, str>,
+    pub high: Cow<'static, str>,
     pub reverse: bool,
+    /// Whether the questionnaire can be handed in without it (every built-in item is
+    /// required).
+    #[serde(default = "required")]
+    pub required: bool,
+}
+
+fn required() -> bool {
+    true
+}
+
+impl Item {
+    /// Whether `x` is on the item's scale.
+    pub fn on_scale(&self, x: i32) -> bool {
+        x >= self.from && x <= self.to && (x - self.from) % self.step == 0
+    }
 }
 
 const fn tlx(id: &'static str, text: &'static str, low: &'static str, high: &'static str) -> Item {
     Item {
-        id,
-        text,
+        id: Cow::Borrowed(id),
+        text: Cow::Borrowed(text),
         from: 0,
         to: 100,
         step: 5,
-        low,
-        high,
+        low: Cow::Borrowed(low),
+        high: Cow::Borrowed(high),
         reverse: false,
+        required: true,
     }
 }
 
 const fn trust(id: &'static str, text: &'static str, reverse: bool) -> Item {
     Item {
-        id,
-        text,
+        id: Cow::Borrowed(id),
+        text: Cow::Borrowed(text),
         from: 1,
         to: 7,
         step: 1,
-        low: "not at all",
-        high: "extremely",
+        low: Cow::Borrowed("not at all"),
+        high: Cow::Borrowed("extremely"),
         reverse,
+        required: true,
     }
 }
 
 const fn sus(id: &'static str, text: &'static str, reverse: bool) -> Item {
     Item {
-        id,
-        text,
+        id: Cow::Borrowed(id),
+        text: Cow::Borrowed(text),
         from: 1,
         to: 5,
         step: 1,
-        low: "strongly disagree",
-        high: "strongly agree",
+        low: Cow::Borrowed("strongly disagree"),
+        high: Cow::Borrowed("strongly agree"),
         reverse,
+        required: true,
     }
 }
 
-const TLX: [Item; 6] = [
+static TLX: [Item; 6] = [
     tlx(
         "mental",
         "Mental demand: how mentally demanding was the task?",
@@ -116,7 +148,7 @@ const TLX: [Item; 6] = [
     ),
 ];
 
-const TRUST: [Item; 12] = [
+static TRUST: [Item; 12] = [
     trust("trust_1", "The system is deceptive.", true),
     trust(
         "trust_2",
@@ -143,7 +175,7 @@ const TRUST: [Item; 12] = [
     trust("trust_12", "I am familiar with the system.", false),
 ];
 
-const SUS: [Item; 10] = [
+static SUS: [Item; 10] = [
     sus("sus_1", "I think that I would like to use this system frequently.", false),
     sus("sus_2", "I found the system unnecessarily complex.", true),
     sus("sus_3", "I thought the system was easy to use.", false),
@@ -161,13 +193,13 @@ const SUS: [Item; 10] = [
 pub enum ScoreError {
     #[error("{instrument} has {items} items, {answers} answers were given")]
     Count {
-        instrument: &'static str,
+        instrument: String,
         items: usize,
         answers: usize,
     },
     #[error("{item}: {value} is not on its scale ({from} to {to} in steps of {step})")]
     OffScale {
-        item: &'static str,
+        item: String,
         value: i32,
         from: i32,
         to: i32,
@@ -176,38 +208,53 @@ pub enum ScoreError {
 }
 
 impl Instrument {
-    pub fn name(self) -> &'static str {
+    /// The built-in instruments' names.
+    pub const BUILT_IN: [&'static str; 3] = ["tlx", "trust", "sus"];
+
+    /// The built-in instrument `name`.
+    pub fn built_in(name: &str) -> Option<Instrument> {
+        match name {
+            "tlx" => Some(Instrument::Tlx),
+            "trust" => Some(Instrument::Trust),
+            "sus" => Some(Instrument::Sus),
+            _ => None,
+        }
+    }
+
+    pub fn name(&self) -> &str {
         match self {
             Instrument::Tlx => "tlx",
             Instrument::Trust => "trust",
             Instrument::Sus => "sus",
+            Instrument::Defined(d) => &d.name,
         }
     }
 
-    pub fn items(self) -> &'static [Item] {
+    pub fn items(&self) -> &[Item] {
         match self {
             Instrument::Tlx => &TLX,
             Instrument::Trust => &TRUST,
             Instrument::Sus => &SUS,
+            Instrument::Defined(d) => &d.items,
         }
     }
 
     /// The score of `answers`, one per item in order: the raw TLX (0–100), the trust
     /// scale's mean (1–7) or the SUS (0–100), as the module docs give them.
-    pub fn score(self, answers: &[i32]) -> Result<f64, ScoreError> {
+    pub fn score(&self, answers: &[i32]) -> Result<f64, ScoreError> {
         let items = self.items();
         if answers.len() != items.len() {
             return Err(ScoreError::Count {
-                instrument: self.name(),
+                instrument: self.name().to_string(),
                 items: items.len(),
                 answers: answers.len(),
             });
         }
         let mut keyed = Vec::with_capacity(items.len());
         for (item, &x) in items.iter().zip(answers) {
-            if x < item.from || x > item.to || (x - item.from) % item.step != 0 {
+            if !item.on_scale(x) {
                 return Err(ScoreError::OffScale {
-                    item: item.id,
+                    item: item.id.to_string(),
                     value: x,
                     from: item.from,
                     to: item.to,
@@ -222,7 +269,9 @@ impl Instrument {
         }
         let sum: f64 = keyed.iter().sum();
         Ok(match self {
-            Instrument::Tlx | Instrument::Trust => sum / keyed.len() as f64,
+            Instrument::Tlx | Instrument::Trust | Instrument::Defined(_) => {
+                sum / keyed.len() as f64
+            }
             // Each item counts 0–4: the keyed answer less the scale's bottom.
             Instrument::Sus => (sum - keyed.len() as f64) * 2.5,
         })

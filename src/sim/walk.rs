@@ -76,7 +76,7 @@ impl Page {
     }
 
     /// The page's name in the data (`consent`, `instructions`, `tlx`, …).
-    pub fn name(&self) -> &'static str {
+    pub fn name(&self) -> &str {
         match self {
             Page::Consent { .. } => "consent",
             Page::Text { text_kind, .. } => match text_kind {
@@ -386,7 +386,7 @@ impl Walk {
 
     /// What the experimenter's overview says of each seat: its page's name, or `None`
     /// (a simulated seat, or done with this stage).
-    pub fn seat_pages(&self) -> Vec<Option<&'static str>> {
+    pub fn seat_pages(&self) -> Vec<Option<&str>> {
         (0..self.names.len())
             .map(|s| self.page_of(s).map(|(_, p)| p.name()))
             .collect()
@@ -449,8 +449,9 @@ impl Walk {
             (Intent::Continue { .. }, Page::Questionnaire { instrument, .. }) => {
                 let w = self.seat_walk(seat);
                 let answers = &w.answers;
-                let missing = (0..instrument.items().len())
-                    .find(|&i| answers.get(i).copied().flatten().is_none());
+                let items = instrument.items();
+                let missing = (0..items.len())
+                    .find(|&i| items[i].required && answers.get(i).copied().flatten().is_none());
                 if let Some(item) = missing {
                     return Err(Refusal::Unanswered { item: item + 1 });
                 }

@@ -587,3 +587,40 @@ fn the_overview_names_the_team_its_stage_and_each_seats_page() {
     let s = drawn(80, 24, |f| draw_overview(f, &app, &plain, "pilot"));
     assert!(!s.contains("team") && !s.contains("consent"), "{s}");
 }
+
+#[test]
+fn an_optional_question_is_skipped_with_enter_and_the_rest_hands_in() {
+    use tomteach::sim::questionnaire::{Defined, Item};
+    let item = |id: &'static str, required| Item {
+        id: id.into(),
+        text: format!("Question {id}?").into(),
+        from: 1,
+        to: 5,
+        step: 1,
+        low: "no".into(),
+        high: "yes".into(),
+        reverse: false,
+        required,
+    };
+    let ours = Instrument::Defined(Box::new(Defined {
+        name: "ours".into(),
+        items: vec![item("first", false), item("second", true)],
+    }));
+    let (mut app, setup) = participant(questionnaire(4, ours.clone(), &[None, None]));
+    assert!(screen(&app, 80, 24).contains("This question is optional: Enter skips it."));
+    press(&mut app, &["Enter"]);
+    assert_eq!(sent(&mut app), [], "skipping sends nothing");
+    assert_eq!(app.page_cursor().focus, 1);
+    press(&mut app, &["3", "Enter"]);
+    let respond = Intent::Respond {
+        item: 1,
+        value: 3,
+        response_ms: Some(0),
+        page: Some(4),
+    };
+    assert_eq!(sent(&mut app), [respond]);
+    show(&mut app, &setup, questionnaire(4, ours, &[None, Some(3)]));
+    assert!(screen(&app, 80, 24).contains("press Enter to hand in"));
+    press(&mut app, &["Enter"]);
+    assert_eq!(sent(&mut app), [Intent::Continue { page: Some(4) }]);
+}

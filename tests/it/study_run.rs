@@ -14,8 +14,31 @@ use tomteach::sim::Condition;
 
 use crate::util::{read, tomteach};
 
+/// An instrument of the protocol's own: a required item and an optional one.
+const EFFORT: &str = r#"
+[[instrument]]
+name = "effort"
+
+[[instrument.item]]
+id = "effort"
+text = "How much effort did teaching the robot take?"
+from = 1
+to = 7
+low = "very little"
+high = "a great deal"
+
+[[instrument.item]]
+id = "again"
+text = "Would you teach this robot again?"
+from = 1
+to = 5
+low = "never"
+high = "gladly"
+required = false
+"#;
+
 /// The paper's design, made small: two conditions, two rounds a block, a one-round
-/// practice, 100 particles, two teams.
+/// practice, 100 particles, two teams; an instrument of its own after each block.
 fn small_study(tmp: &Path) -> PathBuf {
     let dir = tmp.join("small");
     tomteach()
@@ -31,7 +54,9 @@ fn small_study(tmp: &Path) -> PathBuf {
             r#"conditions = ["evr", "uninformed", "mean", "tom2"]"#,
             r#"conditions = ["uninformed", "tom2"]"#,
         )
-        .replace("teams = 8 ", "teams = 2 ");
+        .replace("teams = 8 ", "teams = 2 ")
+        .replace(r#"after = ["tlx"]"#, r#"after = ["tlx", "effort"]"#)
+        + EFFORT;
     std::fs::write(&path, text).unwrap();
     tomteach()
         .args(["study", "check"])
@@ -103,10 +128,10 @@ fn a_dry_run_plays_every_team_through_the_real_host_and_keeps_the_design_balance
     // A Williams square of two: each condition once in each position.
     let firsts: Vec<Condition> = ledger.teams.iter().map(|t| t.order[0]).collect();
     assert!(firsts.contains(&Condition::Uninformed) && firsts.contains(&Condition::Tom2));
-    // TLX after each of 2 blocks (6 items), trust (12) and SUS (10); a practice block and
-    // two condition blocks.
+    // TLX (6 items) and the protocol's own instrument (2) after each of 2 blocks, trust
+    // (12) and SUS (10); a practice block and two condition blocks.
     for code in ["T01", "T02"] {
-        check_team(&dir, code, 3, 2 * 6 + 12 + 10);
+        check_team(&dir, code, 3, 2 * (6 + 2) + 12 + 10);
     }
     tomteach()
         .args(["study", "status"])

@@ -50,7 +50,7 @@ fn each_mistake_is_named_with_its_file_and_line() {
         ("\"mean\", \"tom2\"]", "\"mean\", \"tom3\"]", "line 17: unknown variant `tom3`"),
         ("teams = 8 ", "teams = 6 ", "line 19: 6 teams do not fill whole rounds of the williams design (4 orders): write 4 or 8"),
         ("text = \"texts/debrief.txt\"", "text = \"texts/thanks.txt\"", "line 60: text file"),
-        ("instrument = \"sus\"", "instrument = \"nps\"", "line 56: instrument `nps` is not built in"),
+        ("instrument = \"sus\"", "instrument = \"nps\"", "line 56: instrument `nps` is neither built in"),
         ("[\"person\", \"person\"]", "[\"person\", \"robot\"]", "line 10: seat `robot`: write \"person\" or \"sim\""),
         ("\"evr\", \"uninformed\"", "\"evr\", \"evr\"", "line 17: condition `evr` is listed twice"),
         ("scenario = \"table\"", "scenario = \"kitchen.toml\"", "line 6: scenario `kitchen.toml` is neither built in"),
@@ -170,4 +170,90 @@ fn a_block_that_cannot_be_played_is_refused_before_anyone_takes_part() {
     let e = refused(|s| s.replace("rounds = 12 ", "rounds = 12\nparticles = 3 "));
     assert!(e.contains("block cannot be played"), "{e}");
     assert!(e.contains("particles"), "{e}");
+}
+
+/// The paper's protocol with an instrument of its own after each block.
+const DEFINED: &str = r#"
+[[instrument]]
+name = "effort"
+
+[[instrument.item]]
+id = "effort"
+text = "How much effort did teaching the robot take?"
+from = 1
+to = 7
+low = "very little"
+high = "a great deal"
+
+[[instrument.item]]
+id = "again"
+text = "Would you teach this robot again?"
+from = 1
+to = 5
+low = "never"
+high = "gladly"
+reverse = true
+required = false
+"#;
+
+#[test]
+fn a_protocol_defines_its_own_instruments_and_places_them_as_any_other() {
+    let (_tmp, dir) =
+        study(|s| s.replace(r#"after = ["tlx"]"#, r#"after = ["tlx", "effort"]"#) + DEFINED);
+    let p = Protocol::load(&dir).unwrap();
+    let Some(Page::Blocks { after }) = p.pages.iter().find(|p| matches!(p, Page::Blocks { .. }))
+    else {
+        panic!()
+    };
+    assert_eq!(after[0], Instrument::Tlx);
+    let effort = &after[1];
+    assert_eq!(effort.name(), "effort");
+    let items = effort.items();
+    assert_eq!(
+        (
+            items.len(),
+            items[0].step,
+            items[0].required,
+            items[1].required
+        ),
+        (2, 1, true, false)
+    );
+    assert!(items[1].reverse);
+    // Scored as the mean of the keyed answers: 6 and (1 + 5 − 2) = 4.
+    assert_eq!(effort.score(&[6, 2]), Ok(5.0));
+    // It travels whole to a participant's terminal and back.
+    let json = serde_json::to_string(effort).unwrap();
+    assert_eq!(serde_json::from_str::<Instrument>(&json).unwrap(), *effort);
+    assert_eq!(serde_json::to_string(&Instrument::Tlx).unwrap(), r#""tlx""#);
+}
+
+#[test]
+fn a_defined_instruments_mistakes_are_named_with_their_line() {
+    let with = |edit: &dyn Fn(&str) -> String| {
+        refused(|s| {
+            s.replace(r#"after = ["tlx"]"#, r#"after = ["tlx", "effort"]"#) + &edit(DEFINED)
+        })
+    };
+    let e = with(&|d| d.replace("low = \"very little\"\n", ""));
+    assert!(
+        e.contains("item `effort`: it has no anchors: write `low` and `high`"),
+        "{e}"
+    );
+    assert!(e.contains(", line "), "{e}");
+    let e = with(&|d| d.replace("to = 7", "to = 1"));
+    assert!(e.contains("`from` must be below `to`"), "{e}");
+    let e = with(&|d| d.replace("to = 7", "to = 8\nstep = 2"));
+    assert!(
+        e.contains("step 2 does not divide its scale from 1 to 8"),
+        "{e}"
+    );
+    let e = with(&|d| d.replace("name = \"effort\"", "name = \"tlx\""));
+    assert!(e.contains("instrument `tlx` is built in"), "{e}");
+    let e = with(&|d| d.replace("id = \"again\"", "id = \"effort\""));
+    assert!(e.contains("this id is used twice"), "{e}");
+    let e = refused(|s| s.replace(r#"after = ["tlx"]"#, r#"after = ["tlx", "effort"]"#));
+    assert!(
+        e.contains("instrument `effort` is neither built in (tlx, trust, sus) nor defined"),
+        "{e}"
+    );
 }

@@ -326,3 +326,36 @@ fn the_experimenter_advances_pages_of_text_but_never_a_participants_own_answers(
     let events = w.advance();
     assert_eq!(events.last(), Some(&WalkEvent::BlockBegins { number: 1 }));
 }
+
+#[test]
+fn an_optional_item_may_be_left_out_and_a_required_one_may_not() {
+    use crate::sim::questionnaire::{Defined, Item};
+    let item = |id: &'static str, required| Item {
+        id: id.into(),
+        text: "How was it?".into(),
+        from: 1,
+        to: 5,
+        step: 1,
+        low: "bad".into(),
+        high: "good".into(),
+        reverse: false,
+        required,
+    };
+    let instrument = Instrument::Defined(Box::new(Defined {
+        name: "ours".into(),
+        items: vec![item("first", false), item("second", true)],
+    }));
+    let stages = vec![Stage::Pages {
+        pages: vec![Page::Questionnaire {
+            instrument,
+            block: None,
+        }],
+    }];
+    let (mut w, _) = Walk::new(stages, vec!["P1".into()], &[true], Declined::End);
+    assert_eq!(
+        w.act(Actor::Seat(0), Intent::Continue { page: None }),
+        Err(Refusal::Unanswered { item: 2 })
+    );
+    walked(w.act(Actor::Seat(0), respond(1, 4)));
+    assert_eq!(go(&mut w, 0).last(), Some(&WalkEvent::Finished));
+}

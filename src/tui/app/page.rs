@@ -271,10 +271,11 @@ impl App {
             PageKey::Enter | PageKey::Tab => {
                 let draft = (c.drafts[focus])
                     .filter(|v| Some(*v) != held(focus) && Some(*v) != c.sending[focus]);
-                let all = (0..n).all(|i| held(i).is_some());
-                // Not answered, nor an answer on its way to the host.
+                // Every required item answered (an optional one may be left out).
+                let all = (0..n).all(|i| !items[i].required || held(i).is_some());
+                // Required, not answered, nor an answer on its way to the host.
                 let open: Vec<usize> = (0..n)
-                    .filter(|&i| held(i).is_none() && c.sending[i].is_none())
+                    .filter(|&i| items[i].required && held(i).is_none() && c.sending[i].is_none())
                     .collect();
                 if let Some(value) = draft {
                     let response_ms = Some(c.focused_ms);
@@ -292,7 +293,7 @@ impl App {
                         response_ms,
                         page: Some(number),
                     });
-                } else if shown.is_none() {
+                } else if shown.is_none() && item.required {
                     let keys = if points(item) <= 9 {
                         format!("← → or 1–{}", points(item))
                     } else {

@@ -242,7 +242,7 @@ impl PageScreen<'_> {
         top.extend(marks);
         lines.push(Line::from(top));
         lines.push(Line::from(""));
-        for l in wrap(item.text, w) {
+        for l in wrap(&item.text, w) {
             lines.push(Line::from(l).style(t.help.heading));
         }
         lines.push(Line::from(""));
@@ -267,14 +267,19 @@ impl PageScreen<'_> {
             (Some(v), None) => (format!("Your answer: {v} (saved)"), t.base.text),
         };
         lines.push(Line::from(said).style(style));
-        let all = (0..n).all(|i| held(i).is_some());
+        if !item.required && value.is_none() {
+            lines.push(Line::from("This question is optional: Enter skips it.").style(t.base.text));
+        }
+        let all = (0..n).all(|i| !items[i].required || held(i).is_some());
         let done = all && focus + 1 == n && draft(focus).is_none_or(|d| Some(d) == held(focus));
         if done {
             lines.push(Line::from(""));
             let said = if c.sent {
                 "One moment…"
-            } else {
+            } else if items.iter().all(|i| i.required) {
                 "Every question has an answer: press Enter to hand in the questionnaire."
+            } else {
+                "Every question that needs an answer has one: press Enter to hand in the questionnaire."
             };
             for l in wrap(said, w) {
                 lines.push(Line::from(l).style(t.status.key));
