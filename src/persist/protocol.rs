@@ -20,7 +20,6 @@ use crate::core::statement::{PolicyError, StatementPolicy};
 use crate::sim::condition::Condition;
 use crate::sim::design::{Design, OrderDesign};
 pub use crate::sim::questionnaire::Instrument;
-use crate::sim::questionnaire::{Defined, Item};
 use crate::sim::scenario::{line_of, Scenario, ScenarioError};
 use crate::sim::session::{SeatSpec, SessionConfig, SessionError};
 pub use crate::sim::walk::Declined;
@@ -211,32 +210,7 @@ struct File {
     #[serde(default, rename = "page")]
     pages: Vec<Spanned<PageFile>>,
     #[serde(default, rename = "instrument")]
-    instruments: Vec<Spanned<InstrumentFile>>,
-}
-
-/// An `[[instrument]]` table: a questionnaire the protocol defines.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct InstrumentFile {
-    name: Spanned<String>,
-    #[serde(default, rename = "item")]
-    items: Vec<Spanned<ItemFile>>,
-}
-
-/// One `[[instrument.item]]`.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ItemFile {
-    id: String,
-    text: Option<String>,
-    from: i32,
-    to: i32,
-    step: Option<i32>,
-    low: Option<String>,
-    high: Option<String>,
-    #[serde(default)]
-    reverse: bool,
-    required: Option<bool>,
+    instruments: Vec<Spanned<instruments::InstrumentFile>>,
 }
 
 #[derive(Deserialize)]
@@ -410,7 +384,7 @@ impl Protocol {
             };
             return Err((at(d.teams.span()), problem));
         }
-        let defined = defined(&f.instruments, text)?;
+        let defined = instruments::defined(&f.instruments, text)?;
         let pages = pages(&f.pages, &defined, text, dir)?;
         let dropout = match (f.dropout.policy.as_ref(), f.dropout.after_s) {
             (None, _) => Dropout::Wait,
@@ -580,100 +554,6 @@ fn text_page(text_kind: TextKind, text: &str) -> walk::Page {
     }
 }
 
-/// The instruments the protocol defines, each item checked: an id of lower-case letters,
-/// digits and `_`, once; a text; a scale of whole points `from` below `to` in steps that
-/// divide it, at most 101 points; the words at each end.
-fn defined(
-    files: &[Spanned<InstrumentFile>],
-    text: &str,
-) -> Result<Vec<Instrument>, (Option<usize>, Problem)> {
-    let at = |span: std::ops::Range<usize>| Some(line_of(text, span.start));
-    let mut out: Vec<Instrument> = Vec::new();
-    for f in files {
-        let name = f.get_ref().name.get_ref().clone();
-        let line = at(f.get_ref().name.span());
-        if Instrument::built_in(&name).is_some() {
-            return Err((line, Problem::BuiltInName(name)));
-        }
-        if out.iter().any(|i| i.name() == name) {
-            return Err((line, Problem::InstrumentTwice(name)));
-        }
-        if f.get_ref().items.is_empty() {
-            return Err((line, Problem::NoItems(name)));
-        }
-        let mut items: Vec<Item> = Vec::new();
-        for it in &f.get_ref().items {
-            let (line, i) = (at(it.span()), it.get_ref());
-            let bad = |what: String| {
-                let item = i.id.clone();
-                let instrument = name.clone();
-                (
-                    line,
-                    Problem::BadItem {
-                        instrument,
-                        item,
-                        what,
-                    },
-                )
-            };
-            let id_ok = !i.id.is_empty()
-                && (i.id.chars()).all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_');
-            if !id_ok {
-                return Err(bad(
-                    "an item's id is lower-case letters, digits and _".into()
-                ));
-            }
-            if items.iter().any(|x| x.id == i.id) {
-                return Err(bad("this id is used twice".into()));
-            }
-            let words = |w: &Option<String>| {
-                w.as_deref()
-                    .map(str::trim)
-                    .filter(|w| !w.is_empty())
-                    .map(String::from)
-            };
-            let Some(question) = words(&i.text) else {
-                return Err(bad("it has no `text`: write the question".into()));
-            };
-            let (Some(low), Some(high)) = (words(&i.low), words(&i.high)) else {
-                return Err(bad(
-                    "it has no anchors: write `low` and `high`, the words at each end of its scale"
-                        .into(),
-                ));
-            };
-            let step = i.step.unwrap_or(1);
-            if i.from >= i.to {
-                return Err(bad(format!(
-                    "its scale runs from {} to {}: `from` must be below `to`",
-                    i.from, i.to
-                )));
-            }
-            if step < 1 || (i.to - i.from) % step != 0 {
-                return Err(bad(format!(
-                    "step {step} does not divide its scale from {} to {}",
-                    i.from, i.to
-                )));
-            }
-            if (i.to - i.from) / step + 1 > 101 {
-                return Err(bad("its scale has more than 101 points".into()));
-            }
-            items.push(Item {
-                id: i.id.clone().into(),
-                text: question.into(),
-                from: i.from,
-                to: i.to,
-                step,
-                low: low.into(),
-                high: high.into(),
-                reverse: i.reverse,
-                required: i.required.unwrap_or(true),
-            });
-        }
-        out.push(Instrument::Defined(Box::new(Defined { name, items })));
-    }
-    Ok(out)
-}
-
 /// The pages, each checked for its kind's fields and its text file; a questionnaire is
 /// built in or one of `defined`.
 fn pages(
@@ -812,5 +692,6 @@ pub enum InitError {
     },
 }
 
+mod instruments;
 #[cfg(test)]
 mod tests;
