@@ -303,6 +303,7 @@ impl Host {
         // Before the screens: a client hears that its run is over before its next screen.
         self.send_progress();
         self.dropouts();
+        self.page_timeouts();
         self.step_simulated();
         self.keep_alive();
         if changed {
@@ -335,6 +336,7 @@ impl Host {
             (self.busy() && self.emd_meter.is_some()).then(|| Instant::now() + PROGRESS_EVERY);
         let due = (alive.chain(step).chain(progress))
             .chain(self.dropout_due())
+            .chain(self.page_timeout_due())
             .min()?;
         Some(due.saturating_duration_since(Instant::now()))
     }

@@ -15,7 +15,7 @@
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use serde::{Deserialize, Serialize};
 
@@ -292,6 +292,31 @@ impl TeamRun {
         let events = self.walk.block_done()?;
         self.record(&events);
         Ok(events)
+    }
+
+    /// When the next page of text with a time runs out (a seat's page entered that many
+    /// seconds ago), if any is up.
+    pub fn timeout_due(&self) -> Option<Instant> {
+        (0..self.entered.len())
+            .filter_map(|s| Some(self.entered[s]? + Duration::from_secs(self.walk.timeout_s(s)?)))
+            .min()
+    }
+
+    /// Every seat whose page of text ran out of time moves on.
+    pub fn time_out_due(&mut self) -> Vec<WalkEvent> {
+        let now = Instant::now();
+        let due: Vec<usize> = (0..self.entered.len())
+            .filter(|&s| {
+                let up = self.entered[s].zip(self.walk.timeout_s(s));
+                up.is_some_and(|(at, secs)| at + Duration::from_secs(secs) <= now)
+            })
+            .collect();
+        let events: Vec<WalkEvent> = due
+            .into_iter()
+            .flat_map(|s| self.walk.time_out(s))
+            .collect();
+        self.record(&events);
+        events
     }
 
     /// The experimenter moves the participants on pages of text to the next page.

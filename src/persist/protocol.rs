@@ -36,6 +36,7 @@ pub enum Page {
     },
     Instructions {
         text: String,
+        timeout_s: Option<u64>,
     },
     /// A block not analysed, in `condition`.
     Practice {
@@ -49,11 +50,14 @@ pub enum Page {
     Questionnaire {
         instrument: Instrument,
     },
+    /// `timeout_s`: the page moves on by itself that many seconds after it is shown.
     Break {
         text: String,
+        timeout_s: Option<u64>,
     },
     Debrief {
         text: String,
+        timeout_s: Option<u64>,
     },
 }
 
@@ -265,6 +269,7 @@ struct PageFile {
     #[serde(default)]
     after: Vec<Spanned<String>>,
     instrument: Option<Spanned<String>>,
+    timeout_s: Option<Spanned<u64>>,
 }
 
 impl Protocol {
@@ -448,12 +453,15 @@ impl Protocol {
                 Page::Consent { text } => {
                     push_page(&mut stages, walk::Page::Consent { text: text.clone() })
                 }
-                Page::Instructions { text } => {
-                    push_page(&mut stages, text_page(TextKind::Instructions, text))
+                Page::Instructions { text, timeout_s } => push_page(
+                    &mut stages,
+                    text_page(TextKind::Instructions, text, *timeout_s),
+                ),
+                Page::Break { text, timeout_s } => {
+                    push_page(&mut stages, text_page(TextKind::Break, text, *timeout_s))
                 }
-                Page::Break { text } => push_page(&mut stages, text_page(TextKind::Break, text)),
-                Page::Debrief { text } => {
-                    push_page(&mut stages, text_page(TextKind::Debrief, text))
+                Page::Debrief { text, timeout_s } => {
+                    push_page(&mut stages, text_page(TextKind::Debrief, text, *timeout_s))
                 }
                 Page::Questionnaire { instrument } => push_page(
                     &mut stages,
@@ -547,10 +555,11 @@ impl Protocol {
     }
 }
 
-fn text_page(text_kind: TextKind, text: &str) -> walk::Page {
+fn text_page(text_kind: TextKind, text: &str, timeout_s: Option<u64>) -> walk::Page {
     walk::Page::Text {
         text_kind,
         text: text.to_string(),
+        timeout_s,
     }
 }
 
@@ -607,18 +616,30 @@ fn pages(
         if kind != "questionnaire" && p.instrument.is_some() {
             return Err(unused("instrument"));
         }
+        // Only a page of text moves on by itself: consent and questionnaires are the
+        // participant's to answer.
+        let timeout_s = match &p.timeout_s {
+            Some(_) if !matches!(kind, "instructions" | "break" | "debrief") => {
+                return Err(unused("timeout_s"))
+            }
+            Some(t) if *t.get_ref() == 0 => return Err((at(t.span()), Problem::Zero("timeout_s"))),
+            t => t.as_ref().map(|t| *t.get_ref()),
+        };
         pages.push(match kind {
             "consent" => Page::Consent {
                 text: read(&p.text)?,
             },
             "instructions" => Page::Instructions {
                 text: read(&p.text)?,
+                timeout_s,
             },
             "break" => Page::Break {
                 text: read(&p.text)?,
+                timeout_s,
             },
             "debrief" => Page::Debrief {
                 text: read(&p.text)?,
+                timeout_s,
             },
             "practice" => Page::Practice {
                 condition: p.condition.ok_or_else(|| missing("condition"))?,

@@ -46,14 +46,16 @@ impl TextKind {
 #[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Page {
     /// Agree to take part, or decline and leave.
-    Consent {
-        text: String,
-    },
+    Consent { text: String },
+    /// A page of text; with `timeout_s` it moves on by itself that many seconds after it
+    /// is shown ([`Walk::time_out`]: a timed break).
     Text {
         text_kind: TextKind,
         text: String,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        timeout_s: Option<u64>,
     },
-    /// A questionnaire, every item required; `block` is the block (numbered from 1) it is
+    /// A questionnaire (handed in once its required items are answered); `block` is the block (numbered from 1) it is
     /// about, if it follows one.
     Questionnaire {
         instrument: Instrument,
@@ -171,6 +173,11 @@ pub enum WalkEvent {
     },
     /// The experimenter moved seat `seat` on from page `page` ([`Walk::advance`]).
     Advanced {
+        seat: usize,
+        page: usize,
+    },
+    /// Page `page`'s time ran out for seat `seat`, which moved on ([`Walk::time_out`]).
+    TimedOut {
         seat: usize,
         page: usize,
     },
@@ -522,6 +529,32 @@ impl Walk {
             }
         }
         events
+    }
+
+    /// The page of text seat `seat` is on has a time, and it ran out: the seat moves on,
+    /// recorded as [`WalkEvent::TimedOut`]. Nothing for any other page (the walk keeps no
+    /// clock: the host says when).
+    pub fn time_out(&mut self, seat: usize) -> Vec<WalkEvent> {
+        let mut events = Vec::new();
+        if let Some((
+            number,
+            Page::Text {
+                timeout_s: Some(_), ..
+            },
+        )) = self.page_of(seat)
+        {
+            events.push(WalkEvent::TimedOut { seat, page: number });
+            self.leave_page(seat, number, &mut events);
+        }
+        events
+    }
+
+    /// The seconds seat `seat`'s page of text may stay up, if it has a time.
+    pub fn timeout_s(&self, seat: usize) -> Option<u64> {
+        match self.page_of(seat) {
+            Some((_, Page::Text { timeout_s, .. })) => *timeout_s,
+            _ => None,
+        }
     }
 
     /// The experimenter ends the team.

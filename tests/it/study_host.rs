@@ -597,3 +597,43 @@ fn a_name_given_for_the_screen_is_kept_in_the_key_alone() {
         );
     }
 }
+
+#[test]
+fn a_timed_page_moves_on_by_itself_and_the_data_says_so() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = study(tmp.path(), |t| {
+        t.replace(
+            r#"seats = ["person", "person"]"#,
+            r#"seats = ["person", "sim"]"#,
+        )
+        .replace(
+            "kind = \"instructions\"\n",
+            "kind = \"instructions\"\ntimeout_s = 1\n",
+        )
+    });
+    let (running, _, _) = host(&dir, first_team(&dir), tmp.path().join("h.sock"));
+    let mut p1 = Raw::join(&running.socket, "P1");
+    let s = until(&mut p1, "the consent form", |s| page_of(s).is_some());
+    let (n, _) = page_of(&s).unwrap();
+    act(
+        &mut p1,
+        json!({"action": "consent", "agree": true, "page": n}),
+    );
+    let shown = Instant::now();
+    until(&mut p1, "the instructions", |s| {
+        page_of(s).is_some_and(|(m, _)| m == n + 1)
+    });
+    // Nobody presses Enter: the page moves on after its second, to the practice block.
+    until(&mut p1, "the practice block", |s| s.page.is_none());
+    assert!(
+        shown.elapsed() >= Duration::from_millis(900),
+        "{:?}",
+        shown.elapsed()
+    );
+    let pages = read(&dir.join("teams/T01/pages.jsonl"));
+    assert!(
+        pages.contains(&format!(r#""event":"timed_out","seat":0,"page":{}"#, n + 1)),
+        "{pages}"
+    );
+    running.end();
+}

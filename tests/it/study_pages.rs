@@ -117,6 +117,7 @@ fn text_page(number: usize, text: &str) -> PageView {
         page: Page::Text {
             text_kind: TextKind::Instructions,
             text: text.into(),
+            timeout_s: None,
         },
         answers: Vec::new(),
     }

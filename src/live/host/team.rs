@@ -217,6 +217,21 @@ impl Host {
         }
     }
 
+    /// Every participant whose page of text ran out of time moves on.
+    pub(super) fn page_timeouts(&mut self) {
+        let due = (self.team.as_ref()).and_then(|t| t.timeout_due());
+        if due.is_some_and(|at| at <= Instant::now()) {
+            if let Some(events) = self.team.as_mut().map(|t| t.time_out_due()) {
+                self.walked(events);
+            }
+        }
+    }
+
+    /// When a page of text next runs out of time.
+    pub(super) fn page_timeout_due(&self) -> Option<Instant> {
+        self.team.as_ref()?.timeout_due()
+    }
+
     /// When [`Host::dropouts`] next has a seat to cover.
     pub(super) fn dropout_due(&self) -> Option<Instant> {
         let team = self.team.as_ref()?;

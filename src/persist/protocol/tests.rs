@@ -257,3 +257,30 @@ fn a_defined_instruments_mistakes_are_named_with_their_line() {
         "{e}"
     );
 }
+
+#[test]
+fn only_a_page_of_text_has_a_time() {
+    let (_tmp, dir) = study(|s| {
+        s.replace(
+            "kind = \"break\"\ntext = \"texts/break.txt\"",
+            "kind = \"break\"\ntext = \"texts/break.txt\"\ntimeout_s = 120",
+        )
+    });
+    let p = Protocol::load(&dir).unwrap();
+    assert!(p.pages.iter().any(|p| matches!(
+        p,
+        Page::Break {
+            timeout_s: Some(120),
+            ..
+        }
+    )));
+    let e = refused(|s| {
+        s.replace(
+            "kind = \"consent\"\n",
+            "kind = \"consent\"\ntimeout_s = 5\n",
+        )
+    });
+    assert!(e.contains("a `consent` page has no `timeout_s`"), "{e}");
+    let e = refused(|s| s.replace("kind = \"break\"\n", "kind = \"break\"\ntimeout_s = 0\n"));
+    assert!(e.contains("`timeout_s` must be at least 1"), "{e}");
+}

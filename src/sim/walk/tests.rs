@@ -5,6 +5,7 @@ fn text(kind: TextKind) -> Page {
     Page::Text {
         text_kind: kind,
         text: "Read this.".into(),
+        timeout_s: None,
     }
 }
 
@@ -358,4 +359,38 @@ fn an_optional_item_may_be_left_out_and_a_required_one_may_not() {
     );
     walked(w.act(Actor::Seat(0), respond(1, 4)));
     assert_eq!(go(&mut w, 0).last(), Some(&WalkEvent::Finished));
+}
+
+#[test]
+fn a_timed_page_of_text_moves_on_when_the_host_says_its_time_ran_out() {
+    let timed = Page::Text {
+        text_kind: TextKind::Break,
+        text: "Rest.".into(),
+        timeout_s: Some(60),
+    };
+    let consent = Page::Consent {
+        text: "Agree?".into(),
+    };
+    let stages = vec![
+        Stage::Pages {
+            pages: vec![consent, timed],
+        },
+        block(1, Condition::Mean),
+    ];
+    let (mut w, _) = Walk::new(stages, vec!["P1".into()], &[true], Declined::End);
+    assert_eq!(w.timeout_s(0), None);
+    assert!(
+        w.time_out(0).is_empty(),
+        "a consent form is the participant's to answer"
+    );
+    agree(&mut w, 0, true);
+    assert_eq!(w.timeout_s(0), Some(60));
+    assert_eq!(
+        w.time_out(0),
+        vec![
+            WalkEvent::TimedOut { seat: 0, page: 1 },
+            WalkEvent::Left { seat: 0, page: 1 },
+            WalkEvent::BlockBegins { number: 1 },
+        ]
+    );
 }

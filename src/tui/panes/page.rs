@@ -49,6 +49,17 @@ fn heading(view: &PageView) -> &'static str {
     }
 }
 
+/// `s` seconds in words: "90 seconds", "2 minutes", "1 minute 30 seconds".
+fn duration_words(s: u64) -> String {
+    let unit = |n: u64, one: &str| format!("{n} {one}{}", if n == 1 { "" } else { "s" });
+    match (s / 60, s % 60) {
+        (0, secs) => unit(secs, "second"),
+        (m, 0) => unit(m, "minute"),
+        (m, secs) if m < 2 => unit(m * 60 + secs, "second"),
+        (m, secs) => format!("{} {}", unit(m, "minute"), unit(secs, "second")),
+    }
+}
+
 /// A text's lines at `width`: its paragraphs (between blank lines) reflowed and wrapped, so
 /// that a text file written at any width reads at this one; a line that starts a list
 /// item (`-`, `*`, `•`) starts a line of its own.
@@ -142,7 +153,7 @@ impl PageScreen<'_> {
         }
     }
 
-    fn text_page(&self, text: &str, area: Rect, buf: &mut Buffer) {
+    fn text_page(&self, text: &str, timeout_s: Option<u64>, area: Rect, buf: &mut Buffer) {
         let [body, note, _, prompt] = Layout::vertical([
             Constraint::Fill(1),
             Constraint::Length(1),
@@ -151,10 +162,13 @@ impl PageScreen<'_> {
         ])
         .areas(area);
         self.scrolled(text, body, note, buf);
-        let said = if self.cursor.sent {
-            "One moment…"
-        } else {
-            "Press Enter to continue"
+        let said = match (self.cursor.sent, timeout_s) {
+            (true, _) => "One moment…".to_string(),
+            (false, None) => "Press Enter to continue".to_string(),
+            (false, Some(s)) => format!(
+                "Press Enter to continue (this page moves on by itself after {})",
+                duration_words(s)
+            ),
         };
         Paragraph::new(Line::from(said).style(self.theme.status.key)).render(prompt, buf);
     }
@@ -417,7 +431,9 @@ impl Widget for PageScreen<'_> {
         };
         match self.page {
             PageView::Page { page, answers, .. } => match page {
-                Page::Text { text, .. } => self.text_page(text, content, buf),
+                Page::Text {
+                    text, timeout_s, ..
+                } => self.text_page(text, *timeout_s, content, buf),
                 Page::Consent { text } => self.consent(text, content, buf),
                 Page::Questionnaire { instrument, .. } => {
                     self.questionnaire(instrument.items(), answers, content, buf)
@@ -454,5 +470,14 @@ mod tests {
             ["One two three four.", "", "- first", "- second wrapped"]
         );
         assert_eq!(text_lines("one two three", 7), ["one two", "three"]);
+    }
+
+    #[test]
+    fn a_pages_time_is_said_in_words() {
+        use super::duration_words;
+        assert_eq!(duration_words(1), "1 second");
+        assert_eq!(duration_words(90), "90 seconds");
+        assert_eq!(duration_words(120), "2 minutes");
+        assert_eq!(duration_words(150), "2 minutes 30 seconds");
     }
 }
