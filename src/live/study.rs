@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 
 use super::record::now_ms;
 use crate::atomic::{write_atomic, write_private};
-use crate::persist::ledger::{Entry, Ledger, LedgerError, Team};
+use crate::persist::ledger::{Entry, Ledger, Team};
 use crate::persist::protocol::Protocol;
 use crate::sim::session::{Actor, Intent, Refusal, SeatKind, SessionConfig};
 use crate::sim::walk::{Block, PageView, Routed, Stage, Walk, WalkEvent, WalkState};
@@ -61,8 +61,6 @@ pub enum StudyError {
         path: PathBuf,
         source: std::io::Error,
     },
-    #[error(transparent)]
-    Ledger(#[from] LedgerError),
 }
 
 /// A study team's place, for the experimenter's overview.
@@ -70,7 +68,8 @@ pub enum StudyError {
 pub struct StudyOverview {
     /// The team's code (`T03`).
     pub team: String,
-    /// Where the walk is: "pages 1 of 6", "block 2 of 5 · tom2 · position 1", "finished".
+    /// Where the walk is: "pages before block 1 of 5", "block 2 of 5 · tom2 · position 1",
+    /// "finished".
     pub stage: String,
     /// Whether a block is being played (else the team is on pages, or over).
     pub playing: bool,
@@ -117,6 +116,8 @@ fn read_names(study: &Path) -> Result<BTreeMap<String, String>, StudyError> {
 impl TeamRun {
     /// Team `team` of the study in `study`: its saved walk, or a new one.
     pub fn open(study: &Path, protocol: Protocol, team: Team) -> Result<TeamRun, StudyError> {
+        // A damaged key of names is refused before anyone joins, not found out later.
+        read_names(study)?;
         let dir = team_dir(study, &team.code);
         let stages = protocol.stages(&team.order);
         let names = protocol.seat_names();
