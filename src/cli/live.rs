@@ -137,30 +137,29 @@ pub fn run_host(args: &HostArgs) -> Result<Exit, Failure> {
         reveal: args.show.unwrap_or_default(),
         resume: resume.clone(),
     };
-    match host_terminal(setup, resumed, save.as_deref(), plan, None) {
-        Ok(Ending::Quit) => {
-            if let (Some(path), Some(resume)) = (&save, &resume) {
-                crate::outln!(
-                    "The session (seed {seed}) is saved in {}. Resume it with: {resume}",
-                    path.display(),
-                );
-            }
-            Ok(Exit::Success)
-        }
-        Ok(Ending::Signal | Ending::HungUp) => Ok(Exit::Interrupted),
+    if !host_quit(host_terminal(setup, resumed, save.as_deref(), plan, None))? {
+        return Ok(Exit::Interrupted);
+    }
+    if let (Some(path), Some(resume)) = (&save, &resume) {
+        crate::outln!(
+            "The session (seed {seed}) is saved in {}. Resume it with: {resume}",
+            path.display(),
+        );
+    }
+    Ok(Exit::Success)
+}
+
+/// How a host's terminal ended: `true` when the experimenter quit, `false` after a signal
+/// or a hang-up (exit 130); a failure otherwise.
+pub(super) fn host_quit(result: Result<Ending, ConsoleError>) -> Result<bool, Failure> {
+    match result {
+        Ok(Ending::Quit) => Ok(true),
+        Ok(Ending::Signal | Ending::HungUp) => Ok(false),
         Ok(Ending::Failed) => Err(Failure {
             code: 1,
             message: "the session stopped".into(),
         }),
-        Err(ConsoleError::Input(m)) => Err(Failure::input(m)),
-        Err(ConsoleError::Io(e)) => Err(Failure {
-            code: 1,
-            message: format!("terminal: {e}"),
-        }),
-        Err(ConsoleError::Failed(m)) => Err(Failure {
-            code: 1,
-            message: m,
-        }),
+        Err(e) => Err(console_failure(e)),
     }
 }
 

@@ -22,34 +22,12 @@ use tomteach::sim::walk::Page;
 use tomteach::sim::Session;
 
 use crate::util::hosting::{options, start, Running};
+use crate::util::read;
 use crate::util::wire::{assert_private, Held, Raw};
-use crate::util::{read, tomteach};
 
-/// The paper's design made small, one participant and one simulated teacher per team,
-/// `edit` applied to the protocol.
+/// The paper's design made small (four rounds a block, a practice of two), `edit` applied.
 fn study(tmp: &Path, edit: impl Fn(String) -> String) -> PathBuf {
-    let dir = tmp.join("study");
-    tomteach()
-        .args(["study", "init"])
-        .arg(&dir)
-        .assert()
-        .success();
-    let path = dir.join("protocol.toml");
-    let text = read(&path)
-        .replace("rounds = 12 ", "rounds = 4 \nparticles = 100")
-        .replace("rounds = 4\n", "rounds = 2\n")
-        .replace(
-            r#"conditions = ["evr", "uninformed", "mean", "tom2"]"#,
-            r#"conditions = ["uninformed", "tom2"]"#,
-        )
-        .replace("teams = 8 ", "teams = 2 ");
-    std::fs::write(&path, edit(text)).unwrap();
-    tomteach()
-        .args(["study", "check"])
-        .arg(&dir)
-        .assert()
-        .success();
-    dir
+    crate::util::study::small(tmp, 4, 2, edit)
 }
 
 /// Team T01, assigned its slot and started as `study run --team next` does.

@@ -12,58 +12,15 @@ use serde_json::Value;
 use tomteach::persist::ledger::{Ledger, Standing};
 use tomteach::sim::Condition;
 
+use crate::util::study::EFFORT;
 use crate::util::{read, tomteach};
-
-/// An instrument of the protocol's own: a required item and an optional one.
-const EFFORT: &str = r#"
-[[instrument]]
-name = "effort"
-
-[[instrument.item]]
-id = "effort"
-text = "How much effort did teaching the robot take?"
-from = 1
-to = 7
-low = "very little"
-high = "a great deal"
-
-[[instrument.item]]
-id = "again"
-text = "Would you teach this robot again?"
-from = 1
-to = 5
-low = "never"
-high = "gladly"
-required = false
-"#;
 
 /// The paper's design, made small: two conditions, two rounds a block, a one-round
 /// practice, 100 particles, two teams; an instrument of its own after each block.
 fn small_study(tmp: &Path) -> PathBuf {
-    let dir = tmp.join("small");
-    tomteach()
-        .args(["study", "init"])
-        .arg(&dir)
-        .assert()
-        .success();
-    let path = dir.join("protocol.toml");
-    let text = read(&path)
-        .replace("rounds = 12 ", "rounds = 2 \nparticles = 100")
-        .replace("rounds = 4", "rounds = 1")
-        .replace(
-            r#"conditions = ["evr", "uninformed", "mean", "tom2"]"#,
-            r#"conditions = ["uninformed", "tom2"]"#,
-        )
-        .replace("teams = 8 ", "teams = 2 ")
-        .replace(r#"after = ["tlx"]"#, r#"after = ["tlx", "effort"]"#)
-        + EFFORT;
-    std::fs::write(&path, text).unwrap();
-    tomteach()
-        .args(["study", "check"])
-        .arg(&dir)
-        .assert()
-        .success();
-    dir
+    crate::util::study::small(tmp, 2, 1, |t| {
+        t.replace(r#"after = ["tlx"]"#, r#"after = ["tlx", "effort"]"#) + EFFORT
+    })
 }
 
 fn lines(path: &Path) -> Vec<Value> {

@@ -19,24 +19,9 @@ fn a_team_is_walked_through_its_pages_and_blocks_and_continues_after_sigterm() {
     else {
         return;
     };
-    let study = dir.path().join("study");
-    let init = std::process::Command::new(env!("CARGO_BIN_EXE_tomteach"))
-        .args(["study", "init"])
-        .arg(&study)
-        .output()
-        .unwrap();
-    assert!(init.status.success());
-    let path = study.join("protocol.toml");
-    let text = read(&path)
-        .replace("rounds = 12 ", "rounds = 2 \nparticles = 100")
-        .replace("rounds = 4\n", "rounds = 2\n")
-        .replace("turns_per_seat = 2", "turns_per_seat = 1")
-        .replace(
-            r#"conditions = ["evr", "uninformed", "mean", "tom2"]"#,
-            r#"conditions = ["uninformed", "tom2"]"#,
-        )
-        .replace("teams = 8 ", "teams = 2 ");
-    std::fs::write(&path, text).unwrap();
+    let study = crate::util::study::small(dir.path(), 2, 2, |t| {
+        t.replace("turns_per_seat = 2", "turns_per_seat = 1")
+    });
     let host = |name: &str, team: &str| {
         let cmd = format!(
             "{bin} study run {} --team {team} --name e2e; echo host exit $?; sleep 120",

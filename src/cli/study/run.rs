@@ -12,6 +12,7 @@ use std::time::{Duration, Instant};
 
 use clap::Args;
 
+use crate::cli::live::host_quit;
 use crate::cli::{Exit, Failure};
 use crate::live::acceptor::Limits;
 use crate::live::access::{lookup_group, Access};
@@ -26,8 +27,8 @@ use crate::persist::save;
 use crate::sim::session::{Reveal, Session};
 use crate::tui::args::ConsoleSetup;
 use crate::tui::hosting::{run_host, HostPlan};
+use crate::tui::launch;
 use crate::tui::options::AppOptions;
-use crate::tui::{launch, ConsoleError, Ending};
 
 #[derive(Debug, Args)]
 #[command(
@@ -152,37 +153,24 @@ pub fn run(args: &RunArgs) -> Result<Exit, Failure> {
         )),
     };
     crate::errln!("tomteach: team {code}: participants join with `tomteach join {name}`");
-    match run_host(setup, resumed, Some(&save), plan, Some(run)) {
-        Ok(Ending::Quit) => {
-            let ledger = Ledger::load(&args.dir).map_err(Failure::input)?;
-            let standing = (ledger.teams.iter())
-                .find(|t| t.code == code)
-                .map_or(Standing::Running, |t| t.standing);
-            match standing {
-                Standing::Done => crate::outln!("team {code} is done"),
-                Standing::Aborted => crate::outln!("team {code} was aborted; its slot goes to the next team"),
-                _ => crate::outln!(
-                    "team {code} stopped where it was; continue it with: tomteach study run {} --team {code}",
-                    args.dir.display()
-                ),
-            }
-            Ok(Exit::Success)
-        }
-        Ok(Ending::Signal | Ending::HungUp) => Ok(Exit::Interrupted),
-        Ok(Ending::Failed) => Err(Failure {
-            code: 1,
-            message: format!("team {code}: the session stopped"),
-        }),
-        Err(ConsoleError::Input(m)) => Err(Failure::input(m)),
-        Err(ConsoleError::Io(e)) => Err(Failure {
-            code: 1,
-            message: format!("terminal: {e}"),
-        }),
-        Err(ConsoleError::Failed(m)) => Err(Failure {
-            code: 1,
-            message: m,
-        }),
+    if !host_quit(run_host(setup, resumed, Some(&save), plan, Some(run)))? {
+        return Ok(Exit::Interrupted);
     }
+    let ledger = Ledger::load(&args.dir).map_err(Failure::input)?;
+    let standing = (ledger.teams.iter())
+        .find(|t| t.code == code)
+        .map_or(Standing::Running, |t| t.standing);
+    match standing {
+        Standing::Done => crate::outln!("team {code} is done"),
+        Standing::Aborted => {
+            crate::outln!("team {code} was aborted; its slot goes to the next team")
+        }
+        _ => crate::outln!(
+            "team {code} stopped where it was; continue it with: tomteach study run {} --team {code}",
+            args.dir.display()
+        ),
+    }
+    Ok(Exit::Success)
 }
 
 /// The next team: the next free slot of the design, recorded in the ledger.

@@ -4,6 +4,7 @@
 
 pub mod hosting;
 pub mod sampling;
+pub mod study;
 pub mod tmux;
 pub mod wire;
 

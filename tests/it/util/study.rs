@@ -1,0 +1,67 @@
+//! A study directory for the tests of `study run` (`tests/it/study_run.rs`,
+//! `study_host.rs`, `study_run_tmux.rs`): the paper's design as `study init` writes it,
+//! made small.
+
+use std::path::{Path, PathBuf};
+
+use super::{read, tomteach};
+
+/// The paper's design in `tmp/study`, made small — two conditions (two teams of the
+/// Williams square), `rounds` rounds a condition block, a practice of `practice` rounds,
+/// 100 particles — then `edit` applied to the protocol, which is checked.
+pub fn small(
+    tmp: &Path,
+    rounds: usize,
+    practice: usize,
+    edit: impl Fn(String) -> String,
+) -> PathBuf {
+    let dir = tmp.join("study");
+    tomteach()
+        .args(["study", "init"])
+        .arg(&dir)
+        .assert()
+        .success();
+    let path = dir.join("protocol.toml");
+    let text = read(&path)
+        .replace(
+            "rounds = 12 ",
+            &format!("rounds = {rounds} \nparticles = 100"),
+        )
+        .replace("rounds = 4\n", &format!("rounds = {practice}\n"))
+        .replace(
+            r#"conditions = ["evr", "uninformed", "mean", "tom2"]"#,
+            r#"conditions = ["uninformed", "tom2"]"#,
+        )
+        .replace("teams = 8 ", "teams = 2 ");
+    std::fs::write(&path, edit(text)).unwrap();
+    tomteach()
+        .args(["study", "check"])
+        .arg(&dir)
+        .assert()
+        .success();
+    dir
+}
+
+/// An instrument of a protocol's own: a required item and an optional one.
+pub const EFFORT: &str = r#"
+[[instrument]]
+name = "effort"
+
+[[instrument.item]]
+id = "effort"
+text = "How much effort did teaching the robot take?"
+from = 1
+to = 7
+low = "very little"
+high = "a great deal"
+
+[[instrument.item]]
+id = "again"
+text = "Would you teach this robot again?"
+from = 1
+to = 5
+low = "never"
+high = "gladly"
+reverse = true
+required = false
+"#;
