@@ -68,7 +68,7 @@ pub fn draw_in(frame: &mut Frame, app: &App, area: ratatui::layout::Rect) {
         };
         frame.render_widget(screen, area);
         if app.ui().confirm_quit {
-            frame.render_widget(ConfirmQuit(theme), area);
+            frame.render_widget(ConfirmQuit(theme, true), area);
         }
         if let Some(message) = app.failure() {
             frame.render_widget(Stopped { theme, message }, area);
@@ -131,7 +131,8 @@ pub fn draw_in(frame: &mut Frame, app: &App, area: ratatui::layout::Rect) {
         frame.render_widget(help(app), body);
     }
     if app.ui().confirm_quit {
-        frame.render_widget(ConfirmQuit(&app.ui().theme), body);
+        let joined = app.link().audience().participant();
+        frame.render_widget(ConfirmQuit(&app.ui().theme, joined), body);
     }
     if let Some(message) = app.failure() {
         let theme = &app.ui().theme;

@@ -453,7 +453,13 @@ fn q_asks_before_leaving_a_page_and_leaves_at_once_when_the_study_is_over() {
     let (mut app, setup) = participant(consent(0));
     press(&mut app, &["q"]);
     assert!(app.ui().confirm_quit && !app.quit());
-    assert!(screen(&app, 80, 24).contains("Quit"));
+    // In the participant's words: they can come back; nothing of where a save is.
+    let asked = screen(&app, 80, 24);
+    assert!(
+        asked.contains("Quit") && asked.contains("You can come back"),
+        "{asked}"
+    );
+    assert!(!asked.contains("saved"), "{asked}");
     press(&mut app, &["y"]);
     assert!(app.quit());
     let (mut app, _) = participant(consent(0));

@@ -243,7 +243,7 @@ impl Widget for Compare<'_> {
             crate::tui::view::help(apps[0]).render(area, buf);
         }
         if apps[0].ui().confirm_quit {
-            ConfirmQuit(&apps[0].ui().theme).render(area, buf);
+            ConfirmQuit(&apps[0].ui().theme, false).render(area, buf);
         }
         for app in apps {
             if let Some(message) = app.failure() {

@@ -30,16 +30,20 @@ fn render_popup(theme: &Theme, title: &str, lines: Vec<Line>, popup: Rect, buf: 
         .render(inner, buf);
 }
 
-/// "Quit?": asked when `q` is pressed mid-session.
-pub struct ConfirmQuit<'a>(pub &'a Theme);
+/// "Quit?": asked when `q` is pressed mid-session; a participant (`joined`) is told they
+/// can come back, the experimenter where the session was saved.
+pub struct ConfirmQuit<'a>(pub &'a Theme, pub bool);
 
 impl Widget for ConfirmQuit<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
         let t = &self.0.help;
+        let after = match self.1 {
+            true => "You can come back: run the same join command again; your place is kept.",
+            false => "On exit the console prints where it was saved and how to resume it.",
+        };
         let lines = vec![
             Line::from("Quit this session?").style(t.heading),
-            Line::from("On exit the console prints where it was saved and how to resume it.")
-                .style(t.text),
+            Line::from(after).style(t.text),
             Line::from(""),
             Line::from(vec![
                 Span::styled("y", t.key),
