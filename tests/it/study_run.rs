@@ -131,6 +131,15 @@ fn a_study_held_by_another_run_is_refused_with_who_holds_it() {
         ));
     assert!(!dir.join("ledger.jsonl").exists(), "nothing was assigned");
     drop(lock);
+    // A mistake in a flag takes no slot either.
+    tomteach()
+        .args(["study", "run"])
+        .arg(&dir)
+        .args(["--group", "no-such-group-here"])
+        .assert()
+        .code(2)
+        .stderr(contains("no-such-group-here"));
+    assert!(!dir.join("ledger.jsonl").exists(), "a slot was taken");
 }
 
 /// The paper's own protocol, as `study init` writes it, for 8 teams (two Williams

@@ -112,7 +112,7 @@ fn a_team_is_walked_through_its_pages_and_blocks_and_continues_after_sigterm() {
     t.wait_for("host", "its exit", |s| s.contains("host exit 130"));
     let printed = t.run(&["capture-pane", "-p", "-J", "-S", "-200", "-t", "host"]);
     let resume = format!(
-        "resume it with: tomteach study run {} --team T01",
+        "resume it with: tomteach study run {} --team T01 --name e2e",
         study.display()
     );
     assert!(printed.contains(&resume), "{printed}");

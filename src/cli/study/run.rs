@@ -115,14 +115,7 @@ pub fn run(args: &RunArgs) -> Result<Exit, Failure> {
         }
         return dry_run(args, &protocol, &mut ledger);
     }
-    let team = match args.team.as_str() {
-        "next" => assign(&args.dir, &protocol, &mut ledger, false)?,
-        code => resumed(&ledger, code)?,
-    };
-    start(&args.dir, &mut ledger, &team)?;
-    let run = TeamRun::open(&args.dir, protocol.clone(), team).map_err(Failure::input)?;
-    let code = run.code().to_string();
-    let (setup, resumed, save) = block_session(&run, AppOptions::default())?;
+    // Every flag is checked before a slot is taken: a mistake loses nothing.
     let group = (args.group.as_deref())
         .map(lookup_group)
         .transpose()
@@ -133,6 +126,14 @@ pub fn run(args: &RunArgs) -> Result<Exit, Failure> {
         None => socket_path(&default_dir(group.is_some()), &name)
             .map_err(|e| Failure::input(format!("--name: {e}")))?,
     };
+    let team = match args.team.as_str() {
+        "next" => assign(&args.dir, &protocol, &mut ledger, false)?,
+        code => resumed(&ledger, code)?,
+    };
+    start(&args.dir, &mut ledger, &team)?;
+    let run = TeamRun::open(&args.dir, protocol.clone(), team).map_err(Failure::input)?;
+    let code = run.code().to_string();
+    let (setup, resumed, save) = block_session(&run, AppOptions::default())?;
     let plan = HostPlan {
         name: name.clone(),
         socket,
@@ -147,10 +148,7 @@ pub fn run(args: &RunArgs) -> Result<Exit, Failure> {
             ..Limits::default()
         },
         reveal: Reveal::default(),
-        resume: Some(format!(
-            "tomteach study run {} --team {code}",
-            args.dir.display()
-        )),
+        resume: Some(resume_command(args, &code)),
     };
     crate::errln!("tomteach: team {code}: participants join with `tomteach join {name}`");
     if !host_quit(run_host(setup, resumed, Some(&save), plan, Some(run)))? {
@@ -171,6 +169,28 @@ pub fn run(args: &RunArgs) -> Result<Exit, Failure> {
         ),
     }
     Ok(Exit::Success)
+}
+
+/// The command that continues team `code` as it is hosted: the study directory, the team,
+/// and the flags it was hosted with.
+fn resume_command(args: &RunArgs, code: &str) -> String {
+    use crate::cli::{path_word, shell_word};
+    let mut words = vec![
+        "tomteach study run".to_string(),
+        path_word(&args.dir),
+        "--team".into(),
+        code.to_string(),
+    ];
+    if let Some(name) = &args.name {
+        words.extend(["--name".into(), shell_word(name)]);
+    }
+    if let Some(socket) = &args.socket {
+        words.extend(["--socket".into(), path_word(socket)]);
+    }
+    if let Some(group) = &args.group {
+        words.extend(["--group".into(), shell_word(group)]);
+    }
+    words.join(" ")
 }
 
 /// The next team: the next free slot of the design, recorded in the ledger.
