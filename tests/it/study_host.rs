@@ -23,6 +23,7 @@ use tomteach::sim::Session;
 
 use crate::util::hosting::{options, start, Running};
 use crate::util::read;
+use crate::util::study::{jsonl, with_a_simulated_partner};
 use crate::util::wire::{assert_private, Held, Raw};
 
 /// The paper's design made small (four rounds a block, a practice of two), `edit` applied.
@@ -148,13 +149,6 @@ fn agree_and_read(raw: &mut Raw) {
     act(raw, json!({"action": "continue", "page": n + 1}));
 }
 
-fn lines(path: &Path) -> Vec<Value> {
-    read(path)
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect()
-}
-
 /// The kind of seat 0 the host's session has, within 10 s of it becoming `kind`.
 fn wait_kind(seen: &Seen, kind: SeatKind) {
     let deadline = Instant::now() + Duration::from_secs(10);
@@ -172,11 +166,7 @@ fn wait_kind(seen: &Seen, kind: SeatKind) {
 fn a_participant_who_hangs_up_mid_block_is_covered_after_the_wait_and_takes_the_seat_back() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = study(tmp.path(), |t| {
-        t.replace(
-            r#"seats = ["person", "person"]"#,
-            r#"seats = ["person", "sim"]"#,
-        )
-        .replace("after_s = 120", "after_s = 1")
+        with_a_simulated_partner(t).replace("after_s = 120", "after_s = 1")
     });
     // Simulated steps 5 s apart: nothing moves while the test looks.
     let (running, seen, _) = host_paced(&dir, first_team(&dir), tmp.path().join("h.sock"), 5000);
@@ -211,11 +201,7 @@ fn a_participant_who_hangs_up_mid_block_is_covered_after_the_wait_and_takes_the_
 fn a_team_plays_on_without_a_participant_away_and_their_questionnaire_waits_at_the_same_item() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = study(tmp.path(), |t| {
-        t.replace(
-            r#"seats = ["person", "person"]"#,
-            r#"seats = ["person", "sim"]"#,
-        )
-        .replace("after_s = 120", "after_s = 1")
+        with_a_simulated_partner(t).replace("after_s = 120", "after_s = 1")
     });
     let (running, _, _) = host(&dir, first_team(&dir), tmp.path().join("h.sock"));
     let mut p1 = Raw::join(&running.socket, "P1");
@@ -237,7 +223,7 @@ fn a_team_plays_on_without_a_participant_away_and_their_questionnaire_waits_at_t
     }
     // Every answer of P1's seat in the blocks was the simulated teacher's, and flagged.
     for b in 1..=2 {
-        let log = lines(&team.join(format!("block-{b}.events.jsonl")));
+        let log = jsonl(&team.join(format!("block-{b}.events.jsonl")));
         let own: Vec<&Value> = log
             .iter()
             .filter(|l| l["event"] == "answered" && l["seat"] == 0)
@@ -268,7 +254,7 @@ fn a_team_plays_on_without_a_participant_away_and_their_questionnaire_waits_at_t
     assert!(
         matches!(&s.page, Some(PageView::Page { answers, .. }) if answers.first() == Some(&Some(35)))
     );
-    let pages = lines(&team.join("pages.jsonl"));
+    let pages = jsonl(&team.join("pages.jsonl"));
     let answer = pages.iter().find(|l| l["event"] == "responded").unwrap();
     assert_eq!(
         (
@@ -317,7 +303,7 @@ fn a_declined_consent_with_simulate_hands_the_seat_to_a_simulated_teacher_for_th
         }
         assert!(Instant::now() < deadline, "the first block did not end");
     }
-    let log = lines(&team.join("block-2.events.jsonl"));
+    let log = jsonl(&team.join("block-2.events.jsonl"));
     let kinds = |seat: u64| -> Vec<String> {
         log.iter()
             .filter(|l| l["event"] == "answered" && l["seat"] == seat)
@@ -335,11 +321,7 @@ fn a_declined_consent_with_simulate_hands_the_seat_to_a_simulated_teacher_for_th
 fn a_host_stopped_mid_block_continues_the_team_where_it_stopped() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = study(tmp.path(), |t| {
-        t.replace(
-            r#"seats = ["person", "person"]"#,
-            r#"seats = ["person", "sim"]"#,
-        )
-        .replace(r#"policy = "simulate""#, r#"policy = "wait""#)
+        with_a_simulated_partner(t).replace(r#"policy = "simulate""#, r#"policy = "wait""#)
     });
     let team = first_team(&dir);
     let (running, seen, _) = host(&dir, team.clone(), tmp.path().join("h.sock"));
@@ -580,11 +562,7 @@ fn a_name_given_for_the_screen_is_kept_in_the_key_alone() {
 fn a_timed_page_moves_on_by_itself_and_the_data_says_so() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = study(tmp.path(), |t| {
-        t.replace(
-            r#"seats = ["person", "person"]"#,
-            r#"seats = ["person", "sim"]"#,
-        )
-        .replace(
+        with_a_simulated_partner(t).replace(
             "kind = \"instructions\"\n",
             "kind = \"instructions\"\ntimeout_s = 1\n",
         )

@@ -12,8 +12,8 @@ use serde_json::Value;
 use tomteach::persist::ledger::{Ledger, Standing};
 use tomteach::sim::Condition;
 
-use crate::util::study::EFFORT;
-use crate::util::{read, tomteach};
+use crate::util::study::{jsonl, EFFORT};
+use crate::util::tomteach;
 
 /// The paper's design, made small: two conditions, two rounds a block, a one-round
 /// practice, 100 particles, two teams; an instrument of its own after each block.
@@ -23,19 +23,12 @@ fn small_study(tmp: &Path) -> PathBuf {
     })
 }
 
-fn lines(path: &Path) -> Vec<Value> {
-    read(path)
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect()
-}
-
 /// Every participant of team `code` consented, answered every item of every
 /// questionnaire once per page, and left every page; every answer in the blocks was a
 /// simulated teacher's (the bots' seats are stood in).
 fn check_team(dir: &Path, code: &str, blocks: usize, questionnaire_items: usize) {
     let team = dir.join("teams").join(code);
-    let pages = lines(&team.join("pages.jsonl"));
+    let pages = jsonl(&team.join("pages.jsonl"));
     for seat in 0..2 {
         let of = |event: &str| {
             pages
@@ -56,7 +49,7 @@ fn check_team(dir: &Path, code: &str, blocks: usize, questionnaire_items: usize)
     for b in 1..=blocks {
         let save = team.join(format!("block-{b}.json"));
         assert!(save.is_file(), "{}", save.display());
-        let log = lines(&team.join(format!("block-{b}.events.jsonl")));
+        let log = jsonl(&team.join(format!("block-{b}.events.jsonl")));
         let answers: Vec<&Value> = log.iter().filter(|l| l["event"] == "answered").collect();
         assert!(!answers.is_empty());
         assert!(answers.iter().all(|a| a["kind"] == "simulated"));

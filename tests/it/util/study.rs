@@ -4,6 +4,8 @@
 
 use std::path::{Path, PathBuf};
 
+use serde_json::Value;
+
 use super::{read, tomteach};
 
 /// The paper's design in `tmp/study`, made small — two conditions (two teams of the
@@ -65,3 +67,19 @@ high = "gladly"
 reverse = true
 required = false
 "#;
+
+/// Every line of a JSON Lines file (`pages.jsonl`, a block's event log), parsed.
+pub fn jsonl(path: &Path) -> Vec<Value> {
+    read(path)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+/// A protocol's team made of one participant and one simulated teacher.
+pub fn with_a_simulated_partner(protocol: String) -> String {
+    protocol.replace(
+        r#"seats = ["person", "person"]"#,
+        r#"seats = ["person", "sim"]"#,
+    )
+}
