@@ -1,6 +1,6 @@
 //! A study's bot (`tomteach study run --dry-run`): a participant played by a program
 //! through the real join protocol. It joins its seat, agrees to consent, reads every page
-//! and answers every questionnaire item with a value drawn from its own seeded generator;
+//! and answers every questionnaire item with a value (or words) drawn from its own seeded generator;
 //! a simulated teacher plays its seat's steps in the blocks (the dry run's seats are stood
 //! in, and flagged so in the data). It waits for each screen before its next action, as a
 //! person would, so each answer names the page it was meant for.
@@ -13,6 +13,7 @@ use rand::RngExt;
 use super::conn::{Connection, Received};
 use super::protocol::{PageView, ToClient, ToHost, Want, VERSION};
 use crate::core::rng::rng_from_seed;
+use crate::sim::questionnaire::Answer;
 use crate::sim::session::Intent;
 use crate::sim::walk::Page;
 
@@ -96,13 +97,21 @@ pub fn play(socket: &Path, seat: &str, seed: u64) -> Result<Played, String> {
             Page::Text { .. } => Intent::Continue { page: page_no },
             Page::Questionnaire { instrument, .. } => {
                 let items = instrument.items();
-                match (0..items.len()).find(|&i| answers.get(i).copied().flatten().is_none()) {
+                match (0..items.len()).find(|&i| answers.get(i).is_none_or(Option::is_none)) {
                     Some(item) => {
                         let it = &items[item];
                         let points = (it.to - it.from) / it.step;
+                        let value = if it.is_text() {
+                            Answer::Words(format!(
+                                "a dry run's answer {}",
+                                rng.random_range(1..=99)
+                            ))
+                        } else {
+                            Answer::Point(it.from + it.step * rng.random_range(0..=points))
+                        };
                         Intent::Respond {
                             item,
-                            value: it.from + it.step * rng.random_range(0..=points),
+                            value,
                             response_ms: None,
                             page: page_no,
                         }

@@ -13,8 +13,11 @@
 //!   score, 0–100.
 //!
 //! A protocol may define its own instruments ([`Defined`]): items on scales of whole
-//! points with the words at each end, reverse-keyed or not, required or not; scored as the
-//! mean of the keyed answers given.
+//! points with the words at each end, reverse-keyed or not; choices among named options
+//! (answered with the option's number, 1 to n); free text (answered with words, at most
+//! `max_chars` characters, one line); each required or not. A defined instrument's score
+//! is the mean of the keyed answers given to its scales (choices and words are not
+//! scored: they are read as they are).
 
 use std::borrow::Cow;
 
@@ -54,16 +57,86 @@ pub struct Item {
     /// required).
     #[serde(default = "required")]
     pub required: bool,
+    /// How it is answered: on its scale (every built-in item), by choosing an option, or in
+    /// words.
+    #[serde(default, skip_serializing_if = "Form::is_scale")]
+    pub form: Form,
 }
 
 fn required() -> bool {
     true
 }
 
+/// How an item is answered.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Form {
+    /// A point of the scale `from..=to` in steps of `step`.
+    #[default]
+    Scale,
+    /// One of the options, answered with its number from 1 (the item's scale is `1..=n`
+    /// in steps of 1, its anchors the first option and the last).
+    Choice { options: Vec<String> },
+    /// Words: one line of at most `max_chars` characters, no control characters.
+    Text { max_chars: usize },
+}
+
+impl Form {
+    fn is_scale(&self) -> bool {
+        *self == Form::Scale
+    }
+}
+
+/// An answer to an item: a point of its scale (or a choice's number), or words.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum Answer {
+    Point(i32),
+    Words(String),
+}
+
+/// Why an answer does not answer its item.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Unfit {
+    /// A point off the item's scale (or a choice's number that names no option).
+    OffScale,
+    /// Words for an item answered by a point, a point for one answered in words, or
+    /// words that are empty or hold a control character.
+    Form,
+    /// More words than the item takes.
+    TooLong { max_chars: usize },
+}
+
 impl Item {
     /// Whether `x` is on the item's scale.
     pub fn on_scale(&self, x: i32) -> bool {
         x >= self.from && x <= self.to && (x - self.from) % self.step == 0
+    }
+
+    /// Whether the item is answered in words.
+    pub fn is_text(&self) -> bool {
+        matches!(self.form, Form::Text { .. })
+    }
+
+    /// Whether `answer` answers this item.
+    pub fn fits(&self, answer: &Answer) -> Result<(), Unfit> {
+        match (&self.form, answer) {
+            (Form::Text { .. }, Answer::Point(_))
+            | (Form::Scale | Form::Choice { .. }, Answer::Words(_)) => Err(Unfit::Form),
+            (_, Answer::Point(x)) if !self.on_scale(*x) => Err(Unfit::OffScale),
+            (_, Answer::Point(_)) => Ok(()),
+            (Form::Text { max_chars }, Answer::Words(w)) => {
+                if w.trim().is_empty() || w.chars().any(char::is_control) {
+                    Err(Unfit::Form)
+                } else if w.chars().count() > *max_chars {
+                    Err(Unfit::TooLong {
+                        max_chars: *max_chars,
+                    })
+                } else {
+                    Ok(())
+                }
+            }
+        }
     }
 }
 
@@ -78,6 +151,7 @@ const fn tlx(id: &'static str, text: &'static str, low: &'static str, high: &'st
         high: Cow::Borrowed(high),
         reverse: false,
         required: true,
+        form: Form::Scale,
     }
 }
 
@@ -92,6 +166,7 @@ const fn trust(id: &'static str, text: &'static str, reverse: bool) -> Item {
         high: Cow::Borrowed("extremely"),
         reverse,
         required: true,
+        form: Form::Scale,
     }
 }
 
@@ -106,6 +181,7 @@ const fn sus(id: &'static str, text: &'static str, reverse: bool) -> Item {
         high: Cow::Borrowed("strongly agree"),
         reverse,
         required: true,
+        form: Form::Scale,
     }
 }
 
@@ -205,6 +281,10 @@ pub enum ScoreError {
         to: i32,
         step: i32,
     },
+    #[error("{item} has no answer")]
+    Missing { item: String },
+    #[error("{item} is answered on its scale, not in words")]
+    Words { item: String },
 }
 
 impl Instrument {
@@ -240,8 +320,10 @@ impl Instrument {
     }
 
     /// The score of `answers`, one per item in order: the raw TLX (0–100), the trust
-    /// scale's mean (1–7) or the SUS (0–100), as the module docs give them.
-    pub fn score(&self, answers: &[i32]) -> Result<f64, ScoreError> {
+    /// scale's mean (1–7) or the SUS (0–100), as the module docs give them, every item
+    /// answered; a defined instrument's the mean of the keyed answers given to its scales
+    /// (`None` when none is).
+    pub fn score(&self, answers: &[Option<Answer>]) -> Result<Option<f64>, ScoreError> {
         let items = self.items();
         if answers.len() != items.len() {
             return Err(ScoreError::Count {
@@ -250,11 +332,22 @@ impl Instrument {
                 answers: answers.len(),
             });
         }
+        let defined = matches!(self, Instrument::Defined(_));
         let mut keyed = Vec::with_capacity(items.len());
-        for (item, &x) in items.iter().zip(answers) {
+        for (item, answer) in items.iter().zip(answers) {
+            if item.form != Form::Scale {
+                continue;
+            }
+            let item_id = || item.id.to_string();
+            let x = match answer {
+                Some(Answer::Point(x)) => *x,
+                Some(Answer::Words(_)) => return Err(ScoreError::Words { item: item_id() }),
+                None if defined => continue,
+                None => return Err(ScoreError::Missing { item: item_id() }),
+            };
             if !item.on_scale(x) {
                 return Err(ScoreError::OffScale {
-                    item: item.id.to_string(),
+                    item: item_id(),
                     value: x,
                     from: item.from,
                     to: item.to,
@@ -267,14 +360,17 @@ impl Instrument {
                 x
             }));
         }
+        if keyed.is_empty() {
+            return Ok(None);
+        }
         let sum: f64 = keyed.iter().sum();
-        Ok(match self {
+        Ok(Some(match self {
             Instrument::Tlx | Instrument::Trust | Instrument::Defined(_) => {
                 sum / keyed.len() as f64
             }
             // Each item counts 0–4: the keyed answer less the scale's bottom.
             Instrument::Sus => (sum - keyed.len() as f64) * 2.5,
-        })
+        }))
     }
 }
 
@@ -282,14 +378,20 @@ impl Instrument {
 mod tests {
     use super::*;
 
+    fn points(xs: &[i32]) -> Vec<Option<Answer>> {
+        xs.iter().map(|&x| Some(Answer::Point(x))).collect()
+    }
+
+    fn score(i: &Instrument, xs: &[i32]) -> Result<f64, ScoreError> {
+        i.score(&points(xs)).map(|s| s.expect("a score"))
+    }
+
     #[test]
     fn the_raw_tlx_is_the_mean_of_its_six_subscales() {
-        assert_eq!(Instrument::Tlx.score(&[70, 10, 55, 30, 65, 40]), Ok(45.0));
-        assert_eq!(Instrument::Tlx.score(&[0; 6]), Ok(0.0));
-        assert_eq!(Instrument::Tlx.score(&[100; 6]), Ok(100.0));
-        let off = Instrument::Tlx
-            .score(&[70, 12, 55, 30, 65, 40])
-            .unwrap_err();
+        assert_eq!(score(&Instrument::Tlx, &[70, 10, 55, 30, 65, 40]), Ok(45.0));
+        assert_eq!(score(&Instrument::Tlx, &[0; 6]), Ok(0.0));
+        assert_eq!(score(&Instrument::Tlx, &[100; 6]), Ok(100.0));
+        let off = score(&Instrument::Tlx, &[70, 12, 55, 30, 65, 40]).unwrap_err();
         assert_eq!(
             off.to_string(),
             "physical: 12 is not on its scale (0 to 100 in steps of 5)"
@@ -300,11 +402,11 @@ mod tests {
     fn the_trust_scale_reverses_its_five_distrust_items() {
         // Distrust items 1–5 at 2 count 6; the rest at 5: (5·6 + 7·5) / 12 = 65 / 12.
         let answers = [2, 2, 2, 2, 2, 5, 5, 5, 5, 5, 5, 5];
-        let s = Instrument::Trust.score(&answers).unwrap();
+        let s = score(&Instrument::Trust, &answers).unwrap();
         assert!((s - 65.0 / 12.0).abs() < 1e-12, "{s}");
         // Full trust: no distrust, everything else at the top.
         let top = [1, 1, 1, 1, 1, 7, 7, 7, 7, 7, 7, 7];
-        assert_eq!(Instrument::Trust.score(&top), Ok(7.0));
+        assert_eq!(score(&Instrument::Trust, &top), Ok(7.0));
         assert_eq!(
             Instrument::Trust
                 .items()
@@ -319,23 +421,23 @@ mod tests {
     fn the_sus_counts_odd_items_up_and_even_items_down_times_two_and_a_half() {
         // Brooke's worked example shape: odd 4 → 3 each, even 2 → 3 each; 30 × 2.5 = 75.
         assert_eq!(
-            Instrument::Sus.score(&[4, 2, 4, 2, 4, 2, 4, 2, 4, 2]),
+            score(&Instrument::Sus, &[4, 2, 4, 2, 4, 2, 4, 2, 4, 2]),
             Ok(75.0)
         );
         assert_eq!(
-            Instrument::Sus.score(&[5, 1, 5, 1, 5, 1, 5, 1, 5, 1]),
+            score(&Instrument::Sus, &[5, 1, 5, 1, 5, 1, 5, 1, 5, 1]),
             Ok(100.0)
         );
         assert_eq!(
-            Instrument::Sus.score(&[1, 5, 1, 5, 1, 5, 1, 5, 1, 5]),
+            score(&Instrument::Sus, &[1, 5, 1, 5, 1, 5, 1, 5, 1, 5]),
             Ok(0.0)
         );
         // Mixed: odd (5,3,4,2,5) → 4,2,3,1,4 = 14; even (2,1,3,4,1) → 3,4,2,1,4 = 14.
         assert_eq!(
-            Instrument::Sus.score(&[5, 2, 3, 1, 4, 3, 2, 4, 5, 1]),
+            score(&Instrument::Sus, &[5, 2, 3, 1, 4, 3, 2, 4, 5, 1]),
             Ok(70.0)
         );
-        let e = Instrument::Sus.score(&[3; 9]).unwrap_err();
+        let e = score(&Instrument::Sus, &[3; 9]).unwrap_err();
         assert_eq!(e.to_string(), "sus has 10 items, 9 answers were given");
     }
 }

@@ -18,7 +18,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::condition::Condition;
-use super::questionnaire::Instrument;
+use super::questionnaire::{Answer, Instrument, Unfit};
 use super::session::{Actor, Intent, Refusal};
 
 /// A page of text a participant reads and leaves with "continue".
@@ -129,7 +129,7 @@ pub struct SeatWalk {
     pub page: usize,
     /// The answers given so far on the questionnaire they are on, one per item.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub answers: Vec<Option<i32>>,
+    pub answers: Vec<Option<Answer>>,
     /// They declined consent and left the team.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub left: bool,
@@ -168,7 +168,7 @@ pub enum WalkEvent {
         seat: usize,
         page: usize,
         item: usize,
-        value: i32,
+        value: Answer,
         response_ms: Option<u64>,
     },
     /// The experimenter moved seat `seat` on from page `page` ([`Walk::advance`]).
@@ -221,7 +221,7 @@ pub enum PageView {
         number: usize,
         page: Page,
         #[serde(default, skip_serializing_if = "Vec::is_empty")]
-        answers: Vec<Option<i32>>,
+        answers: Vec<Option<Answer>>,
     },
     /// Done with this stage's pages; the others are not: who, and on what.
     Waiting {
@@ -458,7 +458,7 @@ impl Walk {
                 let answers = &w.answers;
                 let items = instrument.items();
                 let missing = (0..items.len())
-                    .find(|&i| items[i].required && answers.get(i).copied().flatten().is_none());
+                    .find(|&i| items[i].required && answers.get(i).is_none_or(Option::is_none));
                 if let Some(item) = missing {
                     return Err(Refusal::Unanswered { item: item + 1 });
                 }
@@ -478,17 +478,28 @@ impl Walk {
                     len: items.len(),
                     index: item,
                 })?;
-                if value < it.from || value > it.to || (value - it.from) % it.step != 0 {
-                    return Err(Refusal::OffScale {
-                        value,
-                        from: it.from,
-                        to: it.to,
-                        step: it.step,
-                    });
+                match (it.fits(&value), &value) {
+                    (Ok(()), _) => {}
+                    (Err(Unfit::OffScale), Answer::Point(x)) => {
+                        return Err(Refusal::OffScale {
+                            value: *x,
+                            from: it.from,
+                            to: it.to,
+                            step: it.step,
+                        })
+                    }
+                    (Err(Unfit::TooLong { max_chars }), _) => {
+                        return Err(Refusal::TooLong { max_chars })
+                    }
+                    (Err(_), _) => {
+                        return Err(Refusal::AnswerForm {
+                            words: it.is_text(),
+                        })
+                    }
                 }
                 let w = self.seat_walk(seat);
                 w.answers.resize(items.len(), None);
-                w.answers[item] = Some(value);
+                w.answers[item] = Some(value.clone());
                 events.push(WalkEvent::Responded {
                     seat,
                     page: number,

@@ -17,6 +17,7 @@ use tomteach::persist::ledger::{Entry, Ledger, Standing, Team};
 use tomteach::persist::protocol::Protocol;
 use tomteach::persist::save;
 use tomteach::persist::store::Store;
+use tomteach::sim::questionnaire::Answer;
 use tomteach::sim::session::{SeatKind, SessionView};
 use tomteach::sim::walk::Page;
 use tomteach::sim::Session;
@@ -243,7 +244,7 @@ fn a_team_plays_on_without_a_participant_away_and_their_questionnaire_waits_at_t
     until(
         &mut p1,
         "the first answer kept",
-        |s| matches!(&s.page, Some(PageView::Page { answers, .. }) if answers.first() == Some(&Some(35))),
+        |s| matches!(&s.page, Some(PageView::Page { answers, .. }) if answers.first() == Some(&Some(Answer::Point(35)))),
     );
     // Hanging up mid-questionnaire and coming back: the same page, the answer kept.
     drop(p1);
@@ -252,7 +253,7 @@ fn a_team_plays_on_without_a_participant_away_and_their_questionnaire_waits_at_t
         page_of(s).is_some_and(|(m, _)| m == n)
     });
     assert!(
-        matches!(&s.page, Some(PageView::Page { answers, .. }) if answers.first() == Some(&Some(35)))
+        matches!(&s.page, Some(PageView::Page { answers, .. }) if answers.first() == Some(&Some(Answer::Point(35))))
     );
     let pages = jsonl(&team.join("pages.jsonl"));
     let answer = pages.iter().find(|l| l["event"] == "responded").unwrap();
@@ -439,7 +440,7 @@ fn a_study_seat_is_sent_nothing_of_another_seat_through_the_pages_and_blocks() {
                         Page::Text { .. } => json!({"action": "continue", "page": number}),
                         Page::Questionnaire { instrument, .. } => {
                             match (0..instrument.items().len())
-                                .find(|&k| answers.get(k).copied().flatten().is_none())
+                                .find(|&k| answers.get(k).is_none_or(Option::is_none))
                             {
                                 Some(item) => {
                                     let it = &instrument.items()[item];
@@ -478,7 +479,7 @@ fn a_study_seat_is_sent_nothing_of_another_seat_through_the_pages_and_blocks() {
             match &screen.page {
                 Some(PageView::Page { answers, .. }) => {
                     assert!(
-                        !answers.contains(&Some(other)),
+                        !answers.contains(&Some(Answer::Point(other))),
                         "P{} was sent P{}'s answers",
                         i + 1,
                         2 - i

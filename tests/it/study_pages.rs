@@ -18,7 +18,7 @@ use tomteach::live::host::{Overview, StudyOverview};
 use tomteach::live::protocol::{
     Attachment, PageView, SeatScreen, SeatStatus, ToClient, ToHost, VERSION,
 };
-use tomteach::sim::questionnaire::Instrument;
+use tomteach::sim::questionnaire::{Answer, Instrument};
 use tomteach::sim::scenario::Scenario;
 use tomteach::sim::session::{Intent, Reveal, SeatKind, Session, SessionView, Shown, Viewer};
 use tomteach::sim::walk::{Page, TextKind};
@@ -84,6 +84,18 @@ fn press(app: &mut App, keys: &[&str]) {
     }
 }
 
+/// Each character of `words` typed as its key.
+fn type_words(app: &mut App, words: &str) {
+    for ch in words.chars() {
+        let key = if ch == ' ' {
+            "Space".to_string()
+        } else {
+            ch.to_string()
+        };
+        press(app, &[&key]);
+    }
+}
+
 /// The page actions the keys since the last call produced.
 fn sent(app: &mut App) -> Vec<Intent> {
     app.take_commands()
@@ -140,7 +152,55 @@ fn questionnaire(number: usize, instrument: Instrument, answers: &[Option<i32>])
             instrument,
             block: Some(2),
         },
-        answers: answers.to_vec(),
+        answers: answers.iter().map(|a| a.map(Answer::Point)).collect(),
+    }
+}
+
+/// An instrument of a protocol's own: a choice, then free text.
+fn choice_and_words() -> Instrument {
+    use tomteach::sim::questionnaire::{Defined, Form, Item};
+    let item = |id: &'static str, text: &'static str, to, form| Item {
+        id: id.into(),
+        text: text.into(),
+        from: 1,
+        to,
+        step: 1,
+        low: "".into(),
+        high: "".into(),
+        reverse: false,
+        required: true,
+        form,
+    };
+    let options = ["the robot's statements", "my partner", "the map", "nothing"];
+    Instrument::Defined(Box::new(Defined {
+        name: "ours".into(),
+        items: vec![
+            item(
+                "helped",
+                "What helped you most?",
+                4,
+                Form::Choice {
+                    options: options.map(String::from).to_vec(),
+                },
+            ),
+            item(
+                "comments",
+                "Anything else you want to tell us?",
+                0,
+                Form::Text { max_chars: 120 },
+            ),
+        ],
+    }))
+}
+
+fn answered(number: usize, instrument: Instrument, answers: Vec<Option<Answer>>) -> PageView {
+    PageView::Page {
+        number,
+        page: Page::Questionnaire {
+            instrument,
+            block: None,
+        },
+        answers,
     }
 }
 
@@ -160,6 +220,13 @@ fn screens() -> Vec<(&'static str, String)> {
     let (mut app, _) = participant(questionnaire(7, Instrument::Trust, &answers));
     press(&mut app, &["6"]);
     out.push(("trust_item", screen(&app, 80, 24)));
+    let (mut app, _) = participant(questionnaire(3, choice_and_words(), &[]));
+    press(&mut app, &["2"]);
+    out.push(("choice_item", screen(&app, 80, 24)));
+    let typed = vec![Some(Answer::Point(2)), None];
+    let (mut app, _) = participant(answered(3, choice_and_words(), typed));
+    type_words(&mut app, "The map helped, and my partner's notes");
+    out.push(("words_item", screen(&app, 80, 24)));
     let (app, _) = participant(PageView::Waiting {
         for_whom: vec!["P2".into()],
         doing: "the questionnaire".into(),
@@ -229,7 +296,8 @@ fn no_page_speaks_the_researchers_language_or_says_why_the_session_ended() {
             assert!(!s.contains(session), "{name}: {session:?} on\n{s}");
         }
     }
-    let ended = &screens()[6].1;
+    let screens = screens();
+    let ended = &screens.iter().find(|(n, _)| *n == "ended").unwrap().1;
     assert!(ended.contains("The session has ended. Thank you for taking part."));
     assert!(
         !ended.contains("P2"),
@@ -312,7 +380,11 @@ fn tlx_items_move_by_steps_from_the_middle_and_ignore_digits() {
     assert_eq!(sent(&mut app), [], "digits do nothing on a 21-point scale");
     assert_eq!(app.page_cursor().drafts[0], None);
     press(&mut app, &["Right"]);
-    assert_eq!(app.page_cursor().drafts[0], Some(50), "the scale's middle");
+    assert_eq!(
+        app.page_cursor().drafts[0],
+        Some(Answer::Point(50)),
+        "the scale's middle"
+    );
     press(&mut app, &["Right", "Right", "Left"]);
     app.handle(Msg::Tick(1500));
     app.handle(Msg::Tick(250));
@@ -321,7 +393,7 @@ fn tlx_items_move_by_steps_from_the_middle_and_ignore_digits() {
         sent(&mut app),
         [Intent::Respond {
             item: 0,
-            value: 55,
+            value: Answer::Point(55),
             response_ms: Some(1750),
             page: Some(5)
         }]
@@ -336,7 +408,7 @@ fn tlx_items_move_by_steps_from_the_middle_and_ignore_digits() {
         sent(&mut app),
         [Intent::Respond {
             item: 1,
-            value: 0,
+            value: Answer::Point(0),
             response_ms: Some(40),
             page: Some(5)
         }]
@@ -360,7 +432,7 @@ fn trust_digits_choose_and_the_last_item_hands_in_once_the_host_holds_every_answ
     press(&mut app, &["6", "Enter"]);
     let respond = |item, value| Intent::Respond {
         item,
-        value,
+        value: Answer::Point(value),
         response_ms: Some(0),
         page: Some(8),
     };
@@ -527,7 +599,7 @@ fn a_joined_terminal_sends_its_page_keys_to_the_host_as_they_are() {
             got,
             Intent::Respond {
                 item: 0,
-                value: 3,
+                value: Answer::Point(3),
                 page: Some(9),
                 ..
             }
@@ -608,6 +680,7 @@ fn an_optional_question_is_skipped_with_enter_and_the_rest_hands_in() {
         high: "yes".into(),
         reverse: false,
         required,
+        form: Default::default(),
     };
     let ours = Instrument::Defined(Box::new(Defined {
         name: "ours".into(),
@@ -621,7 +694,7 @@ fn an_optional_question_is_skipped_with_enter_and_the_rest_hands_in() {
     press(&mut app, &["3", "Enter"]);
     let respond = Intent::Respond {
         item: 1,
-        value: 3,
+        value: Answer::Point(3),
         response_ms: Some(0),
         page: Some(4),
     };
@@ -630,4 +703,60 @@ fn an_optional_question_is_skipped_with_enter_and_the_rest_hands_in() {
     assert!(screen(&app, 80, 24).contains("press Enter to hand in"));
     press(&mut app, &["Enter"]);
     assert_eq!(sent(&mut app), [Intent::Continue { page: Some(4) }]);
+}
+
+#[test]
+fn free_text_takes_every_letter_typed_and_a_choice_its_digit() {
+    let (mut app, setup) = participant(answered(6, choice_and_words(), vec![None, None]));
+    press(&mut app, &["5"]);
+    assert_eq!(sent(&mut app), []);
+    assert!(screen(&app, 80, 24).contains("choose 1 to 4"));
+    press(&mut app, &["3", "Enter"]);
+    let respond = |item, value| Intent::Respond {
+        item,
+        value,
+        response_ms: Some(0),
+        page: Some(6),
+    };
+    assert_eq!(sent(&mut app), [respond(0, Answer::Point(3))]);
+    assert_eq!(app.page_cursor().focus, 1);
+    show(
+        &mut app,
+        &setup,
+        answered(6, choice_and_words(), vec![Some(Answer::Point(3)), None]),
+    );
+    // Enter on nothing written says what to do; every key a letter is typed, `q` and the
+    // digits too (nothing leaves or chooses); Backspace takes the last one out.
+    press(&mut app, &["Enter"]);
+    assert_eq!(sent(&mut app), []);
+    assert!(screen(&app, 80, 24).contains("write an answer first"));
+    type_words(&mut app, "quiet 1ynlx");
+    press(&mut app, &["Backspace"]);
+    assert!(
+        !app.quit() && !app.ui().confirm_quit,
+        "q was typed, not a quit"
+    );
+    let s = screen(&app, 80, 24);
+    assert!(s.contains("› quiet 1ynl▏"), "{s}");
+    assert!(s.contains("10 of at most 120 characters"), "{s}");
+    press(&mut app, &["Enter"]);
+    assert_eq!(
+        sent(&mut app),
+        [respond(1, Answer::Words("quiet 1ynl".into()))]
+    );
+    show(
+        &mut app,
+        &setup,
+        answered(
+            6,
+            choice_and_words(),
+            vec![
+                Some(Answer::Point(3)),
+                Some(Answer::Words("quiet 1ynl".into())),
+            ],
+        ),
+    );
+    assert!(screen(&app, 80, 24).contains("press Enter to hand in"));
+    press(&mut app, &["Enter"]);
+    assert_eq!(sent(&mut app), [Intent::Continue { page: Some(6) }]);
 }

@@ -78,10 +78,23 @@ fn a_dry_run_plays_every_team_through_the_real_host_and_keeps_the_design_balance
     // A Williams square of two: each condition once in each position.
     let firsts: Vec<Condition> = ledger.teams.iter().map(|t| t.order[0]).collect();
     assert!(firsts.contains(&Condition::Uninformed) && firsts.contains(&Condition::Tom2));
-    // TLX (6 items) and the protocol's own instrument (2) after each of 2 blocks, trust
+    // TLX (6 items) and the protocol's own instrument (4) after each of 2 blocks, trust
     // (12) and SUS (10); a practice block and two condition blocks.
     for code in ["T01", "T02"] {
-        check_team(&dir, code, 3, 2 * (6 + 2) + 12 + 10);
+        check_team(&dir, code, 3, 2 * (6 + 4) + 12 + 10);
+        // The choice recorded as its option's number, the free text as written.
+        let pages = jsonl(&dir.join("teams").join(code).join("pages.jsonl"));
+        let answers = pages.iter().filter(|l| l["event"] == "responded");
+        let words: Vec<&str> = answers.filter_map(|l| l["value"].as_str()).collect();
+        assert_eq!(
+            words.len(),
+            2 * 2,
+            "{code}: one written answer a block a seat"
+        );
+        assert!(
+            words.iter().all(|w| w.starts_with("a dry run's answer")),
+            "{words:?}"
+        );
     }
     tomteach()
         .args(["study", "status"])

@@ -1,4 +1,5 @@
 use super::*;
+use crate::sim::questionnaire::{Answer, Form};
 
 /// A study directory with the paper's design, `edit` applied to its protocol.
 fn study(edit: impl FnOnce(String) -> String) -> (tempfile::TempDir, PathBuf) {
@@ -220,7 +221,8 @@ fn a_protocol_defines_its_own_instruments_and_places_them_as_any_other() {
     );
     assert!(items[1].reverse);
     // Scored as the mean of the keyed answers: 6 and (1 + 5 − 2) = 4.
-    assert_eq!(effort.score(&[6, 2]), Ok(5.0));
+    let points = [Some(Answer::Point(6)), Some(Answer::Point(2))];
+    assert_eq!(effort.score(&points), Ok(Some(5.0)));
     // It travels whole to a participant's terminal and back.
     let json = serde_json::to_string(effort).unwrap();
     assert_eq!(serde_json::from_str::<Instrument>(&json).unwrap(), *effort);
@@ -256,6 +258,98 @@ fn a_defined_instruments_mistakes_are_named_with_their_line() {
         e.contains("instrument `effort` is neither built in (tlx, trust, sus) nor defined"),
         "{e}"
     );
+}
+
+/// A choice and free text, as a protocol writes them.
+const CHOICE_AND_WORDS: &str = r#"
+[[instrument.item]]
+id = "helped"
+text = "What helped you most?"
+choices = ["the statements", "my partner", "nothing"]
+
+[[instrument.item]]
+id = "comments"
+text = "Anything else?"
+words = true
+required = false
+"#;
+
+#[test]
+fn a_defined_instrument_may_ask_for_a_choice_or_words() {
+    let (_tmp, dir) = study(|s| {
+        s.replace(r#"after = ["tlx"]"#, r#"after = ["tlx", "effort"]"#) + DEFINED + CHOICE_AND_WORDS
+    });
+    let p = Protocol::load(&dir).unwrap();
+    let Some(Page::Blocks { after }) = p.pages.iter().find(|p| matches!(p, Page::Blocks { .. }))
+    else {
+        panic!()
+    };
+    let effort = &after[1];
+    let items = effort.items();
+    assert_eq!(items.len(), 4);
+    let helped = &items[2];
+    assert_eq!(
+        helped.form,
+        Form::Choice {
+            options: vec![
+                "the statements".into(),
+                "my partner".into(),
+                "nothing".into()
+            ]
+        }
+    );
+    assert_eq!((helped.from, helped.to, helped.step), (1, 3, 1));
+    assert_eq!((&*helped.low, &*helped.high), ("the statements", "nothing"));
+    assert!(helped.on_scale(3) && !helped.on_scale(4));
+    assert_eq!(items[3].form, Form::Text { max_chars: 500 });
+    assert!(!items[3].required);
+    // The choice and the words are not scored: 6 and (1 + 5 − 2) = 4 as before.
+    let answers = [
+        Some(Answer::Point(6)),
+        Some(Answer::Point(2)),
+        Some(Answer::Point(1)),
+        Some(Answer::Words("fine".into())),
+    ];
+    assert_eq!(effort.score(&answers), Ok(Some(5.0)));
+    let json = serde_json::to_string(effort).unwrap();
+    assert_eq!(serde_json::from_str::<Instrument>(&json).unwrap(), *effort);
+    // A built-in item's JSON has no `form` (a scale), so saved walks read as before.
+    let tlx = serde_json::to_string(&Instrument::Tlx.items()[0]).unwrap();
+    assert!(!tlx.contains("form"), "{tlx}");
+}
+
+#[test]
+fn a_choice_or_words_written_wrong_is_named_with_its_line() {
+    let with = |edit: &dyn Fn(&str) -> String| {
+        refused(|s| {
+            s.replace(r#"after = ["tlx"]"#, r#"after = ["tlx", "effort"]"#)
+                + DEFINED
+                + &edit(CHOICE_AND_WORDS)
+        })
+    };
+    let e = with(&|d| d.replace(r#""my partner", "nothing""#, ""));
+    assert!(
+        e.contains("item `helped`: it has 1 choices: write 2 to 9"),
+        "{e}"
+    );
+    assert!(e.contains(", line "), "{e}");
+    let e = with(&|d| d.replace(r#""nothing""#, r#""my partner""#));
+    assert!(
+        e.contains("the choice 'my partner' is written twice"),
+        "{e}"
+    );
+    let e = with(&|d| d.replace(r#""nothing""#, r#"" ""#));
+    assert!(e.contains("one of its `choices` is empty"), "{e}");
+    let e = with(&|d| d.replace("choices = [", "from = 1\nchoices = ["));
+    assert!(e.contains("a choice has only `choices`"), "{e}");
+    let e = with(&|d| d.replace("words = true", "words = true\nmax_chars = 0"));
+    assert!(e.contains("max_chars = 0: write 1 to 2000"), "{e}");
+    let e = with(&|d| d.replace("words = true", "words = true\nlow = \"no\""));
+    assert!(e.contains("an item answered in words has no scale"), "{e}");
+    let e = with(&|d| d.replace("words = true", "words = true\nchoices = [\"a\", \"b\"]"));
+    assert!(e.contains("it has both `choices` and `words`"), "{e}");
+    let e = with(&|d| d.replace("words = true\n", ""));
+    assert!(e.contains("it has no scale: write `from` and `to`"), "{e}");
 }
 
 #[test]

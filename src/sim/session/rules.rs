@@ -21,6 +21,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::core::query::Origin;
+use crate::sim::questionnaire::Answer;
 
 use super::config::{SeatKind, SessionError};
 use super::event::{Event, Pending, Preference, Response};
@@ -87,10 +88,11 @@ pub enum Intent {
         #[serde(default, skip_serializing_if = "Option::is_none")]
         page: Option<usize>,
     },
-    /// A questionnaire's item `item` (from 0) answered with `value` on its scale.
+    /// A questionnaire's item `item` (from 0) answered with `value`: a point of its scale
+    /// (a choice's number), or words.
     Respond {
         item: usize,
-        value: i32,
+        value: Answer,
         response_ms: Option<u64>,
         #[serde(default, skip_serializing_if = "Option::is_none")]
         page: Option<usize>,
@@ -239,6 +241,10 @@ pub enum Refusal {
         to: i32,
         step: i32,
     },
+    #[error("{}", if *.words { "this question is answered in words: one line, not empty" } else { "this question is answered with a number" })]
+    AnswerForm { words: bool },
+    #[error("an answer of at most {max_chars} characters")]
+    TooLong { max_chars: usize },
     #[error("question {item} has no answer yet")]
     Unanswered { item: usize },
     #[error("this participant has left the study")]
@@ -278,6 +284,8 @@ impl Refusal {
             Refusal::NotQuestionnaire => "not_questionnaire",
             Refusal::ItemIndex { .. } => "item_index",
             Refusal::OffScale { .. } => "off_scale",
+            Refusal::AnswerForm { .. } => "answer_form",
+            Refusal::TooLong { .. } => "too_long",
             Refusal::Unanswered { .. } => "unanswered",
             Refusal::LeftTeam => "left_team",
             Refusal::PersonsPage => "persons_page",
@@ -286,7 +294,7 @@ impl Refusal {
     }
 
     /// Every code, for the README's table and its test.
-    pub const CODES: [&'static str; 28] = [
+    pub const CODES: [&'static str; 30] = [
         "stale",
         "finished",
         "not_your_turn",
@@ -311,6 +319,8 @@ impl Refusal {
         "not_questionnaire",
         "item_index",
         "off_scale",
+        "answer_form",
+        "too_long",
         "unanswered",
         "left_team",
         "persons_page",

@@ -67,7 +67,7 @@ fn agree(w: &mut Walk, seat: usize, agree: bool) -> Vec<WalkEvent> {
 fn respond(item: usize, value: i32) -> Intent {
     Intent::Respond {
         item,
-        value,
+        value: Answer::Point(value),
         response_ms: Some(900),
         page: None,
     }
@@ -193,7 +193,7 @@ fn a_questionnaire_takes_every_item_on_its_scale_before_it_is_handed_in() {
         Some(PageView::Page { answers, .. }) => {
             assert_eq!(
                 answers,
-                vec![Some(50), Some(50), Some(50), Some(50), Some(50), Some(95)]
+                [50, 50, 50, 50, 50, 95].map(|x| Some(Answer::Point(x)))
             )
         }
         other => panic!("{other:?}"),
@@ -341,6 +341,7 @@ fn an_optional_item_may_be_left_out_and_a_required_one_may_not() {
         high: "good".into(),
         reverse: false,
         required,
+        form: Default::default(),
     };
     let instrument = Instrument::Defined(Box::new(Defined {
         name: "ours".into(),
@@ -358,6 +359,79 @@ fn an_optional_item_may_be_left_out_and_a_required_one_may_not() {
         Err(Refusal::Unanswered { item: 2 })
     );
     walked(w.act(Actor::Seat(0), respond(1, 4)));
+    assert_eq!(go(&mut w, 0).last(), Some(&WalkEvent::Finished));
+}
+
+#[test]
+fn a_choice_takes_an_options_number_and_free_text_takes_one_line_of_words() {
+    use crate::sim::questionnaire::{Defined, Form, Item};
+    let item = |id: &'static str, to, form| Item {
+        id: id.into(),
+        text: "What helped?".into(),
+        from: 1,
+        to,
+        step: 1,
+        low: String::new().into(),
+        high: String::new().into(),
+        reverse: false,
+        required: true,
+        form,
+    };
+    let choice = Form::Choice {
+        options: vec!["statements".into(), "nothing".into()],
+    };
+    let instrument = Instrument::Defined(Box::new(Defined {
+        name: "ours".into(),
+        items: vec![
+            item("helped", 2, choice),
+            item("comments", 0, Form::Text { max_chars: 5 }),
+        ],
+    }));
+    let stages = vec![Stage::Pages {
+        pages: vec![Page::Questionnaire {
+            instrument,
+            block: None,
+        }],
+    }];
+    let (mut w, _) = Walk::new(stages, vec!["P1".into()], &[true], Declined::End);
+    let say = |item, value: Answer| Intent::Respond {
+        item,
+        value,
+        response_ms: None,
+        page: None,
+    };
+    let words = |w: &str| Answer::Words(w.into());
+    let refused = [
+        (say(0, Answer::Point(3)), "off_scale"),
+        (say(0, words("statements")), "answer_form"),
+        (say(1, Answer::Point(1)), "answer_form"),
+        (say(1, words("  ")), "answer_form"),
+        (say(1, words("a\nb")), "answer_form"),
+        (say(1, words("sixsix")), "too_long"),
+    ];
+    for (intent, code) in refused {
+        let e = w.act(Actor::Seat(0), intent.clone()).unwrap_err();
+        assert_eq!(e.code(), code, "{intent:?}");
+    }
+    assert_eq!(
+        Refusal::TooLong { max_chars: 5 }.to_string(),
+        "an answer of at most 5 characters"
+    );
+    walked(w.act(Actor::Seat(0), say(0, Answer::Point(2))));
+    // Five characters, not five bytes.
+    let events = walked(w.act(Actor::Seat(0), say(1, words("née!!"))));
+    assert_eq!(
+        events,
+        vec![WalkEvent::Responded {
+            seat: 0,
+            page: 0,
+            item: 1,
+            value: words("née!!"),
+            response_ms: None,
+        }]
+    );
+    let line = serde_json::to_value(&events[0]).unwrap();
+    assert_eq!(line["value"], "née!!", "words are a string in the data");
     assert_eq!(go(&mut w, 0).last(), Some(&WalkEvent::Finished));
 }
 

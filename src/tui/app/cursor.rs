@@ -4,7 +4,7 @@
 
 use std::cell::Cell;
 
-use crate::sim::questionnaire::Item;
+use crate::sim::questionnaire::{Answer, Item};
 
 /// This terminal's place on the page on screen: which item has the focus, the values
 /// chosen and not yet held by the host, the consent choice, how far a long text is
@@ -15,10 +15,10 @@ pub struct PageCursor {
     pub number: Option<usize>,
     /// The questionnaire's focused item (from 0).
     pub focus: usize,
-    /// Values chosen per item that the host does not hold (yet).
-    pub drafts: Vec<Option<i32>>,
-    /// Values sent per item and not yet held or refused: Enter again sends none twice.
-    pub sending: Vec<Option<i32>>,
+    /// Answers chosen (or words typed) per item that the host does not hold (yet).
+    pub drafts: Vec<Option<Answer>>,
+    /// Answers sent per item and not yet held or refused: Enter again sends none twice.
+    pub sending: Vec<Option<Answer>>,
     /// Milliseconds the focused item has had the focus (its response time).
     pub focused_ms: u64,
     /// The consent choice highlighted: `Some(true)` "I agree", `Some(false)` "I do not
@@ -51,6 +51,8 @@ pub fn plain_refusal(code: &str) -> Option<&'static str> {
     Some(match code {
         "stale_page" => "that key was meant for the page before; nothing was changed",
         "off_scale" => "that answer is not on the scale",
+        "answer_form" => "that answer does not fit this question",
+        "too_long" => "that answer is too long: shorten it",
         "pages_done" => "you are done with these pages: waiting for the others",
         "left_team" => "you have left the study",
         "page_up" | "no_page" | "not_consent" | "needs_consent" | "not_questionnaire"

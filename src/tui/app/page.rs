@@ -7,7 +7,9 @@
 //! host's record (the page's `answers`), not this terminal's: a value chosen here is a
 //! draft until the host's next screen holds it. On a new page (and on a rejoin, whose
 //! first screen is a new page to this terminal) a questionnaire opens at its first
-//! unanswered item, so a participant who reconnects goes on where they were.
+//! unanswered item, so a participant who reconnects goes on where they were. On an item
+//! answered in words every character key is typed (`q` and the digits too); Enter, Tab,
+//! the arrows and Backspace keep their meaning.
 
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 
@@ -15,7 +17,7 @@ use super::cursor::{middle, points, PageCursor};
 use super::App;
 use crate::live::protocol::PageView;
 use crate::live::worker::Command;
-use crate::sim::questionnaire::Item;
+use crate::sim::questionnaire::{Answer, Form, Item, Unfit};
 use crate::sim::session::{Actor, FlashKind, Intent};
 use crate::sim::walk::Page;
 use crate::tui::keymap::Action;
@@ -62,7 +64,7 @@ impl App {
         let kind = |p: &Option<PageView>| p.as_ref().map(std::mem::discriminant);
         let same_kind = kind(&page) == kind(&self.link.page);
         if number != self.ui.page.number || !same_kind {
-            let answers: &[Option<i32>] = match &page {
+            let answers: &[Option<Answer>] = match &page {
                 Some(PageView::Page { answers, .. }) => answers,
                 _ => &[],
             };
@@ -74,7 +76,7 @@ impl App {
                 _ => 0,
             };
             let focus = (0..items)
-                .find(|&i| answers.get(i).copied().flatten().is_none())
+                .find(|&i| answers.get(i).is_none_or(Option::is_none))
                 .unwrap_or(items.saturating_sub(1));
             if self.ui.page.number.is_some() || number.is_some() {
                 // A note about the page before does not belong to this one.
@@ -92,7 +94,7 @@ impl App {
             for ((draft, sending), held) in c.drafts.iter_mut().zip(&mut c.sending).zip(answers) {
                 if held.is_some() {
                     *sending = None;
-                    if *draft == *held {
+                    if draft == held {
                         *draft = None;
                     }
                 }
@@ -117,6 +119,9 @@ impl App {
     /// A key while a page is up. `q` asks before leaving (at once once the study is over
     /// for this participant), ctrl-c leaves; the rest are the page's.
     pub(super) fn page_key(&mut self, key: KeyEvent) {
+        if self.typing_key(&key) {
+            return;
+        }
         let action = self.ui.keymap.action(&key);
         let ctrl_c =
             key.code == KeyCode::Char('c') && key.modifiers.contains(KeyModifiers::CONTROL);
@@ -222,12 +227,62 @@ impl App {
         }
     }
 
+    /// The focused item of the questionnaire on screen, when it is answered in words.
+    fn words_item(&self) -> Option<(usize, Option<Answer>)> {
+        let Some(PageView::Page {
+            page: Page::Questionnaire { instrument, .. },
+            answers,
+            ..
+        }) = &self.link.page
+        else {
+            return None;
+        };
+        let focus = self.ui.page.focus;
+        instrument.items().get(focus).filter(|i| i.is_text())?;
+        Some((focus, answers.get(focus).cloned().flatten()))
+    }
+
+    /// A key typed on an item answered in words: a character (no ctrl or alt) goes into its
+    /// draft, Backspace takes the last one out; whether the key was one of these (every
+    /// other key is the page's, so Enter, Tab and the arrows work as on any item).
+    fn typing_key(&mut self, key: &KeyEvent) -> bool {
+        let Some((focus, held)) = self.words_item() else {
+            return false;
+        };
+        let plain = !key
+            .modifiers
+            .intersects(KeyModifiers::CONTROL | KeyModifiers::ALT);
+        let c = &mut self.ui.page;
+        let held_words = || match &held {
+            Some(Answer::Words(w)) => w.clone(),
+            _ => String::new(),
+        };
+        let mut words = match c.drafts.get(focus).cloned().flatten() {
+            Some(Answer::Words(w)) => w,
+            _ => held_words(),
+        };
+        match key.code {
+            KeyCode::Char(ch) if plain && !ch.is_control() => words.push(ch),
+            KeyCode::Backspace if plain => {
+                words.pop();
+            }
+            _ => return false,
+        }
+        if c.drafts.len() <= focus {
+            c.drafts.resize(focus + 1, None);
+        }
+        c.drafts[focus] = Some(Answer::Words(words));
+        // A note about the answer before ("write an answer first") is out of date.
+        self.link.shown.flash = None;
+        true
+    }
+
     fn questionnaire_key(&mut self, pk: PageKey, number: usize, items: &[Item]) {
         let answers = match &self.link.page {
             Some(PageView::Page { answers, .. }) => answers.clone(),
             _ => return,
         };
-        let held = |i: usize| answers.get(i).copied().flatten();
+        let held = |i: usize| answers.get(i).cloned().flatten();
         let n = items.len();
         let c = &mut self.ui.page;
         c.drafts.resize(n, None);
@@ -236,7 +291,10 @@ impl App {
         let Some(item) = items.get(focus) else {
             return;
         };
-        let shown = c.drafts[focus].or(held(focus));
+        // Words typed and all taken out again are no answer.
+        let empty = |a: &Answer| matches!(a, Answer::Words(w) if w.trim().is_empty());
+        let draft_now = c.drafts[focus].clone().filter(|a| !empty(a));
+        let shown = draft_now.clone().or(held(focus));
         let refocus = |c: &mut PageCursor, to: usize| {
             if to != c.focus {
                 c.focus = to;
@@ -245,32 +303,39 @@ impl App {
         };
         let mut note = None;
         match pk {
-            PageKey::Left | PageKey::Right => {
+            PageKey::Left | PageKey::Right if !item.is_text() => {
                 let step = if pk == PageKey::Left {
                     -item.step
                 } else {
                     item.step
                 };
-                let value = shown.map_or(middle(item), |v| (v + step).clamp(item.from, item.to));
-                c.drafts[focus] = Some(value);
+                let value = match shown {
+                    Some(Answer::Point(v)) => (v + step).clamp(item.from, item.to),
+                    _ => middle(item),
+                };
+                c.drafts[focus] = Some(Answer::Point(value));
             }
-            PageKey::Digit(d) => {
+            PageKey::Digit(d) if !item.is_text() => {
                 let count = points(item);
                 if count > 9 {
                     note = Some("on this scale, choose with ← and →".to_string());
                 } else if (d as usize) <= count {
-                    c.drafts[focus] = Some(item.from + (i32::from(d) - 1) * item.step);
+                    c.drafts[focus] =
+                        Some(Answer::Point(item.from + (i32::from(d) - 1) * item.step));
+                } else if matches!(item.form, Form::Choice { .. }) {
+                    note = Some(format!("choose 1 to {count}"));
                 } else {
                     note = Some(format!("this scale goes from 1 to {count}"));
                 }
             }
             PageKey::Up | PageKey::BackTab => refocus(c, focus.saturating_sub(1)),
             PageKey::Down => refocus(c, (focus + 1).min(n - 1)),
-            PageKey::Home => refocus(c, 0),
-            PageKey::End => refocus(c, n - 1),
+            PageKey::Home if !item.is_text() => refocus(c, 0),
+            PageKey::End if !item.is_text() => refocus(c, n - 1),
             PageKey::Enter | PageKey::Tab => {
-                let draft = (c.drafts[focus])
-                    .filter(|v| Some(*v) != held(focus) && Some(*v) != c.sending[focus]);
+                let draft = draft_now.filter(|v| {
+                    Some(v) != held(focus).as_ref() && Some(v) != c.sending[focus].as_ref()
+                });
                 // Every required item answered (an optional one may be left out).
                 let all = (0..n).all(|i| !items[i].required || held(i).is_some());
                 // Required, not answered, nor an answer on its way to the host.
@@ -278,28 +343,32 @@ impl App {
                     .filter(|&i| items[i].required && held(i).is_none() && c.sending[i].is_none())
                     .collect();
                 if let Some(value) = draft {
-                    let response_ms = Some(c.focused_ms);
-                    c.sending[focus] = Some(value);
-                    // The next item, or on the last the first left unanswered.
-                    let next = if focus + 1 < n {
-                        focus + 1
+                    if let Err(unfit) = item.fits(&value) {
+                        note = Some(match unfit {
+                            Unfit::TooLong { max_chars } => format!(
+                                "that is more than {max_chars} characters: shorten it (Backspace)"
+                            ),
+                            _ => "that answer does not fit this question".to_string(),
+                        });
                     } else {
-                        open.iter().copied().find(|&i| i != focus).unwrap_or(focus)
-                    };
-                    refocus(c, next);
-                    self.send_page(Intent::Respond {
-                        item: focus,
-                        value,
-                        response_ms,
-                        page: Some(number),
-                    });
+                        let response_ms = Some(c.focused_ms);
+                        c.sending[focus] = Some(value.clone());
+                        // The next item, or on the last the first left unanswered.
+                        let next = if focus + 1 < n {
+                            focus + 1
+                        } else {
+                            open.iter().copied().find(|&i| i != focus).unwrap_or(focus)
+                        };
+                        refocus(c, next);
+                        self.send_page(Intent::Respond {
+                            item: focus,
+                            value,
+                            response_ms,
+                            page: Some(number),
+                        });
+                    }
                 } else if shown.is_none() && item.required {
-                    let keys = if points(item) <= 9 {
-                        format!("← → or 1–{}", points(item))
-                    } else {
-                        "← →".to_string()
-                    };
-                    note = Some(format!("choose an answer first ({keys})"));
+                    note = Some(answer_keys(item));
                 } else if focus + 1 < n {
                     refocus(c, focus + 1);
                 } else if pk == PageKey::Enter && all {
@@ -314,6 +383,15 @@ impl App {
         if let Some(note) = note {
             self.flash(FlashKind::Info, note);
         }
+    }
+}
+
+/// What to do on a required item with no answer yet.
+fn answer_keys(item: &Item) -> String {
+    match item.form {
+        Form::Text { .. } => "write an answer first (type it, then press Enter)".to_string(),
+        _ if points(item) <= 9 => format!("choose an answer first (← → or 1–{})", points(item)),
+        _ => "choose an answer first (← →)".to_string(),
     }
 }
 

@@ -12,7 +12,7 @@ use ratatui::widgets::{Clear, Paragraph, Widget};
 
 use super::{block, wrap};
 use crate::live::protocol::PageView;
-use crate::sim::questionnaire::Item;
+use crate::sim::questionnaire::{Answer, Form, Item};
 use crate::sim::session::{Flash, FlashKind};
 use crate::sim::walk::Page;
 use crate::tui::app::{middle, points, PageCursor};
@@ -112,6 +112,15 @@ impl PageScreen<'_> {
                 ]),
                 Page::Questionnaire { instrument, .. } => {
                     let item = instrument.items().get(self.cursor.focus);
+                    if item.is_some_and(Item::is_text) {
+                        // Letters are typed here: `q` leaves from another question.
+                        return keys(&[
+                            ("type", "your answer"),
+                            ("Backspace", "delete"),
+                            ("Enter", "save, next"),
+                            ("↑↓", "other question"),
+                        ]);
+                    }
                     let mut out = keys(&[("← →", "change")]);
                     if let Some(n) = item.map(points).filter(|&n| n <= 9) {
                         out.push((format!("1–{n}"), "choose"));
@@ -219,7 +228,13 @@ impl PageScreen<'_> {
         Paragraph::new(lines).centered().render(prompt, buf);
     }
 
-    fn questionnaire(&self, items: &[Item], answers: &[Option<i32>], area: Rect, buf: &mut Buffer) {
+    fn questionnaire(
+        &self,
+        items: &[Item],
+        answers: &[Option<Answer>],
+        area: Rect,
+        buf: &mut Buffer,
+    ) {
         let t = self.theme;
         let c = self.cursor;
         let n = items.len();
@@ -227,15 +242,19 @@ impl PageScreen<'_> {
         let Some(item) = items.get(focus) else {
             return;
         };
-        let held = |i: usize| answers.get(i).copied().flatten();
-        let draft = |i: usize| c.drafts.get(i).copied().flatten();
+        let held = |i: usize| answers.get(i).cloned().flatten();
+        // Words typed and all taken out again are no answer.
+        let draft = |i: usize| {
+            (c.drafts.get(i).cloned().flatten())
+                .filter(|a| !matches!(a, Answer::Words(w) if w.trim().is_empty()))
+        };
         let w = area.width as usize;
         let mut lines = Vec::new();
         // "Question 3 of 12", and a mark for each item: answered ●, chosen ◐, not yet ○.
         let mut marks: Vec<Span> = Vec::new();
         for i in 0..n {
             let mark = match (held(i), draft(i)) {
-                (_, Some(d)) if Some(d) != held(i) => "◐",
+                (_, Some(d)) if Some(&d) != held(i).as_ref() => "◐",
                 (Some(_), _) => "●",
                 _ => "○",
             };
@@ -261,31 +280,73 @@ impl PageScreen<'_> {
         }
         lines.push(Line::from(""));
         let value = draft(focus).or(held(focus));
-        lines.extend(scale(item, value, w, t));
+        let unsaved = draft(focus).filter(|d| Some(d) != held(focus).as_ref());
+        let said = |v: &Answer| match (&item.form, v) {
+            (Form::Choice { options }, Answer::Point(k)) => {
+                let k = *k as usize;
+                options
+                    .get(k.wrapping_sub(1))
+                    .map_or(k.to_string(), |o| format!("{k}, {o}"))
+            }
+            (_, Answer::Point(x)) => x.to_string(),
+            (_, Answer::Words(w)) => w.clone(),
+        };
+        match &item.form {
+            Form::Scale => {
+                let point = match &value {
+                    Some(Answer::Point(x)) => Some(*x),
+                    _ => None,
+                };
+                lines.extend(scale(item, point, w, t));
+            }
+            Form::Choice { options } => lines.extend(choice(options, value.as_ref(), w, t)),
+            Form::Text { max_chars } => {
+                // What is typed, the draft even when empty (the cursor at its end).
+                let typed = match (c.drafts.get(focus).and_then(Option::as_ref), &value) {
+                    (Some(Answer::Words(d)), _) | (None, Some(Answer::Words(d))) => d.as_str(),
+                    _ => "",
+                };
+                lines.extend(words_box(typed, *max_chars, w, t));
+            }
+        }
         lines.push(Line::from(""));
-        let (said, style) = match (value, draft(focus).filter(|d| Some(*d) != held(focus))) {
+        let (said, style) = match (&value, &unsaved) {
+            (Some(Answer::Words(_)), Some(_)) if c.sending.get(focus) == Some(&unsaved) => {
+                ("Saving your answer…".to_string(), t.base.text)
+            }
+            (Some(Answer::Words(_)), Some(_)) => {
+                ("Press Enter to save your answer.".to_string(), t.status.key)
+            }
+            (Some(Answer::Words(_)), None) => ("Your answer is saved.".to_string(), t.base.text),
+            (None, _) if item.is_text() => (
+                "No answer yet: type it, then press Enter.".to_string(),
+                t.base.text,
+            ),
             (None, _) => {
                 let start = middle(item);
-                (
-                    format!("No answer yet: ← or → starts at {start}."),
-                    t.base.text,
-                )
+                let start = match &item.form {
+                    Form::Choice { .. } => format!("← or → starts at {start}, or press a digit"),
+                    _ => format!("← or → starts at {start}"),
+                };
+                (format!("No answer yet: {start}."), t.base.text)
             }
-            (Some(v), Some(_)) if c.sending.get(focus) == Some(&Some(v)) => {
-                (format!("Your answer: {v} (saving…)"), t.base.text)
+            (Some(v), Some(_)) if c.sending.get(focus) == Some(&Some(v.clone())) => {
+                (format!("Your answer: {} (saving…)", said(v)), t.base.text)
             }
             (Some(v), Some(_)) => (
-                format!("Your answer: {v} — press Enter to save it."),
+                format!("Your answer: {} — press Enter to save it.", said(v)),
                 t.status.key,
             ),
-            (Some(v), None) => (format!("Your answer: {v} (saved)"), t.base.text),
+            (Some(v), None) => (format!("Your answer: {} (saved)", said(v)), t.base.text),
         };
-        lines.push(Line::from(said).style(style));
+        for l in wrap(&said, w) {
+            lines.push(Line::from(l).style(style));
+        }
         if !item.required && value.is_none() {
             lines.push(Line::from("This question is optional: Enter skips it.").style(t.base.text));
         }
         let all = (0..n).all(|i| !items[i].required || held(i).is_some());
-        let done = all && focus + 1 == n && draft(focus).is_none_or(|d| Some(d) == held(focus));
+        let done = all && focus + 1 == n && unsaved.is_none();
         if done {
             lines.push(Line::from(""));
             let said = if c.sent {
@@ -398,6 +459,74 @@ fn scale(item: &Item, value: Option<i32>, width: usize, t: &Theme) -> Vec<Line<'
         Line::from(bar),
         Line::from(labels.trim_end().to_string()).style(t.base.dim),
     ]
+}
+
+/// A choice's options, one a line with its digit, the one chosen (`value`) marked.
+fn choice(
+    options: &[String],
+    value: Option<&Answer>,
+    width: usize,
+    t: &Theme,
+) -> Vec<Line<'static>> {
+    let chosen = match value {
+        Some(Answer::Point(k)) => Some(*k as usize),
+        _ => None,
+    };
+    let mut out = Vec::new();
+    for (k, option) in (1..).zip(options) {
+        let on = chosen == Some(k);
+        let (mark, style) = if on {
+            ("●", t.query.selected)
+        } else {
+            ("○", t.base.text)
+        };
+        for (i, l) in wrap(option, width.saturating_sub(6).max(1))
+            .into_iter()
+            .enumerate()
+        {
+            let lead = if i == 0 {
+                format!("  {mark} {k} ")
+            } else {
+                "      ".to_string()
+            };
+            out.push(Line::from(vec![
+                Span::styled(lead, style),
+                Span::styled(l, style),
+            ]));
+        }
+    }
+    out
+}
+
+/// The most lines of a written answer shown (its end, where the cursor is).
+const WORDS_LINES: usize = 5;
+
+/// A written answer in `width` columns, cut into lines as typed (so every space shows),
+/// its end and a cursor, and how many characters it may have.
+fn words_box(typed: &str, max_chars: usize, width: usize, t: &Theme) -> Vec<Line<'static>> {
+    let inner = width.saturating_sub(2).max(1);
+    let chars: Vec<char> = typed.chars().chain(['▏']).collect();
+    let rows: Vec<String> = chars.chunks(inner).map(|c| c.iter().collect()).collect();
+    let skip = rows.len().saturating_sub(WORDS_LINES);
+    let mut out: Vec<Line> = rows[skip..]
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let lead = if i == 0 && skip == 0 { "› " } else { "  " };
+            Line::from(vec![
+                Span::styled(lead, t.base.dim),
+                Span::styled(r.clone(), t.query.selected),
+            ])
+        })
+        .collect();
+    let count = typed.chars().count();
+    let style = if count > max_chars {
+        t.status.key
+    } else {
+        t.base.dim
+    };
+    out.push(Line::from(format!("  {count} of at most {max_chars} characters")).style(style));
+    out
 }
 
 impl Widget for PageScreen<'_> {

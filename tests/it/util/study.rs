@@ -44,7 +44,8 @@ pub fn small(
     dir
 }
 
-/// An instrument of a protocol's own: a required item and an optional one.
+/// An instrument of a protocol's own: a required item, an optional one (reverse-keyed), a
+/// choice and free text.
 pub const EFFORT: &str = r#"
 [[instrument]]
 name = "effort"
@@ -65,6 +66,18 @@ to = 5
 low = "never"
 high = "gladly"
 reverse = true
+required = false
+
+[[instrument.item]]
+id = "helped"
+text = "What helped you most?"
+choices = ["the statements", "my partner", "nothing"]
+
+[[instrument.item]]
+id = "comments"
+text = "Anything else?"
+words = true
+max_chars = 80
 required = false
 "#;
 
