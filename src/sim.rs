@@ -19,6 +19,7 @@ pub mod figures;
 pub mod frontier;
 pub mod gain;
 pub mod noise;
+pub mod probe;
 pub mod projection;
 pub mod questionnaire;
 pub mod report;
