@@ -411,6 +411,24 @@ pub fn events_csv(path: &Path, file: &SaveFile) -> Result<Vec<u8>, csv::Error> {
                 Some(*round)
             }
             Event::RoundCompleted(m) => Some(m.round),
+            // When and whose: the answer and its scores are in the event log.
+            Event::ProbePut { probe } => Some(probe.round),
+            Event::Probed {
+                round,
+                simulated,
+                response_ms,
+                ..
+            } => {
+                set(
+                    "player",
+                    if *simulated { "simulated" } else { "human" }.into(),
+                );
+                set(
+                    "response_ms",
+                    response_ms.map_or_else(String::new, |r| r.to_string()),
+                );
+                Some(*round)
+            }
             Event::Finished { .. } => None,
         };
         if let Some(r) = round {

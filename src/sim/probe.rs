@@ -172,18 +172,14 @@ impl Schedule {
             .filter(move |(_, m)| *m == moment)
             .map(|(k, _)| *k)
     }
-
-    /// The kinds due before round `round`'s step (its `every:K` entries).
-    pub fn due_in_round(&self, round: usize) -> impl Iterator<Item = ProbeKind> + '_ {
-        (self.0.iter())
-            .filter(move |(_, m)| matches!(m, Moment::Every(k) if round.is_multiple_of(*k)))
-            .map(|(k, _)| *k)
-    }
 }
 
 /// A probe put to a seat: what, when, in which round, and for a prediction its pairs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Probe {
+    /// The session's probes counted from 1 as they are put (an answer names it, so a key
+    /// meant for one probe never answers the next).
+    pub number: usize,
     pub seat: usize,
     pub kind: ProbeKind,
     pub at: Moment,
@@ -196,9 +192,10 @@ pub struct Probe {
 }
 
 impl Probe {
-    /// A probe of `kind` for `seat`; a prediction's pairs drawn uniformly on the sphere of
+    /// Probe `number`, of `kind` for `seat`; a prediction's pairs drawn uniformly on the sphere of
     /// dimension `d` from `rng`.
     pub fn new<R: Rng + ?Sized>(
+        number: usize,
         seat: usize,
         kind: ProbeKind,
         at: Moment,
@@ -216,6 +213,7 @@ impl Probe {
             }
         }
         Probe {
+            number,
             seat,
             kind,
             at,

@@ -51,6 +51,7 @@
 mod config;
 mod event;
 mod map;
+mod probing;
 mod protocol;
 mod rules;
 mod shown;

@@ -31,6 +31,7 @@ mod model;
 mod noisy_teachers;
 mod persist;
 mod play;
+mod probes;
 mod proposition1;
 mod rulebook;
 mod scale_out;

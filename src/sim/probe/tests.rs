@@ -30,6 +30,7 @@ fn four() -> Belief {
 
 fn probe(kind: ProbeKind, pairs: Vec<Vec<f64>>) -> Probe {
     Probe {
+        number: 1,
         seat: 0,
         kind,
         at: Moment::Handoff,
@@ -55,8 +56,14 @@ fn a_schedule_reads_and_writes_kind_at_moment() {
         s.to_string(),
         "weights@handoff,prediction@end,ranking@every:4"
     );
-    assert_eq!(s.due_in_round(8).collect::<Vec<_>>(), [ProbeKind::Ranking]);
-    assert_eq!(s.due_in_round(6).count(), 0);
+    assert_eq!(
+        s.due(Moment::Every(4)).collect::<Vec<_>>(),
+        [ProbeKind::Ranking]
+    );
+    assert_eq!(
+        s.due(Moment::Handoff).collect::<Vec<_>>(),
+        [ProbeKind::Weights]
+    );
     assert_eq!(
         s.due(Moment::End).collect::<Vec<_>>(),
         [ProbeKind::Prediction]
@@ -253,6 +260,7 @@ fn a_predictions_pairs_are_seeded_and_at_two_decimals() {
     let draw = |seed| {
         Probe::new(
             1,
+            1,
             ProbeKind::Prediction,
             Moment::End,
             9,
@@ -271,6 +279,7 @@ fn a_predictions_pairs_are_seeded_and_at_two_decimals() {
             .all(|x| (x * 100.0 - (x * 100.0).round()).abs() < 1e-9));
     }
     let weights = Probe::new(
+        1,
         1,
         ProbeKind::Weights,
         Moment::End,

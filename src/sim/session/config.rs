@@ -12,6 +12,7 @@ use crate::core::rng::SeedPath;
 use crate::core::statement::{StatementPolicy, StatementSettings};
 
 use crate::sim::condition::Condition;
+use crate::sim::probe::Schedule;
 
 use super::turns::TurnOrder;
 
@@ -169,6 +170,10 @@ pub struct SessionConfig {
     /// before. Set it with [`SessionConfig::set_policy`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub statements: Option<StatementPolicy>,
+    /// The probes put to the teachers and when ([`crate::sim::probe`]); none, and not
+    /// written, unless set, so saves read and write as before.
+    #[serde(default, skip_serializing_if = "Schedule::is_empty")]
+    pub probes: Schedule,
 }
 
 /// A simulated teacher that makes mistakes: it answers by the response model
@@ -315,6 +320,7 @@ impl SessionConfig {
             human_tie: 0.0,
             teacher: SimulatedTeacher::default(),
             statements: None,
+            probes: Schedule::default(),
         }
     }
 
@@ -537,6 +543,8 @@ pub enum SessionError {
     Inconsistent(String),
     #[error("the session is finished")]
     Finished,
+    #[error("a probe is up: it is answered first")]
+    ProbeUp,
     #[error("this round needs {needed}, not {got}")]
     WrongResponse {
         needed: &'static str,

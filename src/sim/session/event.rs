@@ -9,6 +9,7 @@ use crate::core::query::{Origin, ScoredQuery};
 use crate::core::statement::{PolicyNote, UnderstandingStatement};
 
 use super::config::SeatKind;
+use crate::sim::probe::{Moment, Probe, ProbeAnswer, ProbeScore};
 
 /// A person's (or the simulated policy's) answer to "do you prefer A or B?", where the
 /// query direction is `ψ(A) − ψ(B)`.
@@ -232,6 +233,27 @@ pub enum Event {
         outcome: UpdateOutcome,
     },
     RoundCompleted(RoundMetrics),
+    /// A probe put to `probe.seat` ([`crate::sim::probe`]): what it asks, and for a
+    /// prediction its pairs.
+    ProbePut {
+        probe: Probe,
+    },
+    /// The probe that was up, answered: the answer, its score against the learner's belief
+    /// (`measured`), and the score against the learner's belief of the answer the learner's
+    /// explicit model of that teacher gives (`modelled`; none without one, as in `evr`).
+    Probed {
+        round: usize,
+        seat: usize,
+        at: Moment,
+        answer: ProbeAnswer,
+        measured: ProbeScore,
+        modelled: Option<ProbeScore>,
+        /// A simulated teacher answered (a stand-in for a person's answer, flagged).
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        simulated: bool,
+        /// Milliseconds from the probe's first showing to the answer (a person's).
+        response_ms: Option<u64>,
+    },
     Finished {
         rounds: usize,
     },
@@ -276,6 +298,8 @@ pub fn event_seat(e: &Event) -> Option<usize> {
             recipient: Recipient::Model(seat),
             ..
         } => Some(*seat),
+        Event::ProbePut { probe } => Some(probe.seat),
+        Event::Probed { seat, .. } => Some(*seat),
         Event::RoundCompleted(m) => m.seat,
         Event::ConstraintApplied { .. } | Event::Finished { .. } => None,
     }

@@ -21,6 +21,7 @@ use crate::core::sphere::uniform_point;
 use crate::core::transport::TransportSolver;
 
 use crate::sim::condition::Condition;
+use crate::sim::probe::Probe;
 
 use super::config::{MetricScope, SeatKind, SeatSpec, SessionConfig, SessionError};
 mod statements;
@@ -65,6 +66,8 @@ pub struct Session {
     /// Whether each seat has read its hand-off card for its current turn (cleared when its
     /// turn starts; not saved: a resumed session shows every card again).
     pub(super) ready: Vec<bool>,
+    /// The probes put and not yet answered, the one up first ([`Session::probe_up`]).
+    pub(super) probes: Vec<Probe>,
 }
 
 impl Session {
@@ -130,6 +133,7 @@ impl Session {
             history: Vec::new(),
             round_statements: RoundStatements::default(),
             ready: Vec::new(),
+            probes: Vec::new(),
         };
         session.ready = vec![false; session.seats.len()];
         let initial = session.measure(0, None, None)?;
@@ -173,8 +177,9 @@ impl Session {
         self.round
     }
 
+    /// Whether the session is over: its rounds played and every probe answered.
     pub fn is_finished(&self) -> bool {
-        self.pending.is_finished()
+        self.pending.is_finished() && self.probes.is_empty()
     }
 
     /// What the session needs next.
@@ -182,15 +187,18 @@ impl Session {
         &self.pending
     }
 
-    /// The seat whose round it is (`None` once finished).
+    /// The seat the session waits for: the one a probe is up for, or whose round it is
+    /// (`None` once finished).
     pub fn current_seat(&self) -> Option<usize> {
-        self.pending.seat()
+        self.probe_up().map(|p| p.seat).or(self.pending.seat())
     }
 
-    /// Whether the pending step belongs to a simulated seat.
+    /// Whether the session waits for a simulated seat (its probe, or else its step).
     pub fn awaits_simulated(&self) -> bool {
-        self.pending
-            .awaits_simulated(self.seats.iter().map(|s| s.spec.kind))
+        self.probe_awaits_simulated().unwrap_or_else(|| {
+            self.pending
+                .awaits_simulated(self.seats.iter().map(|s| s.spec.kind))
+        })
     }
 
     /// Metrics of every completed round, round 0 (the prior) first.
@@ -227,11 +235,16 @@ impl Session {
         Ok(())
     }
 
-    /// Plays simulated seats until a human seat is up or the session ends.
+    /// Plays simulated seats (their steps and their probes) until a human seat is up or
+    /// the session ends.
     pub fn run_simulated(&mut self) -> Result<Vec<Event>, SessionError> {
         let mut events = Vec::new();
         while self.awaits_simulated() {
-            events.extend(self.submit(Response::Simulated)?);
+            if self.probe_up().is_some() {
+                events.extend(self.simulate_probe());
+            } else {
+                events.extend(self.submit(Response::Simulated)?);
+            }
         }
         Ok(events)
     }
@@ -249,6 +262,9 @@ impl Session {
         response: Response,
         after_reconnect: bool,
     ) -> Result<Vec<Event>, SessionError> {
+        if self.probe_up().is_some() {
+            return Err(SessionError::ProbeUp);
+        }
         let response_is_simulated = matches!(response, Response::Simulated);
         let round = self.round;
         let mut answer = self.answer_of(response)?;
@@ -423,14 +439,19 @@ impl Session {
         self.round_statements = RoundStatements::default();
         if self.round > self.config.rounds {
             self.pending = Pending::Finished;
-            events.push(Event::Finished {
-                rounds: self.config.rounds,
-            });
+            // Finished once the end's probes, if any, are answered.
+            if !self.put_end_probes(events) {
+                events.push(Event::Finished {
+                    rounds: self.config.rounds,
+                });
+            }
             return Ok(());
         }
         let round = self.round;
         let seat = self.seat_of_round(round);
-        if self.config.turn_order().starts_turn(round) {
+        let first_event = events.len();
+        let turn_starts = self.config.turn_order().starts_turn(round);
+        if turn_starts {
             events.push(Event::TurnStarted { round, seat });
             if let Some(r) = self.ready.get_mut(seat) {
                 *r = false;
@@ -484,6 +505,9 @@ impl Session {
             }
             Pending::Teach { seat, slate }
         };
+        let stated = (events[first_event..].iter())
+            .any(|e| matches!(e, Event::StatementSent { seat: s, .. } if *s == seat));
+        self.put_turn_probes(round, seat, turn_starts, stated, events);
         Ok(())
     }
 

@@ -21,6 +21,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::core::query::Origin;
+use crate::sim::probe::{Misfit, ProbeAnswer};
 use crate::sim::questionnaire::Answer;
 
 use super::config::{SeatKind, SessionError};
@@ -97,6 +98,15 @@ pub enum Intent {
         #[serde(default, skip_serializing_if = "Option::is_none")]
         page: Option<usize>,
     },
+    /// The answer to the probe up ([`crate::sim::probe`]). `probe` names the probe on
+    /// screen (its [`Probe::number`](crate::sim::probe::Probe::number)); `None`: whatever
+    /// probe is up.
+    Probe {
+        answer: ProbeAnswer,
+        response_ms: Option<u64>,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        probe: Option<usize>,
+    },
 }
 
 /// When an answer was given: the round whose query was on screen (`None`: whatever round
@@ -150,6 +160,7 @@ impl Intent {
             Intent::Continue { .. } => "continue",
             Intent::Consent { .. } => "consent",
             Intent::Respond { .. } => "respond",
+            Intent::Probe { .. } => "probe",
         }
     }
 
@@ -247,6 +258,14 @@ pub enum Refusal {
     TooLong { max_chars: usize },
     #[error("question {item} has no answer yet")]
     Unanswered { item: usize },
+    #[error("a probe is up: answer it first")]
+    ProbeUp,
+    #[error("no probe is up")]
+    NoProbe,
+    #[error("an answer for probe {typed_for}, which was answered (probe {now} is up)")]
+    StaleProbe { typed_for: usize, now: usize },
+    #[error("{0}")]
+    BadProbe(Misfit),
     #[error("this participant has left the study")]
     LeftTeam,
     #[error("a page is the participant's to answer")]
@@ -287,6 +306,10 @@ impl Refusal {
             Refusal::AnswerForm { .. } => "answer_form",
             Refusal::TooLong { .. } => "too_long",
             Refusal::Unanswered { .. } => "unanswered",
+            Refusal::ProbeUp => "probe_up",
+            Refusal::NoProbe => "no_probe",
+            Refusal::StaleProbe { .. } => "stale_probe",
+            Refusal::BadProbe(_) => "bad_probe",
             Refusal::LeftTeam => "left_team",
             Refusal::PersonsPage => "persons_page",
             Refusal::Failed(_) => "failed",
@@ -294,7 +317,7 @@ impl Refusal {
     }
 
     /// Every code, for the README's table and its test.
-    pub const CODES: [&'static str; 30] = [
+    pub const CODES: [&'static str; 34] = [
         "stale",
         "finished",
         "not_your_turn",
@@ -322,6 +345,10 @@ impl Refusal {
         "answer_form",
         "too_long",
         "unanswered",
+        "probe_up",
+        "no_probe",
+        "stale_probe",
+        "bad_probe",
         "left_team",
         "persons_page",
         "failed",
@@ -366,8 +393,19 @@ impl Session {
                 if !self.awaits_simulated() {
                     return Err(Refusal::PersonsStep(self.seats[seat].spec.name.clone()));
                 }
+                if self.probe_up().is_some() {
+                    return Ok(Acted::Events(self.simulate_probe()));
+                }
                 self.step(Response::Simulated, false)
             }
+            (
+                actor,
+                Intent::Probe {
+                    answer,
+                    response_ms,
+                    probe,
+                },
+            ) => self.probe_step(actor, answer, response_ms, probe),
             (actor, intent) => self.person_step(actor, intent),
         }
     }
@@ -428,6 +466,9 @@ impl Session {
         }
         if matches!(actor, Actor::Seat(_)) && !self.ready[seat] {
             return Err(Refusal::HandoffUnread);
+        }
+        if self.probe_up().is_some() {
+            return Err(Refusal::ProbeUp);
         }
         let can_tie = spec.can_tie();
         let response = match (intent, &self.pending) {
@@ -496,6 +537,45 @@ impl Session {
             (_, _) => return Err(Refusal::NeedsTeaching),
         };
         self.step(response, given.after_reconnect)
+    }
+
+    /// A person's answer to the probe up: from its seat (or the experimenter's keyboard),
+    /// for the probe on screen, after the turn's hand-off card (a probe in a round).
+    fn probe_step(
+        &mut self,
+        actor: Actor,
+        answer: ProbeAnswer,
+        response_ms: Option<u64>,
+        typed_for: Option<usize>,
+    ) -> Result<Acted, Refusal> {
+        let probe = self.probe_up().ok_or(Refusal::NoProbe)?;
+        let (seat, now) = (probe.seat, probe.number);
+        let in_round = probe.round <= self.config.rounds;
+        if let Some(typed_for) = typed_for.filter(|&t| t != now) {
+            return Err(Refusal::StaleProbe { typed_for, now });
+        }
+        let name = |s: usize| self.seats[s].spec.name.clone();
+        if let Actor::Seat(s) = actor {
+            if s >= self.seats.len() {
+                return Err(Refusal::NoSeat(s + 1));
+            }
+            if s != seat {
+                return Err(Refusal::NotYourTurn {
+                    seat: name(s),
+                    round: self.round.min(self.config.rounds),
+                    playing: name(seat),
+                });
+            }
+            if in_round && !self.ready[seat] {
+                return Err(Refusal::HandoffUnread);
+            }
+        }
+        if self.seats[seat].spec.kind != SeatKind::Human {
+            return Err(Refusal::SeatSimulated(name(seat)));
+        }
+        (self.answer_probe(answer, response_ms, false))
+            .map(Acted::Events)
+            .map_err(Refusal::BadProbe)
     }
 
     fn step(&mut self, response: Response, after_reconnect: bool) -> Result<Acted, Refusal> {

@@ -12,6 +12,12 @@ use crate::core::transport::TransportSolver;
 use super::config::{SessionConfig, SessionError};
 use super::event::{event_seat, Event, Pending, RoundMetrics, RoundStatements};
 use super::protocol::{Seat, Session};
+use crate::sim::probe::Probe;
+
+/// Finite numbers, not all zero (a prediction's pair, at two decimals: not a unit vector).
+fn finite_not_zero(v: &[f64]) -> bool {
+    v.iter().all(|x| x.is_finite()) && v.iter().any(|x| *x != 0.0)
+}
 
 /// The generators of a session besides the seats' own, as their full states.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -38,6 +44,10 @@ pub struct SessionState {
     pub round_statements: RoundStatements,
     pub history: Vec<Event>,
     pub metrics: Vec<RoundMetrics>,
+    /// The probes put and not yet answered, the one up first; none, and not written,
+    /// without probes.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub probes: Vec<Probe>,
 }
 
 impl Session {
@@ -58,6 +68,7 @@ impl Session {
             round_statements: self.round_statements,
             history: self.history.clone(),
             metrics: self.metrics.clone(),
+            probes: self.probes.clone(),
         }
     }
 
@@ -179,6 +190,15 @@ impl Session {
         {
             return Err(bad("the metrics do not fit the seats".into()));
         }
+        let probe_fits = |p: &Probe| {
+            p.seat < seats && p.pairs.iter().all(|q| q.len() == c.d && finite_not_zero(q))
+        };
+        if !state.probes.iter().all(probe_fits) {
+            return Err(bad(format!(
+                "a probe names no seat or has a pair that is not {} finite numbers",
+                c.d
+            )));
+        }
         let target = DVector::from_vec(state.target);
         Ok(Session {
             learner_rng: state.generators.learner.restore(),
@@ -195,6 +215,7 @@ impl Session {
             history: state.history,
             round_statements: state.round_statements,
             ready: vec![false; seats],
+            probes: state.probes,
             config: state.settings,
         })
     }

@@ -5,11 +5,12 @@ use serde::{Deserialize, Serialize};
 
 use crate::sim::condition::Condition;
 
-use super::config::SeatSpec;
+use super::config::{SeatKind, SeatSpec};
 use super::event::{Pending, RoundMetrics};
 use super::map::BeliefMap;
 use super::protocol::Session;
 use super::turns::TurnOrder;
+use crate::sim::probe::Probe;
 
 /// What study mode shows a seat of the learner beyond the seat's own model of it (`tomteach
 /// host --show`). Either tells a participant how another teacher did (the alignment moves
@@ -256,6 +257,10 @@ pub struct SessionView {
     /// ([`Session::handoff_read`]): the host's to know, never sent to a terminal.
     #[serde(skip)]
     pub handoff_read: Vec<bool>,
+    /// The probe up ([`Session::probe_up`]): the session waits for its answer first. Not
+    /// written without one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub probe: Option<Probe>,
 }
 
 impl SessionView {
@@ -277,6 +282,7 @@ impl SessionView {
             handoff_read: (0..session.seats().len())
                 .map(|s| session.handoff_read(s))
                 .collect(),
+            probe: session.probe_up().cloned(),
         }
     }
 
@@ -285,19 +291,23 @@ impl SessionView {
         self.handoff_read.get(seat).copied().unwrap_or(false)
     }
 
-    /// The seat whose round it is (`None` once finished).
+    /// The seat the session waits for: the one a probe is up for, or whose round it is
+    /// (`None` once finished).
     pub fn current_seat(&self) -> Option<usize> {
-        self.pending.seat()
+        self.probe.as_ref().map(|p| p.seat).or(self.pending.seat())
     }
 
+    /// Whether the session is over (its rounds played, every probe answered).
     pub fn finished(&self) -> bool {
-        self.pending.is_finished()
+        self.pending.is_finished() && self.probe.is_none()
     }
 
-    /// Whether the pending step belongs to a simulated seat.
+    /// Whether the session waits for a simulated seat (its probe, or else its step).
     pub fn awaits_simulated(&self) -> bool {
-        self.pending
-            .awaits_simulated(self.seats.iter().map(|s| s.kind))
+        match &self.probe {
+            Some(p) => self.seats.get(p.seat).map(|s| s.kind) == Some(SeatKind::Simulated),
+            None => (self.pending).awaits_simulated(self.seats.iter().map(|s| s.kind)),
+        }
     }
 
     /// The metrics of every completed round as `viewer` may see them.
@@ -331,6 +341,7 @@ impl SessionView {
             target,
             map,
             handoff_read,
+            probe,
         } = self;
         SessionView {
             condition: *condition,
@@ -349,6 +360,8 @@ impl SessionView {
             handoff_read: (handoff_read.iter().enumerate())
                 .map(|(s, &read)| read && viewer.may_see(s))
                 .collect(),
+            // Another seat's probe is not this viewer's to know of.
+            probe: probe.clone().filter(|p| viewer.may_see(p.seat)),
         }
     }
 
