@@ -43,6 +43,9 @@ pub enum LineError {
     SaveForm(String),
     #[error("expect-save: '{0}' is not a JSON value")]
     NotJson(String),
+    /// A probe's answer written wrong: the directive and what it takes.
+    #[error("{word}: {what}")]
+    ProbeForm { word: String, what: &'static str },
 }
 
 /// One directive.
@@ -77,6 +80,15 @@ pub enum Directive {
         pointer: String,
         value: serde_json::Value,
     },
+    /// `probe-weights W1,W2,…`: answer the weights probe on screen, a value per feature
+    /// in the scenario's order, from −1 to +1 in steps of 0.1 (the slider's).
+    ProbeWeights(Vec<f64>),
+    /// `probe-ranking R1,R2,…`: answer the ranking probe on screen, a rank per feature (1
+    /// matters most).
+    ProbeRanking(Vec<usize>),
+    /// `probe-prediction a:80,b:60,…`: answer the prediction probe on screen, a choice and
+    /// a confidence (50 to 100 in steps of 10) per pair.
+    ProbePrediction(Vec<(bool, u8)>),
     /// `quit`: end the script here.
     Quit,
 }
@@ -228,7 +240,58 @@ fn directive(line: &str) -> Result<Directive, LineError> {
             none()?;
             Directive::Quit
         }
+        "probe-weights" | "probe-ranking" | "probe-prediction" => probe(word, arg)?,
         other => return Err(LineError::UnknownDirective(other.to_string())),
+    })
+}
+
+/// A probe directive's answer (see [`Directive::ProbeWeights`] and the others).
+fn probe(word: &str, arg: &str) -> Result<Directive, LineError> {
+    let form = |what| LineError::ProbeForm {
+        word: word.to_string(),
+        what,
+    };
+    let items: Vec<&str> = arg.split(',').map(str::trim).collect();
+    if arg.trim().is_empty() || items.iter().any(|i| i.is_empty()) {
+        return Err(form("needs its values separated by commas"));
+    }
+    Ok(match word {
+        "probe-weights" => {
+            let what = "each weight is a number from -1 to +1 in steps of 0.1";
+            let mut out = Vec::new();
+            for i in items {
+                let w: f64 = i.parse().map_err(|_| form(what))?;
+                let tenths = (w * 10.0).round();
+                if !w.is_finite() || w.abs() > 1.0 || (w * 10.0 - tenths).abs() > 1e-9 {
+                    return Err(form(what));
+                }
+                out.push(tenths / 10.0);
+            }
+            Directive::ProbeWeights(out)
+        }
+        "probe-ranking" => {
+            let what = "each rank is a whole number from 1";
+            let ranks: Result<Vec<usize>, _> = items.iter().map(|i| i.parse()).collect();
+            Directive::ProbeRanking(ranks.map_err(|_| form(what))?)
+        }
+        _ => {
+            let what = "each pair is a:C or b:C, C from 50 to 100 in steps of 10";
+            let mut out = Vec::new();
+            for i in items {
+                let (side, c) = i.split_once(':').ok_or_else(|| form(what))?;
+                let a = match side.trim() {
+                    "a" | "A" => true,
+                    "b" | "B" => false,
+                    _ => return Err(form(what)),
+                };
+                let c: u8 = c.trim().parse().map_err(|_| form(what))?;
+                if !(50..=100).contains(&c) || c % 10 != 0 {
+                    return Err(form(what));
+                }
+                out.push((a, c));
+            }
+            Directive::ProbePrediction(out)
+        }
     })
 }
 

@@ -9,6 +9,7 @@ use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use ratatui::Terminal;
 
 use super::parse::{Directive, Script, DEFAULT_SIZE};
+use crate::sim::probe::ProbeKind;
 use crate::tui::app::{App, FlashKind, Msg};
 use crate::tui::join::JoinError;
 use crate::tui::{settle, view, Console};
@@ -70,6 +71,14 @@ pub enum PlayError {
     /// A save that was refused or failed: why.
     #[error("{at}: {why}")]
     Save { at: String, why: String },
+    /// A probe directive with no such probe on the screen, or an answer of the wrong
+    /// length: what was wanted and what the screen shows.
+    #[error("{at}: {why}, and the screen shows:\n{screen}")]
+    Probe {
+        at: String,
+        why: String,
+        screen: String,
+    },
 }
 
 /// Why a wait cannot end.
@@ -177,9 +186,11 @@ impl Stage for Console<'_> {
                 },
             });
         }
-        let round = self.app.view().round;
+        // A step is a round played or a probe answered.
+        let at_step = |app: &App| (app.view().round, app.view().probe.as_ref().map(|p| p.number));
+        let (round, before) = (self.app.view().round, at_step(self.app));
         self.tick(10_000)?;
-        if self.app.view().round == round {
+        if at_step(self.app) == before {
             return Err(PlayError::Stuck {
                 at: at.into(),
                 what: what.into(),
@@ -297,6 +308,19 @@ pub fn play(script: &Script, stage: &mut impl Stage) -> Result<(), PlayError> {
                 pointer,
                 value,
             } => expect_save(&at, file, pointer, value)?,
+            Directive::ProbeWeights(_)
+            | Directive::ProbeRanking(_)
+            | Directive::ProbePrediction(_) => {
+                let keys =
+                    probe_keys(stage.app(), &line.directive).map_err(|why| PlayError::Probe {
+                        at: at.clone(),
+                        why,
+                        screen: screen(&mut term, stage.app()),
+                    })?;
+                for key in keys {
+                    stage.press(KeyEvent::new(key, KeyModifiers::NONE))?;
+                }
+            }
             Directive::Quit => return Ok(()),
         }
         if stage.app().quit() {
@@ -304,6 +328,80 @@ pub fn play(script: &Script, stage: &mut impl Stage) -> Result<(), PlayError> {
         }
     }
     Ok(())
+}
+
+/// The keys that answer the probe on `app`'s screen as a probe directive says, the way a
+/// person would (the arrows, `a`/`b`, Backspace, Enter): so a script drives the probe's
+/// screen and the rulebook as the keyboard does. `Err`: why it cannot.
+fn probe_keys(app: &App, directive: &Directive) -> Result<Vec<KeyCode>, String> {
+    let (word, kind) = match directive {
+        Directive::ProbeWeights(_) => ("probe-weights", ProbeKind::Weights),
+        Directive::ProbeRanking(_) => ("probe-ranking", ProbeKind::Ranking),
+        _ => ("probe-prediction", ProbeKind::Prediction),
+    };
+    let Some(probe) = app.probe_on_screen().filter(|p| p.kind == kind) else {
+        return Err(format!("{word}: no {} probe is on the screen", kind.name()));
+    };
+    let d = app.view().d;
+    let cursor = app.probe_cursor();
+    let items = if kind == ProbeKind::Prediction {
+        probe.pairs.len()
+    } else {
+        d
+    };
+    let length = |n: usize| {
+        if n == items {
+            Ok(())
+        } else {
+            let what = if kind == ProbeKind::Prediction {
+                "pair"
+            } else {
+                "feature"
+            };
+            Err(format!("{word}: {n} values for {items}, one per {what}"))
+        }
+    };
+    let mut keys = vec![KeyCode::Up; items];
+    let repeat = |keys: &mut Vec<KeyCode>, key, n: usize| keys.extend(std::iter::repeat_n(key, n));
+    match directive {
+        Directive::ProbeWeights(w) => {
+            length(w.len())?;
+            for (i, target) in w.iter().enumerate() {
+                let now = cursor.weights.get(i).copied().unwrap_or(0.0);
+                let steps = ((target - now) * 10.0).round() as i64;
+                let key = if steps > 0 {
+                    KeyCode::Right
+                } else {
+                    KeyCode::Left
+                };
+                repeat(&mut keys, key, steps.unsigned_abs() as usize);
+                keys.push(KeyCode::Down);
+            }
+        }
+        Directive::ProbeRanking(ranks) => {
+            length(ranks.len())?;
+            let mut order: Vec<usize> = (0..d).collect();
+            order.sort_by_key(|&f| ranks[f]);
+            repeat(&mut keys, KeyCode::Backspace, cursor.order.len());
+            for f in order {
+                repeat(&mut keys, KeyCode::Up, d);
+                repeat(&mut keys, KeyCode::Down, f);
+                keys.push(KeyCode::Right);
+            }
+        }
+        Directive::ProbePrediction(choices) => {
+            length(choices.len())?;
+            for &(a, confidence) in choices {
+                keys.push(KeyCode::Char(if a { 'a' } else { 'b' }));
+                repeat(&mut keys, KeyCode::Left, 5);
+                repeat(&mut keys, KeyCode::Right, usize::from(confidence - 50) / 10);
+                keys.push(KeyCode::Down);
+            }
+        }
+        _ => {}
+    }
+    keys.push(KeyCode::Enter);
+    Ok(keys)
 }
 
 /// `expect-save FILE POINTER JSON`: the field of a save at a JSON pointer equals a value.

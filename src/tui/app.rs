@@ -28,6 +28,7 @@ mod cursor;
 mod demo;
 mod link;
 mod page;
+mod probing;
 mod replies;
 mod shown;
 mod time;
@@ -50,6 +51,7 @@ use crate::sim::session::{
 pub use crate::sim::session::{Flash, FlashKind, InboxItem, Shown, Visible};
 pub use cursor::{middle, plain_refusal, points, PageCursor};
 pub use link::{Audience, Link};
+pub use probing::ProbeCursor;
 pub use shown::Compose;
 pub use ui::{Screen, Tab, Ui};
 
@@ -124,6 +126,7 @@ impl App {
             pace: options.pace.min(PACES.len() - 1),
             confirm_quit: false,
             page: PageCursor::default(),
+            probe: ProbeCursor::default(),
         };
         let link = Link {
             view,
@@ -393,6 +396,9 @@ impl App {
         }
         if self.link.page.is_some() {
             self.page_key(key);
+            return;
+        }
+        if self.probe_on_screen().is_some() && !self.ui.help && self.probe_key(&key) {
             return;
         }
         if let Screen::Setup(form) = &mut self.ui.screen {

@@ -15,6 +15,7 @@ use super::theme::{self, Theme};
 use crate::core::reduction::EmdPoints;
 use crate::core::statement::{PolicyError, StatementPolicy};
 use crate::sim::condition::Condition;
+use crate::sim::probe::{Schedule, ScheduleError};
 use crate::sim::scenario::{self, Scenario, ScenarioError};
 use crate::sim::session::{
     check_tie, SeatKind, SeatSpec, SessionConfig, SessionError, Setting, TieError,
@@ -214,6 +215,11 @@ fn parse_mode(s: &str) -> Result<Mode, ValueError> {
     }
 }
 
+/// `--probes`' schedule ([`Schedule`]'s syntax).
+pub fn parse_probes(s: &str) -> Result<Schedule, ScheduleError> {
+    s.parse()
+}
+
 /// Session flags (used when no subcommand is given).
 #[derive(Debug, Clone, Default, Args)]
 pub struct SessionArgs {
@@ -247,6 +253,11 @@ pub struct SessionArgs {
         help = "How many statements a hand-off sends: fixed:U (the same as --budget U), threshold:θ[@U] (while the incoming teacher's model error is at least θ) or gain:κ[@U] (while the best statement lowers it by at least κ), at most U [default: --budget's]; see the README's \"Statement policies\""
     )]
     pub statements: Option<StatementPolicy>,
+    /// Probes of what each teacher believes the learner believes, and when: KIND@WHEN,…
+    /// with KIND weights, ranking or prediction and WHEN handoff, statement, every:K or end
+    /// (e.g. weights@handoff,prediction@end) [default: none]; see the README's "Probes".
+    #[arg(long, value_name = "KIND@WHEN,…", value_parser = parse_probes)]
+    pub probes: Option<Schedule>,
     /// Consecutive rounds per seat's turn [default: 2].
     #[arg(long, value_name = "K", allow_negative_numbers = true, value_parser = Whole::<usize>::new("from 1 to 10000"))]
     pub turns_per_seat: Option<usize>,
@@ -361,6 +372,7 @@ impl SessionArgs {
             ("--rounds", self.rounds.is_some()),
             ("--budget", self.budget.is_some()),
             ("--statements", self.statements.is_some()),
+            ("--probes", self.probes.is_some()),
             ("--turns-per-seat", self.turns_per_seat.is_some()),
             ("--seed", self.seed.is_some()),
             ("--emd-points", self.emd_points.is_some()),
@@ -441,6 +453,9 @@ impl SessionArgs {
         }
         if let Some(p) = self.statements {
             c.set_policy(p);
+        }
+        if let Some(p) = &self.probes {
+            c.probes = p.clone();
         }
         if let Some(k) = self.turns_per_seat {
             c.rounds_per_turn = k;

@@ -13,6 +13,7 @@ pub mod inbox;
 pub mod map;
 pub mod narration;
 pub mod page;
+pub mod probe;
 pub mod roster;
 pub mod setup;
 pub mod status;

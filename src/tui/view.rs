@@ -8,7 +8,8 @@
 //!   task card and the belief map; seats and the two charts share the right column;
 //! * smaller: a "terminal too small" notice.
 //!
-//! A study page ([`App::page`]) takes the whole screen in place of all of these.
+//! A study page ([`App::page`]) takes the whole screen in place of all of these, and so
+//! does a probe ([`App::probe_on_screen`]).
 //!
 //! `tomteach demo` adds the "what just happened" line above the body; with `--big` the
 //! body is the belief map and the two charts only.
@@ -29,6 +30,7 @@ use super::panes::{
     map::MapPane,
     narration::Narration,
     page::PageScreen,
+    probe::ProbeScreen,
     roster::Roster,
     setup::SetupPane,
     status::StatusLine,
@@ -69,6 +71,28 @@ pub fn draw_in(frame: &mut Frame, app: &App, area: ratatui::layout::Rect) {
         frame.render_widget(screen, area);
         if app.ui().confirm_quit {
             frame.render_widget(ConfirmQuit(theme, true), area);
+        }
+        if let Some(message) = app.failure() {
+            frame.render_widget(Stopped { theme, message }, area);
+        }
+        return;
+    }
+    if let Some(probe) = app.probe_on_screen() {
+        // A probe: the whole screen is the probe's, the learner's panes hidden.
+        let theme = &app.ui().theme;
+        let cursor = app.probe_cursor();
+        let names = app.feature_names();
+        let screen = ProbeScreen {
+            theme,
+            probe,
+            cursor: &cursor,
+            names: names.iter().map(String::as_str).collect(),
+            flash: vis.flash.as_ref(),
+        };
+        frame.render_widget(screen, area);
+        if app.ui().confirm_quit {
+            let joined = app.link().attached.is_some();
+            frame.render_widget(ConfirmQuit(theme, joined), area);
         }
         if let Some(message) = app.failure() {
             frame.render_widget(Stopped { theme, message }, area);

@@ -346,3 +346,107 @@ fn expect_save_checks_a_field_of_a_save() {
         "{err}"
     );
 }
+
+#[test]
+fn a_person_answers_probes_through_the_console_and_a_simulated_teacher_answers_its_own() {
+    let dir = tempfile::tempdir().unwrap();
+    let flags = [
+        "--seats",
+        "human:Ana,sim",
+        "--condition",
+        "tom2",
+        "--rounds",
+        "4",
+        "--probes",
+        "weights@handoff,ranking@every:2,prediction@end",
+    ];
+    play(dir.path(), &script("probes.script"), &flags).success();
+    let save = json(&dir.path().join("probes.json"));
+    let probed: Vec<&Value> = (save["history"].as_array().unwrap().iter())
+        .filter(|e| e["event"] == "probed")
+        .collect();
+    // Ana: weights (round 1), ranking (2), prediction (end); T2: weights (3), ranking (4),
+    // prediction (end).
+    let seen: Vec<(u64, u64, &str, bool)> = (probed.iter())
+        .map(|e| {
+            let simulated = e["simulated"].as_bool().unwrap_or(false);
+            let kind = e["answer"]["kind"].as_str().unwrap();
+            (
+                e["round"].as_u64().unwrap(),
+                e["seat"].as_u64().unwrap(),
+                kind,
+                simulated,
+            )
+        })
+        .collect();
+    assert_eq!(
+        seen,
+        vec![
+            (1, 0, "weights", false),
+            (2, 0, "ranking", false),
+            (3, 1, "weights", true),
+            (4, 1, "ranking", true),
+            (5, 0, "prediction", false),
+            (5, 1, "prediction", true),
+        ]
+    );
+    // The answers as the script typed them, through the probe's screen.
+    assert_eq!(
+        probed[0]["answer"]["weights"],
+        serde_json::json!([0.5, 0.3, 0.3, 0.2, 0.1, -0.2, -0.4])
+    );
+    assert_eq!(probed[0]["response_ms"], 1800);
+    assert_eq!(
+        probed[1]["answer"]["ranks"],
+        serde_json::json!([1, 2, 3, 4, 5, 7, 6])
+    );
+    let choices = &probed[4]["answer"]["choices"];
+    assert_eq!(choices[0], serde_json::json!({"a": true, "confidence": 80}));
+    assert_eq!(
+        choices[1],
+        serde_json::json!({"a": false, "confidence": 60})
+    );
+    // Scored against the learner, beside the learner's model of Ana.
+    assert!(probed[0]["measured"]["emd"].as_f64().unwrap() > 0.0);
+    assert!(probed[0]["modelled"]["emd"].as_f64().is_some());
+}
+
+#[test]
+fn a_probe_directive_with_no_probe_up_or_written_wrong_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.script");
+    std::fs::write(&bad, "probe-weights 0.5,0.25\n").unwrap();
+    play(dir.path(), &bad, &[])
+        .code(2)
+        .stderr(predicates::str::contains(
+            "bad.script:1: probe-weights: each weight is a number from -1 to +1 in steps of 0.1",
+        ));
+    std::fs::write(&bad, "probe-prediction a:80,c:60\n").unwrap();
+    play(dir.path(), &bad, &[])
+        .code(2)
+        .stderr(predicates::str::contains("each pair is a:C or b:C"));
+    std::fs::write(&bad, "key Enter\nprobe-ranking 1,2,3\n").unwrap();
+    play(dir.path(), &bad, &["--seats", "human:Ana,sim"])
+        .code(1)
+        .stderr(predicates::str::contains(
+            "bad.script:2: probe-ranking: no ranking probe is on the screen",
+        ));
+    std::fs::write(&bad, "key Enter\nprobe-ranking 1,2,3\n").unwrap();
+    play(
+        dir.path(),
+        &bad,
+        &["--seats", "human:Ana,sim", "--probes", "ranking@handoff"],
+    )
+    .code(1)
+    .stderr(predicates::str::contains(
+        "probe-ranking: 3 values for 7, one per feature",
+    ));
+    tomteach()
+        .args(["play", "x.script", "--probes", "weights@lunch"])
+        .assert()
+        .code(2)
+        .stderr(predicates::prelude::PredicateBooleanExt::and(
+            predicates::str::contains("--probes"),
+            predicates::str::contains("'lunch' is not a moment"),
+        ));
+}

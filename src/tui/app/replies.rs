@@ -142,6 +142,7 @@ impl App {
     }
 
     fn refusal_shown(&mut self, stale: bool, reason: String) {
+        self.probe_refused();
         if stale {
             self.link.dropped += 1;
             let n = self.link.dropped;

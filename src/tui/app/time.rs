@@ -65,6 +65,7 @@ impl App {
             self.link.busy_ms = 0;
         }
         self.page_tick(ms);
+        self.probe_tick(ms);
         if self.human_seat().is_some() && self.ui.screen == Screen::Session {
             self.link.turn_ms += ms;
         }

@@ -1,6 +1,7 @@
 //! The console's own state ([`Ui`]): the screen it shows and the tabs of its main pane.
 
 use super::cursor::PageCursor;
+use super::probing::ProbeCursor;
 use super::shown::Compose;
 use crate::tui::keymap::KeyMap;
 use crate::tui::options::{MapSettings, Mode};
@@ -70,4 +71,6 @@ pub struct Ui {
     pub confirm_quit: bool,
     /// This terminal's place on a study page (see [`PageCursor`]).
     pub page: PageCursor,
+    /// This terminal's draft answer to the probe on screen (see [`ProbeCursor`]).
+    pub probe: ProbeCursor,
 }

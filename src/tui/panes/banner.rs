@@ -25,6 +25,9 @@ impl Widget for Banner<'_> {
         let v = self.view;
         let round = if v.finished() {
             format!("finished ({} rounds)", v.rounds)
+        } else if v.round > v.rounds {
+            // The last round played; the end's questions about the learner are up.
+            format!("{} rounds · questions", v.rounds)
         } else {
             format!("round {}/{}", v.round, v.rounds)
         };

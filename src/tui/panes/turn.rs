@@ -194,6 +194,21 @@ fn turn_lines(p: &TurnPane, vis: &Visible, area: Rect) -> Vec<Line<'static>> {
             lines.extend(para(&text, w, t.inbox.fresh));
         }
     }
+    // A question about the learner put to this seat (to another screen: its own, or a
+    // simulated teacher answering from its model).
+    if let Some(probe) = v.probe.as_ref().filter(|p| p.seat == seat) {
+        let how = if human { "" } else { " (simulated)" };
+        lines.extend(para(
+            &format!(
+                "{}{how} is answering a question about the learner: {}",
+                seat_view.name,
+                super::probe::question(probe.kind)
+            ),
+            w,
+            t.base.text,
+        ));
+        return lines;
+    }
     if !human {
         if !vis.step {
             lines.extend(para(
