@@ -285,7 +285,7 @@ fn probe(word: &str, arg: &str) -> Result<Directive, LineError> {
                     _ => return Err(form(what)),
                 };
                 let c: u8 = c.trim().parse().map_err(|_| form(what))?;
-                if !(50..=100).contains(&c) || c % 10 != 0 {
+                if !(50..=100).contains(&c) || !c.is_multiple_of(10) {
                     return Err(form(what));
                 }
                 out.push((a, c));
