@@ -20,6 +20,7 @@ use std::fmt::Write;
 use serde::Serialize;
 
 use crate::core::statement::StatementPolicy;
+use crate::core::transport::DECISION_TOLERANCE;
 
 use super::claims::{line, Claim};
 use super::experiment::{Plan, PlanSettings, RoundRow, Run};
@@ -185,7 +186,13 @@ pub fn points(rows: &[RoundRow], turns: usize) -> Vec<PolicyPoint> {
     let xs: Vec<f64> = out.iter().map(|p| p.sent.mean).collect();
     let align: Vec<f64> = out.iter().map(|p| p.alignment.mean).collect();
     let emd: Vec<f64> = out.iter().map(|p| -p.model_emd.mean).collect();
-    let (on_a, on_e) = (pareto(&xs, &align), pareto(&xs, &emd));
+    // Mean model errors are sums of EMDs, so they are compared to the decision tolerance
+    // (two policies that play the same sessions, as `threshold:0@u` and `fixed:u`, tie
+    // whatever the solver's last bits); alignments and counts do not depend on those bits.
+    let (on_a, on_e) = (
+        pareto(&xs, &align, 0.0),
+        pareto(&xs, &emd, DECISION_TOLERANCE),
+    );
     for (i, p) in out.iter_mut().enumerate() {
         p.pareto_alignment = on_a[i];
         p.pareto_model_emd = on_e[i];
@@ -194,12 +201,15 @@ pub fn points(rows: &[RoundRow], turns: usize) -> Vec<PolicyPoint> {
 }
 
 /// Which points no other dominates: none has fewer (or as few) statements `x` and a better
-/// (or as good) `y`, one of them strictly.
-pub fn pareto(x: &[f64], y: &[f64]) -> Vec<bool> {
+/// (or as good) `y`, one of them strictly. Two `y` within `tolerance` of the larger in
+/// magnitude are as good as each other (neither is better).
+pub fn pareto(x: &[f64], y: &[f64], tolerance: f64) -> Vec<bool> {
+    let better = |a: f64, b: f64| a > b + tolerance * a.abs().max(b.abs());
     (0..x.len())
         .map(|i| {
-            !(0..x.len())
-                .any(|j| j != i && x[j] <= x[i] && y[j] >= y[i] && (x[j] < x[i] || y[j] > y[i]))
+            !(0..x.len()).any(|j| {
+                j != i && x[j] <= x[i] && !better(y[i], y[j]) && (x[j] < x[i] || better(y[j], y[i]))
+            })
         })
         .collect()
 }
@@ -370,7 +380,20 @@ mod tests {
     fn the_pareto_frontier_keeps_the_undominated_points() {
         let x = [0.0, 1.0, 1.0, 2.0, 3.0];
         let y = [0.1, 0.5, 0.4, 0.5, 0.9];
-        assert_eq!(pareto(&x, &y), [true, true, false, false, true]);
+        assert_eq!(pareto(&x, &y, 0.0), [true, true, false, false, true]);
+    }
+
+    #[test]
+    fn a_near_tie_on_the_frontier_is_no_domination() {
+        // Two policies that played the same sessions: the same count, model errors that
+        // differ in their last bits. Without the tolerance one would dominate the other.
+        let x = [1.0, 1.0, 2.0];
+        let y = [-0.3, -0.3 * (1.0 + 1e-12), -0.1];
+        assert_eq!(pareto(&x, &y, 0.0), [true, false, true]);
+        assert_eq!(pareto(&x, &y, DECISION_TOLERANCE), [true, true, true]);
+        // A real difference still dominates.
+        let y = [-0.3, -0.3 * (1.0 + 1e-6), -0.1];
+        assert_eq!(pareto(&x, &y, DECISION_TOLERANCE), [true, false, true]);
     }
 
     #[test]

@@ -6,23 +6,12 @@
 
 use serde_json::Value;
 use tomteach::core::reduction::EmdPoints;
+use tomteach::core::statement::StatementPolicy;
 use tomteach::core::transport::TransportSolver;
 use tomteach::sim::session::SeatSpec;
 use tomteach::sim::{Condition, MetricScope, Response, Session, SessionConfig};
 
-/// Keys whose values are EMDs (model errors, the sampling floor, ToM-2's scored values):
-/// there numbers may differ by the perturbation; everywhere else the saves must agree
-/// exactly.
-const EMD_KEYS: [&str; 8] = [
-    "model_emd",
-    "floor",
-    "model_emd_before",
-    "model_emd_after",
-    "reported_emd_before",
-    "reported_emd_after",
-    "baseline",
-    "scored",
-];
+use crate::util::decisions::agree;
 
 fn config(condition: Condition, seed: u64, scope: MetricScope) -> SessionConfig {
     let mut c = SessionConfig {
@@ -52,39 +41,6 @@ fn played(config: SessionConfig, solver: TransportSolver) -> Value {
     serde_json::to_value(session.snapshot()).unwrap()
 }
 
-/// `a` and `b` agree exactly, except that numbers under an [`EMD_KEYS`] key may differ by
-/// `1e-10` relative; the first difference is reported with its path.
-fn agree(a: &Value, b: &Value, path: &str, emd: bool) -> Result<(), String> {
-    match (a, b) {
-        (Value::Number(x), Value::Number(y)) if emd => {
-            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
-            if (x - y).abs() <= 1e-10 * x.abs().max(y.abs()) {
-                Ok(())
-            } else {
-                Err(format!("{path}: {x} vs {y}"))
-            }
-        }
-        (Value::Array(x), Value::Array(y)) if x.len() == y.len() => x
-            .iter()
-            .zip(y)
-            .enumerate()
-            .try_for_each(|(i, (x, y))| agree(x, y, &format!("{path}[{i}]"), emd)),
-        (Value::Object(x), Value::Object(y)) if x.len() == y.len() => {
-            x.iter().try_for_each(|(k, v)| match y.get(k) {
-                Some(w) => agree(
-                    v,
-                    w,
-                    &format!("{path}.{k}"),
-                    emd || EMD_KEYS.contains(&k.as_str()),
-                ),
-                None => Err(format!("{path}.{k}: missing")),
-            })
-        }
-        _ if a == b => Ok(()),
-        _ => Err(format!("{path}: {a} vs {b}")),
-    }
-}
-
 /// How many ToM-2 statements a save's history sent and withheld.
 fn statements(save: &Value) -> (usize, usize) {
     let history = save["history"].as_array().unwrap();
@@ -110,7 +66,7 @@ fn perturbed_solver_results_change_no_decision() {
             for (relative, stream) in [(1e-12, 1), (1e-12, 2), (-1e-12, 3)] {
                 let solver = TransportSolver::new().with_perturbed_results(relative, stream);
                 let perturbed = played(config(condition, seed, scope), solver);
-                if let Err(e) = agree(&plain, &perturbed, "save", false) {
+                if let Err(e) = agree(&plain, &perturbed, "save", 1e-10) {
                     panic!("{condition:?} seed {seed} {scope:?} stream {stream}: {e}");
                 }
             }
@@ -121,6 +77,51 @@ fn perturbed_solver_results_change_no_decision() {
         sent >= 6 && withheld >= 1,
         "{sent} statements sent, {withheld} withheld"
     );
+}
+
+/// The statement policies decide on EMDs too (`threshold:θ` on the model error, `gain:κ` on
+/// the errors before and after a statement), and hold to the same tolerance. A mean
+/// statement repeated to a model that already absorbed it cuts nothing, so the errors
+/// before and after tie to the bit: `gain:0` must withhold it however the solver rounds.
+#[test]
+fn perturbed_solver_results_change_no_policy_decision() {
+    let mut ties = 0;
+    for seed in 0..2 {
+        for (condition, policy) in [
+            (Condition::Mean, "gain:0@3"),
+            (Condition::Tom2, "gain:0.001@2"),
+            (Condition::Mean, "threshold:0.2@2"),
+            (Condition::Tom2, "threshold:0.2@2"),
+        ] {
+            let config = || {
+                let mut c = config(condition, seed, MetricScope::AllSeats);
+                c.set_policy(policy.parse::<StatementPolicy>().unwrap());
+                c
+            };
+            let plain = played(config(), TransportSolver::new());
+            ties += plain["history"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .filter(|e| {
+                    e["policy"]["reason"]
+                        .as_str()
+                        .is_some_and(|r| r.contains("would not lower") && r.contains("→"))
+                        && e["policy"]["model_error"] == e["policy"]["after"]
+                })
+                .count();
+            for (relative, stream) in [(1e-12, 1), (1e-12, 2), (-1e-12, 3)] {
+                let solver = TransportSolver::new().with_perturbed_results(relative, stream);
+                let perturbed = played(config(), solver);
+                if let Err(e) = agree(&plain, &perturbed, "save", 1e-10) {
+                    panic!("{condition:?} {policy} seed {seed} stream {stream}: {e}");
+                }
+            }
+        }
+    }
+    // The sessions hold exact ties of `gain`'s before and after, which the perturbation
+    // would break one way or the other without the tolerance.
+    assert!(ties >= 2, "{ties} exact ties of gain's errors");
 }
 
 /// The perturbation is real: a perturbed solver's value differs from the plain one by the

@@ -14,8 +14,17 @@
 //!
 //! Without `@u` the most a policy sends is the session's budget. The text has no commas,
 //! so a policy is one entry of a comma-separated list.
+//!
+//! Both rules decide on EMDs, so both hold to [`DECISION_TOLERANCE`] (1e-9 relative), as
+//! the ToM-2 choice does: the error is below `θ` only when clearly below
+//! ([`StatementPolicy::below_threshold`]), and a statement lowers the error only when the
+//! error after it is clearly below the error before, by at least `κ` less the tolerance
+//! ([`StatementPolicy::gains_enough`]). A statement that leaves the model as it was (the
+//! same error to the bit) is then never sent by `gain:0`, whatever the solver's last bits.
 
 use serde::{Deserialize, Serialize};
+
+use crate::core::transport::{clearly_below, DECISION_TOLERANCE};
 
 /// How many statements a hand-off sends (see the module doc).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -35,6 +44,22 @@ pub enum StatementPolicy {
 }
 
 impl StatementPolicy {
+    /// `threshold:θ`'s stop: the model error `error` is below `theta` by more than
+    /// [`DECISION_TOLERANCE`] (relative to the larger), so an error within the tolerance of
+    /// `θ` counts as reaching it ("at least θ") whatever its last bits.
+    pub fn below_threshold(error: f64, theta: f64) -> bool {
+        clearly_below(error, theta)
+    }
+
+    /// `gain:κ`'s keep: the model error `after` the statement is clearly below the error
+    /// `before` it ([`clearly_below`]), and the gain `before − after` reaches `kappa` to
+    /// within [`DECISION_TOLERANCE`] of the two errors (a gain is a difference of EMDs, so
+    /// its last bits are theirs).
+    pub fn gains_enough(before: f64, after: f64, kappa: f64) -> bool {
+        let slack = DECISION_TOLERANCE * before.abs().max(after.abs());
+        clearly_below(after, before) && before - after >= kappa - slack
+    }
+
     /// The most statements a hand-off sends under this policy, `budget` unless it says.
     pub fn max(&self, budget: usize) -> usize {
         match *self {
@@ -188,20 +213,21 @@ impl PolicyNote {
         };
         match (self.policy, self.after) {
             (StatementPolicy::Threshold { theta, .. }, _) => {
-                let side = if e > theta {
-                    "above"
-                } else if e < theta {
+                // The words follow the decision's tolerance: "at" within it.
+                let side = if StatementPolicy::below_threshold(e, theta) {
                     "below"
+                } else if clearly_below(theta, e) {
+                    "above"
                 } else {
                     "at"
                 };
                 format!("scored model error {e:.3} is {side} the threshold {theta}: {outcome}")
             }
-            (StatementPolicy::Gain { .. }, Some(a)) if a >= e => format!(
+            (StatementPolicy::Gain { .. }, Some(a)) if !clearly_below(a, e) => format!(
                 "the best statement would not lower the model error ({e:.3} → {a:.3}): {outcome}"
             ),
             (StatementPolicy::Gain { kappa, .. }, Some(a)) => {
-                let by = if e - a >= kappa {
+                let by = if StatementPolicy::gains_enough(e, a, kappa) {
                     "at least"
                 } else {
                     "less than"
@@ -261,6 +287,42 @@ mod tests {
         assert!(err("gain:-1@2").contains("gain κ '-1'"));
         assert!(err("gain:0.1@-1").contains("'-1' is not a number of statements"));
         assert!(err("threshold:nan").contains("threshold θ"));
+    }
+
+    #[test]
+    fn the_policies_decide_to_the_tolerance_not_the_last_bit() {
+        let (e, up, down) = (0.4, 0.4 * (1.0 + 1e-12), 0.4 * (1.0 - 1e-12));
+        // An error a last bit below θ reaches it; one clearly below does not.
+        assert!(!StatementPolicy::below_threshold(down, e));
+        assert!(StatementPolicy::below_threshold(0.4 * (1.0 - 1e-6), e));
+        assert!(!StatementPolicy::below_threshold(0.0, 0.0));
+        // A statement that leaves the error as it was, to the last bits, gains nothing,
+        // whichever way the bits fall; one that lowers it clearly gains.
+        for after in [e, up, down] {
+            assert!(!StatementPolicy::gains_enough(e, after, 0.0));
+            assert!(!StatementPolicy::gains_enough(up, after, 0.0));
+        }
+        assert!(StatementPolicy::gains_enough(e, 0.4 * (1.0 - 1e-6), 0.0));
+        // A gain of κ to its last bits reaches κ.
+        let (before, after) = (0.5, 0.25);
+        assert!(StatementPolicy::gains_enough(before, after, 0.25));
+        assert!(StatementPolicy::gains_enough(
+            before,
+            after,
+            0.25 * (1.0 + 1e-12)
+        ));
+        assert!(!StatementPolicy::gains_enough(
+            before,
+            after,
+            0.25 * (1.0 + 1e-6)
+        ));
+        let t = StatementPolicy::Threshold {
+            theta: 0.4,
+            max: None,
+        };
+        assert!(PolicyNote::new(t, down, None, true)
+            .reason
+            .contains("is at the threshold 0.4: statement sent"));
     }
 
     #[test]

@@ -1,7 +1,8 @@
 //! What the tests share: the binary, screens drawn on ratatui's `TestBackend`, a joined
 //! client waited on, a host's record, and the modules for tmux, an in-process host, the
-//! raw protocol client and sampling.
+//! raw protocol client, sampling, and two records of a session compared decision for decision.
 
+pub mod decisions;
 pub mod hosting;
 pub mod sampling;
 pub mod study;

@@ -19,7 +19,9 @@ impl Session {
     /// silence. `threshold:θ` first measures the incoming teacher's model error
     /// `D(model ‖ learner)` with the offset the selection will use, and stops below `θ`
     /// (so `threshold:0@u` is `fixed:u`, draw for draw); `gain:κ` applies the chosen statement, measures the model error after, and
-    /// takes the statement back (and stops) unless it lowered the error by at least `κ`. A
+    /// takes the statement back (and stops) unless it lowered the error by at least `κ`.
+    /// Both compare EMDs to [`DECISION_TOLERANCE`](crate::core::transport::DECISION_TOLERANCE)
+    /// ([`StatementPolicy::below_threshold`], [`StatementPolicy::gains_enough`]). A
     /// policy that stops counts its `left` statements withheld, so sent + withheld is the
     /// policy's most at every hand-off.
     pub(super) fn send_statement(
@@ -43,7 +45,7 @@ impl Session {
         if let StatementPolicy::Threshold { theta, .. } = policy {
             let error = self.model_error_of(seat, points, offset, scoring.as_ref())?;
             before = Some(error);
-            if error < theta {
+            if StatementPolicy::below_threshold(error, theta) {
                 self.withhold(
                     round,
                     seat,
@@ -123,8 +125,7 @@ impl Session {
             .absorb(&constraint)?;
         let after = self.model_error_of(seat, points, offset, scoring.as_ref())?;
         if let (StatementPolicy::Gain { kappa, .. }, Some(kept)) = (policy, kept) {
-            let gain = before - after;
-            let sent = gain > 0.0 && gain >= kappa;
+            let sent = StatementPolicy::gains_enough(before, after, kappa);
             note = Some(PolicyNote::new(policy, before, Some(after), sent));
             if !sent {
                 // Not worth it: the model is as it was before the statement.
