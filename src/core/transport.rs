@@ -114,6 +114,14 @@ pub fn near_tie(a: f64, b: f64) -> bool {
     !clearly_below(a, b) && !clearly_below(b, a)
 }
 
+/// The version of these solvers' arithmetic, recorded in a save's settings
+/// (`settings.emd_solver`). It is raised by any change that may move a reported EMD's last
+/// bits (an `f32` first phase, warm starts, another summation order), never by one that
+/// keeps every bit. A session resumed under the version it was saved with continues bit for
+/// bit; under another, every decision is the same (they hold to [`DECISION_TOLERANCE`]) and
+/// every EMD agrees to within `1e-9` relative.
+pub const EMD_SOLVER_VERSION: u32 = 1;
+
 /// A value, and the optimal column potentials of an assignment over every column.
 type Optimum<'a> = (f64, Option<&'a [f64]>);
 

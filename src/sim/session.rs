@@ -61,7 +61,7 @@ mod view;
 pub use config::{
     check_tie, MetricScope, PersonTie, SeatKind, SeatSpec, SessionConfig, SessionError, Setting,
     SimulatedTeacher, TieError, DEFAULT_HUMAN_RATIONALITY, MAX_BUDGET, MAX_ROUNDS_PER_TURN,
-    MAX_SEATS, MIN_PARTICLES_PER_DIM,
+    MAX_SEATS, MIN_PARTICLES_PER_DIM, UNRECORDED_EMD_SOLVER,
 };
 pub use event::{
     event_seat, fold_reported_emd, Event, Pending, Preference, Recipient, Response, RoundMetrics,

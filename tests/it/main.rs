@@ -39,6 +39,7 @@ mod session;
 mod sim_cli;
 mod sim_noise;
 mod sim_rules;
+mod solver_version;
 mod statement_policies;
 mod statement_scoring;
 mod study;

@@ -10,6 +10,7 @@ use crate::core::reduction::{dense_emd_memory, emd_memory, EmdPoints};
 use crate::core::response::ResponseModel;
 use crate::core::rng::SeedPath;
 use crate::core::statement::{StatementPolicy, StatementSettings};
+use crate::core::transport::EMD_SOLVER_VERSION;
 
 use crate::sim::condition::Condition;
 
@@ -169,6 +170,32 @@ pub struct SessionConfig {
     /// before. Set it with [`SessionConfig::set_policy`].
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub statements: Option<StatementPolicy>,
+    /// The version of the EMD solver that computed the session's EMDs
+    /// ([`EMD_SOLVER_VERSION`], today's for a new session). A save without it was computed by
+    /// version [`UNRECORDED_EMD_SOLVER`], and that version is not written, so those saves read
+    /// and write as before, to the byte. [`Session::restore`](super::Session::restore) sets
+    /// today's (the session goes on with today's solver): resumed under its own version a
+    /// save continues bit for bit, under another with every decision the same and every EMD
+    /// within `1e-9` relative (decisions hold to
+    /// [`DECISION_TOLERANCE`](crate::core::transport::DECISION_TOLERANCE)).
+    #[serde(
+        default = "unrecorded_emd_solver",
+        skip_serializing_if = "is_unrecorded_emd_solver"
+    )]
+    pub emd_solver: u32,
+}
+
+/// The EMD solver of every save written before saves recorded it: version 1, which is
+/// never written. It stays 1 when [`EMD_SOLVER_VERSION`] is raised, so a save without the
+/// field always means the same solver.
+pub const UNRECORDED_EMD_SOLVER: u32 = 1;
+
+fn unrecorded_emd_solver() -> u32 {
+    UNRECORDED_EMD_SOLVER
+}
+
+fn is_unrecorded_emd_solver(v: &u32) -> bool {
+    *v == UNRECORDED_EMD_SOLVER
 }
 
 /// A simulated teacher that makes mistakes: it answers by the response model
@@ -315,6 +342,7 @@ impl SessionConfig {
             human_tie: 0.0,
             teacher: SimulatedTeacher::default(),
             statements: None,
+            emd_solver: EMD_SOLVER_VERSION,
         }
     }
 

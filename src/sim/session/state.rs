@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::core::belief::Belief;
 use crate::core::query::ScoredQuery;
 use crate::core::rng::RngState;
-use crate::core::transport::TransportSolver;
+use crate::core::transport::{TransportSolver, EMD_SOLVER_VERSION};
 
 use super::config::{SessionConfig, SessionError};
 use super::event::{event_seat, Event, Pending, RoundMetrics, RoundStatements};
@@ -63,6 +63,8 @@ impl Session {
 
     /// A session continuing exactly from `state`, after checking that its parts fit
     /// together (the configuration, the seats, the beliefs' and the target's dimensions).
+    /// A state from another EMD solver ([`SessionConfig::emd_solver`]) is restored as any
+    /// other and goes on with today's, whose version the restored settings then carry.
     pub fn restore(state: SessionState) -> Result<Self, SessionError> {
         let c = &state.settings;
         c.validate()?;
@@ -195,7 +197,11 @@ impl Session {
             history: state.history,
             round_statements: state.round_statements,
             ready: vec![false; seats],
-            config: state.settings,
+            // The session goes on with today's solver, so its next save records today's.
+            config: SessionConfig {
+                emd_solver: EMD_SOLVER_VERSION,
+                ..state.settings
+            },
         })
     }
 }
