@@ -6,7 +6,7 @@
 
 use serde_json::Value;
 use tomteach::core::reduction::EmdPoints;
-use tomteach::core::statement::StatementPolicy;
+use tomteach::core::statement::{CandidateSet, StatementPolicy};
 use tomteach::core::transport::TransportSolver;
 use tomteach::sim::session::SeatSpec;
 use tomteach::sim::{Condition, MetricScope, Response, Session, SessionConfig};
@@ -77,6 +77,38 @@ fn perturbed_solver_results_change_no_decision() {
         sent >= 6 && withheld >= 1,
         "{sent} statements sent, {withheld} withheld"
     );
+}
+
+/// Three ToM-2 statements per hand-off: the second and third are chosen for a model that
+/// just absorbed the first, where a candidate may cut none of it, or the same points as
+/// another, and tie the baseline or that candidate to the bit. These sessions hold such
+/// ties (without the tolerance, the perturbed solver sends a statement the plain one
+/// withholds in seed 1 of the first set and seed 0 of the second, as measured when this
+/// test was written).
+#[test]
+fn perturbed_solver_results_change_no_decision_at_exact_ties() {
+    for (set, d, particles, seeds) in [
+        (CandidateSet::Tilted, 3, 200, 0..3),
+        (CandidateSet::Raw, 5, 300, 0..1),
+    ] {
+        for seed in seeds {
+            let config = || {
+                let mut c = config(Condition::Tom2, seed, MetricScope::ActiveSeat);
+                c.statement.candidate_set = set;
+                c.budget = 3;
+                c.d = d;
+                c.particles = particles;
+                c
+            };
+            let plain = played(config(), TransportSolver::new());
+            for (relative, stream) in [(1e-12, 1), (1e-12, 2), (-1e-12, 3)] {
+                let solver = TransportSolver::new().with_perturbed_results(relative, stream);
+                if let Err(e) = agree(&plain, &played(config(), solver), "save", 1e-10) {
+                    panic!("{set:?} d {d} seed {seed} stream {stream}: {e}");
+                }
+            }
+        }
+    }
 }
 
 /// The statement policies decide on EMDs too (`threshold:θ` on the model error, `gain:κ` on

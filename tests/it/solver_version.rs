@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::Value;
 use tomteach::core::reduction::EmdPoints;
+use tomteach::core::statement::StatementPolicy;
 use tomteach::core::transport::{TransportSolver, EMD_SOLVER_VERSION};
 use tomteach::persist::save::{self, SaveFile};
 use tomteach::sim::scenario::Scenario;
@@ -115,15 +116,30 @@ fn the_solver_version_is_written_only_when_it_is_not_the_first() {
 fn a_save_from_an_older_solver_resumes_with_the_same_decisions() {
     let dir = tempfile::tempdir().unwrap();
     let scenario = Scenario::abstract_features(5);
-    for condition in [Condition::Tom2, Condition::Mean] {
-        let straight = finish(&mut Session::new(config(condition)).unwrap());
+    // `gain:0` withholds a repeated mean statement, whose errors before and after tie to
+    // the bit in the older solver's values as in today's.
+    for (condition, policy) in [
+        (Condition::Tom2, None),
+        (Condition::Mean, None),
+        (Condition::Mean, Some("gain:0@3")),
+    ] {
+        let config = || {
+            let mut c = config(condition);
+            if let Some(p) = policy {
+                c.set_policy(p.parse::<StatementPolicy>().unwrap());
+            }
+            c
+        };
+        let straight = finish(&mut Session::new(config()).unwrap());
         for stream in [1, 2] {
             let older = TransportSolver::new().with_perturbed_results(1e-12, stream);
-            let mut session = Session::new_with_solver(config(condition), None, older).unwrap();
+            let mut session = Session::new_with_solver(config(), None, older).unwrap();
             while session.round() <= 6 {
                 step(&mut session);
             }
-            let path = dir.path().join(format!("{condition:?}-{stream}.json"));
+            let path = dir
+                .path()
+                .join(format!("{condition:?}-{}-{stream}.json", policy.is_some()));
             let mut file = SaveFile::of(&session, &scenario);
             file.state.settings.emd_solver = 0;
             std::fs::write(&path, serde_json::to_vec(&file).unwrap()).unwrap();
@@ -139,7 +155,7 @@ fn a_save_from_an_older_solver_resumes_with_the_same_decisions() {
             // The older solver's EMDs are in the history up to round 6: the same decisions,
             // the EMDs within 1e-9 (they differ by about 1e-12 here).
             if let Err(e) = agree(&straight, &resumed, "save", 1e-9) {
-                panic!("{condition:?} stream {stream}: {e}");
+                panic!("{condition:?} {policy:?} stream {stream}: {e}");
             }
             assert_ne!(
                 straight, resumed,
