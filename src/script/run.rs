@@ -187,7 +187,12 @@ impl Stage for Console<'_> {
             });
         }
         // A step is a round played or a probe answered.
-        let at_step = |app: &App| (app.view().round, app.view().probe.as_ref().map(|p| p.number));
+        let at_step = |app: &App| {
+            (
+                app.view().round,
+                app.view().probe.as_ref().map(|p| p.number),
+            )
+        };
         let (round, before) = (self.app.view().round, at_step(self.app));
         self.tick(10_000)?;
         if at_step(self.app) == before {
