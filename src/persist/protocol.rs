@@ -19,6 +19,7 @@ use toml::Spanned;
 use crate::core::statement::{PolicyError, StatementPolicy};
 use crate::sim::condition::Condition;
 use crate::sim::design::{Design, OrderDesign};
+use crate::sim::probe::{Schedule, ScheduleError};
 pub use crate::sim::questionnaire::Instrument;
 use crate::sim::scenario::{line_of, Scenario, ScenarioError};
 use crate::sim::session::{SeatSpec, SessionConfig, SessionError};
@@ -98,6 +99,9 @@ pub struct Protocol {
     /// How many statements each hand-off sends, in the statement conditions (the
     /// budget's `fixed:u` unless the protocol says otherwise).
     pub statements: StatementPolicy,
+    /// The probes of every block, practice included ([`crate::sim::probe`]; none unless
+    /// the protocol's `[team]` says `probes`).
+    pub probes: Schedule,
     pub conditions: Vec<Condition>,
     pub order: OrderDesign,
     pub design: Design,
@@ -159,6 +163,8 @@ pub enum Problem {
     },
     #[error("`statements`: {0}")]
     Statements(PolicyError),
+    #[error("`probes`: {0}")]
+    Probes(ScheduleError),
     #[error("page kind `{0}` is not one of consent, instructions, practice, blocks, questionnaire, break, debrief")]
     PageKind(String),
     #[error("a `{kind}` page needs `{field}`")]
@@ -226,6 +232,7 @@ struct TeamFile {
     particles: Option<Spanned<usize>>,
     budget: Option<usize>,
     statements: Option<Spanned<String>>,
+    probes: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize)]
@@ -342,6 +349,10 @@ impl Protocol {
             Some(s) => (s.get_ref().parse()).map_err(|e| (at(s.span()), Problem::Statements(e)))?,
             None => StatementPolicy::Fixed(budget),
         };
+        let probes = match &f.team.probes {
+            Some(s) => (s.get_ref().parse()).map_err(|e| (at(s.span()), Problem::Probes(e)))?,
+            None => Schedule::default(),
+        };
         let d = &f.design;
         let conditions: Vec<Condition> = d.conditions.iter().map(|c| *c.get_ref()).collect();
         if conditions.len() < 2 {
@@ -413,6 +424,7 @@ impl Protocol {
             particles,
             budget,
             statements,
+            probes,
             conditions,
             order,
             design,
@@ -527,7 +539,7 @@ impl Protocol {
     }
 
     /// The session of `block` for the team in design slot `slot`: the protocol's
-    /// scenario, seats, rounds, turns and statements in the block's condition. With
+    /// scenario, seats, rounds, turns, statements and probes in the block's condition. With
     /// `targets = "drawn"` each block of each team has its own target, drawn from the
     /// study's seed (trial `1000·slot + block`); with `fixed`, the scenario's.
     pub fn block_config(&self, block: &Block, slot: usize) -> SessionConfig {
@@ -536,6 +548,7 @@ impl Protocol {
         c.rounds_per_turn = self.turns_per_seat;
         c.budget = self.budget;
         c.set_policy(self.statements);
+        c.probes = self.probes.clone();
         if let Some(p) = self.particles {
             c.particles = p;
         }

@@ -8,9 +8,10 @@
 //! save's file name without `.json`, which its event log and host record share),
 //! `scenario`, `condition`, `seed`; then `index` (the event's place in the history, from
 //! 0), `event` (`turn_started`, `statement_sent`, `statement_withheld`, `query_posed`,
-//! `answered`, `constraint_applied`, `round_completed`, `finished`), `round` (0 is the
-//! prior), `seat` (from 0, as in the event log and the host's record) and `seat_name`,
-//! `player` (`human` or `simulated`, for answers), `source` (where a query came from:
+//! `answered`, `constraint_applied`, `round_completed`, `probe_put`, `probed`,
+//! `finished`), `round` (0 is the prior; a probe's round, `T + 1` at the end), `seat`
+//! (from 0, as in the event log and the host's record) and `seat_name`, `player` (`human`
+//! or `simulated`, for answers and probes' answers), `source` (where a query came from:
 //! `random`, `particle_pair`, `eigenvector`, `counterfactual`, `composed`; for a
 //! statement, `mean` or `tom2`), `direction` (the oriented unit vector, numbers separated
 //! by spaces), `answer` (`a`, `b`, `cant_tell`), `agrees_with_target` (`true`/`false`),

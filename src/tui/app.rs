@@ -49,9 +49,8 @@ use crate::sim::session::{
     SessionConfig, Viewer,
 };
 pub use crate::sim::session::{Flash, FlashKind, InboxItem, Shown, Visible};
-pub use cursor::{middle, plain_refusal, points, PageCursor};
+pub use cursor::{middle, plain_refusal, points, PageCursor, ProbeCursor};
 pub use link::{Audience, Link};
-pub use probing::ProbeCursor;
 pub use shown::Compose;
 pub use ui::{Screen, Tab, Ui};
 

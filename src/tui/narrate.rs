@@ -1,6 +1,7 @@
 //! The "what just happened" line of demo mode: one step's events in plain words — who
 //! taught, what the learner's statement said, and how much each model error changed.
 
+use crate::sim::probe::ProbeScore;
 use crate::sim::session::{Event, Preference, RoundMetrics, SessionView};
 use crate::sim::Condition;
 
@@ -17,6 +18,46 @@ fn strongest(direction: &[f64], names: &[String]) -> String {
         .get(i)
         .map_or_else(|| format!("f{}", i + 1), Clone::clone);
     format!("{name} {v:+.2}")
+}
+
+/// A probe's scores in words: what was asked, and the answer's score beside the score the
+/// learner's model of that teacher predicts.
+fn probe_words(measured: &ProbeScore, modelled: &Option<ProbeScore>) -> String {
+    let number = |x: Option<f64>| x.map_or("—".to_string(), |x| format!("{x:.2}"));
+    let (what, said, model) = match (measured, modelled) {
+        (ProbeScore::Weights { emd, .. }, m) => (
+            "what the learner thinks matters: model error",
+            Some(*emd),
+            m.and_then(|m| match m {
+                ProbeScore::Weights { emd, .. } => Some(emd),
+                _ => None,
+            }),
+        ),
+        (ProbeScore::Ranking { tau }, m) => (
+            "how the learner ranks the features: τ",
+            *tau,
+            m.and_then(|m| match m {
+                ProbeScore::Ranking { tau } => tau,
+                _ => None,
+            }),
+        ),
+        (ProbeScore::Prediction { brier, .. }, m) => (
+            "which the learner would choose: Brier",
+            Some(*brier),
+            m.and_then(|m| match m {
+                ProbeScore::Prediction { brier, .. } => Some(brier),
+                _ => None,
+            }),
+        ),
+    };
+    match model {
+        Some(_) => format!(
+            "{what} {} (the learner's model predicts {})",
+            number(said),
+            number(model)
+        ),
+        None => format!("{what} {}", number(said)),
+    }
 }
 
 /// The metrics of round `round` and of the round before it.
@@ -95,6 +136,16 @@ pub fn narrate(events: &[Event], view: &SessionView, names: &[String]) -> Option
             Event::StatementWithheld { seat: s, .. } => {
                 parts.push(format!("the learner stayed silent for {}", seat(*s)));
             }
+            Event::Probed {
+                seat: s,
+                measured,
+                modelled,
+                ..
+            } => parts.push(format!(
+                "{} was asked {}",
+                seat(*s),
+                probe_words(measured, modelled)
+            )),
             Event::Finished { rounds } => parts.push(format!("finished after {rounds} rounds")),
             _ => {}
         }

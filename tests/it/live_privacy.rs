@@ -12,6 +12,7 @@ use std::sync::{Arc, Mutex};
 
 use tomteach::core::reduction::EmdPoints;
 use tomteach::live::access::Access;
+use tomteach::live::protocol::ToClient;
 use tomteach::live::socket::Listening;
 use tomteach::sim::session::Reveal;
 use tomteach::sim::{Condition, Session};
@@ -87,6 +88,43 @@ fn a_study_seat_is_sent_nothing_of_another_seat_or_the_learner() {
             "seat {} was sent no step of its own",
             s.seat
         );
+    }
+}
+
+#[test]
+fn a_probe_is_sent_only_to_its_own_seat_and_nothing_of_another_seat_with_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let probes = "weights@handoff,ranking@every:2,prediction@end";
+    let args = SessionArgs {
+        probes: Some(probes.parse().unwrap()),
+        ..args(3, 6)
+    };
+    let run = host(tmp.path(), args, Reveal::default());
+    let seats = play_out(&run.socket, &["Ana", "Ben"], true, false, || ());
+    let held = run.end();
+    for s in &seats {
+        assert_private(s, &held, &["Ana", "Ben", "T3"], Reveal::default());
+        // Every probe a seat was shown, whole or in a patch, was its own; it was shown some.
+        let mut own = std::collections::BTreeSet::new();
+        let mut screen: Option<serde_json::Value> = None;
+        for line in s.screens() {
+            match serde_json::from_str(line).unwrap() {
+                ToClient::Screen { screen: x } => screen = Some(serde_json::to_value(x).unwrap()),
+                ToClient::Patch { patch } => {
+                    tomteach::live::patch::apply(screen.as_mut().unwrap(), &patch).unwrap()
+                }
+                _ => continue,
+            }
+            let probe = &screen.as_ref().unwrap()["view"]["probe"];
+            if !probe.is_null() {
+                assert_eq!(probe["seat"], s.seat, "seat {} was sent {probe}", s.seat);
+                own.insert(probe["number"].as_u64().unwrap());
+            }
+        }
+        // Turns of one round over three seats: Ana plays 1 and 4, Ben 2 and 5 (a hand-off
+        // probe each), every:2 probes the players of rounds 2, 4 and 6, and the end every
+        // seat: four each.
+        assert_eq!(own.len(), 4, "seat {}: {own:?}", s.seat);
     }
 }
 

@@ -285,6 +285,9 @@ fn another_seats_probe_is_not_in_its_view() {
     assert_eq!(view.probe.as_ref().map(|p| p.seat), Some(0));
     let ben = view.seen_by(Viewer::Seat(1, Default::default()));
     assert_eq!(ben.probe, None);
+    // Ben waits on Ana, as on her step; his session is not over yet.
+    assert_eq!(ben.pending, tomteach::sim::Pending::Hidden { seat: 0 });
+    assert!(!ben.finished());
     let json = serde_json::to_string(&ben).unwrap();
     assert!(!json.contains("probe"), "{json}");
     assert!(view

@@ -120,7 +120,7 @@ fn a_wrong_protocol_or_a_damaged_ledger_is_refused_with_file_and_line() {
         .assert()
         .code(2)
         .stderr(contains(
-            "protocol.toml, line 47: page kind `pause` is not one of",
+            "protocol.toml, line 49: page kind `pause` is not one of",
         ));
     std::fs::write(&protocol, &text).unwrap();
     assign(&dir, 1, 0);

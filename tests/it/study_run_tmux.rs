@@ -19,8 +19,10 @@ fn a_team_is_walked_through_its_pages_and_blocks_and_continues_after_sigterm() {
     else {
         return;
     };
+    // Probes are another test's (`probes_tmux`): none here.
     let study = crate::util::study::small(dir.path(), 2, 2, |t| {
         t.replace("turns_per_seat = 2", "turns_per_seat = 1")
+            .replace("probes = \"weights@handoff,prediction@end\"", "")
     });
     let host = |name: &str, team: &str| {
         let cmd = format!(

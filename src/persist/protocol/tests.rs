@@ -35,6 +35,12 @@ fn the_papers_design_is_written_and_reads_back_as_the_paper_says() {
     assert_eq!(p.seats, [true, true]);
     assert_eq!(p.scenario.name, "table");
     assert_eq!(p.dropout, Dropout::Simulate { after_s: 120 });
+    // Every block asks what the learner believes as each turn starts and at the end.
+    assert_eq!(p.probes.to_string(), "weights@handoff,prediction@end");
+    let Stage::Block(block) = &p.stages(&p.conditions)[1] else {
+        panic!()
+    };
+    assert_eq!(p.block_config(block, 0).probes, p.probes);
     assert!(matches!(p.pages[0], Page::Consent { ref text } if text.contains("agree")));
     assert!(p.pages.contains(&Page::Blocks {
         after: vec![Instrument::Tlx]
@@ -46,17 +52,18 @@ fn the_papers_design_is_written_and_reads_back_as_the_paper_says() {
 
 #[test]
 fn each_mistake_is_named_with_its_file_and_line() {
-    let cases: [(&str, &str, &str); 10] = [
-        ("kind = \"debrief\"", "kind = \"survey\"", "line 59: page kind `survey` is not one of"),
-        ("\"mean\", \"tom2\"]", "\"mean\", \"tom3\"]", "line 17: unknown variant `tom3`"),
-        ("teams = 8 ", "teams = 6 ", "line 19: 6 teams do not fill whole rounds of the williams design (4 orders): write 4 or 8"),
-        ("text = \"texts/debrief.txt\"", "text = \"texts/thanks.txt\"", "line 60: text file"),
-        ("instrument = \"sus\"", "instrument = \"nps\"", "line 56: instrument `nps` is neither built in"),
+    let cases: [(&str, &str, &str); 11] = [
+        ("kind = \"debrief\"", "kind = \"survey\"", "line 61: page kind `survey` is not one of"),
+        ("\"mean\", \"tom2\"]", "\"mean\", \"tom3\"]", "line 19: unknown variant `tom3`"),
+        ("teams = 8 ", "teams = 6 ", "line 21: 6 teams do not fill whole rounds of the williams design (4 orders): write 4 or 8"),
+        ("text = \"texts/debrief.txt\"", "text = \"texts/thanks.txt\"", "line 62: text file"),
+        ("instrument = \"sus\"", "instrument = \"nps\"", "line 58: instrument `nps` is neither built in"),
         ("[\"person\", \"person\"]", "[\"person\", \"robot\"]", "line 10: seat `robot`: write \"person\" or \"sim\""),
-        ("\"evr\", \"uninformed\"", "\"evr\", \"evr\"", "line 17: condition `evr` is listed twice"),
+        ("\"evr\", \"uninformed\"", "\"evr\", \"evr\"", "line 19: condition `evr` is listed twice"),
         ("scenario = \"table\"", "scenario = \"kitchen.toml\"", "line 6: scenario `kitchen.toml` is neither built in"),
-        ("after_s = 120\n", "\n", "line 26: `policy = \"simulate\"` needs `after_s`"),
+        ("after_s = 120\n", "\n", "line 28: `policy = \"simulate\"` needs `after_s`"),
         ("\"fixed:1\"", "\"often:2\"", "line 13: `statements`: unknown statement policy 'often:2'"),
+        ("weights@handoff,", "weights@lunch,", "line 15: `probes`: 'lunch' is not a moment"),
     ];
     for (from, to, want) in cases {
         let e = refused(|t| {

@@ -351,7 +351,14 @@ impl SessionView {
             rounds_per_turn: *rounds_per_turn,
             budget: *budget,
             round: *round,
-            pending: viewer.pending(pending),
+            // Another seat's probe after the last round: the session waits on that seat, as
+            // on its step, and is not yet over for this one.
+            pending: match probe {
+                Some(p) if !viewer.may_see(p.seat) && pending.is_finished() => {
+                    Pending::Hidden { seat: p.seat }
+                }
+                _ => viewer.pending(pending),
+            },
             seats: viewer.seats(seats),
             metrics: self.metrics_for(viewer),
             target: target.clone(),

@@ -1,5 +1,6 @@
 //! A probe on the screen of the person it is put to ([`crate::sim::probe`]): which probe
-//! is shown, this terminal's draft answer ([`ProbeCursor`]), and the keys that make it.
+//! is shown, this terminal's draft answer ([`ProbeCursor`], in `cursor.rs`), and the keys
+//! that make it.
 //!
 //! A probe is shown to its seat's person once their hand-off card is read: on the console
 //! to the person at the keyboard, on a joined terminal to its own seat only. It takes the
@@ -17,75 +18,12 @@
 
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 
+use super::cursor::ProbeCursor;
 use super::{App, Screen};
 use crate::live::worker::Command;
-use crate::sim::probe::{Predicted, Probe, ProbeAnswer, ProbeKind};
+use crate::sim::probe::{Probe, ProbeKind};
 use crate::sim::session::{Actor, FlashKind, Intent, SeatKind};
 use crate::tui::keymap::Action;
-
-/// This terminal's draft answer to the probe on screen. Reset when another probe comes.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct ProbeCursor {
-    /// The probe this draft is for.
-    pub number: usize,
-    /// The feature (weights, ranking) or pair (prediction) with the focus.
-    pub focus: usize,
-    /// Weights: a value per feature, from −1 to +1 in steps of 0.1.
-    pub weights: Vec<f64>,
-    /// Ranking: the features put in order so far, most first.
-    pub order: Vec<usize>,
-    /// Prediction: per pair, the choice (`Some(true)`: A) and the confidence (%).
-    pub choices: Vec<(Option<bool>, u8)>,
-    /// Milliseconds since the probe came on screen (its response time).
-    pub ms: u64,
-    /// The answer was handed in and the probe is still on screen.
-    pub sent: bool,
-}
-
-impl ProbeCursor {
-    /// A fresh draft for `probe` in `d` features.
-    pub fn for_probe(probe: &Probe, d: usize) -> ProbeCursor {
-        ProbeCursor {
-            number: probe.number,
-            weights: vec![0.0; d],
-            choices: vec![(None, 50); probe.pairs.len()],
-            ..ProbeCursor::default()
-        }
-    }
-
-    /// The answer drafted, when it is whole (`Err`: what is missing, in words).
-    pub fn answer(&self, probe: &Probe, d: usize) -> Result<ProbeAnswer, &'static str> {
-        match probe.kind {
-            ProbeKind::Weights if self.weights.iter().all(|w| *w == 0.0) => {
-                Err("move at least one feature off 0 first (← →)")
-            }
-            ProbeKind::Weights => Ok(ProbeAnswer::Weights {
-                weights: self.weights.clone(),
-            }),
-            ProbeKind::Ranking if self.order.len() < d => {
-                Err("put every feature in order first (its number, or ↑↓ and →)")
-            }
-            ProbeKind::Ranking => {
-                let mut ranks = vec![0; d];
-                for (rank, &f) in self.order.iter().enumerate() {
-                    ranks[f] = rank + 1;
-                }
-                Ok(ProbeAnswer::Ranking { ranks })
-            }
-            ProbeKind::Prediction if self.choices.iter().any(|c| c.0.is_none()) => {
-                Err("choose A or B for every pair first (a or b)")
-            }
-            ProbeKind::Prediction => Ok(ProbeAnswer::Prediction {
-                choices: (self.choices.iter())
-                    .map(|&(a, confidence)| Predicted {
-                        a: a == Some(true),
-                        confidence,
-                    })
-                    .collect(),
-            }),
-        }
-    }
-}
 
 impl App {
     /// The probe on this screen, if one is up for the person here (module docs).

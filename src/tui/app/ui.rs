@@ -1,7 +1,6 @@
 //! The console's own state ([`Ui`]): the screen it shows and the tabs of its main pane.
 
-use super::cursor::PageCursor;
-use super::probing::ProbeCursor;
+use super::cursor::{PageCursor, ProbeCursor};
 use super::shown::Compose;
 use crate::tui::keymap::KeyMap;
 use crate::tui::options::{MapSettings, Mode};

@@ -12,6 +12,7 @@ use std::time::{Duration, Instant};
 
 use serde_json::{json, Value};
 use tomteach::live::protocol::{ToClient, VERSION};
+use tomteach::sim::probe::ProbeKind;
 use tomteach::sim::session::{InboxItem, Pending, Reveal, SessionView, Shown};
 use tomteach::sim::Session;
 
@@ -130,6 +131,18 @@ impl Raw {
         }
         let action = if screen.handoff {
             json!({"action": "ready"})
+        } else if let Some(probe) = &screen.view.probe {
+            // A probe of its own: the first feature matters most, A at 70 % on every pair.
+            let d = screen.view.d;
+            let answer = match probe.kind {
+                ProbeKind::Weights => json!({"kind": "weights", "weights": vec![0.5; d]}),
+                ProbeKind::Ranking => {
+                    json!({"kind": "ranking", "ranks": (1..=d).collect::<Vec<_>>()})
+                }
+                ProbeKind::Prediction => json!({"kind": "prediction", "choices":
+                    vec![json!({"a": true, "confidence": 70}); probe.pairs.len()]}),
+            };
+            json!({"action": "probe", "answer": answer, "response_ms": 1500, "probe": probe.number})
         } else {
             match &screen.view.pending {
                 Pending::Answer { .. } => {
