@@ -337,10 +337,11 @@ impl Joined {
 
     /// A key: the experimenter's controls are refused here; the rest go to the console's
     /// state machine, whose commands become actions for the host.
-    /// While a study page is up the keys are the page's (digits answer a question there,
-    /// they switch no seat): each goes to the console's state machine as it is.
+    /// While a study page or a probe is up the keys are its own (digits answer a question
+    /// there, they switch no seat): each goes to the console's state machine as it is.
     pub fn key(&mut self, key: KeyEvent) -> Result<(), JoinError> {
-        if self.app.page().is_some() && !self.watching {
+        let own_screen = self.app.page().is_some() || self.app.probe_on_screen().is_some();
+        if own_screen && !self.watching {
             self.app.handle(Msg::Key(key));
             return self.flush();
         }

@@ -32,6 +32,7 @@ mod noisy_teachers;
 mod persist;
 mod play;
 mod probes;
+mod probes_tmux;
 mod proposition1;
 mod rulebook;
 mod scale_out;

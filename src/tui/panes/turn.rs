@@ -211,14 +211,15 @@ fn turn_lines(p: &TurnPane, vis: &Visible, area: Rect) -> Vec<Line<'static>> {
     }
     if !human {
         if !vis.step {
-            lines.extend(para(
-                &format!(
+            let doing = if v.round > v.rounds {
+                format!("The rounds are over: waiting for {}.", seat_view.name)
+            } else {
+                format!(
                     "{} (simulated) is teaching round {}.",
                     seat_view.name, v.round
-                ),
-                w,
-                t.base.text,
-            ));
+                )
+            };
+            lines.extend(para(&doing, w, t.base.text));
             if p.paused {
                 lines.extend(para("Paused by the experimenter.", w, t.base.title));
             }
@@ -361,11 +362,13 @@ fn turn_lines(p: &TurnPane, vis: &Visible, area: Rect) -> Vec<Line<'static>> {
             }
         }
         Pending::Hidden { .. } => {
-            lines.extend(para(
-                &format!("{} is teaching round {}.", seat_view.name, v.round),
-                w,
-                t.base.text,
-            ));
+            // After the last round another seat still has its questions to answer.
+            let doing = if v.round > v.rounds {
+                format!("The rounds are over: waiting for {}.", seat_view.name)
+            } else {
+                format!("{} is teaching round {}.", seat_view.name, v.round)
+            };
+            lines.extend(para(&doing, w, t.base.text));
             lines.extend(para(wait_note(plain), w, t.base.dim));
         }
         Pending::Finished => {}
