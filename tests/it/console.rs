@@ -679,3 +679,47 @@ fn a_full_belief_emd_shows_its_progress_in_the_status_line() {
     meter.set(None);
     assert!(status_line(&app, 80, 24).contains("computing"));
 }
+
+#[test]
+fn each_kind_of_probe_takes_the_whole_screen() {
+    let args = SessionArgs {
+        seats: Some(parse_seats("human:Ana,sim").unwrap()),
+        condition: Some(Condition::Tom2),
+        particles: Some(300),
+        rounds: Some(2),
+        emd_points: Some(EmdPoints::Reduced(50)),
+        probes: Some(
+            "weights@handoff,ranking@every:2,prediction@end"
+                .parse()
+                .unwrap(),
+        ),
+        ..SessionArgs::default()
+    };
+    let mut setup = args.resolve().unwrap();
+    setup.config.statement.scoring_points = EmdPoints::Reduced(50);
+    setup.options.no_color = false;
+    let (mut app, mut w) = start(setup).unwrap();
+    key(&mut app, &mut w, "Enter");
+    for k in ["Right", "Right", "Down", "Left"] {
+        key(&mut app, &mut w, k);
+    }
+    snap("probe_weights", &app);
+    key(&mut app, &mut w, "Enter");
+    key(&mut app, &mut w, "a");
+    for k in ["3", "1"] {
+        key(&mut app, &mut w, k);
+    }
+    snap("probe_ranking", &app);
+    for k in ["2", "4", "5", "6", "7", "Enter", "a"] {
+        key(&mut app, &mut w, k);
+    }
+    wait_turn(&mut app, &mut w);
+    for k in ["b", "Right", "Right"] {
+        key(&mut app, &mut w, k);
+    }
+    snap("probe_prediction", &app);
+    let s = screen(&app, 80, 24);
+    for hidden in ["alignment", "Model error", "Belief map", "Inbox"] {
+        assert!(!s.contains(hidden), "{hidden:?} on\n{s}");
+    }
+}
