@@ -639,6 +639,8 @@ impl Host {
         if let Some((_, given)) = intent.timing_mut() {
             let round = *given.round.get_or_insert(round);
             self.showings.stamp(seat, round, &mut intent);
+        } else if matches!(intent, Intent::Probe { .. }) {
+            self.showings.stamp(seat, round, &mut intent);
         }
         self.command(Some(id), Command::Act(Actor::Seat(seat), intent));
     }

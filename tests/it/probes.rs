@@ -150,6 +150,7 @@ fn probe(answer: ProbeAnswer, number: Option<usize>) -> Intent {
         answer,
         response_ms: Some(2400),
         probe: number,
+        after_reconnect: false,
     }
 }
 

@@ -113,4 +113,8 @@ fn a_probe_hides_the_learner_from_its_person_and_survives_a_dropped_terminal() {
         serde_json::json!([0.2, -0.1, 0.0, 0.0, 0.0, 0.0, 0.0])
     );
     assert!(probed.iter().all(|p| p.get("simulated").is_none()));
+    // Ana's came after her terminal re-attached: flagged, and timed from its first showing
+    // (before the drop), not from the new terminal's own clock.
+    assert_eq!(probed[0]["after_reconnect"], true);
+    assert!(probed[1].get("after_reconnect").is_none());
 }

@@ -253,6 +253,10 @@ pub enum Event {
         simulated: bool,
         /// Milliseconds from the probe's first showing to the answer (a person's).
         response_ms: Option<u64>,
+        /// The seat's terminal had re-attached since the probe was first shown (then the
+        /// host measured `response_ms` from that first showing). Not written when false.
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        after_reconnect: bool,
     },
     Finished {
         rounds: usize,

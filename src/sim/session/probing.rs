@@ -106,6 +106,7 @@ impl Session {
         answer: ProbeAnswer,
         response_ms: Option<u64>,
         simulated: bool,
+        after_reconnect: bool,
     ) -> Result<Vec<Event>, Misfit> {
         let Some(probe) = self.probes.first() else {
             return Ok(Vec::new());
@@ -124,6 +125,7 @@ impl Session {
             modelled,
             simulated,
             response_ms,
+            after_reconnect,
         }];
         if self.probes.is_empty() && self.pending.is_finished() {
             events.push(Event::Finished {
@@ -145,7 +147,7 @@ impl Session {
         let model = seat.model.as_ref().unwrap_or(&self.learner);
         let mut rng = self.probe_rng("answer", probe.seat, probe.round, probe.kind);
         let answer = simulated_answer(&probe, model, beta, &mut rng);
-        self.answer_probe(answer, None, true)
+        self.answer_probe(answer, None, true, false)
             .expect("a simulated answer fits its probe")
     }
 

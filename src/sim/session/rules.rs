@@ -106,6 +106,10 @@ pub enum Intent {
         response_ms: Option<u64>,
         #[serde(default, skip_serializing_if = "Option::is_none")]
         probe: Option<usize>,
+        /// Set by the host (a terminal cannot claim it): the seat's terminal re-attached
+        /// since the probe was first shown, and `response_ms` is measured from then.
+        #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+        after_reconnect: bool,
     },
 }
 
@@ -404,8 +408,9 @@ impl Session {
                     answer,
                     response_ms,
                     probe,
+                    after_reconnect,
                 },
-            ) => self.probe_step(actor, answer, response_ms, probe),
+            ) => self.probe_step(actor, answer, (response_ms, after_reconnect), probe),
             (actor, intent) => self.person_step(actor, intent),
         }
     }
@@ -545,7 +550,7 @@ impl Session {
         &mut self,
         actor: Actor,
         answer: ProbeAnswer,
-        response_ms: Option<u64>,
+        (response_ms, after_reconnect): (Option<u64>, bool),
         typed_for: Option<usize>,
     ) -> Result<Acted, Refusal> {
         let probe = self.probe_up().ok_or(Refusal::NoProbe)?;
@@ -573,7 +578,7 @@ impl Session {
         if self.seats[seat].spec.kind != SeatKind::Human {
             return Err(Refusal::SeatSimulated(name(seat)));
         }
-        (self.answer_probe(answer, response_ms, false))
+        (self.answer_probe(answer, response_ms, false, after_reconnect))
             .map(Acted::Events)
             .map_err(Refusal::BadProbe)
     }

@@ -100,6 +100,7 @@ impl App {
                         answer,
                         response_ms: Some(c.ms),
                         probe: Some(probe.number),
+                        after_reconnect: false,
                     });
                 }
                 Err(missing) => note = Some(missing),
