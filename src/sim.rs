@@ -20,6 +20,7 @@ pub mod frontier;
 pub mod gain;
 pub mod noise;
 pub mod probe;
+pub mod probe_rows;
 pub mod projection;
 pub mod questionnaire;
 pub mod report;

@@ -17,8 +17,9 @@ use crate::core::statement::{CandidateSet, StatementPolicy};
 use crate::sim::batch::{merge, run_plan, BatchOptions, BatchOutcome, Progress, Shard};
 use crate::sim::claims;
 use crate::sim::experiment::{Experiment, Plan};
-use crate::sim::figures::{write_figures, write_frontier};
+use crate::sim::figures::{write_figures, write_frontier, write_probes};
 use crate::sim::frontier;
+use crate::sim::probe::{Schedule, ScheduleError};
 use crate::sim::report::write_atomic;
 use crate::sim::session::SessionConfig;
 use crate::tui::args::{parse_emd_points, parse_statements, ValueError, Whole};
@@ -93,6 +94,13 @@ pub struct SimArgs {
         allow_negative_numbers = true
     )]
     pub teacher_skip: Option<Vec<f64>>,
+    /// Probes of what each simulated teacher believes the learner believes, put in every
+    /// trial's sessions and written to probes.csv (with probes.png and probes.svg for the
+    /// weights probes): KIND@WHEN,… with KIND weights, ranking or prediction and WHEN
+    /// handoff, statement, every:K or end, e.g. weights@handoff,prediction@end [default:
+    /// none].
+    #[arg(long, value_name = "KIND@WHEN,..", value_parser = parse_probes)]
+    pub probes: Option<Schedule>,
     /// Worker threads [default: all cores]; results do not depend on it.
     #[arg(long, value_name = "J", allow_negative_numbers = true, value_parser = Whole::<usize>::new("≥ 1"))]
     pub jobs: Option<usize>,
@@ -164,6 +172,9 @@ impl SimArgs {
         if let Some(p) = &self.teacher_skip {
             s.teacher_skip = p.clone();
         }
+        if let Some(p) = &self.probes {
+            s.probes = p.clone();
+        }
         // `all` gives the rules to its gap experiment; another experiment refuses them.
         if let Some(r) = &self.rules {
             if experiment == Experiment::Gap || self.experiment != "all" {
@@ -172,6 +183,11 @@ impl SimArgs {
         }
         Plan::new(experiment, s).map_err(|e| Failure::input(e.to_string()))
     }
+}
+
+/// A probe schedule, `KIND@WHEN,…` ([`Schedule`]); clap names the flag in its refusal.
+fn parse_probes(s: &str) -> Result<Schedule, ScheduleError> {
+    s.parse()
 }
 
 /// A simulated teacher's `β`: a positive number, or `inf` for the noiseless teacher.
@@ -321,6 +337,7 @@ fn run_fig3(args: &SimArgs) -> Result<Exit, Failure> {
         ("--tom2-candidates", args.tom2_candidates.is_some()),
         ("--jobs", args.jobs.is_some()),
         ("--shard", args.shard.is_some()),
+        ("--probes", args.probes.is_some()),
         ("directories", !args.dirs.is_empty()),
     ];
     if let Some((flag, _)) = unused.iter().find(|(_, given)| *given) {
@@ -421,6 +438,7 @@ fn finish_report(plan: &Plan, outcome: &BatchOutcome, dir: &Path) -> Result<(), 
     let series = crate::sim::gain::gap_points_by_rule(&outcome.rows);
     let gap = (plan.experiment == Experiment::Gap).then_some(series.as_slice());
     write_figures(plan.experiment, &outcome.summary, gap, dir).map_err(failed)?;
+    let probed = write_probes(&outcome.probes, dir).map_err(failed)?;
     let checked = match plan.experiment {
         Experiment::Noise => crate::sim::noise::check(&outcome.rows),
         Experiment::Frontier => {
@@ -458,6 +476,15 @@ fn finish_report(plan: &Plan, outcome: &BatchOutcome, dir: &Path) -> Result<(), 
         )
     } else {
         header
+    };
+    let header = match (plan.probed(), probed.is_empty()) {
+        (false, _) => header,
+        (true, true) => format!("{header} Probes ({}): `probes.csv`.", s.probes),
+        (true, false) => format!(
+            "{header} Probes ({}): `probes.csv`; the weights probes' model errors, measured \
+             against modelled: `probes.png`, `probes.svg`.",
+            s.probes
+        ),
     };
     let header = if plan.names_teachers() {
         let teachers: Vec<String> = s

@@ -6,8 +6,11 @@
 //!   directory must match it.
 //! * `runs/<key>.csv` — one file per completed run, written atomically as each finishes.
 //!   A rerun skips runs whose file exists, so an interrupted sweep resumes where it stopped.
-//! * `rounds.csv`, `summary.csv`, `manifest.json` — assembled from the run files in the
-//!   plan's canonical order, so the output does not depend on `--jobs` or on scheduling.
+//! * `runs/<key>.probes.csv` — with a probe schedule (`--probes`), the run's probes,
+//!   written before its `runs/<key>.csv` (a run is done once both are there).
+//! * `rounds.csv`, `summary.csv`, `manifest.json` (and with probes `probes.csv`) —
+//!   assembled from the run files in the plan's canonical order, so the output does not
+//!   depend on `--jobs` or on scheduling.
 //!
 //! Interruption (Ctrl-C or SIGTERM) stops new runs from starting, lets the running ones
 //! finish, and still assembles valid CSVs of every completed run.
@@ -24,6 +27,7 @@ use serde::{Deserialize, Serialize};
 
 use super::condition::Condition;
 use super::experiment::{Experiment, Plan, PlanError, PlanSettings, RoundRow, Run};
+use super::probe_rows::{probes_csv, read_probe_rows, ProbeRow};
 use super::report::{
     read_rows, rows_csv, summarise, summary_csv, write_atomic, Manifest, Protocol, ReportError,
     SummaryRow,
@@ -141,6 +145,8 @@ pub struct BatchOutcome {
     pub interrupted: bool,
     pub rows: Vec<RoundRow>,
     pub summary: Vec<SummaryRow>,
+    /// The rows of `probes.csv` (none without a probe schedule).
+    pub probes: Vec<ProbeRow>,
 }
 
 impl BatchOutcome {
@@ -188,8 +194,13 @@ fn check_plan_record(dir: &Path, record: &PlanRecord) -> Result<(), BatchError> 
 
 fn describe(r: &PlanRecord) -> String {
     let shard = r.shard.map_or(String::new(), |s| format!(", shard {s}"));
+    let probes = &r.settings.probes;
+    let probes = match probes.is_empty() {
+        true => String::new(),
+        false => format!(", probes {probes}"),
+    };
     format!(
-        "{} with {} trials, d {:?}, N {:?}, T {}, u {:?}, seed {}, ToM-2 candidates {}{shard}",
+        "{} with {} trials, d {:?}, N {:?}, T {}, u {:?}, seed {}, ToM-2 candidates {}{probes}{shard}",
         r.experiment,
         r.settings.trials,
         r.settings.dims,
@@ -203,6 +214,31 @@ fn describe(r: &PlanRecord) -> String {
 
 fn run_path(dir: &Path, run: &Run) -> PathBuf {
     dir.join("runs").join(format!("{}.csv", run.key()))
+}
+
+fn probes_path(dir: &Path, run: &Run) -> PathBuf {
+    dir.join("runs").join(format!("{}.probes.csv", run.key()))
+}
+
+/// Whether `run` of `plan` is done in `dir`: its rounds are there, and its probes where the
+/// plan puts any.
+fn run_done(dir: &Path, run: &Run, plan: &Plan) -> bool {
+    run_path(dir, run).exists() && (!plan.probed() || probes_path(dir, run).exists())
+}
+
+/// Writes one run's files: its probes first (where the plan puts any), then its rounds,
+/// which mark it done.
+fn write_run(
+    dir: &Path,
+    plan: &Plan,
+    run: &Run,
+    (rows, probes): (Vec<RoundRow>, Vec<ProbeRow>),
+) -> Result<(), ReportError> {
+    if plan.probed() {
+        let csv = probes_csv(&probes, &plan.probe_columns())?;
+        write_atomic(&probes_path(dir, run), &csv)?;
+    }
+    write_atomic(&run_path(dir, run), &rows_csv(&rows)?)
 }
 
 /// Runs `plan` (or its shard) into `dir`, resuming whatever is already there.
@@ -228,7 +264,7 @@ pub fn run_plan(
         .collect();
     let mut todo: Vec<Run> = mine
         .iter()
-        .filter(|r| !run_path(dir, r).exists())
+        .filter(|r| !run_done(dir, r, plan))
         .copied()
         .collect();
     // Longest first (a stable sort: equal estimates keep the plan's order), so that the
@@ -260,12 +296,12 @@ pub fn run_plan(
                 return;
             }
             let result = plan
-                .play(run)
+                .play_probed(run)
                 .map_err(|source| BatchError::Session {
                     run: run.key(),
                     source,
                 })
-                .and_then(|rows| Ok(write_atomic(&run_path(dir, run), &rows_csv(&rows)?)?));
+                .and_then(|played| Ok(write_run(dir, plan, run, played)?));
             match result {
                 Ok(()) => options.progress.run_done(),
                 Err(e) => {
@@ -280,7 +316,7 @@ pub fn run_plan(
     if let Some(e) = failure.into_inner().ok().flatten() {
         return Err(e);
     }
-    let outcome = assemble(dir, &mine)?;
+    let outcome = assemble(dir, plan, &mine)?;
     let interrupted = options.interrupt.load(Ordering::Relaxed) && !outcome.complete();
     let manifest = manifest(
         plan.experiment,
@@ -311,26 +347,33 @@ fn estimated_cost(run: &Run, plan: &Plan) -> f64 {
     plan.settings.rounds as f64 * round * condition
 }
 
-/// Reads the run files of `runs` that exist and writes `rounds.csv` and `summary.csv`.
-fn assemble(dir: &Path, runs: &[Run]) -> Result<BatchOutcome, BatchError> {
+/// Reads the files of the runs of `runs` that are done and writes `rounds.csv` and
+/// `summary.csv`, and `probes.csv` where `plan` puts probes.
+fn assemble(dir: &Path, plan: &Plan, runs: &[Run]) -> Result<BatchOutcome, BatchError> {
     let mut rows = Vec::new();
+    let mut probes = Vec::new();
     let mut done = 0;
-    for run in runs {
-        let path = run_path(dir, run);
-        if path.exists() {
-            rows.extend(read_rows(&path)?);
-            done += 1;
+    for run in runs.iter().filter(|r| run_done(dir, r, plan)) {
+        rows.extend(read_rows(&run_path(dir, run))?);
+        if plan.probed() {
+            probes.extend(read_probe_rows(&probes_path(dir, run))?);
         }
+        done += 1;
     }
     let summary = summarise(&rows);
     write_atomic(&dir.join("rounds.csv"), &rows_csv(&rows)?)?;
     write_atomic(&dir.join("summary.csv"), &summary_csv(&summary)?)?;
+    if plan.probed() {
+        let csv = probes_csv(&probes, &plan.probe_columns())?;
+        write_atomic(&dir.join("probes.csv"), &csv)?;
+    }
     Ok(BatchOutcome {
         runs_total: runs.len(),
         runs_done: done,
         interrupted: false,
         rows,
         summary,
+        probes,
     })
 }
 
@@ -414,16 +457,21 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<(Plan, BatchOutcome), Batch
     prepare_dir(out)?;
     check_plan_record(out, &record)?;
     for run in &plan.runs {
-        let name = format!("{}.csv", run.key());
-        if let Some(src) = sources.get(&name) {
-            let target = run_path(out, run);
-            if src != &target {
-                let bytes = fs::read(src).map_err(io(src))?;
-                write_atomic(&target, &bytes)?;
+        // The probes first, as a run writes them: its rounds file marks it done.
+        let files = [
+            (format!("{}.probes.csv", run.key()), probes_path(out, run)),
+            (format!("{}.csv", run.key()), run_path(out, run)),
+        ];
+        for (name, target) in files {
+            if let Some(src) = sources.get(&name) {
+                if src != &target {
+                    let bytes = fs::read(src).map_err(io(src))?;
+                    write_atomic(&target, &bytes)?;
+                }
             }
         }
     }
-    let outcome = assemble(out, &plan.runs)?;
+    let outcome = assemble(out, &plan, &plan.runs)?;
     let manifest = manifest(
         plan.experiment,
         &plan.settings,

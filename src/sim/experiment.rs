@@ -30,9 +30,8 @@ use crate::core::reduction::EmdPoints;
 use crate::core::statement::{CandidateSet, StatementPolicy};
 
 use super::condition::Condition;
-use super::session::{
-    MetricScope, RoundMetrics, Session, SessionConfig, SessionError, SimulatedTeacher,
-};
+use super::probe::Schedule;
+use super::session::{MetricScope, RoundMetrics, SessionConfig, SessionError, SimulatedTeacher};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -91,6 +90,7 @@ impl Experiment {
             teacher_tie: zero(),
             teacher_skip: zero(),
             statements: Vec::new(),
+            probes: Schedule::default(),
         };
         match self {
             Experiment::Fig2a => base,
@@ -204,6 +204,10 @@ pub struct PlanSettings {
     /// read, and are written, as before.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub statements: Vec<StatementPolicy>,
+    /// The probes every run's sessions put (`probes.csv`, [`super::probe_rows`]); empty,
+    /// and not written, without `--probes`, so older `plan.json` files read as before.
+    #[serde(default, skip_serializing_if = "Schedule::is_empty")]
+    pub probes: Schedule,
 }
 
 impl PlanSettings {
@@ -524,10 +528,11 @@ impl Plan {
         config.statement.candidate_set = self.settings.tom2_candidates;
         config.teacher = self.teacher_of(run);
         config.statements = self.policy_of(run);
+        config.probes = self.settings.probes.clone();
         config
     }
 
-    fn teacher_of(&self, run: &Run) -> SimulatedTeacher {
+    pub(super) fn teacher_of(&self, run: &Run) -> SimulatedTeacher {
         self.settings
             .teachers()
             .get(run.teacher)
@@ -542,26 +547,10 @@ impl Plan {
             || self.settings.teachers() != [SimulatedTeacher::default()]
     }
 
-    /// Plays one run to the end and returns its rows, round 0 first.
+    /// Plays one run to the end and returns its rows, round 0 first (its probes'
+    /// rows too: [`Plan::play_probed`]).
     pub fn play(&self, run: &Run) -> Result<Vec<RoundRow>, SessionError> {
-        let mut session = Session::new(self.session_config(run))?;
-        session.run_simulated()?;
-        let named = self.names_teachers().then(|| self.teacher_of(run));
-        let policy = self.names_policies().then(|| {
-            match (run.condition.statements(), self.policy_of(run)) {
-                (None, _) => "none".to_string(),
-                (Some(_), Some(p)) => p.to_string(),
-                (Some(_), None) => StatementPolicy::Fixed(run.budget).to_string(),
-            }
-        });
-        Ok(session
-            .metrics()
-            .iter()
-            .map(|m| RoundRow {
-                statements: policy.clone(),
-                ..RoundRow::new(run, m, named)
-            })
-            .collect())
+        Ok(self.play_probed(run)?.0)
     }
 }
 
