@@ -290,3 +290,263 @@ fn a_full_emd_plan_states_its_estimate_before_it_runs() {
     run(&["--particles", "400", "--dims", "4"], "small")
         .stderr(contains("--emd-points full").not());
 }
+
+/// The schedule of [`probes_csv_has_a_row_per_probe_and_the_figure_its_weights`].
+const PROBES: &str = "weights@handoff,ranking@every:3,prediction@end";
+
+/// Each run's `(condition, trial)` and the seat of each of its rounds from 1, from
+/// `rounds.csv`.
+fn seats_by_run(rounds: &str) -> Vec<((String, String), Vec<String>)> {
+    let mut runs: Vec<((String, String), Vec<String>)> = Vec::new();
+    for line in rounds.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let key = (f[1].to_string(), f[5].to_string());
+        if runs.last().is_none_or(|(k, _)| *k != key) {
+            runs.push((key.clone(), Vec::new()));
+        }
+        if f[6] != "0" {
+            runs.last_mut().unwrap().1.push(f[7].to_string());
+        }
+    }
+    runs
+}
+
+#[test]
+fn probes_csv_has_a_row_per_probe_and_the_figure_its_weights() {
+    let root = tempfile::tempdir().unwrap();
+    let (probed, plain) = (root.path().join("probed"), root.path().join("plain"));
+    sim("fig2a", &probed, &["--jobs", "2", "--probes", PROBES]).success();
+    sim("fig2a", &plain, &["--jobs", "2"]).success();
+    // Probes change no step: every other output is the one without them.
+    for file in ["rounds.csv", "summary.csv"] {
+        assert_eq!(read(&probed.join(file)), read(&plain.join(file)), "{file}");
+    }
+    assert!(!plain.join("probes.csv").exists());
+    assert!(!plain.join("probes.png").exists());
+    assert!(!read(&plain.join("plan.json")).contains("probes"));
+    let runs_plain: Vec<_> = fs::read_dir(plain.join("runs"))
+        .unwrap()
+        .flatten()
+        .collect();
+    assert_eq!(runs_plain.len(), 10, "one file a run without probes");
+    let manifest: serde_json::Value =
+        serde_json::from_str(&read(&probed.join("manifest.json"))).unwrap();
+    assert_eq!(manifest["settings"]["probes"], PROBES);
+    let seats = manifest["protocol"]["seats"].as_u64().unwrap() as usize;
+
+    let probes = read(&probed.join("probes.csv"));
+    let mut lines = probes.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "experiment,condition,d,particles,budget,trial,round,seat,moment,kind,answer,\
+         measured_emd,measured_angle,measured_tau,measured_accuracy,measured_brier,\
+         modelled_emd,modelled_angle,modelled_tau,modelled_accuracy,modelled_brier,simulated"
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    // Per run: a weights probe at each turn's start (where the seat changes), a ranking
+    // in rounds 3 and 6, and every seat's prediction after round 6 (as round 7).
+    let runs = seats_by_run(&read(&probed.join("rounds.csv")));
+    assert_eq!(runs.len(), 10);
+    let mut expected: Vec<(String, String, String, String, String)> = Vec::new();
+    for ((condition, trial), seat_of) in &runs {
+        let mut row = |round: usize, seat: &str, moment: &str, kind: &str| {
+            let at = (round.to_string(), seat.to_string(), moment.to_string());
+            expected.push((
+                condition.clone(),
+                trial.clone(),
+                at.0,
+                at.1,
+                format!("{moment} {kind}"),
+            ));
+        };
+        for (i, seat) in seat_of.iter().enumerate() {
+            let round = i + 1;
+            if i == 0 || seat_of[i - 1] != *seat {
+                row(round, seat, "handoff", "weights");
+            }
+            if round % 3 == 0 {
+                row(round, seat, "every:3", "ranking");
+            }
+        }
+        for seat in 1..=seats {
+            row(seat_of.len() + 1, &seat.to_string(), "end", "prediction");
+        }
+    }
+    let found: Vec<(String, String, String, String, String)> = (rows.iter())
+        .map(|f| {
+            let what = format!("{} {}", f[8], f[9]);
+            (f[1].into(), f[5].into(), f[6].into(), f[7].into(), what)
+        })
+        .collect();
+    assert_eq!(found, expected);
+    for f in &rows {
+        assert_eq!(f.len(), 22, "{f:?}");
+        assert_eq!(f[21], "true", "a simulated teacher answered: {f:?}");
+        let filled: Vec<bool> = f[11..21].iter().map(|x| !x.is_empty()).collect();
+        let evr = f[1] == "evr";
+        match f[9] {
+            "weights" => {
+                let w: Vec<f64> = f[10].split(';').map(|x| x.parse().unwrap()).collect();
+                assert_eq!(w.len(), 4, "one value per feature: {f:?}");
+                assert!(w.iter().any(|x| x.abs() == 1.0), "{f:?}");
+                assert_eq!(filled[..5], [true, true, false, false, false], "{f:?}");
+                assert_eq!(filled[5..], [!evr, !evr, false, false, false], "{f:?}");
+                // A noiseless teacher answers its model's answer.
+                if !evr {
+                    let (m, o): (f64, f64) = (f[11].parse().unwrap(), f[16].parse().unwrap());
+                    assert!((m - o).abs() < 1e-9, "{f:?}");
+                }
+            }
+            "ranking" => {
+                let mut r: Vec<usize> = f[10].split(';').map(|x| x.parse().unwrap()).collect();
+                r.sort();
+                assert_eq!(r, [1, 2, 3, 4], "{f:?}");
+                assert_eq!(filled[3..5], [false, false], "{f:?}");
+                assert!(
+                    !filled[0] && !filled[1] && !filled[5] && !filled[6],
+                    "{f:?}"
+                );
+            }
+            _ => {
+                let choices: Vec<&str> = f[10].split(';').collect();
+                assert_eq!(choices.len(), 3, "{f:?}");
+                for c in choices {
+                    let (side, confidence) = c.split_once(':').unwrap();
+                    assert!(side == "a" || side == "b", "{f:?}");
+                    assert!((50..=100).contains(&confidence.parse::<u8>().unwrap()));
+                }
+                assert!(filled[4] && filled[9] != evr, "a Brier score: {f:?}");
+            }
+        }
+    }
+    for figure in ["probes.png", "probes.svg"] {
+        let len = fs::metadata(probed.join(figure)).unwrap().len();
+        assert!(len > 10_000, "{figure} is only {len} bytes");
+    }
+    assert!(read(&probed.join("claims.md")).contains("`probes.csv`"));
+    // Without weights probes there is no figure.
+    let ranked = root.path().join("ranked");
+    sim("fig2c", &ranked, &["--probes", "ranking@end"]).success();
+    assert!(ranked.join("probes.csv").exists());
+    assert!(!ranked.join("probes.png").exists());
+}
+
+/// With probes too, and noisy teachers whose answers draw from generators, the outputs do
+/// not depend on `--jobs`; a statement's probes are put where statements are sent.
+#[test]
+fn probes_do_not_depend_on_the_number_of_jobs() {
+    let (one, two) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let args = |jobs: &'static str| {
+        [
+            "--jobs",
+            jobs,
+            "--budgets",
+            "0,2",
+            "--teacher-rationality",
+            "5",
+            "--probes",
+            "weights@statement,prediction@every:2,weights@end",
+        ]
+    };
+    sim("fig2b", one.path(), &args("1")).success();
+    sim("fig2b", two.path(), &args("2")).success();
+    for file in [
+        "rounds.csv",
+        "summary.csv",
+        "probes.csv",
+        "probes.svg",
+        "claims.md",
+    ] {
+        assert_eq!(
+            read(&one.path().join(file)),
+            read(&two.path().join(file)),
+            "{file}"
+        );
+    }
+    let png = |dir: &Path| fs::read(dir.join("probes.png")).unwrap();
+    assert_eq!(png(one.path()), png(two.path()));
+    let probes = read(&one.path().join("probes.csv"));
+    assert!(probes
+        .lines()
+        .next()
+        .unwrap()
+        .contains(",teacher_rationality,"));
+    let statement = |budget: &str| {
+        (probes.lines())
+            .filter(|l| l.contains(",statement,") && l.split(',').nth(4) == Some(budget))
+            .count()
+    };
+    assert!(statement("2") > 0, "ToM-2 with u = 2 sends statements");
+    assert_eq!(statement("0"), 0, "u = 0 sends none");
+}
+
+/// Shards with probes merge into exactly the single run's `probes.csv` and figure; a run
+/// that lost its probes file is played again; the same directory without the schedule is a
+/// different run.
+#[test]
+fn probed_shards_merge_and_resume() {
+    let root = tempfile::tempdir().unwrap();
+    let probes = ["--probes", "weights@handoff,prediction@end"];
+    let single = root.path().join("single");
+    sim("fig2c", &single, &probes).success();
+    let shards: Vec<_> = (1..=2)
+        .map(|k| root.path().join(format!("shard{k}")))
+        .collect();
+    for (k, dir) in shards.iter().enumerate() {
+        let shard = format!("{}/2", k + 1);
+        sim("fig2c", dir, &[&probes[..], &["--shard", &shard]].concat()).success();
+    }
+    let merged = root.path().join("merged");
+    tomteach()
+        .args(["sim", "merge"])
+        .args(&shards)
+        .arg("--out")
+        .arg(&merged)
+        .assert()
+        .success();
+    for file in ["rounds.csv", "probes.csv", "probes.svg", "claims.md"] {
+        assert_eq!(read(&single.join(file)), read(&merged.join(file)), "{file}");
+    }
+    let before = read(&single.join("probes.csv"));
+    let lost = fs::read_dir(single.join("runs"))
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .find(|p| p.to_string_lossy().ends_with(".probes.csv"))
+        .unwrap();
+    fs::remove_file(&lost).unwrap();
+    sim("fig2c", &single, &probes).success();
+    assert!(lost.exists());
+    assert_eq!(read(&single.join("probes.csv")), before);
+    sim("fig2c", &single, &[])
+        .code(2)
+        .stderr(contains("holds a different run"))
+        .stderr(contains("probes weights@handoff,prediction@end"));
+}
+
+#[test]
+fn a_bad_probe_schedule_names_probes_and_exits_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let cases = [
+        ("weights@never", "'never' is not a moment"),
+        ("guess@end", "'guess' is not a probe"),
+        ("weights@end,weights@end", "'weights@end' is listed twice"),
+        ("weights@every:0", "'every:0' is not a moment"),
+    ];
+    for (schedule, message) in cases {
+        tomteach()
+            .args(["sim", "fig2a", "--probes", schedule, "--out"])
+            .arg(&out)
+            .assert()
+            .code(2)
+            .stderr(contains("--probes").and(contains(message)));
+        assert!(!out.exists(), "{schedule} left output behind");
+    }
+    tomteach()
+        .args(["sim", "fig3", "--probes", "weights@end", "--out"])
+        .arg(&out)
+        .assert()
+        .code(2)
+        .stderr(contains("--probes: `sim fig3`"));
+}
