@@ -3,10 +3,10 @@
 //! both drive, and the headless study.
 //!
 //! No UI here, and the session, the conditions and the study's arithmetic ([`experiment`],
-//! [`stats`], [`gain`], [`claims`]) do no I/O. Files are touched only by [`batch`] and
-//! [`report`], which write a study directory (`plan.json`, a CSV per run, `rounds.csv`,
-//! `summary.csv`, `manifest.json`) atomically through [`crate::atomic`] and read it back to
-//! resume and merge; by [`figures`] and [`fig3`], which draw their PNGs and SVGs with plotters; and by
+//! [`stats`], [`gain`], [`claims`]) do no I/O. Files are touched only by [`batch`],
+//! [`report`] and [`probe_rows`], which write a study directory (`plan.json`, a CSV per run,
+//! `rounds.csv`, `summary.csv`, `manifest.json`, with probes `probes.csv`) atomically
+//! through [`crate::atomic`] and read it back to resume and merge; by [`figures`] and [`fig3`], which draw their PNGs and SVGs with plotters; and by
 //! [`scenario`], which reads scenario TOML files.
 
 pub mod batch;
