@@ -108,8 +108,10 @@ impl ProbeRow {
                     measured,
                     modelled,
                     simulated,
-                    // A simulated teacher takes no time; `sim` has no person to time.
+                    // A simulated teacher takes no time and never reconnects; `sim` has
+                    // no person to time.
                     response_ms: _,
+                    after_reconnect: _,
                 } => {
                     let [me, ma, mt, mc, mb] = columns_of(Some(measured));
                     let [oe, oa, ot, oc, ob] = columns_of(modelled.as_ref());
