@@ -100,13 +100,19 @@ pub struct InspectArgs {
 }
 
 #[derive(Debug, Args)]
-#[command(after_help = "Example:\n  tomteach export session.json --csv session.csv")]
+#[command(
+    after_help = "Examples:\n  tomteach export session.json --csv session.csv\n  tomteach export session.json --probes probes.csv"
+)]
+#[command(group(clap::ArgGroup::new("out").required(true).multiple(true).args(["csv", "probes"])))]
 pub struct ExportArgs {
     /// The save file.
     pub save: PathBuf,
-    /// The CSV file to write, or `-` for standard output.
+    /// The CSV of every event to write, or `-` for standard output.
     #[arg(long, value_name = "OUT|-")]
-    pub csv: PathBuf,
+    pub csv: Option<PathBuf>,
+    /// The CSV of every probe answered to write, or `-` for standard output.
+    #[arg(long, value_name = "OUT|-")]
+    pub probes: Option<PathBuf>,
 }
 
 /// `tomteach inspect`.
@@ -135,14 +141,23 @@ pub fn run_inspect(args: &InspectArgs) -> Result<Exit, Failure> {
 /// `tomteach export`.
 pub fn run_export(args: &ExportArgs) -> Result<Exit, Failure> {
     let (file, _) = save::load(&args.save).map_err(|e| Failure::input(e.to_string()))?;
-    let csv = data::events_csv(&args.save, &file).map_err(|e| Failure::input(e.to_string()))?;
-    if args.csv.as_os_str() == "-" {
-        crate::stdio::write_out(&csv)
-            .map_err(|e| Failure::input(format!("--csv -: standard output: {e}")))?;
-        return Ok(Exit::Success);
+    let tables = [
+        ("--csv", &args.csv, data::events_csv as fn(&Path, &_) -> _),
+        ("--probes", &args.probes, data::probes_csv),
+    ];
+    for (flag, out, table) in tables {
+        let Some(out) = out else {
+            continue;
+        };
+        let csv = table(&args.save, &file).map_err(|e| Failure::input(e.to_string()))?;
+        if out.as_os_str() == "-" {
+            crate::stdio::write_out(&csv)
+                .map_err(|e| Failure::input(format!("{flag} -: standard output: {e}")))?;
+        } else {
+            crate::atomic::write_atomic(out, &csv)
+                .map_err(|e| Failure::input(format!("{flag} {}: {e}", out.display())))?;
+        }
     }
-    crate::atomic::write_atomic(&args.csv, &csv)
-        .map_err(|e| Failure::input(format!("--csv {}: {e}", args.csv.display())))?;
     Ok(Exit::Success)
 }
 

@@ -1,6 +1,7 @@
 //! Study data from a save: `tomteach inspect` (a short summary, the alignment and every
-//! seat's model EMD recomputed from the saved beliefs) and `tomteach export --csv` (one
-//! row per event, for pandas or R).
+//! seat's model EMD recomputed from the saved beliefs), `tomteach export --csv` (one
+//! row per event, for pandas or R) and `export --probes` (one row per probe answered,
+//! [`probes_csv`]).
 //!
 //! # CSV columns
 //!
@@ -37,6 +38,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget};
 use crate::core::belief::Belief;
 use crate::core::reduction::{full_emd_seconds, full_model_error, model_error, EmdPoints};
 use crate::core::transport::TransportSolver;
+use crate::sim::probe_rows::{answer_text, score_columns};
 use crate::sim::session::{
     event_seat, fold_reported_emd, Event, Recipient, RoundMetrics, SeatKind, Session,
 };
@@ -441,6 +443,108 @@ pub fn events_csv(path: &Path, file: &SaveFile) -> Result<Vec<u8>, csv::Error> {
                 }
             }
         }
+        w.write_record(&row)?;
+    }
+    w.into_inner().map_err(|e| e.into_error().into())
+}
+
+/// The columns of `tomteach export --probes`, in order (README, *Study data*).
+pub const PROBE_COLUMNS: [&str; 25] = [
+    "session",
+    "scenario",
+    "condition",
+    "seed",
+    "index",
+    "round",
+    "seat",
+    "seat_name",
+    "moment",
+    "kind",
+    "pairs",
+    "answer",
+    "measured_emd",
+    "measured_angle",
+    "measured_tau",
+    "measured_accuracy",
+    "measured_brier",
+    "modelled_emd",
+    "modelled_angle",
+    "modelled_tau",
+    "modelled_accuracy",
+    "modelled_brier",
+    "player",
+    "response_ms",
+    "after_reconnect",
+];
+
+/// The CSV of every probe answered in the save at `path`, one row per `probed` event, in
+/// the order of the history (`index` is its place there): the probe, a prediction's
+/// `pairs` as asked (A − B, numbers separated by spaces, pairs by `;`), the answer as
+/// `sim`'s `probes.csv` writes it, the scores against the learner's belief
+/// (`measured_*`) and of the answer the learner's model of that teacher gives
+/// (`modelled_*`), and who answered. Seats from 0, as in the event CSV.
+pub fn probes_csv(path: &Path, file: &SaveFile) -> Result<Vec<u8>, csv::Error> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(PROBE_COLUMNS)?;
+    let settings = &file.state.settings;
+    let number = |v: Option<f64>| v.map_or_else(String::new, |x| x.to_string());
+    let history = &file.state.history;
+    for (index, event) in history.iter().enumerate() {
+        let Event::Probed {
+            round,
+            seat,
+            at,
+            answer,
+            measured,
+            modelled,
+            simulated,
+            response_ms,
+            after_reconnect,
+        } = event
+        else {
+            continue;
+        };
+        // The probe as it was put: the last one of its round, seat, moment and kind.
+        let put = history[..index].iter().rev().find_map(|e| match e {
+            Event::ProbePut { probe }
+                if probe.round == *round
+                    && probe.seat == *seat
+                    && probe.at == *at
+                    && probe.kind == answer.kind() =>
+            {
+                Some(probe)
+            }
+            _ => None,
+        });
+        let pairs = put.map_or_else(String::new, |p| {
+            let pair = |q: &Vec<f64>| {
+                q.iter()
+                    .map(|x| x.to_string())
+                    .collect::<Vec<_>>()
+                    .join(" ")
+            };
+            p.pairs.iter().map(pair).collect::<Vec<_>>().join(";")
+        });
+        let name = file.state.seats.get(*seat).map(|s| s.spec.name.clone());
+        let mut row = vec![
+            session_id(path),
+            file.scenario.name.clone(),
+            settings.condition.name().to_string(),
+            settings.seed.to_string(),
+            index.to_string(),
+            round.to_string(),
+            seat.to_string(),
+            name.unwrap_or_default(),
+            at.to_string(),
+            answer.kind().name().to_string(),
+            pairs,
+            answer_text(answer),
+        ];
+        row.extend(score_columns(Some(measured)).map(number));
+        row.extend(score_columns(modelled.as_ref()).map(number));
+        row.push(if *simulated { "simulated" } else { "human" }.into());
+        row.push(response_ms.map_or_else(String::new, |r| r.to_string()));
+        row.push(after_reconnect.to_string());
         w.write_record(&row)?;
     }
     w.into_inner().map_err(|e| e.into_error().into())

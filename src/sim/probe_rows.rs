@@ -67,9 +67,9 @@ pub struct ProbeRow {
 }
 
 /// A score's five columns: EMD, angle, τ, accuracy, Brier (empty where the kind has none).
-type Scores = [Option<f64>; 5];
+pub type Scores = [Option<f64>; 5];
 
-fn columns_of(score: Option<&ProbeScore>) -> Scores {
+pub fn score_columns(score: Option<&ProbeScore>) -> Scores {
     match score {
         None => [None; 5],
         Some(ProbeScore::Weights { emd, angle }) => [Some(*emd), *angle, None, None, None],
@@ -113,8 +113,8 @@ impl ProbeRow {
                     response_ms: _,
                     after_reconnect: _,
                 } => {
-                    let [me, ma, mt, mc, mb] = columns_of(Some(measured));
-                    let [oe, oa, ot, oc, ob] = columns_of(modelled.as_ref());
+                    let [me, ma, mt, mc, mb] = score_columns(Some(measured));
+                    let [oe, oa, ot, oc, ob] = score_columns(modelled.as_ref());
                     Some(ProbeRow {
                         experiment: run.experiment,
                         condition: run.condition,
@@ -305,12 +305,12 @@ mod tests {
             angle: None,
         };
         assert_eq!(
-            columns_of(Some(&weights)),
+            score_columns(Some(&weights)),
             [Some(0.5), None, None, None, None]
         );
         let ranking = ProbeScore::Ranking { tau: Some(-1.0) };
         assert_eq!(
-            columns_of(Some(&ranking)),
+            score_columns(Some(&ranking)),
             [None, None, Some(-1.0), None, None]
         );
         let prediction = ProbeScore::Prediction {
@@ -318,10 +318,10 @@ mod tests {
             brier: 0.04,
         };
         assert_eq!(
-            columns_of(Some(&prediction)),
+            score_columns(Some(&prediction)),
             [None, None, None, Some(1.0), Some(0.04)]
         );
-        assert_eq!(columns_of(None), [None; 5]);
+        assert_eq!(score_columns(None), [None; 5]);
     }
 
     /// A probed plan's rows serialise under the header [`Plan::probe_columns`] names (the

@@ -6,6 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::util::tomteach;
+use predicates::prelude::PredicateBooleanExt;
 use serde_json::Value;
 
 const FAST: [&str; 4] = ["--particles", "300", "--emd-points", "50"];
@@ -409,6 +410,47 @@ fn a_person_answers_probes_through_the_console_and_a_simulated_teacher_answers_i
     // Scored against the learner, beside the learner's model of Ana.
     assert!(probed[0]["measured"]["emd"].as_f64().unwrap() > 0.0);
     assert!(probed[0]["modelled"]["emd"].as_f64().is_some());
+    // `export --probes`: a row a probe, its scores at full precision, the pairs asked.
+    let out = tomteach()
+        .current_dir(dir.path())
+        .args(["export", "probes.json", "--probes", "-"])
+        .assert()
+        .success();
+    let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    let mut rows = csv::Reader::from_reader(text.as_bytes());
+    let header: Vec<String> = rows.headers().unwrap().iter().map(String::from).collect();
+    assert_eq!(&header[..4], ["session", "scenario", "condition", "seed"]);
+    let rows: Vec<csv::StringRecord> = rows.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), 6);
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let first = &rows[0];
+    assert_eq!(
+        (
+            &first[col("seat")],
+            &first[col("seat_name")],
+            &first[col("moment")]
+        ),
+        ("0", "Ana", "handoff")
+    );
+    assert_eq!(&first[col("answer")], "0.5;0.3;0.3;0.2;0.1;-0.2;-0.4");
+    let emd: f64 = first[col("measured_emd")].parse().unwrap();
+    assert_eq!(
+        emd,
+        probed[0]["measured"]["emd"].as_f64().unwrap(),
+        "every bit"
+    );
+    assert_eq!(&first[col("player")], "human");
+    assert_eq!(&first[col("measured_tau")], "");
+    let prediction = &rows[4];
+    assert_eq!(&prediction[col("answer")], "a:80;b:60;a:100");
+    assert_eq!(prediction[col("pairs")].split(';').count(), 3);
+    assert_eq!(&rows[5][col("player")], "simulated");
+    tomteach()
+        .current_dir(dir.path())
+        .args(["export", "probes.json"])
+        .assert()
+        .code(2)
+        .stderr(predicates::str::contains("--csv").and(predicates::str::contains("--probes")));
 }
 
 #[test]

@@ -58,21 +58,30 @@ pub struct Raw {
 }
 
 impl Raw {
+    /// Joins seat `name`. A seat still held by a connection just dropped (the host has
+    /// not yet read its end) is asked for again, as a participant would.
     pub fn join(socket: &Path, name: &str) -> Raw {
-        let stream = UnixStream::connect(socket).unwrap();
-        let reader = BufReader::new(stream.try_clone().unwrap());
-        let mut raw = Raw {
-            stream,
-            reader,
-            seat: usize::MAX,
-            lines: Vec::new(),
-        };
-        raw.send(json!({"type": "hello", "version": VERSION,
-            "want": {"kind": "seat", "seat": name, "take_over": false}}));
-        raw.read(Duration::from_secs(10));
-        let welcome: Value = serde_json::from_str(&raw.lines[0]).unwrap();
-        raw.seat = welcome["seat"].as_u64().unwrap() as usize;
-        raw
+        let deadline = Instant::now() + Duration::from_secs(10);
+        loop {
+            let stream = UnixStream::connect(socket).unwrap();
+            let reader = BufReader::new(stream.try_clone().unwrap());
+            let mut raw = Raw {
+                stream,
+                reader,
+                seat: usize::MAX,
+                lines: Vec::new(),
+            };
+            raw.send(json!({"type": "hello", "version": VERSION,
+                "want": {"kind": "seat", "seat": name, "take_over": false}}));
+            raw.read(Duration::from_secs(10));
+            let first: Value = serde_json::from_str(&raw.lines[0]).unwrap();
+            if first["code"] == "seat_held" && Instant::now() < deadline {
+                std::thread::sleep(Duration::from_millis(50));
+                continue;
+            }
+            raw.seat = first["seat"].as_u64().unwrap_or_else(|| panic!("{first}")) as usize;
+            return raw;
+        }
     }
 
     pub fn send(&mut self, message: Value) {
