@@ -38,6 +38,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget};
 use crate::core::belief::Belief;
 use crate::core::reduction::{full_emd_seconds, full_model_error, model_error, EmdPoints};
 use crate::core::transport::TransportSolver;
+use crate::sim::probe::ProbeScore;
 use crate::sim::probe_rows::{answer_text, score_columns};
 use crate::sim::session::{
     event_seat, fold_reported_emd, Event, Recipient, RoundMetrics, SeatKind, Session,
@@ -56,6 +57,49 @@ pub struct SeatSummary {
     pub model_emd: Option<f64>,
     pub resamples: Option<u64>,
     pub regenerations: Option<u64>,
+    /// The probes this seat answered, and of its weights probes the mean model error the
+    /// answers show and the mean the learner's model of the seat predicts (as saved).
+    pub probes: usize,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub probe_emd: Option<ProbeEmd>,
+}
+
+/// The means of a seat's weights probes: measured (its answers) and modelled.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ProbeEmd {
+    pub measured: f64,
+    pub modelled: Option<f64>,
+}
+
+/// The probes answered by seat `seat` in `history`, and its weights probes' means.
+fn probes_of(history: &[Event], seat: usize) -> (usize, Option<ProbeEmd>) {
+    let (mut count, mut measured, mut modelled) = (0, Vec::new(), Vec::new());
+    for e in history {
+        if let Event::Probed {
+            seat: s,
+            measured: m,
+            modelled: o,
+            ..
+        } = e
+        {
+            if *s != seat {
+                continue;
+            }
+            count += 1;
+            if let ProbeScore::Weights { emd, .. } = m {
+                measured.push(*emd);
+            }
+            if let Some(ProbeScore::Weights { emd, .. }) = o {
+                modelled.push(*emd);
+            }
+        }
+    }
+    let mean = |v: &[f64]| (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64);
+    let emd = mean(&measured).map(|measured| ProbeEmd {
+        measured,
+        modelled: mean(&modelled),
+    });
+    (count, emd)
 }
 
 /// What `tomteach inspect` prints.
@@ -153,7 +197,7 @@ pub fn summarize(
         .unwrap_or(RECOMPUTE_OFFSET);
     let mut solver = TransportSolver::new();
     let mut seats = Vec::new();
-    for seat in session.seats() {
+    for (i, seat) in session.seats().iter().enumerate() {
         let model_emd = match &seat.model {
             Some(m) => Some(
                 if points == EmdPoints::Full {
@@ -168,12 +212,15 @@ pub fn summarize(
             ),
             None => None,
         };
+        let (probes, probe_emd) = probes_of(session.history(), i);
         seats.push(SeatSummary {
             name: seat.spec.name.clone(),
             kind: seat.spec.kind,
             model_emd,
             resamples: seat.model.as_ref().map(|m| m.counters().resamples),
             regenerations: seat.model.as_ref().map(|m| m.counters().regenerations),
+            probes,
+            probe_emd,
         });
     }
     let c = session.config();
@@ -259,6 +306,22 @@ pub fn summary_text(s: &Summary) -> String {
             out.push_str(&format!("  ({r} resamples, {g} regenerations)"));
         }
         out.push('\n');
+    }
+    if s.seats.iter().any(|seat| seat.probes > 0) {
+        out.push_str(
+            "probes answered per seat (weights: mean model error the answers show; modelled):\n",
+        );
+        for (i, seat) in s.seats.iter().enumerate() {
+            let weights = seat.probe_emd.map_or_else(String::new, |e| {
+                format!(" · weights {:.4}; {}", e.measured, emd_text(e.modelled))
+            });
+            out.push_str(&format!(
+                "  {} {:<12} {}{weights}\n",
+                i + 1,
+                seat.name,
+                seat.probes
+            ));
+        }
     }
     out
 }

@@ -445,6 +445,19 @@ fn a_person_answers_probes_through_the_console_and_a_simulated_teacher_answers_i
     assert_eq!(&prediction[col("answer")], "a:80;b:60;a:100");
     assert_eq!(prediction[col("pairs")].split(';').count(), 3);
     assert_eq!(&rows[5][col("player")], "simulated");
+    // `inspect`: how many each seat answered, and the weights probes' means.
+    let out = tomteach()
+        .current_dir(dir.path())
+        .args(["inspect", "probes.json"])
+        .assert()
+        .success();
+    let text = String::from_utf8(out.get_output().stdout.clone()).unwrap();
+    let emd = probed[0]["measured"]["emd"].as_f64().unwrap();
+    assert!(text.contains("probes answered per seat"), "{text}");
+    assert!(
+        text.contains(&format!("  1 Ana          3 · weights {emd:.4}; ")),
+        "{text}"
+    );
     tomteach()
         .current_dir(dir.path())
         .args(["export", "probes.json"])
