@@ -529,35 +529,62 @@ fn words_box(typed: &str, max_chars: usize, width: usize, t: &Theme) -> Vec<Line
     out
 }
 
+/// A screen of the participant's own in place of every pane (a study page, a probe): its
+/// title on the top line and round a box at most 80 wide, the last message and the keys
+/// on the bottom lines. Returns the box's inside, for the content.
+pub fn full_screen(
+    t: &Theme,
+    title: &str,
+    flash: Option<&Flash>,
+    keys: &[(String, &str)],
+    area: Rect,
+    buf: &mut Buffer,
+) -> Rect {
+    Clear.render(area, buf);
+    let [top, body, said, key_line] = Layout::vertical([
+        Constraint::Length(1),
+        Constraint::Min(0),
+        Constraint::Length(1),
+        Constraint::Length(1),
+    ])
+    .areas(area);
+    Paragraph::new(format!(" tomteach · {title}"))
+        .style(t.banner.text)
+        .render(top, buf);
+    let [_, mid, _] = Layout::horizontal([
+        Constraint::Fill(1),
+        Constraint::Max(80),
+        Constraint::Fill(1),
+    ])
+    .areas(body);
+    let b = block(t, format!(" {title} "), true);
+    let inner = b.inner(mid);
+    b.render(mid, buf);
+    if let Some(f) = flash {
+        let style = match f.kind {
+            FlashKind::Info => t.status.flash,
+            FlashKind::Warning => t.status.busy,
+            FlashKind::Error => t.status.error,
+        };
+        Paragraph::new(Line::from(format!(" {}", f.text)).style(style)).render(said, buf);
+    }
+    let mut hint = vec![Span::raw(" ")];
+    for (key, what) in keys {
+        hint.push(Span::styled(key.clone(), t.status.key));
+        hint.push(Span::styled(format!(" {what}   "), t.status.text));
+    }
+    Paragraph::new(Line::from(hint)).render(key_line, buf);
+    Rect {
+        x: inner.x + 1,
+        width: inner.width.saturating_sub(2),
+        ..inner
+    }
+}
+
 impl Widget for PageScreen<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let t = self.theme;
-        Clear.render(area, buf);
-        let [top, body, said, keys] = Layout::vertical([
-            Constraint::Length(1),
-            Constraint::Min(0),
-            Constraint::Length(1),
-            Constraint::Length(1),
-        ])
-        .areas(area);
         let title = heading(self.page);
-        Paragraph::new(format!(" tomteach · {title}"))
-            .style(t.banner.text)
-            .render(top, buf);
-        let [_, mid, _] = Layout::horizontal([
-            Constraint::Fill(1),
-            Constraint::Max(80),
-            Constraint::Fill(1),
-        ])
-        .areas(body);
-        let b = block(t, format!(" {title} "), true);
-        let inner = b.inner(mid);
-        b.render(mid, buf);
-        let content = Rect {
-            x: inner.x + 1,
-            width: inner.width.saturating_sub(2),
-            ..inner
-        };
+        let content = full_screen(self.theme, title, self.flash, &self.keys(), area, buf);
         match self.page {
             PageView::Page { page, answers, .. } => match page {
                 Page::Text {
@@ -570,20 +597,6 @@ impl Widget for PageScreen<'_> {
             },
             _ => self.message(content, buf),
         }
-        if let Some(f) = self.flash {
-            let style = match f.kind {
-                FlashKind::Info => t.status.flash,
-                FlashKind::Warning => t.status.busy,
-                FlashKind::Error => t.status.error,
-            };
-            Paragraph::new(Line::from(format!(" {}", f.text)).style(style)).render(said, buf);
-        }
-        let mut hint = vec![Span::raw(" ")];
-        for (key, what) in self.keys() {
-            hint.push(Span::styled(key, t.status.key));
-            hint.push(Span::styled(format!(" {what}   "), t.status.text));
-        }
-        Paragraph::new(Line::from(hint)).render(keys, buf);
     }
 }
 

@@ -4,14 +4,15 @@
 //! matters, in which order, and which would it choose.
 
 use ratatui::buffer::Buffer;
-use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::layout::Rect;
 use ratatui::text::{Line, Span};
-use ratatui::widgets::{Clear, Paragraph, Widget};
+use ratatui::widgets::{Paragraph, Widget};
 
 use super::bars::{BarKind, Bars};
-use super::{block, fit, signed, wrap};
+use super::page::full_screen;
+use super::{fit, signed, wrap};
 use crate::sim::probe::{Probe, ProbeKind};
-use crate::sim::session::{Flash, FlashKind};
+use crate::sim::session::Flash;
 use crate::tui::app::ProbeCursor;
 use crate::tui::theme::Theme;
 
@@ -214,31 +215,11 @@ fn ordinal(n: usize) -> String {
 impl Widget for ProbeScreen<'_> {
     fn render(self, area: Rect, buf: &mut Buffer) {
         let t = self.theme;
-        Clear.render(area, buf);
-        let [top, body, said, keys] = Layout::vertical([
-            Constraint::Length(1),
-            Constraint::Min(0),
-            Constraint::Length(1),
-            Constraint::Length(1),
-        ])
-        .areas(area);
-        Paragraph::new(" tomteach · A question about the learner")
-            .style(t.banner.text)
-            .render(top, buf);
-        let [_, mid, _] = Layout::horizontal([
-            Constraint::Fill(1),
-            Constraint::Max(80),
-            Constraint::Fill(1),
-        ])
-        .areas(body);
-        let b = block(t, " A question about the learner ", true);
-        let inner = b.inner(mid);
-        b.render(mid, buf);
-        let content = Rect {
-            x: inner.x + 1,
-            width: inner.width.saturating_sub(2),
-            ..inner
-        };
+        let keys: Vec<(String, &str)> = (self.keys().into_iter().chain([("q", "quit")]))
+            .map(|(k, w)| (k.to_string(), w))
+            .collect();
+        let title = "A question about the learner";
+        let content = full_screen(t, title, self.flash, &keys, area, buf);
         let w = content.width as usize;
         let mut lines: Vec<Line> = wrap(question(self.probe.kind), w)
             .into_iter()
@@ -259,19 +240,5 @@ impl Widget for ProbeScreen<'_> {
         };
         lines.push(Line::from(note).style(t.base.dim));
         Paragraph::new(lines).render(content, buf);
-        if let Some(f) = self.flash {
-            let style = match f.kind {
-                FlashKind::Info => t.status.flash,
-                FlashKind::Warning => t.status.busy,
-                FlashKind::Error => t.status.error,
-            };
-            Paragraph::new(Line::from(format!(" {}", f.text)).style(style)).render(said, buf);
-        }
-        let mut hint = vec![Span::raw(" ")];
-        for (key, what) in self.keys().into_iter().chain([("q", "quit")]) {
-            hint.push(Span::styled(key, t.status.key));
-            hint.push(Span::styled(format!(" {what}   "), t.status.text));
-        }
-        Paragraph::new(Line::from(hint)).render(keys, buf);
     }
 }
