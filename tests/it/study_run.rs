@@ -53,10 +53,11 @@ fn check_team(dir: &Path, code: &str, blocks: usize, questionnaire_items: usize)
         let answers: Vec<&Value> = log.iter().filter(|l| l["event"] == "answered").collect();
         assert!(!answers.is_empty());
         assert!(answers.iter().all(|a| a["kind"] == "simulated"));
-        // The protocol's probes, answered by the stand-ins and flagged so: the hand-off's
-        // of the block's one turn (two rounds a turn), and the end's for each seat.
+        // The protocol's probes, answered by the stand-ins and flagged so: a hand-off's
+        // for every turn of the block, and the end's for each seat.
         let probed: Vec<&Value> = log.iter().filter(|l| l["event"] == "probed").collect();
-        assert_eq!(probed.len(), 1 + 2, "block {b}");
+        let turns = log.iter().filter(|l| l["event"] == "turn_started").count();
+        assert_eq!(probed.len(), turns + 2, "block {b}");
         assert!(probed.iter().all(|p| p["simulated"] == true));
     }
 }
