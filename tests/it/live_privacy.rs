@@ -14,10 +14,11 @@ use tomteach::core::reduction::EmdPoints;
 use tomteach::live::access::Access;
 use tomteach::live::protocol::ToClient;
 use tomteach::live::socket::Listening;
-use tomteach::sim::session::Reveal;
+use tomteach::persist::store::Store;
+use tomteach::sim::session::{Event, Reveal};
 use tomteach::sim::{Condition, Session};
 use tomteach::tui::args::{parse_seats, parse_statements, SessionArgs};
-use wire::{assert_pending_is_own, assert_private, play_out, Held};
+use wire::{assert_pending_is_own, assert_private, assert_probes_are_own, play_out, Held};
 
 /// A study-mode host in this process; what it held is kept in `held`.
 /// A host and what its session held at some point.
@@ -25,12 +26,17 @@ struct Running {
     host: hosting::Running,
     socket: PathBuf,
     held: Arc<Mutex<Held>>,
+    /// The host's autosave: its history holds what no view does (the probes' answers and
+    /// scores).
+    save: PathBuf,
 }
 
 impl Running {
     fn end(self) -> Held {
         self.host.end();
-        std::mem::take(&mut *self.held.lock().unwrap())
+        let mut held = std::mem::take(&mut *self.held.lock().unwrap());
+        held.keep_session(&tomteach::persist::save::load(&self.save).unwrap().1);
+        held
     }
 }
 
@@ -38,6 +44,8 @@ fn host(dir: &Path, args: SessionArgs, reveal: Reveal) -> Running {
     let mut setup = args.resolve().unwrap();
     setup.config.statement.scoring_points = EmdPoints::Reduced(50);
     let socket = dir.join("pilot.sock");
+    let save = dir.join("pilot.json");
+    let store = Store::open(&save).unwrap();
     let listening = Listening::bind(&socket, &Access::owner_only()).unwrap();
     let held = Arc::new(Mutex::new(Held::default()));
     let kept = Arc::clone(&held);
@@ -46,13 +54,18 @@ fn host(dir: &Path, args: SessionArgs, reveal: Reveal) -> Running {
         move || {
             let session = Session::new(setup.config).unwrap();
             let options = hosting::options(false, None);
-            let mut host = hosting::start(session, setup.scenario, None, listening, options);
+            let mut host = hosting::start(session, setup.scenario, Some(store), listening, options);
             host.reveal(reveal);
             host
         },
         move |host| kept.lock().unwrap().keep(host.view(), host.shown()),
     );
-    Running { host, socket, held }
+    Running {
+        host,
+        socket,
+        held,
+        save,
+    }
 }
 
 fn args(dims: usize, rounds: usize) -> SessionArgs {
@@ -102,25 +115,17 @@ fn a_probe_is_sent_only_to_its_own_seat_and_nothing_of_another_seat_with_it() {
     let run = host(tmp.path(), args, Reveal::default());
     let seats = play_out(&run.socket, &["Ana", "Ben"], true, false, || ());
     let held = run.end();
+    // Every probe's scores were held (from the history), so a leak of any would be caught.
+    let scored = held
+        .probes
+        .iter()
+        .filter(|e| matches!(e, Event::Probed { .. }));
+    // T3 plays rounds 3 and 6: two hand-offs, every:2's ranking at 6, and the end.
+    assert_eq!(scored.count(), 4 + 4 + 4, "Ana's, Ben's and T3's");
     for s in &seats {
         assert_private(s, &held, &["Ana", "Ben", "T3"], Reveal::default());
         // Every probe a seat was shown, whole or in a patch, was its own; it was shown some.
-        let mut own = std::collections::BTreeSet::new();
-        let mut screen: Option<serde_json::Value> = None;
-        for line in s.screens() {
-            match serde_json::from_str(line).unwrap() {
-                ToClient::Screen { screen: x } => screen = Some(serde_json::to_value(x).unwrap()),
-                ToClient::Patch { patch } => {
-                    tomteach::live::patch::apply(screen.as_mut().unwrap(), &patch).unwrap()
-                }
-                _ => continue,
-            }
-            let probe = &screen.as_ref().unwrap()["view"]["probe"];
-            if !probe.is_null() {
-                assert_eq!(probe["seat"], s.seat, "seat {} was sent {probe}", s.seat);
-                own.insert(probe["number"].as_u64().unwrap());
-            }
-        }
+        let own = assert_probes_are_own(s);
         // Turns of one round over three seats: Ana plays 1 and 4, Ben 2 and 5 (a hand-off
         // probe each), every:2 probes the players of rounds 2, 4 and 6, and the end every
         // seat: four each.

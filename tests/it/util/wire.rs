@@ -12,18 +12,21 @@ use std::time::{Duration, Instant};
 
 use serde_json::{json, Value};
 use tomteach::live::protocol::{ToClient, VERSION};
-use tomteach::sim::probe::ProbeKind;
-use tomteach::sim::session::{InboxItem, Pending, Reveal, SessionView, Shown};
+use tomteach::sim::probe::{ProbeAnswer, ProbeKind, ProbeScore};
+use tomteach::sim::session::{Event, InboxItem, Pending, Reveal, SessionView, Shown};
 use tomteach::sim::Session;
 
 const WAIT: Duration = Duration::from_secs(120);
 
-/// Everything the host held over a session: every full view, and every statement of
-/// every seat's inbox (with the model errors before and after, which no view holds).
+/// Everything the host held over a session: every full view, every statement of every
+/// seat's inbox (with the model errors before and after, which no view holds), and the
+/// probes' events of a session's history (the answers and their scores, which no view
+/// holds either).
 #[derive(Default)]
 pub struct Held {
     pub views: Vec<SessionView>,
     pub inbox: Vec<InboxItem>,
+    pub probes: Vec<Event>,
 }
 
 impl Held {
@@ -46,6 +49,12 @@ impl Held {
         let mut shown = Shown::default();
         shown.absorb(session.history(), &view);
         self.keep(&view, &shown);
+        for e in session.history() {
+            let probe = matches!(e, Event::ProbePut { .. } | Event::Probed { .. });
+            if probe && !self.probes.contains(e) {
+                self.probes.push(e.clone());
+            }
+        }
     }
 }
 
@@ -205,6 +214,44 @@ pub fn play_out(
     seats
 }
 
+/// Fails if any screen `seat` was sent, rebuilt message by message, carries another
+/// seat's probe (whose pairs are at display precision, which no exact-bits comparison
+/// catches). Returns the numbers of the probes it was shown (a test asks for some).
+pub fn assert_probes_are_own(seat: &Raw) -> std::collections::BTreeSet<u64> {
+    let mut own = std::collections::BTreeSet::new();
+    let mut screen: Option<Value> = None;
+    for line in seat.screens() {
+        match serde_json::from_str(line).unwrap() {
+            ToClient::Screen { screen: s } => screen = Some(serde_json::to_value(s).unwrap()),
+            ToClient::Patch { patch } => {
+                tomteach::live::patch::apply(screen.as_mut().unwrap(), &patch).unwrap()
+            }
+            _ => continue,
+        }
+        let probe = &screen.as_ref().unwrap()["view"]["probe"];
+        if !probe.is_null() {
+            assert_eq!(
+                probe["seat"], seat.seat,
+                "seat {} was sent {probe}",
+                seat.seat
+            );
+            own.insert(probe["number"].as_u64().unwrap());
+        }
+    }
+    own
+}
+
+/// A probe score's numbers.
+fn score_numbers(score: &ProbeScore) -> Vec<f64> {
+    match *score {
+        ProbeScore::Weights { emd, angle } => [Some(emd), angle].into_iter().flatten().collect(),
+        ProbeScore::Ranking { tau } => tau.into_iter().collect(),
+        ProbeScore::Prediction { accuracy, brier } => {
+            [accuracy, Some(brier)].into_iter().flatten().collect()
+        }
+    }
+}
+
 /// Every number and string in a JSON tree.
 pub fn leaves<'a>(v: &'a Value, numbers: &mut Vec<f64>, strings: &mut Vec<&'a str>) {
     match v {
@@ -216,12 +263,14 @@ pub fn leaves<'a>(v: &'a Value, numbers: &mut Vec<f64>, strings: &mut Vec<&'a st
     }
 }
 
-/// The values a seat may not be sent, derived from every full view the host held: the
-/// learner's belief (its points and mean), every other seat's model, statements, query,
-/// pending step and model error, and — unless `reveal` shows them — the learner's alignment
-/// and how its belief took each answer. Values the seat legitimately holds (its own model,
-/// its own statements and step, `x*`) are taken out, and so are whole numbers (rounds,
-/// counts), which any message has.
+/// The values a seat may not be sent, derived from every full view the host held (each of
+/// its fields named, so a field added later must be decided here): the learner's belief
+/// (its points and mean), every other seat's model, statements, query, pending step, probe
+/// and model error, and — unless `reveal` shows them — the learner's alignment and how its
+/// belief took each answer; and from the probes' events, another seat's weights answers
+/// and every probe's scores (the learner's measure of an answer, sent to no one). Values
+/// the seat legitimately holds (its own model, its own statements, step and answers, `x*`)
+/// are taken out, and so are whole numbers (rounds, counts), which any message has.
 pub fn forbidden(held: &Held, me: usize, reveal: Reveal) -> HashSet<u64> {
     let mut out: Vec<f64> = Vec::new();
     let mut own: Vec<f64> = Vec::new();
@@ -257,15 +306,33 @@ pub fn forbidden(held: &Held, me: usize, reveal: Reveal) -> HashSet<u64> {
         }
     }
     for v in &held.views {
-        cloud(&v.map.learner, &mut out);
-        for (s, m) in v.map.models.iter().enumerate() {
+        let SessionView {
+            condition: _,
+            d: _,
+            particles: _,
+            rounds: _,
+            rounds_per_turn: _,
+            budget: _,
+            round: _,
+            pending,
+            seats: _,
+            metrics,
+            target,
+            map,
+            handoff_read: _,
+            // A probe's pairs are at the two decimals a screen shows, as every query sent
+            // is: [`assert_probes_are_own`] checks them by whose they are.
+            probe: _,
+        } = v;
+        cloud(&map.learner, &mut out);
+        for (s, m) in map.models.iter().enumerate() {
             cloud(m, if s == me { &mut own } else { &mut out });
         }
-        for b in v.map.statements.iter().chain([&v.map.query]).flatten() {
+        for b in map.statements.iter().chain([&map.query]).flatten() {
             let to = if b.seat == me { &mut own } else { &mut out };
             to.extend(&b.direction);
         }
-        for m in &v.metrics {
+        for m in metrics {
             for (s, e) in m.model_emd.iter().enumerate() {
                 let to = if s == me { &mut own } else { &mut out };
                 to.extend(*e);
@@ -280,7 +347,7 @@ pub fn forbidden(held: &Held, me: usize, reveal: Reveal) -> HashSet<u64> {
                 out.push(m.floor);
             }
         }
-        match &v.pending {
+        match pending {
             Pending::Answer { seat, query } if *seat == me => {
                 own.extend(query.direction.iter());
                 if !reveal.learner_state {
@@ -300,7 +367,28 @@ pub fn forbidden(held: &Held, me: usize, reveal: Reveal) -> HashSet<u64> {
             }
             _ => {}
         }
-        own.extend(&v.target);
+        own.extend(target);
+    }
+    for e in &held.probes {
+        match e {
+            Event::Probed {
+                seat,
+                answer,
+                measured,
+                modelled,
+                ..
+            } => {
+                let to = if *seat == me { &mut own } else { &mut out };
+                match answer {
+                    ProbeAnswer::Weights { weights } => to.extend(weights),
+                    ProbeAnswer::Ranking { .. } | ProbeAnswer::Prediction { .. } => {}
+                }
+                for score in std::iter::once(measured).chain(modelled) {
+                    out.extend(score_numbers(score));
+                }
+            }
+            _ => {}
+        }
     }
     let own: HashSet<u64> = own.iter().map(|x| x.to_bits()).collect();
     out.iter()
