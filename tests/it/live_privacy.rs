@@ -12,7 +12,6 @@ use std::sync::{Arc, Mutex};
 
 use tomteach::core::reduction::EmdPoints;
 use tomteach::live::access::Access;
-use tomteach::live::protocol::ToClient;
 use tomteach::live::socket::Listening;
 use tomteach::persist::store::Store;
 use tomteach::sim::session::{Event, Reveal};

@@ -370,24 +370,20 @@ pub fn forbidden(held: &Held, me: usize, reveal: Reveal) -> HashSet<u64> {
         own.extend(target);
     }
     for e in &held.probes {
-        match e {
-            Event::Probed {
-                seat,
-                answer,
-                measured,
-                modelled,
-                ..
-            } => {
-                let to = if *seat == me { &mut own } else { &mut out };
-                match answer {
-                    ProbeAnswer::Weights { weights } => to.extend(weights),
-                    ProbeAnswer::Ranking { .. } | ProbeAnswer::Prediction { .. } => {}
-                }
-                for score in std::iter::once(measured).chain(modelled) {
-                    out.extend(score_numbers(score));
-                }
+        if let Event::Probed {
+            seat,
+            answer,
+            measured,
+            modelled,
+            ..
+        } = e
+        {
+            if let ProbeAnswer::Weights { weights } = answer {
+                (if *seat == me { &mut own } else { &mut out }).extend(weights);
             }
-            _ => {}
+            for score in std::iter::once(measured).chain(modelled) {
+                out.extend(score_numbers(score));
+            }
         }
     }
     let own: HashSet<u64> = own.iter().map(|x| x.to_bits()).collect();
