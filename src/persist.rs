@@ -8,12 +8,17 @@
 //! * [`store`] — a save and its log kept up to date as a session goes;
 //! * [`study`] — `inspect` (a summary with recomputed metrics) and `export` (CSV of events);
 //! * [`protocol`] — a study's protocol, checked whole before anyone takes part;
-//! * [`ledger`] — the study's ledger: which team plays which order, and where each stands.
+//! * [`ledger`] — the study's ledger: which team plays which order, and where each stands;
+//! * [`record`] — what the host's record of attaches, detaches and refusals holds;
+//! * [`package`] — `study export`: the study's data as a validated data package.
 
 pub mod ledger;
 pub mod log;
+pub mod package;
 pub mod paths;
 pub mod protocol;
+pub mod record;
 pub mod save;
 pub mod store;
 pub mod study;
+pub mod study_report;

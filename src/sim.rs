@@ -27,6 +27,7 @@ pub mod report;
 pub mod scenario;
 pub mod session;
 pub mod stats;
+pub mod study_claims;
 pub mod walk;
 
 pub use condition::Condition;

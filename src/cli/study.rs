@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 use clap::{Args, Subcommand};
 
 use super::{Exit, Failure};
+use crate::live::record::now_ms;
 use crate::persist::ledger::{Ledger, Standing};
+use crate::persist::package;
 use crate::persist::protocol::{self, Protocol};
 use crate::sim::design::positions;
 
@@ -43,6 +45,16 @@ pub enum StudyCommand {
     /// Host a team of the study: the next slot of the design, or a team to continue;
     /// participants `tomteach join` and are walked through the protocol's pages and blocks.
     Run(run::RunArgs),
+    /// Write the study's data as a data package: one CSV per table with its schema in
+    /// `datapackage.json` (Frictionless Tabular Data Package) and a README.md codebook.
+    #[command(after_help = "Example:\n  tomteach study export tom2-table --out tom2-table-data")]
+    Export {
+        /// The study directory.
+        dir: PathBuf,
+        /// The package's directory (made if missing; its files are replaced).
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 /// `tomteach study`.
@@ -66,6 +78,19 @@ pub fn run_study(args: &StudyArgs) -> Result<Exit, Failure> {
             crate::out!("{}", status(&p, &ledger));
         }
         StudyCommand::Run(args) => return run::run(args),
+        StudyCommand::Export { dir, out } => {
+            let package = package::build(dir, now_ms()).map_err(Failure::input)?;
+            package.write(out).map_err(Failure::input)?;
+            let rows: Vec<String> = (package.tables.iter())
+                .map(|t| format!("{} {}", t.rows.len(), t.name))
+                .collect();
+            crate::outln!(
+                "wrote {}: {} (validate with `frictionless validate {}`)",
+                out.display(),
+                rows.join(", "),
+                out.join("datapackage.json").display()
+            );
+        }
     }
     Ok(Exit::Success)
 }

@@ -10,58 +10,9 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::{SystemTime, UNIX_EPOCH};
 
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
-/// One line of the host's record.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "event", rename_all = "snake_case")]
-pub enum Record {
-    Hosting {
-        name: String,
-    },
-    Attached {
-        seat: usize,
-        uid: u32,
-        pid: Option<u32>,
-    },
-    Detached {
-        seat: usize,
-        why: String,
-    },
-    /// A watcher attached (`tomteach join --watch`, a demo session).
-    Watching {
-        uid: u32,
-        pid: Option<u32>,
-    },
-    TakenOver {
-        seat: usize,
-        uid: u32,
-        pid: Option<u32>,
-    },
-    /// A hello or an action that was refused.
-    Refused {
-        seat: Option<usize>,
-        uid: u32,
-        why: String,
-    },
-    /// A client disconnected for what it sent (or for falling behind).
-    Dropped {
-        seat: Option<usize>,
-        uid: u32,
-        why: String,
-    },
-    SeatKind {
-        seat: usize,
-        simulated: bool,
-    },
-    /// The command that resumes this session as it was hosted (every flag it needs).
-    Resume {
-        command: String,
-    },
-    Ended {
-        why: String,
-    },
-}
+pub use crate::persist::record::Record;
 
 #[derive(Serialize)]
 struct Line<'a> {

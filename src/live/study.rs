@@ -26,10 +26,7 @@ use crate::persist::protocol::Protocol;
 use crate::sim::session::{Actor, Intent, Refusal, SeatKind, SessionConfig};
 use crate::sim::walk::{Block, PageView, Routed, Stage, Walk, WalkEvent, WalkState};
 
-/// A team's directory in a study directory.
-pub fn team_dir(study: &Path, code: &str) -> PathBuf {
-    study.join("teams").join(code)
-}
+pub use crate::persist::ledger::team_dir;
 
 /// The walk's file, as saved.
 #[derive(Serialize, Deserialize)]

@@ -18,6 +18,11 @@ use crate::sim::condition::Condition;
 /// The ledger's file in a study directory.
 pub const LEDGER: &str = "ledger.jsonl";
 
+/// A team's directory in a study directory: its walk, pages, blocks and host record.
+pub fn team_dir(study: &Path, code: &str) -> PathBuf {
+    study.join("teams").join(code)
+}
+
 /// One line of the ledger.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "event", rename_all = "snake_case")]
@@ -83,6 +88,8 @@ pub struct Team {
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Ledger {
     pub teams: Vec<Team>,
+    /// Every line, in order (each team's times are here).
+    pub entries: Vec<Entry>,
     /// Lines in the file.
     lines: usize,
 }
@@ -155,6 +162,12 @@ impl Ledger {
 
     /// Takes `entry` into the teams, refusing one that cannot follow what came before.
     fn apply(&mut self, entry: Entry) -> Result<(), Damage> {
+        self.take(entry.clone())?;
+        self.entries.push(entry);
+        Ok(())
+    }
+
+    fn take(&mut self, entry: Entry) -> Result<(), Damage> {
         match entry {
             Entry::Assigned {
                 team,

@@ -47,6 +47,7 @@ mod statement_scoring;
 mod study;
 mod study_data;
 mod study_dir;
+mod study_export;
 mod study_host;
 mod study_pages;
 mod study_run;

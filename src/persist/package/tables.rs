@@ -1,0 +1,940 @@
+//! The package's tables, built from a study directory: its protocol, its ledger, and each
+//! team's `pages.jsonl`, `block-N.json` saves and `host.jsonl` (README, *Study data*).
+//!
+//! Each table's schema is written once, beside the code that fills it; [`Table::push`]
+//! holds every row to it. A block's rows ([`BlockRows`]) are made from the block's
+//! history alone, so `study power` makes a simulated study's tables with the same code.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+
+use super::{Cell, Field, ForeignKey, Kind, Package, Provenance, Table};
+use crate::persist::ledger::{Entry, Ledger, Standing, Team};
+use crate::persist::protocol::{self, Protocol};
+use crate::persist::record::{Record, RecordLine};
+use crate::persist::save::SaveFile;
+use crate::sim::condition::Condition;
+use crate::sim::questionnaire::Answer;
+use crate::sim::session::{Event, SeatKind};
+use crate::sim::walk::{Block, Page, Stage, WalkEvent};
+
+/// A study directory whose data cannot be read: the file, and what is wrong.
+#[derive(Debug, thiserror::Error)]
+pub enum PackageError {
+    #[error("{0}")]
+    Protocol(#[from] protocol::ProtocolError),
+    #[error("{0}")]
+    Ledger(#[from] crate::persist::ledger::LedgerError),
+    #[error("cannot read {}: {source}", path.display())]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{}{}: {problem}", path.display(), line.map_or_else(String::new, |l| format!(", line {l}")))]
+    Damaged {
+        path: PathBuf,
+        line: Option<usize>,
+        problem: String,
+    },
+    #[error("cannot write {}: {source}", path.display())]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+}
+
+/// The name serde gives a unit variant (`counterfactual`, `cant_tell`).
+fn word<T: serde::Serialize>(v: &T) -> String {
+    match serde_json::to_value(v) {
+        Ok(serde_json::Value::String(s)) => s,
+        _ => String::new(),
+    }
+}
+
+fn numbers(v: &[f64]) -> String {
+    let s: Vec<String> = v.iter().map(|x| format!("{x:?}")).collect();
+    s.join(" ")
+}
+
+fn conditions(c: &[Condition]) -> String {
+    let n: Vec<&str> = c.iter().map(|c| c.name()).collect();
+    n.join(" ")
+}
+
+fn condition_field(description: &str) -> Field {
+    Field::new("condition", Kind::String, description).values(Condition::ALL.map(|c| c.name()))
+}
+
+fn team_key() -> ForeignKey {
+    ForeignKey {
+        fields: vec!["team"],
+        table: "teams",
+        references: vec!["team"],
+    }
+}
+
+fn block_key() -> ForeignKey {
+    ForeignKey {
+        fields: vec!["team", "block"],
+        table: "blocks",
+        references: vec!["team", "block"],
+    }
+}
+
+fn participant_key() -> ForeignKey {
+    ForeignKey {
+        fields: vec!["participant"],
+        table: "participants",
+        references: vec!["participant"],
+    }
+}
+
+/// A block's own columns, repeated in its rows so that each table stands alone.
+fn block_fields() -> Vec<Field> {
+    vec![
+        Field::new("team", Kind::String, "The team's code."),
+        Field::new("block", Kind::Integer, "The block's number in the team's walk, from 1 (the practice block included)."),
+        condition_field("The block's condition."),
+        Field::new("position", Kind::Integer, "The block's place in the team's order of conditions, from 1; empty for a practice block."),
+        Field::new("practice", Kind::Boolean, "A practice block, not analysed."),
+    ]
+}
+
+fn block_cells(team: &str, b: &Block) -> Vec<Cell> {
+    vec![
+        Cell::text(team),
+        Cell::int(b.number),
+        Cell::text(b.condition.name()),
+        Cell::opt(b.position, Cell::int),
+        Cell::Bool(b.practice),
+    ]
+}
+
+/// The code of seat `seat` (`T03-P1`) if a participant sits in it.
+fn participant(team: &str, names: &[String], people: &[bool], seat: usize) -> Cell {
+    match (names.get(seat), people.get(seat)) {
+        (Some(n), Some(true)) => Cell::text(format!("{team}-{n}")),
+        _ => Cell::Missing,
+    }
+}
+
+/// The tables made from blocks' histories: `answers`, `statements` and `rounds`.
+pub struct BlockRows {
+    /// The scenario's features (the `query_*` columns).
+    features: usize,
+    pub answers: Table,
+    pub statements: Table,
+    pub rounds: Table,
+}
+
+impl BlockRows {
+    /// Empty tables for a study whose seats are named `seat_names` (`P1`, `S1`, …;
+    /// `people` marks a participant's) on a scenario of `features`.
+    pub fn new(seat_names: &[String], features: &[String]) -> BlockRows {
+        let mut answer_fields = block_fields();
+        answer_fields.extend([
+            Field::new("round", Kind::Integer, "The round, from 1."),
+            Field::new("seat", Kind::Integer, "The seat that answered, from 0."),
+            Field::new("participant", Kind::String, "The participant in that seat; empty for a seat the protocol gives a simulated teacher."),
+            Field::new("source", Kind::String, "Where the query came from: the learner's own (`counterfactual`, `eigenvector`, `particle_pair`, `random`; in EVR, the learner's choice) or written by the teacher (`composed`).")
+                .values(["random", "particle_pair", "eigenvector", "counterfactual", "composed"]),
+        ]);
+        let mut columns: Vec<String> = Vec::new();
+        for f in features {
+            // Two names alike but for punctuation or case keep apart by their place.
+            let mut column = feature_column(f);
+            if columns.contains(&column) {
+                column = format!("{column}_{}", columns.len() + 1);
+            }
+            columns.push(column.clone());
+            answer_fields.push(Field::new(
+                column,
+                Kind::Number,
+                format!(
+                    "The query's difference A − B in the feature `{f}` (the query's unit vector)."
+                ),
+            ));
+        }
+        answer_fields.extend([
+            Field::new("preference", Kind::String, "The answer: A preferred, B preferred, can't tell, or about equal (a simulated teacher with a tie band).")
+                .values(["a", "b", "cant_tell", "about_equal"]),
+            Field::new("response_ms", Kind::Integer, "From the query's first showing to the answer; empty where a simulated teacher answered.").unit("ms"),
+            Field::new("agrees_with_target", Kind::Boolean, "The answer is the one the block's target reward gives; empty for can't tell."),
+            Field::new("removed_mass", Kind::Number, "The share of the learner's belief the answer's constraint removed, V(a); empty when no constraint was applied."),
+            Field::new("simulated", Kind::Boolean, "A simulated teacher answered: the protocol's simulated seat, a stand-in for a participant who left or dropped out, or a dry run's bot."),
+            Field::new("after_reconnect", Kind::Boolean, "The participant's terminal had re-attached since the query was first shown (response_ms is then timed from that first showing)."),
+        ]);
+        let answers = Table::new(
+            "answers",
+            "One row per answer to a query, in the learner's choice (EVR) or picked or composed by the teacher.",
+            answer_fields,
+            vec!["team", "block", "round"],
+            vec![block_key(), team_key()],
+        );
+        let mut statement_fields = block_fields();
+        statement_fields.extend([
+            Field::new("round", Kind::Integer, "The round whose hand-off sent the statement."),
+            Field::new("number", Kind::Integer, "The statement's place among those sent at that hand-off, from 1."),
+            Field::new("seat", Kind::Integer, "The seat the statement was sent to (its teacher's model is repaired), from 0."),
+            Field::new("participant", Kind::String, "The participant in that seat; empty for a simulated seat."),
+            Field::new("kind", Kind::String, "The statement: the learner's mean direction (`mean`) or the second-order choice (`tom2`, Eq. 9).")
+                .values(["mean", "tom2"]),
+            Field::new("learner_removed", Kind::Number, "The share of the learner's own belief the statement cuts off (0 for a true one)."),
+            Field::new("model_emd_before", Kind::Number, "The seat's model error (EMD between the learner's model of the teacher and the learner's belief) before the statement, at the statement scoring resolution.").unit("radians"),
+            Field::new("model_emd_after", Kind::Number, "The same after the statement.").unit("radians"),
+            Field::new("reported_emd_before", Kind::Number, "The seat's model error before the statement as the rounds' metric measures it.").unit("radians"),
+            Field::new("reported_emd_after", Kind::Number, "The same after the statement.").unit("radians"),
+        ]);
+        let statements = Table::new(
+            "statements",
+            "One row per understanding statement sent, in the mean and ToM-2 conditions.",
+            statement_fields,
+            vec!["team", "block", "round", "number"],
+            vec![block_key(), team_key()],
+        );
+        let mut round_fields = block_fields();
+        round_fields.extend([
+            Field::new("round", Kind::Integer, "The round, from 0 (the prior, before any query)."),
+            Field::new("seat", Kind::Integer, "The seat whose round it was, from 0; empty for round 0."),
+            Field::new("participant", Kind::String, "The participant in that seat; empty for round 0 or a simulated seat."),
+            Field::new("alignment", Kind::Number, "The learner's alignment with the target after the round: the cosine between its mean belief and the target reward."),
+            Field::new("floor", Kind::Number, "The model error's sampling floor: the EMD between two independent reductions of the learner's belief.").unit("radians"),
+            Field::new("removed_mass", Kind::Number, "The share of the learner's belief the round's constraint removed; empty when none was applied."),
+            Field::new("statements_sent", Kind::Integer, "Statements sent at the start of the round."),
+            Field::new("statements_withheld", Kind::Integer, "Statements the policy allowed at that hand-off and did not send."),
+        ]);
+        for name in seat_names {
+            round_fields.push(Field::new(
+                model_error_column(name),
+                Kind::Number,
+                format!("Seat {name}'s modelled model error after the round: the EMD between the learner's explicit model of that teacher and the learner's belief (Eq. 7); empty without a model (EVR)."),
+            ).unit("radians"));
+        }
+        let rounds = Table::new(
+            "rounds",
+            "One row per round of every block: the learner's alignment and each seat's modelled model error.",
+            round_fields,
+            vec!["team", "block", "round"],
+            vec![block_key(), team_key()],
+        );
+        BlockRows {
+            features: features.len(),
+            answers,
+            statements,
+            rounds,
+        }
+    }
+
+    /// Adds block `block` of team `team` from its session's history.
+    pub fn add(
+        &mut self,
+        team: &str,
+        block: &Block,
+        seat_names: &[String],
+        people: &[bool],
+        history: &[Event],
+    ) {
+        let who = |seat: usize| participant(team, seat_names, people, seat);
+        let mut removed: BTreeMap<usize, Option<f64>> = BTreeMap::new();
+        let mut posed: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
+        for e in history {
+            match e {
+                Event::RoundCompleted(m) => {
+                    removed.insert(m.round, m.removed_mass);
+                }
+                Event::QueryPosed { round, query, .. } => {
+                    posed.insert(*round, query.direction.iter().copied().collect());
+                }
+                _ => {}
+            }
+        }
+        let mut sent_at: BTreeMap<usize, usize> = BTreeMap::new();
+        for e in history {
+            match e {
+                Event::Answered {
+                    round,
+                    seat,
+                    kind,
+                    preference,
+                    origin,
+                    agrees_with_target,
+                    response_ms,
+                    after_reconnect,
+                    ..
+                } => {
+                    let mut row = block_cells(team, block);
+                    row.extend([
+                        Cell::int(*round),
+                        Cell::int(*seat),
+                        who(*seat),
+                        Cell::text(word(origin)),
+                    ]);
+                    let q = posed.get(round);
+                    row.extend(
+                        (0..self.features)
+                            .map(|i| Cell::opt(q.and_then(|q| q.get(i)), |x| Cell::num(*x))),
+                    );
+                    row.extend([
+                        Cell::text(word(preference)),
+                        Cell::opt(*response_ms, Cell::int),
+                        Cell::opt(*agrees_with_target, Cell::Bool),
+                        Cell::opt(removed.get(round).copied().flatten(), Cell::num),
+                        Cell::Bool(*kind == SeatKind::Simulated),
+                        Cell::Bool(*after_reconnect),
+                    ]);
+                    self.answers.push(row);
+                }
+                Event::StatementSent {
+                    round,
+                    seat,
+                    statement,
+                    model_emd_before,
+                    model_emd_after,
+                    reported_emd_before,
+                    reported_emd_after,
+                    ..
+                } => {
+                    let number = sent_at.entry(*round).or_default();
+                    *number += 1;
+                    let mut row = block_cells(team, block);
+                    row.extend([
+                        Cell::int(*round),
+                        Cell::int(*number),
+                        Cell::int(*seat),
+                        who(*seat),
+                        Cell::text(word(&statement.kind)),
+                        Cell::num(statement.learner_removed),
+                        Cell::num(*model_emd_before),
+                        Cell::num(*model_emd_after),
+                        Cell::opt(*reported_emd_before, Cell::num),
+                        Cell::opt(*reported_emd_after, Cell::num),
+                    ]);
+                    self.statements.push(row);
+                }
+                Event::RoundCompleted(m) => {
+                    let mut row = block_cells(team, block);
+                    row.extend([
+                        Cell::int(m.round),
+                        Cell::opt(m.seat, Cell::int),
+                        Cell::opt(m.seat, who),
+                        Cell::num(m.alignment),
+                        Cell::num(m.floor),
+                        Cell::opt(m.removed_mass, Cell::num),
+                        Cell::int(m.statements_sent),
+                        Cell::int(m.statements_withheld),
+                    ]);
+                    row.extend(
+                        (0..seat_names.len())
+                            .map(|s| Cell::opt(m.model_emd.get(s).copied().flatten(), Cell::num)),
+                    );
+                    self.rounds.push(row);
+                }
+                _ => {}
+            }
+        }
+    }
+}
+
+/// The `answers` column of feature `name`'s part of the query (`query_plate_centred`):
+/// lower case, every run of other characters than letters and digits one `_`.
+pub fn feature_column(name: &str) -> String {
+    let mut c = String::from("query_");
+    for ch in name.chars() {
+        if ch.is_ascii_alphanumeric() {
+            c.push(ch.to_ascii_lowercase());
+        } else if !c.ends_with('_') {
+            c.push('_');
+        }
+    }
+    c.trim_end_matches('_').to_string()
+}
+
+/// The `rounds` column of seat `name`'s model error (`model_emd_p1`).
+pub fn model_error_column(name: &str) -> String {
+    format!("model_emd_{}", name.to_lowercase())
+}
+
+/// A line of a team's `pages.jsonl`.
+#[derive(Deserialize)]
+struct PageLine {
+    at_ms: u64,
+    #[serde(flatten)]
+    event: WalkEvent,
+}
+
+/// Reads a JSON Lines file (none: no lines), each line parsed as `T`, a bad one named.
+fn lines<T: serde::de::DeserializeOwned>(path: &Path) -> Result<Vec<T>, PackageError> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(source) => {
+            return Err(PackageError::Read {
+                path: path.to_path_buf(),
+                source,
+            })
+        }
+    };
+    let mut out = Vec::new();
+    for (i, raw) in text.split_inclusive('\n').enumerate() {
+        let damaged = |problem: String| PackageError::Damaged {
+            path: path.to_path_buf(),
+            line: Some(i + 1),
+            problem,
+        };
+        if !raw.ends_with('\n') {
+            return Err(damaged("the last line is torn (written in part)".into()));
+        }
+        out.push(serde_json::from_str(raw).map_err(|e| damaged(e.to_string()))?);
+    }
+    Ok(out)
+}
+
+/// Each page of a team's walk with its number ([`crate::sim::walk::Walk::number`]).
+fn numbered(stages: &[Stage]) -> Vec<(usize, &Page)> {
+    let pages = stages.iter().flat_map(|s| match s {
+        Stage::Pages { pages } => pages.as_slice(),
+        Stage::Block(_) => &[],
+    });
+    pages.enumerate().collect()
+}
+
+fn blocks_of(stages: &[Stage]) -> Vec<Block> {
+    (stages.iter())
+        .filter_map(|s| match s {
+            Stage::Block(b) => Some(*b),
+            Stage::Pages { .. } => None,
+        })
+        .collect()
+}
+
+/// SHA-256 of a file's bytes, in hex.
+fn sha256(path: &Path) -> Result<String, PackageError> {
+    use sha2::Digest;
+    let bytes = std::fs::read(path).map_err(|source| PackageError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let digest = sha2::Sha256::digest(&bytes);
+    Ok(digest.iter().map(|b| format!("{b:02x}")).collect())
+}
+
+/// The tables of the study in `dir`, in the package's order.
+pub fn build(dir: &Path, created_ms: u64) -> Result<Package, PackageError> {
+    let protocol = Protocol::load(dir)?;
+    let ledger = Ledger::load(dir)?;
+    let provenance = Provenance {
+        study: protocol.name.clone(),
+        protocol_sha256: sha256(&dir.join(protocol::PROTOCOL))?,
+        seed: protocol.seed,
+        created_ms,
+    };
+    let mut b = Builder::new(&protocol);
+    for team in &ledger.teams {
+        b.team(dir, &protocol, &ledger, team)?;
+    }
+    Ok(Package {
+        provenance,
+        tables: b.finish(),
+    })
+}
+
+/// The tables as they fill, team by team.
+struct Builder {
+    seat_names: Vec<String>,
+    people: Vec<bool>,
+    teams: Table,
+    participants: Table,
+    blocks: Table,
+    rows: BlockRows,
+    questionnaires: Table,
+    scores: Table,
+    pages: Table,
+    events: Table,
+}
+
+impl Builder {
+    fn new(protocol: &Protocol) -> Builder {
+        let seat_names = protocol.seat_names();
+        let features: Vec<String> = (protocol.scenario.features.iter())
+            .map(|f| f.name.clone())
+            .collect();
+        let standing = ["to_run", "running", "done", "aborted"];
+        let teams = Table::new(
+            "teams",
+            "One row per team the ledger assigned: its slot of the order design and where it stands.",
+            vec![
+                Field::new("team", Kind::String, "The team's code (`T01`, …)."),
+                Field::new("slot", Kind::Integer, "The team's slot of the design, from 1: slot s plays the design's order s, and an aborted team's slot goes to the next team."),
+                Field::new("order", Kind::String, "The conditions in the order the team plays them, separated by spaces."),
+                Field::new("dry_run", Kind::Boolean, "A rehearsal: every participant a bot (`study run --dry-run`)."),
+                Field::new("standing", Kind::String, "Where the team stands.").values(standing),
+                Field::new("assigned", Kind::Datetime, "When the ledger assigned the team its slot."),
+                Field::new("started", Kind::Datetime, "When the team first started."),
+                Field::new("ended", Kind::Datetime, "When the team completed or was aborted."),
+                Field::new("why_aborted", Kind::String, "Why the team was aborted."),
+            ],
+            vec!["team"],
+            vec![],
+        );
+        let participants = Table::new(
+            "participants",
+            "One row per participant seat of every team (never a name: the key of names stays in the study directory).",
+            vec![
+                Field::new("participant", Kind::String, "The participant's code: the team's and the seat's (`T03-P1`)."),
+                Field::new("team", Kind::String, "The team's code."),
+                Field::new("seat", Kind::Integer, "The seat, from 0, as in the event logs."),
+                Field::new("order", Kind::String, "The team's order of conditions, separated by spaces."),
+                Field::new("consent", Kind::Boolean, "Agreed to take part; empty if never answered."),
+                Field::new("completed", Kind::Boolean, "The team completed and the participant took part to the end."),
+                Field::new("stood_in", Kind::Boolean, "The participant declined and a simulated teacher played the seat from then."),
+            ],
+            vec!["participant"],
+            vec![team_key()],
+        );
+        let mut block_fields = block_fields();
+        block_fields.extend([
+            Field::new("rounds", Kind::Integer, "The block's rounds, as the protocol sets them."),
+            Field::new("rounds_played", Kind::Integer, "The rounds the block's save holds played."),
+            Field::new("target", Kind::String, "The block's target reward, the unit vector the teachers teach, in feature order, separated by spaces."),
+            Field::new("seed", Kind::Integer, "The block's session seed (the protocol's)."),
+            Field::new("trial", Kind::Integer, "The block's trial number, which draws its target and its prior: 1000 × (slot − 1) + block."),
+            Field::new("started", Kind::Datetime, "When the block's session began."),
+            Field::new("ended", Kind::Datetime, "When the block's session finished; empty if it did not."),
+        ]);
+        let blocks = Table::new(
+            "blocks",
+            "One row per block a team began: a session of its own in one condition.",
+            block_fields,
+            vec!["team", "block"],
+            vec![team_key()],
+        );
+        let questionnaires = Table::new(
+            "questionnaires",
+            "One row per questionnaire item a participant answered (the last answer given, if they changed it).",
+            vec![
+                Field::new("participant", Kind::String, "The participant's code."),
+                Field::new("team", Kind::String, "The team's code."),
+                Field::new("page", Kind::Integer, "The questionnaire's page in the team's walk, from 0."),
+                Field::new("block", Kind::Integer, "The block it follows; empty for a questionnaire that follows none."),
+                condition_field("That block's condition; empty for a questionnaire that follows no block."),
+                Field::new("position", Kind::Integer, "That block's place in the team's order, from 1."),
+                Field::new("instrument", Kind::String, "The questionnaire (`tlx`, `trust`, `sus`, or the protocol's own)."),
+                Field::new("item", Kind::Integer, "The item's number in the instrument, from 1."),
+                Field::new("item_id", Kind::String, "The item's name (`mental`, `trust_1`, …)."),
+                Field::new("response", Kind::Integer, "The point of the item's scale (a choice's number, from 1); empty for words."),
+                Field::new("words", Kind::String, "A free-text item's answer, as written."),
+                Field::new("response_ms", Kind::Integer, "From the item's showing to the answer; empty where it was not measured.").unit("ms"),
+                Field::new("answered", Kind::Datetime, "When the answer was given."),
+            ],
+            vec!["participant", "page", "item"],
+            vec![participant_key(), team_key()],
+        );
+        let scores = Table::new(
+            "scores",
+            "One row per questionnaire a participant handed in, with its score.",
+            vec![
+                Field::new("participant", Kind::String, "The participant's code."),
+                Field::new("team", Kind::String, "The team's code."),
+                Field::new("page", Kind::Integer, "The questionnaire's page in the team's walk, from 0."),
+                Field::new("block", Kind::Integer, "The block it follows; empty for one that follows none."),
+                condition_field("That block's condition."),
+                Field::new("position", Kind::Integer, "That block's place in the team's order, from 1."),
+                Field::new("practice", Kind::Boolean, "That block is the practice block."),
+                Field::new("instrument", Kind::String, "The questionnaire."),
+                Field::new("score", Kind::Number, "The instrument's score: raw TLX, the mean of the six subscales (0–100); trust, the mean of 12 items (1–7, items 1–5 reversed); SUS, 0–100; a protocol's own, the mean of its keyed scale answers. Empty when nothing scorable was answered."),
+            ],
+            vec!["participant", "page"],
+            vec![participant_key(), team_key()],
+        );
+        let pages = Table::new(
+            "pages",
+            "One row per page a participant was shown: when they entered it and left it.",
+            vec![
+                Field::new("participant", Kind::String, "The participant's code."),
+                Field::new("team", Kind::String, "The team's code."),
+                Field::new("page", Kind::Integer, "The page's number in the team's walk, from 0."),
+                Field::new("name", Kind::String, "The page (`consent`, `instructions`, `break`, `debrief`, or a questionnaire's instrument)."),
+                Field::new("block", Kind::Integer, "For a questionnaire after a block, that block."),
+                Field::new("entered", Kind::Datetime, "When the page was first shown."),
+                Field::new("left", Kind::Datetime, "When the participant last left it; empty if they never did."),
+                Field::new("duration_ms", Kind::Integer, "From entering to leaving.").unit("ms"),
+                Field::new("how_left", Kind::String, "How they left it: answered or read by the participant, moved on by the experimenter, its time ran out, or the consent declined.")
+                    .values(["participant", "experimenter", "timed_out", "declined"]),
+            ],
+            vec!["participant", "page"],
+            vec![participant_key(), team_key()],
+        );
+        let events = Table::new(
+            "events",
+            "The team's record of attaches, drops, rejoins, refusals and stand-ins, from the host's record and the walk, in time order (user ids and process ids are left out).",
+            vec![
+                Field::new("team", Kind::String, "The team's code."),
+                Field::new("number", Kind::Integer, "The event's place in the team's record, from 1."),
+                Field::new("at", Kind::Datetime, "When."),
+                Field::new("event", Kind::String, "What happened: `hosting`, `attached` (a terminal attached to the seat), `detached` (it went away: hung up, silent past the heartbeat, or the session ended), `taken_over`, `watching`, `refused` (an action or hello refused), `dropped` (a client cut off for what it sent), `seat_kind` (the seat switched between its participant and a simulated teacher), `stood_in` (a declining participant's seat given to a simulated teacher), `ended`, `resume`.")
+                    .values(["hosting", "attached", "detached", "watching", "taken_over", "refused", "dropped", "seat_kind", "resume", "ended", "stood_in", "team_ended"]),
+                Field::new("seat", Kind::Integer, "The seat it concerns, from 0."),
+                Field::new("participant", Kind::String, "The participant in that seat."),
+                Field::new("simulated", Kind::Boolean, "For `seat_kind`: the seat is now played by a simulated teacher."),
+                Field::new("detail", Kind::String, "Why, in the host's words (a refusal's reason, a detach's cause), or the command that resumes the team."),
+            ],
+            vec!["team", "number"],
+            vec![team_key()],
+        );
+        Builder {
+            rows: BlockRows::new(&seat_names, &features),
+            seat_names,
+            people: protocol.seats.clone(),
+            teams,
+            participants,
+            blocks,
+            questionnaires,
+            scores,
+            pages,
+            events,
+        }
+    }
+
+    fn finish(self) -> Vec<Table> {
+        vec![
+            self.teams,
+            self.participants,
+            self.blocks,
+            self.rows.answers,
+            self.rows.statements,
+            self.rows.rounds,
+            self.questionnaires,
+            self.scores,
+            self.pages,
+            self.events,
+        ]
+    }
+
+    /// Adds team `team`'s rows.
+    fn team(
+        &mut self,
+        dir: &Path,
+        protocol: &Protocol,
+        ledger: &Ledger,
+        team: &Team,
+    ) -> Result<(), PackageError> {
+        let code = team.code.as_str();
+        let tdir = crate::persist::ledger::team_dir(dir, code);
+        let pages: Vec<PageLine> = lines(&tdir.join("pages.jsonl"))?;
+        let host: Vec<RecordLine> = lines(&tdir.join("host.jsonl"))?;
+        let stages = protocol.stages(&team.order);
+        self.ledger_row(ledger, team);
+
+        // Participants: their consent and whether they left.
+        let mut consent: BTreeMap<usize, bool> = BTreeMap::new();
+        let mut stood_in: BTreeMap<usize, bool> = BTreeMap::new();
+        for p in &pages {
+            match p.event {
+                WalkEvent::Consented { seat, agree } => {
+                    consent.insert(seat, agree);
+                }
+                WalkEvent::StoodIn { seat } => {
+                    stood_in.insert(seat, true);
+                }
+                _ => {}
+            }
+        }
+        let (names, people) = (self.seat_names.clone(), self.people.clone());
+        let who = |seat: usize| participant(code, &names, &people, seat);
+        for (seat, _) in people.iter().enumerate().filter(|(_, p)| **p) {
+            let left = consent.get(&seat) == Some(&false);
+            self.participants.push(vec![
+                who(seat),
+                Cell::text(code),
+                Cell::int(seat),
+                Cell::text(conditions(&team.order)),
+                Cell::opt(consent.get(&seat).copied(), Cell::Bool),
+                Cell::Bool(team.standing == Standing::Done && !left),
+                Cell::Bool(stood_in.get(&seat).copied().unwrap_or(false)),
+            ]);
+        }
+
+        // Blocks, from their saves.
+        let mut began: BTreeMap<usize, u64> = BTreeMap::new();
+        let mut ended: BTreeMap<usize, u64> = BTreeMap::new();
+        for p in &pages {
+            match p.event {
+                WalkEvent::BlockBegins { number } => {
+                    began.entry(number).or_insert(p.at_ms);
+                }
+                WalkEvent::BlockEnds { number } => {
+                    ended.insert(number, p.at_ms);
+                }
+                _ => {}
+            }
+        }
+        let all_blocks = blocks_of(&stages);
+        for block in &all_blocks {
+            let path = tdir.join(format!("block-{}.json", block.number));
+            let bytes = match std::fs::read(&path) {
+                Ok(b) => b,
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => continue,
+                Err(source) => return Err(PackageError::Read { path, source }),
+            };
+            let save: SaveFile =
+                serde_json::from_slice(&bytes).map_err(|e| PackageError::Damaged {
+                    path: path.clone(),
+                    line: Some(e.line()),
+                    problem: e.to_string(),
+                })?;
+            let s = &save.state;
+            let mut row = block_cells(code, block);
+            row.extend([
+                Cell::int(block.rounds),
+                Cell::int(s.round.min(block.rounds)),
+                Cell::text(numbers(&s.target)),
+                Cell::int(s.settings.seed),
+                Cell::int(s.settings.trial),
+                Cell::opt(began.get(&block.number).copied(), Cell::Time),
+                Cell::opt(ended.get(&block.number).copied(), Cell::Time),
+            ]);
+            self.blocks.push(row);
+            self.rows
+                .add(code, block, &self.seat_names, &self.people, &s.history);
+        }
+
+        self.walk_rows(code, &stages, &all_blocks, &pages);
+        self.event_rows(code, &pages, &host);
+        Ok(())
+    }
+
+    fn ledger_row(&mut self, ledger: &Ledger, team: &Team) {
+        let (mut assigned, mut started, mut ended, mut why) = (None, None, None, None);
+        for e in &ledger.entries {
+            match e {
+                Entry::Assigned { at_ms, team: t, .. } if *t == team.code => {
+                    assigned = Some(*at_ms)
+                }
+                Entry::Started { at_ms, team: t } if *t == team.code => {
+                    started = started.or(Some(*at_ms))
+                }
+                Entry::Completed { at_ms, team: t } if *t == team.code => ended = Some(*at_ms),
+                Entry::Aborted {
+                    at_ms,
+                    team: t,
+                    why: w,
+                } if *t == team.code => {
+                    ended = Some(*at_ms);
+                    why = Some(w.clone());
+                }
+                _ => {}
+            }
+        }
+        let standing = match team.standing {
+            Standing::ToRun => "to_run",
+            Standing::Running => "running",
+            Standing::Done => "done",
+            Standing::Aborted => "aborted",
+        };
+        self.teams.push(vec![
+            Cell::text(&team.code),
+            Cell::int(team.slot + 1),
+            Cell::text(conditions(&team.order)),
+            Cell::Bool(team.dry_run),
+            Cell::text(standing),
+            Cell::opt(assigned, Cell::Time),
+            Cell::opt(started, Cell::Time),
+            Cell::opt(ended, Cell::Time),
+            Cell::opt(why, Cell::Text),
+        ]);
+    }
+
+    /// `questionnaires`, `scores` and `pages`, from the walk's record.
+    fn walk_rows(&mut self, code: &str, stages: &[Stage], blocks: &[Block], lines: &[PageLine]) {
+        let numbered = numbered(stages);
+        let block = |n: Option<usize>| n.and_then(|n| blocks.iter().find(|b| b.number == n));
+        // Per (seat, page): first entered, last left, how; the last answer per item.
+        struct Visit {
+            entered: u64,
+            left: Option<u64>,
+            how: Option<&'static str>,
+        }
+        let mut visits: BTreeMap<(usize, usize), Visit> = BTreeMap::new();
+        // (seat, page, item) → the last answer, its response time and when.
+        type Given<'a> = (&'a Answer, Option<u64>, u64);
+        let mut answers: BTreeMap<(usize, usize, usize), Given> = BTreeMap::new();
+        let mut moved: BTreeMap<(usize, usize), &'static str> = BTreeMap::new();
+        let mut declined: BTreeMap<usize, bool> = BTreeMap::new();
+        for l in lines {
+            match &l.event {
+                WalkEvent::Entered { seat, page } => {
+                    visits.entry((*seat, *page)).or_insert(Visit {
+                        entered: l.at_ms,
+                        left: None,
+                        how: None,
+                    });
+                }
+                WalkEvent::Advanced { seat, page } => {
+                    moved.insert((*seat, *page), "experimenter");
+                }
+                WalkEvent::TimedOut { seat, page } => {
+                    moved.insert((*seat, *page), "timed_out");
+                }
+                WalkEvent::Consented { seat, agree } => {
+                    declined.insert(*seat, !agree);
+                }
+                WalkEvent::Left { seat, page } => {
+                    if let Some(v) = visits.get_mut(&(*seat, *page)) {
+                        v.left = Some(l.at_ms);
+                        v.how = Some(match moved.remove(&(*seat, *page)) {
+                            Some(how) => how,
+                            None if declined.get(seat) == Some(&true) => "declined",
+                            None => "participant",
+                        });
+                    }
+                }
+                WalkEvent::Responded {
+                    seat,
+                    page,
+                    item,
+                    value,
+                    response_ms,
+                } => {
+                    answers.insert((*seat, *page, *item), (value, *response_ms, l.at_ms));
+                }
+                _ => {}
+            }
+        }
+        let (names, people) = (self.seat_names.clone(), self.people.clone());
+        let who = |seat: usize| participant(code, &names, &people, seat);
+        for ((seat, number), v) in &visits {
+            let Some((_, page)) = numbered.get(*number) else {
+                continue;
+            };
+            let after = match page {
+                Page::Questionnaire { block, .. } => *block,
+                _ => None,
+            };
+            self.pages.push(vec![
+                who(*seat),
+                Cell::text(code),
+                Cell::int(*number),
+                Cell::text(page.name()),
+                Cell::opt(after, Cell::int),
+                Cell::Time(v.entered),
+                Cell::opt(v.left, Cell::Time),
+                Cell::opt(v.left.map(|l| l.saturating_sub(v.entered)), Cell::int),
+                Cell::opt(v.how, Cell::text),
+            ]);
+            let Page::Questionnaire {
+                instrument,
+                block: b,
+            } = page
+            else {
+                continue;
+            };
+            let b = block(*b);
+            let items = instrument.items();
+            let given: Vec<Option<Answer>> = (0..items.len())
+                .map(|i| answers.get(&(*seat, *number, i)).map(|a| a.0.clone()))
+                .collect();
+            for (i, item) in items.iter().enumerate() {
+                let Some((value, ms, at)) = answers.get(&(*seat, *number, i)) else {
+                    continue;
+                };
+                let (response, words) = match value {
+                    Answer::Point(x) => (Cell::Int(i64::from(*x)), Cell::Missing),
+                    Answer::Words(w) => (Cell::Missing, Cell::text(w)),
+                };
+                self.questionnaires.push(vec![
+                    who(*seat),
+                    Cell::text(code),
+                    Cell::int(*number),
+                    Cell::opt(b.map(|b| b.number), Cell::int),
+                    Cell::opt(b.map(|b| b.condition.name()), Cell::text),
+                    Cell::opt(b.and_then(|b| b.position), Cell::int),
+                    Cell::text(instrument.name()),
+                    Cell::int(i + 1),
+                    Cell::text(item.id.as_ref()),
+                    response,
+                    words,
+                    Cell::opt(*ms, Cell::int),
+                    Cell::Time(*at),
+                ]);
+            }
+            // A questionnaire is handed in when the participant leaves it themselves.
+            if v.how == Some("participant") {
+                let score = instrument.score(&given).ok().flatten();
+                self.scores.push(vec![
+                    who(*seat),
+                    Cell::text(code),
+                    Cell::int(*number),
+                    Cell::opt(b.map(|b| b.number), Cell::int),
+                    Cell::opt(b.map(|b| b.condition.name()), Cell::text),
+                    Cell::opt(b.and_then(|b| b.position), Cell::int),
+                    Cell::opt(b.map(|b| b.practice), Cell::Bool),
+                    Cell::text(instrument.name()),
+                    Cell::opt(score, Cell::num),
+                ]);
+            }
+        }
+    }
+
+    /// `events`: the host's record and the walk's stand-ins and end, in time order.
+    fn event_rows(&mut self, code: &str, pages: &[PageLine], host: &[RecordLine]) {
+        let (names, people) = (self.seat_names.clone(), self.people.clone());
+        let who = |seat: Option<usize>| {
+            seat.map_or(Cell::Missing, |s| participant(code, &names, &people, s))
+        };
+        let mut rows: Vec<(u64, &'static str, Option<usize>, Cell, Cell)> = Vec::new();
+        for l in host {
+            let (event, seat, simulated, detail) = match &l.record {
+                Record::Hosting { .. } => ("hosting", None, None, None),
+                Record::Attached { seat, .. } => ("attached", Some(*seat), None, None),
+                Record::Detached { seat, why } => ("detached", Some(*seat), None, Some(why)),
+                Record::Watching { .. } => ("watching", None, None, None),
+                Record::TakenOver { seat, .. } => ("taken_over", Some(*seat), None, None),
+                Record::Refused { seat, why, .. } => ("refused", *seat, None, Some(why)),
+                Record::Dropped { seat, why, .. } => ("dropped", *seat, None, Some(why)),
+                Record::SeatKind { seat, simulated } => {
+                    ("seat_kind", Some(*seat), Some(*simulated), None)
+                }
+                Record::Resume { command } => ("resume", None, None, Some(command)),
+                Record::Ended { why } => ("ended", None, None, Some(why)),
+            };
+            rows.push((
+                l.at_ms,
+                event,
+                seat,
+                Cell::opt(simulated, Cell::Bool),
+                Cell::opt(detail, Cell::text),
+            ));
+        }
+        for l in pages {
+            match &l.event {
+                WalkEvent::StoodIn { seat } => rows.push((
+                    l.at_ms,
+                    "stood_in",
+                    Some(*seat),
+                    Cell::Missing,
+                    Cell::Missing,
+                )),
+                WalkEvent::Ended { why } => {
+                    rows.push((l.at_ms, "team_ended", None, Cell::Missing, Cell::text(why)))
+                }
+                _ => {}
+            }
+        }
+        // Stable: lines of one file at the same millisecond keep their order.
+        rows.sort_by_key(|r| r.0);
+        for (i, (at, event, seat, simulated, detail)) in rows.into_iter().enumerate() {
+            self.events.push(vec![
+                Cell::text(code),
+                Cell::int(i + 1),
+                Cell::Time(at),
+                Cell::text(event),
+                Cell::opt(seat, Cell::int),
+                who(seat),
+                simulated,
+                detail,
+            ]);
+        }
+    }
+}
