@@ -8,8 +8,8 @@ use clap::{Args, Subcommand};
 use super::{Exit, Failure};
 use crate::live::record::now_ms;
 use crate::persist::ledger::{Ledger, Standing};
-use crate::persist::package;
 use crate::persist::protocol::{self, Protocol};
+use crate::persist::{package, study_report};
 use crate::sim::design::positions;
 
 mod run;
@@ -55,6 +55,16 @@ pub enum StudyCommand {
         #[arg(long)]
         out: PathBuf,
     },
+    /// The study's answer from its data: Fig. 2a from people's data, questionnaires and
+    /// response times by condition, and claims.md paired within teams.
+    #[command(after_help = "Example:\n  tomteach study report tom2-table --out tom2-table-report")]
+    Report {
+        /// The study directory.
+        dir: PathBuf,
+        /// The report's directory (made if missing; its files are replaced).
+        #[arg(long)]
+        out: PathBuf,
+    },
 }
 
 /// `tomteach study`.
@@ -89,6 +99,19 @@ pub fn run_study(args: &StudyArgs) -> Result<Exit, Failure> {
                 out.display(),
                 rows.join(", "),
                 out.join("datapackage.json").display()
+            );
+        }
+        StudyCommand::Report { dir, out } => {
+            let package = package::build(dir, now_ms()).map_err(Failure::input)?;
+            let written = study_report::write(&package, out).map_err(Failure::input)?;
+            for c in &written.claims {
+                crate::outln!("{:<14} {}", c.claim.verdict.label(), c.claim.name);
+            }
+            crate::outln!(
+                "wrote {} from {} of {} teams (completed): report.md, claims.md and the figures",
+                out.display(),
+                written.teams.0,
+                written.teams.1
             );
         }
     }

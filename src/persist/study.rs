@@ -511,7 +511,7 @@ pub fn events_csv(path: &Path, file: &SaveFile) -> Result<Vec<u8>, csv::Error> {
     w.into_inner().map_err(|e| e.into_error().into())
 }
 
-/// The columns of `tomteach export --probes`, in order (README, *Study data*).
+/// The columns of `tomteach export --probes`, in order (README, *A session's data*).
 pub const PROBE_COLUMNS: [&str; 25] = [
     "session",
     "scenario",

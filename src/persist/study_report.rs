@@ -4,10 +4,15 @@
 //! is computed twice in two ways.
 
 use std::collections::{BTreeMap, BTreeSet};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
 
-use super::package::{Cell, Table};
+use super::package::{Cell, Package, Table};
 use crate::sim::condition::Condition;
-use crate::sim::study_claims::TeamBlock;
+use crate::sim::figures::{write_scores, write_study, ScorePanel, StudyCurve, StudyPanel};
+use crate::sim::report::{write_atomic, ReportError};
+use crate::sim::stats::t95;
+use crate::sim::study_claims::{self, StudyClaim, TeamBlock};
 
 /// The condition blocks of the teams in `teams`, from a package's `rounds` table (each
 /// round's alignment, and the mean over the seats of their modelled model errors, from
@@ -92,4 +97,372 @@ pub fn team_blocks(
         }
     }
     out.into_values().collect()
+}
+
+/// Mean and half-width of the Student-t 95% interval of `v` over its `n` values (0 with
+/// one value: no spread to estimate).
+fn mean_ci(v: &[f64]) -> Option<(f64, f64, usize)> {
+    let n = v.len();
+    let mean = v.iter().sum::<f64>() / n as f64;
+    if n == 0 {
+        return None;
+    }
+    let half = if n > 1 {
+        let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+        t95((n - 1) as f64) * (var / n as f64).sqrt()
+    } else {
+        0.0
+    };
+    Some((mean, half, n))
+}
+
+/// `0.512 [0.431, 0.593] (n = 8)`.
+fn ci_text(v: &[f64], digits: usize) -> String {
+    match mean_ci(v) {
+        Some((m, h, n)) if n > 1 => {
+            format!(
+                "{m:.digits$} [{:.digits$}, {:.digits$}] (n = {n})",
+                m - h,
+                m + h
+            )
+        }
+        Some((m, _, n)) => format!("{m:.digits$} (n = {n})"),
+        None => "—".into(),
+    }
+}
+
+/// The conditions in the paper's order, then any other.
+fn in_order(mut c: Vec<Condition>) -> Vec<Condition> {
+    let rank = |c: &Condition| match c {
+        Condition::Evr => 0,
+        Condition::Uninformed => 1,
+        Condition::Mean => 2,
+        Condition::Tom2 => 3,
+        _ => 4,
+    };
+    c.sort_by_key(|c| (rank(c), c.name()));
+    c.dedup();
+    c
+}
+
+/// What `study report` wrote.
+#[derive(Debug)]
+pub struct Written {
+    pub files: Vec<PathBuf>,
+    pub claims: Vec<StudyClaim>,
+    /// Teams completed (analysed) and assigned.
+    pub teams: (usize, usize),
+}
+
+/// Writes the report of `pkg` into `out`: `report.md`, `claims.md`, `claims.csv` and the
+/// figures `fig2a`, `questionnaires` (when a questionnaire follows the blocks) and
+/// `response_times` (when people answered), each as PNG and SVG.
+pub fn write(pkg: &Package, out: &Path) -> Result<Written, ReportError> {
+    std::fs::create_dir_all(out).map_err(|e| ReportError::io(out, e))?;
+    let teams = pkg.table("teams");
+    let done: BTreeSet<String> = (teams.rows.iter())
+        .filter(|r| r[teams.column("standing").expect("standing")].as_str() == Some("done"))
+        .filter_map(|r| r[0].as_str().map(String::from))
+        .collect();
+    let dry = (teams.rows.iter())
+        .filter(|r| {
+            r[0].as_str().is_some_and(|t| done.contains(t))
+                && r[teams.column("dry_run").expect("dry_run")].as_bool() == Some(true)
+        })
+        .count();
+    let blocks = team_blocks(&done, pkg.table("rounds"), Some(pkg.table("scores")));
+    let claims = study_claims::check(&blocks);
+    let conditions = in_order(blocks.iter().map(|b| b.condition).collect());
+    let p = &pkg.provenance;
+    let header = format!(
+        "Study `{}` (protocol SHA-256 `{}`): {} of {} teams completed and analysed{}; practice blocks and teams not completed are left out.",
+        p.study,
+        &p.protocol_sha256[..12.min(p.protocol_sha256.len())],
+        done.len(),
+        teams.rows.len(),
+        match dry {
+            0 => String::new(),
+            n if n == done.len() => " — every one a dry run (bots and simulated teachers, no people)".into(),
+            n => format!(", {n} of them dry runs"),
+        }
+    );
+    let mut files = Vec::new();
+    let put = |files: &mut Vec<PathBuf>, name: &str, bytes: Vec<u8>| -> Result<(), ReportError> {
+        let path = out.join(name);
+        write_atomic(&path, &bytes)?;
+        files.push(path);
+        Ok(())
+    };
+    put(
+        &mut files,
+        "claims.md",
+        study_claims::markdown(&header, &claims).into_bytes(),
+    )?;
+    put(
+        &mut files,
+        "claims.csv",
+        study_claims::comparisons_csv(&claims),
+    )?;
+
+    // Fig. 2a: alignment and model error by round, a curve per condition.
+    let curve = |c: Condition, f: &dyn Fn(&TeamBlock, usize) -> Option<f64>| {
+        let mine: Vec<&TeamBlock> = blocks.iter().filter(|b| b.condition == c).collect();
+        let rounds = mine.iter().map(|b| b.alignment.len()).max().unwrap_or(0);
+        let points = (0..rounds)
+            .filter_map(|r| {
+                let v: Vec<f64> = mine.iter().filter_map(|b| f(b, r)).collect();
+                mean_ci(&v).map(|(m, h, _)| ((r + 1) as f64, m, h))
+            })
+            .collect();
+        StudyCurve {
+            condition: c,
+            points,
+        }
+    };
+    let align = |b: &TeamBlock, r: usize| b.alignment.get(r).copied();
+    let emd = |b: &TeamBlock, r: usize| b.model_error.get(r).copied().flatten();
+    let panels = vec![
+        StudyPanel {
+            title: format!(
+                "Learner alignment by round, mean and 95% CI over {} teams{}",
+                done.len(),
+                if dry > 0 && dry == done.len() {
+                    " (dry runs)"
+                } else {
+                    ""
+                }
+            ),
+            x_label: "round".into(),
+            y_label: "alignment  x̄·x*".into(),
+            curves: conditions.iter().map(|&c| curve(c, &align)).collect(),
+            x_names: Vec::new(),
+        },
+        StudyPanel {
+            title: "Teacher-model error the learner's models show (EMD, mean over seats)".into(),
+            x_label: "round".into(),
+            y_label: "EMD(model, learner)  [rad]".into(),
+            curves: (conditions.iter())
+                .map(|&c| curve(c, &emd))
+                .filter(|c| !c.points.is_empty())
+                .collect(),
+            x_names: Vec::new(),
+        },
+    ];
+    write_study(out, "fig2a", panels)?;
+    files.extend(["fig2a.png", "fig2a.svg"].map(|f| out.join(f)));
+
+    let mut md = format!("# Study report\n\n{header}\n\n## Claims\n\n");
+    for c in &claims {
+        let _ = writeln!(md, "- **{}** — {}", c.claim.verdict.label(), c.claim.name);
+    }
+    md.push_str("\nThe intervals and the teams each comparison counts are in `claims.md` (and `claims.csv`).\n\n");
+    md.push_str("## Alignment and model error by condition\n\nEach team's block averaged over rounds 1..T; mean [95% CI] over teams. Figure: `fig2a.png`.\n\n| condition | alignment | model error (rad) |\n|---|---|---|\n");
+    for &c in &conditions {
+        let mine: Vec<&TeamBlock> = blocks.iter().filter(|b| b.condition == c).collect();
+        let a: Vec<f64> = mine.iter().filter_map(|b| mean(&b.alignment)).collect();
+        let e: Vec<f64> = (mine.iter())
+            .filter_map(|b| b.model_error.iter().copied().collect::<Option<Vec<f64>>>())
+            .filter_map(|v| mean(&v))
+            .collect();
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} |",
+            c.name(),
+            ci_text(&a, 3),
+            if e.is_empty() {
+                "— (no model)".into()
+            } else {
+                ci_text(&e, 3)
+            }
+        );
+    }
+
+    let (q_md, q_panels) = questionnaires(pkg.table("scores"), &done, &conditions);
+    md.push_str(&q_md);
+    if !q_panels.is_empty() {
+        write_scores(out, "questionnaires", q_panels)?;
+        files.extend(["questionnaires.png", "questionnaires.svg"].map(|f| out.join(f)));
+    }
+    let (rt_md, rt_panel) = response_times(pkg.table("answers"), &done, &conditions);
+    md.push_str(&rt_md);
+    if let Some(panel) = rt_panel {
+        write_study(out, "response_times", vec![panel])?;
+        files.extend(["response_times.png", "response_times.svg"].map(|f| out.join(f)));
+    }
+    put(&mut files, "report.md", md.into_bytes())?;
+    Ok(Written {
+        files,
+        claims,
+        teams: (done.len(), teams.rows.len()),
+    })
+}
+
+fn mean(v: &[f64]) -> Option<f64> {
+    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+}
+
+/// The questionnaires' part of `report.md`, and a panel for each questionnaire asked
+/// after the blocks (each team's score in a condition the mean over its participants;
+/// mean and 95% CI over teams). A questionnaire asked once (trust, SUS at the end) has
+/// no condition: its mean over participants.
+fn questionnaires(
+    scores: &Table,
+    done: &BTreeSet<String>,
+    conditions: &[Condition],
+) -> (String, Vec<ScorePanel>) {
+    let col = |n: &str| scores.column(n).expect("a scores column");
+    let (team, condition, practice, instrument, score) = (
+        col("team"),
+        col("condition"),
+        col("practice"),
+        col("instrument"),
+        col("score"),
+    );
+    // instrument → condition (None: asked once) → team → scores.
+    type ByTeam = BTreeMap<String, Vec<f64>>;
+    let mut by: BTreeMap<String, BTreeMap<Option<Condition>, ByTeam>> = BTreeMap::new();
+    for r in &scores.rows {
+        let (Some(t), Some(i), Some(x)) =
+            (r[team].as_str(), r[instrument].as_str(), r[score].as_f64())
+        else {
+            continue;
+        };
+        if !done.contains(t) || r[practice].as_bool() == Some(true) {
+            continue;
+        }
+        let c = r[condition]
+            .as_str()
+            .and_then(|c| c.parse::<Condition>().ok());
+        (by.entry(i.to_string()).or_default().entry(c).or_default())
+            .entry(t.to_string())
+            .or_default()
+            .push(x);
+    }
+    let mut md = String::from("\n## Questionnaires\n\n");
+    if by.is_empty() {
+        md.push_str("No questionnaire was handed in by a completed team.\n");
+    }
+    for (name, per) in &by {
+        if let Some(once) = per.get(&None) {
+            let all: Vec<f64> = once.values().flatten().copied().collect();
+            let _ = writeln!(
+                md,
+                "- `{name}` (asked once, after no block): {} over participants",
+                ci_text(&all, 2)
+            );
+        }
+    }
+    let mut panels = Vec::new();
+    for (name, per) in &by {
+        let team_means =
+            |teams: &ByTeam| -> Vec<f64> { teams.values().filter_map(|v| mean(v)).collect() };
+        let after: Vec<(Condition, Vec<f64>)> = (conditions.iter())
+            .filter_map(|&c| per.get(&Some(c)).map(|t| (c, team_means(t))))
+            .collect();
+        if after.is_empty() {
+            continue;
+        }
+        let _ = writeln!(md, "\n`{name}` after each block, each team's mean over its participants; mean [95% CI] over teams. Figure: `questionnaires.png`.\n\n| condition | {name} |\n|---|---|");
+        for (c, v) in &after {
+            let _ = writeln!(md, "| {} | {} |", c.name(), ci_text(v, 2));
+        }
+        panels.push(ScorePanel {
+            title: match name.as_str() {
+                "tlx" => "Workload (raw NASA-TLX, 0–100)".into(),
+                "trust" => "Trust in the robot (1–7)".into(),
+                "sus" => "Usability (SUS, 0–100)".into(),
+                other => format!("{other} (the protocol's own)"),
+            },
+            y_label: "score, mean and 95% CI over teams".into(),
+            points: (after.iter())
+                .filter_map(|(c, v)| mean_ci(v).map(|(m, h, _)| (*c, m, h)))
+                .collect(),
+        });
+    }
+    (md, panels)
+}
+
+/// The response times' part of `report.md`, and its panel: the participants' own answers
+/// (a simulated teacher's have no time), each team's mean in a condition's round; mean and
+/// 95% CI over teams.
+fn response_times(
+    answers: &Table,
+    done: &BTreeSet<String>,
+    conditions: &[Condition],
+) -> (String, Option<StudyPanel>) {
+    let col = |n: &str| answers.column(n).expect("an answers column");
+    let (team, condition, practice, round, ms, simulated) = (
+        col("team"),
+        col("condition"),
+        col("practice"),
+        col("round"),
+        col("response_ms"),
+        col("simulated"),
+    );
+    // condition → round → team → times.
+    let mut by: BTreeMap<Condition, BTreeMap<i64, BTreeMap<String, Vec<f64>>>> = BTreeMap::new();
+    for r in &answers.rows {
+        let (Some(t), Some(c), Cell::Int(k), Some(x)) = (
+            r[team].as_str(),
+            r[condition]
+                .as_str()
+                .and_then(|c| c.parse::<Condition>().ok()),
+            &r[round],
+            r[ms].as_f64(),
+        ) else {
+            continue;
+        };
+        if !done.contains(t)
+            || r[practice].as_bool() != Some(false)
+            || r[simulated].as_bool() != Some(false)
+        {
+            continue;
+        }
+        (by.entry(c).or_default().entry(*k).or_default())
+            .entry(t.to_string())
+            .or_default()
+            .push(x);
+    }
+    let mut md = String::from("\n## Response times\n\n");
+    if by.is_empty() {
+        md.push_str("No answer was a participant's own (every one a simulated teacher's, which have no time): no figure.\n");
+        return (md, None);
+    }
+    md.push_str("A participant's answers to the queries (from the query's first showing), each team's mean; mean [95% CI] over teams, in seconds. Figure: `response_times.png`.\n\n| condition | all rounds |\n|---|---|\n");
+    let mut curves = Vec::new();
+    for &c in conditions {
+        let Some(rounds) = by.get(&c) else { continue };
+        let mut per_team: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
+        for teams in rounds.values() {
+            for (t, v) in teams {
+                per_team
+                    .entry(t)
+                    .or_default()
+                    .extend(v.iter().map(|x| x / 1000.0));
+            }
+        }
+        let overall: Vec<f64> = per_team.values().filter_map(|v| mean(v)).collect();
+        let _ = writeln!(md, "| {} | {} |", c.name(), ci_text(&overall, 2));
+        curves.push(StudyCurve {
+            condition: c,
+            points: (rounds.iter())
+                .filter_map(|(k, teams)| {
+                    let v: Vec<f64> = teams
+                        .values()
+                        .filter_map(|v| mean(v))
+                        .map(|x| x / 1000.0)
+                        .collect();
+                    mean_ci(&v).map(|(m, h, _)| (*k as f64, m, h))
+                })
+                .collect(),
+        });
+    }
+    let panel = StudyPanel {
+        title: "Response time to a query, mean and 95% CI over teams".into(),
+        x_label: "round".into(),
+        y_label: "seconds".into(),
+        curves,
+        x_names: Vec::new(),
+    };
+    (md, Some(panel))
 }

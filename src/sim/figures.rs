@@ -22,11 +22,13 @@ mod draw;
 mod frontier;
 mod layout;
 mod probes;
+mod study;
 pub(super) use draw::register_fonts;
 use draw::{condition_color, condition_label, gap_color, gap_name, render, Figure, PanelSpec};
 pub use draw::{Curve, PALETTE};
 pub use frontier::write_frontier;
 pub use probes::write_probes;
+pub use study::{write_scores, write_study, ScorePanel, StudyCurve, StudyPanel};
 
 fn curve(rows: &[&SummaryRow], label: String, color: RGBColor, dashed: bool, emd: bool) -> Curve {
     Curve {

@@ -1,12 +1,15 @@
-//! `tomteach study export`: a dry run's study as a data package whose every table is what
-//! its schema says (checked here by a reader of the package's own, field by field: types,
-//! allowed values, required cells, primary keys unique, foreign keys resolved), with the
-//! practice block marked and every questionnaire's answers and scores; a damaged team
-//! file refused with its line.
+//! `tomteach study export` and `study report`: a dry run's study as a data package whose
+//! every table is what its schema says (checked here by a reader of the package's own,
+//! field by field: types, allowed values, required cells, primary keys unique, foreign
+//! keys resolved), with the practice block marked and every questionnaire's answers and
+//! scores; a damaged team file refused with its line; the report's comparisons paired
+//! within teams, as the exported tables give them. (`tests/python/check_study.py`, run by
+//! CI, holds the paper's protocol to the Frictionless validator, pandas and scipy.)
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
+use predicates::prelude::PredicateBooleanExt;
 use predicates::str::contains;
 use serde_json::Value;
 
@@ -252,4 +255,76 @@ fn a_damaged_team_file_is_refused_with_its_line_and_no_package_is_written() {
         )));
     assert!(!pkg.exists());
     assert!(read(&pages).ends_with("\"ent"), "the file is left as it is");
+}
+
+#[test]
+fn the_report_reads_the_exported_tables_and_pairs_every_comparison_within_teams() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = dry_run(tmp.path());
+    let (pkg, out) = (tmp.path().join("pkg"), tmp.path().join("report"));
+    tomteach()
+        .args(["study", "export"])
+        .arg(&dir)
+        .arg("--out")
+        .arg(&pkg)
+        .assert()
+        .success();
+    tomteach()
+        .args(["study", "report"])
+        .arg(&dir)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success()
+        .stdout(contains("NOT APPLICABLE P1").and(contains("from 2 of 2 teams")));
+    for f in [
+        "report.md",
+        "claims.md",
+        "claims.csv",
+        "fig2a.png",
+        "fig2a.svg",
+        "questionnaires.png",
+    ] {
+        assert!(std::fs::metadata(out.join(f)).unwrap().len() > 100, "{f}");
+    }
+    // Bots answer in a dry run: no response time, so no figure of them, and the report says why.
+    assert!(!out.join("response_times.png").exists());
+    let report = read(&out.join("report.md"));
+    assert!(
+        report.contains("every one a simulated teacher's"),
+        "{report}"
+    );
+    assert!(report.contains("every one a dry run"), "{report}");
+    let claims = read(&out.join("claims.md"));
+    assert!(
+        claims.contains("## NOT APPLICABLE — P1") && claims.contains("no EVR block"),
+        "{claims}"
+    );
+    // The workload comparison, recomputed from the exported scores: each team's TLX in
+    // its ToM-2 block minus its no-statement block, each the mean over its participants.
+    let t = load(&pkg);
+    let mut tlx: BTreeMap<(String, String), Vec<f64>> = BTreeMap::new();
+    for s in t["scores"].rows.iter().filter(|s| s["instrument"] == "tlx") {
+        tlx.entry((s["team"].clone(), s["condition"].clone()))
+            .or_default()
+            .push(s["score"].parse().unwrap());
+    }
+    let mean = |v: &Vec<f64>| v.iter().sum::<f64>() / v.len() as f64;
+    let diffs: Vec<f64> = ["T01", "T02"]
+        .iter()
+        .map(|team| {
+            let at = |c: &str| mean(&tlx[&(team.to_string(), c.to_string())]);
+            at("tom2") - at("uninformed")
+        })
+        .collect();
+    let mut csv = csv::Reader::from_path(out.join("claims.csv")).unwrap();
+    let rows: Vec<csv::StringRecord> = csv.records().map(Result::unwrap).collect();
+    let workload = rows.iter().find(|r| &r[0] == "workload").unwrap();
+    assert_eq!(&workload[4], "2");
+    let ours: f64 = workload[5].parse().unwrap();
+    assert!(
+        (ours - (diffs[0] + diffs[1]) / 2.0).abs() < 1e-12,
+        "{ours} against {diffs:?}"
+    );
+    assert!(rows.iter().any(|r| &r[0] == "position" && &r[4] == "2"));
 }

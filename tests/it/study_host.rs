@@ -550,12 +550,26 @@ fn a_name_given_for_the_screen_is_kept_in_the_key_alone() {
         "{}",
         read(&key)
     );
-    for (path, text) in files(&dir) {
-        assert!(
-            !text.contains("Benedikt"),
-            "{} holds the name",
-            path.display()
-        );
+    // The study's data package holds codes only: no file of it names anyone in the key.
+    let pkg = tmp.path().join("pkg");
+    crate::util::tomteach()
+        .args(["study", "export"])
+        .arg(&dir)
+        .arg("--out")
+        .arg(&pkg)
+        .assert()
+        .success();
+    let key: std::collections::BTreeMap<String, String> =
+        serde_json::from_str(&read(&key)).unwrap();
+    assert!(read(&pkg.join("participants.csv")).contains("T01-P2"));
+    for (path, text) in files(&dir).into_iter().chain(files(&pkg)) {
+        for name in key.values() {
+            assert!(
+                !text.contains(name.as_str()) && !text.contains("Benedikt"),
+                "{} holds the name {name}",
+                path.display()
+            );
+        }
     }
 }
 
