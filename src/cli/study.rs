@@ -89,7 +89,7 @@ pub fn run_study(args: &StudyArgs) -> Result<Exit, Failure> {
         }
         StudyCommand::Run(args) => return run::run(args),
         StudyCommand::Export { dir, out } => {
-            let package = package::build(dir, now_ms()).map_err(Failure::input)?;
+            let package = package::tables::build(dir, now_ms()).map_err(Failure::input)?;
             package.write(out).map_err(Failure::input)?;
             let rows: Vec<String> = (package.tables.iter())
                 .map(|t| format!("{} {}", t.rows.len(), t.name))
@@ -102,7 +102,7 @@ pub fn run_study(args: &StudyArgs) -> Result<Exit, Failure> {
             );
         }
         StudyCommand::Report { dir, out } => {
-            let package = package::build(dir, now_ms()).map_err(Failure::input)?;
+            let package = package::tables::build(dir, now_ms()).map_err(Failure::input)?;
             let written = study_report::write(&package, out).map_err(Failure::input)?;
             for c in &written.claims {
                 crate::outln!("{:<14} {}", c.claim.verdict.label(), c.claim.name);

@@ -15,9 +15,35 @@ use std::path::{Path, PathBuf};
 
 use serde_json::{json, Value};
 
+use crate::persist::{ledger, protocol};
+
+pub mod block_rows;
 pub mod tables;
 
-pub use tables::{build, PackageError};
+/// A study directory whose data cannot be read: the file, and what is wrong.
+#[derive(Debug, thiserror::Error)]
+pub enum PackageError {
+    #[error("{0}")]
+    Protocol(#[from] protocol::ProtocolError),
+    #[error("{0}")]
+    Ledger(#[from] ledger::LedgerError),
+    #[error("cannot read {}: {source}", path.display())]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{}{}: {problem}", path.display(), line.map_or_else(String::new, |l| format!(", line {l}")))]
+    Damaged {
+        path: PathBuf,
+        line: Option<usize>,
+        problem: String,
+    },
+    #[error("cannot write {}: {source}", path.display())]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+}
 
 /// The version of the package's layout (its tables and their columns), `version` in
 /// `datapackage.json`: raised when a table or a column changes meaning.

@@ -1,6 +1,6 @@
 //! The host's record (`session-1.host.jsonl`, a study team's `host.jsonl`): what each of
-//! its lines says. `crate::live::record` writes it as the host runs; a study's data
-//! package reads it back ([`super::package`]).
+//! its lines says. The host writes it as it runs; a study's data package reads it back
+//! ([`super::package`]).
 
 use serde::{Deserialize, Serialize};
 

@@ -200,6 +200,10 @@ pub fn check(blocks: &[TeamBlock]) -> Vec<StudyClaim> {
     let mut present: Vec<Condition> = blocks.iter().map(|b| b.condition).collect();
     present.sort_by_key(|c| c.name());
     present.dedup();
+    if present.is_empty() {
+        // No team yet: every claim undecided ("no team has both"), none ruled out.
+        present = vec![Evr, Uninformed, Mean, Tom2];
+    }
     let align = |c| values(blocks, c, TeamBlock::mean_alignment);
     let emd = |c| values(blocks, c, TeamBlock::mean_model_error);
     let tlx = |c| values(blocks, c, |b| b.workload);
@@ -292,7 +296,7 @@ pub fn check(blocks: &[TeamBlock]) -> Vec<StudyClaim> {
         workload.claim.verdict = Verdict::NotApplicable;
         workload.claim.detail = "- the study has no statement condition (Mean, ToM-2)\n".into();
         workload.comparisons.clear();
-    } else if !any_tlx {
+    } else if !any_tlx && !blocks.is_empty() {
         workload.claim.verdict = Verdict::NotApplicable;
         workload.claim.detail =
             "- no TLX after the blocks (the protocol asks none, or the study is simulated)\n"
@@ -490,6 +494,20 @@ mod tests {
         let mut none = two.clone();
         none.iter_mut().for_each(|b| b.workload = None);
         assert_eq!(check(&none)[3].claim.verdict, Verdict::NotApplicable);
+    }
+
+    #[test]
+    fn no_team_yet_leaves_every_claim_undecided() {
+        let claims = check(&[]);
+        assert_eq!(claims.len(), 5);
+        for c in &claims {
+            assert_eq!(c.claim.verdict, Verdict::Inconclusive, "{}", c.claim.name);
+            assert!(
+                c.claim.detail.contains("no team has both"),
+                "{}",
+                c.claim.detail
+            );
+        }
     }
 
     #[test]

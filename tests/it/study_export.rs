@@ -198,6 +198,18 @@ fn a_dry_runs_study_exports_as_a_package_whose_tables_are_what_their_schemas_say
         .map(|r| r["statements_sent"].parse::<usize>().unwrap())
         .sum();
     assert_eq!(rows("statements").len(), sent);
+    // The protocol's probes (weights at each hand-off, a prediction at the end), each a
+    // stand-in's in a dry run, scored against the learner and against its model.
+    let probes = rows("probes");
+    assert!(probes
+        .iter()
+        .any(|p| p["kind"] == "weights" && p["moment"] == "handoff"));
+    assert!(probes.iter().any(|p| p["kind"] == "prediction"
+        && p["moment"] == "end"
+        && p["pairs"].split(';').count() == 3));
+    assert!(probes.iter().all(
+        |p| p["simulated"] == "true" && !p["measured_emd"].is_empty() || p["kind"] != "weights"
+    ));
     // TLX and effort after each of two blocks, then trust and SUS: six scores each.
     for p in rows("participants") {
         let mine: Vec<_> = rows("scores")

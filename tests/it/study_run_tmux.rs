@@ -153,4 +153,43 @@ fn a_team_is_walked_through_its_pages_and_blocks_and_continues_after_sigterm() {
     t.wait_for("host", "the host's word", |s| {
         s.contains("team T01 was aborted") && s.contains("host exit 0")
     });
+    // The people's data exports: P1's own answers, timed from the keys pressed; the name
+    // given stays out; the report counts no completed team and says so.
+    let pkg = dir.path().join("pkg");
+    let run = |args: &[&str]| {
+        let out = crate::util::tomteach().args(args).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    let study_arg = study.to_str().unwrap();
+    run(&["study", "export", study_arg, "--out", pkg.to_str().unwrap()]);
+    let answers = read(&pkg.join("answers.csv"));
+    let header: Vec<&str> = answers.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let own: Vec<Vec<&str>> = (answers.lines().skip(1))
+        .map(|l| l.split(',').collect::<Vec<&str>>())
+        .filter(|r| r[col("participant")] == "T01-P1" && r[col("simulated")] == "false")
+        .collect();
+    assert!(!own.is_empty(), "{answers}");
+    assert!(
+        own.iter()
+            .all(|r| r[col("response_ms")].parse::<u64>().is_ok()),
+        "{answers}"
+    );
+    assert!(read(&pkg.join("teams.csv")).contains("aborted"));
+    assert!(!read(&pkg.join("participants.csv")).contains("Ann"));
+    let report = dir.path().join("report");
+    let said = run(&[
+        "study",
+        "report",
+        study_arg,
+        "--out",
+        report.to_str().unwrap(),
+    ]);
+    assert!(said.contains("from 0 of 1 teams"), "{said}");
+    assert!(read(&report.join("claims.md")).contains("no team has both"));
 }
