@@ -289,6 +289,7 @@ pub fn write(pkg: &Package, out: &Path) -> Result<Written, ReportError> {
         write_study(out, "response_times", vec![panel])?;
         files.extend(["response_times.png", "response_times.svg"].map(|f| out.join(f)));
     }
+    md.push_str(&beliefs(pkg.table("probes"), &done, &conditions));
     put(&mut files, "report.md", md.into_bytes())?;
     Ok(Written {
         files,
@@ -465,4 +466,89 @@ fn response_times(
         x_names: Vec::new(),
     };
     (md, Some(panel))
+}
+
+/// The probes' part of `report.md`: what the teachers believe the learner believes, by
+/// condition — a weights probe's model error as the answer shows it (`measured_emd`)
+/// beside the one the learner's model of that teacher predicts (`modelled_emd`), and a
+/// prediction probe's accuracy — each team's mean over its seats' probes (practice left
+/// out), mean and 95% CI over teams; with how many answers were a stand-in's.
+fn beliefs(probes: &Table, done: &BTreeSet<String>, conditions: &[Condition]) -> String {
+    let col = |n: &str| probes.column(n).expect("a probes column");
+    let (team, condition, practice, kind, simulated) = (
+        col("team"),
+        col("condition"),
+        col("practice"),
+        col("kind"),
+        col("simulated"),
+    );
+    let measures = [
+        (
+            "weights",
+            "measured_emd",
+            "weights: model error the answers show (rad)",
+        ),
+        (
+            "weights",
+            "modelled_emd",
+            "weights: model error the learner's model predicts (rad)",
+        ),
+        ("prediction", "measured_accuracy", "prediction: accuracy"),
+    ];
+    // (measure, condition) → team → values.
+    let mut by: BTreeMap<(usize, Condition), BTreeMap<String, Vec<f64>>> = BTreeMap::new();
+    let (mut answered, mut stand_ins) = (0, 0);
+    for r in &probes.rows {
+        let (Some(t), Some(c), Some(k)) = (
+            r[team].as_str().filter(|t| done.contains(*t)),
+            r[condition]
+                .as_str()
+                .and_then(|c| c.parse::<Condition>().ok()),
+            r[kind].as_str(),
+        ) else {
+            continue;
+        };
+        if r[practice].as_bool() != Some(false) {
+            continue;
+        }
+        answered += 1;
+        stand_ins += usize::from(r[simulated].as_bool() == Some(true));
+        for (m, (of, column, _)) in measures.iter().enumerate() {
+            if let (true, Some(x)) = (k == *of, r[col(column)].as_f64()) {
+                by.entry((m, c))
+                    .or_default()
+                    .entry(t.to_string())
+                    .or_default()
+                    .push(x);
+            }
+        }
+    }
+    let mut md = String::from("\n## What the teachers believe: probes\n\n");
+    if answered == 0 {
+        md.push_str("No probe was answered in a completed team's condition block.\n");
+        return md;
+    }
+    let _ = writeln!(
+        md,
+        "{answered} probes answered in the condition blocks, {stand_ins} of them by a stand-in (a simulated teacher answering from its model). Each team's mean over its seats' probes; mean [95% CI] over teams.\n"
+    );
+    md.push_str("| condition |");
+    for (_, _, title) in &measures {
+        let _ = write!(md, " {title} |");
+    }
+    md.push_str("\n|---|");
+    md.push_str(&"---|".repeat(measures.len()));
+    md.push('\n');
+    for &c in conditions {
+        let _ = write!(md, "| {} |", c.name());
+        for m in 0..measures.len() {
+            let v: Vec<f64> = by
+                .get(&(m, c))
+                .map(|t| t.values().filter_map(|v| mean(v)).collect())
+                .unwrap_or_default();
+            let _ = write!(md, " {} |", ci_text(&v, 3));
+        }
+        md.push('\n');
+    }
+    md
 }

@@ -307,6 +307,8 @@ fn the_report_reads_the_exported_tables_and_pairs_every_comparison_within_teams(
         "{report}"
     );
     assert!(report.contains("every one a dry run"), "{report}");
+    assert!(report.contains("of them by a stand-in"), "{report}");
+    assert!(report.contains("| tom2 | "), "{report}");
     let claims = read(&out.join("claims.md"));
     assert!(
         claims.contains("## NOT APPLICABLE — P1") && claims.contains("no EVR block"),
