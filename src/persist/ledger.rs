@@ -36,9 +36,14 @@ pub enum Entry {
         order: Vec<Condition>,
         dry_run: bool,
     },
+    /// Team `team` starts, or continues after a stop, under the protocol whose
+    /// `protocol.toml` has SHA-256 `protocol_sha256` (absent in ledgers written before it
+    /// was recorded).
     Started {
         at_ms: u64,
         team: String,
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        protocol_sha256: Option<String>,
     },
     Completed {
         at_ms: u64,
@@ -290,6 +295,7 @@ mod tests {
         let started = Entry::Started {
             at_ms: 1,
             team: "T01".into(),
+            protocol_sha256: None,
         };
         l.append(dir.path(), started).unwrap();
         let aborted = Entry::Aborted {

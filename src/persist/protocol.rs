@@ -29,6 +29,20 @@ use crate::sim::walk::{self, Block, Stage, TextKind};
 /// The protocol's file in a study directory.
 pub const PROTOCOL: &str = "protocol.toml";
 
+/// SHA-256 of `dir/protocol.toml`'s bytes, in hex: which protocol a team ran under (the
+/// ledger records it at every start) and which a data package was made with.
+pub fn sha256(dir: &Path) -> Result<String, ProtocolError> {
+    use sha2::Digest;
+    let file = dir.join(PROTOCOL);
+    let bytes = std::fs::read(&file).map_err(|e| ProtocolError {
+        file: file.clone(),
+        line: None,
+        problem: Problem::Unreadable(e),
+    })?;
+    let digest = sha2::Sha256::digest(&bytes);
+    Ok(digest.iter().map(|b| format!("{b:02x}")).collect())
+}
+
 /// A page of the protocol, in the order every participant meets it.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Page {

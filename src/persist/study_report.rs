@@ -170,6 +170,15 @@ pub fn write(pkg: &Package, out: &Path) -> Result<Written, ReportError> {
                 && r[teams.column("dry_run").expect("dry_run")].as_bool() == Some(true)
         })
         .count();
+    let sha = teams.column("protocol_sha256").expect("protocol_sha256");
+    let other_protocol = (teams.rows.iter())
+        .filter(|r| r[0].as_str().is_some_and(|t| done.contains(t)))
+        .filter(|r| {
+            r[sha]
+                .as_str()
+                .is_some_and(|h| h != pkg.provenance.protocol_sha256)
+        })
+        .count();
     let blocks = team_blocks(&done, pkg.table("rounds"), Some(pkg.table("scores")));
     let claims = study_claims::check(&blocks);
     let conditions = in_order(blocks.iter().map(|b| b.condition).collect());
@@ -186,6 +195,10 @@ pub fn write(pkg: &Package, out: &Path) -> Result<Written, ReportError> {
             n => format!(", {n} of them dry runs"),
         }
     );
+    let header = match other_protocol {
+        0 => header,
+        n => format!("{header} **{n} of the teams ran under another `protocol.toml` than today's** (`protocol_sha256` in `teams.csv`): check that the edit changed nothing the analysis reads."),
+    };
     let mut files = Vec::new();
     let put = |files: &mut Vec<PathBuf>, name: &str, bytes: Vec<u8>| -> Result<(), ReportError> {
         let path = out.join(name);

@@ -42,6 +42,7 @@ fn assign(dir: &Path, n: usize, done: usize) {
                 Entry::Started {
                     at_ms,
                     team: team.clone(),
+                    protocol_sha256: None,
                 },
             )
             .unwrap();

@@ -152,6 +152,10 @@ fn a_dry_runs_study_exports_as_a_package_whose_tables_are_what_their_schemas_say
     assert!(rows("teams")
         .iter()
         .all(|r| r["dry_run"] == "true" && r["standing"] == "done"));
+    // Each team started under the protocol the package was made with.
+    let descriptor: Value = serde_json::from_str(&read(&pkg.join("datapackage.json"))).unwrap();
+    let sha = descriptor["tomteach"]["protocol_sha256"].as_str().unwrap();
+    assert!(rows("teams").iter().all(|r| r["protocol_sha256"] == sha));
     // A practice block and two condition blocks a team; only block 1 is practice, and the
     // positions 1 and 2 are the condition blocks'.
     for b in rows("blocks") {
@@ -341,4 +345,21 @@ fn the_report_reads_the_exported_tables_and_pairs_every_comparison_within_teams(
         "{ours} against {diffs:?}"
     );
     assert!(rows.iter().any(|r| &r[0] == "position" && &r[4] == "2"));
+    // The protocol edited since the teams ran: the report says so.
+    let protocol = dir.join("protocol.toml");
+    std::fs::write(
+        &protocol,
+        read(&protocol) + "\n# edited after the teams ran\n",
+    )
+    .unwrap();
+    tomteach()
+        .args(["study", "report"])
+        .arg(&dir)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    assert!(
+        read(&out.join("claims.md")).contains("2 of the teams ran under another `protocol.toml`")
+    );
 }

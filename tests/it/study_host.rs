@@ -51,6 +51,7 @@ fn first_team(dir: &Path) -> Team {
             Entry::Started {
                 at_ms: 0,
                 team: "T01".into(),
+                protocol_sha256: None,
             },
         )
         .unwrap();

@@ -22,7 +22,7 @@ use crate::live::record::now_ms;
 use crate::live::socket::{default_dir, socket_path, Listening};
 use crate::live::study::TeamRun;
 use crate::persist::ledger::{Entry, Ledger, Standing, Team};
-use crate::persist::protocol::Protocol;
+use crate::persist::protocol::{self, Protocol};
 use crate::persist::save;
 use crate::sim::session::{Reveal, Session};
 use crate::tui::args::ConsoleSetup;
@@ -242,9 +242,11 @@ fn resumed(ledger: &Ledger, code: &str) -> Result<Team, Failure> {
 }
 
 fn start(dir: &Path, ledger: &mut Ledger, team: &Team) -> Result<(), Failure> {
+    let hash = protocol::sha256(dir).map_err(Failure::input)?;
     let entry = Entry::Started {
         at_ms: now_ms(),
         team: team.code.clone(),
+        protocol_sha256: Some(hash),
     };
     ledger.append(dir, entry).map_err(Failure::input)
 }

@@ -83,24 +83,13 @@ fn blocks_of(stages: &[Stage]) -> Vec<Block> {
         .collect()
 }
 
-/// SHA-256 of a file's bytes, in hex.
-fn sha256(path: &Path) -> Result<String, PackageError> {
-    use sha2::Digest;
-    let bytes = std::fs::read(path).map_err(|source| PackageError::Read {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let digest = sha2::Sha256::digest(&bytes);
-    Ok(digest.iter().map(|b| format!("{b:02x}")).collect())
-}
-
 /// The tables of the study in `dir`, in the package's order.
 pub fn build(dir: &Path, created_ms: u64) -> Result<Package, PackageError> {
     let protocol = Protocol::load(dir)?;
     let ledger = Ledger::load(dir)?;
     let provenance = Provenance {
         study: protocol.name.clone(),
-        protocol_sha256: sha256(&dir.join(protocol::PROTOCOL))?,
+        protocol_sha256: protocol::sha256(dir)?,
         seed: protocol.seed,
         created_ms,
     };
@@ -148,6 +137,7 @@ impl Builder {
                 Field::new("started", Kind::Datetime, "When the team first started."),
                 Field::new("ended", Kind::Datetime, "When the team completed or was aborted."),
                 Field::new("why_aborted", Kind::String, "Why the team was aborted."),
+                Field::new("protocol_sha256", Kind::String, "SHA-256 of `protocol.toml` when the team last started (empty in a ledger written before starts recorded it); the package's own is in datapackage.json."),
             ],
             vec!["team"],
             vec![],
@@ -382,13 +372,19 @@ impl Builder {
 
     fn ledger_row(&mut self, ledger: &Ledger, team: &Team) {
         let (mut assigned, mut started, mut ended, mut why) = (None, None, None, None);
+        let mut protocol: Option<String> = None;
         for e in &ledger.entries {
             match e {
                 Entry::Assigned { at_ms, team: t, .. } if *t == team.code => {
                     assigned = Some(*at_ms)
                 }
-                Entry::Started { at_ms, team: t } if *t == team.code => {
-                    started = started.or(Some(*at_ms))
+                Entry::Started {
+                    at_ms,
+                    team: t,
+                    protocol_sha256,
+                } if *t == team.code => {
+                    started = started.or(Some(*at_ms));
+                    protocol = protocol_sha256.clone();
                 }
                 Entry::Completed { at_ms, team: t } if *t == team.code => ended = Some(*at_ms),
                 Entry::Aborted {
@@ -418,6 +414,7 @@ impl Builder {
             Cell::opt(started, Cell::Time),
             Cell::opt(ended, Cell::Time),
             Cell::opt(why, Cell::Text),
+            Cell::opt(protocol, Cell::Text),
         ]);
     }
 
