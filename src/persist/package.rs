@@ -438,8 +438,8 @@ impl Package {
              apply, or was not recorded. Times are UTC. Seats count from 0, as in the event \
              logs; a participant's code is the team's and the seat's (`T03-P1`). No name of \
              a participant appears in the package.\n\n\
-             Each table loads with one call:\n\n\
-             ```python\nimport pandas as pd\nanswers = pd.read_csv(\"answers.csv\")\n```\n\n\
+             Each table loads with one call (with `numpy_nullable`, an integer column with empty cells stays integers; a column whose every cell is empty takes its type from the schema):\n\n\
+             ```python\nimport pandas as pd\nanswers = pd.read_csv(\"answers.csv\", dtype_backend=\"numpy_nullable\")\n```\n\n\
              ```r\nanswers <- readr::read_csv(\"answers.csv\")\n```\n\n",
             p.study,
             env!("CARGO_PKG_VERSION"),
