@@ -10,7 +10,8 @@
 //! * [`protocol`] — a study's protocol, checked whole before anyone takes part;
 //! * [`ledger`] — the study's ledger: which team plays which order, and where each stands;
 //! * [`record`] — what the host's record of attaches, detaches and refusals holds;
-//! * [`package`] — `study export`: the study's data as a validated data package.
+//! * [`package`] — `study export`: the study's data as a validated data package;
+//! * [`study_power`] — `study power`: the claims' power over simulated studies.
 
 pub mod ledger;
 pub mod log;
@@ -21,4 +22,5 @@ pub mod record;
 pub mod save;
 pub mod store;
 pub mod study;
+pub mod study_power;
 pub mod study_report;

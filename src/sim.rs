@@ -19,6 +19,7 @@ pub mod figures;
 pub mod frontier;
 pub mod gain;
 pub mod noise;
+pub mod power;
 pub mod probe;
 pub mod probe_rows;
 pub mod projection;

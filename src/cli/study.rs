@@ -12,6 +12,7 @@ use crate::persist::package;
 use crate::persist::protocol::{self, Protocol};
 use crate::sim::design::positions;
 
+mod power;
 mod run;
 
 #[derive(Debug, Args)]
@@ -55,6 +56,10 @@ pub enum StudyCommand {
         #[arg(long)]
         out: PathBuf,
     },
+    /// The power of the study's claims at each number of teams: the share of simulated
+    /// studies of the whole protocol, noisy simulated teachers in every seat, in which
+    /// each claim PASSes (power.csv, power.png, power.svg).
+    Power(power::PowerArgs),
 }
 
 /// `tomteach study`.
@@ -78,6 +83,7 @@ pub fn run_study(args: &StudyArgs) -> Result<Exit, Failure> {
             crate::out!("{}", status(&p, &ledger));
         }
         StudyCommand::Run(args) => return run::run(args),
+        StudyCommand::Power(args) => return power::power(args),
         StudyCommand::Export { dir, out } => {
             let package = package::build(dir, now_ms()).map_err(Failure::input)?;
             package.write(out).map_err(Failure::input)?;

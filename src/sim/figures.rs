@@ -21,11 +21,13 @@ use super::report::{ReportError, SummaryRow};
 mod draw;
 mod frontier;
 mod layout;
+mod power;
 mod probes;
 pub(super) use draw::register_fonts;
 use draw::{condition_color, condition_label, gap_color, gap_name, render, Figure, PanelSpec};
 pub use draw::{Curve, PALETTE};
 pub use frontier::write_frontier;
+pub use power::write_power;
 pub use probes::write_probes;
 
 fn curve(rows: &[&SummaryRow], label: String, color: RGBColor, dashed: bool, emd: bool) -> Curve {

@@ -50,6 +50,7 @@ mod study_dir;
 mod study_export;
 mod study_host;
 mod study_pages;
+mod study_power;
 mod study_run;
 mod study_run_tmux;
 mod study_tmux;
