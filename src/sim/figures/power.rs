@@ -73,6 +73,17 @@ pub fn write_power(rows: &[PowerRow], title: &str, dir: &Path) -> Result<(), Rep
     render(dir, "power", (1000, 640), &figure)
 }
 
+/// Claim `k`'s marker: a circle, a square, a triangle or a diamond, so that curves that lie
+/// on each other (two claims that never pass) are both seen.
+fn mark<DB: DrawingBackend>(k: usize, style: ShapeStyle) -> DynElement<'static, DB, (i32, i32)> {
+    match k % 4 {
+        0 => Circle::new((0, 0), 5, style).into_dyn(),
+        1 => Rectangle::new([(-5, -5), (5, 5)], style).into_dyn(),
+        2 => TriangleMarker::new((0, 0), 7, style).into_dyn(),
+        _ => Polygon::new(vec![(0, -7), (7, 0), (0, 7), (-7, 0)], style).into_dyn(),
+    }
+}
+
 impl Picture for PowerFigure<'_> {
     fn draw_on<DB: DrawingBackend>(
         &self,
@@ -138,18 +149,21 @@ impl Picture for PowerFigure<'_> {
                     + PathElement::new(vec![(14, 0), (22, 0)], grey)
             });
         let mut labels = vec!["80% power".to_string()];
-        for (label, colour, points) in &self.series {
+        for (k, (label, colour, points)) in self.series.iter().enumerate() {
             let style = ShapeStyle::from(colour).stroke_width(3);
             let line: Vec<(f64, f64)> = points.iter().map(|&(t, p, _, _)| (t, p)).collect();
             chart.draw_series(LineSeries::new(line.clone(), style))?;
             let marker = ShapeStyle::from(colour).filled();
             chart
-                .draw_series(line.iter().map(|&pt| Circle::new(pt, 5, marker)))?
+                .draw_series(
+                    line.iter()
+                        .map(|&pt| EmptyElement::at(pt) + mark(k, marker)),
+                )?
                 .label(label.clone())
                 .legend(move |(x, y)| {
                     EmptyElement::at((x, y))
                         + PathElement::new(vec![(0, 0), (22, 0)], style)
-                        + Circle::new((11, 0), 5, marker)
+                        + mark(k, marker)
                 });
             labels.push(label.clone());
         }
