@@ -543,6 +543,76 @@ pub fn run(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::condition::Condition;
+
+    /// The paper's protocol, made small: two rounds a block, 100 particles.
+    fn small_paper(name: &str) -> (PathBuf, Protocol) {
+        let dir =
+            std::env::temp_dir().join(format!("tomteach-power-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        super::super::protocol::init(&dir).unwrap();
+        let file = dir.join(super::super::protocol::PROTOCOL);
+        let text = std::fs::read_to_string(&file).unwrap();
+        let text = text.replace("rounds = 12 ", "rounds = 2 \nparticles = 100");
+        std::fs::write(&file, text).unwrap();
+        let p = Protocol::load(&dir).unwrap();
+        (dir, p)
+    }
+
+    #[test]
+    fn a_simulated_study_has_every_team_s_condition_blocks_in_the_design_s_order() {
+        let (dir, p) = small_paper("blocks");
+        let settings = PowerSettings {
+            teams: vec![4],
+            sims: 1,
+            rationality: None,
+            skip: 0.0,
+        };
+        let t = teacher(&p, &settings);
+        assert_eq!(
+            t.rationality,
+            Some(10.0),
+            "what the learner assumes of people"
+        );
+        let rows = simulate(&p, 1, 4, t).unwrap();
+        let codes: BTreeSet<String> = (0..4).map(team_code).collect();
+        let blocks = team_blocks(&codes, &rows.rounds, None);
+        assert_eq!(
+            blocks.len(),
+            16,
+            "four teams of four condition blocks, no practice"
+        );
+        for slot in 0..4 {
+            let order = p.design.order(slot);
+            for (position, &c) in order.iter().enumerate() {
+                let b = (blocks.iter())
+                    .find(|b| b.team == team_code(slot) && b.position == position + 1)
+                    .unwrap();
+                assert_eq!(b.condition, p.conditions[c]);
+                assert_eq!(b.alignment.len(), 2, "rounds 1..=T");
+                assert_eq!(b.workload, None, "no TLX in a simulated study");
+                let modelled = b.model_error.iter().all(Option::is_some);
+                assert_eq!(modelled, b.condition != Condition::Evr);
+            }
+        }
+        // Every answer is a simulated teacher's.
+        let simulated = rows.answers.column("simulated").unwrap();
+        assert!(!rows.answers.rows.is_empty());
+        assert!((rows.answers.rows.iter()).all(|r| r[simulated].as_bool() == Some(true)));
+        // The same index plays the same study; another index another one.
+        assert_eq!(simulate(&p, 1, 4, t).unwrap().rounds.rows, rows.rounds.rows);
+        assert_ne!(simulate(&p, 2, 4, t).unwrap().rounds.rows, rows.rounds.rows);
+        // A study of 4 teams is the first 4 of a study of 8.
+        let eight = simulate(&p, 1, 8, t).unwrap();
+        assert_eq!(
+            eight.rounds.rows[..rows.rounds.rows.len()],
+            rows.rounds.rows[..]
+        );
+        let v = verdicts(&eight, &[4, 8]);
+        assert_eq!(v.len(), 10);
+        assert_eq!(v[..5], verdicts(&rows, &[4])[..]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     #[test]
     fn missing_simulations_are_told_as_ranges() {
