@@ -32,15 +32,20 @@ pub const PROTOCOL: &str = "protocol.toml";
 /// SHA-256 of `dir/protocol.toml`'s bytes, in hex: which protocol a team ran under (the
 /// ledger records it at every start) and which a data package was made with.
 pub fn sha256(dir: &Path) -> Result<String, ProtocolError> {
-    use sha2::Digest;
     let file = dir.join(PROTOCOL);
     let bytes = std::fs::read(&file).map_err(|e| ProtocolError {
         file: file.clone(),
         line: None,
         problem: Problem::Unreadable(e),
     })?;
-    let digest = sha2::Sha256::digest(&bytes);
-    Ok(digest.iter().map(|b| format!("{b:02x}")).collect())
+    Ok(sha256_hex(&bytes))
+}
+
+/// SHA-256 of `bytes`, in lower-case hex.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest;
+    let digest = sha2::Sha256::digest(bytes);
+    digest.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 /// A page of the protocol, in the order every participant meets it.

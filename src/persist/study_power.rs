@@ -25,7 +25,6 @@
 //!   all are on disk: the same bytes for any `--jobs` and any split into shards.
 
 use std::collections::BTreeSet;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -34,7 +33,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::package::tables::BlockRows;
-use super::protocol::{Protocol, ProtocolError};
+use super::protocol::{sha256_hex, Protocol, ProtocolError};
 use super::study_report::team_blocks;
 use crate::core::rng::mix;
 use crate::sim::batch::{Progress, Shard};
@@ -305,22 +304,12 @@ fn check(p: &Protocol, settings: &PowerSettings) -> Result<Vec<usize>, PowerErro
     Ok(teams)
 }
 
-fn sha256(bytes: &[u8]) -> String {
-    use sha2::Digest;
-    (sha2::Sha256::digest(bytes).iter()).fold(String::new(), |mut s, b| {
-        let _ = write!(s, "{b:02x}");
-        s
-    })
-}
-
 fn plan_record(
     study: &Path,
     p: &Protocol,
     teams: &[usize],
     settings: &PowerSettings,
 ) -> Result<PlanRecord, PowerError> {
-    let file = study.join(super::protocol::PROTOCOL);
-    let text = std::fs::read(&file).map_err(|e| ReportError::io(&file, e))?;
     let configs: Vec<SessionConfig> = (0..p.design.len())
         .flat_map(|slot| {
             (condition_blocks(p, slot).into_iter()).map(move |b| p.block_config(&b, slot))
@@ -330,8 +319,8 @@ fn plan_record(
     Ok(PlanRecord {
         command: "tomteach study power".into(),
         protocol: p.name.clone(),
-        protocol_sha256: sha256(&text),
-        blocks_sha256: sha256(&serde_json::to_vec(&configs).expect("settings serialise")),
+        protocol_sha256: super::protocol::sha256(study)?,
+        blocks_sha256: sha256_hex(&serde_json::to_vec(&configs).expect("settings serialise")),
         seed: p.seed,
         teams: teams.to_vec(),
         sims: settings.sims,

@@ -154,7 +154,8 @@ fn a_team_is_walked_through_its_pages_and_blocks_and_continues_after_sigterm() {
         s.contains("team T01 was aborted") && s.contains("host exit 0")
     });
     // The people's data exports: P1's own answers, timed from the keys pressed; the name
-    // given stays out; the report counts no completed team and says so.
+    // given stays out; the report counts no completed team and says so; the power of the
+    // protocol's claims comes beside them.
     let pkg = dir.path().join("pkg");
     let run = |args: &[&str]| {
         let out = crate::util::tomteach().args(args).output().unwrap();
@@ -192,4 +193,11 @@ fn a_team_is_walked_through_its_pages_and_blocks_and_continues_after_sigterm() {
     ]);
     assert!(said.contains("from 0 of 1 teams"), "{said}");
     assert!(read(&report.join("claims.md")).contains("no team has both"));
+    // And the power of its claims, from its protocol, beside the people's data.
+    let power = dir.path().join("power");
+    let out = power.to_str().unwrap();
+    run(&[
+        "study", "power", study_arg, "--teams", "2", "--sims", "1", "--quiet", "--out", out,
+    ]);
+    assert!(read(&power.join("power.csv")).contains("tom2_vs_mean,2,1,"));
 }
