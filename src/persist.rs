@@ -11,6 +11,7 @@
 //! * [`ledger`] — the study's ledger: which team plays which order, and where each stands;
 //! * [`record`] — what the host's record of attaches, detaches and refusals holds;
 //! * [`package`] — `study export`: the study's data as a validated data package;
+//! * [`study_report`] — `study report`: the package's tables to the claims and figures;
 //! * [`study_power`] — `study power`: the claims' power over simulated studies.
 
 pub mod ledger;

@@ -113,11 +113,15 @@ pub fn run_study(args: &StudyArgs) -> Result<Exit, Failure> {
             for c in &written.claims {
                 crate::outln!("{:<14} {}", c.claim.verdict.label(), c.claim.name);
             }
+            let names: Vec<String> = (written.files.iter())
+                .filter_map(|f| f.file_name().map(|n| n.to_string_lossy().into_owned()))
+                .collect();
             crate::outln!(
-                "wrote {} from {} of {} teams (completed): report.md, claims.md and the figures",
+                "wrote {} from {} of {} teams (completed): {}",
                 out.display(),
                 written.teams.0,
-                written.teams.1
+                written.teams.1,
+                names.join(", ")
             );
         }
     }

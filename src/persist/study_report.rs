@@ -103,10 +103,10 @@ pub fn team_blocks(
 /// one value: no spread to estimate).
 fn mean_ci(v: &[f64]) -> Option<(f64, f64, usize)> {
     let n = v.len();
-    let mean = v.iter().sum::<f64>() / n as f64;
     if n == 0 {
         return None;
     }
+    let mean = v.iter().sum::<f64>() / n as f64;
     let half = if n > 1 {
         let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
         t95((n - 1) as f64) * (var / n as f64).sqrt()
