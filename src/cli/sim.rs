@@ -201,11 +201,13 @@ fn parse_teacher_beta(s: &str) -> Result<Option<f64>, ValueError> {
     }
 }
 
-/// A progress bar with ETA on stderr, drawn only when stderr is a terminal.
-struct Bar(ProgressBar);
+/// A progress bar with ETA on stderr, drawn only when stderr is a terminal: of a sweep's
+/// runs, or (`study power`) of simulated studies.
+pub(crate) struct Bar(ProgressBar);
 
 impl Bar {
-    fn new(quiet: bool, label: &str) -> Self {
+    /// A bar labelled `label`, counting `unit` (`runs`, `simulated studies`).
+    pub(crate) fn new(quiet: bool, label: &str, unit: &str) -> Self {
         let target = if quiet || !std::io::stderr().is_terminal() {
             ProgressDrawTarget::hidden()
         } else {
@@ -214,7 +216,7 @@ impl Bar {
         let bar = ProgressBar::with_draw_target(Some(0), target);
         bar.set_style(
             ProgressStyle::with_template(
-                "{msg:>6} [{bar:32}] {pos}/{len} runs  {elapsed_precise} elapsed, ETA {eta}",
+                &format!("{{msg:>6}} [{{bar:32}}] {{pos}}/{{len}} {unit}  {{elapsed_precise}} elapsed, ETA {{eta}}"),
             )
             .expect("valid template")
             .progress_chars("=> "),
@@ -294,7 +296,7 @@ pub fn run_sim(args: &SimArgs) -> Result<Exit, Failure> {
         } else {
             args.out.clone()
         };
-        let bar = Bar::new(args.quiet, plan.experiment.name());
+        let bar = Bar::new(args.quiet, plan.experiment.name(), "runs");
         let options = BatchOptions {
             jobs,
             shard: args.shard,

@@ -39,7 +39,7 @@ use crate::core::belief::Belief;
 use crate::core::reduction::{full_emd_seconds, full_model_error, model_error, EmdPoints};
 use crate::core::transport::TransportSolver;
 use crate::sim::probe::ProbeScore;
-use crate::sim::probe_rows::{answer_text, score_columns};
+use crate::sim::probe_rows::{answer_text, asked, score_columns};
 use crate::sim::session::{
     event_seat, fold_reported_emd, Event, Recipient, RoundMetrics, SeatKind, Session,
 };
@@ -326,7 +326,8 @@ pub fn summary_text(s: &Summary) -> String {
     out
 }
 
-fn name<T: Serialize>(v: &T) -> String {
+/// The name serde gives a unit variant (`counterfactual`, `cant_tell`), as the CSVs write it.
+pub(crate) fn name<T: Serialize>(v: &T) -> String {
     match serde_json::to_value(v) {
         Ok(serde_json::Value::String(s)) => s,
         _ => String::new(),
@@ -567,18 +568,7 @@ pub fn probes_csv(path: &Path, file: &SaveFile) -> Result<Vec<u8>, csv::Error> {
         else {
             continue;
         };
-        // The probe as it was put: the last one of its round, seat, moment and kind.
-        let put = history[..index].iter().rev().find_map(|e| match e {
-            Event::ProbePut { probe }
-                if probe.round == *round
-                    && probe.seat == *seat
-                    && probe.at == *at
-                    && probe.kind == answer.kind() =>
-            {
-                Some(probe)
-            }
-            _ => None,
-        });
+        let put = asked(history, index);
         let pairs = put.map_or_else(String::new, |p| {
             let pair = |q: &Vec<f64>| {
                 q.iter()

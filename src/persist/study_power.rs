@@ -27,7 +27,6 @@
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::Mutex;
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -36,7 +35,7 @@ use super::package::tables::BlockRows;
 use super::protocol::{sha256_hex, Protocol, ProtocolError};
 use super::study_report::team_blocks;
 use crate::core::rng::mix;
-use crate::sim::batch::{Progress, Shard};
+use crate::sim::batch::{drain, Progress, Shard};
 use crate::sim::figures::write_power;
 use crate::sim::power::{parse_sim_csv, power_csv, sim_csv, tally, PowerRow, SimVerdict};
 use crate::sim::probe::Schedule;
@@ -448,40 +447,21 @@ pub fn run(
             jobs: options.jobs,
             source,
         })?;
-    let failure: Mutex<Option<PowerError>> = Mutex::new(None);
-    let (next, played) = (AtomicUsize::new(0), AtomicUsize::new(0));
-    let workers = options.jobs.max(1).min(todo.len());
-    pool.install(|| {
-        (0..workers).into_par_iter().for_each(|_| loop {
-            let Some(&index) = todo.get(next.fetch_add(1, Ordering::Relaxed)) else {
-                return;
-            };
-            if options.interrupt.load(Ordering::Relaxed)
-                || failure.lock().is_ok_and(|f| f.is_some())
-            {
-                return;
-            }
-            let result = simulate(&p, index, most, teacher).and_then(|rows| {
-                let csv = sim_csv(&verdicts(&rows, &teams));
-                Ok(write_atomic(&sim_path(out, index), &csv)?)
-            });
-            match result {
-                Ok(()) => {
-                    played.fetch_add(1, Ordering::Relaxed);
-                    options.progress.run_done();
-                }
-                Err(e) => {
-                    if let Ok(mut f) = failure.lock() {
-                        f.get_or_insert(e);
-                    }
-                }
-            }
-        })
-    });
-    options.progress.finish();
-    if let Some(e) = failure.into_inner().ok().flatten() {
-        return Err(e);
-    }
+    let played = AtomicUsize::new(0);
+    drain(
+        &pool,
+        options.jobs,
+        &todo,
+        options.interrupt,
+        options.progress,
+        |&index| -> Result<(), PowerError> {
+            let rows = simulate(&p, index, most, teacher)?;
+            let csv = sim_csv(&verdicts(&rows, &teams));
+            write_atomic(&sim_path(out, index), &csv)?;
+            played.fetch_add(1, Ordering::Relaxed);
+            Ok(())
+        },
+    )?;
     let missing: Vec<usize> = (1..=settings.sims)
         .filter(|&i| !sim_path(out, i).exists())
         .collect();

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use super::package::{Cell, Package, Table};
 use crate::sim::condition::Condition;
 use crate::sim::figures::{write_scores, write_study, ScorePanel, StudyCurve, StudyPanel};
-use crate::sim::report::{write_atomic, ReportError};
+use crate::sim::report::{write_atomic, ReportError, Stat};
 use crate::sim::stats::t95;
 use crate::sim::study_claims::{self, StudyClaim, TeamBlock};
 
@@ -102,18 +102,12 @@ pub fn team_blocks(
 /// Mean and half-width of the Student-t 95% interval of `v` over its `n` values (0 with
 /// one value: no spread to estimate).
 fn mean_ci(v: &[f64]) -> Option<(f64, f64, usize)> {
-    let n = v.len();
-    if n == 0 {
-        return None;
-    }
-    let mean = v.iter().sum::<f64>() / n as f64;
-    let half = if n > 1 {
-        let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
-        t95((n - 1) as f64) * (var / n as f64).sqrt()
-    } else {
-        0.0
+    let s = Stat::of(v)?;
+    let half = match s.n {
+        1 => 0.0,
+        n => t95((n - 1) as f64) * s.std / (n as f64).sqrt(),
     };
-    Some((mean, half, n))
+    Some((s.mean, half, s.n))
 }
 
 /// `0.512 [0.431, 0.593] (n = 8)`.
@@ -312,7 +306,7 @@ pub fn write(pkg: &Package, out: &Path) -> Result<Written, ReportError> {
 }
 
 fn mean(v: &[f64]) -> Option<f64> {
-    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+    Stat::of(v).map(|s| s.mean)
 }
 
 /// The questionnaires' part of `report.md`, and a panel for each questionnaire asked

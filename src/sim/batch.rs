@@ -119,6 +119,48 @@ pub enum BatchError {
     MergePlan(#[source] PlanError),
 }
 
+/// Plays `todo` on the workers of `pool` (at most `jobs`), each taking the next item from
+/// one queue (greedy list scheduling: with the items longest first, the work left when a
+/// worker falls idle is at most one short item; a worker with none left helps the others
+/// through an item's parallel parts), until every item is played, `interrupt` is set (no
+/// new item starts, those running finish) or one fails: then the first failure. Each item
+/// played is told to `progress`, and the end.
+pub fn drain<T: Sync, E: Send>(
+    pool: &rayon::ThreadPool,
+    jobs: usize,
+    todo: &[T],
+    interrupt: &AtomicBool,
+    progress: &dyn Progress,
+    play: impl Fn(&T) -> Result<(), E> + Sync,
+) -> Result<(), E> {
+    let failure: Mutex<Option<E>> = Mutex::new(None);
+    let next = AtomicUsize::new(0);
+    let workers = jobs.max(1).min(todo.len());
+    pool.install(|| {
+        (0..workers).into_par_iter().for_each(|_| loop {
+            let Some(item) = todo.get(next.fetch_add(1, Ordering::Relaxed)) else {
+                return;
+            };
+            if interrupt.load(Ordering::Relaxed) || failure.lock().is_ok_and(|f| f.is_some()) {
+                return;
+            }
+            match play(item) {
+                Ok(()) => progress.run_done(),
+                Err(e) => {
+                    if let Ok(mut f) = failure.lock() {
+                        f.get_or_insert(e);
+                    }
+                }
+            }
+        })
+    });
+    progress.finish();
+    match failure.into_inner().ok().flatten() {
+        Some(e) => Err(e),
+        None => Ok(()),
+    }
+}
+
 /// Observes progress (the CLI draws a bar; tests pass [`Quiet`]).
 pub trait Progress: Sync {
     fn start(&self, _total: usize, _already_done: usize) {}
@@ -279,43 +321,22 @@ pub fn run_plan(
             jobs: options.jobs,
             source,
         })?;
-    let failure: Mutex<Option<BatchError>> = Mutex::new(None);
-    // Each worker takes the next run from one queue (greedy list scheduling: with the runs
-    // longest first, the work left when a worker falls idle is at most one short run).
-    // A worker with no run left helps the others through the parallel parts of a run.
-    let next = AtomicUsize::new(0);
-    let workers = options.jobs.max(1).min(todo.len());
-    pool.install(|| {
-        (0..workers).into_par_iter().for_each(|_| loop {
-            let Some(run) = todo.get(next.fetch_add(1, Ordering::Relaxed)) else {
-                return;
-            };
-            if options.interrupt.load(Ordering::Relaxed)
-                || failure.lock().is_ok_and(|f| f.is_some())
-            {
-                return;
-            }
-            let result = plan
+    drain(
+        &pool,
+        options.jobs,
+        &todo,
+        &options.interrupt,
+        options.progress,
+        |run| -> Result<(), BatchError> {
+            let played = plan
                 .play_probed(run)
                 .map_err(|source| BatchError::Session {
                     run: run.key(),
                     source,
-                })
-                .and_then(|played| Ok(write_run(dir, plan, run, played)?));
-            match result {
-                Ok(()) => options.progress.run_done(),
-                Err(e) => {
-                    if let Ok(mut f) = failure.lock() {
-                        f.get_or_insert(e);
-                    }
-                }
-            }
-        })
-    });
-    options.progress.finish();
-    if let Some(e) = failure.into_inner().ok().flatten() {
-        return Err(e);
-    }
+                })?;
+            Ok(write_run(dir, plan, run, played)?)
+        },
+    )?;
     let outcome = assemble(dir, plan, &mine)?;
     let interrupted = options.interrupt.load(Ordering::Relaxed) && !outcome.complete();
     let manifest = manifest(

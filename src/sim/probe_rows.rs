@@ -18,7 +18,7 @@ use crate::core::statement::StatementPolicy;
 
 use super::condition::Condition;
 use super::experiment::{Experiment, Plan, RoundRow, Run};
-use super::probe::{ProbeAnswer, ProbeScore};
+use super::probe::{Probe, ProbeAnswer, ProbeScore};
 use super::report::ReportError;
 use super::session::{Event, Session, SessionError};
 
@@ -78,6 +78,33 @@ pub fn score_columns(score: Option<&ProbeScore>) -> Scores {
             [None, None, None, *accuracy, Some(*brier)]
         }
     }
+}
+
+/// The probe that `history[index]` (a `probed` event) answers, as it was put: the last
+/// `probe_put` before it of the same round, seat, moment and kind (`None` for any other
+/// event, or a history that lost it).
+pub fn asked(history: &[Event], index: usize) -> Option<&Probe> {
+    let Some(Event::Probed {
+        round,
+        seat,
+        at,
+        answer,
+        ..
+    }) = history.get(index)
+    else {
+        return None;
+    };
+    history[..index].iter().rev().find_map(|e| match e {
+        Event::ProbePut { probe }
+            if probe.round == *round
+                && probe.seat == *seat
+                && probe.at == *at
+                && probe.kind == answer.kind() =>
+        {
+            Some(probe)
+        }
+        _ => None,
+    })
 }
 
 /// An answer in one column, `;`-joined: a weights answer's values (`1;-0.25;…`, in the

@@ -26,6 +26,7 @@ use std::fmt::Write;
 
 use super::claims::Claim;
 use super::condition::Condition;
+use super::report::Stat;
 use super::stats::{Interval, Verdict};
 
 /// One condition block of one team, as the claims read it.
@@ -56,7 +57,7 @@ impl TeamBlock {
 }
 
 fn mean(v: &[f64]) -> Option<f64> {
-    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+    Stat::of(v).map(|s| s.mean)
 }
 
 /// One paired comparison of a claim: `a − b` over the teams that have both.
@@ -144,7 +145,8 @@ fn values(
         .collect()
 }
 
-fn label(c: Condition) -> &'static str {
+/// A condition's name in the claims and under the questionnaires' panels.
+pub fn label(c: Condition) -> &'static str {
     match c {
         Condition::Evr => "EVR",
         Condition::Uninformed => "no statement",

@@ -35,6 +35,16 @@ fn dry_run(tmp: &Path) -> PathBuf {
     dir
 }
 
+/// `tomteach study SUBCOMMAND DIR --out OUT` (`export`, `report`).
+fn study(subcommand: &str, dir: &Path, out: &Path) -> assert_cmd::assert::Assert {
+    tomteach()
+        .args(["study", subcommand])
+        .arg(dir)
+        .arg("--out")
+        .arg(out)
+        .assert()
+}
+
 /// A table read back: its schema's fields and its rows by field name.
 struct Loaded {
     fields: Vec<Value>,
@@ -138,12 +148,7 @@ fn a_dry_runs_study_exports_as_a_package_whose_tables_are_what_their_schemas_say
     let tmp = tempfile::tempdir().unwrap();
     let dir = dry_run(tmp.path());
     let pkg = tmp.path().join("pkg");
-    tomteach()
-        .args(["study", "export"])
-        .arg(&dir)
-        .arg("--out")
-        .arg(&pkg)
-        .assert()
+    study("export", &dir, &pkg)
         .success()
         .stdout(contains("2 teams, 4 participants, 6 blocks"));
     let t = load(&pkg);
@@ -259,16 +264,9 @@ fn a_damaged_team_file_is_refused_with_its_line_and_no_package_is_written() {
     std::fs::write(&pages, format!("{text}{{\"at_ms\":1,\"event\":\"ent")).unwrap();
     let pkg = tmp.path().join("pkg");
     let line = text.lines().count() + 1;
-    tomteach()
-        .args(["study", "export"])
-        .arg(&dir)
-        .arg("--out")
-        .arg(&pkg)
-        .assert()
-        .code(2)
-        .stderr(contains(format!(
-            "pages.jsonl, line {line}: the last line is torn"
-        )));
+    study("export", &dir, &pkg).code(2).stderr(contains(format!(
+        "pages.jsonl, line {line}: the last line is torn"
+    )));
     assert!(!pkg.exists());
     assert!(read(&pages).ends_with("\"ent"), "the file is left as it is");
 }
@@ -278,19 +276,8 @@ fn the_report_reads_the_exported_tables_and_pairs_every_comparison_within_teams(
     let tmp = tempfile::tempdir().unwrap();
     let dir = dry_run(tmp.path());
     let (pkg, out) = (tmp.path().join("pkg"), tmp.path().join("report"));
-    tomteach()
-        .args(["study", "export"])
-        .arg(&dir)
-        .arg("--out")
-        .arg(&pkg)
-        .assert()
-        .success();
-    tomteach()
-        .args(["study", "report"])
-        .arg(&dir)
-        .arg("--out")
-        .arg(&out)
-        .assert()
+    study("export", &dir, &pkg).success();
+    study("report", &dir, &out)
         .success()
         .stdout(contains("NOT APPLICABLE P1").and(contains("from 2 of 2 teams")));
     for f in [
@@ -352,13 +339,7 @@ fn the_report_reads_the_exported_tables_and_pairs_every_comparison_within_teams(
         read(&protocol) + "\n# edited after the teams ran\n",
     )
     .unwrap();
-    tomteach()
-        .args(["study", "report"])
-        .arg(&dir)
-        .arg("--out")
-        .arg(&out)
-        .assert()
-        .success();
+    study("report", &dir, &out).success();
     assert!(
         read(&out.join("claims.md")).contains("2 of the teams ran under another `protocol.toml`")
     );

@@ -1,17 +1,16 @@
 //! `tomteach study power`: the power of the study's claims at a number of teams, from
 //! simulated studies of the whole protocol ([`crate::persist::study_power`]).
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 use clap::Args;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
+use crate::cli::sim::Bar;
 use crate::cli::{Exit, Failure};
 use crate::persist::study_power::{run, PowerOptions, PowerSettings};
-use crate::sim::batch::{Progress, Shard};
+use crate::sim::batch::Shard;
 use crate::sim::power::PowerRow;
 
 #[derive(Debug, Args)]
@@ -76,39 +75,6 @@ fn parse_beta(s: &str) -> Result<Beta, String> {
     }
 }
 
-/// A progress bar of simulated studies on stderr, drawn only when stderr is a terminal.
-struct Bar(ProgressBar);
-
-impl Progress for Bar {
-    fn start(&self, total: usize, already_done: usize) {
-        self.0.set_length(total as u64);
-        self.0.set_position(already_done as u64);
-        self.0.reset_eta();
-    }
-    fn run_done(&self) {
-        self.0.inc(1);
-    }
-    fn finish(&self) {
-        self.0.finish_and_clear();
-    }
-}
-
-fn bar(quiet: bool) -> Bar {
-    let target = match quiet || !std::io::stderr().is_terminal() {
-        true => ProgressDrawTarget::hidden(),
-        false => ProgressDrawTarget::stderr(),
-    };
-    let bar = ProgressBar::with_draw_target(Some(0), target);
-    bar.set_style(
-        ProgressStyle::with_template(
-            "power [{bar:32}] {pos}/{len} simulated studies  {elapsed_precise} elapsed, ETA {eta}",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
-    );
-    Bar(bar)
-}
-
 /// `tomteach study power`.
 pub fn power(args: &PowerArgs) -> Result<Exit, Failure> {
     let settings = PowerSettings {
@@ -122,7 +88,7 @@ pub fn power(args: &PowerArgs) -> Result<Exit, Failure> {
         // Registration fails only for forbidden signals, which these are not.
         let _ = signal_hook::flag::register(signal, Arc::clone(&interrupt));
     }
-    let progress = bar(args.quiet);
+    let progress = Bar::new(args.quiet, "power", "simulated studies");
     let jobs = args.jobs.map_or_else(
         || std::thread::available_parallelism().map_or(1, |n| n.get()),
         |j| j as usize,

@@ -6,19 +6,11 @@
 use std::collections::BTreeMap;
 
 use super::{Cell, Field, ForeignKey, Kind, Table};
+use crate::persist::study::name;
 use crate::sim::condition::Condition;
-use crate::sim::probe::Probe;
-use crate::sim::probe_rows::{answer_text, score_columns};
+use crate::sim::probe_rows::{answer_text, asked, score_columns};
 use crate::sim::session::{Event, SeatKind};
 use crate::sim::walk::Block;
-
-/// The name serde gives a unit variant (`counterfactual`, `cant_tell`).
-pub(super) fn word<T: serde::Serialize>(v: &T) -> String {
-    match serde_json::to_value(v) {
-        Ok(serde_json::Value::String(s)) => s,
-        _ => String::new(),
-    }
-}
 
 pub(super) fn condition_field(description: &str) -> Field {
     Field::new("condition", Kind::String, description).values(Condition::ALL.map(|c| c.name()))
@@ -243,10 +235,8 @@ impl BlockRows {
             }
         }
         let mut sent_at: BTreeMap<usize, usize> = BTreeMap::new();
-        let mut put: Vec<&Probe> = Vec::new();
-        for e in history {
+        for (index, e) in history.iter().enumerate() {
             match e {
-                Event::ProbePut { probe } => put.push(probe),
                 Event::Probed {
                     round,
                     seat,
@@ -258,14 +248,7 @@ impl BlockRows {
                     response_ms,
                     after_reconnect,
                 } => {
-                    // The probe as it was put: the last of its round, seat, moment and kind.
-                    let asked = put.iter().rev().find(|p| {
-                        p.round == *round
-                            && p.seat == *seat
-                            && p.at == *at
-                            && p.kind == answer.kind()
-                    });
-                    let pairs = asked.map_or(String::new(), |p| {
+                    let pairs = asked(history, index).map_or(String::new(), |p| {
                         let pairs: Vec<String> = p.pairs.iter().map(|q| numbers(q)).collect();
                         pairs.join(";")
                     });
@@ -316,7 +299,7 @@ impl BlockRows {
                         Cell::int(*round),
                         Cell::int(*seat),
                         who(*seat),
-                        Cell::text(word(origin)),
+                        Cell::text(name(origin)),
                     ]);
                     let q = posed.get(round);
                     row.extend(
@@ -324,7 +307,7 @@ impl BlockRows {
                             .map(|i| Cell::opt(q.and_then(|q| q.get(i)), |x| Cell::num(*x))),
                     );
                     row.extend([
-                        Cell::text(word(preference)),
+                        Cell::text(name(preference)),
                         Cell::opt(*response_ms, Cell::int),
                         Cell::opt(*agrees_with_target, Cell::Bool),
                         Cell::opt(removed.get(round).copied().flatten(), Cell::num),
@@ -351,7 +334,7 @@ impl BlockRows {
                         Cell::int(*number),
                         Cell::int(*seat),
                         who(*seat),
-                        Cell::text(word(&statement.kind)),
+                        Cell::text(name(&statement.kind)),
                         Cell::num(statement.learner_removed),
                         Cell::num(*model_emd_before),
                         Cell::num(*model_emd_after),

@@ -503,6 +503,17 @@ impl Builder {
                 continue;
             };
             let b = block(*b);
+            // The columns `questionnaires` and `scores` begin with: who, and the block.
+            let page_cells = || {
+                vec![
+                    who(*seat),
+                    Cell::text(code),
+                    Cell::int(*number),
+                    Cell::opt(b.map(|b| b.number), Cell::int),
+                    Cell::opt(b.map(|b| b.condition.name()), Cell::text),
+                    Cell::opt(b.and_then(|b| b.position), Cell::int),
+                ]
+            };
             let items = instrument.items();
             let given: Vec<Option<Answer>> = (0..items.len())
                 .map(|i| answers.get(&(*seat, *number, i)).map(|a| a.0.clone()))
@@ -515,13 +526,8 @@ impl Builder {
                     Answer::Point(x) => (Cell::Int(i64::from(*x)), Cell::Missing),
                     Answer::Words(w) => (Cell::Missing, Cell::text(w)),
                 };
-                self.questionnaires.push(vec![
-                    who(*seat),
-                    Cell::text(code),
-                    Cell::int(*number),
-                    Cell::opt(b.map(|b| b.number), Cell::int),
-                    Cell::opt(b.map(|b| b.condition.name()), Cell::text),
-                    Cell::opt(b.and_then(|b| b.position), Cell::int),
+                let mut row = page_cells();
+                row.extend([
                     Cell::text(instrument.name()),
                     Cell::int(i + 1),
                     Cell::text(item.id.as_ref()),
@@ -530,21 +536,18 @@ impl Builder {
                     Cell::opt(*ms, Cell::int),
                     Cell::Time(*at),
                 ]);
+                self.questionnaires.push(row);
             }
             // A questionnaire is handed in when the participant leaves it themselves.
             if v.how == Some("participant") {
                 let score = instrument.score(&given).ok().flatten();
-                self.scores.push(vec![
-                    who(*seat),
-                    Cell::text(code),
-                    Cell::int(*number),
-                    Cell::opt(b.map(|b| b.number), Cell::int),
-                    Cell::opt(b.map(|b| b.condition.name()), Cell::text),
-                    Cell::opt(b.and_then(|b| b.position), Cell::int),
+                let mut row = page_cells();
+                row.extend([
                     Cell::opt(b.map(|b| b.practice), Cell::Bool),
                     Cell::text(instrument.name()),
                     Cell::opt(score, Cell::num),
                 ]);
+                self.scores.push(row);
             }
         }
     }

@@ -8,6 +8,7 @@ use plotters::prelude::*;
 
 use crate::sim::condition::Condition;
 use crate::sim::report::ReportError;
+use crate::sim::study_claims::label;
 
 use super::draw::{
     condition_color, condition_label, render, Curve, Figure, Panel, PanelSpec, Picture,
@@ -98,7 +99,7 @@ impl Picture for Scores {
             }
             let pad = ((y1 - y0) * 0.15).max(0.5);
             let k = p.points.len() as f64;
-            let names: Vec<&str> = p.points.iter().map(|(c, _, _)| short(*c)).collect();
+            let names: Vec<&str> = p.points.iter().map(|(c, _, _)| label(*c)).collect();
             let mut chart = ChartBuilder::on(area)
                 .caption(&p.title, ("sans-serif", 20).into_font())
                 .margin(14)
@@ -142,16 +143,5 @@ impl Picture for Scores {
             }
         }
         Ok(())
-    }
-}
-
-/// A condition's name under a questionnaire's panel.
-fn short(c: Condition) -> &'static str {
-    match c {
-        Condition::Evr => "EVR",
-        Condition::Uninformed => "no statement",
-        Condition::Mean => "Mean",
-        Condition::Tom2 => "ToM-2",
-        other => other.name(),
     }
 }
