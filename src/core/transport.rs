@@ -192,6 +192,18 @@ impl TransportSolver {
         self
     }
 
+    /// A solver with this one's settings (its iteration limit, and its perturbation as it
+    /// stands, [`Self::with_perturbed_results`]) and an empty workspace: for solves run in
+    /// parallel, one solver each. A solve never depends on the calls before it, so each
+    /// gives the bits the original would.
+    pub fn with_same_settings(&self) -> Self {
+        Self {
+            iteration_limit: self.iteration_limit,
+            perturbation: self.perturbation,
+            ..Self::default()
+        }
+    }
+
     /// Exact optimum of `min Σ f_ij c_ij  s.t.  Σ_j f_ij = wa_i, Σ_i f_ij = wb_j, f ≥ 0`.
     ///
     /// Weights must be finite and non-negative; each side is normalised by its total, and the
@@ -530,6 +542,31 @@ mod tests {
 
     fn grid_cost(rows: usize, cols: usize) -> CostMatrix {
         CostMatrix::from_fn(rows, cols, |i, j| ((i * 7 + j * 3) % 5) as f64 + 0.5)
+    }
+
+    #[test]
+    fn a_solver_with_the_same_settings_solves_as_the_original_would() {
+        let cost = grid_cost(7, 7);
+        let w = vec![1.0 / 7.0; 7];
+        let plain = TransportSolver::new().emd(&cost, &w, &w).unwrap();
+        // The iteration limit carries over.
+        let limited = TransportSolver::new().with_iteration_limit(1);
+        let refused = limited.clone().emd(&cost, &w, &w);
+        assert!(matches!(
+            refused,
+            Err(TransportError::NotConverged { limit: 1 })
+        ));
+        let copy = limited.with_same_settings().emd(&cost, &w, &w);
+        assert_eq!(format!("{copy:?}"), format!("{refused:?}"));
+        // The perturbation carries over at the count of calls the original has reached: the
+        // copy's next value is the original's next, and both differ from the plain one.
+        let mut original = TransportSolver::new().with_perturbed_results(1e-3, 9);
+        original.emd(&cost, &w, &w).unwrap();
+        let mut copy = original.with_same_settings();
+        let next = original.emd(&cost, &w, &w).unwrap();
+        assert_eq!(copy.emd(&cost, &w, &w).unwrap().to_bits(), next.to_bits());
+        assert_ne!(next, plain);
+        assert!((next - plain).abs() <= 1.01e-3 * plain);
     }
 
     #[test]

@@ -513,3 +513,50 @@ fn answer_or_teach(s: &Session, preference: Preference) -> Response {
         other => panic!("expected a step for seat 1, got {other:?}"),
     }
 }
+
+/// The model errors and the sampling floor of a round are solved in parallel, each with its
+/// own solver: a seeded session whose every seat is measured gives the same events and the
+/// same metrics, bit for bit, on one thread as on three.
+#[test]
+fn a_rounds_emds_are_the_same_on_one_thread_as_on_three() {
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut s = Session::new(SessionConfig {
+                metric_scope: tomteach::sim::MetricScope::AllSeats,
+                ..simulated(Condition::Tom2, 2)
+            })
+            .unwrap();
+            while !s.is_finished() {
+                s.submit(Response::Simulated).unwrap();
+            }
+            s
+        })
+    };
+    let (one, three) = (run(1), run(3));
+    let bits = |s: &Session| -> Vec<(Vec<Option<u64>>, u64)> {
+        (s.metrics().iter())
+            .map(|m| {
+                let errors = m.model_emd.iter().map(|e| e.map(f64::to_bits)).collect();
+                (errors, m.floor.to_bits())
+            })
+            .collect()
+    };
+    assert_eq!(bits(&one), bits(&three));
+    assert_eq!(
+        format!("{:?}", one.history()),
+        format!("{:?}", three.history())
+    );
+    let measured = one
+        .metrics()
+        .last()
+        .unwrap()
+        .model_emd
+        .iter()
+        .flatten()
+        .count();
+    assert_eq!(measured, 3, "every seat is measured");
+}

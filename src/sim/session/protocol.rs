@@ -6,6 +6,7 @@ use std::sync::Arc;
 
 use nalgebra::DVector;
 use rand::RngExt;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::core::acquisition::select;
@@ -512,8 +513,8 @@ impl Session {
     }
 
     /// The learner's reduction for `points` at `offset` (`None` for [`EmdPoints::Full`]):
-    /// made once and shared by every model error (and the sampling floor) measured against
-    /// the same learner with the same points and offset, as [`Self::model_error_of`] takes it.
+    /// made once and shared by every model error measured against the same learner with the
+    /// same points and offset, as [`Self::model_error_of`] takes it.
     fn learner_reduction(&self, points: EmdPoints, offset: f64) -> Option<Reduced> {
         (points != EmdPoints::Full).then(|| reduce(&self.learner, points, offset))
     }
@@ -552,6 +553,70 @@ impl Session {
         )?)
     }
 
+    /// The model errors of the seats measured this round (`None` for the others) and the
+    /// sampling floor, against the learner with `points` at `offset`.
+    ///
+    /// With reduced beliefs the learner is reduced once for all of them, and the solves (one
+    /// per measured seat, and the floor's) run in parallel, each with its own solver of the
+    /// session's solver's settings ([`TransportSolver::with_same_settings`]; a solve never
+    /// depends on earlier ones, so the same bits whatever the threads). Full
+    /// beliefs are solved one after the other: each takes `N × N` memory, and the meter
+    /// shows one solve at a time.
+    fn model_errors_and_floor(
+        &mut self,
+        measured: &[bool],
+        points: EmdPoints,
+        offset: f64,
+    ) -> Result<(Vec<Option<f64>>, f64), SessionError> {
+        // The seats measured this round that have a model.
+        let measured: Vec<bool> = (self.seats.iter().zip(measured))
+            .map(|(seat, &m)| m && seat.model.is_some())
+            .collect();
+        if points == EmdPoints::Full {
+            let mut errors = Vec::with_capacity(measured.len());
+            for (seat, &m) in measured.iter().enumerate() {
+                errors.push(match m {
+                    true => Some(self.model_error_of(seat, points, offset, None)?),
+                    false => None,
+                });
+            }
+            let floor = sampling_floor(&self.learner, points, offset, &mut self.solver)?;
+            return Ok((errors, floor));
+        }
+        let learner = reduce(&self.learner, points, offset);
+        // One job per measured seat (its model), and the floor last (`None`).
+        let jobs: Vec<Option<&Belief>> = (self.seats.iter().zip(&measured))
+            .filter(|(_, &m)| m)
+            .map(|(seat, _)| seat.model.as_ref())
+            .chain([None])
+            .collect();
+        let solver = &self.solver;
+        let results: Vec<Result<f64, ModelError>> = jobs
+            .par_iter()
+            .map(|job| {
+                let mut solver = solver.with_same_settings();
+                match job {
+                    Some(model) => {
+                        reduced_model_error(model, &learner, points, offset, &mut solver)
+                    }
+                    None => {
+                        reduced_sampling_floor(&self.learner, &learner, points, offset, &mut solver)
+                    }
+                }
+            })
+            .collect();
+        let mut values = Vec::with_capacity(results.len());
+        for result in results {
+            values.push(result?);
+        }
+        let floor = values.pop().expect("the floor is the last job");
+        let mut measured_values = values.into_iter();
+        let errors = (measured.iter())
+            .map(|&m| m.then(|| measured_values.next()).flatten())
+            .collect();
+        Ok((errors, floor))
+    }
+
     fn measure(
         &mut self,
         round: usize,
@@ -560,27 +625,14 @@ impl Session {
     ) -> Result<RoundMetrics, SessionError> {
         let offset: f64 = self.metric_rng.random::<f64>();
         let points = self.config.emd_points;
-        let learner = self.learner_reduction(points, offset);
-        let mut model_emd = Vec::with_capacity(self.seats.len());
-        for s in 0..self.seats.len() {
-            let measured = match self.config.metric_scope {
+        let measured: Vec<bool> = (0..self.seats.len())
+            .map(|s| match self.config.metric_scope {
                 MetricScope::AllSeats => true,
                 // Round 0 has no active seat: measure the first teacher's (a copy of the prior).
                 MetricScope::ActiveSeat => seat.unwrap_or(0) == s,
-            };
-            model_emd.push(match self.seats[s].model {
-                Some(_) if measured => {
-                    Some(self.model_error_of(s, points, offset, learner.as_ref())?)
-                }
-                _ => None,
-            });
-        }
-        let floor = match &learner {
-            Some(reduced) => {
-                reduced_sampling_floor(&self.learner, reduced, points, offset, &mut self.solver)?
-            }
-            None => sampling_floor(&self.learner, points, offset, &mut self.solver)?,
-        };
+            })
+            .collect();
+        let (model_emd, floor) = self.model_errors_and_floor(&measured, points, offset)?;
         let counters = self.learner.counters();
         Ok(RoundMetrics {
             round,
