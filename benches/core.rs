@@ -1,8 +1,10 @@
 //! Benches of the engine's hot paths, grouped by (d, N): belief update, resample–move,
 //! EVR and teacher selection, mean and ToM-2 statements, the reported model error, and one
-//! whole round of each condition. States are taken 10 rounds into a seeded session.
+//! whole round of each condition. States are taken 10 rounds into a seeded session. The
+//! `scaling` group times one round from 1 000 to 50 000 particles and from 10 to 160
+//! dimensions.
 //!
-//! `cargo bench --bench core` (add a filter such as `d20` to run one group).
+//! `cargo bench --bench core` (add a filter such as `d20` or `scaling` to run one group).
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use nalgebra::DVector;
@@ -151,9 +153,42 @@ fn bench_dimension(c: &mut Criterion, d: usize, n: usize) {
     group.finish();
 }
 
+/// How one round grows: a ToM-2 round of the active seat (the batch experiments' setting),
+/// 10 rounds into a seeded session, at N = 1 000 … 50 000 particles (d = 20) and at
+/// d = 10 … 160 (N = 250·d). `cargo bench --bench core -- scaling`.
+fn scaling(c: &mut Criterion) {
+    let mut group = c.benchmark_group("scaling");
+    group
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(3));
+    let sizes = [
+        (20, 1_000),
+        (20, 5_000),
+        (20, 20_000),
+        (20, 50_000),
+        (10, 2_500),
+        (40, 10_000),
+        (80, 20_000),
+        (160, 40_000),
+    ];
+    for (d, n) in sizes {
+        let s = session_at(Condition::Tom2, d, n, 10, MetricScope::ActiveSeat);
+        group.bench_function(format!("round_tom2_d{d}_n{n}"), |b| {
+            b.iter_batched(
+                || s.clone(),
+                |mut s| black_box(s.submit(Response::Simulated)),
+                BatchSize::LargeInput,
+            )
+        });
+    }
+    group.finish();
+}
+
 fn benches(c: &mut Criterion) {
     bench_dimension(c, 20, 5000);
     bench_dimension(c, 40, 10000);
+    scaling(c);
 }
 
 criterion_group!(core, benches);
