@@ -131,14 +131,16 @@ pub fn select<R: Rng + ?Sized>(
         }
         AcquisitionRule::Disagreement => {
             let candidates = evr_candidates(belief, settings, rng);
-            let committee: Vec<usize> = (0..COMMITTEE).map(|_| belief.sample_index(rng)).collect();
+            let draws = belief.sampler();
+            let committee: Vec<usize> = (0..COMMITTEE).map(|_| draws.draw(rng)).collect();
             let scores = disagreement(belief, &candidates, &committee, response);
             best(belief, candidates, scores)
         }
         AcquisitionRule::Thompson => {
+            let draws = belief.sampler();
             let pair = (0..THOMPSON_DRAWS).find_map(|_| {
-                let x = DVector::from_column_slice(belief.particle(belief.sample_index(rng)));
-                let y = DVector::from_column_slice(belief.particle(belief.sample_index(rng)));
+                let x = DVector::from_column_slice(belief.particle(draws.draw(rng)));
+                let y = DVector::from_column_slice(belief.particle(draws.draw(rng)));
                 normalize(x - y).ok()
             });
             let query = match pair {

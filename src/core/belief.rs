@@ -27,7 +27,7 @@
 //!   0 when it is in sync (docs/decisions.md, "What the model error measures").
 
 use multiversion::multiversion;
-use nalgebra::{DMatrix, DVector, SymmetricEigen};
+use nalgebra::{DMatrix, DMatrixView, DVector, SymmetricEigen};
 use rand::{Rng, RngExt};
 use serde::{Deserialize, Serialize};
 
@@ -357,12 +357,30 @@ impl Belief {
     }
 
     /// For each column `a` of `directions`, the mass strictly below and strictly above the
-    /// cut: `(V(a), V(−a))`.
+    /// cut: `(V(a), V(−a))`. The projections are made a block of particles at a time
+    /// ([`CUT_BLOCK`] values), each block summed while it is still in the cache; an entry of
+    /// the product does not depend on the block it is made in, and the sums run over the
+    /// particles in order, so the masses are those of one product, term for term.
     pub fn cut_masses(&self, directions: &DMatrix<f64>) -> Vec<(f64, f64)> {
-        let s = self.projections_many(directions);
         let count = directions.ncols();
         let (mut below, mut above) = (vec![0.0; count], vec![0.0; count]);
-        side_masses(s.as_slice(), count, &self.weights, &mut below, &mut above);
+        if count == 0 {
+            return Vec::new();
+        }
+        let n = self.particles.ncols();
+        let across = directions.transpose();
+        let block = (CUT_BLOCK / count).max(1);
+        let mut s = DMatrix::zeros(count, block.min(n));
+        for start in (0..n).step_by(block) {
+            let len = block.min(n - start);
+            let particles = self.particles.columns(start, len);
+            if len < s.ncols() {
+                s = DMatrix::zeros(count, len);
+            }
+            s.gemm(1.0, &across, &particles, 0.0);
+            let weights = &self.weights[start..start + len];
+            side_masses(s.as_slice(), count, weights, &mut below, &mut above);
+        }
         below.into_iter().zip(above).collect()
     }
 
@@ -375,13 +393,17 @@ impl Belief {
     }
 
     /// Weighted covariance `C = Σ w_i (x_i − x̄)(x_i − x̄)ᵀ`.
+    /// The product `S Sᵀ` (`S` the particles scaled by `√w_i`) reads `Sᵀ` as a strided view
+    /// of `S`, not a transposed copy.
     pub fn covariance(&self) -> DMatrix<f64> {
         let mean = self.mean();
         let mut scaled = self.particles.clone();
         for (mut col, w) in scaled.column_iter_mut().zip(&self.weights) {
             col *= w.sqrt();
         }
-        let mut c = &scaled * scaled.transpose();
+        let (d, n) = scaled.shape();
+        let transposed = DMatrixView::from_slice_with_strides(scaled.as_slice(), n, d, d, 1);
+        let mut c = &scaled * transposed;
         c -= &mean * mean.transpose();
         c
     }
@@ -398,18 +420,25 @@ impl Belief {
             .collect()
     }
 
-    /// Draws a particle index with probability proportional to its weight.
-    pub fn sample_index<R: Rng + ?Sized>(&self, rng: &mut R) -> usize {
-        let u: f64 = rng.random::<f64>();
+    /// Draws particle indices with probability proportional to the weights
+    /// ([`IndexSampler`]), for as many draws as the caller makes.
+    pub fn sampler(&self) -> IndexSampler {
         let mut acc = 0.0;
-        for (i, w) in self.weights.iter().enumerate() {
-            acc += w;
-            if u < acc {
-                return i;
-            }
+        let cumulative = self
+            .weights
+            .iter()
+            .map(|w| {
+                acc += w;
+                acc
+            })
+            .collect();
+        // Rounding can leave the cumulative sum a hair below 1: a draw above it takes the
+        // last live particle.
+        let last_live = self.weights.iter().rposition(|&w| w > 0.0).unwrap_or(0);
+        IndexSampler {
+            cumulative,
+            last_live,
         }
-        // Rounding can leave the cumulative sum a hair below 1: take the last live particle.
-        self.weights.iter().rposition(|&w| w > 0.0).unwrap_or(0)
     }
 
     /// Absorbs one constraint: reweight by its likelihood, then resample–move if the effective
@@ -649,6 +678,35 @@ fn gather_columns(src: &[f64], d: usize, picks: &[usize]) -> DMatrix<f64> {
     out
 }
 
+/// Particle indices drawn with probability proportional to the weights: the running sums
+/// `acc_i = w_0 + … + w_i`, added once in order, and for a draw `u ~ U[0, 1)` the first `i`
+/// with `u < acc_i`, found by bisection (the sums do not decrease), so a draw costs
+/// `log N`, not a scan of the weights. It is the index a scan adding the weights one by one
+/// would stop at, the same sums bit for bit.
+#[derive(Debug, Clone)]
+pub struct IndexSampler {
+    cumulative: Vec<f64>,
+    last_live: usize,
+}
+
+impl IndexSampler {
+    /// One draw, one number from `rng`.
+    pub fn draw<R: Rng + ?Sized>(&self, rng: &mut R) -> usize {
+        let u: f64 = rng.random::<f64>();
+        let i = self.cumulative.partition_point(|&acc| acc <= u);
+        if i < self.cumulative.len() {
+            i
+        } else {
+            self.last_live
+        }
+    }
+}
+
+/// How many projections [`Belief::cut_masses`] makes at a time: 128 KiB, well inside a core's
+/// second-level cache, where the whole `C × N` product (2.5 MB for 64 directions and 5000
+/// particles) went out to memory and back.
+const CUT_BLOCK: usize = 16 * 1024;
+
 /// Adds each particle's weight `w_i` to `below[c]` where its projection `s_ci` on direction
 /// `c` is negative and to `above[c]` where it is positive; `s` is the `C × N` projection
 /// matrix in column-major order (column `i` = particle `i`). Branch-free sums (they
@@ -673,118 +731,4 @@ fn side_masses(s: &[f64], count: usize, weights: &[f64], below: &mut [f64], abov
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::core::sphere::uniform_point;
-
-    fn belief(d: usize, n: usize, seed: u64) -> Belief {
-        Belief::uniform_prior(d, n, seed, Rejuvenation::default()).unwrap()
-    }
-
-    #[test]
-    fn construction_is_validated() {
-        assert_eq!(
-            Belief::uniform_prior(1, 10, 0, Rejuvenation::default()),
-            Err(ModelError::Dimension(1))
-        );
-        assert_eq!(
-            Belief::uniform_prior(3, 0, 0, Rejuvenation::default()),
-            Err(ModelError::Particles(0))
-        );
-        assert!(Likelihood::soft(0.0).is_err());
-        assert!(Likelihood::soft(f64::NAN).is_err());
-        assert!(Likelihood::soft(f64::INFINITY).is_err());
-        assert!(Constraint::hard(DVector::zeros(3)).is_err());
-    }
-
-    #[test]
-    fn systematic_indices_respect_weights() {
-        let w = [0.0, 0.5, 0.0, 0.25, 0.25, 0.0];
-        let picks = systematic_indices(&w, 8, 0.3);
-        assert_eq!(picks, vec![1, 1, 1, 1, 3, 3, 4, 4]);
-    }
-
-    #[test]
-    fn soft_log_likelihood_is_stable() {
-        let l = Likelihood::Soft { beta: 1e6 };
-        assert!(l.log_likelihood(-1.0).is_finite());
-        assert!((l.log_likelihood(1.0)).abs() < 1e-300);
-        let l = Likelihood::Soft { beta: 2.0 };
-        let expected = (1.0 / (1.0 + (-2.0f64 * 0.3).exp())).ln();
-        assert!((l.log_likelihood(0.3) - expected).abs() < 1e-15);
-    }
-
-    #[test]
-    fn identical_histories_give_identical_beliefs() {
-        let mut a = belief(6, 300, 9);
-        let mut b = a.clone();
-        let mut rng = rng_from_seed(3);
-        let target = uniform_point(6, &mut rng);
-        for _ in 0..15 {
-            let dir = uniform_point(6, &mut rng);
-            let dir = if dir.dot(&target) < 0.0 { -dir } else { dir };
-            let c = Constraint::hard(dir).unwrap();
-            assert_eq!(a.absorb(&c).unwrap(), b.absorb(&c).unwrap());
-        }
-        assert_eq!(a, b);
-        assert!(a.counters().resamples > 0);
-    }
-
-    #[test]
-    fn a_contradiction_is_rejected_and_changes_nothing() {
-        let mut b = belief(3, 200, 1);
-        let c = Constraint::hard(DVector::from_vec(vec![1.0, 0.0, 0.0])).unwrap();
-        b.absorb(&c).unwrap();
-        let before = b.clone();
-        let outcome = b.absorb(&c.reversed()).unwrap();
-        assert_eq!(outcome, UpdateOutcome::Rejected);
-        assert_eq!(b.counters().rejected, 1);
-        assert_eq!(b.particles(), before.particles());
-        assert_eq!(b.weights(), before.weights());
-    }
-
-    #[test]
-    fn a_cut_removing_all_mass_regenerates_inside_the_cone() {
-        // Every particle within 0.3 rad of +x, after a constraint x ≥ 0 was absorbed; then
-        // a feasible cut −x + 0.2 z ≥ 0 that every particle violates.
-        let mut rng = rng_from_seed(5);
-        let cols: Vec<DVector<f64>> = (0..300)
-            .map(|_| {
-                let u = uniform_point(3, &mut rng);
-                let x = DVector::from_row_slice(&[1.0, 0.0, 0.0]) + u * 0.25;
-                x.normalize()
-            })
-            .collect();
-        let mut b = Belief::from_particles(
-            DMatrix::from_columns(&cols),
-            vec![1.0; 300],
-            7,
-            Rejuvenation::default(),
-        )
-        .unwrap();
-        let e = |v: [f64; 3]| Constraint::hard(DVector::from_row_slice(&v)).unwrap();
-        let first = e([1.0, 0.0, 0.0]);
-        assert_eq!(b.absorb(&first).unwrap(), UpdateOutcome::Reweighted);
-        let cut = e([-1.0, 0.0, 0.2]);
-        assert!(
-            b.projections(&cut.direction).iter().all(|&s| s < 0.0),
-            "the cut removes every particle"
-        );
-        assert_eq!(b.absorb(&cut).unwrap(), UpdateOutcome::Regenerated);
-        assert_eq!(b.counters().regenerations, 1);
-        assert_eq!(b.constraints().len(), 2, "the cut is recorded");
-        assert!(b.weights().iter().all(|&w| w == 1.0 / 300.0));
-        // Every regrown particle lies strictly inside the cone of both constraints, and the
-        // particles spread out (they are not all the Chebyshev centre).
-        for i in 0..b.len() {
-            let x = DVector::from_column_slice(b.particle(i));
-            for c in b.constraints() {
-                assert!(c.direction.dot(&x) > 0.0, "particle {i} outside the cone");
-            }
-        }
-        let spread = (0..b.len())
-            .map(|i| (DVector::from_column_slice(b.particle(i)) - b.mean()).norm())
-            .fold(0.0, f64::max);
-        assert!(spread > 0.05, "regrown particles did not move: {spread}");
-    }
-}
+mod tests;

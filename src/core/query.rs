@@ -96,9 +96,10 @@ pub fn evr_candidates<R: Rng + ?Sized>(
     for v in belief.top_eigenvectors(settings.eigenvectors.min(d)) {
         out.push((v, Origin::Eigenvector));
     }
+    let draws = belief.sampler();
     for _ in 0..settings.particle_pairs {
-        let i = belief.sample_index(rng);
-        let j = belief.sample_index(rng);
+        let i = draws.draw(rng);
+        let j = draws.draw(rng);
         let diff = DVector::from_column_slice(belief.particle(i))
             - DVector::from_column_slice(belief.particle(j));
         if let Ok(a) = normalize(diff) {
@@ -147,8 +148,9 @@ pub fn teacher_candidates<R: Rng + ?Sized>(
 ) -> Vec<(DVector<f64>, Origin)> {
     let d = model.dim();
     let mut out = Vec::new();
+    let draws = model.sampler();
     for _ in 0..settings.counterfactuals {
-        let cf = DVector::from_column_slice(model.particle(model.sample_index(rng)));
+        let cf = DVector::from_column_slice(model.particle(draws.draw(rng)));
         if let Ok(a) = normalize(target - cf) {
             out.push((a, Origin::Counterfactual));
         }

@@ -47,6 +47,11 @@
 //! duality again, so its value could not have beaten the best, and a candidate solved to the
 //! end has the same value, to the bit, as a plain solve.
 //!
+//! Every thread of the pool scores at once: each takes the next candidate in that order
+//! with a solver of its own, and all share the least value found. Which candidates are
+//! skipped then depends on the timing, but the outcome does not: the least value and every
+//! value within the tolerance of it are always solved to the end (`Scoring::values`).
+//!
 //! # The decision
 //!
 //! The choice holds to [`DECISION_TOLERANCE`] (1e-9 relative), not to the last bit of an
@@ -58,8 +63,12 @@
 //! is skipped only when a bound shows its value above `min(v, b·(1 − 1e-9))·(1 + 1e-9)` for
 //! the least value `v` found so far, which cannot put it among the chosen.
 
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::Mutex;
+
 use nalgebra::{DMatrix, DVector};
 use rand::Rng;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::belief::Belief;
@@ -240,12 +249,13 @@ pub fn tom2_candidates<R: Rng + ?Sized>(
         CandidateSet::Both => 3,
     };
     let mut draws = 0;
+    let (learner_draws, model_draws) = (learner.sampler(), model.sampler());
     while dirs.len() + per_axis * axes.len() < settings.candidates
         && draws < 4 * settings.candidates
     {
         draws += 1;
-        let l = DVector::from_column_slice(learner.particle(learner.sample_index(rng)));
-        let k = DVector::from_column_slice(model.particle(model.sample_index(rng)));
+        let l = DVector::from_column_slice(learner.particle(learner_draws.draw(rng)));
+        let k = DVector::from_column_slice(model.particle(model_draws.draw(rng)));
         axes.extend(normalize(l - k).ok());
     }
     for u in &axes {
@@ -271,6 +281,121 @@ pub fn tom2_candidates<R: Rng + ?Sized>(
             (cut <= settings.max_learner_cut).then_some((a, cut))
         })
         .collect()
+}
+
+/// A candidate's conditioned model: candidate `k`, its rows of the cost matrix and their
+/// weights, and the larger of its two lower bounds.
+struct Conditioned {
+    k: usize,
+    rows: Vec<usize>,
+    w: Vec<f64>,
+    bound: f64,
+}
+
+/// What every candidate of one ToM-2 statement is scored against.
+struct Scoring<'a> {
+    cost: &'a CostMatrix,
+    dual: Option<&'a DualBound>,
+    learner_weights: &'a [f64],
+    /// A statement is sent only when its value is below this: the baseline, less the
+    /// tolerance.
+    send_below: f64,
+}
+
+impl Scoring<'_> {
+    /// The limit above which a candidate cannot be chosen, from the least value found so
+    /// far (see "The decision" in the module doc): that value, or the baseline less the
+    /// tolerance if lower, plus the tolerance. It only falls as values come in.
+    fn limit(&self, least: f64) -> f64 {
+        let least = least.min(self.send_below);
+        least + DECISION_TOLERANCE * least
+    }
+
+    /// The candidates solved to the end, as (candidate index, value), `scored` in
+    /// increasing order of their bounds. Every thread of the pool takes the next candidate
+    /// in that order and all share the least value found (the caller's solver on this
+    /// thread, one with its settings on each other). Which candidates are skipped depends
+    /// on the timing, the outcome does not: a candidate is skipped or stopped only above
+    /// the limit of the least value found so far, never below the limit of the least value
+    /// of all, so every candidate the choice depends on — the least, and every one within
+    /// the tolerance of it — is solved to the end, to the bit of a plain solve, on any
+    /// thread.
+    fn values(
+        &self,
+        scored: &[Conditioned],
+        solver: &mut TransportSolver,
+    ) -> Result<Vec<(usize, f64)>, ModelError> {
+        let next = AtomicUsize::new(0);
+        // Values are non-negative, so their bits order as they do (`+ 0.0` makes `−0` `+0`).
+        let least = AtomicU64::new(f64::INFINITY.to_bits());
+        let work = |solver: &mut TransportSolver| -> Result<Vec<(usize, f64)>, ModelError> {
+            let mut values = Vec::new();
+            // Each conditioned model this thread solved, with its value (`None`: stopped
+            // above the limit).
+            let mut solved: Vec<(&[usize], &[f64], Option<f64>)> = Vec::new();
+            while let Some(c) = scored.get(next.fetch_add(1, Ordering::Relaxed)) {
+                let limit = self.limit(f64::from_bits(least.load(Ordering::Relaxed)));
+                if c.bound >= limit + DualBound::MARGIN {
+                    // Every later candidate has a larger bound, and the limit only falls.
+                    next.store(scored.len(), Ordering::Relaxed);
+                    break;
+                }
+                // A candidate whose conditioned model is one already solved has its value
+                // (or is above the limit as that one was).
+                if let Some(&(_, _, value)) = solved
+                    .iter()
+                    .find(|(r, x, _)| *r == c.rows.as_slice() && *x == c.w.as_slice())
+                {
+                    values.extend(value.map(|v| (c.k, v)));
+                    continue;
+                }
+                // Skipped without changing the outcome: one whose refined dual bound shows
+                // its value above the limit.
+                if self.dual.is_some_and(|d| {
+                    d.refined(self.cost, &c.rows, &c.w, REFINEMENT_ROUNDS)
+                        >= limit + DualBound::MARGIN
+                }) {
+                    continue;
+                }
+                // The solve stops once its dual objective shows the value above the limit
+                // (the same test as the refined bound's, with the solver's own duals).
+                let value = solver.emd_below_rows(
+                    self.cost,
+                    &c.rows,
+                    &c.w,
+                    self.learner_weights,
+                    limit + DualBound::MARGIN,
+                )?;
+                solved.push((&c.rows, &c.w, value));
+                if let Some(value) = value {
+                    values.push((c.k, value));
+                    least.fetch_min((value + 0.0).to_bits(), Ordering::Relaxed);
+                }
+            }
+            Ok(values)
+        };
+        let threads = rayon::current_num_threads().min(scored.len()).max(1);
+        let mut others: Vec<TransportSolver> =
+            (1..threads).map(|_| solver.with_same_settings()).collect();
+        let found = Mutex::new(Vec::with_capacity(threads));
+        rayon::scope(|scope| {
+            for own in &mut others {
+                let (work, found) = (&work, &found);
+                scope.spawn(move |_| {
+                    let values = work(own);
+                    found.lock().unwrap_or_else(|e| e.into_inner()).push(values);
+                });
+            }
+            let values = work(solver);
+            found.lock().unwrap_or_else(|e| e.into_inner()).push(values);
+        });
+        let found = found.into_inner().unwrap_or_else(|e| e.into_inner());
+        let mut values = Vec::new();
+        for v in found {
+            values.extend(v?);
+        }
+        Ok(values)
+    }
 }
 
 /// The statement that cuts furthest along `−u` while keeping every point of the learner's
@@ -353,74 +478,39 @@ pub fn tom2_statement<R: Rng + ?Sized>(
     let l_mean = &l.points * DVector::from_column_slice(&l.weights);
 
     // The conditioned model of each candidate, as rows of the cost matrix with weights,
-    // and the mean-distance lower bound of its EMD.
-    let mut scored: Vec<(usize, Vec<usize>, Vec<f64>, f64)> = Vec::with_capacity(candidates.len());
-    for (k, (a, _)) in candidates.iter().enumerate() {
-        let s = m.points.tr_mul(a);
-        let kept: Vec<usize> = (0..s.len())
-            .filter(|&j| s[j] >= 0.0 && m.weights[j] > 0.0)
-            .collect();
-        let Some((rows, w)) =
-            conditioned_points(&kept, &m.weights, settings.scoring_points, offset)
-        else {
-            continue; // the statement would leave the teacher's model empty
-        };
-        let mut mean = DVector::zeros(m.points.nrows());
-        for (&r, &w) in rows.iter().zip(&w) {
-            mean.axpy(w, &m.points.column(r), 1.0);
-        }
-        let bound = (mean - &l_mean).norm();
-        let bound = dual
-            .as_ref()
-            .map_or(bound, |d| bound.max(d.bound(&rows, &w)));
-        scored.push((k, rows, w, bound));
-    }
-    scored.sort_by(|a, b| a.3.total_cmp(&b.3));
-
-    // The choice (see "The decision" in the module doc) depends only on the candidates whose
-    // value is within the tolerance of the least one and below the baseline, so every other
-    // candidate may be skipped once a bound shows its value above `limit`: the least value
-    // so far (or the baseline, less the tolerance), plus the tolerance. `limit` only falls.
+    // and the mean-distance lower bound of its EMD (one candidate per task; the order of
+    // the list is that of the candidates).
+    let mut scored: Vec<Conditioned> = candidates
+        .par_iter()
+        .enumerate()
+        .filter_map(|(k, (a, _))| {
+            let s = m.points.tr_mul(a);
+            let kept: Vec<usize> = (0..s.len())
+                .filter(|&j| s[j] >= 0.0 && m.weights[j] > 0.0)
+                .collect();
+            // None: the statement would leave the teacher's model empty.
+            let (rows, w) = conditioned_points(&kept, &m.weights, settings.scoring_points, offset)?;
+            let mut mean = DVector::zeros(m.points.nrows());
+            for (&r, &w) in rows.iter().zip(&w) {
+                mean.axpy(w, &m.points.column(r), 1.0);
+            }
+            let bound = (mean - &l_mean).norm();
+            let bound = dual
+                .as_ref()
+                .map_or(bound, |d| bound.max(d.bound(&rows, &w)));
+            Some(Conditioned { k, rows, w, bound })
+        })
+        .collect();
+    scored.sort_by(|a, b| a.bound.total_cmp(&b.bound));
     let send_below = baseline - DECISION_TOLERANCE * baseline;
-    let limit_of = |least: f64| {
-        let least = least.min(send_below);
-        least + DECISION_TOLERANCE * least
+    let problem = Scoring {
+        cost: &cost,
+        dual: dual.as_ref(),
+        learner_weights: &l.weights,
+        send_below,
     };
-    let mut least = f64::INFINITY;
-    // The candidates solved to the end, as (candidate index, value).
-    let mut values: Vec<(usize, f64)> = Vec::new();
-    // Each conditioned model solved, with its value (`None`: stopped above the limit).
-    let mut solved: Vec<(&[usize], &[f64], Option<f64>)> = Vec::new();
-    for (k, rows, w, bound) in &scored {
-        let limit = limit_of(least);
-        if *bound >= limit + DualBound::MARGIN {
-            break;
-        }
-        // A candidate whose conditioned model is one already solved has its value (or is
-        // above the limit as that one was, and the limit only falls).
-        if let Some(&(_, _, value)) = solved
-            .iter()
-            .find(|(r, x, _)| *r == rows.as_slice() && *x == w.as_slice())
-        {
-            values.extend(value.map(|v| (*k, v)));
-            continue;
-        }
-        // Skipped without changing the outcome: one whose refined dual bound shows its value
-        // above the limit.
-        if dual.as_ref().is_some_and(|d| {
-            d.refined(&cost, rows, w, REFINEMENT_ROUNDS) >= limit + DualBound::MARGIN
-        }) {
-            continue;
-        }
-        // The solve stops once its dual objective shows the value above the limit (the same
-        // test as the refined bound's, with the solver's own duals).
-        let value = solver.emd_below_rows(&cost, rows, w, &l.weights, limit + DualBound::MARGIN)?;
-        solved.push((rows, w, value));
-        if let Some(value) = value {
-            values.push((*k, value));
-            least = least.min(value);
-        }
-    }
+    let values = problem.values(&scored, solver)?;
+    let least = values.iter().map(|&(_, v)| v).fold(f64::INFINITY, f64::min);
     // Send when the least value is clearly below the baseline: the lowest-index candidate
     // within the tolerance of the least value.
     let chosen = (least < send_below)
