@@ -51,6 +51,12 @@ fn conditioned_rows(points: &DMatrix<f64>, a: &DVector<f64>, offset: f64) -> Vec
 /// silence comes exactly when no candidate beats the baseline.
 #[test]
 fn the_pruned_selection_is_the_straightforward_one_bit_for_bit() {
+    let pools = [1, 4].map(|threads| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+    });
     let mut sent = 0;
     for case in 0..90u64 {
         let c = case as usize;
@@ -86,27 +92,33 @@ fn the_pruned_selection_is_the_straightforward_one_bit_for_bit() {
             .flatten()
             .copied()
             .fold(f64::INFINITY, f64::min);
-        let choice = tom2_statement(
-            &learner,
-            &model,
-            &settings,
-            offset,
-            &mut rng,
-            &mut TransportSolver::new(),
-        )
-        .unwrap();
-        if best < baseline {
+        let expected = if best < baseline {
             sent += 1;
             let first = values.iter().position(|v| *v == Some(best)).unwrap();
-            let expected = UnderstandingStatement {
+            Tom2Choice::Send(UnderstandingStatement {
                 kind: StatementKind::Tom2,
                 direction: candidates[first].0.clone(),
                 learner_removed: candidates[first].1,
                 scored: Some((baseline, best)),
-            };
-            assert_eq!(choice, Tom2Choice::Send(expected), "case {case}");
+            })
         } else {
-            assert_eq!(choice, Tom2Choice::Silence { baseline }, "case {case}");
+            Tom2Choice::Silence { baseline }
+        };
+        // The candidates are scored on every thread of the pool at once: the same on one
+        // thread as on four.
+        for pool in &pools {
+            let choice = pool.install(|| {
+                tom2_statement(
+                    &learner,
+                    &model,
+                    &settings,
+                    offset,
+                    &mut rng.clone(),
+                    &mut TransportSolver::new(),
+                )
+            });
+            let threads = pool.current_num_threads();
+            assert_eq!(choice.unwrap(), expected, "case {case}, {threads} threads");
         }
     }
     assert!(sent >= 30, "only {sent} of 90 cases sent a statement");
