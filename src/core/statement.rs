@@ -459,8 +459,10 @@ fn conditioned_points(
 /// Rounds of [`DualBound::refined`] spent on a candidate before solving it.
 const REFINEMENT_ROUNDS: usize = 2;
 
-/// ToM-2 selection (eq. 6). `offset ∈ [0,1)` is the shared reduction offset.
-pub fn tom2_statement<R: Rng + ?Sized>(
+/// ToM-2 selection (eq. 6). `offset ∈ [0,1)` is the shared reduction offset. The candidate
+/// set is drawn while the baseline is solved (neither needs the other; only the candidates
+/// draw from `rng`).
+pub fn tom2_statement<R: Rng + Send + ?Sized>(
     learner: &Belief,
     model: &Belief,
     settings: &StatementSettings,
@@ -468,11 +470,20 @@ pub fn tom2_statement<R: Rng + ?Sized>(
     rng: &mut R,
     solver: &mut TransportSolver,
 ) -> Result<Tom2Choice, ModelError> {
-    let m = reduce(model, settings.scoring_points, offset);
-    let l = reduce(learner, settings.scoring_points, offset);
-    let candidates = tom2_candidates(learner, &l.points, model, settings, rng);
-    let cost = CostMatrix::geodesic(&m.points, &l.points);
-    let solution = solver.solve(&cost, &m.weights, &l.weights)?;
+    let (m, l) = rayon::join(
+        || reduce(model, settings.scoring_points, offset),
+        || reduce(learner, settings.scoring_points, offset),
+    );
+    let (candidates, baseline) = rayon::join(
+        || tom2_candidates(learner, &l.points, model, settings, rng),
+        || {
+            let cost = CostMatrix::geodesic(&m.points, &l.points);
+            solver
+                .solve(&cost, &m.weights, &l.weights)
+                .map(|solution| (cost, solution))
+        },
+    );
+    let (cost, solution) = baseline?;
     let baseline = solution.value;
     let dual = DualBound::from_potentials(&cost, solution.column_potentials.as_deref(), &l.weights);
     let l_mean = &l.points * DVector::from_column_slice(&l.weights);

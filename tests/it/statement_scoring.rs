@@ -68,7 +68,7 @@ fn the_pruned_selection_is_the_straightforward_one_bit_for_bit() {
             ..StatementSettings::default()
         };
         let offset = (case as f64 * 0.613).fract();
-        let mut rng = rng_from_seed(case);
+        let rng = rng_from_seed(case);
         let m = reduce(&model, settings.scoring_points, offset);
         let l = reduce(&learner, settings.scoring_points, offset);
         let candidates = tom2_candidates(&learner, &l.points, &model, &settings, &mut rng.clone());
