@@ -357,31 +357,49 @@ impl Belief {
     }
 
     /// For each column `a` of `directions`, the mass strictly below and strictly above the
-    /// cut: `(V(a), V(−a))`. The projections are made a block of particles at a time
-    /// ([`CUT_BLOCK`] values), each block summed while it is still in the cache; an entry of
-    /// the product does not depend on the block it is made in, and the sums run over the
-    /// particles in order, so the masses are those of one product, term for term.
+    /// cut: `(V(a), V(−a))`, the projections summed a block at a time
+    /// ([`Self::projection_blocks`]) over the particles in order: the sums of one product,
+    /// term for term.
     pub fn cut_masses(&self, directions: &DMatrix<f64>) -> Vec<(f64, f64)> {
         let count = directions.ncols();
         let (mut below, mut above) = (vec![0.0; count], vec![0.0; count]);
+        self.projection_blocks(directions, |start, s| {
+            let weights = &self.weights[start..start + s.ncols()];
+            side_masses(s.as_slice(), count, weights, &mut below, &mut above);
+        });
+        below.into_iter().zip(above).collect()
+    }
+
+    /// [`Self::projections_many`] a block of particles at a time (about [`CUT_BLOCK`]
+    /// values, so a block is used while it is still in the cache): `each(start, s)` with `s`
+    /// the projections of particles `start..start + s.ncols()`, in order. Every entry has
+    /// the bits of the whole product: every block is wide enough for the blocked GEMM kernel
+    /// (a product of a few columns would not take it, and rounds differently; the last block
+    /// takes the remainder), whose entries do not depend on the columns beside them.
+    pub fn projection_blocks(
+        &self,
+        directions: &DMatrix<f64>,
+        mut each: impl FnMut(usize, &DMatrix<f64>),
+    ) {
+        let count = directions.ncols();
         if count == 0 {
-            return Vec::new();
+            return;
         }
         let n = self.particles.ncols();
         let across = directions.transpose();
-        let block = (CUT_BLOCK / count).max(1);
-        let mut s = DMatrix::zeros(count, block.min(n));
-        for start in (0..n).step_by(block) {
-            let len = block.min(n - start);
-            let particles = self.particles.columns(start, len);
-            if len < s.ncols() {
-                s = DMatrix::zeros(count, len);
-            }
-            s.gemm(1.0, &across, &particles, 0.0);
-            let weights = &self.weights[start..start + len];
-            side_masses(s.as_slice(), count, weights, &mut below, &mut above);
+        let block = (CUT_BLOCK / count).max(MIN_CUT_BLOCK);
+        let mut start = 0;
+        while start < n {
+            let len = if n - start < 2 * block {
+                n - start
+            } else {
+                block
+            };
+            let mut s = DMatrix::zeros(count, len);
+            s.gemm(1.0, &across, &self.particles.columns(start, len), 0.0);
+            each(start, &s);
+            start += len;
         }
-        below.into_iter().zip(above).collect()
     }
 
     /// `V(a_c)` for every column `a_c` of `directions` (`d × C`).
@@ -393,6 +411,7 @@ impl Belief {
     }
 
     /// Weighted covariance `C = Σ w_i (x_i − x̄)(x_i − x̄)ᵀ`.
+    ///
     /// The product `S Sᵀ` (`S` the particles scaled by `√w_i`) reads `Sᵀ` as a strided view
     /// of `S`, not a transposed copy.
     pub fn covariance(&self) -> DMatrix<f64> {
@@ -702,10 +721,15 @@ impl IndexSampler {
     }
 }
 
-/// How many projections [`Belief::cut_masses`] makes at a time: 128 KiB, well inside a core's
+/// How many projections [`Belief::projection_blocks`] makes at a time: 128 KiB, well inside a core's
 /// second-level cache, where the whole `C × N` product (2.5 MB for 64 directions and 5000
 /// particles) went out to memory and back.
 const CUT_BLOCK: usize = 16 * 1024;
+
+/// The fewest particles in a block of [`Belief::projection_blocks`]: nalgebra multiplies a matrix of
+/// at most 5 columns by its own loops, not by the blocked kernel of the whole product, and
+/// their sums round differently.
+const MIN_CUT_BLOCK: usize = 8;
 
 /// Adds each particle's weight `w_i` to `below[c]` where its projection `s_ci` on direction
 /// `c` is negative and to `above[c]` where it is positive; `s` is the `C × N` projection

@@ -129,9 +129,13 @@ fn weighted(d: usize, n: usize, seed: u64) -> Belief {
 }
 
 #[test]
-fn cut_masses_in_blocks_are_those_of_one_product_to_the_bit() {
+fn projections_and_cut_masses_in_blocks_are_those_of_one_product_to_the_bit() {
+    // Blocks of 256 with a remainder of 3 (taken by the last block), of 8 (the fewest) for
+    // many directions, a product of fewer columns than the kernel takes, one particle.
     for (d, n, count) in [
         (20, 5000, 64),
+        (20, 256 * 4 + 3, 64),
+        (12, 100, CUT_BLOCK / 2),
         (5, 333, 3),
         (7, 1, 9),
         (3, 40, CUT_BLOCK + 5),
@@ -144,6 +148,24 @@ fn cut_masses_in_blocks_are_those_of_one_product_to_the_bit() {
         let (mut below, mut above) = (vec![0.0; count], vec![0.0; count]);
         side_masses(s.as_slice(), count, b.weights(), &mut below, &mut above);
         let whole: Vec<(f64, f64)> = below.into_iter().zip(above).collect();
+        let mut joined = DMatrix::zeros(count, 0);
+        b.projection_blocks(&directions, |start, block| {
+            assert_eq!(start, joined.ncols());
+            joined = DMatrix::from_fn(count, start + block.ncols(), |r, c| {
+                if c < start {
+                    joined[(r, c)]
+                } else {
+                    block[(r, c - start)]
+                }
+            });
+        });
+        if count > 0 {
+            assert!(joined
+                .iter()
+                .zip(s.iter())
+                .all(|(x, y)| x.to_bits() == y.to_bits()));
+            assert_eq!(joined.shape(), s.shape());
+        }
         let blocks = b.cut_masses(&directions);
         assert_eq!(blocks.len(), count);
         for (x, y) in blocks.iter().zip(&whole) {
