@@ -370,7 +370,7 @@ impl Belief {
         below.into_iter().zip(above).collect()
     }
 
-    /// [`Self::projections_many`] a block of particles at a time (about [`CUT_BLOCK`]
+    /// [`Self::projections_many`] a block of particles at a time (about 16 Ki
     /// values, so a block is used while it is still in the cache): `each(start, s)` with `s`
     /// the projections of particles `start..start + s.ncols()`, in order. Every entry has
     /// the bits of the whole product: every block is wide enough for the blocked GEMM kernel
