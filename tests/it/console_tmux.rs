@@ -369,12 +369,15 @@ fn sigterm_while_a_seat_computes_ends_the_console_within_two_seconds() {
     );
     t.wait_for("round 2", |s| s.contains("round 2/40"));
     let console = console_pid(&t);
-    // Wait until the session thread is computing (running, not waiting for a command).
+    // Wait until the session is computing (running, not waiting for a command): its thread,
+    // or the pool's threads it hands a round's solves to while it waits for them — any
+    // thread but the main one, which draws the screen.
     let computing = || {
         let tasks = std::fs::read_dir(format!("/proc/{console}/task")).expect("the tasks");
         tasks.flatten().any(|task| {
+            let main = task.file_name().to_str() == Some(console.to_string().as_str());
             let stat = std::fs::read_to_string(task.path().join("stat")).unwrap_or_default();
-            stat.contains("(tomteach-sessi") && stat.contains(") R ")
+            !main && stat.contains(") R ")
         })
     };
     // Running in ten samples in a row over 100 ms: computing, not a wake-up.
