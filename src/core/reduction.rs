@@ -291,17 +291,20 @@ pub fn reduced_sampling_floor(
 }
 
 /// The EMD under the geodesic cost between two sets of `n` points of weight `1/n` each (the
-/// columns of `a` and `b`, repeats allowed): exactly `0.0` without a cost matrix when the two
-/// are the same multiset of points (bitwise-identical columns, in any order), otherwise the
-/// exact assignment over the full geodesic cost matrix.
+/// columns of `a` and `b`, repeats allowed), with the points the two share paired off first
+/// (bitwise-identical points, each as often as both sides hold it): the exact assignment of
+/// the `n'` points left on each side, its value scaled by `n'/n`, and exactly `0.0` with no
+/// cost matrix when nothing is left (the same multiset of points, such as every seat's model
+/// at the start of a session).
 ///
-/// The shortcut is exact and gives the full solve's bits: the angle is a metric, so a set is
-/// at distance 0 from itself, and the full solve reaches that optimum only through zero-cost
-/// pairs, whose sum is exactly `0.0`. It spares the solve for models still equal to the
-/// learner (every seat's at the start of a session, before its first update). (Pairing off
-/// only the *shared* points of two different sets is exact too, by Kantorovich–Rubinstein,
-/// but which copy of a repeated point takes which partner changes the order of the value's
-/// sum, so its last bits would differ from the full solve's.)
+/// This is the EMD of the whole sets: the angle is a metric, so by the Kantorovich–Rubinstein
+/// duality `W₁(μ, ν)` depends only on `μ − ν`, and the mass the two share stays where it is
+/// in an optimal plan: `W₁(μ, ν) = (n'/n)·W₁(μ', ν')` for the normalised rests `μ'`, `ν'`.
+/// Pairing off changes the order of the value's sum, so its last bits are not those of the
+/// whole assignment (solver version 2; they agree to about `1e-15` relative). Reduced beliefs
+/// share points through resampling (a particle drawn twice, a rejected move); on `sim fig2a`
+/// 6.7% of the points of a problem are paired off on average, 12% in the half of the problems
+/// that share any, and the assignment's cost grows faster than `n'`.
 ///
 /// # Panics
 ///
@@ -312,42 +315,93 @@ pub fn equal_weight_emd(
     solver: &mut TransportSolver,
 ) -> Result<f64, TransportError> {
     assert_eq!(a.shape(), b.shape(), "two point sets of the same shape");
-    if same_points(a, b) {
+    let n = a.ncols();
+    let (rest_a, rest_b) = unshared(a, b);
+    let left = rest_a.len();
+    if left == 0 {
         return Ok(0.0);
     }
-    let w = vec![1.0 / a.ncols() as f64; a.ncols()];
-    solver.emd(&CostMatrix::geodesic(a, b), &w, &w)
+    let w = vec![1.0 / left as f64; left];
+    let cost = if left == n {
+        CostMatrix::geodesic(a, b)
+    } else {
+        CostMatrix::geodesic(&a.select_columns(&rest_a), &b.select_columns(&rest_b))
+    };
+    let value = solver.emd(&cost, &w, &w)?;
+    Ok(if left == n {
+        value
+    } else {
+        value * left as f64 / n as f64
+    })
 }
 
-/// Whether the columns of `a` and `b` are the same multiset of points, bit for bit: first an
-/// order-independent fingerprint of each side (the wrapping sum of a hash of each column's
-/// bits; different fingerprints mean different multisets), then, only when they agree, both
-/// sides sorted by their coordinates' bits and compared.
-fn same_points(a: &DMatrix<f64>, b: &DMatrix<f64>) -> bool {
-    let d = a.nrows().max(1);
-    let fingerprint = |p: &DMatrix<f64>| {
-        p.as_slice()
-            .chunks_exact(d)
-            .map(|x| {
-                x.iter().fold(0xcbf2_9ce4_8422_2325_u64, |h, v| {
-                    (h ^ v.to_bits()).wrapping_mul(0x0000_0100_0000_01b3)
-                })
-            })
-            .fold(0_u64, u64::wrapping_add)
-    };
-    if a.shape() != b.shape() || fingerprint(a) != fingerprint(b) {
-        return false;
+/// The columns of `a` and of `b` left once the points the two share are paired off, in
+/// their order: a point found `r` times in `a` and `s` times in `b` (bitwise-identical
+/// finite columns) is paired off `min(r, s)` times, its first copies on each side, so both
+/// sides keep the same number of columns. (A point with a coordinate that is not finite is
+/// never paired off: its costs reach the solver, which rejects them.) Each side's columns
+/// are sorted by a hash of their bits, then by the bits themselves (so equal points are
+/// adjacent, in their order), and the two sorted lists are merged.
+fn unshared(a: &DMatrix<f64>, b: &DMatrix<f64>) -> (Vec<usize>, Vec<usize>) {
+    let d = a.nrows();
+    if d == 0 {
+        // Points with no coordinates are all the same point.
+        return (vec![], vec![]);
     }
-    let sorted = |p: &DMatrix<f64>| {
-        let mut columns: Vec<Vec<u64>> = p
-            .as_slice()
-            .chunks_exact(d)
-            .map(|x| x.iter().map(|v| v.to_bits()).collect())
-            .collect();
-        columns.sort_unstable();
-        columns
+    let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<u64>>();
+    let hashes = |p: &DMatrix<f64>| {
+        (0..p.ncols())
+            .map(|j| {
+                column(p, d, j)
+                    .iter()
+                    .fold(0xcbf2_9ce4_8422_2325_u64, |h, v| {
+                        (h ^ v.to_bits()).wrapping_mul(0x0000_0100_0000_01b3)
+                    })
+            })
+            .collect::<Vec<u64>>()
     };
-    sorted(a) == sorted(b)
+    let (ha, hb) = (hashes(a), hashes(b));
+    let sorted = |p: &DMatrix<f64>, h: &[u64]| {
+        let mut order: Vec<usize> = (0..p.ncols()).collect();
+        order.sort_by(|&i, &j| {
+            h[i].cmp(&h[j])
+                .then_with(|| bits(column(p, d, i)).cmp(&bits(column(p, d, j))))
+                .then(i.cmp(&j))
+        });
+        order
+    };
+    let (sa, sb) = (sorted(a, &ha), sorted(b, &hb));
+    let (mut paired_a, mut paired_b) = (vec![false; a.ncols()], vec![false; b.ncols()]);
+    let (mut i, mut j) = (0, 0);
+    while i < sa.len() && j < sb.len() {
+        let (x, y) = (column(a, d, sa[i]), column(b, d, sb[j]));
+        match ha[sa[i]]
+            .cmp(&hb[sb[j]])
+            .then_with(|| bits(x).cmp(&bits(y)))
+        {
+            std::cmp::Ordering::Less => i += 1,
+            std::cmp::Ordering::Greater => j += 1,
+            std::cmp::Ordering::Equal => {
+                if x.iter().all(|v| v.is_finite()) {
+                    paired_a[sa[i]] = true;
+                    paired_b[sb[j]] = true;
+                }
+                i += 1;
+                j += 1;
+            }
+        }
+    }
+    let rest = |paired: &[bool]| {
+        (0..paired.len())
+            .filter(|&k| !paired[k])
+            .collect::<Vec<_>>()
+    };
+    (rest(&paired_a), rest(&paired_b))
+}
+
+/// Column `j` of the `d`-row matrix `p`, as a slice.
+fn column(p: &DMatrix<f64>, d: usize, j: usize) -> &[f64] {
+    &p.as_slice()[j * d..(j + 1) * d]
 }
 
 #[cfg(test)]
@@ -389,8 +443,9 @@ mod tests {
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(200))]
 
-        /// The value is the full assignment's to the bit, for sets that share points, and for
-        /// a set against a reordering of itself (exactly 0).
+        /// The value is the full assignment's to within rounding, for sets that share
+        /// points, and exactly 0 for a set against a reordering of itself; what is left
+        /// shares no point.
         #[test]
         fn the_equal_weight_emd_is_the_full_assignments_value(
             d in 2usize..6,
@@ -402,24 +457,38 @@ mod tests {
             let [a, b] = overlapping(d, n, pool, fresh, seed);
             let mut solver = TransportSolver::new();
             let value = equal_weight_emd(&a, &b, &mut solver).unwrap();
-            prop_assert_eq!(value.to_bits(), full_assignment(&a, &b).to_bits());
+            let full = full_assignment(&a, &b);
+            prop_assert!((value - full).abs() <= 1e-14 * full, "{} vs {}", value, full);
+            let (rest_a, rest_b) = unshared(&a, &b);
+            prop_assert_eq!(rest_a.len(), rest_b.len());
+            for &i in &rest_a {
+                for &j in &rest_b {
+                    prop_assert_ne!(a.column(i), b.column(j));
+                }
+            }
             let reversed = DMatrix::from_fn(d, n, |i, j| a[(i, n - 1 - j)]);
-            prop_assert!(same_points(&a, &reversed));
+            prop_assert_eq!(unshared(&a, &reversed), (vec![], vec![]));
             prop_assert_eq!(equal_weight_emd(&a, &reversed, &mut solver).unwrap(), 0.0);
             prop_assert_eq!(full_assignment(&a, &reversed), 0.0);
         }
     }
 
-    /// Repeats count: a multiset differs from one with the same points repeated otherwise.
+    /// Repeats count, and a point is paired off at its first copies on each side.
     #[test]
-    fn same_points_counts_repeats() {
+    fn pairing_off_counts_repeats() {
         let col = |xs: &[f64]| {
             DMatrix::from_iterator(2, xs.len(), xs.iter().flat_map(|&x| [x.cos(), x.sin()]))
         };
         let a = col(&[0.1, 0.1, 0.2]);
-        assert!(same_points(&a, &col(&[0.1, 0.2, 0.1])));
-        assert!(!same_points(&a, &col(&[0.1, 0.2, 0.2])));
-        assert!(!same_points(&a, &col(&[0.1, 0.1, 0.2 + 1e-16])));
+        assert_eq!(unshared(&a, &col(&[0.1, 0.2, 0.1])), (vec![], vec![]));
+        assert_eq!(unshared(&a, &col(&[0.2, 0.1, 0.2])), (vec![1], vec![2]));
+        assert_eq!(
+            unshared(&a, &col(&[0.1, 0.1, 0.2 + 1e-16])),
+            (vec![2], vec![2])
+        );
+        let nan = DMatrix::from_row_slice(2, 1, &[f64::NAN, 0.0]);
+        assert_eq!(unshared(&nan, &nan), (vec![0], vec![0]));
+        assert!(equal_weight_emd(&nan, &nan, &mut TransportSolver::new()).is_err());
     }
 
     #[test]

@@ -4,11 +4,14 @@
 use std::path::{Path, PathBuf};
 
 use tomteach::core::reduction::EmdPoints;
+use tomteach::core::transport::EMD_SOLVER_VERSION;
 use tomteach::persist::log::{self, EventLog};
 use tomteach::persist::save::{self, SaveFile};
 use tomteach::sim::scenario::Scenario;
 use tomteach::sim::session::{Preference, RoundMetrics, SeatSpec, DEFAULT_HUMAN_RATIONALITY};
 use tomteach::sim::{Condition, Event, Pending, Response, Session, SessionConfig};
+
+use crate::util::decisions::agree;
 
 fn config(condition: Condition, rounds: usize) -> SessionConfig {
     let mut c = SessionConfig {
@@ -205,7 +208,17 @@ fn every_committed_sample_save_loads_and_plays_on() {
         assert!(file.version <= save::VERSION);
         // The saved metrics are the session's own: a fresh session with the saved settings,
         // played by its simulated seats up to the saved round, recomputes them bit for bit
-        // (every sample is saved where a person's turn begins).
+        // (every sample is saved where a person's turn begins) — under the solver version
+        // that wrote them; under another, with the same decisions and every EMD within 1e-9
+        // (issue 25).
+        let recorded_by_today = file.state.settings.emd_solver == EMD_SOLVER_VERSION;
+        let same = |recomputed: serde_json::Value, saved: serde_json::Value, what: &str| {
+            if recorded_by_today {
+                assert_eq!(recomputed, saved, "{}: {what}", path.display());
+            } else if let Err(e) = agree(&saved, &recomputed, what, 1e-9) {
+                panic!("{}: {e}", path.display());
+            }
+        };
         let mut fresh = Session::new(file.state.settings.clone()).unwrap();
         fresh.run_simulated().unwrap();
         assert_eq!(fresh.round(), file.state.round, "{}", path.display());
@@ -218,7 +231,8 @@ fn every_committed_sample_save_loads_and_plays_on() {
             ..m.clone()
         };
         let recomputed: Vec<RoundMetrics> = fresh.metrics().iter().map(plain).collect();
-        assert_eq!(recomputed, file.state.metrics, "{}", path.display());
+        let json = |v| serde_json::to_value(v).unwrap();
+        same(json(&recomputed), json(&file.state.metrics), "metrics");
         let replayed: Vec<Event> = fresh
             .history()
             .iter()
@@ -246,11 +260,10 @@ fn every_committed_sample_save_loads_and_plays_on() {
                 e => e.clone(),
             })
             .collect();
-        assert_eq!(
-            replayed.as_slice(),
-            file.state.history.as_slice(),
-            "{}",
-            path.display()
+        same(
+            serde_json::to_value(&replayed).unwrap(),
+            serde_json::to_value(&file.state.history).unwrap(),
+            "history",
         );
         assert_eq!(session.metrics(), file.state.metrics.as_slice());
         session.run_simulated().unwrap();

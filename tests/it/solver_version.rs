@@ -78,13 +78,21 @@ fn tagged(save: &[u8], version: u32) -> Vec<u8> {
 
 #[test]
 fn the_solver_version_is_written_only_when_it_is_not_the_first() {
-    // Today's solver is the one of every save before the field: nothing is written.
-    assert_eq!(EMD_SOLVER_VERSION, UNRECORDED_EMD_SOLVER);
+    // Today's solver is not the one of the saves before the field: it is written.
+    assert_ne!(EMD_SOLVER_VERSION, UNRECORDED_EMD_SOLVER);
     let session = Session::new(config(Condition::Tom2)).unwrap();
     let json =
         serde_json::to_string(&SaveFile::of(&session, &Scenario::abstract_features(5))).unwrap();
-    assert!(!json.contains("emd_solver"), "{json}");
-    // Another version is written, and read back.
+    assert!(
+        json.contains(&format!("\"emd_solver\":{EMD_SOLVER_VERSION}")),
+        "{json}"
+    );
+    // Version 1 is not written; another is, and read back.
+    let mut first = config(Condition::Tom2);
+    first.emd_solver = UNRECORDED_EMD_SOLVER;
+    assert!(!serde_json::to_string(&first)
+        .unwrap()
+        .contains("emd_solver"));
     let mut other = config(Condition::Tom2);
     other.emd_solver = 7;
     let text = serde_json::to_string(&other).unwrap();
@@ -146,11 +154,10 @@ fn a_save_from_an_older_solver_resumes_with_the_same_decisions() {
 
             let (loaded, mut resumed) = save::load(&path).unwrap();
             assert_eq!(loaded.state.settings.emd_solver, 0);
-            // The resumed session goes on with today's solver, and its saves say so (by
-            // writing nothing).
+            // The resumed session goes on with today's solver, and its saves say so.
             assert_eq!(resumed.config().emd_solver, EMD_SOLVER_VERSION);
             let again = serde_json::to_string(&SaveFile::of(&resumed, &scenario)).unwrap();
-            assert!(!again.contains("emd_solver"));
+            assert!(again.contains(&format!("\"emd_solver\":{EMD_SOLVER_VERSION}")));
             let resumed = finish(&mut resumed);
             // The older solver's EMDs are in the history up to round 6: the same decisions,
             // the EMDs within 1e-9 (they differ by about 1e-12 here).
@@ -191,4 +198,52 @@ fn the_sample_saves_tagged_with_an_older_solver_resume_as_untagged() {
         );
     }
     assert!(found >= 1, "no sample saves in saves/");
+}
+
+/// A record with its settings' solver version taken out (it is the one difference the
+/// solver's version makes to a record by design), and that version.
+fn without_version(mut record: Value) -> (Value, Option<u64>) {
+    let version = record["settings"]
+        .as_object_mut()
+        .and_then(|c| c.remove("emd_solver"))
+        .and_then(|v| v.as_u64());
+    (record, version)
+}
+
+/// The sample save, written under solver version 1, resumed under today's solver and played
+/// to its end takes every decision version 1 took and reports every EMD within 1e-9 of
+/// version 1's: `fixtures/v1-tom2-table-finished.json` is the same play by version 1 (this
+/// file's `finish`), recorded before version 2.
+#[test]
+fn the_sample_save_plays_on_under_todays_solver_as_under_version_one() {
+    let (file, mut resumed) = save::load(&saves_dir().join("v1-tom2-table.json")).unwrap();
+    assert_eq!(file.state.settings.emd_solver, UNRECORDED_EMD_SOLVER);
+    let (played, version) = without_version(finish(&mut resumed));
+    assert_eq!(version, Some(u64::from(EMD_SOLVER_VERSION)));
+    let recorded: Value =
+        serde_json::from_str(include_str!("fixtures/v1-tom2-table-finished.json")).unwrap();
+    let (recorded, old) = without_version(recorded);
+    assert_eq!(old, None, "version 1 is not written");
+    if let Err(e) = agree(&recorded, &played, "finished", 1e-9) {
+        panic!("{e}");
+    }
+}
+
+/// A ToM-2 session played from the start by today's solver (every EMD of it, the reported
+/// ones and ToM-2's scored ones) takes every decision version 1 took, and every EMD is
+/// within 1e-9 of version 1's, which `fixtures/v1-tom2-played.json` records; the EMDs do
+/// differ in their last bits.
+#[test]
+fn a_session_played_by_todays_solver_decides_as_version_one() {
+    let (played, _) = without_version(finish(&mut Session::new(config(Condition::Tom2)).unwrap()));
+    let (recorded, _) = without_version(
+        serde_json::from_str(include_str!("fixtures/v1-tom2-played.json")).unwrap(),
+    );
+    if let Err(e) = agree(&recorded, &played, "played", 1e-9) {
+        panic!("{e}");
+    }
+    assert_ne!(
+        recorded, played,
+        "version 2's EMDs differ in their last bits"
+    );
 }
