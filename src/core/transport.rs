@@ -122,9 +122,8 @@ pub fn near_tie(a: f64, b: f64) -> bool {
 /// every EMD agrees to within `1e-9` relative.
 ///
 /// - Version 1: every save before the field (none records it).
-/// - Version 2: the arc cosine of the geodesic cost by a polynomial instead of a rational
-///   approximation (no division), and the points two reduced beliefs share paired off before
-///   their assignment ([`equal_weight_emd`](crate::core::reduction::equal_weight_emd)).
+/// - Version 2: the points two reduced beliefs share are paired off before their assignment
+///   ([`equal_weight_emd`](crate::core::reduction::equal_weight_emd)).
 pub const EMD_SOLVER_VERSION: u32 = 2;
 
 /// A value, and the optimal column potentials of an assignment over every column.

@@ -3,7 +3,7 @@
 //! vectors `a_i` and `b_j`, in `[0, π]`. The angle is a metric, so the EMD under it is the
 //! Wasserstein-1 distance on the sphere.
 //!
-//! The angle is the arc cosine of the dot product, evaluated with SLEEF's polynomial
+//! The angle is the arc cosine of the dot product, evaluated with fdlibm's rational
 //! approximation of `asin` in branch-free loops that vectorise, except within about 5e-3 rad
 //! of 0 or π, where `acos` amplifies the rounding error of the dot product and the angle is
 //! recomputed from the chord.
@@ -242,36 +242,25 @@ pub(super) fn angle(x: &[f64], y: &[f64]) -> f64 {
     }
 }
 
-/// `asin(s) = s + s·s²·P(s²)` for `0 ≤ s ≤ 1/2`, with SLEEF's minimax polynomial `P` of
-/// degree 11 (error within 1 ulp of the correctly rounded value there, as fdlibm's rational
-/// approximation, but without its division, which shares the divider with the square root
-/// of the outer formula), evaluated by Estrin's scheme in plain multiplications and
-/// additions (no fused multiply-adds, so the same bits on every instruction set).
+/// `asin(s) = s + s·R(s²)` for `0 ≤ s ≤ 1/2`, with fdlibm's rational approximation `R`
+/// (error below 1 ulp there). The constants are written as fdlibm publishes them.
 #[allow(clippy::excessive_precision)]
 #[inline]
 fn asin_small(s: f64) -> f64 {
-    const C: [f64; 12] = [
-        1.666_666_666_666_497_543e-1,
-        7.500_000_000_378_581_611e-2,
-        4.464_285_681_377_102_438e-2,
-        3.038_195_928_038_132_237e-2,
-        2.237_176_181_932_048_341e-2,
-        1.735_956_991_223_614_604e-2,
-        1.388_715_184_501_609_218e-2,
-        1.215_360_525_577_377_331e-2,
-        6.606_077_476_277_170_610e-3,
-        1.929_045_477_267_910_674e-2,
-        -1.581_918_243_329_996_643e-2,
-        3.161_587_650_653_934_628e-2,
-    ];
+    const P0: f64 = 1.666_666_666_666_666_574_15e-1;
+    const P1: f64 = -3.255_658_186_224_009_154_05e-1;
+    const P2: f64 = 2.012_125_321_348_629_258_81e-1;
+    const P3: f64 = -4.005_553_450_067_941_140_27e-2;
+    const P4: f64 = 7.915_349_942_898_145_321_76e-4;
+    const P5: f64 = 3.479_331_075_960_211_675_70e-5;
+    const Q1: f64 = -2.403_394_911_734_414_218_78;
+    const Q2: f64 = 2.020_945_760_233_505_694_71;
+    const Q3: f64 = -6.882_839_716_054_532_930_30e-1;
+    const Q4: f64 = 7.703_815_055_590_193_527_91e-2;
     let z = s * s;
-    let z2 = z * z;
-    let z4 = z2 * z2;
-    let z8 = z4 * z4;
-    let pair = |k: usize| z * C[k + 1] + C[k];
-    let quad = |k: usize| z2 * pair(k + 2) + pair(k);
-    let p = z8 * quad(8) + (z4 * quad(4) + quad(0));
-    s + s * z * p
+    let p = z * (P0 + z * (P1 + z * (P2 + z * (P3 + z * (P4 + z * P5)))));
+    let q = 1.0 + z * (Q1 + z * (Q2 + z * (Q3 + z * Q4)));
+    s + s * (p / q)
 }
 
 /// `acos(x) = π/2 − asin(x)` for `|x| ≤ 1/2` (inaccurate outside).
