@@ -229,10 +229,10 @@ fn the_sample_save_plays_on_under_todays_solver_as_under_version_one() {
     }
 }
 
-/// A ToM-2 session played from the start by today's solver (every EMD of it, the reported
-/// ones and ToM-2's scored ones) takes every decision version 1 took, and every EMD is
-/// within 1e-9 of version 1's, which `fixtures/v1-tom2-played.json` records; the EMDs do
-/// differ in their last bits.
+/// A ToM-2 session played from the start by today's solver takes every decision version 1
+/// took, and every EMD is within 1e-9 of version 1's, which `fixtures/v1-tom2-played.json`
+/// records; some reported model errors and floors do differ in their last bits (version 2
+/// pairs off the points their two reductions share).
 #[test]
 fn a_session_played_by_todays_solver_decides_as_version_one() {
     let (played, _) = without_version(finish(&mut Session::new(config(Condition::Tom2)).unwrap()));
