@@ -322,17 +322,12 @@ pub fn equal_weight_emd(
         return Ok(0.0);
     }
     let w = vec![1.0 / left as f64; left];
-    let cost = if left == n {
-        CostMatrix::geodesic(a, b)
-    } else {
-        CostMatrix::geodesic(&a.select_columns(&rest_a), &b.select_columns(&rest_b))
-    };
-    let value = solver.emd(&cost, &w, &w)?;
-    Ok(if left == n {
-        value
-    } else {
-        value * left as f64 / n as f64
-    })
+    if left == n {
+        // Nothing shared: the plain solve, unscaled (the bits of version 1).
+        return solver.emd(&CostMatrix::geodesic(a, b), &w, &w);
+    }
+    let rest = CostMatrix::geodesic(&a.select_columns(&rest_a), &b.select_columns(&rest_b));
+    Ok(solver.emd(&rest, &w, &w)? * left as f64 / n as f64)
 }
 
 /// The columns of `a` and of `b` left once the points the two share are paired off, in
@@ -348,7 +343,8 @@ fn unshared(a: &DMatrix<f64>, b: &DMatrix<f64>) -> (Vec<usize>, Vec<usize>) {
         // Points with no coordinates are all the same point.
         return (vec![], vec![]);
     }
-    let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<u64>>();
+    let by_bits =
+        |x: &[f64], y: &[f64]| (x.iter().map(|v| v.to_bits())).cmp(y.iter().map(|v| v.to_bits()));
     let hashes = |p: &DMatrix<f64>| {
         (0..p.ncols())
             .map(|j| {
@@ -365,7 +361,7 @@ fn unshared(a: &DMatrix<f64>, b: &DMatrix<f64>) -> (Vec<usize>, Vec<usize>) {
         let mut order: Vec<usize> = (0..p.ncols()).collect();
         order.sort_by(|&i, &j| {
             h[i].cmp(&h[j])
-                .then_with(|| bits(column(p, d, i)).cmp(&bits(column(p, d, j))))
+                .then_with(|| by_bits(column(p, d, i), column(p, d, j)))
                 .then(i.cmp(&j))
         });
         order
@@ -375,10 +371,7 @@ fn unshared(a: &DMatrix<f64>, b: &DMatrix<f64>) -> (Vec<usize>, Vec<usize>) {
     let (mut i, mut j) = (0, 0);
     while i < sa.len() && j < sb.len() {
         let (x, y) = (column(a, d, sa[i]), column(b, d, sb[j]));
-        match ha[sa[i]]
-            .cmp(&hb[sb[j]])
-            .then_with(|| bits(x).cmp(&bits(y)))
-        {
+        match ha[sa[i]].cmp(&hb[sb[j]]).then_with(|| by_bits(x, y)) {
             std::cmp::Ordering::Less => i += 1,
             std::cmp::Ordering::Greater => j += 1,
             std::cmp::Ordering::Equal => {

@@ -199,7 +199,10 @@ impl TransportSolver {
     /// A solver with this one's settings (its iteration limit, and its perturbation as it
     /// stands, [`Self::with_perturbed_results`]) and an empty workspace: for solves run in
     /// parallel, one solver each. A solve never depends on the calls before it, so each
-    /// gives the bits the original would.
+    /// gives the bits the original would — unperturbed: a perturbed copy draws its factors
+    /// from the stream where the original stood, so which factor a solve gets depends on
+    /// which solver made it (only decisions, which hold to the tolerance, are compared
+    /// then).
     pub fn with_same_settings(&self) -> Self {
         Self {
             iteration_limit: self.iteration_limit,
