@@ -293,7 +293,8 @@ pub fn reduced_sampling_floor(
 /// The EMD under the geodesic cost between two sets of `n` points of weight `1/n` each (the
 /// columns of `a` and `b`, repeats allowed), with the points the two share paired off first
 /// (bitwise-identical points, each as often as both sides hold it): the exact assignment of
-/// the `n'` points left on each side, its value scaled by `n'/n`, and exactly `0.0` with no
+/// the `n'` points left on each side, the more concentrated of the two as its rows
+/// ([`concentrated_rows`]), its value scaled by `n'/n`, and exactly `0.0` with no
 /// cost matrix when nothing is left (the same multiset of points, such as every seat's model
 /// at the start of a session).
 ///
@@ -323,11 +324,35 @@ pub fn equal_weight_emd(
     }
     let w = vec![1.0 / left as f64; left];
     if left == n {
-        // Nothing shared: the plain solve, unscaled (the bits of version 1).
-        return solver.emd(&CostMatrix::geodesic(a, b), &w, &w);
+        // Nothing shared: the whole sets, unscaled.
+        return solver.emd(&concentrated_rows(a, b), &w, &w);
     }
-    let rest = CostMatrix::geodesic(&a.select_columns(&rest_a), &b.select_columns(&rest_b));
+    let rest = concentrated_rows(&a.select_columns(&rest_a), &b.select_columns(&rest_b));
     Ok(solver.emd(&rest, &w, &w)? * left as f64 / n as f64)
+}
+
+/// The geodesic cost matrix between the point sets `a` and `b` with the more concentrated
+/// of the two as its rows: `b`'s when its mean point is longer (the mean resultant length
+/// `‖Σ_j x_j‖ / n`, 1 for a single point and near 0 for points spread over the sphere), `a`'s
+/// otherwise. The EMD is symmetric, so either orientation gives it (solver version 3).
+///
+/// The assignment solver's column reduction gives each column its cheapest row: with a
+/// spread-out set as the columns, their cheapest rows are many different points of the
+/// concentrated set (each spread point sees the side of the cluster that faces it), so many
+/// columns are assigned at once; the other way round, the whole concentrated set has the same
+/// few cheapest rows, and the free rows left to the augmenting searches are several times as
+/// many. A stale teacher model against a learner that has learnt is that case. Measured on
+/// the 395 assignments of one `sim fig2a` trial, side by side: 17% less solve time with this
+/// choice than with `a` always as the rows (the best of the two orientations for each
+/// problem would save 22%), for `O(n·d)` work.
+fn concentrated_rows(a: &DMatrix<f64>, b: &DMatrix<f64>) -> CostMatrix {
+    // The two sets have the same number of points: their sums' lengths compare as their means'.
+    let resultant = |p: &DMatrix<f64>| p.column_sum().norm();
+    if resultant(b) > resultant(a) {
+        CostMatrix::geodesic(b, a)
+    } else {
+        CostMatrix::geodesic(a, b)
+    }
 }
 
 /// The columns of `a` and of `b` left once the points the two share are paired off, in
@@ -463,6 +488,40 @@ mod tests {
             prop_assert_eq!(unshared(&a, &reversed), (vec![], vec![]));
             prop_assert_eq!(equal_weight_emd(&a, &reversed, &mut solver).unwrap(), 0.0);
             prop_assert_eq!(full_assignment(&a, &reversed), 0.0);
+        }
+    }
+
+    /// A cluster against points spread over the sphere: the cluster is the rows whichever
+    /// side it is given on, so the EMD is the same to the bit both ways, and it is the whole
+    /// assignment's in either orientation to within rounding.
+    #[test]
+    fn the_more_concentrated_set_is_the_rows() {
+        let mut rng = rng_from_seed(11);
+        let (d, n) = (6, 60);
+        let spread = uniform_cloud(d, n, &mut rng);
+        let mut cluster = uniform_cloud(d, n, &mut rng) * 0.2;
+        for mut x in cluster.column_iter_mut() {
+            x[0] += 1.0;
+            x.normalize_mut();
+        }
+        let entries = |c: &CostMatrix| {
+            let bits = c.as_slice().iter().map(|x| x.to_bits());
+            ((c.rows(), c.cols()), bits.collect::<Vec<_>>())
+        };
+        let expected = entries(&CostMatrix::geodesic(&cluster, &spread));
+        assert_eq!(entries(&concentrated_rows(&spread, &cluster)), expected);
+        assert_eq!(entries(&concentrated_rows(&cluster, &spread)), expected);
+        let mut solver = TransportSolver::new();
+        let value = equal_weight_emd(&spread, &cluster, &mut solver).unwrap();
+        assert_eq!(
+            value,
+            equal_weight_emd(&cluster, &spread, &mut solver).unwrap()
+        );
+        for full in [
+            full_assignment(&spread, &cluster),
+            full_assignment(&cluster, &spread),
+        ] {
+            assert!((value - full).abs() <= 1e-14 * full, "{value} vs {full}");
         }
     }
 

@@ -124,7 +124,10 @@ pub fn near_tie(a: f64, b: f64) -> bool {
 /// - Version 1: every save before the field (none records it).
 /// - Version 2: the points two reduced beliefs share are paired off before their assignment
 ///   ([`equal_weight_emd`](crate::core::reduction::equal_weight_emd)).
-pub const EMD_SOLVER_VERSION: u32 = 2;
+/// - Version 3: the assignment of two reduced beliefs has the more concentrated one as its
+///   rows (the cost matrix may be the transpose of version 2's, so the value is summed in
+///   another order).
+pub const EMD_SOLVER_VERSION: u32 = 3;
 
 /// A value, and the optimal column potentials of an assignment over every column.
 type Optimum<'a> = (f64, Option<&'a [f64]>);

@@ -210,40 +210,57 @@ fn without_version(mut record: Value) -> (Value, Option<u64>) {
     (record, version)
 }
 
+/// The sample save (version 1) played to its end by each older solver, recorded before the
+/// next version: `(version, record)`, this file's `finish` of the loaded save.
+const FINISHED_BY: [(u32, &str); 2] = [
+    (1, include_str!("fixtures/v1-tom2-table-finished.json")),
+    (2, include_str!("fixtures/v2-tom2-table-finished.json")),
+];
+
+/// A seeded ToM-2 session (this file's `config`) played from the start by each older solver.
+const PLAYED_BY: [(u32, &str); 2] = [
+    (1, include_str!("fixtures/v1-tom2-played.json")),
+    (2, include_str!("fixtures/v2-tom2-played.json")),
+];
+
 /// The sample save, written under solver version 1, resumed under today's solver and played
-/// to its end takes every decision version 1 took and reports every EMD within 1e-9 of
-/// version 1's: `fixtures/v1-tom2-table-finished.json` is the same play by version 1 (this
-/// file's `finish`), recorded before version 2.
+/// to its end takes every decision each older version took and reports every EMD within
+/// 1e-9 of its (`FINISHED_BY`).
 #[test]
-fn the_sample_save_plays_on_under_todays_solver_as_under_version_one() {
+fn the_sample_save_plays_on_under_todays_solver_as_under_every_older_one() {
     let (file, mut resumed) = save::load(&saves_dir().join("v1-tom2-table.json")).unwrap();
     assert_eq!(file.state.settings.emd_solver, UNRECORDED_EMD_SOLVER);
     let (played, version) = without_version(finish(&mut resumed));
     assert_eq!(version, Some(u64::from(EMD_SOLVER_VERSION)));
-    let recorded: Value =
-        serde_json::from_str(include_str!("fixtures/v1-tom2-table-finished.json")).unwrap();
-    let (recorded, old) = without_version(recorded);
-    assert_eq!(old, None, "version 1 is not written");
-    if let Err(e) = agree(&recorded, &played, "finished", 1e-9) {
-        panic!("{e}");
+    for (old, text) in FINISHED_BY {
+        assert!(old < EMD_SOLVER_VERSION);
+        let (recorded, written) = without_version(serde_json::from_str(text).unwrap());
+        let expected = (old != UNRECORDED_EMD_SOLVER).then_some(u64::from(old));
+        assert_eq!(
+            written, expected,
+            "version 1 is not written, the others are"
+        );
+        if let Err(e) = agree(&recorded, &played, "finished", 1e-9) {
+            panic!("against version {old}: {e}");
+        }
     }
 }
 
-/// A ToM-2 session played from the start by today's solver takes every decision version 1
-/// took, and every EMD is within 1e-9 of version 1's, which `fixtures/v1-tom2-played.json`
-/// records; some reported model errors and floors do differ in their last bits (version 2
-/// pairs off the points their two reductions share).
+/// A ToM-2 session played from the start by today's solver takes every decision each older
+/// version took, and every EMD is within 1e-9 of its (`PLAYED_BY`); some reported model
+/// errors and floors do differ in their last bits (version 2 pairs off the points their two
+/// reductions share, version 3 may transpose their assignment).
 #[test]
-fn a_session_played_by_todays_solver_decides_as_version_one() {
+fn a_session_played_by_todays_solver_decides_as_every_older_one() {
     let (played, _) = without_version(finish(&mut Session::new(config(Condition::Tom2)).unwrap()));
-    let (recorded, _) = without_version(
-        serde_json::from_str(include_str!("fixtures/v1-tom2-played.json")).unwrap(),
-    );
-    if let Err(e) = agree(&recorded, &played, "played", 1e-9) {
-        panic!("{e}");
+    for (old, text) in PLAYED_BY {
+        let (recorded, _) = without_version(serde_json::from_str(text).unwrap());
+        if let Err(e) = agree(&recorded, &played, "played", 1e-9) {
+            panic!("against version {old}: {e}");
+        }
+        assert_ne!(
+            recorded, played,
+            "version {old}'s EMDs differ in their last bits"
+        );
     }
-    assert_ne!(
-        recorded, played,
-        "version 2's EMDs differ in their last bits"
-    );
 }
