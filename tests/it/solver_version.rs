@@ -225,7 +225,7 @@ const PLAYED_BY: [(u32, &str); 2] = [
 
 /// The sample save, written under solver version 1, resumed under today's solver and played
 /// to its end takes every decision each older version took and reports every EMD within
-/// 1e-9 of its (`FINISHED_BY`).
+/// 1e-9 of that version's (`FINISHED_BY`).
 #[test]
 fn the_sample_save_plays_on_under_todays_solver_as_under_every_older_one() {
     let (file, mut resumed) = save::load(&saves_dir().join("v1-tom2-table.json")).unwrap();
@@ -247,9 +247,9 @@ fn the_sample_save_plays_on_under_todays_solver_as_under_every_older_one() {
 }
 
 /// A ToM-2 session played from the start by today's solver takes every decision each older
-/// version took, and every EMD is within 1e-9 of its (`PLAYED_BY`); some reported model
-/// errors and floors do differ in their last bits (version 2 pairs off the points their two
-/// reductions share, version 3 may transpose their assignment).
+/// version took, and every EMD is within 1e-9 of that version's (`PLAYED_BY`); some reported
+/// model errors and floors do differ in their last bits (version 2 pairs off the points their
+/// two reductions share, version 3 may transpose their assignment).
 #[test]
 fn a_session_played_by_todays_solver_decides_as_every_older_one() {
     let (played, _) = without_version(finish(&mut Session::new(config(Condition::Tom2)).unwrap()));
