@@ -294,7 +294,7 @@ pub fn reduced_sampling_floor(
 /// columns of `a` and `b`, repeats allowed), with the points the two share paired off first
 /// (bitwise-identical points, each as often as both sides hold it): the exact assignment of
 /// the `n'` points left on each side, the more concentrated of the two as its rows
-/// ([`concentrated_rows`]), its value scaled by `n'/n`, and exactly `0.0` with no
+/// (`concentrated_rows`), its value scaled by `n'/n`, and exactly `0.0` with no
 /// cost matrix when nothing is left (the same multiset of points, such as every seat's model
 /// at the start of a session).
 ///
