@@ -342,9 +342,9 @@ pub fn equal_weight_emd(
 /// columns are assigned at once; the other way round, the whole concentrated set has the same
 /// few cheapest rows, and the free rows left to the augmenting searches are several times as
 /// many. A stale teacher model against a learner that has learnt is that case. Measured on
-/// the 395 assignments of one `sim fig2a` trial, side by side: 17% less solve time with this
-/// choice than with `a` always as the rows (the best of the two orientations for each
-/// problem would save 22%), for `O(n·d)` work.
+/// the 395 assignments of one `sim fig2a` trial, side by side in two runs: 14–17% less solve
+/// time with this choice than with `a` always as the rows (the best of the two orientations
+/// for each problem would save 21–23%), for `O(n·d)` work.
 fn concentrated_rows(a: &DMatrix<f64>, b: &DMatrix<f64>) -> CostMatrix {
     // The two sets have the same number of points: their sums' lengths compare as their means'.
     let resultant = |p: &DMatrix<f64>| p.column_sum().norm();
