@@ -127,7 +127,11 @@ pub fn near_tie(a: f64, b: f64) -> bool {
 /// - Version 3: the assignment of two reduced beliefs has the more concentrated one as its
 ///   rows (the cost matrix may be the transpose of version 2's, so the value is summed in
 ///   another order).
-pub const EMD_SOLVER_VERSION: u32 = 3;
+/// - Version 4: an assignment whose column reduction leaves more than half of its rows free
+///   starts from the optimal duals of a coarse problem on a share of its rows and columns
+///   (`transport/assignment.rs`); where two assignments are optimal to within rounding it
+///   may end on the other one.
+pub const EMD_SOLVER_VERSION: u32 = 4;
 
 /// A value, and the optimal column potentials of an assignment over every column.
 type Optimum<'a> = (f64, Option<&'a [f64]>);

@@ -212,16 +212,23 @@ fn without_version(mut record: Value) -> (Value, Option<u64>) {
 
 /// The sample save (version 1) played to its end by each older solver, recorded before the
 /// next version: `(version, record)`, this file's `finish` of the loaded save.
-const FINISHED_BY: [(u32, &str); 2] = [
+const FINISHED_BY: [(u32, &str); 3] = [
     (1, include_str!("fixtures/v1-tom2-table-finished.json")),
     (2, include_str!("fixtures/v2-tom2-table-finished.json")),
+    (3, include_str!("fixtures/v3-tom2-table-finished.json")),
 ];
 
 /// A seeded ToM-2 session (this file's `config`) played from the start by each older solver.
-const PLAYED_BY: [(u32, &str); 2] = [
+const PLAYED_BY: [(u32, &str); 3] = [
     (1, include_str!("fixtures/v1-tom2-played.json")),
     (2, include_str!("fixtures/v2-tom2-played.json")),
+    (3, include_str!("fixtures/v3-tom2-played.json")),
 ];
+
+/// The oldest version whose EMDs in these sessions (40 points a belief) are today's to the
+/// bit: version 4 starts an assignment from a coarse problem only from 100 points (the unit
+/// tests of `transport/assignment.rs` compare it with version 3's start where it does).
+const SAME_BITS_SINCE: u32 = 3;
 
 /// The sample save, written under solver version 1, resumed under today's solver and played
 /// to its end takes every decision each older version took and reports every EMD within
@@ -247,9 +254,10 @@ fn the_sample_save_plays_on_under_todays_solver_as_under_every_older_one() {
 }
 
 /// A ToM-2 session played from the start by today's solver takes every decision each older
-/// version took, and every EMD is within 1e-9 of that version's (`PLAYED_BY`); some reported
-/// model errors and floors do differ in their last bits (version 2 pairs off the points their
-/// two reductions share, version 3 may transpose their assignment).
+/// version took, and every EMD is within 1e-9 of that version's (`PLAYED_BY`); before
+/// [`SAME_BITS_SINCE`] some reported model errors and floors differ in their last bits
+/// (version 2 pairs off the points their two reductions share, version 3 may transpose their
+/// assignment), from it on none does.
 #[test]
 fn a_session_played_by_todays_solver_decides_as_every_older_one() {
     let (played, _) = without_version(finish(&mut Session::new(config(Condition::Tom2)).unwrap()));
@@ -258,9 +266,13 @@ fn a_session_played_by_todays_solver_decides_as_every_older_one() {
         if let Err(e) = agree(&recorded, &played, "played", 1e-9) {
             panic!("against version {old}: {e}");
         }
-        assert_ne!(
-            recorded, played,
-            "version {old}'s EMDs differ in their last bits"
-        );
+        if old < SAME_BITS_SINCE {
+            assert_ne!(
+                recorded, played,
+                "version {old}'s EMDs differ in their last bits"
+            );
+        } else {
+            assert_eq!(recorded, played, "version {old}'s EMDs are today's");
+        }
     }
 }

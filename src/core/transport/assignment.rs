@@ -9,7 +9,12 @@
 //!
 //! 1. Column reduction `v_j = min_i c_ij`, each column assigned to its cheapest row if that
 //!    row is still free, and *reduction transfer* (for a row that is the cheapest of exactly
-//!    one column `j`, `v_j` is lowered by the row's second-smallest reduced cost).
+//!    one column `j`, `v_j` is lowered by the row's second-smallest reduced cost). Where that
+//!    leaves more than half of the rows free (from [`COARSE_MIN`] rows), the start is
+//!    replaced by one from a *coarse problem*: the optimal duals of the assignment between
+//!    a share ([`COARSE_SHARE`]) of the rows and columns, solved the same way, extended to
+//!    every column by their c-transform, and each row assigned to its cheapest column under
+//!    them if that is still free ([`Assignment::start_from_coarse`]).
 //! 2. Two passes of augmenting row reduction (as in the network solver, with ties resolved by
 //!    taking the second-best column and evicting its row), at most
 //!    [`REDUCTION_STEPS_PER_ROW`]`·n` steps.
@@ -46,11 +51,17 @@
 //! shortest-path search costs `O(k·n)`, where `k` is the number of rows it reaches. Equal
 //! weights need few searches (a handful for 500 random points; 20–180 on reduced beliefs from
 //! real sessions, which are clustered, reaching 50–170 rows each); each reached row costs one
-//! vectorised pass over the `n` columns plus a search for the minimum.
+//! vectorised pass over the `n` columns plus a search for the minimum. A coarse start adds
+//! the coarse problem's solve (a `0.4²` share of the matrix, itself perhaps from a coarser
+//! one) and about three passes over the matrix (the column reduction it replaces, the
+//! c-transform on `0.4·n` rows, each row's least reduced cost and its column); where it is
+//! taken it leaves fewer and shorter searches: on the 395 assignments of one `sim fig2a`
+//! trial, the slowest went from 34–43 ms to 10–14 ms and the whole set took 29–50% less
+//! time (solver version 4).
 
 use multiversion::multiversion;
 
-use super::dual::min_reduced;
+use super::dual::{lower_to, min_reduced};
 use super::error::TransportError;
 
 /// Row-reduction steps per source before the solver falls back to shortest paths (the
@@ -59,6 +70,14 @@ pub(super) const REDUCTION_STEPS_PER_ROW: usize = 4;
 
 /// No row or column.
 pub(super) const NONE: usize = usize::MAX;
+
+/// The smallest problem started from a coarse one ([`Assignment::start_from_coarse`]), when
+/// its column reduction leaves more than half of the rows free.
+const COARSE_MIN: usize = 100;
+
+/// The coarse problem's share of the rows and columns. Measured on the 395 assignments of
+/// one `sim fig2a` trial: 0.2 to 0.5 save about the same.
+const COARSE_SHARE: f64 = 0.4;
 
 /// Workspace of the assignment solver (equal weights, `n` sources and `n` targets).
 #[derive(Debug, Default, Clone)]
@@ -85,6 +104,12 @@ pub(super) struct Assignment {
     /// For a solve with a cutoff: the row minimum `min_j (c_ij − v_j)` of each row left free
     /// by the row reduction, when the searches began (in the order of `free`).
     free_bound: Vec<f64>,
+    /// Tests only: never start from a coarse problem (the solver of version 3).
+    #[cfg(test)]
+    plain_start: bool,
+    /// Tests only: whether the last solve started from a coarse problem.
+    #[cfg(test)]
+    started_coarse: bool,
 }
 
 impl Assignment {
@@ -111,6 +136,16 @@ impl Assignment {
         self.open_v.resize(n, 0.0);
         let mut steps = 0;
         self.reduce_columns(c, n);
+        let free = self.col_of.iter().filter(|&&j| j == NONE).count();
+        let coarse = n >= COARSE_MIN && 2 * free > n;
+        #[cfg(test)]
+        let coarse = {
+            self.started_coarse = coarse && !self.plain_start;
+            self.started_coarse
+        };
+        if coarse {
+            self.start_from_coarse(c, n, limit)?;
+        }
         self.reduce_rows(c, n, &mut steps, limit)?;
         self.free.clear();
         self.free.extend((0..n).filter(|&i| self.col_of[i] == NONE));
@@ -189,6 +224,57 @@ impl Assignment {
                 self.v[j1] -= min;
             }
         }
+    }
+
+    /// Replaces the column reduction's start by one from a coarse problem: the optimal
+    /// duals of the assignment between every `n/k`-th row and column (`k =`
+    /// [`COARSE_SHARE`]` · n`, solved by this solver, so again from a coarse problem when its
+    /// own column reduction leaves most rows free), extended to every column by the
+    /// c-transform over the coarse rows, `v_j = min_r (c_{i_r j} − u_r)`, and each row then
+    /// assigned to the first column of its least reduced cost `min_j (c_ij − v_j)` if that
+    /// column is still free.
+    ///
+    /// The duals stay feasible with the assigned pairs tight (each assigned row's potential
+    /// is its least reduced cost, attained at its column), so the row reduction and the
+    /// searches go on from here exactly as from the column reduction, and the optimum is
+    /// the same. The coarse rows are a fair sample of the points (a reduction lists them
+    /// in no order of place), so their duals are near the whole problem's: where the column
+    /// reduction leaves most rows free (a spread-out stale model against a learner that has
+    /// learnt), far fewer searches remain, and those reach fewer rows.
+    fn start_from_coarse(
+        &mut self,
+        c: &[&[f64]],
+        n: usize,
+        limit: usize,
+    ) -> Result<(), TransportError> {
+        let k = ((n as f64 * COARSE_SHARE) as usize).max(2);
+        let picked: Vec<usize> = (0..k).map(|r| r * n / k).collect();
+        let costs: Vec<f64> = (picked.iter())
+            .flat_map(|&i| picked.iter().map(move |&j| c[i][j]))
+            .collect();
+        let rows: Vec<&[f64]> = costs.chunks_exact(k).collect();
+        let mut coarse = Assignment::default();
+        coarse.solve(&rows, k, limit, f64::INFINITY)?;
+        self.v.fill(f64::INFINITY);
+        let mut lowered = std::mem::take(&mut self.dist_before);
+        for (r, &i) in picked.iter().enumerate() {
+            let j = coarse.col_of[r];
+            let u = rows[r][j] - coarse.v[j];
+            lower_to(&self.v, c[i], u, &mut lowered);
+            std::mem::swap(&mut self.v, &mut lowered);
+        }
+        self.dist_before = lowered;
+        self.col_of.fill(NONE);
+        self.row_of.fill(NONE);
+        for (i, &row) in c.iter().enumerate() {
+            let u = min_reduced(row, &self.v);
+            let j = first_reduced(row, &self.v, u, NONE).expect("the minimum is attained");
+            if self.row_of[j] == NONE {
+                self.row_of[j] = i;
+                self.col_of[i] = j;
+            }
+        }
+        Ok(())
     }
 
     /// Jonker–Volgenant's augmenting row reduction, two passes over the free rows.
@@ -455,7 +541,92 @@ fn relax(costs: &[f64], open_v: &[f64], before: &[f64], dist: &mut [f64], offset
 
 #[cfg(test)]
 mod tests {
+    use nalgebra::DMatrix;
+
+    use super::super::CostMatrix;
     use super::*;
+
+    /// `n` unit vectors in `d` dimensions about the point `tilt` radians from the first axis
+    /// toward the second, each coordinate offset by up to `spread / 2` before normalising
+    /// (seeded), as the columns of a `d × n` matrix.
+    fn points(d: usize, n: usize, spread: f64, tilt: f64, seed: u64) -> DMatrix<f64> {
+        let mut state = seed;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1_u64 << 53) as f64 - 0.5
+        };
+        let centre = |i: usize| match i {
+            0 => tilt.cos(),
+            1 => tilt.sin(),
+            _ => 0.0,
+        };
+        let mut p = DMatrix::from_fn(d, n, |i, _| centre(i));
+        for mut column in p.column_iter_mut() {
+            for x in column.iter_mut() {
+                *x += spread * next();
+            }
+            column /= column.norm();
+        }
+        p
+    }
+
+    /// The solve of the `n × n` matrix `cost` by `solver` with `cutoff`: its value and
+    /// column potentials.
+    fn solved(solver: &mut Assignment, cost: &CostMatrix, cutoff: f64) -> Option<(f64, Vec<f64>)> {
+        let n = cost.rows();
+        let c: Vec<&[f64]> = cost.as_slice().chunks_exact(n).collect();
+        let limit = 1000 * 2 * n + 100_000;
+        let solved = solver.solve(&c, n, limit, cutoff).unwrap();
+        solved.map(|(value, v)| (value, v.to_vec()))
+    }
+
+    /// A learner that has learnt (a cluster, the rows) against a stale teacher model spread
+    /// wider about another point (the columns): the column reduction leaves most rows free, so the
+    /// solve starts from a coarse problem, and it ends at the optimum — the plain start's
+    /// (version 3's) within rounding, and that of `lsap`, an independent solver — with optimal
+    /// column potentials: the dual objective of them and their c-transform is the value, which
+    /// weak duality makes a proof. A solve with a cutoff above the value gives the same bits.
+    /// Spread-out points on both sides leave few rows free, and start as before.
+    #[test]
+    fn a_coarse_start_ends_at_the_optimum_with_optimal_duals() {
+        for (d, n, seed) in [(20, 200, 1), (20, 500, 2), (5, 300, 3)] {
+            let learner = points(d, n, 0.4, 0.0, seed);
+            let cost = CostMatrix::geodesic(&learner, &points(d, n, 1.5, 1.0, !seed));
+            let mut coarse = Assignment::default();
+            let (value, v) = solved(&mut coarse, &cost, f64::INFINITY).unwrap();
+            assert!(coarse.started_coarse, "d {d}, n {n}: started as before");
+            let mut plain = Assignment {
+                plain_start: true,
+                ..Assignment::default()
+            };
+            let (plain_value, _) = solved(&mut plain, &cost, f64::INFINITY).unwrap();
+            assert!(!plain.started_coarse);
+            let (rows, cols) = lsap::solve(n, n, &cost.as_slice().to_vec(), false).unwrap();
+            let optimum = (rows.iter().zip(&cols))
+                .map(|(&i, &j)| cost.get(i, j))
+                .sum::<f64>()
+                / n as f64;
+            let c: Vec<&[f64]> = cost.as_slice().chunks_exact(n).collect();
+            let dual = (c.iter().map(|row| min_reduced(row, &v)).sum::<f64>()
+                + v.iter().sum::<f64>())
+                / n as f64;
+            for (what, other) in [("plain", plain_value), ("lsap", optimum), ("dual", dual)] {
+                assert!(
+                    (value - other).abs() <= 1e-12 * value,
+                    "d {d}, n {n}: {value} against {what} {other}"
+                );
+            }
+            let (bounded, _) = solved(&mut coarse, &cost, 1.1 * value * n as f64).unwrap();
+            assert_eq!(bounded.to_bits(), value.to_bits());
+        }
+        let spread =
+            CostMatrix::geodesic(&points(20, 200, 3.0, 0.0, 7), &points(20, 200, 3.0, 0.0, 8));
+        let mut solver = Assignment::default();
+        solved(&mut solver, &spread, f64::INFINITY).unwrap();
+        assert!(!solver.started_coarse);
+    }
 
     /// The two smallest reduced costs in one pass in column order.
     fn two_smallest_in_order(row: &[f64], v: &[f64]) -> (f64, usize, f64, usize) {

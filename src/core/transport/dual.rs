@@ -158,7 +158,7 @@ pub(super) fn min_reduced(row: &[f64], v: &[f64]) -> f64 {
 /// another buffer, so that the minimum is a plain store: stored back into `v`, it becomes a
 /// masked store, microcoded on AMD processors (see `relax` in `transport/assignment.rs`).
 #[multiversion(targets("x86_64+avx2", "x86_64+avx"))]
-fn lower_to(v: &[f64], row: &[f64], u: f64, lowered: &mut [f64]) {
+pub(super) fn lower_to(v: &[f64], row: &[f64], u: f64, lowered: &mut [f64]) {
     for ((out, &vj), c) in lowered.iter_mut().zip(v).zip(row) {
         let h = c - u;
         *out = if h < vj { h } else { vj };
