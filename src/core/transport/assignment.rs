@@ -42,8 +42,9 @@
 //! error went from 4.9 to 3.4 ms); and one pass keeping the two smallest values with their
 //! columns compiles to scalar branches, so the row reduction takes them in four vectorised
 //! passes ([`two_smallest`]). A first phase in `f32` finished in `f64` from its duals was
-//! tried and left out: 5–7% faster on `sim fig2a`, but where two assignments are optimal to
-//! within rounding it can end on the other one, and the EMD's last bit changes.
+//! tried and left out: 5–7% faster on `sim fig2a` when its duals could be kept, but its
+//! duals hold only to `f32` rounding, and making them feasible to the `f64` certificate
+//! freed about half of the rows again.
 //!
 //! # Complexity
 //!
