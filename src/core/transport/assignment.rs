@@ -544,7 +544,7 @@ fn relax(costs: &[f64], open_v: &[f64], before: &[f64], dist: &mut [f64], offset
 mod tests {
     use nalgebra::DMatrix;
 
-    use super::super::CostMatrix;
+    use super::super::{CostMatrix, DualBound};
     use super::*;
 
     /// `n` unit vectors in `d` dimensions about the point `tilt` radians from the first axis
@@ -609,10 +609,11 @@ mod tests {
                 .map(|(&i, &j)| cost.get(i, j))
                 .sum::<f64>()
                 / n as f64;
-            let c: Vec<&[f64]> = cost.as_slice().chunks_exact(n).collect();
-            let dual = (c.iter().map(|row| min_reduced(row, &v)).sum::<f64>()
-                + v.iter().sum::<f64>())
-                / n as f64;
+            let w = vec![1.0 / n as f64; n];
+            let all: Vec<usize> = (0..n).collect();
+            let dual = DualBound::from_potentials(&cost, Some(&v), &w)
+                .expect("finite potentials")
+                .bound(&all, &w);
             for (what, other) in [("plain", plain_value), ("lsap", optimum), ("dual", dual)] {
                 assert!(
                     (value - other).abs() <= 1e-12 * value,
